@@ -1,0 +1,19 @@
+// elbowcal: the command-line front end. A thin layer: parse flags, call the libraries, report.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <fmt/core.h>
+#include <iostream>
+
+#include "apps/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"elbowcal: IMU-based elbow angle calibration testbed (Laidig, Mueller, Seel 2017)"};
+  app.require_subcommand(1);
+  elbowcal::RegisterCommands(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  return elbowcal::RunSelectedCommand(app);
+}

@@ -1,0 +1,234 @@
+#include "common/recording.h"
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+namespace elbowcal {
+namespace {
+
+constexpr std::array<const char*, 15> kRequiredColumns = {
+    "t",       "gyr1_x",  "gyr1_y",  "gyr1_z",  "gyr2_x",  "gyr2_y",  "gyr2_z",  "quat1_w",
+    "quat1_x", "quat1_y", "quat1_z", "quat2_w", "quat2_x", "quat2_y", "quat2_z"};
+constexpr std::array<const char*, 3> kReferenceColumns = {"fe_deg", "carrying_deg", "ps_deg"};
+
+std::string Trim(std::string_view s) {
+  size_t b = 0, e = s.size();
+  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
+  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
+  return std::string(s.substr(b, e - b));
+}
+
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> fields;
+  std::string field;
+  std::istringstream in(line);
+  while (std::getline(in, field, ',')) fields.push_back(Trim(field));
+  if (!line.empty() && line.back() == ',') fields.emplace_back();
+  return fields;
+}
+
+bool IsBlankOrComment(const std::string& line) {
+  const std::string s = Trim(line);
+  return s.empty() || s[0] == '#';
+}
+
+}  // namespace
+
+InputError::InputError(std::string file, int line, std::string column, const std::string& reason)
+    : std::runtime_error([&] {
+        std::string where = file;
+        if (line > 0) where += ":" + std::to_string(line);
+        if (!column.empty()) where += ": column '" + column + "'";
+        return where + ": " + reason;
+      }()),
+      file_(std::move(file)),
+      line_(line),
+      column_(std::move(column)) {}
+
+double Recording::rate_hz() const {
+  if (t_s.size() < 2) return 0.0;
+  std::vector<double> dt(t_s.size() - 1);
+  for (size_t k = 0; k + 1 < t_s.size(); ++k) dt[k] = t_s[k + 1] - t_s[k];
+  std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
+  return 1.0 / dt[dt.size() / 2];
+}
+
+Recording Recording::Slice(size_t begin, size_t end) const {
+  end = std::min(end, size());
+  begin = std::min(begin, end);
+  auto cut = [&](const auto& v) { return std::decay_t<decltype(v)>(v.begin() + begin, v.begin() + end); };
+  Recording r;
+  r.t_s = cut(t_s);
+  r.w_S1 = cut(w_S1);
+  r.w_S2 = cut(w_S2);
+  r.q_E1S1 = cut(q_E1S1);
+  r.q_E2S2 = cut(q_E2S2);
+  r.has_reference = has_reference;
+  if (has_reference) {
+    r.ref_fe_deg = cut(ref_fe_deg);
+    r.ref_carrying_deg = cut(ref_carrying_deg);
+    r.ref_ps_deg = cut(ref_ps_deg);
+  }
+  return r;
+}
+
+Recording ReadRecordingCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, 0, "", "cannot open recording");
+
+  // header: the first line that is neither blank nor a comment
+  std::string line;
+  int line_no = 0;
+  std::vector<std::string> header;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (IsBlankOrComment(line)) continue;
+    header = SplitCsvLine(line);
+    break;
+  }
+  if (header.empty()) throw InputError(path, 0, "", "no header row (expected column names)");
+  const int header_line = line_no;
+
+  std::map<std::string, size_t> index;
+  for (size_t c = 0; c < header.size(); ++c) {
+    if (!index.emplace(header[c], c).second && !header[c].empty())
+      throw InputError(path, header_line, header[c], "column appears twice in the header");
+  }
+  std::array<size_t, kRequiredColumns.size()> req{};
+  for (size_t i = 0; i < kRequiredColumns.size(); ++i) {
+    auto it = index.find(kRequiredColumns[i]);
+    if (it == index.end())
+      throw InputError(path, header_line, kRequiredColumns[i], "required column is missing");
+    req[i] = it->second;
+  }
+  Recording rec;
+  std::array<size_t, 3> ref{};
+  int n_ref = 0;
+  for (size_t i = 0; i < kReferenceColumns.size(); ++i) {
+    auto it = index.find(kReferenceColumns[i]);
+    if (it != index.end()) {
+      ref[i] = it->second;
+      ++n_ref;
+    }
+  }
+  if (n_ref != 0 && n_ref != 3)
+    throw InputError(path, header_line, "", "reference angles need all of fe_deg, carrying_deg, ps_deg");
+  rec.has_reference = n_ref == 3;
+
+  std::vector<double> value(header.size());
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (IsBlankOrComment(line)) continue;
+    const std::vector<std::string> fields = SplitCsvLine(line);
+    if (fields.size() != header.size())
+      throw InputError(path, line_no, "",
+                       "expected " + std::to_string(header.size()) + " fields, found " +
+                           std::to_string(fields.size()));
+    auto parse = [&](size_t c) {
+      const std::string& f = fields[c];
+      double v = 0;
+      const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
+      if (f.empty() || ec != std::errc() || end != f.data() + f.size())
+        throw InputError(path, line_no, header[c], "not a number: '" + f + "'");
+      if (!std::isfinite(v)) throw InputError(path, line_no, header[c], "value is not finite: '" + f + "'");
+      return v;
+    };
+    double v[kRequiredColumns.size()];
+    for (size_t i = 0; i < req.size(); ++i) v[i] = parse(req[i]);
+
+    if (!rec.t_s.empty() && !(v[0] > rec.t_s.back()))
+      throw InputError(path, line_no, "t", "time must increase strictly (previous " +
+                                               std::to_string(rec.t_s.back()) + ")");
+    auto quat = [&](int first, const char* name) {
+      Eigen::Quaterniond q(v[first], v[first + 1], v[first + 2], v[first + 3]);
+      const double n = q.norm();
+      if (std::abs(n - 1.0) > kQuatNormTolerance)
+        throw InputError(path, line_no, name,
+                         "quaternion norm " + std::to_string(n) + " is not 1 (tolerance " +
+                             std::to_string(kQuatNormTolerance) + ")");
+      return q.normalized();
+    };
+    rec.t_s.push_back(v[0]);
+    rec.w_S1.emplace_back(v[1], v[2], v[3]);
+    rec.w_S2.emplace_back(v[4], v[5], v[6]);
+    rec.q_E1S1.push_back(quat(7, "quat1_w"));
+    rec.q_E2S2.push_back(quat(11, "quat2_w"));
+    if (rec.has_reference) {
+      rec.ref_fe_deg.push_back(parse(ref[0]));
+      rec.ref_carrying_deg.push_back(parse(ref[1]));
+      rec.ref_ps_deg.push_back(parse(ref[2]));
+    }
+  }
+  if (rec.size() < kMinRecordingSamples)
+    throw InputError(path, line_no, "", "too few samples: " + std::to_string(rec.size()) +
+                                            " (at least " + std::to_string(kMinRecordingSamples) +
+                                            " needed)");
+  return rec;
+}
+
+void WriteRecordingCsv(const Recording& rec, const std::string& path) {
+  std::string out;
+  out.reserve(rec.size() * 300 + 256);
+  out += "# elbowcal recording: gyr [rad/s] in sensor coordinates, quat = q_EiSi (Hamilton, w first)\n";
+  for (size_t i = 0; i < kRequiredColumns.size(); ++i) {
+    if (i) out += ',';
+    out += kRequiredColumns[i];
+  }
+  if (rec.has_reference) out += ",fe_deg,carrying_deg,ps_deg";
+  out += '\n';
+  char buf[32];
+  auto put = [&](double x) {
+    const auto [end, ec] = std::to_chars(buf, buf + sizeof(buf), x);  // shortest round trip
+    out.append(buf, end);
+  };
+  for (size_t k = 0; k < rec.size(); ++k) {
+    const double row[] = {rec.t_s[k],         rec.w_S1[k].x(),    rec.w_S1[k].y(),
+                          rec.w_S1[k].z(),    rec.w_S2[k].x(),    rec.w_S2[k].y(),
+                          rec.w_S2[k].z(),    rec.q_E1S1[k].w(),  rec.q_E1S1[k].x(),
+                          rec.q_E1S1[k].y(),  rec.q_E1S1[k].z(),  rec.q_E2S2[k].w(),
+                          rec.q_E2S2[k].x(),  rec.q_E2S2[k].y(),  rec.q_E2S2[k].z()};
+    for (size_t i = 0; i < std::size(row); ++i) {
+      if (i) out += ',';
+      put(row[i]);
+    }
+    if (rec.has_reference) {
+      for (double x : {rec.ref_fe_deg[k], rec.ref_carrying_deg[k], rec.ref_ps_deg[k]}) {
+        out += ',';
+        put(x);
+      }
+    }
+    out += '\n';
+  }
+  WriteFileAtomically(path, out);
+}
+
+void WriteFileAtomically(const std::string& path, const std::string& content) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw InputError(path, 0, "", "cannot write file");
+    f.write(content.data(), static_cast<std::streamsize>(content.size()));
+    f.flush();
+    if (!f) {
+      std::remove(tmp.c_str());
+      throw InputError(path, 0, "", "writing failed");
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    throw InputError(path, 0, "", "cannot move the finished file into place: " + ec.message());
+  }
+}
+
+}  // namespace elbowcal

@@ -1,0 +1,71 @@
+// Recording: the measurements of the two IMUs, and the CSV file format that carries them.
+//
+// This is where the simulator and the estimator meet, and how real IMU data enters the
+// estimator. Columns (header row, any order, '#' comment lines allowed, other columns ignored):
+//   t                           time [s], strictly increasing
+//   gyr1_x gyr1_y gyr1_z        angular rate of sensor 1 in S1 coordinates [rad/s]
+//   gyr2_x gyr2_y gyr2_z        angular rate of sensor 2 in S2 coordinates [rad/s]
+//   quat1_w quat1_x quat1_y quat1_z   q_E1S1, Hamilton, maps S1 coordinates to sensor 1's earth
+//   quat2_w quat2_x quat2_y quat2_z   frame E1 (z up); likewise q_E2S2
+//   fe_deg carrying_deg ps_deg  optional reference angles from another system [deg]
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace elbowcal {
+
+struct Recording {
+  std::vector<double> t_s;
+  std::vector<Eigen::Vector3d> w_S1;     // gyroscope of sensor 1 [rad/s], S1 coordinates
+  std::vector<Eigen::Vector3d> w_S2;     // gyroscope of sensor 2 [rad/s], S2 coordinates
+  std::vector<Eigen::Quaterniond> q_E1S1;  // orientation of S1 in its own earth frame E1
+  std::vector<Eigen::Quaterniond> q_E2S2;  // orientation of S2 in its own earth frame E2
+
+  // optional reference angles (e.g. optical motion capture), ISB z-x'-y'' [deg]
+  bool has_reference = false;
+  std::vector<double> ref_fe_deg;
+  std::vector<double> ref_carrying_deg;
+  std::vector<double> ref_ps_deg;
+
+  size_t size() const { return t_s.size(); }
+  double duration_s() const { return t_s.empty() ? 0.0 : t_s.back() - t_s.front(); }
+  // median sample rate [Hz]; 0 for fewer than two samples
+  double rate_hz() const;
+  // keeps samples [begin, end)
+  Recording Slice(size_t begin, size_t end) const;
+};
+
+// A file the user gave us is malformed: carries the file, the line (1-based, 0 if none) and the
+// column name (empty if none), and renders all three in what().
+class InputError : public std::runtime_error {
+ public:
+  InputError(std::string file, int line, std::string column, const std::string& reason);
+  const std::string& file() const { return file_; }
+  int line() const { return line_; }
+  const std::string& column() const { return column_; }
+
+ private:
+  std::string file_;
+  int line_;
+  std::string column_;
+};
+
+// minimum number of samples a recording file must hold
+constexpr size_t kMinRecordingSamples = 10;
+// quaternions whose norm is further than this from 1 are rejected, others are normalized
+constexpr double kQuatNormTolerance = 1e-2;
+
+Recording ReadRecordingCsv(const std::string& path);
+// Writes all columns with full double precision (round trips bitwise); the file appears
+// complete or not at all.
+void WriteRecordingCsv(const Recording& rec, const std::string& path);
+
+// Writes `content` to `path` through a temporary file and a rename, so that a reader never sees a
+// half-written file. Throws InputError when the file cannot be written.
+void WriteFileAtomically(const std::string& path, const std::string& content);
+
+}  // namespace elbowcal

@@ -1,0 +1,354 @@
+#include "sim/scenario.h"
+
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <limits>
+#include <set>
+#include <sstream>
+
+namespace elbowcal {
+namespace {
+
+std::string Join(const std::vector<std::string>& v, const char* sep = ", ") {
+  std::string s;
+  for (size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
+  return s;
+}
+
+// One YAML map, read key by key; Finish() rejects the keys nobody asked for.
+class Section {
+ public:
+  Section(YAML::Node node, std::string file, std::string path)
+      : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)) {
+    if (node_ && !node_.IsNull() && !node_.IsMap())
+      throw ConfigError(file_, path_.empty() ? "(top level)" : path_, "expected a map of keys",
+                        Line(node_));
+  }
+
+  void Number(const char* key, double& value, double lo, double hi, const char* unit) {
+    const YAML::Node n = Take(key);
+    if (!n) return;
+    double v = 0;
+    if (!n.IsScalar() || !YAML::convert<double>::decode(n, v) || !std::isfinite(v))
+      throw Error(key, n, "expected a number in " + Range(lo, hi, unit));
+    if (v < lo || v > hi) throw Error(key, n, Fmt(v) + " is out of range " + Range(lo, hi, unit));
+    value = v;
+  }
+
+  void Integer(const char* key, uint64_t& value) {
+    const YAML::Node n = Take(key);
+    if (!n) return;
+    long long v = 0;
+    if (!n.IsScalar() || !YAML::convert<long long>::decode(n, v) || v < 0)
+      throw Error(key, n, "expected a non-negative integer");
+    value = static_cast<uint64_t>(v);
+  }
+
+  void Bool(const char* key, bool& value) {
+    const YAML::Node n = Take(key);
+    if (!n) return;
+    bool v = false;
+    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, v))
+      throw Error(key, n, "expected true or false");
+    value = v;
+  }
+
+  void String(const char* key, std::string& value) {
+    const YAML::Node n = Take(key);
+    if (!n) return;
+    if (!n.IsScalar()) throw Error(key, n, "expected a string");
+    value = n.as<std::string>();
+  }
+
+  void Choice(const char* key, std::string& value, const std::vector<std::string>& options) {
+    const YAML::Node n = Take(key);
+    if (!n) return;
+    if (!n.IsScalar()) throw Error(key, n, "expected one of " + Join(options));
+    const std::string v = n.as<std::string>();
+    if (std::find(options.begin(), options.end(), v) == options.end())
+      throw Error(key, n, "'" + v + "' is not one of " + Join(options));
+    value = v;
+  }
+
+  void Quaternion(const char* key, std::array<double, 4>& q) {
+    const YAML::Node n = Take(key);
+    if (!n) return;
+    if (!n.IsSequence() || n.size() != 4) throw Error(key, n, "expected [w, x, y, z]");
+    double norm2 = 0;
+    for (size_t i = 0; i < 4; ++i) {
+      if (!YAML::convert<double>::decode(n[i], q[i]) || !std::isfinite(q[i]))
+        throw Error(key, n, "expected [w, x, y, z] of numbers");
+      norm2 += q[i] * q[i];
+    }
+    if (norm2 < 1e-12) throw Error(key, n, "quaternion must not be zero");
+    for (double& x : q) x /= std::sqrt(norm2);
+  }
+
+  // a file path, resolved relative to the scenario file's folder; must exist
+  void ExistingFile(const char* key, std::string& value) {
+    const YAML::Node n = Take(key);
+    if (!n) return;
+    if (!n.IsScalar()) throw Error(key, n, "expected a file path");
+    std::filesystem::path p = n.as<std::string>();
+    if (p.empty()) return;
+    if (p.is_relative() && !file_.empty() && file_[0] != '<')
+      p = std::filesystem::path(file_).parent_path() / p;
+    if (!std::filesystem::is_regular_file(p))
+      throw Error(key, n, "file '" + p.string() + "' does not exist");
+    value = p.string();
+  }
+
+  Section Sub(const char* key) {
+    const YAML::Node n = Take(key);
+    return Section(n ? n : YAML::Node(), file_, Key(key));
+  }
+
+  void Finish() const {
+    if (!node_ || node_.IsNull()) return;
+    for (const auto& kv : node_) {
+      const std::string k = kv.first.as<std::string>();
+      if (!taken_.count(k))
+        throw ConfigError(file_, Key(k.c_str()), "unknown key (accepted: " + Join(Accepted()) + ")",
+                          Line(kv.first));
+    }
+  }
+
+  // keys this section asked for: set by the readers as they go
+  std::vector<std::string> Accepted() const { return {asked_.begin(), asked_.end()}; }
+
+ private:
+  YAML::Node Take(const char* key) {
+    asked_.insert(key);
+    if (!node_ || node_.IsNull()) return YAML::Node();
+    const YAML::Node n = node_[key];
+    if (!n) return YAML::Node();
+    taken_.insert(key);
+    return n;
+  }
+  std::string Key(const char* key) const { return path_.empty() ? key : path_ + "." + key; }
+  static int Line(const YAML::Node& n) { return n.Mark().line >= 0 ? n.Mark().line + 1 : 0; }
+  ConfigError Error(const char* key, const YAML::Node& n, const std::string& why) const {
+    return ConfigError(file_, Key(key), why, Line(n));
+  }
+  static std::string Fmt(double v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+  }
+  static std::string Range(double lo, double hi, const char* unit) {
+    return "[" + Fmt(lo) + ", " + Fmt(hi) + "]" + (unit[0] ? std::string(" ") + unit : "");
+  }
+
+  YAML::Node node_;
+  std::string file_;
+  std::string path_;
+  std::set<std::string> taken_;
+  std::set<std::string> asked_;
+};
+
+void ReadMount(Section s, SensorMount& m) {
+  s.Number("distance_from_distal_m", m.distance_from_distal_m, 0.0, 0.5, "m");
+  s.Number("radial_offset_m", m.radial_offset_m, 0.0, 0.2, "m");
+  s.Quaternion("quat", m.quat);
+  s.Finish();
+}
+
+void ReadHeading(Section s, HeadingParams& h) {
+  s.Choice("kind", h.kind, {"none", "constant", "ramp", "sinusoid", "steps", "random_walk"});
+  s.Number("offset_deg", h.offset_deg, -3600, 3600, "deg");
+  s.Number("rate_deg_s", h.rate_deg_s, -360, 360, "deg/s");
+  s.Number("amplitude_deg", h.amplitude_deg, -3600, 3600, "deg");
+  s.Number("period_s", h.period_s, 0.01, 1e6, "s");
+  s.Number("phase_deg", h.phase_deg, -360, 360, "deg");
+  s.Number("transition_s", h.transition_s, 0.0, 100, "s");
+  s.Number("walk_deg_sqrts", h.walk_deg_sqrts, 0.0, 100, "deg/sqrt(s)");
+  s.Finish();
+}
+
+}  // namespace
+
+ConfigError::ConfigError(const std::string& file, const std::string& key, const std::string& reason,
+                         int line)
+    : std::runtime_error(file + (line > 0 ? ":" + std::to_string(line) : "") +
+                         (key.empty() ? "" : ": key '" + key + "'") + ": " + reason) {}
+
+double Scenario::ResolvedDuration() const {
+  if (motion.duration_s > 0) return motion.duration_s;
+  if (motion.kind == "pick_and_place" || motion.kind == "drinking") {
+    if (motion.speed == "slow") return 17.0;
+    if (motion.speed == "fast") return 7.0;
+    return 12.0;
+  }
+  if (motion.kind == "replay") return 0.0;  // the file's span
+  return 20.0;
+}
+
+Scenario DefaultScenario() {
+  Scenario s;
+  s.heading.preset = "paper_worst_case";
+  return s;
+}
+
+Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
+  Scenario sc = DefaultScenario();
+  Section top(node, file, "");
+  top.String("name", sc.name);
+  top.Integer("seed", sc.seed);
+  {
+    Section s = top.Sub("model");
+    s.ExistingFile("file", sc.model.file);
+    s.Number("carrying_angle_deg", sc.model.carrying_angle_deg, -30, 30, "deg");
+    s.Number("upper_arm_length_m", sc.model.upper_arm_length_m, 0.15, 0.5, "m");
+    s.Number("forearm_length_m", sc.model.forearm_length_m, 0.12, 0.45, "m");
+    s.Finish();
+  }
+  {
+    Section s = top.Sub("mounting");
+    s.Choice("mode", sc.mounting.mode, {"random", "fixed"});
+    ReadMount(s.Sub("s1"), sc.mounting.s1);
+    ReadMount(s.Sub("s2"), sc.mounting.s2);
+    s.Finish();
+  }
+  {
+    Section s = top.Sub("motion");
+    s.Choice("kind", sc.motion.kind,
+             {"pick_and_place", "drinking", "random", "fe_only", "ps_only", "shoulder_only",
+              "replay"});
+    s.Choice("speed", sc.motion.speed, {"slow", "medium", "fast"});
+    s.Number("duration_s", sc.motion.duration_s, 0.0, 3600, "s");
+    s.Number("rate_hz", sc.motion.rate_hz, 10, 2000, "Hz");
+    s.Number("amplitude_deg", sc.motion.amplitude_deg, 0.0, 90, "deg");
+    s.Number("bandwidth_hz", sc.motion.bandwidth_hz, 0.05, 10, "Hz");
+    s.Number("variability_deg", sc.motion.variability_deg, 0.0, 30, "deg");
+    s.ExistingFile("file", sc.motion.file);
+    s.Finish();
+    if (sc.motion.kind == "replay" && sc.motion.file.empty())
+      throw ConfigError(file, "motion.file", "motion kind 'replay' needs a joint-angle CSV file");
+    if (sc.motion.duration_s > 0 && sc.motion.duration_s * sc.motion.rate_hz < 10)
+      throw ConfigError(file, "motion.duration_s", "fewer than 10 samples at motion.rate_hz");
+  }
+  {
+    Section s = top.Sub("sensors");
+    Section g = s.Sub("gyro");
+    g.Number("noise_density_rad_s_sqrthz", sc.sensors.gyro.noise_density_rad_s_sqrthz, 0, 0.1,
+             "rad/s/sqrt(Hz)");
+    g.Number("bias_rad_s", sc.sensors.gyro.bias_rad_s, 0, 1, "rad/s");
+    g.Number("bias_walk_rad_s2_sqrthz", sc.sensors.gyro.bias_walk_rad_s2_sqrthz, 0, 0.1,
+             "rad/s^2/sqrt(Hz)");
+    g.Finish();
+    Section o = s.Sub("orientation");
+    o.Number("inclination_deg", sc.sensors.orientation.inclination_deg, 0, 20, "deg");
+    o.Number("correlation_s", sc.sensors.orientation.correlation_s, 0.001, 1000, "s");
+    o.Finish();
+    s.Finish();
+  }
+  {
+    Section s = top.Sub("heading");
+    s.Choice("preset", sc.heading.preset, {"", "paper_worst_case"});
+    Section s1 = s.Sub("s1");
+    Section s2 = s.Sub("s2");
+    const bool given = node && node["heading"] && (node["heading"]["s1"] || node["heading"]["s2"]);
+    if (given && !(node["heading"]["preset"])) sc.heading.preset.clear();
+    if (given && !sc.heading.preset.empty())
+      throw ConfigError(file, "heading.preset", "give either a preset or s1/s2, not both");
+    ReadHeading(std::move(s1), sc.heading.s1);
+    ReadHeading(std::move(s2), sc.heading.s2);
+    s.Finish();
+  }
+  {
+    Section s = top.Sub("reference");
+    s.Bool("enabled", sc.reference.enabled);
+    s.Number("noise_deg", sc.reference.noise_deg, 0, 30, "deg");
+    s.Finish();
+  }
+  {
+    Section s = top.Sub("estimator");
+    s.Choice("solver", sc.estimator.solver, {"gn", "ceres"});
+    s.Number("window_s", sc.estimator.window_s, 0.1, 600, "s");
+    s.Number("step_s", sc.estimator.step_s, 0.01, 600, "s");
+    s.Finish();
+    if (sc.estimator.step_s > sc.estimator.window_s)
+      throw ConfigError(file, "estimator.step_s", "must not exceed estimator.window_s");
+  }
+  top.Finish();
+  return sc;
+}
+
+Scenario LoadScenario(const std::string& path) {
+  YAML::Node node;
+  try {
+    node = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw ConfigError(path, "", "cannot open scenario file");
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(path, "", "not valid YAML: " + e.msg, e.mark.line + 1);
+  }
+  return ScenarioFromYaml(node, path);
+}
+
+void SetYamlKey(YAML::Node root, const std::string& dotted_key, const YAML::Node& value) {
+  std::vector<std::string> parts;
+  std::stringstream ss(dotted_key);
+  for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
+  YAML::Node cur = root;
+  for (size_t i = 0; i + 1 < parts.size(); ++i) {
+    if (!cur[parts[i]] || !cur[parts[i]].IsMap()) cur[parts[i]] = YAML::Node(YAML::NodeType::Map);
+    cur.reset(cur[parts[i]]);
+  }
+  cur[parts.back()] = value;
+}
+
+std::vector<std::string> ScenarioKeys() {
+  // kept in step with ScenarioFromYaml; scenario_test checks that each one is accepted
+  return {"name",
+          "seed",
+          "model.file",
+          "model.carrying_angle_deg",
+          "model.upper_arm_length_m",
+          "model.forearm_length_m",
+          "mounting.mode",
+          "mounting.s1.distance_from_distal_m",
+          "mounting.s1.radial_offset_m",
+          "mounting.s1.quat",
+          "mounting.s2.distance_from_distal_m",
+          "mounting.s2.radial_offset_m",
+          "mounting.s2.quat",
+          "motion.kind",
+          "motion.speed",
+          "motion.duration_s",
+          "motion.rate_hz",
+          "motion.amplitude_deg",
+          "motion.bandwidth_hz",
+          "motion.variability_deg",
+          "motion.file",
+          "sensors.gyro.noise_density_rad_s_sqrthz",
+          "sensors.gyro.bias_rad_s",
+          "sensors.gyro.bias_walk_rad_s2_sqrthz",
+          "sensors.orientation.inclination_deg",
+          "sensors.orientation.correlation_s",
+          "heading.preset",
+          "heading.s1.kind",
+          "heading.s1.offset_deg",
+          "heading.s1.rate_deg_s",
+          "heading.s1.amplitude_deg",
+          "heading.s1.period_s",
+          "heading.s1.phase_deg",
+          "heading.s1.transition_s",
+          "heading.s1.walk_deg_sqrts",
+          "heading.s2.kind",
+          "heading.s2.offset_deg",
+          "heading.s2.rate_deg_s",
+          "heading.s2.amplitude_deg",
+          "heading.s2.period_s",
+          "heading.s2.phase_deg",
+          "heading.s2.transition_s",
+          "heading.s2.walk_deg_sqrts",
+          "reference.enabled",
+          "reference.noise_deg",
+          "estimator.solver",
+          "estimator.window_s",
+          "estimator.step_s"};
+}
+
+}  // namespace elbowcal

@@ -1,0 +1,134 @@
+// Scenario: everything one simulated trial needs, one struct per section, with defaults and units.
+//
+// Loaded from YAML by a validating loader: an unknown key, a wrong type or an out-of-range value is
+// a ConfigError naming the file, the key and what is accepted. The same keys, written as dotted
+// paths ("motion.speed"), are what a sweep varies.
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include <array>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace elbowcal {
+
+// A configuration file is wrong: names the file, the key (dotted path) and the reason.
+class ConfigError : public std::runtime_error {
+ public:
+  ConfigError(const std::string& file, const std::string& key, const std::string& reason,
+              int line = 0);
+};
+
+struct ModelParams {
+  std::string file;                  // MJCF file; empty: the shipped models/arm.xml
+  double carrying_angle_deg = 12.0;  // fixed rotation about x' between FE and PS hinge [deg]
+  double upper_arm_length_m = 0.30;  // shoulder to elbow [m]
+  double forearm_length_m = 0.26;    // elbow to wrist [m]
+};
+
+struct SensorMount {
+  // distance of the site from the segment's distal joint (elbow for S1, wrist for S2) [m]
+  double distance_from_distal_m = 0.08;
+  // radial offset of the site from the segment's long axis (skin surface) [m]
+  double radial_offset_m = 0.04;
+  // q_BS, [w, x, y, z]: orientation of the sensor on its segment; used when mode is fixed
+  std::array<double, 4> quat = {1, 0, 0, 0};
+};
+
+struct MountingParams {
+  std::string mode = "random";  // random: uniformly random orientations (mounting stream); fixed
+  SensorMount s1;               // upper arm sensor, near the elbow
+  SensorMount s2;               // forearm sensor, near the wrist
+};
+
+struct MotionParams {
+  // pick_and_place, drinking, random, fe_only, ps_only, shoulder_only, replay
+  std::string kind = "pick_and_place";
+  std::string speed = "medium";  // slow, medium, fast (pick_and_place, drinking)
+  double duration_s = 0.0;       // 0: the speed's default (17, 12, 7 s) or the replay file's span
+  double rate_hz = 100.0;        // output sample rate [Hz]
+  double amplitude_deg = 40.0;   // random and degenerate motions: half range per joint [deg]
+  double bandwidth_hz = 0.8;     // random and degenerate motions: highest frequency [Hz]
+  double variability_deg = 5.0;  // task motions: random variation of each keyframe [deg]
+  std::string file;              // replay: CSV with t, shoulder_*_deg, fe_deg, ps_deg
+};
+
+struct GyroParams {
+  double noise_density_rad_s_sqrthz = 1.75e-4;  // white noise (Xsens MTw: 0.01 deg/s/sqrt(Hz))
+  double bias_rad_s = 3.5e-3;                   // std of the constant bias per axis (0.2 deg/s)
+  double bias_walk_rad_s2_sqrthz = 1.0e-5;      // bias random walk density
+};
+
+struct OrientationNoiseParams {
+  double inclination_deg = 0.5;   // std of the inclination error (Xsens MTw: 0.5 deg static)
+  double correlation_s = 1.0;     // time constant of the (Gauss-Markov) inclination error [s]
+};
+
+struct SensorErrorParams {
+  GyroParams gyro;
+  OrientationNoiseParams orientation;
+};
+
+// Heading error injected into one sensor: q_meas = Rz(delta_i(t)) * q_true.
+struct HeadingParams {
+  std::string kind = "none";     // none, constant, ramp, sinusoid, steps, random_walk
+  double offset_deg = 0.0;       // constant part [deg]
+  double rate_deg_s = 0.0;       // ramp slope [deg/s]
+  double amplitude_deg = 0.0;    // sinusoid amplitude [deg]; steps: height of each step [deg]
+  double period_s = 30.0;        // sinusoid period [s]; steps: time between steps [s]
+  double phase_deg = 0.0;        // sinusoid phase [deg]
+  double transition_s = 0.5;     // steps: duration of each smooth transition [s]
+  double walk_deg_sqrts = 2.0;   // random_walk density [deg/sqrt(s)]
+};
+
+struct HeadingDisturbance {
+  // paper_worst_case: sensor 2 ramps by 80 deg over the trial, sensor 1 undisturbed (the seed's
+  // worst case); empty: s1 and s2 as given
+  std::string preset;
+  HeadingParams s1;
+  HeadingParams s2;
+};
+
+struct ReferenceParams {
+  bool enabled = true;    // write reference angles (fe_deg, carrying_deg, ps_deg) into the CSV
+  double noise_deg = 0.0; // white noise on the reference angles [deg] (optical system error)
+};
+
+struct EstimatorSettings {
+  std::string solver = "gn";  // gn, ceres
+  double window_s = 2.0;      // heading tracking window [s]
+  double step_s = 0.25;       // heading tracking step [s]
+};
+
+struct Scenario {
+  std::string name = "default";
+  uint64_t seed = 1;
+  ModelParams model;
+  MountingParams mounting;
+  MotionParams motion;
+  SensorErrorParams sensors;
+  HeadingDisturbance heading;
+  ReferenceParams reference;
+  EstimatorSettings estimator;
+
+  // the trial duration after defaults are resolved [s]
+  double ResolvedDuration() const;
+};
+
+// The built-in default scenario (scenarios/default.yaml spells out the same).
+Scenario DefaultScenario();
+
+// Parses a scenario from a YAML node; `file` is used in error messages only.
+Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file);
+Scenario LoadScenario(const std::string& path);
+
+// Sets a dotted key ("motion.speed") in a YAML tree, creating maps on the way.
+void SetYamlKey(YAML::Node root, const std::string& dotted_key, const YAML::Node& value);
+
+// Every valid dotted key of a scenario, for error messages and sweep validation.
+std::vector<std::string> ScenarioKeys();
+
+}  // namespace elbowcal

@@ -1,0 +1,295 @@
+#include "sim/simulator.h"
+
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <stdexcept>
+
+#include "common/check.h"
+#include "common/rotation.h"
+#include "sim/motion.h"
+
+#ifndef ELBOWCAL_MODEL_DIR
+#define ELBOWCAL_MODEL_DIR "models"
+#endif
+
+namespace elbowcal {
+namespace {
+
+struct ModelDeleter {
+  void operator()(mjModel* m) const { mj_deleteModel(m); }
+};
+struct DataDeleter {
+  void operator()(mjData* d) const { mj_deleteData(d); }
+};
+using ModelPtr = std::unique_ptr<mjModel, ModelDeleter>;
+using DataPtr = std::unique_ptr<mjData, DataDeleter>;
+
+// independent random streams, one per kind of randomness
+enum class Stream : uint64_t { kMotion = 1, kMounting = 2, kNoise = 3, kDisturbance = 4, kReference = 5 };
+
+std::mt19937_64 MakeStream(uint64_t seed, Stream s) {
+  // splitmix64 of (seed, stream) so that neighbouring seeds give unrelated streams
+  uint64_t z = seed * 0x9E3779B97F4A7C15ull + static_cast<uint64_t>(s) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  return std::mt19937_64(z);
+}
+
+// loaded once per process and path; each simulation works on its own copy
+const mjModel* CachedModel(const std::string& path) {
+  static std::mutex mu;
+  static std::map<std::string, ModelPtr> cache;
+  std::lock_guard<std::mutex> lock(mu);
+  auto it = cache.find(path);
+  if (it != cache.end()) return it->second.get();
+  char error[1000] = "";
+  mjModel* m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error));
+  if (!m) throw std::runtime_error(path + ": cannot load MuJoCo model: " + error);
+  return cache.emplace(path, ModelPtr(m)).first->second.get();
+}
+
+int Id(const mjModel* m, mjtObj type, const char* name) {
+  const int id = mj_name2id(m, type, name);
+  if (id < 0) throw std::runtime_error(std::string("arm model lacks '") + name + "'");
+  return id;
+}
+
+Eigen::Quaterniond RandomQuaternion(std::mt19937_64& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  Eigen::Quaterniond q(n(rng), n(rng), n(rng), n(rng));
+  return q.normalized();
+}
+
+void SetQuat(mjtNum* dst, const Eigen::Quaterniond& q) {
+  dst[0] = q.w(), dst[1] = q.x(), dst[2] = q.y(), dst[3] = q.z();
+}
+
+// heading error of one sensor at the sample times [rad]
+std::vector<double> HeadingError(const HeadingParams& h, const std::vector<double>& t,
+                                 std::mt19937_64& rng) {
+  std::vector<double> d(t.size(), 0.0);
+  std::normal_distribution<double> n(0.0, 1.0);
+  double walk = 0;
+  for (size_t k = 0; k < t.size(); ++k) {
+    double v = h.offset_deg;
+    if (h.kind == "none") v = 0;
+    if (h.kind == "ramp") v += h.rate_deg_s * t[k];
+    if (h.kind == "sinusoid")
+      v += h.amplitude_deg * std::sin(2 * kPi * t[k] / h.period_s + h.phase_deg * kDegToRad);
+    if (h.kind == "steps") {
+      // smooth steps (the fusion filter's heading converges within transition_s)
+      const double x = t[k] / h.period_s;
+      double steps = std::floor(x);
+      if (h.transition_s > 0) {
+        const double frac = std::clamp((t[k] - steps * h.period_s) / h.transition_s, 0.0, 1.0);
+        steps += frac * frac * (3 - 2 * frac) - 1.0;
+      }
+      v += h.amplitude_deg * std::max(0.0, steps);
+    }
+    if (h.kind == "random_walk") {
+      if (k > 0) walk += h.walk_deg_sqrts * std::sqrt(t[k] - t[k - 1]) * n(rng);
+      v += walk;
+    }
+    d[k] = v * kDegToRad;
+  }
+  return d;
+}
+
+// thread-local record of MuJoCo warnings, which the library reports through a global hook
+thread_local std::string g_mujoco_warning;
+void OnMujocoWarning(const char* msg) { g_mujoco_warning = msg; }
+
+}  // namespace
+
+std::string DefaultModelPath() {
+  if (const char* env = std::getenv("ELBOWCAL_MODEL")) return env;
+  return std::string(ELBOWCAL_MODEL_DIR) + "/arm.xml";
+}
+
+Simulation Simulate(const Scenario& sc) {
+  static std::once_flag hook;
+  std::call_once(hook, [] { mju_user_warning = OnMujocoWarning; });
+  g_mujoco_warning.clear();
+
+  std::mt19937_64 motion_rng = MakeStream(sc.seed, Stream::kMotion);
+  std::mt19937_64 mount_rng = MakeStream(sc.seed, Stream::kMounting);
+  std::mt19937_64 noise_rng = MakeStream(sc.seed, Stream::kNoise);
+  std::mt19937_64 dist_rng = MakeStream(sc.seed, Stream::kDisturbance);
+  std::mt19937_64 ref_rng = MakeStream(sc.seed, Stream::kReference);
+
+  const std::unique_ptr<Motion> motion = MakeMotion(sc, motion_rng);
+  const double duration = motion->duration_s();
+  const double dt = 1.0 / sc.motion.rate_hz;
+  const size_t n = static_cast<size_t>(std::floor(duration * sc.motion.rate_hz + 1e-9)) + 1;
+  if (n < kMinRecordingSamples)
+    throw ConfigError("<scenario>", "motion.duration_s", "trial too short for a recording");
+
+  // model, with the scenario's geometry and mounting applied to a private copy
+  const mjModel* base = CachedModel(sc.model.file.empty() ? DefaultModelPath() : sc.model.file);
+  ModelPtr m(mj_copyModel(nullptr, base));
+  const int b_elbow = Id(m.get(), mjOBJ_BODY, "elbow");
+  const int b_forearm = Id(m.get(), mjOBJ_BODY, "forearm");
+  const int s_imu1 = Id(m.get(), mjOBJ_SITE, "imu1");
+  const int s_imu2 = Id(m.get(), mjOBJ_SITE, "imu2");
+  ELBOWCAL_CHECK(m->nq == kNumJoints && m->nv == kNumJoints);
+
+  m->body_pos[3 * b_elbow + 1] = -sc.model.upper_arm_length_m;
+  SetQuat(m->body_quat + 4 * b_forearm,
+          AxisAngle(sc.model.carrying_angle_deg * kDegToRad, Eigen::Vector3d::UnitX()));
+
+  Truth truth;
+  std::uniform_real_distribution<double> azimuth(-kPi, kPi);
+  auto mount = [&](const SensorMount& p, int site, double segment_length, const Eigen::Vector3d& j,
+                   Eigen::Quaterniond& q_BS, Eigen::Vector3d& j_S) {
+    // the site sits on the skin: distance from the distal joint along -y, radial offset around y
+    const double phi = sc.mounting.mode == "random" ? azimuth(mount_rng) : 0.0;
+    q_BS = sc.mounting.mode == "random"
+               ? RandomQuaternion(mount_rng)
+               : Eigen::Quaterniond(p.quat[0], p.quat[1], p.quat[2], p.quat[3]).normalized();
+    m->site_pos[3 * site + 0] = p.radial_offset_m * std::sin(phi);
+    m->site_pos[3 * site + 1] = -(segment_length - p.distance_from_distal_m);
+    m->site_pos[3 * site + 2] = p.radial_offset_m * std::cos(phi);
+    SetQuat(m->site_quat + 4 * site, q_BS);
+    j_S = q_BS.conjugate() * j;
+  };
+  mount(sc.mounting.s1, s_imu1, sc.model.upper_arm_length_m, Eigen::Vector3d::UnitZ(),
+        truth.q_B1S1, truth.j1_S1);
+  mount(sc.mounting.s2, s_imu2, sc.model.forearm_length_m, Eigen::Vector3d::UnitY(), truth.q_B2S2,
+        truth.j2_S2);
+  truth.carrying_angle_deg = sc.model.carrying_angle_deg;
+
+  auto sensor_adr = [&](const char* name) { return m->sensor_adr[Id(m.get(), mjOBJ_SENSOR, name)]; };
+  const int a_gyr1 = sensor_adr("gyr1"), a_acc1 = sensor_adr("acc1"), a_mag1 = sensor_adr("mag1"),
+            a_quat1 = sensor_adr("quat1"), a_gyr2 = sensor_adr("gyr2"), a_acc2 = sensor_adr("acc2"),
+            a_mag2 = sensor_adr("mag2"), a_quat2 = sensor_adr("quat2");
+
+  // kinematics and error-free sensor readings
+  DataPtr d(mj_makeData(m.get()));
+  truth.t_s.resize(n);
+  for (size_t k = 0; k < n; ++k) {
+    const double t = k * dt;
+    truth.t_s[k] = t;
+    const JointState js = motion->Evaluate(t);
+    for (int j = 0; j < kNumJoints; ++j) {
+      d->qpos[j] = js.q[j];
+      d->qvel[j] = js.qd[j];
+      d->qacc[j] = js.qdd[j];
+    }
+    mj_fwdPosition(m.get(), d.get());
+    mj_sensorPos(m.get(), d.get());
+    mj_fwdVelocity(m.get(), d.get());
+    mj_sensorVel(m.get(), d.get());
+    mj_sensorAcc(m.get(), d.get());
+    const mjtNum* s = d->sensordata;
+    auto vec = [&](int a) { return Eigen::Vector3d(s[a], s[a + 1], s[a + 2]); };
+    auto quat = [&](int a) { return Eigen::Quaterniond(s[a], s[a + 1], s[a + 2], s[a + 3]).normalized(); };
+    truth.w_S1.push_back(vec(a_gyr1));
+    truth.w_S2.push_back(vec(a_gyr2));
+    truth.acc_S1.push_back(vec(a_acc1));
+    truth.acc_S2.push_back(vec(a_acc2));
+    truth.mag_S1.push_back(vec(a_mag1));
+    truth.mag_S2.push_back(vec(a_mag2));
+    truth.q_ES1.push_back(quat(a_quat1));
+    truth.q_ES2.push_back(quat(a_quat2));
+    truth.fe_deg.push_back(js.q[kFe] * kRadToDeg);
+    truth.ps_deg.push_back(js.q[kPs] * kRadToDeg);
+    truth.carrying_deg.push_back(sc.model.carrying_angle_deg);
+  }
+  for (int w = 0; w < mjNWARNING; ++w) {
+    if (d->warning[w].number > 0)
+      throw std::runtime_error("MuJoCo warning during simulation: " + g_mujoco_warning);
+  }
+
+  // heading disturbance
+  HeadingParams h1 = sc.heading.s1, h2 = sc.heading.s2;
+  if (sc.heading.preset == "paper_worst_case") {
+    h1 = HeadingParams{};
+    h2 = HeadingParams{};
+    h2.kind = "ramp";
+    h2.rate_deg_s = 80.0 / std::max(duration, dt);
+  }
+  const std::vector<double> d1 = HeadingError(h1, truth.t_s, dist_rng);
+  const std::vector<double> d2 = HeadingError(h2, truth.t_s, dist_rng);
+
+  // sensor errors
+  const GyroParams& g = sc.sensors.gyro;
+  std::normal_distribution<double> normal(0.0, 1.0);
+  auto nvec = [&] { return Eigen::Vector3d(normal(noise_rng), normal(noise_rng), normal(noise_rng)); };
+  truth.gyro_bias1_rad_s = g.bias_rad_s * nvec();
+  truth.gyro_bias2_rad_s = g.bias_rad_s * nvec();
+  Eigen::Vector3d walk1 = Eigen::Vector3d::Zero(), walk2 = Eigen::Vector3d::Zero();
+  Eigen::Vector2d incl1 = Eigen::Vector2d::Zero(), incl2 = Eigen::Vector2d::Zero();
+  const double sigma_w = g.noise_density_rad_s_sqrthz * std::sqrt(sc.motion.rate_hz);
+  const double sigma_walk = g.bias_walk_rad_s2_sqrthz * std::sqrt(dt);
+  const double phi = std::exp(-dt / sc.sensors.orientation.correlation_s);
+  const double sigma_incl = sc.sensors.orientation.inclination_deg * kDegToRad;
+  const double drive = sigma_incl * std::sqrt(1 - phi * phi);
+  auto draw_incl = [&](Eigen::Vector2d& e, bool first) {
+    const Eigen::Vector2d z(normal(noise_rng), normal(noise_rng));
+    e = first ? Eigen::Vector2d(sigma_incl * z) : Eigen::Vector2d(phi * e + drive * z);
+    return AxisAngle(e.norm(), Eigen::Vector3d(e.x(), e.y(), 0));
+  };
+
+  Simulation out;
+  Recording& r = out.recording;
+  r.t_s = truth.t_s;
+  for (size_t k = 0; k < n; ++k) {
+    if (k > 0) {
+      walk1 += sigma_walk * nvec();
+      walk2 += sigma_walk * nvec();
+    }
+    r.w_S1.push_back(truth.w_S1[k] + truth.gyro_bias1_rad_s + walk1 + sigma_w * nvec());
+    r.w_S2.push_back(truth.w_S2[k] + truth.gyro_bias2_rad_s + walk2 + sigma_w * nvec());
+    const Eigen::Quaterniond e1 = draw_incl(incl1, k == 0), e2 = draw_incl(incl2, k == 0);
+    r.q_E1S1.push_back((Rz(d1[k]) * e1 * truth.q_ES1[k]).normalized());
+    r.q_E2S2.push_back((Rz(d2[k]) * e2 * truth.q_ES2[k]).normalized());
+    truth.delta1_deg.push_back(d1[k] * kRadToDeg);
+    truth.delta2_deg.push_back(d2[k] * kRadToDeg);
+    truth.delta_deg.push_back((d1[k] - d2[k]) * kRadToDeg);
+  }
+  if (sc.reference.enabled) {
+    r.has_reference = true;
+    for (size_t k = 0; k < n; ++k) {
+      const double s = sc.reference.noise_deg;
+      r.ref_fe_deg.push_back(truth.fe_deg[k] + s * normal(ref_rng));
+      r.ref_carrying_deg.push_back(truth.carrying_deg[k] + s * normal(ref_rng));
+      r.ref_ps_deg.push_back(truth.ps_deg[k] + s * normal(ref_rng));
+    }
+  }
+  out.truth = std::move(truth);
+  return out;
+}
+
+std::string TruthToJson(const Truth& t, const Scenario& sc) {
+  using nlohmann::json;
+  auto v3 = [](const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); };
+  auto q4 = [](const Eigen::Quaterniond& q) { return json::array({q.w(), q.x(), q.y(), q.z()}); };
+  json j;
+  j["scenario"] = sc.name;
+  j["seed"] = sc.seed;
+  j["j1"] = v3(t.j1_S1);
+  j["j2"] = v3(t.j2_S2);
+  j["carrying_angle_deg"] = t.carrying_angle_deg;
+  j["q_B1S1"] = q4(t.q_B1S1);
+  j["q_B2S2"] = q4(t.q_B2S2);
+  j["gyro_bias1_rad_s"] = v3(t.gyro_bias1_rad_s);
+  j["gyro_bias2_rad_s"] = v3(t.gyro_bias2_rad_s);
+  j["t"] = t.t_s;
+  j["fe_deg"] = t.fe_deg;
+  j["carrying_deg"] = t.carrying_deg;
+  j["ps_deg"] = t.ps_deg;
+  j["delta1_deg"] = t.delta1_deg;
+  j["delta2_deg"] = t.delta2_deg;
+  j["delta_deg"] = t.delta_deg;
+  return j.dump(1);
+}
+
+}  // namespace elbowcal
