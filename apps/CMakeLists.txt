@@ -1,3 +1,3 @@
 add_executable(elbowcal elbowcal_main.cc commands.cc)
-target_link_libraries(elbowcal PRIVATE elbowcal_sim CLI11::CLI11 fmt::fmt
+target_link_libraries(elbowcal PRIVATE elbowcal_runner CLI11::CLI11 fmt::fmt
                       nlohmann_json::nlohmann_json)

@@ -9,6 +9,7 @@
 
 #include "common/recording.h"
 #include "common/rotation.h"
+#include "estimator/pipeline.h"
 #include "sim/scenario.h"
 #include "sim/simulator.h"
 
@@ -21,6 +22,16 @@ struct SimulateOptions {
   std::string out;
   std::string truth;
 } g_simulate;
+
+struct CalibrateOptions {
+  std::string recording;
+  std::string out;
+  std::string angles;
+  std::string solver = "gn";
+  double window_s = HeadingTrackerParams{}.window_s;
+  double step_s = HeadingTrackerParams{}.step_s;
+  bool no_reference = false;
+} g_calibrate;
 
 double Rms(const std::vector<double>& v) {
   double s = 0;
@@ -71,6 +82,59 @@ int RunSimulate() {
   return 0;
 }
 
+std::string AnglesCsv(const Recording& rec, const PipelineResult& r) {
+  std::string out = "t,fe_deg,carrying_deg,ps_deg,delta_deg\n";
+  for (size_t k = 0; k < rec.size(); ++k) {
+    out += fmt::format("{},{:.6f},{:.6f},{:.6f},{:.6f}\n", rec.t_s[k], r.angles.fe_deg[k],
+                       r.angles.carrying_deg[k], r.angles.ps_deg[k],
+                       Wrap180(r.heading.delta_rad[k] * kRadToDeg));
+  }
+  return out;
+}
+
+int RunCalibrate() {
+  const CalibrateOptions& o = g_calibrate;
+  const Recording rec = ReadRecordingCsv(o.recording);
+  PipelineParams params;
+  params.calibration.solver = o.solver;
+  params.tracking.window_s = o.window_s;
+  params.tracking.step_s = o.step_s;
+  params.use_reference = !o.no_reference;
+  const PipelineResult r = RunPipeline(rec, params);
+  const CalibrationResult& c = r.calibration;
+  if (!c.usable()) {
+    std::cerr << fmt::format(
+        "elbowcal: {}: cannot calibrate: {} (RMS residual {:.3g} rad/s, {} samples, {:.1f} s)\n",
+        o.recording, c.reason, c.rms_residual, rec.size(), rec.duration_s());
+    return 3;
+  }
+  // everything computed before anything is written
+  const std::string json = PipelineResultToJson(r, params, rec);
+  const std::string angles = o.angles.empty() ? "" : AnglesCsv(rec, r);
+  WriteFileAtomically(o.out, json);
+  if (!o.angles.empty()) WriteFileAtomically(o.angles, angles);
+
+  fmt::print("recording     {} ({} samples, {:.1f} s, {:.0f} Hz{})\n", o.recording, rec.size(),
+             rec.duration_s(), rec.rate_hz(), rec.has_reference ? ", with reference angles" : "");
+  fmt::print("j1 (S1)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j1_S1.x(), c.j1_S1.y(), c.j1_S1.z());
+  fmt::print("j2 (S2)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j2_S2.x(), c.j2_S2.y(), c.j2_S2.z());
+  fmt::print("carrying      {:.2f} deg\n", c.carrying_angle_deg);
+  fmt::print("heading       delta(t) = {:.3f} deg/s * (t - {:.2f} s) + {:.2f} deg\n",
+             c.a_rad_s * kRadToDeg, c.t_ref_s, c.b_rad * kRadToDeg);
+  fmt::print("solver        {}: {} iterations (best of {} starts), {:.2f} ms, RMS residual "
+             "{:.4f} rad/s\n",
+             c.solver, c.iterations, c.starts, c.solve_ms, c.rms_residual);
+  fmt::print("excitation    RMS FE rate {:.1f} deg/s, PS rate {:.1f} deg/s; sigma_min/max {:.2e}\n",
+             c.rms_fe_rate_deg_s, c.rms_ps_rate_deg_s, c.singular_values[5] / c.singular_values[0]);
+  fmt::print("signs         {}\n", r.signs.how);
+  fmt::print("zero point    {}\n", r.angles.zeroed_from_reference ? "reference angles at the first sample"
+                                                                 : "neutral pose of the axes (FE/PS offsets arbitrary)");
+  fmt::print("tracking      {} windows of {:.2f} s every {:.2f} s, {:.2f} ms\n", r.heading.windows.size(),
+             params.tracking.window_s, params.tracking.step_s, r.tracking_ms);
+  fmt::print("wrote         {}{}\n", o.out, o.angles.empty() ? "" : " and " + o.angles);
+  return 0;
+}
+
 }  // namespace
 
 void RegisterCommands(CLI::App& app) {
@@ -80,11 +144,28 @@ void RegisterCommands(CLI::App& app) {
   sim->add_option("--seed", g_simulate.seed, "overrides the scenario's seed");
   sim->add_option("--out", g_simulate.out, "recording CSV to write")->required();
   sim->add_option("--truth", g_simulate.truth, "truth JSON to write")->required();
+
+  CLI::App* cal = app.add_subcommand(
+      "calibrate", "identify j1, j2 and the heading offset; track it; compute the elbow angles");
+  cal->add_option("recording", g_calibrate.recording, "recording CSV (see README)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cal->add_option("--out", g_calibrate.out, "result JSON to write")->required();
+  cal->add_option("--angles", g_calibrate.angles, "angles CSV to write (t, fe, carrying, ps, delta)");
+  cal->add_option("--solver", g_calibrate.solver, "gn (Gauss-Newton) or ceres")
+      ->check(CLI::IsMember({"gn", "ceres"}));
+  cal->add_option("--window", g_calibrate.window_s, "heading tracking window [s]")
+      ->check(CLI::Range(0.1, 600.0));
+  cal->add_option("--step", g_calibrate.step_s, "heading tracking step [s]")
+      ->check(CLI::Range(0.01, 600.0));
+  cal->add_flag("--no-reference", g_calibrate.no_reference,
+                "ignore reference angles: signs from anatomy, zero point from the axes");
 }
 
 int RunSelectedCommand(CLI::App& app) {
   try {
     if (app.got_subcommand("simulate")) return RunSimulate();
+    if (app.got_subcommand("calibrate")) return RunCalibrate();
   } catch (const std::exception& e) {
     std::cerr << "elbowcal: error: " << e.what() << "\n";
     return 2;

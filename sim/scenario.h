@@ -63,7 +63,7 @@ struct GyroParams {
 };
 
 struct OrientationNoiseParams {
-  double inclination_deg = 0.5;   // std of the inclination error (Xsens MTw: 0.5 deg static)
+  double inclination_deg = 0.2;   // std of the time-varying inclination error [deg]
   double correlation_s = 1.0;     // time constant of the (Gauss-Markov) inclination error [s]
 };
 

@@ -1,0 +1,377 @@
+#include "estimator/calibration.h"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "common/rotation.h"
+
+namespace elbowcal {
+namespace {
+
+Eigen::Matrix3d Skew(const Eigen::Vector3d& w) {
+  Eigen::Matrix3d S;
+  S << 0, -w.z(), w.y(), w.z(), 0, -w.x(), -w.y(), w.x(), 0;
+  return S;
+}
+
+LinearHeadingParams FromVectors(const Eigen::Vector3d& j1, const Eigen::Vector3d& j2, double a,
+                                double b) {
+  LinearHeadingParams p;
+  p.j1 = SphericalAxis::FromVector(j1);
+  p.j2 = SphericalAxis::FromVector(j2);
+  p.a_rad_s = a;
+  p.b_rad = b;
+  return p;
+}
+
+// Alternating minimization of the ratio x^T Q x / x^T N x over x = vec(j1 j2^T): with one axis
+// fixed, numerator and denominator are 3 x 3 forms in the other, and the ratio is minimized by
+// the smallest generalized eigenvector. *j2 holds the initial guess.
+void RankOneMinimum(const Eigen::Matrix<double, 9, 9>& Q, const Eigen::Matrix<double, 9, 9>& N,
+                    int iterations, double* cost, Eigen::Vector3d* j1, Eigen::Vector3d* j2) {
+  // smallest generalized eigenpair of (A, B), B positive definite, through B = L L^T and the
+  // closed-form 3 x 3 symmetric eigensolver
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+  auto smallest = [&eig](const Eigen::Matrix3d& A, const Eigen::Matrix3d& B, double* lambda) {
+    const Eigen::LLT<Eigen::Matrix3d> llt(B);
+    const Eigen::Matrix3d L = llt.matrixL();
+    const Eigen::Matrix3d Li = L.triangularView<Eigen::Lower>().solve(Eigen::Matrix3d::Identity());
+    eig.computeDirect(Li * A * Li.transpose());
+    *lambda = eig.eigenvalues()(0);
+    return Eigen::Vector3d(L.transpose().triangularView<Eigen::Upper>().solve(eig.eigenvectors().col(0)).normalized());
+  };
+  // x[i + 3 j] = j1_i j2_j: contract the forms with one of the axes
+  auto with_j2 = [&](const Eigen::Matrix<double, 9, 9>& F) {
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    for (int j = 0; j < 3; ++j)
+      for (int jj = 0; jj < 3; ++jj) A += (*j2)[j] * (*j2)[jj] * F.block<3, 3>(3 * j, 3 * jj);
+    return A;
+  };
+  auto with_j1 = [&](const Eigen::Matrix<double, 9, 9>& F) {
+    Eigen::Matrix3d B;
+    for (int j = 0; j < 3; ++j)
+      for (int jj = 0; jj < 3; ++jj) B(j, jj) = j1->dot(F.block<3, 3>(3 * j, 3 * jj) * *j1);
+    return B;
+  };
+  for (int it = 0; it < iterations; ++it) {
+    *j1 = smallest(with_j2(Q), with_j2(N), cost);
+    *j2 = smallest(with_j1(Q), with_j1(N), cost);
+  }
+}
+
+}  // namespace
+
+std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
+                                              const CalibrationParams& options) {
+  using Mat27 = Eigen::Matrix<double, 27, 27>;
+  using Vec27 = Eigen::Matrix<double, 27, 1>;
+  using Mat9 = Eigen::Matrix<double, 9, 9>;
+  if (d.size() == 0) return {};
+  // Rz(delta) = P0 + cos(delta) Pc + sin(delta) Ps
+  const Eigen::Vector3d ez = Eigen::Vector3d::UnitZ();
+  const Eigen::Matrix3d P0 = ez * ez.transpose();
+  const Eigen::Matrix3d Pc = Eigen::Matrix3d::Identity() - P0;
+  const Eigen::Matrix3d Ps = Skew(ez);
+  const Eigen::Matrix3d* P[3] = {&P0, &Pc, &Ps};
+
+  // moments of m_k = vec([M0_k Mc_k Ms_k]), M_i = R1^T (P_i [w2]x - [w1]x P_i) R2, so that
+  // e_k = vec(M0 + c Mc + s Ms) . vec(j1 j2^T); accumulated per time block so that a heading
+  // slope can be scanned too (delta held constant within a block, at the block's centre)
+  const double T = 2 * d.half_window_s;
+  const int n_blocks = std::clamp(static_cast<int>(std::lround(T)), 1, options.scan_blocks);
+  struct Block {
+    Mat27 S = Mat27::Zero();   // moments of m_k (the residual)
+    Mat27 C = Mat27::Zero();   // moments of c_k = vec(R1^T P_i R2) (u . v = c_k(delta) . x)
+    double t_sum = 0;
+    int n = 0;
+  };
+  std::vector<Block> blocks(n_blocks);
+  const size_t stride = std::max<size_t>(1, d.size() / std::max<size_t>(1, options.scan_max_samples));
+  for (size_t k = 0; k < d.size(); k += stride) {
+    const int bi = T > 0 ? std::min(n_blocks - 1, static_cast<int>((d.t_rel_s[k] + 0.5 * T) / T * n_blocks)) : 0;
+    const Eigen::Matrix3d W1 = Skew(d.w_S1_E1[k]), W2 = Skew(d.w_S2_E2[k]);
+    const Eigen::Matrix3d R1t = d.R_E1S1[k].transpose();
+    Vec27 m;
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Matrix3d M = R1t * (*P[i] * W2 - W1 * *P[i]) * d.R_E2S2[k];
+      m.segment<9>(9 * i) = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(M.data());
+    }
+    blocks[bi].S.selfadjointView<Eigen::Lower>().rankUpdate(m);
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Matrix3d M = R1t * *P[i] * d.R_E2S2[k];
+      m.segment<9>(9 * i) = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(M.data());
+    }
+    blocks[bi].C.selfadjointView<Eigen::Lower>().rankUpdate(m);
+    blocks[bi].t_sum += d.t_rel_s[k];
+    ++blocks[bi].n;
+  }
+  // a 27 x 27 moment matrix as a 9 x 9 form in x at delta:
+  // F(delta) = F00 + c^2 Fcc + s^2 Fss + c (F0c + Fc0) + s (F0s + Fs0) + cs (Fcs + Fsc)
+  struct Form {
+    Mat9 A, B, C, D, E, F;
+    explicit Form(const Mat27& lower) {
+      const Mat27 S = lower.selfadjointView<Eigen::Lower>();
+      A = S.block<9, 9>(0, 0);
+      B = S.block<9, 9>(9, 9);
+      C = S.block<9, 9>(18, 18);
+      D = S.block<9, 9>(0, 9) + S.block<9, 9>(9, 0);
+      E = S.block<9, 9>(0, 18) + S.block<9, 9>(18, 0);
+      F = S.block<9, 9>(9, 18) + S.block<9, 9>(18, 9);
+    }
+    Mat9 At(double c, double s) const { return A + c * c * B + s * s * C + c * D + s * E + c * s * F; }
+  };
+  struct BlockForm {
+    Form residual, dot;
+    double t;
+    int n;
+  };
+  std::vector<BlockForm> forms;
+  for (Block& b : blocks) {
+    if (b.n > 0) forms.push_back({Form(b.S), Form(b.C), b.t_sum / b.n, b.n});
+  }
+
+  // over a grid of (slope, offset), the best rank-one j1 j2^T of the 9 x 9 form (the form's
+  // own smallest eigenvector is useless here: near-rotation matrices X also make it small, since
+  // e vanishes for X = R1^T Rz R2 whenever the relative orientation is constant)
+  const int nb = std::max(4, options.heading_grid);
+  std::vector<double> slopes = {0.0};
+  if (T > 0) {
+    for (double change_deg : options.scan_heading_change_deg) {
+      slopes.push_back(change_deg * kDegToRad / T);
+      slopes.push_back(-change_deg * kDegToRad / T);
+    }
+  }
+  std::sort(slopes.begin(), slopes.end());
+  const int na = static_cast<int>(slopes.size());
+  struct GridPoint {
+    double cost;
+    Eigen::Vector3d j1, j2;
+  };
+  std::vector<GridPoint> grid(na * nb);
+  for (int ia = 0; ia < na; ++ia) {
+    for (int ib = 0; ib < nb; ++ib) {
+      const double b = -kPi + 2 * kPi * ib / nb;
+      // Q: sum of e_k^2; N: sum of |j_n|^2 = sum (1 - (u . v)^2), the normalization that keeps
+      // the scan away from the trivial u || v, where j_n and so e vanish whatever the motion
+      Mat9 Q = Mat9::Zero(), N = Mat9::Zero();
+      for (const BlockForm& f : forms) {
+        const double delta = b + slopes[ia] * f.t, c = std::cos(delta), s = std::sin(delta);
+        Q += f.residual.At(c, s);
+        N += f.n * Mat9::Identity() - f.dot.At(c, s);
+      }
+      // two starts: continued from the previous offset, and a coordinate axis (cycled)
+      GridPoint& best = grid[ia * nb + ib];
+      best = {std::numeric_limits<double>::infinity(), {}, {}};
+      for (int init = 0; init < 2; ++init) {
+        GridPoint g = {0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Unit(ib % 3)};
+        if (init == 1 && ib == 0) continue;
+        if (init == 1) g.j2 = grid[ia * nb + ib - 1].j2;
+        RankOneMinimum(Q, N, options.scan_als_iterations, &g.cost, &g.j1, &g.j2);
+        if (g.cost < best.cost) best = g;
+      }
+    }
+  }
+
+  // the local minima over the grid (circular in the offset), lowest first
+  std::vector<int> minima;
+  for (int ia = 0; ia < na; ++ia) {
+    for (int ib = 0; ib < nb; ++ib) {
+      const double l = grid[ia * nb + ib].cost;
+      bool is_min = true;
+      for (int da = -1; da <= 1; ++da) {
+        for (int db = -1; db <= 1; ++db) {
+          const int ja = ia + da, jb = (ib + db + nb) % nb;
+          if ((da || db) && ja >= 0 && ja < na && grid[ja * nb + jb].cost < l) is_min = false;
+        }
+      }
+      if (is_min) minima.push_back(ia * nb + ib);
+    }
+  }
+  std::sort(minima.begin(), minima.end(),
+            [&](int a, int b) { return grid[a].cost < grid[b].cost; });
+
+  std::vector<LinearHeadingParams> starts;
+  for (int idx : minima) {
+    if (static_cast<int>(starts.size()) >= options.max_starts) break;
+    const int ia = idx / nb, ib = idx % nb;
+    starts.push_back(FromVectors(grid[idx].j1, grid[idx].j2, slopes[ia], -kPi + 2 * kPi * ib / nb));
+  }
+  return starts;
+}
+
+LocalSolution SolveGaussNewton(const ConstraintData& d, const LinearHeadingParams& start,
+                               const CalibrationParams& options) {
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  auto step = [](const LinearHeadingParams& p, const Vec6& dx) {
+    LinearHeadingParams q = p;
+    q.j1.theta += dx[0];
+    q.j1.phi += dx[1];
+    q.j2.theta += dx[2];
+    q.j2.phi += dx[3];
+    q.a_rad_s += dx[4];
+    q.b_rad += dx[5];
+    return q;
+  };
+  LocalSolution sol;
+  sol.params = start;
+  sol.params.j1.SwitchIfNeeded();
+  sol.params.j2.SwitchIfNeeded();
+  Mat6 H;
+  Vec6 g;
+  double cost = EvaluateNormalEquations(d, sol.params, &H, &g);
+  for (int it = 1; it <= options.max_iterations; ++it) {
+    sol.iterations = it;
+    // Gauss-Newton step; a tiny ridge keeps it defined where J loses rank
+    const double ridge = 1e-12 * std::max(H.diagonal().maxCoeff(), 1e-300);
+    const Vec6 dx = -(H + ridge * Mat6::Identity()).ldlt().solve(g);
+    const double slope = g.dot(dx);  // directional derivative of cost/2 along dx
+    // backtracking line search (Armijo): the cost never increases, so GN cannot diverge
+    double alpha = 1.0, trial_cost = 0;
+    LinearHeadingParams trial;
+    bool accepted = false;
+    for (int ls = 0; ls < 40 && slope < 0; ++ls, alpha *= 0.5) {
+      trial = step(sol.params, alpha * dx);
+      trial_cost = EvaluateNormalEquations(d, trial, nullptr, nullptr);
+      if (trial_cost <= cost + 1e-4 * 2 * alpha * slope) {
+        accepted = true;
+        break;
+      }
+    }
+    if (!accepted) {
+      // no descent left along the GN direction: a minimum up to rounding
+      sol.converged = std::abs(slope) <= 1e-9 * std::max(cost, 1e-300) || cost < 1e-28;
+      break;
+    }
+    const double decrease = cost - trial_cost;
+    // step length in rad: the slope a counts with its effect over the half window
+    Vec6 scaled = dx.cwiseAbs();
+    scaled[4] *= d.half_window_s;
+    const double step_rad = alpha * scaled.maxCoeff();
+    sol.params = trial;
+    sol.params.j1.SwitchIfNeeded();
+    sol.params.j2.SwitchIfNeeded();
+    cost = EvaluateNormalEquations(d, sol.params, &H, &g);
+    if (decrease <= options.cost_tolerance * cost || step_rad < options.step_tolerance ||
+        cost < 1e-28) {
+      sol.converged = true;
+      break;
+    }
+  }
+  sol.cost = cost;
+  return sol;
+}
+
+void Diagnose(const ConstraintData& d, const CalibrationParams& options, CalibrationResult* r) {
+  const LinearHeadingParams p = FromVectors(r->j1_S1, r->j2_S2, r->a_rad_s, r->b_rad);
+  Eigen::VectorXd e;
+  Eigen::MatrixXd J;
+  EvaluateResiduals(d, p, &e, &J);
+  const size_t n = d.size();
+  r->cost = e.squaredNorm();
+  r->rms_residual = n ? std::sqrt(r->cost / n) : 0;
+  // singular values of J from the eigenvalues of J^T J (6 x 6), descending
+  J.col(4) *= std::max(d.half_window_s, 1e-9);
+  const Eigen::Matrix<double, 6, 6> JtJ = J.transpose() * J;
+  const Eigen::Matrix<double, 6, 1> ev =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>>(JtJ, Eigen::EigenvaluesOnly).eigenvalues();
+  for (int i = 0; i < 6; ++i) r->singular_values[i] = std::sqrt(std::max(0.0, ev[5 - i]));
+
+  // carrying angle and the hinge rates: w_rel = -(w_fe j1 + w_ps j2) + residual
+  double beta_sum = 0, fe2 = 0, ps2 = 0;
+  for (size_t k = 0; k < n; ++k) {
+    const double delta = p.Delta(d.t_rel_s[k]);
+    const Eigen::Vector3d u = d.R_E1S1[k] * r->j1_S1;
+    const Eigen::Vector3d v = Rz(delta) * (d.R_E2S2[k] * r->j2_S2);
+    const Eigen::Vector3d w_rel = d.w_S1_E1[k] - Rz(delta) * d.w_S2_E2[k];
+    const double c = u.dot(v);
+    beta_sum += std::asin(std::clamp(c, -1.0, 1.0));
+    Eigen::Matrix2d G;
+    G << 1, c, c, 1;
+    const Eigen::Vector2d rates = -G.ldlt().solve(Eigen::Vector2d(u.dot(w_rel), v.dot(w_rel)));
+    fe2 += rates.x() * rates.x();
+    ps2 += rates.y() * rates.y();
+  }
+  r->carrying_angle_deg = n ? beta_sum / n * kRadToDeg : 0;
+  r->rms_fe_rate_deg_s = n ? std::sqrt(fe2 / n) * kRadToDeg : 0;
+  r->rms_ps_rate_deg_s = n ? std::sqrt(ps2 / n) * kRadToDeg : 0;
+
+  // identifiability, most specific reason first
+  const double duration = 2 * d.half_window_s;
+  const double sv_ratio =
+      r->singular_values[0] > 0 ? r->singular_values[5] / r->singular_values[0] : 0.0;
+  char buf[512];
+  r->identifiable = false;
+  if (n < options.min_samples || duration < options.min_duration_s) {
+    std::snprintf(buf, sizeof(buf), "too short: %.2f s, %zu samples (need %.1f s and %zu samples)",
+                  duration, n, options.min_duration_s, options.min_samples);
+  } else if (r->rms_fe_rate_deg_s < options.min_joint_rate_deg_s &&
+             r->rms_ps_rate_deg_s < options.min_joint_rate_deg_s) {
+    std::snprintf(buf, sizeof(buf),
+                  "the elbow does not move (RMS FE rate %.2f deg/s, PS rate %.2f deg/s, need %.1f)",
+                  r->rms_fe_rate_deg_s, r->rms_ps_rate_deg_s, options.min_joint_rate_deg_s);
+  } else if (r->rms_ps_rate_deg_s < options.min_joint_rate_deg_s) {
+    std::snprintf(buf, sizeof(buf),
+                  "flexion/extension only: pronation/supination is not excited (RMS rate %.2f "
+                  "deg/s, need %.1f), so j2 is not identifiable",
+                  r->rms_ps_rate_deg_s, options.min_joint_rate_deg_s);
+  } else if (r->rms_fe_rate_deg_s < options.min_joint_rate_deg_s) {
+    std::snprintf(buf, sizeof(buf),
+                  "pronation/supination only: flexion/extension is not excited (RMS rate %.2f "
+                  "deg/s, need %.1f), so j1 is not identifiable",
+                  r->rms_fe_rate_deg_s, options.min_joint_rate_deg_s);
+  } else if (sv_ratio < options.min_relative_singular_value) {
+    // which parameters the weakest direction moves
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(JtJ);
+    const Eigen::Matrix<double, 6, 1> v = es.eigenvectors().col(0).cwiseAbs2();
+    const double w1 = v[0] + v[1], w2 = v[2] + v[3], wh = v[4] + v[5];
+    const char* what = w1 >= w2 && w1 >= wh ? "j1 (flexion/extension axis)"
+                       : w2 >= wh           ? "j2 (pronation/supination axis)"
+                                            : "the heading offset";
+    std::snprintf(buf, sizeof(buf),
+                  "ill-conditioned: sigma_min/sigma_max of the Jacobian is %.2e (need %.1e), the "
+                  "weakest direction is mostly %s; typical of motion that does not excite both "
+                  "hinges (flexion/extension only, pronation/supination only, shoulder only)",
+                  sv_ratio, options.min_relative_singular_value, what);
+  } else {
+    r->identifiable = true;
+    buf[0] = '\0';
+  }
+  r->reason = buf;
+  if (r->identifiable && !r->converged) r->reason = "the solver did not converge";
+}
+
+CalibrationResult Calibrate(const Recording& rec, const CalibrationParams& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const ConstraintData d = PrepareConstraintData(rec);
+  CalibrationResult r;
+  r.solver = options.solver;
+  r.t_ref_s = d.t_ref_s;
+
+  LocalSolution best;
+  best.cost = std::numeric_limits<double>::infinity();
+  const std::vector<LinearHeadingParams> starts = GlobalStarts(d, options);
+  for (const LinearHeadingParams& s : starts) {
+    const LocalSolution sol =
+        options.solver == "ceres" ? SolveCeres(d, s, options) : SolveGaussNewton(d, s, options);
+    if (sol.cost < best.cost) best = sol;
+  }
+  r.starts = static_cast<int>(starts.size());
+  if (!starts.empty()) {
+    r.j1_S1 = best.params.j1.Vector();
+    r.j2_S2 = best.params.j2.Vector();
+    r.a_rad_s = best.params.a_rad_s;
+    r.b_rad = WrapPi(best.params.b_rad);
+    r.iterations = best.iterations;
+    r.converged = best.converged;
+  }
+  Diagnose(d, options, &r);
+  r.solve_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+}  // namespace elbowcal

@@ -1,0 +1,96 @@
+// Automatic anatomical calibration, sections 2.1 to 2.3 of the seed: identifies the FE axis j1 (in
+// S1), the PS axis j2 (in S2) and the heading offset delta(t) = a (t - t_ref) + b from arbitrary
+// arm motion, by least squares on the joint constraint (joint_constraint.h).
+//
+// The start does not matter (no prior on the mounting): for delta held constant the residual is
+// bilinear in the axes, e_k = j1^T M_k(delta) j2 with M_k(delta) = M0_k + cos(delta) Mc_k +
+// sin(delta) Ms_k, so sum_k e_k^2 is a quadratic form in vec(j1 j2^T) whose 27 x 27 moments are
+// accumulated once (per time block of about a second, so that a heading slope can be scanned as
+// well). Over a grid of heading offsets and slopes, alternating least squares finds the rank-one
+// j1 j2^T that fits best (each half step a 3 x 3 eigenproblem); the lowest local minima over the
+// grid are the starts, each refined by Gauss-Newton (or Ceres) on all six parameters, keeping the
+// best.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "common/recording.h"
+#include "estimator/joint_constraint.h"
+
+namespace elbowcal {
+
+struct CalibrationParams {
+  std::string solver = "gn";         // gn: Gauss-Newton on Eigen; ceres: Ceres 2.1
+  int max_iterations = 100;          // per start
+  double cost_tolerance = 1e-12;     // stop when the cost decreases by less than this, relatively
+  double step_tolerance = 1e-10;     // stop when the step is shorter than this [rad]
+  int heading_grid = 24;             // start-strategy grid over delta (15 deg spacing)
+  int scan_als_iterations = 5;       // alternating least squares steps per grid point
+  int max_starts = 4;                // refined starts (lowest local minima over the grid)
+  size_t scan_max_samples = 2000;    // the start scan subsamples longer recordings to this
+  int scan_blocks = 16;              // time blocks of the scan (about one per second, at most this)
+  // heading slopes scanned, as total change of delta over the window [deg] (each sign, and 0)
+  std::vector<double> scan_heading_change_deg = {45.0, 90.0, 180.0};
+
+  // identifiability
+  double min_duration_s = 3.0;        // shorter recordings are "too short"
+  size_t min_samples = 100;           // fewer samples are "too short"
+  double min_joint_rate_deg_s = 5.0;  // RMS FE and PS angular rates below this: not excited
+  double min_relative_singular_value = 1e-3;  // sigma_min / sigma_max of J (scaled) below this
+};
+
+struct CalibrationResult {
+  Eigen::Vector3d j1_S1 = Eigen::Vector3d::UnitZ();  // unit FE axis in S1 coordinates
+  Eigen::Vector3d j2_S2 = Eigen::Vector3d::UnitY();  // unit PS axis in S2 coordinates
+  double a_rad_s = 0;  // heading offset rate
+  double b_rad = 0;    // heading offset at t_ref, in (-pi, pi]
+  double t_ref_s = 0;  // middle of the calibration window
+  double carrying_angle_deg = 0;  // 90 deg minus the angle between j1 and j2 (mean over samples)
+
+  bool converged = false;
+  bool identifiable = false;
+  std::string reason;  // why not identifiable or not converged; empty when both are fine
+  int iterations = 0;  // of the start that won
+  int starts = 0;      // starts refined
+  double cost = 0;     // sum of squared residuals [rad^2/s^2]
+  double rms_residual = 0;  // [rad/s]
+  // singular values of J, descending, with the a column scaled by half the window length so that
+  // all six parameters are in rad
+  Eigen::Matrix<double, 6, 1> singular_values = Eigen::Matrix<double, 6, 1>::Zero();
+  double rms_fe_rate_deg_s = 0;  // excitation of each hinge, from the identified axes
+  double rms_ps_rate_deg_s = 0;
+  std::string solver;
+  double solve_ms = 0;
+
+  double Delta(double t_s) const { return a_rad_s * (t_s - t_ref_s) + b_rad; }
+  bool usable() const { return converged && identifiable; }
+};
+
+// A local solve from one start.
+struct LocalSolution {
+  LinearHeadingParams params;
+  double cost = 0;
+  int iterations = 0;
+  bool converged = false;
+};
+
+LocalSolution SolveGaussNewton(const ConstraintData& data, const LinearHeadingParams& start,
+                               const CalibrationParams& options);
+LocalSolution SolveCeres(const ConstraintData& data, const LinearHeadingParams& start,
+                         const CalibrationParams& options);
+
+// The start strategy alone: up to options.max_starts starting points, best first.
+std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& data,
+                                              const CalibrationParams& options);
+
+// Calibrates on the whole recording. Never throws for data it cannot support: the result says
+// so through converged / identifiable / reason.
+CalibrationResult Calibrate(const Recording& rec, const CalibrationParams& options = {});
+
+// Fills the diagnostics (carrying angle, singular values, excitation, identifiability) of a
+// result whose axes and heading are set; shared by the solvers and by callers that fix the axes.
+void Diagnose(const ConstraintData& data, const CalibrationParams& options, CalibrationResult* r);
+
+}  // namespace elbowcal

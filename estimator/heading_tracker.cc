@@ -1,0 +1,85 @@
+#include "estimator/heading_tracker.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "common/rotation.h"
+#include "estimator/joint_constraint.h"
+
+namespace elbowcal {
+
+HeadingTrack TrackHeading(const Recording& rec, const Eigen::Vector3d& j1, const Eigen::Vector3d& j2,
+                          double a0, double b0, double t_ref0, const HeadingTrackerParams& p) {
+  HeadingTrack track;
+  const size_t n = rec.size();
+  track.delta_rad.assign(n, 0.0);
+  if (n == 0) return track;
+  const ConstraintData d = PrepareConstraintData(rec);  // t_rel relative to d.t_ref_s
+  const double t0 = rec.t_s.front(), t1 = rec.t_s.back(), half = 0.5 * p.window_s;
+
+  double a = a0, b = b0 + a0 * (t0 - t_ref0);  // prediction for the first window centre
+  double prev_c = t0;
+  for (double c = t0;; c += p.step_s) {
+    const double cc = std::min(c, t1);
+    // predict from the previous window
+    b += a * (cc - prev_c);
+    prev_c = cc;
+    const double a_pred = a, b_pred = b;
+    const size_t lo = std::lower_bound(rec.t_s.begin(), rec.t_s.end(), cc - half) - rec.t_s.begin();
+    const size_t hi = std::upper_bound(rec.t_s.begin(), rec.t_s.end(), cc + half) - rec.t_s.begin();
+    HeadingWindow w;
+    w.t_center_s = cc;
+    w.samples = static_cast<int>(hi - lo);
+    const double lambda = std::max(1.0, double(hi - lo)) * p.prior_rad_s * p.prior_rad_s;
+    const double a_scale = half * half;  // the prior on a counts over the half window
+    SampleDerivatives s;
+    for (int it = 0; it < p.max_iterations; ++it) {
+      // normal equations of [a b] with the prior
+      Eigen::Matrix2d H = Eigen::Matrix2d::Zero();
+      Eigen::Vector2d g = Eigen::Vector2d::Zero();
+      H(0, 0) = lambda * a_scale;
+      H(1, 1) = lambda;
+      g << lambda * a_scale * (a - a_pred), lambda * (b - b_pred);
+      for (size_t k = lo; k < hi; ++k) {
+        const double tau = rec.t_s[k] - cc;
+        double e;
+        EvaluateSample(d, k, j1, j2, a * tau + b, &e, &s);
+        const Eigen::Vector2d row(s.de_ddelta * tau, s.de_ddelta);
+        H += row * row.transpose();
+        g += e * row;
+      }
+      const Eigen::Vector2d dx = -H.ldlt().solve(g);
+      // keep steps moderate: the cost is periodic in b
+      const double scale = std::min(1.0, 0.5 / std::max(1e-12, std::abs(dx[1])));
+      a += scale * dx[0];
+      b += scale * dx[1];
+      if (std::abs(dx[1]) < 1e-9 && std::abs(dx[0]) * half < 1e-9) {
+        w.converged = true;
+        break;
+      }
+    }
+    w.a_rad_s = a;
+    w.b_rad = b;
+    track.windows.push_back(w);
+    if (cc >= t1) break;
+  }
+
+  // blend the windows' lines with Hann weights
+  std::vector<double> wsum(n, 0.0);
+  for (const HeadingWindow& w : track.windows) {
+    const size_t lo = std::lower_bound(rec.t_s.begin(), rec.t_s.end(), w.t_center_s - half) - rec.t_s.begin();
+    const size_t hi = std::upper_bound(rec.t_s.begin(), rec.t_s.end(), w.t_center_s + half) - rec.t_s.begin();
+    for (size_t k = lo; k < hi; ++k) {
+      const double tau = rec.t_s[k] - w.t_center_s;
+      const double weight = 0.5 * (1 + std::cos(kPi * tau / half)) + 1e-9;
+      track.delta_rad[k] += weight * (w.a_rad_s * tau + w.b_rad);
+      wsum[k] += weight;
+    }
+  }
+  for (size_t k = 0; k < n; ++k) {
+    if (wsum[k] > 0) track.delta_rad[k] /= wsum[k];
+  }
+  return track;
+}
+
+}  // namespace elbowcal

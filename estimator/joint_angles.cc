@@ -1,0 +1,104 @@
+#include "estimator/joint_angles.h"
+
+#include <cmath>
+#include <limits>
+
+#include "common/rotation.h"
+
+namespace elbowcal {
+
+JointAngles ComputeJointAngles(const Recording& rec, const Eigen::Vector3d& j1,
+                               const Eigen::Vector3d& j2, const std::vector<double>& delta,
+                               bool use_reference, size_t zero_index) {
+  const size_t n = rec.size();
+  JointAngles out;
+  // eqs. (11), (12)
+  out.q_S1B1 = ShortestRotation(Eigen::Vector3d::UnitZ(), j1.normalized());
+  out.q_S2B2 = ShortestRotation(Eigen::Vector3d::UnitY(), j2.normalized());
+  auto relative = [&](size_t k) {  // eq. (13)
+    const Eigen::Quaterniond q_E1S2 = Rz(delta[k]) * rec.q_E2S2[k];
+    return (rec.q_E1S1[k] * out.q_S1B1).conjugate() * q_E1S2 * out.q_S2B2;
+  };
+  if (use_reference && rec.has_reference && zero_index < n) {
+    // eqs. (14), (15)
+    const EulerZXY e0 = EulerZXYFromQuaternion(relative(zero_index));
+    const double alpha_r = rec.ref_fe_deg[zero_index] * kDegToRad;
+    const double gamma_r = rec.ref_ps_deg[zero_index] * kDegToRad;
+    out.q_S1B1 = out.q_S1B1 * AxisAngle(e0.alpha_rad - alpha_r, Eigen::Vector3d::UnitZ());
+    out.q_S2B2 = out.q_S2B2 * AxisAngle(gamma_r - e0.gamma_rad, Eigen::Vector3d::UnitY());
+    out.zeroed_from_reference = true;
+  }
+  out.fe_deg.resize(n);
+  out.carrying_deg.resize(n);
+  out.ps_deg.resize(n);
+  for (size_t k = 0; k < n; ++k) {
+    const EulerZXY e = EulerZXYFromQuaternion(relative(k));
+    out.fe_deg[k] = e.alpha_rad * kRadToDeg;
+    out.carrying_deg[k] = e.beta_rad * kRadToDeg;
+    out.ps_deg[k] = e.gamma_rad * kRadToDeg;
+  }
+  return out;
+}
+
+AxisSigns ResolveAxisSigns(const Recording& rec, const Eigen::Vector3d& j1,
+                           const Eigen::Vector3d& j2, const std::vector<double>& delta,
+                           size_t zero_index) {
+  AxisSigns best;
+  const size_t n = rec.size();
+  if (rec.has_reference && zero_index < n) {
+    // the signs whose zeroed angles agree best with the reference
+    double best_err = std::numeric_limits<double>::infinity();
+    for (double s1 : {1.0, -1.0}) {
+      for (double s2 : {1.0, -1.0}) {
+        const JointAngles a = ComputeJointAngles(rec, s1 * j1, s2 * j2, delta, true, zero_index);
+        double err = 0;
+        for (size_t k = 0; k < n; ++k) {
+          err += std::pow(Wrap180(a.fe_deg[k] - rec.ref_fe_deg[k]), 2) +
+                 std::pow(Wrap180(a.ps_deg[k] - rec.ref_ps_deg[k]), 2) +
+                 std::pow(a.carrying_deg[k] - rec.ref_carrying_deg[k], 2);
+        }
+        if (err < best_err) {
+          best_err = err;
+          best.s1 = s1;
+          best.s2 = s2;
+        }
+      }
+    }
+    best.how = "reference angles";
+    return best;
+  }
+
+  // anatomy: carrying angle positive fixes the relative sign
+  double c = 0;
+  Eigen::Vector3d up_S1 = Eigen::Vector3d::Zero();
+  for (size_t k = 0; k < n; ++k) {
+    const Eigen::Vector3d u = rec.q_E1S1[k] * j1;
+    const Eigen::Vector3d v = Rz(delta[k]) * (rec.q_E2S2[k] * j2);
+    c += u.dot(v);
+    up_S1 += rec.q_E1S1[k].conjugate() * Eigen::Vector3d::UnitZ();
+  }
+  best.s2 = c >= 0 ? 1.0 : -1.0;
+  // the common sign: the upper arm's proximal axis y_B1 is taken as the mean "up" in S1,
+  // perpendicular to j1; FE alpha is the angle from y_B1 to the forearm's proximal axis about j1
+  const Eigen::Vector3d jj1 = j1.normalized();
+  Eigen::Vector3d y = up_S1 - up_S1.dot(jj1) * jj1;
+  if (y.norm() < 0.2 * std::max<double>(1.0, n)) {
+    best.how = "anatomy: carrying angle positive; common sign undetermined (upper arm not hanging)";
+    return best;
+  }
+  y.normalize();
+  double mean_cos = 0;
+  for (size_t k = 0; k < n; ++k) {
+    const Eigen::Vector3d p = rec.q_E1S1[k].conjugate() * (Rz(delta[k]) * (rec.q_E2S2[k] * (best.s2 * j2)));
+    mean_cos += p.dot(y);
+  }
+  // flipping both axes maps alpha to 180 deg - alpha: keep the sign with alpha nearer extension
+  if (mean_cos < 0) {
+    best.s1 = -best.s1;
+    best.s2 = -best.s2;
+  }
+  best.how = "anatomy: carrying angle positive, upper arm hanging";
+  return best;
+}
+
+}  // namespace elbowcal

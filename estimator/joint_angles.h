@@ -1,0 +1,51 @@
+// Joint angles, section 2.5 of the seed.
+//
+// Segment-to-sensor orientations from the axes, eqs. (11), (12): the shortest rotations
+//   q_S1B1 = (acos(ez . j1), ez x j1),  q_S2B2 = (acos(ey . j2), ey x j2)
+// put the ISB joint axes on B1's z and B2's y. With q_E1S2 = Rz(delta) q_E2S2 (section 2.4), the
+// relative segment orientation is eq. (13)
+//   q_B1B2 = (q_E1S1 q_S1B1)^-1 q_E1S2 q_S2B2,
+// whose z-x'-y'' Euler angles are FE alpha, carrying beta and PS gamma. alpha and gamma have an
+// unknown zero point (the sensors' placement about the axes): with reference angles alpha_r,
+// gamma_r at sample t_r, eqs. (14), (15) rotate B1 about z by alpha_0 - alpha_r and B2 about y by
+// gamma_r - gamma_0. Without reference angles the zero point is the neutral pose that the shortest
+// rotations (11), (12) define: alpha = gamma = 0 where B1's and B2's frames coincide, which is a
+// placement-dependent pose, not anatomical extension.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+#include "common/recording.h"
+
+namespace elbowcal {
+
+struct JointAngles {
+  std::vector<double> fe_deg, carrying_deg, ps_deg;
+  bool zeroed_from_reference = false;  // eqs. (14), (15) applied
+  Eigen::Quaterniond q_S1B1, q_S2B2;   // the segment-to-sensor orientations used
+};
+
+// zero_index: the sample t_r whose reference angles set the zero point; ignored (neutral pose)
+// when the recording has no reference angles or use_reference is false.
+JointAngles ComputeJointAngles(const Recording& rec, const Eigen::Vector3d& j1_S1,
+                               const Eigen::Vector3d& j2_S2, const std::vector<double>& delta_rad,
+                               bool use_reference = true, size_t zero_index = 0);
+
+// The four sign-equivalent solutions (+-j1, +-j2) fit the constraint equally. This picks one:
+// with reference angles, the signs whose angles (zeroed at zero_index) agree best with them;
+// without, anatomy: a positive carrying angle (j1 . j2 > 0 in the common earth frame) and, for the
+// remaining common sign, an upper arm that on average hangs (its proximal axis, estimated from
+// gravity perpendicular to j1, points up) with the forearm's proximal axis j2 on the flexion side
+// of it (mean cos(FE) towards extension). `how` says which rule decided.
+struct AxisSigns {
+  double s1 = 1, s2 = 1;  // multiply j1, j2 by these
+  std::string how;
+};
+AxisSigns ResolveAxisSigns(const Recording& rec, const Eigen::Vector3d& j1_S1,
+                           const Eigen::Vector3d& j2_S2, const std::vector<double>& delta_rad,
+                           size_t zero_index = 0);
+
+}  // namespace elbowcal

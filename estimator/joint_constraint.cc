@@ -1,0 +1,144 @@
+#include "estimator/joint_constraint.h"
+
+#include <algorithm>
+
+namespace elbowcal {
+
+SphericalAxis SphericalAxis::FromVector(const Eigen::Vector3d& j) {
+  const Eigen::Vector3d n = j.normalized();
+  // each representation is singular at its pole: take the one whose pole is farther from j
+  return FromVector(n, std::abs(n.z()) <= std::abs(n.x()) ? kPoleZ : kPoleX);
+}
+
+SphericalAxis SphericalAxis::FromVector(const Eigen::Vector3d& j, Representation rep) {
+  const Eigen::Vector3d n = j.normalized();
+  SphericalAxis a;
+  a.rep = rep;
+  if (rep == kPoleZ) {
+    a.theta = std::acos(std::clamp(n.z(), -1.0, 1.0));
+    a.phi = std::atan2(n.y(), n.x());
+  } else {
+    a.theta = std::acos(std::clamp(n.x(), -1.0, 1.0));
+    a.phi = std::atan2(n.y(), n.z());
+  }
+  return a;
+}
+
+Eigen::Vector3d SphericalAxis::Vector() const {
+  const double st = std::sin(theta), ct = std::cos(theta), sp = std::sin(phi), cp = std::cos(phi);
+  if (rep == kPoleZ) return {st * cp, st * sp, ct};
+  return {ct, st * sp, st * cp};
+}
+
+Eigen::Vector3d SphericalAxis::DTheta() const {
+  const double st = std::sin(theta), ct = std::cos(theta), sp = std::sin(phi), cp = std::cos(phi);
+  if (rep == kPoleZ) return {ct * cp, ct * sp, -st};
+  return {-st, ct * sp, ct * cp};
+}
+
+Eigen::Vector3d SphericalAxis::DPhi() const {
+  const double st = std::sin(theta), sp = std::sin(phi), cp = std::cos(phi);
+  if (rep == kPoleZ) return {-st * sp, st * cp, 0};
+  return {0, st * cp, -st * sp};
+}
+
+bool SphericalAxis::SwitchIfNeeded() {
+  if (std::abs(std::sin(theta)) >= 0.5) return false;
+  *this = FromVector(Vector(), rep == kPoleZ ? kPoleX : kPoleZ);
+  return true;
+}
+
+ConstraintData PrepareConstraintData(const Recording& rec, size_t begin, size_t end) {
+  end = std::min(end, rec.size());
+  begin = std::min(begin, end);
+  ConstraintData d;
+  if (end > begin) {
+    d.t_ref_s = 0.5 * (rec.t_s[begin] + rec.t_s[end - 1]);
+    d.half_window_s = 0.5 * (rec.t_s[end - 1] - rec.t_s[begin]);
+  }
+  const size_t n = end - begin;
+  d.t_rel_s.resize(n);
+  d.R_E1S1.resize(n);
+  d.R_E2S2.resize(n);
+  d.w_S1_E1.resize(n);
+  d.w_S2_E2.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const size_t k = begin + i;
+    d.t_rel_s[i] = rec.t_s[k] - d.t_ref_s;
+    d.R_E1S1[i] = rec.q_E1S1[k].toRotationMatrix();
+    d.R_E2S2[i] = rec.q_E2S2[k].toRotationMatrix();
+    d.w_S1_E1[i] = d.R_E1S1[i] * rec.w_S1[k];
+    d.w_S2_E2[i] = d.R_E2S2[i] * rec.w_S2[k];
+  }
+  return d;
+}
+
+namespace {
+
+// one Jacobian row from the sample derivatives, chained through the parametrization
+struct AxisDerivatives {
+  Eigen::Vector3d j1, j1_th, j1_ph, j2, j2_th, j2_ph;
+  explicit AxisDerivatives(const LinearHeadingParams& p)
+      : j1(p.j1.Vector()),
+        j1_th(p.j1.DTheta()),
+        j1_ph(p.j1.DPhi()),
+        j2(p.j2.Vector()),
+        j2_th(p.j2.DTheta()),
+        j2_ph(p.j2.DPhi()) {}
+  void Row(const SampleDerivatives& s, double t_rel, double* row) const {
+    row[0] = s.de_dj1.dot(j1_th);
+    row[1] = s.de_dj1.dot(j1_ph);
+    row[2] = s.de_dj2.dot(j2_th);
+    row[3] = s.de_dj2.dot(j2_ph);
+    row[4] = s.de_ddelta * t_rel;
+    row[5] = s.de_ddelta;
+  }
+};
+
+}  // namespace
+
+void EvaluateResiduals(const ConstraintData& d, const LinearHeadingParams& p, Eigen::VectorXd* e,
+                       Eigen::MatrixXd* J) {
+  const AxisDerivatives ax(p);
+  const size_t n = d.size();
+  e->resize(n);
+  if (J) J->resize(n, 6);
+  SampleDerivatives s;
+  for (size_t k = 0; k < n; ++k) {
+    double ek;
+    EvaluateSample(d, k, ax.j1, ax.j2, p.Delta(d.t_rel_s[k]), &ek, J ? &s : nullptr);
+    (*e)[k] = ek;
+    if (J) {
+      double row[6];
+      ax.Row(s, d.t_rel_s[k], row);
+      for (int c = 0; c < 6; ++c) (*J)(k, c) = row[c];
+    }
+  }
+}
+
+double EvaluateNormalEquations(const ConstraintData& d, const LinearHeadingParams& p,
+                               Eigen::Matrix<double, 6, 6>* JtJ, Eigen::Matrix<double, 6, 1>* Jte) {
+  const AxisDerivatives ax(p);
+  const bool want = JtJ && Jte;
+  Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+  double cost = 0;
+  SampleDerivatives s;
+  for (size_t k = 0; k < d.size(); ++k) {
+    double ek;
+    EvaluateSample(d, k, ax.j1, ax.j2, p.Delta(d.t_rel_s[k]), &ek, want ? &s : nullptr);
+    cost += ek * ek;
+    if (!want) continue;
+    Eigen::Matrix<double, 6, 1> row;
+    ax.Row(s, d.t_rel_s[k], row.data());
+    H.selfadjointView<Eigen::Lower>().rankUpdate(row);
+    g += ek * row;
+  }
+  if (want) {
+    *JtJ = H.selfadjointView<Eigen::Lower>();
+    *Jte = g;
+  }
+  return cost;
+}
+
+}  // namespace elbowcal

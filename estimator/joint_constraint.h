@@ -1,0 +1,149 @@
+// The kinematic constraint of the 2-DoF elbow in angular rates, sections 2.1 to 2.3 of Laidig,
+// Mueller, Seel 2017 ("the seed"), with its analytic derivatives.
+//
+// Frames: S1, S2 sensor frames; E1, E2 the two sensors' earth frames (z up), which differ by the
+// heading offset delta: q_E1S2 = Rz(delta) * q_E2S2, eq. (1). Per sample k, with
+// R1 = R(q_E1S1), R2 = R(q_E2S2), Rz = Rz(delta_k):
+//
+//   w_rel  = R1 w_S1 - Rz R2 w_S2                  relative angular rate in E1      eq. (4)
+//   j_n    = (R1 j1_S1) x (Rz R2 j2_S2)            normal of the joint axes plane   eq. (4)
+//   e_k    = w_rel . j_n                           the residual                      eq. (8)
+//
+// and the analytic derivatives (product rule; d(Rz x)/d delta = ez x (Rz x), Rodrigues):
+//
+//   de/dj1_S1  = R1^T (v x w_rel),                 v = Rz R2 j2_S2, u = R1 j1_S1
+//   de/dj2_S2  = R2^T Rz^T (w_rel x u)
+//   de/ddelta  = -(ez x Rz R2 w_S2) . j_n + w_rel . (u x (ez x v))
+//
+// The axes are parametrized by spherical coordinates, eq. (6) or (7), switching whenever
+// |sin theta| < 0.5; delta(t) = a (t - t_ref) + b, eq. (5), t_ref the middle of the window.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cmath>
+#include <vector>
+
+#include "common/recording.h"
+
+namespace elbowcal {
+
+// A unit axis in spherical coordinates: eq. (6) j = [s(th)c(ph), s(th)s(ph), c(th)] (kPoleZ) or
+// eq. (7) j = [c(th), s(th)s(ph), s(th)c(ph)] (kPoleX).
+struct SphericalAxis {
+  enum Representation { kPoleZ = 0, kPoleX = 1 };
+  Representation rep = kPoleZ;
+  double theta = 0;
+  double phi = 0;
+
+  static SphericalAxis FromVector(const Eigen::Vector3d& j);  // picks the better-conditioned one
+  static SphericalAxis FromVector(const Eigen::Vector3d& j, Representation rep);
+  Eigen::Vector3d Vector() const;
+  Eigen::Vector3d DTheta() const;  // dj/dtheta
+  Eigen::Vector3d DPhi() const;    // dj/dphi
+  // re-expresses the same axis in the other representation when |sin theta| < 0.5, the seed's
+  // rule against the singularity dj/dphi = 0; returns whether it switched
+  bool SwitchIfNeeded();
+};
+
+// The measurements rearranged for the constraint: per sample R1, R2 and the rates in earth
+// coordinates, all of which do not depend on the parameters (computed once).
+struct ConstraintData {
+  double t_ref_s = 0;                      // heading model reference time (middle of the window)
+  double half_window_s = 0;                // half the window length [s]
+  std::vector<double> t_rel_s;             // t - t_ref
+  std::vector<Eigen::Matrix3d> R_E1S1;     // R(q_E1S1)
+  std::vector<Eigen::Matrix3d> R_E2S2;     // R(q_E2S2)
+  std::vector<Eigen::Vector3d> w_S1_E1;    // R_E1S1 w_S1
+  std::vector<Eigen::Vector3d> w_S2_E2;    // R_E2S2 w_S2
+  size_t size() const { return t_rel_s.size(); }
+};
+
+// samples [begin, end) of a recording; end = -1: to the end
+ConstraintData PrepareConstraintData(const Recording& rec, size_t begin = 0, size_t end = size_t(-1));
+
+// Residual of one sample and its derivatives w.r.t. the axis vectors and delta.
+struct SampleDerivatives {
+  double e;
+  Eigen::Vector3d de_dj1;  // de/dj1_S1
+  Eigen::Vector3d de_dj2;  // de/dj2_S2
+  double de_ddelta;
+};
+
+inline void EvaluateSample(const ConstraintData& d, size_t k, const Eigen::Vector3d& j1_S1,
+                           const Eigen::Vector3d& j2_S2, double delta_rad, double* e,
+                           SampleDerivatives* deriv) {
+  const double c = std::cos(delta_rad), s = std::sin(delta_rad);
+  auto rz = [c, s](const Eigen::Vector3d& x) {
+    return Eigen::Vector3d(c * x.x() - s * x.y(), s * x.x() + c * x.y(), x.z());
+  };
+  const Eigen::Vector3d u = d.R_E1S1[k] * j1_S1;
+  const Eigen::Vector3d v2 = d.R_E2S2[k] * j2_S2;
+  const Eigen::Vector3d v = rz(v2);
+  const Eigen::Vector3d w2 = rz(d.w_S2_E2[k]);
+  const Eigen::Vector3d w_rel = d.w_S1_E1[k] - w2;
+  const Eigen::Vector3d n = u.cross(v);
+  *e = w_rel.dot(n);
+  if (!deriv) return;
+  deriv->e = *e;
+  deriv->de_dj1 = d.R_E1S1[k].transpose() * v.cross(w_rel);
+  const Eigen::Vector3d g = w_rel.cross(u);
+  // Rz^T g, then R2^T
+  const Eigen::Vector3d g2(c * g.x() + s * g.y(), -s * g.x() + c * g.y(), g.z());
+  deriv->de_dj2 = d.R_E2S2[k].transpose() * g2;
+  // ez x x = [-x_y, x_x, 0]
+  const Eigen::Vector3d ez_w2(-w2.y(), w2.x(), 0.0);
+  const Eigen::Vector3d ez_v(-v.y(), v.x(), 0.0);
+  deriv->de_ddelta = -ez_w2.dot(n) + w_rel.dot(u.cross(ez_v));
+}
+
+// The same residual written on a generic scalar, for automatic differentiation cross-checks
+// (Ceres AutoDiffCostFunction). p = [theta1 phi1 theta2 phi2 a b] in the given representations.
+template <typename T>
+T SampleResidualGeneric(const ConstraintData& d, size_t k, SphericalAxis::Representation rep1,
+                        SphericalAxis::Representation rep2, const T* p) {
+  using std::cos;
+  using std::sin;
+  auto axis = [](SphericalAxis::Representation rep, const T& th, const T& ph) {
+    Eigen::Matrix<T, 3, 1> j;
+    if (rep == SphericalAxis::kPoleZ)
+      j << sin(th) * cos(ph), sin(th) * sin(ph), cos(th);
+    else
+      j << cos(th), sin(th) * sin(ph), sin(th) * cos(ph);
+    return j;
+  };
+  const Eigen::Matrix<T, 3, 1> j1 = axis(rep1, p[0], p[1]);
+  const Eigen::Matrix<T, 3, 1> j2 = axis(rep2, p[2], p[3]);
+  const T delta = p[4] * d.t_rel_s[k] + p[5];
+  const T c = cos(delta), s = sin(delta);
+  auto rz = [&](const Eigen::Matrix<T, 3, 1>& x) {
+    Eigen::Matrix<T, 3, 1> r;
+    r << c * x(0) - s * x(1), s * x(0) + c * x(1), x(2);
+    return r;
+  };
+  const Eigen::Matrix<T, 3, 1> u = d.R_E1S1[k].template cast<T>() * j1;
+  const Eigen::Matrix<T, 3, 1> v = rz(d.R_E2S2[k].template cast<T>() * j2);
+  const Eigen::Matrix<T, 3, 1> w_rel =
+      d.w_S1_E1[k].template cast<T>() - rz(d.w_S2_E2[k].template cast<T>());
+  return w_rel.dot(u.cross(v));
+}
+
+// The parameters of the seed's calibration, Phi = [theta1 phi1 theta2 phi2 a b].
+struct LinearHeadingParams {
+  SphericalAxis j1;
+  SphericalAxis j2;
+  double a_rad_s = 0;  // heading offset rate
+  double b_rad = 0;    // heading offset at t_ref
+  double Delta(double t_rel_s) const { return a_rad_s * t_rel_s + b_rad; }
+};
+
+// Residuals e (N) and Jacobian J (N x 6, columns theta1 phi1 theta2 phi2 a b), eq. (9).
+void EvaluateResiduals(const ConstraintData& d, const LinearHeadingParams& p, Eigen::VectorXd* e,
+                       Eigen::MatrixXd* J);
+
+// Sum of squared residuals, and optionally the Gauss-Newton normal equations J^T J, J^T e,
+// accumulated without forming J.
+double EvaluateNormalEquations(const ConstraintData& d, const LinearHeadingParams& p,
+                               Eigen::Matrix<double, 6, 6>* JtJ, Eigen::Matrix<double, 6, 1>* Jte);
+
+}  // namespace elbowcal

@@ -1,0 +1,89 @@
+#include "runner/metrics.h"
+
+#include <cmath>
+#include <limits>
+
+#include "common/rotation.h"
+
+namespace elbowcal {
+namespace {
+
+struct Stats {
+  double mean = 0, std = 0, rms = 0, max_abs = 0;
+};
+
+Stats Summarize(const std::vector<double>& x) {
+  Stats s;
+  if (x.empty()) return s;
+  for (double v : x) {
+    s.mean += v;
+    s.rms += v * v;
+    s.max_abs = std::max(s.max_abs, std::abs(v));
+  }
+  s.mean /= x.size();
+  s.rms = std::sqrt(s.rms / x.size());
+  s.std = std::sqrt(std::max(0.0, s.rms * s.rms - s.mean * s.mean));
+  return s;
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, double>> TrialMetrics::Columns() const {
+  return {{"axis1_err_deg", axis1_err_deg},
+          {"axis2_err_deg", axis2_err_deg},
+          {"delta_rms_deg", delta_rms_deg},
+          {"delta_max_deg", delta_max_deg},
+          {"fe_offset_deg", fe_offset_deg},
+          {"fe_std_deg", fe_std_deg},
+          {"fe_rms_deg", fe_rms_deg},
+          {"ps_offset_deg", ps_offset_deg},
+          {"ps_std_deg", ps_std_deg},
+          {"ps_rms_deg", ps_rms_deg},
+          {"carrying_err_deg", carrying_err_deg},
+          {"carrying_std_deg", carrying_std_deg},
+          {"converged", converged ? 1.0 : 0.0},
+          {"identifiable", identifiable ? 1.0 : 0.0},
+          {"iterations", double(iterations)},
+          {"solve_ms", solve_ms}};
+}
+
+TrialMetrics ComputeMetrics(const Truth& truth, const PipelineResult& r) {
+  TrialMetrics m;
+  const CalibrationResult& c = r.calibration;
+  m.converged = c.converged;
+  m.identifiable = c.identifiable;
+  m.iterations = c.iterations;
+  m.solve_ms = c.solve_ms;
+  m.axis1_err_deg = AngleBetweenAxes(c.j1_S1, truth.j1_S1, true) * kRadToDeg;
+  m.axis2_err_deg = AngleBetweenAxes(c.j2_S2, truth.j2_S2, true) * kRadToDeg;
+  const size_t n = truth.t_s.size();
+  if (r.angles.fe_deg.size() != n || r.heading.delta_rad.size() != n) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    m.delta_rms_deg = m.delta_max_deg = nan;
+    m.fe_offset_deg = m.fe_std_deg = m.fe_rms_deg = nan;
+    m.ps_offset_deg = m.ps_std_deg = m.ps_rms_deg = nan;
+    m.carrying_err_deg = m.carrying_std_deg = nan;
+    return m;
+  }
+  std::vector<double> dd(n), fe(n), ps(n);
+  for (size_t k = 0; k < n; ++k) {
+    dd[k] = Wrap180(r.heading.delta_rad[k] * kRadToDeg - truth.delta_deg[k]);
+    fe[k] = Wrap180(r.angles.fe_deg[k] - truth.fe_deg[k]);
+    ps[k] = Wrap180(r.angles.ps_deg[k] - truth.ps_deg[k]);
+  }
+  const Stats sd = Summarize(dd), sf = Summarize(fe), sp = Summarize(ps);
+  const Stats sc = Summarize(r.angles.carrying_deg);
+  m.delta_rms_deg = sd.rms;
+  m.delta_max_deg = sd.max_abs;
+  m.fe_offset_deg = sf.mean;
+  m.fe_std_deg = sf.std;
+  m.fe_rms_deg = sf.rms;
+  m.ps_offset_deg = sp.mean;
+  m.ps_std_deg = sp.std;
+  m.ps_rms_deg = sp.rms;
+  m.carrying_err_deg = sc.mean - truth.carrying_angle_deg;
+  m.carrying_std_deg = sc.std;
+  return m;
+}
+
+}  // namespace elbowcal
