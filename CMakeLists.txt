@@ -44,7 +44,7 @@ endif()
 if(ELBOWCAL_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
-  #add_subdirectory(tests)
+  add_subdirectory(tests)
 endif()
 
 if(ELBOWCAL_BUILD_EXPLORE)

@@ -2,6 +2,9 @@
 
 #include <fmt/core.h>
 
+#include <fstream>
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -11,6 +14,7 @@
 #include "common/rotation.h"
 #include "estimator/pipeline.h"
 #include "sim/scenario.h"
+#include "runner/metrics.h"
 #include "sim/simulator.h"
 
 namespace elbowcal {
@@ -135,6 +139,68 @@ int RunCalibrate() {
   return 0;
 }
 
+struct CompareOptions {
+  std::string result, angles, truth;
+} g_compare;
+
+// angles.csv as written by calibrate: t, fe_deg, carrying_deg, ps_deg, delta_deg
+void ReadAnglesCsv(const std::string& path, PipelineResult* r) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, 0, "", "cannot open angles file");
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line_no == 1) {
+      if (line.rfind("t,fe_deg,carrying_deg,ps_deg,delta_deg", 0) != 0)
+        throw InputError(path, 1, "", "expected the header t,fe_deg,carrying_deg,ps_deg,delta_deg");
+      continue;
+    }
+    double v[5];
+    if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf", &v[0], &v[1], &v[2], &v[3], &v[4]) != 5)
+      throw InputError(path, line_no, "", "expected 5 numbers");
+    r->angles.fe_deg.push_back(v[1]);
+    r->angles.carrying_deg.push_back(v[2]);
+    r->angles.ps_deg.push_back(v[3]);
+    r->heading.delta_rad.push_back(v[4] * kDegToRad);
+  }
+}
+
+int RunCompare() {
+  const CompareOptions& o = g_compare;
+  const Truth truth = TruthFromJson(o.truth);
+  PipelineResult r;
+  {
+    std::ifstream in(o.result);
+    if (!in) throw InputError(o.result, 0, "", "cannot open result file");
+    const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+    if (j.is_discarded() || !j.contains("j1") || !j.contains("j2"))
+      throw InputError(o.result, 0, "", "not a calibrate result (needs j1, j2)");
+    for (int i = 0; i < 3; ++i) {
+      r.calibration.j1_S1[i] = j["j1"][i].get<double>();
+      r.calibration.j2_S2[i] = j["j2"][i].get<double>();
+    }
+    r.calibration.converged = j.value("converged", false);
+    r.calibration.identifiable = j.value("identifiable", false);
+    r.calibration.iterations = j.value("iterations", 0);
+    r.calibration.solve_ms = j.value("solve_ms", 0.0);
+  }
+  ReadAnglesCsv(o.angles, &r);
+  if (r.angles.fe_deg.size() != truth.t_s.size())
+    throw InputError(o.angles, 0, "", fmt::format("{} rows, but the truth has {} samples",
+                                                  r.angles.fe_deg.size(), truth.t_s.size()));
+  const TrialMetrics m = ComputeMetrics(truth, r);
+  fmt::print("axis errors   j1 {:.3f} deg, j2 {:.3f} deg (up to sign)\n", m.axis1_err_deg, m.axis2_err_deg);
+  fmt::print("heading       delta error RMS {:.3f} deg, max {:.3f} deg\n", m.delta_rms_deg, m.delta_max_deg);
+  fmt::print("FE error      offset {:+.3f} deg, std {:.3f} deg, RMS {:.3f} deg\n", m.fe_offset_deg,
+             m.fe_std_deg, m.fe_rms_deg);
+  fmt::print("PS error      offset {:+.3f} deg, std {:.3f} deg, RMS {:.3f} deg\n", m.ps_offset_deg,
+             m.ps_std_deg, m.ps_rms_deg);
+  fmt::print("carrying      mean error {:+.3f} deg, std {:.3f} deg (truth {:.1f} deg)\n",
+             m.carrying_err_deg, m.carrying_std_deg, truth.carrying_angle_deg);
+  return 0;
+}
+
 }  // namespace
 
 void RegisterCommands(CLI::App& app) {
@@ -144,6 +210,11 @@ void RegisterCommands(CLI::App& app) {
   sim->add_option("--seed", g_simulate.seed, "overrides the scenario's seed");
   sim->add_option("--out", g_simulate.out, "recording CSV to write")->required();
   sim->add_option("--truth", g_simulate.truth, "truth JSON to write")->required();
+
+  CLI::App* cmp = app.add_subcommand("compare", "compare a calibrate result with a simulation's truth");
+  cmp->add_option("result", g_compare.result, "result JSON of calibrate")->required()->check(CLI::ExistingFile);
+  cmp->add_option("angles", g_compare.angles, "angles CSV of calibrate")->required()->check(CLI::ExistingFile);
+  cmp->add_option("truth", g_compare.truth, "truth JSON of simulate")->required()->check(CLI::ExistingFile);
 
   CLI::App* cal = app.add_subcommand(
       "calibrate", "identify j1, j2 and the heading offset; track it; compute the elbow angles");
@@ -166,6 +237,7 @@ int RunSelectedCommand(CLI::App& app) {
   try {
     if (app.got_subcommand("simulate")) return RunSimulate();
     if (app.got_subcommand("calibrate")) return RunCalibrate();
+    if (app.got_subcommand("compare")) return RunCompare();
   } catch (const std::exception& e) {
     std::cerr << "elbowcal: error: " << e.what() << "\n";
     return 2;

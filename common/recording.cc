@@ -155,7 +155,8 @@ Recording ReadRecordingCsv(const std::string& path) {
         throw InputError(path, line_no, name,
                          "quaternion norm " + std::to_string(n) + " is not 1 (tolerance " +
                              std::to_string(kQuatNormTolerance) + ")");
-      return q.normalized();
+      // renormalize only what is not unit already, so that files round trip bitwise
+      return std::abs(n - 1.0) > 1e-12 ? q.normalized() : q;
     };
     rec.t_s.push_back(v[0]);
     rec.w_S1.emplace_back(v[1], v[2], v[3]);

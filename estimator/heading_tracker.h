@@ -16,9 +16,9 @@
 namespace elbowcal {
 
 struct HeadingTrackerParams {
-  double window_s = 2.0;     // window length [s]
+  double window_s = 4.0;     // window length [s]
   double step_s = 0.25;      // spacing of window centres [s]
-  double prior_rad_s = 0.01;  // strength of the continuity prior [rad/s]
+  double prior_rad_s = 0.05;  // strength of the continuity prior [rad/s]
   int max_iterations = 20;   // Gauss-Newton iterations per window
 };
 

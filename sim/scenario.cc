@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -27,8 +28,9 @@ class Section {
   }
 
   void Number(const char* key, double& value, double lo, double hi, const char* unit) {
-    const YAML::Node n = Take(key);
-    if (!n) return;
+    const std::optional<YAML::Node> taken = Take(key);
+    if (!taken) return;
+    const YAML::Node& n = *taken;
     double v = 0;
     if (!n.IsScalar() || !YAML::convert<double>::decode(n, v) || !std::isfinite(v))
       throw Error(key, n, "expected a number in " + Range(lo, hi, unit));
@@ -37,8 +39,9 @@ class Section {
   }
 
   void Integer(const char* key, uint64_t& value) {
-    const YAML::Node n = Take(key);
-    if (!n) return;
+    const std::optional<YAML::Node> taken = Take(key);
+    if (!taken) return;
+    const YAML::Node& n = *taken;
     long long v = 0;
     if (!n.IsScalar() || !YAML::convert<long long>::decode(n, v) || v < 0)
       throw Error(key, n, "expected a non-negative integer");
@@ -46,8 +49,9 @@ class Section {
   }
 
   void Bool(const char* key, bool& value) {
-    const YAML::Node n = Take(key);
-    if (!n) return;
+    const std::optional<YAML::Node> taken = Take(key);
+    if (!taken) return;
+    const YAML::Node& n = *taken;
     bool v = false;
     if (!n.IsScalar() || !YAML::convert<bool>::decode(n, v))
       throw Error(key, n, "expected true or false");
@@ -55,15 +59,17 @@ class Section {
   }
 
   void String(const char* key, std::string& value) {
-    const YAML::Node n = Take(key);
-    if (!n) return;
+    const std::optional<YAML::Node> taken = Take(key);
+    if (!taken) return;
+    const YAML::Node& n = *taken;
     if (!n.IsScalar()) throw Error(key, n, "expected a string");
     value = n.as<std::string>();
   }
 
   void Choice(const char* key, std::string& value, const std::vector<std::string>& options) {
-    const YAML::Node n = Take(key);
-    if (!n) return;
+    const std::optional<YAML::Node> taken = Take(key);
+    if (!taken) return;
+    const YAML::Node& n = *taken;
     if (!n.IsScalar()) throw Error(key, n, "expected one of " + Join(options));
     const std::string v = n.as<std::string>();
     if (std::find(options.begin(), options.end(), v) == options.end())
@@ -72,8 +78,9 @@ class Section {
   }
 
   void Quaternion(const char* key, std::array<double, 4>& q) {
-    const YAML::Node n = Take(key);
-    if (!n) return;
+    const std::optional<YAML::Node> taken = Take(key);
+    if (!taken) return;
+    const YAML::Node& n = *taken;
     if (!n.IsSequence() || n.size() != 4) throw Error(key, n, "expected [w, x, y, z]");
     double norm2 = 0;
     for (size_t i = 0; i < 4; ++i) {
@@ -87,8 +94,9 @@ class Section {
 
   // a file path, resolved relative to the scenario file's folder; must exist
   void ExistingFile(const char* key, std::string& value) {
-    const YAML::Node n = Take(key);
-    if (!n) return;
+    const std::optional<YAML::Node> taken = Take(key);
+    if (!taken) return;
+    const YAML::Node& n = *taken;
     if (!n.IsScalar()) throw Error(key, n, "expected a file path");
     std::filesystem::path p = n.as<std::string>();
     if (p.empty()) return;
@@ -100,8 +108,8 @@ class Section {
   }
 
   Section Sub(const char* key) {
-    const YAML::Node n = Take(key);
-    return Section(n ? n : YAML::Node(), file_, Key(key));
+    const std::optional<YAML::Node> n = Take(key);
+    return Section(n ? *n : YAML::Node(), file_, Key(key));
   }
 
   void Finish() const {
@@ -118,12 +126,16 @@ class Section {
   std::vector<std::string> Accepted() const { return {asked_.begin(), asked_.end()}; }
 
  private:
-  YAML::Node Take(const char* key) {
+  // the value of `key`, or nothing when the key is absent (or its value is null)
+  std::optional<YAML::Node> Take(const char* key) {
     asked_.insert(key);
-    if (!node_ || node_.IsNull()) return YAML::Node();
-    const YAML::Node n = node_[key];
-    if (!n) return YAML::Node();
+    if (!node_ || node_.IsNull()) return std::nullopt;
+    // through a const node: operator[] on a mutable one would insert the key
+    const YAML::Node& map = node_;
+    const YAML::Node n = map[key];
+    if (!n.IsDefined()) return std::nullopt;
     taken_.insert(key);
+    if (n.IsNull()) return std::nullopt;
     return n;
   }
   std::string Key(const char* key) const { return path_.empty() ? key : path_ + "." + key; }
@@ -195,6 +207,17 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
   Section top(node, file, "");
   top.String("name", sc.name);
   top.Integer("seed", sc.seed);
+  {
+    Section s = top.Sub("seeds");
+    for (auto [key, field] : {std::pair{"motion", &sc.seeds.motion}, {"mounting", &sc.seeds.mounting},
+                              {"noise", &sc.seeds.noise}, {"disturbance", &sc.seeds.disturbance}}) {
+      uint64_t v = 0;
+      bool given = node && node["seeds"] && node["seeds"][key];
+      s.Integer(key, v);
+      if (given) *field = static_cast<int64_t>(v);
+    }
+    s.Finish();
+  }
   {
     Section s = top.Sub("model");
     s.ExistingFile("file", sc.model.file);
@@ -303,6 +326,10 @@ std::vector<std::string> ScenarioKeys() {
   // kept in step with ScenarioFromYaml; scenario_test checks that each one is accepted
   return {"name",
           "seed",
+          "seeds.motion",
+          "seeds.mounting",
+          "seeds.noise",
+          "seeds.disturbance",
           "model.file",
           "model.carrying_angle_deg",
           "model.upper_arm_length_m",

@@ -99,13 +99,23 @@ struct ReferenceParams {
 
 struct EstimatorSettings {
   std::string solver = "gn";  // gn, ceres
-  double window_s = 2.0;      // heading tracking window [s]
+  double window_s = 4.0;      // heading tracking window [s]
   double step_s = 0.25;       // heading tracking step [s]
+};
+
+// Seeds of the separate random streams; -1: derived from Scenario::seed. Setting one changes that
+// stream alone (a new noise draw over the same motion, say).
+struct StreamSeeds {
+  int64_t motion = -1;
+  int64_t mounting = -1;
+  int64_t noise = -1;
+  int64_t disturbance = -1;
 };
 
 struct Scenario {
   std::string name = "default";
   uint64_t seed = 1;
+  StreamSeeds seeds;
   ModelParams model;
   MountingParams mounting;
   MotionParams motion;

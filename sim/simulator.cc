@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -119,10 +120,13 @@ Simulation Simulate(const Scenario& sc) {
   std::call_once(hook, [] { mju_user_warning = OnMujocoWarning; });
   g_mujoco_warning.clear();
 
-  std::mt19937_64 motion_rng = MakeStream(sc.seed, Stream::kMotion);
-  std::mt19937_64 mount_rng = MakeStream(sc.seed, Stream::kMounting);
-  std::mt19937_64 noise_rng = MakeStream(sc.seed, Stream::kNoise);
-  std::mt19937_64 dist_rng = MakeStream(sc.seed, Stream::kDisturbance);
+  auto seed_of = [&](int64_t override_seed) {
+    return override_seed >= 0 ? static_cast<uint64_t>(override_seed) : sc.seed;
+  };
+  std::mt19937_64 motion_rng = MakeStream(seed_of(sc.seeds.motion), Stream::kMotion);
+  std::mt19937_64 mount_rng = MakeStream(seed_of(sc.seeds.mounting), Stream::kMounting);
+  std::mt19937_64 noise_rng = MakeStream(seed_of(sc.seeds.noise), Stream::kNoise);
+  std::mt19937_64 dist_rng = MakeStream(seed_of(sc.seeds.disturbance), Stream::kDisturbance);
   std::mt19937_64 ref_rng = MakeStream(sc.seed, Stream::kReference);
 
   const std::unique_ptr<Motion> motion = MakeMotion(sc, motion_rng);
@@ -201,6 +205,8 @@ Simulation Simulate(const Scenario& sc) {
     truth.q_ES2.push_back(quat(a_quat2));
     truth.fe_deg.push_back(js.q[kFe] * kRadToDeg);
     truth.ps_deg.push_back(js.q[kPs] * kRadToDeg);
+    truth.fe_rate_rad_s.push_back(js.qd[kFe]);
+    truth.ps_rate_rad_s.push_back(js.qd[kPs]);
     truth.carrying_deg.push_back(sc.model.carrying_angle_deg);
   }
   for (int w = 0; w < mjNWARNING; ++w) {
@@ -290,6 +296,52 @@ std::string TruthToJson(const Truth& t, const Scenario& sc) {
   j["delta2_deg"] = t.delta2_deg;
   j["delta_deg"] = t.delta_deg;
   return j.dump(1);
+}
+
+Truth TruthFromJson(const std::string& path) {
+  using nlohmann::json;
+  std::ifstream in(path);
+  if (!in) throw InputError(path, 0, "", "cannot open truth file");
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const json::exception& e) {
+    throw InputError(path, 0, "", std::string("not valid JSON: ") + e.what());
+  }
+  Truth t;
+  auto need = [&](const char* key) -> const json& {
+    if (!j.contains(key)) throw InputError(path, 0, key, "missing key");
+    return j[key];
+  };
+  try {
+    auto v3 = [&](const char* key) {
+      const json& a = need(key);
+      return Eigen::Vector3d(a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>());
+    };
+    auto q4 = [&](const char* key) {
+      const json& a = need(key);
+      return Eigen::Quaterniond(a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>(),
+                                a.at(3).get<double>());
+    };
+    t.j1_S1 = v3("j1");
+    t.j2_S2 = v3("j2");
+    t.q_B1S1 = q4("q_B1S1");
+    t.q_B2S2 = q4("q_B2S2");
+    t.carrying_angle_deg = need("carrying_angle_deg").get<double>();
+    t.t_s = need("t").get<std::vector<double>>();
+    t.fe_deg = need("fe_deg").get<std::vector<double>>();
+    t.carrying_deg = need("carrying_deg").get<std::vector<double>>();
+    t.ps_deg = need("ps_deg").get<std::vector<double>>();
+    t.delta1_deg = need("delta1_deg").get<std::vector<double>>();
+    t.delta2_deg = need("delta2_deg").get<std::vector<double>>();
+    t.delta_deg = need("delta_deg").get<std::vector<double>>();
+  } catch (const json::exception& e) {
+    throw InputError(path, 0, "", std::string("wrong type: ") + e.what());
+  }
+  const size_t n = t.t_s.size();
+  for (const auto* v : {&t.fe_deg, &t.carrying_deg, &t.ps_deg, &t.delta_deg})
+    if (v->size() != n) throw InputError(path, 0, "", "per-sample arrays differ in length");
+  return t;
 }
 
 }  // namespace elbowcal

@@ -31,6 +31,7 @@ struct Truth {
   // per sample
   std::vector<double> t_s;
   std::vector<double> fe_deg, carrying_deg, ps_deg;
+  std::vector<double> fe_rate_rad_s, ps_rate_rad_s;  // hinge rates, as prescribed
   std::vector<double> delta1_deg, delta2_deg;  // injected heading errors
   std::vector<double> delta_deg;               // delta1 - delta2 (continuous, not wrapped)
   std::vector<Eigen::Quaterniond> q_ES1, q_ES2;  // error-free orientations
@@ -51,6 +52,10 @@ Simulation Simulate(const Scenario& scenario);
 
 // The truth as JSON (see README): axes, carrying angle, mountings and per-sample arrays.
 std::string TruthToJson(const Truth& truth, const Scenario& scenario);
+
+// Reads what TruthToJson wrote (axes, carrying angle, mountings, per-sample arrays; the error-free
+// sensor signals are not in the file). Throws InputError naming the file and key.
+Truth TruthFromJson(const std::string& path);
 
 // The shipped arm model, models/arm.xml (ELBOWCAL_MODEL environment variable overrides it).
 std::string DefaultModelPath();

@@ -9,7 +9,7 @@ int main(int argc, char** argv) {
   std::string kind = argc > 2 ? argv[2] : "pick_and_place";
   std::string solver = argc > 3 ? argv[3] : "gn";
   int bad = 0, unid = 0;
-  double ms = 0, worst1 = 0, worst2 = 0;
+  double dsum = 0, csum = 0, ms = 0, worst1 = 0, worst2 = 0;
   for (int s = 1; s <= n; ++s) {
     Scenario sc = DefaultScenario();
     sc.seed = s;
@@ -21,15 +21,27 @@ int main(int argc, char** argv) {
     if (getenv("TAU")) sc.sensors.orientation.correlation_s = atof(getenv("TAU"));
     if (getenv("NOHEAD")) sc.heading.preset = "";
     Simulation sim = Simulate(sc);
+    (void)0;
     PipelineParams pp;
     pp.calibration.solver = solver;
+    if (getenv("W")) pp.tracking.window_s = atof(getenv("W"));
+    if (getenv("STEP")) pp.tracking.step_s = atof(getenv("STEP"));
+    if (getenv("PRIOR")) pp.tracking.prior_rad_s = atof(getenv("PRIOR"));
+    if (getenv("SINE")) { sc.heading.preset = ""; sc.heading.s2.kind = "sinusoid"; sc.heading.s2.amplitude_deg = 80; sc.heading.s2.period_s = atof(getenv("SINE")); sim = Simulate(sc); }
+    if (getenv("DUR")) { sc.motion.duration_s = atof(getenv("DUR")); sim = Simulate(sc); }
     PipelineResult r = RunPipeline(sim.recording, pp);
     TrialMetrics m = ComputeMetrics(sim.truth, r);
     ms += m.solve_ms;
+    if (getenv("TRUEAX")) {
+      r.heading = TrackHeading(sim.recording, sim.truth.j1_S1, sim.truth.j2_S2, 0, sim.truth.delta_deg[0]*kDegToRad, 0, pp.tracking);
+      m = ComputeMetrics(sim.truth, r);
+      m.axis1_err_deg = m.axis2_err_deg = 0;
+    }
+    dsum += m.delta_rms_deg; csum += m.carrying_std_deg;
     worst1 = std::max(worst1, m.axis1_err_deg);
     worst2 = std::max(worst2, m.axis2_err_deg);
     if (!r.calibration.identifiable) unid++;
-    if (m.axis1_err_deg > 2 || m.axis2_err_deg > 2 || n <= 20)
+    if (getenv("QUIET")) {} else if (m.axis1_err_deg > 2 || m.axis2_err_deg > 2 || n <= 20)
       printf("seed %d: ax %.2f %.2f delta %.2f fe %.2f/%.2f ps %.2f/%.2f car %.2f/%.2f it %d conv %d id %d %s sv %.2e [%s]\n", s,
              m.axis1_err_deg, m.axis2_err_deg, m.delta_rms_deg, m.fe_offset_deg, m.fe_std_deg,
              m.ps_offset_deg, m.ps_std_deg, m.carrying_err_deg, m.carrying_std_deg, m.iterations,
@@ -51,5 +63,6 @@ int main(int argc, char** argv) {
       printf(" truth b=%.0f\n", tp.b_rad * kRadToDeg);
     }
   }
+  printf("mean delta rms %.3f, mean carrying std %.3f\n", dsum / n, csum / n);
   printf("bad %d / %d, unidentifiable %d, mean solve %.2f ms, worst %.2f %.2f\n", bad, n, unid, ms / n, worst1, worst2);
 }

@@ -1,0 +1,17 @@
+include(GoogleTest)
+
+# elbowcal_test(NAME LIBS...): tests/NAME.cc as a gtest executable registered with CTest
+function(elbowcal_test name)
+  add_executable(${name} ${name}.cc)
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE ELBOWCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                             ELBOWCAL_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+elbowcal_test(rotation_test elbowcal_common)
+elbowcal_test(recording_test elbowcal_common)
+elbowcal_test(scenario_test elbowcal_sim)
+elbowcal_test(simulator_test elbowcal_sim)
+#elbowcal_test(jacobian_test elbowcal_estimator Ceres::ceres)
+#elbowcal_test(calibration_test elbowcal_runner)

@@ -1,0 +1,147 @@
+#include "common/recording.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+namespace elbowcal {
+namespace {
+
+std::string TempPath(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("elbowcal_recording_test_" + name)).string();
+}
+
+Recording MakeRecording(size_t n, bool reference) {
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> g(0, 1);
+  Recording r;
+  for (size_t k = 0; k < n; ++k) {
+    r.t_s.push_back(0.01 * k + 1.0 / 3.0);
+    r.w_S1.emplace_back(g(rng), g(rng), g(rng));
+    r.w_S2.emplace_back(g(rng), g(rng), g(rng));
+    r.q_E1S1.push_back(Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized());
+    r.q_E2S2.push_back(Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized());
+  }
+  r.has_reference = reference;
+  if (reference) {
+    for (size_t k = 0; k < n; ++k) {
+      r.ref_fe_deg.push_back(g(rng) * 40);
+      r.ref_carrying_deg.push_back(12 + g(rng));
+      r.ref_ps_deg.push_back(g(rng) * 30);
+    }
+  }
+  return r;
+}
+
+TEST(RecordingTest, CsvRoundTripIsBitwise) {
+  for (bool ref : {false, true}) {
+    const Recording a = MakeRecording(50, ref);
+    const std::string path = TempPath("roundtrip.csv");
+    WriteRecordingCsv(a, path);
+    const Recording b = ReadRecordingCsv(path);
+    ASSERT_EQ(b.size(), a.size());
+    ASSERT_EQ(b.has_reference, ref);
+    for (size_t k = 0; k < a.size(); ++k) {
+      EXPECT_EQ(a.t_s[k], b.t_s[k]);
+      EXPECT_EQ(a.w_S1[k], b.w_S1[k]);
+      EXPECT_EQ(a.w_S2[k], b.w_S2[k]);
+      EXPECT_EQ(a.q_E1S1[k].coeffs(), b.q_E1S1[k].coeffs());
+      EXPECT_EQ(a.q_E2S2[k].coeffs(), b.q_E2S2[k].coeffs());
+      if (ref) EXPECT_EQ(a.ref_ps_deg[k], b.ref_ps_deg[k]);
+    }
+  }
+}
+
+TEST(RecordingTest, ColumnsInAnyOrderCommentsAndExtraColumns) {
+  const std::string path = TempPath("order.csv");
+  std::ofstream f(path);
+  f << "# from some other device\n\n";
+  f << "quat2_w,quat2_x,quat2_y,quat2_z,extra,t,gyr2_x,gyr2_y,gyr2_z,gyr1_x,gyr1_y,gyr1_z,"
+       "quat1_w,quat1_x,quat1_y,quat1_z\n";
+  for (int k = 0; k < 12; ++k) {
+    f << "1,0,0,0,hello," << 0.1 * k << ",4,5,6,1,2,3,0,1,0,0\n";
+    if (k == 5) f << "# a comment in between\n";
+  }
+  f.close();
+  const Recording r = ReadRecordingCsv(path);
+  ASSERT_EQ(r.size(), 12u);
+  EXPECT_FALSE(r.has_reference);
+  EXPECT_EQ(r.w_S1[3], Eigen::Vector3d(1, 2, 3));
+  EXPECT_EQ(r.w_S2[3], Eigen::Vector3d(4, 5, 6));
+  EXPECT_EQ(r.q_E1S1[3].x(), 1.0);
+  EXPECT_NEAR(r.rate_hz(), 10.0, 1e-9);
+}
+
+// writes a valid 12-row file with one line replaced (row index in data rows) or the header changed
+std::string WriteVariant(const std::string& name, const std::string& header, int bad_row,
+                         const std::string& bad_line, int rows = 12) {
+  const std::string path = TempPath(name);
+  std::ofstream f(path);
+  f << header << "\n";
+  for (int k = 0; k < rows; ++k) {
+    if (k == bad_row)
+      f << bad_line << "\n";
+    else
+      f << 0.01 * k << ",0.1,0.2,0.3,0.4,0.5,0.6,1,0,0,0,1,0,0,0\n";
+  }
+  return path;
+}
+
+const char* kHeader =
+    "t,gyr1_x,gyr1_y,gyr1_z,gyr2_x,gyr2_y,gyr2_z,quat1_w,quat1_x,quat1_y,quat1_z,quat2_w,quat2_x,"
+    "quat2_y,quat2_z";
+
+// expects ReadRecordingCsv to throw an InputError whose message contains every fragment
+void ExpectRejected(const std::string& path, int line, const std::string& column,
+                    const std::string& fragment) {
+  try {
+    ReadRecordingCsv(path);
+    FAIL() << "accepted " << path;
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.line(), line) << e.what();
+    EXPECT_EQ(e.column(), column) << e.what();
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+}
+
+TEST(RecordingTest, RejectsMissingColumn) {
+  std::string header = kHeader;
+  header.replace(header.find("gyr2_y"), 6, "gyr2_q");
+  ExpectRejected(WriteVariant("missing.csv", header, -1, ""), 1, "gyr2_y", "missing");
+}
+
+TEST(RecordingTest, RejectsNonNumericField) {
+  // header is line 1, data row 3 is line 5
+  ExpectRejected(WriteVariant("nonnum.csv", kHeader, 3, "0.03,0.1,abc,0.3,0.4,0.5,0.6,1,0,0,0,1,0,0,0"),
+                 5, "gyr1_y", "not a number");
+}
+
+TEST(RecordingTest, RejectsNaN) {
+  ExpectRejected(WriteVariant("nan.csv", kHeader, 2, "0.02,0.1,0.2,0.3,nan,0.5,0.6,1,0,0,0,1,0,0,0"), 4,
+                 "gyr2_x", "not finite");
+}
+
+TEST(RecordingTest, RejectsNonIncreasingTime) {
+  ExpectRejected(WriteVariant("time.csv", kHeader, 4, "0.01,0.1,0.2,0.3,0.4,0.5,0.6,1,0,0,0,1,0,0,0"), 6,
+                 "t", "increase");
+}
+
+TEST(RecordingTest, RejectsQuaternionFarFromUnitNorm) {
+  ExpectRejected(WriteVariant("quat.csv", kHeader, 6, "0.06,0.1,0.2,0.3,0.4,0.5,0.6,1,0,0,0,1.2,0,0,0"), 8,
+                 "quat2_w", "norm");
+}
+
+TEST(RecordingTest, RejectsTooFewRows) {
+  ExpectRejected(WriteVariant("few.csv", kHeader, -1, "", 5), 6, "", "too few samples");
+}
+
+TEST(RecordingTest, RejectsWrongFieldCountAndMissingFile) {
+  ExpectRejected(WriteVariant("fields.csv", kHeader, 1, "0.01,0.1,0.2"), 3, "", "fields");
+  EXPECT_THROW(ReadRecordingCsv(TempPath("does_not_exist.csv")), InputError);
+}
+
+}  // namespace
+}  // namespace elbowcal

@@ -1,0 +1,56 @@
+#include "common/rotation.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace elbowcal {
+namespace {
+
+constexpr double kTol = 1e-12;
+
+TEST(RotationTest, EulerZXYRoundTrip) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> ang(-3.0, 3.0), beta(-1.5, 1.5);
+  for (int i = 0; i < 200; ++i) {
+    const EulerZXY e{ang(rng), beta(rng), ang(rng)};
+    const EulerZXY back = EulerZXYFromQuaternion(QuaternionFromEulerZXY(e));
+    EXPECT_NEAR(back.alpha_rad, e.alpha_rad, 1e-9);
+    EXPECT_NEAR(back.beta_rad, e.beta_rad, 1e-9);
+    EXPECT_NEAR(back.gamma_rad, e.gamma_rad, 1e-9);
+  }
+}
+
+TEST(RotationTest, EulerZXYIsIntrinsicZThenXThenY) {
+  // Rz(a) Rx(b) Ry(c) maps B2's y axis to [-sin a cos b, cos a cos b, sin b] in B1
+  const double a = 0.3, b = 0.2, c = -0.7;
+  const Eigen::Vector3d y = QuaternionFromEulerZXY({a, b, c}) * Eigen::Vector3d::UnitY();
+  EXPECT_NEAR(y.x(), -std::sin(a) * std::cos(b), kTol);
+  EXPECT_NEAR(y.y(), std::cos(a) * std::cos(b), kTol);
+  EXPECT_NEAR(y.z(), std::sin(b), kTol);
+}
+
+TEST(RotationTest, RzIsHamiltonAboutEarthZ) {
+  // Rz(90 deg) maps x to y (right-handed, active)
+  const Eigen::Vector3d v = Rz(kPi / 2) * Eigen::Vector3d::UnitX();
+  EXPECT_NEAR((v - Eigen::Vector3d::UnitY()).norm(), 0, kTol);
+  EXPECT_NEAR(Rz(0.4).w(), std::cos(0.2), kTol);
+  EXPECT_NEAR(Rz(0.4).z(), std::sin(0.2), kTol);
+}
+
+TEST(RotationTest, HeadingOfSeparatesTwistAboutZ) {
+  const Eigen::Quaterniond swing = AxisAngle(0.3, Eigen::Vector3d(1, 2, 0));
+  for (double h : {-3.0, -1.0, 0.0, 0.5, 3.1}) EXPECT_NEAR(HeadingOf(Rz(h) * swing), h, 1e-12);
+}
+
+TEST(RotationTest, WrapAndAxisAngles) {
+  EXPECT_NEAR(WrapPi(3 * kPi), kPi, kTol);
+  EXPECT_NEAR(WrapPi(-kPi), kPi, kTol);
+  EXPECT_NEAR(Wrap180(190), -170, 1e-9);
+  const Eigen::Vector3d a(1, 0, 0), b(-1, 1e-4, 0);
+  EXPECT_NEAR(AngleBetweenAxes(a, b, true), 1e-4, 1e-9);
+  EXPECT_NEAR(AngleBetweenAxes(a, b, false), kPi - 1e-4, 1e-9);
+}
+
+}  // namespace
+}  // namespace elbowcal

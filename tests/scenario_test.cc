@@ -1,0 +1,128 @@
+#include "sim/scenario.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace elbowcal {
+namespace {
+
+Scenario Parse(const std::string& yaml) { return ScenarioFromYaml(YAML::Load(yaml), "test.yaml"); }
+
+// the error message of parsing `yaml`, or "" if it parsed
+std::string ErrorOf(const std::string& yaml) {
+  try {
+    Parse(yaml);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void ExpectErrorMentions(const std::string& yaml, const std::vector<std::string>& fragments) {
+  const std::string err = ErrorOf(yaml);
+  ASSERT_FALSE(err.empty()) << "accepted: " << yaml;
+  for (const std::string& f : fragments) EXPECT_NE(err.find(f), std::string::npos) << err;
+}
+
+TEST(ScenarioTest, DefaultIsValidAndMatchesShippedFile) {
+  const Scenario d = DefaultScenario();
+  EXPECT_EQ(d.motion.kind, "pick_and_place");
+  EXPECT_EQ(d.heading.preset, "paper_worst_case");
+  const Scenario f = LoadScenario(std::string(ELBOWCAL_SOURCE_DIR) + "/scenarios/default.yaml");
+  EXPECT_EQ(f.motion.kind, d.motion.kind);
+  EXPECT_EQ(f.motion.speed, d.motion.speed);
+  EXPECT_EQ(f.model.carrying_angle_deg, d.model.carrying_angle_deg);
+  EXPECT_EQ(f.sensors.gyro.noise_density_rad_s_sqrthz, d.sensors.gyro.noise_density_rad_s_sqrthz);
+  EXPECT_EQ(f.sensors.orientation.inclination_deg, d.sensors.orientation.inclination_deg);
+  EXPECT_EQ(f.heading.preset, d.heading.preset);
+  EXPECT_EQ(f.estimator.window_s, d.estimator.window_s);
+  EXPECT_EQ(f.seed, d.seed);
+}
+
+TEST(ScenarioTest, ReadsValues) {
+  const Scenario s = Parse(R"(
+seed: 42
+model: {carrying_angle_deg: 5}
+motion: {kind: drinking, speed: fast}
+heading:
+  s1: {kind: sinusoid, amplitude_deg: 80, period_s: 20}
+  s2: {kind: constant, offset_deg: 10}
+mounting: {mode: fixed, s1: {quat: [0, 0, 0, 2]}}
+)");
+  EXPECT_EQ(s.seed, 42u);
+  EXPECT_EQ(s.model.carrying_angle_deg, 5);
+  EXPECT_EQ(s.motion.kind, "drinking");
+  EXPECT_EQ(s.ResolvedDuration(), 7.0);
+  EXPECT_EQ(s.heading.preset, "");
+  EXPECT_EQ(s.heading.s1.kind, "sinusoid");
+  EXPECT_EQ(s.heading.s2.offset_deg, 10);
+  EXPECT_EQ(s.mounting.s1.quat[3], 1.0);  // normalized
+}
+
+TEST(ScenarioTest, UnknownKeyNamesKeyAndAccepted) {
+  ExpectErrorMentions("motion: {kind: random, sped: fast}", {"test.yaml", "motion.sped", "unknown key", "speed"});
+  ExpectErrorMentions("colour: red", {"'colour'", "unknown key"});
+}
+
+TEST(ScenarioTest, WrongTypeNamesKey) {
+  ExpectErrorMentions("motion: {duration_s: long}", {"motion.duration_s", "expected a number"});
+  ExpectErrorMentions("reference: {enabled: 3}", {"reference.enabled", "true or false"});
+  ExpectErrorMentions("mounting: {s1: {quat: [1, 0]}}", {"mounting.s1.quat", "[w, x, y, z]"});
+  ExpectErrorMentions("model: 5", {"model", "map"});
+}
+
+TEST(ScenarioTest, OutOfRangeNamesKeyAndRange) {
+  ExpectErrorMentions("model: {carrying_angle_deg: 45}", {"model.carrying_angle_deg", "out of range", "[-30, 30]"});
+  ExpectErrorMentions("motion: {rate_hz: 1}", {"motion.rate_hz", "out of range"});
+  ExpectErrorMentions("motion: {speed: ludicrous}", {"motion.speed", "not one of", "slow, medium, fast"});
+  ExpectErrorMentions("estimator: {window_s: 1, step_s: 2}", {"estimator.step_s"});
+}
+
+TEST(ScenarioTest, MissingReplayFileIsNamed) {
+  ExpectErrorMentions("motion: {kind: replay, file: no_such.csv}", {"motion.file", "does not exist"});
+  ExpectErrorMentions("motion: {kind: replay}", {"motion.file"});
+}
+
+TEST(ScenarioTest, PresetAndExplicitHeadingConflict) {
+  ExpectErrorMentions("heading: {preset: paper_worst_case, s2: {kind: ramp}}", {"heading.preset"});
+}
+
+TEST(ScenarioTest, EveryListedKeyIsAccepted) {
+  // each key of ScenarioKeys(), set to a value of its own type, is known to the loader (the
+  // value 1 may be out of that key's range, which is a different error)
+  for (const std::string& key : ScenarioKeys()) {
+    YAML::Node root(YAML::NodeType::Map);
+    YAML::Node value;
+    if (key == "name") value = "x";
+    else if (key.find("quat") != std::string::npos) value = YAML::Load("[1, 0, 0, 0]");
+    else if (key == "reference.enabled") value = true;
+    else if (key == "model.file" || key == "motion.file") continue;  // need a real file
+    else if (key == "mounting.mode") value = "fixed";
+    else if (key == "motion.kind") value = "random";
+    else if (key == "motion.speed") value = "slow";
+    else if (key == "heading.preset") value = "";
+    else if (key.find(".kind") != std::string::npos) value = "ramp";
+    else if (key == "estimator.solver") value = "ceres";
+    else value = 1;
+    SetYamlKey(root, key, value);
+    const std::string err = ErrorOf(YAML::Dump(root));
+    EXPECT_EQ(err.find("unknown key"), std::string::npos) << key << ": " << err;
+    EXPECT_EQ(err.find("expected"), std::string::npos) << key << ": " << err;
+  }
+}
+
+TEST(ScenarioTest, BadYamlFileNamesFileAndLine) {
+  const std::string path = (std::filesystem::temp_directory_path() / "elbowcal_bad.yaml").string();
+  std::ofstream(path) << "motion:\n  kind: [unclosed\n";
+  try {
+    LoadScenario(path);
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace elbowcal
