@@ -97,7 +97,9 @@ AxisSigns ResolveAxisSigns(const Recording& rec, const Eigen::Vector3d& j1,
     best.s1 = -best.s1;
     best.s2 = -best.s2;
   }
-  best.how = "anatomy: carrying angle positive, upper arm hanging";
+  best.how =
+      "anatomy: carrying angle positive; common sign assumes a hanging upper arm (unreliable when "
+      "the shoulder is flexed; give reference angles)";
   return best;
 }
 

@@ -39,7 +39,9 @@ JointAngles ComputeJointAngles(const Recording& rec, const Eigen::Vector3d& j1_S
 // without, anatomy: a positive carrying angle (j1 . j2 > 0 in the common earth frame) and, for the
 // remaining common sign, an upper arm that on average hangs (its proximal axis, estimated from
 // gravity perpendicular to j1, points up) with the forearm's proximal axis j2 on the flexion side
-// of it (mean cos(FE) towards extension). `how` says which rule decided.
+// of it (mean cos(FE) towards extension). The last rule is weak: flipping both axes maps FE alpha to
+// 180 deg - alpha, and with the shoulder flexed the gravity estimate of the upper arm's axis is off
+// by the flexion (README: measured success rates). `how` says which rule decided.
 struct AxisSigns {
   double s1 = 1, s2 = 1;  // multiply j1, j2 by these
   std::string how;

@@ -8,7 +8,7 @@ int main(int argc, char** argv) {
   int n = argc > 1 ? atoi(argv[1]) : 20;
   std::string kind = argc > 2 ? argv[2] : "pick_and_place";
   std::string solver = argc > 3 ? argv[3] : "gn";
-  int bad = 0, unid = 0;
+  int bad = 0, unid = 0, signs_ok = 0;
   double dsum = 0, csum = 0, ms = 0, worst1 = 0, worst2 = 0;
   for (int s = 1; s <= n; ++s) {
     Scenario sc = DefaultScenario();
@@ -29,7 +29,9 @@ int main(int argc, char** argv) {
     if (getenv("PRIOR")) pp.tracking.prior_rad_s = atof(getenv("PRIOR"));
     if (getenv("SINE")) { sc.heading.preset = ""; sc.heading.s2.kind = "sinusoid"; sc.heading.s2.amplitude_deg = 80; sc.heading.s2.period_s = atof(getenv("SINE")); sim = Simulate(sc); }
     if (getenv("DUR")) { sc.motion.duration_s = atof(getenv("DUR")); sim = Simulate(sc); }
+    if (getenv("NOREF")) pp.use_reference = false;
     PipelineResult r = RunPipeline(sim.recording, pp);
+    if (r.calibration.j1_S1.dot(sim.truth.j1_S1) > 0 && r.calibration.j2_S2.dot(sim.truth.j2_S2) > 0) signs_ok++;
     TrialMetrics m = ComputeMetrics(sim.truth, r);
     ms += m.solve_ms;
     if (getenv("TRUEAX")) {
@@ -63,6 +65,7 @@ int main(int argc, char** argv) {
       printf(" truth b=%.0f\n", tp.b_rad * kRadToDeg);
     }
   }
+  printf("signs right %d / %d\n", signs_ok, n);
   printf("mean delta rms %.3f, mean carrying std %.3f\n", dsum / n, csum / n);
   printf("bad %d / %d, unidentifiable %d, mean solve %.2f ms, worst %.2f %.2f\n", bad, n, unid, ms / n, worst1, worst2);
 }

@@ -1,0 +1,258 @@
+// The seed's calibration, heading tracking and joint angles against the simulator's truth, and on
+// recordings made without MuJoCo, so that nothing relies on this project's simulator alone.
+#include "estimator/calibration.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "common/rotation.h"
+#include "estimator/pipeline.h"
+#include "runner/metrics.h"
+#include "sim/simulator.h"
+
+namespace elbowcal {
+namespace {
+
+// the targets on the default scenario (noise, 80 deg heading ramp)
+constexpr double kAxisTolDeg = 1.0;
+constexpr double kDeltaRmsTolDeg = 1.0;
+constexpr double kAngleRmsTolDeg = 1.5;
+constexpr double kCarryingTolDeg = 1.0;
+// a start strategy that found the wrong basin is off by tens of degrees; the right basin lands
+// within the noise-induced error of a couple of degrees
+constexpr double kRightBasinTolDeg = 3.0;
+
+struct Trial {
+  Simulation sim;
+  PipelineResult result;
+  TrialMetrics metrics;
+};
+
+Trial RunTrial(const Scenario& sc, const PipelineParams& params = {}) {
+  Trial t;
+  t.sim = Simulate(sc);
+  t.result = RunPipeline(t.sim.recording, params);
+  t.metrics = ComputeMetrics(t.sim.truth, t.result);
+  return t;
+}
+
+TEST(CalibrationTest, DefaultScenarioMeetsTargets) {
+  const Trial t = RunTrial(DefaultScenario());
+  const TrialMetrics& m = t.metrics;
+  ASSERT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+  EXPECT_LE(m.axis1_err_deg, kAxisTolDeg);
+  EXPECT_LE(m.axis2_err_deg, kAxisTolDeg);
+  EXPECT_LE(m.delta_rms_deg, kDeltaRmsTolDeg);
+  EXPECT_LE(m.fe_rms_deg, kAngleRmsTolDeg);
+  EXPECT_LE(m.ps_rms_deg, kAngleRmsTolDeg);
+  EXPECT_LE(std::abs(m.carrying_err_deg), kCarryingTolDeg);
+  EXPECT_LE(std::abs(t.result.calibration.carrying_angle_deg - 12.0), kCarryingTolDeg);
+  // the heading model of the whole window: 80 deg over 12 s
+  EXPECT_NEAR(t.result.calibration.a_rad_s * kRadToDeg, -80.0 / 12.0, 0.3);
+  // signs resolved from the reference angles: the axes point as the truth's do
+  EXPECT_GT(t.result.calibration.j1_S1.dot(t.sim.truth.j1_S1), 0.99);
+  EXPECT_GT(t.result.calibration.j2_S2.dot(t.sim.truth.j2_S2), 0.99);
+}
+
+TEST(CalibrationTest, TargetsHoldOnAverageOverSeedsAndTasks) {
+  double axis = 0, fe = 0, ps = 0;
+  int n = 0;
+  for (const char* kind : {"pick_and_place", "drinking"}) {
+    for (uint64_t seed = 2; seed <= 6; ++seed) {
+      Scenario sc = DefaultScenario();
+      sc.motion.kind = kind;
+      sc.seed = seed;
+      const Trial t = RunTrial(sc);
+      ASSERT_TRUE(t.result.calibration.usable()) << kind << " " << seed;
+      axis += std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg);
+      fe += t.metrics.fe_rms_deg;
+      ps += t.metrics.ps_rms_deg;
+      ++n;
+    }
+  }
+  EXPECT_LE(axis / n, kAxisTolDeg);
+  EXPECT_LE(fe / n, kAngleRmsTolDeg);
+  EXPECT_LE(ps / n, kAngleRmsTolDeg);
+}
+
+TEST(CalibrationTest, StartDoesNotMatterOverRandomMountings) {
+  // the README's figure is measured over 1000 mountings; this runs a sample of it
+  int right = 0;
+  const int n = 60;
+  for (int seed = 100; seed < 100 + n; ++seed) {
+    Scenario sc = DefaultScenario();
+    sc.seed = static_cast<uint64_t>(seed);
+    sc.motion.kind = seed % 2 ? "pick_and_place" : "drinking";
+    const Trial t = RunTrial(sc);
+    if (t.metrics.axis1_err_deg < kRightBasinTolDeg && t.metrics.axis2_err_deg < kRightBasinTolDeg) ++right;
+    else ADD_FAILURE() << "seed " << seed << ": axis errors " << t.metrics.axis1_err_deg << ", " << t.metrics.axis2_err_deg;
+  }
+  EXPECT_EQ(right, n);
+}
+
+TEST(CalibrationTest, GaussNewtonAndCeresAgree) {
+  const Simulation sim = Simulate(DefaultScenario());
+  CalibrationParams gn, ceres;
+  ceres.solver = "ceres";
+  const CalibrationResult a = Calibrate(sim.recording, gn), b = Calibrate(sim.recording, ceres);
+  ASSERT_TRUE(a.usable() && b.usable());
+  constexpr double kAgree = 1e-6;
+  const double s1 = a.j1_S1.dot(b.j1_S1) > 0 ? 1 : -1, s2 = a.j2_S2.dot(b.j2_S2) > 0 ? 1 : -1;
+  EXPECT_LT((a.j1_S1 - s1 * b.j1_S1).norm(), kAgree);
+  EXPECT_LT((a.j2_S2 - s2 * b.j2_S2).norm(), kAgree);
+  EXPECT_NEAR(a.a_rad_s, b.a_rad_s, kAgree);
+  EXPECT_NEAR(a.b_rad, b.b_rad, kAgree);
+  EXPECT_NEAR(a.cost, b.cost, kAgree * a.cost);
+  EXPECT_EQ(b.solver, "ceres");
+}
+
+TEST(CalibrationTest, LocalSolversAgreeFromTheSameStart) {
+  const Simulation sim = Simulate(DefaultScenario());
+  const ConstraintData d = PrepareConstraintData(sim.recording);
+  const CalibrationParams options;
+  const std::vector<LinearHeadingParams> starts = GlobalStarts(d, options);
+  ASSERT_FALSE(starts.empty());
+  const LocalSolution a = SolveGaussNewton(d, starts[0], options), b = SolveCeres(d, starts[0], options);
+  EXPECT_TRUE(a.converged);
+  EXPECT_TRUE(b.converged);
+  EXPECT_LT(AngleBetweenAxes(a.params.j1.Vector(), b.params.j1.Vector(), true), 1e-6);
+  EXPECT_LT(AngleBetweenAxes(a.params.j2.Vector(), b.params.j2.Vector(), true), 1e-6);
+}
+
+TEST(CalibrationTest, CostNeverIncreasesAndGaussNewtonConvergesFromAFarStart) {
+  const Simulation sim = Simulate(DefaultScenario());
+  const ConstraintData d = PrepareConstraintData(sim.recording);
+  LinearHeadingParams far;
+  far.j1 = SphericalAxis::FromVector(sim.truth.j1_S1 + Eigen::Vector3d(0.3, -0.2, 0.1));
+  far.j2 = SphericalAxis::FromVector(sim.truth.j2_S2 + Eigen::Vector3d(-0.2, 0.2, 0.3));
+  far.b_rad = -0.5;
+  const double start_cost = EvaluateNormalEquations(d, far, nullptr, nullptr);
+  const LocalSolution s = SolveGaussNewton(d, far, CalibrationParams{});
+  EXPECT_LT(s.cost, start_cost);
+  EXPECT_TRUE(s.converged);
+  EXPECT_LT(AngleBetweenAxes(s.params.j1.Vector(), sim.truth.j1_S1, true) * kRadToDeg, kAxisTolDeg);
+}
+
+class DegenerateMotionTest : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(DegenerateMotionTest, IsFlaggedNotIdentifiable) {
+  Scenario sc = DefaultScenario();
+  sc.motion.kind = GetParam();
+  const Simulation sim = Simulate(sc);
+  const CalibrationResult r = Calibrate(sim.recording);
+  EXPECT_FALSE(r.identifiable) << "axes " << r.j1_S1.transpose() << " / " << r.j2_S2.transpose();
+  EXPECT_FALSE(r.usable());
+  EXPECT_FALSE(r.reason.empty());
+}
+
+INSTANTIATE_TEST_SUITE_P(Motions, DegenerateMotionTest,
+                         ::testing::Values("fe_only", "ps_only", "shoulder_only"));
+
+TEST(CalibrationTest, TooShortIsFlagged) {
+  Scenario sc = DefaultScenario();
+  sc.motion.kind = "random";
+  sc.motion.duration_s = 1.5;
+  const CalibrationResult r = Calibrate(Simulate(sc).recording);
+  EXPECT_FALSE(r.identifiable);
+  EXPECT_NE(r.reason.find("too short"), std::string::npos) << r.reason;
+}
+
+TEST(HeadingTrackerTest, FollowsAnEightyDegreeSinusoidWithTrueAxes) {
+  // 80 deg amplitude, 30 s period on sensor 2, through +-180 deg thanks to an offset of 150 deg
+  Scenario sc = DefaultScenario();
+  sc.heading.preset = "";
+  sc.heading.s2 = {.kind = "sinusoid", .offset_deg = 150, .amplitude_deg = 80, .period_s = 30};
+  sc.motion.duration_s = 60;
+  const Simulation sim = Simulate(sc);
+  const Truth& t = sim.truth;
+  const HeadingTrack track = TrackHeading(sim.recording, t.j1_S1, t.j2_S2, 0.0,
+                                          t.delta_deg[0] * kDegToRad, t.t_s[0]);
+  double sum2 = 0;
+  for (size_t k = 0; k < t.t_s.size(); ++k)
+    sum2 += std::pow(Wrap180(track.delta_rad[k] * kRadToDeg - t.delta_deg[k]), 2);
+  const double rms = std::sqrt(sum2 / t.t_s.size());
+  EXPECT_LE(rms, 2.0);
+  // and the wrap through +-180 deg left it continuous
+  for (size_t k = 1; k < t.t_s.size(); ++k)
+    ASSERT_LT(std::abs(track.delta_rad[k] - track.delta_rad[k - 1]), 0.05) << k;
+}
+
+// A recording made without MuJoCo: analytic segment orientations, rates by exact differentiation
+// of a smooth motion (high-rate finite differences), resampled at the given rate, with its own
+// noise. Same conventions, different generator, motion, rate and noise.
+Recording AnalyticRecording(double rate_hz, double duration_s, const Eigen::Quaterniond& q_B1S1,
+                            const Eigen::Quaterniond& q_B2S2, double carrying_rad, double delta_rate,
+                            uint64_t seed, std::vector<double>* delta_out) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> g(0, 1);
+  auto pose = [&](double t, Eigen::Quaterniond* q1, Eigen::Quaterniond* q2) {
+    const Eigen::Quaterniond q_EB1 = AxisAngle(0.4 * std::sin(0.7 * t), Eigen::Vector3d(1, 0.2, 0)) *
+                                     AxisAngle(0.5 * std::sin(0.31 * t) + 0.2 * t, Eigen::Vector3d::UnitZ());
+    const double fe = 1.3 + 0.9 * std::sin(1.1 * t) * std::cos(0.23 * t);
+    const double ps = 0.9 * std::sin(0.8 * t + 1.0);
+    *q1 = q_EB1 * q_B1S1;
+    *q2 = Rz(-delta_rate * t) * q_EB1 * QuaternionFromEulerZXY({fe, carrying_rad, ps}) * q_B2S2;
+  };
+  Recording rec;
+  const double h = 1e-5;
+  for (int k = 0; k < static_cast<int>(duration_s * rate_hz); ++k) {
+    const double t = k / rate_hz;
+    Eigen::Quaterniond q1, q2, a1, a2, b1, b2;
+    pose(t, &q1, &q2);
+    pose(t - h, &a1, &a2);
+    pose(t + h, &b1, &b2);
+    auto rate = [h](const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
+      const Eigen::AngleAxisd aa(a.conjugate() * b);
+      return Eigen::Vector3d(aa.axis() * aa.angle() / (2 * h));
+    };
+    const Eigen::Vector3d n1(g(rng), g(rng), g(rng)), n2(g(rng), g(rng), g(rng));
+    rec.t_s.push_back(t);
+    rec.w_S1.push_back(rate(a1, b1) + 0.005 * n1);
+    rec.w_S2.push_back(rate(a2, b2) + 0.005 * n2);
+    rec.q_E1S1.push_back(q1);
+    rec.q_E2S2.push_back(q2);
+    delta_out->push_back(delta_rate * t);
+  }
+  return rec;
+}
+
+TEST(CalibrationTest, WorksOnRecordingsFromAnotherGenerator) {
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> g(0, 1);
+  for (double rate : {50.0, 400.0}) {
+    const Eigen::Quaterniond q_B1S1 = Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized();
+    const Eigen::Quaterniond q_B2S2 = Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized();
+    std::vector<double> delta;
+    const Recording rec = AnalyticRecording(rate, 15.0, q_B1S1, q_B2S2, 0.15, 0.05, 3, &delta);
+    const CalibrationResult r = Calibrate(rec);
+    ASSERT_TRUE(r.usable()) << rate << ": " << r.reason;
+    EXPECT_LT(AngleBetweenAxes(r.j1_S1, q_B1S1.conjugate() * Eigen::Vector3d::UnitZ(), true) * kRadToDeg, kAxisTolDeg) << rate;
+    EXPECT_LT(AngleBetweenAxes(r.j2_S2, q_B2S2.conjugate() * Eigen::Vector3d::UnitY(), true) * kRadToDeg, kAxisTolDeg) << rate;
+    EXPECT_NEAR(r.a_rad_s, 0.05, 2e-3) << rate;
+    EXPECT_NEAR(std::abs(r.carrying_angle_deg), 0.15 * kRadToDeg, kAxisTolDeg) << rate;
+  }
+}
+
+TEST(JointAnglesTest, ZeroPointFromReferenceMakesAnglesMatchAtTr) {
+  const Trial t = RunTrial(DefaultScenario());
+  const JointAngles& a = t.result.angles;
+  ASSERT_TRUE(a.zeroed_from_reference);
+  EXPECT_NEAR(a.fe_deg[0], t.sim.recording.ref_fe_deg[0], 1e-9);
+  EXPECT_NEAR(a.ps_deg[0], t.sim.recording.ref_ps_deg[0], 1e-9);
+}
+
+TEST(JointAnglesTest, WithoutReferenceCarryingIsPositiveAndOffsetsAreConstant) {
+  PipelineParams p;
+  p.use_reference = false;
+  const Trial t = RunTrial(DefaultScenario(), p);
+  ASSERT_TRUE(t.result.calibration.usable());
+  EXPECT_FALSE(t.result.angles.zeroed_from_reference);
+  EXPECT_GT(t.result.calibration.carrying_angle_deg, 0);
+  // the neutral pose of the axes shifts FE and PS by constants: the error's spread stays small
+  EXPECT_LE(t.metrics.fe_std_deg, kAngleRmsTolDeg);
+  EXPECT_LE(t.metrics.ps_std_deg, kAngleRmsTolDeg);
+}
+
+}  // namespace
+}  // namespace elbowcal

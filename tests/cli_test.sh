@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# The CLI as a user runs it: good runs write their files, bad input gives one line naming the
+# file/key and a non-zero exit, and nothing half-written is left behind.
+set -u
+bin=$1
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+fail=0
+check() {  # check NAME CONDITION...
+  local name=$1; shift
+  if "$@"; then echo "ok   $name"; else echo "FAIL $name"; fail=1; fi
+}
+
+"$bin" simulate --out "$dir/rec.csv" --truth "$dir/truth.json" > "$dir/sim.out"
+check "simulate writes recording and truth" test -s "$dir/rec.csv" -a -s "$dir/truth.json"
+check "simulate prints a summary" grep -q "truth j1_S1" "$dir/sim.out"
+
+"$bin" calibrate "$dir/rec.csv" --out "$dir/res.json" --angles "$dir/ang.csv" > "$dir/cal.out"
+check "calibrate succeeds" test $? -eq 0
+check "result has the documented keys" python3 -c "
+import json,sys; r=json.load(open('$dir/res.json'))
+keys=['j1','j2','heading','carrying_angle_deg','converged','identifiable','reason','iterations','rms_residual','singular_values','solver','solve_ms']
+sys.exit(0 if all(k in r for k in keys) and set(r['heading'])>={'a_rad_per_s','b_rad','t_ref_s'} else 1)"
+check "angles header" test "$(head -1 "$dir/ang.csv")" = "t,fe_deg,carrying_deg,ps_deg,delta_deg"
+"$bin" compare "$dir/res.json" "$dir/ang.csv" "$dir/truth.json" > "$dir/cmp.out"
+check "compare prints axis errors" grep -q "axis errors" "$dir/cmp.out"
+
+# a degenerate motion: non-zero exit, one line, no files
+cat > "$dir/fe_only.yaml" <<'YAML'
+motion: {kind: fe_only}
+YAML
+"$bin" simulate --scenario "$dir/fe_only.yaml" --out "$dir/fe.csv" --truth "$dir/fe.json" > /dev/null
+"$bin" calibrate "$dir/fe.csv" --out "$dir/fe_res.json" --angles "$dir/fe_ang.csv" 2> "$dir/err.txt"
+rc=$?
+check "unidentifiable exits non-zero" test $rc -ne 0
+check "unidentifiable says why in one line" test "$(wc -l < "$dir/err.txt")" -eq 1
+check "unidentifiable names the reason" grep -q "cannot calibrate" "$dir/err.txt"
+check "unidentifiable writes nothing" test ! -e "$dir/fe_res.json" -a ! -e "$dir/fe_ang.csv"
+
+# bad CSV: one line naming file, line and column
+sed '5s/^\([^,]*\),[^,]*,/\1,oops,/' "$dir/rec.csv" > "$dir/bad.csv"
+"$bin" calibrate "$dir/bad.csv" --out "$dir/bad.json" 2> "$dir/err.txt"
+rc=$?
+check "bad csv exits non-zero" test $rc -ne 0
+check "bad csv names line and column" grep -q "bad.csv:5: column 'gyr1_x'" "$dir/err.txt"
+check "bad csv writes nothing" test ! -e "$dir/bad.json"
+
+# bad scenario: names the key
+printf 'motion: {kind: random, speeed: 3}\n' > "$dir/bad.yaml"
+"$bin" simulate --scenario "$dir/bad.yaml" --out "$dir/x.csv" --truth "$dir/x.json" 2> "$dir/err.txt"
+check "bad scenario exits non-zero" test $? -ne 0
+check "bad scenario names the key" grep -q "motion.speeed" "$dir/err.txt"
+check "bad scenario writes nothing" test ! -e "$dir/x.csv"
+
+[ $fail -eq 0 ] && echo "cli_test: all passed"
+exit $fail
