@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <numeric>
@@ -14,7 +15,9 @@
 #include "common/rotation.h"
 #include "estimator/pipeline.h"
 #include "sim/scenario.h"
+#include "runner/gates.h"
 #include "runner/metrics.h"
+#include "runner/sweep.h"
 #include "sim/simulator.h"
 
 namespace elbowcal {
@@ -86,16 +89,6 @@ int RunSimulate() {
   return 0;
 }
 
-std::string AnglesCsv(const Recording& rec, const PipelineResult& r) {
-  std::string out = "t,fe_deg,carrying_deg,ps_deg,delta_deg\n";
-  for (size_t k = 0; k < rec.size(); ++k) {
-    out += fmt::format("{},{:.6f},{:.6f},{:.6f},{:.6f}\n", rec.t_s[k], r.angles.fe_deg[k],
-                       r.angles.carrying_deg[k], r.angles.ps_deg[k],
-                       Wrap180(r.heading.delta_rad[k] * kRadToDeg));
-  }
-  return out;
-}
-
 int RunCalibrate() {
   const CalibrateOptions& o = g_calibrate;
   const Recording rec = ReadRecordingCsv(o.recording);
@@ -114,7 +107,7 @@ int RunCalibrate() {
   }
   // everything computed before anything is written
   const std::string json = PipelineResultToJson(r, params, rec);
-  const std::string angles = o.angles.empty() ? "" : AnglesCsv(rec, r);
+  const std::string angles = o.angles.empty() ? "" : AnglesToCsv(r, rec);
   WriteFileAtomically(o.out, json);
   if (!o.angles.empty()) WriteFileAtomically(o.angles, angles);
 
@@ -201,6 +194,80 @@ int RunCompare() {
   return 0;
 }
 
+struct SweepCliOptions {
+  std::string file, out, shard;
+  int jobs = 0;
+  size_t save_first = 1;
+  bool quiet = false;
+} g_sweep;
+
+struct MergeOptions {
+  std::vector<std::string> dirs;
+  std::string out;
+} g_merge;
+
+struct GateOptions {
+  std::string file;
+  int jobs = 0;
+} g_gate;
+
+struct PlotOptions {
+  std::string angles, truth, out, title, dir;
+} g_plot_trial, g_plot_sweep;
+
+int RunSweepCommand() {
+  const SweepCliOptions& o = g_sweep;
+  const Sweep sweep = LoadSweep(o.file);
+  SweepOptions so;
+  so.out_dir = o.out;
+  so.jobs = o.jobs;
+  so.save_first = o.save_first;
+  so.progress = !o.quiet;
+  if (!o.shard.empty()) {
+    unsigned long k = 0, n = 0;
+    char tail = 0;
+    if (std::sscanf(o.shard.c_str(), "%lu/%lu%c", &k, &n, &tail) != 2 || n == 0 || k >= n)
+      throw ConfigError("--shard", "", "expected K/N with 0 <= K < N, got '" + o.shard + "'");
+    so.shard_index = k;
+    so.shard_count = n;
+  }
+  const std::vector<TrialRow> rows = RunSweep(sweep, so);
+  fmt::print("{}", SummaryMarkdown(sweep, rows));
+  fmt::print("\nwrote {}/trials.csv, summary.md, summary.json\n", o.out);
+  return 0;
+}
+
+int RunMerge() {
+  const std::vector<TrialRow> rows = MergeSweeps(g_merge.dirs, g_merge.out);
+  fmt::print("merged {} trials from {} directories into {}\n", rows.size(), g_merge.dirs.size(), g_merge.out);
+  return 0;
+}
+
+int RunGate() {
+  const std::vector<GateCheck> checks = RunGates(g_gate.file, g_gate.jobs);
+  int failed = 0;
+  fmt::print("{:<28} {:<18} {:>10} {:>12} {:>6}  result\n", "gate", "metric", "worst", "threshold", "seed");
+  for (const GateCheck& c : checks) {
+    fmt::print("{:<28} {:<18} {:>10.4g} {:>3}{:>9.4g} {:>6}  {}\n", c.gate, c.metric, c.worst,
+               c.is_max ? "<=" : ">=", c.threshold, c.worst_seed, c.passed ? "pass" : "FAIL");
+    failed += !c.passed;
+  }
+  fmt::print("{} passed, {} failed\n", checks.size() - failed, failed);
+  return failed ? 1 : 0;
+}
+
+// the plotting script, run on Debian's python3 (which has python3-matplotlib)
+int RunPlotScript(std::vector<std::string> args) {
+  std::string script = std::string(ELBOWCAL_SOURCE_DIR) + "/tools/plot.py";
+  if (const char* env = std::getenv("ELBOWCAL_PLOT_SCRIPT")) script = env;
+  if (!std::filesystem::exists(script)) throw InputError(script, 0, "", "plotting script not found");
+  const char* python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  std::string cmd = std::string(python) + " '" + script + "'";
+  for (const std::string& a : args) cmd += " '" + a + "'";
+  const int rc = std::system(cmd.c_str());
+  return rc == 0 ? 0 : 4;
+}
+
 }  // namespace
 
 void RegisterCommands(CLI::App& app) {
@@ -210,6 +277,32 @@ void RegisterCommands(CLI::App& app) {
   sim->add_option("--seed", g_simulate.seed, "overrides the scenario's seed");
   sim->add_option("--out", g_simulate.out, "recording CSV to write")->required();
   sim->add_option("--truth", g_simulate.truth, "truth JSON to write")->required();
+
+  CLI::App* sw = app.add_subcommand("sweep", "run a sweep of scenarios (resumes into an existing --out)");
+  sw->add_option("file", g_sweep.file, "sweep YAML")->required()->check(CLI::ExistingFile);
+  sw->add_option("--out", g_sweep.out, "output directory")->required();
+  sw->add_option("--jobs", g_sweep.jobs, "parallel trials (default: all cores)")->check(CLI::Range(1, 1024));
+  sw->add_option("--shard", g_sweep.shard, "K/N: run trials K, K+N, K+2N, ... (K from 0)");
+  sw->add_option("--save-first", g_sweep.save_first, "keep recording, truth, result, angles of the first N trials");
+  sw->add_flag("--quiet", g_sweep.quiet, "no progress output");
+
+  CLI::App* mg = app.add_subcommand("merge", "join sweep shards into one directory");
+  mg->add_option("dirs", g_merge.dirs, "shard directories")->required()->check(CLI::ExistingDirectory);
+  mg->add_option("--out", g_merge.out, "output directory")->required();
+
+  CLI::App* gt = app.add_subcommand("gate", "run accuracy regression gates; non-zero exit on failure");
+  gt->add_option("file", g_gate.file, "gates YAML")->required()->check(CLI::ExistingFile);
+  gt->add_option("--jobs", g_gate.jobs, "parallel trials (default: all cores)");
+
+  CLI::App* pl = app.add_subcommand("plot", "draw PNGs (python3-matplotlib)");
+  pl->require_subcommand(1);
+  CLI::App* pt = pl->add_subcommand("trial", "the seed's Fig. 2 for one trial, with delta(t)");
+  pt->add_option("--angles", g_plot_trial.angles, "angles CSV of calibrate")->required()->check(CLI::ExistingFile);
+  pt->add_option("--truth", g_plot_trial.truth, "truth JSON of simulate")->required()->check(CLI::ExistingFile);
+  pt->add_option("--out", g_plot_trial.out, "PNG to write")->required();
+  pt->add_option("--title", g_plot_trial.title, "figure title");
+  CLI::App* ps = pl->add_subcommand("sweep", "each metric against each varied key");
+  ps->add_option("dir", g_plot_sweep.dir, "sweep output directory")->required()->check(CLI::ExistingDirectory);
 
   CLI::App* cmp = app.add_subcommand("compare", "compare a calibrate result with a simulation's truth");
   cmp->add_option("result", g_compare.result, "result JSON of calibrate")->required()->check(CLI::ExistingFile);
@@ -238,6 +331,19 @@ int RunSelectedCommand(CLI::App& app) {
     if (app.got_subcommand("simulate")) return RunSimulate();
     if (app.got_subcommand("calibrate")) return RunCalibrate();
     if (app.got_subcommand("compare")) return RunCompare();
+    if (app.got_subcommand("sweep")) return RunSweepCommand();
+    if (app.got_subcommand("merge")) return RunMerge();
+    if (app.got_subcommand("gate")) return RunGate();
+    if (app.got_subcommand("plot")) {
+      CLI::App* pl = app.get_subcommand("plot");
+      if (pl->got_subcommand("trial")) {
+        std::vector<std::string> a = {"trial", "--angles", g_plot_trial.angles, "--truth", g_plot_trial.truth,
+                                      "--out", g_plot_trial.out};
+        if (!g_plot_trial.title.empty()) a.insert(a.end(), {"--title", g_plot_trial.title});
+        return RunPlotScript(a);
+      }
+      return RunPlotScript({"sweep", g_plot_sweep.dir});
+    }
   } catch (const std::exception& e) {
     std::cerr << "elbowcal: error: " << e.what() << "\n";
     return 2;

@@ -8,7 +8,7 @@ int main(int argc, char** argv) {
   int n = argc > 1 ? atoi(argv[1]) : 20;
   std::string kind = argc > 2 ? argv[2] : "pick_and_place";
   std::string solver = argc > 3 ? argv[3] : "gn";
-  int bad = 0, unid = 0, signs_ok = 0;
+  int nlin = 0, bad = 0, unid = 0, signs_ok = 0;
   double dsum = 0, csum = 0, ms = 0, worst1 = 0, worst2 = 0;
   for (int s = 1; s <= n; ++s) {
     Scenario sc = DefaultScenario();
@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
     pp.calibration.solver = solver;
     if (getenv("W")) pp.tracking.window_s = atof(getenv("W"));
     if (getenv("STEP")) pp.tracking.step_s = atof(getenv("STEP"));
+    if (getenv("DM")) pp.delta_model = getenv("DM");
     if (getenv("PRIOR")) pp.tracking.prior_rad_s = atof(getenv("PRIOR"));
     if (getenv("SINE")) { sc.heading.preset = ""; sc.heading.s2.kind = "sinusoid"; sc.heading.s2.amplitude_deg = 80; sc.heading.s2.period_s = atof(getenv("SINE")); sim = Simulate(sc); }
     if (getenv("DUR")) { sc.motion.duration_s = atof(getenv("DUR")); sim = Simulate(sc); }
@@ -39,6 +40,13 @@ int main(int argc, char** argv) {
       m = ComputeMetrics(sim.truth, r);
       m.axis1_err_deg = m.axis2_err_deg = 0;
     }
+    if (getenv("LINEAR")) {
+      for (size_t k = 0; k < r.heading.delta_rad.size(); ++k) r.heading.delta_rad[k] = r.calibration.Delta(sim.recording.t_s[k]);
+      r.angles = ComputeJointAngles(sim.recording, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, true, 0);
+      m = ComputeMetrics(sim.truth, r);
+    }
+    if (r.delta_model == "linear") nlin++;
+    if (getenv("RATIO")) printf("ratio %.4f\n", r.cost_tracked / r.cost_linear);
     dsum += m.delta_rms_deg; csum += m.carrying_std_deg;
     worst1 = std::max(worst1, m.axis1_err_deg);
     worst2 = std::max(worst2, m.axis2_err_deg);
@@ -65,7 +73,7 @@ int main(int argc, char** argv) {
       printf(" truth b=%.0f\n", tp.b_rad * kRadToDeg);
     }
   }
-  printf("signs right %d / %d\n", signs_ok, n);
+  printf("signs right %d / %d, linear chosen %d\n", signs_ok, n, nlin);
   printf("mean delta rms %.3f, mean carrying std %.3f\n", dsum / n, csum / n);
   printf("bad %d / %d, unidentifiable %d, mean solve %.2f ms, worst %.2f %.2f\n", bad, n, unid, ms / n, worst1, worst2);
 }
