@@ -32,7 +32,7 @@ struct CalibrationParams {
   size_t scan_max_samples = 2000;    // the start scan subsamples longer recordings to this
   int scan_blocks = 16;              // time blocks of the scan (about one per second, at most this)
   // heading slopes scanned, as total change of delta over the window [deg] (each sign, and 0)
-  std::vector<double> scan_heading_change_deg = {45.0, 90.0, 180.0};
+  std::vector<double> scan_heading_change_deg = {45.0, 90.0, 180.0, 360.0, 720.0};
 
   // identifiability
   double min_duration_s = 3.0;        // shorter recordings are "too short"

@@ -1,0 +1,46 @@
+# Accuracy regression gates, run by ctest (elbowcal gate scenarios/gates.yaml, a few seconds).
+# Each gate is a scenario (overrides on the built-in default), a few seeds, and bounds on the
+# worst seed's trial metrics (README "Metrics"). Thresholds are 1.5 x the value measured when the
+# gate was set, plus 0.1 deg, rounded up to 0.05 deg: tight enough that a real regression of the
+# method fails, loose enough for harmless changes in rounding. Re-measure with
+# `elbowcal gate scenarios/gates.yaml` (the worst column) when a change is meant to move them.
+gates:
+  - name: paper_worst_case
+    seeds: [1, 2, 3]
+    max: {axis1_err_deg: 0.6, axis2_err_deg: 0.5, delta_rms_deg: 1.3, fe_rms_deg: 0.7, ps_rms_deg: 0.65, carrying_std_deg: 1.1}
+    min: {identifiable: 1, converged: 1}
+  - name: drinking_fast
+    scenario: {motion: {kind: drinking, speed: fast}}
+    seeds: [1, 2, 3]
+    max: {axis1_err_deg: 1.1, axis2_err_deg: 0.9, delta_rms_deg: 0.95, fe_rms_deg: 0.95, ps_rms_deg: 0.65, carrying_std_deg: 0.45}
+    min: {identifiable: 1, converged: 1}
+  - name: ceres_solver
+    scenario: {estimator: {solver: ceres}}
+    seeds: [1, 2]
+    max: {axis1_err_deg: 0.6, axis2_err_deg: 0.4, fe_rms_deg: 0.6, ps_rms_deg: 0.65}
+    min: {identifiable: 1, converged: 1}
+  - name: offset_across_180
+    scenario: {motion: {kind: random}, heading: {preset: "", s1: {kind: constant, offset_deg: 100}, s2: {kind: ramp, offset_deg: -75, rate_deg_s: 3}}}
+    seeds: [1, 2]
+    max: {axis1_err_deg: 0.45, axis2_err_deg: 0.15, delta_rms_deg: 0.35, fe_rms_deg: 0.55, ps_rms_deg: 0.65}
+    min: {identifiable: 1}
+  - name: slow_sinusoid
+    scenario: {motion: {kind: pick_and_place, speed: slow}, heading: {preset: "", s2: {kind: sinusoid, amplitude_deg: 80, period_s: 120}}}
+    seeds: [1, 2]
+    max: {axis1_err_deg: 0.55, axis2_err_deg: 0.45, delta_rms_deg: 2.0, fe_rms_deg: 0.9, ps_rms_deg: 0.85}
+  - name: fe_only_flagged
+    scenario: {motion: {kind: fe_only}}
+    seeds: [1, 2]
+    max: {identifiable: 0}
+  - name: ps_only_flagged
+    scenario: {motion: {kind: ps_only}}
+    seeds: [1, 2]
+    max: {identifiable: 0}
+  - name: shoulder_only_flagged
+    scenario: {motion: {kind: shoulder_only}}
+    seeds: [1, 2]
+    max: {identifiable: 0}
+  - name: too_short_flagged
+    scenario: {motion: {kind: random, duration_s: 2}}
+    seeds: [1]
+    max: {identifiable: 0}

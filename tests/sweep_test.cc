@@ -1,0 +1,184 @@
+#include "runner/sweep.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "runner/gates.h"
+
+namespace elbowcal {
+namespace {
+namespace fs = std::filesystem;
+
+fs::path TempDir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("elbowcal_sweep_test_" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+std::string WriteSweep(const fs::path& dir, const std::string& body) {
+  const fs::path f = dir / "sweep.in.yaml";
+  std::ofstream(f) << body;
+  return f.string();
+}
+
+const char* kSmallSweep = R"(
+name: small
+set: {motion: {kind: random, duration_s: 4}}
+vary:
+  model.carrying_angle_deg: [5, 15]
+  motion.speed: [slow, fast]
+seeds: 2
+)";
+
+// trials.csv without the timing columns (solve_ms, total_ms), which differ from run to run
+std::string WithoutTimings(const fs::path& dir) {
+  std::ifstream in(dir / "trials.csv");
+  std::string line, out;
+  std::vector<size_t> drop;
+  bool header = true;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    if (header) {
+      for (size_t i = 0; i < f.size(); ++i)
+        if (f[i] == "solve_ms" || f[i] == "total_ms") drop.push_back(i);
+      header = false;
+    }
+    for (size_t i = 0; i < f.size(); ++i)
+      if (std::find(drop.begin(), drop.end(), i) == drop.end()) out += f[i] + ",";
+    out += "\n";
+  }
+  return out;
+}
+
+TEST(SweepTest, CartesianProductInFixedOrder) {
+  const fs::path d = TempDir("product");
+  const Sweep s = LoadSweep(WriteSweep(d, kSmallSweep));
+  EXPECT_EQ(s.num_trials(), 8u);
+  // seeds vary fastest, then the last axis
+  EXPECT_EQ(s.SeedOf(0), 1u);
+  EXPECT_EQ(s.SeedOf(1), 2u);
+  EXPECT_EQ(s.Combination(2), (std::vector<size_t>{0, 1}));
+  EXPECT_EQ(s.Combination(4), (std::vector<size_t>{1, 0}));
+  EXPECT_EQ(s.ScenarioOf(5).model.carrying_angle_deg, 15);
+  EXPECT_EQ(s.ScenarioOf(5).motion.speed, "slow");
+  EXPECT_EQ(s.ScenarioOf(5).seed, 2u);
+  EXPECT_EQ(s.ScenarioOf(5).motion.kind, "random");
+}
+
+TEST(SweepTest, RangesExpandInclusively) {
+  const fs::path d = TempDir("range");
+  const Sweep s = LoadSweep(WriteSweep(d, "vary: {motion.duration_s: {from: 4, to: 10, step: 2}}\n"));
+  ASSERT_EQ(s.axes.size(), 1u);
+  EXPECT_EQ(s.axes[0].values.size(), 4u);
+  EXPECT_EQ(s.ScenarioOf(3).motion.duration_s, 10);
+}
+
+TEST(SweepTest, ResultsDoNotDependOnJobs) {
+  const fs::path d = TempDir("jobs");
+  const Sweep s = LoadSweep(WriteSweep(d, kSmallSweep));
+  SweepOptions o;
+  o.progress = false;
+  o.out_dir = (d / "one").string();
+  o.jobs = 1;
+  RunSweep(s, o);
+  o.out_dir = (d / "two").string();
+  o.jobs = 2;
+  RunSweep(s, o);
+  EXPECT_EQ(WithoutTimings(d / "one"), WithoutTimings(d / "two"));
+  EXPECT_TRUE(fs::exists(d / "one" / "summary.md"));
+  EXPECT_TRUE(fs::exists(d / "one" / "summary.json"));
+}
+
+TEST(SweepTest, MergedShardsEqualTheUnshardedRun) {
+  const fs::path d = TempDir("shards");
+  const Sweep s = LoadSweep(WriteSweep(d, kSmallSweep));
+  SweepOptions o;
+  o.progress = false;
+  o.out_dir = (d / "all").string();
+  RunSweep(s, o);
+  std::vector<std::string> shards;
+  for (size_t k = 0; k < 3; ++k) {
+    o.out_dir = (d / ("shard" + std::to_string(k))).string();
+    o.shard_index = k;
+    o.shard_count = 3;
+    const std::vector<TrialRow> rows = RunSweep(s, o);
+    for (const TrialRow& r : rows) EXPECT_EQ(r.trial % 3, k);
+    shards.push_back(o.out_dir);
+  }
+  MergeSweeps(shards, (d / "merged").string());
+  EXPECT_EQ(WithoutTimings(d / "all"), WithoutTimings(d / "merged"));
+  // the same shard twice overlaps
+  EXPECT_THROW(MergeSweeps({shards[0], shards[0]}, (d / "bad").string()), std::exception);
+}
+
+TEST(SweepTest, ResumesAnInterruptedSweepAndLosesNothing) {
+  const fs::path d = TempDir("resume");
+  const Sweep s = LoadSweep(WriteSweep(d, kSmallSweep));
+  SweepOptions o;
+  o.progress = false;
+  o.out_dir = (d / "fresh").string();
+  RunSweep(s, o);
+  // an interrupted run: a shard's worth of rows and a torn last line
+  o.out_dir = (d / "resumed").string();
+  o.shard_index = 0;
+  o.shard_count = 2;
+  RunSweep(s, o);
+  std::ofstream(d / "resumed" / "trials.csv", std::ios::app) << "3,2,15,sl";
+  o.shard_index = 0;
+  o.shard_count = 1;
+  const std::vector<TrialRow> rows = RunSweep(s, o);
+  EXPECT_EQ(rows.size(), s.num_trials());
+  EXPECT_EQ(WithoutTimings(d / "fresh"), WithoutTimings(d / "resumed"));
+}
+
+TEST(SweepTest, RefusesADirectoryOfAnotherSweep) {
+  const fs::path d = TempDir("other");
+  SweepOptions o;
+  o.progress = false;
+  o.out_dir = (d / "out").string();
+  RunSweep(LoadSweep(WriteSweep(d, kSmallSweep)), o);
+  const Sweep other = LoadSweep(WriteSweep(d, "set: {motion: {kind: random, duration_s: 4}}\nseeds: 1\n"));
+  EXPECT_THROW(RunSweep(other, o), std::exception);
+}
+
+std::string SweepError(const std::string& body) {
+  const fs::path d = TempDir("errors");
+  try {
+    LoadSweep(WriteSweep(d, body));
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(SweepTest, BadSweepFilesNameTheKey) {
+  EXPECT_NE(SweepError("colour: red\n").find("'colour'"), std::string::npos);
+  EXPECT_NE(SweepError("vary: {motion.sped: [1, 2]}\n").find("vary.motion.sped"), std::string::npos);
+  EXPECT_NE(SweepError("base: nowhere.yaml\n").find("does not exist"), std::string::npos);
+  EXPECT_NE(SweepError("vary: {motion.speed: [slow, warp]}\n").find("motion.speed"), std::string::npos);
+  EXPECT_NE(SweepError("vary: {motion.duration_s: {from: 5, to: 1, step: 1}}\n").find("range"), std::string::npos);
+  EXPECT_NE(SweepError("seeds: 0\n").find("seeds"), std::string::npos);
+}
+
+TEST(GatesTest, FailingThresholdIsReportedWithValue) {
+  const fs::path d = TempDir("gates");
+  const fs::path f = d / "gates.yaml";
+  std::ofstream(f) << "gates:\n  - name: strict\n    scenario: {motion: {kind: random, duration_s: 4}}\n"
+                      "    max: {axis1_err_deg: 1.0e-9}\n    min: {identifiable: 1}\n";
+  const std::vector<GateCheck> checks = RunGates(f.string(), 1);
+  ASSERT_EQ(checks.size(), 2u);
+  EXPECT_FALSE(checks[0].passed);  // no estimate is that exact
+  EXPECT_GT(checks[0].worst, 1e-9);
+  EXPECT_TRUE(checks[1].passed);
+  std::ofstream(f) << "gates:\n  - name: bad\n    max: {no_such_metric: 1}\n";
+  EXPECT_THROW(RunGates(f.string(), 1), ConfigError);
+}
+
+}  // namespace
+}  // namespace elbowcal

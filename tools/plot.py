@@ -1,0 +1,176 @@
+#!/usr/bin/env python3
+"""Pictures of elbowcal results (called by `elbowcal plot`; needs python3-matplotlib).
+
+  plot.py trial --angles angles.csv --truth truth.json --out fig.png [--title T]
+      the seed's Fig. 2: FE, carrying and PS angles, estimated (solid) against true (dashed),
+      and the relative heading offset delta(t), tracked against injected
+  plot.py sweep DIR
+      for each varied key of the sweep in DIR, each metric of trials.csv against it
+      (median and interquartile range over all other keys and seeds): DIR/plots/KEY.png
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def fail(msg):
+    print(f"elbowcal plot: error: {msg}", file=sys.stderr)
+    sys.exit(2)
+
+
+def read_csv(path):
+    try:
+        with open(path, newline="") as f:
+            rows = [r for r in csv.reader(f) if r and not r[0].startswith("#")]
+    except OSError as e:
+        fail(f"{path}: {e.strerror}")
+    if not rows:
+        fail(f"{path}: empty file")
+    return rows[0], rows[1:]
+
+
+def plot_trial(args):
+    header, rows = read_csv(args.angles)
+    need = ["t", "fe_deg", "carrying_deg", "ps_deg", "delta_deg"]
+    for n in need:
+        if n not in header:
+            fail(f"{args.angles}: missing column '{n}'")
+    col = {n: header.index(n) for n in need}
+    est = {n: [float(r[col[n]]) for r in rows] for n in need}
+    try:
+        with open(args.truth) as f:
+            truth = json.load(f)
+    except (OSError, ValueError) as e:
+        fail(f"{args.truth}: {e}")
+    if len(truth["t"]) != len(est["t"]):
+        fail(f"{args.angles} has {len(est['t'])} rows but {args.truth} has {len(truth['t'])} samples")
+    # the tracked delta is wrapped to (-180, 180]: put it on the truth's branch
+    d_est = [e + 360.0 * round((t - e) / 360.0) for e, t in zip(est["delta_deg"], truth["delta_deg"])]
+
+    fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+    panels = [("fe_deg", "FE alpha [deg]"), ("carrying_deg", "carrying beta [deg]"), ("ps_deg", "PS gamma [deg]")]
+    for ax, (key, label) in zip(axes, panels):
+        err = [e - t for e, t in zip(est[key], truth[key])]
+        rms = math.sqrt(sum(x * x for x in err) / len(err))
+        ax.plot(est["t"], est[key], "-", color="C0", label="IMU (elbowcal)")
+        ax.plot(truth["t"], truth[key], "--", color="C1", label="truth")
+        ax.set_ylabel(label)
+        ax.text(0.01, 0.05, f"RMS error {rms:.2f} deg", transform=ax.transAxes, fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize=8)
+    ax = axes[3]
+    rms = math.sqrt(sum((e - t) ** 2 for e, t in zip(d_est, truth["delta_deg"])) / len(d_est))
+    ax.plot(est["t"], d_est, "-", color="C0", label="tracked")
+    ax.plot(truth["t"], truth["delta_deg"], "--", color="C1", label="injected")
+    ax.set_ylabel("delta [deg]")
+    ax.set_xlabel("t [s]")
+    ax.text(0.01, 0.05, f"RMS error {rms:.2f} deg", transform=ax.transAxes, fontsize=8)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.suptitle(args.title or "Elbow angles: estimated (solid) and true (dashed)")
+    fig.tight_layout()
+    fig.savefig(args.out, dpi=110)
+    print(f"wrote {args.out}")
+
+
+METRICS = [
+    ("axis1_err_deg", "j1 error [deg]"),
+    ("axis2_err_deg", "j2 error [deg]"),
+    ("delta_rms_deg", "delta RMS error [deg]"),
+    ("fe_rms_deg", "FE RMS error [deg]"),
+    ("ps_rms_deg", "PS RMS error [deg]"),
+    ("carrying_std_deg", "stdev(beta) [deg]"),
+    ("identifiable", "identifiable [fraction]"),
+    ("solve_ms", "calibration time [ms]"),
+]
+
+
+def quantile(v, q):
+    v = sorted(v)
+    if not v:
+        return float("nan")
+    i = q * (len(v) - 1)
+    lo, hi = math.floor(i), math.ceil(i)
+    return v[lo] + (v[hi] - v[lo]) * (i - lo)
+
+
+def plot_sweep(args):
+    path = os.path.join(args.dir, "trials.csv")
+    header, rows = read_csv(path)
+    metric_names = {m for m, _ in METRICS}
+    first_metric = header.index("axis1_err_deg") if "axis1_err_deg" in header else fail(f"{path}: not a trials.csv")
+    keys = header[2:first_metric]
+    if not keys:
+        fail(f"{path}: the sweep varies no key (only seeds): nothing to plot against")
+    out_dir = os.path.join(args.dir, "plots")
+    os.makedirs(out_dir, exist_ok=True)
+    for key in keys:
+        kc = header.index(key)
+        labels = []
+        for r in rows:
+            if r[kc] not in labels:
+                labels.append(r[kc])
+        try:
+            xs = [float(x) for x in labels]
+            numeric = True
+        except ValueError:
+            xs = list(range(len(labels)))
+            numeric = False
+        fig, axes = plt.subplots(2, 4, figsize=(14, 6.5))
+        for ax, (m, title) in zip(axes.flat, METRICS):
+            if m not in header:
+                ax.set_visible(False)
+                continue
+            mc = header.index(m)
+            med, lo, hi = [], [], []
+            for lab in labels:
+                v = [float(r[mc]) for r in rows if r[kc] == lab and r[mc] != "nan"]
+                med.append(sum(v) / len(v) if m == "identifiable" and v else quantile(v, 0.5))
+                lo.append(quantile(v, 0.25))
+                hi.append(quantile(v, 0.75))
+                pts = [float(r[mc]) for r in rows if r[kc] == lab and r[mc] != "nan"]
+                ax.plot([xs[labels.index(lab)]] * len(pts), pts, ".", color="C0", alpha=0.25, ms=3)
+            ax.plot(xs, med, "-o", color="C1", ms=4, label="median" if m != "identifiable" else "fraction")
+            if m != "identifiable":
+                ax.fill_between(xs, lo, hi, color="C1", alpha=0.2, label="25-75 %")
+            if m == "identifiable":
+                ax.set_ylim(-0.05, 1.05)
+            ax.set_title(title, fontsize=9)
+            if not numeric:
+                ax.set_xticks(xs)
+                ax.set_xticklabels(labels, rotation=30, fontsize=7)
+            ax.grid(alpha=0.3)
+            ax.set_xlabel(key, fontsize=8)
+        axes.flat[0].legend(fontsize=7)
+        fig.suptitle(f"sweep over {key}: each metric against it ({len(rows)} trials)")
+        fig.tight_layout()
+        out = os.path.join(out_dir, key.replace("/", "_") + ".png")
+        fig.savefig(out, dpi=100)
+        plt.close(fig)
+        print(f"wrote {out}")
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="cmd", required=True)
+    t = sub.add_parser("trial")
+    t.add_argument("--angles", required=True)
+    t.add_argument("--truth", required=True)
+    t.add_argument("--out", required=True)
+    t.add_argument("--title", default="")
+    s = sub.add_parser("sweep")
+    s.add_argument("dir")
+    args = p.parse_args()
+    plot_trial(args) if args.cmd == "trial" else plot_sweep(args)
+
+
+if __name__ == "__main__":
+    main()
