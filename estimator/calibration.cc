@@ -91,24 +91,36 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
   };
   std::vector<Block> blocks(n_blocks);
   const size_t stride = std::max<size_t>(1, d.size() / std::max<size_t>(1, options.scan_max_samples));
+  // columns m_k gathered per time block, added to the moments as one rank-k update each
+  constexpr int kCols = 64;
+  Eigen::Matrix<double, 27, kCols> Mb, Cb;
+  int cols = 0, current = 0;
+  auto flush = [&] {
+    if (cols == 0) return;
+    blocks[current].S.selfadjointView<Eigen::Lower>().rankUpdate(Mb.leftCols(cols));
+    blocks[current].C.selfadjointView<Eigen::Lower>().rankUpdate(Cb.leftCols(cols));
+    cols = 0;
+  };
   for (size_t k = 0; k < d.size(); k += stride) {
     const int bi = T > 0 ? std::min(n_blocks - 1, static_cast<int>((d.t_rel_s[k] + 0.5 * T) / T * n_blocks)) : 0;
+    if (bi != current || cols == kCols) {
+      flush();
+      current = bi;
+    }
     const Eigen::Matrix3d W1 = Skew(d.w_S1_E1[k]), W2 = Skew(d.w_S2_E2[k]);
     const Eigen::Matrix3d R1t = d.R_E1S1[k].transpose();
-    Vec27 m;
     for (int i = 0; i < 3; ++i) {
-      const Eigen::Matrix3d M = R1t * (*P[i] * W2 - W1 * *P[i]) * d.R_E2S2[k];
-      m.segment<9>(9 * i) = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(M.data());
+      const Eigen::Matrix3d R1tP = R1t * *P[i];
+      const Eigen::Matrix3d M = (R1tP * W2 - R1t * W1 * *P[i]) * d.R_E2S2[k];
+      const Eigen::Matrix3d C = R1tP * d.R_E2S2[k];
+      Mb.col(cols).segment<9>(9 * i) = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(M.data());
+      Cb.col(cols).segment<9>(9 * i) = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(C.data());
     }
-    blocks[bi].S.selfadjointView<Eigen::Lower>().rankUpdate(m);
-    for (int i = 0; i < 3; ++i) {
-      const Eigen::Matrix3d M = R1t * *P[i] * d.R_E2S2[k];
-      m.segment<9>(9 * i) = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(M.data());
-    }
-    blocks[bi].C.selfadjointView<Eigen::Lower>().rankUpdate(m);
+    ++cols;
     blocks[bi].t_sum += d.t_rel_s[k];
     ++blocks[bi].n;
   }
+  flush();
   // a 27 x 27 moment matrix as a 9 x 9 form in x at delta:
   // F(delta) = F00 + c^2 Fcc + s^2 Fss + c (F0c + Fc0) + s (F0s + Fs0) + cs (Fcs + Fsc)
   struct Form {
@@ -122,7 +134,23 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
       E = S.block<9, 9>(0, 18) + S.block<9, 9>(18, 0);
       F = S.block<9, 9>(9, 18) + S.block<9, 9>(18, 9);
     }
+    Form() = default;
     Mat9 At(double c, double s) const { return A + c * c * B + s * s * C + c * D + s * E + c * s * F; }
+    // this form at delta = b + theta, written as a form in b: with c = cb ct - sb st and
+    // s = sb ct + cb st, collect the terms in cb^2, sb^2, cb sb, cb, sb
+    void AccumulateShifted(const Form& f, double ct, double st, double weight) {
+      A += weight * f.A;
+      B += weight * (ct * ct * f.B + st * st * f.C + ct * st * f.F);
+      C += weight * (st * st * f.B + ct * ct * f.C - ct * st * f.F);
+      F += weight * (2 * ct * st * (f.C - f.B) + (ct * ct - st * st) * f.F);
+      D += weight * (ct * f.D + st * f.E);
+      E += weight * (-st * f.D + ct * f.E);
+    }
+    static Form Zero() {
+      Form z;
+      z.A = z.B = z.C = z.D = z.E = z.F = Mat9::Zero();
+      return z;
+    }
   };
   struct BlockForm {
     Form residual, dot;
@@ -152,25 +180,34 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
     Eigen::Vector3d j1, j2;
   };
   std::vector<GridPoint> grid(na * nb);
+  int n_samples = 0;
+  for (const BlockForm& f : forms) n_samples += f.n;
   for (int ia = 0; ia < na; ++ia) {
+    // the blocks merged into one form in the offset b for this slope
+    Form residual = Form::Zero(), dot = Form::Zero();
+    for (const BlockForm& f : forms) {
+      const double theta = slopes[ia] * f.t;
+      residual.AccumulateShifted(f.residual, std::cos(theta), std::sin(theta), 1.0);
+      dot.AccumulateShifted(f.dot, std::cos(theta), std::sin(theta), 1.0);
+    }
     for (int ib = 0; ib < nb; ++ib) {
-      const double b = -kPi + 2 * kPi * ib / nb;
+      const double b = -kPi + 2 * kPi * ib / nb, c = std::cos(b), s = std::sin(b);
       // Q: sum of e_k^2; N: sum of |j_n|^2 = sum (1 - (u . v)^2), the normalization that keeps
       // the scan away from the trivial u || v, where j_n and so e vanish whatever the motion
-      Mat9 Q = Mat9::Zero(), N = Mat9::Zero();
-      for (const BlockForm& f : forms) {
-        const double delta = b + slopes[ia] * f.t, c = std::cos(delta), s = std::sin(delta);
-        Q += f.residual.At(c, s);
-        N += f.n * Mat9::Identity() - f.dot.At(c, s);
-      }
-      // two starts: continued from the previous offset, and a coordinate axis (cycled)
+      const Mat9 Q = residual.At(c, s);
+      const Mat9 N = n_samples * Mat9::Identity() - dot.At(c, s);
+      // continued from the previous offset (few steps: it starts close), and every
+      // scan_fresh_every offsets also from a coordinate axis (cycled), which finds new branches
       GridPoint& best = grid[ia * nb + ib];
       best = {std::numeric_limits<double>::infinity(), {}, {}};
       for (int init = 0; init < 2; ++init) {
-        GridPoint g = {0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Unit(ib % 3)};
-        if (init == 1 && ib == 0) continue;
-        if (init == 1) g.j2 = grid[ia * nb + ib - 1].j2;
-        RankOneMinimum(Q, N, options.scan_als_iterations, &g.cost, &g.j1, &g.j2);
+        const bool fresh = init == 0;
+        if (fresh && ib % options.scan_fresh_every != 0 && ib > 0) continue;
+        if (!fresh && ib == 0) continue;
+        GridPoint g = {0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Unit((ib / options.scan_fresh_every) % 3)};
+        if (!fresh) g.j2 = grid[ia * nb + ib - 1].j2;
+        RankOneMinimum(Q, N, fresh ? options.scan_als_iterations : options.scan_als_continued_iterations,
+                       &g.cost, &g.j1, &g.j2);
         if (g.cost < best.cost) best = g;
       }
     }
@@ -204,7 +241,7 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
 }
 
 LocalSolution SolveGaussNewton(const ConstraintData& d, const LinearHeadingParams& start,
-                               const CalibrationParams& options) {
+                               const CalibrationParams& options, double abandon_above) {
   using Mat6 = Eigen::Matrix<double, 6, 6>;
   using Vec6 = Eigen::Matrix<double, 6, 1>;
   auto step = [](const LinearHeadingParams& p, const Vec6& dx) {
@@ -221,8 +258,8 @@ LocalSolution SolveGaussNewton(const ConstraintData& d, const LinearHeadingParam
   sol.params = start;
   sol.params.j1.SwitchIfNeeded();
   sol.params.j2.SwitchIfNeeded();
-  Mat6 H;
-  Vec6 g;
+  Mat6 H, H_trial;
+  Vec6 g, g_trial;
   double cost = EvaluateNormalEquations(d, sol.params, &H, &g);
   for (int it = 1; it <= options.max_iterations; ++it) {
     sol.iterations = it;
@@ -230,13 +267,14 @@ LocalSolution SolveGaussNewton(const ConstraintData& d, const LinearHeadingParam
     const double ridge = 1e-12 * std::max(H.diagonal().maxCoeff(), 1e-300);
     const Vec6 dx = -(H + ridge * Mat6::Identity()).ldlt().solve(g);
     const double slope = g.dot(dx);  // directional derivative of cost/2 along dx
-    // backtracking line search (Armijo): the cost never increases, so GN cannot diverge
+    // backtracking line search (Armijo): the cost never increases, so GN cannot diverge; each
+    // trial computes the normal equations too, ready for the next step when it is accepted
     double alpha = 1.0, trial_cost = 0;
     LinearHeadingParams trial;
     bool accepted = false;
     for (int ls = 0; ls < 40 && slope < 0; ++ls, alpha *= 0.5) {
       trial = step(sol.params, alpha * dx);
-      trial_cost = EvaluateNormalEquations(d, trial, nullptr, nullptr);
+      trial_cost = EvaluateNormalEquations(d, trial, &H_trial, &g_trial);
       if (trial_cost <= cost + 1e-4 * 2 * alpha * slope) {
         accepted = true;
         break;
@@ -253,14 +291,17 @@ LocalSolution SolveGaussNewton(const ConstraintData& d, const LinearHeadingParam
     scaled[4] *= d.half_window_s;
     const double step_rad = alpha * scaled.maxCoeff();
     sol.params = trial;
-    sol.params.j1.SwitchIfNeeded();
-    sol.params.j2.SwitchIfNeeded();
-    cost = EvaluateNormalEquations(d, sol.params, &H, &g);
+    cost = trial_cost;
+    H = H_trial;
+    g = g_trial;
+    const bool s1 = sol.params.j1.SwitchIfNeeded(), s2 = sol.params.j2.SwitchIfNeeded();
+    if (s1 || s2) cost = EvaluateNormalEquations(d, sol.params, &H, &g);  // new parametrization
     if (decrease <= options.cost_tolerance * cost || step_rad < options.step_tolerance ||
         cost < 1e-28) {
       sol.converged = true;
       break;
     }
+    if (it >= options.race_iterations && cost > abandon_above) break;  // another basin
   }
   sol.cost = cost;
   return sol;
@@ -355,9 +396,12 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationParams& optio
   LocalSolution best;
   best.cost = std::numeric_limits<double>::infinity();
   const std::vector<LinearHeadingParams> starts = GlobalStarts(d, options);
+  // starts best first; a later one still far above the best solution after a few iterations
+  // is in another basin and is abandoned
   for (const LinearHeadingParams& s : starts) {
-    const LocalSolution sol =
-        options.solver == "ceres" ? SolveCeres(d, s, options) : SolveGaussNewton(d, s, options);
+    const double abandon = options.race_factor * best.cost;
+    const LocalSolution sol = options.solver == "ceres" ? SolveCeres(d, s, options, abandon)
+                                                        : SolveGaussNewton(d, s, options, abandon);
     if (sol.cost < best.cost) best = sol;
   }
   r.starts = static_cast<int>(starts.size());

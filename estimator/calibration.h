@@ -13,6 +13,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -27,8 +28,12 @@ struct CalibrationParams {
   double cost_tolerance = 1e-12;     // stop when the cost decreases by less than this, relatively
   double step_tolerance = 1e-10;     // stop when the step is shorter than this [rad]
   int heading_grid = 24;             // start-strategy grid over delta (15 deg spacing)
-  int scan_als_iterations = 5;       // alternating least squares steps per grid point
+  int scan_als_iterations = 5;       // alternating least squares steps from a fresh start
+  int scan_als_continued_iterations = 2;  // from the neighbouring grid point's solution
+  int scan_fresh_every = 3;          // a fresh start at every this many offsets
   int max_starts = 4;                // refined starts (lowest local minima over the grid)
+  int race_iterations = 4;           // a later start is abandoned when after this many iterations
+  double race_factor = 3.0;          // its cost is still above this times the best cost so far
   size_t scan_max_samples = 2000;    // the start scan subsamples longer recordings to this
   int scan_blocks = 16;              // time blocks of the scan (about one per second, at most this)
   // heading slopes scanned, as total change of delta over the window [deg] (each sign, and 0)
@@ -76,10 +81,14 @@ struct LocalSolution {
   bool converged = false;
 };
 
+// abandon_above: stop (not converged) when the cost is still above it after
+// options.race_iterations iterations
 LocalSolution SolveGaussNewton(const ConstraintData& data, const LinearHeadingParams& start,
-                               const CalibrationParams& options);
+                               const CalibrationParams& options,
+                               double abandon_above = std::numeric_limits<double>::infinity());
 LocalSolution SolveCeres(const ConstraintData& data, const LinearHeadingParams& start,
-                         const CalibrationParams& options);
+                         const CalibrationParams& options,
+                         double abandon_above = std::numeric_limits<double>::infinity());
 
 // The start strategy alone: up to options.max_starts starting points, best first.
 std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& data,

@@ -2,6 +2,8 @@
 // solver (EvaluateSample), one residual block per sample on the shared 6-parameter block.
 #include <ceres/ceres.h>
 
+#include <cmath>
+
 #include "estimator/calibration.h"
 
 namespace elbowcal {
@@ -42,8 +44,22 @@ class SampleCost final : public ceres::SizedCostFunction<1, 6> {
 
 }  // namespace
 
+// stops the solve once the cost is still above a bound after some iterations
+class AbandonCallback final : public ceres::IterationCallback {
+ public:
+  AbandonCallback(int after, double above) : after_(after), above_(above) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    if (s.iteration >= after_ && 2.0 * s.cost > above_) return ceres::SOLVER_ABORT;
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  int after_;
+  double above_;
+};
+
 LocalSolution SolveCeres(const ConstraintData& d, const LinearHeadingParams& start,
-                         const CalibrationParams& options) {
+                         const CalibrationParams& options, double abandon_above) {
   LocalSolution sol;
   sol.params = start;
   sol.params.j1.SwitchIfNeeded();
@@ -66,6 +82,8 @@ LocalSolution SolveCeres(const ConstraintData& d, const LinearHeadingParams& sta
     so.gradient_tolerance = 1e-16;
     so.num_threads = 1;
     so.logging_type = ceres::SILENT;
+    AbandonCallback abandon(options.race_iterations, abandon_above);
+    if (std::isfinite(abandon_above)) so.callbacks.push_back(&abandon);
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
     sol.params.j1.theta = x[0];
@@ -77,6 +95,7 @@ LocalSolution SolveCeres(const ConstraintData& d, const LinearHeadingParams& sta
     sol.iterations += static_cast<int>(summary.iterations.size()) - 1;
     sol.cost = 2.0 * summary.final_cost;  // Ceres reports half the sum of squares
     sol.converged = summary.termination_type == ceres::CONVERGENCE;
+    if (summary.termination_type == ceres::USER_FAILURE) break;  // abandoned
     const bool s1 = sol.params.j1.SwitchIfNeeded();
     const bool s2 = sol.params.j2.SwitchIfNeeded();
     if (!s1 && !s2) break;

@@ -15,6 +15,7 @@ HeadingTrack TrackHeading(const Recording& rec, const Eigen::Vector3d& j1, const
   track.delta_rad.assign(n, 0.0);
   if (n == 0) return track;
   const ConstraintData d = PrepareConstraintData(rec);  // t_rel relative to d.t_ref_s
+  const FixedAxesResidual f = PrepareFixedAxes(d, j1, j2);
   const double t0 = rec.t_s.front(), t1 = rec.t_s.back(), half = 0.5 * p.window_s;
 
   double a = a0, b = b0 + a0 * (t0 - t_ref0);  // prediction for the first window centre
@@ -32,22 +33,31 @@ HeadingTrack TrackHeading(const Recording& rec, const Eigen::Vector3d& j1, const
     w.samples = static_cast<int>(hi - lo);
     const double lambda = std::max(1.0, double(hi - lo)) * p.prior_rad_s * p.prior_rad_s;
     const double a_scale = half * half;  // the prior on a counts over the half window
-    SampleDerivatives s;
     for (int it = 0; it < p.max_iterations; ++it) {
-      // normal equations of [a b] with the prior
+      // normal equations of [a b] with the prior; e = alpha + beta cos + gamma sin
       Eigen::Matrix2d H = Eigen::Matrix2d::Zero();
       Eigen::Vector2d g = Eigen::Vector2d::Zero();
       H(0, 0) = lambda * a_scale;
       H(1, 1) = lambda;
       g << lambda * a_scale * (a - a_pred), lambda * (b - b_pred);
-      for (size_t k = lo; k < hi; ++k) {
-        const double tau = rec.t_s[k] - cc;
-        double e;
-        EvaluateSample(d, k, j1, j2, a * tau + b, &e, &s);
-        const Eigen::Vector2d row(s.de_ddelta * tau, s.de_ddelta);
-        H += row * row.transpose();
-        g += e * row;
+      // delta_k = a (t_k - cc) + b = a t_rel_k + (b - a (cc - t_ref))
+      HeadingPhase phase(d, a, b - a * (cc - d.t_ref_s), lo);
+      double h00 = 0, h01 = 0, h11 = 0, g0 = 0, g1 = 0;
+      for (size_t k = lo; k < hi; ++k, phase.Next()) {
+        const double c = phase.c(), sn = phase.s(), tau = rec.t_s[k] - cc;
+        const double e = f.alpha[k] + f.beta[k] * c + f.gamma[k] * sn;
+        const double de = -f.beta[k] * sn + f.gamma[k] * c;
+        h00 += de * de * tau * tau;
+        h01 += de * de * tau;
+        h11 += de * de;
+        g0 += e * de * tau;
+        g1 += e * de;
       }
+      H(0, 0) += h00;
+      H(0, 1) += h01;
+      H(1, 0) += h01;
+      H(1, 1) += h11;
+      g += Eigen::Vector2d(g0, g1);
       const Eigen::Vector2d dx = -H.ldlt().solve(g);
       // keep steps moderate: the cost is periodic in b
       const double scale = std::min(1.0, 0.5 / std::max(1e-12, std::abs(dx[1])));

@@ -70,7 +70,31 @@ ConstraintData PrepareConstraintData(const Recording& rec, size_t begin, size_t 
     d.w_S1_E1[i] = d.R_E1S1[i] * rec.w_S1[k];
     d.w_S2_E2[i] = d.R_E2S2[i] * rec.w_S2[k];
   }
+  if (n >= 2) {
+    const double dt = (d.t_rel_s[n - 1] - d.t_rel_s[0]) / (n - 1);
+    bool uniform = dt > 0;
+    for (size_t i = 1; i < n && uniform; ++i)
+      uniform = std::abs(d.t_rel_s[i] - d.t_rel_s[i - 1] - dt) <= 1e-9 * dt;
+    d.uniform_dt_s = uniform ? dt : 0.0;
+  }
   return d;
+}
+
+FixedAxesResidual PrepareFixedAxes(const ConstraintData& d, const Eigen::Vector3d& j1,
+                                   const Eigen::Vector3d& j2) {
+  FixedAxesResidual f;
+  const size_t n = d.size();
+  f.alpha.resize(n);
+  f.beta.resize(n);
+  f.gamma.resize(n);
+  for (size_t k = 0; k < n; ++k) {
+    const Eigen::Vector3d u = d.R_E1S1[k] * j1, v2 = d.R_E2S2[k] * j2;
+    const Eigen::Vector3d p = d.w_S1_E1[k].cross(u), m = v2.cross(d.w_S2_E2[k]);
+    f.alpha[k] = p.z() * v2.z() - u.z() * m.z();
+    f.beta[k] = p.x() * v2.x() + p.y() * v2.y() - u.x() * m.x() - u.y() * m.y();
+    f.gamma[k] = -p.x() * v2.y() + p.y() * v2.x() + u.x() * m.y() - u.y() * m.x();
+  }
+  return f;
 }
 
 namespace {
@@ -120,21 +144,36 @@ double EvaluateNormalEquations(const ConstraintData& d, const LinearHeadingParam
                                Eigen::Matrix<double, 6, 6>* JtJ, Eigen::Matrix<double, 6, 1>* Jte) {
   const AxisDerivatives ax(p);
   const bool want = JtJ && Jte;
+  // Jacobian rows in blocks, so that J^T J is a vectorized rank-k update per block
+  constexpr int kBlock = 64;
+  Eigen::Matrix<double, kBlock, 6> Jb;
+  Eigen::Matrix<double, kBlock, 1> eb;
   Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
   Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+  auto flush = [&](int rows) {
+    H.selfadjointView<Eigen::Lower>().rankUpdate(Jb.topRows(rows).transpose());
+    g.noalias() += Jb.topRows(rows).transpose() * eb.head(rows);
+  };
   double cost = 0;
   SampleDerivatives s;
-  for (size_t k = 0; k < d.size(); ++k) {
+  HeadingPhase phase(d, p.a_rad_s, p.b_rad, 0);
+  int r = 0;
+  for (size_t k = 0; k < d.size(); ++k, phase.Next()) {
     double ek;
-    EvaluateSample(d, k, ax.j1, ax.j2, p.Delta(d.t_rel_s[k]), &ek, want ? &s : nullptr);
+    EvaluateSampleCS(d, k, ax.j1, ax.j2, phase.c(), phase.s(), &ek, want ? &s : nullptr);
     cost += ek * ek;
     if (!want) continue;
-    Eigen::Matrix<double, 6, 1> row;
-    ax.Row(s, d.t_rel_s[k], row.data());
-    H.selfadjointView<Eigen::Lower>().rankUpdate(row);
-    g += ek * row;
+    double row[6];
+    ax.Row(s, d.t_rel_s[k], row);
+    for (int c = 0; c < 6; ++c) Jb(r, c) = row[c];
+    eb[r] = ek;
+    if (++r == kBlock) {
+      flush(r);
+      r = 0;
+    }
   }
   if (want) {
+    if (r > 0) flush(r);
     *JtJ = H.selfadjointView<Eigen::Lower>();
     *Jte = g;
   }

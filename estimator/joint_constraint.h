@@ -56,7 +56,48 @@ struct ConstraintData {
   std::vector<Eigen::Matrix3d> R_E2S2;     // R(q_E2S2)
   std::vector<Eigen::Vector3d> w_S1_E1;    // R_E1S1 w_S1
   std::vector<Eigen::Vector3d> w_S2_E2;    // R_E2S2 w_S2
+  double uniform_dt_s = 0;  // the sample spacing when it is uniform (to 1e-9 relative), else 0
   size_t size() const { return t_rel_s.size(); }
+};
+
+// cos and sin of delta_k = a t_rel_k + b along consecutive samples. With uniform sampling each
+// step is a rotation by a dt, recomputed exactly every kResync samples so that rounding stays
+// near 1e-14; otherwise computed exactly at every sample.
+class HeadingPhase {
+ public:
+  static constexpr size_t kResync = 64;
+  HeadingPhase(const ConstraintData& d, double a, double b, size_t first)
+      : d_(d), a_(a), b_(b), k_(first), first_(first) {
+    if (d.uniform_dt_s > 0) {
+      cr_ = std::cos(a * d.uniform_dt_s);
+      sr_ = std::sin(a * d.uniform_dt_s);
+    }
+    Exact();
+  }
+  double c() const { return c_; }
+  double s() const { return s_; }
+  void Next() {
+    ++k_;
+    if (d_.uniform_dt_s <= 0 || (k_ - first_) % kResync == 0 || k_ >= d_.size()) {
+      Exact();
+      return;
+    }
+    const double c = c_ * cr_ - s_ * sr_;
+    s_ = s_ * cr_ + c_ * sr_;
+    c_ = c;
+  }
+
+ private:
+  void Exact() {
+    if (k_ >= d_.size()) return;
+    const double delta = a_ * d_.t_rel_s[k_] + b_;
+    c_ = std::cos(delta);
+    s_ = std::sin(delta);
+  }
+  const ConstraintData& d_;
+  double a_, b_;
+  size_t k_, first_;
+  double c_ = 1, s_ = 0, cr_ = 1, sr_ = 0;
 };
 
 // samples [begin, end) of a recording; end = -1: to the end
@@ -70,10 +111,10 @@ struct SampleDerivatives {
   double de_ddelta;
 };
 
-inline void EvaluateSample(const ConstraintData& d, size_t k, const Eigen::Vector3d& j1_S1,
-                           const Eigen::Vector3d& j2_S2, double delta_rad, double* e,
-                           SampleDerivatives* deriv) {
-  const double c = std::cos(delta_rad), s = std::sin(delta_rad);
+// the same with c = cos(delta), s = sin(delta) given
+inline void EvaluateSampleCS(const ConstraintData& d, size_t k, const Eigen::Vector3d& j1_S1,
+                             const Eigen::Vector3d& j2_S2, double c, double s, double* e,
+                             SampleDerivatives* deriv) {
   auto rz = [c, s](const Eigen::Vector3d& x) {
     return Eigen::Vector3d(c * x.x() - s * x.y(), s * x.x() + c * x.y(), x.z());
   };
@@ -96,6 +137,22 @@ inline void EvaluateSample(const ConstraintData& d, size_t k, const Eigen::Vecto
   const Eigen::Vector3d ez_v(-v.y(), v.x(), 0.0);
   deriv->de_ddelta = -ez_w2.dot(n) + w_rel.dot(u.cross(ez_v));
 }
+
+inline void EvaluateSample(const ConstraintData& d, size_t k, const Eigen::Vector3d& j1_S1,
+                           const Eigen::Vector3d& j2_S2, double delta_rad, double* e,
+                           SampleDerivatives* deriv) {
+  EvaluateSampleCS(d, k, j1_S1, j2_S2, std::cos(delta_rad), std::sin(delta_rad), e, deriv);
+}
+
+// With the axes fixed the residual is a trigonometric polynomial of first order in delta:
+//   e_k(delta) = alpha_k + beta_k cos(delta) + gamma_k sin(delta),
+// from e = (w1 x u) . Rz v2 - u . Rz (v2 x w2) and Rz = ez ez^T + cos (I - ez ez^T) + sin [ez]x
+// (w1 = R1 w_S1, u = R1 j1_S1, v2 = R2 j2_S2, w2 = R2 w_S2). What heading tracking iterates on.
+struct FixedAxesResidual {
+  std::vector<double> alpha, beta, gamma;
+};
+FixedAxesResidual PrepareFixedAxes(const ConstraintData& d, const Eigen::Vector3d& j1_S1,
+                                   const Eigen::Vector3d& j2_S2);
 
 // The same residual written on a generic scalar, for automatic differentiation cross-checks
 // (Ceres AutoDiffCostFunction). p = [theta1 phi1 theta2 phi2 a b] in the given representations.

@@ -26,6 +26,9 @@ int main(int argc, char** argv) {
     pp.calibration.solver = solver;
     if (getenv("W")) pp.tracking.window_s = atof(getenv("W"));
     if (getenv("STEP")) pp.tracking.step_s = atof(getenv("STEP"));
+    if (getenv("FRESH")) pp.calibration.scan_fresh_every = atoi(getenv("FRESH"));
+    if (getenv("CONT")) pp.calibration.scan_als_continued_iterations = atoi(getenv("CONT"));
+    if (getenv("ALS")) pp.calibration.scan_als_iterations = atoi(getenv("ALS"));
     if (getenv("DM")) pp.delta_model = getenv("DM");
     if (getenv("PRIOR")) pp.tracking.prior_rad_s = atof(getenv("PRIOR"));
     if (getenv("SINE")) { sc.heading.preset = ""; sc.heading.s2.kind = "sinusoid"; sc.heading.s2.amplitude_deg = 80; sc.heading.s2.period_s = atof(getenv("SINE")); sim = Simulate(sc); }

@@ -1,0 +1,2 @@
+add_executable(elbowcal_bench elbowcal_bench.cc)
+target_link_libraries(elbowcal_bench PRIVATE elbowcal_runner benchmark::benchmark)

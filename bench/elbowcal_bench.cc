@@ -1,0 +1,157 @@
+// Solver speed and scaling (issue: benchmarks). Recordings are generated outside the timed loops
+// and cached per size; the machine is noisy: compare ratios from one run (bench/README.md).
+#include <benchmark/benchmark.h>
+
+#include <map>
+#include <mutex>
+
+#include "common/rotation.h"
+#include "estimator/calibration.h"
+#include "estimator/heading_tracker.h"
+#include "runner/trial.h"
+#include "sim/simulator.h"
+
+namespace elbowcal {
+namespace {
+
+// random motion of all joints with the default sensor errors and 80 deg drift, n samples at 100 Hz
+const Simulation& RecordingOf(size_t n) {
+  static std::mutex mu;
+  static std::map<size_t, Simulation> cache;
+  std::lock_guard<std::mutex> lock(mu);
+  auto it = cache.find(n);
+  if (it != cache.end()) return it->second;
+  Scenario sc = DefaultScenario();
+  sc.motion.kind = "random";
+  sc.motion.duration_s = (n - 1) / sc.motion.rate_hz;
+  return cache.emplace(n, Simulate(sc)).first->second;
+}
+
+// one sample's residual, and with its Jacobian (cos/sin of delta given, as the solver
+// supplies them): the pair shows what the Jacobian costs
+void BM_Residual(benchmark::State& state) {
+  const ConstraintData d = PrepareConstraintData(RecordingOf(1700).recording);
+  const Eigen::Vector3d j1 = RecordingOf(1700).truth.j1_S1, j2 = RecordingOf(1700).truth.j2_S2;
+  size_t k = 0;
+  for (auto _ : state) {
+    double e;
+    EvaluateSampleCS(d, k, j1, j2, 0.8, 0.6, &e, nullptr);
+    benchmark::DoNotOptimize(e);
+    if (++k == d.size()) k = 0;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_Residual);
+
+void BM_ResidualJacobian(benchmark::State& state) {
+  const ConstraintData d = PrepareConstraintData(RecordingOf(1700).recording);
+  const Eigen::Vector3d j1 = RecordingOf(1700).truth.j1_S1, j2 = RecordingOf(1700).truth.j2_S2;
+  size_t k = 0;
+  SampleDerivatives s;
+  for (auto _ : state) {
+    double e;
+    EvaluateSampleCS(d, k, j1, j2, 0.8, 0.6, &e, &s);
+    benchmark::DoNotOptimize(s);
+    if (++k == d.size()) k = 0;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_ResidualJacobian);
+
+// one Gauss-Newton pass: residuals, Jacobian rows and J^T J over all samples (one iteration)
+void BM_NormalEquations(benchmark::State& state) {
+  const size_t n = static_cast<size_t>(state.range(0));
+  const ConstraintData d = PrepareConstraintData(RecordingOf(n).recording);
+  LinearHeadingParams p;
+  p.j1 = SphericalAxis::FromVector(RecordingOf(n).truth.j1_S1);
+  p.j2 = SphericalAxis::FromVector(RecordingOf(n).truth.j2_S2);
+  p.a_rad_s = 0.01;
+  Eigen::Matrix<double, 6, 6> H;
+  Eigen::Matrix<double, 6, 1> g;
+  for (auto _ : state) benchmark::DoNotOptimize(EvaluateNormalEquations(d, p, &H, &g));
+  state.SetItemsProcessed(state.iterations() * n);
+  state.counters["ns/sample"] = benchmark::Counter(double(state.iterations() * n) * 1e-9,
+                                                   benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_NormalEquations)->Arg(1700)->Arg(100000);
+
+void Calibration(benchmark::State& state, const char* solver) {
+  const size_t n = static_cast<size_t>(state.range(0));
+  const Simulation& sim = RecordingOf(n);
+  CalibrationParams p;
+  p.solver = solver;
+  CalibrationResult r;
+  for (auto _ : state) {
+    r = Calibrate(sim.recording, p);
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["iterations"] = r.iterations;
+  state.counters["starts"] = r.starts;
+  state.counters["axis_err_deg"] = std::max(AngleBetweenAxes(r.j1_S1, sim.truth.j1_S1, true),
+                                            AngleBetweenAxes(r.j2_S2, sim.truth.j2_S2, true)) * kRadToDeg;
+  state.counters["samples/s"] = benchmark::Counter(double(state.iterations() * n), benchmark::Counter::kIsRate);
+  state.SetComplexityN(static_cast<int64_t>(n));
+}
+
+void BM_CalibrateGN(benchmark::State& state) { Calibration(state, "gn"); }
+void BM_CalibrateCeres(benchmark::State& state) { Calibration(state, "ceres"); }
+BENCHMARK(BM_CalibrateGN)->Arg(500)->Arg(1700)->Arg(5000)->Arg(20000)->Arg(100000)->Unit(benchmark::kMillisecond)->Complexity(benchmark::oN);
+BENCHMARK(BM_CalibrateCeres)->Arg(500)->Arg(1700)->Arg(5000)->Arg(20000)->Arg(100000)->Unit(benchmark::kMillisecond)->Complexity(benchmark::oN);
+
+// the start strategy alone, the part of a calibration that does not iterate
+void BM_StartScan(benchmark::State& state) {
+  const size_t n = static_cast<size_t>(state.range(0));
+  const ConstraintData d = PrepareConstraintData(RecordingOf(n).recording);
+  const CalibrationParams p;
+  for (auto _ : state) benchmark::DoNotOptimize(GlobalStarts(d, p));
+}
+BENCHMARK(BM_StartScan)->Arg(1700)->Unit(benchmark::kMillisecond);
+
+void BM_TrackHeading(benchmark::State& state) {
+  const size_t n = 60000;  // 10 minutes at 100 Hz
+  const Simulation& sim = RecordingOf(n);
+  const HeadingTrackerParams p;
+  HeadingTrack track;
+  for (auto _ : state) {
+    track = TrackHeading(sim.recording, sim.truth.j1_S1, sim.truth.j2_S2, 0.0, 0.0, 0.0, p);
+    benchmark::DoNotOptimize(track);
+  }
+  const double duration = sim.recording.duration_s();
+  state.counters["windows/s"] = benchmark::Counter(double(state.iterations() * track.windows.size()), benchmark::Counter::kIsRate);
+  state.counters["realtime_x"] = benchmark::Counter(state.iterations() * duration, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_TrackHeading)->Unit(benchmark::kMillisecond);
+
+void BM_Simulate(benchmark::State& state) {
+  Scenario sc = DefaultScenario();
+  sc.motion.kind = "random";
+  sc.motion.duration_s = 17;
+  size_t samples = 0;
+  for (auto _ : state) {
+    const Simulation sim = Simulate(sc);
+    samples += sim.recording.size();
+    benchmark::DoNotOptimize(sim);
+  }
+  state.counters["samples/s"] = benchmark::Counter(double(samples), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Simulate)->Unit(benchmark::kMillisecond);
+
+// simulate, calibrate, track, angles, metrics: the default scenario (12 s pick-and-place)
+void BM_EndToEndTrial(benchmark::State& state) {
+  const Scenario sc = DefaultScenario();
+  double solve_ms = 0, total_ms = 0;
+  for (auto _ : state) {
+    const TrialOutput t = RunTrial(sc);
+    solve_ms += t.metrics.solve_ms;
+    total_ms += t.metrics.total_ms;
+    benchmark::DoNotOptimize(t);
+  }
+  state.counters["trials/s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["calibration_share"] = solve_ms / total_ms;
+}
+BENCHMARK(BM_EndToEndTrial)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace elbowcal
+
+BENCHMARK_MAIN();
