@@ -11,6 +11,7 @@ endif()
 
 option(ELBOWCAL_BUILD_TESTS "Build the unit tests and accuracy gates" ON)
 option(ELBOWCAL_BUILD_BENCH "Build the benchmarks when Google Benchmark is found" ON)
+option(ELBOWCAL_NATIVE "Compile for this machine's CPU (-march=native): faster, not portable" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
@@ -22,9 +23,16 @@ find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(ELBOWCAL_NATIVE)
+  add_compile_options(-march=native)
+endif()
 
 # where the binaries find the shipped model, scenarios and plotting script
 set(ELBOWCAL_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
+
+if(ELBOWCAL_BUILD_TESTS)
+  enable_testing()
+endif()
 
 add_subdirectory(common)
 add_subdirectory(estimator)
@@ -42,7 +50,6 @@ if(ELBOWCAL_BUILD_BENCH)
 endif()
 
 if(ELBOWCAL_BUILD_TESTS)
-  enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
 endif()

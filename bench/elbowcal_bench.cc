@@ -98,6 +98,25 @@ void BM_CalibrateCeres(benchmark::State& state) { Calibration(state, "ceres"); }
 BENCHMARK(BM_CalibrateGN)->Arg(500)->Arg(1700)->Arg(5000)->Arg(20000)->Arg(100000)->Unit(benchmark::kMillisecond)->Complexity(benchmark::oN);
 BENCHMARK(BM_CalibrateCeres)->Arg(500)->Arg(1700)->Arg(5000)->Arg(20000)->Arg(100000)->Unit(benchmark::kMillisecond)->Complexity(benchmark::oN);
 
+// the local solvers alone, from the same start (the scan's best) on the same recording
+void LocalSolve(benchmark::State& state, bool ceres) {
+  const size_t n = static_cast<size_t>(state.range(0));
+  const ConstraintData d = PrepareConstraintData(RecordingOf(n).recording);
+  const CalibrationParams p;
+  const LinearHeadingParams start = GlobalStarts(d, p).front();
+  LocalSolution s;
+  for (auto _ : state) {
+    s = ceres ? SolveCeres(d, start, p) : SolveGaussNewton(d, start, p);
+    benchmark::DoNotOptimize(s);
+  }
+  state.counters["iterations"] = s.iterations;
+  state.counters["samples/s"] = benchmark::Counter(double(state.iterations() * n), benchmark::Counter::kIsRate);
+}
+void BM_LocalSolveGN(benchmark::State& state) { LocalSolve(state, false); }
+void BM_LocalSolveCeres(benchmark::State& state) { LocalSolve(state, true); }
+BENCHMARK(BM_LocalSolveGN)->Arg(500)->Arg(1700)->Arg(20000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LocalSolveCeres)->Arg(500)->Arg(1700)->Arg(20000)->Unit(benchmark::kMillisecond);
+
 // the start strategy alone, the part of a calibration that does not iterate
 void BM_StartScan(benchmark::State& state) {
   const size_t n = static_cast<size_t>(state.range(0));
@@ -105,7 +124,7 @@ void BM_StartScan(benchmark::State& state) {
   const CalibrationParams p;
   for (auto _ : state) benchmark::DoNotOptimize(GlobalStarts(d, p));
 }
-BENCHMARK(BM_StartScan)->Arg(1700)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StartScan)->Arg(500)->Arg(1700)->Arg(100000)->Unit(benchmark::kMillisecond);
 
 void BM_TrackHeading(benchmark::State& state) {
   const size_t n = 60000;  // 10 minutes at 100 Hz

@@ -169,6 +169,7 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
   std::vector<double> slopes = {0.0};
   if (T > 0) {
     for (double change_deg : options.scan_heading_change_deg) {
+      if (change_deg / T > options.scan_max_rate_deg_s) continue;
       slopes.push_back(change_deg * kDegToRad / T);
       slopes.push_back(-change_deg * kDegToRad / T);
     }

@@ -38,6 +38,7 @@ struct CalibrationParams {
   int scan_blocks = 16;              // time blocks of the scan (about one per second, at most this)
   // heading slopes scanned, as total change of delta over the window [deg] (each sign, and 0)
   std::vector<double> scan_heading_change_deg = {45.0, 90.0, 180.0, 360.0, 720.0};
+  double scan_max_rate_deg_s = 60.0;  // slopes faster than this are not scanned
 
   // identifiability
   double min_duration_s = 3.0;        // shorter recordings are "too short"

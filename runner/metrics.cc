@@ -41,6 +41,7 @@ std::vector<std::pair<std::string, double>> TrialMetrics::Columns() const {
           {"ps_rms_deg", ps_rms_deg},
           {"carrying_err_deg", carrying_err_deg},
           {"carrying_std_deg", carrying_std_deg},
+          {"signs_ok", signs_ok ? 1.0 : 0.0},
           {"converged", converged ? 1.0 : 0.0},
           {"identifiable", identifiable ? 1.0 : 0.0},
           {"iterations", double(iterations)},
@@ -56,6 +57,7 @@ TrialMetrics ComputeMetrics(const Truth& truth, const PipelineResult& r) {
   m.solve_ms = c.solve_ms;
   m.axis1_err_deg = AngleBetweenAxes(c.j1_S1, truth.j1_S1, true) * kRadToDeg;
   m.axis2_err_deg = AngleBetweenAxes(c.j2_S2, truth.j2_S2, true) * kRadToDeg;
+  m.signs_ok = c.j1_S1.dot(truth.j1_S1) > 0 && c.j2_S2.dot(truth.j2_S2) > 0;
   const size_t n = truth.t_s.size();
   if (r.angles.fe_deg.size() != n || r.heading.delta_rad.size() != n) {
     const double nan = std::numeric_limits<double>::quiet_NaN();

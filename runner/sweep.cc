@@ -470,21 +470,23 @@ std::string SummaryMarkdown(const Sweep& sweep, const std::vector<TrialRow>& row
                                           "fe_rms_deg",    "ps_rms_deg",    "carrying_std_deg"};
   md += "Median (max) over the seeds of each combination; angle metrics over identifiable trials only.\n\n|";
   for (const SweepAxis& a : sweep.axes) md += " " + a.key + " |";
-  md += " n | identifiable | converged |";
+  md += " n | identifiable | converged | signs ok |";
   for (const std::string& m : shown) md += " " + m + " |";
   md += " solve_ms |\n|";
-  for (size_t i = 0; i < sweep.axes.size() + 3 + shown.size() + 1; ++i) md += "---|";
+  for (size_t i = 0; i < sweep.axes.size() + 4 + shown.size() + 1; ++i) md += "---|";
   md += "\n";
   for (const auto& labels : order) {
     const auto& g = groups[labels];
     md += "|";
     for (const std::string& l : labels) md += " " + l + " |";
-    size_t ident = 0, conv = 0;
+    size_t ident = 0, conv = 0, signs = 0;
     for (const TrialRow* r : g) {
       ident += MetricOf(*r, "identifiable") > 0.5;
       conv += MetricOf(*r, "converged") > 0.5;
+      signs += MetricOf(*r, "signs_ok") > 0.5;
     }
-    md += fmt::format(" {} | {:.0f}% | {:.0f}% |", g.size(), 100.0 * ident / g.size(), 100.0 * conv / g.size());
+    md += fmt::format(" {} | {:.0f}% | {:.0f}% | {:.0f}% |", g.size(), 100.0 * ident / g.size(),
+                      100.0 * conv / g.size(), 100.0 * signs / g.size());
     for (const std::string& m : shown) {
       std::vector<double> v;
       for (const TrialRow* r : g) v.push_back(MetricOf(*r, m));

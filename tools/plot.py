@@ -89,6 +89,7 @@ METRICS = [
     ("ps_rms_deg", "PS RMS error [deg]"),
     ("carrying_std_deg", "stdev(beta) [deg]"),
     ("identifiable", "identifiable [fraction]"),
+    ("signs_ok", "signs right [fraction]"),
     ("solve_ms", "calibration time [ms]"),
 ]
 
@@ -124,7 +125,7 @@ def plot_sweep(args):
         except ValueError:
             xs = list(range(len(labels)))
             numeric = False
-        fig, axes = plt.subplots(2, 4, figsize=(14, 6.5))
+        fig, axes = plt.subplots(3, 3, figsize=(13, 9.5))
         for ax, (m, title) in zip(axes.flat, METRICS):
             if m not in header:
                 ax.set_visible(False)
@@ -133,15 +134,17 @@ def plot_sweep(args):
             med, lo, hi = [], [], []
             for lab in labels:
                 v = [float(r[mc]) for r in rows if r[kc] == lab and r[mc] != "nan"]
-                med.append(sum(v) / len(v) if m == "identifiable" and v else quantile(v, 0.5))
+                fraction = m in ("identifiable", "signs_ok")
+                med.append(sum(v) / len(v) if fraction and v else quantile(v, 0.5))
                 lo.append(quantile(v, 0.25))
                 hi.append(quantile(v, 0.75))
                 pts = [float(r[mc]) for r in rows if r[kc] == lab and r[mc] != "nan"]
                 ax.plot([xs[labels.index(lab)]] * len(pts), pts, ".", color="C0", alpha=0.25, ms=3)
-            ax.plot(xs, med, "-o", color="C1", ms=4, label="median" if m != "identifiable" else "fraction")
-            if m != "identifiable":
+            fraction = m in ("identifiable", "signs_ok")
+            ax.plot(xs, med, "-o", color="C1", ms=4, label="fraction" if fraction else "median")
+            if not fraction:
                 ax.fill_between(xs, lo, hi, color="C1", alpha=0.2, label="25-75 %")
-            if m == "identifiable":
+            if fraction:
                 ax.set_ylim(-0.05, 1.05)
             ax.set_title(title, fontsize=9)
             if not numeric:
