@@ -38,6 +38,8 @@ struct CalibrateOptions {
   double window_s = HeadingTrackerParams{}.window_s;
   double step_s = HeadingTrackerParams{}.step_s;
   bool no_reference = false;
+  std::string heading_model = "auto";
+  double knots_s = 0;
 } g_calibrate;
 
 double Rms(const std::vector<double>& v) {
@@ -97,6 +99,8 @@ int RunCalibrate() {
   params.tracking.window_s = o.window_s;
   params.tracking.step_s = o.step_s;
   params.use_reference = !o.no_reference;
+  params.heading_model = o.heading_model;
+  if (o.knots_s > 0) params.pwl_knot_spacing_s = params.spline_knot_spacing_s = o.knots_s;
   const PipelineResult r = RunPipeline(rec, params);
   const CalibrationResult& c = r.calibration;
   if (!c.usable()) {
@@ -116,8 +120,12 @@ int RunCalibrate() {
   fmt::print("j1 (S1)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j1_S1.x(), c.j1_S1.y(), c.j1_S1.z());
   fmt::print("j2 (S2)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j2_S2.x(), c.j2_S2.y(), c.j2_S2.z());
   fmt::print("carrying      {:.2f} deg\n", c.carrying_angle_deg);
-  fmt::print("heading       delta(t) = {:.3f} deg/s * (t - {:.2f} s) + {:.2f} deg\n",
+  fmt::print("heading       delta(t) = {:.3f} deg/s * (t - {:.2f} s) + {:.2f} deg over the recording\n",
              c.a_rad_s * kRadToDeg, c.t_ref_s, c.b_rad * kRadToDeg);
+  std::string bic;
+  for (const auto& [name, value] : r.model_bic) bic += fmt::format("{}{} {:.1f}", bic.empty() ? "" : ", ", name, value);
+  fmt::print("heading model {}{} (BIC: {})\n", r.heading_model,
+             r.knot_spacing_s > 0 ? fmt::format(", knots every {:.1f} s", r.knot_spacing_s) : "", bic);
   fmt::print("solver        {}: {} iterations (best of {} starts), {:.2f} ms, RMS residual "
              "{:.4f} rad/s\n",
              c.solver, c.iterations, c.starts, c.solve_ms, c.rms_residual);
@@ -322,6 +330,11 @@ void RegisterCommands(CLI::App& app) {
       ->check(CLI::Range(0.1, 600.0));
   cal->add_option("--step", g_calibrate.step_s, "heading tracking step [s]")
       ->check(CLI::Range(0.01, 600.0));
+  cal->add_option("--heading-model", g_calibrate.heading_model,
+                  "linear (the seed), pwl, spline, or auto (by evidence; default)")
+      ->check(CLI::IsMember({"linear", "pwl", "spline", "auto"}));
+  cal->add_option("--knots", g_calibrate.knots_s, "knot spacing of pwl and spline [s] (default 2 and 4)")
+      ->check(CLI::Range(0.2, 600.0));
   cal->add_flag("--no-reference", g_calibrate.no_reference,
                 "ignore reference angles: signs from anatomy, zero point from the axes");
 }

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "estimator/calibration.h"
+#include "estimator/flexible_heading.h"
 
 namespace elbowcal {
 namespace {
@@ -99,6 +100,149 @@ LocalSolution SolveCeres(const ConstraintData& d, const LinearHeadingParams& sta
     const bool s1 = sol.params.j1.SwitchIfNeeded();
     const bool s2 = sol.params.j2.SwitchIfNeeded();
     if (!s1 && !s2) break;
+  }
+  return sol;
+}
+
+}  // namespace elbowcal
+
+namespace elbowcal {
+
+bool EvaluateFlexible(const ConstraintData& d, size_t k, const double* w, int support,
+                      SphericalAxis::Representation r1, SphericalAxis::Representation r2,
+                      double const* const* p, double* residual, double** J);
+
+namespace {
+
+// one sample of the flexible heading model: parameter blocks [theta1 phi1 theta2 phi2] and the
+// `support` coefficients the sample depends on
+template <int kSupport>
+class FlexibleSampleCost;
+
+template <>
+class FlexibleSampleCost<2> final : public ceres::SizedCostFunction<1, 4, 1, 1> {
+ public:
+  FlexibleSampleCost(const ConstraintData* d, size_t k, const double* w, SphericalAxis::Representation r1,
+                     SphericalAxis::Representation r2)
+      : d_(d), k_(k), w_{w[0], w[1]}, r1_(r1), r2_(r2) {}
+  bool Evaluate(double const* const* p, double* residual, double** J) const override {
+    return EvaluateFlexible(*d_, k_, w_, 2, r1_, r2_, p, residual, J);
+  }
+
+ private:
+  const ConstraintData* d_;
+  size_t k_;
+  double w_[2];
+  SphericalAxis::Representation r1_, r2_;
+};
+
+template <>
+class FlexibleSampleCost<4> final : public ceres::SizedCostFunction<1, 4, 1, 1, 1, 1> {
+ public:
+  FlexibleSampleCost(const ConstraintData* d, size_t k, const double* w, SphericalAxis::Representation r1,
+                     SphericalAxis::Representation r2)
+      : d_(d), k_(k), w_{w[0], w[1], w[2], w[3]}, r1_(r1), r2_(r2) {}
+  bool Evaluate(double const* const* p, double* residual, double** J) const override {
+    return EvaluateFlexible(*d_, k_, w_, 4, r1_, r2_, p, residual, J);
+  }
+
+ private:
+  const ConstraintData* d_;
+  size_t k_;
+  double w_[4];
+  SphericalAxis::Representation r1_, r2_;
+};
+
+// the smoothness prior sqrt(lambda) (c_{i+1} - 2 c_i + c_{i-1})
+class SecondDifferenceCost final : public ceres::SizedCostFunction<1, 1, 1, 1> {
+ public:
+  explicit SecondDifferenceCost(double sqrt_lambda) : s_(sqrt_lambda) {}
+  bool Evaluate(double const* const* p, double* r, double** J) const override {
+    r[0] = s_ * (p[0][0] - 2 * p[1][0] + p[2][0]);
+    if (J) {
+      if (J[0]) J[0][0] = s_;
+      if (J[1]) J[1][0] = -2 * s_;
+      if (J[2]) J[2][0] = s_;
+    }
+    return true;
+  }
+
+ private:
+  double s_;
+};
+
+}  // namespace
+
+bool EvaluateFlexible(const ConstraintData& d, size_t k, const double* w, int support,
+                      SphericalAxis::Representation r1, SphericalAxis::Representation r2,
+                      double const* const* p, double* residual, double** J) {
+  const SphericalAxis j1{r1, p[0][0], p[0][1]}, j2{r2, p[0][2], p[0][3]};
+  double delta = 0;
+  for (int a = 0; a < support; ++a) delta += w[a] * p[1 + a][0];
+  if (!J) {
+    EvaluateSample(d, k, j1.Vector(), j2.Vector(), delta, residual, nullptr);
+    return true;
+  }
+  SampleDerivatives s;
+  EvaluateSample(d, k, j1.Vector(), j2.Vector(), delta, residual, &s);
+  if (J[0]) {
+    J[0][0] = s.de_dj1.dot(j1.DTheta());
+    J[0][1] = s.de_dj1.dot(j1.DPhi());
+    J[0][2] = s.de_dj2.dot(j2.DTheta());
+    J[0][3] = s.de_dj2.dot(j2.DPhi());
+  }
+  for (int a = 0; a < support; ++a)
+    if (J[1 + a]) J[1 + a][0] = s.de_ddelta * w[a];
+  return true;
+}
+
+FlexibleSolution SolveFlexibleCeres(const ConstraintData& d, const HeadingBasis& basis,
+                                    const FlexibleHeadingParams& start, const FlexibleOptions& o) {
+  FlexibleSolution sol;
+  sol.params = start;
+  sol.params.j1.SwitchIfNeeded();
+  sol.params.j2.SwitchIfNeeded();
+  for (int round = 0; round < 4; ++round) {
+    double axes[4] = {sol.params.j1.theta, sol.params.j1.phi, sol.params.j2.theta, sol.params.j2.phi};
+    std::vector<double> c = sol.params.coeffs;
+    ceres::Problem problem;
+    double w[4];
+    for (size_t k = 0; k < d.size(); ++k) {
+      const int i = basis.Evaluate(d.t_rel_s[k], w);
+      if (basis.support() == 2)
+        problem.AddResidualBlock(new FlexibleSampleCost<2>(&d, k, w, sol.params.j1.rep, sol.params.j2.rep),
+                                 nullptr, axes, &c[i], &c[i + 1]);
+      else
+        problem.AddResidualBlock(new FlexibleSampleCost<4>(&d, k, w, sol.params.j1.rep, sol.params.j2.rep),
+                                 nullptr, axes, &c[i], &c[i + 1], &c[i + 2], &c[i + 3]);
+    }
+    for (int i = 1; i + 1 < basis.size; ++i)
+      problem.AddResidualBlock(new SecondDifferenceCost(std::sqrt(o.smoothness)), nullptr, &c[i - 1], &c[i], &c[i + 1]);
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;  // the banded structure
+    so.max_num_iterations = o.max_iterations;
+    so.function_tolerance = o.cost_tolerance;
+    so.parameter_tolerance = o.step_tolerance;
+    so.gradient_tolerance = 1e-16;
+    so.num_threads = 1;
+    so.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    sol.params.j1 = {sol.params.j1.rep, axes[0], axes[1]};
+    sol.params.j2 = {sol.params.j2.rep, axes[2], axes[3]};
+    sol.params.coeffs = c;
+    sol.iterations += static_cast<int>(summary.iterations.size()) - 1;
+    sol.converged = summary.termination_type == ceres::CONVERGENCE;
+    const bool s1 = sol.params.j1.SwitchIfNeeded(), s2 = sol.params.j2.SwitchIfNeeded();
+    if (!s1 && !s2) break;
+  }
+  // the data cost alone
+  sol.cost = 0;
+  const Eigen::Vector3d j1 = sol.params.j1.Vector(), j2 = sol.params.j2.Vector();
+  for (size_t k = 0; k < d.size(); ++k) {
+    double e;
+    EvaluateSample(d, k, j1, j2, basis.Delta(sol.params.coeffs, d.t_rel_s[k]), &e, nullptr);
+    sol.cost += e * e;
   }
   return sol;
 }

@@ -4,9 +4,13 @@
 #include <algorithm>
 #include <cstdio>
 #include <cmath>
+#include <limits>
+#include <numeric>
 #include <sstream>
+#include <tuple>
 
 #include "common/rotation.h"
+#include "estimator/flexible_heading.h"
 #include "estimator/joint_constraint.h"
 
 namespace elbowcal {
@@ -31,6 +35,37 @@ std::string JsonString(const std::string& s) {
   return out + "\"";
 }
 
+struct AxesStart {
+  Eigen::Vector3d j1, j2;
+  double a, b, t_ref;
+};
+
+// the whole recording's linear calibration, and linear calibrations of windows of
+// params.flexible_window_s every half window (kept when identifiable and not within 2 deg of a
+// start already kept)
+std::vector<AxesStart> FlexibleStarts(const Recording& rec, const CalibrationResult& c,
+                                      const PipelineParams& params) {
+  std::vector<AxesStart> starts = {{c.j1_S1, c.j2_S2, c.a_rad_s, c.b_rad, c.t_ref_s}};
+  const double w = params.flexible_window_s;
+  if (rec.duration_s() < 1.5 * w) return starts;
+  auto known = [&](const Eigen::Vector3d& j1, const Eigen::Vector3d& j2) {
+    for (const AxesStart& s : starts)
+      if (AngleBetweenAxes(j1, s.j1, true) < 2 * kDegToRad && AngleBetweenAxes(j2, s.j2, true) < 2 * kDegToRad)
+        return true;
+    return false;
+  };
+  for (double t0 = rec.t_s.front(); t0 + w <= rec.t_s.back() + 0.5 * w; t0 += 0.5 * w) {
+    const double t1 = std::min(t0 + w, rec.t_s.back());
+    const size_t lo = std::lower_bound(rec.t_s.begin(), rec.t_s.end(), std::max(rec.t_s.front(), t1 - w)) - rec.t_s.begin();
+    const size_t hi = std::upper_bound(rec.t_s.begin(), rec.t_s.end(), t1) - rec.t_s.begin();
+    const CalibrationResult wc = Calibrate(rec.Slice(lo, hi), params.calibration);
+    if (wc.usable() && !known(wc.j1_S1, wc.j2_S2))
+      starts.push_back({wc.j1_S1, wc.j2_S2, wc.a_rad_s, wc.b_rad, wc.t_ref_s});
+    if (t1 >= rec.t_s.back()) break;
+  }
+  return starts;
+}
+
 }  // namespace
 
 PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params) {
@@ -39,38 +74,111 @@ PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params) {
   if (!r.calibration.usable()) return r;
 
   auto t0 = std::chrono::steady_clock::now();
-  const CalibrationResult& c = r.calibration;
-  r.heading = TrackHeading(rec, c.j1_S1, c.j2_S2, c.a_rad_s, c.b_rad, c.t_ref_s, params.tracking);
-  // the whole-recording line, and the choice between it and the tracker
-  {
-    const ConstraintData d = PrepareConstraintData(rec);
-    const size_t n = rec.size();
-    std::vector<double> linear(n), e_lin(n);
-    double cl = 0, ct = 0, e = 0;
-    for (size_t k = 0; k < n; ++k) {
-      linear[k] = c.Delta(rec.t_s[k]);
-      EvaluateSample(d, k, c.j1_S1, c.j2_S2, linear[k], &e_lin[k], nullptr);
-      cl += e_lin[k] * e_lin[k];
-      EvaluateSample(d, k, c.j1_S1, c.j2_S2, r.heading.delta_rad[k], &e, nullptr);
-      ct += e * e;
+  const CalibrationResult c = r.calibration;
+  const ConstraintData d = PrepareConstraintData(rec);
+  const size_t n = rec.size();
+  const std::string& model = params.heading_model;
+
+  // the candidate delta(t) models, each with its axes
+  struct Candidate {
+    std::string name;
+    Eigen::Vector3d j1, j2;
+    std::vector<double> delta;
+    double p = 0;  // number of parameters
+    double knots_s = 0;
+    int iterations = 0;
+    bool converged = true;
+  };
+  std::vector<Candidate> candidates;
+  if (model == "linear" || model == "auto") {
+    Candidate line{"linear", c.j1_S1, c.j2_S2, std::vector<double>(n), 6.0};
+    for (size_t k = 0; k < n; ++k) line.delta[k] = c.Delta(rec.t_s[k]);
+    candidates.push_back(line);
+    r.heading = TrackHeading(rec, c.j1_S1, c.j2_S2, c.a_rad_s, c.b_rad, c.t_ref_s, params.tracking);
+    candidates.push_back({"linear+tracking", c.j1_S1, c.j2_S2, r.heading.delta_rad,
+                          4.0 + 2.0 * std::max(1.0, rec.duration_s() / params.tracking.window_s)});
+  }
+  for (auto [name, kind, spacing] :
+       {std::tuple{"pwl", HeadingBasis::kPiecewiseLinear, params.pwl_knot_spacing_s},
+        std::tuple{"spline", HeadingBasis::kCubicSpline, params.spline_knot_spacing_s}}) {
+    if (model != name && model != "auto") continue;
+    if (rec.duration_s() < 2 * spacing) continue;  // no more freedom than the line
+    // starts: the axes of the whole recording's line and of lines fitted on short windows, where
+    // a bending delta(t) is nearly straight; delta(t) from tracking with those axes
+    HeadingBasis basis;
+    FlexibleSolution f;
+    f.cost = std::numeric_limits<double>::infinity();
+    for (const AxesStart& s : FlexibleStarts(rec, c, params)) {
+      HeadingBasis b;
+      const HeadingTrack track = TrackHeading(rec, s.j1, s.j2, s.a, s.b, s.t_ref, params.tracking);
+      const FlexibleSolution g = CalibrateFlexible(d, s.j1, s.j2, track.delta_rad, kind, spacing,
+                                                   params.calibration.solver, params.flexible, &b);
+      if (g.cost < f.cost) {
+        f = g;
+        basis = b;
+      }
     }
-    // residuals of smooth motion are strongly correlated from sample to sample: count the
-    // effective number of independent ones, N (1 - rho) / (1 + rho), rho the lag-1 correlation
-    double num = 0;
-    for (size_t k = 1; k < n; ++k) num += e_lin[k] * e_lin[k - 1];
-    const double rho = std::clamp(cl > 0 ? num / cl : 0.0, 0.0, 0.99);
-    const double n_eff = std::max(2.0, n * (1 - rho) / (1 + rho));
-    const double p_tracked = 2.0 * std::max(1.0, rec.duration_s() / params.tracking.window_s);
-    auto bic = [n_eff](double cost, double p) {
-      return n_eff * std::log(std::max(cost, 1e-300)) + p * std::log(n_eff);
-    };
-    r.cost_linear = cl;
-    r.cost_tracked = ct;
-    r.bic_linear = bic(cl, 2.0);
-    r.bic_tracked = bic(ct, p_tracked);
-    r.delta_model = params.delta_model == "auto" ? (r.bic_linear <= r.bic_tracked ? "linear" : "tracked")
-                                                 : params.delta_model;
-    if (r.delta_model == "linear") r.heading.delta_rad = linear;
+    Candidate cand{name, f.params.j1.Vector(), f.params.j2.Vector(), std::vector<double>(n),
+                   4.0 + basis.size, spacing, f.iterations, f.converged};
+    for (size_t k = 0; k < n; ++k) cand.delta[k] = basis.Delta(f.params.coeffs, d.t_rel_s[k]);
+    candidates.push_back(std::move(cand));
+  }
+
+  if (candidates.empty()) {  // pwl or spline asked for, but the recording is shorter than two knots
+    Candidate line{"linear", c.j1_S1, c.j2_S2, std::vector<double>(n), 6.0};
+    for (size_t k = 0; k < n; ++k) line.delta[k] = c.Delta(rec.t_s[k]);
+    candidates.push_back(line);
+  }
+
+  // residuals and costs; the effective number of independent residuals (residuals of smooth
+  // motion are correlated from sample to sample: N_eff = N (1 - rho) / (1 + rho), rho their lag-1
+  // correlation)
+  std::vector<std::vector<double>> e(candidates.size(), std::vector<double>(n));
+  std::vector<double> cost(candidates.size(), 0.0);
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    for (size_t k = 0; k < n; ++k) {
+      EvaluateSample(d, k, candidates[i].j1, candidates[i].j2, candidates[i].delta[k], &e[i][k], nullptr);
+      cost[i] += e[i][k] * e[i][k];
+    }
+  }
+  // rho from the line's residuals where there is one: a line that misfits correlates its
+  // residuals and so asks more evidence of the flexible models, which keeps the seed's model
+  // wherever the data do not clearly need more
+  size_t best_fit = std::min_element(cost.begin(), cost.end()) - cost.begin();
+  if (candidates.front().name == "linear") best_fit = 0;
+  double num = 0;
+  for (size_t k = 1; k < n; ++k) num += e[best_fit][k] * e[best_fit][k - 1];
+  const double rho = std::clamp(cost[best_fit] > 0 ? num / cost[best_fit] : 0.0, 0.0, 0.99);
+  const double n_eff = std::max(2.0, n * (1 - rho) / (1 + rho));
+  r.model_bic.clear();
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    const double bic = n_eff * std::log(std::max(cost[i], 1e-300)) + candidates[i].p * std::log(n_eff);
+    r.model_bic.emplace_back(candidates[i].name, bic);
+  }
+  // from the simplest model up, a richer one replaces the current only on strong evidence
+  // (a BIC lower by more than params.strong_evidence_bic; 10 is "very strong" by Kass & Raftery)
+  std::vector<size_t> order(candidates.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return candidates[a].p < candidates[b].p; });
+  size_t chosen = order.front();
+  for (size_t i : order)
+    if (r.model_bic[i].second < r.model_bic[chosen].second - params.strong_evidence_bic) chosen = i;
+  const Candidate& pick = candidates[chosen];
+  r.heading_model = pick.name;
+  r.knot_spacing_s = pick.knots_s;
+  r.heading.delta_rad = pick.delta;
+  r.calibration.j1_S1 = pick.j1;
+  r.calibration.j2_S2 = pick.j2;
+  if (pick.knots_s > 0) {
+    // the flexible model's axes: refresh the carrying angle and excitation diagnostics
+    r.calibration.iterations += pick.iterations;
+    r.calibration.converged = r.calibration.converged && pick.converged;
+    double beta = 0;
+    for (size_t k = 0; k < n; ++k)
+      beta += std::asin(std::clamp((rec.q_E1S1[k] * pick.j1).dot(Rz(pick.delta[k]) * (rec.q_E2S2[k] * pick.j2)), -1.0, 1.0));
+    r.calibration.carrying_angle_deg = beta / n * kRadToDeg;
+    r.calibration.rms_residual = std::sqrt(cost[chosen] / n);
+    r.calibration.cost = cost[chosen];
   }
   r.tracking_ms = MsSince(t0);
 
@@ -82,7 +190,7 @@ PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params) {
     view_without_reference.has_reference = false;
     src = &view_without_reference;
   }
-  r.signs = ResolveAxisSigns(*src, c.j1_S1, c.j2_S2, r.heading.delta_rad, params.zero_index);
+  r.signs = ResolveAxisSigns(*src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, params.zero_index);
   r.calibration.j1_S1 *= r.signs.s1;
   r.calibration.j2_S2 *= r.signs.s2;
   r.calibration.carrying_angle_deg *= r.signs.s1 * r.signs.s2;
@@ -123,8 +231,12 @@ std::string PipelineResultToJson(const PipelineResult& r, const PipelineParams& 
                       ? "reference angles at t = " + std::to_string(rec.t_s[params.zero_index]) + " s"
                       : "neutral pose of the axes (eqs. 11, 12); FE and PS offsets are arbitrary")
     << ",\n";
-  o << "  \"delta_model\": " << JsonString(r.delta_model) << ",\n";
-  o << "  \"delta_model_bic\": {\"linear\": " << r.bic_linear << ", \"tracked\": " << r.bic_tracked << "},\n";
+  o << "  \"heading_model\": " << JsonString(r.heading_model) << ",\n";
+  o << "  \"knot_spacing_s\": " << r.knot_spacing_s << ",\n";
+  o << "  \"heading_model_bic\": {";
+  for (size_t i = 0; i < r.model_bic.size(); ++i)
+    o << (i ? ", " : "") << JsonString(r.model_bic[i].first) << ": " << r.model_bic[i].second;
+  o << "},\n";
   o << "  \"tracking\": {\"window_s\": " << params.tracking.window_s
     << ", \"step_s\": " << params.tracking.step_s << ", \"windows\": " << r.heading.windows.size()
     << "},\n";

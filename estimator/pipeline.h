@@ -6,6 +6,7 @@
 
 #include "common/recording.h"
 #include "estimator/calibration.h"
+#include "estimator/flexible_heading.h"
 #include "estimator/heading_tracker.h"
 #include "estimator/joint_angles.h"
 
@@ -14,12 +15,19 @@ namespace elbowcal {
 struct PipelineParams {
   CalibrationParams calibration;
   HeadingTrackerParams tracking;
-  // which delta(t) compensates the orientations: "tracked" (section 2.4, windows), "linear" (the
-  // calibration's a (t - t_ref) + b over the whole recording), or "auto": the one with the lower
-  // Bayesian information criterion N_eff ln(cost) + p ln N_eff, with N_eff = N (1 - rho) / (1 + rho)
-  // the effective number of independent residuals (rho: their lag-1 correlation), p = 2 for the
-  // line and p = 2 duration / window for the tracker
-  std::string delta_model = "auto";
+  // the heading model: "linear" (the seed: axes with delta = a t + b over the recording, then
+  // either that line or the section 2.4 tracker, "linear+tracking"), "pwl" or "spline" (a
+  // flexible delta(t) estimated jointly with the axes, flexible_heading.h), or "auto": of all of
+  // them the one with the lowest Bayesian information criterion N_eff ln(cost) + p ln N_eff, with
+  // N_eff = N (1 - rho) / (1 + rho) the effective number of independent residuals (rho: the lag-1
+  // correlation of the best fit's residuals) and p the number of parameters (6 for the line,
+  // 4 + 2 duration / window for the tracker, 4 + knots for pwl and spline)
+  std::string heading_model = "auto";
+  double pwl_knot_spacing_s = 2.0;     // knots of the piecewise-linear model [s]
+  double spline_knot_spacing_s = 4.0;  // knots of the cubic B-spline model [s]
+  FlexibleOptions flexible;
+  double strong_evidence_bic = 10.0;  // a richer heading model must lower the BIC by more
+  double flexible_window_s = 6.0;  // windows whose linear calibrations start the flexible models
   bool use_reference = true;  // zero point and signs from the recording's reference angles
   size_t zero_index = 0;      // t_r of eqs. (14), (15): the first sample, as in the seed
 };
@@ -28,9 +36,9 @@ struct PipelineResult {
   // j1, j2 and the carrying angle carry the resolved signs (signs.s1, signs.s2 applied)
   CalibrationResult calibration;
   HeadingTrack heading;  // empty unless calibration.usable(); delta_rad is the one used
-  std::string delta_model;        // "tracked" or "linear": what was used
-  double cost_tracked = 0, cost_linear = 0;  // sum of squared residuals with either delta(t)
-  double bic_tracked = 0, bic_linear = 0;
+  std::string heading_model;  // the model used: linear, linear+tracking, pwl or spline
+  double knot_spacing_s = 0;  // of pwl or spline
+  std::vector<std::pair<std::string, double>> model_bic;  // the candidates' criteria
   AxisSigns signs;
   JointAngles angles;    // empty unless calibration.usable()
   double tracking_ms = 0;

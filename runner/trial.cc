@@ -9,6 +9,7 @@ PipelineParams PipelineParamsFor(const Scenario& sc) {
   p.calibration.solver = sc.estimator.solver;
   p.tracking.window_s = sc.estimator.window_s;
   p.tracking.step_s = sc.estimator.step_s;
+  p.heading_model = sc.estimator.heading_model;
   return p;
 }
 

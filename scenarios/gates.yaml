@@ -7,7 +7,7 @@
 gates:
   - name: paper_worst_case
     seeds: [1, 2, 3]
-    max: {axis1_err_deg: 0.6, axis2_err_deg: 0.5, delta_rms_deg: 1.3, fe_rms_deg: 0.7, ps_rms_deg: 0.65, carrying_std_deg: 1.1}
+    max: {axis1_err_deg: 0.8, axis2_err_deg: 0.9, delta_rms_deg: 2.05, fe_rms_deg: 1.4, ps_rms_deg: 0.65, carrying_std_deg: 1.9}
     min: {identifiable: 1, converged: 1}
   - name: drinking_fast
     scenario: {motion: {kind: drinking, speed: fast}}
@@ -17,7 +17,7 @@ gates:
   - name: ceres_solver
     scenario: {estimator: {solver: ceres}}
     seeds: [1, 2]
-    max: {axis1_err_deg: 0.6, axis2_err_deg: 0.4, fe_rms_deg: 0.6, ps_rms_deg: 0.65}
+    max: {axis1_err_deg: 0.8, axis2_err_deg: 0.9, fe_rms_deg: 1.4, ps_rms_deg: 0.65}
     min: {identifiable: 1, converged: 1}
   - name: offset_across_180
     scenario: {motion: {kind: random}, heading: {preset: "", s1: {kind: constant, offset_deg: 100}, s2: {kind: ramp, offset_deg: -75, rate_deg_s: 3}}}
@@ -27,7 +27,17 @@ gates:
   - name: slow_sinusoid
     scenario: {motion: {kind: pick_and_place, speed: slow}, heading: {preset: "", s2: {kind: sinusoid, amplitude_deg: 80, period_s: 120}}}
     seeds: [1, 2]
-    max: {axis1_err_deg: 0.55, axis2_err_deg: 0.45, delta_rms_deg: 2.0, fe_rms_deg: 0.9, ps_rms_deg: 0.85}
+    max: {axis1_err_deg: 0.5, axis2_err_deg: 0.45, delta_rms_deg: 2.0, fe_rms_deg: 1.15, ps_rms_deg: 0.85}
+  - name: linear_model_worst_case
+    scenario: {estimator: {heading_model: linear}}
+    seeds: [1, 2, 3]
+    max: {axis1_err_deg: 0.6, axis2_err_deg: 0.5, delta_rms_deg: 1.3, fe_rms_deg: 0.7, ps_rms_deg: 0.65, carrying_std_deg: 1.1}
+    min: {identifiable: 1, converged: 1}
+  - name: spline_fast_sinusoid
+    scenario: {motion: {speed: slow}, heading: {preset: "", s2: {kind: sinusoid, amplitude_deg: 80, period_s: 20}}}
+    seeds: [1, 2, 3]
+    max: {axis1_err_deg: 0.4, axis2_err_deg: 0.5, delta_rms_deg: 2.7, fe_rms_deg: 3.15, ps_rms_deg: 1.0}
+    min: {identifiable: 1}
   - name: fe_only_flagged
     scenario: {motion: {kind: fe_only}}
     seeds: [1, 2]

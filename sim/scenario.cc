@@ -290,6 +290,7 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
     s.Choice("solver", sc.estimator.solver, {"gn", "ceres"});
     s.Number("window_s", sc.estimator.window_s, 0.1, 600, "s");
     s.Number("step_s", sc.estimator.step_s, 0.01, 600, "s");
+    s.Choice("heading_model", sc.estimator.heading_model, {"linear", "pwl", "spline", "auto"});
     s.Finish();
     if (sc.estimator.step_s > sc.estimator.window_s)
       throw ConfigError(file, "estimator.step_s", "must not exceed estimator.window_s");
@@ -375,7 +376,8 @@ std::vector<std::string> ScenarioKeys() {
           "reference.noise_deg",
           "estimator.solver",
           "estimator.window_s",
-          "estimator.step_s"};
+          "estimator.step_s",
+          "estimator.heading_model"};
 }
 
 }  // namespace elbowcal

@@ -101,6 +101,7 @@ struct EstimatorSettings {
   std::string solver = "gn";  // gn, ceres
   double window_s = 4.0;      // heading tracking window [s]
   double step_s = 0.25;       // heading tracking step [s]
+  std::string heading_model = "auto";  // linear, pwl, spline, auto (see estimator/pipeline.h)
 };
 
 // Seeds of the separate random streams; -1: derived from Scenario::seed. Setting one changes that

@@ -105,6 +105,7 @@ TEST(ScenarioTest, EveryListedKeyIsAccepted) {
     else if (key == "heading.preset") value = "";
     else if (key.find(".kind") != std::string::npos) value = "ramp";
     else if (key == "estimator.solver") value = "ceres";
+    else if (key == "estimator.heading_model") value = "spline";
     else value = 1;
     SetYamlKey(root, key, value);
     const std::string err = ErrorOf(YAML::Dump(root));

@@ -29,7 +29,11 @@ int main(int argc, char** argv) {
     if (getenv("FRESH")) pp.calibration.scan_fresh_every = atoi(getenv("FRESH"));
     if (getenv("CONT")) pp.calibration.scan_als_continued_iterations = atoi(getenv("CONT"));
     if (getenv("ALS")) pp.calibration.scan_als_iterations = atoi(getenv("ALS"));
-    if (getenv("DM")) pp.delta_model = getenv("DM");
+    if (getenv("HM")) pp.heading_model = getenv("HM");
+    if (getenv("LAMBDA")) pp.flexible.smoothness = atof(getenv("LAMBDA"));
+    if (getenv("KNOTS")) pp.spline_knot_spacing_s = atof(getenv("KNOTS"));
+    if (getenv("EVID")) pp.strong_evidence_bic = atof(getenv("EVID"));
+    if (getenv("PKNOTS")) pp.pwl_knot_spacing_s = atof(getenv("PKNOTS"));
     if (getenv("PRIOR")) pp.tracking.prior_rad_s = atof(getenv("PRIOR"));
     if (getenv("SINE")) { sc.heading.preset = ""; sc.heading.s2.kind = "sinusoid"; sc.heading.s2.amplitude_deg = 80; sc.heading.s2.period_s = atof(getenv("SINE")); sim = Simulate(sc); }
     if (getenv("DUR")) { sc.motion.duration_s = atof(getenv("DUR")); sim = Simulate(sc); }
@@ -48,8 +52,8 @@ int main(int argc, char** argv) {
       r.angles = ComputeJointAngles(sim.recording, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, true, 0);
       m = ComputeMetrics(sim.truth, r);
     }
-    if (r.delta_model == "linear") nlin++;
-    if (getenv("RATIO")) printf("ratio %.4f\n", r.cost_tracked / r.cost_linear);
+    if (r.heading_model == "linear") nlin++;
+    if (getenv("SHOWHM")) printf("seed %d model %s\n", s, r.heading_model.c_str());
     dsum += m.delta_rms_deg; csum += m.carrying_std_deg;
     worst1 = std::max(worst1, m.axis1_err_deg);
     worst2 = std::max(worst2, m.axis2_err_deg);
