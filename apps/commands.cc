@@ -40,6 +40,8 @@ struct CalibrateOptions {
   bool no_reference = false;
   std::string heading_model = "auto";
   double knots_s = 0;
+  std::string loss = "none";
+  double loss_scale_rad_s = 0.05;
 } g_calibrate;
 
 double Rms(const std::vector<double>& v) {
@@ -100,6 +102,8 @@ int RunCalibrate() {
   params.tracking.step_s = o.step_s;
   params.use_reference = !o.no_reference;
   params.heading_model = o.heading_model;
+  params.calibration.loss = params.tracking.loss = o.loss;
+  params.calibration.loss_scale_rad_s = params.tracking.loss_scale_rad_s = o.loss_scale_rad_s;
   if (o.knots_s > 0) params.pwl_knot_spacing_s = params.spline_knot_spacing_s = o.knots_s;
   const PipelineResult r = RunPipeline(rec, params);
   const CalibrationResult& c = r.calibration;
@@ -335,6 +339,10 @@ void RegisterCommands(CLI::App& app) {
       ->check(CLI::IsMember({"linear", "pwl", "spline", "auto"}));
   cal->add_option("--knots", g_calibrate.knots_s, "knot spacing of pwl and spline [s] (default 2 and 4)")
       ->check(CLI::Range(0.2, 600.0));
+  cal->add_option("--loss", g_calibrate.loss, "robust loss against spikes and dropouts: none, huber, cauchy")
+      ->check(CLI::IsMember({"none", "huber", "cauchy"}));
+  cal->add_option("--loss-scale", g_calibrate.loss_scale_rad_s, "residual scale of the robust loss [rad/s]")
+      ->check(CLI::Range(1e-6, 100.0));
   cal->add_flag("--no-reference", g_calibrate.no_reference,
                 "ignore reference angles: signs from anatomy, zero point from the axes");
 }

@@ -66,7 +66,8 @@ void RankOneMinimum(const Eigen::Matrix<double, 9, 9>& Q, const Eigen::Matrix<do
 }  // namespace
 
 std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
-                                              const CalibrationParams& options) {
+                                              const CalibrationParams& options,
+                                              const std::vector<double>& weights) {
   using Mat27 = Eigen::Matrix<double, 27, 27>;
   using Vec27 = Eigen::Matrix<double, 27, 1>;
   using Mat9 = Eigen::Matrix<double, 9, 9>;
@@ -87,7 +88,7 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
     Mat27 S = Mat27::Zero();   // moments of m_k (the residual)
     Mat27 C = Mat27::Zero();   // moments of c_k = vec(R1^T P_i R2) (u . v = c_k(delta) . x)
     double t_sum = 0;
-    int n = 0;
+    double n = 0;              // sum of the sample weights
   };
   std::vector<Block> blocks(n_blocks);
   const size_t stride = std::max<size_t>(1, d.size() / std::max<size_t>(1, options.scan_max_samples));
@@ -109,16 +110,18 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
     }
     const Eigen::Matrix3d W1 = Skew(d.w_S1_E1[k]), W2 = Skew(d.w_S2_E2[k]);
     const Eigen::Matrix3d R1t = d.R_E1S1[k].transpose();
+    // a sample weight w enters both moments as sqrt(w) on the columns
+    const double sw = weights.empty() ? 1.0 : std::sqrt(weights[k]);
     for (int i = 0; i < 3; ++i) {
       const Eigen::Matrix3d R1tP = R1t * *P[i];
       const Eigen::Matrix3d M = (R1tP * W2 - R1t * W1 * *P[i]) * d.R_E2S2[k];
       const Eigen::Matrix3d C = R1tP * d.R_E2S2[k];
-      Mb.col(cols).segment<9>(9 * i) = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(M.data());
-      Cb.col(cols).segment<9>(9 * i) = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(C.data());
+      Mb.col(cols).segment<9>(9 * i) = sw * Eigen::Map<const Eigen::Matrix<double, 9, 1>>(M.data());
+      Cb.col(cols).segment<9>(9 * i) = sw * Eigen::Map<const Eigen::Matrix<double, 9, 1>>(C.data());
     }
     ++cols;
-    blocks[bi].t_sum += d.t_rel_s[k];
-    ++blocks[bi].n;
+    blocks[bi].t_sum += sw * sw * d.t_rel_s[k];
+    blocks[bi].n += sw * sw;
   }
   flush();
   // a 27 x 27 moment matrix as a 9 x 9 form in x at delta:
@@ -155,11 +158,11 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
   struct BlockForm {
     Form residual, dot;
     double t;
-    int n;
+    double n;
   };
   std::vector<BlockForm> forms;
   for (Block& b : blocks) {
-    if (b.n > 0) forms.push_back({Form(b.S), Form(b.C), b.t_sum / b.n, b.n});
+    if (b.n > 1e-12) forms.push_back({Form(b.S), Form(b.C), b.t_sum / b.n, b.n});
   }
 
   // over a grid of (slope, offset), the best rank-one j1 j2^T of the 9 x 9 form (the form's
@@ -181,7 +184,7 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
     Eigen::Vector3d j1, j2;
   };
   std::vector<GridPoint> grid(na * nb);
-  int n_samples = 0;
+  double n_samples = 0;
   for (const BlockForm& f : forms) n_samples += f.n;
   for (int ia = 0; ia < na; ++ia) {
     // the blocks merged into one form in the offset b for this slope
@@ -261,7 +264,8 @@ LocalSolution SolveGaussNewton(const ConstraintData& d, const LinearHeadingParam
   sol.params.j2.SwitchIfNeeded();
   Mat6 H, H_trial;
   Vec6 g, g_trial;
-  double cost = EvaluateNormalEquations(d, sol.params, &H, &g);
+  const RobustLoss loss = RobustLoss::FromName(options.loss, options.loss_scale_rad_s);
+  double cost = EvaluateNormalEquations(d, sol.params, &H, &g, loss);
   for (int it = 1; it <= options.max_iterations; ++it) {
     sol.iterations = it;
     // Gauss-Newton step; a tiny ridge keeps it defined where J loses rank
@@ -275,7 +279,7 @@ LocalSolution SolveGaussNewton(const ConstraintData& d, const LinearHeadingParam
     bool accepted = false;
     for (int ls = 0; ls < 40 && slope < 0; ++ls, alpha *= 0.5) {
       trial = step(sol.params, alpha * dx);
-      trial_cost = EvaluateNormalEquations(d, trial, &H_trial, &g_trial);
+      trial_cost = EvaluateNormalEquations(d, trial, &H_trial, &g_trial, loss);
       if (trial_cost <= cost + 1e-4 * 2 * alpha * slope) {
         accepted = true;
         break;
@@ -296,7 +300,7 @@ LocalSolution SolveGaussNewton(const ConstraintData& d, const LinearHeadingParam
     H = H_trial;
     g = g_trial;
     const bool s1 = sol.params.j1.SwitchIfNeeded(), s2 = sol.params.j2.SwitchIfNeeded();
-    if (s1 || s2) cost = EvaluateNormalEquations(d, sol.params, &H, &g);  // new parametrization
+    if (s1 || s2) cost = EvaluateNormalEquations(d, sol.params, &H, &g, loss);  // new parametrization
     if (decrease <= options.cost_tolerance * cost || step_rad < options.step_tolerance ||
         cost < 1e-28) {
       sol.converged = true;
@@ -396,17 +400,31 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationParams& optio
 
   LocalSolution best;
   best.cost = std::numeric_limits<double>::infinity();
-  const std::vector<LinearHeadingParams> starts = GlobalStarts(d, options);
-  // starts best first; a later one still far above the best solution after a few iterations
-  // is in another basin and is abandoned
-  for (const LinearHeadingParams& s : starts) {
-    const double abandon = options.race_factor * best.cost;
-    const LocalSolution sol = options.solver == "ceres" ? SolveCeres(d, s, options, abandon)
-                                                        : SolveGaussNewton(d, s, options, abandon);
-    if (sol.cost < best.cost) best = sol;
+  // with a robust loss the scan's quadratic moments are themselves spoilt by outliers: after a
+  // first solve the scan is repeated with the loss's weights rho'(e^2) at that solution
+  const RobustLoss loss = RobustLoss::FromName(options.loss, options.loss_scale_rad_s);
+  std::vector<double> weights;
+  for (int round = 0; round < (loss.kind == RobustLoss::kNone ? 1 : 3); ++round) {
+    const std::vector<LinearHeadingParams> starts = GlobalStarts(d, options, weights);
+    // starts best first; a later one still far above the best solution after a few iterations
+    // is in another basin and is abandoned
+    for (const LinearHeadingParams& s : starts) {
+      const double abandon = options.race_factor * best.cost;
+      const LocalSolution sol = options.solver == "ceres" ? SolveCeres(d, s, options, abandon)
+                                                          : SolveGaussNewton(d, s, options, abandon);
+      if (sol.cost < best.cost) best = sol;
+    }
+    r.starts += static_cast<int>(starts.size());
+    if (loss.kind == RobustLoss::kNone || !std::isfinite(best.cost)) break;
+    Eigen::VectorXd e;
+    EvaluateResiduals(d, best.params, &e, nullptr);
+    weights.resize(d.size());
+    for (size_t k = 0; k < d.size(); ++k) {
+      double rho;
+      loss.Evaluate(e[k] * e[k], &rho, &weights[k]);
+    }
   }
-  r.starts = static_cast<int>(starts.size());
-  if (!starts.empty()) {
+  if (std::isfinite(best.cost)) {
     r.j1_S1 = best.params.j1.Vector();
     r.j2_S2 = best.params.j2.Vector();
     r.a_rad_s = best.params.a_rad_s;

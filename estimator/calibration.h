@@ -24,6 +24,8 @@ namespace elbowcal {
 
 struct CalibrationParams {
   std::string solver = "gn";         // gn: Gauss-Newton on Eigen; ceres: Ceres 2.1
+  std::string loss = "none";         // none, huber, cauchy (RobustLoss; IRLS in Gauss-Newton)
+  double loss_scale_rad_s = 0.05;    // the robust loss's residual scale [rad/s]
   int max_iterations = 100;          // per start
   double cost_tolerance = 1e-12;     // stop when the cost decreases by less than this, relatively
   double step_tolerance = 1e-10;     // stop when the step is shorter than this [rad]
@@ -92,8 +94,10 @@ LocalSolution SolveCeres(const ConstraintData& data, const LinearHeadingParams& 
                          double abandon_above = std::numeric_limits<double>::infinity());
 
 // The start strategy alone: up to options.max_starts starting points, best first.
+// weights: optional per-sample weights of the scan's moments (robust reweighting)
 std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& data,
-                                              const CalibrationParams& options);
+                                              const CalibrationParams& options,
+                                              const std::vector<double>& weights = {});
 
 // Calibrates on the whole recording. Never throws for data it cannot support: the result says
 // so through converged / identifiable / reason.

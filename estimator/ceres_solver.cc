@@ -73,8 +73,12 @@ LocalSolution SolveCeres(const ConstraintData& d, const LinearHeadingParams& sta
     ceres::Problem::Options po;
     po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
     ceres::Problem problem(po);
+    // one loss object for all blocks (the problem deletes it once)
+    ceres::LossFunction* loss = nullptr;
+    if (options.loss == "huber") loss = new ceres::HuberLoss(options.loss_scale_rad_s);
+    if (options.loss == "cauchy") loss = new ceres::CauchyLoss(options.loss_scale_rad_s);
     for (size_t k = 0; k < d.size(); ++k)
-      problem.AddResidualBlock(new SampleCost(&d, k, sol.params.j1.rep, sol.params.j2.rep), nullptr, x);
+      problem.AddResidualBlock(new SampleCost(&d, k, sol.params.j1.rep, sol.params.j2.rep), loss, x);
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::DENSE_QR;
     so.max_num_iterations = options.max_iterations;
@@ -206,15 +210,18 @@ FlexibleSolution SolveFlexibleCeres(const ConstraintData& d, const HeadingBasis&
     double axes[4] = {sol.params.j1.theta, sol.params.j1.phi, sol.params.j2.theta, sol.params.j2.phi};
     std::vector<double> c = sol.params.coeffs;
     ceres::Problem problem;
+    ceres::LossFunction* loss = nullptr;  // one object for all blocks; the problem deletes it
+    if (o.loss.kind == RobustLoss::kHuber) loss = new ceres::HuberLoss(o.loss.scale);
+    if (o.loss.kind == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(o.loss.scale);
     double w[4];
     for (size_t k = 0; k < d.size(); ++k) {
       const int i = basis.Evaluate(d.t_rel_s[k], w);
       if (basis.support() == 2)
         problem.AddResidualBlock(new FlexibleSampleCost<2>(&d, k, w, sol.params.j1.rep, sol.params.j2.rep),
-                                 nullptr, axes, &c[i], &c[i + 1]);
+                                 loss, axes, &c[i], &c[i + 1]);
       else
         problem.AddResidualBlock(new FlexibleSampleCost<4>(&d, k, w, sol.params.j1.rep, sol.params.j2.rep),
-                                 nullptr, axes, &c[i], &c[i + 1], &c[i + 2], &c[i + 3]);
+                                 loss, axes, &c[i], &c[i + 1], &c[i + 2], &c[i + 3]);
     }
     for (int i = 1; i + 1 < basis.size; ++i)
       problem.AddResidualBlock(new SecondDifferenceCost(std::sqrt(o.smoothness)), nullptr, &c[i - 1], &c[i], &c[i + 1]);
@@ -242,7 +249,9 @@ FlexibleSolution SolveFlexibleCeres(const ConstraintData& d, const HeadingBasis&
   for (size_t k = 0; k < d.size(); ++k) {
     double e;
     EvaluateSample(d, k, j1, j2, basis.Delta(sol.params.coeffs, d.t_rel_s[k]), &e, nullptr);
-    sol.cost += e * e;
+    double rho = e * e, drho;
+    if (o.loss.kind != RobustLoss::kNone) o.loss.Evaluate(e * e, &rho, &drho);
+    sol.cost += rho;
   }
   return sol;
 }

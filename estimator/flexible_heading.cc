@@ -84,7 +84,8 @@ namespace {
 
 // data cost, and (optionally) the normal equations as a sparse matrix and a vector
 double Evaluate(const ConstraintData& d, const HeadingBasis& basis, const FlexibleHeadingParams& p,
-                double smoothness, Eigen::SparseMatrix<double>* H, Eigen::VectorXd* g) {
+                double smoothness, Eigen::SparseMatrix<double>* H, Eigen::VectorXd* g,
+                const RobustLoss& loss = {}) {
   const int M = basis.size, n = 4 + M, sup = basis.support();
   const Eigen::Vector3d j1 = p.j1.Vector(), j1t = p.j1.DTheta(), j1p = p.j1.DPhi();
   const Eigen::Vector3d j2 = p.j2.Vector(), j2t = p.j2.DTheta(), j2p = p.j2.DPhi();
@@ -106,9 +107,16 @@ double Evaluate(const ConstraintData& d, const HeadingBasis& basis, const Flexib
     for (int a = 0; a < sup; ++a) delta += w[a] * p.coeffs[i0 + a];
     double e;
     EvaluateSample(d, k, j1, j2, delta, &e, H ? &s : nullptr);
-    cost += e * e;
+    double rho = e * e, drho = 1.0;
+    if (loss.kind != RobustLoss::kNone) loss.Evaluate(e * e, &rho, &drho);
+    cost += rho;
     if (!H) continue;
-    const Eigen::Vector4d ja(s.de_dj1.dot(j1t), s.de_dj1.dot(j1p), s.de_dj2.dot(j2t), s.de_dj2.dot(j2p));
+    // IRLS: row and residual scaled by sqrt(rho')
+    const double sw = std::sqrt(drho);
+    e *= sw;
+    s.de_ddelta *= sw;
+    const Eigen::Vector4d ja = sw * Eigen::Vector4d(s.de_dj1.dot(j1t), s.de_dj1.dot(j1p), s.de_dj2.dot(j2t),
+                                                    s.de_dj2.dot(j2p));
     A.noalias() += ja * ja.transpose();
     gv.head<4>() += e * ja;
     for (int a = 0; a < sup; ++a) {
@@ -191,7 +199,7 @@ FlexibleSolution SolveFlexibleGaussNewton(const ConstraintData& d, const Heading
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
   // the objective is cost/2 + prior (prior already carries the 1/2): compare 0.5 cost + prior
   auto objective = [&](const FlexibleHeadingParams& p, double cost) { return 0.5 * cost + Prior(p.coeffs, o.smoothness); };
-  double cost = Evaluate(d, basis, sol.params, o.smoothness, &H, &g);
+  double cost = Evaluate(d, basis, sol.params, o.smoothness, &H, &g, o.loss);
   bool analyzed = false;
   for (int it = 1; it <= o.max_iterations; ++it) {
     sol.iterations = it;
@@ -214,7 +222,7 @@ FlexibleSolution SolveFlexibleGaussNewton(const ConstraintData& d, const Heading
       trial.j2.theta += alpha * dx[2];
       trial.j2.phi += alpha * dx[3];
       for (int i = 0; i < basis.size; ++i) trial.coeffs[i] += alpha * dx[4 + i];
-      trial_cost = Evaluate(d, basis, trial, o.smoothness, nullptr, nullptr);
+      trial_cost = Evaluate(d, basis, trial, o.smoothness, nullptr, nullptr, o.loss);
       if (objective(trial, trial_cost) <= f0 + 1e-4 * alpha * slope) {
         accepted = true;
         break;
@@ -229,7 +237,7 @@ FlexibleSolution SolveFlexibleGaussNewton(const ConstraintData& d, const Heading
     sol.params = trial;
     const bool s1 = sol.params.j1.SwitchIfNeeded(), s2 = sol.params.j2.SwitchIfNeeded();
     (void)s1, (void)s2;  // the sparsity pattern is the same in either representation
-    cost = Evaluate(d, basis, sol.params, o.smoothness, &H, &g);
+    cost = Evaluate(d, basis, sol.params, o.smoothness, &H, &g, o.loss);
     if (decrease <= o.cost_tolerance * objective(sol.params, cost) || step < o.step_tolerance) {
       sol.converged = true;
       break;

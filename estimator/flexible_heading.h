@@ -50,11 +50,12 @@ struct FlexibleOptions {
   int max_iterations = 50;
   double cost_tolerance = 1e-12;
   double step_tolerance = 1e-10;
+  RobustLoss loss;  // robust loss of the data term (none by default)
 };
 
 struct FlexibleSolution {
   FlexibleHeadingParams params;
-  double cost = 0;  // data term only: sum of squared residuals
+  double cost = 0;  // data term only: sum of rho(e^2) (squared residuals without a robust loss)
   int iterations = 0;
   bool converged = false;
 };

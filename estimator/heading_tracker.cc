@@ -16,6 +16,7 @@ HeadingTrack TrackHeading(const Recording& rec, const Eigen::Vector3d& j1, const
   if (n == 0) return track;
   const ConstraintData d = PrepareConstraintData(rec);  // t_rel relative to d.t_ref_s
   const FixedAxesResidual f = PrepareFixedAxes(d, j1, j2);
+  const RobustLoss loss = RobustLoss::FromName(p.loss, p.loss_scale_rad_s);
   const double t0 = rec.t_s.front(), t1 = rec.t_s.back(), half = 0.5 * p.window_s;
 
   double a = a0, b = b0 + a0 * (t0 - t_ref0);  // prediction for the first window centre
@@ -47,11 +48,15 @@ HeadingTrack TrackHeading(const Recording& rec, const Eigen::Vector3d& j1, const
         const double c = phase.c(), sn = phase.s(), tau = rec.t_s[k] - cc;
         const double e = f.alpha[k] + f.beta[k] * c + f.gamma[k] * sn;
         const double de = -f.beta[k] * sn + f.gamma[k] * c;
-        h00 += de * de * tau * tau;
-        h01 += de * de * tau;
-        h11 += de * de;
-        g0 += e * de * tau;
-        g1 += e * de;
+        // IRLS weight rho'(e^2) of the robust loss (1 without one)
+        double rho = 0, wgt = 1.0;
+        if (loss.kind != RobustLoss::kNone) loss.Evaluate(e * e, &rho, &wgt);
+        const double wde2 = wgt * de * de;
+        h00 += wde2 * tau * tau;
+        h01 += wde2 * tau;
+        h11 += wde2;
+        g0 += wgt * e * de * tau;
+        g1 += wgt * e * de;
       }
       H(0, 0) += h00;
       H(0, 1) += h01;

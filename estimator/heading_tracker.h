@@ -9,6 +9,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 #include "common/recording.h"
@@ -20,6 +21,8 @@ struct HeadingTrackerParams {
   double step_s = 0.25;      // spacing of window centres [s]
   double prior_rad_s = 0.05;  // strength of the continuity prior [rad/s]
   int max_iterations = 20;   // Gauss-Newton iterations per window
+  std::string loss = "none";  // robust loss of the window fits (RobustLoss), as in calibration
+  double loss_scale_rad_s = 0.05;
 };
 
 struct HeadingWindow {

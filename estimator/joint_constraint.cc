@@ -140,8 +140,16 @@ void EvaluateResiduals(const ConstraintData& d, const LinearHeadingParams& p, Ei
   }
 }
 
+RobustLoss RobustLoss::FromName(const std::string& name, double scale) {
+  RobustLoss l;
+  l.kind = name == "huber" ? kHuber : name == "cauchy" ? kCauchy : kNone;
+  l.scale = scale;
+  return l;
+}
+
 double EvaluateNormalEquations(const ConstraintData& d, const LinearHeadingParams& p,
-                               Eigen::Matrix<double, 6, 6>* JtJ, Eigen::Matrix<double, 6, 1>* Jte) {
+                               Eigen::Matrix<double, 6, 6>* JtJ, Eigen::Matrix<double, 6, 1>* Jte,
+                               const RobustLoss& loss) {
   const AxisDerivatives ax(p);
   const bool want = JtJ && Jte;
   // Jacobian rows in blocks, so that J^T J is a vectorized rank-k update per block
@@ -161,12 +169,15 @@ double EvaluateNormalEquations(const ConstraintData& d, const LinearHeadingParam
   for (size_t k = 0; k < d.size(); ++k, phase.Next()) {
     double ek;
     EvaluateSampleCS(d, k, ax.j1, ax.j2, phase.c(), phase.s(), &ek, want ? &s : nullptr);
-    cost += ek * ek;
+    double rho = ek * ek, drho = 1.0;
+    if (loss.kind != RobustLoss::kNone) loss.Evaluate(ek * ek, &rho, &drho);
+    cost += rho;
     if (!want) continue;
     double row[6];
     ax.Row(s, d.t_rel_s[k], row);
-    for (int c = 0; c < 6; ++c) Jb(r, c) = row[c];
-    eb[r] = ek;
+    const double sw = loss.kind != RobustLoss::kNone ? std::sqrt(drho) : 1.0;
+    for (int c = 0; c < 6; ++c) Jb(r, c) = sw * row[c];
+    eb[r] = sw * ek;
     if (++r == kBlock) {
       flush(r);
       r = 0;

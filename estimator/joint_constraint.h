@@ -22,6 +22,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "common/recording.h"
@@ -194,13 +195,40 @@ struct LinearHeadingParams {
   double Delta(double t_rel_s) const { return a_rad_s * t_rel_s + b_rad; }
 };
 
+// A robust loss rho(s) of the squared residual s = e^2, as in Ceres: none (rho = s), Huber
+// (rho = s for s <= c^2, 2 c sqrt(s) - c^2 beyond) or Cauchy (rho = c^2 log(1 + s / c^2)), with
+// scale c [rad/s]. Gauss-Newton on sum rho(e^2) is iteratively reweighted least squares with
+// weights rho'(e^2).
+struct RobustLoss {
+  enum Kind { kNone, kHuber, kCauchy };
+  Kind kind = kNone;
+  double scale = 0.05;
+  static RobustLoss FromName(const std::string& name, double scale);
+  void Evaluate(double s, double* rho, double* drho) const {
+    const double c2 = scale * scale;
+    if (kind == kHuber && s > c2) {
+      const double r = std::sqrt(s);
+      *rho = 2 * scale * r - c2;
+      *drho = scale / r;
+    } else if (kind == kCauchy) {
+      *rho = c2 * std::log1p(s / c2);
+      *drho = 1.0 / (1.0 + s / c2);
+    } else {
+      *rho = s;
+      *drho = 1.0;
+    }
+  }
+};
+
 // Residuals e (N) and Jacobian J (N x 6, columns theta1 phi1 theta2 phi2 a b), eq. (9).
 void EvaluateResiduals(const ConstraintData& d, const LinearHeadingParams& p, Eigen::VectorXd* e,
                        Eigen::MatrixXd* J);
 
 // Sum of squared residuals, and optionally the Gauss-Newton normal equations J^T J, J^T e,
 // accumulated without forming J.
+// With a robust loss: sum rho(e_k^2), J^T W J and J^T W e with W = diag(rho'(e_k^2)).
 double EvaluateNormalEquations(const ConstraintData& d, const LinearHeadingParams& p,
-                               Eigen::Matrix<double, 6, 6>* JtJ, Eigen::Matrix<double, 6, 1>* Jte);
+                               Eigen::Matrix<double, 6, 6>* JtJ, Eigen::Matrix<double, 6, 1>* Jte,
+                               const RobustLoss& loss = {});
 
 }  // namespace elbowcal

@@ -111,8 +111,10 @@ PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params) {
     for (const AxesStart& s : FlexibleStarts(rec, c, params)) {
       HeadingBasis b;
       const HeadingTrack track = TrackHeading(rec, s.j1, s.j2, s.a, s.b, s.t_ref, params.tracking);
-      const FlexibleSolution g = CalibrateFlexible(d, s.j1, s.j2, track.delta_rad, kind, spacing,
-                                                   params.calibration.solver, params.flexible, &b);
+      FlexibleOptions fo = params.flexible;
+    fo.loss = RobustLoss::FromName(params.calibration.loss, params.calibration.loss_scale_rad_s);
+    const FlexibleSolution g = CalibrateFlexible(d, s.j1, s.j2, track.delta_rad, kind, spacing,
+                                                   params.calibration.solver, fo, &b);
       if (g.cost < f.cost) {
         f = g;
         basis = b;
@@ -133,12 +135,17 @@ PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params) {
   // residuals and costs; the effective number of independent residuals (residuals of smooth
   // motion are correlated from sample to sample: N_eff = N (1 - rho) / (1 + rho), rho their lag-1
   // correlation)
+  // (with a robust loss, cost is sum rho(e^2) and the correlation uses the IRLS-weighted residuals)
+  const RobustLoss loss = RobustLoss::FromName(params.calibration.loss, params.calibration.loss_scale_rad_s);
   std::vector<std::vector<double>> e(candidates.size(), std::vector<double>(n));
   std::vector<double> cost(candidates.size(), 0.0);
   for (size_t i = 0; i < candidates.size(); ++i) {
     for (size_t k = 0; k < n; ++k) {
       EvaluateSample(d, k, candidates[i].j1, candidates[i].j2, candidates[i].delta[k], &e[i][k], nullptr);
-      cost[i] += e[i][k] * e[i][k];
+      double rho = e[i][k] * e[i][k], drho = 1.0;
+      if (loss.kind != RobustLoss::kNone) loss.Evaluate(rho, &rho, &drho);
+      cost[i] += rho;
+      e[i][k] *= std::sqrt(drho);
     }
   }
   // rho from the line's residuals where there is one: a line that misfits correlates its

@@ -10,6 +10,10 @@ PipelineParams PipelineParamsFor(const Scenario& sc) {
   p.tracking.window_s = sc.estimator.window_s;
   p.tracking.step_s = sc.estimator.step_s;
   p.heading_model = sc.estimator.heading_model;
+  p.calibration.loss = sc.estimator.loss;
+  p.calibration.loss_scale_rad_s = sc.estimator.loss_scale_rad_s;
+  p.tracking.loss = sc.estimator.loss;
+  p.tracking.loss_scale_rad_s = sc.estimator.loss_scale_rad_s;
   return p;
 }
 

@@ -264,6 +264,12 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
     o.Number("inclination_deg", sc.sensors.orientation.inclination_deg, 0, 20, "deg");
     o.Number("correlation_s", sc.sensors.orientation.correlation_s, 0.001, 1000, "s");
     o.Finish();
+    Section a = s.Sub("artifacts");
+    a.Number("spikes_per_s", sc.sensors.artifacts.spikes_per_s, 0, 100, "1/s");
+    a.Number("spike_rad_s", sc.sensors.artifacts.spike_rad_s, 0, 100, "rad/s");
+    a.Number("dropouts_per_s", sc.sensors.artifacts.dropouts_per_s, 0, 10, "1/s");
+    a.Number("dropout_s", sc.sensors.artifacts.dropout_s, 0, 10, "s");
+    a.Finish();
     s.Finish();
   }
   {
@@ -291,6 +297,8 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
     s.Number("window_s", sc.estimator.window_s, 0.1, 600, "s");
     s.Number("step_s", sc.estimator.step_s, 0.01, 600, "s");
     s.Choice("heading_model", sc.estimator.heading_model, {"linear", "pwl", "spline", "auto"});
+    s.Choice("loss", sc.estimator.loss, {"none", "huber", "cauchy"});
+    s.Number("loss_scale_rad_s", sc.estimator.loss_scale_rad_s, 1e-6, 100, "rad/s");
     s.Finish();
     if (sc.estimator.step_s > sc.estimator.window_s)
       throw ConfigError(file, "estimator.step_s", "must not exceed estimator.window_s");
@@ -355,6 +363,10 @@ std::vector<std::string> ScenarioKeys() {
           "sensors.gyro.bias_walk_rad_s2_sqrthz",
           "sensors.orientation.inclination_deg",
           "sensors.orientation.correlation_s",
+          "sensors.artifacts.spikes_per_s",
+          "sensors.artifacts.spike_rad_s",
+          "sensors.artifacts.dropouts_per_s",
+          "sensors.artifacts.dropout_s",
           "heading.preset",
           "heading.s1.kind",
           "heading.s1.offset_deg",
@@ -377,7 +389,9 @@ std::vector<std::string> ScenarioKeys() {
           "estimator.solver",
           "estimator.window_s",
           "estimator.step_s",
-          "estimator.heading_model"};
+          "estimator.heading_model",
+          "estimator.loss",
+          "estimator.loss_scale_rad_s"};
 }
 
 }  // namespace elbowcal

@@ -67,9 +67,18 @@ struct OrientationNoiseParams {
   double correlation_s = 1.0;     // time constant of the (Gauss-Markov) inclination error [s]
 };
 
+// Transmission and sensor artefacts, as Poisson events per sensor, from the noise stream.
+struct ArtifactParams {
+  double spikes_per_s = 0.0;     // gyro spikes: one sample off by spike_rad_s in a random direction
+  double spike_rad_s = 2.0;      // spike magnitude [rad/s]
+  double dropouts_per_s = 0.0;   // dropouts: the sensor's gyro and orientation hold their last value
+  double dropout_s = 0.1;        // dropout duration [s]
+};
+
 struct SensorErrorParams {
   GyroParams gyro;
   OrientationNoiseParams orientation;
+  ArtifactParams artifacts;
 };
 
 // Heading error injected into one sensor: q_meas = Rz(delta_i(t)) * q_true.
@@ -102,6 +111,8 @@ struct EstimatorSettings {
   double window_s = 4.0;      // heading tracking window [s]
   double step_s = 0.25;       // heading tracking step [s]
   std::string heading_model = "auto";  // linear, pwl, spline, auto (see estimator/pipeline.h)
+  std::string loss = "none";           // none, huber, cauchy: robust loss of the calibration
+  double loss_scale_rad_s = 0.05;      // residual scale of the robust loss [rad/s]
 };
 
 // Seeds of the separate random streams; -1: derived from Scenario::seed. Setting one changes that

@@ -261,6 +261,35 @@ Simulation Simulate(const Scenario& sc) {
     truth.delta2_deg.push_back(d2[k] * kRadToDeg);
     truth.delta_deg.push_back((d1[k] - d2[k]) * kRadToDeg);
   }
+  // artefacts: Poisson events per sensor
+  {
+    const ArtifactParams& a = sc.sensors.artifacts;
+    std::uniform_real_distribution<double> uni(0.0, 1.0);
+    for (int sensor = 0; sensor < 2; ++sensor) {
+      std::vector<Eigen::Vector3d>& w = sensor == 0 ? r.w_S1 : r.w_S2;
+      std::vector<Eigen::Quaterniond>& q = sensor == 0 ? r.q_E1S1 : r.q_E2S2;
+      size_t hold_until = 0;
+      for (size_t k = 1; k < n; ++k) {
+        if (k < hold_until) {
+          w[k] = w[k - 1];
+          q[k] = q[k - 1];
+          ++truth.artifact_samples;
+          continue;
+        }
+        if (a.dropouts_per_s > 0 && uni(noise_rng) < a.dropouts_per_s * dt) {
+          hold_until = k + static_cast<size_t>(std::lround(a.dropout_s / dt));
+          w[k] = w[k - 1];
+          q[k] = q[k - 1];
+          ++truth.artifact_samples;
+          continue;
+        }
+        if (a.spikes_per_s > 0 && uni(noise_rng) < a.spikes_per_s * dt) {
+          w[k] += a.spike_rad_s * nvec().normalized();
+          ++truth.artifact_samples;
+        }
+      }
+    }
+  }
   if (sc.reference.enabled) {
     r.has_reference = true;
     for (size_t k = 0; k < n; ++k) {
@@ -288,6 +317,7 @@ std::string TruthToJson(const Truth& t, const Scenario& sc) {
   j["q_B2S2"] = q4(t.q_B2S2);
   j["gyro_bias1_rad_s"] = v3(t.gyro_bias1_rad_s);
   j["gyro_bias2_rad_s"] = v3(t.gyro_bias2_rad_s);
+  j["artifact_samples"] = t.artifact_samples;
   j["t"] = t.t_s;
   j["fe_deg"] = t.fe_deg;
   j["carrying_deg"] = t.carrying_deg;

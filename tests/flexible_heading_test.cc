@@ -149,3 +149,58 @@ TEST(FlexibleHeadingTest, NoWorseThanTheLineOnConstantAndRampOffsets) {
 
 }  // namespace
 }  // namespace elbowcal
+
+namespace elbowcal {
+namespace {
+
+TEST(ArtifactsTest, SimulatorInjectsSpikesAndDropoutsAndCountsThem) {
+  Scenario sc = DefaultScenario();
+  const Simulation clean = Simulate(sc);
+  sc.sensors.artifacts.spikes_per_s = 1.0;
+  sc.sensors.artifacts.dropouts_per_s = 0.5;
+  const Simulation dirty = Simulate(sc);
+  EXPECT_GT(dirty.truth.artifact_samples, 0u);
+  EXPECT_EQ(clean.truth.artifact_samples, 0u);
+  // the motion and the error-free truth are the same; only samples hit by artefacts differ
+  EXPECT_EQ(clean.truth.fe_deg, dirty.truth.fe_deg);
+  size_t changed = 0;
+  for (size_t k = 0; k < clean.recording.size(); ++k) {
+    changed += clean.recording.w_S1[k] != dirty.recording.w_S1[k];
+    changed += clean.recording.w_S2[k] != dirty.recording.w_S2[k];
+  }
+  EXPECT_EQ(changed, dirty.truth.artifact_samples);
+}
+
+TEST(RobustLossTest, CauchyRecoversTheAxesDespiteGyroSpikes) {
+  // one 2 rad/s spike every two seconds per sensor ruins least squares; the robust loss (with
+  // a reweighted start scan) keeps the axes
+  int plain_ok = 0, robust_ok = 0;
+  const int n = 5;
+  for (uint64_t seed = 1; seed <= n; ++seed) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    sc.sensors.artifacts.spikes_per_s = 0.5;
+    const TrialOutput plain = RunTrial(sc);
+    sc.estimator.loss = "cauchy";
+    const TrialOutput robust = RunTrial(sc);
+    plain_ok += std::max(plain.metrics.axis1_err_deg, plain.metrics.axis2_err_deg) < 2.0;
+    robust_ok += std::max(robust.metrics.axis1_err_deg, robust.metrics.axis2_err_deg) < 2.0;
+  }
+  EXPECT_EQ(robust_ok, n);
+  EXPECT_LT(plain_ok, n);
+}
+
+TEST(RobustLossTest, GaussNewtonIrlsAndCeresLossAgree) {
+  Scenario sc = DefaultScenario();
+  sc.sensors.artifacts.spikes_per_s = 0.5;
+  const Simulation sim = Simulate(sc);
+  CalibrationParams gn, ce;
+  gn.loss = ce.loss = "huber";
+  ce.solver = "ceres";
+  const CalibrationResult a = Calibrate(sim.recording, gn), b = Calibrate(sim.recording, ce);
+  EXPECT_LT(AngleBetweenAxes(a.j1_S1, b.j1_S1, true), 1e-6);
+  EXPECT_LT(AngleBetweenAxes(a.j2_S2, b.j2_S2, true), 1e-6);
+}
+
+}  // namespace
+}  // namespace elbowcal
