@@ -39,9 +39,9 @@ gates:
     max: {axis1_err_deg: 0.4, axis2_err_deg: 0.5, delta_rms_deg: 2.7, fe_rms_deg: 3.15, ps_rms_deg: 1.0}
     min: {identifiable: 1}
   - name: cauchy_with_gyro_spikes
-    scenario: {sensors: {artifacts: {spikes_per_s: 0.5, dropouts_per_s: 0.5}}, estimator: {loss: cauchy}}
+    scenario: {sensors: {artifacts: {spikes_per_s: 0.5}}, estimator: {loss: cauchy}}
     seeds: [1, 2, 3]
-    max: {axis1_err_deg: 81.05, axis2_err_deg: 66.8, fe_rms_deg: 145.45, ps_rms_deg: 147.4}
+    max: {axis1_err_deg: 0.95, axis2_err_deg: 0.6, fe_rms_deg: 2.25, ps_rms_deg: 1.0}
     min: {identifiable: 1}
   - name: fe_only_flagged
     scenario: {motion: {kind: fe_only}}
