@@ -13,6 +13,7 @@
 
 #include "common/recording.h"
 #include "common/rotation.h"
+#include "estimator/online.h"
 #include "estimator/pipeline.h"
 #include "sim/scenario.h"
 #include "runner/gates.h"
@@ -42,6 +43,7 @@ struct CalibrateOptions {
   double knots_s = 0;
   std::string loss = "none";
   double loss_scale_rad_s = 0.05;
+  bool online = false;
 } g_calibrate;
 
 double Rms(const std::vector<double>& v) {
@@ -93,6 +95,49 @@ int RunSimulate() {
   return 0;
 }
 
+// --online: the samples one at a time through the OnlineCalibrator; per-sample estimates to the
+// angles CSV, and the time until they stay within 2 deg of the offline solution
+int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
+  const CalibrateOptions& o = g_calibrate;
+  const CalibrationResult offline = Calibrate(rec, params.calibration);
+  OnlineParams op;
+  op.calibration = params.calibration;
+  const OnlineRun run = RunOnline(rec, op, offline.j1_S1, offline.j2_S2);
+  const OnlineEstimate& last = run.estimates.back();
+  if (!last.ready) {
+    std::cerr << fmt::format("elbowcal: {}: online calibration not usable at the end of the recording "
+                             "(identifiable: {})\n", o.recording, last.identifiable);
+    return 3;
+  }
+  std::string csv = "t,fe_deg,carrying_deg,ps_deg,delta_deg,j1_x,j1_y,j1_z,j2_x,j2_y,j2_z,ready\n";
+  for (size_t k = 0; k < rec.size(); ++k) {
+    const OnlineEstimate& e = run.estimates[k];
+    csv += fmt::format("{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{}\n", rec.t_s[k],
+                       e.fe_deg, e.carrying_deg, e.ps_deg, Wrap180(e.delta_rad * kRadToDeg), e.j1_S1.x(),
+                       e.j1_S1.y(), e.j1_S1.z(), e.j2_S2.x(), e.j2_S2.y(), e.j2_S2.z(), e.ready ? 1 : 0);
+  }
+  const std::string json = fmt::format(
+      "{{\n  \"mode\": \"online\",\n  \"j1\": [{}, {}, {}],\n  \"j2\": [{}, {}, {}],\n"
+      "  \"identifiable\": {},\n  \"window_s\": {},\n  \"update_s\": {},\n  \"updates\": {},\n"
+      "  \"convergence_s\": {},\n  \"mean_push_us\": {},\n  \"max_push_us\": {}\n}}\n",
+      last.j1_S1.x(), last.j1_S1.y(), last.j1_S1.z(), last.j2_S2.x(), last.j2_S2.y(), last.j2_S2.z(),
+      last.identifiable, op.window_s, op.update_s, run.updates,
+      std::isnan(run.convergence_s) ? std::string("null") : fmt::format("{}", run.convergence_s),
+      run.mean_push_us, run.max_push_us);
+  WriteFileAtomically(o.out, json);
+  if (!o.angles.empty()) WriteFileAtomically(o.angles, csv);
+  fmt::print("online        {} samples, {} refits over {:.0f} s windows every {:.1f} s\n", rec.size(), run.updates,
+             op.window_s, op.update_s);
+  fmt::print("j1 (S1)       [{:+.4f} {:+.4f} {:+.4f}]\n", last.j1_S1.x(), last.j1_S1.y(), last.j1_S1.z());
+  fmt::print("j2 (S2)       [{:+.4f} {:+.4f} {:+.4f}]\n", last.j2_S2.x(), last.j2_S2.y(), last.j2_S2.z());
+  fmt::print("converged     {} (axes within 2 deg of the offline solution from then on)\n",
+             std::isnan(run.convergence_s) ? std::string("never") : fmt::format("after {:.2f} s", run.convergence_s));
+  fmt::print("cost          {:.1f} us per sample on average, {:.0f} us at worst (a refit)\n", run.mean_push_us,
+             run.max_push_us);
+  fmt::print("wrote         {}{}\n", o.out, o.angles.empty() ? "" : " and " + o.angles);
+  return 0;
+}
+
 int RunCalibrate() {
   const CalibrateOptions& o = g_calibrate;
   const Recording rec = ReadRecordingCsv(o.recording);
@@ -105,6 +150,7 @@ int RunCalibrate() {
   params.calibration.loss = params.tracking.loss = o.loss;
   params.calibration.loss_scale_rad_s = params.tracking.loss_scale_rad_s = o.loss_scale_rad_s;
   if (o.knots_s > 0) params.pwl_knot_spacing_s = params.spline_knot_spacing_s = o.knots_s;
+  if (o.online) return RunCalibrateOnline(rec, params);
   const PipelineResult r = RunPipeline(rec, params);
   const CalibrationResult& c = r.calibration;
   if (!c.usable()) {
@@ -343,6 +389,8 @@ void RegisterCommands(CLI::App& app) {
       ->check(CLI::IsMember({"none", "huber", "cauchy"}));
   cal->add_option("--loss-scale", g_calibrate.loss_scale_rad_s, "residual scale of the robust loss [rad/s]")
       ->check(CLI::Range(1e-6, 100.0));
+  cal->add_flag("--online", g_calibrate.online,
+                "stream the samples through the online calibrator (sliding window, warm starts)");
   cal->add_flag("--no-reference", g_calibrate.no_reference,
                 "ignore reference angles: signs from anatomy, zero point from the axes");
 }

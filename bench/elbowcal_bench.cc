@@ -8,6 +8,7 @@
 #include "common/rotation.h"
 #include "estimator/calibration.h"
 #include "estimator/heading_tracker.h"
+#include "estimator/online.h"
 #include "runner/trial.h"
 #include "sim/simulator.h"
 
@@ -140,6 +141,23 @@ void BM_TrackHeading(benchmark::State& state) {
   state.counters["realtime_x"] = benchmark::Counter(state.iterations() * duration, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_TrackHeading)->Unit(benchmark::kMillisecond);
+
+// the online calibrator: one Push per iteration over a long recording (refits included)
+void BM_OnlinePush(benchmark::State& state) {
+  const Simulation& sim = RecordingOf(60000);
+  const Recording& r = sim.recording;
+  OnlineCalibrator cal;
+  size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(cal.Push({r.t_s[k], r.w_S1[k], r.w_S2[k], r.q_E1S1[k], r.q_E2S2[k]}));
+    if (++k == r.size()) {
+      k = 0;
+      cal.Reset();
+    }
+  }
+  state.counters["samples/s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_OnlinePush)->Unit(benchmark::kMicrosecond);
 
 void BM_Simulate(benchmark::State& state) {
   Scenario sc = DefaultScenario();

@@ -45,7 +45,9 @@ std::vector<std::pair<std::string, double>> TrialMetrics::Columns() const {
           {"converged", converged ? 1.0 : 0.0},
           {"identifiable", identifiable ? 1.0 : 0.0},
           {"iterations", double(iterations)},
-          {"solve_ms", solve_ms}};
+          {"solve_ms", solve_ms},
+          {"online_convergence_s", online_convergence_s},
+          {"online_us_per_sample", online_us_per_sample}};
 }
 
 TrialMetrics ComputeMetrics(const Truth& truth, const PipelineResult& r) {

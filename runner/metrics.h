@@ -2,6 +2,7 @@
 // Column names are those of trials.csv.
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <utility>
 #include <vector>
@@ -26,6 +27,10 @@ struct TrialMetrics {
   bool identifiable = false;
   int iterations = 0;
   double solve_ms = 0;
+  // online calibration (estimator.online): time until the axes stay within 2 deg of the offline
+  // solution, and the mean cost of one sample; NaN when not run or never converged
+  double online_convergence_s = NAN;
+  double online_us_per_sample = NAN;
   double total_ms = 0;  // simulate + calibrate + track + angles + metrics
 
   // (name, value) in trials.csv column order

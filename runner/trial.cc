@@ -2,6 +2,8 @@
 
 #include <chrono>
 
+#include "estimator/online.h"
+
 namespace elbowcal {
 
 PipelineParams PipelineParamsFor(const Scenario& sc) {
@@ -24,6 +26,14 @@ TrialOutput RunTrial(const Scenario& sc) {
   out.params = PipelineParamsFor(sc);
   out.result = RunPipeline(out.simulation.recording, out.params);
   out.metrics = ComputeMetrics(out.simulation.truth, out.result);
+  if (sc.estimator.online && out.result.calibration.usable()) {
+    OnlineParams op;
+    op.calibration = out.params.calibration;
+    const OnlineRun run = RunOnline(out.simulation.recording, op, out.result.calibration.j1_S1,
+                                    out.result.calibration.j2_S2);
+    out.metrics.online_convergence_s = run.convergence_s;
+    out.metrics.online_us_per_sample = run.mean_push_us;
+  }
   out.metrics.total_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return out;

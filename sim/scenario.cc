@@ -299,6 +299,7 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
     s.Choice("heading_model", sc.estimator.heading_model, {"linear", "pwl", "spline", "auto"});
     s.Choice("loss", sc.estimator.loss, {"none", "huber", "cauchy"});
     s.Number("loss_scale_rad_s", sc.estimator.loss_scale_rad_s, 1e-6, 100, "rad/s");
+    s.Bool("online", sc.estimator.online);
     s.Finish();
     if (sc.estimator.step_s > sc.estimator.window_s)
       throw ConfigError(file, "estimator.step_s", "must not exceed estimator.window_s");
@@ -391,7 +392,8 @@ std::vector<std::string> ScenarioKeys() {
           "estimator.step_s",
           "estimator.heading_model",
           "estimator.loss",
-          "estimator.loss_scale_rad_s"};
+          "estimator.loss_scale_rad_s",
+          "estimator.online"};
 }
 
 }  // namespace elbowcal

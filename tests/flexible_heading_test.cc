@@ -204,3 +204,56 @@ TEST(RobustLossTest, GaussNewtonIrlsAndCeresLossAgree) {
 
 }  // namespace
 }  // namespace elbowcal
+
+#include "estimator/online.h"
+
+namespace elbowcal {
+namespace {
+
+TEST(OnlineTest, ConvergesToTheOfflineSolutionInConstantMemory) {
+  for (const char* kind : {"pick_and_place", "random"}) {
+    Scenario sc = DefaultScenario();
+    sc.motion.kind = kind;
+    sc.motion.duration_s = 30;
+    const Simulation sim = Simulate(sc);
+    const CalibrationResult offline = Calibrate(sim.recording);
+    ASSERT_TRUE(offline.usable());
+    OnlineParams p;
+    const OnlineRun run = RunOnline(sim.recording, p, offline.j1_S1, offline.j2_S2);
+    // converged once and stayed: the first refit after min_duration_s is already within 2 deg
+    ASSERT_FALSE(std::isnan(run.convergence_s)) << kind;
+    EXPECT_LE(run.convergence_s, p.calibration.min_duration_s + 2 * p.update_s) << kind;
+    const OnlineEstimate& last = run.estimates.back();
+    EXPECT_TRUE(last.ready);
+    // an 8 s window sees less motion than the whole recording: within 2 deg of the truth
+    constexpr double kOnlineAxisTolDeg = 2.0;
+    EXPECT_LT(AngleBetweenAxes(last.j1_S1, sim.truth.j1_S1, true) * kRadToDeg, kOnlineAxisTolDeg) << kind;
+    EXPECT_LT(AngleBetweenAxes(last.j2_S2, sim.truth.j2_S2, true) * kRadToDeg, kOnlineAxisTolDeg) << kind;
+    // delta follows the injected drift (modulo 360 deg)
+    const size_t k = sim.recording.size() - 1;
+    EXPECT_LT(std::abs(Wrap180(last.delta_rad * kRadToDeg - sim.truth.delta_deg[k])), 3.0) << kind;
+    // signs stay continuous from refit to refit
+    for (size_t i = 1; i < run.estimates.size(); ++i) {
+      if (!run.estimates[i - 1].ready || !run.estimates[i].ready) continue;
+      ASSERT_GT(run.estimates[i].j1_S1.dot(run.estimates[i - 1].j1_S1), 0.9) << i;
+    }
+  }
+}
+
+TEST(OnlineTest, BufferNeverExceedsTheWindow) {
+  OnlineParams p;
+  p.window_s = 2.0;
+  p.max_rate_hz = 100;
+  OnlineCalibrator cal(p);
+  Scenario sc = DefaultScenario();
+  const Simulation sim = Simulate(sc);
+  for (size_t k = 0; k < sim.recording.size(); ++k) {
+    const Recording& r = sim.recording;
+    cal.Push({r.t_s[k], r.w_S1[k], r.w_S2[k], r.q_E1S1[k], r.q_E2S2[k]});
+    ASSERT_LE(cal.buffered(), static_cast<size_t>(p.window_s * p.max_rate_hz) + 1);
+  }
+  EXPECT_GT(cal.updates(), 0);
+}
+
+}  // namespace
+}  // namespace elbowcal

@@ -97,7 +97,7 @@ TEST(ScenarioTest, EveryListedKeyIsAccepted) {
     YAML::Node value;
     if (key == "name") value = "x";
     else if (key.find("quat") != std::string::npos) value = YAML::Load("[1, 0, 0, 0]");
-    else if (key == "reference.enabled") value = true;
+    else if (key == "reference.enabled" || key == "estimator.online") value = true;
     else if (key == "model.file" || key == "motion.file") continue;  // need a real file
     else if (key == "mounting.mode") value = "fixed";
     else if (key == "motion.kind") value = "random";
