@@ -43,6 +43,10 @@ gates:
     seeds: [1, 2, 3]
     max: {axis1_err_deg: 0.95, axis2_err_deg: 0.6, fe_rms_deg: 2.25, ps_rms_deg: 1.0}
     min: {identifiable: 1}
+  - name: online_convergence
+    scenario: {motion: {kind: random, duration_s: 20}, estimator: {online: true}}
+    seeds: [1, 2]
+    max: {online_convergence_s: 6.0}
   - name: fe_only_flagged
     scenario: {motion: {kind: fe_only}}
     seeds: [1, 2]

@@ -126,26 +126,39 @@ def plot_sweep(args):
             xs = list(range(len(labels)))
             numeric = False
         fig, axes = plt.subplots(3, 3, figsize=(13, 9.5))
+        # one line per combination of the other varied keys (when there are few), else pooled
+        others = [k for k in keys if k != key]
+        combos = []
+        for r in rows:
+            c = tuple(r[header.index(k)] for k in others)
+            if c not in combos:
+                combos.append(c)
+        if len(combos) > 6:
+            combos = [None]
         for ax, (m, title) in zip(axes.flat, METRICS):
             if m not in header:
                 ax.set_visible(False)
                 continue
             mc = header.index(m)
-            med, lo, hi = [], [], []
-            for lab in labels:
-                v = [float(r[mc]) for r in rows if r[kc] == lab and r[mc] != "nan"]
-                fraction = m in ("identifiable", "signs_ok")
-                med.append(sum(v) / len(v) if fraction and v else quantile(v, 0.5))
-                lo.append(quantile(v, 0.25))
-                hi.append(quantile(v, 0.75))
-                pts = [float(r[mc]) for r in rows if r[kc] == lab and r[mc] != "nan"]
-                ax.plot([xs[labels.index(lab)]] * len(pts), pts, ".", color="C0", alpha=0.25, ms=3)
             fraction = m in ("identifiable", "signs_ok")
-            ax.plot(xs, med, "-o", color="C1", ms=4, label="fraction" if fraction else "median")
-            if not fraction:
-                ax.fill_between(xs, lo, hi, color="C1", alpha=0.2, label="25-75 %")
+            for ci, combo in enumerate(combos):
+                def member(r):
+                    return combo is None or tuple(r[header.index(k)] for k in others) == combo
+                med, lo, hi = [], [], []
+                for lab in labels:
+                    v = [float(r[mc]) for r in rows if r[kc] == lab and member(r) and r[mc] != "nan"]
+                    med.append(sum(v) / len(v) if fraction and v else quantile(v, 0.5))
+                    lo.append(quantile(v, 0.25))
+                    hi.append(quantile(v, 0.75))
+                    ax.plot([xs[labels.index(lab)]] * len(v), v, ".", color=f"C{ci}", alpha=0.25, ms=3)
+                name = "all" if combo is None or not others else ", ".join(f"{k}={c}" for k, c in zip(others, combo))
+                ax.plot(xs, med, "-o", color=f"C{ci}", ms=4, label=name + (" (fraction)" if fraction else " (median)"))
+                if not fraction:
+                    ax.fill_between(xs, lo, hi, color=f"C{ci}", alpha=0.15)
             if fraction:
                 ax.set_ylim(-0.05, 1.05)
+            elif m != "solve_ms":
+                ax.set_yscale("symlog", linthresh=1.0)
             ax.set_title(title, fontsize=9)
             if not numeric:
                 ax.set_xticks(xs)

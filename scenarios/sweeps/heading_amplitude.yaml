@@ -6,5 +6,6 @@ set:
   motion: {kind: pick_and_place, speed: slow}
   heading: {preset: "", s2: {kind: sinusoid, period_s: 30}}
 vary:
+  estimator.heading_model: [linear, auto]
   heading.s2.amplitude_deg: [0, 10, 20, 40, 60, 80, 120, 180]
 seeds: 10

@@ -6,5 +6,6 @@ set:
   motion: {kind: pick_and_place, speed: slow}
   heading: {preset: "", s2: {kind: sinusoid, amplitude_deg: 80}}
 vary:
+  estimator.heading_model: [linear, auto]
   heading.s2.period_s: [240, 120, 60, 40, 30, 20, 10]
 seeds: 10
