@@ -120,9 +120,17 @@ PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params) {
         basis = b;
       }
     }
+    if (!f.converged) continue;  // a flexible fit that did not converge is no candidate
     Candidate cand{name, f.params.j1.Vector(), f.params.j2.Vector(), std::vector<double>(n),
                    4.0 + basis.size, spacing, f.iterations, f.converged};
     for (size_t k = 0; k < n; ++k) cand.delta[k] = basis.Delta(f.params.coeffs, d.t_rel_s[k]);
+    // a flexible delta(t) can turn sensor 2's axis after sensor 1's, making j1 and j2 nearly
+    // parallel in the world: j_n and so every residual vanish, a perfect but meaningless fit.
+    // A real elbow keeps them near perpendicular (|j_n| = cos(carrying angle)): refuse such fits
+    double jn2 = 0;
+    for (size_t k = 0; k < n; ++k)
+      jn2 += (d.R_E1S1[k] * cand.j1).cross(Rz(cand.delta[k]) * (d.R_E2S2[k] * cand.j2)).squaredNorm();
+    if (jn2 / n < params.min_mean_jn2) continue;
     candidates.push_back(std::move(cand));
   }
 

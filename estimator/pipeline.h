@@ -27,6 +27,7 @@ struct PipelineParams {
   double spline_knot_spacing_s = 4.0;  // knots of the cubic B-spline model [s]
   FlexibleOptions flexible;
   double strong_evidence_bic = 10.0;  // a richer heading model must lower the BIC by more
+  double min_mean_jn2 = 0.5;          // flexible fits with mean |j1 x j2|^2 below are degenerate
   double flexible_window_s = 6.0;  // windows whose linear calibrations start the flexible models
   bool use_reference = true;  // zero point and signs from the recording's reference angles
   size_t zero_index = 0;      // t_r of eqs. (14), (15): the first sample, as in the seed
