@@ -174,8 +174,9 @@ void BM_Simulate(benchmark::State& state) {
 BENCHMARK(BM_Simulate)->Unit(benchmark::kMillisecond);
 
 // simulate, calibrate, track, angles, metrics: the default scenario (12 s pick-and-place)
-void BM_EndToEndTrial(benchmark::State& state) {
-  const Scenario sc = DefaultScenario();
+void EndToEnd(benchmark::State& state, const char* heading_model) {
+  Scenario sc = DefaultScenario();
+  sc.estimator.heading_model = heading_model;
   double solve_ms = 0, total_ms = 0;
   for (auto _ : state) {
     const TrialOutput t = RunTrial(sc);
@@ -186,7 +187,12 @@ void BM_EndToEndTrial(benchmark::State& state) {
   state.counters["trials/s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["calibration_share"] = solve_ms / total_ms;
 }
+// the default (heading_model auto: the seed's calibration plus the flexible heading models) and
+// the seed's method alone
+void BM_EndToEndTrial(benchmark::State& state) { EndToEnd(state, "auto"); }
+void BM_EndToEndTrialSeedMethod(benchmark::State& state) { EndToEnd(state, "linear"); }
 BENCHMARK(BM_EndToEndTrial)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EndToEndTrialSeedMethod)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace elbowcal
