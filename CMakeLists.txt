@@ -53,8 +53,3 @@ if(ELBOWCAL_BUILD_TESTS)
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
 endif()
-
-if(ELBOWCAL_BUILD_EXPLORE)
-  add_executable(explore tools/explore.cc)
-  target_link_libraries(explore PRIVATE elbowcal_runner)
-endif()

@@ -2,23 +2,22 @@
 
 #include <fmt/core.h>
 
-#include <fstream>
-#include <nlohmann/json.hpp>
-
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <numeric>
 
 #include "common/recording.h"
 #include "common/rotation.h"
 #include "estimator/online.h"
 #include "estimator/pipeline.h"
-#include "sim/scenario.h"
 #include "runner/gates.h"
 #include "runner/metrics.h"
 #include "runner/sweep.h"
+#include "sim/scenario.h"
 #include "sim/simulator.h"
 
 namespace elbowcal {
@@ -75,8 +74,11 @@ int RunSimulate() {
   const auto [ps_lo, ps_hi] = MinMax(t.ps_deg);
   const auto [dl_lo, dl_hi] = MinMax(t.delta_deg);
   fmt::print("scenario      {} (seed {})\n", sc.name, sc.seed);
-  fmt::print("motion        {} {}, {:.1f} s at {:.0f} Hz, {} samples\n", sc.motion.kind,
-             sc.motion.speed, sim.recording.duration_s(), sim.recording.rate_hz(),
+  fmt::print("motion        {} {}, {:.1f} s at {:.0f} Hz, {} samples\n",
+             sc.motion.kind,
+             sc.motion.speed,
+             sim.recording.duration_s(),
+             sim.recording.rate_hz(),
              sim.recording.size());
   fmt::print("truth j1_S1   [{:+.4f} {:+.4f} {:+.4f}]\n", t.j1_S1.x(), t.j1_S1.y(), t.j1_S1.z());
   fmt::print("truth j2_S2   [{:+.4f} {:+.4f} {:+.4f}]\n", t.j2_S2.x(), t.j2_S2.y(), t.j2_S2.z());
@@ -89,8 +91,8 @@ int RunSimulate() {
     w1.push_back(t.w_S1[k].norm());
     w2.push_back(t.w_S2[k].norm());
   }
-  fmt::print("|w| RMS       S1 {:.1f} deg/s, S2 {:.1f} deg/s\n", Rms(w1) * kRadToDeg,
-             Rms(w2) * kRadToDeg);
+  fmt::print(
+      "|w| RMS       S1 {:.1f} deg/s, S2 {:.1f} deg/s\n", Rms(w1) * kRadToDeg, Rms(w2) * kRadToDeg);
   fmt::print("wrote         {} and {}\n", o.out, o.truth);
   return 0;
 }
@@ -105,34 +107,64 @@ int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
   const OnlineRun run = RunOnline(rec, op, offline.j1_S1, offline.j2_S2);
   const OnlineEstimate& last = run.estimates.back();
   if (!last.ready) {
-    std::cerr << fmt::format("elbowcal: {}: online calibration not usable at the end of the recording "
-                             "(identifiable: {})\n", o.recording, last.identifiable);
+    std::cerr << fmt::format(
+        "elbowcal: {}: online calibration not usable at the end of the recording "
+        "(identifiable: {})\n",
+        o.recording,
+        last.identifiable);
     return 3;
   }
   std::string csv = "t,fe_deg,carrying_deg,ps_deg,delta_deg,j1_x,j1_y,j1_z,j2_x,j2_y,j2_z,ready\n";
   for (size_t k = 0; k < rec.size(); ++k) {
     const OnlineEstimate& e = run.estimates[k];
-    csv += fmt::format("{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{}\n", rec.t_s[k],
-                       e.fe_deg, e.carrying_deg, e.ps_deg, Wrap180(e.delta_rad * kRadToDeg), e.j1_S1.x(),
-                       e.j1_S1.y(), e.j1_S1.z(), e.j2_S2.x(), e.j2_S2.y(), e.j2_S2.z(), e.ready ? 1 : 0);
+    csv +=
+        fmt::format("{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{}\n",
+                    rec.t_s[k],
+                    e.fe_deg,
+                    e.carrying_deg,
+                    e.ps_deg,
+                    Wrap180(e.delta_rad * kRadToDeg),
+                    e.j1_S1.x(),
+                    e.j1_S1.y(),
+                    e.j1_S1.z(),
+                    e.j2_S2.x(),
+                    e.j2_S2.y(),
+                    e.j2_S2.z(),
+                    e.ready ? 1 : 0);
   }
   const std::string json = fmt::format(
       "{{\n  \"mode\": \"online\",\n  \"j1\": [{}, {}, {}],\n  \"j2\": [{}, {}, {}],\n"
       "  \"identifiable\": {},\n  \"window_s\": {},\n  \"update_s\": {},\n  \"updates\": {},\n"
       "  \"convergence_s\": {},\n  \"mean_push_us\": {},\n  \"max_push_us\": {}\n}}\n",
-      last.j1_S1.x(), last.j1_S1.y(), last.j1_S1.z(), last.j2_S2.x(), last.j2_S2.y(), last.j2_S2.z(),
-      last.identifiable, op.window_s, op.update_s, run.updates,
+      last.j1_S1.x(),
+      last.j1_S1.y(),
+      last.j1_S1.z(),
+      last.j2_S2.x(),
+      last.j2_S2.y(),
+      last.j2_S2.z(),
+      last.identifiable,
+      op.window_s,
+      op.update_s,
+      run.updates,
       std::isnan(run.convergence_s) ? std::string("null") : fmt::format("{}", run.convergence_s),
-      run.mean_push_us, run.max_push_us);
+      run.mean_push_us,
+      run.max_push_us);
   WriteFileAtomically(o.out, json);
   if (!o.angles.empty()) WriteFileAtomically(o.angles, csv);
-  fmt::print("online        {} samples, {} refits over {:.0f} s windows every {:.1f} s\n", rec.size(), run.updates,
-             op.window_s, op.update_s);
-  fmt::print("j1 (S1)       [{:+.4f} {:+.4f} {:+.4f}]\n", last.j1_S1.x(), last.j1_S1.y(), last.j1_S1.z());
-  fmt::print("j2 (S2)       [{:+.4f} {:+.4f} {:+.4f}]\n", last.j2_S2.x(), last.j2_S2.y(), last.j2_S2.z());
+  fmt::print("online        {} samples, {} refits over {:.0f} s windows every {:.1f} s\n",
+             rec.size(),
+             run.updates,
+             op.window_s,
+             op.update_s);
+  fmt::print(
+      "j1 (S1)       [{:+.4f} {:+.4f} {:+.4f}]\n", last.j1_S1.x(), last.j1_S1.y(), last.j1_S1.z());
+  fmt::print(
+      "j2 (S2)       [{:+.4f} {:+.4f} {:+.4f}]\n", last.j2_S2.x(), last.j2_S2.y(), last.j2_S2.z());
   fmt::print("converged     {} (axes within 2 deg of the offline solution from then on)\n",
-             std::isnan(run.convergence_s) ? std::string("never") : fmt::format("after {:.2f} s", run.convergence_s));
-  fmt::print("cost          {:.1f} us per sample on average, {:.0f} us at worst (a refit)\n", run.mean_push_us,
+             std::isnan(run.convergence_s) ? std::string("never")
+                                           : fmt::format("after {:.2f} s", run.convergence_s));
+  fmt::print("cost          {:.1f} us per sample on average, {:.0f} us at worst (a refit)\n",
+             run.mean_push_us,
              run.max_push_us);
   fmt::print("wrote         {}{}\n", o.out, o.angles.empty() ? "" : " and " + o.angles);
   return 0;
@@ -156,7 +188,11 @@ int RunCalibrate() {
   if (!c.usable()) {
     std::cerr << fmt::format(
         "elbowcal: {}: cannot calibrate: {} (RMS residual {:.3g} rad/s, {} samples, {:.1f} s)\n",
-        o.recording, c.reason, c.rms_residual, rec.size(), rec.duration_s());
+        o.recording,
+        c.reason,
+        c.rms_residual,
+        rec.size(),
+        rec.duration_s());
     return 3;
   }
   // everything computed before anything is written
@@ -165,27 +201,48 @@ int RunCalibrate() {
   WriteFileAtomically(o.out, json);
   if (!o.angles.empty()) WriteFileAtomically(o.angles, angles);
 
-  fmt::print("recording     {} ({} samples, {:.1f} s, {:.0f} Hz{})\n", o.recording, rec.size(),
-             rec.duration_s(), rec.rate_hz(), rec.has_reference ? ", with reference angles" : "");
+  fmt::print("recording     {} ({} samples, {:.1f} s, {:.0f} Hz{})\n",
+             o.recording,
+             rec.size(),
+             rec.duration_s(),
+             rec.rate_hz(),
+             rec.has_reference ? ", with reference angles" : "");
   fmt::print("j1 (S1)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j1_S1.x(), c.j1_S1.y(), c.j1_S1.z());
   fmt::print("j2 (S2)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j2_S2.x(), c.j2_S2.y(), c.j2_S2.z());
   fmt::print("carrying      {:.2f} deg\n", c.carrying_angle_deg);
-  fmt::print("heading       delta(t) = {:.3f} deg/s * (t - {:.2f} s) + {:.2f} deg over the recording\n",
-             c.a_rad_s * kRadToDeg, c.t_ref_s, c.b_rad * kRadToDeg);
+  fmt::print(
+      "heading       delta(t) = {:.3f} deg/s * (t - {:.2f} s) + {:.2f} deg over the recording\n",
+      c.a_rad_s * kRadToDeg,
+      c.t_ref_s,
+      c.b_rad * kRadToDeg);
   std::string bic;
-  for (const auto& [name, value] : r.model_bic) bic += fmt::format("{}{} {:.1f}", bic.empty() ? "" : ", ", name, value);
-  fmt::print("heading model {}{} (BIC: {})\n", r.heading_model,
-             r.knot_spacing_s > 0 ? fmt::format(", knots every {:.1f} s", r.knot_spacing_s) : "", bic);
-  fmt::print("solver        {}: {} iterations (best of {} starts), {:.2f} ms, RMS residual "
-             "{:.4f} rad/s\n",
-             c.solver, c.iterations, c.starts, c.solve_ms, c.rms_residual);
+  for (const auto& [name, value] : r.model_bic)
+    bic += fmt::format("{}{} {:.1f}", bic.empty() ? "" : ", ", name, value);
+  fmt::print("heading model {}{} (BIC: {})\n",
+             r.heading_model,
+             r.knot_spacing_s > 0 ? fmt::format(", knots every {:.1f} s", r.knot_spacing_s) : "",
+             bic);
+  fmt::print(
+      "solver        {}: {} iterations (best of {} starts), {:.2f} ms, RMS residual "
+      "{:.4f} rad/s\n",
+      c.solver,
+      c.iterations,
+      c.starts,
+      c.solve_ms,
+      c.rms_residual);
   fmt::print("excitation    RMS FE rate {:.1f} deg/s, PS rate {:.1f} deg/s; sigma_min/max {:.2e}\n",
-             c.rms_fe_rate_deg_s, c.rms_ps_rate_deg_s, c.singular_values[5] / c.singular_values[0]);
+             c.rms_fe_rate_deg_s,
+             c.rms_ps_rate_deg_s,
+             c.singular_values[5] / c.singular_values[0]);
   fmt::print("signs         {}\n", r.signs.how);
-  fmt::print("zero point    {}\n", r.angles.zeroed_from_reference ? "reference angles at the first sample"
-                                                                 : "neutral pose of the axes (FE/PS offsets arbitrary)");
-  fmt::print("tracking      {} windows of {:.2f} s every {:.2f} s, {:.2f} ms\n", r.heading.windows.size(),
-             params.tracking.window_s, params.tracking.step_s, r.tracking_ms);
+  fmt::print("zero point    {}\n",
+             r.angles.zeroed_from_reference ? "reference angles at the first sample"
+                                            : "neutral pose of the axes (FE/PS offsets arbitrary)");
+  fmt::print("tracking      {} windows of {:.2f} s every {:.2f} s, {:.2f} ms\n",
+             r.heading.windows.size(),
+             params.tracking.window_s,
+             params.tracking.step_s,
+             r.tracking_ms);
   fmt::print("wrote         {}{}\n", o.out, o.angles.empty() ? "" : " and " + o.angles);
   return 0;
 }
@@ -238,17 +295,31 @@ int RunCompare() {
   }
   ReadAnglesCsv(o.angles, &r);
   if (r.angles.fe_deg.size() != truth.t_s.size())
-    throw InputError(o.angles, 0, "", fmt::format("{} rows, but the truth has {} samples",
-                                                  r.angles.fe_deg.size(), truth.t_s.size()));
+    throw InputError(
+        o.angles,
+        0,
+        "",
+        fmt::format(
+            "{} rows, but the truth has {} samples", r.angles.fe_deg.size(), truth.t_s.size()));
   const TrialMetrics m = ComputeMetrics(truth, r);
-  fmt::print("axis errors   j1 {:.3f} deg, j2 {:.3f} deg (up to sign)\n", m.axis1_err_deg, m.axis2_err_deg);
-  fmt::print("heading       delta error RMS {:.3f} deg, max {:.3f} deg\n", m.delta_rms_deg, m.delta_max_deg);
-  fmt::print("FE error      offset {:+.3f} deg, std {:.3f} deg, RMS {:.3f} deg\n", m.fe_offset_deg,
-             m.fe_std_deg, m.fe_rms_deg);
-  fmt::print("PS error      offset {:+.3f} deg, std {:.3f} deg, RMS {:.3f} deg\n", m.ps_offset_deg,
-             m.ps_std_deg, m.ps_rms_deg);
+  fmt::print("axis errors   j1 {:.3f} deg, j2 {:.3f} deg (up to sign)\n",
+             m.axis1_err_deg,
+             m.axis2_err_deg);
+  fmt::print("heading       delta error RMS {:.3f} deg, max {:.3f} deg\n",
+             m.delta_rms_deg,
+             m.delta_max_deg);
+  fmt::print("FE error      offset {:+.3f} deg, std {:.3f} deg, RMS {:.3f} deg\n",
+             m.fe_offset_deg,
+             m.fe_std_deg,
+             m.fe_rms_deg);
+  fmt::print("PS error      offset {:+.3f} deg, std {:.3f} deg, RMS {:.3f} deg\n",
+             m.ps_offset_deg,
+             m.ps_std_deg,
+             m.ps_rms_deg);
   fmt::print("carrying      mean error {:+.3f} deg, std {:.3f} deg (truth {:.1f} deg)\n",
-             m.carrying_err_deg, m.carrying_std_deg, truth.carrying_angle_deg);
+             m.carrying_err_deg,
+             m.carrying_std_deg,
+             truth.carrying_angle_deg);
   return 0;
 }
 
@@ -297,17 +368,31 @@ int RunSweepCommand() {
 
 int RunMerge() {
   const std::vector<TrialRow> rows = MergeSweeps(g_merge.dirs, g_merge.out);
-  fmt::print("merged {} trials from {} directories into {}\n", rows.size(), g_merge.dirs.size(), g_merge.out);
+  fmt::print("merged {} trials from {} directories into {}\n",
+             rows.size(),
+             g_merge.dirs.size(),
+             g_merge.out);
   return 0;
 }
 
 int RunGate() {
   const std::vector<GateCheck> checks = RunGates(g_gate.file, g_gate.jobs);
   int failed = 0;
-  fmt::print("{:<28} {:<18} {:>10} {:>12} {:>6}  result\n", "gate", "metric", "worst", "threshold", "seed");
+  fmt::print("{:<28} {:<18} {:>10} {:>12} {:>6}  result\n",
+             "gate",
+             "metric",
+             "worst",
+             "threshold",
+             "seed");
   for (const GateCheck& c : checks) {
-    fmt::print("{:<28} {:<18} {:>10.4g} {:>3}{:>9.4g} {:>6}  {}\n", c.gate, c.metric, c.worst,
-               c.is_max ? "<=" : ">=", c.threshold, c.worst_seed, c.passed ? "pass" : "FAIL");
+    fmt::print("{:<28} {:<18} {:>10.4g} {:>3}{:>9.4g} {:>6}  {}\n",
+               c.gate,
+               c.metric,
+               c.worst,
+               c.is_max ? "<=" : ">=",
+               c.threshold,
+               c.worst_seed,
+               c.passed ? "pass" : "FAIL");
     failed += !c.passed;
   }
   fmt::print("{} passed, {} failed\n", checks.size() - failed, failed);
@@ -318,7 +403,8 @@ int RunGate() {
 int RunPlotScript(std::vector<std::string> args) {
   std::string script = std::string(ELBOWCAL_SOURCE_DIR) + "/tools/plot.py";
   if (const char* env = std::getenv("ELBOWCAL_PLOT_SCRIPT")) script = env;
-  if (!std::filesystem::exists(script)) throw InputError(script, 0, "", "plotting script not found");
+  if (!std::filesystem::exists(script))
+    throw InputError(script, 0, "", "plotting script not found");
   const char* python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
   std::string cmd = std::string(python) + " '" + script + "'";
   for (const std::string& a : args) cmd += " '" + a + "'";
@@ -329,43 +415,64 @@ int RunPlotScript(std::vector<std::string> args) {
 }  // namespace
 
 void RegisterCommands(CLI::App& app) {
-  CLI::App* sim = app.add_subcommand("simulate", "simulate a scenario: recording CSV and truth JSON");
+  CLI::App* sim =
+      app.add_subcommand("simulate", "simulate a scenario: recording CSV and truth JSON");
   sim->add_option("--scenario", g_simulate.scenario, "scenario YAML (default: built-in default)")
       ->check(CLI::ExistingFile);
   sim->add_option("--seed", g_simulate.seed, "overrides the scenario's seed");
   sim->add_option("--out", g_simulate.out, "recording CSV to write")->required();
   sim->add_option("--truth", g_simulate.truth, "truth JSON to write")->required();
 
-  CLI::App* sw = app.add_subcommand("sweep", "run a sweep of scenarios (resumes into an existing --out)");
+  CLI::App* sw =
+      app.add_subcommand("sweep", "run a sweep of scenarios (resumes into an existing --out)");
   sw->add_option("file", g_sweep.file, "sweep YAML")->required()->check(CLI::ExistingFile);
   sw->add_option("--out", g_sweep.out, "output directory")->required();
-  sw->add_option("--jobs", g_sweep.jobs, "parallel trials (default: all cores)")->check(CLI::Range(1, 1024));
+  sw->add_option("--jobs", g_sweep.jobs, "parallel trials (default: all cores)")
+      ->check(CLI::Range(1, 1024));
   sw->add_option("--shard", g_sweep.shard, "K/N: run trials K, K+N, K+2N, ... (K from 0)");
-  sw->add_option("--save-first", g_sweep.save_first, "keep recording, truth, result, angles of the first N trials");
+  sw->add_option("--save-first",
+                 g_sweep.save_first,
+                 "keep recording, truth, result, angles of the first N trials");
   sw->add_flag("--quiet", g_sweep.quiet, "no progress output");
 
   CLI::App* mg = app.add_subcommand("merge", "join sweep shards into one directory");
-  mg->add_option("dirs", g_merge.dirs, "shard directories")->required()->check(CLI::ExistingDirectory);
+  mg->add_option("dirs", g_merge.dirs, "shard directories")
+      ->required()
+      ->check(CLI::ExistingDirectory);
   mg->add_option("--out", g_merge.out, "output directory")->required();
 
-  CLI::App* gt = app.add_subcommand("gate", "run accuracy regression gates; non-zero exit on failure");
+  CLI::App* gt =
+      app.add_subcommand("gate", "run accuracy regression gates; non-zero exit on failure");
   gt->add_option("file", g_gate.file, "gates YAML")->required()->check(CLI::ExistingFile);
   gt->add_option("--jobs", g_gate.jobs, "parallel trials (default: all cores)");
 
   CLI::App* pl = app.add_subcommand("plot", "draw PNGs (python3-matplotlib)");
   pl->require_subcommand(1);
   CLI::App* pt = pl->add_subcommand("trial", "the seed's Fig. 2 for one trial, with delta(t)");
-  pt->add_option("--angles", g_plot_trial.angles, "angles CSV of calibrate")->required()->check(CLI::ExistingFile);
-  pt->add_option("--truth", g_plot_trial.truth, "truth JSON of simulate")->required()->check(CLI::ExistingFile);
+  pt->add_option("--angles", g_plot_trial.angles, "angles CSV of calibrate")
+      ->required()
+      ->check(CLI::ExistingFile);
+  pt->add_option("--truth", g_plot_trial.truth, "truth JSON of simulate")
+      ->required()
+      ->check(CLI::ExistingFile);
   pt->add_option("--out", g_plot_trial.out, "PNG to write")->required();
   pt->add_option("--title", g_plot_trial.title, "figure title");
   CLI::App* ps = pl->add_subcommand("sweep", "each metric against each varied key");
-  ps->add_option("dir", g_plot_sweep.dir, "sweep output directory")->required()->check(CLI::ExistingDirectory);
+  ps->add_option("dir", g_plot_sweep.dir, "sweep output directory")
+      ->required()
+      ->check(CLI::ExistingDirectory);
 
-  CLI::App* cmp = app.add_subcommand("compare", "compare a calibrate result with a simulation's truth");
-  cmp->add_option("result", g_compare.result, "result JSON of calibrate")->required()->check(CLI::ExistingFile);
-  cmp->add_option("angles", g_compare.angles, "angles CSV of calibrate")->required()->check(CLI::ExistingFile);
-  cmp->add_option("truth", g_compare.truth, "truth JSON of simulate")->required()->check(CLI::ExistingFile);
+  CLI::App* cmp =
+      app.add_subcommand("compare", "compare a calibrate result with a simulation's truth");
+  cmp->add_option("result", g_compare.result, "result JSON of calibrate")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmp->add_option("angles", g_compare.angles, "angles CSV of calibrate")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmp->add_option("truth", g_compare.truth, "truth JSON of simulate")
+      ->required()
+      ->check(CLI::ExistingFile);
 
   CLI::App* cal = app.add_subcommand(
       "calibrate", "identify j1, j2 and the heading offset; track it; compute the elbow angles");
@@ -373,25 +480,32 @@ void RegisterCommands(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   cal->add_option("--out", g_calibrate.out, "result JSON to write")->required();
-  cal->add_option("--angles", g_calibrate.angles, "angles CSV to write (t, fe, carrying, ps, delta)");
+  cal->add_option(
+      "--angles", g_calibrate.angles, "angles CSV to write (t, fe, carrying, ps, delta)");
   cal->add_option("--solver", g_calibrate.solver, "gn (Gauss-Newton) or ceres")
       ->check(CLI::IsMember({"gn", "ceres"}));
   cal->add_option("--window", g_calibrate.window_s, "heading tracking window [s]")
       ->check(CLI::Range(0.1, 600.0));
   cal->add_option("--step", g_calibrate.step_s, "heading tracking step [s]")
       ->check(CLI::Range(0.01, 600.0));
-  cal->add_option("--heading-model", g_calibrate.heading_model,
+  cal->add_option("--heading-model",
+                  g_calibrate.heading_model,
                   "linear (the seed), pwl, spline, or auto (by evidence; default)")
       ->check(CLI::IsMember({"linear", "pwl", "spline", "auto"}));
-  cal->add_option("--knots", g_calibrate.knots_s, "knot spacing of pwl and spline [s] (default 2 and 4)")
+  cal->add_option(
+         "--knots", g_calibrate.knots_s, "knot spacing of pwl and spline [s] (default 2 and 4)")
       ->check(CLI::Range(0.2, 600.0));
-  cal->add_option("--loss", g_calibrate.loss, "robust loss against spikes and dropouts: none, huber, cauchy")
+  cal->add_option(
+         "--loss", g_calibrate.loss, "robust loss against spikes and dropouts: none, huber, cauchy")
       ->check(CLI::IsMember({"none", "huber", "cauchy"}));
-  cal->add_option("--loss-scale", g_calibrate.loss_scale_rad_s, "residual scale of the robust loss [rad/s]")
+  cal->add_option(
+         "--loss-scale", g_calibrate.loss_scale_rad_s, "residual scale of the robust loss [rad/s]")
       ->check(CLI::Range(1e-6, 100.0));
-  cal->add_flag("--online", g_calibrate.online,
+  cal->add_flag("--online",
+                g_calibrate.online,
                 "stream the samples through the online calibrator (sliding window, warm starts)");
-  cal->add_flag("--no-reference", g_calibrate.no_reference,
+  cal->add_flag("--no-reference",
+                g_calibrate.no_reference,
                 "ignore reference angles: signs from anatomy, zero point from the axes");
 }
 
@@ -406,8 +520,13 @@ int RunSelectedCommand(CLI::App& app) {
     if (app.got_subcommand("plot")) {
       CLI::App* pl = app.get_subcommand("plot");
       if (pl->got_subcommand("trial")) {
-        std::vector<std::string> a = {"trial", "--angles", g_plot_trial.angles, "--truth", g_plot_trial.truth,
-                                      "--out", g_plot_trial.out};
+        std::vector<std::string> a = {"trial",
+                                      "--angles",
+                                      g_plot_trial.angles,
+                                      "--truth",
+                                      g_plot_trial.truth,
+                                      "--out",
+                                      g_plot_trial.out};
         if (!g_plot_trial.title.empty()) a.insert(a.end(), {"--title", g_plot_trial.title});
         return RunPlotScript(a);
       }

@@ -1,7 +1,8 @@
 // elbowcal: the command-line front end. A thin layer: parse flags, call the libraries, report.
+#include <fmt/core.h>
+
 #include <CLI/CLI.hpp>
 #include <cstdio>
-#include <fmt/core.h>
 #include <iostream>
 
 #include "apps/commands.h"

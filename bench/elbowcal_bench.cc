@@ -71,8 +71,9 @@ void BM_NormalEquations(benchmark::State& state) {
   Eigen::Matrix<double, 6, 1> g;
   for (auto _ : state) benchmark::DoNotOptimize(EvaluateNormalEquations(d, p, &H, &g));
   state.SetItemsProcessed(state.iterations() * n);
-  state.counters["ns/sample"] = benchmark::Counter(double(state.iterations() * n) * 1e-9,
-                                                   benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["ns/sample"] =
+      benchmark::Counter(double(state.iterations() * n) * 1e-9,
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_NormalEquations)->Arg(1700)->Arg(100000);
 
@@ -89,15 +90,31 @@ void Calibration(benchmark::State& state, const char* solver) {
   state.counters["iterations"] = r.iterations;
   state.counters["starts"] = r.starts;
   state.counters["axis_err_deg"] = std::max(AngleBetweenAxes(r.j1_S1, sim.truth.j1_S1, true),
-                                            AngleBetweenAxes(r.j2_S2, sim.truth.j2_S2, true)) * kRadToDeg;
-  state.counters["samples/s"] = benchmark::Counter(double(state.iterations() * n), benchmark::Counter::kIsRate);
+                                            AngleBetweenAxes(r.j2_S2, sim.truth.j2_S2, true)) *
+                                   kRadToDeg;
+  state.counters["samples/s"] =
+      benchmark::Counter(double(state.iterations() * n), benchmark::Counter::kIsRate);
   state.SetComplexityN(static_cast<int64_t>(n));
 }
 
 void BM_CalibrateGN(benchmark::State& state) { Calibration(state, "gn"); }
 void BM_CalibrateCeres(benchmark::State& state) { Calibration(state, "ceres"); }
-BENCHMARK(BM_CalibrateGN)->Arg(500)->Arg(1700)->Arg(5000)->Arg(20000)->Arg(100000)->Unit(benchmark::kMillisecond)->Complexity(benchmark::oN);
-BENCHMARK(BM_CalibrateCeres)->Arg(500)->Arg(1700)->Arg(5000)->Arg(20000)->Arg(100000)->Unit(benchmark::kMillisecond)->Complexity(benchmark::oN);
+BENCHMARK(BM_CalibrateGN)
+    ->Arg(500)
+    ->Arg(1700)
+    ->Arg(5000)
+    ->Arg(20000)
+    ->Arg(100000)
+    ->Unit(benchmark::kMillisecond)
+    ->Complexity(benchmark::oN);
+BENCHMARK(BM_CalibrateCeres)
+    ->Arg(500)
+    ->Arg(1700)
+    ->Arg(5000)
+    ->Arg(20000)
+    ->Arg(100000)
+    ->Unit(benchmark::kMillisecond)
+    ->Complexity(benchmark::oN);
 
 // the local solvers alone, from the same start (the scan's best) on the same recording
 void LocalSolve(benchmark::State& state, bool ceres) {
@@ -111,7 +128,8 @@ void LocalSolve(benchmark::State& state, bool ceres) {
     benchmark::DoNotOptimize(s);
   }
   state.counters["iterations"] = s.iterations;
-  state.counters["samples/s"] = benchmark::Counter(double(state.iterations() * n), benchmark::Counter::kIsRate);
+  state.counters["samples/s"] =
+      benchmark::Counter(double(state.iterations() * n), benchmark::Counter::kIsRate);
 }
 void BM_LocalSolveGN(benchmark::State& state) { LocalSolve(state, false); }
 void BM_LocalSolveCeres(benchmark::State& state) { LocalSolve(state, true); }
@@ -137,8 +155,10 @@ void BM_TrackHeading(benchmark::State& state) {
     benchmark::DoNotOptimize(track);
   }
   const double duration = sim.recording.duration_s();
-  state.counters["windows/s"] = benchmark::Counter(double(state.iterations() * track.windows.size()), benchmark::Counter::kIsRate);
-  state.counters["realtime_x"] = benchmark::Counter(state.iterations() * duration, benchmark::Counter::kIsRate);
+  state.counters["windows/s"] = benchmark::Counter(
+      double(state.iterations() * track.windows.size()), benchmark::Counter::kIsRate);
+  state.counters["realtime_x"] =
+      benchmark::Counter(state.iterations() * duration, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_TrackHeading)->Unit(benchmark::kMillisecond);
 
@@ -155,7 +175,8 @@ void BM_OnlinePush(benchmark::State& state) {
       cal.Reset();
     }
   }
-  state.counters["samples/s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["samples/s"] =
+      benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_OnlinePush)->Unit(benchmark::kMicrosecond);
 
@@ -184,7 +205,8 @@ void EndToEnd(benchmark::State& state, const char* heading_model) {
     total_ms += t.metrics.total_ms;
     benchmark::DoNotOptimize(t);
   }
-  state.counters["trials/s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["trials/s"] =
+      benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["calibration_share"] = solve_ms / total_ms;
 }
 // the default (heading_model auto: the seed's calibration plus the flexible heading models) and

@@ -13,9 +13,21 @@
 namespace elbowcal {
 namespace {
 
-constexpr std::array<const char*, 15> kRequiredColumns = {
-    "t",       "gyr1_x",  "gyr1_y",  "gyr1_z",  "gyr2_x",  "gyr2_y",  "gyr2_z",  "quat1_w",
-    "quat1_x", "quat1_y", "quat1_z", "quat2_w", "quat2_x", "quat2_y", "quat2_z"};
+constexpr std::array<const char*, 15> kRequiredColumns = {"t",
+                                                          "gyr1_x",
+                                                          "gyr1_y",
+                                                          "gyr1_z",
+                                                          "gyr2_x",
+                                                          "gyr2_y",
+                                                          "gyr2_z",
+                                                          "quat1_w",
+                                                          "quat1_x",
+                                                          "quat1_y",
+                                                          "quat1_z",
+                                                          "quat2_w",
+                                                          "quat2_x",
+                                                          "quat2_y",
+                                                          "quat2_z"};
 constexpr std::array<const char*, 3> kReferenceColumns = {"fe_deg", "carrying_deg", "ps_deg"};
 
 std::string Trim(std::string_view s) {
@@ -63,7 +75,9 @@ double Recording::rate_hz() const {
 Recording Recording::Slice(size_t begin, size_t end) const {
   end = std::min(end, size());
   begin = std::min(begin, end);
-  auto cut = [&](const auto& v) { return std::decay_t<decltype(v)>(v.begin() + begin, v.begin() + end); };
+  auto cut = [&](const auto& v) {
+    return std::decay_t<decltype(v)>(v.begin() + begin, v.begin() + end);
+  };
   Recording r;
   r.t_s = cut(t_s);
   r.w_S1 = cut(w_S1);
@@ -120,7 +134,8 @@ Recording ReadRecordingCsv(const std::string& path) {
     }
   }
   if (n_ref != 0 && n_ref != 3)
-    throw InputError(path, header_line, "", "reference angles need all of fe_deg, carrying_deg, ps_deg");
+    throw InputError(
+        path, header_line, "", "reference angles need all of fe_deg, carrying_deg, ps_deg");
   rec.has_reference = n_ref == 3;
 
   std::vector<double> value(header.size());
@@ -130,7 +145,9 @@ Recording ReadRecordingCsv(const std::string& path) {
     if (IsBlankOrComment(line)) continue;
     const std::vector<std::string> fields = SplitCsvLine(line);
     if (fields.size() != header.size())
-      throw InputError(path, line_no, "",
+      throw InputError(path,
+                       line_no,
+                       "",
                        "expected " + std::to_string(header.size()) + " fields, found " +
                            std::to_string(fields.size()));
     auto parse = [&](size_t c) {
@@ -139,20 +156,26 @@ Recording ReadRecordingCsv(const std::string& path) {
       const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
       if (f.empty() || ec != std::errc() || end != f.data() + f.size())
         throw InputError(path, line_no, header[c], "not a number: '" + f + "'");
-      if (!std::isfinite(v)) throw InputError(path, line_no, header[c], "value is not finite: '" + f + "'");
+      if (!std::isfinite(v))
+        throw InputError(path, line_no, header[c], "value is not finite: '" + f + "'");
       return v;
     };
     double v[kRequiredColumns.size()];
     for (size_t i = 0; i < req.size(); ++i) v[i] = parse(req[i]);
 
     if (!rec.t_s.empty() && !(v[0] > rec.t_s.back()))
-      throw InputError(path, line_no, "t", "time must increase strictly (previous " +
-                                               std::to_string(rec.t_s.back()) + ")");
+      throw InputError(
+          path,
+          line_no,
+          "t",
+          "time must increase strictly (previous " + std::to_string(rec.t_s.back()) + ")");
     auto quat = [&](int first, const char* name) {
       Eigen::Quaterniond q(v[first], v[first + 1], v[first + 2], v[first + 3]);
       const double n = q.norm();
       if (std::abs(n - 1.0) > kQuatNormTolerance)
-        throw InputError(path, line_no, name,
+        throw InputError(path,
+                         line_no,
+                         name,
                          "quaternion norm " + std::to_string(n) + " is not 1 (tolerance " +
                              std::to_string(kQuatNormTolerance) + ")");
       // renormalize only what is not unit already, so that files round trip bitwise
@@ -170,16 +193,20 @@ Recording ReadRecordingCsv(const std::string& path) {
     }
   }
   if (rec.size() < kMinRecordingSamples)
-    throw InputError(path, line_no, "", "too few samples: " + std::to_string(rec.size()) +
-                                            " (at least " + std::to_string(kMinRecordingSamples) +
-                                            " needed)");
+    throw InputError(path,
+                     line_no,
+                     "",
+                     "too few samples: " + std::to_string(rec.size()) + " (at least " +
+                         std::to_string(kMinRecordingSamples) + " needed)");
   return rec;
 }
 
 void WriteRecordingCsv(const Recording& rec, const std::string& path) {
   std::string out;
   out.reserve(rec.size() * 300 + 256);
-  out += "# elbowcal recording: gyr [rad/s] in sensor coordinates, quat = q_EiSi (Hamilton, w first)\n";
+  out +=
+      "# elbowcal recording: gyr [rad/s] in sensor coordinates, quat = q_EiSi (Hamilton, w "
+      "first)\n";
   for (size_t i = 0; i < kRequiredColumns.size(); ++i) {
     if (i) out += ',';
     out += kRequiredColumns[i];
@@ -192,11 +219,21 @@ void WriteRecordingCsv(const Recording& rec, const std::string& path) {
     out.append(buf, end);
   };
   for (size_t k = 0; k < rec.size(); ++k) {
-    const double row[] = {rec.t_s[k],         rec.w_S1[k].x(),    rec.w_S1[k].y(),
-                          rec.w_S1[k].z(),    rec.w_S2[k].x(),    rec.w_S2[k].y(),
-                          rec.w_S2[k].z(),    rec.q_E1S1[k].w(),  rec.q_E1S1[k].x(),
-                          rec.q_E1S1[k].y(),  rec.q_E1S1[k].z(),  rec.q_E2S2[k].w(),
-                          rec.q_E2S2[k].x(),  rec.q_E2S2[k].y(),  rec.q_E2S2[k].z()};
+    const double row[] = {rec.t_s[k],
+                          rec.w_S1[k].x(),
+                          rec.w_S1[k].y(),
+                          rec.w_S1[k].z(),
+                          rec.w_S2[k].x(),
+                          rec.w_S2[k].y(),
+                          rec.w_S2[k].z(),
+                          rec.q_E1S1[k].w(),
+                          rec.q_E1S1[k].x(),
+                          rec.q_E1S1[k].y(),
+                          rec.q_E1S1[k].z(),
+                          rec.q_E2S2[k].w(),
+                          rec.q_E2S2[k].x(),
+                          rec.q_E2S2[k].y(),
+                          rec.q_E2S2[k].z()};
     for (size_t i = 0; i < std::size(row); ++i) {
       if (i) out += ',';
       put(row[i]);

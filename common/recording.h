@@ -20,8 +20,8 @@ namespace elbowcal {
 
 struct Recording {
   std::vector<double> t_s;
-  std::vector<Eigen::Vector3d> w_S1;     // gyroscope of sensor 1 [rad/s], S1 coordinates
-  std::vector<Eigen::Vector3d> w_S2;     // gyroscope of sensor 2 [rad/s], S2 coordinates
+  std::vector<Eigen::Vector3d> w_S1;       // gyroscope of sensor 1 [rad/s], S1 coordinates
+  std::vector<Eigen::Vector3d> w_S2;       // gyroscope of sensor 2 [rad/s], S2 coordinates
   std::vector<Eigen::Quaterniond> q_E1S1;  // orientation of S1 in its own earth frame E1
   std::vector<Eigen::Quaterniond> q_E2S2;  // orientation of S2 in its own earth frame E2
 

@@ -18,7 +18,9 @@ Eigen::Matrix3d Skew(const Eigen::Vector3d& w) {
   return S;
 }
 
-LinearHeadingParams FromVectors(const Eigen::Vector3d& j1, const Eigen::Vector3d& j2, double a,
+LinearHeadingParams FromVectors(const Eigen::Vector3d& j1,
+                                const Eigen::Vector3d& j2,
+                                double a,
                                 double b) {
   LinearHeadingParams p;
   p.j1 = SphericalAxis::FromVector(j1);
@@ -31,8 +33,12 @@ LinearHeadingParams FromVectors(const Eigen::Vector3d& j1, const Eigen::Vector3d
 // Alternating minimization of the ratio x^T Q x / x^T N x over x = vec(j1 j2^T): with one axis
 // fixed, numerator and denominator are 3 x 3 forms in the other, and the ratio is minimized by
 // the smallest generalized eigenvector. *j2 holds the initial guess.
-void RankOneMinimum(const Eigen::Matrix<double, 9, 9>& Q, const Eigen::Matrix<double, 9, 9>& N,
-                    int iterations, double* cost, Eigen::Vector3d* j1, Eigen::Vector3d* j2) {
+void RankOneMinimum(const Eigen::Matrix<double, 9, 9>& Q,
+                    const Eigen::Matrix<double, 9, 9>& N,
+                    int iterations,
+                    double* cost,
+                    Eigen::Vector3d* j1,
+                    Eigen::Vector3d* j2) {
   // smallest generalized eigenpair of (A, B), B positive definite, through B = L L^T and the
   // closed-form 3 x 3 symmetric eigensolver
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
@@ -42,7 +48,8 @@ void RankOneMinimum(const Eigen::Matrix<double, 9, 9>& Q, const Eigen::Matrix<do
     const Eigen::Matrix3d Li = L.triangularView<Eigen::Lower>().solve(Eigen::Matrix3d::Identity());
     eig.computeDirect(Li * A * Li.transpose());
     *lambda = eig.eigenvalues()(0);
-    return Eigen::Vector3d(L.transpose().triangularView<Eigen::Upper>().solve(eig.eigenvectors().col(0)).normalized());
+    return Eigen::Vector3d(
+        L.transpose().triangularView<Eigen::Upper>().solve(eig.eigenvectors().col(0)).normalized());
   };
   // x[i + 3 j] = j1_i j2_j: contract the forms with one of the axes
   auto with_j2 = [&](const Eigen::Matrix<double, 9, 9>& F) {
@@ -85,13 +92,14 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
   const double T = 2 * d.half_window_s;
   const int n_blocks = std::clamp(static_cast<int>(std::lround(T)), 1, options.scan_blocks);
   struct Block {
-    Mat27 S = Mat27::Zero();   // moments of m_k (the residual)
-    Mat27 C = Mat27::Zero();   // moments of c_k = vec(R1^T P_i R2) (u . v = c_k(delta) . x)
+    Mat27 S = Mat27::Zero();  // moments of m_k (the residual)
+    Mat27 C = Mat27::Zero();  // moments of c_k = vec(R1^T P_i R2) (u . v = c_k(delta) . x)
     double t_sum = 0;
-    double n = 0;              // sum of the sample weights
+    double n = 0;  // sum of the sample weights
   };
   std::vector<Block> blocks(n_blocks);
-  const size_t stride = std::max<size_t>(1, d.size() / std::max<size_t>(1, options.scan_max_samples));
+  const size_t stride =
+      std::max<size_t>(1, d.size() / std::max<size_t>(1, options.scan_max_samples));
   // columns m_k gathered per time block, added to the moments as one rank-k update each
   constexpr int kCols = 64;
   Eigen::Matrix<double, 27, kCols> Mb, Cb;
@@ -103,7 +111,9 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
     cols = 0;
   };
   for (size_t k = 0; k < d.size(); k += stride) {
-    const int bi = T > 0 ? std::min(n_blocks - 1, static_cast<int>((d.t_rel_s[k] + 0.5 * T) / T * n_blocks)) : 0;
+    const int bi =
+        T > 0 ? std::min(n_blocks - 1, static_cast<int>((d.t_rel_s[k] + 0.5 * T) / T * n_blocks))
+              : 0;
     if (bi != current || cols == kCols) {
       flush();
       current = bi;
@@ -138,7 +148,9 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
       F = S.block<9, 9>(9, 18) + S.block<9, 9>(18, 9);
     }
     Form() = default;
-    Mat9 At(double c, double s) const { return A + c * c * B + s * s * C + c * D + s * E + c * s * F; }
+    Mat9 At(double c, double s) const {
+      return A + c * c * B + s * s * C + c * D + s * E + c * s * F;
+    }
     // this form at delta = b + theta, written as a form in b: with c = cb ct - sb st and
     // s = sb ct + cb st, collect the terms in cb^2, sb^2, cb sb, cb, sb
     void AccumulateShifted(const Form& f, double ct, double st, double weight) {
@@ -208,10 +220,15 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
         const bool fresh = init == 0;
         if (fresh && ib % options.scan_fresh_every != 0 && ib > 0) continue;
         if (!fresh && ib == 0) continue;
-        GridPoint g = {0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Unit((ib / options.scan_fresh_every) % 3)};
+        GridPoint g = {
+            0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Unit((ib / options.scan_fresh_every) % 3)};
         if (!fresh) g.j2 = grid[ia * nb + ib - 1].j2;
-        RankOneMinimum(Q, N, fresh ? options.scan_als_iterations : options.scan_als_continued_iterations,
-                       &g.cost, &g.j1, &g.j2);
+        RankOneMinimum(Q,
+                       N,
+                       fresh ? options.scan_als_iterations : options.scan_als_continued_iterations,
+                       &g.cost,
+                       &g.j1,
+                       &g.j2);
         if (g.cost < best.cost) best = g;
       }
     }
@@ -232,8 +249,8 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
       if (is_min) minima.push_back(ia * nb + ib);
     }
   }
-  std::sort(minima.begin(), minima.end(),
-            [&](int a, int b) { return grid[a].cost < grid[b].cost; });
+  std::sort(
+      minima.begin(), minima.end(), [&](int a, int b) { return grid[a].cost < grid[b].cost; });
 
   std::vector<LinearHeadingParams> starts;
   for (int idx : minima) {
@@ -244,8 +261,10 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
   return starts;
 }
 
-LocalSolution SolveGaussNewton(const ConstraintData& d, const LinearHeadingParams& start,
-                               const CalibrationParams& options, double abandon_above) {
+LocalSolution SolveGaussNewton(const ConstraintData& d,
+                               const LinearHeadingParams& start,
+                               const CalibrationParams& options,
+                               double abandon_above) {
   using Mat6 = Eigen::Matrix<double, 6, 6>;
   using Vec6 = Eigen::Matrix<double, 6, 1>;
   auto step = [](const LinearHeadingParams& p, const Vec6& dx) {
@@ -300,7 +319,8 @@ LocalSolution SolveGaussNewton(const ConstraintData& d, const LinearHeadingParam
     H = H_trial;
     g = g_trial;
     const bool s1 = sol.params.j1.SwitchIfNeeded(), s2 = sol.params.j2.SwitchIfNeeded();
-    if (s1 || s2) cost = EvaluateNormalEquations(d, sol.params, &H, &g, loss);  // new parametrization
+    if (s1 || s2)
+      cost = EvaluateNormalEquations(d, sol.params, &H, &g, loss);  // new parametrization
     if (decrease <= options.cost_tolerance * cost || step_rad < options.step_tolerance ||
         cost < 1e-28) {
       sol.converged = true;
@@ -324,7 +344,8 @@ void Diagnose(const ConstraintData& d, const CalibrationParams& options, Calibra
   J.col(4) *= std::max(d.half_window_s, 1e-9);
   const Eigen::Matrix<double, 6, 6> JtJ = J.transpose() * J;
   const Eigen::Matrix<double, 6, 1> ev =
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>>(JtJ, Eigen::EigenvaluesOnly).eigenvalues();
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>>(JtJ, Eigen::EigenvaluesOnly)
+          .eigenvalues();
   for (int i = 0; i < 6; ++i) r->singular_values[i] = std::sqrt(std::max(0.0, ev[5 - i]));
 
   // carrying angle and the hinge rates: w_rel = -(w_fe j1 + w_ps j2) + residual
@@ -353,23 +374,35 @@ void Diagnose(const ConstraintData& d, const CalibrationParams& options, Calibra
   char buf[512];
   r->identifiable = false;
   if (n < options.min_samples || duration < options.min_duration_s) {
-    std::snprintf(buf, sizeof(buf), "too short: %.2f s, %zu samples (need %.1f s and %zu samples)",
-                  duration, n, options.min_duration_s, options.min_samples);
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "too short: %.2f s, %zu samples (need %.1f s and %zu samples)",
+                  duration,
+                  n,
+                  options.min_duration_s,
+                  options.min_samples);
   } else if (r->rms_fe_rate_deg_s < options.min_joint_rate_deg_s &&
              r->rms_ps_rate_deg_s < options.min_joint_rate_deg_s) {
-    std::snprintf(buf, sizeof(buf),
+    std::snprintf(buf,
+                  sizeof(buf),
                   "the elbow does not move (RMS FE rate %.2f deg/s, PS rate %.2f deg/s, need %.1f)",
-                  r->rms_fe_rate_deg_s, r->rms_ps_rate_deg_s, options.min_joint_rate_deg_s);
+                  r->rms_fe_rate_deg_s,
+                  r->rms_ps_rate_deg_s,
+                  options.min_joint_rate_deg_s);
   } else if (r->rms_ps_rate_deg_s < options.min_joint_rate_deg_s) {
-    std::snprintf(buf, sizeof(buf),
+    std::snprintf(buf,
+                  sizeof(buf),
                   "flexion/extension only: pronation/supination is not excited (RMS rate %.2f "
                   "deg/s, need %.1f), so j2 is not identifiable",
-                  r->rms_ps_rate_deg_s, options.min_joint_rate_deg_s);
+                  r->rms_ps_rate_deg_s,
+                  options.min_joint_rate_deg_s);
   } else if (r->rms_fe_rate_deg_s < options.min_joint_rate_deg_s) {
-    std::snprintf(buf, sizeof(buf),
+    std::snprintf(buf,
+                  sizeof(buf),
                   "pronation/supination only: flexion/extension is not excited (RMS rate %.2f "
                   "deg/s, need %.1f), so j1 is not identifiable",
-                  r->rms_fe_rate_deg_s, options.min_joint_rate_deg_s);
+                  r->rms_fe_rate_deg_s,
+                  options.min_joint_rate_deg_s);
   } else if (sv_ratio < options.min_relative_singular_value) {
     // which parameters the weakest direction moves
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(JtJ);
@@ -378,11 +411,14 @@ void Diagnose(const ConstraintData& d, const CalibrationParams& options, Calibra
     const char* what = w1 >= w2 && w1 >= wh ? "j1 (flexion/extension axis)"
                        : w2 >= wh           ? "j2 (pronation/supination axis)"
                                             : "the heading offset";
-    std::snprintf(buf, sizeof(buf),
+    std::snprintf(buf,
+                  sizeof(buf),
                   "ill-conditioned: sigma_min/sigma_max of the Jacobian is %.2e (need %.1e), the "
                   "weakest direction is mostly %s; typical of motion that does not excite both "
                   "hinges (flexion/extension only, pronation/supination only, shoulder only)",
-                  sv_ratio, options.min_relative_singular_value, what);
+                  sv_ratio,
+                  options.min_relative_singular_value,
+                  what);
   } else {
     r->identifiable = true;
     buf[0] = '\0';
@@ -410,8 +446,9 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationParams& optio
     // is in another basin and is abandoned
     for (const LinearHeadingParams& s : starts) {
       const double abandon = options.race_factor * best.cost;
-      const LocalSolution sol = options.solver == "ceres" ? SolveCeres(d, s, options, abandon)
-                                                          : SolveGaussNewton(d, s, options, abandon);
+      const LocalSolution sol = options.solver == "ceres"
+                                    ? SolveCeres(d, s, options, abandon)
+                                    : SolveGaussNewton(d, s, options, abandon);
       if (sol.cost < best.cost) best = sol;
     }
     r.starts += static_cast<int>(starts.size());
@@ -433,7 +470,8 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationParams& optio
     r.converged = best.converged;
   }
   Diagnose(d, options, &r);
-  r.solve_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  r.solve_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
 

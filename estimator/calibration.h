@@ -23,46 +23,46 @@
 namespace elbowcal {
 
 struct CalibrationParams {
-  std::string solver = "gn";         // gn: Gauss-Newton on Eigen; ceres: Ceres 2.1
-  std::string loss = "none";         // none, huber, cauchy (RobustLoss; IRLS in Gauss-Newton)
-  double loss_scale_rad_s = 0.05;    // the robust loss's residual scale [rad/s]
-  int max_iterations = 100;          // per start
-  double cost_tolerance = 1e-12;     // stop when the cost decreases by less than this, relatively
-  double step_tolerance = 1e-10;     // stop when the step is shorter than this [rad]
-  int heading_grid = 24;             // start-strategy grid over delta (15 deg spacing)
-  int scan_als_iterations = 5;       // alternating least squares steps from a fresh start
+  std::string solver = "gn";       // gn: Gauss-Newton on Eigen; ceres: Ceres 2.1
+  std::string loss = "none";       // none, huber, cauchy (RobustLoss; IRLS in Gauss-Newton)
+  double loss_scale_rad_s = 0.05;  // the robust loss's residual scale [rad/s]
+  int max_iterations = 100;        // per start
+  double cost_tolerance = 1e-12;   // stop when the cost decreases by less than this, relatively
+  double step_tolerance = 1e-10;   // stop when the step is shorter than this [rad]
+  int heading_grid = 24;           // start-strategy grid over delta (15 deg spacing)
+  int scan_als_iterations = 5;     // alternating least squares steps from a fresh start
   int scan_als_continued_iterations = 2;  // from the neighbouring grid point's solution
-  int scan_fresh_every = 3;          // a fresh start at every this many offsets
-  int max_starts = 4;                // refined starts (lowest local minima over the grid)
-  int race_iterations = 4;           // a later start is abandoned when after this many iterations
-  double race_factor = 3.0;          // its cost is still above this times the best cost so far
-  size_t scan_max_samples = 2000;    // the start scan subsamples longer recordings to this
-  int scan_blocks = 16;              // time blocks of the scan (about one per second, at most this)
+  int scan_fresh_every = 3;               // a fresh start at every this many offsets
+  int max_starts = 4;                     // refined starts (lowest local minima over the grid)
+  int race_iterations = 4;         // a later start is abandoned when after this many iterations
+  double race_factor = 3.0;        // its cost is still above this times the best cost so far
+  size_t scan_max_samples = 2000;  // the start scan subsamples longer recordings to this
+  int scan_blocks = 16;            // time blocks of the scan (about one per second, at most this)
   // heading slopes scanned, as total change of delta over the window [deg] (each sign, and 0)
   std::vector<double> scan_heading_change_deg = {45.0, 90.0, 180.0, 360.0, 720.0};
   double scan_max_rate_deg_s = 60.0;  // slopes faster than this are not scanned
 
   // identifiability
-  double min_duration_s = 3.0;        // shorter recordings are "too short"
-  size_t min_samples = 100;           // fewer samples are "too short"
-  double min_joint_rate_deg_s = 5.0;  // RMS FE and PS angular rates below this: not excited
+  double min_duration_s = 3.0;                // shorter recordings are "too short"
+  size_t min_samples = 100;                   // fewer samples are "too short"
+  double min_joint_rate_deg_s = 5.0;          // RMS FE and PS angular rates below this: not excited
   double min_relative_singular_value = 1e-3;  // sigma_min / sigma_max of J (scaled) below this
 };
 
 struct CalibrationResult {
   Eigen::Vector3d j1_S1 = Eigen::Vector3d::UnitZ();  // unit FE axis in S1 coordinates
   Eigen::Vector3d j2_S2 = Eigen::Vector3d::UnitY();  // unit PS axis in S2 coordinates
-  double a_rad_s = 0;  // heading offset rate
-  double b_rad = 0;    // heading offset at t_ref, in (-pi, pi]
-  double t_ref_s = 0;  // middle of the calibration window
+  double a_rad_s = 0;                                // heading offset rate
+  double b_rad = 0;                                  // heading offset at t_ref, in (-pi, pi]
+  double t_ref_s = 0;                                // middle of the calibration window
   double carrying_angle_deg = 0;  // 90 deg minus the angle between j1 and j2 (mean over samples)
 
   bool converged = false;
   bool identifiable = false;
-  std::string reason;  // why not identifiable or not converged; empty when both are fine
-  int iterations = 0;  // of the start that won
-  int starts = 0;      // starts refined
-  double cost = 0;     // sum of squared residuals [rad^2/s^2]
+  std::string reason;       // why not identifiable or not converged; empty when both are fine
+  int iterations = 0;       // of the start that won
+  int starts = 0;           // starts refined
+  double cost = 0;          // sum of squared residuals [rad^2/s^2]
   double rms_residual = 0;  // [rad/s]
   // singular values of J, descending, with the a column scaled by half the window length so that
   // all six parameters are in rad
@@ -86,10 +86,12 @@ struct LocalSolution {
 
 // abandon_above: stop (not converged) when the cost is still above it after
 // options.race_iterations iterations
-LocalSolution SolveGaussNewton(const ConstraintData& data, const LinearHeadingParams& start,
+LocalSolution SolveGaussNewton(const ConstraintData& data,
+                               const LinearHeadingParams& start,
                                const CalibrationParams& options,
                                double abandon_above = std::numeric_limits<double>::infinity());
-LocalSolution SolveCeres(const ConstraintData& data, const LinearHeadingParams& start,
+LocalSolution SolveCeres(const ConstraintData& data,
+                         const LinearHeadingParams& start,
                          const CalibrationParams& options,
                          double abandon_above = std::numeric_limits<double>::infinity());
 

@@ -2,7 +2,9 @@
 // solver (EvaluateSample), one residual block per sample on the shared 6-parameter block.
 #include <ceres/ceres.h>
 
+#include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "estimator/calibration.h"
 #include "estimator/flexible_heading.h"
@@ -12,11 +14,14 @@ namespace {
 
 class SampleCost final : public ceres::SizedCostFunction<1, 6> {
  public:
-  SampleCost(const ConstraintData* d, size_t k, SphericalAxis::Representation rep1,
+  SampleCost(const ConstraintData* d,
+             size_t k,
+             SphericalAxis::Representation rep1,
              SphericalAxis::Representation rep2)
       : d_(d), k_(k), rep1_(rep1), rep2_(rep2) {}
 
-  bool Evaluate(double const* const* parameters, double* residuals,
+  bool Evaluate(double const* const* parameters,
+                double* residuals,
                 double** jacobians) const override {
     const double* p = parameters[0];
     const SphericalAxis j1{rep1_, p[0], p[1]}, j2{rep2_, p[2], p[3]};
@@ -59,8 +64,10 @@ class AbandonCallback final : public ceres::IterationCallback {
   double above_;
 };
 
-LocalSolution SolveCeres(const ConstraintData& d, const LinearHeadingParams& start,
-                         const CalibrationParams& options, double abandon_above) {
+LocalSolution SolveCeres(const ConstraintData& d,
+                         const LinearHeadingParams& start,
+                         const CalibrationParams& options,
+                         double abandon_above) {
   LocalSolution sol;
   sol.params = start;
   sol.params.j1.SwitchIfNeeded();
@@ -68,8 +75,12 @@ LocalSolution SolveCeres(const ConstraintData& d, const LinearHeadingParams& sta
   // Ceres keeps the parametrization fixed within a solve: re-solve after a representation
   // switch (the seed's |sin theta| < 0.5 rule), a few rounds at most
   for (int round = 0; round < 4; ++round) {
-    double x[6] = {sol.params.j1.theta, sol.params.j1.phi,     sol.params.j2.theta,
-                   sol.params.j2.phi,   sol.params.a_rad_s, sol.params.b_rad};
+    double x[6] = {sol.params.j1.theta,
+                   sol.params.j1.phi,
+                   sol.params.j2.theta,
+                   sol.params.j2.phi,
+                   sol.params.a_rad_s,
+                   sol.params.b_rad};
     ceres::Problem::Options po;
     po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
     ceres::Problem problem(po);
@@ -78,7 +89,8 @@ LocalSolution SolveCeres(const ConstraintData& d, const LinearHeadingParams& sta
     if (options.loss == "huber") loss = new ceres::HuberLoss(options.loss_scale_rad_s);
     if (options.loss == "cauchy") loss = new ceres::CauchyLoss(options.loss_scale_rad_s);
     for (size_t k = 0; k < d.size(); ++k)
-      problem.AddResidualBlock(new SampleCost(&d, k, sol.params.j1.rep, sol.params.j2.rep), loss, x);
+      problem.AddResidualBlock(
+          new SampleCost(&d, k, sol.params.j1.rep, sol.params.j2.rep), loss, x);
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::DENSE_QR;
     so.max_num_iterations = options.max_iterations;
@@ -112,49 +124,45 @@ LocalSolution SolveCeres(const ConstraintData& d, const LinearHeadingParams& sta
 
 namespace elbowcal {
 
-bool EvaluateFlexible(const ConstraintData& d, size_t k, const double* w, int support,
-                      SphericalAxis::Representation r1, SphericalAxis::Representation r2,
-                      double const* const* p, double* residual, double** J);
+bool EvaluateFlexible(const ConstraintData& d,
+                      size_t k,
+                      const double* w,
+                      int support,
+                      SphericalAxis::Representation r1,
+                      SphericalAxis::Representation r2,
+                      double const* const* p,
+                      double* residual,
+                      double** J);
 
 namespace {
 
 // one sample of the flexible heading model: parameter blocks [theta1 phi1 theta2 phi2] and the
-// `support` coefficients the sample depends on
+// kSupport (2 or 4) coefficients the sample depends on
 template <int kSupport>
-class FlexibleSampleCost;
+using FlexibleBase = std::conditional_t<kSupport == 2,
+                                        ceres::SizedCostFunction<1, 4, 1, 1>,
+                                        ceres::SizedCostFunction<1, 4, 1, 1, 1, 1>>;
 
-template <>
-class FlexibleSampleCost<2> final : public ceres::SizedCostFunction<1, 4, 1, 1> {
+template <int kSupport>
+class FlexibleSampleCost final : public FlexibleBase<kSupport> {
  public:
-  FlexibleSampleCost(const ConstraintData* d, size_t k, const double* w, SphericalAxis::Representation r1,
+  FlexibleSampleCost(const ConstraintData* d,
+                     size_t k,
+                     const double* w,
+                     SphericalAxis::Representation r1,
                      SphericalAxis::Representation r2)
-      : d_(d), k_(k), w_{w[0], w[1]}, r1_(r1), r2_(r2) {}
+      : d_(d), k_(k), r1_(r1), r2_(r2) {
+    std::copy(w, w + kSupport, w_);
+  }
   bool Evaluate(double const* const* p, double* residual, double** J) const override {
-    return EvaluateFlexible(*d_, k_, w_, 2, r1_, r2_, p, residual, J);
+    return EvaluateFlexible(*d_, k_, w_, kSupport, r1_, r2_, p, residual, J);
   }
 
  private:
   const ConstraintData* d_;
   size_t k_;
-  double w_[2];
   SphericalAxis::Representation r1_, r2_;
-};
-
-template <>
-class FlexibleSampleCost<4> final : public ceres::SizedCostFunction<1, 4, 1, 1, 1, 1> {
- public:
-  FlexibleSampleCost(const ConstraintData* d, size_t k, const double* w, SphericalAxis::Representation r1,
-                     SphericalAxis::Representation r2)
-      : d_(d), k_(k), w_{w[0], w[1], w[2], w[3]}, r1_(r1), r2_(r2) {}
-  bool Evaluate(double const* const* p, double* residual, double** J) const override {
-    return EvaluateFlexible(*d_, k_, w_, 4, r1_, r2_, p, residual, J);
-  }
-
- private:
-  const ConstraintData* d_;
-  size_t k_;
-  double w_[4];
-  SphericalAxis::Representation r1_, r2_;
+  double w_[kSupport];
 };
 
 // the smoothness prior sqrt(lambda) (c_{i+1} - 2 c_i + c_{i-1})
@@ -177,9 +185,15 @@ class SecondDifferenceCost final : public ceres::SizedCostFunction<1, 1, 1, 1> {
 
 }  // namespace
 
-bool EvaluateFlexible(const ConstraintData& d, size_t k, const double* w, int support,
-                      SphericalAxis::Representation r1, SphericalAxis::Representation r2,
-                      double const* const* p, double* residual, double** J) {
+bool EvaluateFlexible(const ConstraintData& d,
+                      size_t k,
+                      const double* w,
+                      int support,
+                      SphericalAxis::Representation r1,
+                      SphericalAxis::Representation r2,
+                      double const* const* p,
+                      double* residual,
+                      double** J) {
   const SphericalAxis j1{r1, p[0][0], p[0][1]}, j2{r2, p[0][2], p[0][3]};
   double delta = 0;
   for (int a = 0; a < support; ++a) delta += w[a] * p[1 + a][0];
@@ -200,14 +214,17 @@ bool EvaluateFlexible(const ConstraintData& d, size_t k, const double* w, int su
   return true;
 }
 
-FlexibleSolution SolveFlexibleCeres(const ConstraintData& d, const HeadingBasis& basis,
-                                    const FlexibleHeadingParams& start, const FlexibleOptions& o) {
+FlexibleSolution SolveFlexibleCeres(const ConstraintData& d,
+                                    const HeadingBasis& basis,
+                                    const FlexibleHeadingParams& start,
+                                    const FlexibleOptions& o) {
   FlexibleSolution sol;
   sol.params = start;
   sol.params.j1.SwitchIfNeeded();
   sol.params.j2.SwitchIfNeeded();
   for (int round = 0; round < 4; ++round) {
-    double axes[4] = {sol.params.j1.theta, sol.params.j1.phi, sol.params.j2.theta, sol.params.j2.phi};
+    double axes[4] = {
+        sol.params.j1.theta, sol.params.j1.phi, sol.params.j2.theta, sol.params.j2.phi};
     std::vector<double> c = sol.params.coeffs;
     ceres::Problem problem;
     ceres::LossFunction* loss = nullptr;  // one object for all blocks; the problem deletes it
@@ -217,14 +234,25 @@ FlexibleSolution SolveFlexibleCeres(const ConstraintData& d, const HeadingBasis&
     for (size_t k = 0; k < d.size(); ++k) {
       const int i = basis.Evaluate(d.t_rel_s[k], w);
       if (basis.support() == 2)
-        problem.AddResidualBlock(new FlexibleSampleCost<2>(&d, k, w, sol.params.j1.rep, sol.params.j2.rep),
-                                 loss, axes, &c[i], &c[i + 1]);
+        problem.AddResidualBlock(
+            new FlexibleSampleCost<2>(&d, k, w, sol.params.j1.rep, sol.params.j2.rep),
+            loss,
+            axes,
+            &c[i],
+            &c[i + 1]);
       else
-        problem.AddResidualBlock(new FlexibleSampleCost<4>(&d, k, w, sol.params.j1.rep, sol.params.j2.rep),
-                                 loss, axes, &c[i], &c[i + 1], &c[i + 2], &c[i + 3]);
+        problem.AddResidualBlock(
+            new FlexibleSampleCost<4>(&d, k, w, sol.params.j1.rep, sol.params.j2.rep),
+            loss,
+            axes,
+            &c[i],
+            &c[i + 1],
+            &c[i + 2],
+            &c[i + 3]);
     }
     for (int i = 1; i + 1 < basis.size; ++i)
-      problem.AddResidualBlock(new SecondDifferenceCost(std::sqrt(o.smoothness)), nullptr, &c[i - 1], &c[i], &c[i + 1]);
+      problem.AddResidualBlock(
+          new SecondDifferenceCost(std::sqrt(o.smoothness)), nullptr, &c[i - 1], &c[i], &c[i + 1]);
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;  // the banded structure
     so.max_num_iterations = o.max_iterations;

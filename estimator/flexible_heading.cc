@@ -12,8 +12,10 @@ HeadingBasis HeadingBasis::Make(Kind kind, const ConstraintData& d, double spaci
   HeadingBasis b;
   b.kind = kind;
   b.spacing_s = spacing_s;
-  const double t_first = d.size() ? d.t_rel_s.front() : 0.0, t_last = d.size() ? d.t_rel_s.back() : 0.0;
-  const int segments = std::max(1, static_cast<int>(std::ceil((t_last - t_first) / spacing_s - 1e-9)));
+  const double t_first = d.size() ? d.t_rel_s.front() : 0.0,
+               t_last = d.size() ? d.t_rel_s.back() : 0.0;
+  const int segments =
+      std::max(1, static_cast<int>(std::ceil((t_last - t_first) / spacing_s - 1e-9)));
   // centre the knot grid on the data
   b.t0_s = 0.5 * (t_first + t_last) - 0.5 * segments * spacing_s;
   b.size = kind == kPiecewiseLinear ? segments + 1 : segments + 3;
@@ -46,7 +48,8 @@ double HeadingBasis::Delta(const std::vector<double>& c, double t) const {
   return delta;
 }
 
-std::vector<double> HeadingBasis::Fit(const ConstraintData& d, const std::vector<double>& delta) const {
+std::vector<double> HeadingBasis::Fit(const ConstraintData& d,
+                                      const std::vector<double>& delta) const {
   // normal equations of the banded least-squares fit, with a tiny ridge on second differences
   Eigen::MatrixXd A = Eigen::MatrixXd::Zero(size, size);
   Eigen::VectorXd rhs = Eigen::VectorXd::Zero(size);
@@ -76,15 +79,22 @@ double Prior(const std::vector<double>& c, double smoothness);
 
 }  // namespace
 
-double FlexibleNormalEquations(const ConstraintData& d, const HeadingBasis& basis,
-                               const FlexibleHeadingParams& p, double smoothness,
-                               Eigen::SparseMatrix<double>* H, Eigen::VectorXd* g);
+double FlexibleNormalEquations(const ConstraintData& d,
+                               const HeadingBasis& basis,
+                               const FlexibleHeadingParams& p,
+                               double smoothness,
+                               Eigen::SparseMatrix<double>* H,
+                               Eigen::VectorXd* g);
 
 namespace {
 
 // data cost, and (optionally) the normal equations as a sparse matrix and a vector
-double Evaluate(const ConstraintData& d, const HeadingBasis& basis, const FlexibleHeadingParams& p,
-                double smoothness, Eigen::SparseMatrix<double>* H, Eigen::VectorXd* g,
+double Evaluate(const ConstraintData& d,
+                const HeadingBasis& basis,
+                const FlexibleHeadingParams& p,
+                double smoothness,
+                Eigen::SparseMatrix<double>* H,
+                Eigen::VectorXd* g,
                 const RobustLoss& loss = {}) {
   const int M = basis.size, n = 4 + M, sup = basis.support();
   const Eigen::Vector3d j1 = p.j1.Vector(), j1t = p.j1.DTheta(), j1p = p.j1.DPhi();
@@ -115,8 +125,9 @@ double Evaluate(const ConstraintData& d, const HeadingBasis& basis, const Flexib
     const double sw = std::sqrt(drho);
     e *= sw;
     s.de_ddelta *= sw;
-    const Eigen::Vector4d ja = sw * Eigen::Vector4d(s.de_dj1.dot(j1t), s.de_dj1.dot(j1p), s.de_dj2.dot(j2t),
-                                                    s.de_dj2.dot(j2p));
+    const Eigen::Vector4d ja =
+        sw *
+        Eigen::Vector4d(s.de_dj1.dot(j1t), s.de_dj1.dot(j1p), s.de_dj2.dot(j2t), s.de_dj2.dot(j2p));
     A.noalias() += ja * ja.transpose();
     gv.head<4>() += e * ja;
     for (int a = 0; a < sup; ++a) {
@@ -176,18 +187,24 @@ double Prior(const std::vector<double>& c, double smoothness) {
 
 }  // namespace
 
-double FlexibleNormalEquations(const ConstraintData& d, const HeadingBasis& basis,
-                               const FlexibleHeadingParams& p, double smoothness,
-                               Eigen::SparseMatrix<double>* H, Eigen::VectorXd* g) {
+double FlexibleNormalEquations(const ConstraintData& d,
+                               const HeadingBasis& basis,
+                               const FlexibleHeadingParams& p,
+                               double smoothness,
+                               Eigen::SparseMatrix<double>* H,
+                               Eigen::VectorXd* g) {
   return Evaluate(d, basis, p, smoothness, H, g);
 }
 
-double FlexibleObjective(const ConstraintData& d, const HeadingBasis& basis,
-                         const FlexibleHeadingParams& p, double smoothness) {
+double FlexibleObjective(const ConstraintData& d,
+                         const HeadingBasis& basis,
+                         const FlexibleHeadingParams& p,
+                         double smoothness) {
   return 0.5 * Evaluate(d, basis, p, smoothness, nullptr, nullptr) + Prior(p.coeffs, smoothness);
 }
 
-FlexibleSolution SolveFlexibleGaussNewton(const ConstraintData& d, const HeadingBasis& basis,
+FlexibleSolution SolveFlexibleGaussNewton(const ConstraintData& d,
+                                          const HeadingBasis& basis,
                                           const FlexibleHeadingParams& start,
                                           const FlexibleOptions& o) {
   FlexibleSolution sol;
@@ -198,7 +215,9 @@ FlexibleSolution SolveFlexibleGaussNewton(const ConstraintData& d, const Heading
   Eigen::VectorXd g;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
   // the objective is cost/2 + prior (prior already carries the 1/2): compare 0.5 cost + prior
-  auto objective = [&](const FlexibleHeadingParams& p, double cost) { return 0.5 * cost + Prior(p.coeffs, o.smoothness); };
+  auto objective = [&](const FlexibleHeadingParams& p, double cost) {
+    return 0.5 * cost + Prior(p.coeffs, o.smoothness);
+  };
   double cost = Evaluate(d, basis, sol.params, o.smoothness, &H, &g, o.loss);
   bool analyzed = false;
   for (int it = 1; it <= o.max_iterations; ++it) {
@@ -247,10 +266,15 @@ FlexibleSolution SolveFlexibleGaussNewton(const ConstraintData& d, const Heading
   return sol;
 }
 
-FlexibleSolution CalibrateFlexible(const ConstraintData& d, const Eigen::Vector3d& j1,
-                                   const Eigen::Vector3d& j2, std::vector<double> delta,
-                                   HeadingBasis::Kind kind, double spacing_s, const std::string& solver,
-                                   const FlexibleOptions& options, HeadingBasis* basis_out) {
+FlexibleSolution CalibrateFlexible(const ConstraintData& d,
+                                   const Eigen::Vector3d& j1,
+                                   const Eigen::Vector3d& j2,
+                                   std::vector<double> delta,
+                                   HeadingBasis::Kind kind,
+                                   double spacing_s,
+                                   const std::string& solver,
+                                   const FlexibleOptions& options,
+                                   HeadingBasis* basis_out) {
   FlexibleHeadingParams p;
   p.j1 = SphericalAxis::FromVector(j1);
   p.j2 = SphericalAxis::FromVector(j2);

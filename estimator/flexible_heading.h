@@ -62,26 +62,37 @@ struct FlexibleSolution {
 
 // The objective 0.5 sum e_k^2 + 0.5 lambda sum (second differences)^2, and its Gauss-Newton
 // normal equations H dx = -g in [theta1 phi1 theta2 phi2 c_0 ...] (g is the exact gradient).
-double FlexibleObjective(const ConstraintData& d, const HeadingBasis& basis,
-                         const FlexibleHeadingParams& p, double smoothness);
-double FlexibleNormalEquations(const ConstraintData& d, const HeadingBasis& basis,
-                               const FlexibleHeadingParams& p, double smoothness,
-                               Eigen::SparseMatrix<double>* H, Eigen::VectorXd* g);
+double FlexibleObjective(const ConstraintData& d,
+                         const HeadingBasis& basis,
+                         const FlexibleHeadingParams& p,
+                         double smoothness);
+double FlexibleNormalEquations(const ConstraintData& d,
+                               const HeadingBasis& basis,
+                               const FlexibleHeadingParams& p,
+                               double smoothness,
+                               Eigen::SparseMatrix<double>* H,
+                               Eigen::VectorXd* g);
 
-FlexibleSolution SolveFlexibleGaussNewton(const ConstraintData& d, const HeadingBasis& basis,
+FlexibleSolution SolveFlexibleGaussNewton(const ConstraintData& d,
+                                          const HeadingBasis& basis,
                                           const FlexibleHeadingParams& start,
                                           const FlexibleOptions& options);
-FlexibleSolution SolveFlexibleCeres(const ConstraintData& d, const HeadingBasis& basis,
+FlexibleSolution SolveFlexibleCeres(const ConstraintData& d,
+                                    const HeadingBasis& basis,
                                     const FlexibleHeadingParams& start,
                                     const FlexibleOptions& options);
 
 // From axes and a first delta(t) per sample (a linear calibration, or tracking with its axes),
 // refine axes and a flexible delta(t) by continuation: knots at spacing T/2, T/4, ... down to
 // spacing_s, each stage warm-started from the previous delta(t).
-FlexibleSolution CalibrateFlexible(const ConstraintData& d, const Eigen::Vector3d& j1_S1,
-                                   const Eigen::Vector3d& j2_S2, std::vector<double> delta_rad,
-                                   HeadingBasis::Kind kind, double spacing_s,
-                                   const std::string& solver, const FlexibleOptions& options,
+FlexibleSolution CalibrateFlexible(const ConstraintData& d,
+                                   const Eigen::Vector3d& j1_S1,
+                                   const Eigen::Vector3d& j2_S2,
+                                   std::vector<double> delta_rad,
+                                   HeadingBasis::Kind kind,
+                                   double spacing_s,
+                                   const std::string& solver,
+                                   const FlexibleOptions& options,
                                    HeadingBasis* basis_out);
 
 }  // namespace elbowcal

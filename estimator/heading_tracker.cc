@@ -8,8 +8,13 @@
 
 namespace elbowcal {
 
-HeadingTrack TrackHeading(const Recording& rec, const Eigen::Vector3d& j1, const Eigen::Vector3d& j2,
-                          double a0, double b0, double t_ref0, const HeadingTrackerParams& p) {
+HeadingTrack TrackHeading(const Recording& rec,
+                          const Eigen::Vector3d& j1,
+                          const Eigen::Vector3d& j2,
+                          double a0,
+                          double b0,
+                          double t_ref0,
+                          const HeadingTrackerParams& p) {
   HeadingTrack track;
   const size_t n = rec.size();
   track.delta_rad.assign(n, 0.0);
@@ -82,8 +87,10 @@ HeadingTrack TrackHeading(const Recording& rec, const Eigen::Vector3d& j1, const
   // blend the windows' lines with Hann weights
   std::vector<double> wsum(n, 0.0);
   for (const HeadingWindow& w : track.windows) {
-    const size_t lo = std::lower_bound(rec.t_s.begin(), rec.t_s.end(), w.t_center_s - half) - rec.t_s.begin();
-    const size_t hi = std::upper_bound(rec.t_s.begin(), rec.t_s.end(), w.t_center_s + half) - rec.t_s.begin();
+    const size_t lo =
+        std::lower_bound(rec.t_s.begin(), rec.t_s.end(), w.t_center_s - half) - rec.t_s.begin();
+    const size_t hi =
+        std::upper_bound(rec.t_s.begin(), rec.t_s.end(), w.t_center_s + half) - rec.t_s.begin();
     for (size_t k = lo; k < hi; ++k) {
       const double tau = rec.t_s[k] - w.t_center_s;
       const double weight = 0.5 * (1 + std::cos(kPi * tau / half)) + 1e-9;

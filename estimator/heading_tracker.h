@@ -17,10 +17,10 @@
 namespace elbowcal {
 
 struct HeadingTrackerParams {
-  double window_s = 4.0;     // window length [s]
-  double step_s = 0.25;      // spacing of window centres [s]
+  double window_s = 4.0;      // window length [s]
+  double step_s = 0.25;       // spacing of window centres [s]
   double prior_rad_s = 0.05;  // strength of the continuity prior [rad/s]
-  int max_iterations = 20;   // Gauss-Newton iterations per window
+  int max_iterations = 20;    // Gauss-Newton iterations per window
   std::string loss = "none";  // robust loss of the window fits (RobustLoss), as in calibration
   double loss_scale_rad_s = 0.05;
 };
@@ -40,8 +40,12 @@ struct HeadingTrack {
 
 // Tracks delta(t) over the whole recording with fixed axes j1_S1, j2_S2, starting from the
 // calibration's linear model delta0(t) = a0 (t - t_ref0) + b0.
-HeadingTrack TrackHeading(const Recording& rec, const Eigen::Vector3d& j1_S1,
-                          const Eigen::Vector3d& j2_S2, double a0_rad_s, double b0_rad,
-                          double t_ref0_s, const HeadingTrackerParams& params = {});
+HeadingTrack TrackHeading(const Recording& rec,
+                          const Eigen::Vector3d& j1_S1,
+                          const Eigen::Vector3d& j2_S2,
+                          double a0_rad_s,
+                          double b0_rad,
+                          double t_ref0_s,
+                          const HeadingTrackerParams& params = {});
 
 }  // namespace elbowcal

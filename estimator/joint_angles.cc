@@ -7,9 +7,12 @@
 
 namespace elbowcal {
 
-JointAngles ComputeJointAngles(const Recording& rec, const Eigen::Vector3d& j1,
-                               const Eigen::Vector3d& j2, const std::vector<double>& delta,
-                               bool use_reference, size_t zero_index) {
+JointAngles ComputeJointAngles(const Recording& rec,
+                               const Eigen::Vector3d& j1,
+                               const Eigen::Vector3d& j2,
+                               const std::vector<double>& delta,
+                               bool use_reference,
+                               size_t zero_index) {
   const size_t n = rec.size();
   JointAngles out;
   // eqs. (11), (12)
@@ -40,8 +43,10 @@ JointAngles ComputeJointAngles(const Recording& rec, const Eigen::Vector3d& j1,
   return out;
 }
 
-AxisSigns ResolveAxisSigns(const Recording& rec, const Eigen::Vector3d& j1,
-                           const Eigen::Vector3d& j2, const std::vector<double>& delta,
+AxisSigns ResolveAxisSigns(const Recording& rec,
+                           const Eigen::Vector3d& j1,
+                           const Eigen::Vector3d& j2,
+                           const std::vector<double>& delta,
                            size_t zero_index) {
   AxisSigns best;
   const size_t n = rec.size();
@@ -89,7 +94,8 @@ AxisSigns ResolveAxisSigns(const Recording& rec, const Eigen::Vector3d& j1,
   y.normalize();
   double mean_cos = 0;
   for (size_t k = 0; k < n; ++k) {
-    const Eigen::Vector3d p = rec.q_E1S1[k].conjugate() * (Rz(delta[k]) * (rec.q_E2S2[k] * (best.s2 * j2)));
+    const Eigen::Vector3d p =
+        rec.q_E1S1[k].conjugate() * (Rz(delta[k]) * (rec.q_E2S2[k] * (best.s2 * j2)));
     mean_cos += p.dot(y);
   }
   // flipping both axes maps alpha to 180 deg - alpha: keep the sign with alpha nearer extension

@@ -30,24 +30,29 @@ struct JointAngles {
 
 // zero_index: the sample t_r whose reference angles set the zero point; ignored (neutral pose)
 // when the recording has no reference angles or use_reference is false.
-JointAngles ComputeJointAngles(const Recording& rec, const Eigen::Vector3d& j1_S1,
-                               const Eigen::Vector3d& j2_S2, const std::vector<double>& delta_rad,
-                               bool use_reference = true, size_t zero_index = 0);
+JointAngles ComputeJointAngles(const Recording& rec,
+                               const Eigen::Vector3d& j1_S1,
+                               const Eigen::Vector3d& j2_S2,
+                               const std::vector<double>& delta_rad,
+                               bool use_reference = true,
+                               size_t zero_index = 0);
 
 // The four sign-equivalent solutions (+-j1, +-j2) fit the constraint equally. This picks one:
 // with reference angles, the signs whose angles (zeroed at zero_index) agree best with them;
 // without, anatomy: a positive carrying angle (j1 . j2 > 0 in the common earth frame) and, for the
 // remaining common sign, an upper arm that on average hangs (its proximal axis, estimated from
 // gravity perpendicular to j1, points up) with the forearm's proximal axis j2 on the flexion side
-// of it (mean cos(FE) towards extension). The last rule is weak: flipping both axes maps FE alpha to
-// 180 deg - alpha, and with the shoulder flexed the gravity estimate of the upper arm's axis is off
-// by the flexion (README: measured success rates). `how` says which rule decided.
+// of it (mean cos(FE) towards extension). The last rule is weak: flipping both axes maps FE alpha
+// to 180 deg - alpha, and with the shoulder flexed the gravity estimate of the upper arm's axis is
+// off by the flexion (README: measured success rates). `how` says which rule decided.
 struct AxisSigns {
   double s1 = 1, s2 = 1;  // multiply j1, j2 by these
   std::string how;
 };
-AxisSigns ResolveAxisSigns(const Recording& rec, const Eigen::Vector3d& j1_S1,
-                           const Eigen::Vector3d& j2_S2, const std::vector<double>& delta_rad,
+AxisSigns ResolveAxisSigns(const Recording& rec,
+                           const Eigen::Vector3d& j1_S1,
+                           const Eigen::Vector3d& j2_S2,
+                           const std::vector<double>& delta_rad,
                            size_t zero_index = 0);
 
 }  // namespace elbowcal

@@ -80,7 +80,8 @@ ConstraintData PrepareConstraintData(const Recording& rec, size_t begin, size_t 
   return d;
 }
 
-FixedAxesResidual PrepareFixedAxes(const ConstraintData& d, const Eigen::Vector3d& j1,
+FixedAxesResidual PrepareFixedAxes(const ConstraintData& d,
+                                   const Eigen::Vector3d& j1,
                                    const Eigen::Vector3d& j2) {
   FixedAxesResidual f;
   const size_t n = d.size();
@@ -121,7 +122,9 @@ struct AxisDerivatives {
 
 }  // namespace
 
-void EvaluateResiduals(const ConstraintData& d, const LinearHeadingParams& p, Eigen::VectorXd* e,
+void EvaluateResiduals(const ConstraintData& d,
+                       const LinearHeadingParams& p,
+                       Eigen::VectorXd* e,
                        Eigen::MatrixXd* J) {
   const AxisDerivatives ax(p);
   const size_t n = d.size();
@@ -147,8 +150,10 @@ RobustLoss RobustLoss::FromName(const std::string& name, double scale) {
   return l;
 }
 
-double EvaluateNormalEquations(const ConstraintData& d, const LinearHeadingParams& p,
-                               Eigen::Matrix<double, 6, 6>* JtJ, Eigen::Matrix<double, 6, 1>* Jte,
+double EvaluateNormalEquations(const ConstraintData& d,
+                               const LinearHeadingParams& p,
+                               Eigen::Matrix<double, 6, 6>* JtJ,
+                               Eigen::Matrix<double, 6, 1>* Jte,
                                const RobustLoss& loss) {
   const AxisDerivatives ax(p);
   const bool want = JtJ && Jte;

@@ -50,13 +50,13 @@ struct SphericalAxis {
 // The measurements rearranged for the constraint: per sample R1, R2 and the rates in earth
 // coordinates, all of which do not depend on the parameters (computed once).
 struct ConstraintData {
-  double t_ref_s = 0;                      // heading model reference time (middle of the window)
-  double half_window_s = 0;                // half the window length [s]
-  std::vector<double> t_rel_s;             // t - t_ref
-  std::vector<Eigen::Matrix3d> R_E1S1;     // R(q_E1S1)
-  std::vector<Eigen::Matrix3d> R_E2S2;     // R(q_E2S2)
-  std::vector<Eigen::Vector3d> w_S1_E1;    // R_E1S1 w_S1
-  std::vector<Eigen::Vector3d> w_S2_E2;    // R_E2S2 w_S2
+  double t_ref_s = 0;                    // heading model reference time (middle of the window)
+  double half_window_s = 0;              // half the window length [s]
+  std::vector<double> t_rel_s;           // t - t_ref
+  std::vector<Eigen::Matrix3d> R_E1S1;   // R(q_E1S1)
+  std::vector<Eigen::Matrix3d> R_E2S2;   // R(q_E2S2)
+  std::vector<Eigen::Vector3d> w_S1_E1;  // R_E1S1 w_S1
+  std::vector<Eigen::Vector3d> w_S2_E2;  // R_E2S2 w_S2
   double uniform_dt_s = 0;  // the sample spacing when it is uniform (to 1e-9 relative), else 0
   size_t size() const { return t_rel_s.size(); }
 };
@@ -102,7 +102,9 @@ class HeadingPhase {
 };
 
 // samples [begin, end) of a recording; end = -1: to the end
-ConstraintData PrepareConstraintData(const Recording& rec, size_t begin = 0, size_t end = size_t(-1));
+ConstraintData PrepareConstraintData(const Recording& rec,
+                                     size_t begin = 0,
+                                     size_t end = size_t(-1));
 
 // Residual of one sample and its derivatives w.r.t. the axis vectors and delta.
 struct SampleDerivatives {
@@ -113,8 +115,13 @@ struct SampleDerivatives {
 };
 
 // the same with c = cos(delta), s = sin(delta) given
-inline void EvaluateSampleCS(const ConstraintData& d, size_t k, const Eigen::Vector3d& j1_S1,
-                             const Eigen::Vector3d& j2_S2, double c, double s, double* e,
+inline void EvaluateSampleCS(const ConstraintData& d,
+                             size_t k,
+                             const Eigen::Vector3d& j1_S1,
+                             const Eigen::Vector3d& j2_S2,
+                             double c,
+                             double s,
+                             double* e,
                              SampleDerivatives* deriv) {
   auto rz = [c, s](const Eigen::Vector3d& x) {
     return Eigen::Vector3d(c * x.x() - s * x.y(), s * x.x() + c * x.y(), x.z());
@@ -139,8 +146,12 @@ inline void EvaluateSampleCS(const ConstraintData& d, size_t k, const Eigen::Vec
   deriv->de_ddelta = -ez_w2.dot(n) + w_rel.dot(u.cross(ez_v));
 }
 
-inline void EvaluateSample(const ConstraintData& d, size_t k, const Eigen::Vector3d& j1_S1,
-                           const Eigen::Vector3d& j2_S2, double delta_rad, double* e,
+inline void EvaluateSample(const ConstraintData& d,
+                           size_t k,
+                           const Eigen::Vector3d& j1_S1,
+                           const Eigen::Vector3d& j2_S2,
+                           double delta_rad,
+                           double* e,
                            SampleDerivatives* deriv) {
   EvaluateSampleCS(d, k, j1_S1, j2_S2, std::cos(delta_rad), std::sin(delta_rad), e, deriv);
 }
@@ -152,14 +163,18 @@ inline void EvaluateSample(const ConstraintData& d, size_t k, const Eigen::Vecto
 struct FixedAxesResidual {
   std::vector<double> alpha, beta, gamma;
 };
-FixedAxesResidual PrepareFixedAxes(const ConstraintData& d, const Eigen::Vector3d& j1_S1,
+FixedAxesResidual PrepareFixedAxes(const ConstraintData& d,
+                                   const Eigen::Vector3d& j1_S1,
                                    const Eigen::Vector3d& j2_S2);
 
 // The same residual written on a generic scalar, for automatic differentiation cross-checks
 // (Ceres AutoDiffCostFunction). p = [theta1 phi1 theta2 phi2 a b] in the given representations.
 template <typename T>
-T SampleResidualGeneric(const ConstraintData& d, size_t k, SphericalAxis::Representation rep1,
-                        SphericalAxis::Representation rep2, const T* p) {
+T SampleResidualGeneric(const ConstraintData& d,
+                        size_t k,
+                        SphericalAxis::Representation rep1,
+                        SphericalAxis::Representation rep2,
+                        const T* p) {
   using std::cos;
   using std::sin;
   auto axis = [](SphericalAxis::Representation rep, const T& th, const T& ph) {
@@ -221,14 +236,18 @@ struct RobustLoss {
 };
 
 // Residuals e (N) and Jacobian J (N x 6, columns theta1 phi1 theta2 phi2 a b), eq. (9).
-void EvaluateResiduals(const ConstraintData& d, const LinearHeadingParams& p, Eigen::VectorXd* e,
+void EvaluateResiduals(const ConstraintData& d,
+                       const LinearHeadingParams& p,
+                       Eigen::VectorXd* e,
                        Eigen::MatrixXd* J);
 
 // Sum of squared residuals, and optionally the Gauss-Newton normal equations J^T J, J^T e,
 // accumulated without forming J.
 // With a robust loss: sum rho(e_k^2), J^T W J and J^T W e with W = diag(rho'(e_k^2)).
-double EvaluateNormalEquations(const ConstraintData& d, const LinearHeadingParams& p,
-                               Eigen::Matrix<double, 6, 6>* JtJ, Eigen::Matrix<double, 6, 1>* Jte,
+double EvaluateNormalEquations(const ConstraintData& d,
+                               const LinearHeadingParams& p,
+                               Eigen::Matrix<double, 6, 6>* JtJ,
+                               Eigen::Matrix<double, 6, 1>* Jte,
                                const RobustLoss& loss = {});
 
 }  // namespace elbowcal

@@ -64,7 +64,8 @@ OnlineEstimate OnlineCalibrator::Push(const OnlineSample& s) {
   // angles with the neutral-pose zero point, eqs. (11) to (13)
   const Eigen::Quaterniond q_S1B1 = ShortestRotation(Eigen::Vector3d::UnitZ(), j1_);
   const Eigen::Quaterniond q_S2B2 = ShortestRotation(Eigen::Vector3d::UnitY(), j2_);
-  const EulerZXY e = EulerZXYFromQuaternion((s.q_E1S1 * q_S1B1).conjugate() * Rz(est.delta_rad) * s.q_E2S2 * q_S2B2);
+  const EulerZXY e = EulerZXYFromQuaternion((s.q_E1S1 * q_S1B1).conjugate() * Rz(est.delta_rad) *
+                                            s.q_E2S2 * q_S2B2);
   est.fe_deg = e.alpha_rad * kRadToDeg;
   est.carrying_deg = e.beta_rad * kRadToDeg;
   est.ps_deg = e.gamma_rad * kRadToDeg;
@@ -139,8 +140,11 @@ void OnlineCalibrator::Refit() {
   have_fit_ = true;
 }
 
-OnlineRun RunOnline(const Recording& rec, const OnlineParams& params, const Eigen::Vector3d& ref_j1,
-                    const Eigen::Vector3d& ref_j2, double tol_deg) {
+OnlineRun RunOnline(const Recording& rec,
+                    const OnlineParams& params,
+                    const Eigen::Vector3d& ref_j1,
+                    const Eigen::Vector3d& ref_j2,
+                    double tol_deg) {
   OnlineRun run;
   OnlineCalibrator cal(params);
   run.estimates.reserve(rec.size());
@@ -150,7 +154,8 @@ OnlineRun RunOnline(const Recording& rec, const OnlineParams& params, const Eige
     const OnlineSample s{rec.t_s[k], rec.w_S1[k], rec.w_S2[k], rec.q_E1S1[k], rec.q_E2S2[k]};
     const auto t0 = std::chrono::steady_clock::now();
     const OnlineEstimate e = cal.Push(s);
-    const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    const double us =
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
     total_us += us;
     run.max_push_us = std::max(run.max_push_us, us);
     run.estimates.push_back(e);

@@ -18,18 +18,17 @@
 #include <vector>
 
 #include "common/recording.h"
-
 #include "estimator/calibration.h"
 #include "estimator/joint_constraint.h"
 
 namespace elbowcal {
 
 struct OnlineParams {
-  double window_s = 8.0;     // sliding window [s]
-  double update_s = 0.5;     // refit interval [s]
-  double max_rate_hz = 1000; // sizes the ring buffer: window_s * max_rate_hz samples
-  int warm_iterations = 10;  // Gauss-Newton iterations of a warm refit
-  int restart_every = 10;    // a full start scan every this many updates as a check
+  double window_s = 8.0;      // sliding window [s]
+  double update_s = 0.5;      // refit interval [s]
+  double max_rate_hz = 1000;  // sizes the ring buffer: window_s * max_rate_hz samples
+  int warm_iterations = 10;   // Gauss-Newton iterations of a warm refit
+  int restart_every = 10;     // a full start scan every this many updates as a check
   CalibrationParams calibration;
 };
 
@@ -85,7 +84,10 @@ struct OnlineRun {
   double max_push_us = 0;
   int updates = 0;
 };
-OnlineRun RunOnline(const Recording& rec, const OnlineParams& params, const Eigen::Vector3d& ref_j1,
-                    const Eigen::Vector3d& ref_j2, double tol_deg = 2.0);
+OnlineRun RunOnline(const Recording& rec,
+                    const OnlineParams& params,
+                    const Eigen::Vector3d& ref_j1,
+                    const Eigen::Vector3d& ref_j2,
+                    double tol_deg = 2.0);
 
 }  // namespace elbowcal

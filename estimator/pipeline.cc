@@ -1,9 +1,9 @@
 #include "estimator/pipeline.h"
 
-#include <chrono>
 #include <algorithm>
-#include <cstdio>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numeric>
 #include <sstream>
@@ -43,20 +43,24 @@ struct AxesStart {
 // the whole recording's linear calibration, and linear calibrations of windows of
 // params.flexible_window_s every half window (kept when identifiable and not within 2 deg of a
 // start already kept)
-std::vector<AxesStart> FlexibleStarts(const Recording& rec, const CalibrationResult& c,
+std::vector<AxesStart> FlexibleStarts(const Recording& rec,
+                                      const CalibrationResult& c,
                                       const PipelineParams& params) {
   std::vector<AxesStart> starts = {{c.j1_S1, c.j2_S2, c.a_rad_s, c.b_rad, c.t_ref_s}};
   const double w = params.flexible_window_s;
   if (rec.duration_s() < 1.5 * w) return starts;
   auto known = [&](const Eigen::Vector3d& j1, const Eigen::Vector3d& j2) {
     for (const AxesStart& s : starts)
-      if (AngleBetweenAxes(j1, s.j1, true) < 2 * kDegToRad && AngleBetweenAxes(j2, s.j2, true) < 2 * kDegToRad)
+      if (AngleBetweenAxes(j1, s.j1, true) < 2 * kDegToRad &&
+          AngleBetweenAxes(j2, s.j2, true) < 2 * kDegToRad)
         return true;
     return false;
   };
   for (double t0 = rec.t_s.front(); t0 + w <= rec.t_s.back() + 0.5 * w; t0 += 0.5 * w) {
     const double t1 = std::min(t0 + w, rec.t_s.back());
-    const size_t lo = std::lower_bound(rec.t_s.begin(), rec.t_s.end(), std::max(rec.t_s.front(), t1 - w)) - rec.t_s.begin();
+    const size_t lo =
+        std::lower_bound(rec.t_s.begin(), rec.t_s.end(), std::max(rec.t_s.front(), t1 - w)) -
+        rec.t_s.begin();
     const size_t hi = std::upper_bound(rec.t_s.begin(), rec.t_s.end(), t1) - rec.t_s.begin();
     const CalibrationResult wc = Calibrate(rec.Slice(lo, hi), params.calibration);
     if (wc.usable() && !known(wc.j1_S1, wc.j2_S2))
@@ -95,7 +99,10 @@ PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params) {
     for (size_t k = 0; k < n; ++k) line.delta[k] = c.Delta(rec.t_s[k]);
     candidates.push_back(line);
     r.heading = TrackHeading(rec, c.j1_S1, c.j2_S2, c.a_rad_s, c.b_rad, c.t_ref_s, params.tracking);
-    candidates.push_back({"linear+tracking", c.j1_S1, c.j2_S2, r.heading.delta_rad,
+    candidates.push_back({"linear+tracking",
+                          c.j1_S1,
+                          c.j2_S2,
+                          r.heading.delta_rad,
                           4.0 + 2.0 * std::max(1.0, rec.duration_s() / params.tracking.window_s)});
   }
   for (auto [name, kind, spacing] :
@@ -112,24 +119,31 @@ PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params) {
       HeadingBasis b;
       const HeadingTrack track = TrackHeading(rec, s.j1, s.j2, s.a, s.b, s.t_ref, params.tracking);
       FlexibleOptions fo = params.flexible;
-    fo.loss = RobustLoss::FromName(params.calibration.loss, params.calibration.loss_scale_rad_s);
-    const FlexibleSolution g = CalibrateFlexible(d, s.j1, s.j2, track.delta_rad, kind, spacing,
-                                                   params.calibration.solver, fo, &b);
+      fo.loss = RobustLoss::FromName(params.calibration.loss, params.calibration.loss_scale_rad_s);
+      const FlexibleSolution g = CalibrateFlexible(
+          d, s.j1, s.j2, track.delta_rad, kind, spacing, params.calibration.solver, fo, &b);
       if (g.cost < f.cost) {
         f = g;
         basis = b;
       }
     }
     if (!f.converged) continue;  // a flexible fit that did not converge is no candidate
-    Candidate cand{name, f.params.j1.Vector(), f.params.j2.Vector(), std::vector<double>(n),
-                   4.0 + basis.size, spacing, f.iterations, f.converged};
+    Candidate cand{name,
+                   f.params.j1.Vector(),
+                   f.params.j2.Vector(),
+                   std::vector<double>(n),
+                   4.0 + basis.size,
+                   spacing,
+                   f.iterations,
+                   f.converged};
     for (size_t k = 0; k < n; ++k) cand.delta[k] = basis.Delta(f.params.coeffs, d.t_rel_s[k]);
     // a flexible delta(t) can turn sensor 2's axis after sensor 1's, making j1 and j2 nearly
     // parallel in the world: j_n and so every residual vanish, a perfect but meaningless fit.
     // A real elbow keeps them near perpendicular (|j_n| = cos(carrying angle)): refuse such fits
     double jn2 = 0;
     for (size_t k = 0; k < n; ++k)
-      jn2 += (d.R_E1S1[k] * cand.j1).cross(Rz(cand.delta[k]) * (d.R_E2S2[k] * cand.j2)).squaredNorm();
+      jn2 +=
+          (d.R_E1S1[k] * cand.j1).cross(Rz(cand.delta[k]) * (d.R_E2S2[k] * cand.j2)).squaredNorm();
     if (jn2 / n < params.min_mean_jn2) continue;
     candidates.push_back(std::move(cand));
   }
@@ -144,12 +158,14 @@ PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params) {
   // motion are correlated from sample to sample: N_eff = N (1 - rho) / (1 + rho), rho their lag-1
   // correlation)
   // (with a robust loss, cost is sum rho(e^2) and the correlation uses the IRLS-weighted residuals)
-  const RobustLoss loss = RobustLoss::FromName(params.calibration.loss, params.calibration.loss_scale_rad_s);
+  const RobustLoss loss =
+      RobustLoss::FromName(params.calibration.loss, params.calibration.loss_scale_rad_s);
   std::vector<std::vector<double>> e(candidates.size(), std::vector<double>(n));
   std::vector<double> cost(candidates.size(), 0.0);
   for (size_t i = 0; i < candidates.size(); ++i) {
     for (size_t k = 0; k < n; ++k) {
-      EvaluateSample(d, k, candidates[i].j1, candidates[i].j2, candidates[i].delta[k], &e[i][k], nullptr);
+      EvaluateSample(
+          d, k, candidates[i].j1, candidates[i].j2, candidates[i].delta[k], &e[i][k], nullptr);
       double rho = e[i][k] * e[i][k], drho = 1.0;
       if (loss.kind != RobustLoss::kNone) loss.Evaluate(rho, &rho, &drho);
       cost[i] += rho;
@@ -167,14 +183,17 @@ PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params) {
   const double n_eff = std::max(2.0, n * (1 - rho) / (1 + rho));
   r.model_bic.clear();
   for (size_t i = 0; i < candidates.size(); ++i) {
-    const double bic = n_eff * std::log(std::max(cost[i], 1e-300)) + candidates[i].p * std::log(n_eff);
+    const double bic =
+        n_eff * std::log(std::max(cost[i], 1e-300)) + candidates[i].p * std::log(n_eff);
     r.model_bic.emplace_back(candidates[i].name, bic);
   }
   // from the simplest model up, a richer one replaces the current only on strong evidence
   // (a BIC lower by more than params.strong_evidence_bic; 10 is "very strong" by Kass & Raftery)
   std::vector<size_t> order(candidates.size());
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return candidates[a].p < candidates[b].p; });
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return candidates[a].p < candidates[b].p;
+  });
   size_t chosen = order.front();
   for (size_t i : order)
     if (r.model_bic[i].second < r.model_bic[chosen].second - params.strong_evidence_bic) chosen = i;
@@ -190,7 +209,8 @@ PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params) {
     r.calibration.converged = r.calibration.converged && pick.converged;
     double beta = 0;
     for (size_t k = 0; k < n; ++k)
-      beta += std::asin(std::clamp((rec.q_E1S1[k] * pick.j1).dot(Rz(pick.delta[k]) * (rec.q_E2S2[k] * pick.j2)), -1.0, 1.0));
+      beta += std::asin(std::clamp(
+          (rec.q_E1S1[k] * pick.j1).dot(Rz(pick.delta[k]) * (rec.q_E2S2[k] * pick.j2)), -1.0, 1.0));
     r.calibration.carrying_angle_deg = beta / n * kRadToDeg;
     r.calibration.rms_residual = std::sqrt(cost[chosen] / n);
     r.calibration.cost = cost[chosen];
@@ -205,17 +225,19 @@ PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params) {
     view_without_reference.has_reference = false;
     src = &view_without_reference;
   }
-  r.signs = ResolveAxisSigns(*src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, params.zero_index);
+  r.signs = ResolveAxisSigns(
+      *src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, params.zero_index);
   r.calibration.j1_S1 *= r.signs.s1;
   r.calibration.j2_S2 *= r.signs.s2;
   r.calibration.carrying_angle_deg *= r.signs.s1 * r.signs.s2;
-  r.angles = ComputeJointAngles(*src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad,
-                                true, params.zero_index);
+  r.angles = ComputeJointAngles(
+      *src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, true, params.zero_index);
   r.angles_ms = MsSince(t0);
   return r;
 }
 
-std::string PipelineResultToJson(const PipelineResult& r, const PipelineParams& params,
+std::string PipelineResultToJson(const PipelineResult& r,
+                                 const PipelineParams& params,
                                  const Recording& rec) {
   const CalibrationResult& c = r.calibration;
   std::ostringstream o;
@@ -243,7 +265,8 @@ std::string PipelineResultToJson(const PipelineResult& r, const PipelineParams& 
   o << "  \"signs_from\": " << JsonString(r.signs.how) << ",\n";
   o << "  \"zero_point\": "
     << JsonString(r.angles.zeroed_from_reference
-                      ? "reference angles at t = " + std::to_string(rec.t_s[params.zero_index]) + " s"
+                      ? "reference angles at t = " + std::to_string(rec.t_s[params.zero_index]) +
+                            " s"
                       : "neutral pose of the axes (eqs. 11, 12); FE and PS offsets are arbitrary")
     << ",\n";
   o << "  \"heading_model\": " << JsonString(r.heading_model) << ",\n";
@@ -265,8 +288,14 @@ std::string AnglesToCsv(const PipelineResult& r, const Recording& rec) {
   std::string out = "t,fe_deg,carrying_deg,ps_deg,delta_deg\n";
   char line[200];
   for (size_t k = 0; k < rec.size() && k < r.angles.fe_deg.size(); ++k) {
-    std::snprintf(line, sizeof(line), "%.17g,%.6f,%.6f,%.6f,%.6f\n", rec.t_s[k], r.angles.fe_deg[k],
-                  r.angles.carrying_deg[k], r.angles.ps_deg[k], Wrap180(r.heading.delta_rad[k] * kRadToDeg));
+    std::snprintf(line,
+                  sizeof(line),
+                  "%.17g,%.6f,%.6f,%.6f,%.6f\n",
+                  rec.t_s[k],
+                  r.angles.fe_deg[k],
+                  r.angles.carrying_deg[k],
+                  r.angles.ps_deg[k],
+                  Wrap180(r.heading.delta_rad[k] * kRadToDeg));
     out += line;
   }
   return out;

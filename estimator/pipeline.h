@@ -28,20 +28,20 @@ struct PipelineParams {
   FlexibleOptions flexible;
   double strong_evidence_bic = 10.0;  // a richer heading model must lower the BIC by more
   double min_mean_jn2 = 0.5;          // flexible fits with mean |j1 x j2|^2 below are degenerate
-  double flexible_window_s = 6.0;  // windows whose linear calibrations start the flexible models
-  bool use_reference = true;  // zero point and signs from the recording's reference angles
-  size_t zero_index = 0;      // t_r of eqs. (14), (15): the first sample, as in the seed
+  double flexible_window_s = 6.0;     // windows whose linear calibrations start the flexible models
+  bool use_reference = true;          // zero point and signs from the recording's reference angles
+  size_t zero_index = 0;              // t_r of eqs. (14), (15): the first sample, as in the seed
 };
 
 struct PipelineResult {
   // j1, j2 and the carrying angle carry the resolved signs (signs.s1, signs.s2 applied)
   CalibrationResult calibration;
-  HeadingTrack heading;  // empty unless calibration.usable(); delta_rad is the one used
+  HeadingTrack heading;       // empty unless calibration.usable(); delta_rad is the one used
   std::string heading_model;  // the model used: linear, linear+tracking, pwl or spline
   double knot_spacing_s = 0;  // of pwl or spline
   std::vector<std::pair<std::string, double>> model_bic;  // the candidates' criteria
   AxisSigns signs;
-  JointAngles angles;    // empty unless calibration.usable()
+  JointAngles angles;  // empty unless calibration.usable()
   double tracking_ms = 0;
   double angles_ms = 0;
 };
@@ -49,7 +49,8 @@ struct PipelineResult {
 PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params = {});
 
 // The result JSON of `elbowcal calibrate` (see README).
-std::string PipelineResultToJson(const PipelineResult& r, const PipelineParams& params,
+std::string PipelineResultToJson(const PipelineResult& r,
+                                 const PipelineParams& params,
                                  const Recording& rec);
 
 // The angles CSV of `elbowcal calibrate`: t, fe_deg, carrying_deg, ps_deg, delta_deg (the

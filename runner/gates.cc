@@ -21,7 +21,8 @@ std::vector<GateCheck> RunGates(const std::string& path, int jobs) {
   } catch (const YAML::Exception& e) {
     throw ConfigError(path, "", "cannot read gates: " + e.msg);
   }
-  if (!root["gates"] || !root["gates"].IsSequence()) throw ConfigError(path, "gates", "expected a list of gates");
+  if (!root["gates"] || !root["gates"].IsSequence())
+    throw ConfigError(path, "gates", "expected a list of gates");
   std::set<std::string> metric_names;
   for (const auto& [name, v] : TrialMetrics{}.Columns()) metric_names.insert(name);
 
@@ -41,7 +42,8 @@ std::vector<GateCheck> RunGates(const std::string& path, int jobs) {
     for (const auto& kv : n) {
       const std::string k = kv.first.as<std::string>();
       if (k != "name" && k != "scenario" && k != "seeds" && k != "max" && k != "min")
-        throw ConfigError(path, where + "." + k, "unknown key (accepted: name, scenario, seeds, max, min)");
+        throw ConfigError(
+            path, where + "." + k, "unknown key (accepted: name, scenario, seeds, max, min)");
     }
     Gate gate;
     gate.name = n["name"] ? n["name"].as<std::string>() : where;
@@ -49,13 +51,16 @@ std::vector<GateCheck> RunGates(const std::string& path, int jobs) {
       if (!n[bound]) continue;
       for (const auto& kv : n[bound]) {
         const std::string m = kv.first.as<std::string>();
-        if (!metric_names.count(m)) throw ConfigError(path, where + "." + bound + "." + m, "not a trial metric");
+        if (!metric_names.count(m))
+          throw ConfigError(path, where + "." + bound + "." + m, "not a trial metric");
         double v = 0;
-        if (!YAML::convert<double>::decode(kv.second, v)) throw ConfigError(path, where + "." + bound + "." + m, "expected a number");
+        if (!YAML::convert<double>::decode(kv.second, v))
+          throw ConfigError(path, where + "." + bound + "." + m, "expected a number");
         (std::string(bound) == "max" ? gate.max : gate.min).emplace_back(m, v);
       }
     }
-    if (gate.max.empty() && gate.min.empty()) throw ConfigError(path, where, "a gate needs max or min thresholds");
+    if (gate.max.empty() && gate.min.empty())
+      throw ConfigError(path, where, "a gate needs max or min thresholds");
     std::vector<uint64_t> seeds = {1};
     if (n["seeds"]) seeds = n["seeds"].as<std::vector<uint64_t>>();
     for (uint64_t s : seeds) {
@@ -95,7 +100,8 @@ std::vector<GateCheck> RunGates(const std::string& path, int jobs) {
         for (size_t i = 0; i < work.size(); ++i) {
           if (work[i].gate != g) continue;
           double v = NAN;
-          for (const auto& [name, value] : metrics[i].Columns()) if (name == m) v = value;
+          for (const auto& [name, value] : metrics[i].Columns())
+            if (name == m) v = value;
           const bool worse = std::isnan(v) || (is_max ? v > c.worst : v < c.worst);
           if (worse && !std::isnan(c.worst)) {
             c.worst = v;

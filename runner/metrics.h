@@ -22,7 +22,7 @@ struct TrialMetrics {
   double ps_offset_deg = 0, ps_std_deg = 0, ps_rms_deg = 0;
   double carrying_err_deg = 0;  // mean estimated carrying angle minus the true one
   double carrying_std_deg = 0;  // standard deviation of the estimated carrying angle
-  bool signs_ok = false;  // j1 and j2 point as the truth's (not just up to sign)
+  bool signs_ok = false;        // j1 and j2 point as the truth's (not just up to sign)
   bool converged = false;
   bool identifiable = false;
   int iterations = 0;

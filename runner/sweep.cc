@@ -54,7 +54,8 @@ std::string CsvHeader(const Sweep& s) {
 std::string CsvRow(const TrialRow& r) {
   std::string line = fmt::format("{},{}", r.trial, r.seed);
   for (const std::string& l : r.labels) line += "," + l;
-  for (const auto& [name, v] : r.metrics) line += std::isnan(v) ? ",nan" : fmt::format(",{:.6g}", v);
+  for (const auto& [name, v] : r.metrics)
+    line += std::isnan(v) ? ",nan" : fmt::format(",{:.6g}", v);
   return line + fmt::format(",{:.3f}", r.total_ms);
 }
 
@@ -82,7 +83,8 @@ std::vector<TrialRow> ReadTrialsCsv(const Sweep& s, const std::string& path) {
   while (std::getline(lines, line)) {
     ++line_no;
     if (line_no == 1) {
-      if (line != CsvHeader(s)) throw InputError(path, 1, "", "written by a different sweep (header differs)");
+      if (line != CsvHeader(s))
+        throw InputError(path, 1, "", "written by a different sweep (header differs)");
       continue;
     }
     const std::vector<std::string> f = SplitComma(line);
@@ -133,7 +135,8 @@ struct Stat {
 Stat StatOf(const std::vector<double>& values) {
   Stat s;
   std::vector<double> v;
-  for (double x : values) if (!std::isnan(x)) v.push_back(x);
+  for (double x : values)
+    if (!std::isnan(x)) v.push_back(x);
   s.n = v.size();
   if (v.empty()) {
     s.mean = s.std = s.min = s.max = s.median = std::nan("");
@@ -150,7 +153,8 @@ Stat StatOf(const std::vector<double>& values) {
 }
 
 double MetricOf(const TrialRow& r, const std::string& name) {
-  for (const auto& [n, v] : r.metrics) if (n == name) return v;
+  for (const auto& [n, v] : r.metrics)
+    if (n == name) return v;
   return std::nan("");
 }
 
@@ -171,11 +175,22 @@ class Progress {
     const double eta = rate > 0 ? (total_ - done) / rate : 0;
     if (tty_) {
       const int width = 30, filled = total_ ? static_cast<int>(width * done / total_) : width;
-      std::fprintf(stderr, "\r[%s%s] %zu/%zu  %.1f trials/s  ETA %s ", std::string(filled, '#').c_str(),
-                   std::string(width - filled, ' ').c_str(), done, total_, rate, Eta(eta).c_str());
+      std::fprintf(stderr,
+                   "\r[%s%s] %zu/%zu  %.1f trials/s  ETA %s ",
+                   std::string(filled, '#').c_str(),
+                   std::string(width - filled, ' ').c_str(),
+                   done,
+                   total_,
+                   rate,
+                   Eta(eta).c_str());
       if (final) std::fprintf(stderr, "\n");
     } else {
-      std::fprintf(stderr, "sweep: %zu/%zu trials, %.1f trials/s, ETA %s\n", done, total_, rate, Eta(eta).c_str());
+      std::fprintf(stderr,
+                   "sweep: %zu/%zu trials, %.1f trials/s, ETA %s\n",
+                   done,
+                   total_,
+                   rate,
+                   Eta(eta).c_str());
     }
   }
   void SetAlreadyDone(size_t n) { already_ = n; }
@@ -184,7 +199,8 @@ class Progress {
   double done_this_run_(size_t done) const { return static_cast<double>(done - already_); }
   static std::string Eta(double s) {
     const int t = static_cast<int>(std::lround(s));
-    return t >= 3600 ? fmt::format("{}h{:02}m", t / 3600, t / 60 % 60) : fmt::format("{}m{:02}s", t / 60, t % 60);
+    return t >= 3600 ? fmt::format("{}h{:02}m", t / 3600, t / 60 % 60)
+                     : fmt::format("{}m{:02}s", t / 60, t % 60);
   }
   size_t total_;
   bool enabled_, tty_;
@@ -216,10 +232,12 @@ Scenario Sweep::ScenarioOf(size_t trial) const {
   YAML::Node node = YAML::Clone(base);
   if (!node.IsMap()) node = YAML::Node(YAML::NodeType::Map);
   const std::vector<size_t> idx = Combination(trial);
-  for (size_t a = 0; a < axes.size(); ++a) SetYamlKey(node, axes[a].key, YAML::Clone(axes[a].values[idx[a]]));
+  for (size_t a = 0; a < axes.size(); ++a)
+    SetYamlKey(node, axes[a].key, YAML::Clone(axes[a].values[idx[a]]));
   node["seed"] = SeedOf(trial);
   std::string where = file;
-  for (size_t a = 0; a < axes.size(); ++a) where += (a ? ", " : " (") + axes[a].key + "=" + axes[a].labels[idx[a]];
+  for (size_t a = 0; a < axes.size(); ++a)
+    where += (a ? ", " : " (") + axes[a].key + "=" + axes[a].labels[idx[a]];
   if (!axes.empty()) where += ")";
   return ScenarioFromYaml(node, where);
 }
@@ -239,7 +257,9 @@ Sweep LoadSweep(const std::string& path) {
   const std::set<std::string> known = {"name", "base", "set", "vary", "seeds", "table1"};
   for (const auto& kv : root) {
     if (!known.count(kv.first.as<std::string>()))
-      throw ConfigError(path, kv.first.as<std::string>(), "unknown key (accepted: name, base, set, vary, seeds, table1)",
+      throw ConfigError(path,
+                        kv.first.as<std::string>(),
+                        "unknown key (accepted: name, base, set, vary, seeds, table1)",
                         kv.first.Mark().line + 1);
   }
   Sweep s;
@@ -252,7 +272,8 @@ Sweep LoadSweep(const std::string& path) {
   } else if (base.IsScalar()) {
     fs::path p = base.as<std::string>();
     if (p.is_relative()) p = fs::path(path).parent_path() / p;
-    if (!fs::is_regular_file(p)) throw ConfigError(path, "base", "file '" + p.string() + "' does not exist");
+    if (!fs::is_regular_file(p))
+      throw ConfigError(path, "base", "file '" + p.string() + "' does not exist");
     s.base = YAML::LoadFile(p.string());
     // files named in the base are relative to it: make them absolute
     for (const char* k : {"model", "motion"}) {
@@ -272,7 +293,8 @@ Sweep LoadSweep(const std::string& path) {
   }
   const std::vector<std::string> keys = ScenarioKeys();
   if (root["vary"]) {
-    if (!root["vary"].IsMap()) throw ConfigError(path, "vary", "expected a map of scenario keys to lists or ranges");
+    if (!root["vary"].IsMap())
+      throw ConfigError(path, "vary", "expected a map of scenario keys to lists or ranges");
     for (const auto& kv : root["vary"]) {
       SweepAxis a;
       a.key = kv.first.as<std::string>();
@@ -282,19 +304,24 @@ Sweep LoadSweep(const std::string& path) {
       const YAML::Node v = kv.second;
       if (v.IsSequence()) {
         for (const YAML::Node& x : v) {
-          if (!x.IsScalar()) throw ConfigError(path, "vary." + a.key, "list values must be scalars", line);
+          if (!x.IsScalar())
+            throw ConfigError(path, "vary." + a.key, "list values must be scalars", line);
           a.values.push_back(x);
         }
       } else if (v.IsMap() && v["from"] && v["to"] && v["step"] && v.size() == 3) {
         double from, to, step;
-        if (!YAML::convert<double>::decode(v["from"], from) || !YAML::convert<double>::decode(v["to"], to) ||
+        if (!YAML::convert<double>::decode(v["from"], from) ||
+            !YAML::convert<double>::decode(v["to"], to) ||
             !YAML::convert<double>::decode(v["step"], step) || step <= 0 || to < from)
-          throw ConfigError(path, "vary." + a.key, "a range needs numbers from <= to and step > 0", line);
+          throw ConfigError(
+              path, "vary." + a.key, "a range needs numbers from <= to and step > 0", line);
         const int n = static_cast<int>(std::floor((to - from) / step + 1e-9)) + 1;
-        if (n > 10000) throw ConfigError(path, "vary." + a.key, "range has more than 10000 values", line);
+        if (n > 10000)
+          throw ConfigError(path, "vary." + a.key, "range has more than 10000 values", line);
         for (int i = 0; i < n; ++i) a.values.push_back(YAML::Node(from + i * step));
       } else {
-        throw ConfigError(path, "vary." + a.key, "expected a list [..] or a range {from, to, step}", line);
+        throw ConfigError(
+            path, "vary." + a.key, "expected a list [..] or a range {from, to, step}", line);
       }
       if (a.values.empty()) throw ConfigError(path, "vary." + a.key, "no values", line);
       for (const YAML::Node& x : a.values) a.labels.push_back(Scalar(x));
@@ -312,7 +339,8 @@ Sweep LoadSweep(const std::string& path) {
   } else if (seeds.IsSequence()) {
     for (const YAML::Node& x : seeds) {
       long long v = 0;
-      if (!YAML::convert<long long>::decode(x, v) || v < 0) throw ConfigError(path, "seeds", "seeds must be non-negative integers");
+      if (!YAML::convert<long long>::decode(x, v) || v < 0)
+        throw ConfigError(path, "seeds", "seeds must be non-negative integers");
       s.seeds.push_back(static_cast<uint64_t>(v));
     }
   } else {
@@ -380,7 +408,8 @@ std::vector<TrialRow> RunSweep(const Sweep& sweep, const SweepOptions& o) {
         row.trial = t;
         row.seed = sweep.SeedOf(t);
         const std::vector<size_t> idx = sweep.Combination(t);
-        for (size_t a = 0; a < sweep.axes.size(); ++a) row.labels.push_back(sweep.axes[a].labels[idx[a]]);
+        for (size_t a = 0; a < sweep.axes.size(); ++a)
+          row.labels.push_back(sweep.axes[a].labels[idx[a]]);
         row.metrics = out.metrics.Columns();
         row.total_ms = out.metrics.total_ms;
         if (t < o.save_first) {
@@ -388,8 +417,9 @@ std::vector<TrialRow> RunSweep(const Sweep& sweep, const SweepOptions& o) {
           fs::create_directories(dir);
           WriteRecordingCsv(out.simulation.recording, (dir / "recording.csv").string());
           WriteFileAtomically((dir / "truth.json").string(), TruthToJson(out.simulation.truth, sc));
-          WriteFileAtomically((dir / "result.json").string(),
-                              PipelineResultToJson(out.result, out.params, out.simulation.recording));
+          WriteFileAtomically(
+              (dir / "result.json").string(),
+              PipelineResultToJson(out.result, out.params, out.simulation.recording));
           if (out.result.calibration.usable())
             WriteFileAtomically((dir / "angles.csv").string(),
                                 AnglesToCsv(out.result, out.simulation.recording));
@@ -408,14 +438,17 @@ std::vector<TrialRow> RunSweep(const Sweep& sweep, const SweepOptions& o) {
   };
   const int jobs = o.jobs > 0 ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
   std::vector<std::thread> pool;
-  for (int j = 0; j < std::min<int>(jobs, std::max<size_t>(1, todo.size())); ++j) pool.emplace_back(worker);
+  for (int j = 0; j < std::min<int>(jobs, std::max<size_t>(1, todo.size())); ++j)
+    pool.emplace_back(worker);
   for (std::thread& th : pool) th.join();
   std::fclose(csv);
   if (error) std::rethrow_exception(error);
   if (todo.empty()) progress.Update(finished);
 
   // the final file in trial order
-  std::sort(rows.begin(), rows.end(), [](const TrialRow& a, const TrialRow& b) { return a.trial < b.trial; });
+  std::sort(rows.begin(), rows.end(), [](const TrialRow& a, const TrialRow& b) {
+    return a.trial < b.trial;
+  });
   std::string text = CsvHeader(sweep) + "\n";
   for (const TrialRow& r : rows) text += CsvRow(r) + "\n";
   WriteFileAtomically(csv_path, text);
@@ -423,7 +456,8 @@ std::vector<TrialRow> RunSweep(const Sweep& sweep, const SweepOptions& o) {
   return rows;
 }
 
-std::vector<TrialRow> MergeSweeps(const std::vector<std::string>& dirs, const std::string& out_dir) {
+std::vector<TrialRow> MergeSweeps(const std::vector<std::string>& dirs,
+                                  const std::string& out_dir) {
   if (dirs.empty()) throw InputError("merge", 0, "", "no shard directories given");
   std::string fingerprint;
   std::vector<TrialRow> rows;
@@ -442,11 +476,14 @@ std::vector<TrialRow> MergeSweeps(const std::vector<std::string>& dirs, const st
       throw InputError(sf, 0, "", "a different sweep than " + dirs.front());
     }
     for (TrialRow& r : ReadTrialsCsv(sweep, (fs::path(d) / "trials.csv").string())) {
-      if (!seen.insert(r.trial).second) throw InputError(d, 0, "", fmt::format("trial {} appears in two shards", r.trial));
+      if (!seen.insert(r.trial).second)
+        throw InputError(d, 0, "", fmt::format("trial {} appears in two shards", r.trial));
       rows.push_back(std::move(r));
     }
   }
-  std::sort(rows.begin(), rows.end(), [](const TrialRow& a, const TrialRow& b) { return a.trial < b.trial; });
+  std::sort(rows.begin(), rows.end(), [](const TrialRow& a, const TrialRow& b) {
+    return a.trial < b.trial;
+  });
   fs::create_directories(out_dir);
   WriteFileAtomically((fs::path(out_dir) / "sweep.yaml").string(), fingerprint);
   std::string text = CsvHeader(sweep) + "\n";
@@ -457,8 +494,11 @@ std::vector<TrialRow> MergeSweeps(const std::vector<std::string>& dirs, const st
 }
 
 std::string SummaryMarkdown(const Sweep& sweep, const std::vector<TrialRow>& rows) {
-  std::string md = fmt::format("# Sweep `{}`\n\n{} trials of {} ({} seeds per combination).\n\n", sweep.name,
-                               rows.size(), sweep.num_trials(), sweep.seeds.size());
+  std::string md = fmt::format("# Sweep `{}`\n\n{} trials of {} ({} seeds per combination).\n\n",
+                               sweep.name,
+                               rows.size(),
+                               sweep.num_trials(),
+                               sweep.seeds.size());
   // groups by the varied keys, in trial order
   std::vector<std::vector<std::string>> order;
   std::map<std::vector<std::string>, std::vector<const TrialRow*>> groups;
@@ -466,9 +506,15 @@ std::string SummaryMarkdown(const Sweep& sweep, const std::vector<TrialRow>& row
     if (!groups.count(r.labels)) order.push_back(r.labels);
     groups[r.labels].push_back(&r);
   }
-  const std::vector<std::string> shown = {"axis1_err_deg", "axis2_err_deg", "delta_rms_deg",
-                                          "fe_rms_deg",    "ps_rms_deg",    "carrying_std_deg"};
-  md += "Median (max) over the seeds of each combination; angle metrics over identifiable trials only.\n\n|";
+  const std::vector<std::string> shown = {"axis1_err_deg",
+                                          "axis2_err_deg",
+                                          "delta_rms_deg",
+                                          "fe_rms_deg",
+                                          "ps_rms_deg",
+                                          "carrying_std_deg"};
+  md +=
+      "Median (max) over the seeds of each combination; angle metrics over identifiable trials "
+      "only.\n\n|";
   for (const SweepAxis& a : sweep.axes) md += " " + a.key + " |";
   md += " n | identifiable | converged | signs ok |";
   for (const std::string& m : shown) md += " " + m + " |";
@@ -485,8 +531,11 @@ std::string SummaryMarkdown(const Sweep& sweep, const std::vector<TrialRow>& row
       conv += MetricOf(*r, "converged") > 0.5;
       signs += MetricOf(*r, "signs_ok") > 0.5;
     }
-    md += fmt::format(" {} | {:.0f}% | {:.0f}% | {:.0f}% |", g.size(), 100.0 * ident / g.size(),
-                      100.0 * conv / g.size(), 100.0 * signs / g.size());
+    md += fmt::format(" {} | {:.0f}% | {:.0f}% | {:.0f}% |",
+                      g.size(),
+                      100.0 * ident / g.size(),
+                      100.0 * conv / g.size(),
+                      100.0 * signs / g.size());
     for (const std::string& m : shown) {
       std::vector<double> v;
       for (const TrialRow* r : g) v.push_back(MetricOf(*r, m));
@@ -510,10 +559,12 @@ std::string SummaryMarkdown(const Sweep& sweep, const std::vector<TrialRow>& row
                         {"Offset PS", "ps_offset_deg", {-8.13, -3.22, -5.16, 1.53}},
                         {"stdev(beta)", "carrying_std_deg", {1.06, 3.67, 2.14, 0.73}}};
     md += "\n## The seed's Table 1 beside this sweep\n\n";
-    md += "Deviations [deg] of the estimated angles from the truth (ours; simulated) and from the optical "
-          "reference (seed; 12 real trials). Offset: mean error after the zero point at the first "
-          "sample; Std: its standard deviation; stdev(beta): standard deviation of the estimated "
-          "carrying angle.\n\n";
+    md +=
+        "Deviations [deg] of the estimated angles from the truth (ours; simulated) and from the "
+        "optical "
+        "reference (seed; 12 real trials). Offset: mean error after the zero point at the first "
+        "sample; Std: its standard deviation; stdev(beta): standard deviation of the estimated "
+        "carrying angle.\n\n";
     md += "| | ";
     for (const Col& c : cols) md += fmt::format("{} ours | {} seed | ", c.title, c.title);
     md += "\n|---|";
@@ -562,8 +613,12 @@ void WriteSummaries(const Sweep& sweep, const std::vector<TrialRow>& rows, const
       for (const TrialRow* r : by[labels]) v.push_back(MetricOf(*r, m));
       const Stat s = StatOf(v);
       auto num = [](double x) { return std::isnan(x) ? json(nullptr) : json(x); };
-      g["metrics"][m] = {{"mean", num(s.mean)}, {"median", num(s.median)}, {"min", num(s.min)},
-                         {"max", num(s.max)},   {"std", num(s.std)},       {"n", s.n}};
+      g["metrics"][m] = {{"mean", num(s.mean)},
+                         {"median", num(s.median)},
+                         {"min", num(s.min)},
+                         {"max", num(s.max)},
+                         {"std", num(s.std)},
+                         {"n", s.n}};
     }
     groups.push_back(g);
   }

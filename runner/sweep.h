@@ -60,10 +60,10 @@ struct TrialRow {
 
 struct SweepOptions {
   std::string out_dir;
-  int jobs = 0;              // 0: all cores
-  size_t shard_index = 0;    // K of --shard K/N
-  size_t shard_count = 1;    // N
-  size_t save_first = 0;     // keep recording, truth, result and angles of the first trials
+  int jobs = 0;            // 0: all cores
+  size_t shard_index = 0;  // K of --shard K/N
+  size_t shard_count = 1;  // N
+  size_t save_first = 0;   // keep recording, truth, result and angles of the first trials
   bool progress = true;
 };
 

@@ -29,8 +29,8 @@ TrialOutput RunTrial(const Scenario& sc) {
   if (sc.estimator.online && out.result.calibration.usable()) {
     OnlineParams op;
     op.calibration = out.params.calibration;
-    const OnlineRun run = RunOnline(out.simulation.recording, op, out.result.calibration.j1_S1,
-                                    out.result.calibration.j2_S2);
+    const OnlineRun run = RunOnline(
+        out.simulation.recording, op, out.result.calibration.j1_S1, out.result.calibration.j2_S2);
     out.metrics.online_convergence_s = run.convergence_s;
     out.metrics.online_us_per_sample = run.mean_push_us;
   }

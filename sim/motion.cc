@@ -56,7 +56,9 @@ class KeyframeMotion : public Motion {
     double t0, T;
     Pose from, to;  // [deg]
   };
-  KeyframeMotion(std::vector<Segment> segments, double duration, std::array<SineSum, 5> wobble,
+  KeyframeMotion(std::vector<Segment> segments,
+                 double duration,
+                 std::array<SineSum, 5> wobble,
                  double wobble_deg)
       : segments_(std::move(segments)),
         duration_(duration),
@@ -64,8 +66,8 @@ class KeyframeMotion : public Motion {
         wobble_deg_(wobble_deg) {}
 
   JointState Evaluate(double t) const override {
-    auto it = std::upper_bound(segments_.begin(), segments_.end(), t,
-                               [](double t, const Segment& s) { return t < s.t0; });
+    auto it = std::upper_bound(
+        segments_.begin(), segments_.end(), t, [](double t, const Segment& s) { return t < s.t0; });
     const Segment& s = *(it == segments_.begin() ? it : std::prev(it));
     const double tau = std::clamp((t - s.t0) / s.T, 0.0, 1.0);
     // minimum-jerk profile: s = 10 tau^3 - 15 tau^4 + 6 tau^5
@@ -121,7 +123,9 @@ const std::vector<Keyframe>& TaskCycle(const std::string& kind) {
 
 std::unique_ptr<Motion> MakeTaskMotion(const Scenario& sc, std::mt19937_64& rng) {
   const double duration = sc.ResolvedDuration();
-  const double nominal_cycle_s = sc.motion.speed == "slow" ? 8.5 : sc.motion.speed == "fast" ? 3.5 : 6.0;
+  const double nominal_cycle_s = sc.motion.speed == "slow"   ? 8.5
+                                 : sc.motion.speed == "fast" ? 3.5
+                                                             : 6.0;
   const int cycles = std::max(1, static_cast<int>(std::lround(duration / nominal_cycle_s)));
   const std::vector<Keyframe>& cycle = TaskCycle(sc.motion.kind);
   double units = 0;
@@ -157,8 +161,8 @@ std::unique_ptr<Motion> MakeTaskMotion(const Scenario& sc, std::mt19937_64& rng)
 // q = c + h tanh(x(t)), x a unit-RMS sum of sinusoids.
 class RandomMotion : public Motion {
  public:
-  RandomMotion(double duration, Pose center, Pose half, std::array<bool, 5> active,
-               std::array<SineSum, 5> x)
+  RandomMotion(
+      double duration, Pose center, Pose half, std::array<bool, 5> active, std::array<SineSum, 5> x)
       : duration_(duration), center_(center), half_(half), active_(active), x_(std::move(x)) {}
 
   JointState Evaluate(double t) const override {
@@ -189,7 +193,10 @@ class RandomMotion : public Motion {
 std::unique_ptr<Motion> MakeRandomMotion(const Scenario& sc, std::mt19937_64& rng) {
   const Pose center = {30, 25, 0, 75, 0};
   const double a = sc.motion.amplitude_deg;
-  const Pose half = {std::min(a, 35.0), std::min(a, 25.0), std::min(a, 40.0), std::min(a, 70.0),
+  const Pose half = {std::min(a, 35.0),
+                     std::min(a, 25.0),
+                     std::min(a, 40.0),
+                     std::min(a, 70.0),
                      std::min(a, 75.0)};
   std::array<bool, 5> active = {true, true, true, true, true};
   const std::string& k = sc.motion.kind;
@@ -224,7 +231,8 @@ class CubicSpline {
     size_t i = std::upper_bound(t_.begin(), t_.end(), t) - t_.begin();
     i = std::clamp<size_t>(i, 1, t_.size() - 1) - 1;
     const double h = t_[i + 1] - t_[i], a = (t_[i + 1] - t) / h, b = (t - t_[i]) / h;
-    y = a * y_[i] + b * y_[i + 1] + ((a * a * a - a) * m_[i] + (b * b * b - b) * m_[i + 1]) * h * h / 6;
+    y = a * y_[i] + b * y_[i + 1] +
+        ((a * a * a - a) * m_[i] + (b * b * b - b) * m_[i + 1]) * h * h / 6;
     yd = (y_[i + 1] - y_[i]) / h + ((1 - 3 * a * a) * m_[i] + (3 * b * b - 1) * m_[i + 1]) * h / 6;
     ydd = a * m_[i] + b * m_[i + 1];
   }
@@ -255,8 +263,12 @@ class ReplayMotion : public Motion {
 };
 
 std::unique_ptr<Motion> MakeReplayMotion(const Scenario& sc) {
-  static const char* kColumns[] = {"t", "shoulder_flexion_deg", "shoulder_abduction_deg",
-                                   "shoulder_rotation_deg", "fe_deg", "ps_deg"};
+  static const char* kColumns[] = {"t",
+                                   "shoulder_flexion_deg",
+                                   "shoulder_abduction_deg",
+                                   "shoulder_rotation_deg",
+                                   "fe_deg",
+                                   "ps_deg"};
   const std::string& path = sc.motion.file;
   std::ifstream in(path);
   if (!in) throw InputError(path, 0, "", "cannot open joint-angle file");
@@ -269,7 +281,8 @@ std::unique_ptr<Motion> MakeReplayMotion(const Scenario& sc) {
   while (std::getline(in, line)) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.find_first_not_of(" \t") == std::string::npos || line[line.find_first_not_of(" \t")] == '#')
+    if (line.find_first_not_of(" \t") == std::string::npos ||
+        line[line.find_first_not_of(" \t")] == '#')
       continue;
     std::vector<std::string> f;
     std::stringstream ss(line);
@@ -281,7 +294,8 @@ std::unique_ptr<Motion> MakeReplayMotion(const Scenario& sc) {
     if (!have_header) {
       for (int c = 0; c < 6; ++c) {
         auto it = std::find(f.begin(), f.end(), kColumns[c]);
-        if (it == f.end()) throw InputError(path, line_no, kColumns[c], "required column is missing");
+        if (it == f.end())
+          throw InputError(path, line_no, kColumns[c], "required column is missing");
         col[c] = static_cast<int>(it - f.begin());
       }
       n_fields = f.size();
@@ -311,7 +325,8 @@ std::unique_ptr<Motion> MakeReplayMotion(const Scenario& sc) {
   const double span = data[0].back() - data[0].front();
   double duration = sc.motion.duration_s > 0 ? sc.motion.duration_s : span;
   if (duration > span + 1e-9)
-    throw ConfigError(path, "motion.duration_s",
+    throw ConfigError(path,
+                      "motion.duration_s",
                       "longer than the replay file's span of " + std::to_string(span) + " s");
   return std::make_unique<ReplayMotion>(std::move(splines), data[0].front(), duration);
 }

@@ -23,8 +23,8 @@ class Section {
   Section(YAML::Node node, std::string file, std::string path)
       : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)) {
     if (node_ && !node_.IsNull() && !node_.IsMap())
-      throw ConfigError(file_, path_.empty() ? "(top level)" : path_, "expected a map of keys",
-                        Line(node_));
+      throw ConfigError(
+          file_, path_.empty() ? "(top level)" : path_, "expected a map of keys", Line(node_));
   }
 
   void Number(const char* key, double& value, double lo, double hi, const char* unit) {
@@ -117,7 +117,9 @@ class Section {
     for (const auto& kv : node_) {
       const std::string k = kv.first.as<std::string>();
       if (!taken_.count(k))
-        throw ConfigError(file_, Key(k.c_str()), "unknown key (accepted: " + Join(Accepted()) + ")",
+        throw ConfigError(file_,
+                          Key(k.c_str()),
+                          "unknown key (accepted: " + Join(Accepted()) + ")",
                           Line(kv.first));
     }
   }
@@ -180,7 +182,9 @@ void ReadHeading(Section s, HeadingParams& h) {
 
 }  // namespace
 
-ConfigError::ConfigError(const std::string& file, const std::string& key, const std::string& reason,
+ConfigError::ConfigError(const std::string& file,
+                         const std::string& key,
+                         const std::string& reason,
                          int line)
     : std::runtime_error(file + (line > 0 ? ":" + std::to_string(line) : "") +
                          (key.empty() ? "" : ": key '" + key + "'") + ": " + reason) {}
@@ -209,8 +213,10 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
   top.Integer("seed", sc.seed);
   {
     Section s = top.Sub("seeds");
-    for (auto [key, field] : {std::pair{"motion", &sc.seeds.motion}, {"mounting", &sc.seeds.mounting},
-                              {"noise", &sc.seeds.noise}, {"disturbance", &sc.seeds.disturbance}}) {
+    for (auto [key, field] : {std::pair{"motion", &sc.seeds.motion},
+                              {"mounting", &sc.seeds.mounting},
+                              {"noise", &sc.seeds.noise},
+                              {"disturbance", &sc.seeds.disturbance}}) {
       uint64_t v = 0;
       bool given = node && node["seeds"] && node["seeds"][key];
       s.Integer(key, v);
@@ -235,9 +241,10 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
   }
   {
     Section s = top.Sub("motion");
-    s.Choice("kind", sc.motion.kind,
-             {"pick_and_place", "drinking", "random", "fe_only", "ps_only", "shoulder_only",
-              "replay"});
+    s.Choice(
+        "kind",
+        sc.motion.kind,
+        {"pick_and_place", "drinking", "random", "fe_only", "ps_only", "shoulder_only", "replay"});
     s.Choice("speed", sc.motion.speed, {"slow", "medium", "fast"});
     s.Number("duration_s", sc.motion.duration_s, 0.0, 3600, "s");
     s.Number("rate_hz", sc.motion.rate_hz, 10, 2000, "Hz");
@@ -254,10 +261,16 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
   {
     Section s = top.Sub("sensors");
     Section g = s.Sub("gyro");
-    g.Number("noise_density_rad_s_sqrthz", sc.sensors.gyro.noise_density_rad_s_sqrthz, 0, 0.1,
+    g.Number("noise_density_rad_s_sqrthz",
+             sc.sensors.gyro.noise_density_rad_s_sqrthz,
+             0,
+             0.1,
              "rad/s/sqrt(Hz)");
     g.Number("bias_rad_s", sc.sensors.gyro.bias_rad_s, 0, 1, "rad/s");
-    g.Number("bias_walk_rad_s2_sqrthz", sc.sensors.gyro.bias_walk_rad_s2_sqrthz, 0, 0.1,
+    g.Number("bias_walk_rad_s2_sqrthz",
+             sc.sensors.gyro.bias_walk_rad_s2_sqrthz,
+             0,
+             0.1,
              "rad/s^2/sqrt(Hz)");
     g.Finish();
     Section o = s.Sub("orientation");

@@ -18,7 +18,9 @@ namespace elbowcal {
 // A configuration file is wrong: names the file, the key (dotted path) and the reason.
 class ConfigError : public std::runtime_error {
  public:
-  ConfigError(const std::string& file, const std::string& key, const std::string& reason,
+  ConfigError(const std::string& file,
+              const std::string& key,
+              const std::string& reason,
               int line = 0);
 };
 
@@ -63,16 +65,16 @@ struct GyroParams {
 };
 
 struct OrientationNoiseParams {
-  double inclination_deg = 0.2;   // std of the time-varying inclination error [deg]
-  double correlation_s = 1.0;     // time constant of the (Gauss-Markov) inclination error [s]
+  double inclination_deg = 0.2;  // std of the time-varying inclination error [deg]
+  double correlation_s = 1.0;    // time constant of the (Gauss-Markov) inclination error [s]
 };
 
 // Transmission and sensor artefacts, as Poisson events per sensor, from the noise stream.
 struct ArtifactParams {
-  double spikes_per_s = 0.0;     // gyro spikes: one sample off by spike_rad_s in a random direction
-  double spike_rad_s = 2.0;      // spike magnitude [rad/s]
-  double dropouts_per_s = 0.0;   // dropouts: the sensor's gyro and orientation hold their last value
-  double dropout_s = 0.1;        // dropout duration [s]
+  double spikes_per_s = 0.0;    // gyro spikes: one sample off by spike_rad_s in a random direction
+  double spike_rad_s = 2.0;     // spike magnitude [rad/s]
+  double dropouts_per_s = 0.0;  // dropouts: the sensor's gyro and orientation hold their last value
+  double dropout_s = 0.1;       // dropout duration [s]
 };
 
 struct SensorErrorParams {
@@ -83,14 +85,14 @@ struct SensorErrorParams {
 
 // Heading error injected into one sensor: q_meas = Rz(delta_i(t)) * q_true.
 struct HeadingParams {
-  std::string kind = "none";     // none, constant, ramp, sinusoid, steps, random_walk
-  double offset_deg = 0.0;       // constant part [deg]
-  double rate_deg_s = 0.0;       // ramp slope [deg/s]
-  double amplitude_deg = 0.0;    // sinusoid amplitude [deg]; steps: height of each step [deg]
-  double period_s = 30.0;        // sinusoid period [s]; steps: time between steps [s]
-  double phase_deg = 0.0;        // sinusoid phase [deg]
-  double transition_s = 0.5;     // steps: duration of each smooth transition [s]
-  double walk_deg_sqrts = 2.0;   // random_walk density [deg/sqrt(s)]
+  std::string kind = "none";    // none, constant, ramp, sinusoid, steps, random_walk
+  double offset_deg = 0.0;      // constant part [deg]
+  double rate_deg_s = 0.0;      // ramp slope [deg/s]
+  double amplitude_deg = 0.0;   // sinusoid amplitude [deg]; steps: height of each step [deg]
+  double period_s = 30.0;       // sinusoid period [s]; steps: time between steps [s]
+  double phase_deg = 0.0;       // sinusoid phase [deg]
+  double transition_s = 0.5;    // steps: duration of each smooth transition [s]
+  double walk_deg_sqrts = 2.0;  // random_walk density [deg/sqrt(s)]
 };
 
 struct HeadingDisturbance {
@@ -102,14 +104,14 @@ struct HeadingDisturbance {
 };
 
 struct ReferenceParams {
-  bool enabled = true;    // write reference angles (fe_deg, carrying_deg, ps_deg) into the CSV
-  double noise_deg = 0.0; // white noise on the reference angles [deg] (optical system error)
+  bool enabled = true;     // write reference angles (fe_deg, carrying_deg, ps_deg) into the CSV
+  double noise_deg = 0.0;  // white noise on the reference angles [deg] (optical system error)
 };
 
 struct EstimatorSettings {
-  std::string solver = "gn";  // gn, ceres
-  double window_s = 4.0;      // heading tracking window [s]
-  double step_s = 0.25;       // heading tracking step [s]
+  std::string solver = "gn";           // gn, ceres
+  double window_s = 4.0;               // heading tracking window [s]
+  double step_s = 0.25;                // heading tracking step [s]
   std::string heading_model = "auto";  // linear, pwl, spline, auto (see estimator/pipeline.h)
   std::string loss = "none";           // none, huber, cauchy: robust loss of the calibration
   double loss_scale_rad_s = 0.05;      // residual scale of the robust loss [rad/s]

@@ -33,7 +33,13 @@ using ModelPtr = std::unique_ptr<mjModel, ModelDeleter>;
 using DataPtr = std::unique_ptr<mjData, DataDeleter>;
 
 // independent random streams, one per kind of randomness
-enum class Stream : uint64_t { kMotion = 1, kMounting = 2, kNoise = 3, kDisturbance = 4, kReference = 5 };
+enum class Stream : uint64_t {
+  kMotion = 1,
+  kMounting = 2,
+  kNoise = 3,
+  kDisturbance = 4,
+  kReference = 5
+};
 
 std::mt19937_64 MakeStream(uint64_t seed, Stream s) {
   // splitmix64 of (seed, stream) so that neighbouring seeds give unrelated streams
@@ -74,7 +80,8 @@ void SetQuat(mjtNum* dst, const Eigen::Quaterniond& q) {
 }
 
 // heading error of one sensor at the sample times [rad]
-std::vector<double> HeadingError(const HeadingParams& h, const std::vector<double>& t,
+std::vector<double> HeadingError(const HeadingParams& h,
+                                 const std::vector<double>& t,
                                  std::mt19937_64& rng) {
   std::vector<double> d(t.size(), 0.0);
   std::normal_distribution<double> n(0.0, 1.0);
@@ -151,8 +158,12 @@ Simulation Simulate(const Scenario& sc) {
 
   Truth truth;
   std::uniform_real_distribution<double> azimuth(-kPi, kPi);
-  auto mount = [&](const SensorMount& p, int site, double segment_length, const Eigen::Vector3d& j,
-                   Eigen::Quaterniond& q_BS, Eigen::Vector3d& j_S) {
+  auto mount = [&](const SensorMount& p,
+                   int site,
+                   double segment_length,
+                   const Eigen::Vector3d& j,
+                   Eigen::Quaterniond& q_BS,
+                   Eigen::Vector3d& j_S) {
     // the site sits on the skin: distance from the distal joint along -y, radial offset around y
     const double phi = sc.mounting.mode == "random" ? azimuth(mount_rng) : 0.0;
     q_BS = sc.mounting.mode == "random"
@@ -164,13 +175,23 @@ Simulation Simulate(const Scenario& sc) {
     SetQuat(m->site_quat + 4 * site, q_BS);
     j_S = q_BS.conjugate() * j;
   };
-  mount(sc.mounting.s1, s_imu1, sc.model.upper_arm_length_m, Eigen::Vector3d::UnitZ(),
-        truth.q_B1S1, truth.j1_S1);
-  mount(sc.mounting.s2, s_imu2, sc.model.forearm_length_m, Eigen::Vector3d::UnitY(), truth.q_B2S2,
+  mount(sc.mounting.s1,
+        s_imu1,
+        sc.model.upper_arm_length_m,
+        Eigen::Vector3d::UnitZ(),
+        truth.q_B1S1,
+        truth.j1_S1);
+  mount(sc.mounting.s2,
+        s_imu2,
+        sc.model.forearm_length_m,
+        Eigen::Vector3d::UnitY(),
+        truth.q_B2S2,
         truth.j2_S2);
   truth.carrying_angle_deg = sc.model.carrying_angle_deg;
 
-  auto sensor_adr = [&](const char* name) { return m->sensor_adr[Id(m.get(), mjOBJ_SENSOR, name)]; };
+  auto sensor_adr = [&](const char* name) {
+    return m->sensor_adr[Id(m.get(), mjOBJ_SENSOR, name)];
+  };
   const int a_gyr1 = sensor_adr("gyr1"), a_acc1 = sensor_adr("acc1"), a_mag1 = sensor_adr("mag1"),
             a_quat1 = sensor_adr("quat1"), a_gyr2 = sensor_adr("gyr2"), a_acc2 = sensor_adr("acc2"),
             a_mag2 = sensor_adr("mag2"), a_quat2 = sensor_adr("quat2");
@@ -194,7 +215,9 @@ Simulation Simulate(const Scenario& sc) {
     mj_sensorAcc(m.get(), d.get());
     const mjtNum* s = d->sensordata;
     auto vec = [&](int a) { return Eigen::Vector3d(s[a], s[a + 1], s[a + 2]); };
-    auto quat = [&](int a) { return Eigen::Quaterniond(s[a], s[a + 1], s[a + 2], s[a + 3]).normalized(); };
+    auto quat = [&](int a) {
+      return Eigen::Quaterniond(s[a], s[a + 1], s[a + 2], s[a + 3]).normalized();
+    };
     truth.w_S1.push_back(vec(a_gyr1));
     truth.w_S2.push_back(vec(a_gyr2));
     truth.acc_S1.push_back(vec(a_acc1));
@@ -228,7 +251,9 @@ Simulation Simulate(const Scenario& sc) {
   // sensor errors
   const GyroParams& g = sc.sensors.gyro;
   std::normal_distribution<double> normal(0.0, 1.0);
-  auto nvec = [&] { return Eigen::Vector3d(normal(noise_rng), normal(noise_rng), normal(noise_rng)); };
+  auto nvec = [&] {
+    return Eigen::Vector3d(normal(noise_rng), normal(noise_rng), normal(noise_rng));
+  };
   truth.gyro_bias1_rad_s = g.bias_rad_s * nvec();
   truth.gyro_bias2_rad_s = g.bias_rad_s * nvec();
   Eigen::Vector3d walk1 = Eigen::Vector3d::Zero(), walk2 = Eigen::Vector3d::Zero();
@@ -350,7 +375,9 @@ Truth TruthFromJson(const std::string& path) {
     };
     auto q4 = [&](const char* key) {
       const json& a = need(key);
-      return Eigen::Quaterniond(a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>(),
+      return Eigen::Quaterniond(a.at(0).get<double>(),
+                                a.at(1).get<double>(),
+                                a.at(2).get<double>(),
                                 a.at(3).get<double>());
     };
     t.j1_S1 = v3("j1");

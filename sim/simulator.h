@@ -21,11 +21,11 @@
 namespace elbowcal {
 
 struct Truth {
-  Eigen::Vector3d j1_S1;    // FE axis in S1 coordinates (unit)
-  Eigen::Vector3d j2_S2;    // PS axis in S2 coordinates (unit)
+  Eigen::Vector3d j1_S1;  // FE axis in S1 coordinates (unit)
+  Eigen::Vector3d j2_S2;  // PS axis in S2 coordinates (unit)
   double carrying_angle_deg = 0;
-  Eigen::Quaterniond q_B1S1;  // mounting of sensor 1 on the upper arm
-  Eigen::Quaterniond q_B2S2;  // mounting of sensor 2 on the forearm
+  Eigen::Quaterniond q_B1S1;                           // mounting of sensor 1 on the upper arm
+  Eigen::Quaterniond q_B2S2;                           // mounting of sensor 2 on the forearm
   Eigen::Vector3d gyro_bias1_rad_s, gyro_bias2_rad_s;  // constant part of the gyro biases
   size_t artifact_samples = 0;  // samples hit by a spike or a dropout (both sensors counted)
 
@@ -33,12 +33,12 @@ struct Truth {
   std::vector<double> t_s;
   std::vector<double> fe_deg, carrying_deg, ps_deg;
   std::vector<double> fe_rate_rad_s, ps_rate_rad_s;  // hinge rates, as prescribed
-  std::vector<double> delta1_deg, delta2_deg;  // injected heading errors
-  std::vector<double> delta_deg;               // delta1 - delta2 (continuous, not wrapped)
-  std::vector<Eigen::Quaterniond> q_ES1, q_ES2;  // error-free orientations
-  std::vector<Eigen::Vector3d> w_S1, w_S2;       // error-free angular rates [rad/s]
-  std::vector<Eigen::Vector3d> acc_S1, acc_S2;   // specific force [m/s^2]
-  std::vector<Eigen::Vector3d> mag_S1, mag_S2;   // magnetic field (model units)
+  std::vector<double> delta1_deg, delta2_deg;        // injected heading errors
+  std::vector<double> delta_deg;                     // delta1 - delta2 (continuous, not wrapped)
+  std::vector<Eigen::Quaterniond> q_ES1, q_ES2;      // error-free orientations
+  std::vector<Eigen::Vector3d> w_S1, w_S2;           // error-free angular rates [rad/s]
+  std::vector<Eigen::Vector3d> acc_S1, acc_S2;       // specific force [m/s^2]
+  std::vector<Eigen::Vector3d> mag_S1, mag_S2;       // magnetic field (model units)
 };
 
 struct Simulation {

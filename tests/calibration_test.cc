@@ -106,8 +106,11 @@ TEST(CalibrationTest, StartDoesNotMatterOverRandomMountings) {
     sc.seed = static_cast<uint64_t>(seed);
     sc.motion.kind = seed % 2 ? "pick_and_place" : "drinking";
     const Trial t = RunTrial(sc);
-    if (t.metrics.axis1_err_deg < kRightBasinTolDeg && t.metrics.axis2_err_deg < kRightBasinTolDeg) ++right;
-    else ADD_FAILURE() << "seed " << seed << ": axis errors " << t.metrics.axis1_err_deg << ", " << t.metrics.axis2_err_deg;
+    if (t.metrics.axis1_err_deg < kRightBasinTolDeg && t.metrics.axis2_err_deg < kRightBasinTolDeg)
+      ++right;
+    else
+      ADD_FAILURE() << "seed " << seed << ": axis errors " << t.metrics.axis1_err_deg << ", "
+                    << t.metrics.axis2_err_deg;
   }
   EXPECT_EQ(right, n);
 }
@@ -134,7 +137,8 @@ TEST(CalibrationTest, LocalSolversAgreeFromTheSameStart) {
   const CalibrationParams options;
   const std::vector<LinearHeadingParams> starts = GlobalStarts(d, options);
   ASSERT_FALSE(starts.empty());
-  const LocalSolution a = SolveGaussNewton(d, starts[0], options), b = SolveCeres(d, starts[0], options);
+  const LocalSolution a = SolveGaussNewton(d, starts[0], options),
+                      b = SolveCeres(d, starts[0], options);
   EXPECT_TRUE(a.converged);
   EXPECT_TRUE(b.converged);
   EXPECT_LT(AngleBetweenAxes(a.params.j1.Vector(), b.params.j1.Vector(), true), 1e-6);
@@ -167,7 +171,8 @@ TEST_P(DegenerateMotionTest, IsFlaggedNotIdentifiable) {
   EXPECT_FALSE(r.reason.empty());
 }
 
-INSTANTIATE_TEST_SUITE_P(Motions, DegenerateMotionTest,
+INSTANTIATE_TEST_SUITE_P(Motions,
+                         DegenerateMotionTest,
                          ::testing::Values("fe_only", "ps_only", "shoulder_only"));
 
 TEST(CalibrationTest, TooShortIsFlagged) {
@@ -187,8 +192,8 @@ TEST(HeadingTrackerTest, FollowsAnEightyDegreeSinusoidWithTrueAxes) {
   sc.motion.duration_s = 60;
   const Simulation sim = Simulate(sc);
   const Truth& t = sim.truth;
-  const HeadingTrack track = TrackHeading(sim.recording, t.j1_S1, t.j2_S2, 0.0,
-                                          t.delta_deg[0] * kDegToRad, t.t_s[0]);
+  const HeadingTrack track =
+      TrackHeading(sim.recording, t.j1_S1, t.j2_S2, 0.0, t.delta_deg[0] * kDegToRad, t.t_s[0]);
   double sum2 = 0;
   for (size_t k = 0; k < t.t_s.size(); ++k)
     sum2 += std::pow(Wrap180(track.delta_rad[k] * kRadToDeg - t.delta_deg[k]), 2);
@@ -202,14 +207,20 @@ TEST(HeadingTrackerTest, FollowsAnEightyDegreeSinusoidWithTrueAxes) {
 // A recording made without MuJoCo: analytic segment orientations, rates by exact differentiation
 // of a smooth motion (high-rate finite differences), resampled at the given rate, with its own
 // noise. Same conventions, different generator, motion, rate and noise.
-Recording AnalyticRecording(double rate_hz, double duration_s, const Eigen::Quaterniond& q_B1S1,
-                            const Eigen::Quaterniond& q_B2S2, double carrying_rad, double delta_rate,
-                            uint64_t seed, std::vector<double>* delta_out) {
+Recording AnalyticRecording(double rate_hz,
+                            double duration_s,
+                            const Eigen::Quaterniond& q_B1S1,
+                            const Eigen::Quaterniond& q_B2S2,
+                            double carrying_rad,
+                            double delta_rate,
+                            uint64_t seed,
+                            std::vector<double>* delta_out) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0, 1);
   auto pose = [&](double t, Eigen::Quaterniond* q1, Eigen::Quaterniond* q2) {
-    const Eigen::Quaterniond q_EB1 = AxisAngle(0.4 * std::sin(0.7 * t), Eigen::Vector3d(1, 0.2, 0)) *
-                                     AxisAngle(0.5 * std::sin(0.31 * t) + 0.2 * t, Eigen::Vector3d::UnitZ());
+    const Eigen::Quaterniond q_EB1 =
+        AxisAngle(0.4 * std::sin(0.7 * t), Eigen::Vector3d(1, 0.2, 0)) *
+        AxisAngle(0.5 * std::sin(0.31 * t) + 0.2 * t, Eigen::Vector3d::UnitZ());
     const double fe = 1.3 + 0.9 * std::sin(1.1 * t) * std::cos(0.23 * t);
     const double ps = 0.9 * std::sin(0.8 * t + 1.0);
     *q1 = q_EB1 * q_B1S1;
@@ -242,14 +253,22 @@ TEST(CalibrationTest, WorksOnRecordingsFromAnotherGenerator) {
   std::mt19937_64 rng(9);
   std::normal_distribution<double> g(0, 1);
   for (double rate : {50.0, 400.0}) {
-    const Eigen::Quaterniond q_B1S1 = Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized();
-    const Eigen::Quaterniond q_B2S2 = Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized();
+    const Eigen::Quaterniond q_B1S1 =
+        Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized();
+    const Eigen::Quaterniond q_B2S2 =
+        Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized();
     std::vector<double> delta;
     const Recording rec = AnalyticRecording(rate, 15.0, q_B1S1, q_B2S2, 0.15, 0.05, 3, &delta);
     const CalibrationResult r = Calibrate(rec);
     ASSERT_TRUE(r.usable()) << rate << ": " << r.reason;
-    EXPECT_LT(AngleBetweenAxes(r.j1_S1, q_B1S1.conjugate() * Eigen::Vector3d::UnitZ(), true) * kRadToDeg, kAxisTolDeg) << rate;
-    EXPECT_LT(AngleBetweenAxes(r.j2_S2, q_B2S2.conjugate() * Eigen::Vector3d::UnitY(), true) * kRadToDeg, kAxisTolDeg) << rate;
+    EXPECT_LT(
+        AngleBetweenAxes(r.j1_S1, q_B1S1.conjugate() * Eigen::Vector3d::UnitZ(), true) * kRadToDeg,
+        kAxisTolDeg)
+        << rate;
+    EXPECT_LT(
+        AngleBetweenAxes(r.j2_S2, q_B2S2.conjugate() * Eigen::Vector3d::UnitY(), true) * kRadToDeg,
+        kAxisTolDeg)
+        << rate;
     EXPECT_NEAR(r.a_rad_s, 0.05, 2e-3) << rate;
     EXPECT_NEAR(std::abs(r.carrying_angle_deg), 0.15 * kRadToDeg, kAxisTolDeg) << rate;
   }

@@ -13,7 +13,9 @@
 namespace elbowcal {
 namespace {
 
-ConstraintData SimulatedData(const Scenario& sc) { return PrepareConstraintData(Simulate(sc).recording); }
+ConstraintData SimulatedData(const Scenario& sc) {
+  return PrepareConstraintData(Simulate(sc).recording);
+}
 
 Scenario Sinusoid(double amplitude_deg, double period_s, uint64_t seed) {
   Scenario sc = DefaultScenario();
@@ -69,7 +71,10 @@ TEST(FlexibleHeadingTest, GradientMatchesFiniteDifferences) {
       auto at = [&](double step) {
         FlexibleHeadingParams q = p;
         double* x[4] = {&q.j1.theta, &q.j1.phi, &q.j2.theta, &q.j2.phi};
-        if (j < 4) *x[j] += step; else q.coeffs[j - 4] += step;
+        if (j < 4)
+          *x[j] += step;
+        else
+          q.coeffs[j - 4] += step;
         return FlexibleObjective(d, b, q, lambda);
       };
       const double fd = (at(h) - at(-h)) / (2 * h);
@@ -227,8 +232,10 @@ TEST(OnlineTest, ConvergesToTheOfflineSolutionInConstantMemory) {
     EXPECT_TRUE(last.ready);
     // an 8 s window sees less motion than the whole recording: within 2 deg of the truth
     constexpr double kOnlineAxisTolDeg = 2.0;
-    EXPECT_LT(AngleBetweenAxes(last.j1_S1, sim.truth.j1_S1, true) * kRadToDeg, kOnlineAxisTolDeg) << kind;
-    EXPECT_LT(AngleBetweenAxes(last.j2_S2, sim.truth.j2_S2, true) * kRadToDeg, kOnlineAxisTolDeg) << kind;
+    EXPECT_LT(AngleBetweenAxes(last.j1_S1, sim.truth.j1_S1, true) * kRadToDeg, kOnlineAxisTolDeg)
+        << kind;
+    EXPECT_LT(AngleBetweenAxes(last.j2_S2, sim.truth.j2_S2, true) * kRadToDeg, kOnlineAxisTolDeg)
+        << kind;
     // delta follows the injected drift (modulo 360 deg)
     const size_t k = sim.recording.size() - 1;
     EXPECT_LT(std::abs(Wrap180(last.delta_rad * kRadToDeg - sim.truth.delta_deg[k])), 3.0) << kind;

@@ -87,7 +87,8 @@ TEST_P(JacobianTest, MatchesCeresAutoDiff) {
   Eigen::MatrixXd J;
   EvaluateResiduals(d, p, &e, &J);
   for (size_t k = 0; k < d.size(); ++k) {
-    ceres::AutoDiffCostFunction<AutoDiffResidual, 1, 6> cost(new AutoDiffResidual{&d, k, c.rep1, c.rep2});
+    ceres::AutoDiffCostFunction<AutoDiffResidual, 1, 6> cost(
+        new AutoDiffResidual{&d, k, c.rep1, c.rep2});
     const double x[6] = {c.theta1, c.phi1, c.theta2, c.phi2, c.a, c.b};
     const double* params[1] = {x};
     double r = 0, jac[6];
@@ -95,20 +96,65 @@ TEST_P(JacobianTest, MatchesCeresAutoDiff) {
     ASSERT_TRUE(cost.Evaluate(params, &r, jacs));
     // both are exact derivatives of the same expression: agreement to rounding
     EXPECT_NEAR(r, e[k], 1e-12);
-    for (int i = 0; i < 6; ++i) EXPECT_NEAR(jac[i], J(k, i), 1e-11) << "sample " << k << " column " << i;
+    for (int i = 0; i < 6; ++i)
+      EXPECT_NEAR(jac[i], J(k, i), 1e-11) << "sample " << k << " column " << i;
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(
-    NamedPoints, JacobianTest,
+    NamedPoints,
+    JacobianTest,
     ::testing::Values(
-        JacobianCase{"random", SphericalAxis::kPoleZ, SphericalAxis::kPoleX, 1.1, -0.4, 2.0, 2.5, 0.05, 0.7},
-        JacobianCase{"near_pole_z_of_rep6", SphericalAxis::kPoleZ, SphericalAxis::kPoleZ, 1e-3, 0.3, kPi - 1e-3, -2.0, -0.1, -1.2},
-        JacobianCase{"near_pole_x_of_rep7", SphericalAxis::kPoleX, SphericalAxis::kPoleX, 2e-3, 1.0, kPi - 2e-3, 0.2, 0.2, 2.0},
-        JacobianCase{"delta_just_below_pi", SphericalAxis::kPoleZ, SphericalAxis::kPoleX, 0.8, 1.9, 1.3, -0.7, 0.0, kPi - 1e-9},
-        JacobianCase{"delta_just_above_minus_pi", SphericalAxis::kPoleX, SphericalAxis::kPoleZ, 0.8, 1.9, 1.3, -0.7, 0.3, -kPi + 1e-9},
-        JacobianCase{"delta_crossing_pi_within_window", SphericalAxis::kPoleZ, SphericalAxis::kPoleZ, 2.2, 0.1, 0.6, 3.0, 10.0, kPi - 0.1}),
-    [](const ::testing::TestParamInfo<JacobianCase>& info) { return std::string(info.param.name); });
+        JacobianCase{
+            "random", SphericalAxis::kPoleZ, SphericalAxis::kPoleX, 1.1, -0.4, 2.0, 2.5, 0.05, 0.7},
+        JacobianCase{"near_pole_z_of_rep6",
+                     SphericalAxis::kPoleZ,
+                     SphericalAxis::kPoleZ,
+                     1e-3,
+                     0.3,
+                     kPi - 1e-3,
+                     -2.0,
+                     -0.1,
+                     -1.2},
+        JacobianCase{"near_pole_x_of_rep7",
+                     SphericalAxis::kPoleX,
+                     SphericalAxis::kPoleX,
+                     2e-3,
+                     1.0,
+                     kPi - 2e-3,
+                     0.2,
+                     0.2,
+                     2.0},
+        JacobianCase{"delta_just_below_pi",
+                     SphericalAxis::kPoleZ,
+                     SphericalAxis::kPoleX,
+                     0.8,
+                     1.9,
+                     1.3,
+                     -0.7,
+                     0.0,
+                     kPi - 1e-9},
+        JacobianCase{"delta_just_above_minus_pi",
+                     SphericalAxis::kPoleX,
+                     SphericalAxis::kPoleZ,
+                     0.8,
+                     1.9,
+                     1.3,
+                     -0.7,
+                     0.3,
+                     -kPi + 1e-9},
+        JacobianCase{"delta_crossing_pi_within_window",
+                     SphericalAxis::kPoleZ,
+                     SphericalAxis::kPoleZ,
+                     2.2,
+                     0.1,
+                     0.6,
+                     3.0,
+                     10.0,
+                     kPi - 0.1}),
+    [](const ::testing::TestParamInfo<JacobianCase>& info) {
+      return std::string(info.param.name);
+    });
 
 TEST(SphericalAxisTest, BothRepresentationsAndTheirDerivatives) {
   for (auto rep : {SphericalAxis::kPoleZ, SphericalAxis::kPoleX}) {
@@ -118,15 +164,27 @@ TEST(SphericalAxisTest, BothRepresentationsAndTheirDerivatives) {
     const SphericalAxis b = SphericalAxis::FromVector(j, rep);
     EXPECT_LT((b.Vector() - j).norm(), 1e-14);
     constexpr double h = 1e-6;
-    const Eigen::Vector3d dth = (SphericalAxis{rep, 0.7 + h, -1.3}.Vector() - SphericalAxis{rep, 0.7 - h, -1.3}.Vector()) / (2 * h);
-    const Eigen::Vector3d dph = (SphericalAxis{rep, 0.7, -1.3 + h}.Vector() - SphericalAxis{rep, 0.7, -1.3 - h}.Vector()) / (2 * h);
+    const Eigen::Vector3d dth =
+        (SphericalAxis{rep, 0.7 + h, -1.3}.Vector() - SphericalAxis{rep, 0.7 - h, -1.3}.Vector()) /
+        (2 * h);
+    const Eigen::Vector3d dph =
+        (SphericalAxis{rep, 0.7, -1.3 + h}.Vector() - SphericalAxis{rep, 0.7, -1.3 - h}.Vector()) /
+        (2 * h);
     EXPECT_LT((dth - a.DTheta()).norm(), 1e-9);
     EXPECT_LT((dph - a.DPhi()).norm(), 1e-9);
   }
   // the seed's eq. (6) and (7) literally
   const SphericalAxis z{SphericalAxis::kPoleZ, 0.5, 0.25}, x{SphericalAxis::kPoleX, 0.5, 0.25};
-  EXPECT_LT((z.Vector() - Eigen::Vector3d(std::sin(0.5) * std::cos(0.25), std::sin(0.5) * std::sin(0.25), std::cos(0.5))).norm(), 1e-15);
-  EXPECT_LT((x.Vector() - Eigen::Vector3d(std::cos(0.5), std::sin(0.5) * std::sin(0.25), std::sin(0.5) * std::cos(0.25))).norm(), 1e-15);
+  EXPECT_LT((z.Vector() - Eigen::Vector3d(std::sin(0.5) * std::cos(0.25),
+                                          std::sin(0.5) * std::sin(0.25),
+                                          std::cos(0.5)))
+                .norm(),
+            1e-15);
+  EXPECT_LT((x.Vector() - Eigen::Vector3d(std::cos(0.5),
+                                          std::sin(0.5) * std::sin(0.25),
+                                          std::sin(0.5) * std::cos(0.25)))
+                .norm(),
+            1e-15);
 }
 
 TEST(SphericalAxisTest, SwitchKeepsTheAxisAndLeavesTheSingularity) {
@@ -158,7 +216,9 @@ TEST(ConstraintTest, VanishesForAnIdealTwoDofJoint) {
   auto pose = [&](double t, Eigen::Quaterniond* q1, Eigen::Quaterniond* q2) {
     const Eigen::Quaterniond q_EB1 = AxisAngle(0.5 * std::sin(t), Eigen::Vector3d(1, 0.3, 0.2)) *
                                      AxisAngle(0.3 * t, Eigen::Vector3d(0, 0, 1));
-    const Eigen::Quaterniond q_EB2 = q_EB1 * QuaternionFromEulerZXY({1.0 + 0.8 * std::sin(1.7 * t), beta, 0.6 * std::cos(1.1 * t)});
+    const Eigen::Quaterniond q_EB2 =
+        q_EB1 *
+        QuaternionFromEulerZXY({1.0 + 0.8 * std::sin(1.7 * t), beta, 0.6 * std::cos(1.1 * t)});
     *q1 = q_EB1 * q_B1S1;
     *q2 = Rz(-delta) * q_EB2 * q_B2S2;  // sensor 2's earth frame is off by delta
   };

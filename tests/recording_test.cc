@@ -75,8 +75,11 @@ TEST(RecordingTest, ColumnsInAnyOrderCommentsAndExtraColumns) {
 }
 
 // writes a valid 12-row file with one line replaced (row index in data rows) or the header changed
-std::string WriteVariant(const std::string& name, const std::string& header, int bad_row,
-                         const std::string& bad_line, int rows = 12) {
+std::string WriteVariant(const std::string& name,
+                         const std::string& header,
+                         int bad_row,
+                         const std::string& bad_line,
+                         int rows = 12) {
   const std::string path = TempPath(name);
   std::ofstream f(path);
   f << header << "\n";
@@ -94,7 +97,9 @@ const char* kHeader =
     "quat2_y,quat2_z";
 
 // expects ReadRecordingCsv to throw an InputError whose message contains every fragment
-void ExpectRejected(const std::string& path, int line, const std::string& column,
+void ExpectRejected(const std::string& path,
+                    int line,
+                    const std::string& column,
                     const std::string& fragment) {
   try {
     ReadRecordingCsv(path);
@@ -115,23 +120,35 @@ TEST(RecordingTest, RejectsMissingColumn) {
 
 TEST(RecordingTest, RejectsNonNumericField) {
   // header is line 1, data row 3 is line 5
-  ExpectRejected(WriteVariant("nonnum.csv", kHeader, 3, "0.03,0.1,abc,0.3,0.4,0.5,0.6,1,0,0,0,1,0,0,0"),
-                 5, "gyr1_y", "not a number");
+  ExpectRejected(
+      WriteVariant("nonnum.csv", kHeader, 3, "0.03,0.1,abc,0.3,0.4,0.5,0.6,1,0,0,0,1,0,0,0"),
+      5,
+      "gyr1_y",
+      "not a number");
 }
 
 TEST(RecordingTest, RejectsNaN) {
-  ExpectRejected(WriteVariant("nan.csv", kHeader, 2, "0.02,0.1,0.2,0.3,nan,0.5,0.6,1,0,0,0,1,0,0,0"), 4,
-                 "gyr2_x", "not finite");
+  ExpectRejected(
+      WriteVariant("nan.csv", kHeader, 2, "0.02,0.1,0.2,0.3,nan,0.5,0.6,1,0,0,0,1,0,0,0"),
+      4,
+      "gyr2_x",
+      "not finite");
 }
 
 TEST(RecordingTest, RejectsNonIncreasingTime) {
-  ExpectRejected(WriteVariant("time.csv", kHeader, 4, "0.01,0.1,0.2,0.3,0.4,0.5,0.6,1,0,0,0,1,0,0,0"), 6,
-                 "t", "increase");
+  ExpectRejected(
+      WriteVariant("time.csv", kHeader, 4, "0.01,0.1,0.2,0.3,0.4,0.5,0.6,1,0,0,0,1,0,0,0"),
+      6,
+      "t",
+      "increase");
 }
 
 TEST(RecordingTest, RejectsQuaternionFarFromUnitNorm) {
-  ExpectRejected(WriteVariant("quat.csv", kHeader, 6, "0.06,0.1,0.2,0.3,0.4,0.5,0.6,1,0,0,0,1.2,0,0,0"), 8,
-                 "quat2_w", "norm");
+  ExpectRejected(
+      WriteVariant("quat.csv", kHeader, 6, "0.06,0.1,0.2,0.3,0.4,0.5,0.6,1,0,0,0,1.2,0,0,0"),
+      8,
+      "quat2_w",
+      "norm");
 }
 
 TEST(RecordingTest, RejectsTooFewRows) {

@@ -62,7 +62,8 @@ mounting: {mode: fixed, s1: {quat: [0, 0, 0, 2]}}
 }
 
 TEST(ScenarioTest, UnknownKeyNamesKeyAndAccepted) {
-  ExpectErrorMentions("motion: {kind: random, sped: fast}", {"test.yaml", "motion.sped", "unknown key", "speed"});
+  ExpectErrorMentions("motion: {kind: random, sped: fast}",
+                      {"test.yaml", "motion.sped", "unknown key", "speed"});
   ExpectErrorMentions("colour: red", {"'colour'", "unknown key"});
 }
 
@@ -74,14 +75,17 @@ TEST(ScenarioTest, WrongTypeNamesKey) {
 }
 
 TEST(ScenarioTest, OutOfRangeNamesKeyAndRange) {
-  ExpectErrorMentions("model: {carrying_angle_deg: 45}", {"model.carrying_angle_deg", "out of range", "[-30, 30]"});
+  ExpectErrorMentions("model: {carrying_angle_deg: 45}",
+                      {"model.carrying_angle_deg", "out of range", "[-30, 30]"});
   ExpectErrorMentions("motion: {rate_hz: 1}", {"motion.rate_hz", "out of range"});
-  ExpectErrorMentions("motion: {speed: ludicrous}", {"motion.speed", "not one of", "slow, medium, fast"});
+  ExpectErrorMentions("motion: {speed: ludicrous}",
+                      {"motion.speed", "not one of", "slow, medium, fast"});
   ExpectErrorMentions("estimator: {window_s: 1, step_s: 2}", {"estimator.step_s"});
 }
 
 TEST(ScenarioTest, MissingReplayFileIsNamed) {
-  ExpectErrorMentions("motion: {kind: replay, file: no_such.csv}", {"motion.file", "does not exist"});
+  ExpectErrorMentions("motion: {kind: replay, file: no_such.csv}",
+                      {"motion.file", "does not exist"});
   ExpectErrorMentions("motion: {kind: replay}", {"motion.file"});
 }
 
@@ -95,18 +99,30 @@ TEST(ScenarioTest, EveryListedKeyIsAccepted) {
   for (const std::string& key : ScenarioKeys()) {
     YAML::Node root(YAML::NodeType::Map);
     YAML::Node value;
-    if (key == "name") value = "x";
-    else if (key.find("quat") != std::string::npos) value = YAML::Load("[1, 0, 0, 0]");
-    else if (key == "reference.enabled" || key == "estimator.online") value = true;
-    else if (key == "model.file" || key == "motion.file") continue;  // need a real file
-    else if (key == "mounting.mode") value = "fixed";
-    else if (key == "motion.kind") value = "random";
-    else if (key == "motion.speed") value = "slow";
-    else if (key == "heading.preset") value = "";
-    else if (key.find(".kind") != std::string::npos) value = "ramp";
-    else if (key == "estimator.solver") value = "ceres";
-    else if (key == "estimator.heading_model") value = "spline";
-    else value = 1;
+    if (key == "name")
+      value = "x";
+    else if (key.find("quat") != std::string::npos)
+      value = YAML::Load("[1, 0, 0, 0]");
+    else if (key == "reference.enabled" || key == "estimator.online")
+      value = true;
+    else if (key == "model.file" || key == "motion.file")
+      continue;  // need a real file
+    else if (key == "mounting.mode")
+      value = "fixed";
+    else if (key == "motion.kind")
+      value = "random";
+    else if (key == "motion.speed")
+      value = "slow";
+    else if (key == "heading.preset")
+      value = "";
+    else if (key.find(".kind") != std::string::npos)
+      value = "ramp";
+    else if (key == "estimator.solver")
+      value = "ceres";
+    else if (key == "estimator.heading_model")
+      value = "spline";
+    else
+      value = 1;
     SetYamlKey(root, key, value);
     const std::string err = ErrorOf(YAML::Dump(root));
     EXPECT_EQ(err.find("unknown key"), std::string::npos) << key << ": " << err;

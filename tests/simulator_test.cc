@@ -23,16 +23,16 @@ Scenario Noiseless() {
 
 TEST(SimulatorTest, MujocoGyroIsBodyRateInSiteFrame) {
   // A hinge about axis n turning at 1 rad/s, seen from a site rotated by q_BS: the body's angular
-  // velocity in body coordinates is n * 1 rad/s, so the gyro must read q_BS^-1 n (site coordinates).
+  // velocity in body coordinates is n * 1 rad/s, so the gyro must read q_BS^-1 n (site
+  // coordinates).
   const Eigen::Vector3d n = Eigen::Vector3d(0.3, -0.5, 0.8).normalized();
   const Eigen::Quaterniond q_BS = AxisAngle(0.9, Eigen::Vector3d(1, 2, 3));
-  const std::string xml = "<mujoco><worldbody><body><joint type='hinge' axis='" +
-                          std::to_string(n.x()) + " " + std::to_string(n.y()) + " " +
-                          std::to_string(n.z()) +
-                          "'/><geom size='0.1' mass='1'/><site name='s' quat='" +
-                          std::to_string(q_BS.w()) + " " + std::to_string(q_BS.x()) + " " +
-                          std::to_string(q_BS.y()) + " " + std::to_string(q_BS.z()) +
-                          "'/></body></worldbody><sensor><gyro site='s'/></sensor></mujoco>";
+  const std::string xml =
+      "<mujoco><worldbody><body><joint type='hinge' axis='" + std::to_string(n.x()) + " " +
+      std::to_string(n.y()) + " " + std::to_string(n.z()) +
+      "'/><geom size='0.1' mass='1'/><site name='s' quat='" + std::to_string(q_BS.w()) + " " +
+      std::to_string(q_BS.x()) + " " + std::to_string(q_BS.y()) + " " + std::to_string(q_BS.z()) +
+      "'/></body></worldbody><sensor><gyro site='s'/></sensor></mujoco>";
   const std::string path = (std::filesystem::temp_directory_path() / "elbowcal_hinge.xml").string();
   std::ofstream(path) << xml;
   char err[500] = "";
@@ -65,8 +65,9 @@ TEST(SimulatorTest, GyroReadingsEqualAnalyticHingeRates) {
     const Eigen::Quaterniond q_S2S1 = t.q_ES2[k].conjugate() * t.q_ES1[k];
     const Eigen::Vector3d measured = t.w_S2[k] - q_S2S1 * t.w_S1[k];
     const Eigen::Vector3d w_rel_B2 =
-        t.fe_rate_rad_s[k] * (AxisAngle(-t.ps_deg[k] * kDegToRad, Eigen::Vector3d::UnitY()) *
-                              AxisAngle(-beta, Eigen::Vector3d::UnitX()) * Eigen::Vector3d::UnitZ()) +
+        t.fe_rate_rad_s[k] *
+            (AxisAngle(-t.ps_deg[k] * kDegToRad, Eigen::Vector3d::UnitY()) *
+             AxisAngle(-beta, Eigen::Vector3d::UnitX()) * Eigen::Vector3d::UnitZ()) +
         t.ps_rate_rad_s[k] * Eigen::Vector3d::UnitY();
     const Eigen::Vector3d expected = t.q_B2S2.conjugate() * w_rel_B2;
     ASSERT_LT((measured - expected).norm(), 1e-9) << "sample " << k;
@@ -116,8 +117,9 @@ TEST(SimulatorTest, HeadingErrorsAreExactAndLeaveInclinationUntouched) {
     ASSERT_LT((r.q_E1S1[k].conjugate() * ez - t.q_ES1[k].conjugate() * ez).norm(), 1e-12);
     ASSERT_LT((r.q_E2S2[k].conjugate() * ez - t.q_ES2[k].conjugate() * ez).norm(), 1e-12);
     // the seed's convention: Rz(delta) q_E2S2 is sensor 2 in sensor 1's earth frame
-    ASSERT_LT(AngleBetween(Rz(t.delta_deg[k] * kDegToRad) * r.q_E2S2[k],
-                           Rz(d1 * kDegToRad) * t.q_ES2[k]), 1e-9);
+    ASSERT_LT(
+        AngleBetween(Rz(t.delta_deg[k] * kDegToRad) * r.q_E2S2[k], Rz(d1 * kDegToRad) * t.q_ES2[k]),
+        1e-9);
   }
 }
 
@@ -199,7 +201,8 @@ TEST(SimulatorTest, AccelerometerAtRestReadsGravityUp) {
 }
 
 TEST(SimulatorTest, MotionsStayInAnatomicalRange) {
-  for (const char* kind : {"pick_and_place", "drinking", "random", "fe_only", "ps_only", "shoulder_only"}) {
+  for (const char* kind :
+       {"pick_and_place", "drinking", "random", "fe_only", "ps_only", "shoulder_only"}) {
     for (const char* speed : {"slow", "fast"}) {
       Scenario sc = DefaultScenario();
       sc.motion.kind = kind;
@@ -225,7 +228,8 @@ TEST(SimulatorTest, TaskDurationsFollowSpeed) {
 }
 
 TEST(SimulatorTest, ReplayDrivesTheModelThroughTheFile) {
-  const std::string path = (std::filesystem::temp_directory_path() / "elbowcal_replay.csv").string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "elbowcal_replay.csv").string();
   {
     std::ofstream f(path);
     f.precision(17);
@@ -249,8 +253,9 @@ TEST(SimulatorTest, ReplayDrivesTheModelThroughTheFile) {
   }
 
   // and a file that leaves the anatomical range is refused, naming line and column
-  std::ofstream(path) << "t,shoulder_flexion_deg,shoulder_abduction_deg,shoulder_rotation_deg,fe_deg,ps_deg\n"
-                      << "0,0,0,0,10,0\n0.1,0,0,0,170,0\n0.2,0,0,0,10,0\n0.3,0,0,0,10,0\n";
+  std::ofstream(path)
+      << "t,shoulder_flexion_deg,shoulder_abduction_deg,shoulder_rotation_deg,fe_deg,ps_deg\n"
+      << "0,0,0,0,10,0\n0.1,0,0,0,170,0\n0.2,0,0,0,10,0\n0.3,0,0,0,10,0\n";
   try {
     Simulate(sc);
     FAIL();

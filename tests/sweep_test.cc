@@ -73,7 +73,8 @@ TEST(SweepTest, CartesianProductInFixedOrder) {
 
 TEST(SweepTest, RangesExpandInclusively) {
   const fs::path d = TempDir("range");
-  const Sweep s = LoadSweep(WriteSweep(d, "vary: {motion.duration_s: {from: 4, to: 10, step: 2}}\n"));
+  const Sweep s =
+      LoadSweep(WriteSweep(d, "vary: {motion.duration_s: {from: 4, to: 10, step: 2}}\n"));
   ASSERT_EQ(s.axes.size(), 1u);
   EXPECT_EQ(s.axes[0].values.size(), 4u);
   EXPECT_EQ(s.ScenarioOf(3).motion.duration_s, 10);
@@ -143,7 +144,8 @@ TEST(SweepTest, RefusesADirectoryOfAnotherSweep) {
   o.progress = false;
   o.out_dir = (d / "out").string();
   RunSweep(LoadSweep(WriteSweep(d, kSmallSweep)), o);
-  const Sweep other = LoadSweep(WriteSweep(d, "set: {motion: {kind: random, duration_s: 4}}\nseeds: 1\n"));
+  const Sweep other =
+      LoadSweep(WriteSweep(d, "set: {motion: {kind: random, duration_s: 4}}\nseeds: 1\n"));
   EXPECT_THROW(RunSweep(other, o), std::exception);
 }
 
@@ -159,18 +161,22 @@ std::string SweepError(const std::string& body) {
 
 TEST(SweepTest, BadSweepFilesNameTheKey) {
   EXPECT_NE(SweepError("colour: red\n").find("'colour'"), std::string::npos);
-  EXPECT_NE(SweepError("vary: {motion.sped: [1, 2]}\n").find("vary.motion.sped"), std::string::npos);
+  EXPECT_NE(SweepError("vary: {motion.sped: [1, 2]}\n").find("vary.motion.sped"),
+            std::string::npos);
   EXPECT_NE(SweepError("base: nowhere.yaml\n").find("does not exist"), std::string::npos);
-  EXPECT_NE(SweepError("vary: {motion.speed: [slow, warp]}\n").find("motion.speed"), std::string::npos);
-  EXPECT_NE(SweepError("vary: {motion.duration_s: {from: 5, to: 1, step: 1}}\n").find("range"), std::string::npos);
+  EXPECT_NE(SweepError("vary: {motion.speed: [slow, warp]}\n").find("motion.speed"),
+            std::string::npos);
+  EXPECT_NE(SweepError("vary: {motion.duration_s: {from: 5, to: 1, step: 1}}\n").find("range"),
+            std::string::npos);
   EXPECT_NE(SweepError("seeds: 0\n").find("seeds"), std::string::npos);
 }
 
 TEST(GatesTest, FailingThresholdIsReportedWithValue) {
   const fs::path d = TempDir("gates");
   const fs::path f = d / "gates.yaml";
-  std::ofstream(f) << "gates:\n  - name: strict\n    scenario: {motion: {kind: random, duration_s: 4}}\n"
-                      "    max: {axis1_err_deg: 1.0e-9}\n    min: {identifiable: 1}\n";
+  std::ofstream(f)
+      << "gates:\n  - name: strict\n    scenario: {motion: {kind: random, duration_s: 4}}\n"
+         "    max: {axis1_err_deg: 1.0e-9}\n    min: {identifiable: 1}\n";
   const std::vector<GateCheck> checks = RunGates(f.string(), 1);
   ASSERT_EQ(checks.size(), 2u);
   EXPECT_FALSE(checks[0].passed);  // no estimate is that exact
