@@ -123,7 +123,10 @@ LocalSolution SolveCeres(const ConstraintData& d,
 }  // namespace elbowcal
 
 namespace elbowcal {
+namespace {
 
+// residual and Jacobian blocks of one sample of the flexible heading model (p[0]: axes,
+// p[1..support]: the coefficients with weights w)
 bool EvaluateFlexible(const ConstraintData& d,
                       size_t k,
                       const double* w,
@@ -132,9 +135,26 @@ bool EvaluateFlexible(const ConstraintData& d,
                       SphericalAxis::Representation r2,
                       double const* const* p,
                       double* residual,
-                      double** J);
-
-namespace {
+                      double** J) {
+  const SphericalAxis j1{r1, p[0][0], p[0][1]}, j2{r2, p[0][2], p[0][3]};
+  double delta = 0;
+  for (int a = 0; a < support; ++a) delta += w[a] * p[1 + a][0];
+  if (!J) {
+    EvaluateSample(d, k, j1.Vector(), j2.Vector(), delta, residual, nullptr);
+    return true;
+  }
+  SampleDerivatives s;
+  EvaluateSample(d, k, j1.Vector(), j2.Vector(), delta, residual, &s);
+  if (J[0]) {
+    J[0][0] = s.de_dj1.dot(j1.DTheta());
+    J[0][1] = s.de_dj1.dot(j1.DPhi());
+    J[0][2] = s.de_dj2.dot(j2.DTheta());
+    J[0][3] = s.de_dj2.dot(j2.DPhi());
+  }
+  for (int a = 0; a < support; ++a)
+    if (J[1 + a]) J[1 + a][0] = s.de_ddelta * w[a];
+  return true;
+}
 
 // one sample of the flexible heading model: parameter blocks [theta1 phi1 theta2 phi2] and the
 // kSupport (2 or 4) coefficients the sample depends on
@@ -184,35 +204,6 @@ class SecondDifferenceCost final : public ceres::SizedCostFunction<1, 1, 1, 1> {
 };
 
 }  // namespace
-
-bool EvaluateFlexible(const ConstraintData& d,
-                      size_t k,
-                      const double* w,
-                      int support,
-                      SphericalAxis::Representation r1,
-                      SphericalAxis::Representation r2,
-                      double const* const* p,
-                      double* residual,
-                      double** J) {
-  const SphericalAxis j1{r1, p[0][0], p[0][1]}, j2{r2, p[0][2], p[0][3]};
-  double delta = 0;
-  for (int a = 0; a < support; ++a) delta += w[a] * p[1 + a][0];
-  if (!J) {
-    EvaluateSample(d, k, j1.Vector(), j2.Vector(), delta, residual, nullptr);
-    return true;
-  }
-  SampleDerivatives s;
-  EvaluateSample(d, k, j1.Vector(), j2.Vector(), delta, residual, &s);
-  if (J[0]) {
-    J[0][0] = s.de_dj1.dot(j1.DTheta());
-    J[0][1] = s.de_dj1.dot(j1.DPhi());
-    J[0][2] = s.de_dj2.dot(j2.DTheta());
-    J[0][3] = s.de_dj2.dot(j2.DPhi());
-  }
-  for (int a = 0; a < support; ++a)
-    if (J[1 + a]) J[1 + a][0] = s.de_ddelta * w[a];
-  return true;
-}
 
 FlexibleSolution SolveFlexibleCeres(const ConstraintData& d,
                                     const HeadingBasis& basis,

@@ -75,18 +75,12 @@ std::vector<double> HeadingBasis::Fit(const ConstraintData& d,
 
 namespace {
 
-double Prior(const std::vector<double>& c, double smoothness);
-
-}  // namespace
-
-double FlexibleNormalEquations(const ConstraintData& d,
-                               const HeadingBasis& basis,
-                               const FlexibleHeadingParams& p,
-                               double smoothness,
-                               Eigen::SparseMatrix<double>* H,
-                               Eigen::VectorXd* g);
-
-namespace {
+// 0.5 lambda sum (c_{i+1} - 2 c_i + c_{i-1})^2
+double Prior(const std::vector<double>& c, double smoothness) {
+  double s = 0;
+  for (size_t i = 1; i + 1 < c.size(); ++i) s += std::pow(c[i + 1] - 2 * c[i] + c[i - 1], 2);
+  return 0.5 * smoothness * s;
+}
 
 // data cost, and (optionally) the normal equations as a sparse matrix and a vector
 double Evaluate(const ConstraintData& d,
@@ -177,12 +171,6 @@ double Evaluate(const ConstraintData& d,
   gv.tail(M) += prior_g;
   *g = gv;
   return cost;
-}
-
-double Prior(const std::vector<double>& c, double smoothness) {
-  double s = 0;
-  for (size_t i = 1; i + 1 < c.size(); ++i) s += std::pow(c[i + 1] - 2 * c[i] + c[i - 1], 2);
-  return 0.5 * smoothness * s;
 }
 
 }  // namespace
