@@ -13,8 +13,14 @@ int main(int argc, char** argv) {
   elbowcal::RegisterCommands(app);
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // a bad flag or file: one line and status 2, like every other input error
+    std::cerr << "elbowcal: error: " << e.what() << " (see --help)\n";
+    return 2;
   }
   return elbowcal::RunSelectedCommand(app);
 }

@@ -52,5 +52,10 @@ check "bad scenario exits non-zero" test $? -ne 0
 check "bad scenario names the key" grep -q "motion.speeed" "$dir/err.txt"
 check "bad scenario writes nothing" test ! -e "$dir/x.csv"
 
+# a file that does not exist: status 2, one line
+"$bin" calibrate "$dir/nowhere.csv" --out "$dir/n.json" 2> "$dir/err.txt"
+check "missing file exits with status 2" test $? -eq 2
+check "missing file says so in one line" test "$(wc -l < "$dir/err.txt")" -eq 1
+
 [ $fail -eq 0 ] && echo "cli_test: all passed"
 exit $fail
