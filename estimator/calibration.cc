@@ -70,6 +70,38 @@ void RankOneMinimum(const Eigen::Matrix<double, 9, 9>& Q,
   }
 }
 
+// First weights for a robust scan, before any residual exists: a Hampel filter on each gyro
+// axis (a sample further than 6 scaled MADs from the median of its +-2 neighbours is a spike,
+// weight 0); the residual-based reweighting takes over after the first solve.
+std::vector<double> SpikeWeights(const ConstraintData& d) {
+  const size_t n = d.size();
+  std::vector<double> w(n, 1.0);
+  if (n < 5) return w;
+  std::vector<double> dev;
+  dev.reserve(n);
+  auto jump = [&](const std::vector<Eigen::Vector3d>& rate, size_t k) {
+    double worst = 0;
+    for (int a = 0; a < 3; ++a) {
+      double v[5];
+      for (int j = 0; j < 5; ++j) v[j] = rate[k - 2 + j][a];
+      std::nth_element(v, v + 2, v + 5);
+      worst = std::max(worst, std::abs(rate[k][a] - v[2]));
+    }
+    return worst;
+  };
+  std::vector<double> j1(n, 0.0), j2(n, 0.0);
+  for (size_t k = 2; k + 2 < n; ++k) {
+    j1[k] = jump(d.w_S1_E1, k);
+    j2[k] = jump(d.w_S2_E2, k);
+    dev.push_back(std::max(j1[k], j2[k]));
+  }
+  std::nth_element(dev.begin(), dev.begin() + dev.size() / 2, dev.end());
+  const double mad = 1.4826 * dev[dev.size() / 2];
+  for (size_t k = 2; k + 2 < n; ++k)
+    if (std::max(j1[k], j2[k]) > 6 * std::max(mad, 1e-6)) w[k] = 0.0;
+  return w;
+}
+
 }  // namespace
 
 std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
@@ -440,6 +472,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationParams& optio
   // first solve the scan is repeated with the loss's weights rho'(e^2) at that solution
   const RobustLoss loss = RobustLoss::FromName(options.loss, options.loss_scale_rad_s);
   std::vector<double> weights;
+  if (loss.kind != RobustLoss::kNone) weights = SpikeWeights(d);
   for (int round = 0; round < (loss.kind == RobustLoss::kNone ? 1 : 3); ++round) {
     const std::vector<LinearHeadingParams> starts = GlobalStarts(d, options, weights);
     // starts best first; a later one still far above the best solution after a few iterations
