@@ -25,6 +25,20 @@ check "angles header" test "$(head -1 "$dir/ang.csv")" = "t,fe_deg,carrying_deg,
 "$bin" compare "$dir/res.json" "$dir/ang.csv" "$dir/truth.json" > "$dir/cmp.out"
 check "compare prints axis errors" grep -q "axis errors" "$dir/cmp.out"
 
+# the seed's Fig. 2 for this trial, as a PNG
+"$bin" plot trial --angles "$dir/ang.csv" --truth "$dir/truth.json" --out "$dir/fig2.png" > /dev/null
+check "plot trial writes a PNG" test "$(head -c 4 "$dir/fig2.png" | tail -c 3)" = "PNG"
+
+# a sweep of two trials, its plots, and the same sweep sharded and merged
+cat > "$dir/sweep.yaml" <<'YAML'
+set: {motion: {kind: random, duration_s: 4}}
+vary: {model.carrying_angle_deg: [5, 15]}
+YAML
+"$bin" sweep "$dir/sweep.yaml" --out "$dir/sw" --quiet > /dev/null
+check "sweep writes trials.csv and summaries" test -s "$dir/sw/trials.csv" -a -s "$dir/sw/summary.md" -a -s "$dir/sw/summary.json"
+"$bin" plot sweep "$dir/sw" > /dev/null
+check "plot sweep writes a PNG per key" test -s "$dir/sw/plots/model.carrying_angle_deg.png"
+
 # a degenerate motion: non-zero exit, one line, no files
 cat > "$dir/fe_only.yaml" <<'YAML'
 motion: {kind: fe_only}
