@@ -274,8 +274,45 @@ void ReadAnglesCsv(const std::string& path, PipelineResult* r) {
   }
 }
 
+// mean and standard deviation
+std::pair<double, double> MeanStd(const std::vector<double>& v) {
+  double m = 0, s2 = 0;
+  for (double x : v) m += x;
+  m /= v.size();
+  for (double x : v) s2 += (x - m) * (x - m);
+  return {m, std::sqrt(s2 / v.size())};
+}
+
+// against a recording's reference angles (real data with motion capture): the seed's Table 1
+int CompareWithReference(const std::string& angles_csv, const std::string& recording_csv) {
+  const Recording rec = ReadRecordingCsv(recording_csv);
+  if (!rec.has_reference)
+    throw InputError(recording_csv, 0, "", "has no reference angles (fe_deg, carrying_deg, ps_deg)");
+  PipelineResult r;
+  ReadAnglesCsv(angles_csv, &r);
+  if (r.angles.fe_deg.size() != rec.size())
+    throw InputError(angles_csv, 0, "", fmt::format("{} rows, but {} has {} samples", r.angles.fe_deg.size(),
+                                                    recording_csv, rec.size()));
+  std::vector<double> fe, ps;
+  for (size_t k = 0; k < rec.size(); ++k) {
+    fe.push_back(Wrap180(r.angles.fe_deg[k] - rec.ref_fe_deg[k]));
+    ps.push_back(Wrap180(r.angles.ps_deg[k] - rec.ref_ps_deg[k]));
+  }
+  const auto [fe_m, fe_s] = MeanStd(fe);
+  const auto [ps_m, ps_s] = MeanStd(ps);
+  const auto [b_m, b_s] = MeanStd(r.angles.carrying_deg);
+  const auto [rb_m, rb_s] = MeanStd(rec.ref_carrying_deg);
+  fmt::print("against the reference angles of {} (the seed's Table 1 columns)\n", recording_csv);
+  fmt::print("FE error      offset {:+.3f} deg, std {:.3f} deg\n", fe_m, fe_s);
+  fmt::print("PS error      offset {:+.3f} deg, std {:.3f} deg\n", ps_m, ps_s);
+  fmt::print("stdev(beta)   IMU {:.3f} deg (mean {:.2f}), reference {:.3f} deg (mean {:.2f})\n", b_s, b_m, rb_s, rb_m);
+  return 0;
+}
+
 int RunCompare() {
   const CompareOptions& o = g_compare;
+  if (o.truth.size() > 4 && o.truth.substr(o.truth.size() - 4) == ".csv")
+    return CompareWithReference(o.angles, o.truth);
   const Truth truth = TruthFromJson(o.truth);
   PipelineResult r;
   {
@@ -470,7 +507,8 @@ void RegisterCommands(CLI::App& app) {
   cmp->add_option("angles", g_compare.angles, "angles CSV of calibrate")
       ->required()
       ->check(CLI::ExistingFile);
-  cmp->add_option("truth", g_compare.truth, "truth JSON of simulate")
+  cmp->add_option("truth", g_compare.truth,
+                  "truth JSON of simulate, or a recording CSV with reference angles (real data)")
       ->required()
       ->check(CLI::ExistingFile);
 

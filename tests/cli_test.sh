@@ -24,6 +24,8 @@ sys.exit(0 if all(k in r for k in keys) and set(r['heading'])>={'a_rad_per_s','b
 check "angles header" test "$(head -1 "$dir/ang.csv")" = "t,fe_deg,carrying_deg,ps_deg,delta_deg"
 "$bin" compare "$dir/res.json" "$dir/ang.csv" "$dir/truth.json" > "$dir/cmp.out"
 check "compare prints axis errors" grep -q "axis errors" "$dir/cmp.out"
+"$bin" compare "$dir/res.json" "$dir/ang.csv" "$dir/rec.csv" > "$dir/cmp_ref.out"
+check "compare against reference angles prints stdev(beta)" grep -q "stdev(beta)" "$dir/cmp_ref.out"
 
 # the seed's Fig. 2 for this trial, as a PNG
 "$bin" plot trial --angles "$dir/ang.csv" --truth "$dir/truth.json" --out "$dir/fig2.png" > /dev/null
