@@ -12,6 +12,30 @@
 namespace elbowcal {
 namespace {
 
+// the solver settings both Ceres variants share
+ceres::Solver::Options SolverOptions(ceres::LinearSolverType linear_solver,
+                                     int max_iterations,
+                                     double cost_tolerance,
+                                     double step_tolerance) {
+  ceres::Solver::Options so;
+  so.linear_solver_type = linear_solver;
+  so.max_num_iterations = max_iterations;
+  so.function_tolerance = cost_tolerance;
+  so.parameter_tolerance = step_tolerance;
+  so.gradient_tolerance = 1e-16;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  return so;
+}
+
+// Ceres' counterpart of a RobustLoss; nullptr for none. One object serves all residual blocks of
+// a problem, which deletes it once.
+ceres::LossFunction* MakeLoss(const RobustLoss& loss) {
+  if (loss.kind == RobustLoss::kHuber) return new ceres::HuberLoss(loss.scale);
+  if (loss.kind == RobustLoss::kCauchy) return new ceres::CauchyLoss(loss.scale);
+  return nullptr;
+}
+
 class SampleCost final : public ceres::SizedCostFunction<1, 6> {
  public:
   SampleCost(const ConstraintData* d,
@@ -84,21 +108,13 @@ LocalSolution SolveCeres(const ConstraintData& d,
     ceres::Problem::Options po;
     po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
     ceres::Problem problem(po);
-    // one loss object for all blocks (the problem deletes it once)
-    ceres::LossFunction* loss = nullptr;
-    if (options.loss == "huber") loss = new ceres::HuberLoss(options.loss_scale_rad_s);
-    if (options.loss == "cauchy") loss = new ceres::CauchyLoss(options.loss_scale_rad_s);
+    ceres::LossFunction* loss =
+        MakeLoss(RobustLoss::FromName(options.loss, options.loss_scale_rad_s));
     for (size_t k = 0; k < d.size(); ++k)
       problem.AddResidualBlock(
           new SampleCost(&d, k, sol.params.j1.rep, sol.params.j2.rep), loss, x);
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_QR;
-    so.max_num_iterations = options.max_iterations;
-    so.function_tolerance = options.cost_tolerance;
-    so.parameter_tolerance = options.step_tolerance;
-    so.gradient_tolerance = 1e-16;
-    so.num_threads = 1;
-    so.logging_type = ceres::SILENT;
+    ceres::Solver::Options so = SolverOptions(
+        ceres::DENSE_QR, options.max_iterations, options.cost_tolerance, options.step_tolerance);
     AbandonCallback abandon(options.race_iterations, abandon_above);
     if (std::isfinite(abandon_above)) so.callbacks.push_back(&abandon);
     ceres::Solver::Summary summary;
@@ -218,9 +234,7 @@ FlexibleSolution SolveFlexibleCeres(const ConstraintData& d,
         sol.params.j1.theta, sol.params.j1.phi, sol.params.j2.theta, sol.params.j2.phi};
     std::vector<double> c = sol.params.coeffs;
     ceres::Problem problem;
-    ceres::LossFunction* loss = nullptr;  // one object for all blocks; the problem deletes it
-    if (o.loss.kind == RobustLoss::kHuber) loss = new ceres::HuberLoss(o.loss.scale);
-    if (o.loss.kind == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(o.loss.scale);
+    ceres::LossFunction* loss = MakeLoss(o.loss);
     double w[4];
     for (size_t k = 0; k < d.size(); ++k) {
       const int i = basis.Evaluate(d.t_rel_s[k], w);
@@ -244,14 +258,9 @@ FlexibleSolution SolveFlexibleCeres(const ConstraintData& d,
     for (int i = 1; i + 1 < basis.size; ++i)
       problem.AddResidualBlock(
           new SecondDifferenceCost(std::sqrt(o.smoothness)), nullptr, &c[i - 1], &c[i], &c[i + 1]);
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;  // the banded structure
-    so.max_num_iterations = o.max_iterations;
-    so.function_tolerance = o.cost_tolerance;
-    so.parameter_tolerance = o.step_tolerance;
-    so.gradient_tolerance = 1e-16;
-    so.num_threads = 1;
-    so.logging_type = ceres::SILENT;
+    // sparse normal equations: the banded structure of the coefficients
+    const ceres::Solver::Options so = SolverOptions(
+        ceres::SPARSE_NORMAL_CHOLESKY, o.max_iterations, o.cost_tolerance, o.step_tolerance);
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
     sol.params.j1 = {sol.params.j1.rep, axes[0], axes[1]};

@@ -105,23 +105,45 @@ PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params) {
                           r.heading.delta_rad,
                           4.0 + 2.0 * std::max(1.0, rec.duration_s() / params.tracking.window_s)});
   }
+  // starts of the flexible models, shared by pwl and spline: the axes of the whole recording's
+  // line and of lines fitted on short windows, where a bending delta(t) is nearly straight, each
+  // with delta(t) from tracking with those axes (computed once, when a flexible model is asked for)
+  struct FlexibleStart {
+    AxesStart axes;
+    std::vector<double> delta;
+  };
+  std::vector<FlexibleStart> flexible_starts;
+  if (model != "linear") {
+    for (const AxesStart& s : FlexibleStarts(rec, c, params)) {
+      const bool is_line = s.j1 == c.j1_S1 && s.j2 == c.j2_S2 && !r.heading.delta_rad.empty();
+      flexible_starts.push_back(
+          {s,
+           is_line ? r.heading.delta_rad
+                   : TrackHeading(rec, s.j1, s.j2, s.a, s.b, s.t_ref, params.tracking).delta_rad});
+    }
+  }
+  FlexibleOptions flexible_options = params.flexible;
+  flexible_options.loss =
+      RobustLoss::FromName(params.calibration.loss, params.calibration.loss_scale_rad_s);
   for (auto [name, kind, spacing] :
        {std::tuple{"pwl", HeadingBasis::kPiecewiseLinear, params.pwl_knot_spacing_s},
         std::tuple{"spline", HeadingBasis::kCubicSpline, params.spline_knot_spacing_s}}) {
     if (model != name && model != "auto") continue;
     if (rec.duration_s() < 2 * spacing) continue;  // no more freedom than the line
-    // starts: the axes of the whole recording's line and of lines fitted on short windows, where
-    // a bending delta(t) is nearly straight; delta(t) from tracking with those axes
     HeadingBasis basis;
     FlexibleSolution f;
     f.cost = std::numeric_limits<double>::infinity();
-    for (const AxesStart& s : FlexibleStarts(rec, c, params)) {
+    for (const FlexibleStart& s : flexible_starts) {
       HeadingBasis b;
-      const HeadingTrack track = TrackHeading(rec, s.j1, s.j2, s.a, s.b, s.t_ref, params.tracking);
-      FlexibleOptions fo = params.flexible;
-      fo.loss = RobustLoss::FromName(params.calibration.loss, params.calibration.loss_scale_rad_s);
-      const FlexibleSolution g = CalibrateFlexible(
-          d, s.j1, s.j2, track.delta_rad, kind, spacing, params.calibration.solver, fo, &b);
+      const FlexibleSolution g = CalibrateFlexible(d,
+                                                   s.axes.j1,
+                                                   s.axes.j2,
+                                                   s.delta,
+                                                   kind,
+                                                   spacing,
+                                                   params.calibration.solver,
+                                                   flexible_options,
+                                                   &b);
       if (g.cost < f.cost) {
         f = g;
         basis = b;
