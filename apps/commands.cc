@@ -529,7 +529,7 @@ void RegisterCommands(CLI::App& app) {
   cal->add_option("--heading-model",
                   g_calibrate.heading_model,
                   "linear (the seed), pwl, spline, or auto (by evidence; default)")
-      ->check(CLI::IsMember({"linear", "pwl", "spline", "auto"}));
+      ->check(CLI::IsMember({"linear", "pwl", "spline", "smoother", "auto"}));
   cal->add_option(
          "--knots", g_calibrate.knots_s, "knot spacing of pwl and spline [s] (default 2 and 4)")
       ->check(CLI::Range(0.2, 600.0));

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 
+#include "common/check.h"
 #include "common/rotation.h"
 
 namespace elbowcal {
@@ -365,28 +366,61 @@ LocalSolution SolveGaussNewton(const ConstraintData& d,
 }
 
 void Diagnose(const ConstraintData& d, const CalibrationParams& options, CalibrationResult* r) {
-  const LinearHeadingParams p = FromVectors(r->j1_S1, r->j2_S2, r->a_rad_s, r->b_rad);
-  Eigen::VectorXd e;
-  Eigen::MatrixXd J;
-  EvaluateResiduals(d, p, &e, &J);
-  const size_t n = d.size();
-  r->cost = e.squaredNorm();
-  r->rms_residual = n ? std::sqrt(r->cost / n) : 0;
-  // singular values of J from the eigenvalues of J^T J (6 x 6), descending
-  J.col(4) *= std::max(d.half_window_s, 1e-9);
-  const Eigen::Matrix<double, 6, 6> JtJ = J.transpose() * J;
-  const Eigen::Matrix<double, 6, 1> ev =
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>>(JtJ, Eigen::EigenvaluesOnly)
-          .eigenvalues();
-  for (int i = 0; i < 6; ++i) r->singular_values[i] = std::sqrt(std::max(0.0, ev[5 - i]));
+  std::vector<double> delta(d.size());
+  for (size_t k = 0; k < d.size(); ++k) delta[k] = r->a_rad_s * d.t_rel_s[k] + r->b_rad;
+  DiagnoseTrack(d, options, delta, r);
+}
 
-  // carrying angle and the hinge rates: w_rel = -(w_fe j1 + w_ps j2) + residual
-  double beta_sum = 0, fe2 = 0, ps2 = 0;
+double NoiseFloor(const ConstraintData& d) {
+  // white gyro noise of std s gives second differences of std sqrt(6) s; smooth motion adds
+  // little at the sample rates of IMUs, and more only makes the floor (and the check) lenient
+  std::vector<double> dev;
+  dev.reserve(6 * d.size());
+  for (size_t k = 1; k + 1 < d.size(); ++k) {
+    const Eigen::Vector3d a = d.w_S1_E1[k + 1] - 2 * d.w_S1_E1[k] + d.w_S1_E1[k - 1];
+    const Eigen::Vector3d b = d.w_S2_E2[k + 1] - 2 * d.w_S2_E2[k] + d.w_S2_E2[k - 1];
+    for (int i = 0; i < 3; ++i) {
+      dev.push_back(std::abs(a[i]));
+      dev.push_back(std::abs(b[i]));
+    }
+  }
+  if (dev.empty()) return 0;
+  std::nth_element(dev.begin(), dev.begin() + dev.size() / 2, dev.end());
+  const double sigma = 1.4826 * dev[dev.size() / 2] / std::sqrt(6.0);
+  // e = w_rel . j_n: both gyros' noise along j_n (|j_n| <= 1)
+  return std::sqrt(2.0) * sigma;
+}
+
+void DiagnoseTrack(const ConstraintData& d,
+                   const CalibrationParams& options,
+                   const std::vector<double>& delta,
+                   CalibrationResult* r) {
+  const size_t n = d.size();
+  ELBOWCAL_CHECK(delta.size() == n);
+  // residuals and the Jacobian in the axes and a local heading perturbation
+  // delta_k + db + da t_rel_k / half_window (both in rad, so that a recording's length does not
+  // change the columns' scale)
+  const SphericalAxis a1 = SphericalAxis::FromVector(r->j1_S1),
+                      a2 = SphericalAxis::FromVector(r->j2_S2);
+  const Eigen::Vector3d v1 = a1.Vector(), v2 = a2.Vector();
+  const Eigen::Vector3d t1 = a1.DTheta(), f1 = a1.DPhi(), t2 = a2.DTheta(), f2 = a2.DPhi();
+  const double hw = std::max(d.half_window_s, 1e-9);
+  Eigen::Matrix<double, 6, 6> JtJ = Eigen::Matrix<double, 6, 6>::Zero();
+  double cost = 0, beta_sum = 0, fe2 = 0, ps2 = 0, wrel2 = 0;
+  SampleDerivatives s;
   for (size_t k = 0; k < n; ++k) {
-    const double delta = p.Delta(d.t_rel_s[k]);
-    const Eigen::Vector3d u = d.R_E1S1[k] * r->j1_S1;
-    const Eigen::Vector3d v = Rz(delta) * (d.R_E2S2[k] * r->j2_S2);
-    const Eigen::Vector3d w_rel = d.w_S1_E1[k] - Rz(delta) * d.w_S2_E2[k];
+    double e;
+    EvaluateSample(d, k, v1, v2, delta[k], &e, &s);
+    cost += e * e;
+    Eigen::Matrix<double, 6, 1> row;
+    row << s.de_dj1.dot(t1), s.de_dj1.dot(f1), s.de_dj2.dot(t2), s.de_dj2.dot(f2),
+        s.de_ddelta * d.t_rel_s[k] / hw, s.de_ddelta;
+    JtJ.selfadjointView<Eigen::Lower>().rankUpdate(row);
+    // carrying angle and the hinge rates: w_rel = -(w_fe j1 + w_ps j2) + residual
+    const Eigen::Vector3d u = d.R_E1S1[k] * v1;
+    const Eigen::Vector3d v = Rz(delta[k]) * (d.R_E2S2[k] * v2);
+    const Eigen::Vector3d w_rel = d.w_S1_E1[k] - Rz(delta[k]) * d.w_S2_E2[k];
+    wrel2 += w_rel.squaredNorm();
     const double c = u.dot(v);
     beta_sum += std::asin(std::clamp(c, -1.0, 1.0));
     Eigen::Matrix2d G;
@@ -395,15 +429,25 @@ void Diagnose(const ConstraintData& d, const CalibrationParams& options, Calibra
     fe2 += rates.x() * rates.x();
     ps2 += rates.y() * rates.y();
   }
+  JtJ = JtJ.selfadjointView<Eigen::Lower>();
+  r->cost = cost;
+  r->rms_residual = n ? std::sqrt(cost / n) : 0;
+  const Eigen::Matrix<double, 6, 1> ev =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>>(JtJ, Eigen::EigenvaluesOnly)
+          .eigenvalues();
+  for (int i = 0; i < 6; ++i) r->singular_values[i] = std::sqrt(std::max(0.0, ev[5 - i]));
   r->carrying_angle_deg = n ? beta_sum / n * kRadToDeg : 0;
   r->rms_fe_rate_deg_s = n ? std::sqrt(fe2 / n) * kRadToDeg : 0;
   r->rms_ps_rate_deg_s = n ? std::sqrt(ps2 / n) * kRadToDeg : 0;
+  r->noise_floor_rad_s = NoiseFloor(d);
+  r->relative_residual = wrel2 > 0 ? std::sqrt(cost / wrel2) : 0;
 
   // identifiability, most specific reason first
   const double duration = 2 * d.half_window_s;
   const double sv_ratio =
       r->singular_values[0] > 0 ? r->singular_values[5] / r->singular_values[0] : 0.0;
-  char buf[512];
+  const double abs_beta = std::abs(r->carrying_angle_deg);
+  char buf[768];
   r->identifiable = false;
   if (n < options.min_samples || duration < options.min_duration_s) {
     std::snprintf(buf,
@@ -421,6 +465,32 @@ void Diagnose(const ConstraintData& d, const CalibrationParams& options, Calibra
                   r->rms_fe_rate_deg_s,
                   r->rms_ps_rate_deg_s,
                   options.min_joint_rate_deg_s);
+  } else if (abs_beta > options.max_abs_carrying_deg || abs_beta < options.min_abs_carrying_deg) {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "implausible carrying angle: %.1f deg (the axes are %.1f deg from perpendicular; "
+                  "accepted |carrying angle| %.1f to %.1f deg, option --carrying-range); %s",
+                  r->carrying_angle_deg,
+                  abs_beta,
+                  options.min_abs_carrying_deg,
+                  options.max_abs_carrying_deg,
+                  abs_beta > 60 ? "j1 and j2 nearly parallel is the degenerate solution of motion "
+                                  "that does not excite both hinges (flexion only, say), or of a "
+                                  "sensor that moves on its segment"
+                                : "a loose sensor, or a joint that is not of the seed's form");
+  } else if (r->relative_residual > options.max_relative_residual &&
+             r->rms_residual > options.max_residual_to_noise * r->noise_floor_rad_s) {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the joint constraint does not fit: RMS residual %.3g rad/s is %.0f%% of the "
+                  "relative angular rate (need below %.0f%%) and %.0fx the gyro noise floor "
+                  "%.2g rad/s; a convention mistake (quaternion order or direction, gyro units), "
+                  "unsynchronized sensors, or sensors moving on their segments",
+                  r->rms_residual,
+                  100 * r->relative_residual,
+                  100 * options.max_relative_residual,
+                  r->noise_floor_rad_s > 0 ? r->rms_residual / r->noise_floor_rad_s : 0.0,
+                  r->noise_floor_rad_s);
   } else if (r->rms_ps_rate_deg_s < options.min_joint_rate_deg_s) {
     std::snprintf(buf,
                   sizeof(buf),

@@ -47,6 +47,15 @@ struct CalibrationParams {
   size_t min_samples = 100;                   // fewer samples are "too short"
   double min_joint_rate_deg_s = 5.0;          // RMS FE and PS angular rates below this: not excited
   double min_relative_singular_value = 1e-3;  // sigma_min / sigma_max of J (scaled) below this
+  // plausibility: a converged fit can still be wrong
+  // |carrying angle| outside [min, max] is refused: human elbows have 5 to 20 deg, mechanical
+  // 2-DoF joints with perpendicular axes 0; the margin covers estimation error
+  double min_abs_carrying_deg = 0.0;
+  double max_abs_carrying_deg = 30.0;
+  // the fit is refused when its RMS residual is above this fraction of the RMS relative angular
+  // rate and above max_residual_to_noise times the gyro noise floor the data show (both)
+  double max_relative_residual = 0.3;
+  double max_residual_to_noise = 30.0;
 };
 
 struct CalibrationResult {
@@ -64,11 +73,13 @@ struct CalibrationResult {
   int starts = 0;           // starts refined
   double cost = 0;          // sum of squared residuals [rad^2/s^2]
   double rms_residual = 0;  // [rad/s]
-  // singular values of J, descending, with the a column scaled by half the window length so that
-  // all six parameters are in rad
+  // singular values of J, descending, with the a column divided by half the window length so
+  // that all six parameters are in rad (a recording's length does not change their ratio)
   Eigen::Matrix<double, 6, 1> singular_values = Eigen::Matrix<double, 6, 1>::Zero();
   double rms_fe_rate_deg_s = 0;  // excitation of each hinge, from the identified axes
   double rms_ps_rate_deg_s = 0;
+  double noise_floor_rad_s = 0;  // gyro white noise as it reaches e, from the data's 2nd differences
+  double relative_residual = 0;  // RMS residual / RMS |w_rel|
   std::string solver;
   double solve_ms = 0;
 
@@ -108,5 +119,13 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationParams& optio
 // Fills the diagnostics (carrying angle, singular values, excitation, identifiability) of a
 // result whose axes and heading are set; shared by the solvers and by callers that fix the axes.
 void Diagnose(const ConstraintData& data, const CalibrationParams& options, CalibrationResult* r);
+// The same for any delta(t), given per sample (the axes in r; a, b ignored): the Jacobian's heading
+// columns are a local offset and slope about that delta(t).
+void DiagnoseTrack(const ConstraintData& data,
+                   const CalibrationParams& options,
+                   const std::vector<double>& delta_rad,
+                   CalibrationResult* r);
+// The gyro white noise as it reaches the residual [rad/s], from the data's second differences.
+double NoiseFloor(const ConstraintData& data);
 
 }  // namespace elbowcal

@@ -11,6 +11,7 @@
 
 #include "common/rotation.h"
 #include "estimator/flexible_heading.h"
+#include "estimator/heading_smoother.h"
 #include "estimator/joint_constraint.h"
 
 namespace elbowcal {
@@ -70,16 +71,14 @@ std::vector<AxesStart> FlexibleStarts(const Recording& rec,
   return starts;
 }
 
-}  // namespace
 
-PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params) {
-  PipelineResult r;
-  r.calibration = Calibrate(rec, params.calibration);
-  if (!r.calibration.usable()) return r;
-
-  auto t0 = std::chrono::steady_clock::now();
+// the seed's line, its section 2.4 tracker and the flexible pwl / spline models, chosen by BIC
+void ChooseAmongLines(const Recording& rec,
+                      const ConstraintData& d,
+                      const PipelineParams& params,
+                      PipelineResult* result) {
+  PipelineResult& r = *result;
   const CalibrationResult c = r.calibration;
-  const ConstraintData d = PrepareConstraintData(rec);
   const size_t n = rec.size();
   const std::string& model = params.heading_model;
 
@@ -94,7 +93,7 @@ PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params) {
     bool converged = true;
   };
   std::vector<Candidate> candidates;
-  if (model == "linear" || model == "auto") {
+  if (model == "linear") {
     Candidate line{"linear", c.j1_S1, c.j2_S2, std::vector<double>(n), 6.0};
     for (size_t k = 0; k < n; ++k) line.delta[k] = c.Delta(rec.t_s[k]);
     candidates.push_back(line);
@@ -113,7 +112,7 @@ PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params) {
     std::vector<double> delta;
   };
   std::vector<FlexibleStart> flexible_starts;
-  if (model != "linear") {
+  if (model == "pwl" || model == "spline") {
     for (const AxesStart& s : FlexibleStarts(rec, c, params)) {
       const bool is_line = s.j1 == c.j1_S1 && s.j2 == c.j2_S2 && !r.heading.delta_rad.empty();
       flexible_starts.push_back(
@@ -128,7 +127,7 @@ PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params) {
   for (auto [name, kind, spacing] :
        {std::tuple{"pwl", HeadingBasis::kPiecewiseLinear, params.pwl_knot_spacing_s},
         std::tuple{"spline", HeadingBasis::kCubicSpline, params.spline_knot_spacing_s}}) {
-    if (model != name && model != "auto") continue;
+    if (model != name) continue;
     if (rec.duration_s() < 2 * spacing) continue;  // no more freedom than the line
     HeadingBasis basis;
     FlexibleSolution f;
@@ -237,6 +236,128 @@ PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params) {
     r.calibration.rms_residual = std::sqrt(cost[chosen] / n);
     r.calibration.cost = cost[chosen];
   }
+}
+
+// the state-space smoother of delta(t) (heading_smoother.h), alternating with the axes, from the
+// line's axes and from lines fitted on a few windows (a wandering delta is nearly straight there)
+struct SmootherFit {
+  Eigen::Vector3d j1, j2;
+  HeadingSmootherResult heading;
+  bool axes_converged = false;
+};
+
+// the remaining alternations from a first fit: axes with delta(t) fixed, then delta(t) with the
+// first fit's rate-change intensity
+void RefineSmootherFit(const ConstraintData& d, const PipelineParams& params, SmootherFit* fit) {
+  HeadingSmootherParams fixed = params.smoother;
+  fixed.fixed_q = fit->heading.q_rad2_s3;
+  fixed.allow_jumps = params.smoother.allow_jumps;
+  for (int round = 0; round < params.smoother_axes_rounds; ++round) {
+    fit->axes_converged = false;
+    RefineAxes(d, fit->heading.delta_rad, 20, &fit->j1, &fit->j2, &fit->axes_converged);
+    fit->heading =
+        SmoothHeading(d, PrepareFixedAxes(d, fit->j1, fit->j2), fixed, fit->heading.delta_rad);
+  }
+}
+
+std::vector<AxesStart> WindowStarts(const Recording& rec, const PipelineParams& params) {
+  std::vector<AxesStart> starts;
+  const double w = params.smoother_window_s;
+  const int count = params.smoother_start_windows;
+  if (count <= 0 || rec.duration_s() < 2 * w) return starts;
+  for (int i = 0; i < count; ++i) {
+    const double t0 = rec.t_s.front() + (rec.duration_s() - w) * (i + 0.5) / count;
+    const size_t lo = std::lower_bound(rec.t_s.begin(), rec.t_s.end(), t0) - rec.t_s.begin();
+    const size_t hi = std::upper_bound(rec.t_s.begin(), rec.t_s.end(), t0 + w) - rec.t_s.begin();
+    const CalibrationResult wc = Calibrate(rec.Slice(lo, hi), params.calibration);
+    if (wc.usable()) starts.push_back({wc.j1_S1, wc.j2_S2, wc.a_rad_s, wc.b_rad, wc.t_ref_s});
+  }
+  return starts;
+}
+
+void ChooseSmoother(const Recording& rec,
+                    const ConstraintData& d,
+                    const PipelineParams& params,
+                    PipelineResult* result) {
+  PipelineResult& r = *result;
+  const CalibrationResult& line = r.calibration;
+  const size_t n = rec.size();
+  std::vector<AxesStart> starts;
+  if (line.converged) starts.push_back({line.j1_S1, line.j2_S2, line.a_rad_s, line.b_rad, line.t_ref_s});
+  for (const AxesStart& s : WindowStarts(rec, params)) {
+    bool known = false;
+    for (const AxesStart& k : starts)
+      known = known || (AngleBetweenAxes(s.j1, k.j1, true) < 2 * kDegToRad &&
+                        AngleBetweenAxes(s.j2, k.j2, true) < 2 * kDegToRad);
+    if (!known) starts.push_back(s);
+  }
+  if (starts.empty()) return;  // the line's verdict stands
+  // a first smoother fit from each start's axes (with the start's line as a first delta(t));
+  // the best one is refined
+  SmootherFit best;
+  best.heading.cost = std::numeric_limits<double>::infinity();
+  for (const AxesStart& s : starts) {
+    std::vector<double> delta(n);
+    for (size_t k = 0; k < n; ++k) delta[k] = s.a * (rec.t_s[k] - s.t_ref) + s.b;
+    SmootherFit fit{s.j1, s.j2, SmoothHeading(d, PrepareFixedAxes(d, s.j1, s.j2), params.smoother, delta)};
+    if (fit.heading.cost < best.heading.cost) best = std::move(fit);
+  }
+  RefineSmootherFit(d, params, &best);
+  r.smoother = best.heading;
+  // the seed's line wherever the evidence does not ask for more (it is then the same model,
+  // estimated jointly with the axes)
+  const bool straight = best.heading.q_rad2_s3 == 0 && best.heading.jump_t_rel_s.empty();
+  if (params.heading_model == "auto" && straight && line.usable()) {
+    r.heading_model = "linear";
+    r.heading.delta_rad.resize(n);
+    for (size_t k = 0; k < n; ++k) r.heading.delta_rad[k] = line.Delta(rec.t_s[k]);
+    return;
+  }
+  r.heading_model = "smoother";
+  r.heading.delta_rad = best.heading.delta_rad;
+  CalibrationResult& c = r.calibration;
+  c.j1_S1 = best.j1;
+  c.j2_S2 = best.j2;
+  // a, b: the least-squares line through delta(t), for the summary
+  double st = 0, sd = 0, stt = 0, std_ = 0;
+  for (size_t k = 0; k < n; ++k) {
+    st += d.t_rel_s[k];
+    sd += best.heading.delta_rad[k];
+    stt += d.t_rel_s[k] * d.t_rel_s[k];
+    std_ += d.t_rel_s[k] * best.heading.delta_rad[k];
+  }
+  const double den = n * stt - st * st;
+  c.a_rad_s = den > 0 ? (n * std_ - st * sd) / den : 0.0;
+  c.b_rad = WrapPi((sd - c.a_rad_s * st) / n);
+  c.t_ref_s = d.t_ref_s;
+  c.converged = best.axes_converged;
+  DiagnoseTrack(d, params.calibration, best.heading.delta_rad, &c);
+}
+
+}  // namespace
+
+PipelineResult RunPipeline(const Recording& input, const PipelineParams& params) {
+  PipelineResult r;
+  r.screening = ScreenRecording(input, params.screening);
+  const Recording& rec = r.screening.recording;
+  r.calibration = Calibrate(rec, params.calibration);
+  if (!r.screening.conventions_ok) {
+    r.calibration.identifiable = false;
+    r.calibration.reason = r.screening.reason;
+    return r;
+  }
+  auto t0 = std::chrono::steady_clock::now();
+  const ConstraintData d = PrepareConstraintData(rec);
+  const std::string& model = params.heading_model;
+  if (model == "smoother" || model == "auto") {
+    ChooseSmoother(rec, d, params, &r);
+  } else if (r.calibration.usable()) {
+    ChooseAmongLines(rec, d, params, &r);
+  }
+  if (!r.calibration.usable()) {
+    r.heading.delta_rad.clear();
+    return r;
+  }
   r.tracking_ms = MsSince(t0);
 
   t0 = std::chrono::steady_clock::now();
@@ -291,7 +412,29 @@ std::string PipelineResultToJson(const PipelineResult& r,
                             " s"
                       : "neutral pose of the axes (eqs. 11, 12); FE and PS offsets are arbitrary")
     << ",\n";
+  o << "  \"noise_floor_rad_s\": " << c.noise_floor_rad_s << ",\n";
+  o << "  \"relative_residual\": " << c.relative_residual << ",\n";
+  o << "  \"rate_mismatch\": [" << r.screening.rate_mismatch[0] << ", "
+    << r.screening.rate_mismatch[1] << "],\n";
+  o << "  \"despiked_samples\": [";
+  for (size_t i = 0; i < r.screening.spike_samples.size(); ++i)
+    o << (i ? ", " : "") << r.screening.spike_samples[i];
+  o << "],\n";
   o << "  \"heading_model\": " << JsonString(r.heading_model) << ",\n";
+  if (!r.smoother.delta_rad.empty()) {
+    const HeadingSmootherResult& h = r.smoother;
+    o << "  \"heading_smoother\": {\"q_rad2_per_s3\": " << h.q_rad2_s3
+      << ", \"sigma_rad_per_s\": " << h.sigma_rad_s
+      << ", \"effective_parameters\": " << h.effective_parameters << ", \"jumps_t_s\": [";
+    for (size_t i = 0; i < h.jump_t_rel_s.size(); ++i)
+      o << (i ? ", " : "") << h.jump_t_rel_s[i] + c.t_ref_s;
+    o << "], \"cv_cost\": " << h.cv_cost << ", \"tried\": [";
+    for (size_t i = 0; i < h.tried.size(); ++i)
+      o << (i ? ", " : "") << "{\"q_rad2_per_s3\": " << h.tried[i].q_rad2_s3
+        << ", \"jumps\": " << (h.tried[i].jumps ? "true" : "false")
+        << ", \"cv_cost\": " << h.tried[i].cv_cost << "}";
+    o << "]},\n";
+  }
   o << "  \"knot_spacing_s\": " << r.knot_spacing_s << ",\n";
   o << "  \"heading_model_bic\": {";
   for (size_t i = 0; i < r.model_bic.size(); ++i)

@@ -7,22 +7,33 @@
 #include "common/recording.h"
 #include "estimator/calibration.h"
 #include "estimator/flexible_heading.h"
+#include "estimator/heading_smoother.h"
 #include "estimator/heading_tracker.h"
 #include "estimator/joint_angles.h"
+#include "estimator/screening.h"
 
 namespace elbowcal {
 
 struct PipelineParams {
+  ScreeningParams screening;  // despiking and the convention check, before anything else
   CalibrationParams calibration;
   HeadingTrackerParams tracking;
-  // the heading model: "linear" (the seed: axes with delta = a t + b over the recording, then
-  // either that line or the section 2.4 tracker, "linear+tracking"), "pwl" or "spline" (a
-  // flexible delta(t) estimated jointly with the axes, flexible_heading.h), or "auto": of all of
-  // them the one with the lowest Bayesian information criterion N_eff ln(cost) + p ln N_eff, with
-  // N_eff = N (1 - rho) / (1 + rho) the effective number of independent residuals (rho: the lag-1
-  // correlation of the best fit's residuals) and p the number of parameters (6 for the line,
-  // 4 + 2 duration / window for the tracker, 4 + knots for pwl and spline)
+  // the heading model:
+  // - "linear": the seed, axes with delta = a t + b over the recording, then either that line or
+  //   the section 2.4 tracker ("linear+tracking"), whichever has the lower Bayesian information
+  //   criterion N_eff ln(cost) + p ln N_eff (N_eff = N (1 - rho) / (1 + rho), rho the lag-1
+  //   correlation of the line's residuals; p = 6 for the line, 4 + 2 duration / window for the
+  //   tracker);
+  // - "pwl", "spline": a flexible delta(t) estimated jointly with the axes (flexible_heading.h);
+  // - "smoother": the state-space smoother of delta(t) (heading_smoother.h) alternating with the
+  //   axes, which follows wandering and jumping offsets;
+  // - "auto" (default): the smoother, whose evidence falls back to the seed's line (and then the
+  //   line's joint estimate is used) unless the data clearly show more than a straight delta(t).
   std::string heading_model = "auto";
+  HeadingSmootherParams smoother;
+  int smoother_axes_rounds = 2;       // alternations of the smoother with the axes
+  double smoother_window_s = 8.0;     // windows whose lines give more starts of the axes [s]
+  int smoother_start_windows = 4;     // how many (spread over recordings of two windows or more)
   double pwl_knot_spacing_s = 2.0;     // knots of the piecewise-linear model [s]
   double spline_knot_spacing_s = 4.0;  // knots of the cubic B-spline model [s]
   FlexibleOptions flexible;
@@ -34,10 +45,12 @@ struct PipelineParams {
 };
 
 struct PipelineResult {
+  ScreeningResult screening;  // what the checks found (the screened recording is what was used)
   // j1, j2 and the carrying angle carry the resolved signs (signs.s1, signs.s2 applied)
   CalibrationResult calibration;
   HeadingTrack heading;       // empty unless calibration.usable(); delta_rad is the one used
-  std::string heading_model;  // the model used: linear, linear+tracking, pwl or spline
+  std::string heading_model;  // the model used: linear, linear+tracking, pwl, spline or smoother
+  HeadingSmootherResult smoother;  // the smoother's fit (heading models smoother and auto)
   double knot_spacing_s = 0;  // of pwl or spline
   std::vector<std::pair<std::string, double>> model_bic;  // the candidates' criteria
   AxisSigns signs;

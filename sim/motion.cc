@@ -203,6 +203,7 @@ std::unique_ptr<Motion> MakeRandomMotion(const Scenario& sc, std::mt19937_64& rn
   if (k == "fe_only") active = {false, false, false, true, false};
   if (k == "ps_only") active = {false, false, false, false, true};
   if (k == "shoulder_only") active = {true, true, true, false, false};
+  if (k == "fe_shoulder") active = {true, true, true, true, false};
   std::array<SineSum, 5> x;
   const double f_lo = std::min(0.05, 0.5 * sc.motion.bandwidth_hz);
   for (SineSum& s : x) s = SineSum::Random(6, f_lo, sc.motion.bandwidth_hz, rng);

@@ -48,6 +48,16 @@ class Section {
     value = static_cast<uint64_t>(v);
   }
 
+  void Count(const char* key, int& value, int lo, int hi) {
+    const std::optional<YAML::Node> taken = Take(key);
+    if (!taken) return;
+    const YAML::Node& n = *taken;
+    long long v = 0;
+    if (!n.IsScalar() || !YAML::convert<long long>::decode(n, v) || v < lo || v > hi)
+      throw Error(key, n, "expected a whole number in [" + Fmt(lo) + ", " + Fmt(hi) + "]");
+    value = static_cast<int>(v);
+  }
+
   void Bool(const char* key, bool& value) {
     const std::optional<YAML::Node> taken = Take(key);
     if (!taken) return;
@@ -165,11 +175,16 @@ void ReadMount(Section s, SensorMount& m) {
   s.Number("distance_from_distal_m", m.distance_from_distal_m, 0.0, 0.5, "m");
   s.Number("radial_offset_m", m.radial_offset_m, 0.0, 0.2, "m");
   s.Quaternion("quat", m.quat);
+  s.Number("soft_tissue_deg", m.soft_tissue_deg, 0.0, 30, "deg");
+  s.Number("loose_deg", m.loose_deg, 0.0, 30, "deg");
+  s.Number("loose_bandwidth_hz", m.loose_bandwidth_hz, 0.1, 20, "Hz");
   s.Finish();
 }
 
 void ReadHeading(Section s, HeadingParams& h) {
-  s.Choice("kind", h.kind, {"none", "constant", "ramp", "sinusoid", "steps", "random_walk"});
+  s.Choice("kind",
+           h.kind,
+           {"none", "constant", "ramp", "sinusoid", "steps", "random_walk", "wander", "jumps"});
   s.Number("offset_deg", h.offset_deg, -3600, 3600, "deg");
   s.Number("rate_deg_s", h.rate_deg_s, -360, 360, "deg/s");
   s.Number("amplitude_deg", h.amplitude_deg, -3600, 3600, "deg");
@@ -177,6 +192,11 @@ void ReadHeading(Section s, HeadingParams& h) {
   s.Number("phase_deg", h.phase_deg, -360, 360, "deg");
   s.Number("transition_s", h.transition_s, 0.0, 100, "s");
   s.Number("walk_deg_sqrts", h.walk_deg_sqrts, 0.0, 100, "deg/sqrt(s)");
+  s.Number("wander_low_hz", h.wander_low_hz, 0.001, 10, "Hz");
+  s.Number("wander_high_hz", h.wander_high_hz, 0.001, 10, "Hz");
+  s.Count("jumps", h.jumps, 0, 1000);
+  s.Number("jump_min_deg", h.jump_min_deg, 0, 360, "deg");
+  s.Number("jump_max_deg", h.jump_max_deg, 0, 360, "deg");
   s.Finish();
 }
 
@@ -244,7 +264,14 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
     s.Choice(
         "kind",
         sc.motion.kind,
-        {"pick_and_place", "drinking", "random", "fe_only", "ps_only", "shoulder_only", "replay"});
+        {"pick_and_place",
+         "drinking",
+         "random",
+         "fe_only",
+         "ps_only",
+         "shoulder_only",
+         "fe_shoulder",
+         "replay"});
     s.Choice("speed", sc.motion.speed, {"slow", "medium", "fast"});
     s.Number("duration_s", sc.motion.duration_s, 0.0, 3600, "s");
     s.Number("rate_hz", sc.motion.rate_hz, 10, 2000, "Hz");
@@ -276,12 +303,14 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
     Section o = s.Sub("orientation");
     o.Number("inclination_deg", sc.sensors.orientation.inclination_deg, 0, 20, "deg");
     o.Number("correlation_s", sc.sensors.orientation.correlation_s, 0.001, 1000, "s");
+    o.Choice("quat_order", sc.sensors.orientation.quat_order, {"wxyz", "xyzw"});
     o.Finish();
     Section a = s.Sub("artifacts");
     a.Number("spikes_per_s", sc.sensors.artifacts.spikes_per_s, 0, 100, "1/s");
     a.Number("spike_rad_s", sc.sensors.artifacts.spike_rad_s, 0, 100, "rad/s");
     a.Number("dropouts_per_s", sc.sensors.artifacts.dropouts_per_s, 0, 10, "1/s");
     a.Number("dropout_s", sc.sensors.artifacts.dropout_s, 0, 10, "s");
+    a.Number("spike_at_s", sc.sensors.artifacts.spike_at_s, -1, 1e6, "s");
     a.Finish();
     s.Finish();
   }
@@ -309,7 +338,7 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
     s.Choice("solver", sc.estimator.solver, {"gn", "ceres"});
     s.Number("window_s", sc.estimator.window_s, 0.1, 600, "s");
     s.Number("step_s", sc.estimator.step_s, 0.01, 600, "s");
-    s.Choice("heading_model", sc.estimator.heading_model, {"linear", "pwl", "spline", "auto"});
+    s.Choice("heading_model", sc.estimator.heading_model, {"linear", "pwl", "spline", "smoother", "auto"});
     s.Choice("loss", sc.estimator.loss, {"none", "huber", "cauchy"});
     s.Number("loss_scale_rad_s", sc.estimator.loss_scale_rad_s, 1e-6, 100, "rad/s");
     s.Bool("online", sc.estimator.online);
@@ -361,9 +390,15 @@ std::vector<std::string> ScenarioKeys() {
           "mounting.s1.distance_from_distal_m",
           "mounting.s1.radial_offset_m",
           "mounting.s1.quat",
+          "mounting.s1.soft_tissue_deg",
+          "mounting.s1.loose_deg",
+          "mounting.s1.loose_bandwidth_hz",
           "mounting.s2.distance_from_distal_m",
           "mounting.s2.radial_offset_m",
           "mounting.s2.quat",
+          "mounting.s2.soft_tissue_deg",
+          "mounting.s2.loose_deg",
+          "mounting.s2.loose_bandwidth_hz",
           "motion.kind",
           "motion.speed",
           "motion.duration_s",
@@ -377,10 +412,12 @@ std::vector<std::string> ScenarioKeys() {
           "sensors.gyro.bias_walk_rad_s2_sqrthz",
           "sensors.orientation.inclination_deg",
           "sensors.orientation.correlation_s",
+          "sensors.orientation.quat_order",
           "sensors.artifacts.spikes_per_s",
           "sensors.artifacts.spike_rad_s",
           "sensors.artifacts.dropouts_per_s",
           "sensors.artifacts.dropout_s",
+          "sensors.artifacts.spike_at_s",
           "heading.preset",
           "heading.s1.kind",
           "heading.s1.offset_deg",
@@ -390,6 +427,11 @@ std::vector<std::string> ScenarioKeys() {
           "heading.s1.phase_deg",
           "heading.s1.transition_s",
           "heading.s1.walk_deg_sqrts",
+          "heading.s1.wander_low_hz",
+          "heading.s1.wander_high_hz",
+          "heading.s1.jumps",
+          "heading.s1.jump_min_deg",
+          "heading.s1.jump_max_deg",
           "heading.s2.kind",
           "heading.s2.offset_deg",
           "heading.s2.rate_deg_s",
@@ -398,6 +440,11 @@ std::vector<std::string> ScenarioKeys() {
           "heading.s2.phase_deg",
           "heading.s2.transition_s",
           "heading.s2.walk_deg_sqrts",
+          "heading.s2.wander_low_hz",
+          "heading.s2.wander_high_hz",
+          "heading.s2.jumps",
+          "heading.s2.jump_min_deg",
+          "heading.s2.jump_max_deg",
           "reference.enabled",
           "reference.noise_deg",
           "estimator.solver",

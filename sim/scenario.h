@@ -38,6 +38,12 @@ struct SensorMount {
   double radial_offset_m = 0.04;
   // q_BS, [w, x, y, z]: orientation of the sensor on its segment; used when mode is fixed
   std::array<double, 4> quat = {1, 0, 0, 0};
+  // soft tissue: the sensor turns on its segment with the joint angle (FE for S1, PS for S2),
+  // by this much per 90 deg of the joint's deviation from its mean, about a random axis [deg]
+  double soft_tissue_deg = 0.0;
+  // a loose mount: a band-limited random rotation of the sensor on its segment, RMS [deg]
+  double loose_deg = 0.0;
+  double loose_bandwidth_hz = 3.0;  // its highest frequency [Hz]
 };
 
 struct MountingParams {
@@ -47,7 +53,8 @@ struct MountingParams {
 };
 
 struct MotionParams {
-  // pick_and_place, drinking, random, fe_only, ps_only, shoulder_only, replay
+  // pick_and_place, drinking, random, fe_only, ps_only, shoulder_only, fe_shoulder (flexion
+  // with the shoulder moving, PS still), replay
   std::string kind = "pick_and_place";
   std::string speed = "medium";  // slow, medium, fast (pick_and_place, drinking)
   double duration_s = 0.0;       // 0: the speed's default (17, 12, 7 s) or the replay file's span
@@ -67,6 +74,9 @@ struct GyroParams {
 struct OrientationNoiseParams {
   double inclination_deg = 0.2;  // std of the time-varying inclination error [deg]
   double correlation_s = 1.0;    // time constant of the (Gauss-Markov) inclination error [s]
+  // how the CSV stores the quaternions: wxyz (the README's convention) or xyzw in the w, x, y, z
+  // columns (a convention mistake, as a test input)
+  std::string quat_order = "wxyz";
 };
 
 // Transmission and sensor artefacts, as Poisson events per sensor, from the noise stream.
@@ -75,6 +85,7 @@ struct ArtifactParams {
   double spike_rad_s = 2.0;     // spike magnitude [rad/s]
   double dropouts_per_s = 0.0;  // dropouts: the sensor's gyro and orientation hold their last value
   double dropout_s = 0.1;       // dropout duration [s]
+  double spike_at_s = -1.0;     // >= 0: one spike of spike_rad_s on sensor 1's gyro at this time
 };
 
 struct SensorErrorParams {
@@ -85,7 +96,8 @@ struct SensorErrorParams {
 
 // Heading error injected into one sensor: q_meas = Rz(delta_i(t)) * q_true.
 struct HeadingParams {
-  std::string kind = "none";    // none, constant, ramp, sinusoid, steps, random_walk
+  // none, constant, ramp, sinusoid, steps, random_walk, wander, jumps
+  std::string kind = "none";
   double offset_deg = 0.0;      // constant part [deg]
   double rate_deg_s = 0.0;      // ramp slope [deg/s]
   double amplitude_deg = 0.0;   // sinusoid amplitude [deg]; steps: height of each step [deg]
@@ -93,6 +105,15 @@ struct HeadingParams {
   double phase_deg = 0.0;       // sinusoid phase [deg]
   double transition_s = 0.5;    // steps: duration of each smooth transition [s]
   double walk_deg_sqrts = 2.0;  // random_walk density [deg/sqrt(s)]
+  // wander: a band-limited random heading (sum of sines, frequencies uniform in [low, high]) whose
+  // range (max - min over the trial) is amplitude_deg; indoors 80 to 160 deg at 0.02 to 0.15 Hz
+  double wander_low_hz = 0.02;
+  double wander_high_hz = 0.15;
+  // jumps: this many sudden changes at random times, each of a random size in [min, max] deg with
+  // a random sign, completed within transition_s
+  int jumps = 2;
+  double jump_min_deg = 30.0;
+  double jump_max_deg = 90.0;
 };
 
 struct HeadingDisturbance {

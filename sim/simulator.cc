@@ -108,7 +108,92 @@ std::vector<double> HeadingError(const HeadingParams& h,
     }
     d[k] = v * kDegToRad;
   }
+  if (h.kind == "wander" && !t.empty()) {
+    // a sum of sines with random frequencies and phases, scaled to the range amplitude_deg
+    std::uniform_real_distribution<double> freq(std::min(h.wander_low_hz, h.wander_high_hz),
+                                                std::max(h.wander_low_hz, h.wander_high_hz));
+    std::uniform_real_distribution<double> phase(0.0, 2 * kPi);
+    constexpr int kTerms = 8;
+    double w[kTerms], p[kTerms];
+    for (int i = 0; i < kTerms; ++i) {
+      w[i] = 2 * kPi * freq(rng);
+      p[i] = phase(rng);
+    }
+    std::vector<double> x(t.size(), 0.0);
+    for (size_t k = 0; k < t.size(); ++k)
+      for (int i = 0; i < kTerms; ++i) x[k] += std::sin(w[i] * t[k] + p[i]);
+    const auto [lo, hi] = std::minmax_element(x.begin(), x.end());
+    const double range = *hi - *lo, mid = 0.5 * (*hi + *lo);
+    for (size_t k = 0; k < t.size(); ++k)
+      d[k] += (range > 0 ? (x[k] - mid) / range : 0.0) * h.amplitude_deg * kDegToRad;
+  }
+  if (h.kind == "jumps" && !t.empty()) {
+    // jumps at random times (not within a transition of the ends), smooth over transition_s
+    std::uniform_real_distribution<double> when(t.front() + 1.0, std::max(t.front() + 1.0, t.back() - 1.0 - h.transition_s));
+    std::uniform_real_distribution<double> size(h.jump_min_deg, std::max(h.jump_min_deg, h.jump_max_deg));
+    std::bernoulli_distribution sign(0.5);
+    for (int j = 0; j < h.jumps; ++j) {
+      const double t0 = when(rng), height = (sign(rng) ? 1 : -1) * size(rng);
+      for (size_t k = 0; k < t.size(); ++k) {
+        const double frac =
+            h.transition_s > 0 ? std::clamp((t[k] - t0) / h.transition_s, 0.0, 1.0) : (t[k] >= t0 ? 1.0 : 0.0);
+        d[k] += height * frac * frac * (3 - 2 * frac) * kDegToRad;
+      }
+    }
+  }
   return d;
+}
+
+// the right Jacobian of SO(3): the body angular velocity of Exp(theta(t)) is J_r(theta) theta'
+Eigen::Matrix3d RightJacobian(const Eigen::Vector3d& theta) {
+  const double a = theta.norm();
+  Eigen::Matrix3d K;
+  K << 0, -theta.z(), theta.y(), theta.z(), 0, -theta.x(), -theta.y(), theta.x(), 0;
+  if (a < 1e-8) return Eigen::Matrix3d::Identity() - 0.5 * K;
+  return Eigen::Matrix3d::Identity() - (1 - std::cos(a)) / (a * a) * K +
+         (a - std::sin(a)) / (a * a * a) * K * K;
+}
+
+// soft tissue and loose mounts: theta(t), theta'(t) of the sensor's rotation on its segment
+// (a rotation vector in sensor coordinates, q_ES = q_ES_rigid Exp(theta))
+struct Wobble {
+  Eigen::Vector3d soft_axis = Eigen::Vector3d::Zero();  // rad per rad of joint deviation
+  double joint_mean = 0;
+  struct Term {
+    Eigen::Vector3d axis;
+    double a, w, p;
+  };
+  std::vector<Term> loose;
+  bool active() const { return soft_axis.squaredNorm() > 0 || !loose.empty(); }
+  void Eval(double t, double joint, double joint_rate, Eigen::Vector3d* th, Eigen::Vector3d* thd) const {
+    *th = soft_axis * (joint - joint_mean);
+    *thd = soft_axis * joint_rate;
+    for (const Term& l : loose) {
+      *th += l.axis * (l.a * std::sin(l.w * t + l.p));
+      *thd += l.axis * (l.a * l.w * std::cos(l.w * t + l.p));
+    }
+  }
+};
+
+Wobble MakeWobble(const SensorMount& m, const std::vector<double>& joint_deg, std::mt19937_64& rng) {
+  Wobble w;
+  std::normal_distribution<double> n(0.0, 1.0);
+  auto direction = [&] { return Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized(); };
+  if (m.soft_tissue_deg > 0) {
+    w.soft_axis = direction() * (m.soft_tissue_deg / 90.0);
+    double mean = 0;
+    for (double q : joint_deg) mean += q;
+    w.joint_mean = joint_deg.empty() ? 0 : mean / joint_deg.size() * kDegToRad;
+  }
+  if (m.loose_deg > 0) {
+    // six sines, frequencies uniform in [bandwidth / 10, bandwidth], RMS angle loose_deg
+    std::uniform_real_distribution<double> f(0.1 * m.loose_bandwidth_hz, m.loose_bandwidth_hz),
+        p(0.0, 2 * kPi);
+    constexpr int kTerms = 6;
+    for (int i = 0; i < kTerms; ++i)
+      w.loose.push_back({direction(), m.loose_deg * kDegToRad * std::sqrt(2.0 / kTerms), 2 * kPi * f(rng), p(rng)});
+  }
+  return w;
 }
 
 // thread-local record of MuJoCo warnings, which the library reports through a global hook
@@ -237,6 +322,29 @@ Simulation Simulate(const Scenario& sc) {
       throw std::runtime_error("MuJoCo warning during simulation: " + g_mujoco_warning);
   }
 
+  // soft tissue and loose mounts (mounting stream, drawn only when asked for, so that other
+  // scenarios keep their draws): the sensors turn on their segments
+  const Wobble wobble1 = MakeWobble(sc.mounting.s1, truth.fe_deg, mount_rng);
+  const Wobble wobble2 = MakeWobble(sc.mounting.s2, truth.ps_deg, mount_rng);
+  for (size_t k = 0; k < n; ++k) {
+    auto apply = [&](const Wobble& w, double q, double qd, Eigen::Quaterniond& q_ES, Eigen::Vector3d& w_S,
+                     Eigen::Vector3d& acc_S, Eigen::Vector3d& mag_S) {
+      if (!w.active()) return;
+      Eigen::Vector3d th, thd;
+      w.Eval(truth.t_s[k], q, qd, &th, &thd);
+      const Eigen::Quaterniond e = AxisAngle(th.norm(), th);
+      const Eigen::Matrix3d Rt = e.toRotationMatrix().transpose();
+      q_ES = (q_ES * e).normalized();
+      w_S = Rt * w_S + RightJacobian(th) * thd;
+      acc_S = Rt * acc_S;  // the wobble's own accelerations are neglected
+      mag_S = Rt * mag_S;
+    };
+    apply(wobble1, truth.fe_deg[k] * kDegToRad, truth.fe_rate_rad_s[k], truth.q_ES1[k], truth.w_S1[k],
+          truth.acc_S1[k], truth.mag_S1[k]);
+    apply(wobble2, truth.ps_deg[k] * kDegToRad, truth.ps_rate_rad_s[k], truth.q_ES2[k], truth.w_S2[k],
+          truth.acc_S2[k], truth.mag_S2[k]);
+  }
+
   // heading disturbance
   HeadingParams h1 = sc.heading.s1, h2 = sc.heading.s2;
   if (sc.heading.preset == "paper_worst_case") {
@@ -286,6 +394,7 @@ Simulation Simulate(const Scenario& sc) {
     truth.delta2_deg.push_back(d2[k] * kRadToDeg);
     truth.delta_deg.push_back((d1[k] - d2[k]) * kRadToDeg);
   }
+  const double a_spike_at = sc.sensors.artifacts.spike_at_s;
   // artefacts: Poisson events per sensor
   {
     const ArtifactParams& a = sc.sensors.artifacts;
@@ -314,6 +423,16 @@ Simulation Simulate(const Scenario& sc) {
         }
       }
     }
+  }
+  if (a_spike_at >= 0) {
+    const size_t k = std::min(n - 1, static_cast<size_t>(std::lround(a_spike_at / dt)));
+    r.w_S1[k] += sc.sensors.artifacts.spike_rad_s * Eigen::Vector3d(1, 1, 1).normalized();
+    ++truth.artifact_samples;
+  }
+  if (sc.sensors.orientation.quat_order == "xyzw") {
+    // the columns w, x, y, z hold x, y, z, w
+    for (auto* qs : {&r.q_E1S1, &r.q_E2S2})
+      for (Eigen::Quaterniond& q : *qs) q = Eigen::Quaterniond(q.x(), q.y(), q.z(), q.w());
   }
   if (sc.reference.enabled) {
     r.has_reference = true;

@@ -121,6 +121,8 @@ TEST(ScenarioTest, EveryListedKeyIsAccepted) {
       value = "ceres";
     else if (key == "estimator.heading_model")
       value = "spline";
+    else if (key == "sensors.orientation.quat_order")
+      value = "xyzw";
     else
       value = 1;
     SetYamlKey(root, key, value);

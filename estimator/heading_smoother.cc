@@ -1,0 +1,537 @@
+#include "estimator/heading_smoother.h"
+
+#include <Eigen/Cholesky>
+#include <array>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "common/rotation.h"
+
+namespace elbowcal {
+namespace {
+
+using Mat2 = Eigen::Matrix2d;
+using Vec2 = Eigen::Vector2d;
+
+// samples grouped into blocks of block_s, with the 3 x 3 moments of [alpha beta gamma]
+struct Blocks {
+  std::vector<size_t> begin;  // first sample of each block; begin.back() = n (sentinel)
+  std::vector<double> t;      // block time: the mean of its samples' t_rel (or nominal if empty)
+  // moments, upper triangle: aa ab ag bb bg gg
+  std::vector<std::array<double, 6>> m;
+  size_t size() const { return t.size(); }
+};
+
+Blocks MakeBlocks(const ConstraintData& d, const FixedAxesResidual& f, double block_s) {
+  Blocks b;
+  const size_t n = d.size();
+  const double t0 = d.t_rel_s.front();
+  const size_t nb =
+      static_cast<size_t>(std::floor((d.t_rel_s.back() - t0) / block_s + 1e-9)) + 1;
+  b.begin.assign(nb + 1, n);
+  b.t.assign(nb, 0.0);
+  b.m.assign(nb, {0, 0, 0, 0, 0, 0});
+  size_t k = 0;
+  for (size_t i = 0; i < nb; ++i) {
+    b.begin[i] = k;
+    const double end = t0 + (i + 1) * block_s;
+    double ts = 0;
+    size_t count = 0;
+    for (; k < n && (d.t_rel_s[k] < end || i + 1 == nb); ++k, ++count) {
+      ts += d.t_rel_s[k];
+      const double a = f.alpha[k], be = f.beta[k], g = f.gamma[k];
+      auto& m = b.m[i];
+      m[0] += a * a;
+      m[1] += a * be;
+      m[2] += a * g;
+      m[3] += be * be;
+      m[4] += be * g;
+      m[5] += g * g;
+    }
+    b.t[i] = count ? ts / count : t0 + (i + 0.5) * block_s;
+  }
+  b.begin[nb] = n;
+  return b;
+}
+
+double BlockCost(const std::array<double, 6>& m, double c, double s) {
+  return m[0] + 2 * c * m[1] + 2 * s * m[2] + c * c * m[3] + 2 * c * s * m[4] + s * s * m[5];
+}
+
+struct Path {
+  std::vector<double> delta;  // per block, unwrapped
+  std::vector<bool> jump;     // a jump into this block
+  double sigma2 = 0;          // the noise floor seen by the path search
+};
+
+// 1. Viterbi over a delta grid; sigma2 > 0: the noise variance to use, else estimated
+Path ViterbiPath(const Blocks& b, const HeadingSmootherParams& p, double sigma2_given) {
+  const int S = p.grid_states;
+  const size_t nb = b.size();
+  std::vector<double> c(S), s(S);
+  for (int i = 0; i < S; ++i) {
+    const double delta = -kPi + 2 * kPi * i / S;
+    c[i] = std::cos(delta);
+    s[i] = std::sin(delta);
+  }
+  // noise floor: the median over blocks of the best constant-delta fit per sample
+  std::vector<double> floor_per_sample;
+  std::vector<double> node(nb * S);
+  for (size_t i = 0; i < nb; ++i) {
+    double lo = std::numeric_limits<double>::infinity();
+    for (int j = 0; j < S; ++j) {
+      node[i * S + j] = std::max(0.0, BlockCost(b.m[i], c[j], s[j]));
+      lo = std::min(lo, node[i * S + j]);
+    }
+    const size_t count = b.begin[i + 1] - b.begin[i];
+    if (count >= 2) floor_per_sample.push_back(lo / (count - 1));
+  }
+  Path path;
+  double sigma2 = 0;
+  if (!floor_per_sample.empty()) {
+    std::nth_element(floor_per_sample.begin(),
+                     floor_per_sample.begin() + floor_per_sample.size() / 2,
+                     floor_per_sample.end());
+    sigma2 = floor_per_sample[floor_per_sample.size() / 2];
+  }
+  double scale = 0;
+  for (size_t i = 0; i < nb; ++i) scale += b.m[i][0] + b.m[i][3] + b.m[i][5];
+  sigma2 = std::max(sigma2, 1e-12 * scale / std::max<size_t>(1, b.begin.back()) + 1e-300);
+  if (sigma2_given > 0) sigma2 = sigma2_given;
+  path.sigma2 = sigma2;
+
+  const double res = 2 * kPi / S;
+  const double tau = std::max(p.path_rate_deg_s * kDegToRad * p.block_s, res);
+  const int K = std::max(1, static_cast<int>(std::ceil(3 * tau / res)));
+  std::vector<double> quad(K + 1);
+  for (int dk = 0; dk <= K; ++dk) quad[dk] = std::min(0.5 * (dk * res) * (dk * res) / (tau * tau),
+                                                      p.path_jump_cost);
+  std::vector<double> V(S, 0.0), Vn(S);
+  // back pointers; the top bit marks a jump
+  std::vector<uint16_t> from(nb * S);
+  for (int j = 0; j < S; ++j) V[j] = node[j] / (2 * sigma2);
+  for (size_t i = 1; i < nb; ++i) {
+    const int best_prev = static_cast<int>(std::min_element(V.begin(), V.end()) - V.begin());
+    const double jump_value = V[best_prev] + p.path_jump_cost;
+    for (int j = 0; j < S; ++j) {
+      double best = jump_value;
+      int arg = best_prev | 0x8000;
+      for (int dk = -K; dk <= K; ++dk) {
+        const int pj = (j + dk + S) % S;
+        const double v = V[pj] + quad[std::abs(dk)];
+        if (v < best) {
+          best = v;
+          arg = pj;
+        }
+      }
+      Vn[j] = best + node[i * S + j] / (2 * sigma2);
+      from[i * S + j] = static_cast<uint16_t>(arg);
+    }
+    std::swap(V, Vn);
+  }
+  // backtrack, then unwrap
+  std::vector<int> state(nb);
+  state[nb - 1] = static_cast<int>(std::min_element(V.begin(), V.end()) - V.begin());
+  path.jump.assign(nb, false);
+  for (size_t i = nb - 1; i > 0; --i) {
+    const uint16_t f = from[i * S + state[i]];
+    path.jump[i] = (f & 0x8000) != 0;
+    state[i - 1] = f & 0x7fff;
+  }
+  path.delta.resize(nb);
+  path.delta[0] = -kPi + res * state[0];
+  for (size_t i = 1; i < nb; ++i) {
+    const double raw = -kPi + res * state[i];
+    path.delta[i] = path.delta[i - 1] + WrapPi(raw - path.delta[i - 1]);
+  }
+  return path;
+}
+
+// 2. iterated Kalman smoother around a path of states; returns the per-block smoothed states
+struct SmootherRun {
+  std::vector<Vec2> x;  // per block [delta, rate]
+  double log_likelihood = 0;
+  double cost = 0;
+  double effective_parameters = 0;
+  double sigma2 = 0;
+  double lag1 = 0;  // sum e_k e_{k-1} / sum e_k^2 of the fit's residuals
+  double held_out_cost = 0;  // sum of e_k^2 over the held-out blocks' samples
+};
+
+void Evaluate(const FixedAxesResidual& f, size_t k, double delta, double* e, double* de) {
+  const double c = std::cos(delta), s = std::sin(delta);
+  *e = f.alpha[k] + f.beta[k] * c + f.gamma[k] * s;
+  *de = -f.beta[k] * s + f.gamma[k] * c;
+}
+
+SmootherRun RunSmoother(const ConstraintData& d,
+                        const FixedAxesResidual& f,
+                        const Blocks& b,
+                        std::vector<Vec2> x,  // linearization point per block
+                        double q,
+                        const std::vector<bool>* jumps,
+                        double sigma2,
+                        double inflation,
+                        const HeadingSmootherParams& p,
+                        const std::vector<char>* held_out = nullptr,
+                        int iterations = -1) {
+  const size_t nb = b.size();
+  const double jump_var = std::pow(p.jump_std_deg * kDegToRad, 2);
+  std::vector<Vec2> xf(nb), xp(nb);
+  std::vector<Mat2> Pf(nb), Pp(nb);
+  SmootherRun run;
+  for (int it = 0; it < (iterations > 0 ? iterations : p.iterations); ++it) {
+    // forward filter, linearized at x; sequential scalar updates within a block (none in a
+    // held-out block: the state only predicts there)
+    double loglik = 0;
+    Vec2 xe(x[0][0], x[0][1]);
+    Mat2 P = Mat2::Zero();
+    P(0, 0) = 1e2;
+    P(1, 1) = 1e2;
+    for (size_t i = 0; i < nb; ++i) {
+      if (i > 0) {
+        const double h = b.t[i] - b.t[i - 1];
+        Mat2 F;
+        F << 1, h, 0, 1;
+        Mat2 Q;
+        Q << h * h * h / 3, h * h / 2, h * h / 2, h;
+        Q *= q;
+        // a jump's transition may take a few blocks: its variance is spread over them
+        if (jumps) {
+          for (size_t j = i >= 2 ? i - 2 : 0; j <= std::min(nb - 1, i + 2); ++j) {
+            if ((*jumps)[j]) {
+              Q(0, 0) += jump_var / 5;
+              break;
+            }
+          }
+        }
+        xe = F * xf[i - 1];
+        P = F * Pf[i - 1] * F.transpose() + Q;
+      }
+      xp[i] = xe;
+      Pp[i] = P;
+      const bool measure = !held_out || !(*held_out)[i];
+      for (size_t k = b.begin[i]; measure && k < b.begin[i + 1]; ++k) {
+        const double tau = d.t_rel_s[k] - b.t[i];
+        double e0, de;
+        Evaluate(f, k, x[i][0] + x[i][1] * tau, &e0, &de);
+        const Vec2 H(de, de * tau);
+        // 0 = e0 + H (x - x_lin) + n  ->  z = H x_lin - e0 = H x + n
+        const double z = H.dot(x[i]) - e0;
+        const Vec2 PH = P * H;
+        const double S = H.dot(PH) + sigma2;
+        const double nu = z - H.dot(xe);
+        const Vec2 K = PH / S;
+        xe += K * nu;
+        P -= K * PH.transpose();
+        if (i > 0) loglik -= 0.5 * (std::log(2 * kPi * S) + nu * nu / S);
+      }
+      xf[i] = xe;
+      Pf[i] = P;
+    }
+    // backward (Rauch-Tung-Striebel)
+    std::vector<Vec2> xs(nb);
+    std::vector<Mat2> Ps(nb);
+    xs[nb - 1] = xf[nb - 1];
+    Ps[nb - 1] = Pf[nb - 1];
+    for (size_t i = nb - 1; i-- > 0;) {
+      const double h = b.t[i + 1] - b.t[i];
+      Mat2 F;
+      F << 1, h, 0, 1;
+      const Mat2 C = Pf[i] * F.transpose() * Pp[i + 1].inverse();
+      xs[i] = xf[i] + C * (xs[i + 1] - xp[i + 1]);
+      Ps[i] = Pf[i] + C * (Ps[i + 1] - Pp[i + 1]) * C.transpose();
+    }
+    // residuals and data information at the new estimate
+    double cost = 0, lag = 0, prev = 0, peff = 0, held = 0;
+    for (size_t i = 0; i < nb; ++i) {
+      Mat2 I = Mat2::Zero();
+      const bool out = held_out && (*held_out)[i];
+      for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
+        const double tau = d.t_rel_s[k] - b.t[i];
+        double e, de;
+        Evaluate(f, k, xs[i][0] + xs[i][1] * tau, &e, &de);
+        if (out) {
+          held += e * e;
+          continue;
+        }
+        cost += e * e;
+        if (k > 0) lag += e * prev;
+        prev = e;
+        const Vec2 H(de, de * tau);
+        I += H * H.transpose();
+      }
+      peff += (I * Ps[i]).trace() / sigma2;
+    }
+    x = xs;
+    run.x = xs;
+    run.log_likelihood = loglik;
+    run.cost = cost;
+    run.effective_parameters = peff;
+    run.lag1 = cost > 0 ? lag / cost : 0;
+    run.held_out_cost = held;
+    // the noise variance for the next pass, from the residuals (degrees of freedom removed)
+    const double n = static_cast<double>(d.size());
+    run.sigma2 = sigma2;
+    sigma2 = std::max(inflation * cost / std::max(1.0, n - peff), 1e-300);
+  }
+  return run;
+}
+
+std::vector<double> PerSample(const ConstraintData& d, const Blocks& b, const std::vector<Vec2>& x) {
+  std::vector<double> delta(d.size());
+  for (size_t i = 0; i < b.size(); ++i)
+    for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k)
+      delta[k] = x[i][0] + x[i][1] * (d.t_rel_s[k] - b.t[i]);
+  return delta;
+}
+
+}  // namespace
+
+void HeadingSmootherParams::Validate() const {
+  auto fail = [](const std::string& field, const std::string& why) {
+    throw std::invalid_argument("heading smoother: " + field + " " + why);
+  };
+  if (!(block_s > 0)) fail("block_s", "must be > 0");
+  if (grid_states < 8 || grid_states > 0x7fff) fail("grid_states", "must be in [8, 32767]");
+  if (!(path_rate_deg_s > 0)) fail("path_rate_deg_s", "must be > 0");
+  if (!(path_jump_cost > 0)) fail("path_jump_cost", "must be > 0");
+  if (!(jump_std_deg > 0)) fail("jump_std_deg", "must be > 0");
+  if (iterations < 1) fail("iterations", "must be >= 1");
+  if (q_grid.empty() && fixed_q < 0) fail("q_grid", "must not be empty");
+  for (double q : q_grid)
+    if (!(q >= 0)) fail("q_grid", "values must be >= 0");
+}
+
+HeadingSmootherResult SmoothHeading(const ConstraintData& d,
+                                    const FixedAxesResidual& f,
+                                    const HeadingSmootherParams& p,
+                                    const std::vector<double>& start_delta) {
+  p.Validate();
+  HeadingSmootherResult out;
+  const size_t n = d.size();
+  if (n < 2) {
+    out.delta_rad.assign(n, start_delta.empty() ? 0.0 : start_delta.front());
+    return out;
+  }
+  const Blocks b = MakeBlocks(d, f, p.block_s);
+  const size_t nb = b.size();
+  // the residuals of smooth motion are correlated from sample to sample (inclination errors,
+  // soft tissue): from the first path's residuals, the variance inflation (1 + rho) / (1 - rho)
+  // that makes n correlated residuals count as the n (1 - rho) / (1 + rho) independent ones they
+  // are worth; the path is then searched again with the inflated variance
+  Path path = ViterbiPath(b, p, 0.0);
+  double inflation = 1.0;
+  {
+    double ee = 0, lag = 0, prev = 0;
+    for (size_t i = 0; i < nb; ++i) {
+      for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
+        double e, de;
+        Evaluate(f, k, path.delta[i], &e, &de);
+        ee += e * e;
+        if (k > 0) lag += e * prev;
+        prev = e;
+      }
+    }
+    const double rho = std::clamp(ee > 0 ? lag / ee : 0.0, 0.0, 0.99);
+    inflation = (1 + rho) / (1 - rho);
+    path = ViterbiPath(b, p, path.sigma2 * inflation);
+  }
+
+  // linearization points from the path (rates by central differences), or from the given start
+  // when it fits better
+  auto states_from = [&](const std::vector<double>& delta_per_block) {
+    std::vector<Vec2> x(nb);
+    for (size_t i = 0; i < nb; ++i) {
+      const size_t lo = i > 0 ? i - 1 : i, hi = i + 1 < nb ? i + 1 : i;
+      const double rate =
+          hi > lo ? (delta_per_block[hi] - delta_per_block[lo]) / (b.t[hi] - b.t[lo]) : 0.0;
+      x[i] = Vec2(delta_per_block[i], rate);
+    }
+    return x;
+  };
+  std::vector<Vec2> x0 = states_from(path.delta);
+  if (start_delta.size() == n) {
+    std::vector<double> per_block(nb);
+    double cost_start = 0, cost_path = 0;
+    for (size_t i = 0; i < nb; ++i) {
+      const size_t k = std::min(b.begin[i], n - 1);
+      per_block[i] = start_delta[k];
+      // align the start's branch with the path's (a multiple of 2 pi apart)
+      cost_start += BlockCost(b.m[i], std::cos(per_block[i]), std::sin(per_block[i]));
+      cost_path += BlockCost(b.m[i], std::cos(path.delta[i]), std::sin(path.delta[i]));
+    }
+    if (cost_start <= cost_path) {
+      // the start, with its own jumps: steps beyond the path search's smooth range
+      const double tau = std::max(p.path_rate_deg_s * kDegToRad * p.block_s, 2 * kPi / p.grid_states);
+      x0 = states_from(per_block);
+      path.delta = per_block;
+      for (size_t i = 1; i < nb; ++i)
+        path.jump[i] = std::abs(per_block[i] - per_block[i - 1]) > 3 * tau;
+    }
+  }
+  const bool have_jumps =
+      p.allow_jumps && std::find(path.jump.begin(), path.jump.end(), true) != path.jump.end();
+
+  std::vector<double> qs;
+  if (p.fixed_q >= 0) {
+    qs = {p.fixed_q};
+  } else {
+    for (double q : p.q_grid)
+      if (q == 0 || p.allow_wander) qs.push_back(q);
+    std::sort(qs.begin(), qs.end());
+  }
+  // each (q, jumps), from the simplest up, scored by two-fold cross-validation over segments of
+  // cv_segment_s: the residuals of the held-out half at the delta(t) the other half predicts
+  // there. Residuals correlated over less than a segment (inclination errors, soft tissue) cannot
+  // be fitted by a wiggling delta(t) there, so the score does not reward fitting them, which a
+  // likelihood of white residuals would.
+  std::vector<char> fold[2] = {std::vector<char>(nb), std::vector<char>(nb)};
+  for (size_t i = 0; i < nb; ++i) {
+    const long seg = static_cast<long>(std::floor((b.t[i] - b.t[0]) / p.cv_segment_s));
+    fold[0][i] = seg % 2 == 0;
+    fold[1][i] = seg % 2 == 1;
+  }
+  struct Model {
+    double q;
+    bool jumps;
+    double cv;
+    std::vector<Vec2> x;  // warm start for the final fit
+  };
+  std::vector<Model> models;
+  for (int with_jumps = 0; with_jumps <= (have_jumps ? 1 : 0); ++with_jumps) {
+    std::vector<Vec2> x = x0;
+    for (double q : qs) {
+      const std::vector<bool>* jumps = with_jumps ? &path.jump : nullptr;
+      double cv = 0;
+      if (qs.size() > 1 || have_jumps) {
+        for (const std::vector<char>& held : fold)
+          cv += RunSmoother(d, f, b, x, q, jumps, path.sigma2, inflation, p, &held, 2)
+                    .held_out_cost;
+      }
+      models.push_back({q, with_jumps == 1, cv, x});
+    }
+  }
+  // the best score; then the simplest model within cv_tolerance of it
+  double best_cv = std::numeric_limits<double>::infinity();
+  for (const Model& m : models) best_cv = std::min(best_cv, m.cv);
+  size_t chosen = 0;
+  for (size_t i = 0; i < models.size(); ++i) {
+    if (models[i].cv <= best_cv * (1 + p.cv_tolerance)) {
+      chosen = i;
+      break;
+    }
+  }
+  for (const Model& m : models) out.tried.push_back({m.q, m.jumps, m.cv});
+  const Model& m = models[chosen];
+  SmootherRun run = RunSmoother(
+      d, f, b, m.x, m.q, m.jumps ? &path.jump : nullptr, path.sigma2, inflation, p);
+  if (m.jumps) {
+    // each jump (adjacent jump blocks within half a second are one) must pay for itself: without
+    // it the fit's cost must rise by more than the path search's jump cost (in the inflated
+    // variance), else it goes (a jump where the data cannot tell two branches apart, say)
+    std::vector<std::pair<size_t, size_t>> events;  // [first, last] block
+    for (size_t i = 0; i < nb; ++i) {
+      if (!path.jump[i]) continue;
+      if (!events.empty() && b.t[i] - b.t[events.back().second] < 0.5)
+        events.back().second = i;
+      else
+        events.push_back({i, i});
+    }
+    for (const auto& [first, last] : events) {
+      std::vector<bool> without = path.jump;
+      for (size_t i = first; i <= last; ++i) without[i] = false;
+      const SmootherRun trial =
+          RunSmoother(d, f, b, run.x, m.q, &without, path.sigma2, inflation, p);
+      if ((trial.cost - run.cost) / (2 * run.sigma2) < p.path_jump_cost) {
+        path.jump = without;
+        run = trial;
+      }
+    }
+  }
+  out.delta_rad = PerSample(d, b, run.x);
+  out.q_rad2_s3 = m.q;
+  if (m.jumps)
+    for (size_t i = 0; i < nb; ++i)
+      if (path.jump[i]) out.jump_t_rel_s.push_back(b.t[i]);
+  out.sigma_rad_s = std::sqrt(run.sigma2);
+  out.cv_cost = m.cv;
+  out.effective_parameters = run.effective_parameters;
+  out.cost = run.cost;
+  return out;
+}
+
+double RefineAxes(const ConstraintData& d,
+                  const std::vector<double>& delta,
+                  int iterations,
+                  Eigen::Vector3d* j1,
+                  Eigen::Vector3d* j2,
+                  bool* converged) {
+  using Mat4 = Eigen::Matrix4d;
+  using Vec4 = Eigen::Vector4d;
+  SphericalAxis a1 = SphericalAxis::FromVector(*j1), a2 = SphericalAxis::FromVector(*j2);
+  std::vector<double> c(d.size()), s(d.size());
+  for (size_t k = 0; k < d.size(); ++k) {
+    c[k] = std::cos(delta[k]);
+    s[k] = std::sin(delta[k]);
+  }
+  auto normal_equations = [&](const SphericalAxis& p1, const SphericalAxis& p2, Mat4* H, Vec4* g) {
+    const Eigen::Vector3d v1 = p1.Vector(), v2 = p2.Vector();
+    const Eigen::Vector3d t1 = p1.DTheta(), f1 = p1.DPhi(), t2 = p2.DTheta(), f2 = p2.DPhi();
+    double cost = 0;
+    if (H) H->setZero();
+    if (g) g->setZero();
+    SampleDerivatives sd;
+    for (size_t k = 0; k < d.size(); ++k) {
+      double e;
+      EvaluateSampleCS(d, k, v1, v2, c[k], s[k], &e, H ? &sd : nullptr);
+      cost += e * e;
+      if (!H) continue;
+      const Vec4 row(sd.de_dj1.dot(t1), sd.de_dj1.dot(f1), sd.de_dj2.dot(t2), sd.de_dj2.dot(f2));
+      H->selfadjointView<Eigen::Lower>().rankUpdate(row);
+      *g += row * e;
+    }
+    if (H) *H = H->selfadjointView<Eigen::Lower>();
+    return cost;
+  };
+  Mat4 H;
+  Vec4 g;
+  double cost = normal_equations(a1, a2, &H, &g);
+  for (int it = 0; it < iterations; ++it) {
+    const double ridge = 1e-12 * std::max(H.diagonal().maxCoeff(), 1e-300);
+    const Vec4 dx = -(H + ridge * Mat4::Identity()).ldlt().solve(g);
+    double alpha = 1.0;
+    bool accepted = false;
+    for (int ls = 0; ls < 20; ++ls, alpha *= 0.5) {
+      SphericalAxis b1 = a1, b2 = a2;
+      b1.theta += alpha * dx[0];
+      b1.phi += alpha * dx[1];
+      b2.theta += alpha * dx[2];
+      b2.phi += alpha * dx[3];
+      const double trial = normal_equations(b1, b2, nullptr, nullptr);
+      if (trial <= cost) {
+        a1 = b1;
+        a2 = b2;
+        a1.SwitchIfNeeded();
+        a2.SwitchIfNeeded();
+        const double decrease = cost - trial;
+        cost = normal_equations(a1, a2, &H, &g);
+        accepted = decrease > 1e-12 * cost;
+        break;
+      }
+    }
+    if (!accepted || alpha * dx.cwiseAbs().maxCoeff() < 1e-10) {
+      if (converged) *converged = true;
+      break;
+    }
+  }
+  *j1 = a1.Vector();
+  *j2 = a2.Vector();
+  return cost;
+}
+
+}  // namespace elbowcal

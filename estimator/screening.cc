@@ -1,0 +1,166 @@
+#include "estimator/screening.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "common/rotation.h"
+
+namespace elbowcal {
+namespace {
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+double Median5(double a, double b, double c, double d, double e) {
+  double v[5] = {a, b, c, d, e};
+  std::nth_element(v, v + 2, v + 5);
+  return v[2];
+}
+
+// Hampel filter on one sensor's gyro; replaced sample indices are appended to *spikes
+void Despike(std::vector<Eigen::Vector3d>* w,
+             const ScreeningParams& p,
+             std::vector<size_t>* spikes) {
+  const size_t n = w->size();
+  if (n < 5) return;
+  std::vector<Eigen::Vector3d> med(n, Eigen::Vector3d::Zero());
+  std::vector<double> dev;
+  dev.reserve(3 * n);
+  for (size_t k = 2; k + 2 < n; ++k) {
+    for (int a = 0; a < 3; ++a) {
+      const auto& x = *w;
+      med[k][a] = Median5(x[k - 2][a], x[k - 1][a], x[k][a], x[k + 1][a], x[k + 2][a]);
+      dev.push_back(std::abs(x[k][a] - med[k][a]));
+    }
+  }
+  const double threshold = std::max(p.spike_mads * 1.4826 * Median(dev), p.spike_min_rad_s);
+  for (size_t k = 2; k + 2 < n; ++k) {
+    if (((*w)[k] - med[k]).cwiseAbs().maxCoeff() > threshold) {
+      (*w)[k] = med[k];
+      spikes->push_back(k);
+    }
+  }
+}
+
+}  // namespace
+
+void ScreeningParams::Validate() const {
+  auto fail = [](const char* field, const char* why) {
+    throw std::invalid_argument(std::string("screening: ") + field + " " + why);
+  };
+  if (!(spike_mads > 0)) fail("spike_mads", "must be > 0");
+  if (!(spike_min_rad_s >= 0)) fail("spike_min_rad_s", "must be >= 0");
+  if (!(max_rate_mismatch > 0)) fail("max_rate_mismatch", "must be > 0");
+  if (!(moving_rate_rad_s >= 0)) fail("moving_rate_rad_s", "must be >= 0");
+}
+
+double RateMismatch(const std::vector<double>& t,
+                    const std::vector<Eigen::Vector3d>& w,
+                    const std::vector<Eigen::Quaterniond>& q,
+                    const ScreeningParams& p) {
+  std::vector<double> err, mag;
+  for (size_t k = 0; k + 1 < t.size(); ++k) {
+    const double dt = t[k + 1] - t[k];
+    if (!(dt > 0)) continue;
+    // a heading offset that changes (magnetic disturbances) turns the orientation about the
+    // vertical without the gyro: only the rates' horizontal parts are compared
+    const Eigen::Vector3d up = (q[k].conjugate() * Eigen::Vector3d::UnitZ()).normalized();
+    auto horizontal = [&up](const Eigen::Vector3d& v) { return Eigen::Vector3d(v - v.dot(up) * up); };
+    const Eigen::Vector3d wg = horizontal(0.5 * (w[k] + w[k + 1]));
+    if (wg.norm() < p.moving_rate_rad_s) continue;
+    Eigen::Quaterniond dq = q[k].conjugate() * q[k + 1];
+    if (dq.w() < 0) dq.coeffs() = -dq.coeffs();
+    const double s = dq.vec().norm();
+    const double angle = 2 * std::atan2(s, dq.w());
+    const Eigen::Vector3d wq = horizontal(
+        s > 1e-15 ? Eigen::Vector3d(dq.vec() / s * angle / dt) : Eigen::Vector3d(2 * dq.vec() / dt));
+    err.push_back((wq - wg).norm());
+    mag.push_back(wg.norm());
+  }
+  if (err.size() < p.min_moving_samples) return -1;
+  return Median(err) / std::max(Median(mag), 1e-300);
+}
+
+ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) {
+  p.Validate();
+  ScreeningResult out;
+  out.recording = rec;
+  Recording& r = out.recording;
+  if (p.despike) {
+    Despike(&r.w_S1, p, &out.spike_samples);
+    Despike(&r.w_S2, p, &out.spike_samples);
+    std::sort(out.spike_samples.begin(), out.spike_samples.end());
+    out.spike_samples.erase(std::unique(out.spike_samples.begin(), out.spike_samples.end()),
+                            out.spike_samples.end());
+  }
+  if (!p.check_conventions) return out;
+
+  const std::vector<Eigen::Quaterniond>* q[2] = {&r.q_E1S1, &r.q_E2S2};
+  const std::vector<Eigen::Vector3d>* w[2] = {&r.w_S1, &r.w_S2};
+  for (int s = 0; s < 2; ++s) out.rate_mismatch[s] = RateMismatch(r.t_s, *w[s], *q[s], p);
+  const bool bad[2] = {out.rate_mismatch[0] > p.max_rate_mismatch,
+                       out.rate_mismatch[1] > p.max_rate_mismatch};
+  if (!bad[0] && !bad[1]) return out;
+
+  // the usual mistakes, each tried on the sensors that disagree
+  struct Hypothesis {
+    const char* what;
+    bool (*apply)(std::vector<Eigen::Vector3d>*, std::vector<Eigen::Quaterniond>*);
+  };
+  const Hypothesis hypotheses[] = {
+      {"the quaternions look stored as x, y, z, w (elbowcal reads w, x, y, z)",
+       [](std::vector<Eigen::Vector3d>*, std::vector<Eigen::Quaterniond>* qs) {
+         // read (w, x, y, z) = (x, y, z, w) of the true quaternion
+         for (auto& qk : *qs) qk = Eigen::Quaterniond(qk.z(), qk.w(), qk.x(), qk.y());
+         return true;
+       }},
+      {"the quaternions look conjugated (earth-to-sensor; elbowcal needs sensor-to-earth, "
+       "v_E = q v_S q^-1)",
+       [](std::vector<Eigen::Vector3d>*, std::vector<Eigen::Quaterniond>* qs) {
+         for (auto& qk : *qs) qk = qk.conjugate();
+         return true;
+       }},
+      {"the gyro looks recorded in deg/s (elbowcal needs rad/s)",
+       [](std::vector<Eigen::Vector3d>* ws, std::vector<Eigen::Quaterniond>*) {
+         for (auto& wk : *ws) wk *= kDegToRad;
+         return true;
+       }},
+  };
+  char buf[512];
+  std::string hint;
+  for (const Hypothesis& h : hypotheses) {
+    bool fits = true;
+    for (int s = 0; s < 2 && fits; ++s) {
+      if (!bad[s]) continue;
+      std::vector<Eigen::Vector3d> ws = *w[s];
+      std::vector<Eigen::Quaterniond> qs = *q[s];
+      h.apply(&ws, &qs);
+      const double m = RateMismatch(r.t_s, ws, qs, p);
+      fits = m >= 0 && m < p.max_rate_mismatch && m < out.rate_mismatch[s] / 3;
+    }
+    if (fits) {
+      hint = h.what;
+      break;
+    }
+  }
+  out.conventions_ok = false;
+  std::snprintf(buf,
+                sizeof(buf),
+                "gyro and orientations disagree (median mismatch %.2f for sensor 1, %.2f for "
+                "sensor 2, need below %.2f): %s",
+                out.rate_mismatch[0],
+                out.rate_mismatch[1],
+                p.max_rate_mismatch,
+                hint.empty() ? "the orientations do not integrate the gyro (not recorded "
+                               "together, or another convention than the README's)"
+                             : hint.c_str());
+  out.reason = buf;
+  return out;
+}
+
+}  // namespace elbowcal

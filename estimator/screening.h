@@ -1,0 +1,57 @@
+// Checks of a recording before it is calibrated: what the data themselves say about their own
+// quality and conventions, so that a convention mistake or a glitch does not become a confident
+// wrong answer.
+//
+// Gyro spikes: a Hampel filter on every gyro axis. A sample whose rate is further than
+// spike_mads scaled median absolute deviations (and spike_min_rad_s) from the median of its
+// +-2 neighbours is replaced, on that sensor's three axes, by the neighbours' medians. On clean
+// data nothing is replaced (the threshold sits far above what smooth motion gives); each
+// replacement is reported with its sample.
+//
+// Gyro and orientation agree: the rate that consecutive orientations imply,
+//   w_q = 2 log(q_ES(k)^-1 q_ES(k+1)) / dt      (S coordinates)
+// is compared with the gyro's mean over the interval, as the median of |w_q - w_gyro| over the
+// median |w_gyro| of the moving samples, both without their components about the vertical (a
+// heading offset that changes turns the orientation about the vertical without the gyro). When it is large the recording breaks the conventions
+// (README) or the two were not recorded together; the check then tries the usual mistakes
+// (quaternions stored x, y, z, w; the conjugate, i.e. earth-to-sensor; gyro in deg/s) and names the
+// one that fits.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "common/recording.h"
+
+namespace elbowcal {
+
+struct ScreeningParams {
+  bool despike = true;
+  double spike_mads = 8.0;         // Hampel threshold in scaled MADs of the local deviations
+  double spike_min_rad_s = 1.0;    // and at least this far from the local median [rad/s]
+  bool check_conventions = true;
+  double max_rate_mismatch = 0.5;  // gyro vs orientation mismatch above this is refused
+  double moving_rate_rad_s = 0.2;  // samples moving faster than this are compared
+  size_t min_moving_samples = 20;  // fewer: the check is skipped (too little motion to judge)
+
+  void Validate() const;  // throws std::invalid_argument naming the field
+};
+
+struct ScreeningResult {
+  Recording recording;               // the recording with gyro spikes replaced
+  std::vector<size_t> spike_samples;  // sample indices (0-based) replaced, either sensor
+  // median relative gyro vs orientation mismatch of each sensor, as given (-1: not judged)
+  double rate_mismatch[2] = {-1, -1};
+  bool conventions_ok = true;
+  std::string reason;  // when !conventions_ok: what disagrees and the likely convention mistake
+};
+
+ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& params = {});
+
+// The median relative mismatch described above for one sensor; -1 when too few moving samples.
+double RateMismatch(const std::vector<double>& t_s,
+                    const std::vector<Eigen::Vector3d>& w_S,
+                    const std::vector<Eigen::Quaterniond>& q_ES,
+                    const ScreeningParams& params);
+
+}  // namespace elbowcal
