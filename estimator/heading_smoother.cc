@@ -68,8 +68,12 @@ struct Path {
   double sigma2 = 0;          // the noise floor seen by the path search
 };
 
-// 1. Viterbi over a delta grid; sigma2 > 0: the noise variance to use, else estimated
-Path ViterbiPath(const Blocks& b, const HeadingSmootherParams& p, double sigma2_given) {
+// 1. Viterbi over a delta grid; sigma2 > 0: the noise variance to use, else estimated.
+// minima_only: each block's own best state, without transitions (for the residual statistics)
+Path ViterbiPath(const Blocks& b,
+                 const HeadingSmootherParams& p,
+                 double sigma2_given,
+                 bool minima_only = false) {
   const int S = p.grid_states;
   const size_t nb = b.size();
   std::vector<double> c(S), s(S);
@@ -103,29 +107,39 @@ Path ViterbiPath(const Blocks& b, const HeadingSmootherParams& p, double sigma2_
   sigma2 = std::max(sigma2, 1e-12 * scale / std::max<size_t>(1, b.begin.back()) + 1e-300);
   if (sigma2_given > 0) sigma2 = sigma2_given;
   path.sigma2 = sigma2;
-
   const double res = 2 * kPi / S;
+  if (minima_only) {
+    path.jump.assign(nb, false);
+    path.delta.resize(nb);
+    for (size_t i = 0; i < nb; ++i)
+      path.delta[i] =
+          -kPi + res * (std::min_element(node.begin() + i * S, node.begin() + (i + 1) * S) -
+                        (node.begin() + i * S));
+    return path;
+  }
+
   const double tau = std::max(p.path_rate_deg_s * kDegToRad * p.block_s, res);
   const int K = std::max(1, static_cast<int>(std::ceil(3 * tau / res)));
   std::vector<double> quad(K + 1);
   for (int dk = 0; dk <= K; ++dk) quad[dk] = std::min(0.5 * (dk * res) * (dk * res) / (tau * tau),
                                                       p.path_jump_cost);
-  std::vector<double> V(S, 0.0), Vn(S);
+  std::vector<double> V(S, 0.0), Vn(S), Vpad(S + 2 * K);
   // back pointers; the top bit marks a jump
   std::vector<uint16_t> from(nb * S);
   for (int j = 0; j < S; ++j) V[j] = node[j] / (2 * sigma2);
   for (size_t i = 1; i < nb; ++i) {
     const int best_prev = static_cast<int>(std::min_element(V.begin(), V.end()) - V.begin());
     const double jump_value = V[best_prev] + p.path_jump_cost;
+    // V padded circularly, so that the window needs no modulo
+    for (int j = 0; j < S + 2 * K; ++j) Vpad[j] = V[(j - K + S) % S];
     for (int j = 0; j < S; ++j) {
       double best = jump_value;
       int arg = best_prev | 0x8000;
       for (int dk = -K; dk <= K; ++dk) {
-        const int pj = (j + dk + S) % S;
-        const double v = V[pj] + quad[std::abs(dk)];
+        const double v = Vpad[j + K + dk] + quad[std::abs(dk)];
         if (v < best) {
           best = v;
-          arg = pj;
+          arg = (j + dk + S) % S;
         }
       }
       Vn[j] = best + node[i * S + j] / (2 * sigma2);
@@ -324,26 +338,21 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
   // soft tissue): from the first path's residuals, the variance inflation (1 + rho) / (1 - rho)
   // that makes n correlated residuals count as the n (1 - rho) / (1 + rho) independent ones they
   // are worth; the path is then searched again with the inflated variance
-  Path path = ViterbiPath(b, p, 0.0);
-  double inflation = 1.0;
-  {
+  auto residual_stats = [&](const std::vector<double>& delta_per_block, double* mean_e2) {
     double ee = 0, lag = 0, prev = 0;
     for (size_t i = 0; i < nb; ++i) {
       for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
         double e, de;
-        Evaluate(f, k, path.delta[i], &e, &de);
+        Evaluate(f, k, delta_per_block[i], &e, &de);
         ee += e * e;
         if (k > 0) lag += e * prev;
         prev = e;
       }
     }
-    const double rho = std::clamp(ee > 0 ? lag / ee : 0.0, 0.0, 0.99);
-    inflation = (1 + rho) / (1 - rho);
-    path = ViterbiPath(b, p, path.sigma2 * inflation);
-  }
-
-  // linearization points from the path (rates by central differences), or from the given start
-  // when it fits better
+    *mean_e2 = ee / n;
+    return std::clamp(ee > 0 ? lag / ee : 0.0, 0.0, 0.99);
+  };
+  // linearization points from a path (rates by central differences)
   auto states_from = [&](const std::vector<double>& delta_per_block) {
     std::vector<Vec2> x(nb);
     for (size_t i = 0; i < nb; ++i) {
@@ -354,26 +363,48 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
     }
     return x;
   };
-  std::vector<Vec2> x0 = states_from(path.delta);
-  if (start_delta.size() == n) {
-    std::vector<double> per_block(nb);
-    double cost_start = 0, cost_path = 0;
-    for (size_t i = 0; i < nb; ++i) {
-      const size_t k = std::min(b.begin[i], n - 1);
-      per_block[i] = start_delta[k];
-      // align the start's branch with the path's (a multiple of 2 pi apart)
-      cost_start += BlockCost(b.m[i], std::cos(per_block[i]), std::sin(per_block[i]));
-      cost_path += BlockCost(b.m[i], std::cos(path.delta[i]), std::sin(path.delta[i]));
-    }
-    if (cost_start <= cost_path) {
-      // the start, with its own jumps: steps beyond the path search's smooth range
-      const double tau = std::max(p.path_rate_deg_s * kDegToRad * p.block_s, 2 * kPi / p.grid_states);
-      x0 = states_from(per_block);
-      path.delta = per_block;
-      for (size_t i = 1; i < nb; ++i)
-        path.jump[i] = std::abs(per_block[i] - per_block[i - 1]) > 3 * tau;
+  // the start per block, with its own jumps: steps beyond the path search's smooth range
+  const bool have_start = start_delta.size() == n;
+  Path start;
+  if (have_start) {
+    const double tau =
+        std::max(p.path_rate_deg_s * kDegToRad * p.block_s, 2 * kPi / p.grid_states);
+    start.delta.resize(nb);
+    start.jump.assign(nb, false);
+    for (size_t i = 0; i < nb; ++i) start.delta[i] = start_delta[std::min(b.begin[i], n - 1)];
+    for (size_t i = 1; i < nb; ++i)
+      start.jump[i] = std::abs(start.delta[i] - start.delta[i - 1]) > 3 * tau;
+  }
+
+  Path path;
+  double inflation = 1.0;
+  if (have_start && !p.search_path) {
+    double mean_e2;
+    const double rho = residual_stats(start.delta, &mean_e2);
+    inflation = (1 + rho) / (1 - rho);
+    path = start;
+    path.sigma2 = mean_e2 * inflation;
+  } else {
+    path = ViterbiPath(b, p, 0.0, true);
+    double mean_e2;
+    const double rho = residual_stats(path.delta, &mean_e2);
+    inflation = (1 + rho) / (1 - rho);
+    path = ViterbiPath(b, p, path.sigma2 * inflation);
+    if (have_start) {
+      // the given start, where it fits better than the path
+      double cost_start = 0, cost_path = 0;
+      for (size_t i = 0; i < nb; ++i) {
+        cost_start += BlockCost(b.m[i], std::cos(start.delta[i]), std::sin(start.delta[i]));
+        cost_path += BlockCost(b.m[i], std::cos(path.delta[i]), std::sin(path.delta[i]));
+      }
+      if (cost_start <= cost_path) {
+        const double sigma2 = path.sigma2;
+        path = start;
+        path.sigma2 = sigma2;
+      }
     }
   }
+  std::vector<Vec2> x0 = states_from(path.delta);
   const bool have_jumps =
       p.allow_jumps && std::find(path.jump.begin(), path.jump.end(), true) != path.jump.end();
 

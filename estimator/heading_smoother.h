@@ -31,18 +31,19 @@ namespace elbowcal {
 
 struct HeadingSmootherParams {
   double block_s = 0.1;             // delta is a line within blocks of this length [s]
-  int grid_states = 180;            // Viterbi grid over delta (2 deg)
+  int grid_states = 120;            // Viterbi grid over delta (3 deg)
   double path_rate_deg_s = 50.0;    // the path search's typical rate (tau = rate * block_s)
   double path_jump_cost = 40.0;     // the path search's cost of a jump [nats]
   double jump_std_deg = 90.0;       // prior std of a jump's size
   // rate-change intensities tried [rad^2/s^3]: 0 (the line) to fast indoor wandering
-  std::vector<double> q_grid = {0.0, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0};
+  std::vector<double> q_grid = {0.0, 1e-4, 1e-3, 1e-2, 1e-1, 1.0};
   int iterations = 4;               // Gauss-Newton (iterated smoother) passes per model
   double cv_segment_s = 2.0;        // cross-validation segments (alternately held out) [s]
   double cv_tolerance = 0.02;       // the simplest model whose score is within this of the best
   bool allow_jumps = true;          // jumps of the path search are tried
   bool allow_wander = true;         // q > 0 is tried
   double fixed_q = -1.0;            // >= 0: this q alone (with the jumps, if allowed)
+  bool search_path = true;          // false (with a start): the start is the path, no search
 
   // throws std::invalid_argument naming the field
   void Validate() const;

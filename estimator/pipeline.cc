@@ -235,6 +235,11 @@ void ChooseAmongLines(const Recording& rec,
     r.calibration.carrying_angle_deg = beta / n * kRadToDeg;
     r.calibration.rms_residual = std::sqrt(cost[chosen] / n);
     r.calibration.cost = cost[chosen];
+    // the verdict of the flexible model itself (the line's may not hold for it)
+    const bool converged = r.calibration.converged;
+    DiagnoseTrack(d, params.calibration, pick.delta, &r.calibration);
+    r.calibration.converged = converged;
+    if (r.calibration.identifiable && !converged) r.calibration.reason = "the solver did not converge";
   }
 }
 
@@ -251,7 +256,7 @@ struct SmootherFit {
 void RefineSmootherFit(const ConstraintData& d, const PipelineParams& params, SmootherFit* fit) {
   HeadingSmootherParams fixed = params.smoother;
   fixed.fixed_q = fit->heading.q_rad2_s3;
-  fixed.allow_jumps = params.smoother.allow_jumps;
+  fixed.search_path = false;
   for (int round = 0; round < params.smoother_axes_rounds; ++round) {
     fit->axes_converged = false;
     RefineAxes(d, fit->heading.delta_rad, 20, &fit->j1, &fit->j2, &fit->axes_converged);
@@ -294,14 +299,23 @@ void ChooseSmoother(const Recording& rec,
   if (starts.empty()) return;  // the line's verdict stands
   // a first smoother fit from each start's axes (with the start's line as a first delta(t));
   // the best one is refined
+  // (the starts compared at one middle q; the best one's q then chosen by cross-validation)
+  HeadingSmootherParams screen = params.smoother;
+  if (starts.size() > 1) screen.fixed_q = params.smoother_start_q;
   SmootherFit best;
   best.heading.cost = std::numeric_limits<double>::infinity();
+  std::vector<double> best_line;
   for (const AxesStart& s : starts) {
     std::vector<double> delta(n);
     for (size_t k = 0; k < n; ++k) delta[k] = s.a * (rec.t_s[k] - s.t_ref) + s.b;
-    SmootherFit fit{s.j1, s.j2, SmoothHeading(d, PrepareFixedAxes(d, s.j1, s.j2), params.smoother, delta)};
-    if (fit.heading.cost < best.heading.cost) best = std::move(fit);
+    SmootherFit fit{s.j1, s.j2, SmoothHeading(d, PrepareFixedAxes(d, s.j1, s.j2), screen, delta)};
+    if (fit.heading.cost < best.heading.cost) {
+      best = std::move(fit);
+      best_line = std::move(delta);
+    }
   }
+  if (starts.size() > 1)
+    best.heading = SmoothHeading(d, PrepareFixedAxes(d, best.j1, best.j2), params.smoother, best_line);
   RefineSmootherFit(d, params, &best);
   r.smoother = best.heading;
   // the seed's line wherever the evidence does not ask for more (it is then the same model,
@@ -351,7 +365,7 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
   const std::string& model = params.heading_model;
   if (model == "smoother" || model == "auto") {
     ChooseSmoother(rec, d, params, &r);
-  } else if (r.calibration.usable()) {
+  } else if (model == "linear" ? r.calibration.usable() : r.calibration.converged) {
     ChooseAmongLines(rec, d, params, &r);
   }
   if (!r.calibration.usable()) {

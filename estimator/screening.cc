@@ -22,28 +22,33 @@ double Median5(double a, double b, double c, double d, double e) {
   return v[2];
 }
 
-// Hampel filter on one sensor's gyro; replaced sample indices are appended to *spikes
+// Hampel filter on one sensor's gyro; replaced sample indices are appended to *spikes. The
+// scale is the window's own MAD: smooth motion, even fast motion sampled slowly, keeps a sample
+// within about one local MAD of its neighbours' median, a spike does not.
 void Despike(std::vector<Eigen::Vector3d>* w,
              const ScreeningParams& p,
              std::vector<size_t>* spikes) {
   const size_t n = w->size();
   if (n < 5) return;
-  std::vector<Eigen::Vector3d> med(n, Eigen::Vector3d::Zero());
-  std::vector<double> dev;
-  dev.reserve(3 * n);
+  std::vector<std::pair<size_t, Eigen::Vector3d>> replace;
   for (size_t k = 2; k + 2 < n; ++k) {
+    const auto& x = *w;
+    Eigen::Vector3d med;
+    bool spike = false;
     for (int a = 0; a < 3; ++a) {
-      const auto& x = *w;
-      med[k][a] = Median5(x[k - 2][a], x[k - 1][a], x[k][a], x[k + 1][a], x[k + 2][a]);
-      dev.push_back(std::abs(x[k][a] - med[k][a]));
+      med[a] = Median5(x[k - 2][a], x[k - 1][a], x[k][a], x[k + 1][a], x[k + 2][a]);
+      const double mad = 1.4826 * Median5(std::abs(x[k - 2][a] - med[a]),
+                                          std::abs(x[k - 1][a] - med[a]),
+                                          std::abs(x[k][a] - med[a]),
+                                          std::abs(x[k + 1][a] - med[a]),
+                                          std::abs(x[k + 2][a] - med[a]));
+      spike = spike || std::abs(x[k][a] - med[a]) > std::max(p.spike_mads * mad, p.spike_min_rad_s);
     }
+    if (spike) replace.push_back({k, med});
   }
-  const double threshold = std::max(p.spike_mads * 1.4826 * Median(dev), p.spike_min_rad_s);
-  for (size_t k = 2; k + 2 < n; ++k) {
-    if (((*w)[k] - med[k]).cwiseAbs().maxCoeff() > threshold) {
-      (*w)[k] = med[k];
-      spikes->push_back(k);
-    }
+  for (const auto& [k, med] : replace) {
+    (*w)[k] = med;
+    spikes->push_back(k);
   }
 }
 

@@ -3,8 +3,8 @@
 // wrong answer.
 //
 // Gyro spikes: a Hampel filter on every gyro axis. A sample whose rate is further than
-// spike_mads scaled median absolute deviations (and spike_min_rad_s) from the median of its
-// +-2 neighbours is replaced, on that sensor's three axes, by the neighbours' medians. On clean
+// spike_mads scaled median absolute deviations of its +-2 window (and spike_min_rad_s) from the
+// window's median is replaced, on that sensor's three axes, by the window's medians. On clean
 // data nothing is replaced (the threshold sits far above what smooth motion gives); each
 // replacement is reported with its sample.
 //
@@ -27,8 +27,8 @@ namespace elbowcal {
 
 struct ScreeningParams {
   bool despike = true;
-  double spike_mads = 8.0;         // Hampel threshold in scaled MADs of the local deviations
-  double spike_min_rad_s = 1.0;    // and at least this far from the local median [rad/s]
+  double spike_mads = 8.0;         // Hampel threshold in scaled MADs of the +-2 window
+  double spike_min_rad_s = 0.5;    // and at least this far from the window's median [rad/s]
   bool check_conventions = true;
   double max_rate_mismatch = 0.5;  // gyro vs orientation mismatch above this is refused
   double moving_rate_rad_s = 0.2;  // samples moving faster than this are compared

@@ -16,6 +16,7 @@ PipelineParams PipelineParamsFor(const Scenario& sc) {
   p.calibration.loss_scale_rad_s = sc.estimator.loss_scale_rad_s;
   p.tracking.loss = sc.estimator.loss;
   p.tracking.loss_scale_rad_s = sc.estimator.loss_scale_rad_s;
+  p.screening.despike = sc.estimator.despike;
   return p;
 }
 

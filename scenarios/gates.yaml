@@ -33,10 +33,11 @@ gates:
     seeds: [1, 2, 3]
     max: {axis1_err_deg: 0.6, axis2_err_deg: 0.5, delta_rms_deg: 1.3, fe_rms_deg: 0.7, ps_rms_deg: 0.65, carrying_std_deg: 1.1}
     min: {identifiable: 1, converged: 1}
+  # heading_model auto: since issue 9 the smoother, not the spline (axes 0.7 instead of 0.4 deg)
   - name: spline_fast_sinusoid
     scenario: {motion: {speed: slow}, heading: {preset: "", s2: {kind: sinusoid, amplitude_deg: 80, period_s: 20}}}
     seeds: [1, 2, 3]
-    max: {axis1_err_deg: 0.4, axis2_err_deg: 0.5, delta_rms_deg: 2.7, fe_rms_deg: 3.15, ps_rms_deg: 1.0}
+    max: {axis1_err_deg: 1.15, axis2_err_deg: 1.2, delta_rms_deg: 4.35, fe_rms_deg: 2.55, ps_rms_deg: 1.15}
     min: {identifiable: 1}
   - name: cauchy_with_gyro_spikes
     scenario: {sensors: {artifacts: {spikes_per_s: 0.5}}, estimator: {loss: cauchy}}
@@ -62,4 +63,42 @@ gates:
   - name: too_short_flagged
     scenario: {motion: {kind: random, duration_s: 2}}
     seeds: [1]
+    max: {identifiable: 0}
+  # real recordings (issue 9): what failed on data the project had never seen
+  - name: long_recording_300s
+    scenario: {motion: {kind: random, duration_s: 300, rate_hz: 50}, heading: {preset: "", s2: {kind: ramp, rate_deg_s: 0.2}}}
+    seeds: [1]
+    max: {axis1_err_deg: 0.15, axis2_err_deg: 0.1, fe_rms_deg: 0.55}
+    min: {identifiable: 1}
+  - name: two_heading_jumps
+    scenario: {motion: {duration_s: 30}, heading: {preset: "", s2: {kind: jumps, jumps: 2, jump_min_deg: 30, jump_max_deg: 90, transition_s: 0.3}}}
+    seeds: [1, 3, 4]
+    max: {axis1_err_deg: 1.1, axis2_err_deg: 1.3, fe_rms_deg: 1.75, ps_rms_deg: 1.85}
+    min: {identifiable: 1}
+  - name: wandering_heading_40hz
+    scenario: {motion: {kind: random, duration_s: 66, rate_hz: 40}, heading: {preset: "", s1: {kind: wander, amplitude_deg: 60}, s2: {kind: wander, amplitude_deg: 120}}}
+    seeds: [1, 2, 3]
+    max: {axis1_err_deg: 1.15, axis2_err_deg: 0.25, fe_rms_deg: 1.4, ps_rms_deg: 1.8}
+    min: {identifiable: 1}
+  - name: soft_tissue_40hz
+    scenario: {motion: {kind: random, duration_s: 66, rate_hz: 40}, mounting: {s1: {soft_tissue_deg: 3}, s2: {soft_tissue_deg: 5}}}
+    seeds: [1, 2]
+    max: {axis1_err_deg: 3.3, axis2_err_deg: 8.2, fe_rms_deg: 2.6, ps_rms_deg: 3.8}
+    min: {identifiable: 1}
+  - name: one_30rad_s_spike
+    scenario: {motion: {duration_s: 15}, sensors: {artifacts: {spike_at_s: 7.3, spike_rad_s: 30}}}
+    seeds: [1, 2]
+    max: {axis1_err_deg: 0.55, axis2_err_deg: 0.65}
+    min: {identifiable: 1}
+  - name: xyzw_quaternions_flagged
+    scenario: {sensors: {orientation: {quat_order: xyzw}}}
+    seeds: [1, 2]
+    max: {identifiable: 0}
+  - name: flexion_with_free_shoulder_flagged
+    scenario: {motion: {kind: fe_shoulder}}
+    seeds: [1, 2]
+    max: {identifiable: 0}
+  - name: loose_mount_flagged
+    scenario: {motion: {kind: random, duration_s: 30, rate_hz: 40}, mounting: {s1: {loose_deg: 20, loose_bandwidth_hz: 1}, s2: {loose_deg: 20, loose_bandwidth_hz: 1}}}
+    seeds: [1, 2]
     max: {identifiable: 0}

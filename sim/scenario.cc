@@ -342,6 +342,7 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
     s.Choice("loss", sc.estimator.loss, {"none", "huber", "cauchy"});
     s.Number("loss_scale_rad_s", sc.estimator.loss_scale_rad_s, 1e-6, 100, "rad/s");
     s.Bool("online", sc.estimator.online);
+    s.Bool("despike", sc.estimator.despike);
     s.Finish();
     if (sc.estimator.step_s > sc.estimator.window_s)
       throw ConfigError(file, "estimator.step_s", "must not exceed estimator.window_s");
@@ -453,7 +454,8 @@ std::vector<std::string> ScenarioKeys() {
           "estimator.heading_model",
           "estimator.loss",
           "estimator.loss_scale_rad_s",
-          "estimator.online"};
+          "estimator.online",
+          "estimator.despike"};
 }
 
 }  // namespace elbowcal

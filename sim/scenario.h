@@ -137,6 +137,7 @@ struct EstimatorSettings {
   std::string loss = "none";           // none, huber, cauchy: robust loss of the calibration
   double loss_scale_rad_s = 0.05;      // residual scale of the robust loss [rad/s]
   bool online = false;                 // also run the online calibrator (online_* metrics)
+  bool despike = true;                 // the Hampel filter on the gyros before calibration
 };
 
 // Seeds of the separate random streams; -1: derived from Scenario::seed. Setting one changes that

@@ -101,9 +101,12 @@ TEST(ScenarioTest, EveryListedKeyIsAccepted) {
     YAML::Node value;
     if (key == "name")
       value = "x";
+    else if (key == "sensors.orientation.quat_order")
+      value = "xyzw";
     else if (key.find("quat") != std::string::npos)
       value = YAML::Load("[1, 0, 0, 0]");
-    else if (key == "reference.enabled" || key == "estimator.online")
+    else if (key == "reference.enabled" || key == "estimator.online" ||
+             key == "estimator.despike")
       value = true;
     else if (key == "model.file" || key == "motion.file")
       continue;  // need a real file
@@ -121,8 +124,6 @@ TEST(ScenarioTest, EveryListedKeyIsAccepted) {
       value = "ceres";
     else if (key == "estimator.heading_model")
       value = "spline";
-    else if (key == "sensors.orientation.quat_order")
-      value = "xyzw";
     else
       value = 1;
     SetYamlKey(root, key, value);

@@ -1,0 +1,310 @@
+// What real recordings need: a verdict that means the same at any length, rate and time offset;
+// every reason the verdict gives; no confident wrong answer on convention mistakes, loose mounts,
+// degenerate motion or spikes; heading offsets that wander and jump as they do indoors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "common/rotation.h"
+#include "estimator/calibration.h"
+#include "estimator/pipeline.h"
+#include "estimator/screening.h"
+#include "runner/trial.h"
+#include "sim/simulator.h"
+
+namespace elbowcal {
+namespace {
+
+Scenario Random(double duration_s, double rate_hz, uint64_t seed) {
+  Scenario sc = DefaultScenario();
+  sc.seed = seed;
+  sc.motion.kind = "random";
+  sc.motion.duration_s = duration_s;
+  sc.motion.rate_hz = rate_hz;
+  sc.heading.preset = "";
+  sc.heading.s2 = {.kind = "ramp", .rate_deg_s = 0.2};
+  return sc;
+}
+
+double SvRatio(const CalibrationResult& c) { return c.singular_values[5] / c.singular_values[0]; }
+
+// The verdict's condition number depends on the motion, not on how long or how fast it was
+// recorded: the same kind of motion from 3 s to 1 h and 10 Hz to 2 kHz stays identifiable, with
+// sigma_min / sigma_max within a factor kSvSpread of each other (measured spread: 2.6).
+TEST(VerdictTest, SameAtAnyLengthAndRate) {
+  constexpr double kSvSpread = 10.0;
+  struct Case {
+    double duration_s, rate_hz;
+  };
+  const Case cases[] = {{3, 2000}, {10, 10}, {20, 100}, {66, 40}, {300, 100}, {3600, 10}};
+  double lo = 1, hi = 0;
+  for (const Case& c : cases) {
+    Scenario sc = Random(c.duration_s, c.rate_hz, 1);
+    sc.estimator.heading_model = "linear";
+    const TrialOutput t = RunTrial(sc);
+    const CalibrationResult& r = t.result.calibration;
+    EXPECT_TRUE(r.identifiable) << c.duration_s << " s at " << c.rate_hz << " Hz: " << r.reason;
+    EXPECT_LT(t.metrics.axis1_err_deg, 2.0) << c.duration_s << " s at " << c.rate_hz << " Hz";
+    lo = std::min(lo, SvRatio(r));
+    hi = std::max(hi, SvRatio(r));
+  }
+  EXPECT_LT(hi / lo, kSvSpread) << "sigma ratio from " << lo << " to " << hi;
+}
+
+TEST(VerdictTest, TimeOffsetChangesNothing) {
+  const Simulation sim = Simulate(Random(20, 100, 2));
+  Recording shifted = sim.recording;
+  for (double& t : shifted.t_s) t += 1e5;
+  CalibrationParams p;
+  const CalibrationResult a = Calibrate(sim.recording, p), b = Calibrate(shifted, p);
+  EXPECT_EQ(a.identifiable, b.identifiable);
+  EXPECT_NEAR(SvRatio(a), SvRatio(b), 1e-6 * SvRatio(a));
+  EXPECT_LT(AngleBetweenAxes(a.j1_S1, b.j1_S1, true), 1e-6);
+}
+
+// every reason Diagnose gives, each from data that cause it
+std::string ReasonOf(const Scenario& sc) {
+  const TrialOutput t = RunTrial(sc);
+  EXPECT_FALSE(t.result.calibration.usable());
+  return t.result.calibration.reason;
+}
+
+TEST(VerdictTest, TooShort) {
+  Scenario sc = Random(1.5, 100, 1);
+  EXPECT_NE(ReasonOf(sc).find("too short"), std::string::npos);
+}
+
+TEST(VerdictTest, ElbowDoesNotMove) {
+  // with the elbow still, the best fit is the degenerate j1 || j2 (any hinge rates then fit the
+  // shoulder's motion): refused either for the stillness or for the implausible carrying angle
+  Scenario sc = Random(20, 100, 1);
+  sc.motion.kind = "shoulder_only";
+  const std::string reason = ReasonOf(sc);
+  EXPECT_TRUE(reason.find("the elbow does not move") != std::string::npos ||
+              reason.find("implausible carrying angle: -89") != std::string::npos ||
+              reason.find("implausible carrying angle: 89") != std::string::npos)
+      << reason;
+}
+
+TEST(VerdictTest, OneHingeOnlyIsRefusedWhateverTheShoulderDoes) {
+  // flexion alone: the degenerate j1 || j2 fits perfectly (carrying ~90 deg) or PS is not excited;
+  // pronation alone likewise
+  for (const char* kind : {"fe_only", "fe_shoulder", "ps_only"}) {
+    for (uint64_t seed = 1; seed <= 3; ++seed) {
+      Scenario sc = Random(20, 100, seed);
+      sc.motion.kind = kind;
+      const std::string reason = ReasonOf(sc);
+      const bool named = reason.find("implausible carrying angle") != std::string::npos ||
+                         reason.find("only") != std::string::npos ||
+                         reason.find("ill-conditioned") != std::string::npos;
+      EXPECT_TRUE(named) << kind << " seed " << seed << ": " << reason;
+    }
+  }
+}
+
+TEST(VerdictTest, LooseMountGivesNoConfidentAnswer) {
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    Scenario sc = Random(30, 40, seed);
+    sc.mounting.s1.loose_deg = sc.mounting.s2.loose_deg = 20;
+    sc.mounting.s1.loose_bandwidth_hz = sc.mounting.s2.loose_bandwidth_hz = 1;
+    const TrialOutput t = RunTrial(sc);
+    const double err = std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg);
+    // either refused, or not wrong by more than the wobble itself
+    EXPECT_TRUE(!t.result.calibration.usable() || err < 20)
+        << "seed " << seed << ": axes " << err << " deg off, reported usable";
+  }
+}
+
+TEST(VerdictTest, ImplausibleCarryingAngleNamesTheOption) {
+  Scenario sc = Random(20, 100, 1);
+  sc.model.carrying_angle_deg = 12;
+  const Simulation sim = Simulate(sc);
+  PipelineParams p;
+  p.calibration.max_abs_carrying_deg = 5;  // a mechanical joint's range
+  const PipelineResult r = RunPipeline(sim.recording, p);
+  EXPECT_FALSE(r.calibration.identifiable);
+  EXPECT_NE(r.calibration.reason.find("--carrying-range"), std::string::npos)
+      << r.calibration.reason;
+}
+
+TEST(VerdictTest, ConstraintMisfitIsRefused) {
+  // sensor 2's orientations from another trial: nothing fits, whatever the axes
+  const Simulation a = Simulate(Random(20, 100, 1)), b = Simulate(Random(20, 100, 7));
+  Recording mixed = a.recording;
+  mixed.w_S2 = b.recording.w_S2;
+  mixed.q_E2S2 = b.recording.q_E2S2;
+  PipelineParams p;
+  p.screening.check_conventions = false;  // the residual check alone
+  const PipelineResult r = RunPipeline(mixed, p);
+  EXPECT_FALSE(r.calibration.usable());
+  EXPECT_FALSE(r.calibration.reason.empty());
+}
+
+// convention mistakes are named
+TEST(ScreeningTest, NamesTheConventionMistake) {
+  const Simulation sim = Simulate(Random(20, 100, 3));
+  struct Case {
+    const char* expect;
+    void (*spoil)(Recording*);
+  };
+  const Case cases[] = {
+      {"x, y, z, w",
+       [](Recording* r) {
+         for (auto& q : r->q_E2S2) q = Eigen::Quaterniond(q.x(), q.y(), q.z(), q.w());
+       }},
+      {"conjugated",
+       [](Recording* r) {
+         for (auto& q : r->q_E1S1) q = q.conjugate();
+       }},
+      {"deg/s",
+       [](Recording* r) {
+         for (auto& w : r->w_S1) w *= kRadToDeg;
+         for (auto& w : r->w_S2) w *= kRadToDeg;
+       }},
+  };
+  for (const Case& c : cases) {
+    Recording rec = sim.recording;
+    c.spoil(&rec);
+    const PipelineResult r = RunPipeline(rec);
+    EXPECT_FALSE(r.calibration.usable()) << c.expect;
+    EXPECT_NE(r.calibration.reason.find(c.expect), std::string::npos) << r.calibration.reason;
+  }
+  // and the untouched recording passes, with a mismatch far below the threshold
+  const ScreeningResult ok = ScreenRecording(sim.recording);
+  EXPECT_TRUE(ok.conventions_ok);
+  EXPECT_LT(ok.rate_mismatch[0], 0.5 * ScreeningParams{}.max_rate_mismatch);
+  EXPECT_LT(ok.rate_mismatch[1], 0.5 * ScreeningParams{}.max_rate_mismatch);
+}
+
+TEST(ScreeningTest, XyzwFromTheSimulatorIsRefused) {
+  Scenario sc = DefaultScenario();
+  sc.sensors.orientation.quat_order = "xyzw";
+  const TrialOutput t = RunTrial(sc);
+  EXPECT_FALSE(t.result.calibration.usable());
+  EXPECT_NE(t.result.calibration.reason.find("x, y, z, w"), std::string::npos);
+}
+
+TEST(ScreeningTest, OneLargeSpikeIsReplacedAndNamed) {
+  Scenario sc = DefaultScenario();
+  sc.motion.duration_s = 15;
+  sc.sensors.artifacts.spike_at_s = 7.3;
+  sc.sensors.artifacts.spike_rad_s = 30;
+  const TrialOutput t = RunTrial(sc);
+  ASSERT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+  EXPECT_LT(std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg), 1.0);
+  ASSERT_EQ(t.result.screening.spike_samples.size(), 1u);
+  EXPECT_EQ(t.result.screening.spike_samples[0], 730u);
+  // on clean data nothing is replaced
+  const ScreeningResult clean = ScreenRecording(Simulate(DefaultScenario()).recording);
+  EXPECT_TRUE(clean.spike_samples.empty());
+}
+
+// heading offsets as they are indoors
+struct HeadingCase {
+  double fe_rms_deg, delta_rms_deg, axis_deg;
+};
+
+HeadingCase Median(std::vector<HeadingCase> v) {
+  auto med = [&](auto field) {
+    std::vector<double> x;
+    for (const HeadingCase& c : v) x.push_back(c.*field);
+    std::nth_element(x.begin(), x.begin() + x.size() / 2, x.end());
+    return x[x.size() / 2];
+  };
+  return {med(&HeadingCase::fe_rms_deg),
+          med(&HeadingCase::delta_rms_deg),
+          med(&HeadingCase::axis_deg)};
+}
+
+HeadingCase RunHeading(const Scenario& sc) {
+  const TrialOutput t = RunTrial(sc);
+  EXPECT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+  return {t.metrics.fe_rms_deg,
+          t.metrics.delta_rms_deg,
+          std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg)};
+}
+
+TEST(IndoorHeadingTest, TwoSuddenJumps) {
+  // two jumps of 30 to 90 deg within 0.3 s in 30 s of pick-and-place (measured medians over 6
+  // seeds: FE RMS 0.95 deg, axes 0.5 deg; delta RMS 4.7 deg, above the 2 deg: the error
+  // sits in the jumps' transitions)
+  std::vector<HeadingCase> v;
+  for (uint64_t seed = 1; seed <= 6; ++seed) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    sc.motion.duration_s = 30;
+    sc.heading.preset = "";
+    sc.heading.s2 = {.kind = "jumps", .transition_s = 0.3};
+    v.push_back(RunHeading(sc));
+  }
+  const HeadingCase m = Median(v);
+  EXPECT_LE(m.fe_rms_deg, 1.5);
+  EXPECT_LE(m.axis_deg, 1.5);
+  EXPECT_LE(m.delta_rms_deg, 7.0);
+}
+
+TEST(IndoorHeadingTest, WanderingHeadingWithinOneAndAHalfOfASlowDrift) {
+  std::vector<HeadingCase> wander, drift;
+  for (uint64_t seed = 1; seed <= 6; ++seed) {
+    Scenario sc = Random(66, 40, seed);
+    drift.push_back(RunHeading(sc));
+    sc.heading.s1 = {.kind = "wander", .amplitude_deg = 60};
+    sc.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
+    wander.push_back(RunHeading(sc));
+  }
+  // 1.5x, plus 0.1 deg: both are a few tenths of a degree, where a ratio alone is noise
+  // (measured medians: 0.41 vs 0.27 deg)
+  const HeadingCase w = Median(wander), d = Median(drift);
+  EXPECT_LE(w.fe_rms_deg, 1.5 * d.fe_rms_deg + 0.1) << "drift " << d.fe_rms_deg;
+  EXPECT_LE(w.axis_deg, 1.5);
+}
+
+TEST(IndoorHeadingTest, CleanDriftIsTheSeedsLine) {
+  // auto never makes a clean drift worse than the seed's line: it is the line there
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    Scenario sc = Random(66, 40, seed);
+    const TrialOutput a = RunTrial(sc);
+    sc.estimator.heading_model = "linear";
+    const TrialOutput l = RunTrial(sc);
+    EXPECT_EQ(a.result.heading_model, "linear") << "seed " << seed;
+    EXPECT_LE(a.metrics.delta_rms_deg, l.metrics.delta_rms_deg + 1e-9) << "seed " << seed;
+  }
+}
+
+TEST(IndoorHeadingTest, LongRecordingIsCalibrated) {
+  Scenario sc = Random(600, 100, 1);
+  sc.heading.s1 = {.kind = "wander", .amplitude_deg = 60};
+  sc.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
+  const TrialOutput t = RunTrial(sc);
+  ASSERT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+  EXPECT_EQ(t.result.heading_model, "smoother");
+  EXPECT_LT(std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg), 1.0);
+  EXPECT_LT(t.metrics.fe_rms_deg, 1.5);
+}
+
+// the soft-tissue simulation is consistent: its gyro integrates to its orientations
+TEST(SoftTissueTest, GyroIntegratesToTheWobblingOrientation) {
+  Scenario sc = Random(5, 1000, 1);
+  sc.mounting.s2.soft_tissue_deg = 8;
+  sc.mounting.s2.loose_deg = 2;
+  const Simulation sim = Simulate(sc);
+  const Truth& t = sim.truth;
+  Eigen::Quaterniond q = t.q_ES2.front();
+  for (size_t k = 0; k + 1 < t.t_s.size(); ++k) {
+    const Eigen::Vector3d w = 0.5 * (t.w_S2[k] + t.w_S2[k + 1]);
+    const double dt = t.t_s[k + 1] - t.t_s[k];
+    q = (q * AxisAngle(w.norm() * dt, w)).normalized();
+  }
+  EXPECT_LT(AngleBetween(q, t.q_ES2.back()) * kRadToDeg, 0.05);
+  // and it does wobble: the sensor's orientation differs from the rigid mount's
+  Scenario rigid = sc;
+  rigid.mounting.s2.soft_tissue_deg = rigid.mounting.s2.loose_deg = 0;
+  const Simulation r = Simulate(rigid);
+  double worst = 0;
+  for (size_t k = 0; k < t.t_s.size(); ++k)
+    worst = std::max(worst, AngleBetween(t.q_ES2[k], r.truth.q_ES2[k]) * kRadToDeg);
+  EXPECT_GT(worst, 2.0);
+}
+
+}  // namespace
+}  // namespace elbowcal
