@@ -43,6 +43,8 @@ struct CalibrateOptions {
   std::string loss = "none";
   double loss_scale_rad_s = 0.05;
   bool online = false;
+  std::vector<double> carrying_range;
+  bool no_despike = false;
 } g_calibrate;
 
 double Rms(const std::vector<double>& v) {
@@ -182,6 +184,14 @@ int RunCalibrate() {
   params.calibration.loss = params.tracking.loss = o.loss;
   params.calibration.loss_scale_rad_s = params.tracking.loss_scale_rad_s = o.loss_scale_rad_s;
   if (o.knots_s > 0) params.pwl_knot_spacing_s = params.spline_knot_spacing_s = o.knots_s;
+  if (!o.carrying_range.empty()) {
+    const double lo = o.carrying_range[0], hi = o.carrying_range[1];
+    if (!(lo >= 0 && hi > lo && hi <= 90))
+      throw std::invalid_argument("--carrying-range: expected MIN,MAX with 0 <= MIN < MAX <= 90");
+    params.calibration.min_abs_carrying_deg = lo;
+    params.calibration.max_abs_carrying_deg = hi;
+  }
+  params.screening.despike = !o.no_despike;
   if (o.online) return RunCalibrateOnline(rec, params);
   const PipelineResult r = RunPipeline(rec, params);
   const CalibrationResult& c = r.calibration;
@@ -215,13 +225,24 @@ int RunCalibrate() {
       c.a_rad_s * kRadToDeg,
       c.t_ref_s,
       c.b_rad * kRadToDeg);
-  std::string bic;
+  std::string detail;
   for (const auto& [name, value] : r.model_bic)
-    bic += fmt::format("{}{} {:.1f}", bic.empty() ? "" : ", ", name, value);
-  fmt::print("heading model {}{} (BIC: {})\n",
+    detail += fmt::format("{}{} {:.1f}", detail.empty() ? "BIC: " : ", ", name, value);
+  if (!r.smoother.delta_rad.empty())
+    detail = fmt::format("smoother q {:.0e} rad^2/s^3, {} jumps, chosen by cross-validation of {} "
+                         "models",
+                         r.smoother.q_rad2_s3,
+                         r.smoother.jump_t_rel_s.size(),
+                         r.smoother.tried.size());
+  fmt::print("heading model {}{}{}\n",
              r.heading_model,
              r.knot_spacing_s > 0 ? fmt::format(", knots every {:.1f} s", r.knot_spacing_s) : "",
-             bic);
+             detail.empty() ? "" : " (" + detail + ")");
+  if (!r.screening.spike_samples.empty())
+    fmt::print("despiked      {} gyro samples (first: sample {}, t = {:.3f} s)\n",
+               r.screening.spike_samples.size(),
+               r.screening.spike_samples.front(),
+               rec.t_s[r.screening.spike_samples.front()]);
   fmt::print(
       "solver        {}: {} iterations (best of {} starts), {:.2f} ms, RMS residual "
       "{:.4f} rad/s\n",
@@ -528,7 +549,9 @@ void RegisterCommands(CLI::App& app) {
       ->check(CLI::Range(0.01, 600.0));
   cal->add_option("--heading-model",
                   g_calibrate.heading_model,
-                  "linear (the seed), pwl, spline, or auto (by evidence; default)")
+                  "linear (the seed), pwl, spline, smoother (wandering and jumping offsets), or "
+                  "auto (the smoother, falling back to the seed's line by cross-validation; "
+                  "default)")
       ->check(CLI::IsMember({"linear", "pwl", "spline", "smoother", "auto"}));
   cal->add_option(
          "--knots", g_calibrate.knots_s, "knot spacing of pwl and spline [s] (default 2 and 4)")
@@ -542,6 +565,15 @@ void RegisterCommands(CLI::App& app) {
   cal->add_flag("--online",
                 g_calibrate.online,
                 "stream the samples through the online calibrator (sliding window, warm starts)");
+  cal->add_option("--carrying-range",
+                  g_calibrate.carrying_range,
+                  "accepted |carrying angle| MIN,MAX [deg] (default 0,30: human elbows 5 to 20 deg, "
+                  "mechanical 2-DoF joints 0)")
+      ->delimiter(',')
+      ->expected(2);
+  cal->add_flag("--no-despike",
+                g_calibrate.no_despike,
+                "keep gyro spikes (default: a Hampel filter replaces them, listed in the result)");
   cal->add_flag("--no-reference",
                 g_calibrate.no_reference,
                 "ignore reference angles: signs from anatomy, zero point from the axes");

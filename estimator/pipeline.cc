@@ -254,6 +254,7 @@ struct SmootherFit {
 // the remaining alternations from a first fit: axes with delta(t) fixed, then delta(t) with the
 // first fit's rate-change intensity
 void RefineSmootherFit(const ConstraintData& d, const PipelineParams& params, SmootherFit* fit) {
+  const std::vector<HeadingSmootherResult::Tried> tried = fit->heading.tried;
   HeadingSmootherParams fixed = params.smoother;
   fixed.fixed_q = fit->heading.q_rad2_s3;
   fixed.search_path = false;
@@ -263,6 +264,7 @@ void RefineSmootherFit(const ConstraintData& d, const PipelineParams& params, Sm
     fit->heading =
         SmoothHeading(d, PrepareFixedAxes(d, fit->j1, fit->j2), fixed, fit->heading.delta_rad);
   }
+  fit->heading.tried = tried;  // what the choice of q was made from
 }
 
 std::vector<AxesStart> WindowStarts(const Recording& rec, const PipelineParams& params) {
