@@ -27,6 +27,22 @@ check "compare prints axis errors" grep -q "axis errors" "$dir/cmp.out"
 "$bin" compare "$dir/res.json" "$dir/ang.csv" "$dir/rec.csv" > "$dir/cmp_ref.out"
 check "compare against reference angles prints stdev(beta)" grep -q "stdev(beta)" "$dir/cmp_ref.out"
 
+# convention mistakes and implausible answers are refused with exit 3 and a reason that names them
+cat > "$dir/xyzw.yaml" <<'YAML'
+sensors: {orientation: {quat_order: xyzw}}
+YAML
+"$bin" simulate --scenario "$dir/xyzw.yaml" --out "$dir/xyzw.csv" --truth "$dir/xyzw.json" > /dev/null
+"$bin" calibrate "$dir/xyzw.csv" --out "$dir/xyzw_res.json" 2> "$dir/xyzw.err" > /dev/null
+check "xyzw quaternions: exit 3" test $? -eq 3
+check "xyzw quaternions: the reason names the order" grep -q "stored as x, y, z, w" "$dir/xyzw.err"
+check "xyzw quaternions: one line" test "$(wc -l < "$dir/xyzw.err")" -eq 1
+check "xyzw quaternions: no result written" test ! -e "$dir/xyzw_res.json"
+"$bin" calibrate "$dir/rec.csv" --out "$dir/cr.json" --carrying-range 0,5 2> "$dir/cr.err" > /dev/null
+check "carrying angle outside --carrying-range: exit 3" test $? -eq 3
+check "carrying angle outside --carrying-range: reason" grep -q "implausible carrying angle" "$dir/cr.err"
+"$bin" calibrate "$dir/rec.csv" --out "$dir/cr.json" --carrying-range 5,1 2> "$dir/cr2.err" > /dev/null
+check "bad --carrying-range: exit 2" test $? -eq 2
+
 # the seed's Fig. 2 for this trial, as a PNG
 "$bin" plot trial --angles "$dir/ang.csv" --truth "$dir/truth.json" --out "$dir/fig2.png" > /dev/null
 check "plot trial writes a PNG" test "$(head -c 4 "$dir/fig2.png" | tail -c 3)" = "PNG"
