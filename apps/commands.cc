@@ -229,11 +229,12 @@ int RunCalibrate() {
   for (const auto& [name, value] : r.model_bic)
     detail += fmt::format("{}{} {:.1f}", detail.empty() ? "BIC: " : ", ", name, value);
   if (!r.smoother.delta_rad.empty())
-    detail = fmt::format("smoother q {:.0e} rad^2/s^3, {} jumps, chosen by cross-validation of {} "
-                         "models",
-                         r.smoother.q_rad2_s3,
-                         r.smoother.jump_t_rel_s.size(),
-                         r.smoother.tried.size());
+    detail = fmt::format(
+        "smoother q {:.0e} rad^2/s^3, {} jumps, chosen by cross-validation of {} "
+        "models",
+        r.smoother.q_rad2_s3,
+        r.smoother.jump_t_rel_s.size(),
+        r.smoother.tried.size());
   fmt::print("heading model {}{}{}\n",
              r.heading_model,
              r.knot_spacing_s > 0 ? fmt::format(", knots every {:.1f} s", r.knot_spacing_s) : "",
@@ -308,12 +309,17 @@ std::pair<double, double> MeanStd(const std::vector<double>& v) {
 int CompareWithReference(const std::string& angles_csv, const std::string& recording_csv) {
   const Recording rec = ReadRecordingCsv(recording_csv);
   if (!rec.has_reference)
-    throw InputError(recording_csv, 0, "", "has no reference angles (fe_deg, carrying_deg, ps_deg)");
+    throw InputError(
+        recording_csv, 0, "", "has no reference angles (fe_deg, carrying_deg, ps_deg)");
   PipelineResult r;
   ReadAnglesCsv(angles_csv, &r);
   if (r.angles.fe_deg.size() != rec.size())
-    throw InputError(angles_csv, 0, "", fmt::format("{} rows, but {} has {} samples", r.angles.fe_deg.size(),
-                                                    recording_csv, rec.size()));
+    throw InputError(
+        angles_csv,
+        0,
+        "",
+        fmt::format(
+            "{} rows, but {} has {} samples", r.angles.fe_deg.size(), recording_csv, rec.size()));
   std::vector<double> fe, ps;
   for (size_t k = 0; k < rec.size(); ++k) {
     fe.push_back(Wrap180(r.angles.fe_deg[k] - rec.ref_fe_deg[k]));
@@ -326,7 +332,11 @@ int CompareWithReference(const std::string& angles_csv, const std::string& recor
   fmt::print("against the reference angles of {} (the seed's Table 1 columns)\n", recording_csv);
   fmt::print("FE error      offset {:+.3f} deg, std {:.3f} deg\n", fe_m, fe_s);
   fmt::print("PS error      offset {:+.3f} deg, std {:.3f} deg\n", ps_m, ps_s);
-  fmt::print("stdev(beta)   IMU {:.3f} deg (mean {:.2f}), reference {:.3f} deg (mean {:.2f})\n", b_s, b_m, rb_s, rb_m);
+  fmt::print("stdev(beta)   IMU {:.3f} deg (mean {:.2f}), reference {:.3f} deg (mean {:.2f})\n",
+             b_s,
+             b_m,
+             rb_s,
+             rb_m);
   return 0;
 }
 
@@ -528,7 +538,8 @@ void RegisterCommands(CLI::App& app) {
   cmp->add_option("angles", g_compare.angles, "angles CSV of calibrate")
       ->required()
       ->check(CLI::ExistingFile);
-  cmp->add_option("truth", g_compare.truth,
+  cmp->add_option("truth",
+                  g_compare.truth,
                   "truth JSON of simulate, or a recording CSV with reference angles (real data)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -565,10 +576,11 @@ void RegisterCommands(CLI::App& app) {
   cal->add_flag("--online",
                 g_calibrate.online,
                 "stream the samples through the online calibrator (sliding window, warm starts)");
-  cal->add_option("--carrying-range",
-                  g_calibrate.carrying_range,
-                  "accepted |carrying angle| MIN,MAX [deg] (default 0,30: human elbows 5 to 20 deg, "
-                  "mechanical 2-DoF joints 0)")
+  cal->add_option(
+         "--carrying-range",
+         g_calibrate.carrying_range,
+         "accepted |carrying angle| MIN,MAX [deg] (default 0,30: human elbows 5 to 20 deg, "
+         "mechanical 2-DoF joints 0)")
       ->delimiter(',')
       ->expected(2);
   cal->add_flag("--no-despike",

@@ -78,7 +78,8 @@ struct CalibrationResult {
   Eigen::Matrix<double, 6, 1> singular_values = Eigen::Matrix<double, 6, 1>::Zero();
   double rms_fe_rate_deg_s = 0;  // excitation of each hinge, from the identified axes
   double rms_ps_rate_deg_s = 0;
-  double noise_floor_rad_s = 0;  // gyro white noise as it reaches e, from the data's 2nd differences
+  double noise_floor_rad_s =
+      0;  // gyro white noise as it reaches e, from the data's 2nd differences
   double relative_residual = 0;  // RMS residual / RMS |w_rel|
   std::string solver;
   double solve_ms = 0;

@@ -1,8 +1,8 @@
 #include "estimator/heading_smoother.h"
 
 #include <Eigen/Cholesky>
-#include <array>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -30,8 +30,7 @@ Blocks MakeBlocks(const ConstraintData& d, const FixedAxesResidual& f, double bl
   Blocks b;
   const size_t n = d.size();
   const double t0 = d.t_rel_s.front();
-  const size_t nb =
-      static_cast<size_t>(std::floor((d.t_rel_s.back() - t0) / block_s + 1e-9)) + 1;
+  const size_t nb = static_cast<size_t>(std::floor((d.t_rel_s.back() - t0) / block_s + 1e-9)) + 1;
   b.begin.assign(nb + 1, n);
   b.t.assign(nb, 0.0);
   b.m.assign(nb, {0, 0, 0, 0, 0, 0});
@@ -121,8 +120,8 @@ Path ViterbiPath(const Blocks& b,
   const double tau = std::max(p.path_rate_deg_s * kDegToRad * p.block_s, res);
   const int K = std::max(1, static_cast<int>(std::ceil(3 * tau / res)));
   std::vector<double> quad(K + 1);
-  for (int dk = 0; dk <= K; ++dk) quad[dk] = std::min(0.5 * (dk * res) * (dk * res) / (tau * tau),
-                                                      p.path_jump_cost);
+  for (int dk = 0; dk <= K; ++dk)
+    quad[dk] = std::min(0.5 * (dk * res) * (dk * res) / (tau * tau), p.path_jump_cost);
   std::vector<double> V(S, 0.0), Vn(S), Vpad(S + 2 * K);
   // back pointers; the top bit marks a jump
   std::vector<uint16_t> from(nb * S);
@@ -172,7 +171,7 @@ struct SmootherRun {
   double cost = 0;
   double effective_parameters = 0;
   double sigma2 = 0;
-  double lag1 = 0;  // sum e_k e_{k-1} / sum e_k^2 of the fit's residuals
+  double lag1 = 0;           // sum e_k e_{k-1} / sum e_k^2 of the fit's residuals
   double held_out_cost = 0;  // sum of e_k^2 over the held-out blocks' samples
 };
 
@@ -296,7 +295,9 @@ SmootherRun RunSmoother(const ConstraintData& d,
   return run;
 }
 
-std::vector<double> PerSample(const ConstraintData& d, const Blocks& b, const std::vector<Vec2>& x) {
+std::vector<double> PerSample(const ConstraintData& d,
+                              const Blocks& b,
+                              const std::vector<Vec2>& x) {
   std::vector<double> delta(d.size());
   for (size_t i = 0; i < b.size(); ++i)
     for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k)
@@ -367,8 +368,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
   const bool have_start = start_delta.size() == n;
   Path start;
   if (have_start) {
-    const double tau =
-        std::max(p.path_rate_deg_s * kDegToRad * p.block_s, 2 * kPi / p.grid_states);
+    const double tau = std::max(p.path_rate_deg_s * kDegToRad * p.block_s, 2 * kPi / p.grid_states);
     start.delta.resize(nb);
     start.jump.assign(nb, false);
     for (size_t i = 0; i < nb; ++i) start.delta[i] = start_delta[std::min(b.begin[i], n - 1)];
@@ -441,8 +441,8 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
       double cv = 0;
       if (qs.size() > 1 || have_jumps) {
         for (const std::vector<char>& held : fold)
-          cv += RunSmoother(d, f, b, x, q, jumps, path.sigma2, inflation, p, &held, 2)
-                    .held_out_cost;
+          cv +=
+              RunSmoother(d, f, b, x, q, jumps, path.sigma2, inflation, p, &held, 2).held_out_cost;
       }
       models.push_back({q, with_jumps == 1, cv, x});
     }
@@ -459,8 +459,8 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
   }
   for (const Model& m : models) out.tried.push_back({m.q, m.jumps, m.cv});
   const Model& m = models[chosen];
-  SmootherRun run = RunSmoother(
-      d, f, b, m.x, m.q, m.jumps ? &path.jump : nullptr, path.sigma2, inflation, p);
+  SmootherRun run =
+      RunSmoother(d, f, b, m.x, m.q, m.jumps ? &path.jump : nullptr, path.sigma2, inflation, p);
   if (m.jumps) {
     // each jump (adjacent jump blocks within half a second are one) must pay for itself: without
     // it the fit's cost must rise by more than the path search's jump cost (in the inflated

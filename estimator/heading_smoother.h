@@ -19,8 +19,8 @@
 //    Gauss-Newton on the maximum a posteriori problem, for each q of a grid, with and without the
 //    path's jumps; sigma^2 is re-estimated from each fit's residuals;
 // 3. the marginal likelihood of each (q, jumps) from the filter's innovations, scaled to the
-//    effective number of independent residuals, chooses: from q = 0 without jumps up, a richer model
-//    replaces the current one only on strong evidence.
+//    effective number of independent residuals, chooses: from q = 0 without jumps up, a richer
+//    model replaces the current one only on strong evidence.
 #pragma once
 
 #include <vector>
@@ -30,33 +30,33 @@
 namespace elbowcal {
 
 struct HeadingSmootherParams {
-  double block_s = 0.1;             // delta is a line within blocks of this length [s]
-  int grid_states = 120;            // Viterbi grid over delta (3 deg)
-  double path_rate_deg_s = 50.0;    // the path search's typical rate (tau = rate * block_s)
-  double path_jump_cost = 40.0;     // the path search's cost of a jump [nats]
-  double jump_std_deg = 90.0;       // prior std of a jump's size
+  double block_s = 0.1;           // delta is a line within blocks of this length [s]
+  int grid_states = 120;          // Viterbi grid over delta (3 deg)
+  double path_rate_deg_s = 50.0;  // the path search's typical rate (tau = rate * block_s)
+  double path_jump_cost = 40.0;   // the path search's cost of a jump [nats]
+  double jump_std_deg = 90.0;     // prior std of a jump's size
   // rate-change intensities tried [rad^2/s^3]: 0 (the line) to fast indoor wandering
   std::vector<double> q_grid = {0.0, 1e-4, 1e-3, 1e-2, 1e-1, 1.0};
-  int iterations = 4;               // Gauss-Newton (iterated smoother) passes per model
-  double cv_segment_s = 2.0;        // cross-validation segments (alternately held out) [s]
-  double cv_tolerance = 0.02;       // the simplest model whose score is within this of the best
-  bool allow_jumps = true;          // jumps of the path search are tried
-  bool allow_wander = true;         // q > 0 is tried
-  double fixed_q = -1.0;            // >= 0: this q alone (with the jumps, if allowed)
-  bool search_path = true;          // false (with a start): the start is the path, no search
+  int iterations = 4;          // Gauss-Newton (iterated smoother) passes per model
+  double cv_segment_s = 2.0;   // cross-validation segments (alternately held out) [s]
+  double cv_tolerance = 0.02;  // the simplest model whose score is within this of the best
+  bool allow_jumps = true;     // jumps of the path search are tried
+  bool allow_wander = true;    // q > 0 is tried
+  double fixed_q = -1.0;       // >= 0: this q alone (with the jumps, if allowed)
+  bool search_path = true;     // false (with a start): the start is the path, no search
 
   // throws std::invalid_argument naming the field
   void Validate() const;
 };
 
 struct HeadingSmootherResult {
-  std::vector<double> delta_rad;  // per sample, continuous (unwrapped)
-  double q_rad2_s3 = 0;           // the chosen rate-change intensity
+  std::vector<double> delta_rad;     // per sample, continuous (unwrapped)
+  double q_rad2_s3 = 0;              // the chosen rate-change intensity
   std::vector<double> jump_t_rel_s;  // blocks where a jump is modelled (t_rel, ConstraintData)
-  double sigma_rad_s = 0;         // residual noise std of the fit
-  double cv_cost = 0;             // its cross-validation score [rad^2/s^2]
-  double effective_parameters = 0;  // sum over blocks of data information x posterior variance
-  double cost = 0;                  // sum of squared residuals [rad^2/s^2]
+  double sigma_rad_s = 0;            // residual noise std of the fit
+  double cv_cost = 0;                // its cross-validation score [rad^2/s^2]
+  double effective_parameters = 0;   // sum over blocks of data information x posterior variance
+  double cost = 0;                   // sum of squared residuals [rad^2/s^2]
   // every model tried: q, jumps used, cross-validation score
   struct Tried {
     double q_rad2_s3;

@@ -71,7 +71,6 @@ std::vector<AxesStart> FlexibleStarts(const Recording& rec,
   return starts;
 }
 
-
 // the seed's line, its section 2.4 tracker and the flexible pwl / spline models, chosen by BIC
 void ChooseAmongLines(const Recording& rec,
                       const ConstraintData& d,
@@ -239,7 +238,8 @@ void ChooseAmongLines(const Recording& rec,
     const bool converged = r.calibration.converged;
     DiagnoseTrack(d, params.calibration, pick.delta, &r.calibration);
     r.calibration.converged = converged;
-    if (r.calibration.identifiable && !converged) r.calibration.reason = "the solver did not converge";
+    if (r.calibration.identifiable && !converged)
+      r.calibration.reason = "the solver did not converge";
   }
 }
 
@@ -290,7 +290,8 @@ void ChooseSmoother(const Recording& rec,
   const CalibrationResult& line = r.calibration;
   const size_t n = rec.size();
   std::vector<AxesStart> starts;
-  if (line.converged) starts.push_back({line.j1_S1, line.j2_S2, line.a_rad_s, line.b_rad, line.t_ref_s});
+  if (line.converged)
+    starts.push_back({line.j1_S1, line.j2_S2, line.a_rad_s, line.b_rad, line.t_ref_s});
   for (const AxesStart& s : WindowStarts(rec, params)) {
     bool known = false;
     for (const AxesStart& k : starts)
@@ -317,7 +318,8 @@ void ChooseSmoother(const Recording& rec,
     }
   }
   if (starts.size() > 1)
-    best.heading = SmoothHeading(d, PrepareFixedAxes(d, best.j1, best.j2), params.smoother, best_line);
+    best.heading =
+        SmoothHeading(d, PrepareFixedAxes(d, best.j1, best.j2), params.smoother, best_line);
   RefineSmootherFit(d, params, &best);
   r.smoother = best.heading;
   // the seed's line wherever the evidence does not ask for more (it is then the same model,

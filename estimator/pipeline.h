@@ -31,10 +31,10 @@ struct PipelineParams {
   //   line's joint estimate is used) unless the data clearly show more than a straight delta(t).
   std::string heading_model = "auto";
   HeadingSmootherParams smoother;
-  int smoother_axes_rounds = 2;       // alternations of the smoother with the axes
-  double smoother_window_s = 8.0;     // windows whose lines give more starts of the axes [s]
-  int smoother_start_windows = 4;     // how many (spread over recordings of two windows or more)
-  double smoother_start_q = 1e-2;     // the rate-change intensity the starts are compared at
+  int smoother_axes_rounds = 2;        // alternations of the smoother with the axes
+  double smoother_window_s = 8.0;      // windows whose lines give more starts of the axes [s]
+  int smoother_start_windows = 4;      // how many (spread over recordings of two windows or more)
+  double smoother_start_q = 1e-2;      // the rate-change intensity the starts are compared at
   double pwl_knot_spacing_s = 2.0;     // knots of the piecewise-linear model [s]
   double spline_knot_spacing_s = 4.0;  // knots of the cubic B-spline model [s]
   FlexibleOptions flexible;
@@ -52,7 +52,7 @@ struct PipelineResult {
   HeadingTrack heading;       // empty unless calibration.usable(); delta_rad is the one used
   std::string heading_model;  // the model used: linear, linear+tracking, pwl, spline or smoother
   HeadingSmootherResult smoother;  // the smoother's fit (heading models smoother and auto)
-  double knot_spacing_s = 0;  // of pwl or spline
+  double knot_spacing_s = 0;       // of pwl or spline
   std::vector<std::pair<std::string, double>> model_bic;  // the candidates' criteria
   AxisSigns signs;
   JointAngles angles;  // empty unless calibration.usable()

@@ -75,15 +75,17 @@ double RateMismatch(const std::vector<double>& t,
     // a heading offset that changes (magnetic disturbances) turns the orientation about the
     // vertical without the gyro: only the rates' horizontal parts are compared
     const Eigen::Vector3d up = (q[k].conjugate() * Eigen::Vector3d::UnitZ()).normalized();
-    auto horizontal = [&up](const Eigen::Vector3d& v) { return Eigen::Vector3d(v - v.dot(up) * up); };
+    auto horizontal = [&up](const Eigen::Vector3d& v) {
+      return Eigen::Vector3d(v - v.dot(up) * up);
+    };
     const Eigen::Vector3d wg = horizontal(0.5 * (w[k] + w[k + 1]));
     if (wg.norm() < p.moving_rate_rad_s) continue;
     Eigen::Quaterniond dq = q[k].conjugate() * q[k + 1];
     if (dq.w() < 0) dq.coeffs() = -dq.coeffs();
     const double s = dq.vec().norm();
     const double angle = 2 * std::atan2(s, dq.w());
-    const Eigen::Vector3d wq = horizontal(
-        s > 1e-15 ? Eigen::Vector3d(dq.vec() / s * angle / dt) : Eigen::Vector3d(2 * dq.vec() / dt));
+    const Eigen::Vector3d wq = horizontal(s > 1e-15 ? Eigen::Vector3d(dq.vec() / s * angle / dt)
+                                                    : Eigen::Vector3d(2 * dq.vec() / dt));
     err.push_back((wq - wg).norm());
     mag.push_back(wg.norm());
   }

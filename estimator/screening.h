@@ -12,10 +12,10 @@
 //   w_q = 2 log(q_ES(k)^-1 q_ES(k+1)) / dt      (S coordinates)
 // is compared with the gyro's mean over the interval, as the median of |w_q - w_gyro| over the
 // median |w_gyro| of the moving samples, both without their components about the vertical (a
-// heading offset that changes turns the orientation about the vertical without the gyro). When it is large the recording breaks the conventions
-// (README) or the two were not recorded together; the check then tries the usual mistakes
-// (quaternions stored x, y, z, w; the conjugate, i.e. earth-to-sensor; gyro in deg/s) and names the
-// one that fits.
+// heading offset that changes turns the orientation about the vertical without the gyro). When it
+// is large the recording breaks the conventions (README) or the two were not recorded together; the
+// check then tries the usual mistakes (quaternions stored x, y, z, w; the conjugate, i.e.
+// earth-to-sensor; gyro in deg/s) and names the one that fits.
 #pragma once
 
 #include <string>
@@ -27,8 +27,8 @@ namespace elbowcal {
 
 struct ScreeningParams {
   bool despike = true;
-  double spike_mads = 8.0;         // Hampel threshold in scaled MADs of the +-2 window
-  double spike_min_rad_s = 0.5;    // and at least this far from the window's median [rad/s]
+  double spike_mads = 8.0;       // Hampel threshold in scaled MADs of the +-2 window
+  double spike_min_rad_s = 0.5;  // and at least this far from the window's median [rad/s]
   bool check_conventions = true;
   double max_rate_mismatch = 0.5;  // gyro vs orientation mismatch above this is refused
   double moving_rate_rad_s = 0.2;  // samples moving faster than this are compared
@@ -38,7 +38,7 @@ struct ScreeningParams {
 };
 
 struct ScreeningResult {
-  Recording recording;               // the recording with gyro spikes replaced
+  Recording recording;                // the recording with gyro spikes replaced
   std::vector<size_t> spike_samples;  // sample indices (0-based) replaced, either sensor
   // median relative gyro vs orientation mismatch of each sensor, as given (-1: not judged)
   double rate_mismatch[2] = {-1, -1};

@@ -261,17 +261,16 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
   }
   {
     Section s = top.Sub("motion");
-    s.Choice(
-        "kind",
-        sc.motion.kind,
-        {"pick_and_place",
-         "drinking",
-         "random",
-         "fe_only",
-         "ps_only",
-         "shoulder_only",
-         "fe_shoulder",
-         "replay"});
+    s.Choice("kind",
+             sc.motion.kind,
+             {"pick_and_place",
+              "drinking",
+              "random",
+              "fe_only",
+              "ps_only",
+              "shoulder_only",
+              "fe_shoulder",
+              "replay"});
     s.Choice("speed", sc.motion.speed, {"slow", "medium", "fast"});
     s.Number("duration_s", sc.motion.duration_s, 0.0, 3600, "s");
     s.Number("rate_hz", sc.motion.rate_hz, 10, 2000, "Hz");
@@ -338,7 +337,9 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
     s.Choice("solver", sc.estimator.solver, {"gn", "ceres"});
     s.Number("window_s", sc.estimator.window_s, 0.1, 600, "s");
     s.Number("step_s", sc.estimator.step_s, 0.01, 600, "s");
-    s.Choice("heading_model", sc.estimator.heading_model, {"linear", "pwl", "spline", "smoother", "auto"});
+    s.Choice("heading_model",
+             sc.estimator.heading_model,
+             {"linear", "pwl", "spline", "smoother", "auto"});
     s.Choice("loss", sc.estimator.loss, {"none", "huber", "cauchy"});
     s.Number("loss_scale_rad_s", sc.estimator.loss_scale_rad_s, 1e-6, 100, "rad/s");
     s.Bool("online", sc.estimator.online);

@@ -129,14 +129,16 @@ std::vector<double> HeadingError(const HeadingParams& h,
   }
   if (h.kind == "jumps" && !t.empty()) {
     // jumps at random times (not within a transition of the ends), smooth over transition_s
-    std::uniform_real_distribution<double> when(t.front() + 1.0, std::max(t.front() + 1.0, t.back() - 1.0 - h.transition_s));
-    std::uniform_real_distribution<double> size(h.jump_min_deg, std::max(h.jump_min_deg, h.jump_max_deg));
+    std::uniform_real_distribution<double> when(
+        t.front() + 1.0, std::max(t.front() + 1.0, t.back() - 1.0 - h.transition_s));
+    std::uniform_real_distribution<double> size(h.jump_min_deg,
+                                                std::max(h.jump_min_deg, h.jump_max_deg));
     std::bernoulli_distribution sign(0.5);
     for (int j = 0; j < h.jumps; ++j) {
       const double t0 = when(rng), height = (sign(rng) ? 1 : -1) * size(rng);
       for (size_t k = 0; k < t.size(); ++k) {
-        const double frac =
-            h.transition_s > 0 ? std::clamp((t[k] - t0) / h.transition_s, 0.0, 1.0) : (t[k] >= t0 ? 1.0 : 0.0);
+        const double frac = h.transition_s > 0 ? std::clamp((t[k] - t0) / h.transition_s, 0.0, 1.0)
+                                               : (t[k] >= t0 ? 1.0 : 0.0);
         d[k] += height * frac * frac * (3 - 2 * frac) * kDegToRad;
       }
     }
@@ -165,7 +167,8 @@ struct Wobble {
   };
   std::vector<Term> loose;
   bool active() const { return soft_axis.squaredNorm() > 0 || !loose.empty(); }
-  void Eval(double t, double joint, double joint_rate, Eigen::Vector3d* th, Eigen::Vector3d* thd) const {
+  void Eval(
+      double t, double joint, double joint_rate, Eigen::Vector3d* th, Eigen::Vector3d* thd) const {
     *th = soft_axis * (joint - joint_mean);
     *thd = soft_axis * joint_rate;
     for (const Term& l : loose) {
@@ -175,7 +178,9 @@ struct Wobble {
   }
 };
 
-Wobble MakeWobble(const SensorMount& m, const std::vector<double>& joint_deg, std::mt19937_64& rng) {
+Wobble MakeWobble(const SensorMount& m,
+                  const std::vector<double>& joint_deg,
+                  std::mt19937_64& rng) {
   Wobble w;
   std::normal_distribution<double> n(0.0, 1.0);
   auto direction = [&] { return Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized(); };
@@ -191,7 +196,10 @@ Wobble MakeWobble(const SensorMount& m, const std::vector<double>& joint_deg, st
         p(0.0, 2 * kPi);
     constexpr int kTerms = 6;
     for (int i = 0; i < kTerms; ++i)
-      w.loose.push_back({direction(), m.loose_deg * kDegToRad * std::sqrt(2.0 / kTerms), 2 * kPi * f(rng), p(rng)});
+      w.loose.push_back({direction(),
+                         m.loose_deg * kDegToRad * std::sqrt(2.0 / kTerms),
+                         2 * kPi * f(rng),
+                         p(rng)});
   }
   return w;
 }
@@ -327,8 +335,13 @@ Simulation Simulate(const Scenario& sc) {
   const Wobble wobble1 = MakeWobble(sc.mounting.s1, truth.fe_deg, mount_rng);
   const Wobble wobble2 = MakeWobble(sc.mounting.s2, truth.ps_deg, mount_rng);
   for (size_t k = 0; k < n; ++k) {
-    auto apply = [&](const Wobble& w, double q, double qd, Eigen::Quaterniond& q_ES, Eigen::Vector3d& w_S,
-                     Eigen::Vector3d& acc_S, Eigen::Vector3d& mag_S) {
+    auto apply = [&](const Wobble& w,
+                     double q,
+                     double qd,
+                     Eigen::Quaterniond& q_ES,
+                     Eigen::Vector3d& w_S,
+                     Eigen::Vector3d& acc_S,
+                     Eigen::Vector3d& mag_S) {
       if (!w.active()) return;
       Eigen::Vector3d th, thd;
       w.Eval(truth.t_s[k], q, qd, &th, &thd);
@@ -339,10 +352,20 @@ Simulation Simulate(const Scenario& sc) {
       acc_S = Rt * acc_S;  // the wobble's own accelerations are neglected
       mag_S = Rt * mag_S;
     };
-    apply(wobble1, truth.fe_deg[k] * kDegToRad, truth.fe_rate_rad_s[k], truth.q_ES1[k], truth.w_S1[k],
-          truth.acc_S1[k], truth.mag_S1[k]);
-    apply(wobble2, truth.ps_deg[k] * kDegToRad, truth.ps_rate_rad_s[k], truth.q_ES2[k], truth.w_S2[k],
-          truth.acc_S2[k], truth.mag_S2[k]);
+    apply(wobble1,
+          truth.fe_deg[k] * kDegToRad,
+          truth.fe_rate_rad_s[k],
+          truth.q_ES1[k],
+          truth.w_S1[k],
+          truth.acc_S1[k],
+          truth.mag_S1[k]);
+    apply(wobble2,
+          truth.ps_deg[k] * kDegToRad,
+          truth.ps_rate_rad_s[k],
+          truth.q_ES2[k],
+          truth.w_S2[k],
+          truth.acc_S2[k],
+          truth.mag_S2[k]);
   }
 
   // heading disturbance

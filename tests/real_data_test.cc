@@ -211,9 +211,8 @@ HeadingCase Median(std::vector<HeadingCase> v) {
     std::nth_element(x.begin(), x.begin() + x.size() / 2, x.end());
     return x[x.size() / 2];
   };
-  return {med(&HeadingCase::fe_rms_deg),
-          med(&HeadingCase::delta_rms_deg),
-          med(&HeadingCase::axis_deg)};
+  return {
+      med(&HeadingCase::fe_rms_deg), med(&HeadingCase::delta_rms_deg), med(&HeadingCase::axis_deg)};
 }
 
 HeadingCase RunHeading(const Scenario& sc) {

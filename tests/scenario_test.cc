@@ -105,8 +105,7 @@ TEST(ScenarioTest, EveryListedKeyIsAccepted) {
       value = "xyzw";
     else if (key.find("quat") != std::string::npos)
       value = YAML::Load("[1, 0, 0, 0]");
-    else if (key == "reference.enabled" || key == "estimator.online" ||
-             key == "estimator.despike")
+    else if (key == "reference.enabled" || key == "estimator.online" || key == "estimator.despike")
       value = true;
     else if (key == "model.file" || key == "motion.file")
       continue;  // need a real file
