@@ -530,8 +530,11 @@ void DiagnoseTrack(const ConstraintData& d,
 }
 
 CalibrationResult Calibrate(const Recording& rec, const CalibrationParams& options) {
+  return Calibrate(PrepareConstraintData(rec), options);
+}
+
+CalibrationResult Calibrate(const ConstraintData& d, const CalibrationParams& options) {
   const auto t0 = std::chrono::steady_clock::now();
-  const ConstraintData d = PrepareConstraintData(rec);
   CalibrationResult r;
   r.solver = options.solver;
   r.t_ref_s = d.t_ref_s;

@@ -116,6 +116,8 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& data,
 // Calibrates on the whole recording. Never throws for data it cannot support: the result says
 // so through converged / identifiable / reason.
 CalibrationResult Calibrate(const Recording& rec, const CalibrationParams& options = {});
+// The same on data already prepared (PrepareConstraintData), for callers that need them too.
+CalibrationResult Calibrate(const ConstraintData& data, const CalibrationParams& options = {});
 
 // Fills the diagnostics (carrying angle, singular values, excitation, identifiability) of a
 // result whose axes and heading are set; shared by the solvers and by callers that fix the axes.

@@ -167,11 +167,9 @@ Path ViterbiPath(const Blocks& b,
 // 2. iterated Kalman smoother around a path of states; returns the per-block smoothed states
 struct SmootherRun {
   std::vector<Vec2> x;  // per block [delta, rate]
-  double log_likelihood = 0;
   double cost = 0;
   double effective_parameters = 0;
   double sigma2 = 0;
-  double lag1 = 0;           // sum e_k e_{k-1} / sum e_k^2 of the fit's residuals
   double held_out_cost = 0;  // sum of e_k^2 over the held-out blocks' samples
 };
 
@@ -200,7 +198,6 @@ SmootherRun RunSmoother(const ConstraintData& d,
   for (int it = 0; it < (iterations > 0 ? iterations : p.iterations); ++it) {
     // forward filter, linearized at x; sequential scalar updates within a block (none in a
     // held-out block: the state only predicts there)
-    double loglik = 0;
     Vec2 xe(x[0][0], x[0][1]);
     Mat2 P = Mat2::Zero();
     P(0, 0) = 1e2;
@@ -241,7 +238,6 @@ SmootherRun RunSmoother(const ConstraintData& d,
         const Vec2 K = PH / S;
         xe += K * nu;
         P -= K * PH.transpose();
-        if (i > 0) loglik -= 0.5 * (std::log(2 * kPi * S) + nu * nu / S);
       }
       xf[i] = xe;
       Pf[i] = P;
@@ -260,7 +256,7 @@ SmootherRun RunSmoother(const ConstraintData& d,
       Ps[i] = Pf[i] + C * (Ps[i + 1] - Pp[i + 1]) * C.transpose();
     }
     // residuals and data information at the new estimate
-    double cost = 0, lag = 0, prev = 0, peff = 0, held = 0;
+    double cost = 0, peff = 0, held = 0;
     for (size_t i = 0; i < nb; ++i) {
       Mat2 I = Mat2::Zero();
       const bool out = held_out && (*held_out)[i];
@@ -273,8 +269,6 @@ SmootherRun RunSmoother(const ConstraintData& d,
           continue;
         }
         cost += e * e;
-        if (k > 0) lag += e * prev;
-        prev = e;
         const Vec2 H(de, de * tau);
         I += H * H.transpose();
       }
@@ -282,10 +276,8 @@ SmootherRun RunSmoother(const ConstraintData& d,
     }
     x = xs;
     run.x = xs;
-    run.log_likelihood = loglik;
     run.cost = cost;
     run.effective_parameters = peff;
-    run.lag1 = cost > 0 ? lag / cost : 0;
     run.held_out_cost = held;
     // the noise variance for the next pass, from the residuals (degrees of freedom removed)
     const double n = static_cast<double>(d.size());

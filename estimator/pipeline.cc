@@ -41,31 +41,42 @@ struct AxesStart {
   double a, b, t_ref;
 };
 
+AxesStart StartOf(const CalibrationResult& c) {
+  return {c.j1_S1, c.j2_S2, c.a_rad_s, c.b_rad, c.t_ref_s};
+}
+
+// adds s to starts unless both its axes are within 2 deg of a start already there
+void AddIfNew(const AxesStart& s, std::vector<AxesStart>* starts) {
+  for (const AxesStart& k : *starts)
+    if (AngleBetweenAxes(s.j1, k.j1, true) < 2 * kDegToRad &&
+        AngleBetweenAxes(s.j2, k.j2, true) < 2 * kDegToRad)
+      return;
+  starts->push_back(s);
+}
+
+// the seed's calibration on the samples with t in [t0, t1], added to starts when usable and new
+void AddWindowStart(const Recording& rec,
+                    double t0,
+                    double t1,
+                    const CalibrationParams& options,
+                    std::vector<AxesStart>* starts) {
+  const size_t lo = std::lower_bound(rec.t_s.begin(), rec.t_s.end(), t0) - rec.t_s.begin();
+  const size_t hi = std::upper_bound(rec.t_s.begin(), rec.t_s.end(), t1) - rec.t_s.begin();
+  const CalibrationResult wc = Calibrate(rec.Slice(lo, hi), options);
+  if (wc.usable()) AddIfNew(StartOf(wc), starts);
+}
+
 // the whole recording's linear calibration, and linear calibrations of windows of
-// params.flexible_window_s every half window (kept when identifiable and not within 2 deg of a
-// start already kept)
+// params.flexible_window_s every half window
 std::vector<AxesStart> FlexibleStarts(const Recording& rec,
                                       const CalibrationResult& c,
                                       const PipelineParams& params) {
-  std::vector<AxesStart> starts = {{c.j1_S1, c.j2_S2, c.a_rad_s, c.b_rad, c.t_ref_s}};
+  std::vector<AxesStart> starts = {StartOf(c)};
   const double w = params.flexible_window_s;
   if (rec.duration_s() < 1.5 * w) return starts;
-  auto known = [&](const Eigen::Vector3d& j1, const Eigen::Vector3d& j2) {
-    for (const AxesStart& s : starts)
-      if (AngleBetweenAxes(j1, s.j1, true) < 2 * kDegToRad &&
-          AngleBetweenAxes(j2, s.j2, true) < 2 * kDegToRad)
-        return true;
-    return false;
-  };
   for (double t0 = rec.t_s.front(); t0 + w <= rec.t_s.back() + 0.5 * w; t0 += 0.5 * w) {
     const double t1 = std::min(t0 + w, rec.t_s.back());
-    const size_t lo =
-        std::lower_bound(rec.t_s.begin(), rec.t_s.end(), std::max(rec.t_s.front(), t1 - w)) -
-        rec.t_s.begin();
-    const size_t hi = std::upper_bound(rec.t_s.begin(), rec.t_s.end(), t1) - rec.t_s.begin();
-    const CalibrationResult wc = Calibrate(rec.Slice(lo, hi), params.calibration);
-    if (wc.usable() && !known(wc.j1_S1, wc.j2_S2))
-      starts.push_back({wc.j1_S1, wc.j2_S2, wc.a_rad_s, wc.b_rad, wc.t_ref_s});
+    AddWindowStart(rec, std::max(rec.t_s.front(), t1 - w), t1, params.calibration, &starts);
     if (t1 >= rec.t_s.back()) break;
   }
   return starts;
@@ -267,19 +278,18 @@ void RefineSmootherFit(const ConstraintData& d, const PipelineParams& params, Sm
   fit->heading.tried = tried;  // what the choice of q was made from
 }
 
-std::vector<AxesStart> WindowStarts(const Recording& rec, const PipelineParams& params) {
-  std::vector<AxesStart> starts;
+// params.smoother_start_windows windows of params.smoother_window_s spread over recordings of
+// two windows or more
+void AddSmootherWindowStarts(const Recording& rec,
+                             const PipelineParams& params,
+                             std::vector<AxesStart>* starts) {
   const double w = params.smoother_window_s;
   const int count = params.smoother_start_windows;
-  if (count <= 0 || rec.duration_s() < 2 * w) return starts;
+  if (count <= 0 || rec.duration_s() < 2 * w) return;
   for (int i = 0; i < count; ++i) {
     const double t0 = rec.t_s.front() + (rec.duration_s() - w) * (i + 0.5) / count;
-    const size_t lo = std::lower_bound(rec.t_s.begin(), rec.t_s.end(), t0) - rec.t_s.begin();
-    const size_t hi = std::upper_bound(rec.t_s.begin(), rec.t_s.end(), t0 + w) - rec.t_s.begin();
-    const CalibrationResult wc = Calibrate(rec.Slice(lo, hi), params.calibration);
-    if (wc.usable()) starts.push_back({wc.j1_S1, wc.j2_S2, wc.a_rad_s, wc.b_rad, wc.t_ref_s});
+    AddWindowStart(rec, t0, t0 + w, params.calibration, starts);
   }
-  return starts;
 }
 
 void ChooseSmoother(const Recording& rec,
@@ -290,15 +300,8 @@ void ChooseSmoother(const Recording& rec,
   const CalibrationResult& line = r.calibration;
   const size_t n = rec.size();
   std::vector<AxesStart> starts;
-  if (line.converged)
-    starts.push_back({line.j1_S1, line.j2_S2, line.a_rad_s, line.b_rad, line.t_ref_s});
-  for (const AxesStart& s : WindowStarts(rec, params)) {
-    bool known = false;
-    for (const AxesStart& k : starts)
-      known = known || (AngleBetweenAxes(s.j1, k.j1, true) < 2 * kDegToRad &&
-                        AngleBetweenAxes(s.j2, k.j2, true) < 2 * kDegToRad);
-    if (!known) starts.push_back(s);
-  }
+  if (line.converged) starts.push_back(StartOf(line));
+  AddSmootherWindowStarts(rec, params, &starts);
   if (starts.empty()) return;  // the line's verdict stands
   // a first smoother fit from each start's axes (with the start's line as a first delta(t));
   // the best one is refined
@@ -320,17 +323,18 @@ void ChooseSmoother(const Recording& rec,
   if (starts.size() > 1)
     best.heading =
         SmoothHeading(d, PrepareFixedAxes(d, best.j1, best.j2), params.smoother, best_line);
-  RefineSmootherFit(d, params, &best);
-  r.smoother = best.heading;
   // the seed's line wherever the evidence does not ask for more (it is then the same model,
-  // estimated jointly with the axes)
+  // estimated jointly with the axes; refining would keep q = 0 and no jumps)
   const bool straight = best.heading.q_rad2_s3 == 0 && best.heading.jump_t_rel_s.empty();
   if (params.heading_model == "auto" && straight && line.usable()) {
+    r.smoother = best.heading;
     r.heading_model = "linear";
     r.heading.delta_rad.resize(n);
     for (size_t k = 0; k < n; ++k) r.heading.delta_rad[k] = line.Delta(rec.t_s[k]);
     return;
   }
+  RefineSmootherFit(d, params, &best);
+  r.smoother = best.heading;
   r.heading_model = "smoother";
   r.heading.delta_rad = best.heading.delta_rad;
   CalibrationResult& c = r.calibration;
@@ -358,14 +362,14 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
   PipelineResult r;
   r.screening = ScreenRecording(input, params.screening);
   const Recording& rec = r.screening.recording;
-  r.calibration = Calibrate(rec, params.calibration);
+  const ConstraintData d = PrepareConstraintData(rec);  // once, for every model below
+  r.calibration = Calibrate(d, params.calibration);
   if (!r.screening.conventions_ok) {
     r.calibration.identifiable = false;
     r.calibration.reason = r.screening.reason;
     return r;
   }
   auto t0 = std::chrono::steady_clock::now();
-  const ConstraintData d = PrepareConstraintData(rec);
   const std::string& model = params.heading_model;
   if (model == "smoother" || model == "auto") {
     ChooseSmoother(rec, d, params, &r);

@@ -167,6 +167,27 @@ struct Wobble {
   };
   std::vector<Term> loose;
   bool active() const { return soft_axis.squaredNorm() > 0 || !loose.empty(); }
+  // turns one sensor's error-free signals: q_ES = q_ES_rigid Exp(theta), w_S = Exp(theta)^T
+  // w_S_rigid + J_r(theta) theta' (the wobble's own accelerations are neglected)
+  void Apply(const std::vector<double>& t,
+             const std::vector<double>& joint_deg,
+             const std::vector<double>& joint_rate_rad_s,
+             std::vector<Eigen::Quaterniond>* q_ES,
+             std::vector<Eigen::Vector3d>* w_S,
+             std::vector<Eigen::Vector3d>* acc_S,
+             std::vector<Eigen::Vector3d>* mag_S) const {
+    if (!active()) return;
+    for (size_t k = 0; k < t.size(); ++k) {
+      Eigen::Vector3d th, thd;
+      Eval(t[k], joint_deg[k] * kDegToRad, joint_rate_rad_s[k], &th, &thd);
+      const Eigen::Quaterniond e = AxisAngle(th.norm(), th);
+      const Eigen::Matrix3d Rt = e.toRotationMatrix().transpose();
+      (*q_ES)[k] = ((*q_ES)[k] * e).normalized();
+      (*w_S)[k] = Rt * (*w_S)[k] + RightJacobian(th) * thd;
+      (*acc_S)[k] = Rt * (*acc_S)[k];
+      (*mag_S)[k] = Rt * (*mag_S)[k];
+    }
+  }
   void Eval(
       double t, double joint, double joint_rate, Eigen::Vector3d* th, Eigen::Vector3d* thd) const {
     *th = soft_axis * (joint - joint_mean);
@@ -334,39 +355,20 @@ Simulation Simulate(const Scenario& sc) {
   // scenarios keep their draws): the sensors turn on their segments
   const Wobble wobble1 = MakeWobble(sc.mounting.s1, truth.fe_deg, mount_rng);
   const Wobble wobble2 = MakeWobble(sc.mounting.s2, truth.ps_deg, mount_rng);
-  for (size_t k = 0; k < n; ++k) {
-    auto apply = [&](const Wobble& w,
-                     double q,
-                     double qd,
-                     Eigen::Quaterniond& q_ES,
-                     Eigen::Vector3d& w_S,
-                     Eigen::Vector3d& acc_S,
-                     Eigen::Vector3d& mag_S) {
-      if (!w.active()) return;
-      Eigen::Vector3d th, thd;
-      w.Eval(truth.t_s[k], q, qd, &th, &thd);
-      const Eigen::Quaterniond e = AxisAngle(th.norm(), th);
-      const Eigen::Matrix3d Rt = e.toRotationMatrix().transpose();
-      q_ES = (q_ES * e).normalized();
-      w_S = Rt * w_S + RightJacobian(th) * thd;
-      acc_S = Rt * acc_S;  // the wobble's own accelerations are neglected
-      mag_S = Rt * mag_S;
-    };
-    apply(wobble1,
-          truth.fe_deg[k] * kDegToRad,
-          truth.fe_rate_rad_s[k],
-          truth.q_ES1[k],
-          truth.w_S1[k],
-          truth.acc_S1[k],
-          truth.mag_S1[k]);
-    apply(wobble2,
-          truth.ps_deg[k] * kDegToRad,
-          truth.ps_rate_rad_s[k],
-          truth.q_ES2[k],
-          truth.w_S2[k],
-          truth.acc_S2[k],
-          truth.mag_S2[k]);
-  }
+  wobble1.Apply(truth.t_s,
+                truth.fe_deg,
+                truth.fe_rate_rad_s,
+                &truth.q_ES1,
+                &truth.w_S1,
+                &truth.acc_S1,
+                &truth.mag_S1);
+  wobble2.Apply(truth.t_s,
+                truth.ps_deg,
+                truth.ps_rate_rad_s,
+                &truth.q_ES2,
+                &truth.w_S2,
+                &truth.acc_S2,
+                &truth.mag_S2);
 
   // heading disturbance
   HeadingParams h1 = sc.heading.s1, h2 = sc.heading.s2;
