@@ -23,8 +23,21 @@ struct Blocks {
   std::vector<double> t;      // block time: the mean of its samples' t_rel (or nominal if empty)
   // moments, upper triangle: aa ab ag bb bg gg
   std::vector<std::array<double, 6>> m;
+  // the same of [dot0 dotc dots], and their sums
+  std::vector<std::array<double, 6>> mc;
+  std::vector<std::array<double, 3>> gc;
+  size_t count(size_t i) const { return begin[i + 1] - begin[i]; }
   size_t size() const { return t.size(); }
 };
+
+void AddMoments(double a, double b, double g, std::array<double, 6>* m) {
+  (*m)[0] += a * a;
+  (*m)[1] += a * b;
+  (*m)[2] += a * g;
+  (*m)[3] += b * b;
+  (*m)[4] += b * g;
+  (*m)[5] += g * g;
+}
 
 Blocks MakeBlocks(const ConstraintData& d, const FixedAxesResidual& f, double block_s) {
   Blocks b;
@@ -34,6 +47,8 @@ Blocks MakeBlocks(const ConstraintData& d, const FixedAxesResidual& f, double bl
   b.begin.assign(nb + 1, n);
   b.t.assign(nb, 0.0);
   b.m.assign(nb, {0, 0, 0, 0, 0, 0});
+  b.mc.assign(nb, {0, 0, 0, 0, 0, 0});
+  b.gc.assign(nb, {0, 0, 0});
   size_t k = 0;
   for (size_t i = 0; i < nb; ++i) {
     b.begin[i] = k;
@@ -42,14 +57,11 @@ Blocks MakeBlocks(const ConstraintData& d, const FixedAxesResidual& f, double bl
     size_t count = 0;
     for (; k < n && (d.t_rel_s[k] < end || i + 1 == nb); ++k, ++count) {
       ts += d.t_rel_s[k];
-      const double a = f.alpha[k], be = f.beta[k], g = f.gamma[k];
-      auto& m = b.m[i];
-      m[0] += a * a;
-      m[1] += a * be;
-      m[2] += a * g;
-      m[3] += be * be;
-      m[4] += be * g;
-      m[5] += g * g;
+      AddMoments(f.alpha[k], f.beta[k], f.gamma[k], &b.m[i]);
+      AddMoments(f.dot0[k], f.dotc[k], f.dots[k], &b.mc[i]);
+      b.gc[i][0] += f.dot0[k];
+      b.gc[i][1] += f.dotc[k];
+      b.gc[i][2] += f.dots[k];
     }
     b.t[i] = count ? ts / count : t0 + (i + 0.5) * block_s;
   }
@@ -60,6 +72,24 @@ Blocks MakeBlocks(const ConstraintData& d, const FixedAxesResidual& f, double bl
 double BlockCost(const std::array<double, 6>& m, double c, double s) {
   return m[0] + 2 * c * m[1] + 2 * s * m[2] + c * c * m[3] + 2 * c * s * m[4] + s * s * m[5];
 }
+
+// The carrying angle's prior: u . Rz(delta) v2 = sin_beta, with a std of std per block (one
+// observation per block: the carrying angle's deviations are smooth, so its samples are not
+// independent). off: std <= 0.
+struct CarryingPrior {
+  double sin_beta = 0;
+  double var = 0;  // std^2 per block; 0: off
+  bool on() const { return var > 0; }
+  // the block's cost sum_k (dot_k(delta) - sin_beta)^2 / (2 var n_b) [nats]
+  double BlockNats(const Blocks& b, size_t i, double c, double s) const {
+    const size_t n = b.count(i);
+    if (!on() || n == 0) return 0;
+    const auto& g = b.gc[i];
+    const double sum = BlockCost(b.mc[i], c, s) - 2 * sin_beta * (g[0] + c * g[1] + s * g[2]) +
+                       n * sin_beta * sin_beta;
+    return std::max(0.0, sum) / (2 * var * n);
+  }
+};
 
 struct Path {
   std::vector<double> delta;  // per block, unwrapped
@@ -72,6 +102,7 @@ struct Path {
 Path ViterbiPath(const Blocks& b,
                  const HeadingSmootherParams& p,
                  double sigma2_given,
+                 const CarryingPrior& carrying,
                  bool minima_only = false) {
   const int S = p.grid_states;
   const size_t nb = b.size();
@@ -125,7 +156,11 @@ Path ViterbiPath(const Blocks& b,
   std::vector<double> V(S, 0.0), Vn(S), Vpad(S + 2 * K);
   // back pointers; the top bit marks a jump
   std::vector<uint16_t> from(nb * S);
-  for (int j = 0; j < S; ++j) V[j] = node[j] / (2 * sigma2);
+  // each block's cost in nats: the constraint's and the carrying angle's
+  for (size_t i = 0; i < nb; ++i)
+    for (int j = 0; j < S; ++j)
+      node[i * S + j] = node[i * S + j] / (2 * sigma2) + carrying.BlockNats(b, i, c[j], s[j]);
+  for (int j = 0; j < S; ++j) V[j] = node[j];
   for (size_t i = 1; i < nb; ++i) {
     const int best_prev = static_cast<int>(std::min_element(V.begin(), V.end()) - V.begin());
     const double jump_value = V[best_prev] + p.path_jump_cost;
@@ -141,7 +176,7 @@ Path ViterbiPath(const Blocks& b,
           arg = (j + dk + S) % S;
         }
       }
-      Vn[j] = best + node[i * S + j] / (2 * sigma2);
+      Vn[j] = best + node[i * S + j];
       from[i * S + j] = static_cast<uint16_t>(arg);
     }
     std::swap(V, Vn);
@@ -171,12 +206,23 @@ struct SmootherRun {
   double effective_parameters = 0;
   double sigma2 = 0;
   double held_out_cost = 0;  // sum of e_k^2 over the held-out blocks' samples
+  double nats = 0;           // the data's cost: constraint and carrying angle, in nats
 };
 
-void Evaluate(const FixedAxesResidual& f, size_t k, double delta, double* e, double* de) {
+// e_k and de/ddelta at delta; with h: also h_k = u . Rz(delta) v2 and dh/ddelta
+void Evaluate(const FixedAxesResidual& f,
+              size_t k,
+              double delta,
+              double* e,
+              double* de,
+              double* h = nullptr,
+              double* dh = nullptr) {
   const double c = std::cos(delta), s = std::sin(delta);
   *e = f.alpha[k] + f.beta[k] * c + f.gamma[k] * s;
   *de = -f.beta[k] * s + f.gamma[k] * c;
+  if (!h) return;
+  *h = f.dot0[k] + f.dotc[k] * c + f.dots[k] * s;
+  *dh = -f.dotc[k] * s + f.dots[k] * c;
 }
 
 SmootherRun RunSmoother(const ConstraintData& d,
@@ -187,6 +233,7 @@ SmootherRun RunSmoother(const ConstraintData& d,
                         const std::vector<bool>* jumps,
                         double sigma2,
                         double inflation,
+                        const CarryingPrior& carrying,
                         const HeadingSmootherParams& p,
                         const std::vector<char>* held_out = nullptr,
                         int iterations = -1) {
@@ -225,19 +272,22 @@ SmootherRun RunSmoother(const ConstraintData& d,
       xp[i] = xe;
       Pp[i] = P;
       const bool measure = !held_out || !(*held_out)[i];
+      // 0 = r0 + H (x - x_lin) + n, n ~ N(0, var)  ->  z = H x_lin - r0 = H x + n
+      auto update = [&](double r0, double dr, double tau, double var) {
+        const Vec2 H(dr, dr * tau);
+        const double z = H.dot(x[i]) - r0;
+        const Vec2 PH = P * H;
+        const Vec2 K = PH / (H.dot(PH) + var);
+        xe += K * (z - H.dot(xe));
+        P -= K * PH.transpose();
+      };
+      const double carrying_var = carrying.var * b.count(i);
       for (size_t k = b.begin[i]; measure && k < b.begin[i + 1]; ++k) {
         const double tau = d.t_rel_s[k] - b.t[i];
-        double e0, de;
-        Evaluate(f, k, x[i][0] + x[i][1] * tau, &e0, &de);
-        const Vec2 H(de, de * tau);
-        // 0 = e0 + H (x - x_lin) + n  ->  z = H x_lin - e0 = H x + n
-        const double z = H.dot(x[i]) - e0;
-        const Vec2 PH = P * H;
-        const double S = H.dot(PH) + sigma2;
-        const double nu = z - H.dot(xe);
-        const Vec2 K = PH / S;
-        xe += K * nu;
-        P -= K * PH.transpose();
+        double e0, de, h0, dh;
+        Evaluate(f, k, x[i][0] + x[i][1] * tau, &e0, &de, &h0, &dh);
+        update(e0, de, tau, sigma2);
+        if (carrying.on()) update(h0 - carrying.sin_beta, dh, tau, carrying_var);
       }
       xf[i] = xe;
       Pf[i] = P;
@@ -256,14 +306,14 @@ SmootherRun RunSmoother(const ConstraintData& d,
       Ps[i] = Pf[i] + C * (Ps[i + 1] - Pp[i + 1]) * C.transpose();
     }
     // residuals and data information at the new estimate
-    double cost = 0, peff = 0, held = 0;
+    double cost = 0, peff = 0, held = 0, carrying_nats = 0;
     for (size_t i = 0; i < nb; ++i) {
       Mat2 I = Mat2::Zero();
       const bool out = held_out && (*held_out)[i];
       for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
         const double tau = d.t_rel_s[k] - b.t[i];
-        double e, de;
-        Evaluate(f, k, xs[i][0] + xs[i][1] * tau, &e, &de);
+        double e, de, h, dh;
+        Evaluate(f, k, xs[i][0] + xs[i][1] * tau, &e, &de, &h, &dh);
         if (out) {
           held += e * e;
           continue;
@@ -271,6 +321,9 @@ SmootherRun RunSmoother(const ConstraintData& d,
         cost += e * e;
         const Vec2 H(de, de * tau);
         I += H * H.transpose();
+        if (carrying.on())
+          carrying_nats += (h - carrying.sin_beta) * (h - carrying.sin_beta) /
+                           (2 * carrying.var * b.count(i));
       }
       peff += (I * Ps[i]).trace() / sigma2;
     }
@@ -279,6 +332,7 @@ SmootherRun RunSmoother(const ConstraintData& d,
     run.cost = cost;
     run.effective_parameters = peff;
     run.held_out_cost = held;
+    run.nats = cost / (2 * sigma2) + carrying_nats;
     // the noise variance for the next pass, from the residuals (degrees of freedom removed)
     const double n = static_cast<double>(d.size());
     run.sigma2 = sigma2;
@@ -309,6 +363,7 @@ void HeadingSmootherParams::Validate() const {
   if (!(path_jump_cost > 0)) fail("path_jump_cost", "must be > 0");
   if (!(jump_std_deg > 0)) fail("jump_std_deg", "must be > 0");
   if (iterations < 1) fail("iterations", "must be >= 1");
+  if (!(carrying_std_deg >= 0)) fail("carrying_std_deg", "must be >= 0");
   if (q_grid.empty() && fixed_q < 0) fail("q_grid", "must not be empty");
   for (double q : q_grid)
     if (!(q >= 0)) fail("q_grid", "values must be >= 0");
@@ -368,6 +423,22 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
       start.jump[i] = std::abs(start.delta[i] - start.delta[i - 1]) > 3 * tau;
   }
 
+  // the carrying angle of a path: the median of u . Rz(delta) v2 over its samples
+  auto sin_beta_of = [&](const std::vector<double>& delta_per_block) {
+    std::vector<double> v(n);
+    for (size_t i = 0; i < nb; ++i) {
+      for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
+        double e, de, h, dh;
+        Evaluate(f, k, delta_per_block[i], &e, &de, &h, &dh);
+        v[k] = h;
+      }
+    }
+    std::nth_element(v.begin(), v.begin() + n / 2, v.end());
+    return v[n / 2];
+  };
+  CarryingPrior carrying;
+  if (p.carrying_std_deg > 0) carrying.var = std::pow(p.carrying_std_deg * kDegToRad, 2);
+
   Path path;
   double inflation = 1.0;
   if (have_start && !p.search_path) {
@@ -376,12 +447,20 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
     inflation = (1 + rho) / (1 - rho);
     path = start;
     path.sigma2 = mean_e2 * inflation;
+    carrying.sin_beta = sin_beta_of(path.delta);
   } else {
-    path = ViterbiPath(b, p, 0.0, true);
+    path = ViterbiPath(b, p, 0.0, {}, true);
     double mean_e2;
     const double rho = residual_stats(path.delta, &mean_e2);
     inflation = (1 + rho) / (1 - rho);
-    path = ViterbiPath(b, p, path.sigma2 * inflation);
+    const double sigma2 = path.sigma2 * inflation;
+    // the path from the constraint alone, whose carrying angle (its median: a wrong branch or a
+    // false jump over a minority of the samples does not move it) then enters the search
+    path = ViterbiPath(b, p, sigma2, {});
+    if (carrying.on()) {
+      carrying.sin_beta = sin_beta_of(path.delta);
+      path = ViterbiPath(b, p, sigma2, carrying);
+    }
     if (have_start) {
       // the given start, where it fits better than the path
       double cost_start = 0, cost_path = 0;
@@ -433,8 +512,8 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
       double cv = 0;
       if (qs.size() > 1 || have_jumps) {
         for (const std::vector<char>& held : fold)
-          cv +=
-              RunSmoother(d, f, b, x, q, jumps, path.sigma2, inflation, p, &held, 2).held_out_cost;
+          cv += RunSmoother(d, f, b, x, q, jumps, path.sigma2, inflation, carrying, p, &held, 2)
+                    .held_out_cost;
       }
       models.push_back({q, with_jumps == 1, cv, x});
     }
@@ -451,8 +530,8 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
   }
   for (const Model& m : models) out.tried.push_back({m.q, m.jumps, m.cv});
   const Model& m = models[chosen];
-  SmootherRun run =
-      RunSmoother(d, f, b, m.x, m.q, m.jumps ? &path.jump : nullptr, path.sigma2, inflation, p);
+  SmootherRun run = RunSmoother(
+      d, f, b, m.x, m.q, m.jumps ? &path.jump : nullptr, path.sigma2, inflation, carrying, p);
   if (m.jumps) {
     // each jump (adjacent jump blocks within half a second are one) must pay for itself: without
     // it the fit's cost must rise by more than the path search's jump cost (in the inflated
@@ -469,8 +548,8 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
       std::vector<bool> without = path.jump;
       for (size_t i = first; i <= last; ++i) without[i] = false;
       const SmootherRun trial =
-          RunSmoother(d, f, b, run.x, m.q, &without, path.sigma2, inflation, p);
-      if ((trial.cost - run.cost) / (2 * run.sigma2) < p.path_jump_cost) {
+          RunSmoother(d, f, b, run.x, m.q, &without, path.sigma2, inflation, carrying, p);
+      if (trial.nats - run.nats < p.path_jump_cost) {
         path.jump = without;
         run = trial;
       }

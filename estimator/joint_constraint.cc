@@ -88,12 +88,19 @@ FixedAxesResidual PrepareFixedAxes(const ConstraintData& d,
   f.alpha.resize(n);
   f.beta.resize(n);
   f.gamma.resize(n);
+  f.dot0.resize(n);
+  f.dotc.resize(n);
+  f.dots.resize(n);
   for (size_t k = 0; k < n; ++k) {
     const Eigen::Vector3d u = d.R_E1S1[k] * j1, v2 = d.R_E2S2[k] * j2;
     const Eigen::Vector3d p = d.w_S1_E1[k].cross(u), m = v2.cross(d.w_S2_E2[k]);
     f.alpha[k] = p.z() * v2.z() - u.z() * m.z();
     f.beta[k] = p.x() * v2.x() + p.y() * v2.y() - u.x() * m.x() - u.y() * m.y();
     f.gamma[k] = -p.x() * v2.y() + p.y() * v2.x() + u.x() * m.y() - u.y() * m.x();
+    // u . Rz v2 = u_z v2_z + cos (u_x v2_x + u_y v2_y) + sin (u_y v2_x - u_x v2_y)
+    f.dot0[k] = u.z() * v2.z();
+    f.dotc[k] = u.x() * v2.x() + u.y() * v2.y();
+    f.dots[k] = u.y() * v2.x() - u.x() * v2.y();
   }
   return f;
 }

@@ -160,8 +160,11 @@ inline void EvaluateSample(const ConstraintData& d,
 //   e_k(delta) = alpha_k + beta_k cos(delta) + gamma_k sin(delta),
 // from e = (w1 x u) . Rz v2 - u . Rz (v2 x w2) and Rz = ez ez^T + cos (I - ez ez^T) + sin [ez]x
 // (w1 = R1 w_S1, u = R1 j1_S1, v2 = R2 j2_S2, w2 = R2 w_S2). What heading tracking iterates on.
+// So is the cosine of the axes' angle, sin(carrying angle) of the seed's Fig. 1 (constant for a
+// 2-DoF joint): u . Rz(delta) v2 = dot0_k + dotc_k cos(delta) + dots_k sin(delta).
 struct FixedAxesResidual {
   std::vector<double> alpha, beta, gamma;
+  std::vector<double> dot0, dotc, dots;
 };
 FixedAxesResidual PrepareFixedAxes(const ConstraintData& d,
                                    const Eigen::Vector3d& j1_S1,

@@ -62,6 +62,15 @@ void ScreeningParams::Validate() const {
   if (!(spike_min_rad_s >= 0)) fail("spike_min_rad_s", "must be >= 0");
   if (!(max_rate_mismatch > 0)) fail("max_rate_mismatch", "must be > 0");
   if (!(moving_rate_rad_s >= 0)) fail("moving_rate_rad_s", "must be >= 0");
+  if (!(interval_s >= 0)) fail("interval_s", "must be >= 0");
+}
+
+// rotation vector of a unit quaternion (the shorter way round)
+Eigen::Vector3d Log(Eigen::Quaterniond q) {
+  if (q.w() < 0) q.coeffs() = -q.coeffs();
+  const double s = q.vec().norm();
+  return s > 1e-15 ? Eigen::Vector3d(q.vec() / s * 2 * std::atan2(s, q.w()))
+                   : Eigen::Vector3d(2 * q.vec());
 }
 
 double RateMismatch(const std::vector<double>& t,
@@ -69,25 +78,37 @@ double RateMismatch(const std::vector<double>& t,
                     const std::vector<Eigen::Quaterniond>& q,
                     const ScreeningParams& p) {
   std::vector<double> err, mag;
-  for (size_t k = 0; k + 1 < t.size(); ++k) {
-    const double dt = t[k + 1] - t[k];
-    if (!(dt > 0)) continue;
+  // over intervals of about p.interval_s (at least one sample), so that sample-to-sample jitter
+  // of the orientations, which differencing divides by dt, does not swamp the comparison
+  const size_t n = t.size();
+  size_t m = 1;
+  if (n >= 2 && t.back() > t.front()) {
+    const double dt = (t.back() - t.front()) / (n - 1);
+    m = std::max<size_t>(1, static_cast<size_t>(std::lround(p.interval_s / dt)));
+  }
+  for (size_t k = 0; k + m < n; k += m) {
+    if (!(t[k + m] > t[k])) continue;
+    // the gyro's rotation over the interval (trapezoidal rates), in S coordinates at k
+    Eigen::Quaterniond dq_gyro = Eigen::Quaterniond::Identity();
+    for (size_t j = k; j < k + m; ++j) {
+      const Eigen::Vector3d rate = 0.5 * (w[j] + w[j + 1]);
+      const double angle = rate.norm() * (t[j + 1] - t[j]);
+      dq_gyro = dq_gyro * Eigen::Quaterniond(Eigen::AngleAxisd(
+                              angle, angle > 0 ? Eigen::Vector3d(rate.normalized())
+                                               : Eigen::Vector3d::UnitX()));
+    }
     // a heading offset that changes (magnetic disturbances) turns the orientation about the
-    // vertical without the gyro: only the rates' horizontal parts are compared
+    // vertical without the gyro: only the rotations' horizontal parts are compared
     const Eigen::Vector3d up = (q[k].conjugate() * Eigen::Vector3d::UnitZ()).normalized();
     auto horizontal = [&up](const Eigen::Vector3d& v) {
       return Eigen::Vector3d(v - v.dot(up) * up);
     };
-    const Eigen::Vector3d wg = horizontal(0.5 * (w[k] + w[k + 1]));
-    if (wg.norm() < p.moving_rate_rad_s) continue;
-    Eigen::Quaterniond dq = q[k].conjugate() * q[k + 1];
-    if (dq.w() < 0) dq.coeffs() = -dq.coeffs();
-    const double s = dq.vec().norm();
-    const double angle = 2 * std::atan2(s, dq.w());
-    const Eigen::Vector3d wq = horizontal(s > 1e-15 ? Eigen::Vector3d(dq.vec() / s * angle / dt)
-                                                    : Eigen::Vector3d(2 * dq.vec() / dt));
-    err.push_back((wq - wg).norm());
-    mag.push_back(wg.norm());
+    const double span = t[k + m] - t[k];
+    const Eigen::Vector3d rg = horizontal(Log(dq_gyro));
+    if (rg.norm() < p.moving_rate_rad_s * span) continue;
+    const Eigen::Vector3d rq = horizontal(Log(q[k].conjugate() * q[k + m]));
+    err.push_back((rq - rg).norm());
+    mag.push_back(rg.norm());
   }
   if (err.size() < p.min_moving_samples) return -1;
   return Median(err) / std::max(Median(mag), 1e-300);

@@ -8,11 +8,12 @@
 // data nothing is replaced (the threshold sits far above what smooth motion gives); each
 // replacement is reported with its sample.
 //
-// Gyro and orientation agree: the rate that consecutive orientations imply,
-//   w_q = 2 log(q_ES(k)^-1 q_ES(k+1)) / dt      (S coordinates)
-// is compared with the gyro's mean over the interval, as the median of |w_q - w_gyro| over the
-// median |w_gyro| of the moving samples, both without their components about the vertical (a
-// heading offset that changes turns the orientation about the vertical without the gyro). When it
+// Gyro and orientation agree: over intervals of about interval_s, the rotation the orientations
+// imply, r_q = 2 log(q_ES(k)^-1 q_ES(k+m)) (S coordinates at k), is compared with the gyro's
+// integrated rotation r_g over the same interval, as the median of |r_q - r_g| over the median
+// |r_g| of the moving intervals, both without their components about the vertical (a heading
+// offset that changes turns the orientation about the vertical without the gyro). Intervals,
+// not consecutive samples: differencing divides the orientations' jitter by dt. When it
 // is large the recording breaks the conventions (README) or the two were not recorded together; the
 // check then tries the usual mistakes (quaternions stored x, y, z, w; the conjugate, i.e.
 // earth-to-sensor; gyro in deg/s) and names the one that fits.
@@ -31,8 +32,9 @@ struct ScreeningParams {
   double spike_min_rad_s = 0.5;  // and at least this far from the window's median [rad/s]
   bool check_conventions = true;
   double max_rate_mismatch = 0.5;  // gyro vs orientation mismatch above this is refused
-  double moving_rate_rad_s = 0.2;  // samples moving faster than this are compared
-  size_t min_moving_samples = 20;  // fewer: the check is skipped (too little motion to judge)
+  double interval_s = 0.1;         // the comparison's interval (at least one sample) [s]
+  double moving_rate_rad_s = 0.2;  // intervals turning faster than this on average are compared
+  size_t min_moving_samples = 20;  // fewer moving intervals: the check is skipped
 
   void Validate() const;  // throws std::invalid_argument naming the field
 };
@@ -48,7 +50,7 @@ struct ScreeningResult {
 
 ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& params = {});
 
-// The median relative mismatch described above for one sensor; -1 when too few moving samples.
+// The median relative mismatch described above for one sensor; -1 when too few moving intervals.
 double RateMismatch(const std::vector<double>& t_s,
                     const std::vector<Eigen::Vector3d>& w_S,
                     const std::vector<Eigen::Quaterniond>& q_ES,

@@ -1,0 +1,12 @@
+# A wandering relative heading as 9D fusion gives it indoors: both sensors' headings band-limited
+# random (0.02 to 0.15 Hz), sensor 2's range as varied, sensor 1's half of it; 66 s of random
+# motion at 40 Hz, as the real recordings of issue 9.
+name: heading_wander
+base: ../default.yaml
+set:
+  motion: {kind: random, duration_s: 66, rate_hz: 40}
+  heading: {preset: "", s1: {kind: wander}, s2: {kind: wander}}
+vary:
+  estimator.heading_model: [linear, auto]
+  heading.s2.amplitude_deg: [0, 40, 80, 120, 160]
+seeds: 10
