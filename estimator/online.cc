@@ -5,77 +5,106 @@
 #include <limits>
 
 #include "common/rotation.h"
+#include "estimator/joint_angles.h"
 
 namespace elbowcal {
 
 OnlineCalibrator::OnlineCalibrator(const OnlineParams& params) : params_(params) {
   const size_t capacity = static_cast<size_t>(std::ceil(params.window_s * params.max_rate_hz)) + 1;
-  t_.resize(capacity);
+  samples_.resize(capacity);
   R1_.resize(capacity);
   R2_.resize(capacity);
   w1_.resize(capacity);
   w2_.resize(capacity);
-  q1_.resize(capacity);
-  q2_.resize(capacity);
-  for (auto* v : {&window_.t_rel_s}) v->reserve(capacity);
+  window_.t_rel_s.reserve(capacity);
   window_.R_E1S1.reserve(capacity);
   window_.R_E2S2.reserve(capacity);
   window_.w_S1_E1.reserve(capacity);
   window_.w_S2_E2.reserve(capacity);
 }
 
-void OnlineCalibrator::Reset() {
-  head_ = count_ = 0;
-  updates_ = 0;
-  have_fit_ = false;
-  next_update_s_ = 0;
-}
+void OnlineCalibrator::Reset() { state_ = State{}; }
 
 OnlineEstimate OnlineCalibrator::Push(const OnlineSample& s) {
-  const size_t cap = t_.size();
+  State& st = state_;
+  const size_t cap = samples_.size();
   // drop samples older than the window, then append
-  while (count_ > 0 && (s.t_s - t_[head_] > params_.window_s || count_ == cap)) {
-    head_ = (head_ + 1) % cap;
-    --count_;
+  while (st.count > 0 && (s.t_s - samples_[st.head].t_s > params_.window_s || st.count == cap)) {
+    st.head = (st.head + 1) % cap;
+    --st.count;
   }
-  const size_t i = (head_ + count_) % cap;
-  t_[i] = s.t_s;
+  const size_t i = (st.head + st.count) % cap;
+  samples_[i] = s;
   R1_[i] = s.q_E1S1.toRotationMatrix();
   R2_[i] = s.q_E2S2.toRotationMatrix();
   w1_[i] = R1_[i] * s.w_S1;
   w2_[i] = R2_[i] * s.w_S2;
-  q1_[i] = s.q_E1S1;
-  q2_[i] = s.q_E2S2;
-  ++count_;
+  ++st.count;
 
   OnlineEstimate est;
-  if (count_ == 1) next_update_s_ = s.t_s + params_.calibration.min_duration_s;
-  if (s.t_s >= next_update_s_) {
+  if (st.count == 1) st.next_update_s = s.t_s + params_.calibration.min_duration_s;
+  if (s.t_s >= st.next_update_s) {
     Refit();
-    next_update_s_ = s.t_s + params_.update_s;
+    st.next_update_s = s.t_s + params_.update_s;
     est.updated = true;
   }
-  est.ready = have_fit_ && identifiable_;
-  est.identifiable = identifiable_;
-  if (!have_fit_) return est;
-  est.j1_S1 = j1_;
-  est.j2_S2 = j2_;
-  est.delta_rad = fit_.a_rad_s * (s.t_s - fit_t_ref_s_) + fit_.b_rad;
-  // angles with the neutral-pose zero point, eqs. (11) to (13)
-  const Eigen::Quaterniond q_S1B1 = ShortestRotation(Eigen::Vector3d::UnitZ(), j1_);
-  const Eigen::Quaterniond q_S2B2 = ShortestRotation(Eigen::Vector3d::UnitY(), j2_);
-  const EulerZXY e = EulerZXYFromQuaternion((s.q_E1S1 * q_S1B1).conjugate() * Rz(est.delta_rad) *
-                                            s.q_E2S2 * q_S2B2);
+  est.ready = st.have_fit && st.identifiable;
+  est.identifiable = st.identifiable;
+  if (!st.have_fit) return est;
+  est.j1_S1 = st.j1;
+  est.j2_S2 = st.j2;
+  est.delta_rad = st.fit.a_rad_s * (s.t_s - st.fit_t_ref_s) + st.fit.b_rad;
+  est.zeroed_from_reference = st.zeroed_from_reference;
+  // angles, eq. (13)
+  const EulerZXY e = EulerZXYFromQuaternion((s.q_E1S1 * st.q_S1B1).conjugate() * Rz(est.delta_rad) *
+                                            s.q_E2S2 * st.q_S2B2);
   est.fe_deg = e.alpha_rad * kRadToDeg;
   est.carrying_deg = e.beta_rad * kRadToDeg;
   est.ps_deg = e.gamma_rad * kRadToDeg;
   return est;
 }
 
+bool OnlineCalibrator::ZeroFromReference(const Eigen::Vector3d& j1, const Eigen::Vector3d& j2) {
+  // the window's samples with reference angles (at most kMaxSamples of them, evenly spread, the
+  // first always), as a small recording for the offline sign rule and zero point
+  constexpr size_t kMaxSamples = 200;
+  State& st = state_;
+  const size_t cap = samples_.size();
+  std::vector<size_t> with_reference;
+  for (size_t n = 0; n < st.count; ++n)
+    if (samples_[(st.head + n) % cap].has_reference) with_reference.push_back((st.head + n) % cap);
+  if (with_reference.empty()) return false;
+  const size_t stride = (with_reference.size() + kMaxSamples - 1) / kMaxSamples;
+  Recording rec;
+  rec.has_reference = true;
+  std::vector<double> delta;
+  for (size_t m = 0; m < with_reference.size(); m += stride) {
+    const OnlineSample& s = samples_[with_reference[m]];
+    rec.t_s.push_back(s.t_s);
+    rec.w_S1.push_back(s.w_S1);
+    rec.w_S2.push_back(s.w_S2);
+    rec.q_E1S1.push_back(s.q_E1S1);
+    rec.q_E2S2.push_back(s.q_E2S2);
+    rec.ref_fe_deg.push_back(s.ref_fe_deg);
+    rec.ref_carrying_deg.push_back(s.ref_carrying_deg);
+    rec.ref_ps_deg.push_back(s.ref_ps_deg);
+    delta.push_back(st.fit.a_rad_s * (s.t_s - st.fit_t_ref_s) + st.fit.b_rad);
+  }
+  const AxisSigns signs = ResolveAxisSigns(rec, j1, j2, delta, 0);
+  st.j1 = signs.s1 * j1;
+  st.j2 = signs.s2 * j2;
+  const JointAngles angles = ComputeJointAngles(rec, st.j1, st.j2, delta, true, 0);
+  st.q_S1B1 = angles.q_S1B1;
+  st.q_S2B2 = angles.q_S2B2;
+  return true;
+}
+
 void OnlineCalibrator::Refit() {
+  State& st = state_;
   // the window as ConstraintData, reusing its storage
-  const size_t cap = t_.size();
-  const double t_first = t_[head_], t_last = t_[(head_ + count_ - 1) % cap];
+  const size_t cap = samples_.size();
+  const double t_first = samples_[st.head].t_s;
+  const double t_last = samples_[(st.head + st.count - 1) % cap].t_s;
   window_.t_ref_s = 0.5 * (t_first + t_last);
   window_.half_window_s = 0.5 * (t_last - t_first);
   window_.t_rel_s.clear();
@@ -83,35 +112,41 @@ void OnlineCalibrator::Refit() {
   window_.R_E2S2.clear();
   window_.w_S1_E1.clear();
   window_.w_S2_E2.clear();
-  for (size_t n = 0; n < count_; ++n) {
-    const size_t i = (head_ + n) % cap;
-    window_.t_rel_s.push_back(t_[i] - window_.t_ref_s);
+  for (size_t n = 0; n < st.count; ++n) {
+    const size_t i = (st.head + n) % cap;
+    window_.t_rel_s.push_back(samples_[i].t_s - window_.t_ref_s);
     window_.R_E1S1.push_back(R1_[i]);
     window_.R_E2S2.push_back(R2_[i]);
     window_.w_S1_E1.push_back(w1_[i]);
     window_.w_S2_E2.push_back(w2_[i]);
   }
   window_.uniform_dt_s = 0;  // arrival times need not be uniform
-  ++updates_;
+  ++st.updates;
 
   const CalibrationParams& o = params_.calibration;
+  auto solve =
+      [&](const LinearHeadingParams& start, const CalibrationParams& options, double abandon) {
+        return o.solver == "ceres" ? SolveCeres(window_, start, options, abandon)
+                                   : SolveGaussNewton(window_, start, options, abandon);
+      };
   LocalSolution best;
   best.cost = std::numeric_limits<double>::infinity();
   bool warm = false;
-  if (have_fit_) {
+  if (st.have_fit) {
     // warm start: the previous fit, its heading line moved to the new window centre
-    LinearHeadingParams start = fit_;
-    start.b_rad += fit_.a_rad_s * (window_.t_ref_s - fit_t_ref_s_);
+    LinearHeadingParams start = st.fit;
+    start.b_rad += st.fit.a_rad_s * (window_.t_ref_s - st.fit_t_ref_s);
     CalibrationParams wo = o;
     wo.max_iterations = params_.warm_iterations;
-    best = SolveGaussNewton(window_, start, wo);
+    best = solve(start, wo, std::numeric_limits<double>::infinity());
     warm = true;
   }
-  const double warm_rms = warm ? std::sqrt(best.cost / count_) : 0.0;
-  const bool restart = !warm || updates_ % params_.restart_every == 0 || warm_rms > 3 * fit_rms_;
+  const double warm_rms = warm ? std::sqrt(best.cost / st.count) : 0.0;
+  const bool restart =
+      !warm || st.updates % params_.restart_every == 0 || warm_rms > 3 * st.fit_rms;
   if (restart) {
     for (const LinearHeadingParams& s : GlobalStarts(window_, o)) {
-      const LocalSolution sol = SolveGaussNewton(window_, s, o, o.race_factor * best.cost);
+      const LocalSolution sol = solve(s, o, o.race_factor * best.cost);
       if (sol.cost < best.cost) best = sol;
     }
   }
@@ -123,21 +158,27 @@ void OnlineCalibrator::Refit() {
   r.b_rad = best.params.b_rad;
   r.converged = true;
   Diagnose(window_, o, &r);
-  identifiable_ = r.identifiable;
-  // signs: continuous with the previous fit, the first with a positive carrying angle
+  st.identifiable = r.identifiable;
+  st.fit = best.params;
+  st.fit_t_ref_s = window_.t_ref_s;
+  st.fit_rms = std::sqrt(best.cost / st.count);
+  const bool first = !st.have_fit;
+  st.have_fit = true;
+  st.zeroed_from_reference = ZeroFromReference(r.j1_S1, r.j2_S2);
+  if (st.zeroed_from_reference) return;
+  // signs continuous with the previous fit, the first with a positive carrying angle; the
+  // neutral-pose zero point of eqs. (11), (12)
   Eigen::Vector3d j1 = r.j1_S1, j2 = r.j2_S2;
-  if (have_fit_) {
-    if (j1.dot(j1_) < 0) j1 = -j1;
-    if (j2.dot(j2_) < 0) j2 = -j2;
+  if (!first) {
+    if (j1.dot(st.j1) < 0) j1 = -j1;
+    if (j2.dot(st.j2) < 0) j2 = -j2;
   } else if (r.carrying_angle_deg < 0) {
     j2 = -j2;
   }
-  j1_ = j1;
-  j2_ = j2;
-  fit_ = best.params;
-  fit_t_ref_s_ = window_.t_ref_s;
-  fit_rms_ = std::sqrt(best.cost / count_);
-  have_fit_ = true;
+  st.j1 = j1;
+  st.j2 = j2;
+  st.q_S1B1 = ShortestRotation(Eigen::Vector3d::UnitZ(), j1);
+  st.q_S2B2 = ShortestRotation(Eigen::Vector3d::UnitY(), j2);
 }
 
 OnlineRun RunOnline(const Recording& rec,
@@ -151,7 +192,13 @@ OnlineRun RunOnline(const Recording& rec,
   double total_us = 0;
   bool inside = false;
   for (size_t k = 0; k < rec.size(); ++k) {
-    const OnlineSample s{rec.t_s[k], rec.w_S1[k], rec.w_S2[k], rec.q_E1S1[k], rec.q_E2S2[k]};
+    OnlineSample s{rec.t_s[k], rec.w_S1[k], rec.w_S2[k], rec.q_E1S1[k], rec.q_E2S2[k]};
+    if (rec.has_reference) {
+      s.has_reference = true;
+      s.ref_fe_deg = rec.ref_fe_deg[k];
+      s.ref_carrying_deg = rec.ref_carrying_deg[k];
+      s.ref_ps_deg = rec.ref_ps_deg[k];
+    }
     const auto t0 = std::chrono::steady_clock::now();
     const OnlineEstimate e = cal.Push(s);
     const double us =

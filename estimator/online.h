@@ -8,8 +8,10 @@
 // strategy when there is no usable previous solution or the warm fit got worse than a fresh one
 // would (every restart_every updates, or when the warm fit's RMS residual jumps). Between updates
 // the estimate is the last fit's: delta(t) extrapolated along its line, the angles from the
-// current axes (neutral-pose zero point of eqs. (11), (12); the axes' signs are kept continuous
-// from update to update, the first from anatomy: carrying angle positive).
+// current axes. Signs and zero point: when the window holds samples with reference angles, as
+// offline (ResolveAxisSigns, eqs. (14), (15)) on those samples, zeroed at the window's first
+// reference sample; otherwise the neutral-pose zero point of eqs. (11), (12), the axes' signs kept
+// continuous from update to update, the first from anatomy (carrying angle positive).
 #pragma once
 
 #include <Eigen/Core>
@@ -36,6 +38,9 @@ struct OnlineSample {
   double t_s = 0;
   Eigen::Vector3d w_S1, w_S2;
   Eigen::Quaterniond q_E1S1, q_E2S2;
+  // optional reference angles (an optical system's), ISB z-x'-y'' [deg]
+  bool has_reference = false;
+  double ref_fe_deg = 0, ref_carrying_deg = 0, ref_ps_deg = 0;
 };
 
 struct OnlineEstimate {
@@ -44,35 +49,45 @@ struct OnlineEstimate {
   Eigen::Vector3d j1_S1 = Eigen::Vector3d::Zero(), j2_S2 = Eigen::Vector3d::Zero();
   double delta_rad = 0;
   double fe_deg = 0, carrying_deg = 0, ps_deg = 0;
-  bool updated = false;  // this Push refitted
+  bool zeroed_from_reference = false;  // signs and zero point from reference angles
+  bool updated = false;                // this Push refitted
 };
 
 class OnlineCalibrator {
  public:
   explicit OnlineCalibrator(const OnlineParams& params = {});
   OnlineEstimate Push(const OnlineSample& s);
+  // back to a fresh instance's state (same parameters)
   void Reset();
-  size_t buffered() const { return count_; }
-  int updates() const { return updates_; }
+  size_t buffered() const { return state_.count; }
+  int updates() const { return state_.updates; }
 
  private:
   void Refit();
+  // signs and zero point from the window's reference angles; false when it has none
+  bool ZeroFromReference(const Eigen::Vector3d& j1, const Eigen::Vector3d& j2);
   OnlineParams params_;
-  // ring buffer of the parameter-independent per-sample data
-  std::vector<double> t_;
+  // ring buffer of the per-sample data
+  std::vector<OnlineSample> samples_;
   std::vector<Eigen::Matrix3d> R1_, R2_;
   std::vector<Eigen::Vector3d> w1_, w2_;
-  std::vector<Eigen::Quaterniond> q1_, q2_;
-  size_t head_ = 0, count_ = 0;
   ConstraintData window_;  // reused between refits (no reallocation after the first)
-  double next_update_s_ = 0;
-  int updates_ = 0;
-  bool have_fit_ = false;
-  double fit_rms_ = 0;
-  LinearHeadingParams fit_;
-  double fit_t_ref_s_ = 0;
-  bool identifiable_ = false;
-  Eigen::Vector3d j1_ = Eigen::Vector3d::Zero(), j2_ = Eigen::Vector3d::Zero();
+  // what changes while running; Reset() restores a fresh one
+  struct State {
+    size_t head = 0, count = 0;
+    double next_update_s = 0;
+    int updates = 0;
+    bool have_fit = false;
+    double fit_rms = 0;
+    LinearHeadingParams fit;
+    double fit_t_ref_s = 0;
+    bool identifiable = false;
+    Eigen::Vector3d j1 = Eigen::Vector3d::Zero(), j2 = Eigen::Vector3d::Zero();
+    // segment-to-sensor orientations of the angles (eqs. 11, 12, or 14, 15 with a reference)
+    Eigen::Quaterniond q_S1B1 = Eigen::Quaterniond::Identity();
+    Eigen::Quaterniond q_S2B2 = Eigen::Quaterniond::Identity();
+    bool zeroed_from_reference = false;
+  } state_;
 };
 
 // A whole recording pushed through an OnlineCalibrator, measured against reference axes (the

@@ -249,6 +249,56 @@ TEST(OnlineTest, ConvergesToTheOfflineSolutionInConstantMemory) {
   }
 }
 
+// with reference angles the online angles carry the offline zero point and signs (eqs. 14, 15):
+// after convergence they agree with the truth, not just up to an arbitrary offset
+TEST(OnlineTest, UsesTheReferenceAnglesForSignsAndZeroPoint) {
+  constexpr double kAngleTolDeg = 2.0;
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    sc.motion.kind = "drinking";  // the anatomical sign rule fails on drinking (README)
+    sc.motion.duration_s = 30;
+    const Simulation sim = Simulate(sc);
+    const CalibrationResult offline = Calibrate(sim.recording);
+    const OnlineRun run = RunOnline(sim.recording, OnlineParams{}, offline.j1_S1, offline.j2_S2);
+    double fe2 = 0, ps2 = 0;
+    size_t n = 0;
+    for (size_t k = sim.recording.size() / 2; k < sim.recording.size(); ++k) {
+      const OnlineEstimate& e = run.estimates[k];
+      ASSERT_TRUE(e.ready && e.zeroed_from_reference) << "seed " << seed << " sample " << k;
+      fe2 += std::pow(Wrap180(e.fe_deg - sim.truth.fe_deg[k]), 2);
+      ps2 += std::pow(Wrap180(e.ps_deg - sim.truth.ps_deg[k]), 2);
+      ++n;
+    }
+    EXPECT_LT(std::sqrt(fe2 / n), kAngleTolDeg) << "seed " << seed;
+    EXPECT_LT(std::sqrt(ps2 / n), kAngleTolDeg) << "seed " << seed;
+    // without them: the neutral pose, an arbitrary zero point
+    Recording bare = sim.recording;
+    bare.has_reference = false;
+    const OnlineRun b = RunOnline(bare, OnlineParams{}, offline.j1_S1, offline.j2_S2);
+    EXPECT_FALSE(b.estimates.back().zeroed_from_reference);
+  }
+}
+
+TEST(OnlineTest, ResetEqualsAFreshInstance) {
+  const Simulation sim = Simulate(DefaultScenario());
+  const Recording& r = sim.recording;
+  OnlineCalibrator used, fresh;
+  for (size_t k = 0; k < r.size(); ++k)
+    used.Push({r.t_s[k], r.w_S1[k], r.w_S2[k], r.q_E1S1[k], r.q_E2S2[k]});
+  used.Reset();
+  EXPECT_EQ(used.buffered(), 0u);
+  EXPECT_EQ(used.updates(), 0);
+  for (size_t k = 0; k < r.size(); ++k) {
+    const OnlineSample s{r.t_s[k], r.w_S1[k], r.w_S2[k], r.q_E1S1[k], r.q_E2S2[k]};
+    const OnlineEstimate a = used.Push(s), b = fresh.Push(s);
+    ASSERT_EQ(a.ready, b.ready) << k;
+    ASSERT_EQ(a.identifiable, b.identifiable) << k;
+    ASSERT_EQ(a.fe_deg, b.fe_deg) << k;
+    ASSERT_EQ(a.j1_S1, b.j1_S1) << k;
+  }
+}
+
 TEST(OnlineTest, BufferNeverExceedsTheWindow) {
   OnlineParams p;
   p.window_s = 2.0;
