@@ -14,8 +14,9 @@
 namespace elbowcal {
 namespace {
 
-using Mat2 = Eigen::Matrix2d;
-using Vec2 = Eigen::Vector2d;
+// the smoother's state per block: [delta, rate, sin(beta)] (sin(beta) constant)
+using Mat3 = Eigen::Matrix3d;
+using Vec3 = Eigen::Vector3d;
 
 // samples grouped into blocks of block_s, with the 3 x 3 moments of [alpha beta gamma]
 struct Blocks {
@@ -201,7 +202,7 @@ Path ViterbiPath(const Blocks& b,
 
 // 2. iterated Kalman smoother around a path of states; returns the per-block smoothed states
 struct SmootherRun {
-  std::vector<Vec2> x;  // per block [delta, rate]
+  std::vector<Vec3> x;  // per block [delta, rate, sin(beta)]
   double cost = 0;
   double effective_parameters = 0;
   double sigma2 = 0;
@@ -228,7 +229,7 @@ void Evaluate(const FixedAxesResidual& f,
 SmootherRun RunSmoother(const ConstraintData& d,
                         const FixedAxesResidual& f,
                         const Blocks& b,
-                        std::vector<Vec2> x,  // linearization point per block
+                        std::vector<Vec3> x,  // linearization point per block
                         double q,
                         const std::vector<bool>* jumps,
                         double sigma2,
@@ -239,23 +240,24 @@ SmootherRun RunSmoother(const ConstraintData& d,
                         int iterations = -1) {
   const size_t nb = b.size();
   const double jump_var = std::pow(p.jump_std_deg * kDegToRad, 2);
-  std::vector<Vec2> xf(nb), xp(nb);
-  std::vector<Mat2> Pf(nb), Pp(nb);
+  std::vector<Vec3> xf(nb), xp(nb);
+  std::vector<Mat3> Pf(nb), Pp(nb);
   SmootherRun run;
   for (int it = 0; it < (iterations > 0 ? iterations : p.iterations); ++it) {
     // forward filter, linearized at x; sequential scalar updates within a block (none in a
     // held-out block: the state only predicts there)
-    Vec2 xe(x[0][0], x[0][1]);
-    Mat2 P = Mat2::Zero();
+    Vec3 xe = x[0];
+    Mat3 P = Mat3::Zero();
     P(0, 0) = 1e2;
     P(1, 1) = 1e2;
+    P(2, 2) = 1.0;  // sin(beta) in [-1, 1]
     for (size_t i = 0; i < nb; ++i) {
       if (i > 0) {
         const double h = b.t[i] - b.t[i - 1];
-        Mat2 F;
-        F << 1, h, 0, 1;
-        Mat2 Q;
-        Q << h * h * h / 3, h * h / 2, h * h / 2, h;
+        Mat3 F;
+        F << 1, h, 0, 0, 1, 0, 0, 0, 1;
+        Mat3 Q = Mat3::Zero();
+        Q.topLeftCorner<2, 2>() << h * h * h / 3, h * h / 2, h * h / 2, h;
         Q *= q;
         // a jump's transition may take a few blocks: its variance is spread over them
         if (jumps) {
@@ -273,11 +275,10 @@ SmootherRun RunSmoother(const ConstraintData& d,
       Pp[i] = P;
       const bool measure = !held_out || !(*held_out)[i];
       // 0 = r0 + H (x - x_lin) + n, n ~ N(0, var)  ->  z = H x_lin - r0 = H x + n
-      auto update = [&](double r0, double dr, double tau, double var) {
-        const Vec2 H(dr, dr * tau);
+      auto update = [&](double r0, const Vec3& H, double var) {
         const double z = H.dot(x[i]) - r0;
-        const Vec2 PH = P * H;
-        const Vec2 K = PH / (H.dot(PH) + var);
+        const Vec3 PH = P * H;
+        const Vec3 K = PH / (H.dot(PH) + var);
         xe += K * (z - H.dot(xe));
         P -= K * PH.transpose();
       };
@@ -286,29 +287,30 @@ SmootherRun RunSmoother(const ConstraintData& d,
         const double tau = d.t_rel_s[k] - b.t[i];
         double e0, de, h0, dh;
         Evaluate(f, k, x[i][0] + x[i][1] * tau, &e0, &de, &h0, &dh);
-        update(e0, de, tau, sigma2);
-        if (carrying.on()) update(h0 - carrying.sin_beta, dh, tau, carrying_var);
+        update(e0, Vec3(de, de * tau, 0), sigma2);
+        // sin(beta) = h + m: the residual h - sin(beta), linear in the state's third component
+        if (carrying.on()) update(h0 - x[i][2], Vec3(dh, dh * tau, -1), carrying_var);
       }
       xf[i] = xe;
       Pf[i] = P;
     }
     // backward (Rauch-Tung-Striebel)
-    std::vector<Vec2> xs(nb);
-    std::vector<Mat2> Ps(nb);
+    std::vector<Vec3> xs(nb);
+    std::vector<Mat3> Ps(nb);
     xs[nb - 1] = xf[nb - 1];
     Ps[nb - 1] = Pf[nb - 1];
     for (size_t i = nb - 1; i-- > 0;) {
       const double h = b.t[i + 1] - b.t[i];
-      Mat2 F;
-      F << 1, h, 0, 1;
-      const Mat2 C = Pf[i] * F.transpose() * Pp[i + 1].inverse();
+      Mat3 F;
+      F << 1, h, 0, 0, 1, 0, 0, 0, 1;
+      const Mat3 C = Pf[i] * F.transpose() * Pp[i + 1].inverse();
       xs[i] = xf[i] + C * (xs[i + 1] - xp[i + 1]);
       Ps[i] = Pf[i] + C * (Ps[i + 1] - Pp[i + 1]) * C.transpose();
     }
     // residuals and data information at the new estimate
     double cost = 0, peff = 0, held = 0, carrying_nats = 0;
     for (size_t i = 0; i < nb; ++i) {
-      Mat2 I = Mat2::Zero();
+      Mat3 I = Mat3::Zero();
       const bool out = held_out && (*held_out)[i];
       for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
         const double tau = d.t_rel_s[k] - b.t[i];
@@ -319,11 +321,10 @@ SmootherRun RunSmoother(const ConstraintData& d,
           continue;
         }
         cost += e * e;
-        const Vec2 H(de, de * tau);
+        const Vec3 H(de, de * tau, 0);
         I += H * H.transpose();
         if (carrying.on())
-          carrying_nats += (h - carrying.sin_beta) * (h - carrying.sin_beta) /
-                           (2 * carrying.var * b.count(i));
+          carrying_nats += (h - xs[i][2]) * (h - xs[i][2]) / (2 * carrying.var * b.count(i));
       }
       peff += (I * Ps[i]).trace() / sigma2;
     }
@@ -343,7 +344,7 @@ SmootherRun RunSmoother(const ConstraintData& d,
 
 std::vector<double> PerSample(const ConstraintData& d,
                               const Blocks& b,
-                              const std::vector<Vec2>& x) {
+                              const std::vector<Vec3>& x) {
   std::vector<double> delta(d.size());
   for (size_t i = 0; i < b.size(); ++i)
     for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k)
@@ -400,14 +401,14 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
     *mean_e2 = ee / n;
     return std::clamp(ee > 0 ? lag / ee : 0.0, 0.0, 0.99);
   };
-  // linearization points from a path (rates by central differences)
-  auto states_from = [&](const std::vector<double>& delta_per_block) {
-    std::vector<Vec2> x(nb);
+  // linearization points from a path (rates by central differences) and a carrying angle
+  auto states_from = [&](const std::vector<double>& delta_per_block, double sin_beta) {
+    std::vector<Vec3> x(nb);
     for (size_t i = 0; i < nb; ++i) {
       const size_t lo = i > 0 ? i - 1 : i, hi = i + 1 < nb ? i + 1 : i;
       const double rate =
           hi > lo ? (delta_per_block[hi] - delta_per_block[lo]) / (b.t[hi] - b.t[lo]) : 0.0;
-      x[i] = Vec2(delta_per_block[i], rate);
+      x[i] = Vec3(delta_per_block[i], rate, sin_beta);
     }
     return x;
   };
@@ -475,7 +476,9 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
       }
     }
   }
-  std::vector<Vec2> x0 = states_from(path.delta);
+  // (the carrying angle's first value: the path's; the smoother then estimates it with delta)
+  if (carrying.on()) carrying.sin_beta = sin_beta_of(path.delta);
+  const std::vector<Vec3> x0 = states_from(path.delta, carrying.sin_beta);
   const bool have_jumps =
       p.allow_jumps && std::find(path.jump.begin(), path.jump.end(), true) != path.jump.end();
 
@@ -502,20 +505,23 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
     double q;
     bool jumps;
     double cv;
-    std::vector<Vec2> x;  // warm start for the final fit
+    SmootherRun run;  // the fit on all blocks, which the folds start from
   };
   std::vector<Model> models;
   for (int with_jumps = 0; with_jumps <= (have_jumps ? 1 : 0); ++with_jumps) {
-    std::vector<Vec2> x = x0;
     for (double q : qs) {
       const std::vector<bool>* jumps = with_jumps ? &path.jump : nullptr;
-      double cv = 0;
-      if (qs.size() > 1 || have_jumps) {
+      Model m{q,
+              with_jumps == 1,
+              0.0,
+              RunSmoother(d, f, b, x0, q, jumps, path.sigma2, inflation, carrying, p)};
+      if (qs.size() > 1 || have_jumps || p.always_score) {
         for (const std::vector<char>& held : fold)
-          cv += RunSmoother(d, f, b, x, q, jumps, path.sigma2, inflation, carrying, p, &held, 2)
-                    .held_out_cost;
+          m.cv +=
+              RunSmoother(d, f, b, m.run.x, q, jumps, path.sigma2, inflation, carrying, p, &held, 2)
+                  .held_out_cost;
       }
-      models.push_back({q, with_jumps == 1, cv, x});
+      models.push_back(std::move(m));
     }
   }
   // the best score; then the simplest model within cv_tolerance of it
@@ -530,8 +536,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
   }
   for (const Model& m : models) out.tried.push_back({m.q, m.jumps, m.cv});
   const Model& m = models[chosen];
-  SmootherRun run = RunSmoother(
-      d, f, b, m.x, m.q, m.jumps ? &path.jump : nullptr, path.sigma2, inflation, carrying, p);
+  SmootherRun run = m.run;
   if (m.jumps) {
     // each jump (adjacent jump blocks within half a second are one) must pay for itself: without
     // it the fit's cost must rise by more than the path search's jump cost (in the inflated

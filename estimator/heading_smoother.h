@@ -10,8 +10,9 @@
 //   w_b ~ N(0, q [h^3/3  h^2/2; h^2/2  h])      a white-noise change of the rate [q: rad^2/s^3]
 //         + N(0, diag(jump_std^2, 0))           at a block where the path search found a jump
 //   0 = e_k(delta_b + rate_b (t_k - t_b)) + n_k,   n_k ~ N(0, sigma^2), every sample k of block b
-//   sin(beta) = u_k . Rz(delta) v2_k + m_k,         m_k ~ N(0, n_b carrying_std^2)   (optional)
-// (the second: the carrying angle beta of a 2-DoF joint is constant; one observation per block)
+//   s = u_k . Rz(delta) v2_k + m_k,                 m_k ~ N(0, n_b carrying_std^2)   (optional)
+// (the second: the carrying angle beta of a 2-DoF joint is constant, so s = sin(beta) is a third
+// state without process noise, estimated with delta; one observation per block)
 //
 // q = 0 without jumps is the seed's line delta = a t + b. The estimate is found in three steps:
 // 1. a global path: Viterbi over delta on a grid, each block's cost a 3 x 3 quadratic form in
@@ -38,8 +39,9 @@ struct HeadingSmootherParams {
   double path_jump_cost = 40.0;   // the path search's cost of a jump [nats]
   double jump_std_deg = 90.0;     // prior std of a jump's size
   // the carrying angle is constant (a 2-DoF joint): u . Rz(delta) v2 = sin(beta) per block, with
-  // this std [deg] (beta from the path search's median); 0: the constraint alone. It tells the
-  // two branches of the periodic cost apart, and holds delta where the arm is still.
+  // this std [deg] (beta estimated with delta; the path search takes its path's median); 0: the
+  // constraint alone. It tells the two branches of the periodic cost apart, and holds delta
+  // where the arm is still.
   double carrying_std_deg = 3.0;
   // rate-change intensities tried [rad^2/s^3]: 0 (the line) to fast indoor wandering
   std::vector<double> q_grid = {0.0, 1e-4, 1e-3, 1e-2, 1e-1, 1.0};
@@ -50,6 +52,7 @@ struct HeadingSmootherParams {
   bool allow_wander = true;    // q > 0 is tried
   double fixed_q = -1.0;       // >= 0: this q alone (with the jumps, if allowed)
   bool search_path = true;     // false (with a start): the start is the path, no search
+  bool always_score = false;   // cross-validate even a single model (its cv_cost)
 
   // throws std::invalid_argument naming the field
   void Validate() const;

@@ -39,10 +39,11 @@ std::string JsonString(const std::string& s) {
 struct AxesStart {
   Eigen::Vector3d j1, j2;
   double a, b, t_ref;
+  bool converged = true;  // the calibration the axes come from
 };
 
 AxesStart StartOf(const CalibrationResult& c) {
-  return {c.j1_S1, c.j2_S2, c.a_rad_s, c.b_rad, c.t_ref_s};
+  return {c.j1_S1, c.j2_S2, c.a_rad_s, c.b_rad, c.t_ref_s, c.converged};
 }
 
 // adds s to starts unless both its axes are within 2 deg of a start already there
@@ -263,19 +264,27 @@ struct SmootherFit {
 };
 
 // the remaining alternations from a first fit: axes with delta(t) fixed, then delta(t) with the
-// first fit's rate-change intensity
+// first fit's rate-change intensity. Kept only when its cross-validation score is no worse than
+// the first fit's: with a flexible delta(t) the axes are less constrained, and on noisy data the
+// alternation can trade them for heading wiggles.
 void RefineSmootherFit(const ConstraintData& d, const PipelineParams& params, SmootherFit* fit) {
-  const std::vector<HeadingSmootherResult::Tried> tried = fit->heading.tried;
+  const SmootherFit first = *fit;
   HeadingSmootherParams fixed = params.smoother;
   fixed.fixed_q = fit->heading.q_rad2_s3;
   fixed.search_path = false;
+  fixed.always_score = true;
   for (int round = 0; round < params.smoother_axes_rounds; ++round) {
     fit->axes_converged = false;
     RefineAxes(d, fit->heading.delta_rad, 20, &fit->j1, &fit->j2, &fit->axes_converged);
     fit->heading =
         SmoothHeading(d, PrepareFixedAxes(d, fit->j1, fit->j2), fixed, fit->heading.delta_rad);
   }
-  fit->heading.tried = tried;  // what the choice of q was made from
+  if (first.heading.cv_cost > 0 &&
+      fit->heading.cv_cost > first.heading.cv_cost * (1 + params.smoother.cv_tolerance)) {
+    *fit = first;
+    return;
+  }
+  fit->heading.tried = first.heading.tried;  // what the choice of q was made from
 }
 
 // params.smoother_start_windows windows of params.smoother_window_s spread over recordings of
@@ -314,7 +323,8 @@ void ChooseSmoother(const Recording& rec,
   for (const AxesStart& s : starts) {
     std::vector<double> delta(n);
     for (size_t k = 0; k < n; ++k) delta[k] = s.a * (rec.t_s[k] - s.t_ref) + s.b;
-    SmootherFit fit{s.j1, s.j2, SmoothHeading(d, PrepareFixedAxes(d, s.j1, s.j2), screen, delta)};
+    SmootherFit fit{
+        s.j1, s.j2, SmoothHeading(d, PrepareFixedAxes(d, s.j1, s.j2), screen, delta), s.converged};
     if (fit.heading.cost < best.heading.cost) {
       best = std::move(fit);
       best_line = std::move(delta);
