@@ -515,7 +515,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
               with_jumps == 1,
               0.0,
               RunSmoother(d, f, b, x0, q, jumps, path.sigma2, inflation, carrying, p)};
-      if (qs.size() > 1 || have_jumps || p.always_score) {
+      if (qs.size() > 1 || have_jumps) {
         for (const std::vector<char>& held : fold)
           m.cv +=
               RunSmoother(d, f, b, m.run.x, q, jumps, path.sigma2, inflation, carrying, p, &held, 2)

@@ -52,7 +52,6 @@ struct HeadingSmootherParams {
   bool allow_wander = true;    // q > 0 is tried
   double fixed_q = -1.0;       // >= 0: this q alone (with the jumps, if allowed)
   bool search_path = true;     // false (with a start): the start is the path, no search
-  bool always_score = false;   // cross-validate even a single model (its cv_cost)
 
   // throws std::invalid_argument naming the field
   void Validate() const;

@@ -264,27 +264,19 @@ struct SmootherFit {
 };
 
 // the remaining alternations from a first fit: axes with delta(t) fixed, then delta(t) with the
-// first fit's rate-change intensity. Kept only when its cross-validation score is no worse than
-// the first fit's: with a flexible delta(t) the axes are less constrained, and on noisy data the
-// alternation can trade them for heading wiggles.
+// first fit's rate-change intensity
 void RefineSmootherFit(const ConstraintData& d, const PipelineParams& params, SmootherFit* fit) {
-  const SmootherFit first = *fit;
+  const std::vector<HeadingSmootherResult::Tried> tried = fit->heading.tried;
   HeadingSmootherParams fixed = params.smoother;
   fixed.fixed_q = fit->heading.q_rad2_s3;
   fixed.search_path = false;
-  fixed.always_score = true;
   for (int round = 0; round < params.smoother_axes_rounds; ++round) {
     fit->axes_converged = false;
     RefineAxes(d, fit->heading.delta_rad, 20, &fit->j1, &fit->j2, &fit->axes_converged);
     fit->heading =
         SmoothHeading(d, PrepareFixedAxes(d, fit->j1, fit->j2), fixed, fit->heading.delta_rad);
   }
-  if (first.heading.cv_cost > 0 &&
-      fit->heading.cv_cost > first.heading.cv_cost * (1 + params.smoother.cv_tolerance)) {
-    *fit = first;
-    return;
-  }
-  fit->heading.tried = first.heading.tried;  // what the choice of q was made from
+  fit->heading.tried = tried;  // what the choice of q was made from
 }
 
 // params.smoother_start_windows windows of params.smoother_window_s spread over recordings of
