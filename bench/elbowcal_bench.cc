@@ -7,8 +7,10 @@
 
 #include "common/rotation.h"
 #include "estimator/calibration.h"
+#include "estimator/heading_smoother.h"
 #include "estimator/heading_tracker.h"
 #include "estimator/online.h"
+#include "estimator/pipeline.h"
 #include "runner/trial.h"
 #include "sim/simulator.h"
 
@@ -180,6 +182,66 @@ void BM_OnlinePush(benchmark::State& state) {
 }
 BENCHMARK(BM_OnlinePush)->Unit(benchmark::kMicrosecond);
 
+// the whole pipeline (screening, calibration, heading model, angles) on the real recordings'
+// shape: 66 s at 40 Hz of random motion, a slow drift (range(1) = 0) or a wandering heading
+// (range(1) = 1, 60 and 120 deg ranges); range(0): 0 the seed's method, 1 auto
+const Recording& RealShaped(bool wander) {
+  static std::mutex mu;
+  static std::map<bool, Simulation> cache;
+  std::lock_guard<std::mutex> lock(mu);
+  auto it = cache.find(wander);
+  if (it != cache.end()) return it->second.recording;
+  Scenario sc = DefaultScenario();
+  sc.motion.kind = "random";
+  sc.motion.duration_s = 66;
+  sc.motion.rate_hz = 40;
+  sc.heading.preset = "";
+  sc.heading.s2 = {.kind = "ramp", .rate_deg_s = 0.2};
+  if (wander) {
+    sc.heading.s1 = {.kind = "wander", .amplitude_deg = 60};
+    sc.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
+  }
+  return cache.emplace(wander, Simulate(sc)).first->second.recording;
+}
+
+void BM_Pipeline66s40Hz(benchmark::State& state) {
+  const Recording& rec = RealShaped(state.range(1) == 1);
+  PipelineParams p;
+  p.heading_model = state.range(0) == 0 ? "linear" : "auto";
+  bool usable = false;
+  for (auto _ : state) {
+    const PipelineResult r = RunPipeline(rec, p);
+    usable = r.calibration.usable();
+    benchmark::DoNotOptimize(r);
+  }
+  state.SetLabel(std::string(p.heading_model) + (state.range(1) ? ", wander" : ", drift") +
+                 (usable ? "" : ", refused"));
+}
+BENCHMARK(BM_Pipeline66s40Hz)
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Args({0, 1})
+    ->Args({1, 1})
+    ->Unit(benchmark::kMillisecond);
+
+// the heading smoother alone (true axes), over recording lengths: cost linear in N
+void BM_SmoothHeading(benchmark::State& state) {
+  const Simulation& sim = RecordingOf(state.range(0));
+  const ConstraintData d = PrepareConstraintData(sim.recording);
+  const FixedAxesResidual f = PrepareFixedAxes(d, sim.truth.j1_S1, sim.truth.j2_S2);
+  for (auto _ : state) benchmark::DoNotOptimize(SmoothHeading(d, f));
+  state.SetComplexityN(state.range(0));
+  state.counters["samples/s"] =
+      benchmark::Counter(double(state.iterations() * state.range(0)), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_SmoothHeading)
+    ->Arg(1700)
+    ->Arg(6000)
+    ->Arg(20000)
+    ->Arg(60000)
+    ->Complexity(benchmark::oN)
+    ->Unit(benchmark::kMillisecond);
+
 void BM_Simulate(benchmark::State& state) {
   Scenario sc = DefaultScenario();
   sc.motion.kind = "random";
@@ -209,8 +271,8 @@ void EndToEnd(benchmark::State& state, const char* heading_model) {
       benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["calibration_share"] = solve_ms / total_ms;
 }
-// the default (heading_model auto: the seed's calibration plus the flexible heading models) and
-// the seed's method alone
+// the default (heading_model auto: the seed's calibration, then the heading smoother) and the
+// seed's method alone
 void BM_EndToEndTrial(benchmark::State& state) { EndToEnd(state, "auto"); }
 void BM_EndToEndTrialSeedMethod(benchmark::State& state) { EndToEnd(state, "linear"); }
 BENCHMARK(BM_EndToEndTrial)->Unit(benchmark::kMillisecond);

@@ -572,6 +572,24 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
   return out;
 }
 
+double ProfileCost(const ConstraintData& d,
+                   const FixedAxesResidual& f,
+                   const HeadingSmootherParams& p) {
+  p.Validate();
+  if (d.size() < 2) return 0;
+  const Blocks b = MakeBlocks(d, f, p.block_s);
+  double cost = 0;
+  for (size_t i = 0; i < b.size(); ++i) {
+    double lo = std::numeric_limits<double>::infinity();
+    for (int j = 0; j < p.grid_states; ++j) {
+      const double delta = -kPi + 2 * kPi * j / p.grid_states;
+      lo = std::min(lo, BlockCost(b.m[i], std::cos(delta), std::sin(delta)));
+    }
+    cost += std::max(0.0, lo);
+  }
+  return cost;
+}
+
 double RefineAxes(const ConstraintData& d,
                   const std::vector<double>& delta,
                   int iterations,

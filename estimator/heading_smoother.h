@@ -81,6 +81,12 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
                                     const HeadingSmootherParams& params = {},
                                     const std::vector<double>& start_delta_rad = {});
 
+// The constraint's cost with delta free in every block (the minimum over the grid per block,
+// summed): how well a pair of axes can fit whatever delta(t) does. Compares starts cheaply.
+double ProfileCost(const ConstraintData& d,
+                   const FixedAxesResidual& f,
+                   const HeadingSmootherParams& params = {});
+
 // Gauss-Newton on the four axis parameters (spherical, eqs. 6 and 7) with delta(t) per sample
 // held fixed: the axes' half of the alternation with SmoothHeading. Returns the final cost;
 // *converged (optional): the last step was below 1e-10 rad or decreased the cost by less than

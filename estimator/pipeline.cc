@@ -300,41 +300,49 @@ void ChooseSmoother(const Recording& rec,
   PipelineResult& r = *result;
   const CalibrationResult& line = r.calibration;
   const size_t n = rec.size();
-  std::vector<AxesStart> starts;
-  if (line.converged) starts.push_back(StartOf(line));
-  AddSmootherWindowStarts(rec, params, &starts);
-  if (starts.empty()) return;  // the line's verdict stands
-  // a first smoother fit from each start's axes (with the start's line as a first delta(t));
-  // the best one is refined
-  // (the starts compared at one middle q; the best one's q then chosen by cross-validation)
-  HeadingSmootherParams screen = params.smoother;
-  if (starts.size() > 1) screen.fixed_q = params.smoother_start_q;
+  auto fit_from = [&](const AxesStart& s, const HeadingSmootherParams& smoother) {
+    // the smoother from a start's axes, with its line as a first delta(t)
+    std::vector<double> line_delta(n);
+    for (size_t k = 0; k < n; ++k) line_delta[k] = s.a * (rec.t_s[k] - s.t_ref) + s.b;
+    return SmootherFit{s.j1,
+                       s.j2,
+                       SmoothHeading(d, PrepareFixedAxes(d, s.j1, s.j2), smoother, line_delta),
+                       s.converged};
+  };
+  auto straight = [](const SmootherFit& f) {
+    return f.heading.q_rad2_s3 == 0 && f.heading.jump_t_rel_s.empty();
+  };
+  // from the line's axes first: where the evidence asks for no more than the line, the seed's
+  // line it is (the same model, estimated jointly with the axes; refining would keep q = 0 and no
+  // jumps), and no other start is needed
   SmootherFit best;
-  best.heading.cost = std::numeric_limits<double>::infinity();
-  std::vector<double> best_line;
-  for (const AxesStart& s : starts) {
-    std::vector<double> delta(n);
-    for (size_t k = 0; k < n; ++k) delta[k] = s.a * (rec.t_s[k] - s.t_ref) + s.b;
-    SmootherFit fit{
-        s.j1, s.j2, SmoothHeading(d, PrepareFixedAxes(d, s.j1, s.j2), screen, delta), s.converged};
-    if (fit.heading.cost < best.heading.cost) {
-      best = std::move(fit);
-      best_line = std::move(delta);
+  std::vector<AxesStart> starts;
+  if (line.converged) {
+    starts.push_back(StartOf(line));
+    best = fit_from(starts.front(), params.smoother);
+    if (params.heading_model == "auto" && straight(best) && line.usable()) {
+      r.smoother = best.heading;
+      r.heading_model = "linear";
+      r.heading.delta_rad.resize(n);
+      for (size_t k = 0; k < n; ++k) r.heading.delta_rad[k] = line.Delta(rec.t_s[k]);
+      return;
     }
   }
-  if (starts.size() > 1)
-    best.heading =
-        SmoothHeading(d, PrepareFixedAxes(d, best.j1, best.j2), params.smoother, best_line);
-  // the seed's line wherever the evidence does not ask for more (it is then the same model,
-  // estimated jointly with the axes; refining would keep q = 0 and no jumps)
-  const bool straight = best.heading.q_rad2_s3 == 0 && best.heading.jump_t_rel_s.empty();
-  if (params.heading_model == "auto" && straight && line.usable()) {
-    r.smoother = best.heading;
-    r.heading_model = "linear";
-    r.heading.delta_rad.resize(n);
-    for (size_t k = 0; k < n; ++k) r.heading.delta_rad[k] = line.Delta(rec.t_s[k]);
-    return;
+  // else lines on windows, where a wandering delta is nearly straight, may give better axes: the
+  // start whose axes fit best with delta free per block
+  AddSmootherWindowStarts(rec, params, &starts);
+  if (starts.empty()) return;  // the line's verdict stands
+  size_t best_start = 0;
+  double best_profile = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < starts.size() && starts.size() > 1; ++i) {
+    const double c =
+        ProfileCost(d, PrepareFixedAxes(d, starts[i].j1, starts[i].j2), params.smoother);
+    if (c < best_profile) {
+      best_profile = c;
+      best_start = i;
+    }
   }
+  if (!line.converged || best_start > 0) best = fit_from(starts[best_start], params.smoother);
   RefineSmootherFit(d, params, &best);
   r.smoother = best.heading;
   r.heading_model = "smoother";

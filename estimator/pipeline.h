@@ -34,7 +34,6 @@ struct PipelineParams {
   int smoother_axes_rounds = 2;        // alternations of the smoother with the axes
   double smoother_window_s = 8.0;      // windows whose lines give more starts of the axes [s]
   int smoother_start_windows = 4;      // how many (spread over recordings of two windows or more)
-  double smoother_start_q = 1e-2;      // the rate-change intensity the starts are compared at
   double pwl_knot_spacing_s = 2.0;     // knots of the piecewise-linear model [s]
   double spline_knot_spacing_s = 4.0;  // knots of the cubic B-spline model [s]
   FlexibleOptions flexible;
