@@ -196,6 +196,9 @@ Path ViterbiPath(const Blocks& b,
   for (size_t i = 1; i < nb; ++i) {
     const double raw = -kPi + res * state[i];
     path.delta[i] = path.delta[i - 1] + WrapPi(raw - path.delta[i - 1]);
+    // a run of steps faster than wandering (beyond 2 tau per block) is a jump too, spread over a
+    // few blocks; each jump must then pay for itself in the smoother
+    if (std::abs(path.delta[i] - path.delta[i - 1]) > 2 * tau) path.jump[i] = true;
   }
   return path;
 }
@@ -373,7 +376,8 @@ void HeadingSmootherParams::Validate() const {
 HeadingSmootherResult SmoothHeading(const ConstraintData& d,
                                     const FixedAxesResidual& f,
                                     const HeadingSmootherParams& p,
-                                    const std::vector<double>& start_delta) {
+                                    const std::vector<double>& start_delta,
+                                    const std::vector<double>& start_jumps) {
   p.Validate();
   HeadingSmootherResult out;
   const size_t n = d.size();
@@ -420,8 +424,15 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
     start.delta.resize(nb);
     start.jump.assign(nb, false);
     for (size_t i = 0; i < nb; ++i) start.delta[i] = start_delta[std::min(b.begin[i], n - 1)];
-    for (size_t i = 1; i < nb; ++i)
-      start.jump[i] = std::abs(start.delta[i] - start.delta[i - 1]) > 3 * tau;
+    if (start_jumps.empty()) {
+      for (size_t i = 1; i < nb; ++i)
+        start.jump[i] = std::abs(start.delta[i] - start.delta[i - 1]) > 3 * tau;
+    }
+    for (double t : start_jumps) {
+      // the block whose time is nearest
+      const size_t i = std::lower_bound(b.t.begin(), b.t.end(), t) - b.t.begin();
+      if (i < nb) start.jump[i] = true;
+    }
   }
 
   // the carrying angle of a path: the median of u . Rz(delta) v2 over its samples
@@ -458,9 +469,16 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
     // the path from the constraint alone, whose carrying angle (its median: a wrong branch or a
     // false jump over a minority of the samples does not move it) then enters the search
     path = ViterbiPath(b, p, sigma2, {});
+    // the residual correlation again, now from a continuous path (the blocks' own minima jump
+    // between branches where the data are ambiguous, which correlates their residuals)
+    const double floor = path.sigma2 / inflation;
+    const double rho_path = residual_stats(path.delta, &mean_e2);
+    inflation = (1 + rho_path) / (1 - rho_path);
+    const double sigma2_path = floor * inflation;
+    path.sigma2 = sigma2_path;
     if (carrying.on()) {
       carrying.sin_beta = sin_beta_of(path.delta);
-      path = ViterbiPath(b, p, sigma2, carrying);
+      path = ViterbiPath(b, p, sigma2_path, carrying);
     }
     if (have_start) {
       // the given start, where it fits better than the path

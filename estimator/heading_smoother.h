@@ -75,11 +75,14 @@ struct HeadingSmootherResult {
 };
 
 // start_delta_rad (per sample, optional): a first guess the path search is not needed for
-// (the line, say); it is compared with the path and the better start kept.
+// (the line, say); it is compared with the path and the better start kept. start_jumps_t_rel_s:
+// the start's jumps (a previous fit's jump_t_rel_s); without them, the start's steps beyond the
+// path search's smooth range are its jumps.
 HeadingSmootherResult SmoothHeading(const ConstraintData& d,
                                     const FixedAxesResidual& f,
                                     const HeadingSmootherParams& params = {},
-                                    const std::vector<double>& start_delta_rad = {});
+                                    const std::vector<double>& start_delta_rad = {},
+                                    const std::vector<double>& start_jumps_t_rel_s = {});
 
 // The constraint's cost with delta free in every block (the minimum over the grid per block,
 // summed): how well a pair of axes can fit whatever delta(t) does. Compares starts cheaply.

@@ -273,8 +273,11 @@ void RefineSmootherFit(const ConstraintData& d, const PipelineParams& params, Sm
   for (int round = 0; round < params.smoother_axes_rounds; ++round) {
     fit->axes_converged = false;
     RefineAxes(d, fit->heading.delta_rad, 20, &fit->j1, &fit->j2, &fit->axes_converged);
-    fit->heading =
-        SmoothHeading(d, PrepareFixedAxes(d, fit->j1, fit->j2), fixed, fit->heading.delta_rad);
+    fit->heading = SmoothHeading(d,
+                                 PrepareFixedAxes(d, fit->j1, fit->j2),
+                                 fixed,
+                                 fit->heading.delta_rad,
+                                 fit->heading.jump_t_rel_s);
   }
   fit->heading.tried = tried;  // what the choice of q was made from
 }
