@@ -243,12 +243,50 @@ SmootherRun RunSmoother(const ConstraintData& d,
                         int iterations = -1) {
   const size_t nb = b.size();
   const double jump_var = std::pow(p.jump_std_deg * kDegToRad, 2);
+  // each block's samples linearized at x_i, 0 = r0 + H (x - x_i) + n, as information about the
+  // state: Y = sum H H^T / var, y = sum H (H x_i - r0) / var (one evaluation per sample serves
+  // the filter and the residuals of the previous estimate)
+  struct Linearized {
+    Mat3 Y_e = Mat3::Zero(), Y_c = Mat3::Zero();  // the constraint's and the carrying angle's
+    Vec3 y_e = Vec3::Zero(), y_c = Vec3::Zero();
+    double cost = 0, held = 0, carrying_sq = 0;  // sum e^2 (held-out blocks apart), sum r_c^2
+  };
+  std::vector<Linearized> lin(nb);
+  auto linearize = [&](const std::vector<Vec3>& at) {
+    for (size_t i = 0; i < nb; ++i) {
+      Linearized& l = lin[i];
+      l = Linearized{};
+      const bool out = held_out && (*held_out)[i];
+      for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
+        const double tau = d.t_rel_s[k] - b.t[i];
+        double e, de, h, dh;
+        Evaluate(f, k, at[i][0] + at[i][1] * tau, &e, &de, &h, &dh);
+        if (out) {
+          l.held += e * e;
+          continue;
+        }
+        l.cost += e * e;
+        const Vec3 He(de, de * tau, 0);
+        l.Y_e += He * He.transpose();
+        l.y_e += He * (He.dot(at[i]) - e);
+        if (carrying.on()) {
+          // sin(beta) = h + m: the residual h - sin(beta), linear in the state's third component
+          const double r = h - at[i][2];
+          const Vec3 Hc(dh, dh * tau, -1);
+          l.carrying_sq += r * r;
+          l.Y_c += Hc * Hc.transpose();
+          l.y_c += Hc * (Hc.dot(at[i]) - r);
+        }
+      }
+    }
+  };
+  linearize(x);
   std::vector<Vec3> xf(nb), xp(nb);
   std::vector<Mat3> Pf(nb), Pp(nb);
   SmootherRun run;
   for (int it = 0; it < (iterations > 0 ? iterations : p.iterations); ++it) {
-    // forward filter, linearized at x; sequential scalar updates within a block (none in a
-    // held-out block: the state only predicts there)
+    // forward filter: predict, then the block's information (none in a held-out block: the
+    // state only predicts there)
     Vec3 xe = x[0];
     Mat3 P = Mat3::Zero();
     P(0, 0) = 1e2;
@@ -276,23 +314,18 @@ SmootherRun RunSmoother(const ConstraintData& d,
       }
       xp[i] = xe;
       Pp[i] = P;
-      const bool measure = !held_out || !(*held_out)[i];
-      // 0 = r0 + H (x - x_lin) + n, n ~ N(0, var)  ->  z = H x_lin - r0 = H x + n
-      auto update = [&](double r0, const Vec3& H, double var) {
-        const double z = H.dot(x[i]) - r0;
-        const Vec3 PH = P * H;
-        const Vec3 K = PH / (H.dot(PH) + var);
-        xe += K * (z - H.dot(xe));
-        P -= K * PH.transpose();
-      };
-      const double carrying_var = carrying.var * b.count(i);
-      for (size_t k = b.begin[i]; measure && k < b.begin[i + 1]; ++k) {
-        const double tau = d.t_rel_s[k] - b.t[i];
-        double e0, de, h0, dh;
-        Evaluate(f, k, x[i][0] + x[i][1] * tau, &e0, &de, &h0, &dh);
-        update(e0, Vec3(de, de * tau, 0), sigma2);
-        // sin(beta) = h + m: the residual h - sin(beta), linear in the state's third component
-        if (carrying.on()) update(h0 - x[i][2], Vec3(dh, dh * tau, -1), carrying_var);
+      if (!held_out || !(*held_out)[i]) {
+        const Linearized& l = lin[i];
+        const double carrying_var = carrying.var * b.count(i);
+        Mat3 Y = l.Y_e / sigma2;
+        Vec3 y = l.y_e / sigma2;
+        if (carrying.on()) {
+          Y += l.Y_c / carrying_var;
+          y += l.y_c / carrying_var;
+        }
+        const Mat3 P_inv = P.inverse();
+        P = (P_inv + Y).inverse();
+        xe = P * (P_inv * xe + y);
       }
       xf[i] = xe;
       Pf[i] = P;
@@ -310,26 +343,14 @@ SmootherRun RunSmoother(const ConstraintData& d,
       xs[i] = xf[i] + C * (xs[i + 1] - xp[i + 1]);
       Ps[i] = Pf[i] + C * (Ps[i + 1] - Pp[i + 1]) * C.transpose();
     }
-    // residuals and data information at the new estimate
+    // residuals and data information at the new estimate (its linearization for the next pass)
+    linearize(xs);
     double cost = 0, peff = 0, held = 0, carrying_nats = 0;
     for (size_t i = 0; i < nb; ++i) {
-      Mat3 I = Mat3::Zero();
-      const bool out = held_out && (*held_out)[i];
-      for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
-        const double tau = d.t_rel_s[k] - b.t[i];
-        double e, de, h, dh;
-        Evaluate(f, k, xs[i][0] + xs[i][1] * tau, &e, &de, &h, &dh);
-        if (out) {
-          held += e * e;
-          continue;
-        }
-        cost += e * e;
-        const Vec3 H(de, de * tau, 0);
-        I += H * H.transpose();
-        if (carrying.on())
-          carrying_nats += (h - xs[i][2]) * (h - xs[i][2]) / (2 * carrying.var * b.count(i));
-      }
-      peff += (I * Ps[i]).trace() / sigma2;
+      cost += lin[i].cost;
+      held += lin[i].held;
+      peff += (lin[i].Y_e * Ps[i]).trace() / sigma2;
+      if (carrying.on()) carrying_nats += lin[i].carrying_sq / (2 * carrying.var * b.count(i));
     }
     x = xs;
     run.x = xs;
@@ -570,8 +591,8 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
     for (const auto& [first, last] : events) {
       std::vector<bool> without = path.jump;
       for (size_t i = first; i <= last; ++i) without[i] = false;
-      const SmootherRun trial =
-          RunSmoother(d, f, b, run.x, m.q, &without, path.sigma2, inflation, carrying, p);
+      const SmootherRun trial = RunSmoother(
+          d, f, b, run.x, m.q, &without, path.sigma2, inflation, carrying, p, nullptr, 2);
       if (trial.nats - run.nats < p.path_jump_cost) {
         path.jump = without;
         run = trial;
