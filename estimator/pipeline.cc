@@ -236,22 +236,11 @@ void ChooseAmongLines(const Recording& rec,
   r.calibration.j1_S1 = pick.j1;
   r.calibration.j2_S2 = pick.j2;
   if (pick.knots_s > 0) {
-    // the flexible model's axes: refresh the carrying angle and excitation diagnostics
+    // the flexible model's axes and delta(t): its own diagnostics and verdict (the line's may not
+    // hold for it)
     r.calibration.iterations += pick.iterations;
     r.calibration.converged = r.calibration.converged && pick.converged;
-    double beta = 0;
-    for (size_t k = 0; k < n; ++k)
-      beta += std::asin(std::clamp(
-          (rec.q_E1S1[k] * pick.j1).dot(Rz(pick.delta[k]) * (rec.q_E2S2[k] * pick.j2)), -1.0, 1.0));
-    r.calibration.carrying_angle_deg = beta / n * kRadToDeg;
-    r.calibration.rms_residual = std::sqrt(cost[chosen] / n);
-    r.calibration.cost = cost[chosen];
-    // the verdict of the flexible model itself (the line's may not hold for it)
-    const bool converged = r.calibration.converged;
     DiagnoseTrack(d, params.calibration, pick.delta, &r.calibration);
-    r.calibration.converged = converged;
-    if (r.calibration.identifiable && !converged)
-      r.calibration.reason = "the solver did not converge";
   }
 }
 
