@@ -66,10 +66,11 @@ Scenario ScenarioFromFlags(const std::string& file, int64_t seed) {
 
 int RunSimulate() {
   const SimulateOptions& o = g_simulate;
+  CheckOutputPaths({o.scenario}, {{"--out", o.out}, {"--truth", o.truth}});
   const Scenario sc = ScenarioFromFlags(o.scenario, o.seed);
   const Simulation sim = Simulate(sc);
-  WriteRecordingCsv(sim.recording, o.out);
-  WriteFileAtomically(o.truth, TruthToJson(sim.truth, sc));
+  WriteFilesAtomically(
+      {{o.out, RecordingToCsv(sim.recording)}, {o.truth, TruthToJson(sim.truth, sc)}});
 
   const Truth& t = sim.truth;
   const auto [fe_lo, fe_hi] = MinMax(t.fe_deg);
@@ -151,8 +152,9 @@ int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
       std::isnan(run.convergence_s) ? std::string("null") : fmt::format("{}", run.convergence_s),
       run.mean_push_us,
       run.max_push_us);
-  WriteFileAtomically(o.out, json);
-  if (!o.angles.empty()) WriteFileAtomically(o.angles, csv);
+  std::vector<std::pair<std::string, std::string>> files = {{o.out, json}};
+  if (!o.angles.empty()) files.push_back({o.angles, csv});
+  WriteFilesAtomically(files);
   fmt::print("online        {} samples, {} refits over {:.0f} s windows every {:.1f} s\n",
              rec.size(),
              run.updates,
@@ -174,6 +176,7 @@ int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
 
 int RunCalibrate() {
   const CalibrateOptions& o = g_calibrate;
+  CheckOutputPaths({o.recording}, {{"--out", o.out}, {"--angles", o.angles}});
   const Recording rec = ReadRecordingCsv(o.recording);
   PipelineParams params;
   params.calibration.solver = o.solver;
@@ -208,8 +211,9 @@ int RunCalibrate() {
   // everything computed before anything is written
   const std::string json = PipelineResultToJson(r, params, rec);
   const std::string angles = o.angles.empty() ? "" : AnglesToCsv(r, rec);
-  WriteFileAtomically(o.out, json);
-  if (!o.angles.empty()) WriteFileAtomically(o.angles, angles);
+  std::vector<std::pair<std::string, std::string>> files = {{o.out, json}};
+  if (!o.angles.empty()) files.push_back({o.angles, angles});
+  WriteFilesAtomically(files);
 
   fmt::print("recording     {} ({} samples, {:.1f} s, {:.0f} Hz{})\n",
              o.recording,

@@ -1,7 +1,10 @@
 #include "common/recording.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -201,7 +204,7 @@ Recording ReadRecordingCsv(const std::string& path) {
   return rec;
 }
 
-void WriteRecordingCsv(const Recording& rec, const std::string& path) {
+std::string RecordingToCsv(const Recording& rec) {
   std::string out;
   out.reserve(rec.size() * 300 + 256);
   out +=
@@ -246,26 +249,80 @@ void WriteRecordingCsv(const Recording& rec, const std::string& path) {
     }
     out += '\n';
   }
-  WriteFileAtomically(path, out);
+  return out;
 }
 
+void WriteRecordingCsv(const Recording& rec, const std::string& path) {
+  WriteFileAtomically(path, RecordingToCsv(rec));
+}
+
+namespace {
+
+// a temporary name beside path, unique per process and call (two writers never share one)
+std::string TemporaryName(const std::string& path) {
+  static std::atomic<unsigned> counter{0};
+  return path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+}
+
+}  // namespace
+
 void WriteFileAtomically(const std::string& path, const std::string& content) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw InputError(path, 0, "", "cannot write file");
+  WriteFilesAtomically({{path, content}});
+}
+
+void WriteFilesAtomically(const std::vector<std::pair<std::string, std::string>>& files) {
+  // every content to its temporary first; any failure removes them all and touches no file
+  std::vector<std::string> tmps;
+  auto discard = [&tmps] {
+    for (const std::string& t : tmps) std::remove(t.c_str());
+  };
+  for (const auto& [path, content] : files) {
+    tmps.push_back(TemporaryName(path));
+    std::ofstream f(tmps.back(), std::ios::binary | std::ios::trunc);
+    if (!f) {
+      discard();
+      throw InputError(path, 0, "", "cannot write file");
+    }
     f.write(content.data(), static_cast<std::streamsize>(content.size()));
     f.flush();
     if (!f) {
-      std::remove(tmp.c_str());
+      f.close();
+      discard();
       throw InputError(path, 0, "", "writing failed");
     }
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw InputError(path, 0, "", "cannot move the finished file into place: " + ec.message());
+  // then into place
+  for (size_t i = 0; i < files.size(); ++i) {
+    std::error_code ec;
+    std::filesystem::rename(tmps[i], files[i].first, ec);
+    if (ec) {
+      for (size_t j = i; j < tmps.size(); ++j) std::remove(tmps[j].c_str());
+      throw InputError(
+          files[i].first, 0, "", "cannot move the finished file into place: " + ec.message());
+    }
+  }
+}
+
+void CheckOutputPaths(const std::vector<std::string>& inputs,
+                      const std::vector<std::pair<std::string, std::string>>& outputs) {
+  // the same file: the same absolute, normalized path, links resolved where they exist
+  auto resolved = [](const std::string& p) {
+    std::error_code ec;
+    const std::filesystem::path abs = std::filesystem::absolute(p, ec);
+    const std::filesystem::path c = std::filesystem::weakly_canonical(abs, ec);
+    return (ec ? abs : c).lexically_normal();
+  };
+  auto same = [&](const std::string& a, const std::string& b) {
+    return resolved(a) == resolved(b);
+  };
+  for (size_t i = 0; i < outputs.size(); ++i) {
+    const auto& [flag, path] = outputs[i];
+    if (path.empty()) continue;
+    for (const std::string& in : inputs)
+      if (same(path, in)) throw InputError(path, 0, "", flag + " would overwrite the input " + in);
+    for (size_t j = 0; j < i; ++j)
+      if (!outputs[j].second.empty() && same(path, outputs[j].second))
+        throw InputError(path, 0, "", flag + " and " + outputs[j].first + " name the same file");
   }
 }
 

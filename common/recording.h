@@ -14,6 +14,7 @@
 #include <Eigen/Geometry>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace elbowcal {
@@ -64,8 +65,18 @@ Recording ReadRecordingCsv(const std::string& path);
 // complete or not at all.
 void WriteRecordingCsv(const Recording& rec, const std::string& path);
 
-// Writes `content` to `path` through a temporary file and a rename, so that a reader never sees a
-// half-written file. Throws InputError when the file cannot be written.
+// The CSV text WriteRecordingCsv writes.
+std::string RecordingToCsv(const Recording& rec);
+
+// Writes `content` to `path` through a temporary file (unique per writer) and a rename, so that a
+// reader never sees a half-written file. Throws InputError when the file cannot be written.
 void WriteFileAtomically(const std::string& path, const std::string& content);
+// Several files as one: (path, content) pairs, all written to temporaries before any is moved
+// into place, so that a failure leaves none of them written.
+void WriteFilesAtomically(const std::vector<std::pair<std::string, std::string>>& files);
+// Refuses (InputError) an output path that names an input, or the same file as another output:
+// outputs are (flag, path) pairs for the message; empty paths are skipped.
+void CheckOutputPaths(const std::vector<std::string>& inputs,
+                      const std::vector<std::pair<std::string, std::string>>& outputs);
 
 }  // namespace elbowcal

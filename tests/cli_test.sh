@@ -89,5 +89,28 @@ check "bad scenario writes nothing" test ! -e "$dir/x.csv"
 check "missing file exits with status 2" test $? -eq 2
 check "missing file says so in one line" test "$(wc -l < "$dir/err.txt")" -eq 1
 
+# outputs that would overwrite an input or each other: status 2, one line, every file intact
+cp "$dir/rec.csv" "$dir/keep.csv"
+"$bin" calibrate "$dir/keep.csv" --out "$dir/keep.csv" 2> "$dir/err.txt" > /dev/null
+check "--out equal to the input: status 2" test $? -eq 2
+check "--out equal to the input: one line" test "$(wc -l < "$dir/err.txt")" -eq 1
+check "--out equal to the input: the input intact" cmp -s "$dir/keep.csv" "$dir/rec.csv"
+"$bin" calibrate "$dir/rec.csv" --out "$dir/same.json" --angles "$dir/./same.json" 2> "$dir/err.txt" > /dev/null
+check "--out equal to --angles: status 2" test $? -eq 2
+check "--out equal to --angles: nothing written" test ! -e "$dir/same.json"
+(cd "$dir" && "$bin" calibrate rec.csv --out rel.json --angles ./rel.json 2> /dev/null > /dev/null)
+check "--out equal to --angles, relative: status 2" test $? -eq 2
+"$bin" simulate --out "$dir/both" --truth "$dir/both" 2> /dev/null > /dev/null
+check "simulate --out equal to --truth: status 2" test $? -eq 2
+check "simulate --out equal to --truth: nothing written" test ! -e "$dir/both"
+# a failed command leaves no part of its output
+"$bin" calibrate "$dir/rec.csv" --out "$dir/half.json" --angles "$dir/nodir/a.csv" 2> /dev/null > /dev/null
+check "unwritable --angles: status 2" test $? -eq 2
+check "unwritable --angles: --out not written either" test ! -e "$dir/half.json"
+"$bin" simulate --out "$dir/half.csv" --truth "$dir/nodir/t.json" 2> /dev/null > /dev/null
+check "unwritable --truth: status 2" test $? -eq 2
+check "unwritable --truth: --out not written either" test ! -e "$dir/half.csv"
+check "no temporaries left" test -z "$(ls "$dir" | grep '\.tmp\.')"
+
 [ $fail -eq 0 ] && echo "cli_test: all passed"
 exit $fail
