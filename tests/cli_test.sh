@@ -2,7 +2,7 @@
 # The CLI as a user runs it: good runs write their files, bad input gives one line naming the
 # file/key and a non-zero exit, and nothing half-written is left behind.
 set -u
-bin=$1
+bin=$(realpath "$1")
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 fail=0
