@@ -410,7 +410,11 @@ void DiagnoseTrack(const ConstraintData& d,
   SampleDerivatives s;
   for (size_t k = 0; k < n; ++k) {
     double e;
-    EvaluateSample(d, k, v1, v2, delta[k], &e, &s);
+    const double cd = std::cos(delta[k]), sd = std::sin(delta[k]);
+    auto rz = [cd, sd](const Eigen::Vector3d& x) {
+      return Eigen::Vector3d(cd * x.x() - sd * x.y(), sd * x.x() + cd * x.y(), x.z());
+    };
+    EvaluateSampleCS(d, k, v1, v2, cd, sd, &e, &s);
     cost += e * e;
     Eigen::Matrix<double, 6, 1> row;
     row << s.de_dj1.dot(t1), s.de_dj1.dot(f1), s.de_dj2.dot(t2), s.de_dj2.dot(f2),
@@ -418,8 +422,8 @@ void DiagnoseTrack(const ConstraintData& d,
     JtJ.selfadjointView<Eigen::Lower>().rankUpdate(row);
     // carrying angle and the hinge rates: w_rel = -(w_fe j1 + w_ps j2) + residual
     const Eigen::Vector3d u = d.R_E1S1[k] * v1;
-    const Eigen::Vector3d v = Rz(delta[k]) * (d.R_E2S2[k] * v2);
-    const Eigen::Vector3d w_rel = d.w_S1_E1[k] - Rz(delta[k]) * d.w_S2_E2[k];
+    const Eigen::Vector3d v = rz(d.R_E2S2[k] * v2);
+    const Eigen::Vector3d w_rel = d.w_S1_E1[k] - rz(d.w_S2_E2[k]);
     wrel2 += w_rel.squaredNorm();
     const double c = u.dot(v);
     beta_sum += std::asin(std::clamp(c, -1.0, 1.0));

@@ -214,6 +214,21 @@ struct SmootherRun {
 };
 
 // e_k and de/ddelta at delta; with h: also h_k = u . Rz(delta) v2 and dh/ddelta
+// the same with c = cos(delta), s = sin(delta) given
+void EvaluateCS(const FixedAxesResidual& f,
+                size_t k,
+                double c,
+                double s,
+                double* e,
+                double* de,
+                double* h,
+                double* dh) {
+  *e = f.alpha[k] + f.beta[k] * c + f.gamma[k] * s;
+  *de = -f.beta[k] * s + f.gamma[k] * c;
+  *h = f.dot0[k] + f.dotc[k] * c + f.dots[k] * s;
+  *dh = -f.dotc[k] * s + f.dots[k] * c;
+}
+
 void Evaluate(const FixedAxesResidual& f,
               size_t k,
               double delta,
@@ -257,10 +272,25 @@ SmootherRun RunSmoother(const ConstraintData& d,
       Linearized& l = lin[i];
       l = Linearized{};
       const bool out = held_out && (*held_out)[i];
+      // cos, sin of delta along the block: exact at its first sample, then (uniform sampling) a
+      // rotation by rate * dt per sample; a block is short, so rounding stays near 1e-15
+      double c = 1, sn = 0, cr = 1, sr = 0;
+      if (d.uniform_dt_s > 0) {
+        cr = std::cos(at[i][1] * d.uniform_dt_s);
+        sr = std::sin(at[i][1] * d.uniform_dt_s);
+      }
       for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
         const double tau = d.t_rel_s[k] - b.t[i];
+        if (k == b.begin[i] || d.uniform_dt_s <= 0) {
+          c = std::cos(at[i][0] + at[i][1] * tau);
+          sn = std::sin(at[i][0] + at[i][1] * tau);
+        } else {
+          const double c_next = c * cr - sn * sr;
+          sn = sn * cr + c * sr;
+          c = c_next;
+        }
         double e, de, h, dh;
-        Evaluate(f, k, at[i][0] + at[i][1] * tau, &e, &de, &h, &dh);
+        EvaluateCS(f, k, c, sn, &e, &de, &h, &dh);
         if (out) {
           l.held += e * e;
           continue;
