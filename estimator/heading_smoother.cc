@@ -587,7 +587,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
       if (qs.size() > 1 || have_jumps) {
         for (const std::vector<char>& held : fold)
           m.cv +=
-              RunSmoother(d, f, b, m.run.x, q, jumps, path.sigma2, inflation, carrying, p, &held, 1)
+              RunSmoother(d, f, b, m.run.x, q, jumps, path.sigma2, inflation, carrying, p, &held, 2)
                   .held_out_cost;
       }
       models.push_back(std::move(m));

@@ -334,19 +334,7 @@ void ChooseSmoother(const Recording& rec,
       best_start = i;
     }
   }
-  if (!line.converged) {
-    best = fit_from(starts[best_start], params.smoother);
-  } else if (best_start > 0) {
-    // the rate-change intensity the line's axes chose, and its neighbours on the grid
-    HeadingSmootherParams near = params.smoother;
-    const double q = best.heading.q_rad2_s3;
-    near.q_grid.clear();
-    for (double g : params.smoother.q_grid)
-      if (g == q || (q > 0 && g >= q / 11 && g <= q * 11)) near.q_grid.push_back(g);
-    const std::vector<HeadingSmootherResult::Tried> tried = best.heading.tried;
-    best = fit_from(starts[best_start], near);
-    best.heading.tried.insert(best.heading.tried.begin(), tried.begin(), tried.end());
-  }
+  if (!line.converged || best_start > 0) best = fit_from(starts[best_start], params.smoother);
   RefineSmootherFit(d, params, &best);
   r.smoother = best.heading;
   r.heading_model = "smoother";
