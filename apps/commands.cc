@@ -2,13 +2,16 @@
 
 #include <fmt/core.h>
 
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <numeric>
+#include <optional>
 
 #include "common/recording.h"
 #include "common/rotation.h"
@@ -25,7 +28,7 @@ namespace {
 
 struct SimulateOptions {
   std::string scenario;
-  int64_t seed = -1;
+  std::string seed;  // empty: the scenario's
   std::string out;
   std::string truth;
 } g_simulate;
@@ -58,9 +61,22 @@ std::pair<double, double> MinMax(const std::vector<double>& v) {
   return {*lo, *hi};
 }
 
-Scenario ScenarioFromFlags(const std::string& file, int64_t seed) {
+// a whole number in [0, 2^64): digits only, no sign, no overflow (flag names the option)
+uint64_t ParseUnsigned(const std::string& text, const std::string& flag) {
+  uint64_t v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || ec != std::errc() || end != text.data() + text.size())
+    throw std::invalid_argument(flag + ": expected a whole number from 0 to " +
+                                std::to_string(std::numeric_limits<uint64_t>::max()) + ", got '" +
+                                text + "'");
+  return v;
+}
+
+Scenario ScenarioFromFlags(const std::string& file, const std::string& seed) {
+  const std::optional<uint64_t> s =
+      seed.empty() ? std::nullopt : std::optional<uint64_t>(ParseUnsigned(seed, "--seed"));
   Scenario sc = file.empty() ? DefaultScenario() : LoadScenario(file);
-  if (seed >= 0) sc.seed = static_cast<uint64_t>(seed);
+  if (s) sc.seed = *s;
   return sc;
 }
 
@@ -425,10 +441,17 @@ int RunSweepCommand() {
   so.save_first = o.save_first;
   so.progress = !o.quiet;
   if (!o.shard.empty()) {
-    unsigned long k = 0, n = 0;
-    char tail = 0;
-    if (std::sscanf(o.shard.c_str(), "%lu/%lu%c", &k, &n, &tail) != 2 || n == 0 || k >= n)
-      throw ConfigError("--shard", "", "expected K/N with 0 <= K < N, got '" + o.shard + "'");
+    const size_t slash = o.shard.find('/');
+    const std::string bad = "--shard: expected K/N with 0 <= K < N, got '" + o.shard + "'";
+    if (slash == std::string::npos) throw std::invalid_argument(bad);
+    uint64_t k = 0, n = 0;
+    try {
+      k = ParseUnsigned(o.shard.substr(0, slash), "--shard");
+      n = ParseUnsigned(o.shard.substr(slash + 1), "--shard");
+    } catch (const std::invalid_argument&) {
+      throw std::invalid_argument(bad);
+    }
+    if (n == 0 || k >= n) throw std::invalid_argument(bad);
     so.shard_index = k;
     so.shard_count = n;
   }

@@ -107,6 +107,8 @@ Recording ReadRecordingCsv(const std::string& path) {
   while (std::getline(in, line)) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
+    // a UTF-8 byte order mark (spreadsheet exports) is not part of the first column's name
+    if (line_no == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
     if (IsBlankOrComment(line)) continue;
     header = SplitCsvLine(line);
     break;
@@ -165,6 +167,15 @@ Recording ReadRecordingCsv(const std::string& path) {
     };
     double v[kRequiredColumns.size()];
     for (size_t i = 0; i < req.size(); ++i) v[i] = parse(req[i]);
+    // no IMU measures angular rates beyond kMaxGyroRadS: a unit or column mix-up
+    for (size_t i = 1; i <= 6; ++i)
+      if (std::abs(v[i]) > kMaxGyroRadS)
+        throw InputError(path,
+                         line_no,
+                         header[req[i]],
+                         "angular rate " + fields[req[i]] +
+                             " rad/s is beyond any gyroscope's range (" +
+                             std::to_string(static_cast<int>(kMaxGyroRadS)) + " rad/s)");
 
     if (!rec.t_s.empty() && !(v[0] > rec.t_s.back()))
       throw InputError(

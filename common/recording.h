@@ -59,6 +59,8 @@ class InputError : public std::runtime_error {
 constexpr size_t kMinRecordingSamples = 10;
 // quaternions whose norm is further than this from 1 are rejected, others are normalized
 constexpr double kQuatNormTolerance = 1e-2;
+// gyro values beyond this are rejected [rad/s] (MEMS gyroscopes end near 35 rad/s)
+constexpr double kMaxGyroRadS = 1e3;
 
 Recording ReadRecordingCsv(const std::string& path);
 // Writes all columns with full double precision (round trips bitwise); the file appears

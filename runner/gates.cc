@@ -21,6 +21,7 @@ std::vector<GateCheck> RunGates(const std::string& path, int jobs) {
   } catch (const YAML::Exception& e) {
     throw ConfigError(path, "", "cannot read gates: " + e.msg);
   }
+  RejectDuplicateKeys(root, path);
   if (!root["gates"] || !root["gates"].IsSequence())
     throw ConfigError(path, "gates", "expected a list of gates");
   std::set<std::string> metric_names;

@@ -253,6 +253,7 @@ Sweep LoadSweep(const std::string& path) {
   } catch (const YAML::Exception& e) {
     throw ConfigError(path, "", "not valid YAML: " + e.msg, e.mark.line + 1);
   }
+  RejectDuplicateKeys(root, path);
   if (!root.IsMap()) throw ConfigError(path, "", "expected a map with base, set, vary, seeds");
   const std::set<std::string> known = {"name", "base", "set", "vary", "seeds", "table1"};
   for (const auto& kv : root) {
@@ -275,6 +276,7 @@ Sweep LoadSweep(const std::string& path) {
     if (!fs::is_regular_file(p))
       throw ConfigError(path, "base", "file '" + p.string() + "' does not exist");
     s.base = YAML::LoadFile(p.string());
+    RejectDuplicateKeys(s.base, p.string());
     // files named in the base are relative to it: make them absolute
     for (const char* k : {"model", "motion"}) {
       if (s.base[k] && s.base[k]["file"] && s.base[k]["file"].IsScalar()) {

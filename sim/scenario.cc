@@ -352,6 +352,26 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
   return sc;
 }
 
+void RejectDuplicateKeys(const YAML::Node& node, const std::string& file, const std::string& path) {
+  // yaml-cpp keeps both entries of a repeated key and answers with the first: refuse instead
+  if (node.IsMap()) {
+    std::set<std::string> seen;
+    for (const auto& kv : node) {
+      const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : "(non-scalar key)";
+      const std::string where = path.empty() ? key : path + "." + key;
+      if (!seen.insert(key).second)
+        throw ConfigError(file,
+                          where,
+                          "appears twice in the same map",
+                          kv.first.Mark().line >= 0 ? kv.first.Mark().line + 1 : 0);
+      RejectDuplicateKeys(kv.second, file, where);
+    }
+  } else if (node.IsSequence()) {
+    for (size_t i = 0; i < node.size(); ++i)
+      RejectDuplicateKeys(node[i], file, path + "[" + std::to_string(i) + "]");
+  }
+}
+
 Scenario LoadScenario(const std::string& path) {
   YAML::Node node;
   try {
@@ -361,6 +381,7 @@ Scenario LoadScenario(const std::string& path) {
   } catch (const YAML::Exception& e) {
     throw ConfigError(path, "", "not valid YAML: " + e.msg, e.mark.line + 1);
   }
+  RejectDuplicateKeys(node, path);
   return ScenarioFromYaml(node, path);
 }
 

@@ -172,6 +172,12 @@ Scenario DefaultScenario();
 Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file);
 Scenario LoadScenario(const std::string& path);
 
+// Throws ConfigError (file, dotted key, line) for a key that appears twice in one map, anywhere
+// below node (yaml-cpp would silently take the first).
+void RejectDuplicateKeys(const YAML::Node& node,
+                         const std::string& file,
+                         const std::string& path = "");
+
 // Sets a dotted key ("motion.speed") in a YAML tree, creating maps on the way.
 void SetYamlKey(YAML::Node root, const std::string& dotted_key, const YAML::Node& value);
 

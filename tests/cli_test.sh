@@ -112,5 +112,16 @@ check "unwritable --truth: status 2" test $? -eq 2
 check "unwritable --truth: --out not written either" test ! -e "$dir/half.csv"
 check "no temporaries left" test -z "$(ls "$dir" | grep '\.tmp\.')"
 
+# seeds and shards are whole numbers in range, nothing else
+"$bin" simulate --seed -5 --out "$dir/s.csv" --truth "$dir/s.json" 2> "$dir/err.txt" > /dev/null
+check "negative --seed: status 2" test $? -eq 2
+check "negative --seed: names the flag" grep -q -- "--seed" "$dir/err.txt"
+"$bin" simulate --seed 18446744073709551616 --out "$dir/s.csv" --truth "$dir/s.json" 2> /dev/null > /dev/null
+check "overflowing --seed: status 2" test $? -eq 2
+check "bad --seed: nothing written" test ! -e "$dir/s.csv"
+"$bin" sweep "$dir/sweep.yaml" --out "$dir/shneg" --shard 1/-3 --quiet 2> "$dir/err.txt" > /dev/null
+check "negative --shard: status 2" test $? -eq 2
+check "negative --shard: names the flag" grep -q -- "--shard" "$dir/err.txt"
+
 [ $fail -eq 0 ] && echo "cli_test: all passed"
 exit $fail

@@ -151,6 +151,24 @@ TEST(RecordingTest, RejectsQuaternionFarFromUnitNorm) {
       "norm");
 }
 
+TEST(RecordingTest, RejectsGyroValuesBeyondAnySensor) {
+  // finite but absurd: 1e200 rad/s is a unit or column mix-up, not a measurement
+  ExpectRejected(
+      WriteVariant("huge.csv", kHeader, 2, "0.02,0.1,0.2,1e200,0.4,0.5,0.6,1,0,0,0,1,0,0,0"),
+      4,
+      "gyr1_z",
+      "beyond any gyroscope");
+}
+
+TEST(RecordingTest, SkipsAUtf8ByteOrderMark) {
+  const std::string plain = WriteVariant("plain.csv", kHeader, -1, "");
+  const std::string bom = WriteVariant("bom.csv", std::string("\xEF\xBB\xBF") + kHeader, -1, "");
+  const Recording a = ReadRecordingCsv(plain), b = ReadRecordingCsv(bom);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(a.t_s, b.t_s);
+  EXPECT_EQ(a.w_S1[3], b.w_S1[3]);
+}
+
 TEST(RecordingTest, RejectsTooFewRows) {
   ExpectRejected(WriteVariant("few.csv", kHeader, -1, "", 5), 6, "", "too few samples");
 }

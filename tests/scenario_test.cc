@@ -132,6 +132,20 @@ TEST(ScenarioTest, EveryListedKeyIsAccepted) {
   }
 }
 
+TEST(ScenarioTest, DuplicatedKeyNamesKeyAndLine) {
+  const std::string path = (std::filesystem::temp_directory_path() / "elbowcal_dup.yaml").string();
+  std::ofstream(path) << "motion:\n  kind: random\n  rate_hz: 50\n  kind: fe_only\n";
+  try {
+    LoadScenario(path);
+    ADD_FAILURE() << "a duplicated key was accepted";
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path + ":4"), std::string::npos) << what;
+    EXPECT_NE(what.find("motion.kind"), std::string::npos) << what;
+    EXPECT_NE(what.find("twice"), std::string::npos) << what;
+  }
+}
+
 TEST(ScenarioTest, BadYamlFileNamesFileAndLine) {
   const std::string path = (std::filesystem::temp_directory_path() / "elbowcal_bad.yaml").string();
   std::ofstream(path) << "motion:\n  kind: [unclosed\n";
