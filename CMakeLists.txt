@@ -12,6 +12,7 @@ endif()
 option(ELBOWCAL_BUILD_TESTS "Build the unit tests and accuracy gates" ON)
 option(ELBOWCAL_BUILD_BENCH "Build the benchmarks when Google Benchmark is found" ON)
 option(ELBOWCAL_NATIVE "Compile for this machine's CPU (-march=native): faster, not portable" OFF)
+option(ELBOWCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (use Debug)" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
@@ -25,6 +26,10 @@ find_package(Threads REQUIRED)
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 if(ELBOWCAL_NATIVE)
   add_compile_options(-march=native)
+endif()
+if(ELBOWCAL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
 endif()
 
 # where the binaries find the shipped model, scenarios and plotting script

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -66,8 +67,46 @@ std::vector<std::string> SplitComma(const std::string& line) {
   return f;
 }
 
+// one row of trials.csv, strictly: trial and seed whole numbers, the trial one of this sweep's,
+// numbers or nan in the metric columns (path and line_no for the message)
+TrialRow RowFromCsv(const Sweep& s, const std::string& line, const std::string& path, int line_no) {
+  const std::vector<std::string> metrics = MetricNames();
+  const std::vector<std::string> f = SplitComma(line);
+  if (f.size() != 2 + s.axes.size() + metrics.size() + 1)
+    throw InputError(path, line_no, "", "wrong number of fields");
+  auto whole = [&](const std::string& x, const char* column) {
+    uint64_t v = 0;
+    const auto [end, ec] = std::from_chars(x.data(), x.data() + x.size(), v);
+    if (x.empty() || ec != std::errc() || end != x.data() + x.size())
+      throw InputError(path, line_no, column, "not a whole number: '" + x + "'");
+    return v;
+  };
+  auto number = [&](const std::string& x, const std::string& column) {
+    if (x == "nan") return std::nan("");
+    double v = 0;
+    const auto [end, ec] = std::from_chars(x.data(), x.data() + x.size(), v);
+    if (x.empty() || ec != std::errc() || end != x.data() + x.size())
+      throw InputError(path, line_no, column, "not a number: '" + x + "'");
+    return v;
+  };
+  TrialRow r;
+  r.trial = whole(f[0], "trial");
+  if (r.trial >= s.num_trials())
+    throw InputError(
+        path,
+        line_no,
+        "trial",
+        fmt::format("trial {} is not one of this sweep's {}", r.trial, s.num_trials()));
+  r.seed = whole(f[1], "seed");
+  for (size_t a = 0; a < s.axes.size(); ++a) r.labels.push_back(f[2 + a]);
+  for (size_t m = 0; m < metrics.size(); ++m)
+    r.metrics.emplace_back(metrics[m], number(f[2 + s.axes.size() + m], metrics[m]));
+  r.total_ms = number(f.back(), "total_ms");
+  return r;
+}
+
 // rows of a trials.csv written by this sweep; an incomplete last line (interrupted write) is
-// dropped, a foreign header is an error
+// dropped, a foreign header, a malformed row or a trial listed twice is an error
 std::vector<TrialRow> ReadTrialsCsv(const Sweep& s, const std::string& path) {
   std::vector<TrialRow> rows;
   std::ifstream in(path);
@@ -78,7 +117,7 @@ std::vector<TrialRow> ReadTrialsCsv(const Sweep& s, const std::string& path) {
   if (!text.empty() && text.back() != '\n') text.erase(text.rfind('\n') + 1);
   std::stringstream lines(text);
   std::string line;
-  const std::vector<std::string> metrics = MetricNames();
+  std::set<size_t> seen;
   int line_no = 0;
   while (std::getline(lines, line)) {
     ++line_no;
@@ -87,16 +126,9 @@ std::vector<TrialRow> ReadTrialsCsv(const Sweep& s, const std::string& path) {
         throw InputError(path, 1, "", "written by a different sweep (header differs)");
       continue;
     }
-    const std::vector<std::string> f = SplitComma(line);
-    if (f.size() != 2 + s.axes.size() + metrics.size() + 1)
-      throw InputError(path, line_no, "", "wrong number of fields");
-    TrialRow r;
-    r.trial = std::stoull(f[0]);
-    r.seed = std::stoull(f[1]);
-    for (size_t a = 0; a < s.axes.size(); ++a) r.labels.push_back(f[2 + a]);
-    for (size_t m = 0; m < metrics.size(); ++m)
-      r.metrics.emplace_back(metrics[m], std::strtod(f[2 + s.axes.size() + m].c_str(), nullptr));
-    r.total_ms = std::strtod(f.back().c_str(), nullptr);
+    TrialRow r = RowFromCsv(s, line, path, line_no);
+    if (!seen.insert(r.trial).second)
+      throw InputError(path, line_no, "trial", fmt::format("trial {} appears twice", r.trial));
     rows.push_back(std::move(r));
   }
   return rows;
@@ -414,6 +446,9 @@ std::vector<TrialRow> RunSweep(const Sweep& sweep, const SweepOptions& o) {
           row.labels.push_back(sweep.axes[a].labels[idx[a]]);
         row.metrics = out.metrics.Columns();
         row.total_ms = out.metrics.total_ms;
+        // the row as trials.csv holds it, so that a resumed or merged sweep summarizes the same
+        // numbers as an uninterrupted one
+        row = RowFromCsv(sweep, CsvRow(row), csv_path, 0);
         if (t < o.save_first) {
           const fs::path dir = fs::path(o.out_dir) / "trials" / fmt::format("{:04}", t);
           fs::create_directories(dir);

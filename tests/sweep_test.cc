@@ -4,6 +4,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "runner/gates.h"
@@ -136,6 +138,85 @@ TEST(SweepTest, ResumesAnInterruptedSweepAndLosesNothing) {
   const std::vector<TrialRow> rows = RunSweep(s, o);
   EXPECT_EQ(rows.size(), s.num_trials());
   EXPECT_EQ(WithoutTimings(d / "fresh"), WithoutTimings(d / "resumed"));
+}
+
+// summary.json without its timing fields (keys ending in _ms)
+nlohmann::json SummaryWithoutTimings(const fs::path& dir) {
+  std::ifstream in(dir / "summary.json");
+  nlohmann::json j = nlohmann::json::parse(in);
+  std::function<void(nlohmann::json&)> strip = [&](nlohmann::json& v) {
+    if (v.is_object()) {
+      for (auto it = v.begin(); it != v.end();) {
+        if (it.key().size() > 3 && it.key().substr(it.key().size() - 3) == "_ms")
+          it = v.erase(it);
+        else
+          strip(*it++);
+      }
+    } else if (v.is_array()) {
+      for (auto& x : v) strip(x);
+    }
+  };
+  strip(j);
+  return j;
+}
+
+TEST(SweepTest, ResumedAndMergedSummariesEqualTheUninterruptedOne) {
+  const fs::path d = TempDir("summaries");
+  const Sweep s = LoadSweep(WriteSweep(d, kSmallSweep));
+  SweepOptions o;
+  o.progress = false;
+  o.out_dir = (d / "fresh").string();
+  RunSweep(s, o);
+  o.out_dir = (d / "resumed").string();
+  o.shard_count = 2;
+  RunSweep(s, o);
+  o.shard_count = 1;
+  RunSweep(s, o);
+  std::vector<std::string> shards;
+  for (size_t k = 0; k < 2; ++k) {
+    o.out_dir = (d / ("shard" + std::to_string(k))).string();
+    o.shard_index = k;
+    o.shard_count = 2;
+    RunSweep(s, o);
+    shards.push_back(o.out_dir);
+  }
+  MergeSweeps(shards, (d / "merged").string());
+  EXPECT_EQ(SummaryWithoutTimings(d / "fresh"), SummaryWithoutTimings(d / "resumed"));
+  EXPECT_EQ(SummaryWithoutTimings(d / "fresh"), SummaryWithoutTimings(d / "merged"));
+}
+
+TEST(SweepTest, ResumeRefusesAMalformedTrialsFile) {
+  const fs::path d = TempDir("malformed");
+  const Sweep s = LoadSweep(WriteSweep(d, kSmallSweep));
+  SweepOptions o;
+  o.progress = false;
+  o.out_dir = (d / "out").string();
+  RunSweep(s, o);
+  std::string text;
+  {
+    std::ifstream in(d / "out" / "trials.csv");
+    std::stringstream b;
+    b << in.rdbuf();
+    text = b.str();
+  }
+  const std::string first_row =
+      text.substr(text.find('\n') + 1, text.find('\n', text.find('\n') + 1) - text.find('\n'));
+  auto refused = [&](const std::string& csv, const std::string& fragment) {
+    std::ofstream(d / "out" / "trials.csv") << csv;
+    try {
+      RunSweep(s, o);
+      ADD_FAILURE() << "accepted a trials.csv with " << fragment;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  refused(text + first_row, "appears twice");
+  std::string out_of_range = first_row;
+  out_of_range.replace(0, out_of_range.find(','), "999");
+  refused(text + out_of_range, "not one of this sweep's");
+  std::string not_a_number = first_row;
+  not_a_number.replace(0, not_a_number.find(','), "x1");
+  refused(text + not_a_number, "not a whole number");
 }
 
 TEST(SweepTest, RefusesADirectoryOfAnotherSweep) {
