@@ -376,12 +376,12 @@ TEST(OtherGeneratorTest, MechanicalChainWithNineDimensionalHeading) {
       fe_rms_line = l.angles.fe_deg.empty() ? 1e9 : Rms(l.angles.fe_deg, rec.ref_fe_deg);
     }
   }
-  // measured: FE RMS 0.14 deg with the drift; 11.6 deg with the indoor heading (the seed's line:
-  // 34 deg). Not the 1.5x of the drift: the smoother's cross-validation over-smooths the
-  // 0.1 Hz part (+-6 deg left) and delta is 9 deg off at the first sample, which the zero point
-  // of eqs. (14), (15) turns into a constant FE offset (README, known limits)
+  // measured: FE RMS 0.14 deg with the drift; 3.5 deg with the indoor heading (the seed's line:
+  // 34 deg). Not the 1.5x of the drift: delta stays 3.1 deg RMS off (the jump is smoothed,
+  // not modelled, here) and its error at the first sample becomes a constant FE offset through
+  // the zero point of eqs. (14), (15) (README, known limits)
   EXPECT_LT(fe_rms[0], 1.0);
-  EXPECT_LT(fe_rms[1], 15.0);
+  EXPECT_LT(fe_rms[1], 6.0);
   EXPECT_LT(fe_rms[1], fe_rms_line / 2) << "the seed's line: " << fe_rms_line;
 }
 
