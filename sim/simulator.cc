@@ -59,13 +59,23 @@ const mjModel* CachedModel(const std::string& path) {
   if (it != cache.end()) return it->second.get();
   char error[1000] = "";
   mjModel* m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error));
-  if (!m) throw std::runtime_error(path + ": cannot load MuJoCo model: " + error);
+  if (!m) {
+    // MuJoCo's message spans lines: one line of it
+    std::string msg = error;
+    for (char& c : msg)
+      if (c == '\n' || c == '\r') c = ' ';
+    while (!msg.empty() && msg.back() == ' ') msg.pop_back();
+    throw std::runtime_error(path + ": cannot load MuJoCo model: " + msg);
+  }
   return cache.emplace(path, ModelPtr(m)).first->second.get();
 }
 
-int Id(const mjModel* m, mjtObj type, const char* name) {
+// the id of a named element the arm model must have; path names the model file in the message
+int Id(const mjModel* m, mjtObj type, const char* name, const std::string& path) {
   const int id = mj_name2id(m, type, name);
-  if (id < 0) throw std::runtime_error(std::string("arm model lacks '") + name + "'");
+  if (id < 0)
+    throw std::runtime_error(path + ": not the arm model: it has no element '" + name +
+                             "' (see models/arm.xml for the names required)");
   return id;
 }
 
@@ -258,13 +268,17 @@ Simulation Simulate(const Scenario& sc) {
     throw ConfigError("<scenario>", "motion.duration_s", "trial too short for a recording");
 
   // model, with the scenario's geometry and mounting applied to a private copy
-  const mjModel* base = CachedModel(sc.model.file.empty() ? DefaultModelPath() : sc.model.file);
+  const std::string model_path = sc.model.file.empty() ? DefaultModelPath() : sc.model.file;
+  const mjModel* base = CachedModel(model_path);
   ModelPtr m(mj_copyModel(nullptr, base));
-  const int b_elbow = Id(m.get(), mjOBJ_BODY, "elbow");
-  const int b_forearm = Id(m.get(), mjOBJ_BODY, "forearm");
-  const int s_imu1 = Id(m.get(), mjOBJ_SITE, "imu1");
-  const int s_imu2 = Id(m.get(), mjOBJ_SITE, "imu2");
-  ELBOWCAL_CHECK(m->nq == kNumJoints && m->nv == kNumJoints);
+  const int b_elbow = Id(m.get(), mjOBJ_BODY, "elbow", model_path);
+  const int b_forearm = Id(m.get(), mjOBJ_BODY, "forearm", model_path);
+  const int s_imu1 = Id(m.get(), mjOBJ_SITE, "imu1", model_path);
+  const int s_imu2 = Id(m.get(), mjOBJ_SITE, "imu2", model_path);
+  if (m->nq != kNumJoints || m->nv != kNumJoints)
+    throw std::runtime_error(model_path + ": not the arm model: " + std::to_string(kNumJoints) +
+                             " hinge joints needed, it has " + std::to_string(m->nq) +
+                             " position coordinates");
 
   m->body_pos[3 * b_elbow + 1] = -sc.model.upper_arm_length_m;
   SetQuat(m->body_quat + 4 * b_forearm,
@@ -304,7 +318,7 @@ Simulation Simulate(const Scenario& sc) {
   truth.carrying_angle_deg = sc.model.carrying_angle_deg;
 
   auto sensor_adr = [&](const char* name) {
-    return m->sensor_adr[Id(m.get(), mjOBJ_SENSOR, name)];
+    return m->sensor_adr[Id(m.get(), mjOBJ_SENSOR, name, model_path)];
   };
   const int a_gyr1 = sensor_adr("gyr1"), a_acc1 = sensor_adr("acc1"), a_mag1 = sensor_adr("mag1"),
             a_quat1 = sensor_adr("quat1"), a_gyr2 = sensor_adr("gyr2"), a_acc2 = sensor_adr("acc2"),

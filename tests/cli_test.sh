@@ -123,5 +123,18 @@ check "bad --seed: nothing written" test ! -e "$dir/s.csv"
 check "negative --shard: status 2" test $? -eq 2
 check "negative --shard: names the flag" grep -q -- "--shard" "$dir/err.txt"
 
+# a model file that is not the arm: status 2, one line naming the file
+echo "not xml" > "$dir/notxml.xml"
+printf 'model: {file: notxml.xml}\n' > "$dir/notxml.yaml"
+"$bin" simulate --scenario "$dir/notxml.yaml" --out "$dir/m.csv" --truth "$dir/m.json" 2> "$dir/err.txt" > /dev/null
+check "non-MJCF model: status 2" test $? -eq 2
+check "non-MJCF model: one line" test "$(wc -l < "$dir/err.txt")" -eq 1
+check "non-MJCF model: names the file" grep -q "notxml.xml" "$dir/err.txt"
+printf '<mujoco><worldbody><body name="a"><joint type="hinge"/><geom size="0.1"/></body></worldbody></mujoco>\n' > "$dir/other.xml"
+printf 'model: {file: other.xml}\n' > "$dir/other.yaml"
+"$bin" simulate --scenario "$dir/other.yaml" --out "$dir/m.csv" --truth "$dir/m.json" 2> "$dir/err.txt" > /dev/null
+check "another model: status 2" test $? -eq 2
+check "another model: names the file and says so" grep -q "other.xml: not the arm model" "$dir/err.txt"
+
 [ $fail -eq 0 ] && echo "cli_test: all passed"
 exit $fail
