@@ -40,6 +40,7 @@ if(ELBOWCAL_BUILD_TESTS)
 endif()
 
 add_subdirectory(common)
+add_subdirectory(fusion)
 add_subdirectory(estimator)
 add_subdirectory(sim)
 add_subdirectory(runner)

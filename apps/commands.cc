@@ -48,6 +48,7 @@ struct CalibrateOptions {
   bool online = false;
   std::vector<double> carrying_range;
   bool no_despike = false;
+  std::string fusion;  // empty: the file's quaternions when present, else 6d
 } g_calibrate;
 
 double Rms(const std::vector<double>& v) {
@@ -195,6 +196,9 @@ int RunCalibrate() {
   CheckOutputPaths({o.recording}, {{"--out", o.out}, {"--angles", o.angles}});
   const Recording rec = ReadRecordingCsv(o.recording);
   PipelineParams params;
+  params.orientation_source =
+      o.fusion.empty() ? fusion::DefaultSource(rec) : fusion::SourceFromName(o.fusion);
+  fusion::RequireColumns(rec, *params.orientation_source, o.recording);
   params.calibration.solver = o.solver;
   params.tracking.window_s = o.window_s;
   params.tracking.step_s = o.step_s;
@@ -237,6 +241,10 @@ int RunCalibrate() {
              rec.duration_s(),
              rec.rate_hz(),
              rec.has_reference ? ", with reference angles" : "");
+  fmt::print("orientations  {}\n",
+             r.orientation_source == fusion::Source::kFile
+                 ? std::string("the file's quaternions")
+                 : "fused here (" + fusion::SourceName(r.orientation_source) + ")");
   fmt::print("j1 (S1)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j1_S1.x(), c.j1_S1.y(), c.j1_S1.z());
   fmt::print("j2 (S2)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j2_S2.x(), c.j2_S2.y(), c.j2_S2.z());
   fmt::print("carrying      {:.2f} deg\n", c.carrying_angle_deg);
@@ -610,6 +618,11 @@ void RegisterCommands(CLI::App& app) {
          "mechanical 2-DoF joints 0)")
       ->delimiter(',')
       ->expected(2);
+  cal->add_option("--fusion",
+                  g_calibrate.fusion,
+                  "orientations: file (the quaternion columns), 6d (gyro + acc) or 9d (+ mag); "
+                  "default file when the recording has quaternions, else 6d")
+      ->check(CLI::IsMember({"file", "6d", "9d"}));
   cal->add_flag("--no-despike",
                 g_calibrate.no_despike,
                 "keep gyro spikes (default: a Hampel filter replaces them, listed in the result)");

@@ -11,26 +11,20 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 
 namespace elbowcal {
 namespace {
 
-constexpr std::array<const char*, 15> kRequiredColumns = {"t",
-                                                          "gyr1_x",
-                                                          "gyr1_y",
-                                                          "gyr1_z",
-                                                          "gyr2_x",
-                                                          "gyr2_y",
-                                                          "gyr2_z",
-                                                          "quat1_w",
-                                                          "quat1_x",
-                                                          "quat1_y",
-                                                          "quat1_z",
-                                                          "quat2_w",
-                                                          "quat2_x",
-                                                          "quat2_y",
-                                                          "quat2_z"};
+constexpr std::array<const char*, 7> kBaseColumns = {
+    "t", "gyr1_x", "gyr1_y", "gyr1_z", "gyr2_x", "gyr2_y", "gyr2_z"};
+constexpr std::array<const char*, 8> kQuatColumns = {
+    "quat1_w", "quat1_x", "quat1_y", "quat1_z", "quat2_w", "quat2_x", "quat2_y", "quat2_z"};
+constexpr std::array<const char*, 6> kAccColumns = {
+    "acc1_x", "acc1_y", "acc1_z", "acc2_x", "acc2_y", "acc2_z"};
+constexpr std::array<const char*, 6> kMagColumns = {
+    "mag1_x", "mag1_y", "mag1_z", "mag2_x", "mag2_y", "mag2_z"};
 constexpr std::array<const char*, 3> kReferenceColumns = {"fe_deg", "carrying_deg", "ps_deg"};
 
 std::string Trim(std::string_view s) {
@@ -79,6 +73,7 @@ Recording Recording::Slice(size_t begin, size_t end) const {
   end = std::min(end, size());
   begin = std::min(begin, end);
   auto cut = [&](const auto& v) {
+    if (v.empty()) return std::decay_t<decltype(v)>();  // an optional column group not present
     return std::decay_t<decltype(v)>(v.begin() + begin, v.begin() + end);
   };
   Recording r;
@@ -87,6 +82,10 @@ Recording Recording::Slice(size_t begin, size_t end) const {
   r.w_S2 = cut(w_S2);
   r.q_E1S1 = cut(q_E1S1);
   r.q_E2S2 = cut(q_E2S2);
+  r.acc_S1 = cut(acc_S1);
+  r.acc_S2 = cut(acc_S2);
+  r.mag_S1 = cut(mag_S1);
+  r.mag_S2 = cut(mag_S2);
   r.has_reference = has_reference;
   if (has_reference) {
     r.ref_fe_deg = cut(ref_fe_deg);
@@ -121,13 +120,48 @@ Recording ReadRecordingCsv(const std::string& path) {
     if (!index.emplace(header[c], c).second && !header[c].empty())
       throw InputError(path, header_line, header[c], "column appears twice in the header");
   }
-  std::array<size_t, kRequiredColumns.size()> req{};
-  for (size_t i = 0; i < kRequiredColumns.size(); ++i) {
-    auto it = index.find(kRequiredColumns[i]);
-    if (it == index.end())
-      throw InputError(path, header_line, kRequiredColumns[i], "required column is missing");
-    req[i] = it->second;
+  // column groups: the base columns always, each optional group all or none
+  auto find = [&](const char* name) -> std::optional<size_t> {
+    auto it = index.find(name);
+    return it == index.end() ? std::nullopt : std::optional<size_t>(it->second);
+  };
+  auto group = [&](const auto& names, const char* what) -> std::vector<size_t> {
+    std::vector<size_t> cols;
+    const char* present = nullptr;
+    for (const char* c : names)
+      if (find(c)) present = c;
+    if (!present) return cols;
+    for (const char* c : names) {
+      if (!find(c))
+        throw InputError(path,
+                         header_line,
+                         c,
+                         std::string("required column is missing (") + present + " is present: " +
+                             what + " come as a set of " + std::to_string(names.size()) + ")");
+      cols.push_back(*find(c));
+    }
+    return cols;
+  };
+  std::vector<size_t> base;
+  for (const char* c : kBaseColumns) {
+    if (!find(c)) throw InputError(path, header_line, c, "required column is missing");
+    base.push_back(*find(c));
   }
+  const std::vector<size_t> quat_cols = group(kQuatColumns, "the quaternion columns");
+  const std::vector<size_t> acc_cols = group(kAccColumns, "the accelerometer columns");
+  const std::vector<size_t> mag_cols = group(kMagColumns, "the magnetometer columns");
+  if (quat_cols.empty() && acc_cols.empty())
+    throw InputError(path,
+                     header_line,
+                     "quat1_w",
+                     "required column is missing (or give acc1_x .. acc2_z, and mag1_x .. mag2_z, "
+                     "to compute the orientations by fusion)");
+  if (!mag_cols.empty() && acc_cols.empty())
+    throw InputError(path,
+                     header_line,
+                     "acc1_x",
+                     "required column is missing (magnetometer columns need the accelerometer "
+                     "columns)");
   Recording rec;
   std::array<size_t, 3> ref{};
   int n_ref = 0;
@@ -165,15 +199,15 @@ Recording ReadRecordingCsv(const std::string& path) {
         throw InputError(path, line_no, header[c], "value is not finite: '" + f + "'");
       return v;
     };
-    double v[kRequiredColumns.size()];
-    for (size_t i = 0; i < req.size(); ++i) v[i] = parse(req[i]);
+    double v[kBaseColumns.size()];
+    for (size_t i = 0; i < base.size(); ++i) v[i] = parse(base[i]);
     // no IMU measures angular rates beyond kMaxGyroRadS: a unit or column mix-up
     for (size_t i = 1; i <= 6; ++i)
       if (std::abs(v[i]) > kMaxGyroRadS)
         throw InputError(path,
                          line_no,
-                         header[req[i]],
-                         "angular rate " + fields[req[i]] +
+                         header[base[i]],
+                         "angular rate " + fields[base[i]] +
                              " rad/s is beyond any gyroscope's range (" +
                              std::to_string(static_cast<int>(kMaxGyroRadS)) + " rad/s)");
 
@@ -183,23 +217,49 @@ Recording ReadRecordingCsv(const std::string& path) {
           line_no,
           "t",
           "time must increase strictly (previous " + std::to_string(rec.t_s.back()) + ")");
-    auto quat = [&](int first, const char* name) {
-      Eigen::Quaterniond q(v[first], v[first + 1], v[first + 2], v[first + 3]);
+    auto quat = [&](size_t first) {
+      Eigen::Quaterniond q(parse(quat_cols[first]),
+                           parse(quat_cols[first + 1]),
+                           parse(quat_cols[first + 2]),
+                           parse(quat_cols[first + 3]));
       const double n = q.norm();
       if (std::abs(n - 1.0) > kQuatNormTolerance)
         throw InputError(path,
                          line_no,
-                         name,
+                         header[quat_cols[first]],
                          "quaternion norm " + std::to_string(n) + " is not 1 (tolerance " +
                              std::to_string(kQuatNormTolerance) + ")");
       // renormalize only what is not unit already, so that files round trip bitwise
       return std::abs(n - 1.0) > 1e-12 ? q.normalized() : q;
     };
+    auto vec3 = [&](const std::vector<size_t>& cols, size_t first, double limit, const char* what) {
+      Eigen::Vector3d x;
+      for (int i = 0; i < 3; ++i) {
+        x[i] = parse(cols[first + i]);
+        if (std::abs(x[i]) > limit)
+          throw InputError(path,
+                           line_no,
+                           header[cols[first + i]],
+                           std::string(what) + " " + fields[cols[first + i]] +
+                               " is beyond any sensor's range");
+      }
+      return x;
+    };
     rec.t_s.push_back(v[0]);
     rec.w_S1.emplace_back(v[1], v[2], v[3]);
     rec.w_S2.emplace_back(v[4], v[5], v[6]);
-    rec.q_E1S1.push_back(quat(7, "quat1_w"));
-    rec.q_E2S2.push_back(quat(11, "quat2_w"));
+    if (!quat_cols.empty()) {
+      rec.q_E1S1.push_back(quat(0));
+      rec.q_E2S2.push_back(quat(4));
+    }
+    if (!acc_cols.empty()) {
+      rec.acc_S1.push_back(vec3(acc_cols, 0, kMaxAccMS2, "specific force [m/s^2]"));
+      rec.acc_S2.push_back(vec3(acc_cols, 3, kMaxAccMS2, "specific force [m/s^2]"));
+    }
+    if (!mag_cols.empty()) {
+      rec.mag_S1.push_back(vec3(mag_cols, 0, 1e12, "magnetic field"));
+      rec.mag_S2.push_back(vec3(mag_cols, 3, 1e12, "magnetic field"));
+    }
     if (rec.has_reference) {
       rec.ref_fe_deg.push_back(parse(ref[0]));
       rec.ref_carrying_deg.push_back(parse(ref[1]));
@@ -217,46 +277,49 @@ Recording ReadRecordingCsv(const std::string& path) {
 
 std::string RecordingToCsv(const Recording& rec) {
   std::string out;
-  out.reserve(rec.size() * 300 + 256);
+  out.reserve(rec.size() * 420 + 256);
   out +=
       "# elbowcal recording: gyr [rad/s] in sensor coordinates, quat = q_EiSi (Hamilton, w "
-      "first)\n";
-  for (size_t i = 0; i < kRequiredColumns.size(); ++i) {
+      "first)";
+  if (rec.has_acc()) out += ", acc [m/s^2] specific force";
+  if (rec.has_mag()) out += ", mag [uT]";
+  out += "\n";
+  std::vector<const char*> names(kBaseColumns.begin(), kBaseColumns.end());
+  if (rec.has_quat()) names.insert(names.end(), kQuatColumns.begin(), kQuatColumns.end());
+  if (rec.has_acc()) names.insert(names.end(), kAccColumns.begin(), kAccColumns.end());
+  if (rec.has_mag()) names.insert(names.end(), kMagColumns.begin(), kMagColumns.end());
+  for (size_t i = 0; i < names.size(); ++i) {
     if (i) out += ',';
-    out += kRequiredColumns[i];
+    out += names[i];
   }
   if (rec.has_reference) out += ",fe_deg,carrying_deg,ps_deg";
   out += '\n';
   char buf[32];
+  bool first = true;
   auto put = [&](double x) {
+    if (!first) out += ',';
+    first = false;
     const auto [end, ec] = std::to_chars(buf, buf + sizeof(buf), x);  // shortest round trip
     out.append(buf, end);
   };
+  auto put3 = [&](const Eigen::Vector3d& v) {
+    put(v.x()), put(v.y()), put(v.z());
+  };
+  auto put4 = [&](const Eigen::Quaterniond& q) {
+    put(q.w()), put(q.x()), put(q.y()), put(q.z());
+  };
   for (size_t k = 0; k < rec.size(); ++k) {
-    const double row[] = {rec.t_s[k],
-                          rec.w_S1[k].x(),
-                          rec.w_S1[k].y(),
-                          rec.w_S1[k].z(),
-                          rec.w_S2[k].x(),
-                          rec.w_S2[k].y(),
-                          rec.w_S2[k].z(),
-                          rec.q_E1S1[k].w(),
-                          rec.q_E1S1[k].x(),
-                          rec.q_E1S1[k].y(),
-                          rec.q_E1S1[k].z(),
-                          rec.q_E2S2[k].w(),
-                          rec.q_E2S2[k].x(),
-                          rec.q_E2S2[k].y(),
-                          rec.q_E2S2[k].z()};
-    for (size_t i = 0; i < std::size(row); ++i) {
-      if (i) out += ',';
-      put(row[i]);
-    }
+    first = true;
+    put(rec.t_s[k]);
+    put3(rec.w_S1[k]);
+    put3(rec.w_S2[k]);
+    if (rec.has_quat()) put4(rec.q_E1S1[k]), put4(rec.q_E2S2[k]);
+    if (rec.has_acc()) put3(rec.acc_S1[k]), put3(rec.acc_S2[k]);
+    if (rec.has_mag()) put3(rec.mag_S1[k]), put3(rec.mag_S2[k]);
     if (rec.has_reference) {
-      for (double x : {rec.ref_fe_deg[k], rec.ref_carrying_deg[k], rec.ref_ps_deg[k]}) {
-        out += ',';
-        put(x);
-      }
+      put(rec.ref_fe_deg[k]);
+      put(rec.ref_carrying_deg[k]);
+      put(rec.ref_ps_deg[k]);
     }
     out += '\n';
   }

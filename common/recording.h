@@ -7,7 +7,12 @@
 //   gyr2_x gyr2_y gyr2_z        angular rate of sensor 2 in S2 coordinates [rad/s]
 //   quat1_w quat1_x quat1_y quat1_z   q_E1S1, Hamilton, maps S1 coordinates to sensor 1's earth
 //   quat2_w quat2_x quat2_y quat2_z   frame E1 (z up); likewise q_E2S2
+//   acc1_x .. acc2_z            optional: accelerometers, specific force [m/s^2], sensor coordinates
+//   mag1_x .. mag2_z            optional: magnetometers [any unit, the same for both], sensor
+//                               coordinates (needs the accelerometer columns)
 //   fe_deg carrying_deg ps_deg  optional reference angles from another system [deg]
+// The quaternion columns are optional when the accelerometer columns are present: the
+// orientations are then computed by fusion (fusion/recording_fusion.h).
 #pragma once
 
 #include <Eigen/Core>
@@ -25,6 +30,9 @@ struct Recording {
   std::vector<Eigen::Vector3d> w_S2;       // gyroscope of sensor 2 [rad/s], S2 coordinates
   std::vector<Eigen::Quaterniond> q_E1S1;  // orientation of S1 in its own earth frame E1
   std::vector<Eigen::Quaterniond> q_E2S2;  // orientation of S2 in its own earth frame E2
+  // optional raw signals, sensor coordinates (empty when the file has none)
+  std::vector<Eigen::Vector3d> acc_S1, acc_S2;  // specific force [m/s^2]
+  std::vector<Eigen::Vector3d> mag_S1, mag_S2;  // magnetic field [any unit]
 
   // optional reference angles (e.g. optical motion capture), ISB z-x'-y'' [deg]
   bool has_reference = false;
@@ -33,6 +41,9 @@ struct Recording {
   std::vector<double> ref_ps_deg;
 
   size_t size() const { return t_s.size(); }
+  bool has_quat() const { return !q_E1S1.empty(); }
+  bool has_acc() const { return !acc_S1.empty(); }
+  bool has_mag() const { return !mag_S1.empty(); }
   double duration_s() const { return t_s.empty() ? 0.0 : t_s.back() - t_s.front(); }
   // median sample rate [Hz]; 0 for fewer than two samples
   double rate_hz() const;
@@ -61,6 +72,8 @@ constexpr size_t kMinRecordingSamples = 10;
 constexpr double kQuatNormTolerance = 1e-2;
 // gyro values beyond this are rejected [rad/s] (MEMS gyroscopes end near 35 rad/s)
 constexpr double kMaxGyroRadS = 1e3;
+// accelerometer values beyond this are rejected [m/s^2] (MEMS accelerometers end near 16 g)
+constexpr double kMaxAccMS2 = 2e3;
 
 Recording ReadRecordingCsv(const std::string& path);
 // Writes all columns with full double precision (round trips bitwise); the file appears

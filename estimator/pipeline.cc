@@ -362,7 +362,20 @@ void ChooseSmoother(const Recording& rec,
 
 PipelineResult RunPipeline(const Recording& input, const PipelineParams& params) {
   PipelineResult r;
-  r.screening = ScreenRecording(input, params.screening);
+  r.orientation_source = params.orientation_source.value_or(fusion::DefaultSource(input));
+  if (r.orientation_source == fusion::Source::kFile) {
+    if (!input.has_quat())
+      throw std::invalid_argument(
+          "the recording has no quaternion columns: give orientations or fuse them (6d, 9d)");
+    r.screening = ScreenRecording(input, params.screening);
+  } else {
+    // despike, then fuse: a spike integrated by the filter would stay in its heading
+    ScreeningParams screening = params.screening;
+    screening.check_conventions = false;
+    r.screening = ScreenRecording(input, screening);
+    fusion::FuseOrientations(
+        r.screening.recording, r.orientation_source, "<recording>", params.fusion);
+  }
   const Recording& rec = r.screening.recording;
   const ConstraintData d = PrepareConstraintData(rec);  // once, for every model below
   r.calibration = Calibrate(d, params.calibration);
@@ -428,6 +441,8 @@ std::string PipelineResultToJson(const PipelineResult& r,
   o << ",\n  \"rms_fe_rate_deg_s\": " << c.rms_fe_rate_deg_s << ",\n";
   o << "  \"rms_ps_rate_deg_s\": " << c.rms_ps_rate_deg_s << ",\n";
   o << "  \"solver\": " << JsonString(c.solver) << ",\n";
+  o << "  \"orientation_source\": " << JsonString(fusion::SourceName(r.orientation_source))
+    << ",\n";
   o << "  \"solve_ms\": " << c.solve_ms << ",\n";
   o << "  \"signs_from\": " << JsonString(r.signs.how) << ",\n";
   o << "  \"zero_point\": "

@@ -2,6 +2,7 @@
 // and joint angles (2.5). What the CLI's calibrate and the sweep runner both call.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "common/recording.h"
@@ -11,10 +12,16 @@
 #include "estimator/heading_tracker.h"
 #include "estimator/joint_angles.h"
 #include "estimator/screening.h"
+#include "fusion/recording_fusion.h"
 
 namespace elbowcal {
 
 struct PipelineParams {
+  // where the orientations come from (fusion/recording_fusion.h); unset: the file's quaternions
+  // when the recording has them, else 6d. Fusion runs on the despiked gyros, and the convention
+  // check, which compares the gyros with another program's orientations, is then skipped.
+  std::optional<fusion::Source> orientation_source;
+  fusion::FilterParams fusion;
   ScreeningParams screening;  // despiking and the convention check, before anything else
   CalibrationParams calibration;
   HeadingTrackerParams tracking;
@@ -45,6 +52,7 @@ struct PipelineParams {
 };
 
 struct PipelineResult {
+  fusion::Source orientation_source = fusion::Source::kFile;  // the orientations used
   ScreeningResult screening;  // what the checks found (the screened recording is what was used)
   // j1, j2 and the carrying angle carry the resolved signs (signs.s1, signs.s2 applied)
   CalibrationResult calibration;

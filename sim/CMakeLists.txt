@@ -1,5 +1,5 @@
 # The simulator: MuJoCo arm model, motions, sensor errors, scenarios.
-add_library(elbowcal_sim scenario.cc motion.cc simulator.cc)
+add_library(elbowcal_sim scenario.cc motion.cc magnetic.cc simulator.cc)
 target_link_libraries(elbowcal_sim PUBLIC elbowcal_common yaml-cpp mujoco::mujoco
-                      PRIVATE nlohmann_json::nlohmann_json)
+                      PRIVATE elbowcal_fusion nlohmann_json::nlohmann_json)
 target_compile_definitions(elbowcal_sim PRIVATE ELBOWCAL_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")

@@ -102,6 +102,28 @@ class Section {
     for (double& x : q) x /= std::sqrt(norm2);
   }
 
+  // [x, y, z], each in [lo, hi]
+  void Vector3(const char* key, std::array<double, 3>& v, double lo, double hi, const char* unit) {
+    const std::optional<YAML::Node> taken = Take(key);
+    if (!taken) return;
+    const YAML::Node& n = *taken;
+    if (!n.IsSequence() || n.size() != 3)
+      throw Error(key, n, "expected [x, y, z] in " + Range(lo, hi, unit));
+    for (size_t i = 0; i < 3; ++i) {
+      double x = 0;
+      if (!YAML::convert<double>::decode(n[i], x) || !std::isfinite(x))
+        throw Error(key, n, "expected [x, y, z] of numbers in " + Range(lo, hi, unit));
+      if (x < lo || x > hi)
+        throw Error(key, n, Fmt(x) + " is out of range " + Range(lo, hi, unit));
+      v[i] = x;
+    }
+  }
+
+  // the node of a key as given (for lists), or nothing when absent
+  std::optional<YAML::Node> Raw(const char* key) { return Take(key); }
+  const std::string& file() const { return file_; }
+  std::string KeyOf(const std::string& key) const { return Key(key.c_str()); }
+
   // a file path, resolved relative to the scenario file's folder; must exist
   void ExistingFile(const char* key, std::string& value) {
     const std::optional<YAML::Node> taken = Take(key);
@@ -178,6 +200,29 @@ void ReadMount(Section s, SensorMount& m) {
   s.Number("soft_tissue_deg", m.soft_tissue_deg, 0.0, 30, "deg");
   s.Number("loose_deg", m.loose_deg, 0.0, 30, "deg");
   s.Number("loose_bandwidth_hz", m.loose_bandwidth_hz, 0.1, 20, "Hz");
+  s.Finish();
+}
+
+void ReadDisturbance(Section s, MagneticDisturbance& d, const YAML::Node& node) {
+  s.Choice("kind", d.kind, {"dipole", "steel", "random_dipoles"});
+  s.String("name", d.name);
+  s.Vector3("center_m", d.center_m, -100, 100, "m");
+  if (d.kind == "dipole") {
+    s.Vector3("moment_am2", d.moment_am2, -1e4, 1e4, "A m^2");
+  } else {
+    s.Number("moment_am2", d.strength_am2, 0, 1e4, "A m^2");
+    s.Vector3("size_m", d.size_m, 0.001, 100, "m");
+    s.Number("grid_m", d.grid_m, 0.01, 10, "m");
+    // keep the sum small enough to evaluate at every sample
+    double cells = 1;
+    for (double l : d.size_m) cells *= std::max(1.0, std::ceil(l / d.grid_m));
+    if (cells > 20000)
+      throw ConfigError(s.file(),
+                        s.KeyOf("grid_m"),
+                        "gives " + std::to_string(static_cast<long long>(cells)) +
+                            " dipoles (at most 20000): use a coarser grid",
+                        node.Mark().line + 1);
+  }
   s.Finish();
 }
 
@@ -299,7 +344,24 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
              0.1,
              "rad/s^2/sqrt(Hz)");
     g.Finish();
+    Section acc = s.Sub("accelerometer");
+    acc.Number("noise_density_m_s2_sqrthz",
+               sc.sensors.accelerometer.noise_density_m_s2_sqrthz,
+               0,
+               1,
+               "m/s^2/sqrt(Hz)");
+    acc.Number("bias_m_s2", sc.sensors.accelerometer.bias_m_s2, 0, 10, "m/s^2");
+    acc.Finish();
+    Section mag = s.Sub("magnetometer");
+    mag.Number("noise_density_ut_sqrthz",
+               sc.sensors.magnetometer.noise_density_ut_sqrthz,
+               0,
+               10,
+               "uT/sqrt(Hz)");
+    mag.Number("bias_ut", sc.sensors.magnetometer.bias_ut, 0, 100, "uT");
+    mag.Finish();
     Section o = s.Sub("orientation");
+    o.Choice("source", sc.sensors.orientation.source, {"injected", "fusion6d", "fusion9d"});
     o.Number("inclination_deg", sc.sensors.orientation.inclination_deg, 0, 20, "deg");
     o.Number("correlation_s", sc.sensors.orientation.correlation_s, 0.001, 1000, "s");
     o.Choice("quat_order", sc.sensors.orientation.quat_order, {"wxyz", "xyzw"});
@@ -324,6 +386,36 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
       throw ConfigError(file, "heading.preset", "give either a preset or s1/s2, not both");
     ReadHeading(std::move(s1), sc.heading.s1);
     ReadHeading(std::move(s2), sc.heading.s2);
+    s.Finish();
+  }
+  {
+    Section s = top.Sub("magnetic");
+    MagneticParams& m = sc.magnetic;
+    s.Number("earth_ut", m.earth_ut, 1, 1000, "uT");
+    s.Number("dip_deg", m.dip_deg, -90, 90, "deg");
+    s.Number("declination_deg", m.declination_deg, -180, 180, "deg");
+    s.Integer("layout_seed", m.layout_seed);
+    s.Number("scale", m.scale, 0, 1000, "");
+    s.Number("shift_z_m", m.shift_z_m, -100, 100, "m");
+    if (const std::optional<YAML::Node> list = s.Raw("disturbances")) {
+      if (!list->IsSequence())
+        throw ConfigError(file,
+                          "magnetic.disturbances",
+                          "expected a list of disturbances ({kind: dipole|steel|random_dipoles, "
+                          "...})",
+                          list->Mark().line + 1);
+      for (size_t i = 0; i < list->size(); ++i) {
+        const YAML::Node item = (*list)[i];
+        const std::string key = "magnetic.disturbances[" + std::to_string(i) + "]";
+        if (!item.IsMap())
+          throw ConfigError(file, key, "expected a map of keys", item.Mark().line + 1);
+        m.disturbances.emplace_back();
+        // the kind decides the type of moment_am2: read it first
+        if (item["kind"] && item["kind"].IsScalar())
+          m.disturbances.back().kind = item["kind"].as<std::string>();
+        ReadDisturbance(Section(item, file, key), m.disturbances.back(), item);
+      }
+    }
     s.Finish();
   }
   {
@@ -433,6 +525,11 @@ std::vector<std::string> ScenarioKeys() {
           "sensors.gyro.noise_density_rad_s_sqrthz",
           "sensors.gyro.bias_rad_s",
           "sensors.gyro.bias_walk_rad_s2_sqrthz",
+          "sensors.accelerometer.noise_density_m_s2_sqrthz",
+          "sensors.accelerometer.bias_m_s2",
+          "sensors.magnetometer.noise_density_ut_sqrthz",
+          "sensors.magnetometer.bias_ut",
+          "sensors.orientation.source",
           "sensors.orientation.inclination_deg",
           "sensors.orientation.correlation_s",
           "sensors.orientation.quat_order",
@@ -441,6 +538,13 @@ std::vector<std::string> ScenarioKeys() {
           "sensors.artifacts.dropouts_per_s",
           "sensors.artifacts.dropout_s",
           "sensors.artifacts.spike_at_s",
+          "magnetic.earth_ut",
+          "magnetic.dip_deg",
+          "magnetic.declination_deg",
+          "magnetic.layout_seed",
+          "magnetic.scale",
+          "magnetic.shift_z_m",
+          "magnetic.disturbances",
           "heading.preset",
           "heading.s1.kind",
           "heading.s1.offset_deg",

@@ -71,7 +71,22 @@ struct GyroParams {
   double bias_walk_rad_s2_sqrthz = 1.0e-5;      // bias random walk density
 };
 
+struct AccelerometerParams {
+  double noise_density_m_s2_sqrthz = 2.0e-3;  // white noise (Xsens MTw: 200 ug/sqrt(Hz))
+  double bias_m_s2 = 0.02;                    // std of the constant bias per axis [m/s^2]
+};
+
+struct MagnetometerParams {
+  double noise_density_ut_sqrthz = 0.02;  // white noise (Xsens MTw: 0.2 mGauss/sqrt(Hz)) [uT]
+  double bias_ut = 0.3;  // std of the constant residual hard-iron offset per axis [uT]
+};
+
 struct OrientationNoiseParams {
+  // where the CSV's orientations come from: injected (the truth with the injected heading and
+  // inclination errors below and in heading:), fusion6d or fusion9d (this project's filter on
+  // the simulated raw gyro, accelerometer and magnetometer signals: the errors emerge, and the
+  // heading section is not used)
+  std::string source = "injected";
   double inclination_deg = 0.2;  // std of the time-varying inclination error [deg]
   double correlation_s = 1.0;    // time constant of the (Gauss-Markov) inclination error [s]
   // how the CSV stores the quaternions: wxyz (the README's convention) or xyzw in the w, x, y, z
@@ -90,6 +105,8 @@ struct ArtifactParams {
 
 struct SensorErrorParams {
   GyroParams gyro;
+  AccelerometerParams accelerometer;
+  MagnetometerParams magnetometer;
   OrientationNoiseParams orientation;
   ArtifactParams artifacts;
 };
@@ -122,6 +139,36 @@ struct HeadingDisturbance {
   std::string preset;
   HeadingParams s1;
   HeadingParams s2;
+};
+
+// One source of magnetic disturbance in the room (world coordinates: x towards magnetic north when
+// declination_deg is 0, z up, the floor at z = 0).
+//   dipole:          a permanent magnet (a loudspeaker, a motor), moment_am2 = [mx, my, mz]
+//   steel:           a ferromagnetic object (a table top, a cabinet, a radiator) magnetized by the
+//                    earth's field: a box of size_m, its induced moment moment_am2 (a number)
+//                    along the earth's field, spread over dipoles every grid_m
+//   random_dipoles:  remanent dipoles of random directions every grid_m in a box of size_m, each
+//                    of RMS moment moment_am2 (a reinforced floor, the building's steel), drawn
+//                    from magnetic.layout_seed
+struct MagneticDisturbance {
+  std::string kind = "dipole";
+  std::string name;  // for the reader only
+  std::array<double, 3> center_m = {0, 0, 0};
+  std::array<double, 3> moment_am2 = {0, 0, 0};  // dipole
+  double strength_am2 = 0;                       // steel, random_dipoles (key moment_am2)
+  std::array<double, 3> size_m = {0.1, 0.1, 0.1};
+  double grid_m = 0.1;
+};
+
+// The field the magnetometers see: the earth's (homogeneous) plus the disturbances, B(p) in uT.
+struct MagneticParams {
+  double earth_ut = 49.0;        // magnitude of the earth's field [uT] (central Europe)
+  double dip_deg = 66.0;         // inclination of the field below the horizontal [deg]
+  double declination_deg = 0.0;  // magnetic north from world x towards y [deg]
+  uint64_t layout_seed = 1;      // the random_dipoles draw: the same room for every trial
+  double scale = 1.0;            // multiplies every disturbance's moment (for sweeps)
+  double shift_z_m = 0.0;        // moves every disturbance up (for sweeps) [m]
+  std::vector<MagneticDisturbance> disturbances;
 };
 
 struct ReferenceParams {
@@ -158,6 +205,7 @@ struct Scenario {
   MotionParams motion;
   SensorErrorParams sensors;
   HeadingDisturbance heading;
+  MagneticParams magnetic;
   ReferenceParams reference;
   EstimatorSettings estimator;
 

@@ -14,6 +14,8 @@
 
 #include "common/check.h"
 #include "common/rotation.h"
+#include "fusion/orientation_filter.h"
+#include "sim/magnetic.h"
 #include "sim/motion.h"
 
 #ifndef ELBOWCAL_MODEL_DIR
@@ -38,7 +40,8 @@ enum class Stream : uint64_t {
   kMounting = 2,
   kNoise = 3,
   kDisturbance = 4,
-  kReference = 5
+  kReference = 5,
+  kRawSensors = 6  // accelerometer and magnetometer errors (so that the others keep their draws)
 };
 
 std::mt19937_64 MakeStream(uint64_t seed, Stream s) {
@@ -317,6 +320,18 @@ Simulation Simulate(const Scenario& sc) {
         truth.j2_S2);
   truth.carrying_angle_deg = sc.model.carrying_angle_deg;
 
+  // the room's magnetic field: the earth's through MuJoCo's magnetometer, the disturbances added
+  const MagneticField field(sc.magnetic);
+  for (int i = 0; i < 3; ++i) m->opt.magnetic[i] = field.earth_W()[i];
+  auto disturbance_S = [&](const mjData* data, int site) {
+    if (field.dipoles() == 0) return Eigen::Vector3d(Eigen::Vector3d::Zero());
+    const Eigen::Vector3d p_W(data->site_xpos[3 * site], data->site_xpos[3 * site + 1],
+                              data->site_xpos[3 * site + 2]);
+    const Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>> R_WS(data->site_xmat +
+                                                                             9 * site);
+    return Eigen::Vector3d(R_WS.transpose() * field.DisturbanceAt(p_W));
+  };
+
   auto sensor_adr = [&](const char* name) {
     return m->sensor_adr[Id(m.get(), mjOBJ_SENSOR, name, model_path)];
   };
@@ -350,8 +365,12 @@ Simulation Simulate(const Scenario& sc) {
     truth.w_S2.push_back(vec(a_gyr2));
     truth.acc_S1.push_back(vec(a_acc1));
     truth.acc_S2.push_back(vec(a_acc2));
-    truth.mag_S1.push_back(vec(a_mag1));
-    truth.mag_S2.push_back(vec(a_mag2));
+    truth.p_WS1.emplace_back(d->site_xpos[3 * s_imu1], d->site_xpos[3 * s_imu1 + 1],
+                             d->site_xpos[3 * s_imu1 + 2]);
+    truth.p_WS2.emplace_back(d->site_xpos[3 * s_imu2], d->site_xpos[3 * s_imu2 + 1],
+                             d->site_xpos[3 * s_imu2 + 2]);
+    truth.mag_S1.push_back(vec(a_mag1) + disturbance_S(d.get(), s_imu1));
+    truth.mag_S2.push_back(vec(a_mag2) + disturbance_S(d.get(), s_imu2));
     truth.q_ES1.push_back(quat(a_quat1));
     truth.q_ES2.push_back(quat(a_quat2));
     truth.fe_deg.push_back(js.q[kFe] * kRadToDeg);
@@ -416,6 +435,28 @@ Simulation Simulate(const Scenario& sc) {
     return AxisAngle(e.norm(), Eigen::Vector3d(e.x(), e.y(), 0));
   };
 
+  // accelerometer and magnetometer errors, from their own stream
+  std::mt19937_64 raw_rng = MakeStream(seed_of(sc.seeds.noise), Stream::kRawSensors);
+  const bool fused = sc.sensors.orientation.source != "injected";
+  std::vector<Eigen::Vector3d> acc1, acc2, mag1, mag2;
+  if (fused) {
+    auto rvec = [&] {
+      return Eigen::Vector3d(normal(raw_rng), normal(raw_rng), normal(raw_rng));
+    };
+    const AccelerometerParams& pa = sc.sensors.accelerometer;
+    const MagnetometerParams& pm = sc.sensors.magnetometer;
+    const Eigen::Vector3d ba1 = pa.bias_m_s2 * rvec(), ba2 = pa.bias_m_s2 * rvec();
+    const Eigen::Vector3d bm1 = pm.bias_ut * rvec(), bm2 = pm.bias_ut * rvec();
+    const double sa = pa.noise_density_m_s2_sqrthz * std::sqrt(sc.motion.rate_hz);
+    const double sm = pm.noise_density_ut_sqrthz * std::sqrt(sc.motion.rate_hz);
+    for (size_t k = 0; k < n; ++k) {
+      acc1.push_back(truth.acc_S1[k] + ba1 + sa * rvec());
+      acc2.push_back(truth.acc_S2[k] + ba2 + sa * rvec());
+      mag1.push_back(truth.mag_S1[k] + bm1 + sm * rvec());
+      mag2.push_back(truth.mag_S2[k] + bm2 + sm * rvec());
+    }
+  }
+
   Simulation out;
   Recording& r = out.recording;
   r.t_s = truth.t_s;
@@ -432,6 +473,8 @@ Simulation Simulate(const Scenario& sc) {
     truth.delta1_deg.push_back(d1[k] * kRadToDeg);
     truth.delta2_deg.push_back(d2[k] * kRadToDeg);
     truth.delta_deg.push_back((d1[k] - d2[k]) * kRadToDeg);
+    truth.incl1_err_deg.push_back(incl1.norm() * kRadToDeg);
+    truth.incl2_err_deg.push_back(incl2.norm() * kRadToDeg);
   }
   const double a_spike_at = sc.sensors.artifacts.spike_at_s;
   // artefacts: Poisson events per sensor
@@ -441,19 +484,24 @@ Simulation Simulate(const Scenario& sc) {
     for (int sensor = 0; sensor < 2; ++sensor) {
       std::vector<Eigen::Vector3d>& w = sensor == 0 ? r.w_S1 : r.w_S2;
       std::vector<Eigen::Quaterniond>& q = sensor == 0 ? r.q_E1S1 : r.q_E2S2;
+      std::vector<Eigen::Vector3d>& acc = sensor == 0 ? acc1 : acc2;
+      std::vector<Eigen::Vector3d>& mag = sensor == 0 ? mag1 : mag2;
+      // a dropout holds every signal of the sensor
+      auto hold = [&](size_t k) {
+        w[k] = w[k - 1];
+        q[k] = q[k - 1];
+        if (!acc.empty()) acc[k] = acc[k - 1], mag[k] = mag[k - 1];
+        ++truth.artifact_samples;
+      };
       size_t hold_until = 0;
       for (size_t k = 1; k < n; ++k) {
         if (k < hold_until) {
-          w[k] = w[k - 1];
-          q[k] = q[k - 1];
-          ++truth.artifact_samples;
+          hold(k);
           continue;
         }
         if (a.dropouts_per_s > 0 && uni(noise_rng) < a.dropouts_per_s * dt) {
           hold_until = k + static_cast<size_t>(std::lround(a.dropout_s / dt));
-          w[k] = w[k - 1];
-          q[k] = q[k - 1];
-          ++truth.artifact_samples;
+          hold(k);
           continue;
         }
         if (a.spikes_per_s > 0 && uni(noise_rng) < a.spikes_per_s * dt) {
@@ -467,6 +515,37 @@ Simulation Simulate(const Scenario& sc) {
     const size_t k = std::min(n - 1, static_cast<size_t>(std::lround(a_spike_at / dt)));
     r.w_S1[k] += sc.sensors.artifacts.spike_rad_s * Eigen::Vector3d(1, 1, 1).normalized();
     ++truth.artifact_samples;
+  }
+  if (fused) {
+    // the orientations are the filter's; their heading and inclination errors emerge
+    const bool nine = sc.sensors.orientation.source == "fusion9d";
+    truth.orientation_source = sc.sensors.orientation.source;
+    r.acc_S1 = acc1, r.acc_S2 = acc2;
+    r.mag_S1 = mag1, r.mag_S2 = mag2;
+    for (int sensor = 0; sensor < 2; ++sensor) {
+      const auto& w = sensor == 0 ? r.w_S1 : r.w_S2;
+      const auto& acc = sensor == 0 ? r.acc_S1 : r.acc_S2;
+      const auto& mag = sensor == 0 ? r.mag_S1 : r.mag_S2;
+      const auto& q_true = sensor == 0 ? truth.q_ES1 : truth.q_ES2;
+      auto& q = sensor == 0 ? r.q_E1S1 : r.q_E2S2;
+      auto& delta = sensor == 0 ? truth.delta1_deg : truth.delta2_deg;
+      auto& incl = sensor == 0 ? truth.incl1_err_deg : truth.incl2_err_deg;
+      // warm started, as a filter that was running before the trial began
+      q = fusion::FuseOffline(w, acc, nine ? &mag : nullptr, dt);
+      double previous = 0;
+      for (size_t k = 0; k < n; ++k) {
+        // q_err = Rz(delta) q_incl, q_incl about a horizontal axis: delta = 2 atan2(z, w)
+        Eigen::Quaterniond e = (q[k] * q_true[k].conjugate()).normalized();
+        if (e.w() < 0) e.coeffs() *= -1;
+        const double heading = 2 * std::atan2(e.z(), e.w());
+        // continuous over the trial (unwrapped)
+        const double value = k == 0 ? heading : previous + WrapPi(heading - previous);
+        delta[k] = value * kRadToDeg;
+        previous = value;
+        incl[k] = 2 * std::acos(std::min(1.0, std::hypot(e.w(), e.z()))) * kRadToDeg;
+      }
+    }
+    for (size_t k = 0; k < n; ++k) truth.delta_deg[k] = truth.delta1_deg[k] - truth.delta2_deg[k];
   }
   if (sc.sensors.orientation.quat_order == "xyzw") {
     // the columns w, x, y, z hold x, y, z, w
@@ -508,6 +587,9 @@ std::string TruthToJson(const Truth& t, const Scenario& sc) {
   j["delta1_deg"] = t.delta1_deg;
   j["delta2_deg"] = t.delta2_deg;
   j["delta_deg"] = t.delta_deg;
+  j["orientation_source"] = t.orientation_source;
+  j["incl1_err_deg"] = t.incl1_err_deg;
+  j["incl2_err_deg"] = t.incl2_err_deg;
   return j.dump(1);
 }
 
@@ -550,6 +632,13 @@ Truth TruthFromJson(const std::string& path) {
     t.delta1_deg = need("delta1_deg").get<std::vector<double>>();
     t.delta2_deg = need("delta2_deg").get<std::vector<double>>();
     t.delta_deg = need("delta_deg").get<std::vector<double>>();
+    // written since the fusion sources came: optional, so that older truth files still read
+    if (j.contains("orientation_source"))
+      t.orientation_source = j["orientation_source"].get<std::string>();
+    if (j.contains("incl1_err_deg"))
+      t.incl1_err_deg = j["incl1_err_deg"].get<std::vector<double>>();
+    if (j.contains("incl2_err_deg"))
+      t.incl2_err_deg = j["incl2_err_deg"].get<std::vector<double>>();
   } catch (const json::exception& e) {
     throw InputError(path, 0, "", std::string("wrong type: ") + e.what());
   }

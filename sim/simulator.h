@@ -4,8 +4,13 @@
 // site kinematics and the gyro, accelerometer, magnetometer and framequat readings. Sensor errors
 // are then added, each from its own seeded random stream:
 //   gyro:        w_meas = w_true + b + b_walk(t) + n,  n ~ N(0, (density * sqrt(rate))^2)
-//   orientation: q_meas_i = Rz(delta_i(t)) * q_incl_i(t) * q_true_i,  q_incl a small Gauss-Markov
-//                rotation about a horizontal axis (inclination error only)
+//   accelerometer, magnetometer: a_meas = a_true + b + n, m_meas = m_true + b + n (their own
+//                stream); the field is the room's (sim/magnetic.h) at the site's position
+//   orientation (source injected): q_meas_i = Rz(delta_i(t)) * q_incl_i(t) * q_true_i, q_incl a
+//                small Gauss-Markov rotation about a horizontal axis (inclination error only);
+//   orientation (source fusion6d, fusion9d): the filter of fusion/ on the measured gyro, acc (and
+//                mag); delta_i and q_incl_i are then what the filter's output shows, from the
+//                decomposition q_meas_i q_true_i^-1 = Rz(delta_i) q_incl_i
 // The relative heading offset in the seed's convention (eq. (1), section 2.4) is then
 // delta = delta1 - delta2: q_E1S2 = Rz(delta) * q_E2S2_meas.
 #pragma once
@@ -33,12 +38,15 @@ struct Truth {
   std::vector<double> t_s;
   std::vector<double> fe_deg, carrying_deg, ps_deg;
   std::vector<double> fe_rate_rad_s, ps_rate_rad_s;  // hinge rates, as prescribed
-  std::vector<double> delta1_deg, delta2_deg;        // injected heading errors
+  std::string orientation_source = "injected";       // injected, fusion6d, fusion9d
+  std::vector<double> delta1_deg, delta2_deg;        // heading errors (injected or emergent)
   std::vector<double> delta_deg;                     // delta1 - delta2 (continuous, not wrapped)
+  std::vector<double> incl1_err_deg, incl2_err_deg;  // inclination errors (angle of q_incl_i)
   std::vector<Eigen::Quaterniond> q_ES1, q_ES2;      // error-free orientations
   std::vector<Eigen::Vector3d> w_S1, w_S2;           // error-free angular rates [rad/s]
   std::vector<Eigen::Vector3d> acc_S1, acc_S2;       // specific force [m/s^2]
-  std::vector<Eigen::Vector3d> mag_S1, mag_S2;       // magnetic field (model units)
+  std::vector<Eigen::Vector3d> mag_S1, mag_S2;       // magnetic field [uT]
+  std::vector<Eigen::Vector3d> p_WS1, p_WS2;         // sensor positions in the world [m]
 };
 
 struct Simulation {

@@ -103,6 +103,10 @@ TEST(ScenarioTest, EveryListedKeyIsAccepted) {
       value = "x";
     else if (key == "sensors.orientation.quat_order")
       value = "xyzw";
+    else if (key == "sensors.orientation.source")
+      value = "fusion9d";
+    else if (key == "magnetic.disturbances")
+      value = YAML::Load("[{kind: steel, center_m: [0, 0, 0.7], size_m: [1, 1, 0.02]}]");
     else if (key.find("quat") != std::string::npos)
       value = YAML::Load("[1, 0, 0, 0]");
     else if (key == "reference.enabled" || key == "estimator.online" || key == "estimator.despike")

@@ -1,0 +1,65 @@
+#include "fusion/recording_fusion.h"
+
+#include <stdexcept>
+
+namespace elbowcal::fusion {
+
+Source SourceFromName(const std::string& name) {
+  if (name == "file") return Source::kFile;
+  if (name == "6d") return Source::k6D;
+  if (name == "9d") return Source::k9D;
+  throw std::invalid_argument("unknown orientation source '" + name + "' (use file, 6d or 9d)");
+}
+
+std::string SourceName(Source source) {
+  switch (source) {
+    case Source::kFile:
+      return "file";
+    case Source::k6D:
+      return "6d";
+    case Source::k9D:
+      return "9d";
+  }
+  throw std::logic_error("SourceName: unhandled source");
+}
+
+Source DefaultSource(const Recording& rec) {
+  return rec.has_quat() ? Source::kFile : Source::k6D;
+}
+
+void RequireColumns(const Recording& rec, Source source, const std::string& file) {
+  if (source == Source::kFile && !rec.has_quat())
+    throw InputError(file,
+                     0,
+                     "quat1_w",
+                     "the recording has no quaternion columns: use --fusion 6d or 9d to compute "
+                     "them from acc1_*, acc2_* (and mag1_*, mag2_*)");
+  if (source != Source::kFile && !rec.has_acc())
+    throw InputError(file,
+                     0,
+                     "acc1_x",
+                     "--fusion " + SourceName(source) +
+                         " needs the accelerometer columns acc1_x .. acc2_z");
+  if (source == Source::k9D && !rec.has_mag())
+    throw InputError(
+        file, 0, "mag1_x", "--fusion 9d needs the magnetometer columns mag1_x .. mag2_z");
+}
+
+void FuseOrientations(Recording& rec,
+                      Source source,
+                      const std::string& file,
+                      const FilterParams& params) {
+  RequireColumns(rec, source, file);
+  if (source == Source::kFile) return;
+  const double rate = rec.rate_hz();
+  if (!(rate > 0)) throw InputError(file, 0, "t", "no sample rate (fewer than two samples)");
+  for (int sensor = 0; sensor < 2; ++sensor) {
+    const auto& w = sensor == 0 ? rec.w_S1 : rec.w_S2;
+    const auto& a = sensor == 0 ? rec.acc_S1 : rec.acc_S2;
+    const auto& m = sensor == 0 ? rec.mag_S1 : rec.mag_S2;
+    auto& q = sensor == 0 ? rec.q_E1S1 : rec.q_E2S2;
+    q = FuseOffline(w, a, source == Source::k9D ? &m : nullptr, 1.0 / rate, params);
+  }
+}
+
+}  // namespace elbowcal::fusion
