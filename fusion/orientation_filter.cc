@@ -74,6 +74,7 @@ FilterCoefficients::FilterCoefficients(const FilterParams& p, double dt) : dt_s(
   const double norm = 1.0 / (1.0 + std::sqrt(2.0) * k + k * k);
   acc_b = {k * k * norm, 2 * k * k * norm, k * k * norm};
   acc_a = {2 * (k * k - 1) * norm, (1 - std::sqrt(2.0) * k + k * k) * norm};
+  acc_init_samples = std::max(1.0, std::round(p.tau_acc_s / dt));
   k_rest = 1 - std::exp(-dt / p.rest_filter_tau_s);
   k_mag = 1 - std::exp(-dt / p.tau_mag_s);
   k_mag_ref = 1 - std::exp(-dt / p.mag_ref_tau_s);
@@ -150,7 +151,7 @@ void OrientationFilter::UpdateAcc(const Eigen::Vector3d& gyr, const Eigen::Vecto
   s.acc_samples += 1;
   if (!s.acc_initialized) {
     s.acc_lp_I += (a_I - s.acc_lp_I) / s.acc_samples;
-    if (s.acc_samples * c.dt_s >= params_.tau_acc_s) {
+    if (s.acc_samples >= c.acc_init_samples) {
       // the filter's steady state for the mean (direct form II transposed)
       s.acc_filter[0] = (1 - c.acc_b[0]) * s.acc_lp_I;
       s.acc_filter[1] = (c.acc_b[2] - c.acc_a[1]) * s.acc_lp_I;
@@ -321,7 +322,7 @@ std::vector<Eigen::Quaterniond> FuseOffline(const std::vector<Eigen::Vector3d>& 
   OrientationFilter forward(dt, params);
   if (n == 0) return {};
   // backward over the first warm_start_s, ending on the first sample
-  const size_t m = std::min(n - 1, static_cast<size_t>(std::max(0.0, warm_start_s / dt)));
+  const size_t m = std::min(n - 1, static_cast<size_t>(std::lround(std::max(0.0, warm_start_s / dt))));
   if (m > 0) {
     OrientationFilter backward(dt, params);
     for (size_t i = m + 1; i-- > 0;) {

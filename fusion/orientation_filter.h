@@ -79,6 +79,7 @@ struct FilterCoefficients {
   double dt_s = 0;
   std::array<double, 3> acc_b{};  // Butterworth numerator
   std::array<double, 2> acc_a{};  // Butterworth denominator (a1, a2; a0 = 1)
+  double acc_init_samples = 1;    // samples of the running mean before the filter takes over
   double k_rest = 0;              // first-order low-pass gain of the rest filters
   double k_mag = 0;               // heading correction gain per sample
   double k_mag_ref = 0;           // reference norm/dip follow-up gain per sample

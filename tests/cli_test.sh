@@ -136,5 +136,41 @@ printf 'model: {file: other.xml}\n' > "$dir/other.yaml"
 check "another model: status 2" test $? -eq 2
 check "another model: names the file and says so" grep -q "other.xml: not the arm model" "$dir/err.txt"
 
+
+# raw IMU recordings: fusion in calibrate, and the columns validated like the rest
+src=$(dirname "$(realpath "$0")")/..
+"$bin" simulate --scenario "$src/scenarios/magnetic_lab.yaml" --out "$dir/lab.csv" --truth "$dir/lab.json" > /dev/null
+check "fusion9d recording carries acc and mag columns" grep -q "acc1_x.*mag2_z" "$dir/lab.csv"
+check "truth records the orientation source" python3 -c "
+import json,sys; t=json.load(open('$dir/lab.json'))
+sys.exit(0 if t['orientation_source']=='fusion9d' and len(t['incl1_err_deg'])==len(t['t']) else 1)"
+python3 - "$dir/lab.csv" "$dir/raw.csv" <<'PY'
+import sys
+rows = [l.rstrip('\n').split(',') for l in open(sys.argv[1]) if not l.startswith('#')]
+keep = [i for i, n in enumerate(rows[0]) if not n.startswith('quat')]
+open(sys.argv[2], 'w').write('\n'.join(','.join(r[i] for i in keep) for r in rows) + '\n')
+PY
+"$bin" calibrate "$dir/raw.csv" --out "$dir/raw.json" > "$dir/raw.out"
+check "raw recording without quaternions calibrates (6d by default)" test $? -eq 0
+check "result says which orientations" python3 -c "
+import json,sys; sys.exit(0 if json.load(open('$dir/raw.json'))['orientation_source']=='6d' else 1)"
+"$bin" calibrate "$dir/raw.csv" --fusion 9d --out "$dir/raw9.json" > /dev/null
+check "raw recording with --fusion 9d" python3 -c "
+import json,sys; sys.exit(0 if json.load(open('$dir/raw9.json'))['orientation_source']=='9d' else 1)"
+"$bin" calibrate "$dir/raw.csv" --fusion file --out "$dir/rawf.json" 2> "$dir/rawf.err" > /dev/null
+check "--fusion file without quaternions: exit 2, one line naming the column" test $? -eq 2 -a "$(wc -l < "$dir/rawf.err")" -eq 1
+check "--fusion file without quaternions: names quat1_w" grep -q "quat1_w" "$dir/rawf.err"
+check "--fusion file: no result written" test ! -e "$dir/rawf.json"
+"$bin" calibrate "$dir/rec.csv" --fusion 6d --out "$dir/noacc.json" 2> "$dir/noacc.err" > /dev/null
+st=$?
+check "--fusion 6d without accelerometers: exit 2" test $st -eq 2
+check "--fusion 6d without accelerometers: names acc1_x" grep -q "acc1_x" "$dir/noacc.err"
+cut -d, -f1-7,11- "$dir/raw.csv" > "$dir/partial.csv"  # drops acc1_x .. acc1_z
+"$bin" calibrate "$dir/partial.csv" --out "$dir/partial.json" 2> "$dir/partial.err" > /dev/null
+st=$?
+check "partial accelerometer columns: exit 2" test $st -eq 2
+check "partial accelerometer columns: names the missing one" grep -q "column 'acc1_x'.*set of 6" "$dir/partial.err"
+"$bin" calibrate "$dir/raw.csv" --fusion 7d --out "$dir/x.json" 2> /dev/null > /dev/null
+check "--fusion 7d: exit 2" test $? -eq 2
 [ $fail -eq 0 ] && echo "cli_test: all passed"
 exit $fail

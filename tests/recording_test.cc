@@ -54,6 +54,68 @@ TEST(RecordingTest, CsvRoundTripIsBitwise) {
   }
 }
 
+TEST(RecordingTest, RawColumnsRoundTripWithOrWithoutQuaternions) {
+  for (bool quats : {true, false}) {
+    Recording a = MakeRecording(40, false);
+    std::mt19937_64 rng(5);
+    std::normal_distribution<double> g(0, 1);
+    for (size_t k = 0; k < a.size(); ++k) {
+      a.acc_S1.emplace_back(g(rng), g(rng), 9.81 + g(rng));
+      a.acc_S2.emplace_back(g(rng), g(rng), 9.81 + g(rng));
+      a.mag_S1.emplace_back(20 + g(rng), g(rng), -45 + g(rng));
+      a.mag_S2.emplace_back(20 + g(rng), g(rng), -45 + g(rng));
+    }
+    if (!quats) a.q_E1S1.clear(), a.q_E2S2.clear();
+    const std::string path = TempPath("raw.csv");
+    WriteRecordingCsv(a, path);
+    const Recording b = ReadRecordingCsv(path);
+    ASSERT_EQ(b.has_quat(), quats);
+    ASSERT_TRUE(b.has_acc() && b.has_mag());
+    for (size_t k = 0; k < a.size(); ++k) {
+      EXPECT_EQ(a.acc_S1[k], b.acc_S1[k]);
+      EXPECT_EQ(a.acc_S2[k], b.acc_S2[k]);
+      EXPECT_EQ(a.mag_S1[k], b.mag_S1[k]);
+      EXPECT_EQ(a.mag_S2[k], b.mag_S2[k]);
+    }
+    const Recording s = b.Slice(10, 20);
+    EXPECT_EQ(s.acc_S2.size(), 10u);
+    EXPECT_EQ(s.q_E1S1.size(), quats ? 10u : 0u);
+  }
+}
+
+TEST(RecordingTest, RawColumnGroupsComeWhole) {
+  const std::string path = TempPath("raw_groups.csv");
+  auto error_of = [&](const std::string& header, const std::string& row) {
+    std::ofstream f(path);
+    f << header << "\n";
+    for (int k = 0; k < 12; ++k) f << k << "," << row << "\n";
+    f.close();
+    try {
+      ReadRecordingCsv(path);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string base = "t,gyr1_x,gyr1_y,gyr1_z,gyr2_x,gyr2_y,gyr2_z";
+  // neither quaternions nor accelerometers
+  EXPECT_NE(error_of(base, "0,0,0,0,0,0").find("column 'quat1_w'"), std::string::npos);
+  // a partial accelerometer group names the missing column
+  const std::string partial =
+      error_of(base + ",acc1_x,acc1_y,acc1_z,acc2_x,acc2_y", "0,0,0,0,0,0,0,0,9.8,0,0");
+  EXPECT_NE(partial.find("column 'acc2_z'"), std::string::npos) << partial;
+  // magnetometers need accelerometers
+  const std::string no_acc = error_of(
+      base + ",quat1_w,quat1_x,quat1_y,quat1_z,quat2_w,quat2_x,quat2_y,quat2_z,mag1_x,mag1_y,"
+             "mag1_z,mag2_x,mag2_y,mag2_z",
+      "0,0,0,0,0,0,1,0,0,0,1,0,0,0,1,1,1,1,1,1");
+  EXPECT_NE(no_acc.find("column 'acc1_x'"), std::string::npos) << no_acc;
+  // a specific force no accelerometer gives
+  const std::string absurd =
+      error_of(base + ",acc1_x,acc1_y,acc1_z,acc2_x,acc2_y,acc2_z", "0,0,0,0,0,0,0,0,1e9,0,0,9.8");
+  EXPECT_NE(absurd.find("column 'acc1_z'"), std::string::npos) << absurd;
+}
+
 TEST(RecordingTest, ColumnsInAnyOrderCommentsAndExtraColumns) {
   const std::string path = TempPath("order.csv");
   std::ofstream f(path);
