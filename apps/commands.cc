@@ -121,9 +121,16 @@ int RunSimulate() {
 // angles CSV, and the time until they stay within 2 deg of the offline solution
 int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
   const CalibrateOptions& o = g_calibrate;
-  const CalibrationResult offline = Calibrate(rec, params.calibration);
+  // the offline solution to measure convergence against, on the same orientations
+  const fusion::Source source = *params.orientation_source;
+  Recording fused = rec;
+  fusion::FuseOrientations(fused, source, o.recording, params.fusion);
+  const CalibrationResult offline = Calibrate(fused, params.calibration);
   OnlineParams op;
   op.calibration = params.calibration;
+  op.orientation_source = source;
+  op.fusion = params.fusion;
+  op.sample_time_s = 1.0 / rec.rate_hz();
   const OnlineRun run = RunOnline(rec, op, offline.j1_S1, offline.j2_S2);
   const OnlineEstimate& last = run.estimates.back();
   if (!last.ready) {
@@ -153,9 +160,10 @@ int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
                     e.ready ? 1 : 0);
   }
   const std::string json = fmt::format(
-      "{{\n  \"mode\": \"online\",\n  \"j1\": [{}, {}, {}],\n  \"j2\": [{}, {}, {}],\n"
+      "{{\n  \"mode\": \"online\",\n  \"orientation_source\": \"{}\",\n  \"j1\": [{}, {}, {}],\n  \"j2\": [{}, {}, {}],\n"
       "  \"identifiable\": {},\n  \"window_s\": {},\n  \"update_s\": {},\n  \"updates\": {},\n"
       "  \"convergence_s\": {},\n  \"mean_push_us\": {},\n  \"max_push_us\": {}\n}}\n",
+      fusion::SourceName(source),
       last.j1_S1.x(),
       last.j1_S1.y(),
       last.j1_S1.z(),

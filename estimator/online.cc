@@ -3,13 +3,30 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "common/rotation.h"
 #include "estimator/joint_angles.h"
 
 namespace elbowcal {
 
+void OnlineParams::Validate() const {
+  if (!(window_s > 0)) throw std::invalid_argument("online.window_s must be positive");
+  if (!(update_s > 0)) throw std::invalid_argument("online.update_s must be positive");
+  if (!(max_rate_hz > 0)) throw std::invalid_argument("online.max_rate_hz must be positive");
+  if (warm_iterations < 1) throw std::invalid_argument("online.warm_iterations must be >= 1");
+  if (restart_every < 1) throw std::invalid_argument("online.restart_every must be >= 1");
+  if (orientation_source != fusion::Source::kFile && !(sample_time_s > 0))
+    throw std::invalid_argument("online.sample_time_s must be positive when fusing");
+  fusion.Validate();
+}
+
 OnlineCalibrator::OnlineCalibrator(const OnlineParams& params) : params_(params) {
+  params.Validate();
+  if (params.orientation_source != fusion::Source::kFile) {
+    filter1_.emplace(params.sample_time_s, params.fusion);
+    filter2_.emplace(params.sample_time_s, params.fusion);
+  }
   const size_t capacity = static_cast<size_t>(std::ceil(params.window_s * params.max_rate_hz)) + 1;
   samples_.resize(capacity);
   R1_.resize(capacity);
@@ -23,10 +40,28 @@ OnlineCalibrator::OnlineCalibrator(const OnlineParams& params) : params_(params)
   window_.w_S2_E2.reserve(capacity);
 }
 
-void OnlineCalibrator::Reset() { state_ = State{}; }
+void OnlineCalibrator::Reset() {
+  state_ = State{};
+  if (filter1_) filter1_->Reset(), filter2_->Reset();
+}
 
-OnlineEstimate OnlineCalibrator::Push(const OnlineSample& s) {
+OnlineEstimate OnlineCalibrator::Push(const OnlineSample& raw) {
   State& st = state_;
+  // the orientations: the sample's, or the filters' on its raw signals
+  OnlineSample s = raw;
+  if (filter1_) {
+    if (params_.orientation_source == fusion::Source::k9D) {
+      filter1_->Update(raw.w_S1, raw.acc_S1, raw.mag_S1);
+      filter2_->Update(raw.w_S2, raw.acc_S2, raw.mag_S2);
+      s.q_E1S1 = filter1_->quat9d();
+      s.q_E2S2 = filter2_->quat9d();
+    } else {
+      filter1_->Update(raw.w_S1, raw.acc_S1);
+      filter2_->Update(raw.w_S2, raw.acc_S2);
+      s.q_E1S1 = filter1_->quat6d();
+      s.q_E2S2 = filter2_->quat6d();
+    }
+  }
   const size_t cap = samples_.size();
   // drop samples older than the window, then append
   while (st.count > 0 && (s.t_s - samples_[st.head].t_s > params_.window_s || st.count == cap)) {
@@ -187,12 +222,19 @@ OnlineRun RunOnline(const Recording& rec,
                     const Eigen::Vector3d& ref_j2,
                     double tol_deg) {
   OnlineRun run;
+  fusion::RequireColumns(rec, params.orientation_source, "<recording>");
   OnlineCalibrator cal(params);
   run.estimates.reserve(rec.size());
   double total_us = 0;
   bool inside = false;
   for (size_t k = 0; k < rec.size(); ++k) {
-    OnlineSample s{rec.t_s[k], rec.w_S1[k], rec.w_S2[k], rec.q_E1S1[k], rec.q_E2S2[k]};
+    OnlineSample s;
+    s.t_s = rec.t_s[k];
+    s.w_S1 = rec.w_S1[k];
+    s.w_S2 = rec.w_S2[k];
+    if (rec.has_quat()) s.q_E1S1 = rec.q_E1S1[k], s.q_E2S2 = rec.q_E2S2[k];
+    if (rec.has_acc()) s.acc_S1 = rec.acc_S1[k], s.acc_S2 = rec.acc_S2[k];
+    if (rec.has_mag()) s.mag_S1 = rec.mag_S1[k], s.mag_S2 = rec.mag_S2[k];
     if (rec.has_reference) {
       s.has_reference = true;
       s.ref_fe_deg = rec.ref_fe_deg[k];

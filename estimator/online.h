@@ -17,11 +17,14 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cmath>
+#include <optional>
 #include <vector>
 
 #include "common/recording.h"
 #include "estimator/calibration.h"
 #include "estimator/joint_constraint.h"
+#include "fusion/orientation_filter.h"
+#include "fusion/recording_fusion.h"
 
 namespace elbowcal {
 
@@ -32,12 +35,22 @@ struct OnlineParams {
   int warm_iterations = 10;   // Gauss-Newton iterations of a warm refit
   int restart_every = 10;     // a full start scan every this many updates as a check
   CalibrationParams calibration;
+  // orientations: file (the samples' quaternions) or fused here from the samples' raw signals,
+  // 6d or 9d, by a causal OrientationFilter per sensor (no warm start: samples arrive live)
+  fusion::Source orientation_source = fusion::Source::kFile;
+  fusion::FilterParams fusion;
+  double sample_time_s = 0;  // the filters' sample time, needed when fusing [s]
+
+  void Validate() const;  // throws std::invalid_argument naming the field
 };
 
 struct OnlineSample {
   double t_s = 0;
   Eigen::Vector3d w_S1, w_S2;
-  Eigen::Quaterniond q_E1S1, q_E2S2;
+  Eigen::Quaterniond q_E1S1, q_E2S2;  // not read when the calibrator fuses
+  // raw signals, sensor coordinates: read when the calibrator fuses (mag for 9d only)
+  Eigen::Vector3d acc_S1 = Eigen::Vector3d::Zero(), acc_S2 = Eigen::Vector3d::Zero();
+  Eigen::Vector3d mag_S1 = Eigen::Vector3d::Zero(), mag_S2 = Eigen::Vector3d::Zero();
   // optional reference angles (an optical system's), ISB z-x'-y'' [deg]
   bool has_reference = false;
   double ref_fe_deg = 0, ref_carrying_deg = 0, ref_ps_deg = 0;
@@ -72,6 +85,8 @@ class OnlineCalibrator {
   std::vector<Eigen::Matrix3d> R1_, R2_;
   std::vector<Eigen::Vector3d> w1_, w2_;
   ConstraintData window_;  // reused between refits (no reallocation after the first)
+  // one filter per sensor when fusing (their state is reset with the rest)
+  std::optional<fusion::OrientationFilter> filter1_, filter2_;
   // what changes while running; Reset() restores a fresh one
   struct State {
     size_t head = 0, count = 0;

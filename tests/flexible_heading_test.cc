@@ -299,19 +299,45 @@ TEST(OnlineTest, ResetEqualsAFreshInstance) {
   }
 }
 
-TEST(OnlineTest, BufferNeverExceedsTheWindow) {
+TEST(OnlineTest, BufferHoldsExactlyTheLastWindow) {
+  // the buffer holds the samples no older than window_s before the newest, counted here from
+  // the time stamps independently of the ring buffer
   OnlineParams p;
   p.window_s = 2.0;
   p.max_rate_hz = 100;
   OnlineCalibrator cal(p);
-  Scenario sc = DefaultScenario();
-  const Simulation sim = Simulate(sc);
-  for (size_t k = 0; k < sim.recording.size(); ++k) {
-    const Recording& r = sim.recording;
+  const Simulation sim = Simulate(DefaultScenario());
+  const Recording& r = sim.recording;
+  for (size_t k = 0; k < r.size(); ++k) {
     cal.Push({r.t_s[k], r.w_S1[k], r.w_S2[k], r.q_E1S1[k], r.q_E2S2[k]});
-    ASSERT_LE(cal.buffered(), static_cast<size_t>(p.window_s * p.max_rate_hz) + 1);
+    size_t expected = 0;
+    for (size_t i = 0; i <= k; ++i)
+      if (r.t_s[k] - r.t_s[i] <= p.window_s) ++expected;
+    ASSERT_EQ(cal.buffered(), std::min(expected, static_cast<size_t>(p.window_s * p.max_rate_hz) + 1))
+        << "sample " << k;
   }
   EXPECT_GT(cal.updates(), 0);
+}
+
+TEST(OnlineTest, FusesRawSamples) {
+  // raw gyro and accelerometer in, no quaternions: the calibrator's own 6D filters
+  Scenario sc = LoadScenario(std::string(ELBOWCAL_SOURCE_DIR) + "/scenarios/magnetic_lab.yaml");
+  sc.motion.duration_s = 30;
+  const Simulation sim = Simulate(sc);
+  Recording raw = sim.recording;
+  raw.q_E1S1.clear();
+  raw.q_E2S2.clear();
+  OnlineParams p;
+  EXPECT_THROW(RunOnline(raw, p, sim.truth.j1_S1, sim.truth.j2_S2), InputError);
+  p.orientation_source = fusion::Source::k6D;
+  EXPECT_THROW(OnlineCalibrator{p}, std::invalid_argument);  // no sample time
+  p.sample_time_s = 1.0 / sc.motion.rate_hz;
+  const OnlineRun run = RunOnline(raw, p, sim.truth.j1_S1, sim.truth.j2_S2, 3.0);
+  EXPECT_FALSE(std::isnan(run.convergence_s));
+  const OnlineEstimate& last = run.estimates.back();
+  ASSERT_TRUE(last.ready);
+  EXPECT_LT(AngleBetweenAxes(last.j1_S1, sim.truth.j1_S1, true) * kRadToDeg, 3.0);
+  EXPECT_LT(AngleBetweenAxes(last.j2_S2, sim.truth.j2_S2, true) * kRadToDeg, 3.0);
 }
 
 }  // namespace
