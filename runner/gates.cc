@@ -4,6 +4,8 @@
 
 #include <atomic>
 #include <cmath>
+#include <filesystem>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <set>
@@ -42,9 +44,10 @@ std::vector<GateCheck> RunGates(const std::string& path, int jobs) {
     const std::string where = "gates[" + std::to_string(g) + "]";
     for (const auto& kv : n) {
       const std::string k = kv.first.as<std::string>();
-      if (k != "name" && k != "scenario" && k != "seeds" && k != "max" && k != "min")
-        throw ConfigError(
-            path, where + "." + k, "unknown key (accepted: name, scenario, seeds, max, min)");
+      if (k != "name" && k != "scenario" && k != "set" && k != "seeds" && k != "max" && k != "min")
+        throw ConfigError(path,
+                          where + "." + k,
+                          "unknown key (accepted: name, scenario, set, seeds, max, min)");
     }
     Gate gate;
     gate.name = n["name"] ? n["name"].as<std::string>() : where;
@@ -64,10 +67,41 @@ std::vector<GateCheck> RunGates(const std::string& path, int jobs) {
       throw ConfigError(path, where, "a gate needs max or min thresholds");
     std::vector<uint64_t> seeds = {1};
     if (n["seeds"]) seeds = n["seeds"].as<std::vector<uint64_t>>();
+    // the scenario: inline overrides of the default, or a scenario file (relative to this one)
+    // with `set:` overrides on top
+    YAML::Node base(YAML::NodeType::Map);
+    std::string scenario_file = path;
+    if (n["scenario"] && n["scenario"].IsScalar()) {
+      std::filesystem::path f = n["scenario"].as<std::string>();
+      if (f.is_relative()) f = std::filesystem::path(path).parent_path() / f;
+      scenario_file = f.string();
+      try {
+        base = YAML::LoadFile(scenario_file);
+      } catch (const YAML::Exception& e) {
+        throw ConfigError(path, where + ".scenario", "cannot read '" + scenario_file + "': " + e.msg);
+      }
+      RejectDuplicateKeys(base, scenario_file);
+    } else if (n["scenario"]) {
+      base = YAML::Clone(n["scenario"]);
+    }
+    if (n["set"]) {
+      // leaf by leaf, so that a nested map overrides only the keys it names
+      std::function<void(const YAML::Node&, const std::string&)> apply =
+          [&](const YAML::Node& node, const std::string& prefix) {
+            for (const auto& kv : node) {
+              const std::string key = prefix + kv.first.as<std::string>();
+              if (kv.second.IsMap())
+                apply(kv.second, key + ".");
+              else
+                SetYamlKey(base, key, YAML::Clone(kv.second));
+            }
+          };
+      apply(n["set"], "");
+    }
     for (uint64_t s : seeds) {
-      YAML::Node sc = n["scenario"] ? YAML::Clone(n["scenario"]) : YAML::Node(YAML::NodeType::Map);
+      YAML::Node sc = YAML::Clone(base);
       sc["seed"] = s;
-      work.push_back({gates.size(), ScenarioFromYaml(sc, path + " (" + gate.name + ")")});
+      work.push_back({gates.size(), ScenarioFromYaml(sc, scenario_file + " (" + gate.name + ")")});
     }
     gates.push_back(gate);
   }

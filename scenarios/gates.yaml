@@ -102,3 +102,22 @@ gates:
     scenario: {motion: {kind: random, duration_s: 30, rate_hz: 40}, mounting: {s1: {loose_deg: 20, loose_bandwidth_hz: 1}, s2: {loose_deg: 20, loose_bandwidth_hz: 1}}}
     seeds: [1, 2]
     max: {identifiable: 0}
+  # raw signals through this project's fusion (issue 10): the magnetic lab, 9D and 6D, and at 8x
+  # its disturbance strength (where the seed's line gives delta 26 deg at worst: auto must hold)
+  - name: magnetic_lab_fusion9d
+    scenario: magnetic_lab.yaml
+    seeds: [1, 2, 3]
+    max: {axis1_err_deg: 1.2, axis2_err_deg: 1.15, delta_rms_deg: 1.1, fe_rms_deg: 1.2, ps_rms_deg: 1.9}
+    min: {identifiable: 1, converged: 1}
+  - name: magnetic_lab_fusion6d
+    scenario: magnetic_lab.yaml
+    set: {sensors: {orientation: {source: fusion6d}}}
+    seeds: [1, 2, 3]
+    max: {axis1_err_deg: 1.3, axis2_err_deg: 1.25, delta_rms_deg: 1.35, fe_rms_deg: 1.3, ps_rms_deg: 1.85}
+    min: {identifiable: 1, converged: 1}
+  - name: magnetic_lab_8x_fusion9d_auto
+    scenario: magnetic_lab.yaml
+    set: {motion: {duration_s: 30}, magnetic: {scale: 8}}
+    seeds: [1, 2, 3]
+    max: {axis1_err_deg: 1.85, axis2_err_deg: 0.65, delta_rms_deg: 8.85, fe_rms_deg: 8.5, ps_rms_deg: 8.9}
+    min: {identifiable: 1}
