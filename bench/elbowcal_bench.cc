@@ -11,6 +11,7 @@
 #include "estimator/heading_tracker.h"
 #include "estimator/online.h"
 #include "estimator/pipeline.h"
+#include "fusion/orientation_filter.h"
 #include "runner/trial.h"
 #include "sim/simulator.h"
 
@@ -241,6 +242,48 @@ BENCHMARK(BM_SmoothHeading)
     ->Arg(60000)
     ->Complexity(benchmark::oN)
     ->Unit(benchmark::kMillisecond);
+
+// the orientation filter of fusion/ on one sensor's raw signals: what one Update costs, 6D and 9D,
+// causal (the online calibrator's use) and offline with its warm start (calibrate's)
+const Simulation& RawRecording() {
+  static const Simulation sim = [] {
+    Scenario sc = DefaultScenario();
+    sc.motion.kind = "random";
+    sc.motion.duration_s = 60;
+    sc.sensors.orientation.source = "fusion9d";
+    return Simulate(sc);
+  }();
+  return sim;
+}
+
+void Fusion(benchmark::State& state, bool nine) {
+  const Recording& r = RawRecording().recording;
+  for (auto _ : state) {
+    fusion::OrientationFilter f(0.01);
+    for (size_t k = 0; k < r.size(); ++k) {
+      if (nine)
+        f.Update(r.w_S1[k], r.acc_S1[k], r.mag_S1[k]);
+      else
+        f.Update(r.w_S1[k], r.acc_S1[k]);
+    }
+    benchmark::DoNotOptimize(f.quat9d());
+  }
+  state.counters["samples/s"] =
+      benchmark::Counter(double(state.iterations() * r.size()), benchmark::Counter::kIsRate);
+}
+void BM_Fusion6D(benchmark::State& state) { Fusion(state, false); }
+void BM_Fusion9D(benchmark::State& state) { Fusion(state, true); }
+BENCHMARK(BM_Fusion6D)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Fusion9D)->Unit(benchmark::kMillisecond);
+
+void BM_FuseOffline9D(benchmark::State& state) {
+  const Recording& r = RawRecording().recording;
+  for (auto _ : state)
+    benchmark::DoNotOptimize(fusion::FuseOffline(r.w_S1, r.acc_S1, &r.mag_S1, 0.01));
+  state.counters["samples/s"] =
+      benchmark::Counter(double(state.iterations() * r.size()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_FuseOffline9D)->Unit(benchmark::kMillisecond);
 
 void BM_Simulate(benchmark::State& state) {
   Scenario sc = DefaultScenario();

@@ -113,6 +113,32 @@ def main(root):
         cols = [(f"axis err, {l}", "axis_err", l) for l in ("none", "huber", "cauchy")]
         cols += [(f"FE RMS, {l}", "fe_rms_deg", l) for l in ("none", "cauchy")]
         print(f"**artifacts**\n\n{table(t, 'spikes/s, dropouts/s', cols, 'estimator.loss')}\n")
+    # orientation sources (issue 10): each metric per source
+    def by_source(t, row_key, sources, metrics, split_key="sensors.orientation.source"):
+        cols = [(f"{h}, {src}", m, src) for h, m in metrics for src in sources]
+        return table(t, row_key, cols, split_key)
+    t = trials("fusion_sources")
+    if t:
+        for r in t:
+            r["motion"] = f"{r['motion.kind']} {r['motion.speed']}"
+        print("**fusion_sources**\n\n" + by_source(
+            t, "motion", ("injected", "fusion6d", "fusion9d"),
+            (("axis err", "axis_err"), ("FE RMS", "fe_rms_deg"), ("PS RMS", "ps_rms_deg"))) + "\n")
+    t = trials("magnetic_distance")
+    if t:
+        print("**magnetic_distance**\n\n" + by_source(
+            t, "magnetic.shift_z_m", ("fusion6d", "fusion9d"),
+            (("axis err", "axis_err"), ("delta RMS", "delta_rms_deg"), ("FE RMS", "fe_rms_deg"))) + "\n")
+    t = trials("magnetic_strength")
+    if t:
+        for r in t:
+            r["orientations, model"] = (f"{r['sensors.orientation.source']}, "
+                                        f"{r['estimator.heading_model']}")
+        cols = [(f"{h}, x{v}", m, v) for h, m in (("delta RMS", "delta_rms_deg"),
+                                                  ("FE RMS", "fe_rms_deg"))
+                for v in ("0", "1", "4", "8")]
+        print("**magnetic_strength**\n\n" +
+              table(t, "orientations, model", cols, "magnetic.scale") + "\n")
 
 
 if __name__ == "__main__":
