@@ -12,7 +12,9 @@
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <optional>
+#include <sstream>
 
+#include "common/formats.h"
 #include "common/recording.h"
 #include "common/rotation.h"
 #include "estimator/online.h"
@@ -34,7 +36,14 @@ struct SimulateOptions {
 } g_simulate;
 
 struct CalibrateOptions {
-  std::string recording;
+  std::vector<std::string> recordings;  // one file, or two for Xsens (one per sensor)
+  std::string recording;                // for messages: the file, or "A + B"
+  std::string format;                   // elbowcal, sto, xsens, generic; empty: by extension
+  std::vector<std::string> sensors;     // .sto: the two IMU columns
+  std::string columns;                  // generic: a YAML map file or NAME=COLUMN,...
+  std::string quat_order = "wxyz", quat_kind = "active", frame = "enu";
+  double time_scale = 1.0;
+  std::string mot;                      // OpenSim .mot of the angles
   std::string out;
   std::string angles;
   std::string solver = "gn";
@@ -199,10 +208,63 @@ int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
   return 0;
 }
 
+// --columns: a YAML file mapping elbowcal's names to the file's, or NAME=COLUMN,... inline
+std::map<std::string, std::string> ColumnMap(const std::string& text) {
+  std::map<std::string, std::string> map;
+  if (text.empty()) return map;
+  if (std::filesystem::is_regular_file(text)) {
+    YAML::Node n;
+    try {
+      n = YAML::LoadFile(text);
+    } catch (const YAML::Exception& e) {
+      throw ConfigError(text, "", "not valid YAML: " + e.msg, e.mark.line + 1);
+    }
+    RejectDuplicateKeys(n, text);
+    if (!n.IsMap()) throw ConfigError(text, "", "expected a map: elbowcal column: file column");
+    for (const auto& kv : n) {
+      if (!kv.second.IsScalar())
+        throw ConfigError(text, kv.first.as<std::string>(), "expected a column name");
+      map[kv.first.as<std::string>()] = kv.second.as<std::string>();
+    }
+    return map;
+  }
+  std::stringstream ss(text);
+  for (std::string pair; std::getline(ss, pair, ',');) {
+    const size_t eq = pair.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == pair.size())
+      throw std::invalid_argument("--columns: expected NAME=COLUMN pairs (or a YAML file), got '" +
+                                  pair + "'");
+    map[pair.substr(0, eq)] = pair.substr(eq + 1);
+  }
+  return map;
+}
+
+// the recording in whatever format the user has
+Recording ReadUserRecording(const CalibrateOptions& o) {
+  ImportOptions io;
+  io.quat_order = QuatOrderFromName(o.quat_order);
+  io.quat_kind = QuatKindFromName(o.quat_kind);
+  io.frame = EarthFrameFromName(o.frame);
+  io.sensors = o.sensors;
+  io.columns = ColumnMap(o.columns);
+  io.time_scale = o.time_scale;
+  const FileFormat format = o.format.empty()
+                                ? FormatOfPath(o.recordings.front(), !io.columns.empty())
+                                : FileFormatFromName(o.format);
+  if (format == FileFormat::kElbowcal &&
+      (o.quat_order != "wxyz" || o.quat_kind != "active" || o.frame != "enu"))
+    throw std::invalid_argument(
+        "--quat-order, --quat-kind and --frame convert other programs' files: elbowcal's CSV is "
+        "in the README's convention (use --format generic to read this one as another's)");
+  return ReadRecordingAs(format, o.recordings, io);
+}
+
 int RunCalibrate() {
-  const CalibrateOptions& o = g_calibrate;
-  CheckOutputPaths({o.recording}, {{"--out", o.out}, {"--angles", o.angles}});
-  const Recording rec = ReadRecordingCsv(o.recording);
+  CalibrateOptions& o = g_calibrate;
+  o.recording = o.recordings.front();
+  if (o.recordings.size() == 2) o.recording += " + " + o.recordings[1];
+  CheckOutputPaths(o.recordings, {{"--out", o.out}, {"--angles", o.angles}, {"--mot", o.mot}});
+  const Recording rec = ReadUserRecording(o);
   PipelineParams params;
   params.orientation_source =
       o.fusion.empty() ? fusion::DefaultSource(rec) : fusion::SourceFromName(o.fusion);
@@ -241,6 +303,17 @@ int RunCalibrate() {
   const std::string angles = o.angles.empty() ? "" : AnglesToCsv(r, rec);
   std::vector<std::pair<std::string, std::string>> files = {{o.out, json}};
   if (!o.angles.empty()) files.push_back({o.angles, angles});
+  if (!o.mot.empty()) {
+    std::vector<double> delta(r.heading.delta_rad.size());
+    for (size_t k = 0; k < delta.size(); ++k) delta[k] = Wrap180(r.heading.delta_rad[k] * kRadToDeg);
+    files.push_back({o.mot,
+                     AnglesToMot(rec.t_s,
+                                 r.angles.fe_deg,
+                                 r.angles.carrying_deg,
+                                 r.angles.ps_deg,
+                                 delta,
+                                 "elbowcal angles of " + o.recording)});
+  }
   WriteFilesAtomically(files);
 
   fmt::print("recording     {} ({} samples, {:.1f} s, {:.0f} Hz{})\n",
@@ -589,9 +662,33 @@ void RegisterCommands(CLI::App& app) {
 
   CLI::App* cal = app.add_subcommand(
       "calibrate", "identify j1, j2 and the heading offset; track it; compute the elbow angles");
-  cal->add_option("recording", g_calibrate.recording, "recording CSV (see README)")
+  cal->add_option("recording",
+                  g_calibrate.recordings,
+                  "recording: elbowcal CSV, OpenSim .sto, generic CSV (--columns), or two Xsens "
+                  "MT Manager .txt exports, upper arm first (see README)")
       ->required()
+      ->expected(1, 2)
       ->check(CLI::ExistingFile);
+  cal->add_option("--format", g_calibrate.format, "elbowcal, sto, xsens or generic (default: by extension)")
+      ->check(CLI::IsMember({"elbowcal", "sto", "xsens", "generic"}));
+  cal->add_option("--sensors", g_calibrate.sensors, ".sto: the IMU columns NAME1,NAME2 (default: the first two)")
+      ->delimiter(',')
+      ->expected(2);
+  cal->add_option("--columns",
+                  g_calibrate.columns,
+                  "generic CSV: NAME=COLUMN,... or a YAML file mapping elbowcal's column names to "
+                  "the file's");
+  cal->add_option("--quat-order", g_calibrate.quat_order, "quaternion order in the file: wxyz or xyzw")
+      ->check(CLI::IsMember({"wxyz", "xyzw"}));
+  cal->add_option("--quat-kind",
+                  g_calibrate.quat_kind,
+                  "active (sensor to earth, v_E = q v_S q^-1) or passive (earth to sensor, JPL)")
+      ->check(CLI::IsMember({"active", "passive"}));
+  cal->add_option("--frame", g_calibrate.frame, "the file's earth frame: enu, nwu, ned or yup (OpenSim)")
+      ->check(CLI::IsMember({"enu", "nwu", "ned", "yup"}));
+  cal->add_option("--time-scale", g_calibrate.time_scale, "generic: seconds per unit of the time column (0.001 for ms)")
+      ->check(CLI::PositiveNumber);
+  cal->add_option("--mot", g_calibrate.mot, "OpenSim .mot of the angles to write");
   cal->add_option("--out", g_calibrate.out, "result JSON to write")->required();
   cal->add_option(
       "--angles", g_calibrate.angles, "angles CSV to write (t, fe, carrying, ps, delta)");

@@ -172,5 +172,38 @@ check "partial accelerometer columns: exit 2" test $st -eq 2
 check "partial accelerometer columns: names the missing one" grep -q "column 'acc1_x'.*set of 6" "$dir/partial.err"
 "$bin" calibrate "$dir/raw.csv" --fusion 7d --out "$dir/x.json" 2> /dev/null > /dev/null
 check "--fusion 7d: exit 2" test $? -eq 2
+# other tools' files: an OpenSense .sto (y up), read by extension; the angles as OpenSim .mot.
+# Rates derived from orientations carry the headings' drift: a recording without one
+printf 'heading: {preset: ""}\n' > "$dir/nodrift.yaml"
+"$bin" simulate --scenario "$dir/nodrift.yaml" --out "$dir/nodrift.csv" --truth "$dir/nodrift.json" > /dev/null
+python3 - "$dir/nodrift.csv" "$dir/rec.sto" <<'PY'
+import sys, math
+rows = [l.rstrip('\n').split(',') for l in open(sys.argv[1]) if not l.startswith('#')]
+h = rows[0]; ix = {n: i for i, n in enumerate(h)}
+c = math.sqrt(0.5)
+def mul(a, b):
+    return (a[0]*b[0]-a[1]*b[1]-a[2]*b[2]-a[3]*b[3], a[0]*b[1]+a[1]*b[0]+a[2]*b[3]-a[3]*b[2],
+            a[0]*b[2]-a[1]*b[3]+a[2]*b[0]+a[3]*b[1], a[0]*b[3]+a[1]*b[2]-a[2]*b[1]+a[3]*b[0])
+with open(sys.argv[2], 'w') as f:
+    f.write("DataRate=100.000000\nDataType=Quaternion\nversion=3\nOpenSimVersion=4.4\nendheader\n")
+    f.write("time\thumerus_imu\tradius_imu\n")
+    for r in rows[1:]:
+        cells = [r[ix['t']]]
+        for s in '12':
+            q = [float(r[ix['quat%s_%s' % (s, k)]]) for k in 'wxyz']
+            cells.append(','.join(repr(v) for v in mul((c, -c, 0, 0), q)))
+        f.write('\t'.join(cells) + '\n')
+PY
+"$bin" calibrate "$dir/rec.sto" --out "$dir/sto.json" --mot "$dir/sto.mot" > "$dir/sto.out"
+check "a .sto file calibrates (rates from the orientations)" test $? -eq 0
+check ".mot written with OpenSim's header" grep -q "^endheader" "$dir/sto.mot"
+check ".mot has one row per sample" test "$(( $(wc -l < "$dir/sto.mot") - 7 ))" -eq "$(( $(grep -vc '^#' "$dir/nodrift.csv") - 1 ))"
+"$bin" calibrate "$dir/rec.sto" --sensors humerus_imu,ulna_imu --out "$dir/sto2.json" 2> "$dir/sto2.err" > /dev/null
+st=$?
+check ".sto with an unknown sensor: exit 2" test $st -eq 2
+check ".sto with an unknown sensor: names it" grep -q "column 'ulna_imu'" "$dir/sto2.err"
+"$bin" calibrate "$dir/rec.csv" --quat-order xyzw --out "$dir/qo.json" 2> "$dir/qo.err" > /dev/null
+check "--quat-order on elbowcal's own CSV: exit 2" test $? -eq 2
+
 [ $fail -eq 0 ] && echo "cli_test: all passed"
 exit $fail

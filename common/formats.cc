@@ -1,0 +1,596 @@
+#include "common/formats.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+
+namespace elbowcal {
+namespace {
+
+std::string Trim(std::string_view s) {
+  size_t b = 0, e = s.size();
+  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
+  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
+  return std::string(s.substr(b, e - b));
+}
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::vector<std::string> Split(const std::string& line, char sep) {
+  std::vector<std::string> out;
+  std::string field;
+  std::istringstream in(line);
+  while (std::getline(in, field, sep)) out.push_back(Trim(field));
+  if (!line.empty() && line.back() == sep) out.emplace_back();
+  return out;
+}
+
+// the header's delimiter: a tab, else a semicolon, else a comma
+char DelimiterOf(const std::string& header) {
+  if (header.find('\t') != std::string::npos) return '\t';
+  if (header.find(';') != std::string::npos) return ';';
+  return ',';
+}
+
+// a text file's lines with their numbers (1-based), \r and a UTF-8 byte order mark removed
+struct Line {
+  int number;
+  std::string text;
+};
+std::vector<Line> ReadLines(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, 0, "", "cannot open file");
+  std::vector<Line> lines;
+  std::string s;
+  int n = 0;
+  while (std::getline(in, s)) {
+    ++n;
+    if (!s.empty() && s.back() == '\r') s.pop_back();
+    if (n == 1 && s.rfind("\xEF\xBB\xBF", 0) == 0) s.erase(0, 3);
+    lines.push_back({n, s});
+  }
+  return lines;
+}
+
+double ParseNumber(const std::string& f, const std::string& path, int line, const std::string& col) {
+  double v = 0;
+  const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
+  if (f.empty() || ec != std::errc() || end != f.data() + f.size())
+    throw InputError(path, line, col, "not a number: '" + f + "'");
+  if (!std::isfinite(v)) throw InputError(path, line, col, "value is not finite: '" + f + "'");
+  return v;
+}
+
+
+Eigen::Vector3d RotationVector(Eigen::Quaterniond q) {
+  if (q.w() < 0) q.coeffs() *= -1;
+  const double s = q.vec().norm();
+  if (s < 1e-12) return 2 * q.vec();
+  return 2 * std::atan2(s, q.w()) / s * q.vec();
+}
+
+// the file's quaternion (a, b, c, d as stored) in the README's convention
+Eigen::Quaterniond Convert(const double v[4], const ImportOptions& o, EarthFrame frame) {
+  Eigen::Quaterniond q = o.quat_order == QuatOrder::kWxyz
+                             ? Eigen::Quaterniond(v[0], v[1], v[2], v[3])
+                             : Eigen::Quaterniond(v[3], v[0], v[1], v[2]);
+  if (o.quat_kind == QuatKind::kPassive) q = q.conjugate();
+  return ZUpFromFrame(frame) * q;
+}
+
+Eigen::Quaterniond CheckedUnit(const Eigen::Quaterniond& q,
+                               const std::string& path,
+                               int line,
+                               const std::string& col) {
+  const double n = q.norm();
+  if (std::abs(n - 1.0) > kQuatNormTolerance)
+    throw InputError(path,
+                     line,
+                     col,
+                     "quaternion norm " + std::to_string(n) + " is not 1 (tolerance " +
+                         std::to_string(kQuatNormTolerance) + ")");
+  return std::abs(n - 1.0) > 1e-12 ? q.normalized() : q;
+}
+
+void CheckTime(const Recording& r, double t, const std::string& path, int line, const std::string& col) {
+  if (!r.t_s.empty() && !(t > r.t_s.back()))
+    throw InputError(path,
+                     line,
+                     col,
+                     "time must increase strictly (previous " + std::to_string(r.t_s.back()) + ")");
+}
+
+void CheckGyro(const Eigen::Vector3d& w, const std::string& path, int line, const std::string& col) {
+  if (w.cwiseAbs().maxCoeff() > kMaxGyroRadS)
+    throw InputError(path,
+                     line,
+                     col,
+                     "angular rate beyond any gyroscope's range (" +
+                         std::to_string(static_cast<int>(kMaxGyroRadS)) + " rad/s)");
+}
+
+void CheckCount(const Recording& r, const std::string& path) {
+  if (r.size() < kMinRecordingSamples)
+    throw InputError(path,
+                     0,
+                     "",
+                     "too few samples: " + std::to_string(r.size()) + " (at least " +
+                         std::to_string(kMinRecordingSamples) + " needed)");
+}
+
+const char* kCanonical[] = {"t",       "gyr1_x",  "gyr1_y",  "gyr1_z",  "gyr2_x",  "gyr2_y",
+                            "gyr2_z",  "quat1_w", "quat1_x", "quat1_y", "quat1_z", "quat2_w",
+                            "quat2_x", "quat2_y", "quat2_z", "acc1_x",  "acc1_y",  "acc1_z",
+                            "acc2_x",  "acc2_y",  "acc2_z",  "mag1_x",  "mag1_y",  "mag1_z",
+                            "mag2_x",  "mag2_y",  "mag2_z",  "fe_deg",  "carrying_deg", "ps_deg"};
+
+}  // namespace
+
+QuatOrder QuatOrderFromName(const std::string& name) {
+  if (name == "wxyz") return QuatOrder::kWxyz;
+  if (name == "xyzw") return QuatOrder::kXyzw;
+  throw std::invalid_argument("unknown quaternion order '" + name + "' (use wxyz or xyzw)");
+}
+
+QuatKind QuatKindFromName(const std::string& name) {
+  if (name == "active") return QuatKind::kActive;
+  if (name == "passive") return QuatKind::kPassive;
+  throw std::invalid_argument("unknown quaternion kind '" + name + "' (use active or passive)");
+}
+
+EarthFrame EarthFrameFromName(const std::string& name) {
+  if (name == "enu") return EarthFrame::kEnu;
+  if (name == "nwu") return EarthFrame::kNwu;
+  if (name == "ned") return EarthFrame::kNed;
+  if (name == "yup") return EarthFrame::kYup;
+  throw std::invalid_argument("unknown earth frame '" + name + "' (use enu, nwu, ned or yup)");
+}
+
+FileFormat FileFormatFromName(const std::string& name) {
+  if (name == "elbowcal") return FileFormat::kElbowcal;
+  if (name == "sto") return FileFormat::kSto;
+  if (name == "xsens") return FileFormat::kXsens;
+  if (name == "generic") return FileFormat::kGeneric;
+  throw std::invalid_argument("unknown format '" + name +
+                              "' (use elbowcal, sto, xsens or generic)");
+}
+
+std::string FileFormatName(FileFormat f) {
+  switch (f) {
+    case FileFormat::kElbowcal:
+      return "elbowcal";
+    case FileFormat::kSto:
+      return "sto";
+    case FileFormat::kXsens:
+      return "xsens";
+    case FileFormat::kGeneric:
+      return "generic";
+  }
+  throw std::logic_error("FileFormatName: unhandled format");
+}
+
+FileFormat FormatOfPath(const std::string& path, bool have_column_map) {
+  const std::string ext = Lower(std::filesystem::path(path).extension().string());
+  if (ext == ".sto") return FileFormat::kSto;
+  if (ext == ".txt") return FileFormat::kXsens;
+  return have_column_map ? FileFormat::kGeneric : FileFormat::kElbowcal;
+}
+
+Eigen::Quaterniond ZUpFromFrame(EarthFrame frame) {
+  const double h = std::sqrt(0.5);
+  switch (frame) {
+    case EarthFrame::kEnu:
+    case EarthFrame::kNwu:
+      return Eigen::Quaterniond::Identity();
+    case EarthFrame::kNed:
+      // 180 deg about (1, 1, 0) / sqrt(2): (n, e, d) -> (e, n, -d)
+      return Eigen::Quaterniond(0, h, h, 0);
+    case EarthFrame::kYup:
+      // 90 deg about x: y (up) -> z
+      return Eigen::Quaterniond(h, h, 0, 0);
+  }
+  throw std::logic_error("ZUpFromFrame: unhandled frame");
+}
+
+std::vector<Eigen::Vector3d> RatesFromOrientations(const std::vector<double>& t,
+                                                   const std::vector<Eigen::Quaterniond>& q) {
+  const size_t n = q.size();
+  std::vector<Eigen::Vector3d> w(n, Eigen::Vector3d::Zero());
+  if (n < 2) return w;
+  for (size_t k = 0; k < n; ++k) {
+    const size_t a = k == 0 ? 0 : k - 1, b = k + 1 == n ? n - 1 : k + 1;
+    w[k] = RotationVector(q[a].conjugate() * q[b]) / (t[b] - t[a]);
+  }
+  return w;
+}
+
+Recording ReadOpenSimSto(const std::string& path, const ImportOptions& o) {
+  const std::vector<Line> lines = ReadLines(path);
+  size_t i = 0;
+  while (i < lines.size() && Lower(Trim(lines[i].text)) != "endheader") ++i;
+  if (i == lines.size())
+    throw InputError(path, 0, "", "not an OpenSim .sto file: no 'endheader' line");
+  ++i;
+  while (i < lines.size() && Trim(lines[i].text).empty()) ++i;
+  if (i == lines.size()) throw InputError(path, 0, "", "no column header after 'endheader'");
+  const int header_line = lines[i].number;
+  const std::vector<std::string> header = Split(lines[i].text, '\t');
+  auto column = [&](const std::string& name) -> std::optional<size_t> {
+    for (size_t c = 0; c < header.size(); ++c)
+      if (header[c] == name) return c;
+    return std::nullopt;
+  };
+  const std::optional<size_t> time = column("time");
+  if (!time) throw InputError(path, header_line, "time", "required column is missing");
+  std::vector<size_t> imu;
+  if (o.sensors.empty()) {
+    for (size_t c = 0; c < header.size() && imu.size() < 2; ++c)
+      if (c != *time) imu.push_back(c);
+    if (imu.size() < 2)
+      throw InputError(path, header_line, "", "two IMU columns needed, the file has " +
+                                                  std::to_string(imu.size()));
+  } else {
+    if (o.sensors.size() != 2)
+      throw std::invalid_argument("--sensors: expected two names, NAME1,NAME2");
+    for (const std::string& name : o.sensors) {
+      const std::optional<size_t> c = column(name);
+      if (!c) {
+        std::string have;
+        for (size_t k = 0; k < header.size(); ++k)
+          if (k != *time) have += (have.empty() ? "" : ", ") + header[k];
+        throw InputError(path, header_line, name, "no such IMU column (the file has " + have + ")");
+      }
+      imu.push_back(*c);
+    }
+  }
+
+  Recording r;
+  for (++i; i < lines.size(); ++i) {
+    const std::string& text = lines[i].text;
+    if (Trim(text).empty()) continue;
+    const int ln = lines[i].number;
+    const std::vector<std::string> f = Split(text, '\t');
+    if (f.size() != header.size())
+      throw InputError(path, ln, "", "expected " + std::to_string(header.size()) +
+                                         " tab-separated fields, found " + std::to_string(f.size()));
+    const double t = ParseNumber(f[*time], path, ln, "time");
+    CheckTime(r, t, path, ln, "time");
+    Eigen::Quaterniond q[2];
+    for (int s = 0; s < 2; ++s) {
+      const std::vector<std::string> parts = Split(f[imu[s]], ',');
+      if (parts.size() != 4)
+        throw InputError(path, ln, header[imu[s]], "expected a quaternion 'w,x,y,z', found '" +
+                                                      f[imu[s]] + "'");
+      double v[4];
+      for (int k = 0; k < 4; ++k) v[k] = ParseNumber(parts[k], path, ln, header[imu[s]]);
+      q[s] = CheckedUnit(Convert(v, o, EarthFrame::kYup), path, ln, header[imu[s]]);
+    }
+    r.t_s.push_back(t);
+    r.q_E1S1.push_back(q[0]);
+    r.q_E2S2.push_back(q[1]);
+  }
+  CheckCount(r, path);
+  r.w_S1 = RatesFromOrientations(r.t_s, r.q_E1S1);
+  r.w_S2 = RatesFromOrientations(r.t_s, r.q_E2S2);
+  return r;
+}
+
+namespace {
+
+// one Xsens MT Manager export
+struct XsensFile {
+  std::string path;
+  double rate_hz = 0;  // from the "Update Rate" / "Sample rate" comment, 0 if none
+  bool has_counter = false, has_time = false, has_acc = false, has_mag = false, has_quat = false;
+  std::vector<long long> counter;  // unwrapped
+  std::vector<double> time_s;      // SampleTimeFine, unwrapped, in seconds
+  std::vector<Eigen::Vector3d> gyr, acc, mag;
+  std::vector<Eigen::Quaterniond> quat;
+  std::vector<int> line;
+};
+
+XsensFile ReadXsens(const std::string& path, const ImportOptions& o) {
+  XsensFile x;
+  x.path = path;
+  const std::vector<Line> lines = ReadLines(path);
+  size_t i = 0;
+  for (; i < lines.size(); ++i) {
+    const std::string s = Trim(lines[i].text);
+    if (s.empty()) continue;
+    if (s.rfind("//", 0) != 0) break;
+    // "// Update Rate: 100.00Hz" or "// Sample rate: 100"
+    const std::string l = Lower(s);
+    for (const char* key : {"update rate:", "sample rate:"}) {
+      const size_t p = l.find(key);
+      if (p == std::string::npos) continue;
+      const std::string v = Trim(l.substr(p + std::string(key).size()));
+      double hz = 0;
+      std::from_chars(v.data(), v.data() + v.size(), hz);
+      if (hz > 0) x.rate_hz = hz;
+    }
+  }
+  if (i == lines.size()) throw InputError(path, 0, "", "no column header (an Xsens export?)");
+  const int header_line = lines[i].number;
+  const char sep = DelimiterOf(lines[i].text);
+  const std::vector<std::string> header = Split(lines[i].text, sep);
+  auto column = [&](const char* name) -> std::optional<size_t> {
+    for (size_t c = 0; c < header.size(); ++c)
+      if (header[c] == name) return c;
+    return std::nullopt;
+  };
+  auto triple = [&](const char* a, const char* b, const char* c, bool required) {
+    std::vector<size_t> cols;
+    for (const char* n : {a, b, c}) {
+      const std::optional<size_t> k = column(n);
+      if (!k) {
+        if (required || !cols.empty())
+          throw InputError(path, header_line, n, "required column is missing");
+        return cols;
+      }
+      cols.push_back(*k);
+    }
+    return cols;
+  };
+  const std::vector<size_t> gyr = triple("Gyr_X", "Gyr_Y", "Gyr_Z", true);
+  const std::vector<size_t> acc = triple("Acc_X", "Acc_Y", "Acc_Z", false);
+  const std::vector<size_t> mag = triple("Mag_X", "Mag_Y", "Mag_Z", false);
+  std::vector<size_t> quat;
+  for (const char* n : {"Quat_q0", "Quat_q1", "Quat_q2", "Quat_q3"}) {
+    const std::optional<size_t> k = column(n);
+    if (k) quat.push_back(*k);
+    else if (!quat.empty())
+      throw InputError(path, header_line, n, "required column is missing");
+  }
+  const std::optional<size_t> counter = column("PacketCounter"), fine = column("SampleTimeFine");
+  x.has_counter = counter.has_value();
+  x.has_time = fine.has_value();
+  x.has_acc = !acc.empty();
+  x.has_mag = !mag.empty();
+  x.has_quat = quat.size() == 4;
+
+  long long counter_wraps = 0, previous_counter = -1;
+  long long time_wraps = 0, previous_fine = -1;
+  for (++i; i < lines.size(); ++i) {
+    if (Trim(lines[i].text).empty()) continue;
+    const int ln = lines[i].number;
+    const std::vector<std::string> f = Split(lines[i].text, sep);
+    if (f.size() < header.size())
+      throw InputError(path, ln, "", "expected " + std::to_string(header.size()) + " fields, found " +
+                                         std::to_string(f.size()));
+    auto num = [&](size_t c) { return ParseNumber(f[c], path, ln, header[c]); };
+    auto vec = [&](const std::vector<size_t>& c) { return Eigen::Vector3d(num(c[0]), num(c[1]), num(c[2])); };
+    if (counter) {
+      // 16-bit packet counter: unwrap
+      const long long c = static_cast<long long>(num(*counter));
+      if (previous_counter >= 0 && c < previous_counter) counter_wraps += 65536;
+      previous_counter = c;
+      x.counter.push_back(c + counter_wraps);
+    }
+    if (fine) {
+      // 32-bit count of 1e-4 s: unwrap
+      const long long c = static_cast<long long>(num(*fine));
+      if (previous_fine >= 0 && c < previous_fine) time_wraps += 4294967296LL;
+      previous_fine = c;
+      x.time_s.push_back(1e-4 * static_cast<double>(c + time_wraps));
+    }
+    x.gyr.push_back(vec(gyr));
+    CheckGyro(x.gyr.back(), path, ln, header[gyr[0]]);
+    if (x.has_acc) x.acc.push_back(vec(acc));
+    if (x.has_mag) x.mag.push_back(vec(mag));
+    if (x.has_quat) {
+      const double v[4] = {num(quat[0]), num(quat[1]), num(quat[2]), num(quat[3])};
+      x.quat.push_back(CheckedUnit(Convert(v, o, o.frame), path, ln, header[quat[0]]));
+    }
+    x.line.push_back(ln);
+  }
+  return x;
+}
+
+}  // namespace
+
+Recording ReadXsensPair(const std::string& path1, const std::string& path2, const ImportOptions& o) {
+  const XsensFile a = ReadXsens(path1, o), b = ReadXsens(path2, o);
+  // pairs of rows: by packet counter when both have one, else row by row
+  std::vector<std::pair<size_t, size_t>> pairs;
+  if (a.has_counter && b.has_counter) {
+    size_t j = 0;
+    for (size_t i = 0; i < a.counter.size(); ++i) {
+      while (j < b.counter.size() && b.counter[j] < a.counter[i]) ++j;
+      if (j < b.counter.size() && b.counter[j] == a.counter[i]) pairs.emplace_back(i, j);
+    }
+    if (pairs.empty())
+      throw InputError(path2, 0, "PacketCounter", "no packet counter in common with " + path1 +
+                                                      " (not recorded together?)");
+  } else {
+    if (a.gyr.size() != b.gyr.size())
+      throw InputError(path2, 0, "", "has " + std::to_string(b.gyr.size()) + " rows, " + path1 +
+                                         " has " + std::to_string(a.gyr.size()) +
+                                         ": without PacketCounter the rows are paired one by one");
+    for (size_t i = 0; i < a.gyr.size(); ++i) pairs.emplace_back(i, i);
+  }
+  for (const char* what : {"Acc", "Mag", "Quat"}) {
+    const bool in_a = what[0] == 'A' ? a.has_acc : what[0] == 'M' ? a.has_mag : a.has_quat;
+    const bool in_b = what[0] == 'A' ? b.has_acc : what[0] == 'M' ? b.has_mag : b.has_quat;
+    if (in_a != in_b)
+      throw InputError(in_a ? path2 : path1, 0, std::string(what) + "_*",
+                       "columns missing here but present in " + (in_a ? path1 : path2));
+  }
+  if (!a.has_quat && !a.has_acc)
+    throw InputError(path1, 0, "Quat_q0", "required column is missing (or export Acc_* to fuse the orientations)");
+  if (!a.has_time && !(a.has_counter && a.rate_hz > 0))
+    throw InputError(path1, 0, "SampleTimeFine",
+                     "required column is missing (or PacketCounter with an 'Update Rate' line)");
+
+  Recording r;
+  for (const auto& [i, j] : pairs) {
+    const double t = a.has_time ? a.time_s[i] - a.time_s[pairs.front().first]
+                                : (a.counter[i] - a.counter[pairs.front().first]) / a.rate_hz;
+    CheckTime(r, t, path1, a.line[i], a.has_time ? "SampleTimeFine" : "PacketCounter");
+    r.t_s.push_back(t);
+    r.w_S1.push_back(a.gyr[i]);
+    r.w_S2.push_back(b.gyr[j]);
+    if (a.has_quat) r.q_E1S1.push_back(a.quat[i]), r.q_E2S2.push_back(b.quat[j]);
+    if (a.has_acc) r.acc_S1.push_back(a.acc[i]), r.acc_S2.push_back(b.acc[j]);
+    if (a.has_mag) r.mag_S1.push_back(a.mag[i]), r.mag_S2.push_back(b.mag[j]);
+  }
+  CheckCount(r, path1);
+  return r;
+}
+
+Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
+  for (const auto& [name, file_column] : o.columns) {
+    if (std::find_if(std::begin(kCanonical), std::end(kCanonical), [&](const char* c) {
+          return name == c;
+        }) == std::end(kCanonical)) {
+      std::string accepted;
+      for (const char* c : kCanonical) accepted += (accepted.empty() ? "" : ", ") + std::string(c);
+      throw std::invalid_argument("--columns: '" + name + "' is not an elbowcal column (accepted: " +
+                                  accepted + ")");
+    }
+  }
+  const std::vector<Line> lines = ReadLines(path);
+  size_t i = 0;
+  while (i < lines.size() && (Trim(lines[i].text).empty() || Trim(lines[i].text)[0] == '#')) ++i;
+  if (i == lines.size()) throw InputError(path, 0, "", "no header row (expected column names)");
+  const int header_line = lines[i].number;
+  const char sep = DelimiterOf(lines[i].text);
+  const std::vector<std::string> header = Split(lines[i].text, sep);
+  // each elbowcal column: the file's column it maps to, if present
+  std::map<std::string, size_t> col;
+  for (const char* name : kCanonical) {
+    const auto m = o.columns.find(name);
+    const std::string file_name = m == o.columns.end() ? name : m->second;
+    const auto it = std::find(header.begin(), header.end(), file_name);
+    if (it != header.end()) col[name] = static_cast<size_t>(it - header.begin());
+    else if (m != o.columns.end())
+      throw InputError(path, header_line, file_name,
+                       std::string("column missing (mapped to ") + name + ")");
+  }
+  auto group = [&](std::vector<std::string> names) {
+    int present = 0;
+    for (const std::string& n : names) present += col.count(n);
+    if (present != 0 && present != static_cast<int>(names.size()))
+      for (const std::string& n : names)
+        if (!col.count(n))
+          throw InputError(path, header_line, n, "required column is missing (its group is partly present)");
+    return present != 0;
+  };
+  if (!col.count("t")) throw InputError(path, header_line, "t", "required column is missing");
+  const bool g1 = group({"gyr1_x", "gyr1_y", "gyr1_z"}), g2 = group({"gyr2_x", "gyr2_y", "gyr2_z"});
+  const bool has_quat = group({"quat1_w", "quat1_x", "quat1_y", "quat1_z", "quat2_w", "quat2_x",
+                               "quat2_y", "quat2_z"});
+  const bool has_acc = group({"acc1_x", "acc1_y", "acc1_z", "acc2_x", "acc2_y", "acc2_z"});
+  const bool has_mag = group({"mag1_x", "mag1_y", "mag1_z", "mag2_x", "mag2_y", "mag2_z"});
+  const bool has_ref = group({"fe_deg", "carrying_deg", "ps_deg"});
+  if (g1 != g2) throw InputError(path, header_line, g1 ? "gyr2_x" : "gyr1_x", "required column is missing (gyro columns for one sensor only)");
+  if (!g1 && !has_quat)
+    throw InputError(path, header_line, "quat1_w",
+                     "required column is missing (without gyro columns the rates come from the "
+                     "quaternions)");
+  if (!has_quat && !has_acc)
+    throw InputError(path, header_line, "quat1_w", "required column is missing (or accelerometer columns)");
+
+  Recording r;
+  r.has_reference = has_ref;
+  for (++i; i < lines.size(); ++i) {
+    const std::string s = Trim(lines[i].text);
+    if (s.empty() || s[0] == '#') continue;
+    const int ln = lines[i].number;
+    const std::vector<std::string> f = Split(lines[i].text, sep);
+    if (f.size() != header.size())
+      throw InputError(path, ln, "", "expected " + std::to_string(header.size()) + " fields, found " +
+                                         std::to_string(f.size()));
+    auto num = [&](const char* name) { return ParseNumber(f[col.at(name)], path, ln, header[col.at(name)]); };
+    auto vec = [&](const char* x, const char* y, const char* z) { return Eigen::Vector3d(num(x), num(y), num(z)); };
+    const double t = num("t") * o.time_scale;
+    CheckTime(r, t, path, ln, header[col.at("t")]);
+    r.t_s.push_back(t);
+    if (g1) {
+      r.w_S1.push_back(vec("gyr1_x", "gyr1_y", "gyr1_z"));
+      r.w_S2.push_back(vec("gyr2_x", "gyr2_y", "gyr2_z"));
+      CheckGyro(r.w_S1.back(), path, ln, header[col.at("gyr1_x")]);
+      CheckGyro(r.w_S2.back(), path, ln, header[col.at("gyr2_x")]);
+    }
+    if (has_quat) {
+      const double a[4] = {num("quat1_w"), num("quat1_x"), num("quat1_y"), num("quat1_z")};
+      const double b[4] = {num("quat2_w"), num("quat2_x"), num("quat2_y"), num("quat2_z")};
+      r.q_E1S1.push_back(CheckedUnit(Convert(a, o, o.frame), path, ln, header[col.at("quat1_w")]));
+      r.q_E2S2.push_back(CheckedUnit(Convert(b, o, o.frame), path, ln, header[col.at("quat2_w")]));
+    }
+    if (has_acc) {
+      r.acc_S1.push_back(vec("acc1_x", "acc1_y", "acc1_z"));
+      r.acc_S2.push_back(vec("acc2_x", "acc2_y", "acc2_z"));
+    }
+    if (has_mag) {
+      r.mag_S1.push_back(vec("mag1_x", "mag1_y", "mag1_z"));
+      r.mag_S2.push_back(vec("mag2_x", "mag2_y", "mag2_z"));
+    }
+    if (has_ref) {
+      r.ref_fe_deg.push_back(num("fe_deg"));
+      r.ref_carrying_deg.push_back(num("carrying_deg"));
+      r.ref_ps_deg.push_back(num("ps_deg"));
+    }
+  }
+  CheckCount(r, path);
+  if (!g1) {
+    r.w_S1 = RatesFromOrientations(r.t_s, r.q_E1S1);
+    r.w_S2 = RatesFromOrientations(r.t_s, r.q_E2S2);
+  }
+  return r;
+}
+
+Recording ReadRecordingAs(FileFormat format,
+                          const std::vector<std::string>& paths,
+                          const ImportOptions& options) {
+  const size_t need = format == FileFormat::kXsens ? 2 : 1;
+  if (paths.size() != need)
+    throw std::invalid_argument("format " + FileFormatName(format) + " needs " +
+                                std::to_string(need) + (need == 1 ? " file" : " files (one per sensor)") +
+                                ", got " + std::to_string(paths.size()));
+  switch (format) {
+    case FileFormat::kElbowcal:
+      return ReadRecordingCsv(paths[0]);
+    case FileFormat::kSto:
+      return ReadOpenSimSto(paths[0], options);
+    case FileFormat::kXsens:
+      return ReadXsensPair(paths[0], paths[1], options);
+    case FileFormat::kGeneric:
+      return ReadGenericCsv(paths[0], options);
+  }
+  throw std::logic_error("ReadRecordingAs: unhandled format");
+}
+
+std::string AnglesToMot(const std::vector<double>& t,
+                        const std::vector<double>& fe,
+                        const std::vector<double>& carrying,
+                        const std::vector<double>& ps,
+                        const std::vector<double>& delta,
+                        const std::string& name) {
+  std::string out = name + "\nversion=1\nnRows=" + std::to_string(t.size()) +
+                    "\nnColumns=5\ninDegrees=yes\nendheader\n"
+                    "time\telbow_flexion\tcarrying_angle\tpro_sup\theading_offset\n";
+  char buf[32];
+  auto put = [&](double x, char end) {
+    const auto [p, ec] = std::to_chars(buf, buf + sizeof(buf), x);
+    out.append(buf, p);
+    out += end;
+  };
+  for (size_t k = 0; k < t.size(); ++k) {
+    put(t[k], '\t');
+    put(fe[k], '\t');
+    put(carrying[k], '\t');
+    put(ps[k], '\t');
+    put(delta[k], '\n');
+  }
+  return out;
+}
+
+}  // namespace elbowcal

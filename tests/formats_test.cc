@@ -1,0 +1,235 @@
+// Readers of other tools' files, on files written here the way those tools write them.
+#include "common/formats.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+
+#include "common/rotation.h"
+#include "estimator/pipeline.h"
+#include "sim/simulator.h"
+
+namespace elbowcal {
+namespace {
+
+std::string TempPath(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("elbowcal_formats_test_" + name)).string();
+}
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+Simulation Simulated(const std::string& source = "injected", bool drift = true) {
+  Scenario sc = DefaultScenario();
+  sc.sensors.orientation.source = source;
+  if (!drift) sc.heading.preset.clear();
+  return Simulate(sc);
+}
+
+// an OpenSense orientation file: q of each IMU in OpenSim's ground frame (y up)
+void WriteSto(const std::string& path, const Recording& r) {
+  const Eigen::Quaterniond q_YZ = ZUpFromFrame(EarthFrame::kYup).conjugate();
+  std::ofstream f(path);
+  f << "DataRate=100.000000\nDataType=Quaternion\nversion=3\nOpenSimVersion=4.4\nendheader\n";
+  f << "time\thumerus_r_imu\tradius_r_imu\n";
+  f.precision(17);
+  for (size_t k = 0; k < r.size(); ++k) {
+    f << r.t_s[k];
+    for (const Eigen::Quaterniond& q0 : {r.q_E1S1[k], r.q_E2S2[k]}) {
+      const Eigen::Quaterniond q = q_YZ * q0;
+      f << "\t" << q.w() << "," << q.x() << "," << q.y() << "," << q.z();
+    }
+    f << "\n";
+  }
+}
+
+TEST(FormatsTest, StoOrientationsRoundTripAndRatesComeFromThem) {
+  const Simulation sim = Simulated("injected", false);
+  const std::string path = TempPath("a.sto");
+  WriteSto(path, sim.recording);
+  const Recording r = ReadOpenSimSto(path);
+  ASSERT_EQ(r.size(), sim.recording.size());
+  EXPECT_FALSE(r.has_acc());
+  double err2 = 0, w2 = 0;
+  for (size_t k = 0; k < r.size(); ++k) {
+    ASSERT_LT(AngleBetween(r.q_E1S1[k], sim.recording.q_E1S1[k]), 1e-12) << k;
+    ASSERT_LT(AngleBetween(r.q_E2S2[k], sim.recording.q_E2S2[k]), 1e-12) << k;
+    err2 += (r.w_S2[k] - sim.truth.w_S2[k]).squaredNorm();
+    w2 += sim.truth.w_S2[k].squaredNorm();
+  }
+  // the orientations carry the injected inclination noise (0.2 deg, 1 s correlation): the
+  // derived rate differs from the true one by that error's rate, a few percent of the motion's
+  // (a drifting heading would add its rate about the vertical)
+  EXPECT_LT(std::sqrt(err2 / w2), 0.05);
+  // and they calibrate
+  const PipelineResult p = RunPipeline(r);
+  ASSERT_TRUE(p.calibration.usable()) << p.calibration.reason;
+  EXPECT_LT(AngleBetweenAxes(p.calibration.j1_S1, sim.truth.j1_S1, true) * kRadToDeg, 2.0);
+  EXPECT_LT(AngleBetweenAxes(p.calibration.j2_S2, sim.truth.j2_S2, true) * kRadToDeg, 2.0);
+}
+
+TEST(FormatsTest, RatesFromOrientationsAreExactForAConstantRate) {
+  // q(t) = Exp(w t): central differences give w exactly
+  const Eigen::Vector3d w(0.3, -1.2, 0.7);
+  std::vector<double> t;
+  std::vector<Eigen::Quaterniond> q;
+  for (int k = 0; k < 50; ++k) {
+    t.push_back(0.01 * k);
+    q.push_back(AxisAngle(w.norm() * t.back(), w));
+  }
+  for (const Eigen::Vector3d& v : RatesFromOrientations(t, q)) EXPECT_LT((v - w).norm(), 1e-9);
+}
+
+TEST(FormatsTest, StoPicksSensorsByNameAndNamesWhatIsMissing) {
+  const Simulation sim = Simulated();
+  const std::string path = TempPath("b.sto");
+  WriteSto(path, sim.recording);
+  ImportOptions o;
+  o.sensors = {"radius_r_imu", "humerus_r_imu"};
+  const Recording swapped = ReadOpenSimSto(path, o);
+  EXPECT_LT(AngleBetween(swapped.q_E1S1[5], sim.recording.q_E2S2[5]), 1e-12);
+  o.sensors = {"humerus_r_imu", "ulna_imu"};
+  const std::string e = ErrorOf([&] { ReadOpenSimSto(path, o); });
+  EXPECT_NE(e.find("column 'ulna_imu'"), std::string::npos) << e;
+  EXPECT_NE(e.find("humerus_r_imu, radius_r_imu"), std::string::npos) << e;
+  std::ofstream(TempPath("c.sto")) << "time\ta\tb\n0\t1,0,0,0\t1,0,0,0\n";
+  EXPECT_NE(ErrorOf([&] { ReadOpenSimSto(TempPath("c.sto")); }).find("endheader"), std::string::npos);
+}
+
+// an MT Manager export of one sensor: comments, tab-separated, PacketCounter from `first`
+// (wrapping at 65536), SampleTimeFine in 1e-4 s, skipping the rows in `drop`
+void WriteXsens(const std::string& path,
+                const Recording& r,
+                int sensor,
+                int first,
+                const std::vector<size_t>& drop = {}) {
+  std::ofstream f(path);
+  f << "// General information:\n//  MT Manager version: 2022.0.0\n// Device information:\n"
+       "//  DeviceId: 00B4000" << sensor << "\n// Update Rate: 100.00Hz\n";
+  f << "PacketCounter\tSampleTimeFine\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\tMag_X\tMag_Y\tMag_Z"
+       "\tQuat_q0\tQuat_q1\tQuat_q2\tQuat_q3\n";
+  f.precision(17);
+  for (size_t k = 0; k < r.size(); ++k) {
+    if (std::find(drop.begin(), drop.end(), k) != drop.end()) continue;
+    const Eigen::Vector3d& a = sensor == 1 ? r.acc_S1[k] : r.acc_S2[k];
+    const Eigen::Vector3d& w = sensor == 1 ? r.w_S1[k] : r.w_S2[k];
+    const Eigen::Vector3d& m = sensor == 1 ? r.mag_S1[k] : r.mag_S2[k];
+    const Eigen::Quaterniond& q = sensor == 1 ? r.q_E1S1[k] : r.q_E2S2[k];
+    f << (first + k) % 65536 << "\t" << 123456 + 100 * k << "\t" << a.x() << "\t" << a.y() << "\t"
+      << a.z() << "\t" << w.x() << "\t" << w.y() << "\t" << w.z() << "\t" << m.x() / 49 << "\t"
+      << m.y() / 49 << "\t" << m.z() / 49 << "\t" << q.w() << "\t" << q.x() << "\t" << q.y() << "\t"
+      << q.z() << "\n";
+  }
+}
+
+TEST(FormatsTest, XsensPairIsJoinedByPacketCounterAcrossItsWrap) {
+  const Simulation sim = Simulated("fusion9d");
+  const Recording& r = sim.recording;
+  WriteXsens(TempPath("s1.txt"), r, 1, 65500);
+  WriteXsens(TempPath("s2.txt"), r, 2, 65500, {40, 41});  // two packets lost on sensor 2
+  const Recording x = ReadXsensPair(TempPath("s1.txt"), TempPath("s2.txt"));
+  ASSERT_EQ(x.size(), r.size() - 2);
+  ASSERT_TRUE(x.has_quat() && x.has_acc() && x.has_mag());
+  for (size_t k : {0ul, 39ul, 40ul, 100ul, x.size() - 1}) {
+    const size_t src = k < 40 ? k : k + 2;
+    EXPECT_NEAR(x.t_s[k], 0.01 * src, 1e-9) << k;
+    EXPECT_LT((x.w_S2[k] - r.w_S2[src]).norm(), 1e-12) << k;
+    EXPECT_LT(AngleBetween(x.q_E2S2[k], r.q_E2S2[src]), 1e-12) << k;
+  }
+  // the files' pair calibrates like the original (one packet pair fewer changes little)
+  const PipelineResult p = RunPipeline(x);
+  ASSERT_TRUE(p.calibration.usable()) << p.calibration.reason;
+  EXPECT_LT(AngleBetweenAxes(p.calibration.j1_S1, sim.truth.j1_S1, true) * kRadToDeg, 2.0);
+  // files not recorded together
+  WriteXsens(TempPath("s3.txt"), r, 2, 1000);
+  const std::string e = ErrorOf([&] { ReadXsensPair(TempPath("s1.txt"), TempPath("s3.txt")); });
+  EXPECT_NE(e.find("no packet counter in common"), std::string::npos) << e;
+}
+
+TEST(FormatsTest, GenericCsvConvertsOrderKindFrameAndTime) {
+  // another program's CSV: its own names, quaternion columns q1..q4 holding x y z w, earth-to-
+  // sensor quaternions in a north-east-down frame, time in milliseconds, no gyro columns
+  const Simulation sim = Simulated();
+  const Recording& r = sim.recording;
+  const Eigen::Quaterniond q_NZ = ZUpFromFrame(EarthFrame::kNed).conjugate();
+  const std::string path = TempPath("generic.csv");
+  {
+    std::ofstream f(path);
+    f << "time_ms;ua_q1;ua_q2;ua_q3;ua_q4;fa_q1;fa_q2;fa_q3;fa_q4\n";
+    f.precision(17);
+    for (size_t k = 0; k < r.size(); ++k) {
+      f << 1000 * r.t_s[k];
+      for (const Eigen::Quaterniond& q0 : {r.q_E1S1[k], r.q_E2S2[k]}) {
+        const Eigen::Quaterniond q = (q_NZ * q0).conjugate();  // q_SN
+        f << ";" << q.x() << ";" << q.y() << ";" << q.z() << ";" << q.w();
+      }
+      f << "\n";
+    }
+  }
+  ImportOptions o;
+  // the map names the four columns in the README's slots w, x, y, z; --quat-order xyzw says
+  // what they hold
+  o.columns = {{"t", "time_ms"},     {"quat1_w", "ua_q1"}, {"quat1_x", "ua_q2"},
+               {"quat1_y", "ua_q3"}, {"quat1_z", "ua_q4"}, {"quat2_w", "fa_q1"},
+               {"quat2_x", "fa_q2"}, {"quat2_y", "fa_q3"}, {"quat2_z", "fa_q4"}};
+  o.quat_order = QuatOrder::kXyzw;
+  o.quat_kind = QuatKind::kPassive;
+  o.frame = EarthFrame::kNed;
+  o.time_scale = 1e-3;
+  const Recording g = ReadGenericCsv(path, o);
+  ASSERT_EQ(g.size(), r.size());
+  for (size_t k = 0; k < g.size(); k += 37) {
+    EXPECT_NEAR(g.t_s[k], r.t_s[k], 1e-12);
+    EXPECT_LT(AngleBetween(g.q_E1S1[k], r.q_E1S1[k]), 1e-12) << k;
+    EXPECT_LT(AngleBetween(g.q_E2S2[k], r.q_E2S2[k]), 1e-12) << k;
+  }
+  // rates from the orientations, as for .sto
+  EXPECT_GT(g.w_S1[200].norm(), 0);
+  // a mapping to a column the file does not have, and a name elbowcal does not know
+  o.columns["quat2_w"] = "fa_w";
+  EXPECT_NE(ErrorOf([&] { ReadGenericCsv(path, o); }).find("column 'fa_w'"), std::string::npos);
+  o.columns.erase("quat2_w");
+  o.columns["quaternion_w"] = "x";
+  EXPECT_NE(ErrorOf([&] { ReadGenericCsv(path, o); }).find("not an elbowcal column"), std::string::npos);
+}
+
+TEST(FormatsTest, MotFileIsOpenSims) {
+  const std::string mot = AnglesToMot({0, 0.01}, {10, 11}, {12, 12}, {-5, -6}, {1, 1}, "trial");
+  std::istringstream in(mot);
+  std::string line;
+  std::vector<std::string> lines;
+  while (std::getline(in, line)) lines.push_back(line);
+  ASSERT_EQ(lines.size(), 9u);
+  EXPECT_EQ(lines[0], "trial");
+  EXPECT_EQ(lines[2], "nRows=2");
+  EXPECT_EQ(lines[3], "nColumns=5");
+  EXPECT_EQ(lines[4], "inDegrees=yes");
+  EXPECT_EQ(lines[5], "endheader");
+  EXPECT_EQ(lines[6], "time\telbow_flexion\tcarrying_angle\tpro_sup\theading_offset");
+  EXPECT_EQ(lines[8], "0.01\t11\t12\t-6\t1");
+}
+
+TEST(FormatsTest, FormatTablesThrowOnUnknownNames) {
+  EXPECT_EQ(FormatOfPath("a/B.STO", false), FileFormat::kSto);
+  EXPECT_EQ(FormatOfPath("x.txt", false), FileFormat::kXsens);
+  EXPECT_EQ(FormatOfPath("x.csv", true), FileFormat::kGeneric);
+  EXPECT_EQ(FormatOfPath("x.csv", false), FileFormat::kElbowcal);
+  EXPECT_THROW(EarthFrameFromName("NED"), std::invalid_argument);
+  EXPECT_THROW(QuatOrderFromName("zyxw"), std::invalid_argument);
+  EXPECT_THROW(FileFormatFromName("c3d"), std::invalid_argument);
+  EXPECT_NE(ErrorOf([] { ReadRecordingAs(FileFormat::kXsens, {"one.txt"}); }).find("2 files"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace elbowcal
