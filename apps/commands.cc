@@ -21,6 +21,7 @@
 #include "estimator/pipeline.h"
 #include "runner/gates.h"
 #include "runner/metrics.h"
+#include "runner/results_io.h"
 #include "runner/sweep.h"
 #include "sim/scenario.h"
 #include "sim/simulator.h"
@@ -265,26 +266,20 @@ int RunCalibrate() {
   if (o.recordings.size() == 2) o.recording += " + " + o.recordings[1];
   CheckOutputPaths(o.recordings, {{"--out", o.out}, {"--angles", o.angles}, {"--mot", o.mot}});
   const Recording rec = ReadUserRecording(o);
-  PipelineParams params;
-  params.orientation_source =
-      o.fusion.empty() ? fusion::DefaultSource(rec) : fusion::SourceFromName(o.fusion);
+  CalibrateSettings settings;
+  settings.solver = o.solver;
+  settings.window_s = o.window_s;
+  settings.step_s = o.step_s;
+  settings.use_reference = !o.no_reference;
+  settings.heading_model = o.heading_model;
+  settings.knots_s = o.knots_s;
+  settings.loss = o.loss;
+  settings.loss_scale_rad_s = o.loss_scale_rad_s;
+  settings.carrying_range = o.carrying_range;
+  settings.despike = !o.no_despike;
+  settings.fusion = o.fusion;
+  const PipelineParams params = PipelineParamsFrom(settings, rec);
   fusion::RequireColumns(rec, *params.orientation_source, o.recording);
-  params.calibration.solver = o.solver;
-  params.tracking.window_s = o.window_s;
-  params.tracking.step_s = o.step_s;
-  params.use_reference = !o.no_reference;
-  params.heading_model = o.heading_model;
-  params.calibration.loss = params.tracking.loss = o.loss;
-  params.calibration.loss_scale_rad_s = params.tracking.loss_scale_rad_s = o.loss_scale_rad_s;
-  if (o.knots_s > 0) params.pwl_knot_spacing_s = params.spline_knot_spacing_s = o.knots_s;
-  if (!o.carrying_range.empty()) {
-    const double lo = o.carrying_range[0], hi = o.carrying_range[1];
-    if (!(lo >= 0 && hi > lo && hi <= 90))
-      throw std::invalid_argument("--carrying-range: expected MIN,MAX with 0 <= MIN < MAX <= 90");
-    params.calibration.min_abs_carrying_deg = lo;
-    params.calibration.max_abs_carrying_deg = hi;
-  }
-  params.screening.despike = !o.no_despike;
   if (o.online) return RunCalibrateOnline(rec, params);
   const PipelineResult r = RunPipeline(rec, params);
   const CalibrationResult& c = r.calibration;

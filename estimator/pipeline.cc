@@ -21,21 +21,6 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-void JsonVec(std::ostringstream& o, const double* v, int n) {
-  o << "[";
-  for (int i = 0; i < n; ++i) o << (i ? ", " : "") << v[i];
-  o << "]";
-}
-
-std::string JsonString(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
-}
-
 struct AxesStart {
   Eigen::Vector3d j1, j2;
   double a, b, t_ref;
@@ -416,93 +401,45 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
   return r;
 }
 
-std::string PipelineResultToJson(const PipelineResult& r,
-                                 const PipelineParams& params,
-                                 const Recording& rec) {
-  const CalibrationResult& c = r.calibration;
-  std::ostringstream o;
-  o.precision(17);
-  o << "{\n";
-  o << "  \"j1\": ";
-  JsonVec(o, c.j1_S1.data(), 3);
-  o << ",\n  \"j2\": ";
-  JsonVec(o, c.j2_S2.data(), 3);
-  o << ",\n  \"heading\": {\"a_rad_per_s\": " << c.a_rad_s << ", \"b_rad\": " << c.b_rad
-    << ", \"t_ref_s\": " << c.t_ref_s << "},\n";
-  o << "  \"carrying_angle_deg\": " << c.carrying_angle_deg << ",\n";
-  o << "  \"converged\": " << (c.converged ? "true" : "false") << ",\n";
-  o << "  \"identifiable\": " << (c.identifiable ? "true" : "false") << ",\n";
-  o << "  \"reason\": " << JsonString(c.reason) << ",\n";
-  o << "  \"iterations\": " << c.iterations << ",\n";
-  o << "  \"starts\": " << c.starts << ",\n";
-  o << "  \"rms_residual\": " << c.rms_residual << ",\n";
-  o << "  \"singular_values\": ";
-  JsonVec(o, c.singular_values.data(), 6);
-  o << ",\n  \"rms_fe_rate_deg_s\": " << c.rms_fe_rate_deg_s << ",\n";
-  o << "  \"rms_ps_rate_deg_s\": " << c.rms_ps_rate_deg_s << ",\n";
-  o << "  \"solver\": " << JsonString(c.solver) << ",\n";
-  o << "  \"orientation_source\": " << JsonString(fusion::SourceName(r.orientation_source))
-    << ",\n";
-  o << "  \"solve_ms\": " << c.solve_ms << ",\n";
-  o << "  \"signs_from\": " << JsonString(r.signs.how) << ",\n";
-  o << "  \"zero_point\": "
-    << JsonString(r.angles.zeroed_from_reference
-                      ? "reference angles at t = " + std::to_string(rec.t_s[params.zero_index]) +
-                            " s"
-                      : "neutral pose of the axes (eqs. 11, 12); FE and PS offsets are arbitrary")
-    << ",\n";
-  o << "  \"noise_floor_rad_s\": " << c.noise_floor_rad_s << ",\n";
-  o << "  \"relative_residual\": " << c.relative_residual << ",\n";
-  o << "  \"rate_mismatch\": [" << r.screening.rate_mismatch[0] << ", "
-    << r.screening.rate_mismatch[1] << "],\n";
-  o << "  \"despiked_samples\": [";
-  for (size_t i = 0; i < r.screening.spike_samples.size(); ++i)
-    o << (i ? ", " : "") << r.screening.spike_samples[i];
-  o << "],\n";
-  o << "  \"heading_model\": " << JsonString(r.heading_model) << ",\n";
-  if (!r.smoother.delta_rad.empty()) {
-    const HeadingSmootherResult& h = r.smoother;
-    o << "  \"heading_smoother\": {\"q_rad2_per_s3\": " << h.q_rad2_s3
-      << ", \"sigma_rad_per_s\": " << h.sigma_rad_s
-      << ", \"effective_parameters\": " << h.effective_parameters << ", \"jumps_t_s\": [";
-    for (size_t i = 0; i < h.jump_t_rel_s.size(); ++i)
-      o << (i ? ", " : "") << h.jump_t_rel_s[i] + c.t_ref_s;
-    o << "], \"cv_cost\": " << h.cv_cost << ", \"tried\": [";
-    for (size_t i = 0; i < h.tried.size(); ++i)
-      o << (i ? ", " : "") << "{\"q_rad2_per_s3\": " << h.tried[i].q_rad2_s3
-        << ", \"jumps\": " << (h.tried[i].jumps ? "true" : "false")
-        << ", \"cv_cost\": " << h.tried[i].cv_cost << "}";
-    o << "]},\n";
+PipelineParams PipelineParamsFrom(const CalibrateSettings& s, const Recording& rec) {
+  auto member = [](const std::string& v, std::initializer_list<const char*> names, const char* flag) {
+    std::string list;
+    for (const char* n : names) {
+      if (v == n) return;
+      list += (list.empty() ? "" : ", ") + std::string(n);
+    }
+    throw std::invalid_argument(std::string(flag) + ": '" + v + "' is not one of " + list);
+  };
+  member(s.solver, {"gn", "ceres"}, "solver");
+  member(s.heading_model, {"linear", "pwl", "spline", "smoother", "auto"}, "heading_model");
+  member(s.loss, {"none", "huber", "cauchy"}, "loss");
+  if (!(s.window_s > 0)) throw std::invalid_argument("window: must be positive");
+  if (!(s.step_s > 0) || s.step_s > s.window_s)
+    throw std::invalid_argument("step: must be positive and at most the window");
+  if (!(s.loss_scale_rad_s > 0)) throw std::invalid_argument("loss_scale: must be positive");
+  if (s.knots_s < 0) throw std::invalid_argument("knots: must not be negative");
+  PipelineParams p;
+  p.orientation_source =
+      s.fusion.empty() ? fusion::DefaultSource(rec) : fusion::SourceFromName(s.fusion);
+  p.calibration.solver = s.solver;
+  p.tracking.window_s = s.window_s;
+  p.tracking.step_s = s.step_s;
+  p.use_reference = s.use_reference;
+  p.heading_model = s.heading_model;
+  p.calibration.loss = p.tracking.loss = s.loss;
+  p.calibration.loss_scale_rad_s = p.tracking.loss_scale_rad_s = s.loss_scale_rad_s;
+  if (s.knots_s > 0) p.pwl_knot_spacing_s = p.spline_knot_spacing_s = s.knots_s;
+  if (!s.carrying_range.empty()) {
+    if (s.carrying_range.size() != 2)
+      throw std::invalid_argument("carrying_range: expected MIN,MAX");
+    const double lo = s.carrying_range[0], hi = s.carrying_range[1];
+    if (!(lo >= 0 && hi > lo && hi <= 90))
+      throw std::invalid_argument("carrying_range: expected MIN,MAX with 0 <= MIN < MAX <= 90");
+    p.calibration.min_abs_carrying_deg = lo;
+    p.calibration.max_abs_carrying_deg = hi;
   }
-  o << "  \"knot_spacing_s\": " << r.knot_spacing_s << ",\n";
-  o << "  \"heading_model_bic\": {";
-  for (size_t i = 0; i < r.model_bic.size(); ++i)
-    o << (i ? ", " : "") << JsonString(r.model_bic[i].first) << ": " << r.model_bic[i].second;
-  o << "},\n";
-  o << "  \"tracking\": {\"window_s\": " << params.tracking.window_s
-    << ", \"step_s\": " << params.tracking.step_s << ", \"windows\": " << r.heading.windows.size()
-    << "},\n";
-  o << "  \"samples\": " << rec.size() << ",\n";
-  o << "  \"duration_s\": " << rec.duration_s() << "\n";
-  o << "}\n";
-  return o.str();
-}
-
-std::string AnglesToCsv(const PipelineResult& r, const Recording& rec) {
-  std::string out = "t,fe_deg,carrying_deg,ps_deg,delta_deg\n";
-  char line[200];
-  for (size_t k = 0; k < rec.size() && k < r.angles.fe_deg.size(); ++k) {
-    std::snprintf(line,
-                  sizeof(line),
-                  "%.17g,%.6f,%.6f,%.6f,%.6f\n",
-                  rec.t_s[k],
-                  r.angles.fe_deg[k],
-                  r.angles.carrying_deg[k],
-                  r.angles.ps_deg[k],
-                  Wrap180(r.heading.delta_rad[k] * kRadToDeg));
-    out += line;
-  }
-  return out;
+  p.screening.despike = s.despike;
+  return p;
 }
 
 }  // namespace elbowcal

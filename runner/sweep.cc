@@ -20,6 +20,7 @@
 
 #include "common/recording.h"
 #include "estimator/pipeline.h"
+#include "runner/results_io.h"
 #include "runner/trial.h"
 
 namespace elbowcal {

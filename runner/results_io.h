@@ -1,0 +1,22 @@
+// What `elbowcal calibrate` writes, shared by the CLI, the sweep runner and the Python module.
+#pragma once
+
+#include <string>
+
+#include "common/recording.h"
+#include "estimator/pipeline.h"
+
+namespace elbowcal {
+
+// The result JSON (README "The CLI"), by nlohmann-json: strings escaped, doubles with the digits
+// that round trip, non-finite numbers as null.
+std::string PipelineResultToJson(const PipelineResult& r,
+                                 const PipelineParams& params,
+                                 const Recording& rec);
+
+// The angles CSV: t, fe_deg, carrying_deg, ps_deg, delta_deg (the tracked heading offset wrapped
+// to (-180, 180], in the convention q_E1S2 = Rz(delta) q_E2S2), every number with the digits
+// that round trip.
+std::string AnglesToCsv(const PipelineResult& r, const Recording& rec);
+
+}  // namespace elbowcal
