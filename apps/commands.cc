@@ -278,7 +278,8 @@ int RunCalibrate() {
   settings.carrying_range = o.carrying_range;
   settings.despike = !o.no_despike;
   settings.fusion = o.fusion;
-  const PipelineParams params = PipelineParamsFrom(settings, rec);
+  PipelineParams params = PipelineParamsFrom(settings);
+  params.orientation_source = params.orientation_source.value_or(fusion::DefaultSource(rec));
   fusion::RequireColumns(rec, *params.orientation_source, o.recording);
   if (o.online) return RunCalibrateOnline(rec, params);
   const PipelineResult r = RunPipeline(rec, params);

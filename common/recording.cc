@@ -275,6 +275,73 @@ Recording ReadRecordingCsv(const std::string& path) {
   return rec;
 }
 
+void CheckRecording(Recording& rec, const std::string& source) {
+  const size_t n = rec.size();
+  auto length = [&](size_t m, const char* name, bool optional) {
+    if ((optional && m == 0) || m == n) return;
+    throw InputError(source, 0, name, "has " + std::to_string(m) + " samples, t has " +
+                                          std::to_string(n));
+  };
+  length(rec.w_S1.size(), "gyr1", false);
+  length(rec.w_S2.size(), "gyr2", false);
+  length(rec.q_E1S1.size(), "quat1", true);
+  length(rec.q_E2S2.size(), "quat2", rec.q_E1S1.empty());
+  length(rec.acc_S1.size(), "acc1", true);
+  length(rec.acc_S2.size(), "acc2", rec.acc_S1.empty());
+  length(rec.mag_S1.size(), "mag1", true);
+  length(rec.mag_S2.size(), "mag2", rec.mag_S1.empty());
+  if (rec.q_E1S1.size() != rec.q_E2S2.size()) throw InputError(source, 0, "quat2", "missing");
+  if (rec.acc_S1.size() != rec.acc_S2.size()) throw InputError(source, 0, "acc2", "missing");
+  if (rec.mag_S1.size() != rec.mag_S2.size()) throw InputError(source, 0, "mag2", "missing");
+  if (!rec.has_quat() && !rec.has_acc())
+    throw InputError(source, 0, "quat1", "required (or acc1 and acc2 to fuse orientations)");
+  if (rec.has_mag() && !rec.has_acc())
+    throw InputError(source, 0, "acc1", "required with mag1 and mag2");
+  if (rec.has_reference) {
+    length(rec.ref_fe_deg.size(), "fe_deg", false);
+    length(rec.ref_carrying_deg.size(), "carrying_deg", false);
+    length(rec.ref_ps_deg.size(), "ps_deg", false);
+  }
+  auto finite3 = [&](const Eigen::Vector3d& v, int line, const char* name, double limit) {
+    if (!v.allFinite()) throw InputError(source, line, name, "value is not finite");
+    if (v.cwiseAbs().maxCoeff() > limit)
+      throw InputError(source, line, name, "value beyond any sensor's range");
+  };
+  for (size_t k = 0; k < n; ++k) {
+    const int line = static_cast<int>(k) + 1;
+    if (!std::isfinite(rec.t_s[k])) throw InputError(source, line, "t", "value is not finite");
+    if (k > 0 && !(rec.t_s[k] > rec.t_s[k - 1]))
+      throw InputError(source, line, "t", "time must increase strictly (previous " +
+                                              std::to_string(rec.t_s[k - 1]) + ")");
+    finite3(rec.w_S1[k], line, "gyr1", kMaxGyroRadS);
+    finite3(rec.w_S2[k], line, "gyr2", kMaxGyroRadS);
+    if (rec.has_acc()) {
+      finite3(rec.acc_S1[k], line, "acc1", kMaxAccMS2);
+      finite3(rec.acc_S2[k], line, "acc2", kMaxAccMS2);
+    }
+    if (rec.has_mag()) {
+      finite3(rec.mag_S1[k], line, "mag1", 1e12);
+      finite3(rec.mag_S2[k], line, "mag2", 1e12);
+    }
+    if (rec.has_quat()) {
+      for (auto [q, name] : {std::pair{&rec.q_E1S1[k], "quat1"}, std::pair{&rec.q_E2S2[k], "quat2"}}) {
+        const double norm = q->norm();
+        if (!std::isfinite(norm) || std::abs(norm - 1.0) > kQuatNormTolerance)
+          throw InputError(source, line, name, "quaternion norm " + std::to_string(norm) +
+                                                   " is not 1 (tolerance " +
+                                                   std::to_string(kQuatNormTolerance) + ")");
+        if (std::abs(norm - 1.0) > 1e-12) q->normalize();
+      }
+    }
+    if (rec.has_reference)
+      for (double v : {rec.ref_fe_deg[k], rec.ref_carrying_deg[k], rec.ref_ps_deg[k]})
+        if (!std::isfinite(v)) throw InputError(source, line, "fe_deg", "value is not finite");
+  }
+  if (n < kMinRecordingSamples)
+    throw InputError(source, 0, "", "too few samples: " + std::to_string(n) + " (at least " +
+                                        std::to_string(kMinRecordingSamples) + " needed)");
+}
+
 std::string RecordingToCsv(const Recording& rec) {
   std::string out;
   out.reserve(rec.size() * 420 + 256);

@@ -76,6 +76,12 @@ constexpr double kMaxGyroRadS = 1e3;
 constexpr double kMaxAccMS2 = 2e3;
 
 Recording ReadRecordingCsv(const std::string& path);
+
+// The reader's checks on a recording built in memory (the Python module's arrays): lengths,
+// finite values, strictly increasing time, gyro and accelerometer ranges, quaternion norms
+// (renormalized as the reader does), at least kMinRecordingSamples. Throws InputError naming
+// `source`, the sample (as the line, 1-based) and the column.
+void CheckRecording(Recording& rec, const std::string& source);
 // Writes all columns with full double precision (round trips bitwise); the file appears
 // complete or not at all.
 void WriteRecordingCsv(const Recording& rec, const std::string& path);

@@ -401,7 +401,7 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
   return r;
 }
 
-PipelineParams PipelineParamsFrom(const CalibrateSettings& s, const Recording& rec) {
+PipelineParams PipelineParamsFrom(const CalibrateSettings& s) {
   auto member = [](const std::string& v, std::initializer_list<const char*> names, const char* flag) {
     std::string list;
     for (const char* n : names) {
@@ -419,8 +419,7 @@ PipelineParams PipelineParamsFrom(const CalibrateSettings& s, const Recording& r
   if (!(s.loss_scale_rad_s > 0)) throw std::invalid_argument("loss_scale: must be positive");
   if (s.knots_s < 0) throw std::invalid_argument("knots: must not be negative");
   PipelineParams p;
-  p.orientation_source =
-      s.fusion.empty() ? fusion::DefaultSource(rec) : fusion::SourceFromName(s.fusion);
+  if (!s.fusion.empty()) p.orientation_source = fusion::SourceFromName(s.fusion);
   p.calibration.solver = s.solver;
   p.tracking.window_s = s.window_s;
   p.tracking.step_s = s.step_s;

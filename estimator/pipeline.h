@@ -85,6 +85,6 @@ struct CalibrateSettings {
   bool despike = true;
   std::string fusion;                   // file, 6d, 9d; empty: file when it has quaternions
 };
-PipelineParams PipelineParamsFrom(const CalibrateSettings& settings, const Recording& rec);
+PipelineParams PipelineParamsFrom(const CalibrateSettings& settings);
 
 }  // namespace elbowcal

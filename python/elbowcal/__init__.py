@@ -1,0 +1,144 @@
+"""elbowcal: automatic anatomical calibration of IMU-based elbow angles (Laidig, Mueller, Seel 2017).
+
+The CLI's library, with numpy arrays in and out. Conventions as in the README: quaternions are
+Hamilton [w, x, y, z], sensor to that sensor's earth frame (v_E = q v_S q^-1), z up; the heading
+offset is q_E1S2 = Rz(delta) q_E2S2.
+
+    import elbowcal
+    rec = elbowcal.read_recording("trial.csv")          # dict: t, gyr1, gyr2, quat1, quat2, ...
+    res = elbowcal.calibrate(rec, heading_model="auto")  # dict: result.json's keys + "angles"
+    if res["identifiable"]:
+        fe = res["angles"]["fe_deg"]
+    rec, truth = elbowcal.simulate("scenarios/paper.yaml", seed=3)
+
+Bad input raises ValueError with the CLI's one-line message. A recording the data cannot support
+is not an error: the result has identifiable False, the reason, and angles None (the CLI's exit 3).
+"""
+import json
+
+import numpy as np
+
+from . import _elbowcal
+
+__all__ = ["read_recording", "calibrate", "simulate", "OnlineCalibrator"]
+
+_RECORDING_KEYS = ("t", "gyr1", "gyr2", "quat1", "quat2", "acc1", "acc2", "mag1", "mag2",
+                   "fe_deg", "carrying_deg", "ps_deg")
+
+
+def read_recording(path, format=None, sensors=None, columns=None, quat_order="wxyz",
+                   quat_kind="active", frame="enu", time_scale=1.0):
+    """A recording file as a dict of numpy arrays.
+
+    path: a file, or a pair [upper_arm, forearm] of Xsens MT Manager exports. format: elbowcal,
+    sto, xsens or generic (default: by extension, generic when columns are given). sensors: the
+    two IMU columns of a .sto. columns: {elbowcal_name: file_column} of a generic CSV.
+    quat_order, quat_kind, frame, time_scale: as the CLI's --quat-order, --quat-kind, --frame,
+    --time-scale. Returns t (N,), gyr1, gyr2 (N, 3) and, when present, quat1, quat2 (N, 4,
+    w x y z), acc1, acc2, mag1, mag2 (N, 3), fe_deg, carrying_deg, ps_deg (N,).
+    """
+    paths = [str(p) for p in path] if isinstance(path, (list, tuple)) else [str(path)]
+    return _elbowcal.read_recording(paths, format or "", list(sensors or []), dict(columns or {}),
+                                    quat_order, quat_kind, frame, float(time_scale))
+
+
+def _settings(solver="gn", window=4.0, step=0.25, heading_model="auto", knots=0.0, loss="none",
+              loss_scale=0.05, carrying_range=None, despike=True, reference=True, fusion=None):
+    s = _elbowcal.CalibrateSettings()
+    s.solver = solver
+    s.window_s = float(window)
+    s.step_s = float(step)
+    s.heading_model = heading_model
+    s.knots_s = float(knots)
+    s.loss = loss
+    s.loss_scale_rad_s = float(loss_scale)
+    s.carrying_range = [float(x) for x in carrying_range] if carrying_range is not None else []
+    s.despike = bool(despike)
+    s.use_reference = bool(reference)
+    s.fusion = fusion or ""
+    return s
+
+
+def calibrate(recording=None, **kwargs):
+    """Calibrate a recording: the CLI's `elbowcal calibrate`, with the same numbers.
+
+    recording: a dict as read_recording returns, or the arrays as keyword arguments t, gyr1,
+    gyr2, quat1, quat2 (and acc1, acc2, mag1, mag2, fe_deg, carrying_deg, ps_deg). Options, as
+    the CLI's flags: solver ("gn", "ceres"), window, step [s], heading_model ("linear", "pwl",
+    "spline", "smoother", "auto"), knots [s], loss ("none", "huber", "cauchy"), loss_scale
+    [rad/s], carrying_range ((min, max) deg), despike, reference (use the reference angles),
+    fusion ("file", "6d", "9d"). Returns result.json's keys as a dict, and "angles": a dict of
+    arrays t, fe_deg, carrying_deg, ps_deg, delta_deg (None when identifiable is False).
+    """
+    rec = dict(recording or {})
+    for key in _RECORDING_KEYS:
+        if key in kwargs:
+            rec[key] = kwargs.pop(key)
+    unknown = set(kwargs) - set(_settings.__code__.co_varnames[:_settings.__code__.co_argcount])
+    if unknown:
+        raise ValueError(f"calibrate: unknown option(s) {', '.join(sorted(unknown))}")
+    text, angles = _elbowcal.calibrate(rec, _settings(**kwargs))
+    result = json.loads(text)
+    result["angles"] = angles
+    return result
+
+
+def simulate(scenario=None, seed=None):
+    """Simulate a trial: (recording, truth), each a dict of numpy arrays (and scalars).
+
+    scenario: None (the built-in default), a path to a scenario YAML, or a dict of a scenario tree
+    (the YAML's structure, e.g. {"motion": {"kind": "drinking"}}). seed: overrides its seed.
+    The truth has the keys of the CLI's truth JSON (README), lists as numpy arrays.
+    """
+    path, text = "", ""
+    if isinstance(scenario, dict):
+        text = json.dumps(scenario)
+    elif scenario is not None:
+        path = str(scenario)
+    rec, truth_json = _elbowcal.simulate(path, text, None if seed is None else int(seed))
+    truth = json.loads(truth_json)
+    for key, value in truth.items():
+        if isinstance(value, list):
+            truth[key] = np.asarray(value, dtype=float)
+    return rec, truth
+
+
+class OnlineCalibrator:
+    """Streaming calibration (the CLI's --online): push samples one at a time.
+
+    window_s, update_s: the sliding window and the refit interval [s]. fusion: "file" (push
+    quat1, quat2) or "6d" / "9d" (push acc1, acc2 and for 9d mag1, mag2; the calibrator runs its
+    own orientation filters), which needs sample_time_s. Options of calibrate() that concern the
+    calibration (solver, loss, loss_scale, carrying_range) apply.
+    """
+
+    def __init__(self, window_s=8.0, update_s=0.5, fusion="file", sample_time_s=0.0,
+                 max_rate_hz=1000.0, **options):
+        self._impl = _elbowcal.OnlineCalibrator(float(window_s), float(update_s), fusion,
+                                                float(sample_time_s), float(max_rate_hz),
+                                                _settings(**options))
+
+    def push(self, t, gyr1, gyr2, quat1=None, quat2=None, acc1=None, acc2=None, mag1=None,
+             mag2=None, fe_deg=None, carrying_deg=None, ps_deg=None):
+        """One sample; returns the current estimate (see `estimate`)."""
+        arr = lambda a: None if a is None else np.asarray(a, dtype=float).ravel()
+        return self._impl.push(float(t), arr(gyr1), arr(gyr2), arr(quat1), arr(quat2), arr(acc1),
+                               arr(acc2), arr(mag1), arr(mag2), fe_deg, carrying_deg, ps_deg)
+
+    @property
+    def estimate(self):
+        """ready, identifiable, updated, j1, j2, delta_deg, fe_deg, carrying_deg, ps_deg,
+        zeroed_from_reference of the last push."""
+        return self._impl.estimate
+
+    @property
+    def buffered(self):
+        return self._impl.buffered
+
+    @property
+    def updates(self):
+        return self._impl.updates
+
+    def reset(self):
+        """Back to a fresh calibrator."""
+        self._impl.reset()

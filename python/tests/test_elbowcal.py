@@ -1,0 +1,151 @@
+"""The Python module against the CLI and the simulator's truth (run by ctest: python_test)."""
+import csv
+import json
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+import elbowcal
+
+BIN = os.environ.get("ELBOWCAL_BIN", "elbowcal")
+SRC = os.environ.get("ELBOWCAL_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
+TIMING_KEYS = {"solve_ms"}
+
+
+def axis_error_deg(a, b):
+    c = abs(float(np.dot(a, b)) / (np.linalg.norm(a) * np.linalg.norm(b)))
+    return np.degrees(np.arccos(min(1.0, c)))
+
+
+@pytest.fixture(scope="module")
+def simulated(tmp_path_factory):
+    d = tmp_path_factory.mktemp("sim")
+    rec, truth = str(d / "rec.csv"), str(d / "truth.json")
+    subprocess.run([BIN, "simulate", "--seed", "4", "--out", rec, "--truth", truth], check=True,
+                   capture_output=True)
+    return d, rec, truth
+
+
+def test_calibrate_gives_the_clis_numbers_to_the_last_bit(simulated):
+    d, rec, _ = simulated
+    out, angles = str(d / "r.json"), str(d / "a.csv")
+    subprocess.run([BIN, "calibrate", rec, "--out", out, "--angles", angles], check=True,
+                   capture_output=True)
+    cli = json.load(open(out))
+    py = elbowcal.calibrate(elbowcal.read_recording(rec))
+    assert set(cli) == set(py) - {"angles"}
+    for key in cli:
+        if key not in TIMING_KEYS:
+            assert py[key] == cli[key], key
+    with open(angles) as f:
+        rows = list(csv.DictReader(f))
+    for name in ("t", "fe_deg", "carrying_deg", "ps_deg", "delta_deg"):
+        column = np.array([float(r[name]) for r in rows])
+        assert np.array_equal(column, py["angles"][name]), name
+
+
+def test_options_reach_the_pipeline_as_the_flags_do(simulated):
+    d, rec, _ = simulated
+    out = str(d / "lin.json")
+    subprocess.run([BIN, "calibrate", rec, "--out", out, "--heading-model", "linear", "--solver",
+                    "ceres"], check=True, capture_output=True)
+    cli = json.load(open(out))
+    py = elbowcal.calibrate(elbowcal.read_recording(rec), heading_model="linear", solver="ceres")
+    assert py["heading_model"] == cli["heading_model"]
+    assert py["j1"] == cli["j1"] and py["j2"] == cli["j2"]
+
+
+def test_arrays_as_keywords_equal_the_dict(simulated):
+    _, rec, _ = simulated
+    r = elbowcal.read_recording(rec)
+    a = elbowcal.calibrate(r, heading_model="linear")
+    b = elbowcal.calibrate(heading_model="linear", **r)
+    assert a["j1"] == b["j1"]
+
+
+def test_simulate_returns_recording_and_truth():
+    rec, truth = elbowcal.simulate({"motion": {"kind": "drinking", "speed": "fast"}}, seed=2)
+    assert rec["gyr1"].shape == (len(rec["t"]), 3) and rec["quat1"].shape[1] == 4
+    assert truth["fe_deg"].shape == rec["t"].shape
+    res = elbowcal.calibrate(rec)
+    assert res["identifiable"]
+    assert axis_error_deg(res["j1"], truth["j1"]) < 2.0
+    assert axis_error_deg(res["j2"], truth["j2"]) < 2.0
+    fe_err = res["angles"]["fe_deg"] - truth["fe_deg"]
+    assert np.sqrt(np.mean((fe_err - fe_err.mean()) ** 2)) < 2.0
+
+
+def test_raw_signals_are_fused():
+    rec, truth = elbowcal.simulate(os.path.join(SRC, "scenarios", "magnetic_lab.yaml"))
+    raw = {k: v for k, v in rec.items() if not k.startswith("quat")}
+    res = elbowcal.calibrate(raw, fusion="9d")
+    assert res["orientation_source"] == "9d" and res["identifiable"]
+    assert axis_error_deg(res["j1"], truth["j1"]) < 3.0
+
+
+def test_a_refused_recording_says_so():
+    rec, _ = elbowcal.simulate({"motion": {"kind": "fe_only"}})
+    res = elbowcal.calibrate(rec)
+    assert res["identifiable"] is False
+    assert res["reason"]
+    assert res["angles"] is None
+
+
+def test_bad_input_raises_the_clis_message(tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,gyr1_x\n0,1\n")
+    cli = subprocess.run([BIN, "calibrate", str(bad), "--out", str(tmp_path / "x.json")],
+                         capture_output=True, text=True)
+    assert cli.returncode == 2
+    with pytest.raises(ValueError) as e:
+        elbowcal.read_recording(str(bad))
+    assert cli.stderr.strip() == "elbowcal: error: " + str(e.value)
+    with pytest.raises(ValueError, match="motion.kind"):
+        elbowcal.simulate({"motion": {"kind": "juggling"}})
+    with pytest.raises(ValueError, match="unknown option"):
+        elbowcal.calibrate(t=np.zeros(3), heading="linear")
+    r, _ = elbowcal.simulate()
+    r["gyr1"] = r["gyr1"][:, :2]
+    with pytest.raises(ValueError, match="gyr1"):
+        elbowcal.calibrate(r)
+    r, _ = elbowcal.simulate()
+    r["gyr2"][5, 1] = np.nan
+    with pytest.raises(ValueError, match="column 'gyr2': value is not finite"):
+        elbowcal.calibrate(r)
+
+
+def test_online_calibrator_converges_and_resets():
+    rec, truth = elbowcal.simulate({"motion": {"kind": "random", "duration_s": 20}})
+    cal = elbowcal.OnlineCalibrator()
+    for k in range(len(rec["t"])):
+        est = cal.push(rec["t"][k], rec["gyr1"][k], rec["gyr2"][k], rec["quat1"][k],
+                       rec["quat2"][k])
+    assert est["ready"]
+    assert axis_error_deg(est["j1"], truth["j1"]) < 2.0
+    assert cal.updates > 0
+    cal.reset()
+    assert cal.buffered == 0 and cal.updates == 0 and not cal.estimate["ready"]
+    with pytest.raises(ValueError, match="quat1"):
+        cal.push(0.0, [0, 0, 0], [0, 0, 0])
+
+
+def test_read_recording_of_other_formats(tmp_path, simulated):
+    _, rec, _ = simulated
+    r = elbowcal.read_recording(rec)
+    # a generic CSV with its own names, time in ms
+    path = tmp_path / "other.csv"
+    names = ["time_ms"] + [f"g{s}{a}" for s in "12" for a in "xyz"] + \
+            [f"q{s}{c}" for s in "12" for c in "wxyz"]
+    data = np.column_stack([r["t"] * 1000, r["gyr1"], r["gyr2"], r["quat1"], r["quat2"]])
+    with open(path, "w") as f:
+        f.write(",".join(names) + "\n")
+        for row in data:
+            f.write(",".join(repr(float(x)) for x in row) + "\n")
+    mapping = {"t": "time_ms"}
+    mapping.update({f"gyr{s}_{a}": f"g{s}{a}" for s in "12" for a in "xyz"})
+    mapping.update({f"quat{s}_{c}": f"q{s}{c}" for s in "12" for c in "wxyz"})
+    g = elbowcal.read_recording(str(path), columns=mapping, time_scale=1e-3)
+    assert np.allclose(g["t"], r["t"], atol=1e-12)
+    assert np.array_equal(g["gyr2"], r["gyr2"])
