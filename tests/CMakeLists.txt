@@ -24,3 +24,6 @@ elbowcal_test(formats_test elbowcal_sim elbowcal_estimator)
 add_test(NAME cli_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:elbowcal>)
 add_test(NAME accuracy_gates COMMAND elbowcal gate ${PROJECT_SOURCE_DIR}/scenarios/gates.yaml)
 
+# a real Slurm: the one that answers sinfo, or the script's own single-node cluster (root)
+add_test(NAME slurm_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh)
+set_tests_properties(slurm_test PROPERTIES LABELS slurm RUN_SERIAL TRUE TIMEOUT 600)
