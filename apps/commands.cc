@@ -1,6 +1,8 @@
 #include "apps/commands.h"
 
 #include <fmt/core.h>
+#include <spawn.h>
+#include <sys/wait.h>
 
 #include <charconv>
 #include <cmath>
@@ -25,6 +27,8 @@
 #include "runner/sweep.h"
 #include "sim/scenario.h"
 #include "sim/simulator.h"
+
+extern char** environ;
 
 namespace elbowcal {
 namespace {
@@ -214,13 +218,7 @@ std::map<std::string, std::string> ColumnMap(const std::string& text) {
   std::map<std::string, std::string> map;
   if (text.empty()) return map;
   if (std::filesystem::is_regular_file(text)) {
-    YAML::Node n;
-    try {
-      n = YAML::LoadFile(text);
-    } catch (const YAML::Exception& e) {
-      throw ConfigError(text, "", "not valid YAML: " + e.msg, e.mark.line + 1);
-    }
-    RejectDuplicateKeys(n, text);
+    const YAML::Node n = LoadYamlFile(text, "column map");
     if (!n.IsMap()) throw ConfigError(text, "", "expected a map: elbowcal column: file column");
     for (const auto& kv : n) {
       if (!kv.second.IsScalar())
@@ -585,11 +583,20 @@ int RunPlotScript(std::vector<std::string> args) {
   if (const char* env = std::getenv("ELBOWCAL_PLOT_SCRIPT")) script = env;
   if (!std::filesystem::exists(script))
     throw InputError(script, 0, "", "plotting script not found");
-  const char* python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-  std::string cmd = std::string(python) + " '" + script + "'";
-  for (const std::string& a : args) cmd += " '" + a + "'";
-  const int rc = std::system(cmd.c_str());
-  return rc == 0 ? 0 : 4;
+  const std::string python =
+      std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  // an argument vector, no shell: titles and paths with quotes or spaces pass as they are
+  std::vector<std::string> argv_s = {python, script};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawnp(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
+    throw InputError(python, 0, "", "cannot run the plotting script");
+  int status = 0;
+  if (waitpid(pid, &status, 0) < 0) return 4;
+  return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? 0 : 4;
 }
 
 }  // namespace
@@ -755,6 +762,10 @@ int RunSelectedCommand(CLI::App& app) {
       }
       return RunPlotScript({"sweep", g_plot_sweep.dir});
     }
+  } catch (const std::bad_alloc&) {
+    std::cerr << "elbowcal: error: out of memory: the input needs more memory than this machine "
+                 "has (a recording, sweep or model far larger than intended?)\n";
+    return 2;
   } catch (const std::exception& e) {
     std::cerr << "elbowcal: error: " << e.what() << "\n";
     return 2;

@@ -168,6 +168,8 @@ py::tuple PySimulate(const std::string& path, const std::string& text, std::opti
     } catch (const YAML::Exception& e) {
       throw ConfigError("<dict>", "", "not a scenario: " + e.msg);
     }
+    CheckYamlSize(n, "<dict>");
+    RejectDuplicateKeys(n, "<dict>");
     sc = ScenarioFromYaml(n, "<dict>");
   }
   if (seed) sc.seed = *seed;

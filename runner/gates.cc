@@ -17,13 +17,7 @@
 namespace elbowcal {
 
 std::vector<GateCheck> RunGates(const std::string& path, int jobs) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(path, "", "cannot read gates: " + e.msg);
-  }
-  RejectDuplicateKeys(root, path);
+  const YAML::Node root = LoadYamlFile(path, "gates");
   if (!root["gates"] || !root["gates"].IsSequence())
     throw ConfigError(path, "gates", "expected a list of gates");
   std::set<std::string> metric_names;
@@ -75,12 +69,7 @@ std::vector<GateCheck> RunGates(const std::string& path, int jobs) {
       std::filesystem::path f = n["scenario"].as<std::string>();
       if (f.is_relative()) f = std::filesystem::path(path).parent_path() / f;
       scenario_file = f.string();
-      try {
-        base = YAML::LoadFile(scenario_file);
-      } catch (const YAML::Exception& e) {
-        throw ConfigError(path, where + ".scenario", "cannot read '" + scenario_file + "': " + e.msg);
-      }
-      RejectDuplicateKeys(base, scenario_file);
+      base = LoadYamlFile(scenario_file, "scenario");
     } else if (n["scenario"]) {
       base = YAML::Clone(n["scenario"]);
     }

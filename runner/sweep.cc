@@ -1,6 +1,8 @@
 #include "runner/sweep.h"
 
 #include <fmt/core.h>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -278,15 +280,7 @@ Scenario Sweep::ScenarioOf(size_t trial) const {
 std::string Sweep::Fingerprint() const { return ResolvedSweepYaml(*this); }
 
 Sweep LoadSweep(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(path, "", "cannot open sweep file");
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(path, "", "not valid YAML: " + e.msg, e.mark.line + 1);
-  }
-  RejectDuplicateKeys(root, path);
+  const YAML::Node root = LoadYamlFile(path, "sweep");
   if (!root.IsMap()) throw ConfigError(path, "", "expected a map with base, set, vary, seeds");
   const std::set<std::string> known = {"name", "base", "set", "vary", "seeds", "table1"};
   for (const auto& kv : root) {
@@ -308,8 +302,7 @@ Sweep LoadSweep(const std::string& path) {
     if (p.is_relative()) p = fs::path(path).parent_path() / p;
     if (!fs::is_regular_file(p))
       throw ConfigError(path, "base", "file '" + p.string() + "' does not exist");
-    s.base = YAML::LoadFile(p.string());
-    RejectDuplicateKeys(s.base, p.string());
+    s.base = LoadYamlFile(p.string(), "scenario");
     // files named in the base are relative to it: make them absolute
     for (const char* k : {"model", "motion"}) {
       if (s.base[k] && s.base[k]["file"] && s.base[k]["file"].IsScalar()) {
@@ -388,10 +381,39 @@ Sweep LoadSweep(const std::string& path) {
   return s;
 }
 
+namespace {
+
+// An exclusive lock on DIR/.lock for as long as one sweep (or merge) writes into DIR: a second
+// one into the same directory is refused at once instead of racing it.
+class DirectoryLock {
+ public:
+  explicit DirectoryLock(const std::string& dir) {
+    const std::string path = (fs::path(dir) / ".lock").string();
+    fd_ = ::open(path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw InputError(path, 0, "", "cannot create the directory's lock file");
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd_);
+      throw InputError(dir, 0, "", "another elbowcal sweep or merge is writing into this directory "
+                                   "(it holds " + path + "); wait for it or use another --out");
+    }
+  }
+  ~DirectoryLock() {
+    if (fd_ >= 0) ::close(fd_);  // closing releases the lock
+  }
+  DirectoryLock(const DirectoryLock&) = delete;
+  DirectoryLock& operator=(const DirectoryLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+}  // namespace
+
 std::vector<TrialRow> RunSweep(const Sweep& sweep, const SweepOptions& o) {
   if (o.shard_count == 0 || o.shard_index >= o.shard_count)
     throw ConfigError("--shard", "", "K/N needs 0 <= K < N");
   fs::create_directories(o.out_dir);
+  const DirectoryLock lock(o.out_dir);
   const std::string fingerprint = sweep.Fingerprint();
   const std::string sweep_file = (fs::path(o.out_dir) / "sweep.yaml").string();
   const std::string csv_path = (fs::path(o.out_dir) / "trials.csv").string();
@@ -523,6 +545,7 @@ std::vector<TrialRow> MergeSweeps(const std::vector<std::string>& dirs,
     return a.trial < b.trial;
   });
   fs::create_directories(out_dir);
+  const DirectoryLock lock(out_dir);
   WriteFileAtomically((fs::path(out_dir) / "sweep.yaml").string(), fingerprint);
   std::string text = CsvHeader(sweep) + "\n";
   for (const TrialRow& r : rows) text += CsvRow(r) + "\n";

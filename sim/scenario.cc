@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <limits>
 #include <optional>
@@ -464,17 +465,47 @@ void RejectDuplicateKeys(const YAML::Node& node, const std::string& file, const 
   }
 }
 
-Scenario LoadScenario(const std::string& path) {
+void CheckYamlSize(const YAML::Node& node, const std::string& file) {
+  // aliases share nodes: count visits, not distinct nodes, and stop at the budget
+  size_t visited = 0;
+  std::function<void(const YAML::Node&)> walk = [&](const YAML::Node& n) {
+    if (++visited > kMaxYamlNodes)
+      throw ConfigError(file,
+                        "",
+                        "expands to more than " + std::to_string(kMaxYamlNodes) +
+                            " YAML nodes (nested aliases?): not a configuration file");
+    if (n.IsMap()) {
+      for (const auto& kv : n) {
+        walk(kv.first);
+        walk(kv.second);
+      }
+    } else if (n.IsSequence()) {
+      for (const auto& v : n) walk(v);
+    }
+  };
+  walk(node);
+}
+
+YAML::Node LoadYamlFile(const std::string& path, const std::string& what) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path, "", "cannot open " + what + " file");
   YAML::Node node;
   try {
-    node = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(path, "", "cannot open scenario file");
+    node = YAML::Load(in);
   } catch (const YAML::Exception& e) {
+    // yaml-cpp's guard against deep recursion reports itself as "bad file"
+    if (e.msg.rfind(YAML::ErrorMsg::BAD_FILE, 0) == 0)
+      throw ConfigError(path, "", "not valid YAML: nested too deeply for the parser",
+                        e.mark.line + 1);
     throw ConfigError(path, "", "not valid YAML: " + e.msg, e.mark.line + 1);
   }
+  CheckYamlSize(node, path);
   RejectDuplicateKeys(node, path);
-  return ScenarioFromYaml(node, path);
+  return node;
+}
+
+Scenario LoadScenario(const std::string& path) {
+  return ScenarioFromYaml(LoadYamlFile(path, "scenario"), path);
 }
 
 void SetYamlKey(YAML::Node root, const std::string& dotted_key, const YAML::Node& value) {

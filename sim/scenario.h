@@ -220,6 +220,16 @@ Scenario DefaultScenario();
 Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file);
 Scenario LoadScenario(const std::string& path);
 
+// Loads a YAML file for one of the loaders (`what`: "scenario", "sweep", ...), with one-line
+// ConfigErrors for a file that cannot be opened, invalid YAML, nesting deeper than the parser
+// takes, a tree that expands through aliases to more than kMaxYamlNodes nodes (an alias bomb is
+// refused before anything copies it) and duplicated keys.
+constexpr size_t kMaxYamlNodes = 200000;
+YAML::Node LoadYamlFile(const std::string& path, const std::string& what);
+// The size check alone: throws ConfigError naming the file when the tree (aliases expanded)
+// has more than kMaxYamlNodes nodes; stops counting there.
+void CheckYamlSize(const YAML::Node& node, const std::string& file);
+
 // Throws ConfigError (file, dotted key, line) for a key that appears twice in one map, anywhere
 // below node (yaml-cpp would silently take the first).
 void RejectDuplicateKeys(const YAML::Node& node,

@@ -205,5 +205,45 @@ check ".sto with an unknown sensor: names it" grep -q "column 'ulna_imu'" "$dir/
 "$bin" calibrate "$dir/rec.csv" --quat-order xyzw --out "$dir/qo.json" 2> "$dir/qo.err" > /dev/null
 check "--quat-order on elbowcal's own CSV: exit 2" test $? -eq 2
 
+# configuration files that would exhaust the machine or the parser are refused at once
+cat > "$dir/bomb.yaml" <<'YAML'
+base: {}
+set:
+  motion:
+    file: &a ["x","x","x","x","x","x","x","x","x"]
+    speed: &b [*a,*a,*a,*a,*a,*a,*a,*a,*a]
+    kind: &c [*b,*b,*b,*b,*b,*b,*b,*b,*b]
+  mounting: &d [*c,*c,*c,*c,*c,*c,*c,*c,*c]
+  heading: &e [*d,*d,*d,*d,*d,*d,*d,*d,*d]
+  model: &f [*e,*e,*e,*e,*e,*e,*e,*e,*e]
+  sensors: &g [*f,*f,*f,*f,*f,*f,*f,*f,*f]
+vary: {motion.speed: [slow]}
+YAML
+timeout 20 "$bin" sweep "$dir/bomb.yaml" --out "$dir/bomb" 2> "$dir/bomb.err" > /dev/null
+st=$?
+check "YAML alias bomb: exit 2 (not a timeout)" test $st -eq 2
+check "YAML alias bomb: says so" grep -q "expands to more than" "$dir/bomb.err"
+python3 -c "print('motion: ' + '['*3000 + ']'*3000)" > "$dir/deep.yaml"
+"$bin" simulate --scenario "$dir/deep.yaml" --out "$dir/deep.csv" --truth "$dir/deep.json" 2> "$dir/deep.err" > /dev/null
+st=$?
+check "deeply nested YAML: exit 2" test $st -eq 2
+check "deeply nested YAML: says so" grep -q "nested too deeply" "$dir/deep.err"
+
+# two sweeps into one directory: the second is refused while the first holds the lock
+mkdir -p "$dir/locked"
+exec 9> "$dir/locked/.lock"
+flock -n 9
+"$bin" sweep "$src/scenarios/paper.yaml" --out "$dir/locked" --quiet 2> "$dir/lock.err" > /dev/null
+st=$?
+exec 9>&-
+check "a second sweep into a locked directory: exit 2" test $st -eq 2
+check "a second sweep into a locked directory: says why" grep -q "another elbowcal sweep" "$dir/lock.err"
+check "a second sweep into a locked directory: wrote no trials" test ! -e "$dir/locked/trials.csv"
+
+# a plot title with quotes and spaces reaches the script as it is (no shell)
+"$bin" calibrate "$dir/rec.csv" --out "$dir/pt.json" --angles "$dir/pt.csv" > /dev/null
+"$bin" plot trial --angles "$dir/pt.csv" --truth "$dir/truth.json" --out "$dir/it's.png" --title "it's \"quoted\"" > /dev/null 2>&1
+check "plot title and path with quotes" test -s "$dir/it's.png"
+
 [ $fail -eq 0 ] && echo "cli_test: all passed"
 exit $fail
