@@ -84,7 +84,7 @@ void Calibration(benchmark::State& state, const char* solver) {
   const size_t n = static_cast<size_t>(state.range(0));
   const Simulation& sim = RecordingOf(n);
   CalibrationParams p;
-  p.solver = solver;
+  p.solver = SolverFromName(solver);
   CalibrationResult r;
   for (auto _ : state) {
     r = Calibrate(sim.recording, p);
@@ -208,14 +208,14 @@ const Recording& RealShaped(bool wander) {
 void BM_Pipeline66s40Hz(benchmark::State& state) {
   const Recording& rec = RealShaped(state.range(1) == 1);
   PipelineParams p;
-  p.heading_model = state.range(0) == 0 ? "linear" : "auto";
+  p.heading_model = state.range(0) == 0 ? HeadingModel::kLinear : HeadingModel::kAuto;
   bool usable = false;
   for (auto _ : state) {
     const PipelineResult r = RunPipeline(rec, p);
     usable = r.calibration.usable();
     benchmark::DoNotOptimize(r);
   }
-  state.SetLabel(std::string(p.heading_model) + (state.range(1) ? ", wander" : ", drift") +
+  state.SetLabel(HeadingModelName(p.heading_model) + (state.range(1) ? ", wander" : ", drift") +
                  (usable ? "" : ", refused"));
 }
 BENCHMARK(BM_Pipeline66s40Hz)

@@ -6,11 +6,39 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "common/check.h"
 #include "common/rotation.h"
 
 namespace elbowcal {
+
+void CalibrationParams::Validate() const {
+  auto need = [](bool ok, const char* field, const std::string& what) {
+    if (!ok) throw std::invalid_argument(std::string("calibration.") + field + " " + what);
+  };
+  need(loss_scale_rad_s > 0, "loss_scale_rad_s", "must be positive");
+  need(max_iterations >= 1, "max_iterations", "must be at least 1");
+  need(cost_tolerance >= 0 && step_tolerance >= 0, "cost_tolerance/step_tolerance",
+       "must not be negative");
+  need(heading_grid >= 1, "heading_grid", "must be at least 1");
+  need(scan_als_iterations >= 1, "scan_als_iterations", "must be at least 1");
+  need(scan_als_continued_iterations >= 0, "scan_als_continued_iterations", "must not be negative");
+  need(scan_fresh_every >= 1, "scan_fresh_every", "must be at least 1 (it divides)");
+  need(max_starts >= 1, "max_starts", "must be at least 1");
+  need(race_iterations >= 1 && race_factor >= 1, "race_iterations/race_factor",
+       "must be at least 1");
+  need(scan_max_samples >= 10, "scan_max_samples", "must be at least 10");
+  need(scan_blocks >= 1, "scan_blocks", "must be at least 1");
+  need(scan_max_rate_deg_s > 0, "scan_max_rate_deg_s", "must be positive");
+  need(min_duration_s >= 0, "min_duration_s", "must not be negative");
+  need(min_relative_singular_value >= 0, "min_relative_singular_value", "must not be negative");
+  need(min_abs_carrying_deg >= 0 && max_abs_carrying_deg > min_abs_carrying_deg &&
+           max_abs_carrying_deg <= 90,
+       "min_abs_carrying_deg/max_abs_carrying_deg", "must satisfy 0 <= min < max <= 90");
+  need(max_relative_residual > 0 && max_residual_to_noise > 0,
+       "max_relative_residual/max_residual_to_noise", "must be positive");
+}
 namespace {
 
 Eigen::Matrix3d Skew(const Eigen::Vector3d& w) {
@@ -316,7 +344,7 @@ LocalSolution SolveGaussNewton(const ConstraintData& d,
   sol.params.j2.SwitchIfNeeded();
   Mat6 H, H_trial;
   Vec6 g, g_trial;
-  const RobustLoss loss = RobustLoss::FromName(options.loss, options.loss_scale_rad_s);
+  const RobustLoss loss = RobustLoss::Make(options.loss, options.loss_scale_rad_s);
   double cost = EvaluateNormalEquations(d, sol.params, &H, &g, loss);
   for (int it = 1; it <= options.max_iterations; ++it) {
     sol.iterations = it;
@@ -538,31 +566,32 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationParams& optio
 }
 
 CalibrationResult Calibrate(const ConstraintData& d, const CalibrationParams& options) {
+  options.Validate();
   const auto t0 = std::chrono::steady_clock::now();
   CalibrationResult r;
-  r.solver = options.solver;
+  r.solver = SolverName(options.solver);
   r.t_ref_s = d.t_ref_s;
 
   LocalSolution best;
   best.cost = std::numeric_limits<double>::infinity();
   // with a robust loss the scan's quadratic moments are themselves spoilt by outliers: after a
   // first solve the scan is repeated with the loss's weights rho'(e^2) at that solution
-  const RobustLoss loss = RobustLoss::FromName(options.loss, options.loss_scale_rad_s);
+  const RobustLoss loss = RobustLoss::Make(options.loss, options.loss_scale_rad_s);
   std::vector<double> weights;
-  if (loss.kind != RobustLoss::kNone) weights = SpikeWeights(d);
-  for (int round = 0; round < (loss.kind == RobustLoss::kNone ? 1 : 3); ++round) {
+  if (loss.kind != LossKind::kNone) weights = SpikeWeights(d);
+  for (int round = 0; round < (loss.kind == LossKind::kNone ? 1 : 3); ++round) {
     const std::vector<LinearHeadingParams> starts = GlobalStarts(d, options, weights);
     // starts best first; a later one still far above the best solution after a few iterations
     // is in another basin and is abandoned
     for (const LinearHeadingParams& s : starts) {
       const double abandon = options.race_factor * best.cost;
-      const LocalSolution sol = options.solver == "ceres"
+      const LocalSolution sol = options.solver == Solver::kCeres
                                     ? SolveCeres(d, s, options, abandon)
                                     : SolveGaussNewton(d, s, options, abandon);
       if (sol.cost < best.cost) best = sol;
     }
     r.starts += static_cast<int>(starts.size());
-    if (loss.kind == RobustLoss::kNone || !std::isfinite(best.cost)) break;
+    if (loss.kind == LossKind::kNone || !std::isfinite(best.cost)) break;
     Eigen::VectorXd e;
     EvaluateResiduals(d, best.params, &e, nullptr);
     weights.resize(d.size());

@@ -23,8 +23,8 @@
 namespace elbowcal {
 
 struct CalibrationParams {
-  std::string solver = "gn";       // gn: Gauss-Newton on Eigen; ceres: Ceres 2.1
-  std::string loss = "none";       // none, huber, cauchy (RobustLoss; IRLS in Gauss-Newton)
+  Solver solver = Solver::kGaussNewton;  // Gauss-Newton on Eigen, or Ceres 2.1
+  LossKind loss = LossKind::kNone;       // RobustLoss; IRLS in Gauss-Newton
   double loss_scale_rad_s = 0.05;  // the robust loss's residual scale [rad/s]
   int max_iterations = 100;        // per start
   double cost_tolerance = 1e-12;   // stop when the cost decreases by less than this, relatively
@@ -56,6 +56,8 @@ struct CalibrationParams {
   // rate and above max_residual_to_noise times the gyro noise floor the data show (both)
   double max_relative_residual = 0.3;
   double max_residual_to_noise = 30.0;
+
+  void Validate() const;  // throws std::invalid_argument naming the field
 };
 
 struct CalibrationResult {

@@ -31,8 +31,8 @@ ceres::Solver::Options SolverOptions(ceres::LinearSolverType linear_solver,
 // Ceres' counterpart of a RobustLoss; nullptr for none. One object serves all residual blocks of
 // a problem, which deletes it once.
 ceres::LossFunction* MakeLoss(const RobustLoss& loss) {
-  if (loss.kind == RobustLoss::kHuber) return new ceres::HuberLoss(loss.scale);
-  if (loss.kind == RobustLoss::kCauchy) return new ceres::CauchyLoss(loss.scale);
+  if (loss.kind == LossKind::kHuber) return new ceres::HuberLoss(loss.scale);
+  if (loss.kind == LossKind::kCauchy) return new ceres::CauchyLoss(loss.scale);
   return nullptr;
 }
 
@@ -109,7 +109,7 @@ LocalSolution SolveCeres(const ConstraintData& d,
     po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
     ceres::Problem problem(po);
     ceres::LossFunction* loss =
-        MakeLoss(RobustLoss::FromName(options.loss, options.loss_scale_rad_s));
+        MakeLoss(RobustLoss::Make(options.loss, options.loss_scale_rad_s));
     for (size_t k = 0; k < d.size(); ++k)
       problem.AddResidualBlock(
           new SampleCost(&d, k, sol.params.j1.rep, sol.params.j2.rep), loss, x);
@@ -278,7 +278,7 @@ FlexibleSolution SolveFlexibleCeres(const ConstraintData& d,
     double e;
     EvaluateSample(d, k, j1, j2, basis.Delta(sol.params.coeffs, d.t_rel_s[k]), &e, nullptr);
     double rho = e * e, drho;
-    if (o.loss.kind != RobustLoss::kNone) o.loss.Evaluate(e * e, &rho, &drho);
+    if (o.loss.kind != LossKind::kNone) o.loss.Evaluate(e * e, &rho, &drho);
     sol.cost += rho;
   }
   return sol;

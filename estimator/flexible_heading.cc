@@ -112,7 +112,7 @@ double Evaluate(const ConstraintData& d,
     double e;
     EvaluateSample(d, k, j1, j2, delta, &e, H ? &s : nullptr);
     double rho = e * e, drho = 1.0;
-    if (loss.kind != RobustLoss::kNone) loss.Evaluate(e * e, &rho, &drho);
+    if (loss.kind != LossKind::kNone) loss.Evaluate(e * e, &rho, &drho);
     cost += rho;
     if (!H) continue;
     // IRLS: row and residual scaled by sqrt(rho')
@@ -260,7 +260,7 @@ FlexibleSolution CalibrateFlexible(const ConstraintData& d,
                                    std::vector<double> delta,
                                    HeadingBasis::Kind kind,
                                    double spacing_s,
-                                   const std::string& solver,
+                                   Solver solver,
                                    const FlexibleOptions& options,
                                    HeadingBasis* basis_out) {
   FlexibleHeadingParams p;
@@ -276,7 +276,7 @@ FlexibleSolution CalibrateFlexible(const ConstraintData& d,
   for (double s : spacings) {
     basis = HeadingBasis::Make(kind, d, s);
     p.coeffs = basis.Fit(d, delta);
-    sol = solver == "ceres" ? SolveFlexibleCeres(d, basis, p, options)
+    sol = solver == Solver::kCeres ? SolveFlexibleCeres(d, basis, p, options)
                             : SolveFlexibleGaussNewton(d, basis, p, options);
     p = sol.params;
     for (size_t k = 0; k < d.size(); ++k) delta[k] = basis.Delta(p.coeffs, d.t_rel_s[k]);

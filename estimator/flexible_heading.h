@@ -91,7 +91,7 @@ FlexibleSolution CalibrateFlexible(const ConstraintData& d,
                                    std::vector<double> delta_rad,
                                    HeadingBasis::Kind kind,
                                    double spacing_s,
-                                   const std::string& solver,
+                                   Solver solver,
                                    const FlexibleOptions& options,
                                    HeadingBasis* basis_out);
 

@@ -21,7 +21,7 @@ HeadingTrack TrackHeading(const Recording& rec,
   if (n == 0) return track;
   const ConstraintData d = PrepareConstraintData(rec);  // t_rel relative to d.t_ref_s
   const FixedAxesResidual f = PrepareFixedAxes(d, j1, j2);
-  const RobustLoss loss = RobustLoss::FromName(p.loss, p.loss_scale_rad_s);
+  const RobustLoss loss = RobustLoss::Make(p.loss, p.loss_scale_rad_s);
   const double t0 = rec.t_s.front(), t1 = rec.t_s.back(), half = 0.5 * p.window_s;
 
   double a = a0, b = b0 + a0 * (t0 - t_ref0);  // prediction for the first window centre
@@ -55,7 +55,7 @@ HeadingTrack TrackHeading(const Recording& rec,
         const double de = -f.beta[k] * sn + f.gamma[k] * c;
         // IRLS weight rho'(e^2) of the robust loss (1 without one)
         double rho = 0, wgt = 1.0;
-        if (loss.kind != RobustLoss::kNone) loss.Evaluate(e * e, &rho, &wgt);
+        if (loss.kind != LossKind::kNone) loss.Evaluate(e * e, &rho, &wgt);
         const double wde2 = wgt * de * de;
         h00 += wde2 * tau * tau;
         h01 += wde2 * tau;

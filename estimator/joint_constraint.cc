@@ -150,13 +150,6 @@ void EvaluateResiduals(const ConstraintData& d,
   }
 }
 
-RobustLoss RobustLoss::FromName(const std::string& name, double scale) {
-  RobustLoss l;
-  l.kind = name == "huber" ? kHuber : name == "cauchy" ? kCauchy : kNone;
-  l.scale = scale;
-  return l;
-}
-
 double EvaluateNormalEquations(const ConstraintData& d,
                                const LinearHeadingParams& p,
                                Eigen::Matrix<double, 6, 6>* JtJ,
@@ -182,12 +175,12 @@ double EvaluateNormalEquations(const ConstraintData& d,
     double ek;
     EvaluateSampleCS(d, k, ax.j1, ax.j2, phase.c(), phase.s(), &ek, want ? &s : nullptr);
     double rho = ek * ek, drho = 1.0;
-    if (loss.kind != RobustLoss::kNone) loss.Evaluate(ek * ek, &rho, &drho);
+    if (loss.kind != LossKind::kNone) loss.Evaluate(ek * ek, &rho, &drho);
     cost += rho;
     if (!want) continue;
     double row[6];
     ax.Row(s, d.t_rel_s[k], row);
-    const double sw = loss.kind != RobustLoss::kNone ? std::sqrt(drho) : 1.0;
+    const double sw = loss.kind != LossKind::kNone ? std::sqrt(drho) : 1.0;
     for (int c = 0; c < 6; ++c) Jb(r, c) = sw * row[c];
     eb[r] = sw * ek;
     if (++r == kBlock) {

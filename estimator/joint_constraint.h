@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "common/recording.h"
+#include "estimator/options.h"
 
 namespace elbowcal {
 
@@ -218,17 +219,16 @@ struct LinearHeadingParams {
 // scale c [rad/s]. Gauss-Newton on sum rho(e^2) is iteratively reweighted least squares with
 // weights rho'(e^2).
 struct RobustLoss {
-  enum Kind { kNone, kHuber, kCauchy };
-  Kind kind = kNone;
+  LossKind kind = LossKind::kNone;
   double scale = 0.05;
-  static RobustLoss FromName(const std::string& name, double scale);
+  static RobustLoss Make(LossKind kind, double scale) { return {kind, scale}; }
   void Evaluate(double s, double* rho, double* drho) const {
     const double c2 = scale * scale;
-    if (kind == kHuber && s > c2) {
+    if (kind == LossKind::kHuber && s > c2) {
       const double r = std::sqrt(s);
       *rho = 2 * scale * r - c2;
       *drho = scale / r;
-    } else if (kind == kCauchy) {
+    } else if (kind == LossKind::kCauchy) {
       *rho = c2 * std::log1p(s / c2);
       *drho = 1.0 / (1.0 + s / c2);
     } else {

@@ -161,7 +161,7 @@ void OnlineCalibrator::Refit() {
   const CalibrationParams& o = params_.calibration;
   auto solve =
       [&](const LinearHeadingParams& start, const CalibrationParams& options, double abandon) {
-        return o.solver == "ceres" ? SolveCeres(window_, start, options, abandon)
+        return o.solver == Solver::kCeres ? SolveCeres(window_, start, options, abandon)
                                    : SolveGaussNewton(window_, start, options, abandon);
       };
   LocalSolution best;

@@ -76,7 +76,7 @@ void ChooseAmongLines(const Recording& rec,
   PipelineResult& r = *result;
   const CalibrationResult c = r.calibration;
   const size_t n = rec.size();
-  const std::string& model = params.heading_model;
+  const HeadingModel model = params.heading_model;
 
   // the candidate delta(t) models, each with its axes
   struct Candidate {
@@ -89,7 +89,7 @@ void ChooseAmongLines(const Recording& rec,
     bool converged = true;
   };
   std::vector<Candidate> candidates;
-  if (model == "linear") {
+  if (model == HeadingModel::kLinear) {
     Candidate line{"linear", c.j1_S1, c.j2_S2, std::vector<double>(n), 6.0};
     for (size_t k = 0; k < n; ++k) line.delta[k] = c.Delta(rec.t_s[k]);
     candidates.push_back(line);
@@ -108,7 +108,7 @@ void ChooseAmongLines(const Recording& rec,
     std::vector<double> delta;
   };
   std::vector<FlexibleStart> flexible_starts;
-  if (model == "pwl" || model == "spline") {
+  if (model == HeadingModel::kPwl || model == HeadingModel::kSpline) {
     for (const AxesStart& s : FlexibleStarts(rec, c, params)) {
       const bool is_line = s.j1 == c.j1_S1 && s.j2 == c.j2_S2 && !r.heading.delta_rad.empty();
       flexible_starts.push_back(
@@ -119,11 +119,13 @@ void ChooseAmongLines(const Recording& rec,
   }
   FlexibleOptions flexible_options = params.flexible;
   flexible_options.loss =
-      RobustLoss::FromName(params.calibration.loss, params.calibration.loss_scale_rad_s);
-  for (auto [name, kind, spacing] :
-       {std::tuple{"pwl", HeadingBasis::kPiecewiseLinear, params.pwl_knot_spacing_s},
-        std::tuple{"spline", HeadingBasis::kCubicSpline, params.spline_knot_spacing_s}}) {
-    if (model != name) continue;
+      RobustLoss::Make(params.calibration.loss, params.calibration.loss_scale_rad_s);
+  for (auto [name, which, kind, spacing] :
+       {std::tuple{"pwl", HeadingModel::kPwl, HeadingBasis::kPiecewiseLinear,
+                   params.pwl_knot_spacing_s},
+        std::tuple{"spline", HeadingModel::kSpline, HeadingBasis::kCubicSpline,
+                   params.spline_knot_spacing_s}}) {
+    if (model != which) continue;
     if (rec.duration_s() < 2 * spacing) continue;  // no more freedom than the line
     HeadingBasis basis;
     FlexibleSolution f;
@@ -176,7 +178,7 @@ void ChooseAmongLines(const Recording& rec,
   // correlation)
   // (with a robust loss, cost is sum rho(e^2) and the correlation uses the IRLS-weighted residuals)
   const RobustLoss loss =
-      RobustLoss::FromName(params.calibration.loss, params.calibration.loss_scale_rad_s);
+      RobustLoss::Make(params.calibration.loss, params.calibration.loss_scale_rad_s);
   std::vector<std::vector<double>> e(candidates.size(), std::vector<double>(n));
   std::vector<double> cost(candidates.size(), 0.0);
   for (size_t i = 0; i < candidates.size(); ++i) {
@@ -184,7 +186,7 @@ void ChooseAmongLines(const Recording& rec,
       EvaluateSample(
           d, k, candidates[i].j1, candidates[i].j2, candidates[i].delta[k], &e[i][k], nullptr);
       double rho = e[i][k] * e[i][k], drho = 1.0;
-      if (loss.kind != RobustLoss::kNone) loss.Evaluate(rho, &rho, &drho);
+      if (loss.kind != LossKind::kNone) loss.Evaluate(rho, &rho, &drho);
       cost[i] += rho;
       e[i][k] *= std::sqrt(drho);
     }
@@ -297,7 +299,7 @@ void ChooseSmoother(const Recording& rec,
   if (line.converged) {
     starts.push_back(StartOf(line));
     best = fit_from(starts.front(), params.smoother);
-    if (params.heading_model == "auto" && straight(best) && line.usable()) {
+    if (params.heading_model == HeadingModel::kAuto && straight(best) && line.usable()) {
       r.smoother = best.heading;
       r.heading_model = "linear";
       r.heading.delta_rad.resize(n);
@@ -370,10 +372,10 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
     return r;
   }
   auto t0 = std::chrono::steady_clock::now();
-  const std::string& model = params.heading_model;
-  if (model == "smoother" || model == "auto") {
+  const HeadingModel model = params.heading_model;
+  if (model == HeadingModel::kSmoother || model == HeadingModel::kAuto) {
     ChooseSmoother(rec, d, params, &r);
-  } else if (model == "linear" ? r.calibration.usable() : r.calibration.converged) {
+  } else if (model == HeadingModel::kLinear ? r.calibration.usable() : r.calibration.converged) {
     ChooseAmongLines(rec, d, params, &r);
   }
   if (!r.calibration.usable()) {
@@ -402,17 +404,6 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
 }
 
 PipelineParams PipelineParamsFrom(const CalibrateSettings& s) {
-  auto member = [](const std::string& v, std::initializer_list<const char*> names, const char* flag) {
-    std::string list;
-    for (const char* n : names) {
-      if (v == n) return;
-      list += (list.empty() ? "" : ", ") + std::string(n);
-    }
-    throw std::invalid_argument(std::string(flag) + ": '" + v + "' is not one of " + list);
-  };
-  member(s.solver, {"gn", "ceres"}, "solver");
-  member(s.heading_model, {"linear", "pwl", "spline", "smoother", "auto"}, "heading_model");
-  member(s.loss, {"none", "huber", "cauchy"}, "loss");
   if (!(s.window_s > 0)) throw std::invalid_argument("window: must be positive");
   if (!(s.step_s > 0) || s.step_s > s.window_s)
     throw std::invalid_argument("step: must be positive and at most the window");
@@ -420,12 +411,12 @@ PipelineParams PipelineParamsFrom(const CalibrateSettings& s) {
   if (s.knots_s < 0) throw std::invalid_argument("knots: must not be negative");
   PipelineParams p;
   if (!s.fusion.empty()) p.orientation_source = fusion::SourceFromName(s.fusion);
-  p.calibration.solver = s.solver;
+  p.calibration.solver = SolverFromName(s.solver);
   p.tracking.window_s = s.window_s;
   p.tracking.step_s = s.step_s;
   p.use_reference = s.use_reference;
-  p.heading_model = s.heading_model;
-  p.calibration.loss = p.tracking.loss = s.loss;
+  p.heading_model = HeadingModelFromName(s.heading_model);
+  p.calibration.loss = p.tracking.loss = LossFromName(s.loss);
   p.calibration.loss_scale_rad_s = p.tracking.loss_scale_rad_s = s.loss_scale_rad_s;
   if (s.knots_s > 0) p.pwl_knot_spacing_s = p.spline_knot_spacing_s = s.knots_s;
   if (!s.carrying_range.empty()) {

@@ -36,7 +36,7 @@ struct PipelineParams {
   //   axes, which follows wandering and jumping offsets;
   // - "auto" (default): the smoother, whose evidence falls back to the seed's line (and then the
   //   line's joint estimate is used) unless the data clearly show more than a straight delta(t).
-  std::string heading_model = "auto";
+  HeadingModel heading_model = HeadingModel::kAuto;
   HeadingSmootherParams smoother;
   int smoother_axes_rounds = 2;        // alternations of the smoother with the axes
   double smoother_window_s = 8.0;      // windows whose lines give more starts of the axes [s]

@@ -8,13 +8,13 @@ namespace elbowcal {
 
 PipelineParams PipelineParamsFor(const Scenario& sc) {
   PipelineParams p;
-  p.calibration.solver = sc.estimator.solver;
+  p.calibration.solver = SolverFromName(sc.estimator.solver);
   p.tracking.window_s = sc.estimator.window_s;
   p.tracking.step_s = sc.estimator.step_s;
-  p.heading_model = sc.estimator.heading_model;
-  p.calibration.loss = sc.estimator.loss;
+  p.heading_model = HeadingModelFromName(sc.estimator.heading_model);
+  p.calibration.loss = LossFromName(sc.estimator.loss);
   p.calibration.loss_scale_rad_s = sc.estimator.loss_scale_rad_s;
-  p.tracking.loss = sc.estimator.loss;
+  p.tracking.loss = LossFromName(sc.estimator.loss);
   p.tracking.loss_scale_rad_s = sc.estimator.loss_scale_rad_s;
   p.screening.despike = sc.estimator.despike;
   return p;

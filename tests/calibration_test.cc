@@ -40,7 +40,7 @@ Trial RunTrial(const Scenario& sc, const PipelineParams& params = {}) {
 // the seed's method (heading_model linear: the line, then the line or tracking)
 PipelineParams SeedMethod() {
   PipelineParams p;
-  p.heading_model = "linear";
+  p.heading_model = HeadingModel::kLinear;
   return p;
 }
 
@@ -118,7 +118,7 @@ TEST(CalibrationTest, StartDoesNotMatterOverRandomMountings) {
 TEST(CalibrationTest, GaussNewtonAndCeresAgree) {
   const Simulation sim = Simulate(DefaultScenario());
   CalibrationParams gn, ceres;
-  ceres.solver = "ceres";
+  ceres.solver = Solver::kCeres;
   const CalibrationResult a = Calibrate(sim.recording, gn), b = Calibrate(sim.recording, ceres);
   ASSERT_TRUE(a.usable() && b.usable());
   constexpr double kAgree = 1e-6;
@@ -292,6 +292,55 @@ TEST(JointAnglesTest, WithoutReferenceCarryingIsPositiveAndOffsetsAreConstant) {
   // the neutral pose of the axes shifts FE and PS by constants: the error's spread stays small
   EXPECT_LE(t.metrics.fe_std_deg, kAngleRmsTolDeg);
   EXPECT_LE(t.metrics.ps_std_deg, kAngleRmsTolDeg);
+}
+
+}  // namespace
+}  // namespace elbowcal
+
+namespace elbowcal {
+namespace {
+
+TEST(OptionsTest, TablesParseWhatTheyPrintAndRefuseUnknownNames) {
+  for (Solver s : {Solver::kGaussNewton, Solver::kCeres}) EXPECT_EQ(SolverFromName(SolverName(s)), s);
+  for (LossKind l : {LossKind::kNone, LossKind::kHuber, LossKind::kCauchy})
+    EXPECT_EQ(LossFromName(LossName(l)), l);
+  for (HeadingModel m : {HeadingModel::kLinear, HeadingModel::kPwl, HeadingModel::kSpline,
+                         HeadingModel::kSmoother, HeadingModel::kAuto})
+    EXPECT_EQ(HeadingModelFromName(HeadingModelName(m)), m);
+  // a typo is an error naming what is accepted, not "no loss" or "every candidate"
+  try {
+    LossFromName("hubber");
+    FAIL() << "hubber accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("none, huber, cauchy"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(SolverFromName("Ceres"), std::invalid_argument);
+  EXPECT_THROW(HeadingModelFromName("splines"), std::invalid_argument);
+}
+
+TEST(CalibrationParamsTest, DefaultIsValidAndEachBadValueIsNamed) {
+  EXPECT_NO_THROW(CalibrationParams{}.Validate());
+  auto message = [](auto change) {
+    CalibrationParams p;
+    change(p);
+    try {
+      p.Validate();
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  // scan_fresh_every = 0 was a modulo by zero
+  EXPECT_NE(message([](CalibrationParams& p) { p.scan_fresh_every = 0; }).find("scan_fresh_every"),
+            std::string::npos);
+  EXPECT_NE(message([](CalibrationParams& p) { p.loss_scale_rad_s = 0; }).find("loss_scale_rad_s"),
+            std::string::npos);
+  EXPECT_NE(message([](CalibrationParams& p) { p.max_abs_carrying_deg = -1; }).find("carrying"),
+            std::string::npos);
+  // and Calibrate calls it where the options enter
+  CalibrationParams bad;
+  bad.max_starts = 0;
+  EXPECT_THROW(Calibrate(Simulate(DefaultScenario()).recording, bad), std::invalid_argument);
 }
 
 }  // namespace

@@ -202,8 +202,8 @@ TEST(RobustLossTest, GaussNewtonIrlsAndCeresLossAgree) {
   sc.sensors.artifacts.spikes_per_s = 0.5;
   const Simulation sim = Simulate(sc);
   CalibrationParams gn, ce;
-  gn.loss = ce.loss = "huber";
-  ce.solver = "ceres";
+  gn.loss = ce.loss = LossKind::kHuber;
+  ce.solver = Solver::kCeres;
   const CalibrationResult a = Calibrate(sim.recording, gn), b = Calibrate(sim.recording, ce);
   EXPECT_LT(AngleBetweenAxes(a.j1_S1, b.j1_S1, true), 1e-6);
   EXPECT_LT(AngleBetweenAxes(a.j2_S2, b.j2_S2, true), 1e-6);

@@ -371,7 +371,7 @@ TEST(OtherGeneratorTest, MechanicalChainWithNineDimensionalHeading) {
     fe_rms[i] = Rms(r.angles.fe_deg, rec.ref_fe_deg);
     if (i == 1) {
       PipelineParams seed;
-      seed.heading_model = "linear";
+      seed.heading_model = HeadingModel::kLinear;
       const PipelineResult l = RunPipeline(rec, seed);
       fe_rms_line = l.angles.fe_deg.empty() ? 1e9 : Rms(l.angles.fe_deg, rec.ref_fe_deg);
     }
