@@ -13,6 +13,8 @@ option(ELBOWCAL_BUILD_TESTS "Build the unit tests and accuracy gates" ON)
 option(ELBOWCAL_BUILD_BENCH "Build the benchmarks when Google Benchmark is found" ON)
 option(ELBOWCAL_NATIVE "Compile for this machine's CPU (-march=native): faster, not portable" OFF)
 option(ELBOWCAL_BUILD_PYTHON "Build the Python module (pybind11) into build/python" ON)
+option(ELBOWCAL_WERROR "Treat compiler warnings as errors (scripts/setup turns it on)" OFF)
+option(ELBOWCAL_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; see fuzz/CMakeLists.txt)" OFF)
 option(ELBOWCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (use Debug)" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -25,13 +27,22 @@ find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(ELBOWCAL_WERROR)
+  add_compile_options(-Werror)
+endif()
 # the static libraries go into the Python module (a shared object) too
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 if(ELBOWCAL_NATIVE)
   add_compile_options(-march=native)
 endif()
+if(ELBOWCAL_FUZZ)
+  add_compile_options(-O1 -g -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 if(ELBOWCAL_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  # -O1: the sanitized tests run in minutes rather than the better part of an hour at -O0
+  add_compile_options(-O1 -fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -62,6 +73,10 @@ if(ELBOWCAL_BUILD_PYTHON)
   else()
     message(STATUS "pybind11 or Python development files not found: the Python module is skipped")
   endif()
+endif()
+
+if(ELBOWCAL_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 if(ELBOWCAL_BUILD_BENCH)

@@ -52,10 +52,11 @@ bool IsBlankOrComment(const std::string& line) {
 
 InputError::InputError(std::string file, int line, std::string column, const std::string& reason)
     : std::runtime_error([&] {
+        // appended piece by piece (operator+ chains trip a GCC 12 -Wrestrict false positive)
         std::string where = file;
-        if (line > 0) where += ":" + std::to_string(line);
-        if (!column.empty()) where += ": column '" + column + "'";
-        return where + ": " + reason;
+        if (line > 0) where.append(":").append(std::to_string(line));
+        if (!column.empty()) where.append(": column '").append(column).append("'");
+        return where.append(": ").append(reason);
       }()),
       file_(std::move(file)),
       line_(line),
@@ -98,6 +99,10 @@ Recording Recording::Slice(size_t begin, size_t end) const {
 Recording ReadRecordingCsv(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw InputError(path, 0, "", "cannot open recording");
+  return ReadRecordingCsv(in, path);
+}
+
+Recording ReadRecordingCsv(std::istream& in, const std::string& path) {
 
   // header: the first line that is neither blank nor a comment
   std::string line;

@@ -17,6 +17,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <istream>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -76,6 +77,8 @@ constexpr double kMaxGyroRadS = 1e3;
 constexpr double kMaxAccMS2 = 2e3;
 
 Recording ReadRecordingCsv(const std::string& path);
+// The same from a stream; `name` stands for the file in messages.
+Recording ReadRecordingCsv(std::istream& in, const std::string& name);
 
 // The reader's checks on a recording built in memory (the Python module's arrays): lengths,
 // finite values, strictly increasing time, gyro and accelerometer ranges, quaternion norms

@@ -137,7 +137,6 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
                                               const CalibrationParams& options,
                                               const std::vector<double>& weights) {
   using Mat27 = Eigen::Matrix<double, 27, 27>;
-  using Vec27 = Eigen::Matrix<double, 27, 1>;
   using Mat9 = Eigen::Matrix<double, 9, 9>;
   if (d.size() == 0) return {};
   // Rz(delta) = P0 + cos(delta) Pc + sin(delta) Ps
@@ -253,8 +252,8 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
   std::sort(slopes.begin(), slopes.end());
   const int na = static_cast<int>(slopes.size());
   struct GridPoint {
-    double cost;
-    Eigen::Vector3d j1, j2;
+    double cost = std::numeric_limits<double>::infinity();
+    Eigen::Vector3d j1 = Eigen::Vector3d::Zero(), j2 = Eigen::Vector3d::Zero();
   };
   std::vector<GridPoint> grid(na * nb);
   double n_samples = 0;
@@ -276,7 +275,7 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
       // continued from the previous offset (few steps: it starts close), and every
       // scan_fresh_every offsets also from a coordinate axis (cycled), which finds new branches
       GridPoint& best = grid[ia * nb + ib];
-      best = {std::numeric_limits<double>::infinity(), {}, {}};
+      best = GridPoint{};  // cost infinite, axes zero
       for (int init = 0; init < 2; ++init) {
         const bool fresh = init == 0;
         if (fresh && ib % options.scan_fresh_every != 0 && ib > 0) continue;

@@ -1,6 +1,6 @@
 # The Python module: <build>/python/elbowcal/ (the package's .py files and the C++ extension),
 # importable with PYTHONPATH=<build>/python.
-pybind11_add_module(_elbowcal MODULE module.cc)
+pybind11_add_module(_elbowcal MODULE NO_EXTRAS module.cc)
 target_link_libraries(_elbowcal PRIVATE elbowcal_runner)
 set(ELBOWCAL_PY_DIR ${PROJECT_BINARY_DIR}/python/elbowcal)
 set_target_properties(_elbowcal PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${ELBOWCAL_PY_DIR})

@@ -49,7 +49,9 @@ TEST(RecordingTest, CsvRoundTripIsBitwise) {
       EXPECT_EQ(a.w_S2[k], b.w_S2[k]);
       EXPECT_EQ(a.q_E1S1[k].coeffs(), b.q_E1S1[k].coeffs());
       EXPECT_EQ(a.q_E2S2[k].coeffs(), b.q_E2S2[k].coeffs());
-      if (ref) EXPECT_EQ(a.ref_ps_deg[k], b.ref_ps_deg[k]);
+      if (ref) {
+        EXPECT_EQ(a.ref_ps_deg[k], b.ref_ps_deg[k]);
+      }
     }
   }
 }

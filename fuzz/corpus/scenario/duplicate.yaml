@@ -1,0 +1,3 @@
+motion:
+  kind: random
+  kind: drinking
