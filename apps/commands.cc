@@ -48,7 +48,7 @@ struct CalibrateOptions {
   std::string columns;                  // generic: a YAML map file or NAME=COLUMN,...
   std::string quat_order = "wxyz", quat_kind = "active", frame = "enu";
   double time_scale = 1.0;
-  std::string mot;                      // OpenSim .mot of the angles
+  std::string mot;  // OpenSim .mot of the angles
   std::string out;
   std::string angles;
   std::string solver = "gn";
@@ -174,7 +174,8 @@ int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
                     e.ready ? 1 : 0);
   }
   const std::string json = fmt::format(
-      "{{\n  \"mode\": \"online\",\n  \"orientation_source\": \"{}\",\n  \"j1\": [{}, {}, {}],\n  \"j2\": [{}, {}, {}],\n"
+      "{{\n  \"mode\": \"online\",\n  \"orientation_source\": \"{}\",\n  \"j1\": [{}, {}, {}],\n  "
+      "\"j2\": [{}, {}, {}],\n"
       "  \"identifiable\": {},\n  \"window_s\": {},\n  \"update_s\": {},\n  \"updates\": {},\n"
       "  \"convergence_s\": {},\n  \"mean_push_us\": {},\n  \"max_push_us\": {}\n}}\n",
       fusion::SourceName(source),
@@ -299,7 +300,8 @@ int RunCalibrate() {
   if (!o.angles.empty()) files.push_back({o.angles, angles});
   if (!o.mot.empty()) {
     std::vector<double> delta(r.heading.delta_rad.size());
-    for (size_t k = 0; k < delta.size(); ++k) delta[k] = Wrap180(r.heading.delta_rad[k] * kRadToDeg);
+    for (size_t k = 0; k < delta.size(); ++k)
+      delta[k] = Wrap180(r.heading.delta_rad[k] * kRadToDeg);
     files.push_back({o.mot,
                      AnglesToMot(rec.t_s,
                                  r.angles.fe_deg,
@@ -672,24 +674,31 @@ void RegisterCommands(CLI::App& app) {
       ->required()
       ->expected(1, 2)
       ->check(CLI::ExistingFile);
-  cal->add_option("--format", g_calibrate.format, "elbowcal, sto, xsens or generic (default: by extension)")
+  cal->add_option(
+         "--format", g_calibrate.format, "elbowcal, sto, xsens or generic (default: by extension)")
       ->check(CLI::IsMember({"elbowcal", "sto", "xsens", "generic"}));
-  cal->add_option("--sensors", g_calibrate.sensors, ".sto: the IMU columns NAME1,NAME2 (default: the first two)")
+  cal->add_option("--sensors",
+                  g_calibrate.sensors,
+                  ".sto: the IMU columns NAME1,NAME2 (default: the first two)")
       ->delimiter(',')
       ->expected(2);
   cal->add_option("--columns",
                   g_calibrate.columns,
                   "generic CSV: NAME=COLUMN,... or a YAML file mapping elbowcal's column names to "
                   "the file's");
-  cal->add_option("--quat-order", g_calibrate.quat_order, "quaternion order in the file: wxyz or xyzw")
+  cal->add_option(
+         "--quat-order", g_calibrate.quat_order, "quaternion order in the file: wxyz or xyzw")
       ->check(CLI::IsMember({"wxyz", "xyzw"}));
   cal->add_option("--quat-kind",
                   g_calibrate.quat_kind,
                   "active (sensor to earth, v_E = q v_S q^-1) or passive (earth to sensor, JPL)")
       ->check(CLI::IsMember({"active", "passive"}));
-  cal->add_option("--frame", g_calibrate.frame, "the file's earth frame: enu, nwu, ned or yup (OpenSim)")
+  cal->add_option(
+         "--frame", g_calibrate.frame, "the file's earth frame: enu, nwu, ned or yup (OpenSim)")
       ->check(CLI::IsMember({"enu", "nwu", "ned", "yup"}));
-  cal->add_option("--time-scale", g_calibrate.time_scale, "generic: seconds per unit of the time column (0.001 for ms)")
+  cal->add_option("--time-scale",
+                  g_calibrate.time_scale,
+                  "generic: seconds per unit of the time column (0.001 for ms)")
       ->check(CLI::PositiveNumber);
   cal->add_option("--mot", g_calibrate.mot, "OpenSim .mot of the angles to write");
   cal->add_option("--out", g_calibrate.out, "result JSON to write")->required();

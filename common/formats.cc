@@ -60,7 +60,10 @@ std::vector<Line> ReadLines(const std::string& path) {
   return lines;
 }
 
-double ParseNumber(const std::string& f, const std::string& path, int line, const std::string& col) {
+double ParseNumber(const std::string& f,
+                   const std::string& path,
+                   int line,
+                   const std::string& col) {
   double v = 0;
   const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
   if (f.empty() || ec != std::errc() || end != f.data() + f.size())
@@ -68,7 +71,6 @@ double ParseNumber(const std::string& f, const std::string& path, int line, cons
   if (!std::isfinite(v)) throw InputError(path, line, col, "value is not finite: '" + f + "'");
   return v;
 }
-
 
 Eigen::Vector3d RotationVector(Eigen::Quaterniond q) {
   if (q.w() < 0) q.coeffs() *= -1;
@@ -100,7 +102,8 @@ Eigen::Quaterniond CheckedUnit(const Eigen::Quaterniond& q,
   return std::abs(n - 1.0) > 1e-12 ? q.normalized() : q;
 }
 
-void CheckTime(const Recording& r, double t, const std::string& path, int line, const std::string& col) {
+void CheckTime(
+    const Recording& r, double t, const std::string& path, int line, const std::string& col) {
   if (!r.t_s.empty() && !(t > r.t_s.back()))
     throw InputError(path,
                      line,
@@ -108,7 +111,10 @@ void CheckTime(const Recording& r, double t, const std::string& path, int line, 
                      "time must increase strictly (previous " + std::to_string(r.t_s.back()) + ")");
 }
 
-void CheckGyro(const Eigen::Vector3d& w, const std::string& path, int line, const std::string& col) {
+void CheckGyro(const Eigen::Vector3d& w,
+               const std::string& path,
+               int line,
+               const std::string& col) {
   if (w.cwiseAbs().maxCoeff() > kMaxGyroRadS)
     throw InputError(path,
                      line,
@@ -126,10 +132,10 @@ void CheckCount(const Recording& r, const std::string& path) {
                          std::to_string(kMinRecordingSamples) + " needed)");
 }
 
-const char* kCanonical[] = {"t",       "gyr1_x",  "gyr1_y",  "gyr1_z",  "gyr2_x",  "gyr2_y",
-                            "gyr2_z",  "quat1_w", "quat1_x", "quat1_y", "quat1_z", "quat2_w",
-                            "quat2_x", "quat2_y", "quat2_z", "acc1_x",  "acc1_y",  "acc1_z",
-                            "acc2_x",  "acc2_y",  "acc2_z",  "mag1_x",  "mag1_y",  "mag1_z",
+const char* kCanonical[] = {"t",       "gyr1_x",  "gyr1_y",  "gyr1_z",  "gyr2_x",       "gyr2_y",
+                            "gyr2_z",  "quat1_w", "quat1_x", "quat1_y", "quat1_z",      "quat2_w",
+                            "quat2_x", "quat2_y", "quat2_z", "acc1_x",  "acc1_y",       "acc1_z",
+                            "acc2_x",  "acc2_y",  "acc2_z",  "mag1_x",  "mag1_y",       "mag1_z",
                             "mag2_x",  "mag2_y",  "mag2_z",  "fe_deg",  "carrying_deg", "ps_deg"};
 
 }  // namespace
@@ -235,8 +241,10 @@ Recording ReadOpenSimSto(const std::string& path, const ImportOptions& o) {
     for (size_t c = 0; c < header.size() && imu.size() < 2; ++c)
       if (c != *time) imu.push_back(c);
     if (imu.size() < 2)
-      throw InputError(path, header_line, "", "two IMU columns needed, the file has " +
-                                                  std::to_string(imu.size()));
+      throw InputError(path,
+                       header_line,
+                       "",
+                       "two IMU columns needed, the file has " + std::to_string(imu.size()));
   } else {
     if (o.sensors.size() != 2)
       throw std::invalid_argument("--sensors: expected two names, NAME1,NAME2");
@@ -259,16 +267,19 @@ Recording ReadOpenSimSto(const std::string& path, const ImportOptions& o) {
     const int ln = lines[i].number;
     const std::vector<std::string> f = Split(text, '\t');
     if (f.size() != header.size())
-      throw InputError(path, ln, "", "expected " + std::to_string(header.size()) +
-                                         " tab-separated fields, found " + std::to_string(f.size()));
+      throw InputError(path,
+                       ln,
+                       "",
+                       "expected " + std::to_string(header.size()) +
+                           " tab-separated fields, found " + std::to_string(f.size()));
     const double t = ParseNumber(f[*time], path, ln, "time");
     CheckTime(r, t, path, ln, "time");
     Eigen::Quaterniond q[2];
     for (int s = 0; s < 2; ++s) {
       const std::vector<std::string> parts = Split(f[imu[s]], ',');
       if (parts.size() != 4)
-        throw InputError(path, ln, header[imu[s]], "expected a quaternion 'w,x,y,z', found '" +
-                                                      f[imu[s]] + "'");
+        throw InputError(
+            path, ln, header[imu[s]], "expected a quaternion 'w,x,y,z', found '" + f[imu[s]] + "'");
       double v[4];
       for (int k = 0; k < 4; ++k) v[k] = ParseNumber(parts[k], path, ln, header[imu[s]]);
       q[s] = CheckedUnit(Convert(v, o, EarthFrame::kYup), path, ln, header[imu[s]]);
@@ -345,7 +356,8 @@ XsensFile ReadXsens(const std::string& path, const ImportOptions& o) {
   std::vector<size_t> quat;
   for (const char* n : {"Quat_q0", "Quat_q1", "Quat_q2", "Quat_q3"}) {
     const std::optional<size_t> k = column(n);
-    if (k) quat.push_back(*k);
+    if (k)
+      quat.push_back(*k);
     else if (!quat.empty())
       throw InputError(path, header_line, n, "required column is missing");
   }
@@ -363,10 +375,15 @@ XsensFile ReadXsens(const std::string& path, const ImportOptions& o) {
     const int ln = lines[i].number;
     const std::vector<std::string> f = Split(lines[i].text, sep);
     if (f.size() < header.size())
-      throw InputError(path, ln, "", "expected " + std::to_string(header.size()) + " fields, found " +
-                                         std::to_string(f.size()));
+      throw InputError(path,
+                       ln,
+                       "",
+                       "expected " + std::to_string(header.size()) + " fields, found " +
+                           std::to_string(f.size()));
     auto num = [&](size_t c) { return ParseNumber(f[c], path, ln, header[c]); };
-    auto vec = [&](const std::vector<size_t>& c) { return Eigen::Vector3d(num(c[0]), num(c[1]), num(c[2])); };
+    auto vec = [&](const std::vector<size_t>& c) {
+      return Eigen::Vector3d(num(c[0]), num(c[1]), num(c[2]));
+    };
     if (counter) {
       // 16-bit packet counter: unwrap
       const long long c = static_cast<long long>(num(*counter));
@@ -396,7 +413,9 @@ XsensFile ReadXsens(const std::string& path, const ImportOptions& o) {
 
 }  // namespace
 
-Recording ReadXsensPair(const std::string& path1, const std::string& path2, const ImportOptions& o) {
+Recording ReadXsensPair(const std::string& path1,
+                        const std::string& path2,
+                        const ImportOptions& o) {
   const XsensFile a = ReadXsens(path1, o), b = ReadXsens(path2, o);
   // pairs of rows: by packet counter when both have one, else row by row
   std::vector<std::pair<size_t, size_t>> pairs;
@@ -407,26 +426,38 @@ Recording ReadXsensPair(const std::string& path1, const std::string& path2, cons
       if (j < b.counter.size() && b.counter[j] == a.counter[i]) pairs.emplace_back(i, j);
     }
     if (pairs.empty())
-      throw InputError(path2, 0, "PacketCounter", "no packet counter in common with " + path1 +
-                                                      " (not recorded together?)");
+      throw InputError(path2,
+                       0,
+                       "PacketCounter",
+                       "no packet counter in common with " + path1 + " (not recorded together?)");
   } else {
     if (a.gyr.size() != b.gyr.size())
-      throw InputError(path2, 0, "", "has " + std::to_string(b.gyr.size()) + " rows, " + path1 +
-                                         " has " + std::to_string(a.gyr.size()) +
-                                         ": without PacketCounter the rows are paired one by one");
+      throw InputError(path2,
+                       0,
+                       "",
+                       "has " + std::to_string(b.gyr.size()) + " rows, " + path1 + " has " +
+                           std::to_string(a.gyr.size()) +
+                           ": without PacketCounter the rows are paired one by one");
     for (size_t i = 0; i < a.gyr.size(); ++i) pairs.emplace_back(i, i);
   }
   for (const char* what : {"Acc", "Mag", "Quat"}) {
     const bool in_a = what[0] == 'A' ? a.has_acc : what[0] == 'M' ? a.has_mag : a.has_quat;
     const bool in_b = what[0] == 'A' ? b.has_acc : what[0] == 'M' ? b.has_mag : b.has_quat;
     if (in_a != in_b)
-      throw InputError(in_a ? path2 : path1, 0, std::string(what) + "_*",
+      throw InputError(in_a ? path2 : path1,
+                       0,
+                       std::string(what) + "_*",
                        "columns missing here but present in " + (in_a ? path1 : path2));
   }
   if (!a.has_quat && !a.has_acc)
-    throw InputError(path1, 0, "Quat_q0", "required column is missing (or export Acc_* to fuse the orientations)");
+    throw InputError(path1,
+                     0,
+                     "Quat_q0",
+                     "required column is missing (or export Acc_* to fuse the orientations)");
   if (!a.has_time && !(a.has_counter && a.rate_hz > 0))
-    throw InputError(path1, 0, "SampleTimeFine",
+    throw InputError(path1,
+                     0,
+                     "SampleTimeFine",
                      "required column is missing (or PacketCounter with an 'Update Rate' line)");
 
   Recording r;
@@ -452,8 +483,8 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
         }) == std::end(kCanonical)) {
       std::string accepted;
       for (const char* c : kCanonical) accepted += (accepted.empty() ? "" : ", ") + std::string(c);
-      throw std::invalid_argument("--columns: '" + name + "' is not an elbowcal column (accepted: " +
-                                  accepted + ")");
+      throw std::invalid_argument("--columns: '" + name +
+                                  "' is not an elbowcal column (accepted: " + accepted + ")");
     }
   }
   const std::vector<Line> lines = ReadLines(path);
@@ -469,10 +500,11 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
     const auto m = o.columns.find(name);
     const std::string file_name = m == o.columns.end() ? name : m->second;
     const auto it = std::find(header.begin(), header.end(), file_name);
-    if (it != header.end()) col[name] = static_cast<size_t>(it - header.begin());
+    if (it != header.end())
+      col[name] = static_cast<size_t>(it - header.begin());
     else if (m != o.columns.end())
-      throw InputError(path, header_line, file_name,
-                       std::string("column missing (mapped to ") + name + ")");
+      throw InputError(
+          path, header_line, file_name, std::string("column missing (mapped to ") + name + ")");
   }
   auto group = [&](std::vector<std::string> names) {
     int present = 0;
@@ -480,23 +512,31 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
     if (present != 0 && present != static_cast<int>(names.size()))
       for (const std::string& n : names)
         if (!col.count(n))
-          throw InputError(path, header_line, n, "required column is missing (its group is partly present)");
+          throw InputError(
+              path, header_line, n, "required column is missing (its group is partly present)");
     return present != 0;
   };
   if (!col.count("t")) throw InputError(path, header_line, "t", "required column is missing");
   const bool g1 = group({"gyr1_x", "gyr1_y", "gyr1_z"}), g2 = group({"gyr2_x", "gyr2_y", "gyr2_z"});
-  const bool has_quat = group({"quat1_w", "quat1_x", "quat1_y", "quat1_z", "quat2_w", "quat2_x",
-                               "quat2_y", "quat2_z"});
+  const bool has_quat = group(
+      {"quat1_w", "quat1_x", "quat1_y", "quat1_z", "quat2_w", "quat2_x", "quat2_y", "quat2_z"});
   const bool has_acc = group({"acc1_x", "acc1_y", "acc1_z", "acc2_x", "acc2_y", "acc2_z"});
   const bool has_mag = group({"mag1_x", "mag1_y", "mag1_z", "mag2_x", "mag2_y", "mag2_z"});
   const bool has_ref = group({"fe_deg", "carrying_deg", "ps_deg"});
-  if (g1 != g2) throw InputError(path, header_line, g1 ? "gyr2_x" : "gyr1_x", "required column is missing (gyro columns for one sensor only)");
+  if (g1 != g2)
+    throw InputError(path,
+                     header_line,
+                     g1 ? "gyr2_x" : "gyr1_x",
+                     "required column is missing (gyro columns for one sensor only)");
   if (!g1 && !has_quat)
-    throw InputError(path, header_line, "quat1_w",
+    throw InputError(path,
+                     header_line,
+                     "quat1_w",
                      "required column is missing (without gyro columns the rates come from the "
                      "quaternions)");
   if (!has_quat && !has_acc)
-    throw InputError(path, header_line, "quat1_w", "required column is missing (or accelerometer columns)");
+    throw InputError(
+        path, header_line, "quat1_w", "required column is missing (or accelerometer columns)");
 
   Recording r;
   r.has_reference = has_ref;
@@ -506,10 +546,17 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
     const int ln = lines[i].number;
     const std::vector<std::string> f = Split(lines[i].text, sep);
     if (f.size() != header.size())
-      throw InputError(path, ln, "", "expected " + std::to_string(header.size()) + " fields, found " +
-                                         std::to_string(f.size()));
-    auto num = [&](const char* name) { return ParseNumber(f[col.at(name)], path, ln, header[col.at(name)]); };
-    auto vec = [&](const char* x, const char* y, const char* z) { return Eigen::Vector3d(num(x), num(y), num(z)); };
+      throw InputError(path,
+                       ln,
+                       "",
+                       "expected " + std::to_string(header.size()) + " fields, found " +
+                           std::to_string(f.size()));
+    auto num = [&](const char* name) {
+      return ParseNumber(f[col.at(name)], path, ln, header[col.at(name)]);
+    };
+    auto vec = [&](const char* x, const char* y, const char* z) {
+      return Eigen::Vector3d(num(x), num(y), num(z));
+    };
     const double t = num("t") * o.time_scale;
     CheckTime(r, t, path, ln, header[col.at("t")]);
     r.t_s.push_back(t);
@@ -553,8 +600,9 @@ Recording ReadRecordingAs(FileFormat format,
   const size_t need = format == FileFormat::kXsens ? 2 : 1;
   if (paths.size() != need)
     throw std::invalid_argument("format " + FileFormatName(format) + " needs " +
-                                std::to_string(need) + (need == 1 ? " file" : " files (one per sensor)") +
-                                ", got " + std::to_string(paths.size()));
+                                std::to_string(need) +
+                                (need == 1 ? " file" : " files (one per sensor)") + ", got " +
+                                std::to_string(paths.size()));
   switch (format) {
     case FileFormat::kElbowcal:
       return ReadRecordingCsv(paths[0]);

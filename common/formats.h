@@ -39,10 +39,10 @@ enum class EarthFrame { kEnu, kNwu, kNed, kYup };
 enum class FileFormat { kElbowcal, kSto, kXsens, kGeneric };
 
 // Parse and print tables: each From* throws std::invalid_argument listing the accepted names.
-QuatOrder QuatOrderFromName(const std::string& name);       // wxyz, xyzw
-QuatKind QuatKindFromName(const std::string& name);         // active, passive
-EarthFrame EarthFrameFromName(const std::string& name);     // enu, nwu, ned, yup
-FileFormat FileFormatFromName(const std::string& name);     // elbowcal, sto, xsens, generic
+QuatOrder QuatOrderFromName(const std::string& name);    // wxyz, xyzw
+QuatKind QuatKindFromName(const std::string& name);      // active, passive
+EarthFrame EarthFrameFromName(const std::string& name);  // enu, nwu, ned, yup
+FileFormat FileFormatFromName(const std::string& name);  // elbowcal, sto, xsens, generic
 std::string FileFormatName(FileFormat format);
 
 // The format of a path when none is given: .sto, .txt (Xsens), else elbowcal's CSV (generic

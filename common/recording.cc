@@ -103,7 +103,6 @@ Recording ReadRecordingCsv(const std::string& path) {
 }
 
 Recording ReadRecordingCsv(std::istream& in, const std::string& path) {
-
   // header: the first line that is neither blank nor a comment
   std::string line;
   int line_no = 0;
@@ -242,11 +241,11 @@ Recording ReadRecordingCsv(std::istream& in, const std::string& path) {
       for (int i = 0; i < 3; ++i) {
         x[i] = parse(cols[first + i]);
         if (std::abs(x[i]) > limit)
-          throw InputError(path,
-                           line_no,
-                           header[cols[first + i]],
-                           std::string(what) + " " + fields[cols[first + i]] +
-                               " is beyond any sensor's range");
+          throw InputError(
+              path,
+              line_no,
+              header[cols[first + i]],
+              std::string(what) + " " + fields[cols[first + i]] + " is beyond any sensor's range");
       }
       return x;
     };
@@ -284,8 +283,8 @@ void CheckRecording(Recording& rec, const std::string& source) {
   const size_t n = rec.size();
   auto length = [&](size_t m, const char* name, bool optional) {
     if ((optional && m == 0) || m == n) return;
-    throw InputError(source, 0, name, "has " + std::to_string(m) + " samples, t has " +
-                                          std::to_string(n));
+    throw InputError(
+        source, 0, name, "has " + std::to_string(m) + " samples, t has " + std::to_string(n));
   };
   length(rec.w_S1.size(), "gyr1", false);
   length(rec.w_S2.size(), "gyr2", false);
@@ -316,8 +315,11 @@ void CheckRecording(Recording& rec, const std::string& source) {
     const int line = static_cast<int>(k) + 1;
     if (!std::isfinite(rec.t_s[k])) throw InputError(source, line, "t", "value is not finite");
     if (k > 0 && !(rec.t_s[k] > rec.t_s[k - 1]))
-      throw InputError(source, line, "t", "time must increase strictly (previous " +
-                                              std::to_string(rec.t_s[k - 1]) + ")");
+      throw InputError(
+          source,
+          line,
+          "t",
+          "time must increase strictly (previous " + std::to_string(rec.t_s[k - 1]) + ")");
     finite3(rec.w_S1[k], line, "gyr1", kMaxGyroRadS);
     finite3(rec.w_S2[k], line, "gyr2", kMaxGyroRadS);
     if (rec.has_acc()) {
@@ -329,12 +331,15 @@ void CheckRecording(Recording& rec, const std::string& source) {
       finite3(rec.mag_S2[k], line, "mag2", 1e12);
     }
     if (rec.has_quat()) {
-      for (auto [q, name] : {std::pair{&rec.q_E1S1[k], "quat1"}, std::pair{&rec.q_E2S2[k], "quat2"}}) {
+      for (auto [q, name] :
+           {std::pair{&rec.q_E1S1[k], "quat1"}, std::pair{&rec.q_E2S2[k], "quat2"}}) {
         const double norm = q->norm();
         if (!std::isfinite(norm) || std::abs(norm - 1.0) > kQuatNormTolerance)
-          throw InputError(source, line, name, "quaternion norm " + std::to_string(norm) +
-                                                   " is not 1 (tolerance " +
-                                                   std::to_string(kQuatNormTolerance) + ")");
+          throw InputError(source,
+                           line,
+                           name,
+                           "quaternion norm " + std::to_string(norm) + " is not 1 (tolerance " +
+                               std::to_string(kQuatNormTolerance) + ")");
         if (std::abs(norm - 1.0) > 1e-12) q->normalize();
       }
     }
@@ -343,8 +348,11 @@ void CheckRecording(Recording& rec, const std::string& source) {
         if (!std::isfinite(v)) throw InputError(source, line, "fe_deg", "value is not finite");
   }
   if (n < kMinRecordingSamples)
-    throw InputError(source, 0, "", "too few samples: " + std::to_string(n) + " (at least " +
-                                        std::to_string(kMinRecordingSamples) + " needed)");
+    throw InputError(source,
+                     0,
+                     "",
+                     "too few samples: " + std::to_string(n) + " (at least " +
+                         std::to_string(kMinRecordingSamples) + " needed)");
 }
 
 std::string RecordingToCsv(const Recording& rec) {
@@ -374,12 +382,8 @@ std::string RecordingToCsv(const Recording& rec) {
     const auto [end, ec] = std::to_chars(buf, buf + sizeof(buf), x);  // shortest round trip
     out.append(buf, end);
   };
-  auto put3 = [&](const Eigen::Vector3d& v) {
-    put(v.x()), put(v.y()), put(v.z());
-  };
-  auto put4 = [&](const Eigen::Quaterniond& q) {
-    put(q.w()), put(q.x()), put(q.y()), put(q.z());
-  };
+  auto put3 = [&](const Eigen::Vector3d& v) { put(v.x()), put(v.y()), put(v.z()); };
+  auto put4 = [&](const Eigen::Quaterniond& q) { put(q.w()), put(q.x()), put(q.y()), put(q.z()); };
   for (size_t k = 0; k < rec.size(); ++k) {
     first = true;
     put(rec.t_s[k]);

@@ -7,8 +7,9 @@
 //   gyr2_x gyr2_y gyr2_z        angular rate of sensor 2 in S2 coordinates [rad/s]
 //   quat1_w quat1_x quat1_y quat1_z   q_E1S1, Hamilton, maps S1 coordinates to sensor 1's earth
 //   quat2_w quat2_x quat2_y quat2_z   frame E1 (z up); likewise q_E2S2
-//   acc1_x .. acc2_z            optional: accelerometers, specific force [m/s^2], sensor coordinates
-//   mag1_x .. mag2_z            optional: magnetometers [any unit, the same for both], sensor
+//   acc1_x .. acc2_z            optional: accelerometers, specific force [m/s^2], sensor
+//   coordinates mag1_x .. mag2_z            optional: magnetometers [any unit, the same for both],
+//   sensor
 //                               coordinates (needs the accelerometer columns)
 //   fe_deg carrying_deg ps_deg  optional reference angles from another system [deg]
 // The quaternion columns are optional when the accelerometer columns are present: the

@@ -19,14 +19,16 @@ void CalibrationParams::Validate() const {
   };
   need(loss_scale_rad_s > 0, "loss_scale_rad_s", "must be positive");
   need(max_iterations >= 1, "max_iterations", "must be at least 1");
-  need(cost_tolerance >= 0 && step_tolerance >= 0, "cost_tolerance/step_tolerance",
+  need(cost_tolerance >= 0 && step_tolerance >= 0,
+       "cost_tolerance/step_tolerance",
        "must not be negative");
   need(heading_grid >= 1, "heading_grid", "must be at least 1");
   need(scan_als_iterations >= 1, "scan_als_iterations", "must be at least 1");
   need(scan_als_continued_iterations >= 0, "scan_als_continued_iterations", "must not be negative");
   need(scan_fresh_every >= 1, "scan_fresh_every", "must be at least 1 (it divides)");
   need(max_starts >= 1, "max_starts", "must be at least 1");
-  need(race_iterations >= 1 && race_factor >= 1, "race_iterations/race_factor",
+  need(race_iterations >= 1 && race_factor >= 1,
+       "race_iterations/race_factor",
        "must be at least 1");
   need(scan_max_samples >= 10, "scan_max_samples", "must be at least 10");
   need(scan_blocks >= 1, "scan_blocks", "must be at least 1");
@@ -35,9 +37,11 @@ void CalibrationParams::Validate() const {
   need(min_relative_singular_value >= 0, "min_relative_singular_value", "must not be negative");
   need(min_abs_carrying_deg >= 0 && max_abs_carrying_deg > min_abs_carrying_deg &&
            max_abs_carrying_deg <= 90,
-       "min_abs_carrying_deg/max_abs_carrying_deg", "must satisfy 0 <= min < max <= 90");
+       "min_abs_carrying_deg/max_abs_carrying_deg",
+       "must satisfy 0 <= min < max <= 90");
   need(max_relative_residual > 0 && max_residual_to_noise > 0,
-       "max_relative_residual/max_residual_to_noise", "must be positive");
+       "max_relative_residual/max_residual_to_noise",
+       "must be positive");
 }
 namespace {
 

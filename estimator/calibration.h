@@ -25,12 +25,12 @@ namespace elbowcal {
 struct CalibrationParams {
   Solver solver = Solver::kGaussNewton;  // Gauss-Newton on Eigen, or Ceres 2.1
   LossKind loss = LossKind::kNone;       // RobustLoss; IRLS in Gauss-Newton
-  double loss_scale_rad_s = 0.05;  // the robust loss's residual scale [rad/s]
-  int max_iterations = 100;        // per start
-  double cost_tolerance = 1e-12;   // stop when the cost decreases by less than this, relatively
-  double step_tolerance = 1e-10;   // stop when the step is shorter than this [rad]
-  int heading_grid = 24;           // start-strategy grid over delta (15 deg spacing)
-  int scan_als_iterations = 5;     // alternating least squares steps from a fresh start
+  double loss_scale_rad_s = 0.05;        // the robust loss's residual scale [rad/s]
+  int max_iterations = 100;              // per start
+  double cost_tolerance = 1e-12;  // stop when the cost decreases by less than this, relatively
+  double step_tolerance = 1e-10;  // stop when the step is shorter than this [rad]
+  int heading_grid = 24;          // start-strategy grid over delta (15 deg spacing)
+  int scan_als_iterations = 5;    // alternating least squares steps from a fresh start
   int scan_als_continued_iterations = 2;  // from the neighbouring grid point's solution
   int scan_fresh_every = 3;               // a fresh start at every this many offsets
   int max_starts = 4;                     // refined starts (lowest local minima over the grid)

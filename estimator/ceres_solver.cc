@@ -108,8 +108,7 @@ LocalSolution SolveCeres(const ConstraintData& d,
     ceres::Problem::Options po;
     po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
     ceres::Problem problem(po);
-    ceres::LossFunction* loss =
-        MakeLoss(RobustLoss::Make(options.loss, options.loss_scale_rad_s));
+    ceres::LossFunction* loss = MakeLoss(RobustLoss::Make(options.loss, options.loss_scale_rad_s));
     for (size_t k = 0; k < d.size(); ++k)
       problem.AddResidualBlock(
           new SampleCost(&d, k, sol.params.j1.rep, sol.params.j2.rep), loss, x);

@@ -277,7 +277,7 @@ FlexibleSolution CalibrateFlexible(const ConstraintData& d,
     basis = HeadingBasis::Make(kind, d, s);
     p.coeffs = basis.Fit(d, delta);
     sol = solver == Solver::kCeres ? SolveFlexibleCeres(d, basis, p, options)
-                            : SolveFlexibleGaussNewton(d, basis, p, options);
+                                   : SolveFlexibleGaussNewton(d, basis, p, options);
     p = sol.params;
     for (size_t k = 0; k < d.size(); ++k) delta[k] = basis.Delta(p.coeffs, d.t_rel_s[k]);
   }

@@ -22,7 +22,8 @@ struct HeadingTrackerParams {
   double step_s = 0.25;       // spacing of window centres [s]
   double prior_rad_s = 0.05;  // strength of the continuity prior [rad/s]
   int max_iterations = 20;    // Gauss-Newton iterations per window
-  LossKind loss = LossKind::kNone;  // robust loss of the window fits (RobustLoss), as in calibration
+  LossKind loss =
+      LossKind::kNone;  // robust loss of the window fits (RobustLoss), as in calibration
   double loss_scale_rad_s = 0.05;
 };
 

@@ -162,7 +162,7 @@ void OnlineCalibrator::Refit() {
   auto solve =
       [&](const LinearHeadingParams& start, const CalibrationParams& options, double abandon) {
         return o.solver == Solver::kCeres ? SolveCeres(window_, start, options, abandon)
-                                   : SolveGaussNewton(window_, start, options, abandon);
+                                          : SolveGaussNewton(window_, start, options, abandon);
       };
   LocalSolution best;
   best.cost = std::numeric_limits<double>::infinity();

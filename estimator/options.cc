@@ -17,8 +17,8 @@ E Parse(const std::array<std::pair<E, const char*>, N>& table,
     if (name == text) return value;
     accepted += (accepted.empty() ? "" : ", ") + std::string(text);
   }
-  throw std::invalid_argument(std::string("unknown ") + what + " '" + name + "' (accepted: " +
-                              accepted + ")");
+  throw std::invalid_argument(std::string("unknown ") + what + " '" + name +
+                              "' (accepted: " + accepted + ")");
 }
 
 template <typename E, size_t N>

@@ -6,8 +6,8 @@
 
 namespace elbowcal {
 
-enum class Solver { kGaussNewton, kCeres };                          // "gn", "ceres"
-enum class LossKind { kNone, kHuber, kCauchy };                      // "none", "huber", "cauchy"
+enum class Solver { kGaussNewton, kCeres };                            // "gn", "ceres"
+enum class LossKind { kNone, kHuber, kCauchy };                        // "none", "huber", "cauchy"
 enum class HeadingModel { kLinear, kPwl, kSpline, kSmoother, kAuto };  // their lowercase names
 
 // Each From* throws std::invalid_argument naming the value and what is accepted.

@@ -121,9 +121,11 @@ void ChooseAmongLines(const Recording& rec,
   flexible_options.loss =
       RobustLoss::Make(params.calibration.loss, params.calibration.loss_scale_rad_s);
   for (auto [name, which, kind, spacing] :
-       {std::tuple{"pwl", HeadingModel::kPwl, HeadingBasis::kPiecewiseLinear,
-                   params.pwl_knot_spacing_s},
-        std::tuple{"spline", HeadingModel::kSpline, HeadingBasis::kCubicSpline,
+       {std::tuple{
+            "pwl", HeadingModel::kPwl, HeadingBasis::kPiecewiseLinear, params.pwl_knot_spacing_s},
+        std::tuple{"spline",
+                   HeadingModel::kSpline,
+                   HeadingBasis::kCubicSpline,
                    params.spline_knot_spacing_s}}) {
     if (model != which) continue;
     if (rec.duration_s() < 2 * spacing) continue;  // no more freedom than the line

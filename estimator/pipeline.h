@@ -73,17 +73,17 @@ PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params = 
 // place that turns them into PipelineParams, so that both give the same numbers. Throws
 // std::invalid_argument naming the option for a value it does not accept.
 struct CalibrateSettings {
-  std::string solver = "gn";            // gn, ceres
-  double window_s = 4.0;                // heading tracking window [s]
-  double step_s = 0.25;                 // heading tracking step [s]
-  bool use_reference = true;            // zero point and signs from the reference angles
-  std::string heading_model = "auto";   // linear, pwl, spline, smoother, auto
-  double knots_s = 0;                   // knot spacing of pwl and spline; 0: their defaults
-  std::string loss = "none";            // none, huber, cauchy
+  std::string solver = "gn";           // gn, ceres
+  double window_s = 4.0;               // heading tracking window [s]
+  double step_s = 0.25;                // heading tracking step [s]
+  bool use_reference = true;           // zero point and signs from the reference angles
+  std::string heading_model = "auto";  // linear, pwl, spline, smoother, auto
+  double knots_s = 0;                  // knot spacing of pwl and spline; 0: their defaults
+  std::string loss = "none";           // none, huber, cauchy
   double loss_scale_rad_s = 0.05;
-  std::vector<double> carrying_range;   // empty, or {min, max} of |carrying angle| [deg]
+  std::vector<double> carrying_range;  // empty, or {min, max} of |carrying angle| [deg]
   bool despike = true;
-  std::string fusion;                   // file, 6d, 9d; empty: file when it has quaternions
+  std::string fusion;  // file, 6d, 9d; empty: file when it has quaternions
 };
 PipelineParams PipelineParamsFrom(const CalibrateSettings& settings);
 

@@ -93,9 +93,10 @@ double RateMismatch(const std::vector<double>& t,
     for (size_t j = k; j < k + m; ++j) {
       const Eigen::Vector3d rate = 0.5 * (w[j] + w[j + 1]);
       const double angle = rate.norm() * (t[j + 1] - t[j]);
-      dq_gyro = dq_gyro * Eigen::Quaterniond(Eigen::AngleAxisd(
-                              angle, angle > 0 ? Eigen::Vector3d(rate.normalized())
-                                               : Eigen::Vector3d::UnitX()));
+      dq_gyro =
+          dq_gyro *
+          Eigen::Quaterniond(Eigen::AngleAxisd(
+              angle, angle > 0 ? Eigen::Vector3d(rate.normalized()) : Eigen::Vector3d::UnitX()));
     }
     // a heading offset that changes (magnetic disturbances) turns the orientation about the
     // vertical without the gyro: only the rotations' horizontal parts are compared

@@ -19,7 +19,8 @@ double WrapPi(double a) {
 // Exp of a rotation vector
 Eigen::Quaterniond Exp(const Eigen::Vector3d& v) {
   const double angle = v.norm();
-  if (angle < 1e-12) return Eigen::Quaterniond(1, 0.5 * v.x(), 0.5 * v.y(), 0.5 * v.z()).normalized();
+  if (angle < 1e-12)
+    return Eigen::Quaterniond(1, 0.5 * v.x(), 0.5 * v.y(), 0.5 * v.z()).normalized();
   const Eigen::Vector3d u = v / angle;
   const double s = std::sin(0.5 * angle);
   return Eigen::Quaterniond(std::cos(0.5 * angle), s * u.x(), s * u.y(), s * u.z());
@@ -102,9 +103,9 @@ Eigen::Quaterniond OrientationFilter::quat9d() const {
 }
 
 Eigen::Vector3d OrientationFilter::bias_sigma_rad_s() const {
-  const Eigen::Matrix3d P =
-      state_.bias_P.isZero() ? Eigen::Matrix3d(coeffs_.bias_p0 * Eigen::Matrix3d::Identity())
-                             : state_.bias_P;
+  const Eigen::Matrix3d P = state_.bias_P.isZero()
+                                ? Eigen::Matrix3d(coeffs_.bias_p0 * Eigen::Matrix3d::Identity())
+                                : state_.bias_P;
   return P.diagonal().cwiseMax(0).cwiseSqrt();
 }
 
@@ -138,10 +139,10 @@ void OrientationFilter::UpdateAcc(const Eigen::Vector3d& gyr, const Eigen::Vecto
   }
   s.rest_gyr_lp += c.k_rest * (gyr - s.rest_gyr_lp);
   s.rest_acc_lp += c.k_rest * (acc - s.rest_acc_lp);
-  const bool still = (gyr - s.rest_gyr_lp).norm() < params_.rest_gyr_threshold_deg_s * kDeg &&
-                     (acc - s.rest_acc_lp).norm() < params_.rest_acc_threshold_m_s2 &&
-                     s.rest_gyr_lp.cwiseAbs().maxCoeff() <
-                         c.bias_clip + params_.rest_gyr_threshold_deg_s * kDeg;
+  const bool still =
+      (gyr - s.rest_gyr_lp).norm() < params_.rest_gyr_threshold_deg_s * kDeg &&
+      (acc - s.rest_acc_lp).norm() < params_.rest_acc_threshold_m_s2 &&
+      s.rest_gyr_lp.cwiseAbs().maxCoeff() < c.bias_clip + params_.rest_gyr_threshold_deg_s * kDeg;
   s.rest_time_s = still ? s.rest_time_s + c.dt_s : 0.0;
   s.rest = still && s.rest_time_s >= params_.rest_min_time_s;
 
@@ -318,11 +319,13 @@ std::vector<Eigen::Quaterniond> FuseOffline(const std::vector<Eigen::Vector3d>& 
                                             double warm_start_s) {
   const size_t n = gyr.size();
   if (acc.size() != n || (mag && mag->size() != n))
-    throw std::invalid_argument("FuseOffline: gyro, accelerometer and magnetometer differ in length");
+    throw std::invalid_argument(
+        "FuseOffline: gyro, accelerometer and magnetometer differ in length");
   OrientationFilter forward(dt, params);
   if (n == 0) return {};
   // backward over the first warm_start_s, ending on the first sample
-  const size_t m = std::min(n - 1, static_cast<size_t>(std::lround(std::max(0.0, warm_start_s / dt))));
+  const size_t m =
+      std::min(n - 1, static_cast<size_t>(std::lround(std::max(0.0, warm_start_s / dt))));
   if (m > 0) {
     OrientationFilter backward(dt, params);
     for (size_t i = m + 1; i-- > 0;) {

@@ -54,21 +54,21 @@ struct FilterParams {
   double bias_sigma_motion_deg_s = 1.0;  // std of one motion measurement per tau_acc_s [deg/s]
   double bias_sigma_rest_deg_s = 0.03;   // std of one rest measurement per rest_filter_tau_s
 
-  double rest_min_time_s = 1.5;            // rest must last this long before it counts [s]
-  double rest_filter_tau_s = 0.5;          // low-pass of gyro and acc for rest detection [s]
-  double rest_gyr_threshold_deg_s = 2.0;   // largest |w - w_lp| at rest [deg/s]
-  double rest_acc_threshold_m_s2 = 0.5;    // largest |a - a_lp| at rest [m/s^2]
+  double rest_min_time_s = 1.5;           // rest must last this long before it counts [s]
+  double rest_filter_tau_s = 0.5;         // low-pass of gyro and acc for rest detection [s]
+  double rest_gyr_threshold_deg_s = 2.0;  // largest |w - w_lp| at rest [deg/s]
+  double rest_acc_threshold_m_s2 = 0.5;   // largest |a - a_lp| at rest [m/s^2]
 
   bool mag_disturbance_rejection = true;
-  double mag_norm_threshold = 0.1;        // relative deviation of |m| that is a disturbance
-  double mag_dip_threshold_deg = 10;      // deviation of the dip angle that is a disturbance
-  double mag_ref_tau_s = 20;              // the reference follows undisturbed samples this slowly
-  double mag_new_time_s = 20;             // a steady new field is accepted after this long [s]
-  double mag_new_first_time_s = 5;        // the same, before any correction was made [s]
-  double mag_new_min_gyr_deg_s = 20;      // time counts for a new field only while turning
+  double mag_norm_threshold = 0.1;          // relative deviation of |m| that is a disturbance
+  double mag_dip_threshold_deg = 10;        // deviation of the dip angle that is a disturbance
+  double mag_ref_tau_s = 20;                // the reference follows undisturbed samples this slowly
+  double mag_new_time_s = 20;               // a steady new field is accepted after this long [s]
+  double mag_new_first_time_s = 5;          // the same, before any correction was made [s]
+  double mag_new_min_gyr_deg_s = 20;        // time counts for a new field only while turning
   double mag_min_undisturbed_time_s = 0.5;  // undisturbed this long before correcting [s]
-  double mag_max_rejection_time_s = 60;   // longest rejection before correcting anyway [s]
-  double mag_rejection_factor = 2;        // correction speed-up after that
+  double mag_max_rejection_time_s = 60;     // longest rejection before correcting anyway [s]
+  double mag_rejection_factor = 2;          // correction speed-up after that
 
   // Throws std::invalid_argument naming the first field out of range.
   void Validate() const;
@@ -100,7 +100,8 @@ struct FilterState {
   double delta_mag_rad = 0;
 
   Eigen::Vector3d bias_rad_s = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d bias_P = Eigen::Matrix3d::Zero();  // set from the coefficients on the first sample
+  Eigen::Matrix3d bias_P =
+      Eigen::Matrix3d::Zero();  // set from the coefficients on the first sample
 
   // accelerometer low-pass in I: running mean until tau_acc_s has passed, then the filter
   Eigen::Vector3d acc_lp_I = Eigen::Vector3d::Zero();

@@ -3,7 +3,6 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
-
 #include <yaml-cpp/yaml.h>
 
 #include <optional>
@@ -81,7 +80,8 @@ Recording RecordingFromDict(const py::dict& d) {
   auto vectors = [&](const char* key, std::vector<Eigen::Vector3d>& out, bool required) {
     const Array a = Get(d, key, 3, required);
     if (a.size() == 0) return;
-    for (py::ssize_t k = 0; k < a.shape(0); ++k) out.emplace_back(a.at(k, 0), a.at(k, 1), a.at(k, 2));
+    for (py::ssize_t k = 0; k < a.shape(0); ++k)
+      out.emplace_back(a.at(k, 0), a.at(k, 1), a.at(k, 2));
   };
   auto quats = [&](const char* key, std::vector<Eigen::Quaterniond>& out) {
     const Array a = Get(d, key, 4, false);
@@ -127,8 +127,8 @@ py::dict ReadRecording(const std::vector<std::string>& paths,
   o.columns = columns;
   o.time_scale = time_scale;
   if (paths.empty()) throw std::invalid_argument("read_recording: no file given");
-  const FileFormat f = format.empty() ? FormatOfPath(paths.front(), !columns.empty())
-                                      : FileFormatFromName(format);
+  const FileFormat f =
+      format.empty() ? FormatOfPath(paths.front(), !columns.empty()) : FileFormatFromName(format);
   return RecordingToDict(ReadRecordingAs(f, paths, o));
 }
 
@@ -144,7 +144,8 @@ py::tuple PyCalibrate(const py::dict& recording, const CalibrateSettings& settin
     py::gil_scoped_release release;
     r = RunPipeline(rec, params);
   }
-  if (!r.calibration.usable()) return py::make_tuple(PipelineResultToJson(r, params, rec), py::none());
+  if (!r.calibration.usable())
+    return py::make_tuple(PipelineResultToJson(r, params, rec), py::none());
   std::vector<double> delta(r.heading.delta_rad.size());
   for (size_t k = 0; k < delta.size(); ++k) delta[k] = Wrap180(r.heading.delta_rad[k] * kRadToDeg);
   py::dict angles;
@@ -157,7 +158,9 @@ py::tuple PyCalibrate(const py::dict& recording, const CalibrateSettings& settin
 }
 
 // scenario: a path, or YAML/JSON text of a scenario tree (the Python half dumps a dict as JSON)
-py::tuple PySimulate(const std::string& path, const std::string& text, std::optional<uint64_t> seed) {
+py::tuple PySimulate(const std::string& path,
+                     const std::string& text,
+                     std::optional<uint64_t> seed) {
   Scenario sc = DefaultScenario();
   if (!path.empty()) {
     sc = LoadScenario(path);
@@ -198,8 +201,12 @@ py::dict EstimateToDict(const OnlineEstimate& e) {
 
 class PyOnline {
  public:
-  PyOnline(double window_s, double update_s, const std::string& fusion_source, double sample_time_s,
-           double max_rate_hz, const CalibrateSettings& settings) {
+  PyOnline(double window_s,
+           double update_s,
+           const std::string& fusion_source,
+           double sample_time_s,
+           double max_rate_hz,
+           const CalibrateSettings& settings) {
     OnlineParams p;
     p.window_s = window_s;
     p.update_s = update_s;
@@ -209,13 +216,21 @@ class PyOnline {
     p.calibration = PipelineParamsFrom(settings).calibration;  // as offline
     cal_.emplace(p);
   }
-  py::dict Push(double t, const Array& gyr1, const Array& gyr2, const std::optional<Array>& quat1,
-                const std::optional<Array>& quat2, const std::optional<Array>& acc1,
-                const std::optional<Array>& acc2, const std::optional<Array>& mag1,
-                const std::optional<Array>& mag2, std::optional<double> fe_deg,
-                std::optional<double> carrying_deg, std::optional<double> ps_deg) {
+  py::dict Push(double t,
+                const Array& gyr1,
+                const Array& gyr2,
+                const std::optional<Array>& quat1,
+                const std::optional<Array>& quat2,
+                const std::optional<Array>& acc1,
+                const std::optional<Array>& acc2,
+                const std::optional<Array>& mag1,
+                const std::optional<Array>& mag2,
+                std::optional<double> fe_deg,
+                std::optional<double> carrying_deg,
+                std::optional<double> ps_deg) {
     auto v3 = [](const Array& a, const char* name) {
-      if (a.size() != 3) throw std::invalid_argument(std::string("push: '") + name + "' needs 3 values");
+      if (a.size() != 3)
+        throw std::invalid_argument(std::string("push: '") + name + "' needs 3 values");
       return Eigen::Vector3d(a.data()[0], a.data()[1], a.data()[2]);
     };
     OnlineSample s;
@@ -291,21 +306,40 @@ PYBIND11_MODULE(_elbowcal, m) {
       .def_readwrite("despike", &CalibrateSettings::despike)
       .def_readwrite("fusion", &CalibrateSettings::fusion);
 
-  m.def("read_recording", &ReadRecording, py::arg("paths"), py::arg("format"), py::arg("sensors"),
-        py::arg("columns"), py::arg("quat_order"), py::arg("quat_kind"), py::arg("frame"),
+  m.def("read_recording",
+        &ReadRecording,
+        py::arg("paths"),
+        py::arg("format"),
+        py::arg("sensors"),
+        py::arg("columns"),
+        py::arg("quat_order"),
+        py::arg("quat_kind"),
+        py::arg("frame"),
         py::arg("time_scale"));
   m.def("calibrate", &PyCalibrate, py::arg("recording"), py::arg("settings"));
   m.def("simulate", &PySimulate, py::arg("path"), py::arg("text"), py::arg("seed"));
 
   py::class_<PyOnline>(m, "OnlineCalibrator")
       .def(py::init<double, double, const std::string&, double, double, const CalibrateSettings&>(),
-           py::arg("window_s"), py::arg("update_s"), py::arg("fusion"), py::arg("sample_time_s"),
-           py::arg("max_rate_hz"), py::arg("settings"))
-      .def("push", &PyOnline::Push, py::arg("t"), py::arg("gyr1"), py::arg("gyr2"),
-           py::arg("quat1") = py::none(), py::arg("quat2") = py::none(),
-           py::arg("acc1") = py::none(), py::arg("acc2") = py::none(),
-           py::arg("mag1") = py::none(), py::arg("mag2") = py::none(),
-           py::arg("fe_deg") = py::none(), py::arg("carrying_deg") = py::none(),
+           py::arg("window_s"),
+           py::arg("update_s"),
+           py::arg("fusion"),
+           py::arg("sample_time_s"),
+           py::arg("max_rate_hz"),
+           py::arg("settings"))
+      .def("push",
+           &PyOnline::Push,
+           py::arg("t"),
+           py::arg("gyr1"),
+           py::arg("gyr2"),
+           py::arg("quat1") = py::none(),
+           py::arg("quat2") = py::none(),
+           py::arg("acc1") = py::none(),
+           py::arg("acc2") = py::none(),
+           py::arg("mag1") = py::none(),
+           py::arg("mag2") = py::none(),
+           py::arg("fe_deg") = py::none(),
+           py::arg("carrying_deg") = py::none(),
            py::arg("ps_deg") = py::none())
       .def_property_readonly("estimate", &PyOnline::estimate)
       .def_property_readonly("buffered", &PyOnline::buffered)

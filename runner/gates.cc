@@ -39,9 +39,8 @@ std::vector<GateCheck> RunGates(const std::string& path, int jobs) {
     for (const auto& kv : n) {
       const std::string k = kv.first.as<std::string>();
       if (k != "name" && k != "scenario" && k != "set" && k != "seeds" && k != "max" && k != "min")
-        throw ConfigError(path,
-                          where + "." + k,
-                          "unknown key (accepted: name, scenario, set, seeds, max, min)");
+        throw ConfigError(
+            path, where + "." + k, "unknown key (accepted: name, scenario, set, seeds, max, min)");
     }
     Gate gate;
     gate.name = n["name"] ? n["name"].as<std::string>() : where;

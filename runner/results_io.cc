@@ -60,8 +60,9 @@ std::string PipelineResultToJson(const PipelineResult& r,
     ordered_json jumps = ordered_json::array(), tried = ordered_json::array();
     for (double t : h.jump_t_rel_s) jumps.push_back(Number(t + c.t_ref_s));
     for (const auto& m : h.tried)
-      tried.push_back(
-          {{"q_rad2_per_s3", Number(m.q_rad2_s3)}, {"jumps", m.jumps}, {"cv_cost", Number(m.cv_cost)}});
+      tried.push_back({{"q_rad2_per_s3", Number(m.q_rad2_s3)},
+                       {"jumps", m.jumps},
+                       {"cv_cost", Number(m.cv_cost)}});
     j["heading_smoother"] = {{"q_rad2_per_s3", Number(h.q_rad2_s3)},
                              {"sigma_rad_per_s", Number(h.sigma_rad_s)},
                              {"effective_parameters", Number(h.effective_parameters)},

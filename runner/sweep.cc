@@ -1,7 +1,7 @@
 #include "runner/sweep.h"
 
-#include <fmt/core.h>
 #include <fcntl.h>
+#include <fmt/core.h>
 #include <sys/file.h>
 #include <unistd.h>
 
@@ -393,8 +393,12 @@ class DirectoryLock {
     if (fd_ < 0) throw InputError(path, 0, "", "cannot create the directory's lock file");
     if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
       ::close(fd_);
-      throw InputError(dir, 0, "", "another elbowcal sweep or merge is writing into this directory "
-                                   "(it holds " + path + "); wait for it or use another --out");
+      throw InputError(dir,
+                       0,
+                       "",
+                       "another elbowcal sweep or merge is writing into this directory "
+                       "(it holds " +
+                           path + "); wait for it or use another --out");
     }
   }
   ~DirectoryLock() {

@@ -43,7 +43,8 @@ MagneticField::MagneticField(const MagneticParams& p) {
   for (const MagneticDisturbance& d : p.disturbances) {
     if (d.kind == "dipole") {
       pos_.emplace_back(d.center_m[0], d.center_m[1], d.center_m[2] + p.shift_z_m);
-      moment_.push_back(p.scale * Eigen::Vector3d(d.moment_am2[0], d.moment_am2[1], d.moment_am2[2]));
+      moment_.push_back(p.scale *
+                        Eigen::Vector3d(d.moment_am2[0], d.moment_am2[1], d.moment_am2[2]));
       min_r_.push_back(0.02);
       continue;
     }
@@ -69,7 +70,8 @@ Eigen::Vector3d MagneticField::DisturbanceAt(const Eigen::Vector3d& p_W) const {
   for (size_t i = 0; i < pos_.size(); ++i) {
     const Eigen::Vector3d r = p_W - pos_[i];
     const double dist = std::max(r.norm(), min_r_[i]);
-    const Eigen::Vector3d u = r.norm() > 0 ? Eigen::Vector3d(r / r.norm()) : Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d u =
+        r.norm() > 0 ? Eigen::Vector3d(r / r.norm()) : Eigen::Vector3d::UnitZ();
     b += kMu0Over4PiUt * (3 * u * u.dot(moment_[i]) - moment_[i]) / (dist * dist * dist);
   }
   return b;

@@ -114,8 +114,7 @@ class Section {
       double x = 0;
       if (!YAML::convert<double>::decode(n[i], x) || !std::isfinite(x))
         throw Error(key, n, "expected [x, y, z] of numbers in " + Range(lo, hi, unit));
-      if (x < lo || x > hi)
-        throw Error(key, n, Fmt(x) + " is out of range " + Range(lo, hi, unit));
+      if (x < lo || x > hi) throw Error(key, n, Fmt(x) + " is out of range " + Range(lo, hi, unit));
       v[i] = x;
     }
   }
@@ -495,8 +494,8 @@ YAML::Node LoadYamlFile(const std::string& path, const std::string& what) {
   } catch (const YAML::Exception& e) {
     // yaml-cpp's guard against deep recursion reports itself as "bad file"
     if (e.msg.rfind(YAML::ErrorMsg::BAD_FILE, 0) == 0)
-      throw ConfigError(path, "", "not valid YAML: nested too deeply for the parser",
-                        e.mark.line + 1);
+      throw ConfigError(
+          path, "", "not valid YAML: nested too deeply for the parser", e.mark.line + 1);
     throw ConfigError(path, "", "not valid YAML: " + e.msg, e.mark.line + 1);
   }
   CheckYamlSize(node, path);

@@ -325,10 +325,10 @@ Simulation Simulate(const Scenario& sc) {
   for (int i = 0; i < 3; ++i) m->opt.magnetic[i] = field.earth_W()[i];
   auto disturbance_S = [&](const mjData* data, int site) {
     if (field.dipoles() == 0) return Eigen::Vector3d(Eigen::Vector3d::Zero());
-    const Eigen::Vector3d p_W(data->site_xpos[3 * site], data->site_xpos[3 * site + 1],
-                              data->site_xpos[3 * site + 2]);
+    const Eigen::Vector3d p_W(
+        data->site_xpos[3 * site], data->site_xpos[3 * site + 1], data->site_xpos[3 * site + 2]);
     const Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>> R_WS(data->site_xmat +
-                                                                             9 * site);
+                                                                              9 * site);
     return Eigen::Vector3d(R_WS.transpose() * field.DisturbanceAt(p_W));
   };
 
@@ -365,10 +365,10 @@ Simulation Simulate(const Scenario& sc) {
     truth.w_S2.push_back(vec(a_gyr2));
     truth.acc_S1.push_back(vec(a_acc1));
     truth.acc_S2.push_back(vec(a_acc2));
-    truth.p_WS1.emplace_back(d->site_xpos[3 * s_imu1], d->site_xpos[3 * s_imu1 + 1],
-                             d->site_xpos[3 * s_imu1 + 2]);
-    truth.p_WS2.emplace_back(d->site_xpos[3 * s_imu2], d->site_xpos[3 * s_imu2 + 1],
-                             d->site_xpos[3 * s_imu2 + 2]);
+    truth.p_WS1.emplace_back(
+        d->site_xpos[3 * s_imu1], d->site_xpos[3 * s_imu1 + 1], d->site_xpos[3 * s_imu1 + 2]);
+    truth.p_WS2.emplace_back(
+        d->site_xpos[3 * s_imu2], d->site_xpos[3 * s_imu2 + 1], d->site_xpos[3 * s_imu2 + 2]);
     truth.mag_S1.push_back(vec(a_mag1) + disturbance_S(d.get(), s_imu1));
     truth.mag_S2.push_back(vec(a_mag2) + disturbance_S(d.get(), s_imu2));
     truth.q_ES1.push_back(quat(a_quat1));
@@ -440,9 +440,7 @@ Simulation Simulate(const Scenario& sc) {
   const bool fused = sc.sensors.orientation.source != "injected";
   std::vector<Eigen::Vector3d> acc1, acc2, mag1, mag2;
   if (fused) {
-    auto rvec = [&] {
-      return Eigen::Vector3d(normal(raw_rng), normal(raw_rng), normal(raw_rng));
-    };
+    auto rvec = [&] { return Eigen::Vector3d(normal(raw_rng), normal(raw_rng), normal(raw_rng)); };
     const AccelerometerParams& pa = sc.sensors.accelerometer;
     const MagnetometerParams& pm = sc.sensors.magnetometer;
     const Eigen::Vector3d ba1 = pa.bias_m_s2 * rvec(), ba2 = pa.bias_m_s2 * rvec();

@@ -301,11 +301,15 @@ namespace elbowcal {
 namespace {
 
 TEST(OptionsTest, TablesParseWhatTheyPrintAndRefuseUnknownNames) {
-  for (Solver s : {Solver::kGaussNewton, Solver::kCeres}) EXPECT_EQ(SolverFromName(SolverName(s)), s);
+  for (Solver s : {Solver::kGaussNewton, Solver::kCeres})
+    EXPECT_EQ(SolverFromName(SolverName(s)), s);
   for (LossKind l : {LossKind::kNone, LossKind::kHuber, LossKind::kCauchy})
     EXPECT_EQ(LossFromName(LossName(l)), l);
-  for (HeadingModel m : {HeadingModel::kLinear, HeadingModel::kPwl, HeadingModel::kSpline,
-                         HeadingModel::kSmoother, HeadingModel::kAuto})
+  for (HeadingModel m : {HeadingModel::kLinear,
+                         HeadingModel::kPwl,
+                         HeadingModel::kSpline,
+                         HeadingModel::kSmoother,
+                         HeadingModel::kAuto})
     EXPECT_EQ(HeadingModelFromName(HeadingModelName(m)), m);
   // a typo is an error naming what is accepted, not "no loss" or "every candidate"
   try {

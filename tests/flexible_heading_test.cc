@@ -313,7 +313,8 @@ TEST(OnlineTest, BufferHoldsExactlyTheLastWindow) {
     size_t expected = 0;
     for (size_t i = 0; i <= k; ++i)
       if (r.t_s[k] - r.t_s[i] <= p.window_s) ++expected;
-    ASSERT_EQ(cal.buffered(), std::min(expected, static_cast<size_t>(p.window_s * p.max_rate_hz) + 1))
+    ASSERT_EQ(cal.buffered(),
+              std::min(expected, static_cast<size_t>(p.window_s * p.max_rate_hz) + 1))
         << "sample " << k;
   }
   EXPECT_GT(cal.updates(), 0);

@@ -103,7 +103,8 @@ TEST(FormatsTest, StoPicksSensorsByNameAndNamesWhatIsMissing) {
   EXPECT_NE(e.find("column 'ulna_imu'"), std::string::npos) << e;
   EXPECT_NE(e.find("humerus_r_imu, radius_r_imu"), std::string::npos) << e;
   std::ofstream(TempPath("c.sto")) << "time\ta\tb\n0\t1,0,0,0\t1,0,0,0\n";
-  EXPECT_NE(ErrorOf([&] { ReadOpenSimSto(TempPath("c.sto")); }).find("endheader"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ReadOpenSimSto(TempPath("c.sto")); }).find("endheader"),
+            std::string::npos);
 }
 
 // an MT Manager export of one sensor: comments, tab-separated, PacketCounter from `first`
@@ -115,8 +116,10 @@ void WriteXsens(const std::string& path,
                 const std::vector<size_t>& drop = {}) {
   std::ofstream f(path);
   f << "// General information:\n//  MT Manager version: 2022.0.0\n// Device information:\n"
-       "//  DeviceId: 00B4000" << sensor << "\n// Update Rate: 100.00Hz\n";
-  f << "PacketCounter\tSampleTimeFine\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\tMag_X\tMag_Y\tMag_Z"
+       "//  DeviceId: 00B4000"
+    << sensor << "\n// Update Rate: 100.00Hz\n";
+  f << "PacketCounter\tSampleTimeFine\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\tMag_X\tMag_Y\tMag_"
+       "Z"
        "\tQuat_q0\tQuat_q1\tQuat_q2\tQuat_q3\n";
   f.precision(17);
   for (size_t k = 0; k < r.size(); ++k) {
@@ -179,9 +182,15 @@ TEST(FormatsTest, GenericCsvConvertsOrderKindFrameAndTime) {
   ImportOptions o;
   // the map names the four columns in the README's slots w, x, y, z; --quat-order xyzw says
   // what they hold
-  o.columns = {{"t", "time_ms"},     {"quat1_w", "ua_q1"}, {"quat1_x", "ua_q2"},
-               {"quat1_y", "ua_q3"}, {"quat1_z", "ua_q4"}, {"quat2_w", "fa_q1"},
-               {"quat2_x", "fa_q2"}, {"quat2_y", "fa_q3"}, {"quat2_z", "fa_q4"}};
+  o.columns = {{"t", "time_ms"},
+               {"quat1_w", "ua_q1"},
+               {"quat1_x", "ua_q2"},
+               {"quat1_y", "ua_q3"},
+               {"quat1_z", "ua_q4"},
+               {"quat2_w", "fa_q1"},
+               {"quat2_x", "fa_q2"},
+               {"quat2_y", "fa_q3"},
+               {"quat2_z", "fa_q4"}};
   o.quat_order = QuatOrder::kXyzw;
   o.quat_kind = QuatKind::kPassive;
   o.frame = EarthFrame::kNed;
@@ -200,7 +209,8 @@ TEST(FormatsTest, GenericCsvConvertsOrderKindFrameAndTime) {
   EXPECT_NE(ErrorOf([&] { ReadGenericCsv(path, o); }).find("column 'fa_w'"), std::string::npos);
   o.columns.erase("quat2_w");
   o.columns["quaternion_w"] = "x";
-  EXPECT_NE(ErrorOf([&] { ReadGenericCsv(path, o); }).find("not an elbowcal column"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ReadGenericCsv(path, o); }).find("not an elbowcal column"),
+            std::string::npos);
 }
 
 TEST(FormatsTest, MotFileIsOpenSims) {

@@ -1,6 +1,4 @@
 // The orientation filter of fusion/ against hand-derived cases and the simulator's truth.
-#include "fusion/orientation_filter.h"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -8,6 +6,7 @@
 #include <random>
 
 #include "common/rotation.h"
+#include "fusion/orientation_filter.h"
 #include "fusion/recording_fusion.h"
 #include "sim/magnetic.h"
 #include "sim/simulator.h"
@@ -87,8 +86,8 @@ TEST(FusionTest, RestEstimatesTheGyroBias) {
   std::normal_distribution<double> n(0.0, 1.0);
   const double sigma = 1.75e-4 * std::sqrt(100.0);  // MTw noise at 100 Hz
   OrientationFilter f(0.01);
-  const Eigen::Vector3d a_S = AxisAngle(0.4, Eigen::Vector3d(1, 1, 0)).conjugate() *
-                              Eigen::Vector3d(0, 0, kG);
+  const Eigen::Vector3d a_S =
+      AxisAngle(0.4, Eigen::Vector3d(1, 1, 0)).conjugate() * Eigen::Vector3d(0, 0, kG);
   for (int k = 0; k < 3000; ++k)
     f.Update(bias + sigma * Eigen::Vector3d(n(rng), n(rng), n(rng)), a_S);
   EXPECT_TRUE(f.rest());
@@ -183,8 +182,11 @@ TEST(FusionTest, DisturbedSamplesAreRejectedAndTheHeadingDegradesGracefully) {
     double worst = 0;
     for (int k = 0; k < 4000; ++k) {
       const double t = k * 0.01;
-      const Eigen::Quaterniond q_ES = Rz(0.3 * std::sin(0.5 * t)) * AxisAngle(0.3, Eigen::Vector3d::UnitX());
-      const Eigen::Vector3d w_S(0.3 * 0.5 * std::cos(0.5 * t) * (AxisAngle(0.3, Eigen::Vector3d::UnitX()).conjugate() * Eigen::Vector3d::UnitZ()));
+      const Eigen::Quaterniond q_ES =
+          Rz(0.3 * std::sin(0.5 * t)) * AxisAngle(0.3, Eigen::Vector3d::UnitX());
+      const Eigen::Vector3d w_S(
+          0.3 * 0.5 * std::cos(0.5 * t) *
+          (AxisAngle(0.3, Eigen::Vector3d::UnitX()).conjugate() * Eigen::Vector3d::UnitZ()));
       Eigen::Vector3d b_W = kEarthField_W;
       if (t > 20 && t < 26) b_W += Eigen::Vector3d(0, 30, 0);
       f.Update(w_S, q_ES.conjugate() * Eigen::Vector3d(0, 0, kG), q_ES.conjugate() * b_W);
@@ -205,7 +207,8 @@ TEST(FusionTest, WarmStartFusesTheFirstSecondsAsWell) {
   const Simulation sim = Simulate(sc);
   const Recording& r = sim.recording;
   OrientationFilter causal(0.01);
-  const std::vector<Eigen::Quaterniond> offline = fusion::FuseOffline(r.w_S2, r.acc_S2, nullptr, 0.01);
+  const std::vector<Eigen::Quaterniond> offline =
+      fusion::FuseOffline(r.w_S2, r.acc_S2, nullptr, 0.01);
   std::vector<double> c, o;
   for (size_t k = 0; k < 200; ++k) {
     causal.Update(r.w_S2[k], r.acc_S2[k]);
@@ -238,8 +241,8 @@ TEST(MagneticFieldTest, TheSimulatedMagnetometerSeesTheRoomsFieldAtTheSensor) {
   const Simulation sim = Simulate(sc);
   const MagneticField field(sc.magnetic);
   for (size_t k = 0; k < sim.truth.t_s.size(); k += 97) {
-    const Eigen::Vector3d expected =
-        sim.truth.q_ES2[k].conjugate() * (field.earth_W() + field.DisturbanceAt(sim.truth.p_WS2[k]));
+    const Eigen::Vector3d expected = sim.truth.q_ES2[k].conjugate() *
+                                     (field.earth_W() + field.DisturbanceAt(sim.truth.p_WS2[k]));
     EXPECT_LT((sim.truth.mag_S2[k] - expected).norm(), 1e-9) << "sample " << k;
   }
   EXPECT_EQ(sim.truth.orientation_source, "fusion9d");
@@ -266,7 +269,8 @@ TEST(MagneticFieldTest, TheLabsDisturbanceGrowsTowardsTheTableAndFloor) {
     }
   }
   double near_table = 0;
-  for (double x : {0.3, 0.5, 0.7}) near_table = std::max(near_table, heading_error_deg({x, 0.0, 0.85}));
+  for (double x : {0.3, 0.5, 0.7})
+    near_table = std::max(near_table, heading_error_deg({x, 0.0, 0.85}));
   EXPECT_GT(near_table, 10.0);
   EXPECT_LT(far, 8.0);
   EXPECT_GT(far, 0.3);

@@ -107,10 +107,11 @@ TEST(RecordingTest, RawColumnGroupsComeWhole) {
       error_of(base + ",acc1_x,acc1_y,acc1_z,acc2_x,acc2_y", "0,0,0,0,0,0,0,0,9.8,0,0");
   EXPECT_NE(partial.find("column 'acc2_z'"), std::string::npos) << partial;
   // magnetometers need accelerometers
-  const std::string no_acc = error_of(
-      base + ",quat1_w,quat1_x,quat1_y,quat1_z,quat2_w,quat2_x,quat2_y,quat2_z,mag1_x,mag1_y,"
-             "mag1_z,mag2_x,mag2_y,mag2_z",
-      "0,0,0,0,0,0,1,0,0,0,1,0,0,0,1,1,1,1,1,1");
+  const std::string no_acc =
+      error_of(base +
+                   ",quat1_w,quat1_x,quat1_y,quat1_z,quat2_w,quat2_x,quat2_y,quat2_z,mag1_x,mag1_y,"
+                   "mag1_z,mag2_x,mag2_y,mag2_z",
+               "0,0,0,0,0,0,1,0,0,0,1,0,0,0,1,1,1,1,1,1");
   EXPECT_NE(no_acc.find("column 'acc1_x'"), std::string::npos) << no_acc;
   // a specific force no accelerometer gives
   const std::string absurd =
