@@ -196,28 +196,15 @@ void ChooseAmongLines(const Recording& rec,
   // rho from the line's residuals where there is one: a line that misfits correlates its
   // residuals and so asks more evidence of the flexible models, which keeps the seed's model
   // wherever the data do not clearly need more
-  size_t best_fit = std::min_element(cost.begin(), cost.end()) - cost.begin();
-  if (candidates.front().name == "linear") best_fit = 0;
-  double num = 0;
-  for (size_t k = 1; k < n; ++k) num += e[best_fit][k] * e[best_fit][k - 1];
-  const double rho = std::clamp(cost[best_fit] > 0 ? num / cost[best_fit] : 0.0, 0.0, 0.99);
-  const double n_eff = std::max(2.0, n * (1 - rho) / (1 + rho));
+  size_t reference = std::min_element(cost.begin(), cost.end()) - cost.begin();
+  if (candidates.front().name == "linear") reference = 0;
+  std::vector<BicCandidate> fits;
+  for (size_t i = 0; i < candidates.size(); ++i) fits.push_back({&e[i], cost[i], candidates[i].p});
+  const BicChoice choice = SelectByBic(fits, reference, params.strong_evidence_bic);
   r.model_bic.clear();
-  for (size_t i = 0; i < candidates.size(); ++i) {
-    const double bic =
-        n_eff * std::log(std::max(cost[i], 1e-300)) + candidates[i].p * std::log(n_eff);
-    r.model_bic.emplace_back(candidates[i].name, bic);
-  }
-  // from the simplest model up, a richer one replaces the current only on strong evidence
-  // (a BIC lower by more than params.strong_evidence_bic; 10 is "very strong" by Kass & Raftery)
-  std::vector<size_t> order(candidates.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
-    return candidates[a].p < candidates[b].p;
-  });
-  size_t chosen = order.front();
-  for (size_t i : order)
-    if (r.model_bic[i].second < r.model_bic[chosen].second - params.strong_evidence_bic) chosen = i;
+  for (size_t i = 0; i < candidates.size(); ++i)
+    r.model_bic.emplace_back(candidates[i].name, choice.bic[i]);
+  const size_t chosen = choice.chosen;
   const Candidate& pick = candidates[chosen];
   r.heading_model = pick.name;
   r.knot_spacing_s = pick.knots_s;
@@ -403,6 +390,36 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
       *src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, true, params.zero_index);
   r.angles_ms = MsSince(t0);
   return r;
+}
+
+BicChoice SelectByBic(const std::vector<BicCandidate>& c,
+                      size_t reference,
+                      double strong_evidence) {
+  if (c.empty() || reference >= c.size())
+    throw std::invalid_argument("SelectByBic: no candidates, or the reference is not one");
+  BicChoice out;
+  const std::vector<double>& e = *c[reference].residuals;
+  const size_t n = e.size();
+  double num = 0;
+  for (size_t k = 1; k < n; ++k) num += e[k] * e[k - 1];
+  const double cost = c[reference].cost;
+  out.lag1_correlation = std::clamp(cost > 0 ? num / cost : 0.0, 0.0, 0.99);
+  const double rho = out.lag1_correlation;
+  out.n_eff = std::max(2.0, n * (1 - rho) / (1 + rho));
+  for (const BicCandidate& x : c)
+    out.bic.push_back(out.n_eff * std::log(std::max(x.cost, 1e-300)) +
+                      x.parameters * std::log(out.n_eff));
+  // from the simplest model up, a richer one replaces the current only on strong evidence
+  // (a BIC lower by more than strong_evidence; 10 is "very strong" by Kass & Raftery)
+  std::vector<size_t> order(c.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return c[a].parameters < c[b].parameters;
+  });
+  out.chosen = order.front();
+  for (size_t i : order)
+    if (out.bic[i] < out.bic[out.chosen] - strong_evidence) out.chosen = i;
+  return out;
 }
 
 PipelineParams PipelineParamsFrom(const CalibrateSettings& s) {

@@ -69,6 +69,27 @@ struct PipelineResult {
 
 PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params = {});
 
+// The selection rule of the heading models linear, pwl and spline, a pure function:
+//   rho   = lag-1 correlation of the reference candidate's residuals (clamped to [0, 0.99]),
+//   N_eff = max(2, N (1 - rho) / (1 + rho))  (effectively independent residuals),
+//   BIC_i = N_eff ln(cost_i) + p_i ln(N_eff),
+// and from the fewest parameters up, a candidate replaces the current choice only when its BIC is
+// lower by more than strong_evidence (strong evidence for the richer model).
+struct BicCandidate {
+  const std::vector<double>* residuals = nullptr;  // per sample (weighted by sqrt(rho') if robust)
+  double cost = 0;                                 // sum of rho(e^2)
+  double parameters = 0;                           // effective number of parameters
+};
+struct BicChoice {
+  std::vector<double> bic;  // per candidate
+  size_t chosen = 0;
+  double lag1_correlation = 0;
+  double n_eff = 0;
+};
+BicChoice SelectByBic(const std::vector<BicCandidate>& candidates,
+                      size_t reference,
+                      double strong_evidence);
+
 // The calibrate options as the CLI and the Python module take them; PipelineParamsFrom is the one
 // place that turns them into PipelineParams, so that both give the same numbers. Throws
 // std::invalid_argument naming the option for a value it does not accept.

@@ -64,7 +64,7 @@ YAML
 "$bin" simulate --scenario "$dir/fe_only.yaml" --out "$dir/fe.csv" --truth "$dir/fe.json" > /dev/null
 "$bin" calibrate "$dir/fe.csv" --out "$dir/fe_res.json" --angles "$dir/fe_ang.csv" 2> "$dir/err.txt"
 rc=$?
-check "unidentifiable exits non-zero" test $rc -ne 0
+check "unidentifiable exits with status 3" test $rc -eq 3
 check "unidentifiable says why in one line" test "$(wc -l < "$dir/err.txt")" -eq 1
 check "unidentifiable names the reason" grep -q "cannot calibrate" "$dir/err.txt"
 check "unidentifiable writes nothing" test ! -e "$dir/fe_res.json" -a ! -e "$dir/fe_ang.csv"
@@ -73,14 +73,14 @@ check "unidentifiable writes nothing" test ! -e "$dir/fe_res.json" -a ! -e "$dir
 sed '5s/^\([^,]*\),[^,]*,/\1,oops,/' "$dir/rec.csv" > "$dir/bad.csv"
 "$bin" calibrate "$dir/bad.csv" --out "$dir/bad.json" 2> "$dir/err.txt"
 rc=$?
-check "bad csv exits non-zero" test $rc -ne 0
+check "bad csv exits with status 2" test $rc -eq 2
 check "bad csv names line and column" grep -q "bad.csv:5: column 'gyr1_x'" "$dir/err.txt"
 check "bad csv writes nothing" test ! -e "$dir/bad.json"
 
 # bad scenario: names the key
 printf 'motion: {kind: random, speeed: 3}\n' > "$dir/bad.yaml"
 "$bin" simulate --scenario "$dir/bad.yaml" --out "$dir/x.csv" --truth "$dir/x.json" 2> "$dir/err.txt"
-check "bad scenario exits non-zero" test $? -ne 0
+check "bad scenario exits with status 2" test $? -eq 2
 check "bad scenario names the key" grep -q "motion.speeed" "$dir/err.txt"
 check "bad scenario writes nothing" test ! -e "$dir/x.csv"
 

@@ -117,7 +117,7 @@ TEST(SweepTest, MergedShardsEqualTheUnshardedRun) {
   MergeSweeps(shards, (d / "merged").string());
   EXPECT_EQ(WithoutTimings(d / "all"), WithoutTimings(d / "merged"));
   // the same shard twice overlaps
-  EXPECT_THROW(MergeSweeps({shards[0], shards[0]}, (d / "bad").string()), std::exception);
+  EXPECT_THROW(MergeSweeps({shards[0], shards[0]}, (d / "bad").string()), InputError);
 }
 
 TEST(SweepTest, ResumesAnInterruptedSweepAndLosesNothing) {
@@ -227,7 +227,7 @@ TEST(SweepTest, RefusesADirectoryOfAnotherSweep) {
   RunSweep(LoadSweep(WriteSweep(d, kSmallSweep)), o);
   const Sweep other =
       LoadSweep(WriteSweep(d, "set: {motion: {kind: random, duration_s: 4}}\nseeds: 1\n"));
-  EXPECT_THROW(RunSweep(other, o), std::exception);
+  EXPECT_THROW(RunSweep(other, o), InputError);
 }
 
 std::string SweepError(const std::string& body) {
