@@ -60,6 +60,29 @@ add_subdirectory(sim)
 add_subdirectory(runner)
 add_subdirectory(apps)
 
+# installation: the libraries as a CMake package (find_package(elbowcal), targets elbowcal::...),
+# their headers under include/elbowcal/, the CLI, and the data it finds at run time under
+# share/elbowcal/ (common/paths.h)
+include(CMakePackageConfigHelpers)
+set(ELBOWCAL_LIBRARIES common fusion estimator sim runner)
+foreach(lib ${ELBOWCAL_LIBRARIES})
+  set_target_properties(elbowcal_${lib} PROPERTIES EXPORT_NAME ${lib})
+  install(TARGETS elbowcal_${lib} EXPORT elbowcalTargets ARCHIVE DESTINATION lib)
+  install(DIRECTORY ${lib}/ DESTINATION include/elbowcal/${lib} FILES_MATCHING PATTERN "*.h")
+endforeach()
+install(TARGETS elbowcal RUNTIME DESTINATION bin)
+install(FILES models/arm.xml DESTINATION share/elbowcal/models)
+install(FILES tools/plot.py DESTINATION share/elbowcal/tools)
+install(DIRECTORY scenarios/ DESTINATION share/elbowcal/scenarios)
+install(EXPORT elbowcalTargets NAMESPACE elbowcal:: DESTINATION lib/cmake/elbowcal)
+configure_package_config_file(cmake/elbowcalConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/elbowcalConfig.cmake INSTALL_DESTINATION lib/cmake/elbowcal)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/elbowcalConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/elbowcalConfig.cmake
+              ${PROJECT_BINARY_DIR}/elbowcalConfigVersion.cmake
+        DESTINATION lib/cmake/elbowcal)
+
 if(ELBOWCAL_BUILD_PYTHON)
   # Debian's python3 (it has numpy and pytest from apt); a python first on PATH (pyenv) may not
   if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)

@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "common/formats.h"
+#include "common/paths.h"
 #include "common/recording.h"
 #include "common/rotation.h"
 #include "estimator/online.h"
@@ -581,7 +582,7 @@ int RunGate() {
 
 // the plotting script, run on Debian's python3 (which has python3-matplotlib)
 int RunPlotScript(std::vector<std::string> args) {
-  std::string script = std::string(ELBOWCAL_SOURCE_DIR) + "/tools/plot.py";
+  std::string script = FindDataFile("tools/plot.py");
   if (const char* env = std::getenv("ELBOWCAL_PLOT_SCRIPT")) script = env;
   if (!std::filesystem::exists(script))
     throw InputError(script, 0, "", "plotting script not found");

@@ -1,4 +1,7 @@
 # Recording, its CSV format and rotation helpers: the only thing sim/ and estimator/ share.
-add_library(elbowcal_common recording.cc rotation.cc formats.cc)
-target_include_directories(elbowcal_common PUBLIC ${PROJECT_SOURCE_DIR})
+add_library(elbowcal_common recording.cc rotation.cc formats.cc paths.cc)
+target_include_directories(elbowcal_common PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                           $<INSTALL_INTERFACE:include> $<INSTALL_INTERFACE:include/elbowcal>)
+# the build tree's data files (models/, tools/): the last place FindDataFile looks
+target_compile_definitions(elbowcal_common PRIVATE ELBOWCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(elbowcal_common PUBLIC Eigen3::Eigen)

@@ -2,4 +2,4 @@
 add_library(elbowcal_sim scenario.cc motion.cc magnetic.cc simulator.cc)
 target_link_libraries(elbowcal_sim PUBLIC elbowcal_common yaml-cpp mujoco::mujoco
                       PRIVATE elbowcal_fusion nlohmann_json::nlohmann_json)
-target_compile_definitions(elbowcal_sim PRIVATE ELBOWCAL_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")
+

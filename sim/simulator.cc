@@ -13,14 +13,11 @@
 #include <stdexcept>
 
 #include "common/check.h"
+#include "common/paths.h"
 #include "common/rotation.h"
 #include "fusion/orientation_filter.h"
 #include "sim/magnetic.h"
 #include "sim/motion.h"
-
-#ifndef ELBOWCAL_MODEL_DIR
-#define ELBOWCAL_MODEL_DIR "models"
-#endif
 
 namespace elbowcal {
 namespace {
@@ -246,7 +243,7 @@ void OnMujocoWarning(const char* msg) { g_mujoco_warning = msg; }
 
 std::string DefaultModelPath() {
   if (const char* env = std::getenv("ELBOWCAL_MODEL")) return env;
-  return std::string(ELBOWCAL_MODEL_DIR) + "/arm.xml";
+  return FindDataFile("models/arm.xml");
 }
 
 Simulation Simulate(const Scenario& sc) {

@@ -27,3 +27,6 @@ add_test(NAME accuracy_gates COMMAND elbowcal gate ${PROJECT_SOURCE_DIR}/scenari
 # a real Slurm: the one that answers sinfo, or the script's own single-node cluster (root)
 add_test(NAME slurm_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh)
 set_tests_properties(slurm_test PROPERTIES LABELS slurm RUN_SERIAL TRUE TIMEOUT 600)
+# installed as a library and found by find_package (builds a small consumer: about 30 s)
+add_test(NAME install_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(install_test PROPERTIES TIMEOUT 600)
