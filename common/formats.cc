@@ -477,7 +477,8 @@ Recording ReadXsensPair(const std::string& path1,
 }
 
 Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
-  for (const auto& [name, file_column] : o.columns) {
+  for (const auto& entry : o.columns) {
+    const std::string& name = entry.first;  // (clang 14 cannot capture a structured binding)
     if (std::find_if(std::begin(kCanonical), std::end(kCanonical), [&](const char* c) {
           return name == c;
         }) == std::end(kCanonical)) {

@@ -16,7 +16,16 @@
 
 namespace elbowcal {
 
+namespace {
+std::vector<GateCheck> RunGatesChecked(const std::string& path, int jobs);
+}  // namespace
+
 std::vector<GateCheck> RunGates(const std::string& path, int jobs) {
+  return WithYamlErrors(path, [&] { return RunGatesChecked(path, jobs); });
+}
+
+namespace {
+std::vector<GateCheck> RunGatesChecked(const std::string& path, int jobs) {
   const YAML::Node root = LoadYamlFile(path, "gates");
   if (!root["gates"] || !root["gates"].IsSequence())
     throw ConfigError(path, "gates", "expected a list of gates");
@@ -138,5 +147,6 @@ std::vector<GateCheck> RunGates(const std::string& path, int jobs) {
   }
   return checks;
 }
+}  // namespace
 
 }  // namespace elbowcal

@@ -279,7 +279,16 @@ Scenario Sweep::ScenarioOf(size_t trial) const {
 
 std::string Sweep::Fingerprint() const { return ResolvedSweepYaml(*this); }
 
+namespace {
+Sweep ParseSweep(const std::string& path);
+}  // namespace
+
 Sweep LoadSweep(const std::string& path) {
+  return WithYamlErrors(path, [&] { return ParseSweep(path); });
+}
+
+namespace {
+Sweep ParseSweep(const std::string& path) {
   const YAML::Node root = LoadYamlFile(path, "sweep");
   if (!root.IsMap()) throw ConfigError(path, "", "expected a map with base, set, vary, seeds");
   const std::set<std::string> known = {"name", "base", "set", "vary", "seeds", "table1"};
@@ -380,6 +389,7 @@ Sweep LoadSweep(const std::string& path) {
   for (size_t t = 0; t < s.num_trials(); t += s.seeds.size()) s.ScenarioOf(t);
   return s;
 }
+}  // namespace
 
 namespace {
 

@@ -271,7 +271,16 @@ Scenario DefaultScenario() {
   return s;
 }
 
+namespace {
+Scenario ParseScenario(const YAML::Node& node, const std::string& file);
+}  // namespace
+
 Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
+  return WithYamlErrors(file, [&] { return ParseScenario(node, file); });
+}
+
+namespace {
+Scenario ParseScenario(const YAML::Node& node, const std::string& file) {
   Scenario sc = DefaultScenario();
   Section top(node, file, "");
   top.String("name", sc.name);
@@ -443,6 +452,7 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
   top.Finish();
   return sc;
 }
+}  // namespace
 
 void RejectDuplicateKeys(const YAML::Node& node, const std::string& file, const std::string& path) {
   // yaml-cpp keeps both entries of a repeated key and answers with the first: refuse instead
@@ -465,24 +475,31 @@ void RejectDuplicateKeys(const YAML::Node& node, const std::string& file, const 
 }
 
 void CheckYamlSize(const YAML::Node& node, const std::string& file) {
-  // aliases share nodes: count visits, not distinct nodes, and stop at the budget
+  // aliases share nodes: count visits, not distinct nodes, and stop at the budget; and refuse
+  // depth beyond any configuration's before the stack overflows (an alias of itself is a cycle)
+  constexpr int kMaxDepth = 256;
   size_t visited = 0;
-  std::function<void(const YAML::Node&)> walk = [&](const YAML::Node& n) {
+  std::function<void(const YAML::Node&, int)> walk = [&](const YAML::Node& n, int depth) {
     if (++visited > kMaxYamlNodes)
       throw ConfigError(file,
                         "",
                         "expands to more than " + std::to_string(kMaxYamlNodes) +
                             " YAML nodes (nested aliases?): not a configuration file");
+    if (depth > kMaxDepth)
+      throw ConfigError(file,
+                        "",
+                        "nested deeper than " + std::to_string(kMaxDepth) +
+                            " levels (an alias of itself?): not a configuration file");
     if (n.IsMap()) {
       for (const auto& kv : n) {
-        walk(kv.first);
-        walk(kv.second);
+        walk(kv.first, depth + 1);
+        walk(kv.second, depth + 1);
       }
     } else if (n.IsSequence()) {
-      for (const auto& v : n) walk(v);
+      for (const auto& v : n) walk(v, depth + 1);
     }
   };
-  walk(node);
+  walk(node, 0);
 }
 
 YAML::Node LoadYamlFile(const std::string& path, const std::string& what) {

@@ -216,6 +216,18 @@ struct Scenario {
 // The built-in default scenario (scenarios/default.yaml spells out the same).
 Scenario DefaultScenario();
 
+// Runs f, turning a yaml-cpp exception that escapes a loader (a node of a kind it does not expect,
+// such as a tagged or null key) into a ConfigError naming the file and line.
+template <typename F>
+auto WithYamlErrors(const std::string& file, F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(
+        file, "", "unexpected YAML: " + e.msg, e.mark.line >= 0 ? e.mark.line + 1 : 0);
+  }
+}
+
 // Parses a scenario from a YAML node; `file` is used in error messages only.
 Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file);
 Scenario LoadScenario(const std::string& path);

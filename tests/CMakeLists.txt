@@ -11,7 +11,7 @@ endfunction()
 
 elbowcal_test(rotation_test elbowcal_common)
 elbowcal_test(recording_test elbowcal_common)
-elbowcal_test(scenario_test elbowcal_sim)
+elbowcal_test(scenario_test elbowcal_runner)
 elbowcal_test(simulator_test elbowcal_sim)
 elbowcal_test(jacobian_test elbowcal_estimator Ceres::ceres)
 elbowcal_test(calibration_test elbowcal_runner)

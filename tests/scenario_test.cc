@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "runner/sweep.h"
+
 namespace elbowcal {
 namespace {
 
@@ -158,6 +160,42 @@ TEST(ScenarioTest, BadYamlFileNamesFileAndLine) {
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace elbowcal
+
+namespace elbowcal {
+namespace {
+
+// found by fuzz/fuzz_scenario: a tagged, null map key ("!s2:") made yaml-cpp's conversion throw
+// out of the loaders, a message without the file
+TEST(ScenarioTest, TaggedNullKeyIsAConfigErrorNamingTheFile) {
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "elbowcal_tagged_key.yaml").string();
+  std::ofstream(path) << "heading: {preset: \"\", !s2: {kind: wander}}\n";
+  try {
+    LoadScenario(path);
+    FAIL() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+  std::ofstream(path) << "name: s\nset: {heading: {preset: \"\", !s2: {kind: wander}}}\n";
+  EXPECT_THROW(LoadSweep(path), ConfigError);
+}
+
+// found by fuzz/fuzz_scenario: an alias of itself is a cycle, which overflowed the stack of the
+// size check
+TEST(ScenarioTest, AliasOfItselfIsRefused) {
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "elbowcal_alias_cycle.yaml").string();
+  std::ofstream(path) << "a: &a [1,1]\nb: &b [*b]\n";
+  try {
+    LoadScenario(path);
+    FAIL() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("nested deeper"), std::string::npos) << e.what();
   }
 }
 
