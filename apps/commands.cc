@@ -219,7 +219,8 @@ int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
 std::map<std::string, std::string> ColumnMap(const std::string& text) {
   std::map<std::string, std::string> map;
   if (text.empty()) return map;
-  if (std::filesystem::is_regular_file(text)) {
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(text, ec)) {
     const YAML::Node n = LoadYamlFile(text, "column map");
     if (!n.IsMap()) throw ConfigError(text, "", "expected a map: elbowcal column: file column");
     for (const auto& kv : n) {

@@ -309,7 +309,8 @@ Sweep ParseSweep(const std::string& path) {
   } else if (base.IsScalar()) {
     fs::path p = base.as<std::string>();
     if (p.is_relative()) p = fs::path(path).parent_path() / p;
-    if (!fs::is_regular_file(p))
+    std::error_code ec;  // a name the file system refuses (too long, say) is no file either
+    if (!fs::is_regular_file(p, ec))
       throw ConfigError(path, "base", "file '" + p.string() + "' does not exist");
     s.base = LoadYamlFile(p.string(), "scenario");
     // files named in the base are relative to it: make them absolute

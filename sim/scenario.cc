@@ -134,7 +134,8 @@ class Section {
     if (p.empty()) return;
     if (p.is_relative() && !file_.empty() && file_[0] != '<')
       p = std::filesystem::path(file_).parent_path() / p;
-    if (!std::filesystem::is_regular_file(p))
+    std::error_code ec;  // a name the file system refuses (too long, say) is no file either
+    if (!std::filesystem::is_regular_file(p, ec))
       throw Error(key, n, "file '" + p.string() + "' does not exist");
     value = p.string();
   }

@@ -199,5 +199,17 @@ TEST(ScenarioTest, AliasOfItselfIsRefused) {
   }
 }
 
+// found by fuzz/fuzz_scenario: a base or file name the file system refuses (longer than a name
+// may be) threw std::filesystem_error out of the loaders
+TEST(ScenarioTest, AnUnusablePathIsAConfigError) {
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "elbowcal_long_name.yaml").string();
+  const std::string name(5000, 'x');
+  std::ofstream(path) << "name: s\nbase: " << name << "\n";
+  EXPECT_THROW(LoadSweep(path), ConfigError);
+  std::ofstream(path) << "motion: {kind: replay, file: " << name << "}\n";
+  EXPECT_THROW(LoadScenario(path), ConfigError);
+}
+
 }  // namespace
 }  // namespace elbowcal
