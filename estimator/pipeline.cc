@@ -21,6 +21,25 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// a, b, t_ref of a result whose delta(t) is not a line: the least-squares line through it, so
+// that the result's fields describe the model that was used, not the seed's line before it
+void SetSummaryLine(const ConstraintData& d,
+                    const std::vector<double>& delta,
+                    CalibrationResult* c) {
+  const size_t n = d.size();
+  double st = 0, sd = 0, stt = 0, std_ = 0;
+  for (size_t k = 0; k < n; ++k) {
+    st += d.t_rel_s[k];
+    sd += delta[k];
+    stt += d.t_rel_s[k] * d.t_rel_s[k];
+    std_ += d.t_rel_s[k] * delta[k];
+  }
+  const double den = n * stt - st * st;
+  c->a_rad_s = den > 0 ? (n * std_ - st * sd) / den : 0.0;
+  c->b_rad = n ? WrapPi((sd - c->a_rad_s * st) / n) : 0.0;
+  c->t_ref_s = d.t_ref_s;
+}
+
 struct AxesStart {
   Eigen::Vector3d j1, j2;
   double a, b, t_ref;
@@ -216,6 +235,7 @@ void ChooseAmongLines(const Recording& rec,
     // hold for it)
     r.calibration.iterations += pick.iterations;
     r.calibration.converged = r.calibration.converged && pick.converged;
+    SetSummaryLine(d, pick.delta, &r.calibration);
     DiagnoseTrack(d, params.calibration, pick.delta, &r.calibration);
   }
 }
@@ -318,18 +338,7 @@ void ChooseSmoother(const Recording& rec,
   CalibrationResult& c = r.calibration;
   c.j1_S1 = best.j1;
   c.j2_S2 = best.j2;
-  // a, b: the least-squares line through delta(t), for the summary
-  double st = 0, sd = 0, stt = 0, std_ = 0;
-  for (size_t k = 0; k < n; ++k) {
-    st += d.t_rel_s[k];
-    sd += best.heading.delta_rad[k];
-    stt += d.t_rel_s[k] * d.t_rel_s[k];
-    std_ += d.t_rel_s[k] * best.heading.delta_rad[k];
-  }
-  const double den = n * stt - st * st;
-  c.a_rad_s = den > 0 ? (n * std_ - st * sd) / den : 0.0;
-  c.b_rad = WrapPi((sd - c.a_rad_s * st) / n);
-  c.t_ref_s = d.t_ref_s;
+  SetSummaryLine(d, best.heading.delta_rad, &c);
   c.converged = best.axes_converged;
   DiagnoseTrack(d, params.calibration, best.heading.delta_rad, &c);
 }

@@ -343,3 +343,41 @@ TEST(OnlineTest, FusesRawSamples) {
 
 }  // namespace
 }  // namespace elbowcal
+
+namespace elbowcal {
+namespace {
+
+// when a flexible model wins, the result's a, b describe it (its least-squares line), not the
+// seed's line that preceded it; its singular values and rates are its own (DiagnoseTrack)
+TEST(PipelineResultTest, FlexibleWinnerHasItsOwnSummaryLine) {
+  Scenario sc = DefaultScenario();
+  sc.motion.speed = "slow";
+  sc.heading.preset.clear();
+  sc.heading.s2.kind = "sinusoid";
+  sc.heading.s2.amplitude_deg = 80;
+  sc.heading.s2.period_s = 20;
+  const Simulation sim = Simulate(sc);
+  PipelineParams p;
+  p.heading_model = HeadingModel::kPwl;
+  const PipelineResult r = RunPipeline(sim.recording, p);
+  ASSERT_EQ(r.heading_model, "pwl");
+  const ConstraintData d = PrepareConstraintData(sim.recording);
+  double st = 0, sd = 0, stt = 0, std_ = 0;
+  const size_t n = d.size();
+  for (size_t k = 0; k < n; ++k) {
+    st += d.t_rel_s[k];
+    sd += r.heading.delta_rad[k];
+    stt += d.t_rel_s[k] * d.t_rel_s[k];
+    std_ += d.t_rel_s[k] * r.heading.delta_rad[k];
+  }
+  const double a = (n * std_ - st * sd) / (n * stt - st * st);
+  EXPECT_NEAR(r.calibration.a_rad_s, a, 1e-9);
+  EXPECT_NEAR(WrapPi(r.calibration.b_rad - (sd - a * st) / n), 0.0, 1e-9);
+  // the seed's line of the same recording is a different line
+  PipelineParams lin;
+  lin.heading_model = HeadingModel::kLinear;
+  EXPECT_GT(std::abs(RunPipeline(sim.recording, lin).calibration.a_rad_s - a), 1e-3);
+}
+
+}  // namespace
+}  // namespace elbowcal
