@@ -3,7 +3,7 @@
 
   plot.py trial --angles angles.csv --truth truth.json --out fig.png [--title T]
       the seed's Fig. 2: FE, carrying and PS angles, estimated (solid) against true (dashed),
-      and the relative heading offset delta(t), tracked against injected
+      and the relative heading offset delta(t), tracked against the truth (injected or emergent)
   plot.py sweep DIR
       for each varied key of the sweep in DIR, each metric of trials.csv against it
       (median and interquartile range over all other keys and seeds): DIR/plots/KEY.png
@@ -69,7 +69,10 @@ def plot_trial(args):
     ax = axes[3]
     rms = math.sqrt(sum((e - t) ** 2 for e, t in zip(d_est, truth["delta_deg"])) / len(d_est))
     ax.plot(est["t"], d_est, "-", color="C0", label="tracked")
-    ax.plot(truth["t"], truth["delta_deg"], "--", color="C1", label="injected")
+    # the truth's delta: injected, or with a fusion source what the filter's output shows
+    source = truth.get("orientation_source", "injected")
+    label = "injected" if source == "injected" else f"truth (emergent, {source})"
+    ax.plot(truth["t"], truth["delta_deg"], "--", color="C1", label=label)
     ax.set_ylabel("delta [deg]")
     ax.set_xlabel("t [s]")
     ax.text(0.01, 0.05, f"RMS error {rms:.2f} deg", transform=ax.transAxes, fontsize=8)
