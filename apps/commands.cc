@@ -174,25 +174,20 @@ int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
                     e.j2_S2.z(),
                     e.ready ? 1 : 0);
   }
-  const std::string json = fmt::format(
-      "{{\n  \"mode\": \"online\",\n  \"orientation_source\": \"{}\",\n  \"j1\": [{}, {}, {}],\n  "
-      "\"j2\": [{}, {}, {}],\n"
-      "  \"identifiable\": {},\n  \"window_s\": {},\n  \"update_s\": {},\n  \"updates\": {},\n"
-      "  \"convergence_s\": {},\n  \"mean_push_us\": {},\n  \"max_push_us\": {}\n}}\n",
-      fusion::SourceName(source),
-      last.j1_S1.x(),
-      last.j1_S1.y(),
-      last.j1_S1.z(),
-      last.j2_S2.x(),
-      last.j2_S2.y(),
-      last.j2_S2.z(),
-      last.identifiable,
-      op.window_s,
-      op.update_s,
-      run.updates,
-      std::isnan(run.convergence_s) ? std::string("null") : fmt::format("{}", run.convergence_s),
-      run.mean_push_us,
-      run.max_push_us);
+  nlohmann::ordered_json j;
+  j["mode"] = "online";
+  j["orientation_source"] = fusion::SourceName(source);
+  j["j1"] = {last.j1_S1.x(), last.j1_S1.y(), last.j1_S1.z()};
+  j["j2"] = {last.j2_S2.x(), last.j2_S2.y(), last.j2_S2.z()};
+  j["identifiable"] = last.identifiable;
+  j["window_s"] = op.window_s;
+  j["update_s"] = op.update_s;
+  j["updates"] = run.updates;
+  j["convergence_s"] = std::isnan(run.convergence_s) ? nlohmann::ordered_json(nullptr)
+                                                     : nlohmann::ordered_json(run.convergence_s);
+  j["mean_push_us"] = run.mean_push_us;
+  j["max_push_us"] = run.max_push_us;
+  const std::string json = j.dump(2) + "\n";
   std::vector<std::pair<std::string, std::string>> files = {{o.out, json}};
   if (!o.angles.empty()) files.push_back({o.angles, csv});
   WriteFilesAtomically(files);

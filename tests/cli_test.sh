@@ -245,5 +245,13 @@ check "a second sweep into a locked directory: wrote no trials" test ! -e "$dir/
 "$bin" plot trial --angles "$dir/pt.csv" --truth "$dir/truth.json" --out "$dir/it's.png" --title "it's \"quoted\"" > /dev/null 2>&1
 check "plot title and path with quotes" test -s "$dir/it's.png"
 
+# online: the result JSON (by nlohmann-json) and the per-sample CSV
+"$bin" calibrate "$dir/rec.csv" --online --out "$dir/online.json" --angles "$dir/online.csv" > /dev/null
+check "--online: exit 0" test $? -eq 0
+check "--online: valid JSON with the axes and the source" python3 -c "
+import json,sys; j=json.load(open('$dir/online.json'))
+sys.exit(0 if j['mode']=='online' and len(j['j1'])==3 and j['orientation_source']=='file' else 1)"
+check "--online: a CSV row per sample" test "$(( $(wc -l < "$dir/online.csv") - 1 ))" -eq "$(( $(grep -vc '^#' "$dir/rec.csv") - 1 ))"
+
 [ $fail -eq 0 ] && echo "cli_test: all passed"
 exit $fail
