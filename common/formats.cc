@@ -9,6 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/names.h"
+
 namespace elbowcal {
 namespace {
 
@@ -140,48 +142,36 @@ const char* kCanonical[] = {"t",       "gyr1_x",  "gyr1_y",  "gyr1_z",  "gyr2_x"
 
 }  // namespace
 
+namespace {
+
+constexpr NameTable<QuatOrder, 2> kQuatOrders = {
+    {{QuatOrder::kWxyz, "wxyz"}, {QuatOrder::kXyzw, "xyzw"}}};
+constexpr NameTable<QuatKind, 2> kQuatKinds = {
+    {{QuatKind::kActive, "active"}, {QuatKind::kPassive, "passive"}}};
+constexpr NameTable<EarthFrame, 4> kFrames = {{{EarthFrame::kEnu, "enu"},
+                                               {EarthFrame::kNwu, "nwu"},
+                                               {EarthFrame::kNed, "ned"},
+                                               {EarthFrame::kYup, "yup"}}};
+constexpr NameTable<FileFormat, 4> kFormats = {{{FileFormat::kElbowcal, "elbowcal"},
+                                                {FileFormat::kSto, "sto"},
+                                                {FileFormat::kXsens, "xsens"},
+                                                {FileFormat::kGeneric, "generic"}}};
+
+}  // namespace
+
 QuatOrder QuatOrderFromName(const std::string& name) {
-  if (name == "wxyz") return QuatOrder::kWxyz;
-  if (name == "xyzw") return QuatOrder::kXyzw;
-  throw std::invalid_argument("unknown quaternion order '" + name + "' (use wxyz or xyzw)");
+  return ParseName(kQuatOrders, name, "quaternion order");
 }
-
 QuatKind QuatKindFromName(const std::string& name) {
-  if (name == "active") return QuatKind::kActive;
-  if (name == "passive") return QuatKind::kPassive;
-  throw std::invalid_argument("unknown quaternion kind '" + name + "' (use active or passive)");
+  return ParseName(kQuatKinds, name, "quaternion kind");
 }
-
 EarthFrame EarthFrameFromName(const std::string& name) {
-  if (name == "enu") return EarthFrame::kEnu;
-  if (name == "nwu") return EarthFrame::kNwu;
-  if (name == "ned") return EarthFrame::kNed;
-  if (name == "yup") return EarthFrame::kYup;
-  throw std::invalid_argument("unknown earth frame '" + name + "' (use enu, nwu, ned or yup)");
+  return ParseName(kFrames, name, "earth frame");
 }
-
 FileFormat FileFormatFromName(const std::string& name) {
-  if (name == "elbowcal") return FileFormat::kElbowcal;
-  if (name == "sto") return FileFormat::kSto;
-  if (name == "xsens") return FileFormat::kXsens;
-  if (name == "generic") return FileFormat::kGeneric;
-  throw std::invalid_argument("unknown format '" + name +
-                              "' (use elbowcal, sto, xsens or generic)");
+  return ParseName(kFormats, name, "format");
 }
-
-std::string FileFormatName(FileFormat f) {
-  switch (f) {
-    case FileFormat::kElbowcal:
-      return "elbowcal";
-    case FileFormat::kSto:
-      return "sto";
-    case FileFormat::kXsens:
-      return "xsens";
-    case FileFormat::kGeneric:
-      return "generic";
-  }
-  throw std::logic_error("FileFormatName: unhandled format");
-}
+std::string FileFormatName(FileFormat f) { return PrintName(kFormats, f); }
 
 FileFormat FormatOfPath(const std::string& path, bool have_column_map) {
   const std::string ext = Lower(std::filesystem::path(path).extension().string());

@@ -2,19 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <stdexcept>
+
+#include "common/rotation.h"
 
 namespace elbowcal::fusion {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180.0;
-
-double WrapPi(double a) {
-  a = std::remainder(a, 2 * kPi);
-  return a <= -kPi ? a + 2 * kPi : a;
-}
+constexpr double kDeg = kDegToRad;
 
 // Exp of a rotation vector
 Eigen::Quaterniond Exp(const Eigen::Vector3d& v) {
@@ -279,35 +274,23 @@ void OrientationFilter::UpdateMag(const Eigen::Vector3d& gyr, const Eigen::Vecto
 
 void OrientationFilter::StartFrom(const OrientationFilter& backward) {
   const FilterState& b = backward.state_;
-  FilterState s;
+  // the backward filter's state carries over (rest and magnetometer state, bias covariance,
+  // counts); what the time reversal and the new frame change is set below
+  FilterState s = b;
   // the backward filter's orientation at this filter's first sample; with I = E6 at the start
   s.q_IS = b.mag_corrected ? backward.quat9d() : backward.quat6d();
   s.q_E6I = Eigen::Quaterniond::Identity();
   s.delta_mag_rad = 0;
-  // time reversed: the gyro was negated, so was its bias
+  // time reversed: the gyro was negated, so was its bias and its low-pass
   s.bias_rad_s = -b.bias_rad_s;
-  s.bias_P = b.bias_P;
+  s.rest_gyr_lp = -b.rest_gyr_lp;
   // the low-pass settled on the vertical (direct form II transposed steady state)
   const Eigen::Vector3d v(0, 0, b.acc_lp_I.norm());
   s.acc_lp_I = v;
   s.acc_filter[0] = (1 - coeffs_.acc_b[0]) * v;
   s.acc_filter[1] = (coeffs_.acc_b[2] - coeffs_.acc_a[1]) * v;
   s.acc_samples = std::max(1.0, b.acc_samples);
-  s.acc_initialized = b.acc_initialized;
-  s.rest_gyr_lp = -b.rest_gyr_lp;
-  s.rest_acc_lp = b.rest_acc_lp;
-  s.rest_time_s = b.rest_time_s;
-  s.rest = b.rest;
-  // the field's reference and the disturbance state carry over
-  s.mag_ref_valid = b.mag_ref_valid;
-  s.mag_ref_norm = b.mag_ref_norm, s.mag_ref_dip_rad = b.mag_ref_dip_rad;
-  s.mag_cand_norm = b.mag_cand_norm, s.mag_cand_dip_rad = b.mag_cand_dip_rad;
-  s.mag_cand_time_s = b.mag_cand_time_s;
-  s.mag_undisturbed_time_s = b.mag_undisturbed_time_s;
-  s.mag_rejection_time_s = b.mag_rejection_time_s;
-  s.mag_disturbed = b.mag_disturbed;
-  s.mag_corrected = b.mag_corrected;
-  s.mag_corrections = b.mag_corrections;
+  s.last_correction_rate_E.setZero();
   state_ = s;
 }
 

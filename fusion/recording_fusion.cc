@@ -2,26 +2,19 @@
 
 #include <stdexcept>
 
+#include "common/names.h"
+
 namespace elbowcal::fusion {
 
-Source SourceFromName(const std::string& name) {
-  if (name == "file") return Source::kFile;
-  if (name == "6d") return Source::k6D;
-  if (name == "9d") return Source::k9D;
-  throw std::invalid_argument("unknown orientation source '" + name + "' (use file, 6d or 9d)");
-}
+namespace {
+constexpr NameTable<Source, 3> kSources = {
+    {{Source::kFile, "file"}, {Source::k6D, "6d"}, {Source::k9D, "9d"}}};
+}  // namespace
 
-std::string SourceName(Source source) {
-  switch (source) {
-    case Source::kFile:
-      return "file";
-    case Source::k6D:
-      return "6d";
-    case Source::k9D:
-      return "9d";
-  }
-  throw std::logic_error("SourceName: unhandled source");
+Source SourceFromName(const std::string& name) {
+  return ParseName(kSources, name, "orientation source");
 }
+std::string SourceName(Source source) { return PrintName(kSources, source); }
 
 Source DefaultSource(const Recording& rec) { return rec.has_quat() ? Source::kFile : Source::k6D; }
 

@@ -529,10 +529,10 @@ Simulation Simulate(const Scenario& sc) {
       q = fusion::FuseOffline(w, acc, nine ? &mag : nullptr, dt);
       double previous = 0;
       for (size_t k = 0; k < n; ++k) {
-        // q_err = Rz(delta) q_incl, q_incl about a horizontal axis: delta = 2 atan2(z, w)
-        Eigen::Quaterniond e = (q[k] * q_true[k].conjugate()).normalized();
-        if (e.w() < 0) e.coeffs() *= -1;
-        const double heading = 2 * std::atan2(e.z(), e.w());
+        // q_err = Rz(delta) q_incl, q_incl about a horizontal axis (swing-twist): delta is the
+        // twist, the inclination error the swing's angle
+        const Eigen::Quaterniond e = (q[k] * q_true[k].conjugate()).normalized();
+        const double heading = HeadingOf(e);
         // continuous over the trial (unwrapped)
         const double value = k == 0 ? heading : previous + WrapPi(heading - previous);
         delta[k] = value * kRadToDeg;
