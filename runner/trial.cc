@@ -7,17 +7,16 @@
 namespace elbowcal {
 
 PipelineParams PipelineParamsFor(const Scenario& sc) {
-  PipelineParams p;
-  p.calibration.solver = SolverFromName(sc.estimator.solver);
-  p.tracking.window_s = sc.estimator.window_s;
-  p.tracking.step_s = sc.estimator.step_s;
-  p.heading_model = HeadingModelFromName(sc.estimator.heading_model);
-  p.calibration.loss = LossFromName(sc.estimator.loss);
-  p.calibration.loss_scale_rad_s = sc.estimator.loss_scale_rad_s;
-  p.tracking.loss = LossFromName(sc.estimator.loss);
-  p.tracking.loss_scale_rad_s = sc.estimator.loss_scale_rad_s;
-  p.screening.despike = sc.estimator.despike;
-  return p;
+  // through the same mapping as the CLI's and the Python module's options
+  CalibrateSettings s;
+  s.solver = sc.estimator.solver;
+  s.window_s = sc.estimator.window_s;
+  s.step_s = sc.estimator.step_s;
+  s.heading_model = sc.estimator.heading_model;
+  s.loss = sc.estimator.loss;
+  s.loss_scale_rad_s = sc.estimator.loss_scale_rad_s;
+  s.despike = sc.estimator.despike;
+  return PipelineParamsFrom(s);
 }
 
 TrialOutput RunTrial(const Scenario& sc) {
