@@ -10,6 +10,7 @@
 
 #include "common/check.h"
 #include "common/rotation.h"
+#include "estimator/internal/kernels.h"
 
 namespace elbowcal {
 
@@ -329,70 +330,70 @@ LocalSolution SolveGaussNewton(const ConstraintData& d,
                                const LinearHeadingParams& start,
                                const CalibrationParams& options,
                                double abandon_above) {
-  using Mat6 = Eigen::Matrix<double, 6, 6>;
   using Vec6 = Eigen::Matrix<double, 6, 1>;
-  auto step = [](const LinearHeadingParams& p, const Vec6& dx) {
-    LinearHeadingParams q = p;
-    q.j1.theta += dx[0];
-    q.j1.phi += dx[1];
-    q.j2.theta += dx[2];
-    q.j2.phi += dx[3];
-    q.a_rad_s += dx[4];
-    q.b_rad += dx[5];
-    return q;
-  };
-  LocalSolution sol;
-  sol.params = start;
-  sol.params.j1.SwitchIfNeeded();
-  sol.params.j2.SwitchIfNeeded();
-  Mat6 H, H_trial;
-  Vec6 g, g_trial;
-  const RobustLoss loss = RobustLoss::Make(options.loss, options.loss_scale_rad_s);
-  double cost = EvaluateNormalEquations(d, sol.params, &H, &g, loss);
-  for (int it = 1; it <= options.max_iterations; ++it) {
-    sol.iterations = it;
-    // Gauss-Newton step; a tiny ridge keeps it defined where J loses rank
-    const double ridge = 1e-12 * std::max(H.diagonal().maxCoeff(), 1e-300);
-    const Vec6 dx = -(H + ridge * Mat6::Identity()).ldlt().solve(g);
-    const double slope = g.dot(dx);  // directional derivative of cost/2 along dx
-    // backtracking line search (Armijo): the cost never increases, so GN cannot diverge; each
-    // trial computes the normal equations too, ready for the next step when it is accepted
-    double alpha = 1.0, trial_cost = 0;
-    LinearHeadingParams trial;
-    bool accepted = false;
-    for (int ls = 0; ls < 40 && slope < 0; ++ls, alpha *= 0.5) {
-      trial = step(sol.params, alpha * dx);
+  // the problem of internal::MinimizeGaussNewton: f = cost / 2; each trial computes the normal
+  // equations too, ready for the next step when it is accepted
+  struct Problem {
+    Problem(const ConstraintData& d, const CalibrationParams& options, double abandon_above)
+        : d(d),
+          loss(RobustLoss::Make(options.loss, options.loss_scale_rad_s)),
+          options(options),
+          abandon_above(abandon_above) {}
+    const ConstraintData& d;
+    const RobustLoss loss;
+    const CalibrationParams& options;
+    double abandon_above;
+    LinearHeadingParams params, trial;
+    double cost = 0, trial_cost = 0;
+    Eigen::Matrix<double, 6, 6> H, H_trial;
+    Vec6 g, g_trial;
+    double Objective() const { return 0.5 * cost; }
+    bool Direction(Vec6* dx) const {
+      *dx = internal::DenseStep<6>(H, g);
+      return true;
+    }
+    double Slope(const Vec6& dx) const { return g.dot(dx); }
+    double Try(double alpha, const Vec6& dx) {
+      const Vec6 step = alpha * dx;
+      trial = params;
+      internal::StepAxes(step.data(), &trial.j1, &trial.j2);
+      trial.a_rad_s += step[4];
+      trial.b_rad += step[5];
       trial_cost = EvaluateNormalEquations(d, trial, &H_trial, &g_trial, loss);
-      if (trial_cost <= cost + 1e-4 * 2 * alpha * slope) {
-        accepted = true;
-        break;
-      }
+      return 0.5 * trial_cost;
     }
-    if (!accepted) {
-      // no descent left along the GN direction: a minimum up to rounding
-      sol.converged = std::abs(slope) <= 1e-9 * std::max(cost, 1e-300) || cost < 1e-28;
-      break;
+    void Accept() {
+      params = trial;
+      cost = trial_cost;
+      H = H_trial;
+      g = g_trial;
+      const bool s1 = params.j1.SwitchIfNeeded(), s2 = params.j2.SwitchIfNeeded();
+      if (s1 || s2) cost = EvaluateNormalEquations(d, params, &H, &g, loss);  // new coordinates
     }
-    const double decrease = cost - trial_cost;
-    // step length in rad: the slope a counts with its effect over the half window
-    Vec6 scaled = dx.cwiseAbs();
-    scaled[4] *= d.half_window_s;
-    const double step_rad = alpha * scaled.maxCoeff();
-    sol.params = trial;
-    cost = trial_cost;
-    H = H_trial;
-    g = g_trial;
-    const bool s1 = sol.params.j1.SwitchIfNeeded(), s2 = sol.params.j2.SwitchIfNeeded();
-    if (s1 || s2)
-      cost = EvaluateNormalEquations(d, sol.params, &H, &g, loss);  // new parametrization
-    if (decrease <= options.cost_tolerance * cost || step_rad < options.step_tolerance ||
-        cost < 1e-28) {
-      sol.converged = true;
-      break;
+    // in rad: the slope a counts with its effect over the half window
+    double StepSize(double alpha, const Vec6& dx) const {
+      Vec6 scaled = dx.cwiseAbs();
+      scaled[4] *= d.half_window_s;
+      return alpha * scaled.maxCoeff();
     }
-    if (it >= options.race_iterations && cost > abandon_above) break;  // another basin
-  }
-  sol.cost = cost;
+    bool Abandon(int it) const { return it >= options.race_iterations && cost > abandon_above; }
+  };
+  Problem p(d, options, abandon_above);
+  p.params = start;
+  p.params.j1.SwitchIfNeeded();
+  p.params.j2.SwitchIfNeeded();
+  p.cost = EvaluateNormalEquations(d, p.params, &p.H, &p.g, p.loss);
+  internal::GaussNewtonControls controls;
+  controls.max_iterations = options.max_iterations;
+  controls.cost_tolerance = options.cost_tolerance;
+  controls.step_tolerance = options.step_tolerance;
+  const internal::GaussNewtonOutcome out =
+      internal::MinimizeGaussNewton<Problem, Vec6>(p, controls);
+  LocalSolution sol;
+  sol.params = p.params;
+  sol.cost = p.cost;
+  sol.iterations = out.iterations;
+  sol.converged = out.converged;
   return sol;
 }
 
@@ -433,8 +434,8 @@ void DiagnoseTrack(const ConstraintData& d,
   // change the columns' scale)
   const SphericalAxis a1 = SphericalAxis::FromVector(r->j1_S1),
                       a2 = SphericalAxis::FromVector(r->j2_S2);
-  const Eigen::Vector3d v1 = a1.Vector(), v2 = a2.Vector();
-  const Eigen::Vector3d t1 = a1.DTheta(), f1 = a1.DPhi(), t2 = a2.DTheta(), f2 = a2.DPhi();
+  const internal::AxesTangents ax(a1, a2);
+  const Eigen::Vector3d &v1 = ax.j1, &v2 = ax.j2;
   const double hw = std::max(d.half_window_s, 1e-9);
   Eigen::Matrix<double, 6, 6> JtJ = Eigen::Matrix<double, 6, 6>::Zero();
   double cost = 0, beta_sum = 0, fe2 = 0, ps2 = 0, wrel2 = 0;
@@ -448,8 +449,7 @@ void DiagnoseTrack(const ConstraintData& d,
     EvaluateSampleCS(d, k, v1, v2, cd, sd, &e, &s);
     cost += e * e;
     Eigen::Matrix<double, 6, 1> row;
-    row << s.de_dj1.dot(t1), s.de_dj1.dot(f1), s.de_dj2.dot(t2), s.de_dj2.dot(f2),
-        s.de_ddelta * d.t_rel_s[k] / hw, s.de_ddelta;
+    row << ax.Row(s), s.de_ddelta * d.t_rel_s[k] / hw, s.de_ddelta;
     JtJ.selfadjointView<Eigen::Lower>().rankUpdate(row);
     // carrying angle and the hinge rates: w_rel = -(w_fe j1 + w_ps j2) + residual
     const Eigen::Vector3d u = d.R_E1S1[k] * v1;

@@ -8,6 +8,7 @@
 
 #include "estimator/calibration.h"
 #include "estimator/flexible_heading.h"
+#include "estimator/internal/kernels.h"
 
 namespace elbowcal {
 namespace {
@@ -57,10 +58,7 @@ class SampleCost final : public ceres::SizedCostFunction<1, 6> {
     SampleDerivatives s;
     EvaluateSample(*d_, k_, j1.Vector(), j2.Vector(), p[4] * t_rel + p[5], residuals, &s);
     double* J = jacobians[0];
-    J[0] = s.de_dj1.dot(j1.DTheta());
-    J[1] = s.de_dj1.dot(j1.DPhi());
-    J[2] = s.de_dj2.dot(j2.DTheta());
-    J[3] = s.de_dj2.dot(j2.DPhi());
+    Eigen::Vector4d::Map(J) = internal::AxesTangents(j1, j2).Row(s);
     J[4] = s.de_ddelta * t_rel;
     J[5] = s.de_ddelta;
     return true;
@@ -160,12 +158,7 @@ bool EvaluateFlexible(const ConstraintData& d,
   }
   SampleDerivatives s;
   EvaluateSample(d, k, j1.Vector(), j2.Vector(), delta, residual, &s);
-  if (J[0]) {
-    J[0][0] = s.de_dj1.dot(j1.DTheta());
-    J[0][1] = s.de_dj1.dot(j1.DPhi());
-    J[0][2] = s.de_dj2.dot(j2.DTheta());
-    J[0][3] = s.de_dj2.dot(j2.DPhi());
-  }
+  if (J[0]) Eigen::Vector4d::Map(J[0]) = internal::AxesTangents(j1, j2).Row(s);
   for (int a = 0; a < support; ++a)
     if (J[1 + a]) J[1 + a][0] = s.de_ddelta * w[a];
   return true;

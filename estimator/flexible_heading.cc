@@ -6,6 +6,8 @@
 #include <array>
 #include <cmath>
 
+#include "estimator/internal/kernels.h"
+
 namespace elbowcal {
 
 HeadingBasis HeadingBasis::Make(Kind kind, const ConstraintData& d, double spacing_s) {
@@ -91,8 +93,7 @@ double Evaluate(const ConstraintData& d,
                 Eigen::VectorXd* g,
                 const RobustLoss& loss = {}) {
   const int M = basis.size, n = 4 + M, sup = basis.support();
-  const Eigen::Vector3d j1 = p.j1.Vector(), j1t = p.j1.DTheta(), j1p = p.j1.DPhi();
-  const Eigen::Vector3d j2 = p.j2.Vector(), j2t = p.j2.DTheta(), j2p = p.j2.DPhi();
+  const internal::AxesTangents ax(p.j1, p.j2);
   // blocks of J^T J: axes x axes (dense 4 x 4), axes x coefficients (4 x M), coefficient band
   Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
   Eigen::MatrixXd B;
@@ -110,7 +111,7 @@ double Evaluate(const ConstraintData& d,
     double delta = 0;
     for (int a = 0; a < sup; ++a) delta += w[a] * p.coeffs[i0 + a];
     double e;
-    EvaluateSample(d, k, j1, j2, delta, &e, H ? &s : nullptr);
+    EvaluateSample(d, k, ax.j1, ax.j2, delta, &e, H ? &s : nullptr);
     double rho = e * e, drho = 1.0;
     if (loss.kind != LossKind::kNone) loss.Evaluate(e * e, &rho, &drho);
     cost += rho;
@@ -119,9 +120,7 @@ double Evaluate(const ConstraintData& d,
     const double sw = std::sqrt(drho);
     e *= sw;
     s.de_ddelta *= sw;
-    const Eigen::Vector4d ja =
-        sw *
-        Eigen::Vector4d(s.de_dj1.dot(j1t), s.de_dj1.dot(j1p), s.de_dj2.dot(j2t), s.de_dj2.dot(j2p));
+    const Eigen::Vector4d ja = sw * ax.Row(s);
     A.noalias() += ja * ja.transpose();
     gv.head<4>() += e * ja;
     for (int a = 0; a < sup; ++a) {
@@ -195,62 +194,67 @@ FlexibleSolution SolveFlexibleGaussNewton(const ConstraintData& d,
                                           const HeadingBasis& basis,
                                           const FlexibleHeadingParams& start,
                                           const FlexibleOptions& o) {
-  FlexibleSolution sol;
-  sol.params = start;
-  sol.params.j1.SwitchIfNeeded();
-  sol.params.j2.SwitchIfNeeded();
-  Eigen::SparseMatrix<double> H;
-  Eigen::VectorXd g;
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
-  // the objective is cost/2 + prior (prior already carries the 1/2): compare 0.5 cost + prior
-  auto objective = [&](const FlexibleHeadingParams& p, double cost) {
-    return 0.5 * cost + Prior(p.coeffs, o.smoothness);
-  };
-  double cost = Evaluate(d, basis, sol.params, o.smoothness, &H, &g, o.loss);
-  bool analyzed = false;
-  for (int it = 1; it <= o.max_iterations; ++it) {
-    sol.iterations = it;
-    if (!analyzed) {
-      ldlt.analyzePattern(H);
+  // the problem of internal::MinimizeGaussNewton: f = cost / 2 + prior (the prior carries its
+  // own 1/2); the sparse LDL^T's pattern is analyzed once (it is the same in either spherical
+  // representation)
+  struct Problem {
+    Problem(const ConstraintData& d, const HeadingBasis& basis, const FlexibleOptions& o)
+        : d(d), basis(basis), o(o) {}
+    const ConstraintData& d;
+    const HeadingBasis& basis;
+    const FlexibleOptions& o;
+    FlexibleHeadingParams params, trial;
+    double cost = 0, trial_cost = 0;
+    Eigen::SparseMatrix<double> H;
+    Eigen::VectorXd g;
+    mutable Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+    mutable bool analyzed = false;
+    double Objective() const { return 0.5 * cost + Prior(params.coeffs, o.smoothness); }
+    bool Direction(Eigen::VectorXd* dx) const {
+      if (!analyzed) ldlt.analyzePattern(H);
       analyzed = true;
+      ldlt.factorize(H);
+      if (ldlt.info() != Eigen::Success) return false;
+      *dx = -ldlt.solve(g);
+      return true;
     }
-    ldlt.factorize(H);
-    if (ldlt.info() != Eigen::Success) break;
-    const Eigen::VectorXd dx = -ldlt.solve(g);
-    const double slope = g.dot(dx);
-    const double f0 = objective(sol.params, cost);
-    double alpha = 1.0, trial_cost = 0;
-    FlexibleHeadingParams trial;
-    bool accepted = false;
-    for (int ls = 0; ls < 30 && slope < 0; ++ls, alpha *= 0.5) {
-      trial = sol.params;
-      trial.j1.theta += alpha * dx[0];
-      trial.j1.phi += alpha * dx[1];
-      trial.j2.theta += alpha * dx[2];
-      trial.j2.phi += alpha * dx[3];
-      for (int i = 0; i < basis.size; ++i) trial.coeffs[i] += alpha * dx[4 + i];
+    double Slope(const Eigen::VectorXd& dx) const { return g.dot(dx); }
+    double Try(double alpha, const Eigen::VectorXd& dx) {
+      const Eigen::VectorXd step = alpha * dx;
+      trial = params;
+      internal::StepAxes(step.data(), &trial.j1, &trial.j2);
+      for (int i = 0; i < basis.size; ++i) trial.coeffs[i] += step[4 + i];
       trial_cost = Evaluate(d, basis, trial, o.smoothness, nullptr, nullptr, o.loss);
-      if (objective(trial, trial_cost) <= f0 + 1e-4 * alpha * slope) {
-        accepted = true;
-        break;
-      }
+      return 0.5 * trial_cost + Prior(trial.coeffs, o.smoothness);
     }
-    if (!accepted) {
-      sol.converged = std::abs(slope) <= 1e-9 * std::max(f0, 1e-300);
-      break;
+    void Accept() {
+      params = trial;
+      params.j1.SwitchIfNeeded();
+      params.j2.SwitchIfNeeded();
+      cost = Evaluate(d, basis, params, o.smoothness, &H, &g, o.loss);
     }
-    const double decrease = f0 - objective(trial, trial_cost);
-    const double step = alpha * dx.cwiseAbs().maxCoeff();
-    sol.params = trial;
-    const bool s1 = sol.params.j1.SwitchIfNeeded(), s2 = sol.params.j2.SwitchIfNeeded();
-    (void)s1, (void)s2;  // the sparsity pattern is the same in either representation
-    cost = Evaluate(d, basis, sol.params, o.smoothness, &H, &g, o.loss);
-    if (decrease <= o.cost_tolerance * objective(sol.params, cost) || step < o.step_tolerance) {
-      sol.converged = true;
-      break;
+    double StepSize(double alpha, const Eigen::VectorXd& dx) const {
+      return alpha * dx.cwiseAbs().maxCoeff();
     }
-  }
-  sol.cost = cost;
+    bool Abandon(int) const { return false; }
+  };
+  Problem p(d, basis, o);
+  p.params = start;
+  p.params.j1.SwitchIfNeeded();
+  p.params.j2.SwitchIfNeeded();
+  p.cost = Evaluate(d, basis, p.params, o.smoothness, &p.H, &p.g, o.loss);
+  internal::GaussNewtonControls controls;
+  controls.max_iterations = o.max_iterations;
+  controls.max_halvings = 30;
+  controls.cost_tolerance = o.cost_tolerance;
+  controls.step_tolerance = o.step_tolerance;
+  const internal::GaussNewtonOutcome out =
+      internal::MinimizeGaussNewton<Problem, Eigen::VectorXd>(p, controls);
+  FlexibleSolution sol;
+  sol.params = p.params;
+  sol.cost = p.cost;
+  sol.iterations = out.iterations;
+  sol.converged = out.converged;
   return sol;
 }
 

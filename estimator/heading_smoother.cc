@@ -10,6 +10,7 @@
 #include <string>
 
 #include "common/rotation.h"
+#include "estimator/internal/kernels.h"
 
 namespace elbowcal {
 namespace {
@@ -665,67 +666,72 @@ double RefineAxes(const ConstraintData& d,
                   Eigen::Vector3d* j1,
                   Eigen::Vector3d* j2,
                   bool* converged) {
-  using Mat4 = Eigen::Matrix4d;
   using Vec4 = Eigen::Vector4d;
-  SphericalAxis a1 = SphericalAxis::FromVector(*j1), a2 = SphericalAxis::FromVector(*j2);
-  std::vector<double> c(d.size()), s(d.size());
-  for (size_t k = 0; k < d.size(); ++k) {
-    c[k] = std::cos(delta[k]);
-    s[k] = std::sin(delta[k]);
-  }
-  auto normal_equations = [&](const SphericalAxis& p1, const SphericalAxis& p2, Mat4* H, Vec4* g) {
-    const Eigen::Vector3d v1 = p1.Vector(), v2 = p2.Vector();
-    const Eigen::Vector3d t1 = p1.DTheta(), f1 = p1.DPhi(), t2 = p2.DTheta(), f2 = p2.DPhi();
-    double cost = 0;
-    if (H) H->setZero();
-    if (g) g->setZero();
-    SampleDerivatives sd;
-    for (size_t k = 0; k < d.size(); ++k) {
-      double e;
-      EvaluateSampleCS(d, k, v1, v2, c[k], s[k], &e, H ? &sd : nullptr);
-      cost += e * e;
-      if (!H) continue;
-      const Vec4 row(sd.de_dj1.dot(t1), sd.de_dj1.dot(f1), sd.de_dj2.dot(t2), sd.de_dj2.dot(f2));
-      H->selfadjointView<Eigen::Lower>().rankUpdate(row);
-      *g += row * e;
+  // the problem of internal::MinimizeGaussNewton: f = cost / 2 in the axes alone
+  struct Problem {
+    Problem(const ConstraintData& d, const std::vector<double>& delta) : d(d) {
+      for (double x : delta) c.push_back(std::cos(x)), s.push_back(std::sin(x));
     }
-    if (H) *H = H->selfadjointView<Eigen::Lower>();
-    return cost;
-  };
-  Mat4 H;
-  Vec4 g;
-  double cost = normal_equations(a1, a2, &H, &g);
-  for (int it = 0; it < iterations; ++it) {
-    const double ridge = 1e-12 * std::max(H.diagonal().maxCoeff(), 1e-300);
-    const Vec4 dx = -(H + ridge * Mat4::Identity()).ldlt().solve(g);
-    double alpha = 1.0;
-    bool accepted = false;
-    for (int ls = 0; ls < 20; ++ls, alpha *= 0.5) {
-      SphericalAxis b1 = a1, b2 = a2;
-      b1.theta += alpha * dx[0];
-      b1.phi += alpha * dx[1];
-      b2.theta += alpha * dx[2];
-      b2.phi += alpha * dx[3];
-      const double trial = normal_equations(b1, b2, nullptr, nullptr);
-      if (trial <= cost) {
-        a1 = b1;
-        a2 = b2;
-        a1.SwitchIfNeeded();
-        a2.SwitchIfNeeded();
-        const double decrease = cost - trial;
-        cost = normal_equations(a1, a2, &H, &g);
-        accepted = decrease > 1e-12 * cost;
-        break;
+    const ConstraintData& d;
+    std::vector<double> c, s;  // cos and sin of delta_k
+    SphericalAxis a1, a2, b1, b2;
+    double cost = 0, trial_cost = 0;
+    Eigen::Matrix4d H;
+    Vec4 g;
+    double Evaluate(const SphericalAxis& p1, const SphericalAxis& p2, bool normal_equations) {
+      const internal::AxesTangents ax(p1, p2);
+      double f = 0;
+      if (normal_equations) H.setZero(), g.setZero();
+      SampleDerivatives sd;
+      for (size_t k = 0; k < d.size(); ++k) {
+        double e;
+        EvaluateSampleCS(d, k, ax.j1, ax.j2, c[k], s[k], &e, normal_equations ? &sd : nullptr);
+        f += e * e;
+        if (!normal_equations) continue;
+        const Vec4 row = ax.Row(sd);
+        H.selfadjointView<Eigen::Lower>().rankUpdate(row);
+        g += row * e;
       }
+      if (normal_equations) H = H.selfadjointView<Eigen::Lower>();
+      return f;
     }
-    if (!accepted || alpha * dx.cwiseAbs().maxCoeff() < 1e-10) {
-      if (converged) *converged = true;
-      break;
+    double Objective() const { return 0.5 * cost; }
+    bool Direction(Vec4* dx) const {
+      *dx = internal::DenseStep<4>(H, g);
+      return true;
     }
-  }
-  *j1 = a1.Vector();
-  *j2 = a2.Vector();
-  return cost;
+    double Slope(const Vec4& dx) const { return g.dot(dx); }
+    double Try(double alpha, const Vec4& dx) {
+      const Vec4 step = alpha * dx;
+      b1 = a1;
+      b2 = a2;
+      internal::StepAxes(step.data(), &b1, &b2);
+      trial_cost = Evaluate(b1, b2, false);
+      return 0.5 * trial_cost;
+    }
+    void Accept() {
+      a1 = b1;
+      a2 = b2;
+      a1.SwitchIfNeeded();
+      a2.SwitchIfNeeded();
+      cost = Evaluate(a1, a2, true);
+    }
+    double StepSize(double alpha, const Vec4& dx) const { return alpha * dx.cwiseAbs().maxCoeff(); }
+    bool Abandon(int) const { return false; }
+  };
+  Problem p(d, delta);
+  p.a1 = SphericalAxis::FromVector(*j1);
+  p.a2 = SphericalAxis::FromVector(*j2);
+  p.cost = p.Evaluate(p.a1, p.a2, true);
+  internal::GaussNewtonControls controls;
+  controls.max_iterations = iterations;
+  controls.max_halvings = 20;
+  const internal::GaussNewtonOutcome out =
+      internal::MinimizeGaussNewton<Problem, Vec4>(p, controls);
+  if (converged) *converged = out.converged;
+  *j1 = p.a1.Vector();
+  *j2 = p.a2.Vector();
+  return p.cost;
 }
 
 }  // namespace elbowcal

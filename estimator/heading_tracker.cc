@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "common/rotation.h"
+#include "estimator/internal/kernels.h"
 #include "estimator/joint_constraint.h"
 
 namespace elbowcal {
@@ -47,7 +48,7 @@ HeadingTrack TrackHeading(const Recording& rec,
       H(1, 1) = lambda;
       g << lambda * a_scale * (a - a_pred), lambda * (b - b_pred);
       // delta_k = a (t_k - cc) + b = a t_rel_k + (b - a (cc - t_ref))
-      HeadingPhase phase(d, a, b - a * (cc - d.t_ref_s), lo);
+      internal::HeadingPhase phase(d, a, b - a * (cc - d.t_ref_s), lo);
       double h00 = 0, h01 = 0, h11 = 0, g0 = 0, g1 = 0;
       for (size_t k = lo; k < hi; ++k, phase.Next()) {
         const double c = phase.c(), sn = phase.s(), tau = rec.t_s[k] - cc;

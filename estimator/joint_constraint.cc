@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "estimator/internal/kernels.h"
+
 namespace elbowcal {
 
 SphericalAxis SphericalAxis::FromVector(const Eigen::Vector3d& j) {
@@ -105,35 +107,11 @@ FixedAxesResidual PrepareFixedAxes(const ConstraintData& d,
   return f;
 }
 
-namespace {
-
-// one Jacobian row from the sample derivatives, chained through the parametrization
-struct AxisDerivatives {
-  Eigen::Vector3d j1, j1_th, j1_ph, j2, j2_th, j2_ph;
-  explicit AxisDerivatives(const LinearHeadingParams& p)
-      : j1(p.j1.Vector()),
-        j1_th(p.j1.DTheta()),
-        j1_ph(p.j1.DPhi()),
-        j2(p.j2.Vector()),
-        j2_th(p.j2.DTheta()),
-        j2_ph(p.j2.DPhi()) {}
-  void Row(const SampleDerivatives& s, double t_rel, double* row) const {
-    row[0] = s.de_dj1.dot(j1_th);
-    row[1] = s.de_dj1.dot(j1_ph);
-    row[2] = s.de_dj2.dot(j2_th);
-    row[3] = s.de_dj2.dot(j2_ph);
-    row[4] = s.de_ddelta * t_rel;
-    row[5] = s.de_ddelta;
-  }
-};
-
-}  // namespace
-
 void EvaluateResiduals(const ConstraintData& d,
                        const LinearHeadingParams& p,
                        Eigen::VectorXd* e,
                        Eigen::MatrixXd* J) {
-  const AxisDerivatives ax(p);
+  const internal::AxesTangents ax(p.j1, p.j2);
   const size_t n = d.size();
   e->resize(n);
   if (J) J->resize(n, 6);
@@ -143,9 +121,9 @@ void EvaluateResiduals(const ConstraintData& d,
     EvaluateSample(d, k, ax.j1, ax.j2, p.Delta(d.t_rel_s[k]), &ek, J ? &s : nullptr);
     (*e)[k] = ek;
     if (J) {
-      double row[6];
-      ax.Row(s, d.t_rel_s[k], row);
-      for (int c = 0; c < 6; ++c) (*J)(k, c) = row[c];
+      J->row(k).head<4>() = ax.Row(s);
+      (*J)(k, 4) = s.de_ddelta * d.t_rel_s[k];
+      (*J)(k, 5) = s.de_ddelta;
     }
   }
 }
@@ -155,7 +133,7 @@ double EvaluateNormalEquations(const ConstraintData& d,
                                Eigen::Matrix<double, 6, 6>* JtJ,
                                Eigen::Matrix<double, 6, 1>* Jte,
                                const RobustLoss& loss) {
-  const AxisDerivatives ax(p);
+  const internal::AxesTangents ax(p.j1, p.j2);
   const bool want = JtJ && Jte;
   // Jacobian rows in blocks, so that J^T J is a vectorized rank-k update per block
   constexpr int kBlock = 64;
@@ -169,7 +147,7 @@ double EvaluateNormalEquations(const ConstraintData& d,
   };
   double cost = 0;
   SampleDerivatives s;
-  HeadingPhase phase(d, p.a_rad_s, p.b_rad, 0);
+  internal::HeadingPhase phase(d, p.a_rad_s, p.b_rad, 0);
   int r = 0;
   for (size_t k = 0; k < d.size(); ++k, phase.Next()) {
     double ek;
@@ -178,10 +156,10 @@ double EvaluateNormalEquations(const ConstraintData& d,
     if (loss.kind != LossKind::kNone) loss.Evaluate(ek * ek, &rho, &drho);
     cost += rho;
     if (!want) continue;
-    double row[6];
-    ax.Row(s, d.t_rel_s[k], row);
     const double sw = loss.kind != LossKind::kNone ? std::sqrt(drho) : 1.0;
-    for (int c = 0; c < 6; ++c) Jb(r, c) = sw * row[c];
+    Jb.row(r).head<4>() = sw * ax.Row(s);
+    Jb(r, 4) = sw * s.de_ddelta * d.t_rel_s[k];
+    Jb(r, 5) = sw * s.de_ddelta;
     eb[r] = sw * ek;
     if (++r == kBlock) {
       flush(r);

@@ -62,46 +62,6 @@ struct ConstraintData {
   size_t size() const { return t_rel_s.size(); }
 };
 
-// cos and sin of delta_k = a t_rel_k + b along consecutive samples. With uniform sampling each
-// step is a rotation by a dt, recomputed exactly every kResync samples so that rounding stays
-// near 1e-14; otherwise computed exactly at every sample.
-class HeadingPhase {
- public:
-  static constexpr size_t kResync = 64;
-  HeadingPhase(const ConstraintData& d, double a, double b, size_t first)
-      : d_(d), a_(a), b_(b), k_(first), first_(first) {
-    if (d.uniform_dt_s > 0) {
-      cr_ = std::cos(a * d.uniform_dt_s);
-      sr_ = std::sin(a * d.uniform_dt_s);
-    }
-    Exact();
-  }
-  double c() const { return c_; }
-  double s() const { return s_; }
-  void Next() {
-    ++k_;
-    if (d_.uniform_dt_s <= 0 || (k_ - first_) % kResync == 0 || k_ >= d_.size()) {
-      Exact();
-      return;
-    }
-    const double c = c_ * cr_ - s_ * sr_;
-    s_ = s_ * cr_ + c_ * sr_;
-    c_ = c;
-  }
-
- private:
-  void Exact() {
-    if (k_ >= d_.size()) return;
-    const double delta = a_ * d_.t_rel_s[k_] + b_;
-    c_ = std::cos(delta);
-    s_ = std::sin(delta);
-  }
-  const ConstraintData& d_;
-  double a_, b_;
-  size_t k_, first_;
-  double c_ = 1, s_ = 0, cr_ = 1, sr_ = 0;
-};
-
 // samples [begin, end) of a recording; end = -1: to the end
 ConstraintData PrepareConstraintData(const Recording& rec,
                                      size_t begin = 0,

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "common/rotation.h"
+#include "estimator/internal/kernels.h"
 #include "estimator/pipeline.h"
 #include "runner/metrics.h"
 #include "sim/simulator.h"
@@ -447,7 +448,7 @@ TEST(HeadingPhaseTest, RecurrenceStaysOnTheExactPhaseAcrossResyncs) {
       d.t_rel_s.push_back(0.01 * k - 5.0 + (uniform ? 0.0 : 1e-4 * std::sin(k * 1.0)));
     d.uniform_dt_s = uniform ? 0.01 : 0.0;
     const double a = 2.3, b = -0.7;
-    HeadingPhase phase(d, a, b, 3);
+    internal::HeadingPhase phase(d, a, b, 3);
     double worst = 0;
     for (size_t k = 3; k < d.size(); ++k, phase.Next()) {
       const double delta = a * d.t_rel_s[k] + b;
@@ -456,6 +457,60 @@ TEST(HeadingPhaseTest, RecurrenceStaysOnTheExactPhaseAcrossResyncs) {
     }
     EXPECT_LT(worst, 1e-13) << (uniform ? "uniform" : "non-uniform");
   }
+}
+
+// the shared Gauss-Newton loop on Rosenbrock's function as least squares, r = [10 (y - x^2),
+// 1 - x], from the textbook start: the minimum (1, 1) to 1e-8 and the objective never rising;
+// a direction that cannot be computed stops it unconverged
+struct Rosenbrock {
+  Eigen::Vector2d x{-1.2, 1.0}, trial;
+  bool singular = false;
+  std::vector<double> objectives;
+  static Eigen::Vector2d R(const Eigen::Vector2d& p) {
+    return {10 * (p.y() - p.x() * p.x()), 1 - p.x()};
+  }
+  static Eigen::Matrix2d J(const Eigen::Vector2d& p) {
+    Eigen::Matrix2d m;
+    m << -20 * p.x(), 10, -1, 0;
+    return m;
+  }
+  double Objective() const { return 0.5 * R(x).squaredNorm(); }
+  bool Direction(Eigen::Vector2d* dx) const {
+    if (singular) return false;
+    *dx = internal::DenseStep<2>(J(x).transpose() * J(x), J(x).transpose() * R(x));
+    return true;
+  }
+  double Slope(const Eigen::Vector2d& dx) const { return (J(x).transpose() * R(x)).dot(dx); }
+  double Try(double alpha, const Eigen::Vector2d& dx) {
+    trial = x + alpha * dx;
+    return 0.5 * R(trial).squaredNorm();
+  }
+  void Accept() {
+    x = trial;
+    objectives.push_back(Objective());
+  }
+  double StepSize(double alpha, const Eigen::Vector2d& dx) const {
+    return alpha * dx.cwiseAbs().maxCoeff();
+  }
+  bool Abandon(int) const { return false; }
+};
+
+TEST(GaussNewtonLoopTest, FindsRosenbrocksMinimumWithoutEverRising) {
+  Rosenbrock p;
+  const double f0 = p.Objective();
+  const internal::GaussNewtonOutcome out =
+      internal::MinimizeGaussNewton<Rosenbrock, Eigen::Vector2d>(p, {});
+  EXPECT_TRUE(out.converged);
+  EXPECT_NEAR(p.x.x(), 1.0, 1e-8);
+  EXPECT_NEAR(p.x.y(), 1.0, 1e-8);
+  double previous = f0;
+  for (double f : p.objectives) {
+    EXPECT_LE(f, previous);
+    previous = f;
+  }
+  Rosenbrock stuck;
+  stuck.singular = true;
+  EXPECT_FALSE((internal::MinimizeGaussNewton<Rosenbrock, Eigen::Vector2d>(stuck, {}).converged));
 }
 
 }  // namespace

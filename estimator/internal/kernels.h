@@ -1,0 +1,144 @@
+// Numerical kernels shared by the estimator's solvers: the phase recurrence of a linear delta(t),
+// the chain rule from the axis vectors to their spherical coordinates, and one damped
+// Gauss-Newton loop. Internal: not installed with the public headers.
+#pragma once
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+
+#include "estimator/joint_constraint.h"
+
+namespace elbowcal::internal {
+
+// cos and sin of delta_k = a t_rel_k + b along consecutive samples. With uniform sampling each
+// step is a rotation by a dt, recomputed exactly every kResync samples so that rounding stays
+// near 1e-14; otherwise computed exactly at every sample.
+class HeadingPhase {
+ public:
+  static constexpr size_t kResync = 64;
+  HeadingPhase(const ConstraintData& d, double a, double b, size_t first)
+      : d_(d), a_(a), b_(b), k_(first), first_(first) {
+    if (d.uniform_dt_s > 0) {
+      cr_ = std::cos(a * d.uniform_dt_s);
+      sr_ = std::sin(a * d.uniform_dt_s);
+    }
+    Exact();
+  }
+  double c() const { return c_; }
+  double s() const { return s_; }
+  void Next() {
+    ++k_;
+    if (d_.uniform_dt_s <= 0 || (k_ - first_) % kResync == 0 || k_ >= d_.size()) {
+      Exact();
+      return;
+    }
+    const double c = c_ * cr_ - s_ * sr_;
+    s_ = s_ * cr_ + c_ * sr_;
+    c_ = c;
+  }
+
+ private:
+  void Exact() {
+    if (k_ >= d_.size()) return;
+    const double delta = a_ * d_.t_rel_s[k_] + b_;
+    c_ = std::cos(delta);
+    s_ = std::sin(delta);
+  }
+  const ConstraintData& d_;
+  double a_, b_;
+  size_t k_, first_;
+  double c_ = 1, s_ = 0, cr_ = 1, sr_ = 0;
+};
+
+// The two axes at a point of their spherical parametrization, with the tangents that chain a
+// sample's de/dj1, de/dj2 to the Jacobian columns [theta1 phi1 theta2 phi2].
+struct AxesTangents {
+  Eigen::Vector3d j1, j1_th, j1_ph, j2, j2_th, j2_ph;
+  AxesTangents(const SphericalAxis& a1, const SphericalAxis& a2)
+      : j1(a1.Vector()),
+        j1_th(a1.DTheta()),
+        j1_ph(a1.DPhi()),
+        j2(a2.Vector()),
+        j2_th(a2.DTheta()),
+        j2_ph(a2.DPhi()) {}
+  Eigen::Vector4d Row(const SampleDerivatives& s) const {
+    return {s.de_dj1.dot(j1_th), s.de_dj1.dot(j1_ph), s.de_dj2.dot(j2_th), s.de_dj2.dot(j2_ph)};
+  }
+};
+
+// adds dx[0..3] to the axes' spherical coordinates
+inline void StepAxes(const double* dx, SphericalAxis* j1, SphericalAxis* j2) {
+  j1->theta += dx[0];
+  j1->phi += dx[1];
+  j2->theta += dx[2];
+  j2->phi += dx[3];
+}
+
+// Controls and outcome of MinimizeGaussNewton.
+struct GaussNewtonControls {
+  int max_iterations = 50;
+  int max_halvings = 40;          // backtracking steps of the line search
+  double cost_tolerance = 1e-12;  // converged: decrease <= cost_tolerance * objective
+  double step_tolerance = 1e-10;  // converged: the step's size (Problem::StepSize) below this
+};
+struct GaussNewtonOutcome {
+  int iterations = 0;
+  bool converged = false;
+};
+
+// Gauss-Newton on an objective f (half a sum of squares, plus any prior) with a backtracking
+// (Armijo) line search along the Gauss-Newton direction: f never increases, so the iteration
+// cannot diverge. The problem holds the current point and its normal equations:
+//   double Objective() const                   f at the current point
+//   bool Direction(Vector* dx) const            dx = -H^-1 g; false when H cannot be factored
+//   double Slope(const Vector& dx) const        g . dx, the directional derivative of f
+//   double Try(double alpha, const Vector& dx)  f at current + alpha dx, kept as the trial
+//   void Accept()                               the trial becomes the current point
+//   double StepSize(double alpha, const Vector& dx) const
+//   bool Abandon(int iteration) const           stop early (another basin), not converged
+template <class Problem, class Vector>
+GaussNewtonOutcome MinimizeGaussNewton(Problem& p, const GaussNewtonControls& c) {
+  GaussNewtonOutcome out;
+  Vector dx;
+  for (int it = 1; it <= c.max_iterations; ++it) {
+    out.iterations = it;
+    if (!p.Direction(&dx)) break;
+    const double f0 = p.Objective(), slope = p.Slope(dx);
+    double alpha = 1.0, trial = f0;
+    bool accepted = false;
+    for (int ls = 0; ls < c.max_halvings && slope < 0; ++ls, alpha *= 0.5) {
+      trial = p.Try(alpha, dx);
+      if (trial <= f0 + 1e-4 * alpha * slope) {
+        accepted = true;
+        break;
+      }
+    }
+    if (!accepted) {
+      // no descent left along the Gauss-Newton direction: a minimum up to rounding
+      out.converged = std::abs(slope) <= 1e-9 * std::max(f0, 1e-300) || f0 < 1e-28;
+      break;
+    }
+    const double step = p.StepSize(alpha, dx);
+    p.Accept();
+    if (f0 - trial <= c.cost_tolerance * p.Objective() || step < c.step_tolerance ||
+        p.Objective() < 1e-28) {
+      out.converged = true;
+      break;
+    }
+    if (p.Abandon(it)) break;
+  }
+  return out;
+}
+
+// the Gauss-Newton step of small dense normal equations; a tiny ridge keeps it defined where
+// the Jacobian loses rank
+template <int N>
+Eigen::Matrix<double, N, 1> DenseStep(const Eigen::Matrix<double, N, N>& H,
+                                      const Eigen::Matrix<double, N, 1>& g) {
+  const double ridge = 1e-12 * std::max(H.diagonal().maxCoeff(), 1e-300);
+  return -(H + ridge * Eigen::Matrix<double, N, N>::Identity()).ldlt().solve(g);
+}
+
+}  // namespace elbowcal::internal
