@@ -136,36 +136,76 @@ std::vector<double> SpikeWeights(const ConstraintData& d) {
   return w;
 }
 
-}  // namespace
+using Mat27 = Eigen::Matrix<double, 27, 27>;
+using Mat9 = Eigen::Matrix<double, 9, 9>;
 
-std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
-                                              const CalibrationParams& options,
-                                              const std::vector<double>& weights) {
-  using Mat27 = Eigen::Matrix<double, 27, 27>;
-  using Mat9 = Eigen::Matrix<double, 9, 9>;
-  if (d.size() == 0) return {};
-  // Rz(delta) = P0 + cos(delta) Pc + sin(delta) Ps
+// A 27 x 27 moment matrix of m = [m0 mc ms] (three 9-vectors) as a 9 x 9 form in x at delta:
+// F(delta) = A + c^2 B + s^2 C + c D + s E + cs F, c = cos(delta), s = sin(delta).
+struct TrigForm {
+  Mat9 A, B, C, D, E, F;
+  explicit TrigForm(const Mat27& lower) {
+    const Mat27 S = lower.selfadjointView<Eigen::Lower>();
+    A = S.block<9, 9>(0, 0);
+    B = S.block<9, 9>(9, 9);
+    C = S.block<9, 9>(18, 18);
+    D = S.block<9, 9>(0, 9) + S.block<9, 9>(9, 0);
+    E = S.block<9, 9>(0, 18) + S.block<9, 9>(18, 0);
+    F = S.block<9, 9>(9, 18) + S.block<9, 9>(18, 9);
+  }
+  TrigForm() = default;
+  static TrigForm Zero() {
+    TrigForm z;
+    z.A = z.B = z.C = z.D = z.E = z.F = Mat9::Zero();
+    return z;
+  }
+  Mat9 At(double c, double s) const {
+    return A + c * c * B + s * s * C + c * D + s * E + c * s * F;
+  }
+  // adds weight * f at delta = b + theta, written as a form in b: with c = cb ct - sb st and
+  // s = sb ct + cb st, collect the terms in cb^2, sb^2, cb sb, cb, sb
+  void AccumulateShifted(const TrigForm& f, double ct, double st, double weight) {
+    A += weight * f.A;
+    B += weight * (ct * ct * f.B + st * st * f.C + ct * st * f.F);
+    C += weight * (st * st * f.B + ct * ct * f.C - ct * st * f.F);
+    F += weight * (2 * ct * st * (f.C - f.B) + (ct * ct - st * st) * f.F);
+    D += weight * (ct * f.D + st * f.E);
+    E += weight * (-st * f.D + ct * f.E);
+  }
+};
+
+// One time block of the scan: the forms of the residual's and of u . v's moments, the block's
+// mean time and its weight.
+struct ScanBlock {
+  TrigForm residual, dot;
+  double t;
+  double n;
+};
+
+// Rz(delta) = P0 + cos(delta) Pc + sin(delta) Ps; the moments of m_k = vec([M0_k Mc_k Ms_k]),
+// M_i = R1^T (P_i [w2]x - [w1]x P_i) R2, so that e_k = vec(M0 + c Mc + s Ms) . vec(j1 j2^T), and
+// of c_k = vec(R1^T P_i R2) (u . v = c_k(delta) . x), accumulated per time block (delta held
+// constant within a block, at its centre) so that a heading slope can be scanned too; at most
+// options.scan_max_samples samples, evenly strided
+std::vector<ScanBlock> ScanMoments(const ConstraintData& d,
+                                   const CalibrationParams& options,
+                                   const std::vector<double>& weights) {
   const Eigen::Vector3d ez = Eigen::Vector3d::UnitZ();
   const Eigen::Matrix3d P0 = ez * ez.transpose();
   const Eigen::Matrix3d Pc = Eigen::Matrix3d::Identity() - P0;
   const Eigen::Matrix3d Ps = Skew(ez);
   const Eigen::Matrix3d* P[3] = {&P0, &Pc, &Ps};
-
-  // moments of m_k = vec([M0_k Mc_k Ms_k]), M_i = R1^T (P_i [w2]x - [w1]x P_i) R2, so that
-  // e_k = vec(M0 + c Mc + s Ms) . vec(j1 j2^T); accumulated per time block so that a heading
-  // slope can be scanned too (delta held constant within a block, at the block's centre)
   const double T = 2 * d.half_window_s;
   const int n_blocks = std::clamp(static_cast<int>(std::lround(T)), 1, options.scan_blocks);
-  struct Block {
-    Mat27 S = Mat27::Zero();  // moments of m_k (the residual)
-    Mat27 C = Mat27::Zero();  // moments of c_k = vec(R1^T P_i R2) (u . v = c_k(delta) . x)
+  struct Moments {
+    Mat27 S = Mat27::Zero();  // of m_k (the residual)
+    Mat27 C = Mat27::Zero();  // of c_k
     double t_sum = 0;
     double n = 0;  // sum of the sample weights
   };
-  std::vector<Block> blocks(n_blocks);
+  std::vector<Moments> blocks(n_blocks);
   const size_t stride =
       std::max<size_t>(1, d.size() / std::max<size_t>(1, options.scan_max_samples));
-  // columns m_k gathered per time block, added to the moments as one rank-k update each
+  // columns gathered per time block, added to the moments as one rank-k update each
   constexpr int kCols = 64;
   Eigen::Matrix<double, 27, kCols> Mb, Cb;
   int cols = 0, current = 0;
@@ -199,53 +239,15 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
     blocks[bi].n += sw * sw;
   }
   flush();
-  // a 27 x 27 moment matrix as a 9 x 9 form in x at delta:
-  // F(delta) = F00 + c^2 Fcc + s^2 Fss + c (F0c + Fc0) + s (F0s + Fs0) + cs (Fcs + Fsc)
-  struct Form {
-    Mat9 A, B, C, D, E, F;
-    explicit Form(const Mat27& lower) {
-      const Mat27 S = lower.selfadjointView<Eigen::Lower>();
-      A = S.block<9, 9>(0, 0);
-      B = S.block<9, 9>(9, 9);
-      C = S.block<9, 9>(18, 18);
-      D = S.block<9, 9>(0, 9) + S.block<9, 9>(9, 0);
-      E = S.block<9, 9>(0, 18) + S.block<9, 9>(18, 0);
-      F = S.block<9, 9>(9, 18) + S.block<9, 9>(18, 9);
-    }
-    Form() = default;
-    Mat9 At(double c, double s) const {
-      return A + c * c * B + s * s * C + c * D + s * E + c * s * F;
-    }
-    // this form at delta = b + theta, written as a form in b: with c = cb ct - sb st and
-    // s = sb ct + cb st, collect the terms in cb^2, sb^2, cb sb, cb, sb
-    void AccumulateShifted(const Form& f, double ct, double st, double weight) {
-      A += weight * f.A;
-      B += weight * (ct * ct * f.B + st * st * f.C + ct * st * f.F);
-      C += weight * (st * st * f.B + ct * ct * f.C - ct * st * f.F);
-      F += weight * (2 * ct * st * (f.C - f.B) + (ct * ct - st * st) * f.F);
-      D += weight * (ct * f.D + st * f.E);
-      E += weight * (-st * f.D + ct * f.E);
-    }
-    static Form Zero() {
-      Form z;
-      z.A = z.B = z.C = z.D = z.E = z.F = Mat9::Zero();
-      return z;
-    }
-  };
-  struct BlockForm {
-    Form residual, dot;
-    double t;
-    double n;
-  };
-  std::vector<BlockForm> forms;
-  for (Block& b : blocks) {
-    if (b.n > 1e-12) forms.push_back({Form(b.S), Form(b.C), b.t_sum / b.n, b.n});
-  }
+  std::vector<ScanBlock> forms;
+  for (const Moments& b : blocks)
+    if (b.n > 1e-12) forms.push_back({TrigForm(b.S), TrigForm(b.C), b.t_sum / b.n, b.n});
+  return forms;
+}
 
-  // over a grid of (slope, offset), the best rank-one j1 j2^T of the 9 x 9 form (the form's
-  // own smallest eigenvector is useless here: near-rotation matrices X also make it small, since
-  // e vanishes for X = R1^T Rz R2 whenever the relative orientation is constant)
-  const int nb = std::max(4, options.heading_grid);
+// the heading slopes scanned [rad/s]: zero and +-change / T for each of
+// options.scan_heading_change_deg within options.scan_max_rate_deg_s, ascending
+std::vector<double> ScanSlopes(double T, const CalibrationParams& options) {
   std::vector<double> slopes = {0.0};
   if (T > 0) {
     for (double change_deg : options.scan_heading_change_deg) {
@@ -255,39 +257,59 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
     }
   }
   std::sort(slopes.begin(), slopes.end());
-  const int na = static_cast<int>(slopes.size());
-  struct GridPoint {
+  return slopes;
+}
+
+// The best rank-one x = vec(j1 j2^T) at each point of a (slope, offset) grid, offset b =
+// -pi + 2 pi ib / nb. (The forms' own smallest eigenvector is useless here: near-rotation
+// matrices X also make them small, since e vanishes for X = R1^T Rz R2 whenever the relative
+// orientation is constant.)
+struct ScanGrid {
+  struct Point {
     double cost = std::numeric_limits<double>::infinity();
     Eigen::Vector3d j1 = Eigen::Vector3d::Zero(), j2 = Eigen::Vector3d::Zero();
   };
-  std::vector<GridPoint> grid(na * nb);
+  std::vector<double> slopes;
+  int nb = 0;
+  std::vector<Point> points;  // points[ia * nb + ib]
+  double Offset(int ib) const { return -kPi + 2 * kPi * ib / nb; }
+};
+
+ScanGrid EvaluateScanGrid(const std::vector<ScanBlock>& forms,
+                          std::vector<double> slopes,
+                          const CalibrationParams& options) {
+  ScanGrid grid;
+  grid.slopes = std::move(slopes);
+  grid.nb = std::max(4, options.heading_grid);
+  const int na = static_cast<int>(grid.slopes.size()), nb = grid.nb;
+  grid.points.resize(na * nb);
   double n_samples = 0;
-  for (const BlockForm& f : forms) n_samples += f.n;
+  for (const ScanBlock& f : forms) n_samples += f.n;
   for (int ia = 0; ia < na; ++ia) {
     // the blocks merged into one form in the offset b for this slope
-    Form residual = Form::Zero(), dot = Form::Zero();
-    for (const BlockForm& f : forms) {
-      const double theta = slopes[ia] * f.t;
+    TrigForm residual = TrigForm::Zero(), dot = TrigForm::Zero();
+    for (const ScanBlock& f : forms) {
+      const double theta = grid.slopes[ia] * f.t;
       residual.AccumulateShifted(f.residual, std::cos(theta), std::sin(theta), 1.0);
       dot.AccumulateShifted(f.dot, std::cos(theta), std::sin(theta), 1.0);
     }
     for (int ib = 0; ib < nb; ++ib) {
-      const double b = -kPi + 2 * kPi * ib / nb, c = std::cos(b), s = std::sin(b);
+      const double c = std::cos(grid.Offset(ib)), s = std::sin(grid.Offset(ib));
       // Q: sum of e_k^2; N: sum of |j_n|^2 = sum (1 - (u . v)^2), the normalization that keeps
       // the scan away from the trivial u || v, where j_n and so e vanish whatever the motion
       const Mat9 Q = residual.At(c, s);
       const Mat9 N = n_samples * Mat9::Identity() - dot.At(c, s);
       // continued from the previous offset (few steps: it starts close), and every
       // scan_fresh_every offsets also from a coordinate axis (cycled), which finds new branches
-      GridPoint& best = grid[ia * nb + ib];
-      best = GridPoint{};  // cost infinite, axes zero
+      ScanGrid::Point& best = grid.points[ia * nb + ib];
+      best = ScanGrid::Point{};  // cost infinite, axes zero
       for (int init = 0; init < 2; ++init) {
         const bool fresh = init == 0;
         if (fresh && ib % options.scan_fresh_every != 0 && ib > 0) continue;
         if (!fresh && ib == 0) continue;
-        GridPoint g = {
+        ScanGrid::Point g = {
             0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Unit((ib / options.scan_fresh_every) % 3)};
-        if (!fresh) g.j2 = grid[ia * nb + ib - 1].j2;
+        if (!fresh) g.j2 = grid.points[ia * nb + ib - 1].j2;
         RankOneMinimum(Q,
                        N,
                        fresh ? options.scan_als_iterations : options.scan_als_continued_iterations,
@@ -298,30 +320,47 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
       }
     }
   }
+  return grid;
+}
 
-  // the local minima over the grid (circular in the offset), lowest first
+// the grid's local minima (circular in the offset), lowest first
+std::vector<int> GridMinima(const ScanGrid& grid) {
+  const int na = static_cast<int>(grid.slopes.size()), nb = grid.nb;
   std::vector<int> minima;
   for (int ia = 0; ia < na; ++ia) {
     for (int ib = 0; ib < nb; ++ib) {
-      const double l = grid[ia * nb + ib].cost;
+      const double l = grid.points[ia * nb + ib].cost;
       bool is_min = true;
       for (int da = -1; da <= 1; ++da) {
         for (int db = -1; db <= 1; ++db) {
           const int ja = ia + da, jb = (ib + db + nb) % nb;
-          if ((da || db) && ja >= 0 && ja < na && grid[ja * nb + jb].cost < l) is_min = false;
+          if ((da || db) && ja >= 0 && ja < na && grid.points[ja * nb + jb].cost < l)
+            is_min = false;
         }
       }
       if (is_min) minima.push_back(ia * nb + ib);
     }
   }
-  std::sort(
-      minima.begin(), minima.end(), [&](int a, int b) { return grid[a].cost < grid[b].cost; });
+  std::sort(minima.begin(), minima.end(), [&](int a, int b) {
+    return grid.points[a].cost < grid.points[b].cost;
+  });
+  return minima;
+}
 
+}  // namespace
+
+std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& d,
+                                              const CalibrationParams& options,
+                                              const std::vector<double>& weights) {
+  if (d.size() == 0) return {};
+  const ScanGrid grid = EvaluateScanGrid(
+      ScanMoments(d, options, weights), ScanSlopes(2 * d.half_window_s, options), options);
   std::vector<LinearHeadingParams> starts;
-  for (int idx : minima) {
+  for (int idx : GridMinima(grid)) {
     if (static_cast<int>(starts.size()) >= options.max_starts) break;
-    const int ia = idx / nb, ib = idx % nb;
-    starts.push_back(FromVectors(grid[idx].j1, grid[idx].j2, slopes[ia], -kPi + 2 * kPi * ib / nb));
+    const ScanGrid::Point& g = grid.points[idx];
+    starts.push_back(
+        FromVectors(g.j1, g.j2, grid.slopes[idx / grid.nb], grid.Offset(idx % grid.nb)));
   }
   return starts;
 }
