@@ -10,6 +10,7 @@
 
 #include "common/check.h"
 #include "common/rotation.h"
+#include "common/stats.h"
 #include "estimator/internal/kernels.h"
 
 namespace elbowcal {
@@ -116,10 +117,9 @@ std::vector<double> SpikeWeights(const ConstraintData& d) {
   auto jump = [&](const std::vector<Eigen::Vector3d>& rate, size_t k) {
     double worst = 0;
     for (int a = 0; a < 3; ++a) {
-      double v[5];
-      for (int j = 0; j < 5; ++j) v[j] = rate[k - 2 + j][a];
-      std::nth_element(v, v + 2, v + 5);
-      worst = std::max(worst, std::abs(rate[k][a] - v[2]));
+      const double m =
+          Median5(rate[k - 2][a], rate[k - 1][a], rate[k][a], rate[k + 1][a], rate[k + 2][a]);
+      worst = std::max(worst, std::abs(rate[k][a] - m));
     }
     return worst;
   };
@@ -129,8 +129,7 @@ std::vector<double> SpikeWeights(const ConstraintData& d) {
     j2[k] = jump(d.w_S2_E2, k);
     dev.push_back(std::max(j1[k], j2[k]));
   }
-  std::nth_element(dev.begin(), dev.begin() + dev.size() / 2, dev.end());
-  const double mad = 1.4826 * dev[dev.size() / 2];
+  const double mad = 1.4826 * Median(std::move(dev));
   for (size_t k = 2; k + 2 < n; ++k)
     if (std::max(j1[k], j2[k]) > 6 * std::max(mad, 1e-6)) w[k] = 0.0;
   return w;
@@ -456,8 +455,7 @@ double NoiseFloor(const ConstraintData& d) {
     }
   }
   if (dev.empty()) return 0;
-  std::nth_element(dev.begin(), dev.begin() + dev.size() / 2, dev.end());
-  const double sigma = 1.4826 * dev[dev.size() / 2] / std::sqrt(6.0);
+  const double sigma = 1.4826 * Median(std::move(dev)) / std::sqrt(6.0);
   // e = w_rel . j_n: both gyros' noise along j_n (|j_n| <= 1)
   return std::sqrt(2.0) * sigma;
 }

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "common/rotation.h"
+#include "common/stats.h"
 #include "estimator/internal/kernels.h"
 
 namespace elbowcal {
@@ -128,12 +129,7 @@ Path ViterbiPath(const Blocks& b,
   }
   Path path;
   double sigma2 = 0;
-  if (!floor_per_sample.empty()) {
-    std::nth_element(floor_per_sample.begin(),
-                     floor_per_sample.begin() + floor_per_sample.size() / 2,
-                     floor_per_sample.end());
-    sigma2 = floor_per_sample[floor_per_sample.size() / 2];
-  }
+  if (!floor_per_sample.empty()) sigma2 = Median(std::move(floor_per_sample));
   double scale = 0;
   for (size_t i = 0; i < nb; ++i) scale += b.m[i][0] + b.m[i][3] + b.m[i][5];
   sigma2 = std::max(sigma2, 1e-12 * scale / std::max<size_t>(1, b.begin.back()) + 1e-300);
@@ -497,8 +493,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
         v[k] = h;
       }
     }
-    std::nth_element(v.begin(), v.begin() + n / 2, v.end());
-    return v[n / 2];
+    return Median(std::move(v));
   };
   CarryingPrior carrying;
   if (p.carrying_std_deg > 0) carrying.var = std::pow(p.carrying_std_deg * kDegToRad, 2);

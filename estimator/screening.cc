@@ -6,21 +6,10 @@
 #include <stdexcept>
 
 #include "common/rotation.h"
+#include "common/stats.h"
 
 namespace elbowcal {
 namespace {
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
-
-double Median5(double a, double b, double c, double d, double e) {
-  double v[5] = {a, b, c, d, e};
-  std::nth_element(v, v + 2, v + 5);
-  return v[2];
-}
 
 // Hampel filter on one sensor's gyro; replaced sample indices are appended to *spikes. The
 // scale is the window's own MAD: smooth motion, even fast motion sampled slowly, keeps a sample

@@ -2,15 +2,13 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <functional>
 #include <map>
-#include <mutex>
 #include <set>
-#include <thread>
 
+#include "runner/parallel.h"
 #include "runner/trial.h"
 #include "sim/scenario.h"
 
@@ -105,24 +103,8 @@ std::vector<GateCheck> RunGatesChecked(const std::string& path, int jobs) {
 
   // run all trials in parallel
   std::vector<TrialMetrics> metrics(work.size());
-  std::atomic<size_t> next{0};
-  std::exception_ptr error;
-  std::mutex mu;
-  auto worker = [&] {
-    for (size_t i; (i = next.fetch_add(1)) < work.size();) {
-      try {
-        metrics[i] = RunTrial(work[i].scenario).metrics;
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mu);
-        if (!error) error = std::current_exception();
-      }
-    }
-  };
-  const int n_jobs = jobs > 0 ? jobs : std::max(1u, std::thread::hardware_concurrency());
-  std::vector<std::thread> pool;
-  for (int j = 0; j < n_jobs; ++j) pool.emplace_back(worker);
-  for (std::thread& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  ParallelFor(
+      work.size(), jobs, [&](size_t i) { metrics[i] = RunTrial(work[i].scenario).metrics; });
 
   std::vector<GateCheck> checks;
   for (size_t g = 0; g < gates.size(); ++g) {

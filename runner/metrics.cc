@@ -4,29 +4,9 @@
 #include <limits>
 
 #include "common/rotation.h"
+#include "common/stats.h"
 
 namespace elbowcal {
-namespace {
-
-struct Stats {
-  double mean = 0, std = 0, rms = 0, max_abs = 0;
-};
-
-Stats Summarize(const std::vector<double>& x) {
-  Stats s;
-  if (x.empty()) return s;
-  for (double v : x) {
-    s.mean += v;
-    s.rms += v * v;
-    s.max_abs = std::max(s.max_abs, std::abs(v));
-  }
-  s.mean /= x.size();
-  s.rms = std::sqrt(s.rms / x.size());
-  s.std = std::sqrt(std::max(0.0, s.rms * s.rms - s.mean * s.mean));
-  return s;
-}
-
-}  // namespace
 
 std::vector<std::pair<std::string, double>> TrialMetrics::Columns() const {
   return {{"axis1_err_deg", axis1_err_deg},
@@ -75,8 +55,8 @@ TrialMetrics ComputeMetrics(const Truth& truth, const PipelineResult& r) {
     fe[k] = Wrap180(r.angles.fe_deg[k] - truth.fe_deg[k]);
     ps[k] = Wrap180(r.angles.ps_deg[k] - truth.ps_deg[k]);
   }
-  const Stats sd = Summarize(dd), sf = Summarize(fe), sp = Summarize(ps);
-  const Stats sc = Summarize(r.angles.carrying_deg);
+  const Summary sd = Summarize(dd), sf = Summarize(fe), sp = Summarize(ps);
+  const Summary sc = Summarize(r.angles.carrying_deg);
   m.delta_rms_deg = sd.rms;
   m.delta_max_deg = sd.max_abs;
   m.fe_offset_deg = sf.mean;

@@ -6,7 +6,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -18,10 +17,11 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-#include <thread>
 
 #include "common/recording.h"
+#include "common/stats.h"
 #include "estimator/pipeline.h"
+#include "runner/parallel.h"
 #include "runner/results_io.h"
 #include "runner/trial.h"
 
@@ -153,38 +153,6 @@ std::string ResolvedSweepYaml(const Sweep& s) {
   e << YAML::Key << "table1" << YAML::Value << s.table1;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
-}
-
-double Median(std::vector<double> v) {
-  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return std::isnan(x); }), v.end());
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
-
-struct Stat {
-  double mean = 0, std = 0, min = 0, max = 0, median = 0;
-  size_t n = 0;
-};
-
-Stat StatOf(const std::vector<double>& values) {
-  Stat s;
-  std::vector<double> v;
-  for (double x : values)
-    if (!std::isnan(x)) v.push_back(x);
-  s.n = v.size();
-  if (v.empty()) {
-    s.mean = s.std = s.min = s.max = s.median = std::nan("");
-    return s;
-  }
-  for (double x : v) s.mean += x;
-  s.mean /= v.size();
-  for (double x : v) s.std += (x - s.mean) * (x - s.mean);
-  s.std = v.size() > 1 ? std::sqrt(s.std / (v.size() - 1)) : 0.0;
-  s.min = *std::min_element(v.begin(), v.end());
-  s.max = *std::max_element(v.begin(), v.end());
-  s.median = Median(v);
-  return s;
 }
 
 double MetricOf(const TrialRow& r, const std::string& name) {
@@ -465,59 +433,48 @@ std::vector<TrialRow> RunSweep(const Sweep& sweep, const SweepOptions& o) {
   if (!csv) throw InputError(csv_path, 0, "", "cannot append");
 
   std::mutex mu;
-  std::atomic<size_t> next{0};
   size_t finished = shard_total - todo.size();
   Progress progress(shard_total, o.progress);
   progress.SetAlreadyDone(finished);
-  std::exception_ptr error;
-  auto worker = [&] {
-    for (size_t i; (i = next.fetch_add(1)) < todo.size();) {
-      const size_t t = todo[i];
-      try {
-        const Scenario sc = sweep.ScenarioOf(t);
-        const TrialOutput out = RunTrial(sc);
-        TrialRow row;
-        row.trial = t;
-        row.seed = sweep.SeedOf(t);
-        const std::vector<size_t> idx = sweep.Combination(t);
-        for (size_t a = 0; a < sweep.axes.size(); ++a)
-          row.labels.push_back(sweep.axes[a].labels[idx[a]]);
-        row.metrics = out.metrics.Columns();
-        row.total_ms = out.metrics.total_ms;
-        // the row as trials.csv holds it, so that a resumed or merged sweep summarizes the same
-        // numbers as an uninterrupted one
-        row = RowFromCsv(sweep, CsvRow(row), csv_path, 0);
-        if (t < o.save_first) {
-          const fs::path dir = fs::path(o.out_dir) / "trials" / fmt::format("{:04}", t);
-          fs::create_directories(dir);
-          WriteRecordingCsv(out.simulation.recording, (dir / "recording.csv").string());
-          WriteFileAtomically((dir / "truth.json").string(), TruthToJson(out.simulation.truth, sc));
-          WriteFileAtomically(
-              (dir / "result.json").string(),
-              PipelineResultToJson(out.result, out.params, out.simulation.recording));
-          if (out.result.calibration.usable())
-            WriteFileAtomically((dir / "angles.csv").string(),
-                                AnglesToCsv(out.result, out.simulation.recording));
-        }
-        std::lock_guard<std::mutex> lock(mu);
-        std::fprintf(csv, "%s\n", CsvRow(row).c_str());
-        std::fflush(csv);
-        rows.push_back(std::move(row));
-        progress.Update(++finished);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mu);
-        if (!error) error = std::current_exception();
-        next = todo.size();
-      }
+  auto run = [&](size_t i) {
+    const size_t t = todo[i];
+    const Scenario sc = sweep.ScenarioOf(t);
+    const TrialOutput out = RunTrial(sc);
+    TrialRow row;
+    row.trial = t;
+    row.seed = sweep.SeedOf(t);
+    const std::vector<size_t> idx = sweep.Combination(t);
+    for (size_t a = 0; a < sweep.axes.size(); ++a)
+      row.labels.push_back(sweep.axes[a].labels[idx[a]]);
+    row.metrics = out.metrics.Columns();
+    row.total_ms = out.metrics.total_ms;
+    // the row as trials.csv holds it, so that a resumed or merged sweep summarizes the same
+    // numbers as an uninterrupted one
+    row = RowFromCsv(sweep, CsvRow(row), csv_path, 0);
+    if (t < o.save_first) {
+      const fs::path dir = fs::path(o.out_dir) / "trials" / fmt::format("{:04}", t);
+      fs::create_directories(dir);
+      WriteRecordingCsv(out.simulation.recording, (dir / "recording.csv").string());
+      WriteFileAtomically((dir / "truth.json").string(), TruthToJson(out.simulation.truth, sc));
+      WriteFileAtomically((dir / "result.json").string(),
+                          PipelineResultToJson(out.result, out.params, out.simulation.recording));
+      if (out.result.calibration.usable())
+        WriteFileAtomically((dir / "angles.csv").string(),
+                            AnglesToCsv(out.result, out.simulation.recording));
     }
+    std::lock_guard<std::mutex> lock(mu);
+    std::fprintf(csv, "%s\n", CsvRow(row).c_str());
+    std::fflush(csv);
+    rows.push_back(std::move(row));
+    progress.Update(++finished);
   };
-  const int jobs = o.jobs > 0 ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
-  std::vector<std::thread> pool;
-  for (int j = 0; j < std::min<int>(jobs, std::max<size_t>(1, todo.size())); ++j)
-    pool.emplace_back(worker);
-  for (std::thread& th : pool) th.join();
+  try {
+    ParallelFor(todo.size(), o.jobs, run);
+  } catch (...) {
+    std::fclose(csv);
+    throw;
+  }
   std::fclose(csv);
-  if (error) std::rethrow_exception(error);
   if (todo.empty()) progress.Update(finished);
 
   // the final file in trial order
@@ -615,12 +572,12 @@ std::string SummaryMarkdown(const Sweep& sweep, const std::vector<TrialRow>& row
     for (const std::string& m : shown) {
       std::vector<double> v;
       for (const TrialRow* r : g) v.push_back(MetricOf(*r, m));
-      const Stat s = StatOf(v);
+      const Summary s = Summarize(v);
       md += std::isnan(s.median) ? " - |" : fmt::format(" {:.2f} ({:.2f}) |", s.median, s.max);
     }
     std::vector<double> ms;
     for (const TrialRow* r : g) ms.push_back(MetricOf(*r, "solve_ms"));
-    md += fmt::format(" {:.2f} |\n", StatOf(ms).median);
+    md += fmt::format(" {:.2f} |\n", Summarize(ms).median);
   }
   if (sweep.table1) {
     // the seed's Table 1: deviations between inertial and optical angles [deg]
@@ -647,16 +604,16 @@ std::string SummaryMarkdown(const Sweep& sweep, const std::vector<TrialRow>& row
     for (size_t i = 0; i < std::size(cols); ++i) md += "---|---|";
     md += "\n";
     const char* names[] = {"Min", "Max", "Mean", "St. Dev."};
-    std::vector<Stat> stats;
+    std::vector<Summary> stats;
     for (const Col& c : cols) {
       std::vector<double> v;
       for (const TrialRow& r : rows) v.push_back(MetricOf(r, c.metric));
-      stats.push_back(StatOf(v));
+      stats.push_back(Summarize(v));
     }
     for (int i = 0; i < 4; ++i) {
       md += fmt::format("| {} |", names[i]);
       for (size_t c = 0; c < std::size(cols); ++c) {
-        const Stat& s = stats[c];
+        const Summary& s = stats[c];
         const double ours = i == 0 ? s.min : i == 1 ? s.max : i == 2 ? s.mean : s.std;
         md += fmt::format(" {:.2f} | {:.2f} |", ours, cols[c].seed[i]);
       }
@@ -687,7 +644,7 @@ void WriteSummaries(const Sweep& sweep, const std::vector<TrialRow>& rows, const
     for (const std::string& m : MetricNames()) {
       std::vector<double> v;
       for (const TrialRow* r : by[labels]) v.push_back(MetricOf(*r, m));
-      const Stat s = StatOf(v);
+      const Summary s = Summarize(v);
       auto num = [](double x) { return std::isnan(x) ? json(nullptr) : json(x); };
       g["metrics"][m] = {{"mean", num(s.mean)},
                          {"median", num(s.median)},

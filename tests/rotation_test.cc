@@ -4,6 +4,8 @@
 
 #include <random>
 
+#include "common/stats.h"
+
 namespace elbowcal {
 namespace {
 
@@ -50,6 +52,29 @@ TEST(RotationTest, WrapAndAxisAngles) {
   const Eigen::Vector3d a(1, 0, 0), b(-1, 1e-4, 0);
   EXPECT_NEAR(AngleBetweenAxes(a, b, true), 1e-4, 1e-9);
   EXPECT_NEAR(AngleBetweenAxes(a, b, false), kPi - 1e-4, 1e-9);
+}
+
+// the shared statistics: medians of odd and even counts, NaN skipped, and the sample standard
+// deviation (n - 1), against values worked by hand
+TEST(StatsTest, MedianAndSummaryAgainstHandValues) {
+  const double nan = std::nan("");
+  EXPECT_EQ(Median({3, 1, 2}), 2);
+  EXPECT_EQ(Median({4, 1, 3, 2}), 2.5);
+  EXPECT_EQ(Median({nan, 5, nan, 1}), 3);
+  EXPECT_TRUE(std::isnan(Median({nan})));
+  EXPECT_EQ(Median5(9, -1, 4, 4, 0), 4);
+  const Summary s = Summarize({2, 4, 4, 4, 5, 5, 7, 9, nan});
+  EXPECT_EQ(s.n, 8u);
+  EXPECT_DOUBLE_EQ(s.mean, 5);
+  EXPECT_DOUBLE_EQ(s.std, std::sqrt(32.0 / 7));  // sum of squared deviations 32
+  EXPECT_DOUBLE_EQ(s.rms, std::sqrt(232.0 / 8));
+  EXPECT_EQ(s.min, 2);
+  EXPECT_EQ(s.max, 9);
+  EXPECT_EQ(s.max_abs, 9);
+  EXPECT_EQ(s.median, 4.5);
+  EXPECT_EQ(Summarize({-3}).std, 0);
+  EXPECT_EQ(Summarize({-3}).max_abs, 3);
+  EXPECT_TRUE(std::isnan(Summarize({}).mean));
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -9,9 +10,28 @@
 #include <sstream>
 
 #include "runner/gates.h"
+#include "runner/parallel.h"
 
 namespace elbowcal {
 namespace {
+
+// every index exactly once on several threads; the first exception comes back and stops the
+// remaining indices
+TEST(ParallelForTest, RunsEveryIndexOnceAndRethrows) {
+  std::vector<std::atomic<int>> count(1000);
+  ParallelFor(count.size(), 4, [&](size_t i) { ++count[i]; });
+  for (const std::atomic<int>& c : count) EXPECT_EQ(c.load(), 1);
+  std::atomic<int> started{0};
+  EXPECT_THROW(ParallelFor(100000,
+                           2,
+                           [&](size_t i) {
+                             ++started;
+                             if (i == 10) throw std::runtime_error("trial 10");
+                           }),
+               std::runtime_error);
+  EXPECT_LT(started.load(), 100000);
+  ParallelFor(0, 2, [](size_t) { FAIL() << "no index to run"; });
+}
 namespace fs = std::filesystem;
 
 fs::path TempDir(const std::string& name) {
