@@ -7,6 +7,20 @@
 
 namespace elbowcal {
 
+SegmentAlignment SegmentAlignment::FromAxes(const Eigen::Vector3d& j1_S1,
+                                            const Eigen::Vector3d& j2_S2) {
+  // eqs. (11), (12)
+  return {ShortestRotation(Eigen::Vector3d::UnitZ(), j1_S1.normalized()),
+          ShortestRotation(Eigen::Vector3d::UnitY(), j2_S2.normalized())};
+}
+
+Eigen::Quaterniond SegmentAlignment::Relative(const Eigen::Quaterniond& q_E1S1,
+                                              const Eigen::Quaterniond& q_E2S2,
+                                              double delta_rad) const {
+  // eq. (13), with q_E1S2 = Rz(delta) q_E2S2
+  return (q_E1S1 * q_S1B1).conjugate() * (Rz(delta_rad) * q_E2S2) * q_S2B2;
+}
+
 JointAngles ComputeJointAngles(const Recording& rec,
                                const Eigen::Vector3d& j1,
                                const Eigen::Vector3d& j2,
@@ -15,22 +29,19 @@ JointAngles ComputeJointAngles(const Recording& rec,
                                size_t zero_index) {
   const size_t n = rec.size();
   JointAngles out;
-  // eqs. (11), (12)
-  out.q_S1B1 = ShortestRotation(Eigen::Vector3d::UnitZ(), j1.normalized());
-  out.q_S2B2 = ShortestRotation(Eigen::Vector3d::UnitY(), j2.normalized());
-  auto relative = [&](size_t k) {  // eq. (13)
-    const Eigen::Quaterniond q_E1S2 = Rz(delta[k]) * rec.q_E2S2[k];
-    return (rec.q_E1S1[k] * out.q_S1B1).conjugate() * q_E1S2 * out.q_S2B2;
-  };
+  SegmentAlignment align = SegmentAlignment::FromAxes(j1, j2);
+  auto relative = [&](size_t k) { return align.Relative(rec.q_E1S1[k], rec.q_E2S2[k], delta[k]); };
   if (use_reference && rec.has_reference && zero_index < n) {
     // eqs. (14), (15)
     const EulerZXY e0 = EulerZXYFromQuaternion(relative(zero_index));
     const double alpha_r = rec.ref_fe_deg[zero_index] * kDegToRad;
     const double gamma_r = rec.ref_ps_deg[zero_index] * kDegToRad;
-    out.q_S1B1 = out.q_S1B1 * AxisAngle(e0.alpha_rad - alpha_r, Eigen::Vector3d::UnitZ());
-    out.q_S2B2 = out.q_S2B2 * AxisAngle(gamma_r - e0.gamma_rad, Eigen::Vector3d::UnitY());
+    align.q_S1B1 = align.q_S1B1 * AxisAngle(e0.alpha_rad - alpha_r, Eigen::Vector3d::UnitZ());
+    align.q_S2B2 = align.q_S2B2 * AxisAngle(gamma_r - e0.gamma_rad, Eigen::Vector3d::UnitY());
     out.zeroed_from_reference = true;
   }
+  out.q_S1B1 = align.q_S1B1;
+  out.q_S2B2 = align.q_S2B2;
   out.fe_deg.resize(n);
   out.carrying_deg.resize(n);
   out.ps_deg.resize(n);

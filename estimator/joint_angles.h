@@ -19,8 +19,26 @@
 #include <vector>
 
 #include "common/recording.h"
+#include "common/rotation.h"
 
 namespace elbowcal {
+
+// The segment-to-sensor orientations of eqs. (11), (12) for axes j1_S1, j2_S2, and the elbow's
+// z-x'-y'' angles from them by eq. (13) for one sample's orientations and heading offset.
+struct SegmentAlignment {
+  Eigen::Quaterniond q_S1B1 = Eigen::Quaterniond::Identity();
+  Eigen::Quaterniond q_S2B2 = Eigen::Quaterniond::Identity();
+  static SegmentAlignment FromAxes(const Eigen::Vector3d& j1_S1, const Eigen::Vector3d& j2_S2);
+  // q_B1B2, eq. (13)
+  Eigen::Quaterniond Relative(const Eigen::Quaterniond& q_E1S1,
+                              const Eigen::Quaterniond& q_E2S2,
+                              double delta_rad) const;
+  EulerZXY Angles(const Eigen::Quaterniond& q_E1S1,
+                  const Eigen::Quaterniond& q_E2S2,
+                  double delta_rad) const {
+    return EulerZXYFromQuaternion(Relative(q_E1S1, q_E2S2, delta_rad));
+  }
+};
 
 struct JointAngles {
   std::vector<double> fe_deg, carrying_deg, ps_deg;

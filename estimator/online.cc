@@ -91,8 +91,7 @@ OnlineEstimate OnlineCalibrator::Push(const OnlineSample& raw) {
   est.delta_rad = st.fit.a_rad_s * (s.t_s - st.fit_t_ref_s) + st.fit.b_rad;
   est.zeroed_from_reference = st.zeroed_from_reference;
   // angles, eq. (13)
-  const EulerZXY e = EulerZXYFromQuaternion((s.q_E1S1 * st.q_S1B1).conjugate() * Rz(est.delta_rad) *
-                                            s.q_E2S2 * st.q_S2B2);
+  const EulerZXY e = st.align.Angles(s.q_E1S1, s.q_E2S2, est.delta_rad);
   est.fe_deg = e.alpha_rad * kRadToDeg;
   est.carrying_deg = e.beta_rad * kRadToDeg;
   est.ps_deg = e.gamma_rad * kRadToDeg;
@@ -129,8 +128,7 @@ bool OnlineCalibrator::ZeroFromReference(const Eigen::Vector3d& j1, const Eigen:
   st.j1 = signs.s1 * j1;
   st.j2 = signs.s2 * j2;
   const JointAngles angles = ComputeJointAngles(rec, st.j1, st.j2, delta, true, 0);
-  st.q_S1B1 = angles.q_S1B1;
-  st.q_S2B2 = angles.q_S2B2;
+  st.align = {angles.q_S1B1, angles.q_S2B2};
   return true;
 }
 
@@ -212,8 +210,7 @@ void OnlineCalibrator::Refit() {
   }
   st.j1 = j1;
   st.j2 = j2;
-  st.q_S1B1 = ShortestRotation(Eigen::Vector3d::UnitZ(), j1);
-  st.q_S2B2 = ShortestRotation(Eigen::Vector3d::UnitY(), j2);
+  st.align = SegmentAlignment::FromAxes(j1, j2);
 }
 
 OnlineRun RunOnline(const Recording& rec,

@@ -22,6 +22,7 @@
 
 #include "common/recording.h"
 #include "estimator/calibration.h"
+#include "estimator/joint_angles.h"
 #include "estimator/joint_constraint.h"
 #include "fusion/orientation_filter.h"
 #include "fusion/recording_fusion.h"
@@ -99,8 +100,7 @@ class OnlineCalibrator {
     bool identifiable = false;
     Eigen::Vector3d j1 = Eigen::Vector3d::Zero(), j2 = Eigen::Vector3d::Zero();
     // segment-to-sensor orientations of the angles (eqs. 11, 12, or 14, 15 with a reference)
-    Eigen::Quaterniond q_S1B1 = Eigen::Quaterniond::Identity();
-    Eigen::Quaterniond q_S2B2 = Eigen::Quaterniond::Identity();
+    SegmentAlignment align;  // eqs. (11), (12), or zeroed from reference angles
     bool zeroed_from_reference = false;
   } state_;
 };

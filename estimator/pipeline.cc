@@ -183,7 +183,9 @@ void ChooseAmongLines(const Recording& rec,
     double jn2 = 0;
     for (size_t k = 0; k < n; ++k)
       jn2 +=
-          (d.R_E1S1[k] * cand.j1).cross(Rz(cand.delta[k]) * (d.R_E2S2[k] * cand.j2)).squaredNorm();
+          1 -
+          std::pow(AxesDot(d, k, cand.j1 / cand.j1.norm(), cand.j2 / cand.j2.norm(), cand.delta[k]),
+                   2);
     if (jn2 / n < params.min_mean_jn2) continue;
     candidates.push_back(std::move(cand));
   }
