@@ -1,5 +1,5 @@
 # Recording, its CSV format and rotation helpers: the only thing sim/ and estimator/ share.
-add_library(elbowcal_common recording.cc rotation.cc formats.cc paths.cc)
+add_library(elbowcal_common recording.cc rotation.cc formats.cc paths.cc text_fields.cc)
 target_include_directories(elbowcal_common PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
                            $<INSTALL_INTERFACE:include> $<INSTALL_INTERFACE:include/elbowcal>)
 # the build tree's data files (models/, tools/): the last place FindDataFile looks

@@ -1,6 +1,7 @@
 #include "common/formats.h"
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -10,68 +11,16 @@
 #include <stdexcept>
 
 #include "common/names.h"
+#include "common/text_fields.h"
 
 namespace elbowcal {
 namespace {
-
-std::string Trim(std::string_view s) {
-  size_t b = 0, e = s.size();
-  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
-  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
-  return std::string(s.substr(b, e - b));
-}
-
-std::string Lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-
-std::vector<std::string> Split(const std::string& line, char sep) {
-  std::vector<std::string> out;
-  std::string field;
-  std::istringstream in(line);
-  while (std::getline(in, field, sep)) out.push_back(Trim(field));
-  if (!line.empty() && line.back() == sep) out.emplace_back();
-  return out;
-}
 
 // the header's delimiter: a tab, else a semicolon, else a comma
 char DelimiterOf(const std::string& header) {
   if (header.find('\t') != std::string::npos) return '\t';
   if (header.find(';') != std::string::npos) return ';';
   return ',';
-}
-
-// a text file's lines with their numbers (1-based), \r and a UTF-8 byte order mark removed
-struct Line {
-  int number;
-  std::string text;
-};
-std::vector<Line> ReadLines(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, 0, "", "cannot open file");
-  std::vector<Line> lines;
-  std::string s;
-  int n = 0;
-  while (std::getline(in, s)) {
-    ++n;
-    if (!s.empty() && s.back() == '\r') s.pop_back();
-    if (n == 1 && s.rfind("\xEF\xBB\xBF", 0) == 0) s.erase(0, 3);
-    lines.push_back({n, s});
-  }
-  return lines;
-}
-
-double ParseNumber(const std::string& f,
-                   const std::string& path,
-                   int line,
-                   const std::string& col) {
-  double v = 0;
-  const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
-  if (f.empty() || ec != std::errc() || end != f.data() + f.size())
-    throw InputError(path, line, col, "not a number: '" + f + "'");
-  if (!std::isfinite(v)) throw InputError(path, line, col, "value is not finite: '" + f + "'");
-  return v;
 }
 
 Eigen::Vector3d RotationVector(Eigen::Quaterniond q) {
@@ -90,48 +39,11 @@ Eigen::Quaterniond Convert(const double v[4], const ImportOptions& o, EarthFrame
   return ZUpFromFrame(frame) * q;
 }
 
-Eigen::Quaterniond CheckedUnit(const Eigen::Quaterniond& q,
-                               const std::string& path,
-                               int line,
-                               const std::string& col) {
-  const double n = q.norm();
-  if (std::abs(n - 1.0) > kQuatNormTolerance)
-    throw InputError(path,
-                     line,
-                     col,
-                     "quaternion norm " + std::to_string(n) + " is not 1 (tolerance " +
-                         std::to_string(kQuatNormTolerance) + ")");
-  return std::abs(n - 1.0) > 1e-12 ? q.normalized() : q;
-}
-
-void CheckTime(
-    const Recording& r, double t, const std::string& path, int line, const std::string& col) {
-  if (!r.t_s.empty() && !(t > r.t_s.back()))
-    throw InputError(path,
-                     line,
-                     col,
-                     "time must increase strictly (previous " + std::to_string(r.t_s.back()) + ")");
-}
-
-void CheckGyro(const Eigen::Vector3d& w,
-               const std::string& path,
-               int line,
-               const std::string& col) {
-  if (w.cwiseAbs().maxCoeff() > kMaxGyroRadS)
-    throw InputError(path,
-                     line,
-                     col,
-                     "angular rate beyond any gyroscope's range (" +
-                         std::to_string(static_cast<int>(kMaxGyroRadS)) + " rad/s)");
-}
-
-void CheckCount(const Recording& r, const std::string& path) {
-  if (r.size() < kMinRecordingSamples)
-    throw InputError(path,
-                     0,
-                     "",
-                     "too few samples: " + std::to_string(r.size()) + " (at least " +
-                         std::to_string(kMinRecordingSamples) + " needed)");
+// a vector column group's three names in a file
+std::array<std::string, 3> Names(const std::vector<std::string>& header,
+                                 const std::vector<size_t>& cols,
+                                 size_t first = 0) {
+  return {header[cols[first]], header[cols[first + 1]], header[cols[first + 2]]};
 }
 
 const char* kCanonical[] = {"t",       "gyr1_x",  "gyr1_y",  "gyr1_z",  "gyr2_x",       "gyr2_y",
@@ -209,7 +121,7 @@ std::vector<Eigen::Vector3d> RatesFromOrientations(const std::vector<double>& t,
 }
 
 Recording ReadOpenSimSto(const std::string& path, const ImportOptions& o) {
-  const std::vector<Line> lines = ReadLines(path);
+  const std::vector<NumberedLine> lines = ReadNumberedLines(path);
   size_t i = 0;
   while (i < lines.size() && Lower(Trim(lines[i].text)) != "endheader") ++i;
   if (i == lines.size())
@@ -218,7 +130,7 @@ Recording ReadOpenSimSto(const std::string& path, const ImportOptions& o) {
   while (i < lines.size() && Trim(lines[i].text).empty()) ++i;
   if (i == lines.size()) throw InputError(path, 0, "", "no column header after 'endheader'");
   const int header_line = lines[i].number;
-  const std::vector<std::string> header = Split(lines[i].text, '\t');
+  const std::vector<std::string> header = SplitFields(lines[i].text, '\t');
   auto column = [&](const std::string& name) -> std::optional<size_t> {
     for (size_t c = 0; c < header.size(); ++c)
       if (header[c] == name) return c;
@@ -251,11 +163,12 @@ Recording ReadOpenSimSto(const std::string& path, const ImportOptions& o) {
   }
 
   Recording r;
+  std::vector<int> sample_lines;
   for (++i; i < lines.size(); ++i) {
     const std::string& text = lines[i].text;
     if (Trim(text).empty()) continue;
     const int ln = lines[i].number;
-    const std::vector<std::string> f = Split(text, '\t');
+    const std::vector<std::string> f = SplitFields(text, '\t');
     if (f.size() != header.size())
       throw InputError(path,
                        ln,
@@ -263,10 +176,10 @@ Recording ReadOpenSimSto(const std::string& path, const ImportOptions& o) {
                        "expected " + std::to_string(header.size()) +
                            " tab-separated fields, found " + std::to_string(f.size()));
     const double t = ParseNumber(f[*time], path, ln, "time");
-    CheckTime(r, t, path, ln, "time");
+    CheckTimeIncreases(!r.t_s.empty(), r.t_s.empty() ? 0.0 : r.t_s.back(), t, path, ln, "time");
     Eigen::Quaterniond q[2];
     for (int s = 0; s < 2; ++s) {
-      const std::vector<std::string> parts = Split(f[imu[s]], ',');
+      const std::vector<std::string> parts = SplitFields(f[imu[s]], ',');
       if (parts.size() != 4)
         throw InputError(
             path, ln, header[imu[s]], "expected a quaternion 'w,x,y,z', found '" + f[imu[s]] + "'");
@@ -277,10 +190,11 @@ Recording ReadOpenSimSto(const std::string& path, const ImportOptions& o) {
     r.t_s.push_back(t);
     r.q_E1S1.push_back(q[0]);
     r.q_E2S2.push_back(q[1]);
+    sample_lines.push_back(ln);
   }
-  CheckCount(r, path);
   r.w_S1 = RatesFromOrientations(r.t_s, r.q_E1S1);
   r.w_S2 = RatesFromOrientations(r.t_s, r.q_E2S2);
+  CheckRecording(r, path, sample_lines, lines.empty() ? 0 : lines.back().number);
   return r;
 }
 
@@ -301,7 +215,7 @@ struct XsensFile {
 XsensFile ReadXsens(const std::string& path, const ImportOptions& o) {
   XsensFile x;
   x.path = path;
-  const std::vector<Line> lines = ReadLines(path);
+  const std::vector<NumberedLine> lines = ReadNumberedLines(path);
   size_t i = 0;
   for (; i < lines.size(); ++i) {
     const std::string s = Trim(lines[i].text);
@@ -321,7 +235,7 @@ XsensFile ReadXsens(const std::string& path, const ImportOptions& o) {
   if (i == lines.size()) throw InputError(path, 0, "", "no column header (an Xsens export?)");
   const int header_line = lines[i].number;
   const char sep = DelimiterOf(lines[i].text);
-  const std::vector<std::string> header = Split(lines[i].text, sep);
+  const std::vector<std::string> header = SplitFields(lines[i].text, sep);
   auto column = [&](const char* name) -> std::optional<size_t> {
     for (size_t c = 0; c < header.size(); ++c)
       if (header[c] == name) return c;
@@ -363,7 +277,7 @@ XsensFile ReadXsens(const std::string& path, const ImportOptions& o) {
   for (++i; i < lines.size(); ++i) {
     if (Trim(lines[i].text).empty()) continue;
     const int ln = lines[i].number;
-    const std::vector<std::string> f = Split(lines[i].text, sep);
+    const std::vector<std::string> f = SplitFields(lines[i].text, sep);
     if (f.size() < header.size())
       throw InputError(path,
                        ln,
@@ -389,9 +303,15 @@ XsensFile ReadXsens(const std::string& path, const ImportOptions& o) {
       x.time_s.push_back(1e-4 * static_cast<double>(c + time_wraps));
     }
     x.gyr.push_back(vec(gyr));
-    CheckGyro(x.gyr.back(), path, ln, header[gyr[0]]);
-    if (x.has_acc) x.acc.push_back(vec(acc));
-    if (x.has_mag) x.mag.push_back(vec(mag));
+    CheckRange(x.gyr.back(), kGyroRange, path, ln, Names(header, gyr));
+    if (x.has_acc) {
+      x.acc.push_back(vec(acc));
+      CheckRange(x.acc.back(), kAccRange, path, ln, Names(header, acc));
+    }
+    if (x.has_mag) {
+      x.mag.push_back(vec(mag));
+      CheckRange(x.mag.back(), kMagRange, path, ln, Names(header, mag));
+    }
     if (x.has_quat) {
       const double v[4] = {num(quat[0]), num(quat[1]), num(quat[2]), num(quat[3])};
       x.quat.push_back(CheckedUnit(Convert(v, o, o.frame), path, ln, header[quat[0]]));
@@ -451,18 +371,25 @@ Recording ReadXsensPair(const std::string& path1,
                      "required column is missing (or PacketCounter with an 'Update Rate' line)");
 
   Recording r;
+  std::vector<int> sample_lines;
   for (const auto& [i, j] : pairs) {
     const double t = a.has_time ? a.time_s[i] - a.time_s[pairs.front().first]
                                 : (a.counter[i] - a.counter[pairs.front().first]) / a.rate_hz;
-    CheckTime(r, t, path1, a.line[i], a.has_time ? "SampleTimeFine" : "PacketCounter");
+    CheckTimeIncreases(!r.t_s.empty(),
+                       r.t_s.empty() ? 0.0 : r.t_s.back(),
+                       t,
+                       path1,
+                       a.line[i],
+                       a.has_time ? "SampleTimeFine" : "PacketCounter");
     r.t_s.push_back(t);
+    sample_lines.push_back(a.line[i]);
     r.w_S1.push_back(a.gyr[i]);
     r.w_S2.push_back(b.gyr[j]);
     if (a.has_quat) r.q_E1S1.push_back(a.quat[i]), r.q_E2S2.push_back(b.quat[j]);
     if (a.has_acc) r.acc_S1.push_back(a.acc[i]), r.acc_S2.push_back(b.acc[j]);
     if (a.has_mag) r.mag_S1.push_back(a.mag[i]), r.mag_S2.push_back(b.mag[j]);
   }
-  CheckCount(r, path1);
+  CheckRecording(r, path1, sample_lines, a.line.empty() ? 0 : a.line.back());
   return r;
 }
 
@@ -478,13 +405,13 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
                                   "' is not an elbowcal column (accepted: " + accepted + ")");
     }
   }
-  const std::vector<Line> lines = ReadLines(path);
+  const std::vector<NumberedLine> lines = ReadNumberedLines(path);
   size_t i = 0;
   while (i < lines.size() && (Trim(lines[i].text).empty() || Trim(lines[i].text)[0] == '#')) ++i;
   if (i == lines.size()) throw InputError(path, 0, "", "no header row (expected column names)");
   const int header_line = lines[i].number;
   const char sep = DelimiterOf(lines[i].text);
-  const std::vector<std::string> header = Split(lines[i].text, sep);
+  const std::vector<std::string> header = SplitFields(lines[i].text, sep);
   // each elbowcal column: the file's column it maps to, if present
   std::map<std::string, size_t> col;
   for (const char* name : kCanonical) {
@@ -531,11 +458,12 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
 
   Recording r;
   r.has_reference = has_ref;
+  std::vector<int> sample_lines;
   for (++i; i < lines.size(); ++i) {
     const std::string s = Trim(lines[i].text);
     if (s.empty() || s[0] == '#') continue;
     const int ln = lines[i].number;
-    const std::vector<std::string> f = Split(lines[i].text, sep);
+    const std::vector<std::string> f = SplitFields(lines[i].text, sep);
     if (f.size() != header.size())
       throw InputError(path,
                        ln,
@@ -548,14 +476,20 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
     auto vec = [&](const char* x, const char* y, const char* z) {
       return Eigen::Vector3d(num(x), num(y), num(z));
     };
+    // the file's names of a group's three columns
+    auto names = [&](const char* x, const char* y, const char* z) {
+      return std::array<std::string, 3>{header[col.at(x)], header[col.at(y)], header[col.at(z)]};
+    };
     const double t = num("t") * o.time_scale;
-    CheckTime(r, t, path, ln, header[col.at("t")]);
+    CheckTimeIncreases(
+        !r.t_s.empty(), r.t_s.empty() ? 0.0 : r.t_s.back(), t, path, ln, header[col.at("t")]);
     r.t_s.push_back(t);
+    sample_lines.push_back(ln);
     if (g1) {
       r.w_S1.push_back(vec("gyr1_x", "gyr1_y", "gyr1_z"));
       r.w_S2.push_back(vec("gyr2_x", "gyr2_y", "gyr2_z"));
-      CheckGyro(r.w_S1.back(), path, ln, header[col.at("gyr1_x")]);
-      CheckGyro(r.w_S2.back(), path, ln, header[col.at("gyr2_x")]);
+      CheckRange(r.w_S1.back(), kGyroRange, path, ln, names("gyr1_x", "gyr1_y", "gyr1_z"));
+      CheckRange(r.w_S2.back(), kGyroRange, path, ln, names("gyr2_x", "gyr2_y", "gyr2_z"));
     }
     if (has_quat) {
       const double a[4] = {num("quat1_w"), num("quat1_x"), num("quat1_y"), num("quat1_z")};
@@ -566,10 +500,14 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
     if (has_acc) {
       r.acc_S1.push_back(vec("acc1_x", "acc1_y", "acc1_z"));
       r.acc_S2.push_back(vec("acc2_x", "acc2_y", "acc2_z"));
+      CheckRange(r.acc_S1.back(), kAccRange, path, ln, names("acc1_x", "acc1_y", "acc1_z"));
+      CheckRange(r.acc_S2.back(), kAccRange, path, ln, names("acc2_x", "acc2_y", "acc2_z"));
     }
     if (has_mag) {
       r.mag_S1.push_back(vec("mag1_x", "mag1_y", "mag1_z"));
       r.mag_S2.push_back(vec("mag2_x", "mag2_y", "mag2_z"));
+      CheckRange(r.mag_S1.back(), kMagRange, path, ln, names("mag1_x", "mag1_y", "mag1_z"));
+      CheckRange(r.mag_S2.back(), kMagRange, path, ln, names("mag2_x", "mag2_y", "mag2_z"));
     }
     if (has_ref) {
       r.ref_fe_deg.push_back(num("fe_deg"));
@@ -577,11 +515,11 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
       r.ref_ps_deg.push_back(num("ps_deg"));
     }
   }
-  CheckCount(r, path);
   if (!g1) {
     r.w_S1 = RatesFromOrientations(r.t_s, r.q_E1S1);
     r.w_S2 = RatesFromOrientations(r.t_s, r.q_E2S2);
   }
+  CheckRecording(r, path, sample_lines, lines.empty() ? 0 : lines.back().number);
   return r;
 }
 

@@ -14,6 +14,8 @@
 #include <optional>
 #include <sstream>
 
+#include "common/text_fields.h"
+
 namespace elbowcal {
 namespace {
 
@@ -27,25 +29,9 @@ constexpr std::array<const char*, 6> kMagColumns = {
     "mag1_x", "mag1_y", "mag1_z", "mag2_x", "mag2_y", "mag2_z"};
 constexpr std::array<const char*, 3> kReferenceColumns = {"fe_deg", "carrying_deg", "ps_deg"};
 
-std::string Trim(std::string_view s) {
-  size_t b = 0, e = s.size();
-  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
-  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
-  return std::string(s.substr(b, e - b));
-}
-
-std::vector<std::string> SplitCsvLine(const std::string& line) {
-  std::vector<std::string> fields;
-  std::string field;
-  std::istringstream in(line);
-  while (std::getline(in, field, ',')) fields.push_back(Trim(field));
-  if (!line.empty() && line.back() == ',') fields.emplace_back();
-  return fields;
-}
-
-bool IsBlankOrComment(const std::string& line) {
-  const std::string s = Trim(line);
-  return s.empty() || s[0] == '#';
+// the three components' names of a vector column group: "gyr1" -> gyr1_x, gyr1_y, gyr1_z
+std::array<std::string, 3> Components(const std::string& group) {
+  return {group + "_x", group + "_y", group + "_z"};
 }
 
 }  // namespace
@@ -108,12 +94,9 @@ Recording ReadRecordingCsv(std::istream& in, const std::string& path) {
   int line_no = 0;
   std::vector<std::string> header;
   while (std::getline(in, line)) {
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    // a UTF-8 byte order mark (spreadsheet exports) is not part of the first column's name
-    if (line_no == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
+    CleanLine(++line_no, &line);
     if (IsBlankOrComment(line)) continue;
-    header = SplitCsvLine(line);
+    header = SplitFields(line, ',');
     break;
   }
   if (header.empty()) throw InputError(path, 0, "", "no header row (expected column names)");
@@ -181,105 +164,57 @@ Recording ReadRecordingCsv(std::istream& in, const std::string& path) {
         path, header_line, "", "reference angles need all of fe_deg, carrying_deg, ps_deg");
   rec.has_reference = n_ref == 3;
 
-  std::vector<double> value(header.size());
+  std::vector<int> lines;  // each sample's line, for CheckRecording's messages
   while (std::getline(in, line)) {
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
+    CleanLine(++line_no, &line);
     if (IsBlankOrComment(line)) continue;
-    const std::vector<std::string> fields = SplitCsvLine(line);
+    const std::vector<std::string> fields = SplitFields(line, ',');
     if (fields.size() != header.size())
       throw InputError(path,
                        line_no,
                        "",
                        "expected " + std::to_string(header.size()) + " fields, found " +
                            std::to_string(fields.size()));
-    auto parse = [&](size_t c) {
-      const std::string& f = fields[c];
-      double v = 0;
-      const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
-      if (f.empty() || ec != std::errc() || end != f.data() + f.size())
-        throw InputError(path, line_no, header[c], "not a number: '" + f + "'");
-      if (!std::isfinite(v))
-        throw InputError(path, line_no, header[c], "value is not finite: '" + f + "'");
-      return v;
+    auto parse = [&](size_t c) { return ParseNumber(fields[c], path, line_no, header[c]); };
+    auto vec3 = [&](const std::vector<size_t>& cols, size_t first) {
+      return Eigen::Vector3d(parse(cols[first]), parse(cols[first + 1]), parse(cols[first + 2]));
     };
-    double v[kBaseColumns.size()];
-    for (size_t i = 0; i < base.size(); ++i) v[i] = parse(base[i]);
-    // no IMU measures angular rates beyond kMaxGyroRadS: a unit or column mix-up
-    for (size_t i = 1; i <= 6; ++i)
-      if (std::abs(v[i]) > kMaxGyroRadS)
-        throw InputError(path,
-                         line_no,
-                         header[base[i]],
-                         "angular rate " + fields[base[i]] +
-                             " rad/s is beyond any gyroscope's range (" +
-                             std::to_string(static_cast<int>(kMaxGyroRadS)) + " rad/s)");
-
-    if (!rec.t_s.empty() && !(v[0] > rec.t_s.back()))
-      throw InputError(
-          path,
-          line_no,
-          "t",
-          "time must increase strictly (previous " + std::to_string(rec.t_s.back()) + ")");
     auto quat = [&](size_t first) {
-      Eigen::Quaterniond q(parse(quat_cols[first]),
-                           parse(quat_cols[first + 1]),
-                           parse(quat_cols[first + 2]),
-                           parse(quat_cols[first + 3]));
-      const double n = q.norm();
-      if (std::abs(n - 1.0) > kQuatNormTolerance)
-        throw InputError(path,
-                         line_no,
-                         header[quat_cols[first]],
-                         "quaternion norm " + std::to_string(n) + " is not 1 (tolerance " +
-                             std::to_string(kQuatNormTolerance) + ")");
-      // renormalize only what is not unit already, so that files round trip bitwise
-      return std::abs(n - 1.0) > 1e-12 ? q.normalized() : q;
+      return Eigen::Quaterniond(parse(quat_cols[first]),
+                                parse(quat_cols[first + 1]),
+                                parse(quat_cols[first + 2]),
+                                parse(quat_cols[first + 3]));
     };
-    auto vec3 = [&](const std::vector<size_t>& cols, size_t first, double limit, const char* what) {
-      Eigen::Vector3d x;
-      for (int i = 0; i < 3; ++i) {
-        x[i] = parse(cols[first + i]);
-        if (std::abs(x[i]) > limit)
-          throw InputError(
-              path,
-              line_no,
-              header[cols[first + i]],
-              std::string(what) + " " + fields[cols[first + i]] + " is beyond any sensor's range");
-      }
-      return x;
-    };
-    rec.t_s.push_back(v[0]);
-    rec.w_S1.emplace_back(v[1], v[2], v[3]);
-    rec.w_S2.emplace_back(v[4], v[5], v[6]);
+    rec.t_s.push_back(parse(base[0]));
+    rec.w_S1.push_back(vec3(base, 1));
+    rec.w_S2.push_back(vec3(base, 4));
     if (!quat_cols.empty()) {
       rec.q_E1S1.push_back(quat(0));
       rec.q_E2S2.push_back(quat(4));
     }
     if (!acc_cols.empty()) {
-      rec.acc_S1.push_back(vec3(acc_cols, 0, kMaxAccMS2, "specific force [m/s^2]"));
-      rec.acc_S2.push_back(vec3(acc_cols, 3, kMaxAccMS2, "specific force [m/s^2]"));
+      rec.acc_S1.push_back(vec3(acc_cols, 0));
+      rec.acc_S2.push_back(vec3(acc_cols, 3));
     }
     if (!mag_cols.empty()) {
-      rec.mag_S1.push_back(vec3(mag_cols, 0, 1e12, "magnetic field"));
-      rec.mag_S2.push_back(vec3(mag_cols, 3, 1e12, "magnetic field"));
+      rec.mag_S1.push_back(vec3(mag_cols, 0));
+      rec.mag_S2.push_back(vec3(mag_cols, 3));
     }
     if (rec.has_reference) {
       rec.ref_fe_deg.push_back(parse(ref[0]));
       rec.ref_carrying_deg.push_back(parse(ref[1]));
       rec.ref_ps_deg.push_back(parse(ref[2]));
     }
+    lines.push_back(line_no);
   }
-  if (rec.size() < kMinRecordingSamples)
-    throw InputError(path,
-                     line_no,
-                     "",
-                     "too few samples: " + std::to_string(rec.size()) + " (at least " +
-                         std::to_string(kMinRecordingSamples) + " needed)");
+  CheckRecording(rec, path, lines, line_no);
   return rec;
 }
 
-void CheckRecording(Recording& rec, const std::string& source) {
+void CheckRecording(Recording& rec,
+                    const std::string& source,
+                    const std::vector<int>& lines,
+                    int last_line) {
   const size_t n = rec.size();
   auto length = [&](size_t m, const char* name, bool optional) {
     if ((optional && m == 0) || m == n) return;
@@ -306,53 +241,31 @@ void CheckRecording(Recording& rec, const std::string& source) {
     length(rec.ref_carrying_deg.size(), "carrying_deg", false);
     length(rec.ref_ps_deg.size(), "ps_deg", false);
   }
-  auto finite3 = [&](const Eigen::Vector3d& v, int line, const char* name, double limit) {
-    if (!v.allFinite()) throw InputError(source, line, name, "value is not finite");
-    if (v.cwiseAbs().maxCoeff() > limit)
-      throw InputError(source, line, name, "value beyond any sensor's range");
-  };
   for (size_t k = 0; k < n; ++k) {
-    const int line = static_cast<int>(k) + 1;
-    if (!std::isfinite(rec.t_s[k])) throw InputError(source, line, "t", "value is not finite");
-    if (k > 0 && !(rec.t_s[k] > rec.t_s[k - 1]))
-      throw InputError(
-          source,
-          line,
-          "t",
-          "time must increase strictly (previous " + std::to_string(rec.t_s[k - 1]) + ")");
-    finite3(rec.w_S1[k], line, "gyr1", kMaxGyroRadS);
-    finite3(rec.w_S2[k], line, "gyr2", kMaxGyroRadS);
+    const int line = k < lines.size() ? lines[k] : static_cast<int>(k) + 1;
+    CheckTimeIncreases(k > 0, k > 0 ? rec.t_s[k - 1] : 0.0, rec.t_s[k], source, line, "t");
+    CheckRange(rec.w_S1[k], kGyroRange, source, line, Components("gyr1"));
+    CheckRange(rec.w_S2[k], kGyroRange, source, line, Components("gyr2"));
     if (rec.has_acc()) {
-      finite3(rec.acc_S1[k], line, "acc1", kMaxAccMS2);
-      finite3(rec.acc_S2[k], line, "acc2", kMaxAccMS2);
+      CheckRange(rec.acc_S1[k], kAccRange, source, line, Components("acc1"));
+      CheckRange(rec.acc_S2[k], kAccRange, source, line, Components("acc2"));
     }
     if (rec.has_mag()) {
-      finite3(rec.mag_S1[k], line, "mag1", 1e12);
-      finite3(rec.mag_S2[k], line, "mag2", 1e12);
+      CheckRange(rec.mag_S1[k], kMagRange, source, line, Components("mag1"));
+      CheckRange(rec.mag_S2[k], kMagRange, source, line, Components("mag2"));
     }
     if (rec.has_quat()) {
-      for (auto [q, name] :
-           {std::pair{&rec.q_E1S1[k], "quat1"}, std::pair{&rec.q_E2S2[k], "quat2"}}) {
-        const double norm = q->norm();
-        if (!std::isfinite(norm) || std::abs(norm - 1.0) > kQuatNormTolerance)
-          throw InputError(source,
-                           line,
-                           name,
-                           "quaternion norm " + std::to_string(norm) + " is not 1 (tolerance " +
-                               std::to_string(kQuatNormTolerance) + ")");
-        if (std::abs(norm - 1.0) > 1e-12) q->normalize();
-      }
+      rec.q_E1S1[k] = CheckedUnit(rec.q_E1S1[k], source, line, "quat1_w");
+      rec.q_E2S2[k] = CheckedUnit(rec.q_E2S2[k], source, line, "quat2_w");
     }
-    if (rec.has_reference)
-      for (double v : {rec.ref_fe_deg[k], rec.ref_carrying_deg[k], rec.ref_ps_deg[k]})
-        if (!std::isfinite(v)) throw InputError(source, line, "fe_deg", "value is not finite");
+    if (rec.has_reference) {
+      for (auto [v, name] : {std::pair{rec.ref_fe_deg[k], "fe_deg"},
+                             std::pair{rec.ref_carrying_deg[k], "carrying_deg"},
+                             std::pair{rec.ref_ps_deg[k], "ps_deg"}})
+        if (!std::isfinite(v)) throw InputError(source, line, name, "value is not finite");
+    }
   }
-  if (n < kMinRecordingSamples)
-    throw InputError(source,
-                     0,
-                     "",
-                     "too few samples: " + std::to_string(n) + " (at least " +
-                         std::to_string(kMinRecordingSamples) + " needed)");
+  CheckSampleCount(n, source, last_line);
 }
 
 std::string RecordingToCsv(const Recording& rec) {

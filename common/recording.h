@@ -81,11 +81,15 @@ Recording ReadRecordingCsv(const std::string& path);
 // The same from a stream; `name` stands for the file in messages.
 Recording ReadRecordingCsv(std::istream& in, const std::string& name);
 
-// The reader's checks on a recording built in memory (the Python module's arrays): lengths,
-// finite values, strictly increasing time, gyro and accelerometer ranges, quaternion norms
-// (renormalized as the reader does), at least kMinRecordingSamples. Throws InputError naming
-// `source`, the sample (as the line, 1-based) and the column.
-void CheckRecording(Recording& rec, const std::string& source);
+// The checks every reader ends with, also for a recording built in memory (the Python module's
+// arrays): lengths, finite values, strictly increasing time, gyro, accelerometer and magnetometer
+// ranges, quaternion norms (renormalized where not unit already), at least kMinRecordingSamples.
+// Throws InputError naming `source`, the sample's line (lines[k]; without lines, the sample
+// number, 1-based) and the column; last_line is the line a too-short recording is reported at.
+void CheckRecording(Recording& rec,
+                    const std::string& source,
+                    const std::vector<int>& lines = {},
+                    int last_line = 0);
 // Writes all columns with full double precision (round trips bitwise); the file appears
 // complete or not at all.
 void WriteRecordingCsv(const Recording& rec, const std::string& path);

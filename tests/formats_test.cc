@@ -8,6 +8,7 @@
 #include <fstream>
 #include <functional>
 #include <sstream>
+#include <tuple>
 
 #include "common/rotation.h"
 #include "estimator/pipeline.h"
@@ -211,6 +212,37 @@ TEST(FormatsTest, GenericCsvConvertsOrderKindFrameAndTime) {
   o.columns["quaternion_w"] = "x";
   EXPECT_NE(ErrorOf([&] { ReadGenericCsv(path, o); }).find("not an elbowcal column"),
             std::string::npos);
+}
+
+// every reader ends with the same checks (common/text_fields.h): the same bad values in an
+// elbowcal CSV and read as a generic CSV give the same message at the same line
+TEST(FormatsTest, EveryReaderRefusesBadValuesWithTheSameMessage) {
+  const Recording r = Simulated().recording;
+  for (auto [row, column, value, what] :
+       {std::tuple{3, 2, "1e200", "column 'gyr1_y': angular rate 1e+200 rad/s is beyond"},
+        std::tuple{4, 7, "0.5", "column 'quat1_w': quaternion norm"},
+        std::tuple{5, 0, "0", "column 't': time must increase strictly"}}) {
+    std::istringstream in(RecordingToCsv(r));
+    std::ostringstream out;
+    std::string line;
+    for (int n = 1; std::getline(in, line); ++n) {
+      if (n == row) {  // the header is line 1
+        std::vector<std::string> f;
+        std::stringstream ss(line);
+        for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+        f[column] = value;
+        line.clear();
+        for (size_t c = 0; c < f.size(); ++c) line += (c ? "," : "") + f[c];
+      }
+      out << line << "\n";
+    }
+    const std::string path = TempPath("bad_values.csv");
+    std::ofstream(path) << out.str();
+    const std::string own = ErrorOf([&] { ReadRecordingCsv(path); });
+    const std::string generic = ErrorOf([&] { ReadGenericCsv(path, {}); });
+    EXPECT_NE(own.find(path + ":" + std::to_string(row) + ": " + what), std::string::npos) << own;
+    EXPECT_EQ(own, generic);
+  }
 }
 
 TEST(FormatsTest, MotFileIsOpenSims) {

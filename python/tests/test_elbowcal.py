@@ -112,7 +112,7 @@ def test_bad_input_raises_the_clis_message(tmp_path):
         elbowcal.calibrate(r)
     r, _ = elbowcal.simulate()
     r["gyr2"][5, 1] = np.nan
-    with pytest.raises(ValueError, match="column 'gyr2': value is not finite"):
+    with pytest.raises(ValueError, match=r"<arrays>:6: column 'gyr2_y': value is not finite"):
         elbowcal.calibrate(r)
 
 

@@ -1,0 +1,121 @@
+#include "common/text_fields.h"
+
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace elbowcal {
+
+std::string Trim(std::string_view s) {
+  size_t b = 0, e = s.size();
+  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
+  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
+  return std::string(s.substr(b, e - b));
+}
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::vector<std::string> SplitFields(const std::string& line, char sep) {
+  std::vector<std::string> out;
+  std::string field;
+  std::istringstream in(line);
+  while (std::getline(in, field, sep)) out.push_back(Trim(field));
+  if (!line.empty() && line.back() == sep) out.emplace_back();
+  return out;
+}
+
+bool IsBlankOrComment(const std::string& line) {
+  const std::string s = Trim(line);
+  return s.empty() || s[0] == '#';
+}
+
+void CleanLine(int line_number, std::string* line) {
+  if (!line->empty() && line->back() == '\r') line->pop_back();
+  // a UTF-8 byte order mark (spreadsheet exports) is not part of the first column's name
+  if (line_number == 1 && line->rfind("\xEF\xBB\xBF", 0) == 0) line->erase(0, 3);
+}
+
+std::vector<NumberedLine> ReadNumberedLines(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, 0, "", "cannot open file");
+  std::vector<NumberedLine> lines;
+  std::string s;
+  int n = 0;
+  while (std::getline(in, s)) {
+    CleanLine(++n, &s);
+    lines.push_back({n, s});
+  }
+  return lines;
+}
+
+double ParseNumber(const std::string& f,
+                   const std::string& path,
+                   int line,
+                   const std::string& column) {
+  double v = 0;
+  const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
+  if (f.empty() || ec != std::errc() || end != f.data() + f.size())
+    throw InputError(path, line, column, "not a number: '" + f + "'");
+  if (!std::isfinite(v)) throw InputError(path, line, column, "value is not finite: '" + f + "'");
+  return v;
+}
+
+void CheckTimeIncreases(bool has_previous,
+                        double previous,
+                        double t,
+                        const std::string& path,
+                        int line,
+                        const std::string& column) {
+  if (!std::isfinite(t)) throw InputError(path, line, column, "value is not finite");
+  if (has_previous && !(t > previous))
+    throw InputError(path,
+                     line,
+                     column,
+                     "time must increase strictly (previous " + std::to_string(previous) + ")");
+}
+
+void CheckRange(const Eigen::Vector3d& v,
+                const RangeCheck& range,
+                const std::string& path,
+                int line,
+                const std::array<std::string, 3>& columns) {
+  for (int i = 0; i < 3; ++i) {
+    if (!std::isfinite(v[i])) throw InputError(path, line, columns[i], "value is not finite");
+    if (std::abs(v[i]) > range.limit) {
+      std::ostringstream msg;
+      msg << range.what << " " << v[i] << " " << range.unit << " is beyond any " << range.device
+          << "'s range (" << range.limit << " " << range.unit << ")";
+      throw InputError(path, line, columns[i], msg.str());
+    }
+  }
+}
+
+Eigen::Quaterniond CheckedUnit(const Eigen::Quaterniond& q,
+                               const std::string& path,
+                               int line,
+                               const std::string& column) {
+  const double n = q.norm();
+  if (!std::isfinite(n) || std::abs(n - 1.0) > kQuatNormTolerance)
+    throw InputError(path,
+                     line,
+                     column,
+                     "quaternion norm " + std::to_string(n) + " is not 1 (tolerance " +
+                         std::to_string(kQuatNormTolerance) + ")");
+  return std::abs(n - 1.0) > 1e-12 ? q.normalized() : q;
+}
+
+void CheckSampleCount(size_t n, const std::string& path, int line) {
+  if (n < kMinRecordingSamples)
+    throw InputError(path,
+                     line,
+                     "",
+                     "too few samples: " + std::to_string(n) + " (at least " +
+                         std::to_string(kMinRecordingSamples) + " needed)");
+}
+
+}  // namespace elbowcal
