@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "common/formats.h"
+#include "common/json_values.h"
 #include "common/paths.h"
 #include "common/recording.h"
 #include "common/rotation.h"
@@ -183,8 +184,7 @@ int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
   j["window_s"] = op.window_s;
   j["update_s"] = op.update_s;
   j["updates"] = run.updates;
-  j["convergence_s"] = std::isnan(run.convergence_s) ? nlohmann::ordered_json(nullptr)
-                                                     : nlohmann::ordered_json(run.convergence_s);
+  j["convergence_s"] = JsonNumber(run.convergence_s);
   j["mean_push_us"] = run.mean_push_us;
   j["max_push_us"] = run.max_push_us;
   const std::string json = j.dump(2) + "\n";

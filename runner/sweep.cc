@@ -18,6 +18,7 @@
 #include <set>
 #include <sstream>
 
+#include "common/json_values.h"
 #include "common/recording.h"
 #include "common/stats.h"
 #include "estimator/pipeline.h"
@@ -645,7 +646,7 @@ void WriteSummaries(const Sweep& sweep, const std::vector<TrialRow>& rows, const
       std::vector<double> v;
       for (const TrialRow* r : by[labels]) v.push_back(MetricOf(*r, m));
       const Summary s = Summarize(v);
-      auto num = [](double x) { return std::isnan(x) ? json(nullptr) : json(x); };
+      auto num = [](double x) { return JsonNumber<json>(x); };
       g["metrics"][m] = {{"mean", num(s.mean)},
                          {"median", num(s.median)},
                          {"min", num(s.min)},

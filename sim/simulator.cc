@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "common/check.h"
+#include "common/json_values.h"
 #include "common/paths.h"
 #include "common/rotation.h"
 #include "fusion/orientation_filter.h"
@@ -562,18 +563,16 @@ Simulation Simulate(const Scenario& sc) {
 
 std::string TruthToJson(const Truth& t, const Scenario& sc) {
   using nlohmann::json;
-  auto v3 = [](const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); };
-  auto q4 = [](const Eigen::Quaterniond& q) { return json::array({q.w(), q.x(), q.y(), q.z()}); };
   json j;
   j["scenario"] = sc.name;
   j["seed"] = sc.seed;
-  j["j1"] = v3(t.j1_S1);
-  j["j2"] = v3(t.j2_S2);
+  j["j1"] = JsonVector<json>(t.j1_S1);
+  j["j2"] = JsonVector<json>(t.j2_S2);
   j["carrying_angle_deg"] = t.carrying_angle_deg;
-  j["q_B1S1"] = q4(t.q_B1S1);
-  j["q_B2S2"] = q4(t.q_B2S2);
-  j["gyro_bias1_rad_s"] = v3(t.gyro_bias1_rad_s);
-  j["gyro_bias2_rad_s"] = v3(t.gyro_bias2_rad_s);
+  j["q_B1S1"] = JsonQuaternion<json>(t.q_B1S1);
+  j["q_B2S2"] = JsonQuaternion<json>(t.q_B2S2);
+  j["gyro_bias1_rad_s"] = JsonVector<json>(t.gyro_bias1_rad_s);
+  j["gyro_bias2_rad_s"] = JsonVector<json>(t.gyro_bias2_rad_s);
   j["artifact_samples"] = t.artifact_samples;
   j["t"] = t.t_s;
   j["fe_deg"] = t.fe_deg;
