@@ -43,6 +43,12 @@ double HeadingOf(const Eigen::Quaterniond& q_ES) {
   return WrapPi(2.0 * std::atan2(q_ES.z(), q_ES.w()));
 }
 
+double InclinationOf(const Eigen::Quaterniond& q_ES) {
+  // q = twist * swing with twist = (ca, 0, 0, sa), swing = (cs, sx, sy, 0) gives |(w, z)| = cs
+  // and |(x, y)| = |(sx, sy)| = sin(angle / 2); atan2 stays accurate for small angles
+  return 2 * std::atan2(std::hypot(q_ES.x(), q_ES.y()), std::hypot(q_ES.w(), q_ES.z()));
+}
+
 double AngleBetween(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return a.angularDistance(b);
 }

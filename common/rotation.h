@@ -38,6 +38,9 @@ Eigen::Quaterniond QuaternionFromEulerZXY(const EulerZXY& e);
 // Heading of q_ES: the twist angle about earth z of the swing-twist decomposition
 // q_ES = Rz(heading) * swing, where swing rotates about a horizontal axis.
 double HeadingOf(const Eigen::Quaterniond& q_ES);
+// The swing's angle in [0, pi] of the same decomposition: how far q_ES tilts earth z (an
+// orientation error's inclination part).
+double InclinationOf(const Eigen::Quaterniond& q_ES);
 
 // Angle of the rotation between two orientations, in [0, pi].
 double AngleBetween(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b);

@@ -538,7 +538,7 @@ Simulation Simulate(const Scenario& sc) {
         const double value = k == 0 ? heading : previous + WrapPi(heading - previous);
         delta[k] = value * kRadToDeg;
         previous = value;
-        incl[k] = 2 * std::acos(std::min(1.0, std::hypot(e.w(), e.z()))) * kRadToDeg;
+        incl[k] = InclinationOf(e) * kRadToDeg;
       }
     }
     for (size_t k = 0; k < n; ++k) truth.delta_deg[k] = truth.delta1_deg[k] - truth.delta2_deg[k];

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "common/rotation.h"
+#include "common/stats.h"
 #include "fusion/orientation_filter.h"
 #include "fusion/recording_fusion.h"
 #include "sim/magnetic.h"
@@ -25,15 +26,8 @@ struct Errors {
   double heading_deg, incl_deg;
 };
 Errors ErrorsOf(const Eigen::Quaterniond& est, const Eigen::Quaterniond& truth) {
-  Eigen::Quaterniond e = (est * truth.conjugate()).normalized();
-  if (e.w() < 0) e.coeffs() *= -1;
-  return {2 * std::atan2(e.z(), e.w()) * kRadToDeg,
-          2 * std::acos(std::min(1.0, std::hypot(e.w(), e.z()))) * kRadToDeg};
-}
-
-double Median(std::vector<double> v) {
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
+  const Eigen::Quaterniond e = (est * truth.conjugate()).normalized();
+  return {HeadingOf(e) * kRadToDeg, InclinationOf(e) * kRadToDeg};
 }
 
 TEST(FusionParamsTest, DefaultIsValidAndBadValuesAreNamed) {

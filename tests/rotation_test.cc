@@ -42,7 +42,13 @@ TEST(RotationTest, RzIsHamiltonAboutEarthZ) {
 
 TEST(RotationTest, HeadingOfSeparatesTwistAboutZ) {
   const Eigen::Quaterniond swing = AxisAngle(0.3, Eigen::Vector3d(1, 2, 0));
-  for (double h : {-3.0, -1.0, 0.0, 0.5, 3.1}) EXPECT_NEAR(HeadingOf(Rz(h) * swing), h, 1e-12);
+  for (double h : {-3.0, -1.0, 0.0, 0.5, 3.1}) {
+    EXPECT_NEAR(HeadingOf(Rz(h) * swing), h, 1e-12);
+    // the swing's angle, whatever the twist and the quaternion's sign
+    EXPECT_NEAR(InclinationOf(Rz(h) * swing), 0.3, 1e-12);
+    EXPECT_NEAR(InclinationOf(Eigen::Quaterniond(-(Rz(h) * swing).coeffs())), 0.3, 1e-12);
+  }
+  EXPECT_NEAR(InclinationOf(Rz(1.0)), 0.0, 1e-12);
 }
 
 TEST(RotationTest, WrapAndAxisAngles) {
