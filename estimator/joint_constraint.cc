@@ -50,6 +50,20 @@ bool SphericalAxis::SwitchIfNeeded() {
   return true;
 }
 
+namespace {
+
+// the spacing of t when it is uniform to 1e-9 relative, else 0
+double UniformSpacing(const std::vector<double>& t) {
+  const size_t n = t.size();
+  if (n < 2) return 0.0;
+  const double dt = (t[n - 1] - t[0]) / (n - 1);
+  bool uniform = dt > 0;
+  for (size_t i = 1; i < n && uniform; ++i) uniform = std::abs(t[i] - t[i - 1] - dt) <= 1e-9 * dt;
+  return uniform ? dt : 0.0;
+}
+
+}  // namespace
+
 ConstraintData PrepareConstraintData(const Recording& rec, size_t begin, size_t end) {
   end = std::min(end, rec.size());
   begin = std::min(begin, end);
@@ -72,14 +86,34 @@ ConstraintData PrepareConstraintData(const Recording& rec, size_t begin, size_t 
     d.w_S1_E1[i] = d.R_E1S1[i] * rec.w_S1[k];
     d.w_S2_E2[i] = d.R_E2S2[i] * rec.w_S2[k];
   }
-  if (n >= 2) {
-    const double dt = (d.t_rel_s[n - 1] - d.t_rel_s[0]) / (n - 1);
-    bool uniform = dt > 0;
-    for (size_t i = 1; i < n && uniform; ++i)
-      uniform = std::abs(d.t_rel_s[i] - d.t_rel_s[i - 1] - dt) <= 1e-9 * dt;
-    d.uniform_dt_s = uniform ? dt : 0.0;
-  }
+  d.uniform_dt_s = UniformSpacing(d.t_rel_s);
   return d;
+}
+
+ConstraintData ConstraintData::Slice(size_t begin, size_t end) const {
+  end = std::min(end, size());
+  begin = std::min(begin, end);
+  ConstraintData d;
+  if (end > begin) {
+    const double t0 = t_rel_s[begin], t1 = t_rel_s[end - 1];
+    d.t_ref_s = t_ref_s + 0.5 * (t0 + t1);
+    d.half_window_s = 0.5 * (t1 - t0);
+    for (size_t k = begin; k < end; ++k) d.t_rel_s.push_back(t_rel_s[k] - 0.5 * (t0 + t1));
+  }
+  d.R_E1S1.assign(R_E1S1.begin() + begin, R_E1S1.begin() + end);
+  d.R_E2S2.assign(R_E2S2.begin() + begin, R_E2S2.begin() + end);
+  d.w_S1_E1.assign(w_S1_E1.begin() + begin, w_S1_E1.begin() + end);
+  d.w_S2_E2.assign(w_S2_E2.begin() + begin, w_S2_E2.begin() + end);
+  d.uniform_dt_s = UniformSpacing(d.t_rel_s);
+  return d;
+}
+
+std::pair<size_t, size_t> ConstraintData::Within(double t0_s, double t1_s) const {
+  const size_t lo =
+      std::lower_bound(t_rel_s.begin(), t_rel_s.end(), t0_s - t_ref_s) - t_rel_s.begin();
+  const size_t hi =
+      std::upper_bound(t_rel_s.begin(), t_rel_s.end(), t1_s - t_ref_s) - t_rel_s.begin();
+  return {lo, std::max(lo, hi)};
 }
 
 FixedAxesResidual PrepareFixedAxes(const ConstraintData& d,

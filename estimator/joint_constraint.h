@@ -23,6 +23,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/recording.h"
@@ -60,6 +61,11 @@ struct ConstraintData {
   std::vector<Eigen::Vector3d> w_S2_E2;  // R_E2S2 w_S2
   double uniform_dt_s = 0;  // the sample spacing when it is uniform (to 1e-9 relative), else 0
   size_t size() const { return t_rel_s.size(); }
+  // samples [begin, end) as data of their own (t_ref their middle), copied rather than prepared
+  // again from the recording
+  ConstraintData Slice(size_t begin, size_t end) const;
+  // the index range of the samples with t_ref + t_rel in [t0, t1]
+  std::pair<size_t, size_t> Within(double t0_s, double t1_s) const;
 };
 
 // samples [begin, end) of a recording; end = -1: to the end

@@ -60,20 +60,20 @@ void AddIfNew(const AxesStart& s, std::vector<AxesStart>* starts) {
 }
 
 // the seed's calibration on the samples with t in [t0, t1], added to starts when usable and new
-void AddWindowStart(const Recording& rec,
+void AddWindowStart(const ConstraintData& d,
                     double t0,
                     double t1,
                     const CalibrationParams& options,
                     std::vector<AxesStart>* starts) {
-  const size_t lo = std::lower_bound(rec.t_s.begin(), rec.t_s.end(), t0) - rec.t_s.begin();
-  const size_t hi = std::upper_bound(rec.t_s.begin(), rec.t_s.end(), t1) - rec.t_s.begin();
-  const CalibrationResult wc = Calibrate(rec.Slice(lo, hi), options);
+  const auto [lo, hi] = d.Within(t0, t1);
+  const CalibrationResult wc = Calibrate(d.Slice(lo, hi), options);
   if (wc.usable()) AddIfNew(StartOf(wc), starts);
 }
 
 // the whole recording's linear calibration, and linear calibrations of windows of
 // params.flexible_window_s every half window
 std::vector<AxesStart> FlexibleStarts(const Recording& rec,
+                                      const ConstraintData& d,
                                       const CalibrationResult& c,
                                       const PipelineParams& params) {
   std::vector<AxesStart> starts = {StartOf(c)};
@@ -81,7 +81,7 @@ std::vector<AxesStart> FlexibleStarts(const Recording& rec,
   if (rec.duration_s() < 1.5 * w) return starts;
   for (double t0 = rec.t_s.front(); t0 + w <= rec.t_s.back() + 0.5 * w; t0 += 0.5 * w) {
     const double t1 = std::min(t0 + w, rec.t_s.back());
-    AddWindowStart(rec, std::max(rec.t_s.front(), t1 - w), t1, params.calibration, &starts);
+    AddWindowStart(d, std::max(rec.t_s.front(), t1 - w), t1, params.calibration, &starts);
     if (t1 >= rec.t_s.back()) break;
   }
   return starts;
@@ -128,7 +128,7 @@ void ChooseAmongLines(const Recording& rec,
   };
   std::vector<FlexibleStart> flexible_starts;
   if (model == HeadingModel::kPwl || model == HeadingModel::kSpline) {
-    for (const AxesStart& s : FlexibleStarts(rec, c, params)) {
+    for (const AxesStart& s : FlexibleStarts(rec, d, c, params)) {
       const bool is_line = s.j1 == c.j1_S1 && s.j2 == c.j2_S2 && !r.heading.delta_rad.empty();
       flexible_starts.push_back(
           {s,
@@ -272,6 +272,7 @@ void RefineSmootherFit(const ConstraintData& d, const PipelineParams& params, Sm
 // params.smoother_start_windows windows of params.smoother_window_s spread over recordings of
 // two windows or more
 void AddSmootherWindowStarts(const Recording& rec,
+                             const ConstraintData& d,
                              const PipelineParams& params,
                              std::vector<AxesStart>* starts) {
   const double w = params.smoother_window_s;
@@ -279,7 +280,7 @@ void AddSmootherWindowStarts(const Recording& rec,
   if (count <= 0 || rec.duration_s() < 2 * w) return;
   for (int i = 0; i < count; ++i) {
     const double t0 = rec.t_s.front() + (rec.duration_s() - w) * (i + 0.5) / count;
-    AddWindowStart(rec, t0, t0 + w, params.calibration, starts);
+    AddWindowStart(d, t0, t0 + w, params.calibration, starts);
   }
 }
 
@@ -320,7 +321,7 @@ void ChooseSmoother(const Recording& rec,
   }
   // else lines on windows, where a wandering delta is nearly straight, may give better axes: the
   // start whose axes fit best with delta free per block
-  AddSmootherWindowStarts(rec, params, &starts);
+  AddSmootherWindowStarts(rec, d, params, &starts);
   if (starts.empty()) return;  // the line's verdict stands
   size_t best_start = 0;
   double best_profile = std::numeric_limits<double>::infinity();

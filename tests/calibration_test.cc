@@ -438,6 +438,28 @@ TEST(RobustLossTest, EvaluateMatchesItsFormulaAndDerivative) {
   }
 }
 
+// a window cut from prepared data equals the window prepared from the recording: the same
+// samples, its own middle as t_ref, the same spacing flag
+TEST(ConstraintDataTest, SliceEqualsTheWindowPreparedAgain) {
+  const Recording rec = Simulate(DefaultScenario()).recording;
+  const ConstraintData d = PrepareConstraintData(rec);
+  const auto [lo, hi] = d.Within(rec.t_s[100], rec.t_s[600]);
+  EXPECT_EQ(lo, 100u);
+  EXPECT_EQ(hi, 601u);
+  const ConstraintData a = d.Slice(lo, hi), b = PrepareConstraintData(rec.Slice(lo, hi));
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_NEAR(a.t_ref_s, b.t_ref_s, 1e-12);
+  EXPECT_NEAR(a.half_window_s, b.half_window_s, 1e-12);
+  EXPECT_NEAR(a.uniform_dt_s, b.uniform_dt_s, 1e-12);
+  EXPECT_GT(a.uniform_dt_s, 0);
+  for (size_t k = 0; k < a.size(); ++k) {
+    EXPECT_NEAR(a.t_rel_s[k], b.t_rel_s[k], 1e-12);
+    EXPECT_EQ(a.R_E1S1[k], b.R_E1S1[k]);
+    EXPECT_EQ(a.w_S2_E2[k], b.w_S2_E2[k]);
+  }
+  EXPECT_EQ(d.Slice(5, 5).size(), 0u);
+}
+
 TEST(HeadingPhaseTest, RecurrenceStaysOnTheExactPhaseAcrossResyncs) {
   // cos and sin of a t + b along 1000 uniform samples, by the rotation recurrence with a resync
   // every kResync samples: within 1e-13 of the exact values, also right after each resync; and
