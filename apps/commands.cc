@@ -63,6 +63,7 @@ struct CalibrateOptions {
   double loss_scale_rad_s = 0.05;
   bool online = false;
   std::vector<double> carrying_range;
+  double max_axis_spread_deg = 3.0;
   bool no_despike = false;
   std::string fusion;  // empty: the file's quaternions when present, else 6d
 } g_calibrate;
@@ -272,6 +273,7 @@ int RunCalibrate() {
   settings.loss = o.loss;
   settings.loss_scale_rad_s = o.loss_scale_rad_s;
   settings.carrying_range = o.carrying_range;
+  settings.max_axis_spread_deg = o.max_axis_spread_deg;
   settings.despike = !o.no_despike;
   settings.fusion = o.fusion;
   PipelineParams params = PipelineParamsFrom(settings);
@@ -322,6 +324,13 @@ int RunCalibrate() {
   fmt::print("j1 (S1)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j1_S1.x(), c.j1_S1.y(), c.j1_S1.z());
   fmt::print("j2 (S2)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j2_S2.x(), c.j2_S2.y(), c.j2_S2.z());
   fmt::print("carrying      {:.2f} deg\n", c.carrying_angle_deg);
+  fmt::print(
+      "axis spread   {:.2f} deg (jackknife standard error, tenths left out by time {:.2f}, FE "
+      "{:.2f}, PS {:.2f})\n",
+      c.axis_spread.max_deg(),
+      c.axis_spread.time_deg,
+      c.axis_spread.fe_deg,
+      c.axis_spread.ps_deg);
   fmt::print(
       "heading       delta(t) = {:.3f} deg/s * (t - {:.2f} s) + {:.2f} deg over the recording\n",
       c.a_rad_s * kRadToDeg,
@@ -732,6 +741,11 @@ void RegisterCommands(CLI::App& app) {
          "mechanical 2-DoF joints 0)")
       ->delimiter(',')
       ->expected(2);
+  cal->add_option("--max-axis-spread",
+                  g_calibrate.max_axis_spread_deg,
+                  "refuse axes whose jackknife spread (leaving out a tenth of the recording by "
+                  "time, FE or PS angle) exceeds this [deg] (default 3)")
+      ->check(CLI::Range(1e-3, 90.0));
   cal->add_option("--fusion",
                   g_calibrate.fusion,
                   "orientations: file (the quaternion columns), 6d (gyro + acc) or 9d (+ mag); "

@@ -41,6 +41,7 @@ void CalibrationParams::Validate() const {
            max_abs_carrying_deg <= 90,
        "min_abs_carrying_deg/max_abs_carrying_deg",
        "must satisfy 0 <= min < max <= 90");
+  need(max_axis_spread_deg > 0, "max_axis_spread_deg", "must be positive");
   need(max_relative_residual > 0 && max_residual_to_noise > 0,
        "max_relative_residual/max_residual_to_noise",
        "must be positive");
@@ -599,6 +600,79 @@ void DiagnoseTrack(const ConstraintData& d,
   }
   r->reason = buf;
   if (r->identifiable && !r->converged) r->reason = "the solver did not converge";
+}
+
+AxisSpread AxisSpreadOf(const ConstraintData& d,
+                        const Eigen::Vector3d& j1,
+                        const Eigen::Vector3d& j2,
+                        const std::vector<double>& delta,
+                        const std::vector<double>& fe_deg,
+                        const std::vector<double>& ps_deg,
+                        int clusters) {
+  using Mat4 = Eigen::Matrix4d;
+  using Vec4 = Eigen::Vector4d;
+  const size_t n = d.size();
+  ELBOWCAL_CHECK(delta.size() == n && fe_deg.size() == n && ps_deg.size() == n);
+  ELBOWCAL_CHECK(clusters >= 2);
+  AxisSpread out;
+  if (n < static_cast<size_t>(4 * clusters)) return out;
+  const internal::AxesTangents ax(SphericalAxis::FromVector(j1), SphericalAxis::FromVector(j2));
+  // each sample's gradient row and residual, once
+  std::vector<Vec4> rows(n);
+  std::vector<double> e(n);
+  SampleDerivatives s;
+  for (size_t k = 0; k < n; ++k) {
+    EvaluateSample(d, k, ax.j1, ax.j2, delta[k], &e[k], &s);
+    rows[k] = ax.Row(s);
+  }
+  // the cluster of each sample: its time block, or its angle's quantile bin
+  auto quantile_bins = [&](const std::vector<double>& angle) {
+    std::vector<size_t> order(n);
+    for (size_t k = 0; k < n; ++k) order[k] = k;
+    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return angle[a] < angle[b]; });
+    std::vector<int> bin(n);
+    for (size_t i = 0; i < n; ++i) bin[order[i]] = static_cast<int>(i * clusters / n);
+    return bin;
+  };
+  auto spread = [&](const std::vector<int>& bin) {
+    std::vector<Mat4> H(clusters, Mat4::Zero());
+    std::vector<Vec4> g(clusters, Vec4::Zero());
+    for (size_t k = 0; k < n; ++k) {
+      H[bin[k]].selfadjointView<Eigen::Lower>().rankUpdate(rows[k]);
+      g[bin[k]] += rows[k] * e[k];
+    }
+    Mat4 H_all = Mat4::Zero();
+    Vec4 g_all = Vec4::Zero();
+    for (int c = 0; c < clusters; ++c) {
+      H[c] = H[c].selfadjointView<Eigen::Lower>();
+      H_all += H[c];
+      g_all += g[c];
+    }
+    const Vec4 full = internal::DenseStep<4>(H_all, g_all);  // ~0 at a least-squares solution
+    // each axis' displacement without cluster c, as a vector (the tangent directions)
+    std::vector<Eigen::Vector3d> d1(clusters), d2(clusters);
+    Eigen::Vector3d m1 = Eigen::Vector3d::Zero(), m2 = Eigen::Vector3d::Zero();
+    for (int c = 0; c < clusters; ++c) {
+      const Vec4 x = internal::DenseStep<4>(Mat4(H_all - H[c]), Vec4(g_all - g[c])) - full;
+      d1[c] = ax.j1_th * x[0] + ax.j1_ph * x[1];
+      d2[c] = ax.j2_th * x[2] + ax.j2_ph * x[3];
+      m1 += d1[c] / clusters;
+      m2 += d2[c] / clusters;
+    }
+    double v1 = 0, v2 = 0;
+    for (int c = 0; c < clusters; ++c) {
+      v1 += (d1[c] - m1).squaredNorm();
+      v2 += (d2[c] - m2).squaredNorm();
+    }
+    const double f = (clusters - 1.0) / clusters;  // the jackknife's variance factor
+    return std::sqrt(f * std::max(v1, v2)) * kRadToDeg;
+  };
+  std::vector<int> block(n);
+  for (size_t k = 0; k < n; ++k) block[k] = static_cast<int>(k * clusters / n);
+  out.time_deg = spread(block);
+  out.fe_deg = spread(quantile_bins(fe_deg));
+  out.ps_deg = spread(quantile_bins(ps_deg));
+  return out;
 }
 
 CalibrationResult Calibrate(const Recording& rec, const CalibrationParams& options) {

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <limits>
 #include <string>
 #include <vector>
@@ -56,10 +57,23 @@ struct CalibrationParams {
   // rate and above max_residual_to_noise times the gyro noise floor the data show (both)
   double max_relative_residual = 0.3;
   double max_residual_to_noise = 30.0;
+  // the pipeline refuses axes whose jackknife spread (AxisSpread::max_deg) exceeds this [deg]
+  double max_axis_spread_deg = 3.0;
 
   void Validate() const;  // throws std::invalid_argument naming the field
 };
 
+// How much the axes depend on which part of the data they come from: the jackknife standard
+// error of each axis over K clusters of samples, linearized about the solution with delta(t)
+// fixed (leaving cluster c out is one Gauss-Newton step with the normal equations of the other
+// clusters, exact to first order), for three clusterings: K consecutive time blocks, and K
+// quantile bins of FE and of PS. For a rigid 2-DoF joint all three are of the order of the
+// noise-induced axis error; a sensor that moves on its segment moves the axes with the part of
+// the data left out (soft tissue with the joint angles, a loose mount with the motion).
+struct AxisSpread {
+  double time_deg = 0, fe_deg = 0, ps_deg = 0;  // the larger of the two axes' standard errors
+  double max_deg() const { return std::max({time_deg, fe_deg, ps_deg}); }
+};
 struct CalibrationResult {
   Eigen::Vector3d j1_S1 = Eigen::Vector3d::UnitZ();  // unit FE axis in S1 coordinates
   Eigen::Vector3d j2_S2 = Eigen::Vector3d::UnitY();  // unit PS axis in S2 coordinates
@@ -83,6 +97,7 @@ struct CalibrationResult {
   double noise_floor_rad_s =
       0;  // gyro white noise as it reaches e, from the data's 2nd differences
   double relative_residual = 0;  // RMS residual / RMS |w_rel|
+  AxisSpread axis_spread;        // set by the pipeline, once the angles are known
   std::string solver;
   double solve_ms = 0;
 
@@ -114,6 +129,15 @@ LocalSolution SolveCeres(const ConstraintData& data,
 std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& data,
                                               const CalibrationParams& options,
                                               const std::vector<double>& weights = {});
+
+// The jackknife spread of the axes; zero when there are fewer than 4 samples per cluster.
+AxisSpread AxisSpreadOf(const ConstraintData& data,
+                        const Eigen::Vector3d& j1_S1,
+                        const Eigen::Vector3d& j2_S2,
+                        const std::vector<double>& delta_rad,
+                        const std::vector<double>& fe_deg,
+                        const std::vector<double>& ps_deg,
+                        int clusters = 10);
 
 // Calibrates on the whole recording. Never throws for data it cannot support: the result says
 // so through converged / identifiable / reason.

@@ -43,7 +43,9 @@ struct SegmentAlignment {
 struct JointAngles {
   std::vector<double> fe_deg, carrying_deg, ps_deg;
   bool zeroed_from_reference = false;  // eqs. (14), (15) applied
-  Eigen::Quaterniond q_S1B1, q_S2B2;   // the segment-to-sensor orientations used
+  // the segment-to-sensor orientations used
+  Eigen::Quaterniond q_S1B1 = Eigen::Quaterniond::Identity();
+  Eigen::Quaterniond q_S2B2 = Eigen::Quaterniond::Identity();
 };
 
 // zero_index: the sample t_r whose reference angles set the zero point; ignored (neutral pose)

@@ -400,6 +400,34 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
   r.calibration.carrying_angle_deg *= r.signs.s1 * r.signs.s2;
   r.angles = ComputeJointAngles(
       *src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, true, params.zero_index);
+  r.calibration.axis_spread = AxisSpreadOf(d,
+                                           r.calibration.j1_S1,
+                                           r.calibration.j2_S2,
+                                           r.heading.delta_rad,
+                                           r.angles.fe_deg,
+                                           r.angles.ps_deg);
+  const AxisSpread& spread = r.calibration.axis_spread;
+  if (spread.max_deg() > params.calibration.max_axis_spread_deg) {
+    const std::pair<const char*, double> parts[] = {
+        {"time", spread.time_deg}, {"FE angle", spread.fe_deg}, {"PS angle", spread.ps_deg}};
+    const auto worst = *std::max_element(
+        std::begin(parts), std::end(parts), [](auto a, auto b) { return a.second < b.second; });
+    char buf[640];
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the axes depend on which part of the recording they come from: leaving out a "
+                  "tenth of it (by %s) moves them by %.1f deg (jackknife standard error; limit "
+                  "%.1f deg, option --max-axis-spread): a sensor that moves on its segment (a "
+                  "loose mount), a heading offset the model does not follow, or large orientation "
+                  "errors",
+                  worst.first,
+                  worst.second,
+                  params.calibration.max_axis_spread_deg);
+    r.calibration.identifiable = false;
+    r.calibration.reason = buf;
+    r.heading.delta_rad.clear();
+    r.angles = JointAngles{};
+  }
   r.angles_ms = MsSince(t0);
   return r;
 }
@@ -459,6 +487,9 @@ PipelineParams PipelineParamsFrom(const CalibrateSettings& s) {
     p.calibration.min_abs_carrying_deg = lo;
     p.calibration.max_abs_carrying_deg = hi;
   }
+  if (!(s.max_axis_spread_deg > 0))
+    throw std::invalid_argument("max_axis_spread: must be positive [deg]");
+  p.calibration.max_axis_spread_deg = s.max_axis_spread_deg;
   p.screening.despike = s.despike;
   return p;
 }

@@ -103,6 +103,7 @@ struct CalibrateSettings {
   std::string loss = "none";           // none, huber, cauchy
   double loss_scale_rad_s = 0.05;
   std::vector<double> carrying_range;  // empty, or {min, max} of |carrying angle| [deg]
+  double max_axis_spread_deg = 3.0;    // CalibrationParams::max_axis_spread_deg
   bool despike = true;
   std::string fusion;  // file, 6d, 9d; empty: file when it has quaternions
 };

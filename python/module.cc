@@ -303,6 +303,7 @@ PYBIND11_MODULE(_elbowcal, m) {
       .def_readwrite("loss", &CalibrateSettings::loss)
       .def_readwrite("loss_scale_rad_s", &CalibrateSettings::loss_scale_rad_s)
       .def_readwrite("carrying_range", &CalibrateSettings::carrying_range)
+      .def_readwrite("max_axis_spread_deg", &CalibrateSettings::max_axis_spread_deg)
       .def_readwrite("despike", &CalibrateSettings::despike)
       .def_readwrite("fusion", &CalibrateSettings::fusion);
 

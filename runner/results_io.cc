@@ -44,6 +44,9 @@ std::string PipelineResultToJson(const PipelineResult& r,
           : "neutral pose of the axes (eqs. 11, 12); FE and PS offsets are arbitrary";
   j["noise_floor_rad_s"] = JsonNumber(c.noise_floor_rad_s);
   j["relative_residual"] = JsonNumber(c.relative_residual);
+  j["axis_spread_deg"] = {{"time", JsonNumber(c.axis_spread.time_deg)},
+                          {"fe", JsonNumber(c.axis_spread.fe_deg)},
+                          {"ps", JsonNumber(c.axis_spread.ps_deg)}};
   j["rate_mismatch"] = JsonArray(r.screening.rate_mismatch, 2);
   j["despiked_samples"] = r.screening.spike_samples;
   j["heading_model"] = r.heading_model;

@@ -102,6 +102,18 @@ gates:
     scenario: {motion: {kind: random, duration_s: 30, rate_hz: 40}, mounting: {s1: {loose_deg: 20, loose_bandwidth_hz: 1}, s2: {loose_deg: 20, loose_bandwidth_hz: 1}}}
     seeds: [1, 2]
     max: {identifiable: 0}
+  # a 5 deg loose forearm mount: the axes are 4 to 10 deg off; their jackknife spread says so
+  # (3.4 to 4.8 deg, above the 3 deg limit), where the residual check alone accepted them
+  - name: loose_mount_5deg_flagged
+    scenario: {motion: {kind: random, duration_s: 30, rate_hz: 40}, mounting: {s2: {loose_deg: 5, loose_bandwidth_hz: 1}}}
+    seeds: [3, 4, 5]
+    max: {identifiable: 0}
+  # 2 deg: answered, with errors the spread (1 to 2 deg) covers
+  - name: loose_mount_2deg_answered
+    scenario: {motion: {kind: random, duration_s: 30, rate_hz: 40}, mounting: {s2: {loose_deg: 2, loose_bandwidth_hz: 1}}}
+    seeds: [1, 2, 3]
+    max: {axis1_err_deg: 6.25, axis2_err_deg: 3.85}
+    min: {identifiable: 1}
   # raw signals through this project's fusion (issue 10): the magnetic lab, 9D and 6D, and at 8x
   # its disturbance strength (where the seed's line gives delta 26 deg at worst: auto must hold)
   - name: magnetic_lab_fusion9d

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "common/rotation.h"
+#include "estimator/heading_smoother.h"
 #include "estimator/internal/kernels.h"
 #include "estimator/pipeline.h"
 #include "runner/metrics.h"
@@ -458,6 +459,80 @@ TEST(ConstraintDataTest, SliceEqualsTheWindowPreparedAgain) {
     EXPECT_EQ(a.w_S2_E2[k], b.w_S2_E2[k]);
   }
   EXPECT_EQ(d.Slice(5, 5).size(), 0u);
+}
+
+Scenario LooseMount(double loose_deg, int seed) {
+  Scenario sc = DefaultScenario();
+  sc.seed = seed;
+  sc.motion.kind = "random";
+  sc.motion.duration_s = 30;
+  sc.motion.rate_hz = 40;
+  sc.mounting.s2.loose_deg = loose_deg;
+  sc.mounting.s2.loose_bandwidth_hz = 1;
+  return sc;
+}
+
+// the linearized jackknife against the real one: each tenth of the recording left out and the
+// axes refitted (Gauss-Newton to convergence, delta(t) fixed); on a 2 deg loose mount, where the
+// spread is a degree or two, the two standard errors agree within 20%
+TEST(AxisSpreadTest, LinearizedJackknifeMatchesRefitting) {
+  const Trial t = RunTrial(LooseMount(2, 1));
+  ASSERT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+  const ConstraintData d = PrepareConstraintData(t.result.screening.recording);
+  Eigen::Vector3d j1 = t.result.calibration.j1_S1, j2 = t.result.calibration.j2_S2;
+  const std::vector<double>& delta = t.result.heading.delta_rad;
+  RefineAxes(d, delta, 50, &j1, &j2, nullptr);  // the least-squares axes for this delta(t)
+  const AxisSpread linear =
+      AxisSpreadOf(d, j1, j2, delta, t.result.angles.fe_deg, t.result.angles.ps_deg);
+  const int K = 10;
+  const size_t n = d.size();
+  std::vector<Eigen::Vector3d> d1, d2;
+  Eigen::Vector3d m1 = Eigen::Vector3d::Zero(), m2 = Eigen::Vector3d::Zero();
+  for (int c = 0; c < K; ++c) {
+    ConstraintData rest;
+    std::vector<double> rest_delta;
+    for (size_t k = 0; k < n; ++k) {
+      if (static_cast<int>(k * K / n) == c) continue;
+      rest.t_rel_s.push_back(d.t_rel_s[k]);
+      rest.R_E1S1.push_back(d.R_E1S1[k]);
+      rest.R_E2S2.push_back(d.R_E2S2[k]);
+      rest.w_S1_E1.push_back(d.w_S1_E1[k]);
+      rest.w_S2_E2.push_back(d.w_S2_E2[k]);
+      rest_delta.push_back(delta[k]);
+    }
+    Eigen::Vector3d a = j1, b = j2;
+    bool converged = false;
+    RefineAxes(rest, rest_delta, 50, &a, &b, &converged);
+    EXPECT_TRUE(converged);
+    d1.push_back(a - j1);
+    d2.push_back(b - j2);
+    m1 += d1.back() / K;
+    m2 += d2.back() / K;
+  }
+  double v1 = 0, v2 = 0;
+  for (int c = 0; c < K; ++c) v1 += (d1[c] - m1).squaredNorm(), v2 += (d2[c] - m2).squaredNorm();
+  const double exact = std::sqrt((K - 1.0) / K * std::max(v1, v2)) * kRadToDeg;
+  EXPECT_GT(exact, 0.5);
+  EXPECT_NEAR(linear.time_deg, exact, 0.2 * exact) << "linearized " << linear.time_deg;
+}
+
+// rigid mounts give spreads of tenths of a degree and are answered; a 5 deg loose mount, whose
+// axes come out 4 to 10 deg off, is refused with the spread as the reason (where the residual
+// check alone answered)
+TEST(AxisSpreadTest, RefusesALooseMountAndAnswersARigidOne) {
+  int refused = 0, by_spread = 0;
+  for (int seed = 1; seed <= 4; ++seed) {
+    const Trial rigid = RunTrial(LooseMount(0, seed));
+    ASSERT_TRUE(rigid.result.calibration.usable()) << rigid.result.calibration.reason;
+    EXPECT_LT(rigid.result.calibration.axis_spread.max_deg(), 0.5);
+    const Trial loose = RunTrial(LooseMount(5, seed + 2));
+    if (loose.result.calibration.usable()) continue;
+    ++refused;
+    by_spread += loose.result.calibration.reason.find("leaving out a tenth") != std::string::npos;
+    EXPECT_TRUE(loose.result.angles.fe_deg.empty());
+  }
+  EXPECT_GE(refused, 3);
+  EXPECT_GE(by_spread, 2);  // the others: an implausible carrying angle
 }
 
 TEST(HeadingPhaseTest, RecurrenceStaysOnTheExactPhaseAcrossResyncs) {

@@ -43,7 +43,8 @@ def read_recording(path, format=None, sensors=None, columns=None, quat_order="wx
 
 
 def _settings(solver="gn", window=4.0, step=0.25, heading_model="auto", knots=0.0, loss="none",
-              loss_scale=0.05, carrying_range=None, despike=True, reference=True, fusion=None):
+              loss_scale=0.05, carrying_range=None, max_axis_spread=3.0, despike=True,
+              reference=True, fusion=None):
     s = _elbowcal.CalibrateSettings()
     s.solver = solver
     s.window_s = float(window)
@@ -53,6 +54,7 @@ def _settings(solver="gn", window=4.0, step=0.25, heading_model="auto", knots=0.
     s.loss = loss
     s.loss_scale_rad_s = float(loss_scale)
     s.carrying_range = [float(x) for x in carrying_range] if carrying_range is not None else []
+    s.max_axis_spread_deg = float(max_axis_spread)
     s.despike = bool(despike)
     s.use_reference = bool(reference)
     s.fusion = fusion or ""
@@ -66,9 +68,10 @@ def calibrate(recording=None, **kwargs):
     gyr2, quat1, quat2 (and acc1, acc2, mag1, mag2, fe_deg, carrying_deg, ps_deg). Options, as
     the CLI's flags: solver ("gn", "ceres"), window, step [s], heading_model ("linear", "pwl",
     "spline", "smoother", "auto"), knots [s], loss ("none", "huber", "cauchy"), loss_scale
-    [rad/s], carrying_range ((min, max) deg), despike, reference (use the reference angles),
-    fusion ("file", "6d", "9d"). Returns result.json's keys as a dict, and "angles": a dict of
-    arrays t, fe_deg, carrying_deg, ps_deg, delta_deg (None when identifiable is False).
+    [rad/s], carrying_range ((min, max) deg), max_axis_spread [deg], despike, reference (use the
+    reference angles), fusion ("file", "6d", "9d"). Returns result.json's keys as a dict, and
+    "angles": a dict of arrays t, fe_deg, carrying_deg, ps_deg, delta_deg (None when
+    identifiable is False).
     """
     rec = dict(recording or {})
     for key in _RECORDING_KEYS:
