@@ -42,6 +42,24 @@ check "carrying angle outside --carrying-range: exit 3" test $? -eq 3
 check "carrying angle outside --carrying-range: reason" grep -q "implausible carrying angle" "$dir/cr.err"
 "$bin" calibrate "$dir/rec.csv" --out "$dir/cr.json" --carrying-range 5,1 2> "$dir/cr2.err" > /dev/null
 check "bad --carrying-range: exit 2" test $? -eq 2
+# a loose forearm mount: the axis spread refuses it (exit 3, one line naming the option); the
+# default recording states its spread in result.json and on stdout
+cat > "$dir/loose.yaml" <<'YAML'
+motion: {kind: random, duration_s: 30, rate_hz: 40}
+mounting: {s2: {loose_deg: 5, loose_bandwidth_hz: 1}}
+YAML
+"$bin" simulate --scenario "$dir/loose.yaml" --seed 3 --out "$dir/loose.csv" --truth "$dir/loose.json" > /dev/null
+"$bin" calibrate "$dir/loose.csv" --out "$dir/loose_res.json" 2> "$dir/loose.err" > /dev/null
+check "loose mount: exit 3" test $? -eq 3
+check "loose mount: the reason is the axis spread" grep -q "max-axis-spread" "$dir/loose.err"
+check "loose mount: one line" test "$(wc -l < "$dir/loose.err")" -eq 1
+check "loose mount: no result written" test ! -e "$dir/loose_res.json"
+check "the spread is in result.json" python3 -c "
+import json,sys; s=json.load(open('$dir/res.json'))['axis_spread_deg']
+sys.exit(0 if set(s)=={'time','fe','ps'} and 0<max(s.values())<3 else 1)"
+check "the spread is printed" grep -q "^axis spread" "$dir/cal.out"
+"$bin" calibrate "$dir/rec.csv" --out "$dir/sp.json" --max-axis-spread 0 2> "$dir/sp.err" > /dev/null
+check "bad --max-axis-spread: exit 2" test $? -eq 2
 
 # the seed's Fig. 2 for this trial, as a PNG
 "$bin" plot trial --angles "$dir/ang.csv" --truth "$dir/truth.json" --out "$dir/fig2.png" > /dev/null
