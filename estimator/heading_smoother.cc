@@ -416,6 +416,7 @@ void HeadingSmootherParams::Validate() const {
   if (!(jump_std_deg > 0)) fail("jump_std_deg", "must be > 0");
   if (iterations < 1) fail("iterations", "must be >= 1");
   if (!(carrying_std_deg >= 0)) fail("carrying_std_deg", "must be >= 0");
+  if (!(cv_stop >= 0)) fail("cv_stop", "must be >= 0");
   if (q_grid.empty() && fixed_q < 0) fail("q_grid", "must not be empty");
   for (double q : q_grid)
     if (!(q >= 0)) fail("q_grid", "values must be >= 0");
@@ -574,7 +575,12 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
   };
   std::vector<Model> models;
   for (int with_jumps = 0; with_jumps <= (have_jumps ? 1 : 0); ++with_jumps) {
+    // the score over q has one minimum: once two q in a row past the group's best score
+    // more than cv_stop above it, larger q are not tried
+    double group_best = std::numeric_limits<double>::infinity();
+    int worse = 0;
     for (double q : qs) {
+      if (worse >= 2) break;
       const std::vector<bool>* jumps = with_jumps ? &path.jump : nullptr;
       Model m{q,
               with_jumps == 1,
@@ -585,6 +591,12 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
           m.cv +=
               RunSmoother(d, f, b, m.run.x, q, jumps, path.sigma2, inflation, carrying, p, &held, 2)
                   .held_out_cost;
+      }
+      if (m.cv < group_best) {
+        group_best = m.cv;
+        worse = 0;
+      } else if (m.cv > group_best * (1 + p.cv_stop)) {
+        ++worse;
       }
       models.push_back(std::move(m));
     }

@@ -48,6 +48,7 @@ struct HeadingSmootherParams {
   int iterations = 4;          // Gauss-Newton (iterated smoother) passes per model
   double cv_segment_s = 2.0;   // cross-validation segments (alternately held out) [s]
   double cv_tolerance = 0.02;  // the simplest model whose score is within this of the best
+  double cv_stop = 0.1;        // larger q are not tried past two scoring this much above the best
   bool allow_jumps = true;     // jumps of the path search are tried
   bool allow_wander = true;    // q > 0 is tried
   double fixed_q = -1.0;       // >= 0: this q alone (with the jumps, if allowed)

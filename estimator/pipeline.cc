@@ -257,6 +257,8 @@ void RefineSmootherFit(const ConstraintData& d, const PipelineParams& params, Sm
   HeadingSmootherParams fixed = params.smoother;
   fixed.fixed_q = fit->heading.q_rad2_s3;
   fixed.search_path = false;
+  // where the first fit chose no jumps, none are tried again
+  fixed.allow_jumps = !fit->heading.jump_t_rel_s.empty();
   for (int round = 0; round < params.smoother_axes_rounds; ++round) {
     fit->axes_converged = false;
     RefineAxes(d, fit->heading.delta_rad, 20, &fit->j1, &fit->j2, &fit->axes_converged);
@@ -303,15 +305,17 @@ void ChooseSmoother(const Recording& rec,
   auto straight = [](const SmootherFit& f) {
     return f.heading.q_rad2_s3 == 0 && f.heading.jump_t_rel_s.empty();
   };
-  // from the line's axes first: where the evidence asks for no more than the line, the seed's
-  // line it is (the same model, estimated jointly with the axes; refining would keep q = 0 and no
-  // jumps), and no other start is needed
+  // from the line's axes first, when the line is an answer: where the evidence asks for no more
+  // than the line, the seed's line it is (the same model, estimated jointly with the axes;
+  // refining would keep q = 0 and no jumps), and no other start is needed
   SmootherFit best;
+  bool have_fit = false;
   std::vector<AxesStart> starts;
-  if (line.converged) {
-    starts.push_back(StartOf(line));
+  if (line.converged) starts.push_back(StartOf(line));
+  if (line.usable()) {
     best = fit_from(starts.front(), params.smoother);
-    if (params.heading_model == HeadingModel::kAuto && straight(best) && line.usable()) {
+    have_fit = true;
+    if (params.heading_model == HeadingModel::kAuto && straight(best)) {
       r.smoother = best.heading;
       r.heading_model = "linear";
       r.heading.delta_rad.resize(n);
@@ -320,7 +324,7 @@ void ChooseSmoother(const Recording& rec,
     }
   }
   // else lines on windows, where a wandering delta is nearly straight, may give better axes: the
-  // start whose axes fit best with delta free per block
+  // start whose axes fit best with delta free per block (the smoother runs once, from it)
   AddSmootherWindowStarts(rec, d, params, &starts);
   if (starts.empty()) return;  // the line's verdict stands
   size_t best_start = 0;
@@ -333,7 +337,8 @@ void ChooseSmoother(const Recording& rec,
       best_start = i;
     }
   }
-  if (!line.converged || best_start > 0) best = fit_from(starts[best_start], params.smoother);
+  const bool line_start = line.converged && best_start == 0;
+  if (!have_fit || !line_start) best = fit_from(starts[best_start], params.smoother);
   RefineSmootherFit(d, params, &best);
   r.smoother = best.heading;
   r.heading_model = "smoother";
