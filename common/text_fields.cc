@@ -22,10 +22,14 @@ std::string Lower(std::string s) {
 
 std::vector<std::string> SplitFields(const std::string& line, char sep) {
   std::vector<std::string> out;
-  std::string field;
-  std::istringstream in(line);
-  while (std::getline(in, field, sep)) out.push_back(Trim(field));
-  if (!line.empty() && line.back() == sep) out.emplace_back();
+  if (line.empty()) return out;
+  const std::string_view text(line);
+  for (size_t start = 0;;) {
+    const size_t end = text.find(sep, start);
+    out.push_back(Trim(text.substr(start, end == std::string_view::npos ? end : end - start)));
+    if (end == std::string_view::npos) break;
+    start = end + 1;
+  }
   return out;
 }
 

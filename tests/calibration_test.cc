@@ -535,6 +535,30 @@ TEST(AxisSpreadTest, RefusesALooseMountAndAnswersARigidOne) {
   EXPECT_GE(by_spread, 2);  // the others: an implausible carrying angle
 }
 
+// with reference angles the signs come from them; a long recording (beyond the 2000 samples
+// the rule looks at) is decided the same, for each of the four sign flips of the true axes
+TEST(AxisSignsTest, ReferenceAnglesFixTheSignsOfLongRecordingsToo) {
+  for (double duration : {10.0, 60.0}) {
+    Scenario sc = DefaultScenario();
+    sc.motion.kind = "random";
+    sc.motion.duration_s = duration;
+    const Simulation sim = Simulate(sc);
+    ASSERT_TRUE(sim.recording.has_reference);
+    const Recording& rec = sim.recording;
+    std::vector<double> delta(rec.size());
+    for (size_t k = 0; k < rec.size(); ++k) delta[k] = sim.truth.delta_deg[k] * kDegToRad;
+    for (double f1 : {1.0, -1.0}) {
+      for (double f2 : {1.0, -1.0}) {
+        const AxisSigns s =
+            ResolveAxisSigns(rec, f1 * sim.truth.j1_S1, f2 * sim.truth.j2_S2, delta, 7);
+        EXPECT_EQ(s.s1, f1) << duration << " s";
+        EXPECT_EQ(s.s2, f2) << duration << " s";
+        EXPECT_EQ(s.how, "reference angles");
+      }
+    }
+  }
+}
+
 TEST(HeadingPhaseTest, RecurrenceStaysOnTheExactPhaseAcrossResyncs) {
   // cos and sin of a t + b along 1000 uniform samples, by the rotation recurrence with a resync
   // every kResync samples: within 1e-13 of the exact values, also right after each resync; and

@@ -6,6 +6,8 @@
 #include <fstream>
 #include <random>
 
+#include "common/text_fields.h"
+
 namespace elbowcal {
 namespace {
 
@@ -241,6 +243,18 @@ TEST(RecordingTest, RejectsTooFewRows) {
 TEST(RecordingTest, RejectsWrongFieldCountAndMissingFile) {
   ExpectRejected(WriteVariant("fields.csv", kHeader, 1, "0.01,0.1,0.2"), 3, "", "fields");
   EXPECT_THROW(ReadRecordingCsv(TempPath("does_not_exist.csv")), InputError);
+}
+
+// fields as the readers see them: trimmed, empty ones kept, a trailing separator an empty last
+// field, an empty line no field at all
+TEST(TextFieldsTest, SplitFieldsKeepsEmptyFieldsAndTrims) {
+  using V = std::vector<std::string>;
+  EXPECT_EQ(SplitFields("a, b ,c", ','), (V{"a", "b", "c"}));
+  EXPECT_EQ(SplitFields("a,,c,", ','), (V{"a", "", "c", ""}));
+  EXPECT_EQ(SplitFields(" x ", ','), (V{"x"}));
+  EXPECT_EQ(SplitFields(",", ','), (V{"", ""}));
+  EXPECT_EQ(SplitFields("", ','), V{});
+  EXPECT_EQ(SplitFields("1\t2", '\t'), (V{"1", "2"}));
 }
 
 }  // namespace
