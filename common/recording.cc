@@ -165,10 +165,11 @@ Recording ReadRecordingCsv(std::istream& in, const std::string& path) {
   rec.has_reference = n_ref == 3;
 
   std::vector<int> lines;  // each sample's line, for CheckRecording's messages
+  std::vector<std::string_view> fields;
   while (std::getline(in, line)) {
     CleanLine(++line_no, &line);
     if (IsBlankOrComment(line)) continue;
-    const std::vector<std::string> fields = SplitFields(line, ',');
+    SplitFieldViews(line, ',', &fields);
     if (fields.size() != header.size())
       throw InputError(path,
                        line_no,

@@ -20,17 +20,26 @@ std::string Lower(std::string s) {
   return s;
 }
 
-std::vector<std::string> SplitFields(const std::string& line, char sep) {
-  std::vector<std::string> out;
-  if (line.empty()) return out;
-  const std::string_view text(line);
+void SplitFieldViews(std::string_view text, char sep, std::vector<std::string_view>* fields) {
+  fields->clear();
+  if (text.empty()) return;
+  auto trim = [](std::string_view s) {
+    while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
+    while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
+    return s;
+  };
   for (size_t start = 0;;) {
     const size_t end = text.find(sep, start);
-    out.push_back(Trim(text.substr(start, end == std::string_view::npos ? end : end - start)));
+    fields->push_back(trim(text.substr(start, end == std::string_view::npos ? end : end - start)));
     if (end == std::string_view::npos) break;
     start = end + 1;
   }
-  return out;
+}
+
+std::vector<std::string> SplitFields(const std::string& line, char sep) {
+  std::vector<std::string_view> views;
+  SplitFieldViews(line, sep, &views);
+  return std::vector<std::string>(views.begin(), views.end());
 }
 
 bool IsBlankOrComment(const std::string& line) {
@@ -57,15 +66,16 @@ std::vector<NumberedLine> ReadNumberedLines(const std::string& path) {
   return lines;
 }
 
-double ParseNumber(const std::string& f,
+double ParseNumber(std::string_view f,
                    const std::string& path,
                    int line,
                    const std::string& column) {
   double v = 0;
   const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
   if (f.empty() || ec != std::errc() || end != f.data() + f.size())
-    throw InputError(path, line, column, "not a number: '" + f + "'");
-  if (!std::isfinite(v)) throw InputError(path, line, column, "value is not finite: '" + f + "'");
+    throw InputError(path, line, column, "not a number: '" + std::string(f) + "'");
+  if (!std::isfinite(v))
+    throw InputError(path, line, column, "value is not finite: '" + std::string(f) + "'");
   return v;
 }
 

@@ -17,6 +17,8 @@ std::string Trim(std::string_view s);
 std::string Lower(std::string s);
 // fields separated by sep, each trimmed; a trailing separator gives an empty last field
 std::vector<std::string> SplitFields(const std::string& line, char sep);
+// the same as views into line (valid while it is), into *fields (reused: no allocation per line)
+void SplitFieldViews(std::string_view line, char sep, std::vector<std::string_view>* fields);
 // blank, or a comment starting with '#'
 bool IsBlankOrComment(const std::string& line);
 // removes a trailing '\r' and, on the first line (line_number 1), a UTF-8 byte order mark
@@ -30,7 +32,7 @@ struct NumberedLine {
 std::vector<NumberedLine> ReadNumberedLines(const std::string& path);
 
 // the whole field as a finite number, else InputError "not a number" / "value is not finite"
-double ParseNumber(const std::string& field,
+double ParseNumber(std::string_view field,
                    const std::string& path,
                    int line,
                    const std::string& column);
