@@ -81,17 +81,7 @@ std::vector<GateCheck> RunGatesChecked(const std::string& path, int jobs) {
     }
     if (n["set"]) {
       // leaf by leaf, so that a nested map overrides only the keys it names
-      std::function<void(const YAML::Node&, const std::string&)> apply =
-          [&](const YAML::Node& node, const std::string& prefix) {
-            for (const auto& kv : node) {
-              const std::string key = prefix + kv.first.as<std::string>();
-              if (kv.second.IsMap())
-                apply(kv.second, key + ".");
-              else
-                SetYamlKey(base, key, YAML::Clone(kv.second));
-            }
-          };
-      apply(n["set"], "");
+      OverlayYaml(base, n["set"], path, "gates." + gate.name + ".set");
     }
     for (uint64_t s : seeds) {
       YAML::Node sc = YAML::Clone(base);

@@ -38,17 +38,6 @@ std::vector<std::string> MetricNames() {
   return names;
 }
 
-// merges `over` into `base` (maps recursively; dotted keys allowed at any level)
-void Overlay(YAML::Node base, const YAML::Node& over, const std::string& prefix) {
-  for (const auto& kv : over) {
-    const std::string key = prefix + kv.first.as<std::string>();
-    if (kv.second.IsMap())
-      Overlay(base, kv.second, key + ".");
-    else
-      SetYamlKey(base, key, YAML::Clone(kv.second));
-  }
-}
-
 std::string CsvHeader(const Sweep& s) {
   std::string h = "trial,seed";
   for (const SweepAxis& a : s.axes) h += "," + a.key;
@@ -296,7 +285,7 @@ Sweep ParseSweep(const std::string& path) {
   }
   if (root["set"]) {
     if (!root["set"].IsMap()) throw ConfigError(path, "set", "expected a map of scenario keys");
-    Overlay(s.base, root["set"], "");
+    OverlayYaml(s.base, root["set"], path, "set");
   }
   const std::vector<std::string> keys = ScenarioKeys();
   if (root["vary"]) {

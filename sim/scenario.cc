@@ -1,5 +1,6 @@
 #include "sim/scenario.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -529,12 +530,47 @@ void SetYamlKey(YAML::Node root, const std::string& dotted_key, const YAML::Node
   std::vector<std::string> parts;
   std::stringstream ss(dotted_key);
   for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
+  if (!dotted_key.empty() && dotted_key.back() == '.') parts.emplace_back();
+  if (parts.empty() || std::find(parts.begin(), parts.end(), "") != parts.end())
+    throw std::invalid_argument("key '" + dotted_key + "' has an empty part");
   YAML::Node cur = root;
   for (size_t i = 0; i + 1 < parts.size(); ++i) {
     if (!cur[parts[i]] || !cur[parts[i]].IsMap()) cur[parts[i]] = YAML::Node(YAML::NodeType::Map);
     cur.reset(cur[parts[i]]);
   }
   cur[parts.back()] = value;
+}
+
+void OverlayYaml(YAML::Node base,
+                 const YAML::Node& over,
+                 const std::string& file,
+                 const std::string& section) {
+  std::function<void(const YAML::Node&, const std::string&)> apply =
+      [&](const YAML::Node& node, const std::string& prefix) {
+        for (const auto& kv : node) {
+          const YAML::Node& k = kv.first;
+          const std::string name = k.IsScalar() ? k.Scalar() : "";
+          if (name.empty() || (!k.Tag().empty() && k.Tag() != "?" && k.Tag() != "!"))
+            throw ConfigError(
+                file,
+                section + (prefix.empty() ? "" : "." + prefix.substr(0, prefix.size() - 1)),
+                "expected plain key names, found " +
+                    (name.empty() ? std::string("an empty or non-scalar key")
+                                  : "the tagged key '" + k.Tag() + " " + name + "'"),
+                k.Mark().line + 1);
+          const std::string key = prefix + name;
+          if (kv.second.IsMap()) {
+            apply(kv.second, key + ".");
+            continue;
+          }
+          try {
+            SetYamlKey(base, key, YAML::Clone(kv.second));
+          } catch (const std::invalid_argument& e) {
+            throw ConfigError(file, section + "." + key, e.what(), k.Mark().line + 1);
+          }
+        }
+      };
+  apply(over, "");
 }
 
 std::vector<std::string> ScenarioKeys() {

@@ -248,8 +248,16 @@ void RejectDuplicateKeys(const YAML::Node& node,
                          const std::string& file,
                          const std::string& path = "");
 
-// Sets a dotted key ("motion.speed") in a YAML tree, creating maps on the way.
+// Sets a dotted key ("motion.speed") in a YAML tree, creating maps on the way. Throws
+// std::invalid_argument for a key with an empty part ("", "a..b", "a.").
 void SetYamlKey(YAML::Node root, const std::string& dotted_key, const YAML::Node& value);
+// Merges the map `over` into `base` leaf by leaf (nested maps override only the keys they name;
+// dotted keys allowed at any level). Throws ConfigError naming file and section for a key that
+// is not a plain non-empty name.
+void OverlayYaml(YAML::Node base,
+                 const YAML::Node& over,
+                 const std::string& file,
+                 const std::string& section);
 
 // Every valid dotted key of a scenario, for error messages and sweep validation.
 std::vector<std::string> ScenarioKeys();

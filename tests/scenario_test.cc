@@ -211,5 +211,31 @@ TEST(ScenarioTest, AnUnusablePathIsAConfigError) {
   EXPECT_THROW(LoadScenario(path), ConfigError);
 }
 
+// found by fuzz/fuzz_scenario: a sweep's (or gate's) `set` key that is empty (a tag alone,
+// "!x:") split into no parts and indexed past them (a crash); every dotted key with an empty
+// part is refused, naming the file and the line
+TEST(ScenarioTest, AnEmptySetKeyIsAConfigErrorNamingTheLine) {
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "elbowcal_empty_set_key.yaml").string();
+  for (const char* set : {"{!eading_model:tude, step: 20}",
+                          "{\"\": 1}",
+                          "{motion: {\"\": 1}}",
+                          "{\"motion..speed\": fast}",
+                          "{\"motion.\": fast}"}) {
+    std::ofstream(path) << "name: s\nbase: {motion: {kind: random}}\nset: " << set << "\n";
+    try {
+      LoadSweep(path);
+      FAIL() << set << " accepted";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(path + ":3"), std::string::npos) << e.what();
+    }
+  }
+  YAML::Node root(YAML::NodeType::Map);
+  EXPECT_THROW(SetYamlKey(root, "", YAML::Node(1)), std::invalid_argument);
+  EXPECT_THROW(SetYamlKey(root, "a..b", YAML::Node(1)), std::invalid_argument);
+  SetYamlKey(root, "a.b", YAML::Node(1));
+  EXPECT_EQ(root["a"]["b"].as<int>(), 1);
+}
+
 }  // namespace
 }  // namespace elbowcal
