@@ -372,7 +372,7 @@ LocalSolution SolveGaussNewton(const ConstraintData& d,
   using Vec6 = Eigen::Matrix<double, 6, 1>;
   // the problem of internal::MinimizeGaussNewton: f = cost / 2; each trial computes the normal
   // equations too, ready for the next step when it is accepted
-  struct Problem {
+  struct Problem : internal::DenseLeastSquares<6> {
     Problem(const ConstraintData& d, const CalibrationParams& options, double abandon_above)
         : d(d),
           loss(RobustLoss::Make(options.loss, options.loss_scale_rad_s)),
@@ -383,15 +383,9 @@ LocalSolution SolveGaussNewton(const ConstraintData& d,
     const CalibrationParams& options;
     double abandon_above;
     LinearHeadingParams params, trial;
-    double cost = 0, trial_cost = 0;
-    Eigen::Matrix<double, 6, 6> H, H_trial;
-    Vec6 g, g_trial;
-    double Objective() const { return 0.5 * cost; }
-    bool Direction(Vec6* dx) const {
-      *dx = internal::DenseStep<6>(H, g);
-      return true;
-    }
-    double Slope(const Vec6& dx) const { return g.dot(dx); }
+    double trial_cost = 0;
+    Eigen::Matrix<double, 6, 6> H_trial;
+    Vec6 g_trial;
     double Try(double alpha, const Vec6& dx) {
       const Vec6 step = alpha * dx;
       trial = params;

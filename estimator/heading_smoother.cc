@@ -675,16 +675,14 @@ double RefineAxes(const ConstraintData& d,
                   bool* converged) {
   using Vec4 = Eigen::Vector4d;
   // the problem of internal::MinimizeGaussNewton: f = cost / 2 in the axes alone
-  struct Problem {
+  struct Problem : internal::DenseLeastSquares<4> {
     Problem(const ConstraintData& d, const std::vector<double>& delta) : d(d) {
       for (double x : delta) c.push_back(std::cos(x)), s.push_back(std::sin(x));
     }
     const ConstraintData& d;
     std::vector<double> c, s;  // cos and sin of delta_k
     SphericalAxis a1, a2, b1, b2;
-    double cost = 0, trial_cost = 0;
-    Eigen::Matrix4d H;
-    Vec4 g;
+    double trial_cost = 0;
     double Evaluate(const SphericalAxis& p1, const SphericalAxis& p2, bool normal_equations) {
       const internal::AxesTangents ax(p1, p2);
       double f = 0;
@@ -702,12 +700,6 @@ double RefineAxes(const ConstraintData& d,
       if (normal_equations) H = H.selfadjointView<Eigen::Lower>();
       return f;
     }
-    double Objective() const { return 0.5 * cost; }
-    bool Direction(Vec4* dx) const {
-      *dx = internal::DenseStep<4>(H, g);
-      return true;
-    }
-    double Slope(const Vec4& dx) const { return g.dot(dx); }
     double Try(double alpha, const Vec4& dx) {
       const Vec4 step = alpha * dx;
       b1 = a1;
@@ -724,7 +716,6 @@ double RefineAxes(const ConstraintData& d,
       cost = Evaluate(a1, a2, true);
     }
     double StepSize(double alpha, const Vec4& dx) const { return alpha * dx.cwiseAbs().maxCoeff(); }
-    bool Abandon(int) const { return false; }
   };
   Problem p(d, delta);
   p.a1 = SphericalAxis::FromVector(*j1);

@@ -141,4 +141,22 @@ Eigen::Matrix<double, N, 1> DenseStep(const Eigen::Matrix<double, N, N>& H,
   return -(H + ridge * Eigen::Matrix<double, N, N>::Identity()).ldlt().solve(g);
 }
 
+// The part of a MinimizeGaussNewton problem that small dense least squares share: the current
+// sum of squares and its normal equations J^T J, J^T e; f = cost / 2. A problem adds Try,
+// Accept and StepSize (and Abandon to stop early).
+template <int N>
+struct DenseLeastSquares {
+  using Vector = Eigen::Matrix<double, N, 1>;
+  double cost = 0;
+  Eigen::Matrix<double, N, N> H;
+  Vector g;
+  double Objective() const { return 0.5 * cost; }
+  bool Direction(Vector* dx) const {
+    *dx = DenseStep<N>(H, g);
+    return true;
+  }
+  double Slope(const Vector& dx) const { return g.dot(dx); }
+  bool Abandon(int) const { return false; }
+};
+
 }  // namespace elbowcal::internal
