@@ -272,6 +272,11 @@ XsensFile ReadXsens(const std::string& path, const ImportOptions& o) {
   x.has_mag = !mag.empty();
   x.has_quat = quat.size() == 4;
 
+  const std::array<std::string, 3> gyr_names = Names(header, gyr),
+                                   acc_names = x.has_acc ? Names(header, acc)
+                                                         : std::array<std::string, 3>{},
+                                   mag_names = x.has_mag ? Names(header, mag)
+                                                         : std::array<std::string, 3>{};
   long long counter_wraps = 0, previous_counter = -1;
   long long time_wraps = 0, previous_fine = -1;
   for (++i; i < lines.size(); ++i) {
@@ -303,14 +308,14 @@ XsensFile ReadXsens(const std::string& path, const ImportOptions& o) {
       x.time_s.push_back(1e-4 * static_cast<double>(c + time_wraps));
     }
     x.gyr.push_back(vec(gyr));
-    CheckRange(x.gyr.back(), kGyroRange, path, ln, Names(header, gyr));
+    CheckRange(x.gyr.back(), kGyroRange, path, ln, gyr_names);
     if (x.has_acc) {
       x.acc.push_back(vec(acc));
-      CheckRange(x.acc.back(), kAccRange, path, ln, Names(header, acc));
+      CheckRange(x.acc.back(), kAccRange, path, ln, acc_names);
     }
     if (x.has_mag) {
       x.mag.push_back(vec(mag));
-      CheckRange(x.mag.back(), kMagRange, path, ln, Names(header, mag));
+      CheckRange(x.mag.back(), kMagRange, path, ln, mag_names);
     }
     if (x.has_quat) {
       const double v[4] = {num(quat[0]), num(quat[1]), num(quat[2]), num(quat[3])};
@@ -458,6 +463,18 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
 
   Recording r;
   r.has_reference = has_ref;
+  // the file's names of a group's three columns, once (not per line)
+  auto names = [&](const char* x, const char* y, const char* z) {
+    return col.count(x)
+               ? std::array<std::string, 3>{header[col.at(x)], header[col.at(y)], header[col.at(z)]}
+               : std::array<std::string, 3>{};
+  };
+  const std::array<std::string, 3> gyr1 = names("gyr1_x", "gyr1_y", "gyr1_z"),
+                                   gyr2 = names("gyr2_x", "gyr2_y", "gyr2_z"),
+                                   acc1 = names("acc1_x", "acc1_y", "acc1_z"),
+                                   acc2 = names("acc2_x", "acc2_y", "acc2_z"),
+                                   mag1 = names("mag1_x", "mag1_y", "mag1_z"),
+                                   mag2 = names("mag2_x", "mag2_y", "mag2_z");
   std::vector<int> sample_lines;
   for (++i; i < lines.size(); ++i) {
     const std::string s = Trim(lines[i].text);
@@ -476,10 +493,6 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
     auto vec = [&](const char* x, const char* y, const char* z) {
       return Eigen::Vector3d(num(x), num(y), num(z));
     };
-    // the file's names of a group's three columns
-    auto names = [&](const char* x, const char* y, const char* z) {
-      return std::array<std::string, 3>{header[col.at(x)], header[col.at(y)], header[col.at(z)]};
-    };
     const double t = num("t") * o.time_scale;
     CheckTimeIncreases(
         !r.t_s.empty(), r.t_s.empty() ? 0.0 : r.t_s.back(), t, path, ln, header[col.at("t")]);
@@ -488,8 +501,8 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
     if (g1) {
       r.w_S1.push_back(vec("gyr1_x", "gyr1_y", "gyr1_z"));
       r.w_S2.push_back(vec("gyr2_x", "gyr2_y", "gyr2_z"));
-      CheckRange(r.w_S1.back(), kGyroRange, path, ln, names("gyr1_x", "gyr1_y", "gyr1_z"));
-      CheckRange(r.w_S2.back(), kGyroRange, path, ln, names("gyr2_x", "gyr2_y", "gyr2_z"));
+      CheckRange(r.w_S1.back(), kGyroRange, path, ln, gyr1);
+      CheckRange(r.w_S2.back(), kGyroRange, path, ln, gyr2);
     }
     if (has_quat) {
       const double a[4] = {num("quat1_w"), num("quat1_x"), num("quat1_y"), num("quat1_z")};
@@ -500,14 +513,14 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
     if (has_acc) {
       r.acc_S1.push_back(vec("acc1_x", "acc1_y", "acc1_z"));
       r.acc_S2.push_back(vec("acc2_x", "acc2_y", "acc2_z"));
-      CheckRange(r.acc_S1.back(), kAccRange, path, ln, names("acc1_x", "acc1_y", "acc1_z"));
-      CheckRange(r.acc_S2.back(), kAccRange, path, ln, names("acc2_x", "acc2_y", "acc2_z"));
+      CheckRange(r.acc_S1.back(), kAccRange, path, ln, acc1);
+      CheckRange(r.acc_S2.back(), kAccRange, path, ln, acc2);
     }
     if (has_mag) {
       r.mag_S1.push_back(vec("mag1_x", "mag1_y", "mag1_z"));
       r.mag_S2.push_back(vec("mag2_x", "mag2_y", "mag2_z"));
-      CheckRange(r.mag_S1.back(), kMagRange, path, ln, names("mag1_x", "mag1_y", "mag1_z"));
-      CheckRange(r.mag_S2.back(), kMagRange, path, ln, names("mag2_x", "mag2_y", "mag2_z"));
+      CheckRange(r.mag_S1.back(), kMagRange, path, ln, mag1);
+      CheckRange(r.mag_S2.back(), kMagRange, path, ln, mag2);
     }
     if (has_ref) {
       r.ref_fe_deg.push_back(num("fe_deg"));

@@ -59,25 +59,34 @@ double Recording::rate_hz() const {
 Recording Recording::Slice(size_t begin, size_t end) const {
   end = std::min(end, size());
   begin = std::min(begin, end);
-  auto cut = [&](const auto& v) {
-    if (v.empty()) return std::decay_t<decltype(v)>();  // an optional column group not present
-    return std::decay_t<decltype(v)>(v.begin() + begin, v.begin() + end);
+  std::vector<size_t> indices(end - begin);
+  for (size_t i = 0; i < indices.size(); ++i) indices[i] = begin + i;
+  return Select(indices);
+}
+
+Recording Recording::Select(const std::vector<size_t>& indices) const {
+  auto pick = [&](const auto& v) {
+    std::decay_t<decltype(v)> out;
+    if (v.empty()) return out;  // an optional column group not present
+    out.reserve(indices.size());
+    for (size_t k : indices) out.push_back(v[k]);
+    return out;
   };
   Recording r;
-  r.t_s = cut(t_s);
-  r.w_S1 = cut(w_S1);
-  r.w_S2 = cut(w_S2);
-  r.q_E1S1 = cut(q_E1S1);
-  r.q_E2S2 = cut(q_E2S2);
-  r.acc_S1 = cut(acc_S1);
-  r.acc_S2 = cut(acc_S2);
-  r.mag_S1 = cut(mag_S1);
-  r.mag_S2 = cut(mag_S2);
+  r.t_s = pick(t_s);
+  r.w_S1 = pick(w_S1);
+  r.w_S2 = pick(w_S2);
+  r.q_E1S1 = pick(q_E1S1);
+  r.q_E2S2 = pick(q_E2S2);
+  r.acc_S1 = pick(acc_S1);
+  r.acc_S2 = pick(acc_S2);
+  r.mag_S1 = pick(mag_S1);
+  r.mag_S2 = pick(mag_S2);
   r.has_reference = has_reference;
   if (has_reference) {
-    r.ref_fe_deg = cut(ref_fe_deg);
-    r.ref_carrying_deg = cut(ref_carrying_deg);
-    r.ref_ps_deg = cut(ref_ps_deg);
+    r.ref_fe_deg = pick(ref_fe_deg);
+    r.ref_carrying_deg = pick(ref_carrying_deg);
+    r.ref_ps_deg = pick(ref_ps_deg);
   }
   return r;
 }
@@ -242,18 +251,22 @@ void CheckRecording(Recording& rec,
     length(rec.ref_carrying_deg.size(), "carrying_deg", false);
     length(rec.ref_ps_deg.size(), "ps_deg", false);
   }
+  // the components' names, once (not per sample)
+  const std::array<std::string, 3> gyr1 = Components("gyr1"), gyr2 = Components("gyr2"),
+                                   acc1 = Components("acc1"), acc2 = Components("acc2"),
+                                   mag1 = Components("mag1"), mag2 = Components("mag2");
   for (size_t k = 0; k < n; ++k) {
     const int line = k < lines.size() ? lines[k] : static_cast<int>(k) + 1;
     CheckTimeIncreases(k > 0, k > 0 ? rec.t_s[k - 1] : 0.0, rec.t_s[k], source, line, "t");
-    CheckRange(rec.w_S1[k], kGyroRange, source, line, Components("gyr1"));
-    CheckRange(rec.w_S2[k], kGyroRange, source, line, Components("gyr2"));
+    CheckRange(rec.w_S1[k], kGyroRange, source, line, gyr1);
+    CheckRange(rec.w_S2[k], kGyroRange, source, line, gyr2);
     if (rec.has_acc()) {
-      CheckRange(rec.acc_S1[k], kAccRange, source, line, Components("acc1"));
-      CheckRange(rec.acc_S2[k], kAccRange, source, line, Components("acc2"));
+      CheckRange(rec.acc_S1[k], kAccRange, source, line, acc1);
+      CheckRange(rec.acc_S2[k], kAccRange, source, line, acc2);
     }
     if (rec.has_mag()) {
-      CheckRange(rec.mag_S1[k], kMagRange, source, line, Components("mag1"));
-      CheckRange(rec.mag_S2[k], kMagRange, source, line, Components("mag2"));
+      CheckRange(rec.mag_S1[k], kMagRange, source, line, mag1);
+      CheckRange(rec.mag_S2[k], kMagRange, source, line, mag2);
     }
     if (rec.has_quat()) {
       rec.q_E1S1[k] = CheckedUnit(rec.q_E1S1[k], source, line, "quat1_w");

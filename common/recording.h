@@ -51,6 +51,8 @@ struct Recording {
   double rate_hz() const;
   // keeps samples [begin, end)
   Recording Slice(size_t begin, size_t end) const;
+  // keeps the samples at these indices, in this order (each < size())
+  Recording Select(const std::vector<size_t>& indices) const;
 };
 
 // A file the user gave us is malformed: carries the file, the line (1-based, 0 if none) and the

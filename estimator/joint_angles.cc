@@ -65,24 +65,13 @@ AxisSigns ResolveAxisSigns(const Recording& rec,
   if (rec.has_reference && zero_index < n && n > kMaxSignSamples) {
     // the signs' agreement with the reference does not need every sample: the zero sample and
     // an even spread of the others, as a recording of their own
-    Recording sub;
-    sub.has_reference = true;
-    std::vector<double> sub_delta;
+    std::vector<size_t> indices = {zero_index};
     const size_t stride = (n + kMaxSignSamples - 1) / kMaxSignSamples;
-    for (size_t m = 0; m <= n; m += stride) {
-      const size_t k = m == 0 ? zero_index : m - 1;
-      if (m > 0 && k == zero_index) continue;
-      sub.t_s.push_back(rec.t_s[k]);
-      sub.q_E1S1.push_back(rec.q_E1S1[k]);
-      sub.q_E2S2.push_back(rec.q_E2S2[k]);
-      sub.ref_fe_deg.push_back(rec.ref_fe_deg[k]);
-      sub.ref_carrying_deg.push_back(rec.ref_carrying_deg[k]);
-      sub.ref_ps_deg.push_back(rec.ref_ps_deg[k]);
-      sub_delta.push_back(delta[k]);
-    }
-    sub.w_S1.assign(sub.t_s.size(), Eigen::Vector3d::Zero());
-    sub.w_S2.assign(sub.t_s.size(), Eigen::Vector3d::Zero());
-    return ResolveAxisSigns(sub, j1, j2, sub_delta, 0);
+    for (size_t k = 0; k < n; k += stride)
+      if (k != zero_index) indices.push_back(k);
+    std::vector<double> sub_delta;
+    for (size_t k : indices) sub_delta.push_back(delta[k]);
+    return ResolveAxisSigns(rec.Select(indices), j1, j2, sub_delta, 0);
   }
   if (rec.has_reference && zero_index < n) {
     // the signs whose zeroed angles agree best with the reference

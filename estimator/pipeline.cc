@@ -181,11 +181,8 @@ void ChooseAmongLines(const Recording& rec,
     // parallel in the world: j_n and so every residual vanish, a perfect but meaningless fit.
     // A real elbow keeps them near perpendicular (|j_n| = cos(carrying angle)): refuse such fits
     double jn2 = 0;
-    for (size_t k = 0; k < n; ++k)
-      jn2 +=
-          1 -
-          std::pow(AxesDot(d, k, cand.j1 / cand.j1.norm(), cand.j2 / cand.j2.norm(), cand.delta[k]),
-                   2);
+    const Eigen::Vector3d u1 = cand.j1.normalized(), u2 = cand.j2.normalized();
+    for (size_t k = 0; k < n; ++k) jn2 += 1 - std::pow(AxesDot(d, k, u1, u2, cand.delta[k]), 2);
     if (jn2 / n < params.min_mean_jn2) continue;
     candidates.push_back(std::move(cand));
   }
@@ -308,13 +305,11 @@ void ChooseSmoother(const Recording& rec,
   // from the line's axes first, when the line is an answer: where the evidence asks for no more
   // than the line, the seed's line it is (the same model, estimated jointly with the axes;
   // refining would keep q = 0 and no jumps), and no other start is needed
-  SmootherFit best;
-  bool have_fit = false;
+  SmootherFit best;  // from the line's axes when the line is usable
   std::vector<AxesStart> starts;
   if (line.converged) starts.push_back(StartOf(line));
   if (line.usable()) {
     best = fit_from(starts.front(), params.smoother);
-    have_fit = true;
     if (params.heading_model == HeadingModel::kAuto && straight(best)) {
       r.smoother = best.heading;
       r.heading_model = "linear";
@@ -338,7 +333,7 @@ void ChooseSmoother(const Recording& rec,
     }
   }
   const bool line_start = line.converged && best_start == 0;
-  if (!have_fit || !line_start) best = fit_from(starts[best_start], params.smoother);
+  if (!line.usable() || !line_start) best = fit_from(starts[best_start], params.smoother);
   RefineSmootherFit(d, params, &best);
   r.smoother = best.heading;
   r.heading_model = "smoother";

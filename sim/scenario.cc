@@ -10,6 +10,8 @@
 #include <set>
 #include <sstream>
 
+#include "common/text_fields.h"
+
 namespace elbowcal {
 namespace {
 
@@ -527,10 +529,7 @@ Scenario LoadScenario(const std::string& path) {
 }
 
 void SetYamlKey(YAML::Node root, const std::string& dotted_key, const YAML::Node& value) {
-  std::vector<std::string> parts;
-  std::stringstream ss(dotted_key);
-  for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
-  if (!dotted_key.empty() && dotted_key.back() == '.') parts.emplace_back();
+  const std::vector<std::string> parts = SplitFields(dotted_key, '.');
   if (parts.empty() || std::find(parts.begin(), parts.end(), "") != parts.end())
     throw std::invalid_argument("key '" + dotted_key + "' has an empty part");
   YAML::Node cur = root;
