@@ -335,6 +335,16 @@ void ChooseSmoother(const Recording& rec,
   const bool line_start = line.converged && best_start == 0;
   if (!line.usable() || !line_start) best = fit_from(starts[best_start], params.smoother);
   RefineSmootherFit(d, params, &best);
+  // the smoother's models contain the line (q = 0, no jumps): a fit that did not converge or
+  // fits worse than a usable line failed (blocks of a single sample at 10 Hz, say); the line
+  // stands
+  if (params.heading_model == HeadingModel::kAuto && line.usable() &&
+      (!best.axes_converged || best.heading.cost > line.cost)) {
+    r.heading_model = "linear";
+    r.heading.delta_rad.resize(n);
+    for (size_t k = 0; k < n; ++k) r.heading.delta_rad[k] = line.Delta(rec.t_s[k]);
+    return;
+  }
   r.smoother = best.heading;
   r.heading_model = "smoother";
   r.heading.delta_rad = best.heading.delta_rad;

@@ -559,6 +559,23 @@ TEST(AxisSignsTest, ReferenceAnglesFixTheSignsOfLongRecordingsToo) {
   }
 }
 
+// at 10 Hz the smoother's 0.1 s blocks hold one sample each and its fit fails (RMS residual
+// 0.4 rad/s, not converged); auto keeps the usable line instead of refusing the recording
+TEST(CalibrationTest, AutoKeepsAUsableLineWhereTheSmootherFails) {
+  Scenario sc = DefaultScenario();
+  sc.seed = 2;
+  sc.motion.kind = "random";
+  sc.motion.duration_s = 40;
+  sc.motion.rate_hz = 10;
+  const Trial line = RunTrial(sc, SeedMethod());
+  ASSERT_TRUE(line.result.calibration.usable()) << line.result.calibration.reason;
+  const Trial automatic = RunTrial(sc);
+  ASSERT_TRUE(automatic.result.calibration.usable()) << automatic.result.calibration.reason;
+  EXPECT_LT(automatic.metrics.axis1_err_deg, kAxisTolDeg);
+  EXPECT_LT(automatic.metrics.axis2_err_deg, kAxisTolDeg);
+  EXPECT_LE(automatic.result.calibration.rms_residual, line.result.calibration.rms_residual);
+}
+
 TEST(HeadingPhaseTest, RecurrenceStaysOnTheExactPhaseAcrossResyncs) {
   // cos and sin of a t + b along 1000 uniform samples, by the rotation recurrence with a resync
   // every kResync samples: within 1e-13 of the exact values, also right after each resync; and
