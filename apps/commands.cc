@@ -350,6 +350,12 @@ int RunCalibrate() {
              r.heading_model,
              r.knot_spacing_s > 0 ? fmt::format(", knots every {:.1f} s", r.knot_spacing_s) : "",
              detail.empty() ? "" : " (" + detail + ")");
+  if (!r.screening.held_samples.empty())
+    fmt::print(
+        "held          {} samples bridged (a dropout's repeats; first: sample {}, t = {:.3f} s)\n",
+        r.screening.held_samples.size(),
+        r.screening.held_samples.front(),
+        rec.t_s[r.screening.held_samples.front()]);
   if (!r.screening.spike_samples.empty())
     fmt::print("despiked      {} gyro samples (first: sample {}, t = {:.3f} s)\n",
                r.screening.spike_samples.size(),

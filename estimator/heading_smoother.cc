@@ -207,7 +207,10 @@ struct SmootherRun {
   double effective_parameters = 0;
   double sigma2 = 0;
   double held_out_cost = 0;  // sum of e_k^2 over the held-out blocks' samples
-  double nats = 0;           // the data's cost: constraint and carrying angle, in nats
+  double carrying_nats = 0;  // the carrying angle's cost [nats]
+  // the data's cost in nats at a given noise variance (runs compared at the same one: each run
+  // re-estimates its own from its residuals, which would absorb a worse fit)
+  double Nats(double sigma2_common) const { return cost / (2 * sigma2_common) + carrying_nats; }
 };
 
 // e_k and de/ddelta at delta; with h: also h_k = u . Rz(delta) v2 and dh/ddelta
@@ -384,7 +387,7 @@ SmootherRun RunSmoother(const ConstraintData& d,
     run.cost = cost;
     run.effective_parameters = peff;
     run.held_out_cost = held;
-    run.nats = cost / (2 * sigma2) + carrying_nats;
+    run.carrying_nats = carrying_nats;
     // the noise variance for the next pass, from the residuals (degrees of freedom removed)
     const double n = static_cast<double>(d.size());
     run.sigma2 = sigma2;
@@ -414,6 +417,7 @@ void HeadingSmootherParams::Validate() const {
   if (!(path_rate_deg_s > 0)) fail("path_rate_deg_s", "must be > 0");
   if (!(path_jump_cost > 0)) fail("path_jump_cost", "must be > 0");
   if (!(jump_std_deg > 0)) fail("jump_std_deg", "must be > 0");
+  if (!(jump_margin_s >= 0)) fail("jump_margin_s", "must be >= 0");
   if (iterations < 1) fail("iterations", "must be >= 1");
   if (!(carrying_std_deg >= 0)) fail("carrying_std_deg", "must be >= 0");
   if (!(cv_stop >= 0)) fail("cv_stop", "must be >= 0");
@@ -548,6 +552,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
   const bool have_jumps =
       p.allow_jumps && std::find(path.jump.begin(), path.jump.end(), true) != path.jump.end();
 
+  const std::vector<bool> candidates = path.jump;
   std::vector<double> qs;
   if (p.fixed_q >= 0) {
     qs = {p.fixed_q};
@@ -615,13 +620,13 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
   const Model& m = models[chosen];
   SmootherRun run = m.run;
   if (m.jumps) {
-    // each jump (adjacent jump blocks within half a second are one) must pay for itself: without
-    // it the fit's cost must rise by more than the path search's jump cost (in the inflated
+    // each jump (adjacent jump blocks within a second are one) must pay for itself: without
+    // it the fit's cost must rise by more than the path search's jump cost (in the fit's inflated
     // variance), else it goes (a jump where the data cannot tell two branches apart, say)
     std::vector<std::pair<size_t, size_t>> events;  // [first, last] block
     for (size_t i = 0; i < nb; ++i) {
       if (!path.jump[i]) continue;
-      if (!events.empty() && b.t[i] - b.t[events.back().second] < 0.5)
+      if (!events.empty() && b.t[i] - b.t[events.back().second] < 1.0)
         events.back().second = i;
       else
         events.push_back({i, i});
@@ -631,12 +636,71 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
       for (size_t i = first; i <= last; ++i) without[i] = false;
       const SmootherRun trial = RunSmoother(
           d, f, b, run.x, m.q, &without, path.sigma2, inflation, carrying, p, nullptr, 2);
-      if (trial.nats - run.nats < p.path_jump_cost) {
+      if (trial.Nats(run.sigma2) - run.Nats(run.sigma2) < p.path_jump_cost) {
         path.jump = without;
         run = trial;
       }
     }
+    // a kept jump must be a step of the heading. Within one the blocks' line fits poorly (delta
+    // sweeps tens of degrees in a block), so the path may pass through the cost's other branch
+    // there; and an event whose net step the rates on either side explain is no jump but an
+    // excursion that returns: held samples of a dropout, a spike. Each event is fitted again from
+    // the straight way between its neighbours: an excursion without its jump; a jump whose fit
+    // departs from the straight way by more than its step (a detour) from the straight way,
+    // the others where it fits better. A jump within jump_margin_s of an end has too little data
+    // on that side to be told from an artifact: it is not modelled.
+    const double tau = std::max(p.path_rate_deg_s * kDegToRad * p.block_s, 2 * kPi / p.grid_states);
+    for (const auto& [first, last] : events) {
+      if (!path.jump[first]) continue;
+      std::vector<bool> without = path.jump;
+      for (size_t i = first; i <= last; ++i) without[i] = false;
+      const size_t lo = first >= 3 ? first - 3 : 0, hi = std::min(nb - 1, last + 3);
+      const bool at_start = b.t[first] - b.t.front() < p.jump_margin_s;
+      if (at_start || b.t.back() - b.t[last] < p.jump_margin_s) {
+        // without the jump, from where the fit is and from the inner side's line carried to the
+        // end (the end's few blocks may sit on the other branch): the better
+        path.jump = without;
+        std::vector<Vec3> x = run.x;
+        const size_t from = at_start ? hi : lo;
+        for (size_t i = at_start ? 0 : lo + 1; i < (at_start ? hi : nb); ++i)
+          x[i] = Vec3(x[from][0] + x[from][1] * (b.t[i] - b.t[from]), x[from][1], x[from][2]);
+        const SmootherRun stay =
+            RunSmoother(d, f, b, run.x, m.q, &without, path.sigma2, inflation, carrying, p);
+        const SmootherRun extended =
+            RunSmoother(d, f, b, x, m.q, &without, path.sigma2, inflation, carrying, p);
+        run = extended.Nats(stay.sigma2) < stay.Nats(stay.sigma2) ? extended : stay;
+        continue;
+      }
+      std::vector<Vec3> x = run.x;
+      const double step = WrapPi(x[hi][0] - x[lo][0]);
+      const double shift = x[lo][0] + step - x[hi][0];  // a whole turn where the path went round
+      const double rate = step / (b.t[hi] - b.t[lo]);
+      double excursion = 0;
+      for (size_t i = lo + 1; i < nb; ++i) {
+        if (i < hi) {
+          x[i][0] = x[lo][0] + rate * (b.t[i] - b.t[lo]);
+          x[i][1] = rate;
+          excursion = std::max(excursion, std::abs(run.x[i][0] - x[i][0]));
+        } else {
+          x[i][0] += shift;
+        }
+      }
+      // the step beyond what the rates on either side carry; below the path search's smallest
+      // jump it is no jump
+      const double carried = 0.5 * (run.x[lo][1] + run.x[hi][1]) * (b.t[hi] - b.t[lo]);
+      if (std::abs(step - carried) < 2 * tau) {
+        path.jump = without;
+        run = RunSmoother(d, f, b, x, m.q, &without, path.sigma2, inflation, carrying, p);
+        continue;
+      }
+      const SmootherRun straight =
+          RunSmoother(d, f, b, x, m.q, &path.jump, path.sigma2, inflation, carrying, p);
+      if (excursion > std::abs(step) || straight.Nats(run.sigma2) < run.Nats(run.sigma2))
+        run = straight;
+    }
   }
+  for (size_t i = 0; i < nb && have_jumps; ++i)
+    if (candidates[i]) out.candidate_jump_t_rel_s.push_back(b.t[i]);
   out.delta_rad = PerSample(d, b, run.x);
   out.q_rad2_s3 = m.q;
   if (m.jumps)

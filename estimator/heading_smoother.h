@@ -38,6 +38,7 @@ struct HeadingSmootherParams {
   double path_rate_deg_s = 50.0;  // the path search's typical rate (tau = rate * block_s)
   double path_jump_cost = 40.0;   // the path search's cost of a jump [nats]
   double jump_std_deg = 90.0;     // prior std of a jump's size
+  double jump_margin_s = 0.5;     // no jump is modelled this close to either end [s]
   // the carrying angle is constant (a 2-DoF joint): u . Rz(delta) v2 = sin(beta) per block, with
   // this std [deg] (beta estimated with delta; the path search takes its path's median); 0: the
   // constraint alone. It tells the two branches of the periodic cost apart, and holds delta
@@ -62,10 +63,13 @@ struct HeadingSmootherResult {
   std::vector<double> delta_rad;     // per sample, continuous (unwrapped)
   double q_rad2_s3 = 0;              // the chosen rate-change intensity
   std::vector<double> jump_t_rel_s;  // blocks where a jump is modelled (t_rel, ConstraintData)
-  double sigma_rad_s = 0;            // residual noise std of the fit
-  double cv_cost = 0;                // its cross-validation score [rad^2/s^2]
-  double effective_parameters = 0;   // sum over blocks of data information x posterior variance
-  double cost = 0;                   // sum of squared residuals [rad^2/s^2]
+  // the jumps the path (or the start) offered, modelled or not: where a later fit with better
+  // axes may find that they pay for themselves
+  std::vector<double> candidate_jump_t_rel_s;
+  double sigma_rad_s = 0;           // residual noise std of the fit
+  double cv_cost = 0;               // its cross-validation score [rad^2/s^2]
+  double effective_parameters = 0;  // sum over blocks of data information x posterior variance
+  double cost = 0;                  // sum of squared residuals [rad^2/s^2]
   // every model tried: q, jumps used, cross-validation score
   struct Tried {
     double q_rad2_s3;

@@ -254,16 +254,15 @@ void RefineSmootherFit(const ConstraintData& d, const PipelineParams& params, Sm
   HeadingSmootherParams fixed = params.smoother;
   fixed.fixed_q = fit->heading.q_rad2_s3;
   fixed.search_path = false;
-  // where the first fit chose no jumps, none are tried again
-  fixed.allow_jumps = !fit->heading.jump_t_rel_s.empty();
+  // the first fit's candidate jumps are offered again in every round (with better axes a jump
+  // the first fit did not model may pay for itself); where it had none, none are tried
+  const std::vector<double> candidates = fit->heading.candidate_jump_t_rel_s;
+  fixed.allow_jumps = params.smoother.allow_jumps && !candidates.empty();
   for (int round = 0; round < params.smoother_axes_rounds; ++round) {
     fit->axes_converged = false;
     RefineAxes(d, fit->heading.delta_rad, 20, &fit->j1, &fit->j2, &fit->axes_converged);
-    fit->heading = SmoothHeading(d,
-                                 PrepareFixedAxes(d, fit->j1, fit->j2),
-                                 fixed,
-                                 fit->heading.delta_rad,
-                                 fit->heading.jump_t_rel_s);
+    fit->heading = SmoothHeading(
+        d, PrepareFixedAxes(d, fit->j1, fit->j2), fixed, fit->heading.delta_rad, candidates);
   }
   fit->heading.tried = tried;  // what the choice of q was made from
 }

@@ -47,6 +47,7 @@ void ScreeningParams::Validate() const {
   auto fail = [](const char* field, const char* why) {
     throw std::invalid_argument(std::string("screening: ") + field + " " + why);
   };
+  if (min_held < 1) fail("min_held", "must be >= 1");
   if (!(spike_mads > 0)) fail("spike_mads", "must be > 0");
   if (!(spike_min_rad_s >= 0)) fail("spike_min_rad_s", "must be >= 0");
   if (!(max_rate_mismatch > 0)) fail("max_rate_mismatch", "must be > 0");
@@ -104,11 +105,58 @@ double RateMismatch(const std::vector<double>& t,
   return Median(err) / std::max(Median(mag), 1e-300);
 }
 
+// One sensor's held runs bridged; their samples appended to *held.
+void BridgeHolds(const std::vector<double>& t,
+                 std::vector<Eigen::Vector3d>* w,
+                 std::vector<Eigen::Quaterniond>* q,
+                 std::vector<Eigen::Vector3d>* acc,
+                 std::vector<Eigen::Vector3d>* mag,
+                 size_t min_held,
+                 std::vector<size_t>* held) {
+  const size_t n = w->size();
+  auto repeats = [&](size_t k) {
+    return (*w)[k] == (*w)[k - 1] && (q->empty() || (*q)[k].coeffs() == (*q)[k - 1].coeffs()) &&
+           (acc->empty() || (*acc)[k] == (*acc)[k - 1]) &&
+           (mag->empty() || (*mag)[k] == (*mag)[k - 1]);
+  };
+  for (size_t k = 1; k < n;) {
+    if (!repeats(k)) {
+      ++k;
+      continue;
+    }
+    size_t end = k;  // the run is [k, end)
+    while (end < n && repeats(end)) ++end;
+    if (end - k >= min_held && end < n) {
+      const size_t a = k - 1;  // the last sample before the hold, and end the first after
+      const double span = t[end] - t[a];
+      for (size_t i = k; i < end; ++i) {
+        const double u = (t[i] - t[a]) / span;
+        auto lerp = [&](std::vector<Eigen::Vector3d>* v) {
+          if (!v->empty()) (*v)[i] = (1 - u) * (*v)[a] + u * (*v)[end];
+        };
+        lerp(w);
+        lerp(acc);
+        lerp(mag);
+        if (!q->empty()) (*q)[i] = (*q)[a].slerp(u, (*q)[end]);
+        held->push_back(i);
+      }
+    }
+    k = end;
+  }
+}
+
 ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) {
   p.Validate();
   ScreeningResult out;
   out.recording = rec;
   Recording& r = out.recording;
+  if (p.bridge_holds) {
+    BridgeHolds(r.t_s, &r.w_S1, &r.q_E1S1, &r.acc_S1, &r.mag_S1, p.min_held, &out.held_samples);
+    BridgeHolds(r.t_s, &r.w_S2, &r.q_E2S2, &r.acc_S2, &r.mag_S2, p.min_held, &out.held_samples);
+    std::sort(out.held_samples.begin(), out.held_samples.end());
+    out.held_samples.erase(std::unique(out.held_samples.begin(), out.held_samples.end()),
+                           out.held_samples.end());
+  }
   if (p.despike) {
     Despike(&r.w_S1, p, &out.spike_samples);
     Despike(&r.w_S2, p, &out.spike_samples);

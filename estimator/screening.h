@@ -8,6 +8,14 @@
 // data nothing is replaced (the threshold sits far above what smooth motion gives); each
 // replacement is reported with its sample.
 //
+// Held samples (a dropout: a wireless sensor that repeats its last packet): runs of at least
+// min_held samples whose gyro and quaternion (and accelerometer, magnetometer where present)
+// repeat the previous sample exactly. No sensor in motion repeats seven floating-point values;
+// the constraint would read the hold as the sensor stopping while the other moves, and the heading
+// model as a heading excursion. They are bridged: gyro, accelerometer and magnetometer linearly,
+// the orientation by slerp between the samples on either side (a hold at the end stays). At rest
+// the bridge equals the hold.
+//
 // Gyro and orientation agree: over intervals of about interval_s, the rotation the orientations
 // imply, r_q = 2 log(q_ES(k)^-1 q_ES(k+m)) (S coordinates at k), is compared with the gyro's
 // integrated rotation r_g over the same interval, as the median of |r_q - r_g| over the median
@@ -27,6 +35,8 @@
 namespace elbowcal {
 
 struct ScreeningParams {
+  bool bridge_holds = true;
+  size_t min_held = 2;  // repeated samples in a row that are a hold
   bool despike = true;
   double spike_mads = 8.0;       // Hampel threshold in scaled MADs of the +-2 window
   double spike_min_rad_s = 0.5;  // and at least this far from the window's median [rad/s]
@@ -42,6 +52,7 @@ struct ScreeningParams {
 struct ScreeningResult {
   Recording recording;                // the recording with gyro spikes replaced
   std::vector<size_t> spike_samples;  // sample indices (0-based) replaced, either sensor
+  std::vector<size_t> held_samples;   // held samples bridged (0-based), either sensor
   // median relative gyro vs orientation mismatch of each sensor, as given (-1: not judged)
   double rate_mismatch[2] = {-1, -1};
   bool conventions_ok = true;

@@ -49,6 +49,7 @@ std::string PipelineResultToJson(const PipelineResult& r,
                           {"ps", JsonNumber(c.axis_spread.ps_deg)}};
   j["rate_mismatch"] = JsonArray(r.screening.rate_mismatch, 2);
   j["despiked_samples"] = r.screening.spike_samples;
+  j["held_samples"] = r.screening.held_samples;
   j["heading_model"] = r.heading_model;
   if (!r.smoother.delta_rad.empty()) {
     const HeadingSmootherResult& h = r.smoother;

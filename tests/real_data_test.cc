@@ -201,6 +201,35 @@ TEST(ScreeningTest, OneLargeSpikeIsReplacedAndNamed) {
   EXPECT_TRUE(clean.spike_samples.empty());
 }
 
+// a dropout (every signal of a sensor held for 0.1 s, as a wireless sensor repeats its last
+// packet) is found and bridged: each held sample named, the bridge nearer the truth than the hold
+TEST(ScreeningTest, DropoutsAreBridged) {
+  Scenario sc = DefaultScenario();
+  sc.seed = 3;
+  sc.sensors.artifacts.dropouts_per_s = 0.5;
+  const Simulation sim = Simulate(sc);
+  ASSERT_GT(sim.truth.artifact_samples, 10u);
+  const ScreeningResult s = ScreenRecording(sim.recording);
+  // (the truth counts a sample held on both sensors twice, the screening names it once)
+  EXPECT_LE(s.held_samples.size(), sim.truth.artifact_samples);
+  EXPECT_GE(s.held_samples.size(), sim.truth.artifact_samples * 9 / 10);
+  double held = 0, bridged = 0;
+  for (size_t k : s.held_samples) {
+    for (int i = 0; i < 2; ++i) {
+      const Eigen::Vector3d& truth = i == 0 ? sim.truth.w_S1[k] : sim.truth.w_S2[k];
+      held += ((i == 0 ? sim.recording.w_S1[k] : sim.recording.w_S2[k]) - truth).squaredNorm();
+      bridged += ((i == 0 ? s.recording.w_S1[k] : s.recording.w_S2[k]) - truth).squaredNorm();
+    }
+  }
+  EXPECT_LT(bridged, held / 4);
+  const TrialOutput t = RunTrial(sc);
+  ASSERT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+  EXPECT_LT(std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg), 1.0);
+  EXPECT_LT(t.metrics.fe_rms_deg, 1.0);
+  // a sensor at rest that repeats a sample or two is no dropout; clean data have no holds
+  EXPECT_TRUE(ScreenRecording(Simulate(DefaultScenario()).recording).held_samples.empty());
+}
+
 // heading offsets as they are indoors
 struct HeadingCase {
   double fe_rms_deg, delta_rms_deg, axis_deg;
@@ -226,9 +255,8 @@ HeadingCase RunHeading(const Scenario& sc) {
 }
 
 TEST(IndoorHeadingTest, TwoSuddenJumps) {
-  // two jumps of 30 to 90 deg within 0.3 s in 30 s of pick-and-place (measured medians over 6
-  // seeds: FE RMS 0.95 deg, axes 0.5 deg; delta RMS 4.7 deg, above the 2 deg: the error
-  // sits in the jumps' transitions)
+  // two jumps of 30 to 90 deg within 0.3 s in 30 s of pick-and-place (measured over 6 seeds:
+  // medians FE RMS 0.4 deg, axes 0.3 deg, delta RMS 1.0 deg; worst delta RMS 1.5 deg)
   std::vector<HeadingCase> v;
   for (uint64_t seed = 1; seed <= 6; ++seed) {
     Scenario sc = DefaultScenario();
@@ -237,11 +265,37 @@ TEST(IndoorHeadingTest, TwoSuddenJumps) {
     sc.heading.preset = "";
     sc.heading.s2 = {.kind = "jumps", .transition_s = 0.3};
     v.push_back(RunHeading(sc));
+    EXPECT_LE(v.back().delta_rms_deg, 3.0) << "seed " << seed;
   }
   const HeadingCase m = Median(v);
   EXPECT_LE(m.fe_rms_deg, 1.5);
   EXPECT_LE(m.axis_deg, 1.5);
-  EXPECT_LE(m.delta_rms_deg, 7.0);
+  EXPECT_LE(m.delta_rms_deg, 2.0);
+}
+
+// Within a jump the blocks' line fits poorly and the path search passed through the other branch
+// of the periodic cost for 0.2 s (seed 10 of the heading_jumps sweep: delta RMS 10.5 deg, FE RMS
+// 7.5 deg); at the ends of a fast sinusoid it started on the other branch (heading_period, 10 s,
+// seed 3: FE RMS 119 deg, answered). Measured now: delta 1.2 / 1.4 deg, FE 0.9 deg.
+TEST(IndoorHeadingTest, NoOtherBranchInAJumpOrAtTheEnds) {
+  for (double size_deg : {60.0, 90.0}) {
+    Scenario sc = DefaultScenario();
+    sc.seed = 10;
+    sc.motion.duration_s = 30;
+    sc.heading.preset = "";
+    sc.heading.s2 = {.kind = "jumps", .transition_s = 0.3, .jump_min_deg = size_deg};
+    const HeadingCase c = RunHeading(sc);
+    EXPECT_LT(c.delta_rms_deg, 2.5) << size_deg;
+    EXPECT_LT(c.fe_rms_deg, 1.0) << size_deg;
+  }
+  Scenario sc = DefaultScenario();
+  sc.seed = 3;
+  sc.motion.speed = "slow";
+  sc.heading.preset = "";
+  sc.heading.s2 = {.kind = "sinusoid", .amplitude_deg = 80, .period_s = 10};
+  const HeadingCase c = RunHeading(sc);
+  EXPECT_LT(c.delta_rms_deg, 3.0);
+  EXPECT_LT(c.fe_rms_deg, 3.0);
 }
 
 TEST(IndoorHeadingTest, WanderingHeadingWithinOneAndAHalfOfASlowDrift) {
@@ -376,12 +430,12 @@ TEST(OtherGeneratorTest, MechanicalChainWithNineDimensionalHeading) {
       fe_rms_line = l.angles.fe_deg.empty() ? 1e9 : Rms(l.angles.fe_deg, rec.ref_fe_deg);
     }
   }
-  // measured: FE RMS 0.14 deg with the drift; 3.5 deg with the indoor heading (the seed's line:
-  // 34 deg). Not the 1.5x of the drift: delta stays 3.1 deg RMS off (the jump is smoothed,
-  // not modelled, here) and its error at the first sample becomes a constant FE offset through
-  // the zero point of eqs. (14), (15) (README, known limits)
+  // measured: FE RMS 0.14 deg with the drift; 1.8 deg with the indoor heading (the seed's line:
+  // 34 deg; 3.5 deg before the jump was modelled). Not the 1.5x of the drift: delta is
+  // 1.0 deg RMS off, and its error at the first sample (the smoother's edge) becomes a constant FE
+  // offset of 1.5 deg through the zero point of eqs. (14), (15) (README, known limits)
   EXPECT_LT(fe_rms[0], 1.0);
-  EXPECT_LT(fe_rms[1], 6.0);
+  EXPECT_LT(fe_rms[1], 3.0);
   EXPECT_LT(fe_rms[1], fe_rms_line / 2) << "the seed's line: " << fe_rms_line;
 }
 
