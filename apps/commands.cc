@@ -153,9 +153,15 @@ int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
   if (!last.ready) {
     std::cerr << fmt::format(
         "elbowcal: {}: online calibration not usable at the end of the recording "
-        "(identifiable: {})\n",
+        "(identifiable: {}{})\n",
         o.recording,
-        last.identifiable);
+        last.identifiable,
+        last.axis_spread.max_deg() > op.calibration.max_axis_spread_deg
+            ? fmt::format("; the axes' spread on the last window is {:.1f} deg, limit {:.1f} "
+                          "deg, option --max-axis-spread",
+                          last.axis_spread.max_deg(),
+                          op.calibration.max_axis_spread_deg)
+            : "");
     return 3;
   }
   std::string csv = "t,fe_deg,carrying_deg,ps_deg,delta_deg,j1_x,j1_y,j1_z,j2_x,j2_y,j2_z,ready\n";
@@ -182,6 +188,9 @@ int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
   j["j1"] = {last.j1_S1.x(), last.j1_S1.y(), last.j1_S1.z()};
   j["j2"] = {last.j2_S2.x(), last.j2_S2.y(), last.j2_S2.z()};
   j["identifiable"] = last.identifiable;
+  j["axis_spread_deg"] = {{"time", JsonNumber(last.axis_spread.time_deg)},
+                          {"fe", JsonNumber(last.axis_spread.fe_deg)},
+                          {"ps", JsonNumber(last.axis_spread.ps_deg)}};
   j["window_s"] = op.window_s;
   j["update_s"] = op.update_s;
   j["updates"] = run.updates;
@@ -201,6 +210,11 @@ int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
       "j1 (S1)       [{:+.4f} {:+.4f} {:+.4f}]\n", last.j1_S1.x(), last.j1_S1.y(), last.j1_S1.z());
   fmt::print(
       "j2 (S2)       [{:+.4f} {:+.4f} {:+.4f}]\n", last.j2_S2.x(), last.j2_S2.y(), last.j2_S2.z());
+  fmt::print("axis spread   {:.2f} deg on the last window (time {:.2f}, FE {:.2f}, PS {:.2f})\n",
+             last.axis_spread.max_deg(),
+             last.axis_spread.time_deg,
+             last.axis_spread.fe_deg,
+             last.axis_spread.ps_deg);
   fmt::print("converged     {} (axes within 2 deg of the offline solution from then on)\n",
              std::isnan(run.convergence_s) ? std::string("never")
                                            : fmt::format("after {:.2f} s", run.convergence_s));

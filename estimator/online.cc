@@ -85,6 +85,7 @@ OnlineEstimate OnlineCalibrator::Push(const OnlineSample& raw) {
   }
   est.ready = st.have_fit && st.identifiable;
   est.identifiable = st.identifiable;
+  est.axis_spread = st.axis_spread;
   if (!st.have_fit) return est;
   est.j1_S1 = st.j1;
   est.j2_S2 = st.j2;
@@ -191,6 +192,23 @@ void OnlineCalibrator::Refit() {
   r.b_rad = best.params.b_rad;
   r.converged = true;
   Diagnose(window_, o, &r);
+  st.axis_spread = AxisSpread{};  // computed for the fits that pass the other checks
+  if (r.identifiable) {
+    // the offline verdict's axis spread, on the window: clusters by time, FE and PS angle (the
+    // neutral-pose angles of eqs. (11), (12): a zero point only shifts the clusters' bounds)
+    const size_t n = st.count;
+    std::vector<double> delta(n), fe(n), ps(n);
+    const SegmentAlignment align = SegmentAlignment::FromAxes(r.j1_S1, r.j2_S2);
+    for (size_t k = 0; k < n; ++k) {
+      const size_t i = (st.head + k) % cap;
+      delta[k] = r.a_rad_s * window_.t_rel_s[k] + r.b_rad;
+      const EulerZXY e = align.Angles(samples_[i].q_E1S1, samples_[i].q_E2S2, delta[k]);
+      fe[k] = e.alpha_rad * kRadToDeg;
+      ps[k] = e.gamma_rad * kRadToDeg;
+    }
+    st.axis_spread = AxisSpreadOf(window_, r.j1_S1, r.j2_S2, delta, fe, ps);
+    if (st.axis_spread.max_deg() > o.max_axis_spread_deg) r.identifiable = false;
+  }
   st.identifiable = r.identifiable;
   st.fit = best.params;
   st.fit_t_ref_s = window_.t_ref_s;

@@ -188,6 +188,7 @@ py::dict EstimateToDict(const OnlineEstimate& e) {
   py::dict d;
   d["ready"] = e.ready;
   d["identifiable"] = e.identifiable;
+  d["axis_spread_deg"] = e.axis_spread.max_deg();  // of the last refit's window
   d["updated"] = e.updated;
   d["j1"] = Rows(std::vector<Eigen::Vector3d>{e.j1_S1}).attr("reshape")(3);
   d["j2"] = Rows(std::vector<Eigen::Vector3d>{e.j2_S2}).attr("reshape")(3);

@@ -280,6 +280,37 @@ TEST(OnlineTest, UsesTheReferenceAnglesForSignsAndZeroPoint) {
   }
 }
 
+// the offline verdict's axis spread on each window: rigid mounts are ready with a spread of a few
+// tenths of a degree; a loose mount (2 deg RMS, seed 2: its windows pass the other checks) is not
+// ready where its axes spread beyond the limit, and no ready estimate has a spread above it
+TEST(OnlineTest, AxisSpreadIsPartOfTheVerdict) {
+  auto run = [](double loose_deg) {
+    Scenario sc = DefaultScenario();
+    sc.seed = 2;
+    sc.motion.kind = "random";
+    sc.motion.duration_s = 30;
+    sc.heading.preset = "";
+    sc.mounting.s2.loose_deg = loose_deg;
+    const Simulation sim = Simulate(sc);
+    return RunOnline(
+        sim.recording, OnlineParams{}, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitY());
+  };
+  const OnlineRun rigid = run(0);
+  EXPECT_TRUE(rigid.estimates.back().ready);
+  EXPECT_LT(rigid.estimates.back().axis_spread.max_deg(), 1.0);
+  const OnlineRun loose = run(2);
+  const double limit = CalibrationParams{}.max_axis_spread_deg;
+  int refused_by_spread = 0;
+  for (const OnlineEstimate& e : loose.estimates) {
+    if (e.ready) {
+      EXPECT_LE(e.axis_spread.max_deg(), limit);
+    }
+    if (e.updated && !e.identifiable && e.axis_spread.max_deg() > limit) ++refused_by_spread;
+  }
+  EXPECT_GT(refused_by_spread, 0);
+  EXPECT_FALSE(loose.estimates.back().ready);
+}
+
 TEST(OnlineTest, ResetEqualsAFreshInstance) {
   const Simulation sim = Simulate(DefaultScenario());
   const Recording& r = sim.recording;

@@ -124,6 +124,7 @@ def test_online_calibrator_converges_and_resets():
                        rec["quat2"][k])
     assert est["ready"]
     assert axis_error_deg(est["j1"], truth["j1"]) < 2.0
+    assert 0 < est["axis_spread_deg"] < 1.0  # the window's jackknife spread, rigid mounts
     assert cal.updates > 0
     cal.reset()
     assert cal.buffered == 0 and cal.updates == 0 and not cal.estimate["ready"]
