@@ -20,6 +20,8 @@ namespace {
 using Mat3 = Eigen::Matrix3d;
 using Vec3 = Eigen::Vector3d;
 
+constexpr double kJumpMergeS = 1.0;  // jump blocks closer than this are one event [s]
+
 // samples grouped into blocks of block_s, with the 3 x 3 moments of [alpha beta gamma]
 struct Blocks {
   std::vector<size_t> begin;  // first sample of each block; begin.back() = n (sentinel)
@@ -406,6 +408,64 @@ std::vector<double> PerSample(const ConstraintData& d,
   return delta;
 }
 
+// A jump within a block (a 9D filter's heading can jump within a sample): the block's line
+// cannot step, and the fit there may overshoot beyond both levels. Where the fit over a jump
+// event's blocks and two blocks on either side leaves the band between the line before and the line
+// after by more than tolerance, delta as a step from one line to the other, at the sample where
+// the step fits best, replaces it if it fits better. (A fit inside the band is a transition of
+// some length, which the step would not be.) Returns the change of the cost (sum of e^2).
+double StepThroughJumps(const ConstraintData& d,
+                        const FixedAxesResidual& f,
+                        const Blocks& b,
+                        const std::vector<Vec3>& x,
+                        const std::vector<bool>& jump,
+                        double merge_s,
+                        double tolerance,
+                        std::vector<double>* delta) {
+  const size_t nb = b.size();
+  auto e2 = [&](size_t k, double dl) {
+    const double e = f.alpha[k] + f.beta[k] * std::cos(dl) + f.gamma[k] * std::sin(dl);
+    return e * e;
+  };
+  double change = 0;
+  for (size_t first = 1; first < nb; ++first) {
+    if (!jump[first]) continue;
+    size_t last = first;
+    for (size_t i = first + 1; i < nb && b.t[i] - b.t[last] < merge_s; ++i)
+      if (jump[i]) last = i;
+    if (first < 2) continue;
+    const size_t lo = first - 2, hi = last + 2;
+    const size_t next = last;
+    if (hi < nb) {
+      const size_t k0 = b.begin[lo], k1 = b.begin[hi + 1];
+      auto before = [&](size_t k) { return x[lo][0] + x[lo][1] * (d.t_rel_s[k] - b.t[lo]); };
+      auto after = [&](size_t k) { return x[hi][0] + x[hi][1] * (d.t_rel_s[k] - b.t[hi]); };
+      double fitted = 0, total_after = 0, outside = 0;
+      for (size_t k = k0; k < k1; ++k) {
+        fitted += e2(k, (*delta)[k]);
+        total_after += e2(k, after(k));
+        const double a = before(k), c = after(k);
+        outside = std::max({outside, (*delta)[k] - std::max(a, c), std::min(a, c) - (*delta)[k]});
+      }
+      // the step at sample j: before on [k0, j), after on [j, k1)
+      double best = total_after, sum_before = 0, sum_after = 0;
+      size_t at = k0;
+      for (size_t j = k0 + 1; j <= k1; ++j) {
+        sum_before += e2(j - 1, before(j - 1));
+        sum_after += e2(j - 1, after(j - 1));
+        const double c = sum_before + total_after - sum_after;
+        if (c < best) best = c, at = j;
+      }
+      if (outside > tolerance && best < fitted) {
+        for (size_t k = k0; k < k1; ++k) (*delta)[k] = k < at ? before(k) : after(k);
+        change += best - fitted;
+      }
+    }
+    first = next;
+  }
+  return change;
+}
+
 }  // namespace
 
 void HeadingSmootherParams::Validate() const {
@@ -626,7 +686,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
     std::vector<std::pair<size_t, size_t>> events;  // [first, last] block
     for (size_t i = 0; i < nb; ++i) {
       if (!path.jump[i]) continue;
-      if (!events.empty() && b.t[i] - b.t[events.back().second] < 1.0)
+      if (!events.empty() && b.t[i] - b.t[events.back().second] < kJumpMergeS)
         events.back().second = i;
       else
         events.push_back({i, i});
@@ -702,6 +762,15 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
   for (size_t i = 0; i < nb && have_jumps; ++i)
     if (candidates[i]) out.candidate_jump_t_rel_s.push_back(b.t[i]);
   out.delta_rad = PerSample(d, b, run.x);
+  if (m.jumps)
+    run.cost += StepThroughJumps(d,
+                                 f,
+                                 b,
+                                 run.x,
+                                 path.jump,
+                                 kJumpMergeS,
+                                 2 * p.path_rate_deg_s * kDegToRad * p.block_s,
+                                 &out.delta_rad);
   out.q_rad2_s3 = m.q;
   if (m.jumps)
     for (size_t i = 0; i < nb; ++i)

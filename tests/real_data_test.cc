@@ -439,6 +439,26 @@ TEST(OtherGeneratorTest, MechanicalChainWithNineDimensionalHeading) {
   EXPECT_LT(fe_rms[1], fe_rms_line / 2) << "the seed's line: " << fe_rms_line;
 }
 
+// a 9D filter's heading can jump within a sample (the magnetic lab at 8x, seed 2: 90 deg between
+// two samples). The blocks' lines cannot step: the fit overshot beyond both levels for a block
+// (delta 123 deg off, FE RMS 5.6 deg). Here: an instant 90 deg step inside a block, on the
+// independent generator (measured: FE RMS 0.20 deg, worst delta error 1.8 deg; without the step
+// 3.4 deg and 104 deg)
+TEST(OtherGeneratorTest, HeadingStepWithinOneSample) {
+  double (*step)(double) = [](double t) { return 0.004 * t + 0.3 + (t > 20.03 ? kPi / 2 : 0.0); };
+  Eigen::Vector3d j1, j2;
+  const Recording rec = ChainRecording(40, step, 5, &j1, &j2);
+  const PipelineResult r = RunPipeline(rec);
+  ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
+  EXPECT_LT(AngleBetweenAxes(r.calibration.j1_S1, j1, true) * kRadToDeg, 1.0);
+  EXPECT_LT(Rms(r.angles.fe_deg, rec.ref_fe_deg), 0.5);
+  double worst = 0;
+  for (size_t k = 0; k < rec.size(); ++k)
+    worst =
+        std::max(worst, std::abs(Wrap180((r.heading.delta_rad[k] - step(rec.t_s[k])) * kRadToDeg)));
+  EXPECT_LT(worst, 10.0) << "the heading's worst error";
+}
+
 // the soft-tissue simulation is consistent: its gyro integrates to its orientations
 TEST(SoftTissueTest, GyroIntegratesToTheWobblingOrientation) {
   Scenario sc = Random(5, 1000, 1);
