@@ -281,6 +281,11 @@ SmootherRun RunSmoother(const ConstraintData& d,
         cr = std::cos(at[i][1] * d.uniform_dt_s);
         sr = std::sin(at[i][1] * d.uniform_dt_s);
       }
+      // the rows H = [de, de tau, 0] and Hc = [dh, dh tau, -1] summed as their distinct
+      // products (the symmetric 3 x 3 sums of H H^T written out: this loop is the smoother's cost)
+      double e00 = 0, e01 = 0, e11 = 0, ey0 = 0, ey1 = 0;
+      double c00 = 0, c01 = 0, c02 = 0, c11 = 0, c12 = 0, c22 = 0, cy0 = 0, cy1 = 0, cy2 = 0;
+      const bool with_carrying = carrying.on();
       for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
         const double tau = d.t_rel_s[k] - b.t[i];
         if (k == b.begin[i] || d.uniform_dt_s <= 0) {
@@ -298,17 +303,35 @@ SmootherRun RunSmoother(const ConstraintData& d,
           continue;
         }
         l.cost += e * e;
-        const Vec3 He(de, de * tau, 0);
-        l.Y_e += He * He.transpose();
-        l.y_e += He * (He.dot(at[i]) - e);
-        if (carrying.on()) {
+        const double h0 = de, h1 = de * tau;
+        e00 += h0 * h0;
+        e01 += h0 * h1;
+        e11 += h1 * h1;
+        const double ze = h0 * at[i][0] + h1 * at[i][1] - e;
+        ey0 += h0 * ze;
+        ey1 += h1 * ze;
+        if (with_carrying) {
           // sin(beta) = h + m: the residual h - sin(beta), linear in the state's third component
           const double r = h - at[i][2];
-          const Vec3 Hc(dh, dh * tau, -1);
+          const double g0 = dh, g1 = dh * tau;
           l.carrying_sq += r * r;
-          l.Y_c += Hc * Hc.transpose();
-          l.y_c += Hc * (Hc.dot(at[i]) - r);
+          c00 += g0 * g0;
+          c01 += g0 * g1;
+          c02 -= g0;
+          c11 += g1 * g1;
+          c12 -= g1;
+          c22 += 1;
+          const double zc = g0 * at[i][0] + g1 * at[i][1] - at[i][2] - r;
+          cy0 += g0 * zc;
+          cy1 += g1 * zc;
+          cy2 -= zc;
         }
+      }
+      l.Y_e << e00, e01, 0, e01, e11, 0, 0, 0, 0;
+      l.y_e << ey0, ey1, 0;
+      if (with_carrying) {
+        l.Y_c << c00, c01, c02, c01, c11, c12, c02, c12, c22;
+        l.y_c << cy0, cy1, cy2;
       }
     }
   };
@@ -788,13 +811,16 @@ double ProfileCost(const ConstraintData& d,
   p.Validate();
   if (d.size() < 2) return 0;
   const Blocks b = MakeBlocks(d, f, p.block_s);
+  std::vector<double> c(p.grid_states), s(p.grid_states);
+  for (int j = 0; j < p.grid_states; ++j) {
+    const double delta = -kPi + 2 * kPi * j / p.grid_states;
+    c[j] = std::cos(delta);
+    s[j] = std::sin(delta);
+  }
   double cost = 0;
   for (size_t i = 0; i < b.size(); ++i) {
     double lo = std::numeric_limits<double>::infinity();
-    for (int j = 0; j < p.grid_states; ++j) {
-      const double delta = -kPi + 2 * kPi * j / p.grid_states;
-      lo = std::min(lo, BlockCost(b.m[i], std::cos(delta), std::sin(delta)));
-    }
+    for (int j = 0; j < p.grid_states; ++j) lo = std::min(lo, BlockCost(b.m[i], c[j], s[j]));
     cost += std::max(0.0, lo);
   }
   return cost;
