@@ -57,6 +57,7 @@ struct CalibrateOptions {
   double window_s = HeadingTrackerParams{}.window_s;
   double step_s = HeadingTrackerParams{}.step_s;
   bool no_reference = false;
+  double zero_at_s = std::numeric_limits<double>::quiet_NaN();
   std::string heading_model = "auto";
   double knots_s = 0;
   std::string loss = "none";
@@ -282,6 +283,7 @@ int RunCalibrate() {
   settings.window_s = o.window_s;
   settings.step_s = o.step_s;
   settings.use_reference = !o.no_reference;
+  settings.zero_at_s = o.zero_at_s;
   settings.heading_model = o.heading_model;
   settings.knots_s = o.knots_s;
   settings.loss = o.loss;
@@ -388,9 +390,12 @@ int RunCalibrate() {
              c.rms_ps_rate_deg_s,
              c.singular_values[5] / c.singular_values[0]);
   fmt::print("signs         {}\n", r.signs.how);
-  fmt::print("zero point    {}\n",
-             r.angles.zeroed_from_reference ? "reference angles at the first sample"
-                                            : "neutral pose of the axes (FE/PS offsets arbitrary)");
+  fmt::print(
+      "zero point    {}\n",
+      r.angles.zeroed_from_reference
+          ? fmt::format(
+                "reference angles at t = {:.3f} s (sample {})", rec.t_s[r.zero_index], r.zero_index)
+          : "neutral pose of the axes (FE/PS offsets arbitrary)");
   fmt::print("tracking      {} windows of {:.2f} s every {:.2f} s, {:.2f} ms\n",
              r.heading.windows.size(),
              params.tracking.window_s,
@@ -777,6 +782,10 @@ void RegisterCommands(CLI::App& app) {
   cal->add_flag("--no-reference",
                 g_calibrate.no_reference,
                 "ignore reference angles: signs from anatomy, zero point from the axes");
+  cal->add_option("--zero-at",
+                  g_calibrate.zero_at_s,
+                  "the time [s, the recording's clock] whose reference angles set the zero point "
+                  "(eqs. 14, 15; default the first sample)");
 }
 
 int RunSelectedCommand(CLI::App& app) {

@@ -402,13 +402,32 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
     view_without_reference.has_reference = false;
     src = &view_without_reference;
   }
+  r.zero_index = params.zero_index;
+  if (!std::isnan(params.zero_at_s)) {
+    const double t = params.zero_at_s;
+    if (!(t >= rec.t_s.front() - 0.5 / rec.rate_hz() &&
+          t <= rec.t_s.back() + 0.5 / rec.rate_hz())) {
+      char buf[160];
+      std::snprintf(buf,
+                    sizeof(buf),
+                    "zero_at: %.3f s is outside the recording (%.3f to %.3f s)",
+                    t,
+                    rec.t_s.front(),
+                    rec.t_s.back());
+      throw std::invalid_argument(buf);
+    }
+    const auto it = std::lower_bound(rec.t_s.begin(), rec.t_s.end(), t);
+    size_t k = std::min<size_t>(it - rec.t_s.begin(), rec.size() - 1);
+    if (k > 0 && t - rec.t_s[k - 1] < rec.t_s[k] - t) --k;
+    r.zero_index = k;
+  }
   r.signs = ResolveAxisSigns(
-      *src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, params.zero_index);
+      *src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, r.zero_index);
   r.calibration.j1_S1 *= r.signs.s1;
   r.calibration.j2_S2 *= r.signs.s2;
   r.calibration.carrying_angle_deg *= r.signs.s1 * r.signs.s2;
   r.angles = ComputeJointAngles(
-      *src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, true, params.zero_index);
+      *src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, true, r.zero_index);
   r.calibration.axis_spread = AxisSpreadOf(d,
                                            r.calibration.j1_S1,
                                            r.calibration.j2_S2,
@@ -483,6 +502,7 @@ PipelineParams PipelineParamsFrom(const CalibrateSettings& s) {
   p.tracking.window_s = s.window_s;
   p.tracking.step_s = s.step_s;
   p.use_reference = s.use_reference;
+  p.zero_at_s = s.zero_at_s;
   p.heading_model = HeadingModelFromName(s.heading_model);
   p.calibration.loss = p.tracking.loss = LossFromName(s.loss);
   p.calibration.loss_scale_rad_s = p.tracking.loss_scale_rad_s = s.loss_scale_rad_s;

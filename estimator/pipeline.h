@@ -2,6 +2,7 @@
 // and joint angles (2.5). What the CLI's calibrate and the sweep runner both call.
 #pragma once
 
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -49,6 +50,9 @@ struct PipelineParams {
   double flexible_window_s = 6.0;     // windows whose linear calibrations start the flexible models
   bool use_reference = true;          // zero point and signs from the recording's reference angles
   size_t zero_index = 0;              // t_r of eqs. (14), (15): the first sample, as in the seed
+  // t_r as a time [s, the recording's clock] instead: the nearest sample (NaN: zero_index).
+  // Outside the recording's span RunPipeline throws std::invalid_argument naming zero_at.
+  double zero_at_s = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct PipelineResult {
@@ -62,7 +66,8 @@ struct PipelineResult {
   double knot_spacing_s = 0;       // of pwl or spline
   std::vector<std::pair<std::string, double>> model_bic;  // the candidates' criteria
   AxisSigns signs;
-  JointAngles angles;  // empty unless calibration.usable()
+  size_t zero_index = 0;  // the sample t_r whose reference angles set the zero point
+  JointAngles angles;     // empty unless calibration.usable()
   double tracking_ms = 0;
   double angles_ms = 0;
 };
@@ -94,10 +99,11 @@ BicChoice SelectByBic(const std::vector<BicCandidate>& candidates,
 // place that turns them into PipelineParams, so that both give the same numbers. Throws
 // std::invalid_argument naming the option for a value it does not accept.
 struct CalibrateSettings {
-  std::string solver = "gn";           // gn, ceres
-  double window_s = 4.0;               // heading tracking window [s]
-  double step_s = 0.25;                // heading tracking step [s]
-  bool use_reference = true;           // zero point and signs from the reference angles
+  std::string solver = "gn";  // gn, ceres
+  double window_s = 4.0;      // heading tracking window [s]
+  double step_s = 0.25;       // heading tracking step [s]
+  bool use_reference = true;  // zero point and signs from the reference angles
+  double zero_at_s = std::numeric_limits<double>::quiet_NaN();  // t_r [s]; NaN: the first sample
   std::string heading_model = "auto";  // linear, pwl, spline, smoother, auto
   double knots_s = 0;                  // knot spacing of pwl and spline; 0: their defaults
   std::string loss = "none";           // none, huber, cauchy

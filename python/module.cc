@@ -299,6 +299,7 @@ PYBIND11_MODULE(_elbowcal, m) {
       .def_readwrite("window_s", &CalibrateSettings::window_s)
       .def_readwrite("step_s", &CalibrateSettings::step_s)
       .def_readwrite("use_reference", &CalibrateSettings::use_reference)
+      .def_readwrite("zero_at_s", &CalibrateSettings::zero_at_s)
       .def_readwrite("heading_model", &CalibrateSettings::heading_model)
       .def_readwrite("knots_s", &CalibrateSettings::knots_s)
       .def_readwrite("loss", &CalibrateSettings::loss)

@@ -38,10 +38,9 @@ std::string PipelineResultToJson(const PipelineResult& r,
   j["orientation_source"] = fusion::SourceName(r.orientation_source);
   j["solve_ms"] = JsonNumber(c.solve_ms);
   j["signs_from"] = r.signs.how;
-  j["zero_point"] =
-      r.angles.zeroed_from_reference
-          ? "reference angles at t = " + std::to_string(rec.t_s[params.zero_index]) + " s"
-          : "neutral pose of the axes (eqs. 11, 12); FE and PS offsets are arbitrary";
+  j["zero_point"] = r.angles.zeroed_from_reference
+                        ? "reference angles at t = " + std::to_string(rec.t_s[r.zero_index]) + " s"
+                        : "neutral pose of the axes (eqs. 11, 12); FE and PS offsets are arbitrary";
   j["noise_floor_rad_s"] = JsonNumber(c.noise_floor_rad_s);
   j["relative_residual"] = JsonNumber(c.relative_residual);
   j["axis_spread_deg"] = {{"time", JsonNumber(c.axis_spread.time_deg)},

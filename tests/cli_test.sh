@@ -60,6 +60,18 @@ sys.exit(0 if set(s)=={'time','fe','ps'} and 0<max(s.values())<3 else 1)"
 check "the spread is printed" grep -q "^axis spread" "$dir/cal.out"
 "$bin" calibrate "$dir/rec.csv" --out "$dir/sp.json" --max-axis-spread 0 2> "$dir/sp.err" > /dev/null
 check "bad --max-axis-spread: exit 2" test $? -eq 2
+# the zero point at a chosen time: the angles there equal the reference angles
+"$bin" calibrate "$dir/rec.csv" --out "$dir/z.json" --angles "$dir/z.csv" --zero-at 6.0 > "$dir/z.out"
+check "--zero-at: the zero point is printed" grep -q "zero point    reference angles at t = 6.000 s" "$dir/z.out"
+check "--zero-at: FE and PS equal the reference there" python3 -c "
+import csv,sys
+a=[r for r in csv.DictReader(open('$dir/z.csv')) if abs(float(r['t'])-6.0)<1e-9][0]
+g=[r for r in csv.DictReader(l for l in open('$dir/rec.csv') if not l.startswith('#')) if abs(float(r['t'])-6.0)<1e-9][0]
+sys.exit(0 if abs(float(a['fe_deg'])-float(g['fe_deg']))<1e-3 and abs(float(a['ps_deg'])-float(g['ps_deg']))<1e-3 else 1)"
+"$bin" calibrate "$dir/rec.csv" --out "$dir/z2.json" --zero-at 99 2> "$dir/z2.err" > /dev/null
+check "--zero-at outside the recording: exit 2" test $? -eq 2
+check "--zero-at outside: one line naming it" test "$(wc -l < "$dir/z2.err")" -eq 1 -a -n "$(grep zero_at "$dir/z2.err")"
+check "--zero-at outside: nothing written" test ! -e "$dir/z2.json"
 
 # the seed's Fig. 2 for this trial, as a PNG
 "$bin" plot trial --angles "$dir/ang.csv" --truth "$dir/truth.json" --out "$dir/fig2.png" > /dev/null

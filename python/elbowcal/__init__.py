@@ -44,7 +44,7 @@ def read_recording(path, format=None, sensors=None, columns=None, quat_order="wx
 
 def _settings(solver="gn", window=4.0, step=0.25, heading_model="auto", knots=0.0, loss="none",
               loss_scale=0.05, carrying_range=None, max_axis_spread=3.0, despike=True,
-              reference=True, fusion=None):
+              reference=True, fusion=None, zero_at=None):
     s = _elbowcal.CalibrateSettings()
     s.solver = solver
     s.window_s = float(window)
@@ -57,6 +57,7 @@ def _settings(solver="gn", window=4.0, step=0.25, heading_model="auto", knots=0.
     s.max_axis_spread_deg = float(max_axis_spread)
     s.despike = bool(despike)
     s.use_reference = bool(reference)
+    s.zero_at_s = float("nan") if zero_at is None else float(zero_at)
     s.fusion = fusion or ""
     return s
 
@@ -69,7 +70,8 @@ def calibrate(recording=None, **kwargs):
     the CLI's flags: solver ("gn", "ceres"), window, step [s], heading_model ("linear", "pwl",
     "spline", "smoother", "auto"), knots [s], loss ("none", "huber", "cauchy"), loss_scale
     [rad/s], carrying_range ((min, max) deg), max_axis_spread [deg], despike, reference (use the
-    reference angles), fusion ("file", "6d", "9d"). Returns result.json's keys as a dict, and
+    reference angles), fusion ("file", "6d", "9d"), zero_at (the time [s] whose reference angles
+    set the zero point; default the first sample). Returns result.json's keys as a dict, and
     "angles": a dict of arrays t, fe_deg, carrying_deg, ps_deg, delta_deg (None when
     identifiable is False).
     """

@@ -55,6 +55,14 @@ def test_options_reach_the_pipeline_as_the_flags_do(simulated):
     py = elbowcal.calibrate(elbowcal.read_recording(rec), heading_model="linear", solver="ceres")
     assert py["heading_model"] == cli["heading_model"]
     assert py["j1"] == cli["j1"] and py["j2"] == cli["j2"]
+    # the zero point at a chosen time: there the angles equal the reference
+    r = elbowcal.read_recording(rec)
+    z = elbowcal.calibrate(r, zero_at=5.0)
+    k = int(np.argmin(np.abs(z["angles"]["t"] - 5.0)))
+    assert z["zero_point"].startswith("reference angles at t = 5.0")
+    assert abs(z["angles"]["fe_deg"][k] - r["fe_deg"][k]) < 1e-6
+    with pytest.raises(ValueError, match="zero_at"):
+        elbowcal.calibrate(r, zero_at=1e6)
 
 
 def test_arrays_as_keywords_equal_the_dict(simulated):
