@@ -145,6 +145,25 @@ void BridgeHolds(const std::vector<double>& t,
   }
 }
 
+// RateMismatch at interval_s, and where that is above the limit at 3 and 10 times it too: the
+// smallest. White orientation noise adds a constant to |r_q - r_g| while the rotation grows with
+// the interval, so noisy orientations of slow motion agree over longer intervals; a convention
+// mistake disagrees at every interval.
+double MismatchOverIntervals(const std::vector<double>& t,
+                             const std::vector<Eigen::Vector3d>& w,
+                             const std::vector<Eigen::Quaterniond>& q,
+                             const ScreeningParams& p) {
+  double best = RateMismatch(t, w, q, p);
+  for (double factor : {3.0, 10.0}) {
+    if (best >= 0 && best <= p.max_rate_mismatch) break;
+    ScreeningParams longer = p;
+    longer.interval_s = factor * p.interval_s;
+    const double m = RateMismatch(t, w, q, longer);
+    if (m >= 0 && (best < 0 || m < best)) best = m;
+  }
+  return best;
+}
+
 ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) {
   p.Validate();
   ScreeningResult out;
@@ -168,7 +187,7 @@ ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) 
 
   const std::vector<Eigen::Quaterniond>* q[2] = {&r.q_E1S1, &r.q_E2S2};
   const std::vector<Eigen::Vector3d>* w[2] = {&r.w_S1, &r.w_S2};
-  for (int s = 0; s < 2; ++s) out.rate_mismatch[s] = RateMismatch(r.t_s, *w[s], *q[s], p);
+  for (int s = 0; s < 2; ++s) out.rate_mismatch[s] = MismatchOverIntervals(r.t_s, *w[s], *q[s], p);
   const bool bad[2] = {out.rate_mismatch[0] > p.max_rate_mismatch,
                        out.rate_mismatch[1] > p.max_rate_mismatch};
   if (!bad[0] && !bad[1]) return out;
@@ -206,8 +225,8 @@ ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) 
       std::vector<Eigen::Vector3d> ws = *w[s];
       std::vector<Eigen::Quaterniond> qs = *q[s];
       h.apply(&ws, &qs);
-      const double m = RateMismatch(r.t_s, ws, qs, p);
-      fits = m >= 0 && m < p.max_rate_mismatch && m < out.rate_mismatch[s] / 3;
+      const double m = MismatchOverIntervals(r.t_s, ws, qs, p);
+      fits = m >= 0 && m < p.max_rate_mismatch && m < out.rate_mismatch[s] / 2;
     }
     if (fits) {
       hint = h.what;

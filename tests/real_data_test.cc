@@ -341,11 +341,15 @@ TEST(IndoorHeadingTest, LongRecordingIsCalibrated) {
 // angle 0, as the real recordings of issue 9), analytic orientations, rates from central
 // differences at 1e-5 s, 40 Hz, its own noise on the gyros and orientations, and a 9D-like
 // relative heading given as a function of time. Reference angles are the chain's own.
+// orientation noise: white per sample, std jitter_rad per axis (about the horizontal axes only
+// unless jitter_heading)
 Recording ChainRecording(double duration_s,
                          double (*delta_rad)(double),
                          uint64_t seed,
                          Eigen::Vector3d* j1_S1,
-                         Eigen::Vector3d* j2_S2) {
+                         Eigen::Vector3d* j2_S2,
+                         double jitter_rad = 0.003,
+                         bool jitter_heading = false) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0, 1);
   const Eigen::Quaterniond q_B1S1 = Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized();
@@ -380,14 +384,14 @@ Recording ChainRecording(double duration_s,
       return Eigen::Vector3d(aa.axis() * aa.angle() / (2 * h));
     };
     auto jitter = [&](double std_rad) {
-      const Eigen::Vector3d v(g(rng), g(rng), 0.0);  // inclination only
+      const Eigen::Vector3d v(g(rng), g(rng), jitter_heading ? g(rng) : 0.0);
       return AxisAngle(std_rad * v.norm(), v);
     };
     rec.t_s.push_back(t);
     rec.w_S1.push_back(rate(a1, b1) + 0.005 * Eigen::Vector3d(g(rng), g(rng), g(rng)));
     rec.w_S2.push_back(rate(a2, b2) + 0.005 * Eigen::Vector3d(g(rng), g(rng), g(rng)));
-    rec.q_E1S1.push_back(jitter(0.003) * q1);
-    rec.q_E2S2.push_back(Rz(-delta_rad(t)) * jitter(0.003) * q2);  // q_E1S2 = Rz(delta) q_E2S2
+    rec.q_E1S1.push_back(jitter(jitter_rad) * q1);
+    rec.q_E2S2.push_back(Rz(-delta_rad(t)) * jitter(jitter_rad) * q2);  // q_E1S2 = Rz(delta) q_E2S2
     double fe, ps;
     joints(t, &fe, &ps);
     rec.ref_fe_deg.push_back(fe * kRadToDeg);
@@ -437,6 +441,38 @@ TEST(OtherGeneratorTest, MechanicalChainWithNineDimensionalHeading) {
   EXPECT_LT(fe_rms[0], 1.0);
   EXPECT_LT(fe_rms[1], 3.0);
   EXPECT_LT(fe_rms[1], fe_rms_line / 2) << "the seed's line: " << fe_rms_line;
+}
+
+// the independent generator's pure drift with white 0.5 deg orientation noise (issue 9): the
+// convention check compared 0.1 s intervals, where the noise of the slow upper arm made gyro and
+// orientations "disagree" (mismatch 0.7, refused as a convention mistake); over longer intervals
+// they agree. auto keeps the seed's line there (measured axis errors 0.03 to 0.09 deg)
+TEST(OtherGeneratorTest, WhiteOrientationNoiseIsNoConventionMistake) {
+  double (*drift)(double) = [](double t) { return 0.004 * t + 0.3; };
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    Eigen::Vector3d j1, j2;
+    const Recording rec = ChainRecording(66, drift, seed, &j1, &j2, 0.5 * kDegToRad, true);
+    const PipelineResult r = RunPipeline(rec);
+    ASSERT_TRUE(r.screening.conventions_ok) << r.screening.reason;
+    ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
+    PipelineParams seed_method;
+    seed_method.heading_model = HeadingModel::kLinear;
+    const PipelineResult l = RunPipeline(rec, seed_method);
+    auto worst = [&](const PipelineResult& x) {
+      return std::max(AngleBetweenAxes(x.calibration.j1_S1, j1, true),
+                      AngleBetweenAxes(x.calibration.j2_S2, j2, true)) *
+             kRadToDeg;
+    };
+    EXPECT_LT(worst(r), 0.3) << "seed " << seed;
+    EXPECT_LE(worst(r), worst(l) + 0.02) << "seed " << seed;
+    // and the same noisy orientations stored x, y, z, w are still named as such
+    Recording xyzw = rec;
+    for (Eigen::Quaterniond& q : xyzw.q_E1S1) q = Eigen::Quaterniond(q.x(), q.y(), q.z(), q.w());
+    for (Eigen::Quaterniond& q : xyzw.q_E2S2) q = Eigen::Quaterniond(q.x(), q.y(), q.z(), q.w());
+    const ScreeningResult bad = ScreenRecording(xyzw);
+    EXPECT_FALSE(bad.conventions_ok) << "seed " << seed;
+    EXPECT_NE(bad.reason.find("x, y, z, w"), std::string::npos) << bad.reason;
+  }
 }
 
 // a 9D filter's heading can jump within a sample (the magnetic lab at 8x, seed 2: 90 deg between
