@@ -258,13 +258,30 @@ void RefineSmootherFit(const ConstraintData& d, const PipelineParams& params, Sm
   // the first fit did not model may pay for itself); where it had none, none are tried
   const std::vector<double> candidates = fit->heading.candidate_jump_t_rel_s;
   fixed.allow_jumps = params.smoother.allow_jumps && !candidates.empty();
+  std::vector<HeadingSmootherResult::Tried> tried_last;
   for (int round = 0; round < params.smoother_axes_rounds; ++round) {
     fit->axes_converged = false;
     RefineAxes(d, fit->heading.delta_rad, 20, &fit->j1, &fit->j2, &fit->axes_converged);
+    // the last round chooses q again among the first choice and its grid neighbours: the first
+    // fit's axes (a window's line) were worse, and axis errors make a smoother delta(t) look
+    // better in the cross-validation (a q ten times too small on an independent generator)
+    HeadingSmootherParams round_params = fixed;
+    const std::vector<double>& grid = params.smoother.q_grid;
+    const auto at = std::find(grid.begin(), grid.end(), fixed.fixed_q);
+    if (round + 1 == params.smoother_axes_rounds && params.smoother.fixed_q < 0 &&
+        params.smoother.allow_wander && at != grid.end()) {
+      const size_t i = at - grid.begin();
+      round_params.fixed_q = -1;
+      round_params.q_grid.assign(grid.begin() + (i > 0 ? i - 1 : 0),
+                                 grid.begin() + std::min(grid.size(), i + 2));
+    }
     fit->heading = SmoothHeading(
-        d, PrepareFixedAxes(d, fit->j1, fit->j2), fixed, fit->heading.delta_rad, candidates);
+        d, PrepareFixedAxes(d, fit->j1, fit->j2), round_params, fit->heading.delta_rad, candidates);
+    if (round_params.fixed_q < 0) tried_last = fit->heading.tried;
   }
-  fit->heading.tried = tried;  // what the choice of q was made from
+  // what the choices of q were made from: the first fit's, then the last round's
+  fit->heading.tried = tried;
+  fit->heading.tried.insert(fit->heading.tried.end(), tried_last.begin(), tried_last.end());
 }
 
 // params.smoother_start_windows windows of params.smoother_window_s spread over recordings of

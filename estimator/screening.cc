@@ -63,10 +63,16 @@ Eigen::Vector3d Log(Eigen::Quaterniond q) {
                    : Eigen::Vector3d(2 * q.vec());
 }
 
-double RateMismatch(const std::vector<double>& t,
-                    const std::vector<Eigen::Vector3d>& w,
-                    const std::vector<Eigen::Quaterniond>& q,
-                    const ScreeningParams& p) {
+namespace {
+
+// RateMismatch over intervals that start every 1 / stride_divisor of an interval; an interval is
+// moving when it turns by more than min_rotation_rad (<= 0: p.moving_rate_rad_s over its span)
+double MismatchWithStride(const std::vector<double>& t,
+                          const std::vector<Eigen::Vector3d>& w,
+                          const std::vector<Eigen::Quaterniond>& q,
+                          const ScreeningParams& p,
+                          size_t stride_divisor,
+                          double min_rotation_rad) {
   std::vector<double> err, mag;
   // over intervals of about p.interval_s (at least one sample), so that sample-to-sample jitter
   // of the orientations, which differencing divides by dt, does not swamp the comparison
@@ -76,7 +82,8 @@ double RateMismatch(const std::vector<double>& t,
     const double dt = (t.back() - t.front()) / (n - 1);
     m = std::max<size_t>(1, static_cast<size_t>(std::lround(p.interval_s / dt)));
   }
-  for (size_t k = 0; k + m < n; k += m) {
+  const size_t stride = std::max<size_t>(1, m / stride_divisor);
+  for (size_t k = 0; k + m < n; k += stride) {
     if (!(t[k + m] > t[k])) continue;
     // the gyro's rotation over the interval (trapezoidal rates), in S coordinates at k
     Eigen::Quaterniond dq_gyro = Eigen::Quaterniond::Identity();
@@ -96,13 +103,24 @@ double RateMismatch(const std::vector<double>& t,
     };
     const double span = t[k + m] - t[k];
     const Eigen::Vector3d rg = horizontal(Log(dq_gyro));
-    if (rg.norm() < p.moving_rate_rad_s * span) continue;
+    if (rg.norm() < (min_rotation_rad > 0 ? min_rotation_rad : p.moving_rate_rad_s * span))
+      continue;
     const Eigen::Vector3d rq = horizontal(Log(q[k].conjugate() * q[k + m]));
     err.push_back((rq - rg).norm());
     mag.push_back(rg.norm());
   }
-  if (err.size() < p.min_moving_samples) return -1;
+  // (overlapping intervals count as the independent ones they span)
+  if (err.size() * stride < p.min_moving_samples * m) return -1;
   return Median(err) / std::max(Median(mag), 1e-300);
+}
+
+}  // namespace
+
+double RateMismatch(const std::vector<double>& t,
+                    const std::vector<Eigen::Vector3d>& w,
+                    const std::vector<Eigen::Quaterniond>& q,
+                    const ScreeningParams& p) {
+  return MismatchWithStride(t, w, q, p, 1, 0.0);
 }
 
 // One sensor's held runs bridged; their samples appended to *held.
@@ -158,7 +176,10 @@ double MismatchOverIntervals(const std::vector<double>& t,
     if (best >= 0 && best <= p.max_rate_mismatch) break;
     ScreeningParams longer = p;
     longer.interval_s = factor * p.interval_s;
-    const double m = RateMismatch(t, w, q, longer);
+    // overlapping intervals (starting every fifth of one), so that a short recording still has
+    // enough of them; moving: turning by as much as a moving interval_s does (a slow segment
+    // turns enough over the longer interval)
+    const double m = MismatchWithStride(t, w, q, longer, 5, p.moving_rate_rad_s * p.interval_s);
     if (m >= 0 && (best < 0 || m < best)) best = m;
   }
   return best;
@@ -218,17 +239,24 @@ ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) 
   };
   char buf[512];
   std::string hint;
+  // a hypothesis fits when it brings every sensor that disagrees below the limit and halves the
+  // worst mismatch (a slowly turning sensor disagrees only a little even when mistaken)
+  double worst = 0;
+  for (int s = 0; s < 2; ++s)
+    if (bad[s]) worst = std::max(worst, out.rate_mismatch[s]);
   for (const Hypothesis& h : hypotheses) {
     bool fits = true;
+    double worst_after = 0;
     for (int s = 0; s < 2 && fits; ++s) {
       if (!bad[s]) continue;
       std::vector<Eigen::Vector3d> ws = *w[s];
       std::vector<Eigen::Quaterniond> qs = *q[s];
       h.apply(&ws, &qs);
       const double m = MismatchOverIntervals(r.t_s, ws, qs, p);
-      fits = m >= 0 && m < p.max_rate_mismatch && m < out.rate_mismatch[s] / 2;
+      fits = m >= 0 && m < p.max_rate_mismatch;
+      worst_after = std::max(worst_after, m);
     }
-    if (fits) {
+    if (fits && worst_after < worst / 2) {
       hint = h.what;
       break;
     }

@@ -475,6 +475,50 @@ TEST(OtherGeneratorTest, WhiteOrientationNoiseIsNoConventionMistake) {
   }
 }
 
+double SmoothStep(double t, double t0, double duration) {
+  const double u = std::clamp((t - t0) / duration, 0.0, 1.0);
+  return u * u * (3 - 2 * u);
+}
+
+// the held-out cases on the independent generator, with white 0.5 deg orientation noise
+// (the screening refused them as a convention mistake) and without: two jumps of +50 and -80 deg
+// within 0.3 s in 30 s (measured: delta RMS 1.3 to 1.4 deg, FE 1.5 deg, axes < 0.25 deg); a
+// wandering heading, seeds 1 and 3 (FE RMS 4.7 and 5.1 deg while the axis rounds kept the first
+// fit's q, chosen on a window's worse axes; now 1.9 and 2.2 deg, most of it the zero point's
+// offset: the smoother's error at the first sample)
+TEST(OtherGeneratorTest, HeldOutCasesWithNoisyOrientations) {
+  double (*jumps)(double) = [](double t) {
+    return 0.004 * t + 0.3 + 50 * kDegToRad * SmoothStep(t, 9, 0.3) -
+           80 * kDegToRad * SmoothStep(t, 21, 0.3);
+  };
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    Eigen::Vector3d j1, j2;
+    const Recording rec = ChainRecording(30, jumps, seed, &j1, &j2, 0.5 * kDegToRad, true);
+    const PipelineResult r = RunPipeline(rec);
+    ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
+    EXPECT_LT(std::max(AngleBetweenAxes(r.calibration.j1_S1, j1, true),
+                       AngleBetweenAxes(r.calibration.j2_S2, j2, true)) *
+                  kRadToDeg,
+              0.5)
+        << "seed " << seed;
+    double e2 = 0;
+    for (size_t k = 0; k < rec.size(); ++k)
+      e2 += std::pow(Wrap180((r.heading.delta_rad[k] - jumps(rec.t_s[k])) * kRadToDeg), 2);
+    EXPECT_LT(std::sqrt(e2 / rec.size()), 2.0) << "seed " << seed;
+    EXPECT_LT(Rms(r.angles.fe_deg, rec.ref_fe_deg), 2.0) << "seed " << seed;
+  }
+  double (*wander)(double) = [](double t) {
+    return 0.7 * std::sin(2 * kPi * 0.04 * t) + 0.2 * std::sin(2 * kPi * 0.1 * t + 1);
+  };
+  for (uint64_t seed : {1, 3}) {
+    Eigen::Vector3d j1, j2;
+    const Recording rec = ChainRecording(66, wander, seed, &j1, &j2);
+    const PipelineResult r = RunPipeline(rec);
+    ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
+    EXPECT_LT(Rms(r.angles.fe_deg, rec.ref_fe_deg), 3.0) << "seed " << seed;
+  }
+}
+
 // a 9D filter's heading can jump within a sample (the magnetic lab at 8x, seed 2: 90 deg between
 // two samples). The blocks' lines cannot step: the fit overshot beyond both levels for a block
 // (delta 123 deg off, FE RMS 5.6 deg). Here: an instant 90 deg step inside a block, on the
