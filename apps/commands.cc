@@ -189,9 +189,7 @@ int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
   j["j1"] = {last.j1_S1.x(), last.j1_S1.y(), last.j1_S1.z()};
   j["j2"] = {last.j2_S2.x(), last.j2_S2.y(), last.j2_S2.z()};
   j["identifiable"] = last.identifiable;
-  j["axis_spread_deg"] = {{"time", JsonNumber(last.axis_spread.time_deg)},
-                          {"fe", JsonNumber(last.axis_spread.fe_deg)},
-                          {"ps", JsonNumber(last.axis_spread.ps_deg)}};
+  j["axis_spread_deg"] = AxisSpreadToJson(last.axis_spread);
   j["window_s"] = op.window_s;
   j["update_s"] = op.update_s;
   j["updates"] = run.updates;

@@ -22,6 +22,38 @@ using Vec3 = Eigen::Vector3d;
 
 constexpr double kJumpMergeS = 1.0;  // jump blocks closer than this are one event [s]
 
+// the path search's smooth step per block, tau = rate * block_s (at least one grid step)
+double PathTau(const HeadingSmootherParams& p) {
+  return std::max(p.path_rate_deg_s * kDegToRad * p.block_s, 2 * kPi / p.grid_states);
+}
+
+// cos and sin of the delta grid -pi + 2 pi j / states
+struct StateGrid {
+  std::vector<double> c, s;
+  explicit StateGrid(int states) : c(states), s(states) {
+    for (int j = 0; j < states; ++j) {
+      const double delta = -kPi + 2 * kPi * j / states;
+      c[j] = std::cos(delta);
+      s[j] = std::sin(delta);
+    }
+  }
+};
+
+// jump blocks grouped into events: [first, last] block, consecutive jump blocks closer than
+// kJumpMergeS in one
+std::vector<std::pair<size_t, size_t>> JumpEvents(const std::vector<double>& block_t,
+                                                  const std::vector<bool>& jump) {
+  std::vector<std::pair<size_t, size_t>> events;
+  for (size_t i = 0; i < jump.size(); ++i) {
+    if (!jump[i]) continue;
+    if (!events.empty() && block_t[i] - block_t[events.back().second] < kJumpMergeS)
+      events.back().second = i;
+    else
+      events.push_back({i, i});
+  }
+  return events;
+}
+
 // samples grouped into blocks of block_s, with the 3 x 3 moments of [alpha beta gamma]
 struct Blocks {
   std::vector<size_t> begin;  // first sample of each block; begin.back() = n (sentinel)
@@ -111,12 +143,8 @@ Path ViterbiPath(const Blocks& b,
                  bool minima_only = false) {
   const int S = p.grid_states;
   const size_t nb = b.size();
-  std::vector<double> c(S), s(S);
-  for (int i = 0; i < S; ++i) {
-    const double delta = -kPi + 2 * kPi * i / S;
-    c[i] = std::cos(delta);
-    s[i] = std::sin(delta);
-  }
+  const StateGrid grid(S);
+  const std::vector<double>&c = grid.c, &s = grid.s;
   // noise floor: the median over blocks of the best constant-delta fit per sample
   std::vector<double> floor_per_sample;
   std::vector<double> node(nb * S);
@@ -148,7 +176,7 @@ Path ViterbiPath(const Blocks& b,
     return path;
   }
 
-  const double tau = std::max(p.path_rate_deg_s * kDegToRad * p.block_s, res);
+  const double tau = PathTau(p);
   const int K = std::max(1, static_cast<int>(std::ceil(3 * tau / res)));
   std::vector<double> quad(K + 1);
   for (int dk = 0; dk <= K; ++dk)
@@ -433,58 +461,51 @@ std::vector<double> PerSample(const ConstraintData& d,
 
 // A jump within a block (a 9D filter's heading can jump within a sample): the block's line
 // cannot step, and the fit there may overshoot beyond both levels. Where the fit over a jump
-// event's blocks and two blocks on either side leaves the band between the line before and the line
-// after by more than tolerance, delta as a step from one line to the other, at the sample where
-// the step fits best, replaces it if it fits better. (A fit inside the band is a transition of
-// some length, which the step would not be.) Returns the change of the cost (sum of e^2).
+// event's blocks and two blocks on either side leaves the band between the line before and the
+// line after by more than tolerance, delta as a step from one line to the other, at the sample
+// where the step fits best, replaces it if it fits better. (A fit inside the band is a
+// transition of some length, which the step would not be.) Returns the change of the cost.
 double StepThroughJumps(const ConstraintData& d,
                         const FixedAxesResidual& f,
                         const Blocks& b,
                         const std::vector<Vec3>& x,
                         const std::vector<bool>& jump,
-                        double merge_s,
                         double tolerance,
                         std::vector<double>* delta) {
   const size_t nb = b.size();
   auto e2 = [&](size_t k, double dl) {
-    const double e = f.alpha[k] + f.beta[k] * std::cos(dl) + f.gamma[k] * std::sin(dl);
+    double e, de;
+    Evaluate(f, k, dl, &e, &de);
     return e * e;
   };
   double change = 0;
-  for (size_t first = 1; first < nb; ++first) {
-    if (!jump[first]) continue;
-    size_t last = first;
-    for (size_t i = first + 1; i < nb && b.t[i] - b.t[last] < merge_s; ++i)
-      if (jump[i]) last = i;
-    if (first < 2) continue;
+  for (const auto& [first, last] : JumpEvents(b.t, jump)) {
+    if (first < 2 || last + 2 >= nb) continue;
     const size_t lo = first - 2, hi = last + 2;
-    const size_t next = last;
-    if (hi < nb) {
-      const size_t k0 = b.begin[lo], k1 = b.begin[hi + 1];
-      auto before = [&](size_t k) { return x[lo][0] + x[lo][1] * (d.t_rel_s[k] - b.t[lo]); };
-      auto after = [&](size_t k) { return x[hi][0] + x[hi][1] * (d.t_rel_s[k] - b.t[hi]); };
-      double fitted = 0, total_after = 0, outside = 0;
-      for (size_t k = k0; k < k1; ++k) {
-        fitted += e2(k, (*delta)[k]);
-        total_after += e2(k, after(k));
-        const double a = before(k), c = after(k);
-        outside = std::max({outside, (*delta)[k] - std::max(a, c), std::min(a, c) - (*delta)[k]});
-      }
-      // the step at sample j: before on [k0, j), after on [j, k1)
-      double best = total_after, sum_before = 0, sum_after = 0;
-      size_t at = k0;
-      for (size_t j = k0 + 1; j <= k1; ++j) {
-        sum_before += e2(j - 1, before(j - 1));
-        sum_after += e2(j - 1, after(j - 1));
-        const double c = sum_before + total_after - sum_after;
-        if (c < best) best = c, at = j;
-      }
-      if (outside > tolerance && best < fitted) {
-        for (size_t k = k0; k < k1; ++k) (*delta)[k] = k < at ? before(k) : after(k);
-        change += best - fitted;
-      }
+    const size_t k0 = b.begin[lo], k1 = b.begin[hi + 1];
+    auto before = [&](size_t k) { return x[lo][0] + x[lo][1] * (d.t_rel_s[k] - b.t[lo]); };
+    auto after = [&](size_t k) { return x[hi][0] + x[hi][1] * (d.t_rel_s[k] - b.t[hi]); };
+    double fitted = 0, total_after = 0, outside = 0;
+    for (size_t k = k0; k < k1; ++k) {
+      fitted += e2(k, (*delta)[k]);
+      total_after += e2(k, after(k));
+      const double a = before(k), c = after(k);
+      outside = std::max({outside, (*delta)[k] - std::max(a, c), std::min(a, c) - (*delta)[k]});
     }
-    first = next;
+    if (outside <= tolerance) continue;
+    // the step at sample j: before on [k0, j), after on [j, k1)
+    double best = total_after, sum_before = 0, sum_after = 0;
+    size_t at = k0;
+    for (size_t j = k0 + 1; j <= k1; ++j) {
+      sum_before += e2(j - 1, before(j - 1));
+      sum_after += e2(j - 1, after(j - 1));
+      const double c = sum_before + total_after - sum_after;
+      if (c < best) best = c, at = j;
+    }
+    if (best < fitted) {
+      for (size_t k = k0; k < k1; ++k) (*delta)[k] = k < at ? before(k) : after(k);
+      change += best - fitted;
+    }
   }
   return change;
 }
@@ -556,7 +577,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
   const bool have_start = start_delta.size() == n;
   Path start;
   if (have_start) {
-    const double tau = std::max(p.path_rate_deg_s * kDegToRad * p.block_s, 2 * kPi / p.grid_states);
+    const double tau = PathTau(p);
     start.delta.resize(nb);
     start.jump.assign(nb, false);
     for (size_t i = 0; i < nb; ++i) start.delta[i] = start_delta[std::min(b.begin[i], n - 1)];
@@ -706,14 +727,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
     // each jump (adjacent jump blocks within a second are one) must pay for itself: without
     // it the fit's cost must rise by more than the path search's jump cost (in the fit's inflated
     // variance), else it goes (a jump where the data cannot tell two branches apart, say)
-    std::vector<std::pair<size_t, size_t>> events;  // [first, last] block
-    for (size_t i = 0; i < nb; ++i) {
-      if (!path.jump[i]) continue;
-      if (!events.empty() && b.t[i] - b.t[events.back().second] < kJumpMergeS)
-        events.back().second = i;
-      else
-        events.push_back({i, i});
-    }
+    const std::vector<std::pair<size_t, size_t>> events = JumpEvents(b.t, path.jump);
     for (const auto& [first, last] : events) {
       std::vector<bool> without = path.jump;
       for (size_t i = first; i <= last; ++i) without[i] = false;
@@ -732,7 +746,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
     // departs from the straight way by more than its step (a detour) from the straight way,
     // the others where it fits better. A jump within jump_margin_s of an end has too little data
     // on that side to be told from an artifact: it is not modelled.
-    const double tau = std::max(p.path_rate_deg_s * kDegToRad * p.block_s, 2 * kPi / p.grid_states);
+    const double tau = PathTau(p);
     for (const auto& [first, last] : events) {
       if (!path.jump[first]) continue;
       std::vector<bool> without = path.jump;
@@ -786,14 +800,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
     if (candidates[i]) out.candidate_jump_t_rel_s.push_back(b.t[i]);
   out.delta_rad = PerSample(d, b, run.x);
   if (m.jumps)
-    run.cost += StepThroughJumps(d,
-                                 f,
-                                 b,
-                                 run.x,
-                                 path.jump,
-                                 kJumpMergeS,
-                                 2 * p.path_rate_deg_s * kDegToRad * p.block_s,
-                                 &out.delta_rad);
+    run.cost += StepThroughJumps(d, f, b, run.x, path.jump, 2 * PathTau(p), &out.delta_rad);
   out.q_rad2_s3 = m.q;
   if (m.jumps)
     for (size_t i = 0; i < nb; ++i)
@@ -811,16 +818,12 @@ double ProfileCost(const ConstraintData& d,
   p.Validate();
   if (d.size() < 2) return 0;
   const Blocks b = MakeBlocks(d, f, p.block_s);
-  std::vector<double> c(p.grid_states), s(p.grid_states);
-  for (int j = 0; j < p.grid_states; ++j) {
-    const double delta = -kPi + 2 * kPi * j / p.grid_states;
-    c[j] = std::cos(delta);
-    s[j] = std::sin(delta);
-  }
+  const StateGrid grid(p.grid_states);
   double cost = 0;
   for (size_t i = 0; i < b.size(); ++i) {
     double lo = std::numeric_limits<double>::infinity();
-    for (int j = 0; j < p.grid_states; ++j) lo = std::min(lo, BlockCost(b.m[i], c[j], s[j]));
+    for (int j = 0; j < p.grid_states; ++j)
+      lo = std::min(lo, BlockCost(b.m[i], grid.c[j], grid.s[j]));
     cost += std::max(0.0, lo);
   }
   return cost;

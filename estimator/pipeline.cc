@@ -258,26 +258,29 @@ void RefineSmootherFit(const ConstraintData& d, const PipelineParams& params, Sm
   // the first fit did not model may pay for itself); where it had none, none are tried
   const std::vector<double> candidates = fit->heading.candidate_jump_t_rel_s;
   fixed.allow_jumps = params.smoother.allow_jumps && !candidates.empty();
+  // the last round chooses q again among the first choice and its grid neighbours: the first
+  // fit's axes (a window's line) were worse, and axis errors make a smoother delta(t) look better
+  // in the cross-validation (a q ten times too small on an independent generator)
+  HeadingSmootherParams last = fixed;
+  const std::vector<double>& grid = params.smoother.q_grid;
+  const auto at = std::find(grid.begin(), grid.end(), fixed.fixed_q);
+  if (params.smoother.fixed_q < 0 && params.smoother.allow_wander && at != grid.end()) {
+    const size_t i = at - grid.begin();
+    last.fixed_q = -1;
+    last.q_grid.assign(grid.begin() + (i > 0 ? i - 1 : 0),
+                       grid.begin() + std::min(grid.size(), i + 2));
+  }
   std::vector<HeadingSmootherResult::Tried> tried_last;
   for (int round = 0; round < params.smoother_axes_rounds; ++round) {
     fit->axes_converged = false;
     RefineAxes(d, fit->heading.delta_rad, 20, &fit->j1, &fit->j2, &fit->axes_converged);
-    // the last round chooses q again among the first choice and its grid neighbours: the first
-    // fit's axes (a window's line) were worse, and axis errors make a smoother delta(t) look
-    // better in the cross-validation (a q ten times too small on an independent generator)
-    HeadingSmootherParams round_params = fixed;
-    const std::vector<double>& grid = params.smoother.q_grid;
-    const auto at = std::find(grid.begin(), grid.end(), fixed.fixed_q);
-    if (round + 1 == params.smoother_axes_rounds && params.smoother.fixed_q < 0 &&
-        params.smoother.allow_wander && at != grid.end()) {
-      const size_t i = at - grid.begin();
-      round_params.fixed_q = -1;
-      round_params.q_grid.assign(grid.begin() + (i > 0 ? i - 1 : 0),
-                                 grid.begin() + std::min(grid.size(), i + 2));
-    }
-    fit->heading = SmoothHeading(
-        d, PrepareFixedAxes(d, fit->j1, fit->j2), round_params, fit->heading.delta_rad, candidates);
-    if (round_params.fixed_q < 0) tried_last = fit->heading.tried;
+    const bool is_last = round + 1 == params.smoother_axes_rounds;
+    fit->heading = SmoothHeading(d,
+                                 PrepareFixedAxes(d, fit->j1, fit->j2),
+                                 is_last ? last : fixed,
+                                 fit->heading.delta_rad,
+                                 candidates);
+    if (is_last && last.fixed_q < 0) tried_last = fit->heading.tried;
   }
   // what the choices of q were made from: the first fit's, then the last round's
   fit->heading.tried = tried;
@@ -372,6 +375,26 @@ void ChooseSmoother(const Recording& rec,
   DiagnoseTrack(d, params.calibration, best.heading.delta_rad, &c);
 }
 
+// t_r of eqs. (14), (15): params.zero_index, or the sample nearest params.zero_at_s
+size_t ZeroIndexOf(const Recording& rec, const PipelineParams& params) {
+  if (std::isnan(params.zero_at_s)) return params.zero_index;
+  const double t = params.zero_at_s;
+  if (!(t >= rec.t_s.front() - 0.5 / rec.rate_hz() && t <= rec.t_s.back() + 0.5 / rec.rate_hz())) {
+    char buf[160];
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "zero_at: %.3f s is outside the recording (%.3f to %.3f s)",
+                  t,
+                  rec.t_s.front(),
+                  rec.t_s.back());
+    throw std::invalid_argument(buf);
+  }
+  const auto it = std::lower_bound(rec.t_s.begin(), rec.t_s.end(), t);
+  size_t k = std::min<size_t>(it - rec.t_s.begin(), rec.size() - 1);
+  if (k > 0 && t - rec.t_s[k - 1] < rec.t_s[k] - t) --k;
+  return k;
+}
+
 }  // namespace
 
 PipelineResult RunPipeline(const Recording& input, const PipelineParams& params) {
@@ -419,25 +442,7 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
     view_without_reference.has_reference = false;
     src = &view_without_reference;
   }
-  r.zero_index = params.zero_index;
-  if (!std::isnan(params.zero_at_s)) {
-    const double t = params.zero_at_s;
-    if (!(t >= rec.t_s.front() - 0.5 / rec.rate_hz() &&
-          t <= rec.t_s.back() + 0.5 / rec.rate_hz())) {
-      char buf[160];
-      std::snprintf(buf,
-                    sizeof(buf),
-                    "zero_at: %.3f s is outside the recording (%.3f to %.3f s)",
-                    t,
-                    rec.t_s.front(),
-                    rec.t_s.back());
-      throw std::invalid_argument(buf);
-    }
-    const auto it = std::lower_bound(rec.t_s.begin(), rec.t_s.end(), t);
-    size_t k = std::min<size_t>(it - rec.t_s.begin(), rec.size() - 1);
-    if (k > 0 && t - rec.t_s[k - 1] < rec.t_s[k] - t) --k;
-    r.zero_index = k;
-  }
+  r.zero_index = ZeroIndexOf(rec, params);
   r.signs = ResolveAxisSigns(
       *src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, r.zero_index);
   r.calibration.j1_S1 *= r.signs.s1;

@@ -114,15 +114,6 @@ double MismatchWithStride(const std::vector<double>& t,
   return Median(err) / std::max(Median(mag), 1e-300);
 }
 
-}  // namespace
-
-double RateMismatch(const std::vector<double>& t,
-                    const std::vector<Eigen::Vector3d>& w,
-                    const std::vector<Eigen::Quaterniond>& q,
-                    const ScreeningParams& p) {
-  return MismatchWithStride(t, w, q, p, 1, 0.0);
-}
-
 // One sensor's held runs bridged; their samples appended to *held.
 void BridgeHolds(const std::vector<double>& t,
                  std::vector<Eigen::Vector3d>* w,
@@ -171,7 +162,7 @@ double MismatchOverIntervals(const std::vector<double>& t,
                              const std::vector<Eigen::Vector3d>& w,
                              const std::vector<Eigen::Quaterniond>& q,
                              const ScreeningParams& p) {
-  double best = RateMismatch(t, w, q, p);
+  double best = MismatchWithStride(t, w, q, p, 1, 0.0);
   for (double factor : {3.0, 10.0}) {
     if (best >= 0 && best <= p.max_rate_mismatch) break;
     ScreeningParams longer = p;
@@ -185,6 +176,20 @@ double MismatchOverIntervals(const std::vector<double>& t,
   return best;
 }
 
+void SortUnique(std::vector<size_t>* v) {
+  std::sort(v->begin(), v->end());
+  v->erase(std::unique(v->begin(), v->end()), v->end());
+}
+
+}  // namespace
+
+double RateMismatch(const std::vector<double>& t,
+                    const std::vector<Eigen::Vector3d>& w,
+                    const std::vector<Eigen::Quaterniond>& q,
+                    const ScreeningParams& p) {
+  return MismatchWithStride(t, w, q, p, 1, 0.0);
+}
+
 ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) {
   p.Validate();
   ScreeningResult out;
@@ -193,16 +198,12 @@ ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) 
   if (p.bridge_holds) {
     BridgeHolds(r.t_s, &r.w_S1, &r.q_E1S1, &r.acc_S1, &r.mag_S1, p.min_held, &out.held_samples);
     BridgeHolds(r.t_s, &r.w_S2, &r.q_E2S2, &r.acc_S2, &r.mag_S2, p.min_held, &out.held_samples);
-    std::sort(out.held_samples.begin(), out.held_samples.end());
-    out.held_samples.erase(std::unique(out.held_samples.begin(), out.held_samples.end()),
-                           out.held_samples.end());
+    SortUnique(&out.held_samples);
   }
   if (p.despike) {
     Despike(&r.w_S1, p, &out.spike_samples);
     Despike(&r.w_S2, p, &out.spike_samples);
-    std::sort(out.spike_samples.begin(), out.spike_samples.end());
-    out.spike_samples.erase(std::unique(out.spike_samples.begin(), out.spike_samples.end()),
-                            out.spike_samples.end());
+    SortUnique(&out.spike_samples);
   }
   if (!p.check_conventions) return out;
 

@@ -18,8 +18,8 @@
 //
 // Gyro and orientation agree: over intervals of about interval_s (and, where they disagree there,
 // 3 and 10 times it: white orientation noise matters less over longer intervals, a convention
-// mistake does not), the rotation the orientations
-// imply, r_q = 2 log(q_ES(k)^-1 q_ES(k+m)) (S coordinates at k), is compared with the gyro's
+// mistake does not), the rotation the orientations imply, r_q = 2 log(q_ES(k)^-1 q_ES(k+m))
+// (S coordinates at k), is compared with the gyro's
 // integrated rotation r_g over the same interval, as the median of |r_q - r_g| over the median
 // |r_g| of the moving intervals, both without their components about the vertical (a heading
 // offset that changes turns the orientation about the vertical without the gyro). Intervals,

@@ -14,6 +14,11 @@ using nlohmann::ordered_json;
 
 }  // namespace
 
+ordered_json AxisSpreadToJson(const AxisSpread& s) {
+  return {
+      {"time", JsonNumber(s.time_deg)}, {"fe", JsonNumber(s.fe_deg)}, {"ps", JsonNumber(s.ps_deg)}};
+}
+
 std::string PipelineResultToJson(const PipelineResult& r,
                                  const PipelineParams& params,
                                  const Recording& rec) {
@@ -43,9 +48,7 @@ std::string PipelineResultToJson(const PipelineResult& r,
                         : "neutral pose of the axes (eqs. 11, 12); FE and PS offsets are arbitrary";
   j["noise_floor_rad_s"] = JsonNumber(c.noise_floor_rad_s);
   j["relative_residual"] = JsonNumber(c.relative_residual);
-  j["axis_spread_deg"] = {{"time", JsonNumber(c.axis_spread.time_deg)},
-                          {"fe", JsonNumber(c.axis_spread.fe_deg)},
-                          {"ps", JsonNumber(c.axis_spread.ps_deg)}};
+  j["axis_spread_deg"] = AxisSpreadToJson(c.axis_spread);
   j["rate_mismatch"] = JsonArray(r.screening.rate_mismatch, 2);
   j["despiked_samples"] = r.screening.spike_samples;
   j["held_samples"] = r.screening.held_samples;

@@ -1,6 +1,7 @@
 // What `elbowcal calibrate` writes, shared by the CLI, the sweep runner and the Python module.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "common/recording.h"
@@ -13,6 +14,9 @@ namespace elbowcal {
 std::string PipelineResultToJson(const PipelineResult& r,
                                  const PipelineParams& params,
                                  const Recording& rec);
+
+// axis_spread_deg of the result JSON (offline and online): {time, fe, ps}
+nlohmann::ordered_json AxisSpreadToJson(const AxisSpread& s);
 
 // The angles CSV: t, fe_deg, carrying_deg, ps_deg, delta_deg (the tracked heading offset wrapped
 // to (-180, 180], in the convention q_E1S2 = Rz(delta) q_E2S2), every number with the digits

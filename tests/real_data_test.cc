@@ -407,14 +407,18 @@ double Rms(const std::vector<double>& a, const std::vector<double>& b) {
   return std::sqrt(s / a.size());
 }
 
+double SmoothStep(double t, double t0, double duration) {
+  const double u = std::clamp((t - t0) / duration, 0.0, 1.0);
+  return u * u * (3 - 2 * u);
+}
+
 TEST(OtherGeneratorTest, MechanicalChainWithNineDimensionalHeading) {
   // a slow drift, and what 9D fusion gave indoors in issue 9: a heading wandering over about 100
   // deg in the minute at up to about 16 deg/s (0.04 and 0.1 Hz), with a 60 deg jump within 0.25 s
   double (*drift)(double) = [](double t) { return 0.004 * t + 0.3; };
   double (*indoor)(double) = [](double t) {
-    const double jump = std::clamp((t - 31.0) / 0.25, 0.0, 1.0);
     return 0.7 * std::sin(2 * kPi * 0.04 * t) + 0.2 * std::sin(2 * kPi * 0.1 * t + 1) +
-           60 * kDegToRad * jump * jump * (3 - 2 * jump);
+           60 * kDegToRad * SmoothStep(t, 31.0, 0.25);
   };
   double fe_rms[2], fe_rms_line = 0;
   for (int i = 0; i < 2; ++i) {
@@ -473,11 +477,6 @@ TEST(OtherGeneratorTest, WhiteOrientationNoiseIsNoConventionMistake) {
     EXPECT_FALSE(bad.conventions_ok) << "seed " << seed;
     EXPECT_NE(bad.reason.find("x, y, z, w"), std::string::npos) << bad.reason;
   }
-}
-
-double SmoothStep(double t, double t0, double duration) {
-  const double u = std::clamp((t - t0) / duration, 0.0, 1.0);
-  return u * u * (3 - 2 * u);
 }
 
 // the issue's held-out cases on the independent generator, with white 0.5 deg orientation noise
