@@ -182,6 +182,8 @@ Path ViterbiPath(const Blocks& b,
   for (int dk = 0; dk <= K; ++dk)
     quad[dk] = std::min(0.5 * (dk * res) * (dk * res) / (tau * tau), p.path_jump_cost);
   std::vector<double> V(S, 0.0), Vn(S), Vpad(S + 2 * K);
+  std::vector<int> step(S);  // the best transition into each state: dk, or kJump
+  constexpr int kJump = 0x7fff;
   // back pointers; the top bit marks a jump
   std::vector<uint16_t> from(nb * S);
   // each block's cost in nats: the constraint's and the carrying angle's
@@ -194,18 +196,24 @@ Path ViterbiPath(const Blocks& b,
     const double jump_value = V[best_prev] + p.path_jump_cost;
     // V padded circularly, so that the window needs no modulo
     for (int j = 0; j < S + 2 * K; ++j) Vpad[j] = V[(j - K + S) % S];
-    for (int j = 0; j < S; ++j) {
-      double best = jump_value;
-      int arg = best_prev | 0x8000;
-      for (int dk = -K; dk <= K; ++dk) {
-        const double v = Vpad[j + K + dk] + quad[std::abs(dk)];
-        if (v < best) {
-          best = v;
-          arg = (j + dk + S) % S;
-        }
+    // the best of a jump and the window of smooth steps into each state, the window's offsets
+    // outermost (the loop over states vectorizes); ties go to the jump, then to the smallest dk
+    std::fill(Vn.begin(), Vn.end(), jump_value);
+    std::fill(step.begin(), step.end(), kJump);
+    for (int dk = -K; dk <= K; ++dk) {
+      const double cost = quad[std::abs(dk)];
+      const double* from_state = Vpad.data() + K + dk;
+      for (int j = 0; j < S; ++j) {
+        const double v = from_state[j] + cost;
+        const bool better = v < Vn[j];
+        Vn[j] = better ? v : Vn[j];
+        step[j] = better ? dk : step[j];
       }
-      Vn[j] = best + node[i * S + j];
-      from[i * S + j] = static_cast<uint16_t>(arg);
+    }
+    for (int j = 0; j < S; ++j) {
+      from[i * S + j] =
+          static_cast<uint16_t>(step[j] == kJump ? best_prev | 0x8000 : (j + step[j] + S) % S);
+      Vn[j] += node[i * S + j];
     }
     std::swap(V, Vn);
   }
@@ -242,6 +250,14 @@ struct SmootherRun {
   // re-estimates its own from its residuals, which would absorb a worse fit)
   double Nats(double sigma2_common) const { return cost / (2 * sigma2_common) + carrying_nats; }
 };
+
+// F P F^T for the transition F = [1 h 0; 0 1 0; 0 0 1] (delta advanced by its rate over h)
+Mat3 PropagateCovariance(const Mat3& P, double h) {
+  Mat3 out = P;
+  out.row(0) += h * P.row(1);
+  out.col(0) += h * out.col(1);
+  return out;
+}
 
 // e_k and de/ddelta at delta; with h: also h_k = u . Rz(delta) v2 and dh/ddelta
 // the same with c = cos(delta), s = sin(delta) given
@@ -364,8 +380,21 @@ SmootherRun RunSmoother(const ConstraintData& d,
     }
   };
   linearize(x);
-  std::vector<Vec3> xf(nb), xp(nb);
-  std::vector<Mat3> Pf(nb), Pp(nb);
+  // the transition per block (the same in every pass): delta advances by its rate over h_i, the
+  // rate wanders with intensity q (a jump's variance spread over the blocks around it)
+  std::vector<double> h(nb, 0.0), q_delta(nb, 0.0);
+  for (size_t i = 1; i < nb; ++i) {
+    h[i] = b.t[i] - b.t[i - 1];
+    if (!jumps) continue;
+    for (size_t j = i >= 2 ? i - 2 : 0; j <= std::min(nb - 1, i + 2); ++j) {
+      if ((*jumps)[j]) {
+        q_delta[i] = jump_var / 5;
+        break;
+      }
+    }
+  }
+  std::vector<Vec3> xf(nb), xp(nb), xs(nb);
+  std::vector<Mat3> Pf(nb), Pp(nb), Ps(nb);
   SmootherRun run;
   for (int it = 0; it < (iterations > 0 ? iterations : p.iterations); ++it) {
     // forward filter: predict, then the block's information (none in a held-out block: the
@@ -377,23 +406,13 @@ SmootherRun RunSmoother(const ConstraintData& d,
     P(2, 2) = 1.0;  // sin(beta) in [-1, 1]
     for (size_t i = 0; i < nb; ++i) {
       if (i > 0) {
-        const double h = b.t[i] - b.t[i - 1];
-        Mat3 F;
-        F << 1, h, 0, 0, 1, 0, 0, 0, 1;
-        Mat3 Q = Mat3::Zero();
-        Q.topLeftCorner<2, 2>() << h * h * h / 3, h * h / 2, h * h / 2, h;
-        Q *= q;
-        // a jump's transition may take a few blocks: its variance is spread over them
-        if (jumps) {
-          for (size_t j = i >= 2 ? i - 2 : 0; j <= std::min(nb - 1, i + 2); ++j) {
-            if ((*jumps)[j]) {
-              Q(0, 0) += jump_var / 5;
-              break;
-            }
-          }
-        }
-        xe = F * xf[i - 1];
-        P = F * Pf[i - 1] * F.transpose() + Q;
+        xe = xf[i - 1];
+        xe[0] += h[i] * xe[1];
+        P = PropagateCovariance(Pf[i - 1], h[i]);
+        P(0, 0) += q * h[i] * h[i] * h[i] / 3 + q_delta[i];
+        P(0, 1) += q * h[i] * h[i] / 2;
+        P(1, 0) = P(0, 1);
+        P(1, 1) += q * h[i];
       }
       xp[i] = xe;
       Pp[i] = P;
@@ -406,23 +425,24 @@ SmootherRun RunSmoother(const ConstraintData& d,
           Y += l.Y_c / carrying_var;
           y += l.y_c / carrying_var;
         }
-        const Mat3 P_inv = P.inverse();
-        P = (P_inv + Y).inverse();
-        xe = P * (P_inv * xe + y);
+        // the information update with one inverse: P+ = (P^-1 + Y)^-1 = (I + P Y)^-1 P and
+        // x+ = P+ (P^-1 x + y) = (I + P Y)^-1 (x + P y)
+        const Mat3 A_inv = (Mat3::Identity() + P * Y).inverse();
+        xe = A_inv * (xe + P * y);
+        P = A_inv * P;
+        P = 0.5 * (P + P.transpose()).eval();
       }
       xf[i] = xe;
       Pf[i] = P;
     }
     // backward (Rauch-Tung-Striebel)
-    std::vector<Vec3> xs(nb);
-    std::vector<Mat3> Ps(nb);
     xs[nb - 1] = xf[nb - 1];
     Ps[nb - 1] = Pf[nb - 1];
     for (size_t i = nb - 1; i-- > 0;) {
-      const double h = b.t[i + 1] - b.t[i];
-      Mat3 F;
-      F << 1, h, 0, 0, 1, 0, 0, 0, 1;
-      const Mat3 C = Pf[i] * F.transpose() * Pp[i + 1].inverse();
+      // C = Pf F^T Pp^-1
+      Mat3 PfFt = Pf[i];
+      PfFt.col(0) += h[i + 1] * PfFt.col(1);
+      const Mat3 C = PfFt * Pp[i + 1].inverse();
       xs[i] = xf[i] + C * (xs[i + 1] - xp[i + 1]);
       Ps[i] = Pf[i] + C * (Ps[i + 1] - Pp[i + 1]) * C.transpose();
     }
