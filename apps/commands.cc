@@ -165,40 +165,8 @@ int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
             : "");
     return 3;
   }
-  std::string csv = "t,fe_deg,carrying_deg,ps_deg,delta_deg,j1_x,j1_y,j1_z,j2_x,j2_y,j2_z,ready\n";
-  for (size_t k = 0; k < rec.size(); ++k) {
-    const OnlineEstimate& e = run.estimates[k];
-    csv +=
-        fmt::format("{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{}\n",
-                    rec.t_s[k],
-                    e.fe_deg,
-                    e.carrying_deg,
-                    e.ps_deg,
-                    Wrap180(e.delta_rad * kRadToDeg),
-                    e.j1_S1.x(),
-                    e.j1_S1.y(),
-                    e.j1_S1.z(),
-                    e.j2_S2.x(),
-                    e.j2_S2.y(),
-                    e.j2_S2.z(),
-                    e.ready ? 1 : 0);
-  }
-  nlohmann::ordered_json j;
-  j["mode"] = "online";
-  j["orientation_source"] = fusion::SourceName(source);
-  j["j1"] = {last.j1_S1.x(), last.j1_S1.y(), last.j1_S1.z()};
-  j["j2"] = {last.j2_S2.x(), last.j2_S2.y(), last.j2_S2.z()};
-  j["identifiable"] = last.identifiable;
-  j["axis_spread_deg"] = AxisSpreadToJson(last.axis_spread);
-  j["window_s"] = op.window_s;
-  j["update_s"] = op.update_s;
-  j["updates"] = run.updates;
-  j["convergence_s"] = JsonNumber(run.convergence_s);
-  j["mean_push_us"] = run.mean_push_us;
-  j["max_push_us"] = run.max_push_us;
-  const std::string json = j.dump(2) + "\n";
-  std::vector<std::pair<std::string, std::string>> files = {{o.out, json}};
-  if (!o.angles.empty()) files.push_back({o.angles, csv});
+  std::vector<std::pair<std::string, std::string>> files = {{o.out, OnlineRunToJson(run, op)}};
+  if (!o.angles.empty()) files.push_back({o.angles, OnlineEstimatesToCsv(run, rec)});
   WriteFilesAtomically(files);
   fmt::print("online        {} samples, {} refits over {:.0f} s windows every {:.1f} s\n",
              rec.size(),

@@ -259,22 +259,24 @@ Mat3 PropagateCovariance(const Mat3& P, double h) {
   return out;
 }
 
-// e_k and de/ddelta at delta; with h: also h_k = u . Rz(delta) v2 and dh/ddelta
-// the same with c = cos(delta), s = sin(delta) given
+// e_k and de/ddelta with c = cos(delta), s = sin(delta) given; with h: also
+// h_k = u . Rz(delta) v2 and dh/ddelta
 void EvaluateCS(const FixedAxesResidual& f,
                 size_t k,
                 double c,
                 double s,
                 double* e,
                 double* de,
-                double* h,
-                double* dh) {
+                double* h = nullptr,
+                double* dh = nullptr) {
   *e = f.alpha[k] + f.beta[k] * c + f.gamma[k] * s;
   *de = -f.beta[k] * s + f.gamma[k] * c;
+  if (!h) return;
   *h = f.dot0[k] + f.dotc[k] * c + f.dots[k] * s;
   *dh = -f.dotc[k] * s + f.dots[k] * c;
 }
 
+// the same at delta
 void Evaluate(const FixedAxesResidual& f,
               size_t k,
               double delta,
@@ -282,12 +284,7 @@ void Evaluate(const FixedAxesResidual& f,
               double* de,
               double* h = nullptr,
               double* dh = nullptr) {
-  const double c = std::cos(delta), s = std::sin(delta);
-  *e = f.alpha[k] + f.beta[k] * c + f.gamma[k] * s;
-  *de = -f.beta[k] * s + f.gamma[k] * c;
-  if (!h) return;
-  *h = f.dot0[k] + f.dotc[k] * c + f.dots[k] * s;
-  *dh = -f.dotc[k] * s + f.dots[k] * c;
+  EvaluateCS(f, k, std::cos(delta), std::sin(delta), e, de, h, dh);
 }
 
 SmootherRun RunSmoother(const ConstraintData& d,

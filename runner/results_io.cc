@@ -80,22 +80,66 @@ std::string PipelineResultToJson(const PipelineResult& r,
   return j.dump(2) + "\n";
 }
 
-std::string AnglesToCsv(const PipelineResult& r, const Recording& rec) {
-  std::string out = "t,fe_deg,carrying_deg,ps_deg,delta_deg\n";
-  char buf[32];
-  auto put = [&](double x, char end) {
-    const auto [p, ec] = std::to_chars(buf, buf + sizeof(buf), x);  // shortest round trip
-    out.append(buf, p);
-    out += end;
-  };
-  for (size_t k = 0; k < rec.size() && k < r.angles.fe_deg.size(); ++k) {
-    put(rec.t_s[k], ',');
-    put(r.angles.fe_deg[k], ',');
-    put(r.angles.carrying_deg[k], ',');
-    put(r.angles.ps_deg[k], ',');
-    put(Wrap180(r.heading.delta_rad[k] * kRadToDeg), '\n');
+// numbers as the shortest text that reads back to the same double
+class CsvWriter {
+ public:
+  explicit CsvWriter(std::string header) : out_(std::move(header)) {}
+  void Put(double x, char end) {
+    char buf[32];
+    const auto [p, ec] = std::to_chars(buf, buf + sizeof(buf), x);
+    out_.append(buf, p);
+    out_ += end;
   }
-  return out;
+  std::string Take() { return std::move(out_); }
+
+ private:
+  std::string out_;
+};
+
+std::string AnglesToCsv(const PipelineResult& r, const Recording& rec) {
+  CsvWriter csv("t,fe_deg,carrying_deg,ps_deg,delta_deg\n");
+  for (size_t k = 0; k < rec.size() && k < r.angles.fe_deg.size(); ++k) {
+    csv.Put(rec.t_s[k], ',');
+    csv.Put(r.angles.fe_deg[k], ',');
+    csv.Put(r.angles.carrying_deg[k], ',');
+    csv.Put(r.angles.ps_deg[k], ',');
+    csv.Put(Wrap180(r.heading.delta_rad[k] * kRadToDeg), '\n');
+  }
+  return csv.Take();
+}
+
+std::string OnlineRunToJson(const OnlineRun& run, const OnlineParams& params) {
+  const OnlineEstimate& last = run.estimates.back();
+  ordered_json j;
+  j["mode"] = "online";
+  j["orientation_source"] = fusion::SourceName(params.orientation_source);
+  j["j1"] = {last.j1_S1.x(), last.j1_S1.y(), last.j1_S1.z()};
+  j["j2"] = {last.j2_S2.x(), last.j2_S2.y(), last.j2_S2.z()};
+  j["identifiable"] = last.identifiable;
+  j["axis_spread_deg"] = AxisSpreadToJson(last.axis_spread);
+  j["window_s"] = params.window_s;
+  j["update_s"] = params.update_s;
+  j["updates"] = run.updates;
+  j["convergence_s"] = JsonNumber(run.convergence_s);
+  j["mean_push_us"] = run.mean_push_us;
+  j["max_push_us"] = run.max_push_us;
+  return j.dump(2) + "\n";
+}
+
+std::string OnlineEstimatesToCsv(const OnlineRun& run, const Recording& rec) {
+  CsvWriter csv("t,fe_deg,carrying_deg,ps_deg,delta_deg,j1_x,j1_y,j1_z,j2_x,j2_y,j2_z,ready\n");
+  for (size_t k = 0; k < rec.size() && k < run.estimates.size(); ++k) {
+    const OnlineEstimate& e = run.estimates[k];
+    csv.Put(rec.t_s[k], ',');
+    csv.Put(e.fe_deg, ',');
+    csv.Put(e.carrying_deg, ',');
+    csv.Put(e.ps_deg, ',');
+    csv.Put(Wrap180(e.delta_rad * kRadToDeg), ',');
+    for (const Eigen::Vector3d& axis : {e.j1_S1, e.j2_S2})
+      for (int i = 0; i < 3; ++i) csv.Put(axis[i], ',');
+    csv.Put(e.ready ? 1 : 0, '\n');
+  }
+  return csv.Take();
 }
 
 }  // namespace elbowcal

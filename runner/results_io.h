@@ -5,6 +5,7 @@
 #include <string>
 
 #include "common/recording.h"
+#include "estimator/online.h"
 #include "estimator/pipeline.h"
 
 namespace elbowcal {
@@ -22,5 +23,11 @@ nlohmann::ordered_json AxisSpreadToJson(const AxisSpread& s);
 // to (-180, 180], in the convention q_E1S2 = Rz(delta) q_E2S2), every number with the digits
 // that round trip.
 std::string AnglesToCsv(const PipelineResult& r, const Recording& rec);
+
+// What `elbowcal calibrate --online` writes: the result JSON of the last estimate (mode "online",
+// README "Online calibration"), and the per-sample estimates as CSV (the angles CSV's columns,
+// then j1_x .. j2_z and ready), numbers as above.
+std::string OnlineRunToJson(const OnlineRun& run, const OnlineParams& params);
+std::string OnlineEstimatesToCsv(const OnlineRun& run, const Recording& rec);
 
 }  // namespace elbowcal

@@ -1,5 +1,5 @@
 # A wandering relative heading as 9D fusion gives it indoors: both sensors' headings band-limited
-# random (0.02 to 0.15 Hz), sensor 2's range as varied, sensor 1's half of it; 66 s of random
+# random (0.02 to 0.15 Hz), sensor 2's range as varied (sensor 1: range 0); 66 s of random
 # motion at 40 Hz, as the real recordings of issue 9.
 name: heading_wander
 base: ../default.yaml
