@@ -245,7 +245,16 @@ struct SmootherFit {
   Eigen::Vector3d j1, j2;
   HeadingSmootherResult heading;
   bool axes_converged = false;
+  // the cross-validation score of the last round's choice (NaN: no choice made there)
+  double cv_last = std::numeric_limits<double>::quiet_NaN();
 };
+
+// the score of the line (q = 0, no jumps) among a fit's models (NaN: not tried)
+double LineScore(const HeadingSmootherResult& h) {
+  for (const HeadingSmootherResult::Tried& t : h.tried)
+    if (t.q_rad2_s3 == 0 && !t.jumps) return t.cv_cost;
+  return std::numeric_limits<double>::quiet_NaN();
+}
 
 // the remaining alternations from a first fit: axes with delta(t) fixed, then delta(t) with the
 // first fit's rate-change intensity
@@ -271,16 +280,39 @@ void RefineSmootherFit(const ConstraintData& d, const PipelineParams& params, Sm
                        grid.begin() + std::min(grid.size(), i + 2));
   }
   std::vector<HeadingSmootherResult::Tried> tried_last;
-  for (int round = 0; round < params.smoother_axes_rounds; ++round) {
+  // the axes and delta(t) by joint Gauss-Newton at the current model (q and jumps), then delta(t)
+  // alone at those axes, where the model may be chosen again
+  auto refine = [&](const HeadingSmootherParams& smoother) {
+    const HeadingSmootherResult& h = fit->heading;
     fit->axes_converged = false;
-    RefineAxes(d, fit->heading.delta_rad, 20, &fit->j1, &fit->j2, &fit->axes_converged);
+    RefineJointly(d,
+                  params.smoother,
+                  h.q_rad2_s3,
+                  h.jump_t_rel_s,
+                  h.sigma_rad_s,
+                  5,
+                  &fit->j1,
+                  &fit->j2,
+                  &fit->heading.delta_rad,
+                  &fit->axes_converged);
+    fit->heading = SmoothHeading(
+        d, PrepareFixedAxes(d, fit->j1, fit->j2), smoother, fit->heading.delta_rad, candidates);
+  };
+  for (int round = 0; round < params.smoother_axes_rounds; ++round) {
     const bool is_last = round + 1 == params.smoother_axes_rounds;
-    fit->heading = SmoothHeading(d,
-                                 PrepareFixedAxes(d, fit->j1, fit->j2),
-                                 is_last ? last : fixed,
-                                 fit->heading.delta_rad,
-                                 candidates);
-    if (is_last && last.fixed_q < 0) tried_last = fit->heading.tried;
+    const double q = fit->heading.q_rad2_s3;
+    const size_t jumps = fit->heading.jump_t_rel_s.size();
+    refine(is_last ? last : fixed);
+    if (is_last && last.fixed_q < 0) {
+      tried_last = fit->heading.tried;
+      fit->cv_last = fit->heading.cv_cost;
+    }
+    // the last round chose another model than the axes were refined at: once more at it
+    if (is_last && (fit->heading.q_rad2_s3 != q || fit->heading.jump_t_rel_s.size() != jumps)) {
+      HeadingSmootherParams chosen = fixed;
+      chosen.fixed_q = fit->heading.q_rad2_s3;
+      refine(chosen);
+    }
   }
   // what the choices of q were made from: the first fit's, then the last round's
   fit->heading.tried = tried;
@@ -327,8 +359,10 @@ void ChooseSmoother(const Recording& rec,
   SmootherFit best;  // from the line's axes when the line is usable
   std::vector<AxesStart> starts;
   if (line.converged) starts.push_back(StartOf(line));
+  double line_cv = std::numeric_limits<double>::quiet_NaN();  // the line's score at its axes
   if (line.usable()) {
     best = fit_from(starts.front(), params.smoother);
+    line_cv = LineScore(best.heading);
     if (params.heading_model == HeadingModel::kAuto && straight(best)) {
       r.smoother = best.heading;
       r.heading_model = "linear";
@@ -357,8 +391,12 @@ void ChooseSmoother(const Recording& rec,
   // the smoother's models contain the line (q = 0, no jumps): a fit that did not converge or
   // fits worse than a usable line failed (blocks of a single sample at 10 Hz, say); the line
   // stands
+  // nor where the refined fit's axes predict the held-out data no better than the line's axes
+  // with the line (a flexible delta(t) and the axes fitted together can follow the inclination
+  // errors of a short recording, which the cross-validation then shows)
+  const double tol = 1 + params.smoother.cv_tolerance;
   if (params.heading_model == HeadingModel::kAuto && line.usable() &&
-      (!best.axes_converged || best.heading.cost > line.cost)) {
+      (!best.axes_converged || best.heading.cost > line.cost || best.cv_last * tol >= line_cv)) {
     r.heading_model = "linear";
     r.heading.delta_rad.resize(n);
     for (size_t k = 0; k < n; ++k) r.heading.delta_rad[k] = line.Delta(rec.t_s[k]);

@@ -42,8 +42,9 @@ check "carrying angle outside --carrying-range: exit 3" test $? -eq 3
 check "carrying angle outside --carrying-range: reason" grep -q "implausible carrying angle" "$dir/cr.err"
 "$bin" calibrate "$dir/rec.csv" --out "$dir/cr.json" --carrying-range 5,1 2> "$dir/cr2.err" > /dev/null
 check "bad --carrying-range: exit 2" test $? -eq 2
-# a loose forearm mount: the axis spread refuses it (exit 3, one line naming the option); the
-# default recording states its spread in result.json and on stdout
+# a loose forearm mount: refused (exit 3, one line naming the option: the axis spread, or the
+# implausible carrying angle that the axes fitted jointly with delta(t) come to); the default
+# recording states its spread in result.json and on stdout
 cat > "$dir/loose.yaml" <<'YAML'
 motion: {kind: random, duration_s: 30, rate_hz: 40}
 mounting: {s2: {loose_deg: 5, loose_bandwidth_hz: 1}}
@@ -51,7 +52,8 @@ YAML
 "$bin" simulate --scenario "$dir/loose.yaml" --seed 3 --out "$dir/loose.csv" --truth "$dir/loose.json" > /dev/null
 "$bin" calibrate "$dir/loose.csv" --out "$dir/loose_res.json" 2> "$dir/loose.err" > /dev/null
 check "loose mount: exit 3" test $? -eq 3
-check "loose mount: the reason is the axis spread" grep -q "max-axis-spread" "$dir/loose.err"
+check "loose mount: the reason names the loose sensor" grep -qE "loose (mount|sensor)" "$dir/loose.err"
+check "loose mount: and the option" grep -qE "max-axis-spread|carrying-range" "$dir/loose.err"
 check "loose mount: one line" test "$(wc -l < "$dir/loose.err")" -eq 1
 check "loose mount: no result written" test ! -e "$dir/loose_res.json"
 check "the spread is in result.json" python3 -c "

@@ -9,6 +9,7 @@
 
 #include "common/rotation.h"
 #include "estimator/calibration.h"
+#include "estimator/heading_smoother.h"
 #include "estimator/pipeline.h"
 #include "estimator/screening.h"
 #include "runner/trial.h"
@@ -342,14 +343,15 @@ TEST(IndoorHeadingTest, LongRecordingIsCalibrated) {
 // differences at 1e-5 s, 40 Hz, its own noise on the gyros and orientations, and a 9D-like
 // relative heading given as a function of time. Reference angles are the chain's own.
 // orientation noise: white per sample, std jitter_rad per axis (about the horizontal axes only
-// unless jitter_heading)
+// unless jitter_heading); gyro noise: white, std gyro_noise_rad_s per axis
 Recording ChainRecording(double duration_s,
                          double (*delta_rad)(double),
                          uint64_t seed,
                          Eigen::Vector3d* j1_S1,
                          Eigen::Vector3d* j2_S2,
                          double jitter_rad = 0.003,
-                         bool jitter_heading = false) {
+                         bool jitter_heading = false,
+                         double gyro_noise_rad_s = 0.005) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0, 1);
   const Eigen::Quaterniond q_B1S1 = Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized();
@@ -388,8 +390,8 @@ Recording ChainRecording(double duration_s,
       return AxisAngle(std_rad * v.norm(), v);
     };
     rec.t_s.push_back(t);
-    rec.w_S1.push_back(rate(a1, b1) + 0.005 * Eigen::Vector3d(g(rng), g(rng), g(rng)));
-    rec.w_S2.push_back(rate(a2, b2) + 0.005 * Eigen::Vector3d(g(rng), g(rng), g(rng)));
+    rec.w_S1.push_back(rate(a1, b1) + gyro_noise_rad_s * Eigen::Vector3d(g(rng), g(rng), g(rng)));
+    rec.w_S2.push_back(rate(a2, b2) + gyro_noise_rad_s * Eigen::Vector3d(g(rng), g(rng), g(rng)));
     rec.q_E1S1.push_back(jitter(jitter_rad) * q1);
     rec.q_E2S2.push_back(Rz(-delta_rad(t)) * jitter(jitter_rad) * q2);  // q_E1S2 = Rz(delta) q_E2S2
     double fe, ps;
@@ -445,6 +447,54 @@ TEST(OtherGeneratorTest, MechanicalChainWithNineDimensionalHeading) {
   EXPECT_LT(fe_rms[0], 1.0);
   EXPECT_LT(fe_rms[1], 3.0);
   EXPECT_LT(fe_rms[1], fe_rms_line / 2) << "the seed's line: " << fe_rms_line;
+}
+
+// Without noise the independent generator's wandering heading is answered exactly. It was not:
+// the axes and delta(t) were refined in turns (axes with delta fixed, then delta), and each round
+// moved the axes by about a third of their remaining error, as a change of the axes is partly
+// taken up by delta: 0.13 / 0.08 deg after the two rounds, FE RMS 0.55 deg, where the smoother
+// with the true axes is exact to 0.002 deg. A joint Gauss-Newton step (RefineJointly) ends there.
+TEST(OtherGeneratorTest, NoiseFreeWanderingHeadingIsExact) {
+  double (*wander)(double) = [](double t) {
+    return 0.7 * std::sin(2 * kPi * 0.04 * t) + 0.2 * std::sin(2 * kPi * 0.1 * t + 1);
+  };
+  Eigen::Vector3d j1, j2;
+  const Recording rec = ChainRecording(66, wander, 1, &j1, &j2, 0.0, false, 0.0);
+  const PipelineResult r = RunPipeline(rec);
+  ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
+  EXPECT_EQ(r.heading_model, "smoother");
+  EXPECT_LT(AngleBetweenAxes(r.calibration.j1_S1, j1, true) * kRadToDeg, 0.01);
+  EXPECT_LT(AngleBetweenAxes(r.calibration.j2_S2, j2, true) * kRadToDeg, 0.01);
+  EXPECT_LT(Rms(r.angles.fe_deg, rec.ref_fe_deg), 0.05);
+  EXPECT_LT(Rms(r.angles.ps_deg, rec.ref_ps_deg), 0.05);
+}
+
+// The joint step from axes 1 deg off, on noisy data: the axes of the joint optimum, which the
+// alternation of RefineAxes and SmoothHeading only approaches (measured on five mountings: 0.02
+// to 0.07 deg, against 0.11 to 0.26 after the two alternations)
+TEST(OtherGeneratorTest, JointRefinementReachesTheAxesOfTheData) {
+  double (*wander)(double) = [](double t) {
+    return 0.7 * std::sin(2 * kPi * 0.04 * t) + 0.2 * std::sin(2 * kPi * 0.1 * t + 1);
+  };
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    Eigen::Vector3d j1, j2;
+    const Recording rec = ChainRecording(66, wander, seed, &j1, &j2);
+    const ConstraintData d = PrepareConstraintData(rec);
+    // a start 1 deg off in both axes, delta(t) the truth's plus 1 deg
+    Eigen::Vector3d a = AxisAngle(kDegToRad, j1.unitOrthogonal()) * j1;
+    Eigen::Vector3d b = AxisAngle(kDegToRad, j2.unitOrthogonal()) * j2;
+    std::vector<double> delta(rec.size());
+    for (size_t k = 0; k < rec.size(); ++k) delta[k] = wander(rec.t_s[k]) + kDegToRad;
+    bool converged = false;
+    RefineJointly(d, {}, 1e-3, {}, 0.01, 10, &a, &b, &delta, &converged);
+    EXPECT_TRUE(converged) << seed;
+    EXPECT_LT(AngleBetweenAxes(a, j1, true) * kRadToDeg, 0.15) << seed;
+    EXPECT_LT(AngleBetweenAxes(b, j2, true) * kRadToDeg, 0.15) << seed;
+    double e2 = 0;
+    for (size_t k = 0; k < rec.size(); ++k)
+      e2 += std::pow(WrapPi(delta[k] - wander(rec.t_s[k])), 2);
+    EXPECT_LT(std::sqrt(e2 / rec.size()) * kRadToDeg, 0.7) << seed;
+  }
 }
 
 // the independent generator's pure drift with white 0.5 deg orientation noise (issue 9): the
