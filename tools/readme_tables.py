@@ -124,6 +124,15 @@ def main(root):
         print("**fusion_sources**\n\n" + by_source(
             t, "motion", ("injected", "fusion6d", "fusion9d"),
             (("axis err", "axis_err"), ("FE RMS", "fe_rms_deg"), ("PS RMS", "ps_rms_deg"))) + "\n")
+    t = trials("wander_noise")
+    if t:
+        cols = [(f"{h}, {v} deg", m, v) for h, m in (("axis err", "axis_err"),
+                                                    ("delta RMS", "delta_rms_deg"),
+                                                    ("FE RMS", "fe_rms_deg"),
+                                                    ("PS RMS", "ps_rms_deg"))
+                for v in ("0", "120")]
+        print("**wander_noise**\n\n" + table(t, "sensors.gyro.noise_density_rad_s_sqrthz", cols,
+                                               "heading.s2.amplitude_deg") + "\n")
     t = trials("magnetic_distance")
     if t:
         print("**magnetic_distance**\n\n" + by_source(
