@@ -259,6 +259,44 @@ Mat3 PropagateCovariance(const Mat3& P, double h) {
   return out;
 }
 
+// The transition between blocks: delta advances by its rate over h_i, the rate wanders with
+// intensity q, and a jump's variance (jump_var) is spread over the blocks within two of it.
+struct Transition {
+  std::vector<double> h, q_delta;
+  double q = 0;
+  Transition(const Blocks& b, double q_rad2_s3, const std::vector<bool>* jumps, double jump_var)
+      : h(b.size(), 0.0), q_delta(b.size(), 0.0), q(q_rad2_s3) {
+    const size_t nb = b.size();
+    for (size_t i = 1; i < nb; ++i) {
+      h[i] = b.t[i] - b.t[i - 1];
+      if (!jumps) continue;
+      for (size_t j = i >= 2 ? i - 2 : 0; j <= std::min(nb - 1, i + 2); ++j) {
+        if ((*jumps)[j]) {
+          q_delta[i] = jump_var / 5;
+          break;
+        }
+      }
+    }
+  }
+  // block i's predicted covariance from block i - 1's
+  Mat3 Predict(const Mat3& P, size_t i) const {
+    Mat3 out = PropagateCovariance(P, h[i]);
+    out(0, 0) += q * h[i] * h[i] * h[i] / 3 + q_delta[i];
+    out(0, 1) += q * h[i] * h[i] / 2;
+    out(1, 0) = out(0, 1);
+    out(1, 1) += q * h[i];
+    return out;
+  }
+};
+
+// jump flags per block from jump times: the first block at or after each time
+void MarkJumpBlocks(const Blocks& b, const std::vector<double>& t_rel_s, std::vector<bool>* jump) {
+  for (double t : t_rel_s) {
+    const size_t i = std::lower_bound(b.t.begin(), b.t.end(), t) - b.t.begin();
+    if (i < b.size()) (*jump)[i] = true;
+  }
+}
+
 // e_k and de/ddelta with c = cos(delta), s = sin(delta) given; with h: also
 // h_k = u . Rz(delta) v2 and dh/ddelta
 void EvaluateCS(const FixedAxesResidual& f,
@@ -377,19 +415,7 @@ SmootherRun RunSmoother(const ConstraintData& d,
     }
   };
   linearize(x);
-  // the transition per block (the same in every pass): delta advances by its rate over h_i, the
-  // rate wanders with intensity q (a jump's variance spread over the blocks around it)
-  std::vector<double> h(nb, 0.0), q_delta(nb, 0.0);
-  for (size_t i = 1; i < nb; ++i) {
-    h[i] = b.t[i] - b.t[i - 1];
-    if (!jumps) continue;
-    for (size_t j = i >= 2 ? i - 2 : 0; j <= std::min(nb - 1, i + 2); ++j) {
-      if ((*jumps)[j]) {
-        q_delta[i] = jump_var / 5;
-        break;
-      }
-    }
-  }
+  const Transition transition(b, q, jumps, jump_var);  // the same in every pass
   std::vector<Vec3> xf(nb), xp(nb), xs(nb);
   std::vector<Mat3> Pf(nb), Pp(nb), Ps(nb);
   SmootherRun run;
@@ -404,12 +430,8 @@ SmootherRun RunSmoother(const ConstraintData& d,
     for (size_t i = 0; i < nb; ++i) {
       if (i > 0) {
         xe = xf[i - 1];
-        xe[0] += h[i] * xe[1];
-        P = PropagateCovariance(Pf[i - 1], h[i]);
-        P(0, 0) += q * h[i] * h[i] * h[i] / 3 + q_delta[i];
-        P(0, 1) += q * h[i] * h[i] / 2;
-        P(1, 0) = P(0, 1);
-        P(1, 1) += q * h[i];
+        xe[0] += transition.h[i] * xe[1];
+        P = transition.Predict(Pf[i - 1], i);
       }
       xp[i] = xe;
       Pp[i] = P;
@@ -438,7 +460,7 @@ SmootherRun RunSmoother(const ConstraintData& d,
     for (size_t i = nb - 1; i-- > 0;) {
       // C = Pf F^T Pp^-1
       Mat3 PfFt = Pf[i];
-      PfFt.col(0) += h[i + 1] * PfFt.col(1);
+      PfFt.col(0) += transition.h[i + 1] * PfFt.col(1);
       const Mat3 C = PfFt * Pp[i + 1].inverse();
       xs[i] = xf[i] + C * (xs[i + 1] - xp[i + 1]);
       Ps[i] = Pf[i] + C * (Ps[i + 1] - Pp[i + 1]) * C.transpose();
@@ -602,11 +624,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
       for (size_t i = 1; i < nb; ++i)
         start.jump[i] = std::abs(start.delta[i] - start.delta[i - 1]) > 3 * tau;
     }
-    for (double t : start_jumps) {
-      // the block whose time is nearest
-      const size_t i = std::lower_bound(b.t.begin(), b.t.end(), t) - b.t.begin();
-      if (i < nb) start.jump[i] = true;
-    }
+    MarkJumpBlocks(b, start_jumps, &start.jump);
   }
 
   // the carrying angle of a path: the median of u . Rz(delta) v2 over its samples
@@ -866,22 +884,10 @@ double RefineJointly(const ConstraintData& d,
   const double sigma2 = std::max(sigma_rad_s * sigma_rad_s, 1e-300);
   const double carrying_var = std::pow(p.carrying_std_deg * kDegToRad, 2);
   const double jump_var = std::pow(p.jump_std_deg * kDegToRad, 2);
-  // the jumps' blocks (the nearest to each time), their variance spread as in the smoother
+  // the jumps' blocks, their variance spread as in the smoother
   std::vector<bool> jump(nb, false);
-  for (double t : jump_t_rel_s) {
-    const size_t i = std::lower_bound(b.t.begin(), b.t.end(), t) - b.t.begin();
-    if (i < nb) jump[i] = true;
-  }
-  std::vector<double> h(nb, 0.0), q_delta(nb, 0.0);
-  for (size_t i = 1; i < nb; ++i) {
-    h[i] = b.t[i] - b.t[i - 1];
-    for (size_t j = i >= 2 ? i - 2 : 0; j <= std::min(nb - 1, i + 2); ++j) {
-      if (jump[j]) {
-        q_delta[i] = jump_var / 5;
-        break;
-      }
-    }
-  }
+  MarkJumpBlocks(b, jump_t_rel_s, &jump);
+  const Transition transition(b, q, &jump, jump_var);
   // a jump's blocks and their neighbours do not inform the axes: the blocks' line cannot follow
   // a jump (within a sample, say), and its residuals there would pull the axes
   std::vector<bool> use(nb, true);
@@ -910,7 +916,9 @@ double RefineJointly(const ConstraintData& d,
       x[i] = Vec3((*delta)[k0] + rate * (b.t[i] - d.t_rel_s[k0]), rate, sin_beta);
     }
   }
-  // the data cost at the current axes and states: sum e^2 / (2 sigma2) + the carrying angle's
+  // the data's cost at the current axes and states, sum e^2 / (2 sigma2) plus the carrying
+  // angle's (the path's prior is not in it: the steps it accepts are the joint Gauss-Newton
+  // steps', halved where they would raise it)
   auto objective = [&](const Eigen::Vector3d& u1, const Eigen::Vector3d& u2) {
     double nats = 0;
     for (size_t i = 0; i < nb; ++i) {
@@ -985,12 +993,8 @@ double RefineJointly(const ConstraintData& d,
     for (size_t i = 0; i < nb; ++i) {
       if (i > 0) {
         M = Mf[i - 1];
-        M.row(0) += h[i] * M.row(1);
-        P = PropagateCovariance(Pf[i - 1], h[i]);
-        P(0, 0) += q * h[i] * h[i] * h[i] / 3 + q_delta[i];
-        P(0, 1) += q * h[i] * h[i] / 2;
-        P(1, 0) = P(0, 1);
-        P(1, 1) += q * h[i];
+        M.row(0) += transition.h[i] * M.row(1);
+        P = transition.Predict(Pf[i - 1], i);
       }
       Mp[i] = M;
       Pp[i] = P;
@@ -1004,7 +1008,7 @@ double RefineJointly(const ConstraintData& d,
     Ms[nb - 1] = Mf[nb - 1];
     for (size_t i = nb - 1; i-- > 0;) {
       Mat3 PfFt = Pf[i];
-      PfFt.col(0) += h[i + 1] * PfFt.col(1);
+      PfFt.col(0) += transition.h[i + 1] * PfFt.col(1);
       const Mat3 C = PfFt * Pp[i + 1].inverse();
       Ms[i] = Mf[i] + C * (Ms[i + 1] - Mp[i + 1]);
     }

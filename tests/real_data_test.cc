@@ -428,8 +428,8 @@ TEST(OtherGeneratorTest, MechanicalChainWithNineDimensionalHeading) {
     const Recording rec = ChainRecording(66, i == 0 ? drift : indoor, 4, &j1, &j2);
     const PipelineResult r = RunPipeline(rec);
     ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
-    EXPECT_LT(AngleBetweenAxes(r.calibration.j1_S1, j1, true) * kRadToDeg, 1.5) << i;
-    EXPECT_LT(AngleBetweenAxes(r.calibration.j2_S2, j2, true) * kRadToDeg, 1.5) << i;
+    EXPECT_LT(AngleBetweenAxes(r.calibration.j1_S1, j1, true) * kRadToDeg, 0.5) << i;
+    EXPECT_LT(AngleBetweenAxes(r.calibration.j2_S2, j2, true) * kRadToDeg, 0.5) << i;
     EXPECT_LT(std::abs(r.calibration.carrying_angle_deg), 2.0) << i;
     EXPECT_LT(Rms(r.angles.ps_deg, rec.ref_ps_deg), 3.0) << i;
     fe_rms[i] = Rms(r.angles.fe_deg, rec.ref_fe_deg);
@@ -440,12 +440,14 @@ TEST(OtherGeneratorTest, MechanicalChainWithNineDimensionalHeading) {
       fe_rms_line = l.angles.fe_deg.empty() ? 1e9 : Rms(l.angles.fe_deg, rec.ref_fe_deg);
     }
   }
-  // measured: FE RMS 0.14 deg with the drift; 1.8 deg with the indoor heading (the seed's line:
-  // 34 deg; 3.5 deg before the jump was modelled). Not the 1.5x of the drift: delta is
-  // 1.0 deg RMS off, and its error at the first sample (the smoother's edge) becomes a constant FE
-  // offset of 1.5 deg through the zero point of eqs. (14), (15) (README, known limits)
+  // measured: FE RMS 0.14 deg with the drift; 1.6 deg with the indoor heading (the seed's line:
+  // 34 deg; 3.5 deg before the jump was modelled; 1.8 before the joint refinement of the axes,
+  // which are now 0.03 / 0.05 deg off). Not the 1.5x of the drift: delta is 1.1 deg RMS
+  // off, most of it in the jump's 0.25 s and at the ends, and its error at the first sample (the
+  // smoother's edge) becomes a constant FE offset of 1.2 deg through the zero point of eqs. (14),
+  // (15) (README, known limits)
   EXPECT_LT(fe_rms[0], 1.0);
-  EXPECT_LT(fe_rms[1], 3.0);
+  EXPECT_LT(fe_rms[1], 2.5);
   EXPECT_LT(fe_rms[1], fe_rms_line / 2) << "the seed's line: " << fe_rms_line;
 }
 
