@@ -258,7 +258,12 @@ double LineScore(const HeadingSmootherResult& h) {
 
 // the remaining alternations from a first fit: axes with delta(t) fixed, then delta(t) with the
 // first fit's rate-change intensity
-void RefineSmootherFit(const ConstraintData& d, const PipelineParams& params, SmootherFit* fit) {
+// line_cv: the line's score where the line stands unless the fit scores 2% below it (NaN: none);
+// a fit that does not is not refined further
+void RefineSmootherFit(const ConstraintData& d,
+                       const PipelineParams& params,
+                       double line_cv,
+                       SmootherFit* fit) {
   const std::vector<HeadingSmootherResult::Tried> tried = fit->heading.tried;
   HeadingSmootherParams fixed = params.smoother;
   fixed.fixed_q = fit->heading.q_rad2_s3;
@@ -308,7 +313,9 @@ void RefineSmootherFit(const ConstraintData& d, const PipelineParams& params, Sm
       fit->cv_last = fit->heading.cv_cost;
     }
     // the last round chose another model than the axes were refined at: once more at it
-    if (is_last && (fit->heading.q_rad2_s3 != q || fit->heading.jump_t_rel_s.size() != jumps)) {
+    const bool line_stands = fit->cv_last * (1 + params.smoother.cv_tolerance) >= line_cv;
+    if (is_last && !line_stands &&
+        (fit->heading.q_rad2_s3 != q || fit->heading.jump_t_rel_s.size() != jumps)) {
       HeadingSmootherParams chosen = fixed;
       chosen.fixed_q = fit->heading.q_rad2_s3;
       refine(chosen);
@@ -387,7 +394,12 @@ void ChooseSmoother(const Recording& rec,
   }
   const bool line_start = line.converged && best_start == 0;
   if (!line.usable() || !line_start) best = fit_from(starts[best_start], params.smoother);
-  RefineSmootherFit(d, params, &best);
+  RefineSmootherFit(d,
+                    params,
+                    params.heading_model == HeadingModel::kAuto
+                        ? line_cv
+                        : std::numeric_limits<double>::quiet_NaN(),
+                    &best);
   // the smoother's models contain the line (q = 0, no jumps): a fit that did not converge or
   // fits worse than a usable line failed (blocks of a single sample at 10 Hz, say); the line
   // stands
