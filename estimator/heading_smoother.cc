@@ -76,7 +76,8 @@ void AddMoments(double a, double b, double g, std::array<double, 6>* m) {
   (*m)[5] += g * g;
 }
 
-Blocks MakeBlocks(const ConstraintData& d, const FixedAxesResidual& f, double block_s) {
+// f: the moments' residuals (nullptr: the blocks' samples and times alone)
+Blocks MakeBlocks(const ConstraintData& d, const FixedAxesResidual* f, double block_s) {
   Blocks b;
   const size_t n = d.size();
   const double t0 = d.t_rel_s.front();
@@ -94,11 +95,12 @@ Blocks MakeBlocks(const ConstraintData& d, const FixedAxesResidual& f, double bl
     size_t count = 0;
     for (; k < n && (d.t_rel_s[k] < end || i + 1 == nb); ++k, ++count) {
       ts += d.t_rel_s[k];
-      AddMoments(f.alpha[k], f.beta[k], f.gamma[k], &b.m[i]);
-      AddMoments(f.dot0[k], f.dotc[k], f.dots[k], &b.mc[i]);
-      b.gc[i][0] += f.dot0[k];
-      b.gc[i][1] += f.dotc[k];
-      b.gc[i][2] += f.dots[k];
+      if (!f) continue;
+      AddMoments(f->alpha[k], f->beta[k], f->gamma[k], &b.m[i]);
+      AddMoments(f->dot0[k], f->dotc[k], f->dots[k], &b.mc[i]);
+      b.gc[i][0] += f->dot0[k];
+      b.gc[i][1] += f->dotc[k];
+      b.gc[i][2] += f->dots[k];
     }
     b.t[i] = count ? ts / count : t0 + (i + 0.5) * block_s;
   }
@@ -287,6 +289,12 @@ struct Transition {
     out(1, 1) += q * h[i];
     return out;
   }
+  // the Rauch-Tung-Striebel gain of block i, C = Pf F^T Pp^-1 (Pp: block i + 1's prediction)
+  Mat3 SmootherGain(const Mat3& Pf, const Mat3& Pp, size_t i) const {
+    Mat3 PfFt = Pf;
+    PfFt.col(0) += h[i + 1] * PfFt.col(1);
+    return PfFt * Pp.inverse();
+  }
 };
 
 // jump flags per block from jump times: the first block at or after each time
@@ -458,10 +466,7 @@ SmootherRun RunSmoother(const ConstraintData& d,
     xs[nb - 1] = xf[nb - 1];
     Ps[nb - 1] = Pf[nb - 1];
     for (size_t i = nb - 1; i-- > 0;) {
-      // C = Pf F^T Pp^-1
-      Mat3 PfFt = Pf[i];
-      PfFt.col(0) += transition.h[i + 1] * PfFt.col(1);
-      const Mat3 C = PfFt * Pp[i + 1].inverse();
+      const Mat3 C = transition.SmootherGain(Pf[i], Pp[i + 1], i);
       xs[i] = xf[i] + C * (xs[i + 1] - xp[i + 1]);
       Ps[i] = Pf[i] + C * (Ps[i + 1] - Pp[i + 1]) * C.transpose();
     }
@@ -581,7 +586,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
     out.delta_rad.assign(n, start_delta.empty() ? 0.0 : start_delta.front());
     return out;
   }
-  const Blocks b = MakeBlocks(d, f, p.block_s);
+  const Blocks b = MakeBlocks(d, &f, p.block_s);
   const size_t nb = b.size();
   // the residuals of smooth motion are correlated from sample to sample (inclination errors,
   // soft tissue): from the first path's residuals, the variance inflation (1 + rho) / (1 - rho)
@@ -852,7 +857,7 @@ double ProfileCost(const ConstraintData& d,
                    const HeadingSmootherParams& p) {
   p.Validate();
   if (d.size() < 2) return 0;
-  const Blocks b = MakeBlocks(d, f, p.block_s);
+  const Blocks b = MakeBlocks(d, &f, p.block_s);
   const StateGrid grid(p.grid_states);
   double cost = 0;
   for (size_t i = 0; i < b.size(); ++i) {
@@ -879,7 +884,7 @@ double RefineJointly(const ConstraintData& d,
   if (n < 2 || delta->size() != n) return std::numeric_limits<double>::quiet_NaN();
   p.Validate();
   SphericalAxis a1 = SphericalAxis::FromVector(*j1), a2 = SphericalAxis::FromVector(*j2);
-  const Blocks b = MakeBlocks(d, PrepareFixedAxes(d, *j1, *j2), p.block_s);
+  const Blocks b = MakeBlocks(d, nullptr, p.block_s);
   const size_t nb = b.size();
   const double sigma2 = std::max(sigma_rad_s * sigma_rad_s, 1e-300);
   const double carrying_var = std::pow(p.carrying_std_deg * kDegToRad, 2);
@@ -1007,9 +1012,7 @@ double RefineJointly(const ConstraintData& d,
     }
     Ms[nb - 1] = Mf[nb - 1];
     for (size_t i = nb - 1; i-- > 0;) {
-      Mat3 PfFt = Pf[i];
-      PfFt.col(0) += transition.h[i + 1] * PfFt.col(1);
-      const Mat3 C = PfFt * Pp[i + 1].inverse();
+      const Mat3 C = transition.SmootherGain(Pf[i], Pp[i + 1], i);
       Ms[i] = Mf[i] + C * (Ms[i + 1] - Mp[i + 1]);
     }
     Eigen::Vector4d g = y_a;

@@ -249,6 +249,12 @@ struct SmootherFit {
   double cv_last = std::numeric_limits<double>::quiet_NaN();
 };
 
+// whether the line stands against a fit: the fit's score is not cv_tolerance below the line's
+// (false where either is NaN)
+bool LineStands(double fit_cv, double line_cv, const HeadingSmootherParams& p) {
+  return fit_cv * (1 + p.cv_tolerance) >= line_cv;
+}
+
 // the score of the line (q = 0, no jumps) among a fit's models (NaN: not tried)
 double LineScore(const HeadingSmootherResult& h) {
   for (const HeadingSmootherResult::Tried& t : h.tried)
@@ -313,8 +319,7 @@ void RefineSmootherFit(const ConstraintData& d,
       fit->cv_last = fit->heading.cv_cost;
     }
     // the last round chose another model than the axes were refined at: once more at it
-    const bool line_stands = fit->cv_last * (1 + params.smoother.cv_tolerance) >= line_cv;
-    if (is_last && !line_stands &&
+    if (is_last && !LineStands(fit->cv_last, line_cv, params.smoother) &&
         (fit->heading.q_rad2_s3 != q || fit->heading.jump_t_rel_s.size() != jumps)) {
       HeadingSmootherParams chosen = fixed;
       chosen.fixed_q = fit->heading.q_rad2_s3;
@@ -406,9 +411,9 @@ void ChooseSmoother(const Recording& rec,
   // nor where the refined fit's axes predict the held-out data no better than the line's axes
   // with the line (a flexible delta(t) and the axes fitted together can follow the inclination
   // errors of a short recording, which the cross-validation then shows)
-  const double tol = 1 + params.smoother.cv_tolerance;
   if (params.heading_model == HeadingModel::kAuto && line.usable() &&
-      (!best.axes_converged || best.heading.cost > line.cost || best.cv_last * tol >= line_cv)) {
+      (!best.axes_converged || best.heading.cost > line.cost ||
+       LineStands(best.cv_last, line_cv, params.smoother))) {
     r.heading_model = "linear";
     r.heading.delta_rad.resize(n);
     for (size_t k = 0; k < n; ++k) r.heading.delta_rad[k] = line.Delta(rec.t_s[k]);
