@@ -241,8 +241,20 @@ Path ViterbiPath(const Blocks& b,
 }
 
 // 2. iterated Kalman smoother around a path of states; returns the per-block smoothed states
+// a block's samples linearized at a state x_i, 0 = r0 + H (x - x_i) + n, as information about
+// the state: Y = sum H H^T / var, y = sum H (H x_i - r0) / var (one evaluation per sample serves
+// the filter and the residuals of the previous estimate); the constraint's and the carrying
+// angle's apart (their variances differ), without the 1 / var
+struct Linearized {
+  Mat3 Y_e = Mat3::Zero(), Y_c = Mat3::Zero();
+  Vec3 y_e = Vec3::Zero(), y_c = Vec3::Zero();
+  double cost = 0, held = 0, carrying_sq = 0;  // sum e^2 (held-out blocks apart), sum r_c^2
+};
+
 struct SmootherRun {
   std::vector<Vec3> x;  // per block [delta, rate, sin(beta)]
+  // the blocks linearized at x, all of them (a run with held-out blocks: the held-out ones only)
+  std::vector<Linearized> lin;
   double cost = 0;
   double effective_parameters = 0;
   double sigma2 = 0;
@@ -344,23 +356,20 @@ SmootherRun RunSmoother(const ConstraintData& d,
                         const CarryingPrior& carrying,
                         const HeadingSmootherParams& p,
                         const std::vector<char>* held_out = nullptr,
-                        int iterations = -1) {
+                        int iterations = -1,
+                        const std::vector<Linearized>* lin_at_x = nullptr) {
   const size_t nb = b.size();
   const double jump_var = std::pow(p.jump_std_deg * kDegToRad, 2);
-  // each block's samples linearized at x_i, 0 = r0 + H (x - x_i) + n, as information about the
-  // state: Y = sum H H^T / var, y = sum H (H x_i - r0) / var (one evaluation per sample serves
-  // the filter and the residuals of the previous estimate)
-  struct Linearized {
-    Mat3 Y_e = Mat3::Zero(), Y_c = Mat3::Zero();  // the constraint's and the carrying angle's
-    Vec3 y_e = Vec3::Zero(), y_c = Vec3::Zero();
-    double cost = 0, held = 0, carrying_sq = 0;  // sum e^2 (held-out blocks apart), sum r_c^2
-  };
+  // lin_at_x (optional): the blocks linearized at x (a run's lin on all blocks: its held-out
+  // blocks' information is not used)
   std::vector<Linearized> lin(nb);
-  auto linearize = [&](const std::vector<Vec3>& at) {
+  // held_only: the held-out blocks' residuals alone (all the last pass of a held-out run needs)
+  auto linearize = [&](const std::vector<Vec3>& at, bool held_only) {
     for (size_t i = 0; i < nb; ++i) {
+      const bool out = held_out && (*held_out)[i];
+      if (held_only && !out) continue;
       Linearized& l = lin[i];
       l = Linearized{};
-      const bool out = held_out && (*held_out)[i];
       // cos, sin of delta along the block: exact at its first sample, then (uniform sampling) a
       // rotation by rate * dt per sample; a block is short, so rounding stays near 1e-15
       double c = 1, sn = 0, cr = 1, sr = 0;
@@ -422,12 +431,16 @@ SmootherRun RunSmoother(const ConstraintData& d,
       }
     }
   };
-  linearize(x);
+  if (lin_at_x)
+    lin = *lin_at_x;
+  else
+    linearize(x, false);
   const Transition transition(b, q, jumps, jump_var);  // the same in every pass
   std::vector<Vec3> xf(nb), xp(nb), xs(nb);
   std::vector<Mat3> Pf(nb), Pp(nb), Ps(nb);
   SmootherRun run;
-  for (int it = 0; it < (iterations > 0 ? iterations : p.iterations); ++it) {
+  const int passes = iterations > 0 ? iterations : p.iterations;
+  for (int it = 0; it < passes; ++it) {
     // forward filter: predict, then the block's information (none in a held-out block: the
     // state only predicts there)
     Vec3 xe = x[0];
@@ -462,16 +475,29 @@ SmootherRun RunSmoother(const ConstraintData& d,
       xf[i] = xe;
       Pf[i] = P;
     }
+    // the last pass of a run with held-out blocks: its score alone (the held-out blocks'
+    // residuals at the estimate), without the covariances and the fit's own cost
+    const bool score_only = held_out && it + 1 == passes;
     // backward (Rauch-Tung-Striebel)
     xs[nb - 1] = xf[nb - 1];
     Ps[nb - 1] = Pf[nb - 1];
     for (size_t i = nb - 1; i-- > 0;) {
       const Mat3 C = transition.SmootherGain(Pf[i], Pp[i + 1], i);
       xs[i] = xf[i] + C * (xs[i + 1] - xp[i + 1]);
-      Ps[i] = Pf[i] + C * (Ps[i + 1] - Pp[i + 1]) * C.transpose();
+      if (!score_only) Ps[i] = Pf[i] + C * (Ps[i + 1] - Pp[i + 1]) * C.transpose();
     }
     // residuals and data information at the new estimate (its linearization for the next pass)
-    linearize(xs);
+    linearize(xs, score_only);
+    x = xs;
+    run.x = xs;
+    if (score_only) {
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      run.held_out_cost = 0;
+      for (size_t i = 0; i < nb; ++i)
+        if ((*held_out)[i]) run.held_out_cost += lin[i].held;
+      run.cost = run.effective_parameters = run.carrying_nats = run.sigma2 = nan;
+      break;
+    }
     double cost = 0, peff = 0, held = 0, carrying_nats = 0;
     for (size_t i = 0; i < nb; ++i) {
       cost += lin[i].cost;
@@ -479,8 +505,6 @@ SmootherRun RunSmoother(const ConstraintData& d,
       peff += (lin[i].Y_e * Ps[i]).trace() / sigma2;
       if (carrying.on()) carrying_nats += lin[i].carrying_sq / (2 * carrying.var * b.count(i));
     }
-    x = xs;
-    run.x = xs;
     run.cost = cost;
     run.effective_parameters = peff;
     run.held_out_cost = held;
@@ -490,6 +514,7 @@ SmootherRun RunSmoother(const ConstraintData& d,
     run.sigma2 = sigma2;
     sigma2 = std::max(inflation * cost / std::max(1.0, n - peff), 1e-300);
   }
+  if (!held_out) run.lin = std::move(lin);
   return run;
 }
 
@@ -736,11 +761,24 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
               0.0,
               RunSmoother(d, f, b, x0, q, jumps, path.sigma2, inflation, carrying, p)};
       if (qs.size() > 1 || have_jumps) {
+        // (from the fit's own last linearization, which is at its estimate)
         for (const std::vector<char>& held : fold)
-          m.cv +=
-              RunSmoother(d, f, b, m.run.x, q, jumps, path.sigma2, inflation, carrying, p, &held, 2)
-                  .held_out_cost;
+          m.cv += RunSmoother(d,
+                              f,
+                              b,
+                              m.run.x,
+                              q,
+                              jumps,
+                              path.sigma2,
+                              inflation,
+                              carrying,
+                              p,
+                              &held,
+                              2,
+                              &m.run.lin)
+                      .held_out_cost;
       }
+      m.run.lin = {};  // not needed further (a model's fit is kept for the choice)
       if (m.cv < group_best) {
         group_best = m.cv;
         worse = 0;
