@@ -338,6 +338,24 @@ int RunCalibrate() {
         r.screening.held_samples.size(),
         r.screening.held_samples.front(),
         rec.t_s[r.screening.held_samples.front()]);
+  if (!r.screening.gaps.empty()) {
+    const auto& gaps = r.screening.gaps;
+    size_t missing = 0;
+    for (const TimeGap& g : gaps) missing += g.missing;
+    const TimeGap& longest = *std::max_element(
+        gaps.begin(), gaps.end(), [](auto& a, auto& b) { return a.duration_s < b.duration_s; });
+    fmt::print(
+        "gaps          {} in the time column, about {} samples missing (longest {:.3f} s, before "
+        "t = {:.3f} s){}\n",
+        gaps.size(),
+        missing,
+        longest.duration_s,
+        rec.t_s[longest.sample],
+        r.orientation_source == fusion::Source::kFile
+            ? ""
+            : fmt::format("; fusion bridged those up to {:.1f} s and restarted after longer ones",
+                          kLongTimeGapS));
+  }
   if (!r.screening.spike_samples.empty())
     fmt::print("despiked      {} gyro samples (first: sample {}, t = {:.3f} s)\n",
                r.screening.spike_samples.size(),

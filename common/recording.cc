@@ -56,6 +56,18 @@ double Recording::rate_hz() const {
   return 1.0 / dt[dt.size() / 2];
 }
 
+std::vector<TimeGap> Recording::TimeGaps() const {
+  std::vector<TimeGap> gaps;
+  if (t_s.size() < 3) return gaps;
+  const double step = 1.0 / rate_hz();
+  for (size_t k = 1; k < t_s.size(); ++k) {
+    const double dt = t_s[k] - t_s[k - 1];
+    if (dt < kTimeGapFactor * step) continue;
+    gaps.push_back({k, dt, static_cast<size_t>(std::max(1.0, std::round(dt / step) - 1))});
+  }
+  return gaps;
+}
+
 Recording Recording::Slice(size_t begin, size_t end) const {
   end = std::min(end, size());
   begin = std::min(begin, end);

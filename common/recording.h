@@ -8,8 +8,8 @@
 //   quat1_w quat1_x quat1_y quat1_z   q_E1S1, Hamilton, maps S1 coordinates to sensor 1's earth
 //   quat2_w quat2_x quat2_y quat2_z   frame E1 (z up); likewise q_E2S2
 //   acc1_x .. acc2_z            optional: accelerometers, specific force [m/s^2], sensor
-//   coordinates mag1_x .. mag2_z            optional: magnetometers [any unit, the same for both],
-//   sensor
+//                               coordinates
+//   mag1_x .. mag2_z            optional: magnetometers [any unit, the same for both], sensor
 //                               coordinates (needs the accelerometer columns)
 //   fe_deg carrying_deg ps_deg  optional reference angles from another system [deg]
 // The quaternion columns are optional when the accelerometer columns are present: the
@@ -25,6 +25,18 @@
 #include <vector>
 
 namespace elbowcal {
+
+// Samples missing from a recording (a wireless sensor's lost packets): the step to `sample` is
+// kTimeGapFactor or more times the recording's median step.
+struct TimeGap {
+  size_t sample;      // the first sample after the gap
+  double duration_s;  // t[sample] - t[sample - 1]
+  size_t missing;     // how many samples of the median step are missing: round(duration / step) - 1
+};
+constexpr double kTimeGapFactor = 1.5;
+// a gap longer than this [s] is long: its motion is unknown (fusion restarts after it, and the
+// heading offset may jump across it); a shorter one is bridged
+constexpr double kLongTimeGapS = 0.1;
 
 struct Recording {
   std::vector<double> t_s;
@@ -49,6 +61,8 @@ struct Recording {
   double duration_s() const { return t_s.empty() ? 0.0 : t_s.back() - t_s.front(); }
   // median sample rate [Hz]; 0 for fewer than two samples
   double rate_hz() const;
+  // the gaps in t_s, in time order (none for fewer than three samples)
+  std::vector<TimeGap> TimeGaps() const;
   // keeps samples [begin, end)
   Recording Slice(size_t begin, size_t end) const;
   // keeps the samples at these indices, in this order (each < size())

@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "common/recording.h"
 #include "common/rotation.h"
 #include "common/stats.h"
 #include "estimator/internal/kernels.h"
@@ -317,6 +318,17 @@ void MarkJumpBlocks(const Blocks& b, const std::vector<double>& t_rel_s, std::ve
   }
 }
 
+// jump flags at the blocks whose first sample follows a gap in the recording longer than
+// kLongTimeGapS: its motion is unknown (a fusion filter restarts there), so delta may jump by
+// anything (each modelled jump must then pay for itself, as the path's)
+void MarkGapJumps(const ConstraintData& d, const Blocks& b, std::vector<bool>* jump) {
+  for (size_t i = 1; i < b.size(); ++i) {
+    const size_t k = b.begin[i];
+    if (k == 0 || k == b.begin[i + 1]) continue;
+    if (d.t_rel_s[k] - d.t_rel_s[k - 1] > kLongTimeGapS) (*jump)[i] = true;
+  }
+}
+
 // e_k and de/ddelta with c = cos(delta), s = sin(delta) given; with h: also
 // h_k = u . Rz(delta) v2 and dh/ddelta
 void EvaluateCS(const FixedAxesResidual& f,
@@ -456,7 +468,8 @@ SmootherRun RunSmoother(const ConstraintData& d,
       }
       xp[i] = xe;
       Pp[i] = P;
-      if (!held_out || !(*held_out)[i]) {
+      // (an empty block, inside a gap of the recording, has no information either)
+      if ((!held_out || !(*held_out)[i]) && b.count(i) > 0) {
         const Linearized& l = lin[i];
         const double carrying_var = carrying.var * b.count(i);
         Mat3 Y = l.Y_e / sigma2;
@@ -503,7 +516,8 @@ SmootherRun RunSmoother(const ConstraintData& d,
       cost += lin[i].cost;
       held += lin[i].held;
       peff += (lin[i].Y_e * Ps[i]).trace() / sigma2;
-      if (carrying.on()) carrying_nats += lin[i].carrying_sq / (2 * carrying.var * b.count(i));
+      if (carrying.on() && b.count(i) > 0)
+        carrying_nats += lin[i].carrying_sq / (2 * carrying.var * b.count(i));
     }
     run.cost = cost;
     run.effective_parameters = peff;
@@ -715,6 +729,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
       }
     }
   }
+  MarkGapJumps(d, b, &path.jump);
   // (the carrying angle's first value: the path's; the smoother then estimates it with delta)
   if (carrying.on()) carrying.sin_beta = sin_beta_of(path.delta);
   const std::vector<Vec3> x0 = states_from(path.delta, carrying.sin_beta);

@@ -194,6 +194,7 @@ ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) 
   p.Validate();
   ScreeningResult out;
   out.recording = rec;
+  out.gaps = rec.TimeGaps();
   Recording& r = out.recording;
   if (p.bridge_holds) {
     BridgeHolds(r.t_s, &r.w_S1, &r.q_E1S1, &r.acc_S1, &r.mag_S1, p.min_held, &out.held_samples);

@@ -55,6 +55,7 @@ struct ScreeningResult {
   Recording recording;                // the recording with gyro spikes replaced
   std::vector<size_t> spike_samples;  // sample indices (0-based) replaced, either sensor
   std::vector<size_t> held_samples;   // held samples bridged (0-based), either sensor
+  std::vector<TimeGap> gaps;          // samples missing in the time column (reported only)
   // median relative gyro vs orientation mismatch of each sensor, as given (-1: not judged)
   double rate_mismatch[2] = {-1, -1};
   bool conventions_ok = true;

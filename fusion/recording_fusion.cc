@@ -44,12 +44,49 @@ void FuseOrientations(Recording& rec,
   if (source == Source::kFile) return;
   const double rate = rec.rate_hz();
   if (!(rate > 0)) throw InputError(file, 0, "t", "no sample rate (fewer than two samples)");
+  // the parts between long gaps, and within them how many bridge samples precede each sample
+  const size_t n = rec.size();
+  std::vector<size_t> part_begin = {0}, bridge(n, 0);
+  for (const TimeGap& g : rec.TimeGaps()) {
+    if (g.duration_s <= kLongTimeGapS)
+      bridge[g.sample] = g.missing;
+    else
+      part_begin.push_back(g.sample);
+  }
+  part_begin.push_back(n);
+  auto bridged = [&](const std::vector<Eigen::Vector3d>& v, size_t begin, size_t end) {
+    std::vector<Eigen::Vector3d> out;
+    out.reserve(end - begin);
+    for (size_t k = begin; k < end; ++k) {
+      for (size_t j = 1; j <= bridge[k]; ++j) {
+        const double f = static_cast<double>(j) / static_cast<double>(bridge[k] + 1);
+        out.push_back((1 - f) * v[k - 1] + f * v[k]);
+      }
+      out.push_back(v[k]);
+    }
+    return out;
+  };
   for (int sensor = 0; sensor < 2; ++sensor) {
     const auto& w = sensor == 0 ? rec.w_S1 : rec.w_S2;
     const auto& a = sensor == 0 ? rec.acc_S1 : rec.acc_S2;
     const auto& m = sensor == 0 ? rec.mag_S1 : rec.mag_S2;
     auto& q = sensor == 0 ? rec.q_E1S1 : rec.q_E2S2;
-    q = FuseOffline(w, a, source == Source::k9D ? &m : nullptr, 1.0 / rate, params);
+    q.resize(n);
+    for (size_t p = 0; p + 1 < part_begin.size(); ++p) {
+      const size_t begin = part_begin[p], end = part_begin[p + 1];
+      const std::vector<Eigen::Vector3d> m_part =
+          source == Source::k9D ? bridged(m, begin, end) : std::vector<Eigen::Vector3d>{};
+      const std::vector<Eigen::Quaterniond> q_part =
+          FuseOffline(bridged(w, begin, end),
+                      bridged(a, begin, end),
+                      source == Source::k9D ? &m_part : nullptr,
+                      1.0 / rate,
+                      params);
+      for (size_t k = begin, at = 0; k < end; ++k) {
+        at += bridge[k];
+        q[k] = q_part[at++];
+      }
+    }
   }
 }
 

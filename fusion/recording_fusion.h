@@ -28,8 +28,17 @@ Source DefaultSource(const Recording& rec);
 void RequireColumns(const Recording& rec, Source source, const std::string& file);
 
 // Replaces rec.q_E1S1 and rec.q_E2S2 by the filter's output (source 6d or 9d; file leaves them).
-// The sample time is the recording's median one. Throws InputError naming `file` and the missing
-// columns when the recording lacks what the source needs.
+// The sample time is the recording's median one, and the filter steps at that rate. Across a
+// short gap (Recording::TimeGaps: samples lost, up to kLongTimeGapS) the signals are bridged
+// linearly at that step and the bridge's outputs dropped again, so that the filter's time runs
+// on. A longer gap's motion is unknown (the gyro's two ends cannot tell it): the parts between
+// such gaps are fused one by one, each from its own warm start, so that the inclination is right
+// from a part's first sample; the heading starts afresh in each part (6d: arbitrary; 9d: from
+// the magnetometer), a jump of delta(t) at the gap (the heading smoother is offered a jump at
+// every long gap). Carrying 6d's heading through the gap by the gyro interpolated between its
+// ends instead was worse (a smaller step, but PS RMS 1.3 -> 4.1 deg on sweeps/gaps.yaml's 2 s
+// gaps). Throws InputError naming `file` and the missing columns when the
+// recording lacks what the source needs.
 void FuseOrientations(Recording& rec,
                       Source source,
                       const std::string& file,

@@ -52,6 +52,12 @@ std::string PipelineResultToJson(const PipelineResult& r,
   j["rate_mismatch"] = JsonArray(r.screening.rate_mismatch, 2);
   j["despiked_samples"] = r.screening.spike_samples;
   j["held_samples"] = r.screening.held_samples;
+  ordered_json gaps = ordered_json::array();
+  for (const TimeGap& g : r.screening.gaps)
+    gaps.push_back({{"t_s", JsonNumber(rec.t_s[g.sample])},
+                    {"duration_s", JsonNumber(g.duration_s)},
+                    {"missing", g.missing}});
+  j["time_gaps"] = gaps;
   j["heading_model"] = r.heading_model;
   if (!r.smoother.delta_rad.empty()) {
     const HeadingSmootherResult& h = r.smoother;

@@ -16,6 +16,7 @@ PipelineParams PipelineParamsFor(const Scenario& sc) {
   s.loss = sc.estimator.loss;
   s.loss_scale_rad_s = sc.estimator.loss_scale_rad_s;
   s.despike = sc.estimator.despike;
+  s.fusion = sc.estimator.fusion;
   return PipelineParamsFrom(s);
 }
 

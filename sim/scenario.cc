@@ -385,6 +385,8 @@ Scenario ParseScenario(const YAML::Node& node, const std::string& file) {
     a.Number("dropouts_per_s", sc.sensors.artifacts.dropouts_per_s, 0, 10, "1/s");
     a.Number("dropout_s", sc.sensors.artifacts.dropout_s, 0, 10, "s");
     a.Number("spike_at_s", sc.sensors.artifacts.spike_at_s, -1, 1e6, "s");
+    a.Number("gaps_per_s", sc.sensors.artifacts.gaps_per_s, 0, 10, "1/s");
+    a.Number("gap_s", sc.sensors.artifacts.gap_s, 0, 600, "s");
     a.Finish();
     s.Finish();
   }
@@ -449,6 +451,7 @@ Scenario ParseScenario(const YAML::Node& node, const std::string& file) {
     s.Number("loss_scale_rad_s", sc.estimator.loss_scale_rad_s, 1e-6, 100, "rad/s");
     s.Bool("online", sc.estimator.online);
     s.Bool("despike", sc.estimator.despike);
+    s.Choice("fusion", sc.estimator.fusion, {"file", "6d", "9d"});
     s.Finish();
     if (sc.estimator.step_s > sc.estimator.window_s)
       throw ConfigError(file, "estimator.step_s", "must not exceed estimator.window_s");
@@ -621,6 +624,8 @@ std::vector<std::string> ScenarioKeys() {
           "sensors.artifacts.dropouts_per_s",
           "sensors.artifacts.dropout_s",
           "sensors.artifacts.spike_at_s",
+          "sensors.artifacts.gaps_per_s",
+          "sensors.artifacts.gap_s",
           "magnetic.earth_ut",
           "magnetic.dip_deg",
           "magnetic.declination_deg",
@@ -664,7 +669,8 @@ std::vector<std::string> ScenarioKeys() {
           "estimator.loss",
           "estimator.loss_scale_rad_s",
           "estimator.online",
-          "estimator.despike"};
+          "estimator.despike",
+          "estimator.fusion"};
 }
 
 }  // namespace elbowcal

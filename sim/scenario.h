@@ -101,6 +101,10 @@ struct ArtifactParams {
   double dropouts_per_s = 0.0;  // dropouts: the sensor's gyro and orientation hold their last value
   double dropout_s = 0.1;       // dropout duration [s]
   double spike_at_s = -1.0;     // >= 0: one spike of spike_rad_s on sensor 1's gyro at this time
+  // gaps: the samples of both sensors are lost (a wireless logger's dropped packets): the rows
+  // are missing from the recording and from the truth's per-sample arrays
+  double gaps_per_s = 0.0;
+  double gap_s = 0.5;  // gap duration [s]
 };
 
 struct SensorErrorParams {
@@ -185,6 +189,10 @@ struct EstimatorSettings {
   double loss_scale_rad_s = 0.05;      // residual scale of the robust loss [rad/s]
   bool online = false;                 // also run the online calibrator (online_* metrics)
   bool despike = true;                 // the Hampel filter on the gyros before calibration
+  // the orientations the estimator uses: file (the recording's quaternions), or this project's
+  // 6d / 9d fusion of the recording's raw signals (sensors.orientation.source fusion6d or
+  // fusion9d, which write them)
+  std::string fusion = "file";
 };
 
 // Seeds of the separate random streams; -1: derived from Scenario::seed. Setting one changes that

@@ -557,6 +557,40 @@ Simulation Simulate(const Scenario& sc) {
       r.ref_ps_deg.push_back(truth.ps_deg[k] + s * normal(ref_rng));
     }
   }
+  // gaps last: the rows are lost after everything (an on-sensor filter ran through them)
+  if (sc.sensors.artifacts.gaps_per_s > 0) {
+    const ArtifactParams& a = sc.sensors.artifacts;
+    std::uniform_real_distribution<double> uni(0.0, 1.0);
+    std::vector<size_t> keep;
+    keep.reserve(n);
+    size_t lost_until = 0;
+    for (size_t k = 0; k < n; ++k) {
+      // not at the ends: a recording starts and stops with a sample
+      if (k > 0 && k + 1 < n && k >= lost_until && uni(noise_rng) < a.gaps_per_s * dt)
+        lost_until = std::min(n - 1, k + std::max<size_t>(1, std::lround(a.gap_s / dt)));
+      if (k < lost_until) continue;
+      keep.push_back(k);
+    }
+    truth.gap_samples = n - keep.size();
+    r = r.Select(keep);
+    auto select = [&](auto* v) {
+      if (v->empty()) return;
+      std::decay_t<decltype(*v)> kept;
+      kept.reserve(keep.size());
+      for (size_t k : keep) kept.push_back((*v)[k]);
+      *v = std::move(kept);
+    };
+    select(&truth.t_s);
+    select(&truth.fe_deg), select(&truth.carrying_deg), select(&truth.ps_deg);
+    select(&truth.fe_rate_rad_s), select(&truth.ps_rate_rad_s);
+    select(&truth.delta1_deg), select(&truth.delta2_deg), select(&truth.delta_deg);
+    select(&truth.incl1_err_deg), select(&truth.incl2_err_deg);
+    select(&truth.q_ES1), select(&truth.q_ES2);
+    select(&truth.w_S1), select(&truth.w_S2);
+    select(&truth.acc_S1), select(&truth.acc_S2);
+    select(&truth.mag_S1), select(&truth.mag_S2);
+    select(&truth.p_WS1), select(&truth.p_WS2);
+  }
   out.truth = std::move(truth);
   return out;
 }
@@ -574,6 +608,7 @@ std::string TruthToJson(const Truth& t, const Scenario& sc) {
   j["gyro_bias1_rad_s"] = JsonVector<json>(t.gyro_bias1_rad_s);
   j["gyro_bias2_rad_s"] = JsonVector<json>(t.gyro_bias2_rad_s);
   j["artifact_samples"] = t.artifact_samples;
+  j["gap_samples"] = t.gap_samples;
   j["t"] = t.t_s;
   j["fe_deg"] = t.fe_deg;
   j["carrying_deg"] = t.carrying_deg;

@@ -33,6 +33,7 @@ struct Truth {
   Eigen::Quaterniond q_B2S2;                           // mounting of sensor 2 on the forearm
   Eigen::Vector3d gyro_bias1_rad_s, gyro_bias2_rad_s;  // constant part of the gyro biases
   size_t artifact_samples = 0;  // samples hit by a spike or a dropout (both sensors counted)
+  size_t gap_samples = 0;       // samples lost in gaps (rows missing from the recording)
 
   // per sample
   std::vector<double> t_s;

@@ -12,6 +12,7 @@
 #include "estimator/heading_smoother.h"
 #include "estimator/pipeline.h"
 #include "estimator/screening.h"
+#include "fusion/recording_fusion.h"
 #include "runner/trial.h"
 #include "sim/simulator.h"
 
@@ -229,6 +230,91 @@ TEST(ScreeningTest, DropoutsAreBridged) {
   EXPECT_LT(t.metrics.fe_rms_deg, 1.0);
   // a sensor at rest that repeats a sample or two is no dropout; clean data have no holds
   EXPECT_TRUE(ScreenRecording(Simulate(DefaultScenario()).recording).held_samples.empty());
+}
+
+// samples lost in the time column (a wireless logger's dropped packets)
+Scenario WithGaps(double gap_s, uint64_t seed) {
+  Scenario sc = Random(60, 100, seed);
+  sc.sensors.orientation.source = "fusion6d";  // raw signals in the recording, fused on the sensor
+  sc.sensors.artifacts.gaps_per_s = 0.1;
+  sc.sensors.artifacts.gap_s = gap_s;
+  return sc;
+}
+
+TEST(ScreeningTest, TimeGapsAreFound) {
+  const Simulation sim = Simulate(WithGaps(2.0, 1));
+  ASSERT_GT(sim.truth.gap_samples, 0u);
+  const ScreeningResult s = ScreenRecording(sim.recording);
+  ASSERT_FALSE(s.gaps.empty());
+  size_t missing = 0;
+  for (const TimeGap& g : s.gaps) {
+    missing += g.missing;
+    // 200 samples lost: 201 steps of 10 ms (less where a gap reaches the last sample)
+    EXPECT_GT(g.duration_s, 0.015);
+    EXPECT_LT(g.duration_s, 2.01 + 1e-6);
+  }
+  EXPECT_EQ(missing, sim.truth.gap_samples);
+  // timestamps that jitter by 30% of a step have no gap
+  Recording jitter = Simulate(Random(10, 100, 1)).recording;
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> u(-0.15, 0.15);
+  for (size_t k = 0; k < jitter.size(); ++k) jitter.t_s[k] = 0.01 * (k + u(rng));
+  EXPECT_TRUE(jitter.TimeGaps().empty());
+}
+
+// Fusing the raw signals across a gap: the filter restarts after a long one, so the inclination
+// is right from the first sample after it (stepping over 2 s as if they were 10 ms left tens of
+// degrees that the accelerometer took seconds to correct), and the heading smoother is offered
+// a jump there (each sensor's 6D heading starts afresh)
+TEST(ScreeningTest, FusionRestartsAfterALongGap) {
+  const Simulation sim = Simulate(WithGaps(2.0, 1));
+  const std::vector<TimeGap> gaps = sim.recording.TimeGaps();
+  ASSERT_FALSE(gaps.empty());
+  // the worst inclination error of sensor 2 over the half second after each gap
+  auto worst_after_gaps = [&](const Recording& fused) {
+    double worst = 0;
+    for (const TimeGap& g : gaps) {
+      if (g.sample + 100 > fused.size()) continue;  // a last part of less than a second
+      for (size_t k = g.sample; k < g.sample + 50; ++k) {
+        const Eigen::Quaterniond e = fused.q_E2S2[k] * sim.truth.q_ES2[k].conjugate();
+        worst = std::max(worst, InclinationOf(e) * kRadToDeg);
+      }
+    }
+    return worst;
+  };
+  Recording fused = sim.recording;
+  fusion::FuseOrientations(fused, fusion::Source::k6D, "test");
+  // the same samples with their times evenly spaced: the filter steps over each gap
+  Recording stepped = sim.recording;
+  for (size_t k = 0; k < stepped.size(); ++k) stepped.t_s[k] = 0.01 * k;
+  fusion::FuseOrientations(stepped, fusion::Source::k6D, "test");
+  const double restarted = worst_after_gaps(fused), stepped_over = worst_after_gaps(stepped);
+  EXPECT_LT(restarted, 6.0);  // the on-sensor filter's own: 1 to 4 deg
+  EXPECT_GT(stepped_over, 3 * restarted);
+  // bridged short gaps cost nothing; after long ones each sensor's heading starts afresh and
+  // the angles lose a little (sweeps/gaps.yaml: FE / PS RMS 1.6 / 1.3 deg median, 5.2 / 4.0 max,
+  // against 0.8 / 0.7 without gaps)
+  const struct { double gap_s, angles_deg; } cases[] = {{0.05, 1.5}, {2.0, 5.0}};
+  for (const auto& c : cases) {
+    Scenario sc = WithGaps(c.gap_s, 2);
+    sc.estimator.fusion = "6d";
+    const TrialOutput t = RunTrial(sc);
+    ASSERT_TRUE(t.result.calibration.usable()) << c.gap_s << " s: " << t.result.calibration.reason;
+    EXPECT_LT(std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg), 1.5) << c.gap_s;
+    EXPECT_LT(t.metrics.fe_rms_deg, c.angles_deg) << c.gap_s << " s";
+    EXPECT_LT(t.metrics.ps_rms_deg, c.angles_deg) << c.gap_s << " s";
+  }
+}
+
+// the heading smoother over a gap: its empty blocks carry no information (they gave 0 / 0, and
+// the recording was refused as "pronation/supination is not excited (RMS rate 0.00 deg/s)")
+TEST(ScreeningTest, SmootherAcrossAGap) {
+  Scenario sc = WithGaps(2.0, 3);
+  sc.estimator.heading_model = "smoother";
+  const TrialOutput t = RunTrial(sc);
+  ASSERT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+  EXPECT_LT(std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg), 1.0);
+  EXPECT_LT(t.metrics.fe_rms_deg, 1.5);
 }
 
 // heading offsets as they are indoors

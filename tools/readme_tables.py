@@ -133,6 +133,20 @@ def main(root):
                 for v in ("0", "120")]
         print("**wander_noise**\n\n" + table(t, "sensors.gyro.noise_density_rad_s_sqrthz", cols,
                                                "heading.s2.amplitude_deg") + "\n")
+    t = trials("gaps")
+    if t:
+        # without gaps the gap length is moot: one of its three identical rows stands for all
+        t = [r for r in t if float(r["sensors.artifacts.gaps_per_s"]) > 0 or
+             r["sensors.artifacts.gap_s"] == "0.05"]
+        for r in t:
+            r["gaps"] = ("none" if float(r["sensors.artifacts.gaps_per_s"]) == 0 else
+                         f"{r['sensors.artifacts.gaps_per_s']}/s of {r['sensors.artifacts.gap_s']} s")
+        cols = [(f"{h}, {f}", m, f) for h, m in (("identifiable", "identifiable"),
+                                                 ("axis err", "axis_err"),
+                                                 ("FE RMS", "fe_rms_deg"),
+                                                 ("PS RMS", "ps_rms_deg"))
+                for f in ("file", "6d")]
+        print("**gaps**\n\n" + table(t, "gaps", cols, "estimator.fusion") + "\n")
     t = trials("magnetic_distance")
     if t:
         print("**magnetic_distance**\n\n" + by_source(
