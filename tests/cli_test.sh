@@ -197,6 +197,19 @@ check "--fusion file: no result written" test ! -e "$dir/rawf.json"
 st=$?
 check "--fusion 6d without accelerometers: exit 2" test $st -eq 2
 check "--fusion 6d without accelerometers: names acc1_x" grep -q "acc1_x" "$dir/noacc.err"
+# a raw recording with 2 s of rows lost in the middle: calibrated, and the gap reported
+python3 - "$dir/raw.csv" "$dir/rawgap.csv" <<'PY'
+import sys
+lines = [l for l in open(sys.argv[1]) if not l.startswith('#')]
+n = len(lines) - 1
+open(sys.argv[2], 'w').write(''.join(lines[:1 + n // 2] + lines[1 + n // 2 + 200:]))
+PY
+"$bin" calibrate "$dir/rawgap.csv" --out "$dir/rawgap.json" > "$dir/rawgap.out" 2> "$dir/rawgap.err"
+check "raw recording with a 2 s gap calibrates" test $? -eq 0
+check "the gap is reported" grep -q "gaps          1 in the time column, about 200 samples missing" "$dir/rawgap.out"
+check "the gap is in result.json" python3 -c "
+import json,sys; g=json.load(open('$dir/rawgap.json'))['time_gaps']
+sys.exit(0 if len(g)==1 and g[0]['missing']==200 and abs(g[0]['duration_s']-2.01)<1e-6 else 1)"
 cut -d, -f1-7,11- "$dir/raw.csv" > "$dir/partial.csv"  # drops acc1_x .. acc1_z
 "$bin" calibrate "$dir/partial.csv" --out "$dir/partial.json" 2> "$dir/partial.err" > /dev/null
 st=$?
