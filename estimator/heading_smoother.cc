@@ -241,21 +241,20 @@ Path ViterbiPath(const Blocks& b,
   return path;
 }
 
-// 2. iterated Kalman smoother around a path of states; returns the per-block smoothed states
-// a block's samples linearized at a state x_i, 0 = r0 + H (x - x_i) + n, as information about
-// the state: Y = sum H H^T / var, y = sum H (H x_i - r0) / var (one evaluation per sample serves
-// the filter and the residuals of the previous estimate); the constraint's and the carrying
-// angle's apart (their variances differ), without the 1 / var
+// A block's samples linearized at a state x_i, 0 = r0 + H (x - x_i) + n, as information about
+// the state: Y = sum H H^T, y = sum H (H x_i - r0), the constraint's and the carrying angle's
+// apart (the filter divides each by its own variance). One evaluation per sample serves the
+// filter and the residuals of the previous estimate.
 struct Linearized {
   Mat3 Y_e = Mat3::Zero(), Y_c = Mat3::Zero();
   Vec3 y_e = Vec3::Zero(), y_c = Vec3::Zero();
   double cost = 0, held = 0, carrying_sq = 0;  // sum e^2 (held-out blocks apart), sum r_c^2
 };
 
+// 2. iterated Kalman smoother around a path of states; returns the per-block smoothed states
 struct SmootherRun {
-  std::vector<Vec3> x;  // per block [delta, rate, sin(beta)]
-  // the blocks linearized at x, all of them (a run with held-out blocks: the held-out ones only)
-  std::vector<Linearized> lin;
+  std::vector<Vec3> x;          // per block [delta, rate, sin(beta)]
+  std::vector<Linearized> lin;  // the blocks linearized at x (empty for a held-out run)
   double cost = 0;
   double effective_parameters = 0;
   double sigma2 = 0;
