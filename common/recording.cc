@@ -77,13 +77,7 @@ Recording Recording::Slice(size_t begin, size_t end) const {
 }
 
 Recording Recording::Select(const std::vector<size_t>& indices) const {
-  auto pick = [&](const auto& v) {
-    std::decay_t<decltype(v)> out;
-    if (v.empty()) return out;  // an optional column group not present
-    out.reserve(indices.size());
-    for (size_t k : indices) out.push_back(v[k]);
-    return out;
-  };
+  auto pick = [&](const auto& v) { return SelectIndices(v, indices); };
   Recording r;
   r.t_s = pick(t_s);
   r.w_S1 = pick(w_S1);

@@ -69,6 +69,17 @@ struct Recording {
   Recording Select(const std::vector<size_t>& indices) const;
 };
 
+// The elements of v at these indices, in this order (each < v.size()); empty stays empty (an
+// optional column group not present)
+template <typename T>
+std::vector<T> SelectIndices(const std::vector<T>& v, const std::vector<size_t>& indices) {
+  std::vector<T> out;
+  if (v.empty()) return out;
+  out.reserve(indices.size());
+  for (size_t k : indices) out.push_back(v[k]);
+  return out;
+}
+
 // A file the user gave us is malformed: carries the file, the line (1-based, 0 if none) and the
 // column name (empty if none), and renders all three in what().
 class InputError : public std::runtime_error {

@@ -262,8 +262,9 @@ double LineScore(const HeadingSmootherResult& h) {
   return std::numeric_limits<double>::quiet_NaN();
 }
 
-// the remaining alternations from a first fit: axes with delta(t) fixed, then delta(t) with the
-// first fit's rate-change intensity
+// the refinement of a first fit: in each round the axes and delta(t) by joint Gauss-Newton at the
+// fit's model, then delta(t) at those axes with the first fit's rate-change intensity (the last
+// round choosing it again among its grid neighbours)
 // line_cv: the line's score where the line stands unless the fit scores 2% below it (NaN: none);
 // a fit that does not is not refined further
 void RefineSmootherFit(const ConstraintData& d,
@@ -362,6 +363,12 @@ void ChooseSmoother(const Recording& rec,
                        SmoothHeading(d, PrepareFixedAxes(d, s.j1, s.j2), smoother, line_delta),
                        s.converged};
   };
+  // the seed's line is the answer: its delta(t) per sample
+  auto answer_with_line = [&] {
+    r.heading_model = "linear";
+    r.heading.delta_rad.resize(n);
+    for (size_t k = 0; k < n; ++k) r.heading.delta_rad[k] = line.Delta(rec.t_s[k]);
+  };
   auto straight = [](const SmootherFit& f) {
     return f.heading.q_rad2_s3 == 0 && f.heading.jump_t_rel_s.empty();
   };
@@ -377,9 +384,7 @@ void ChooseSmoother(const Recording& rec,
     line_cv = LineScore(best.heading);
     if (params.heading_model == HeadingModel::kAuto && straight(best)) {
       r.smoother = best.heading;
-      r.heading_model = "linear";
-      r.heading.delta_rad.resize(n);
-      for (size_t k = 0; k < n; ++k) r.heading.delta_rad[k] = line.Delta(rec.t_s[k]);
+      answer_with_line();
       return;
     }
   }
@@ -414,9 +419,7 @@ void ChooseSmoother(const Recording& rec,
   if (params.heading_model == HeadingModel::kAuto && line.usable() &&
       (!best.axes_converged || best.heading.cost > line.cost ||
        LineStands(best.cv_last, line_cv, params.smoother))) {
-    r.heading_model = "linear";
-    r.heading.delta_rad.resize(n);
-    for (size_t k = 0; k < n; ++k) r.heading.delta_rad[k] = line.Delta(rec.t_s[k]);
+    answer_with_line();
     return;
   }
   r.smoother = best.heading;

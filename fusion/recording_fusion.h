@@ -37,8 +37,8 @@ void RequireColumns(const Recording& rec, Source source, const std::string& file
 // the magnetometer), a jump of delta(t) at the gap (the heading smoother is offered a jump at
 // every long gap). Carrying 6d's heading through the gap by the gyro interpolated between its
 // ends instead was worse (a smaller step, but PS RMS 1.3 -> 4.1 deg on sweeps/gaps.yaml's 2 s
-// gaps). Throws InputError naming `file` and the missing columns when the
-// recording lacks what the source needs.
+// gaps). Throws InputError naming `file` and the missing columns when the recording lacks what
+// the source needs.
 void FuseOrientations(Recording& rec,
                       Source source,
                       const std::string& file,

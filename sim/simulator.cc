@@ -573,13 +573,7 @@ Simulation Simulate(const Scenario& sc) {
     }
     truth.gap_samples = n - keep.size();
     r = r.Select(keep);
-    auto select = [&](auto* v) {
-      if (v->empty()) return;
-      std::decay_t<decltype(*v)> kept;
-      kept.reserve(keep.size());
-      for (size_t k : keep) kept.push_back((*v)[k]);
-      *v = std::move(kept);
-    };
+    auto select = [&](auto* v) { *v = SelectIndices(*v, keep); };
     select(&truth.t_s);
     select(&truth.fe_deg), select(&truth.carrying_deg), select(&truth.ps_deg);
     select(&truth.fe_rate_rad_s), select(&truth.ps_rate_rad_s);
