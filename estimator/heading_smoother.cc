@@ -40,21 +40,6 @@ struct StateGrid {
   }
 };
 
-// jump blocks grouped into events: [first, last] block, consecutive jump blocks closer than
-// kJumpMergeS in one
-std::vector<std::pair<size_t, size_t>> JumpEvents(const std::vector<double>& block_t,
-                                                  const std::vector<bool>& jump) {
-  std::vector<std::pair<size_t, size_t>> events;
-  for (size_t i = 0; i < jump.size(); ++i) {
-    if (!jump[i]) continue;
-    if (!events.empty() && block_t[i] - block_t[events.back().second] < kJumpMergeS)
-      events.back().second = i;
-    else
-      events.push_back({i, i});
-  }
-  return events;
-}
-
 // samples grouped into blocks of block_s, with the 3 x 3 moments of [alpha beta gamma]
 struct Blocks {
   std::vector<size_t> begin;  // first sample of each block; begin.back() = n (sentinel)
@@ -64,9 +49,30 @@ struct Blocks {
   // the same of [dot0 dotc dots], and their sums
   std::vector<std::array<double, 6>> mc;
   std::vector<std::array<double, 3>> gc;
+  // the block's first sample follows a gap in the recording longer than kLongTimeGapS: its
+  // motion is unknown (a fusion filter restarts there), so delta may step there by anything
+  std::vector<char> after_gap;
   size_t count(size_t i) const { return begin[i + 1] - begin[i]; }
   size_t size() const { return t.size(); }
 };
+
+// jump blocks grouped into events: [first, last] block, consecutive jump blocks closer than
+// kJumpMergeS in one; a jump after a gap in the recording is an event of its own (the gap places
+// it, so that it is kept or not apart from the path's jumps beside it)
+std::vector<std::pair<size_t, size_t>> JumpEvents(const Blocks& b, const std::vector<bool>& jump) {
+  std::vector<std::pair<size_t, size_t>> events;
+  bool alone = false;  // the last event is a gap's
+  for (size_t i = 0; i < jump.size(); ++i) {
+    if (!jump[i]) continue;
+    const bool gap = b.after_gap[i];
+    if (!events.empty() && !gap && !alone && b.t[i] - b.t[events.back().second] < kJumpMergeS)
+      events.back().second = i;
+    else
+      events.push_back({i, i});
+    alone = gap;
+  }
+  return events;
+}
 
 void AddMoments(double a, double b, double g, std::array<double, 6>* m) {
   (*m)[0] += a * a;
@@ -88,6 +94,7 @@ Blocks MakeBlocks(const ConstraintData& d, const FixedAxesResidual* f, double bl
   b.m.assign(nb, {0, 0, 0, 0, 0, 0});
   b.mc.assign(nb, {0, 0, 0, 0, 0, 0});
   b.gc.assign(nb, {0, 0, 0});
+  b.after_gap.assign(nb, 0);
   size_t k = 0;
   for (size_t i = 0; i < nb; ++i) {
     b.begin[i] = k;
@@ -106,6 +113,10 @@ Blocks MakeBlocks(const ConstraintData& d, const FixedAxesResidual* f, double bl
     b.t[i] = count ? ts / count : t0 + (i + 0.5) * block_s;
   }
   b.begin[nb] = n;
+  for (size_t i = 1; i < nb; ++i) {
+    const size_t k = b.begin[i];
+    b.after_gap[i] = k > 0 && k < b.begin[i + 1] && d.t_rel_s[k] - d.t_rel_s[k - 1] > kLongTimeGapS;
+  }
   return b;
 }
 
@@ -274,22 +285,25 @@ Mat3 PropagateCovariance(const Mat3& P, double h) {
 }
 
 // The transition between blocks: delta advances by its rate over h_i, the rate wanders with
-// intensity q, and a jump's variance (jump_var) is spread over the blocks within two of it.
+// intensity q, and a jump's variance (jump_var) is spread over the blocks within two of it (the
+// path search places a jump to within a block or two), except at a block after a gap in the
+// recording, where the whole variance enters that block's transition (the step is in the gap).
 struct Transition {
   std::vector<double> h, q_delta;
   double q = 0;
   Transition(const Blocks& b, double q_rad2_s3, const std::vector<bool>* jumps, double jump_var)
       : h(b.size(), 0.0), q_delta(b.size(), 0.0), q(q_rad2_s3) {
     const size_t nb = b.size();
-    for (size_t i = 1; i < nb; ++i) {
-      h[i] = b.t[i] - b.t[i - 1];
-      if (!jumps) continue;
-      for (size_t j = i >= 2 ? i - 2 : 0; j <= std::min(nb - 1, i + 2); ++j) {
-        if ((*jumps)[j]) {
-          q_delta[i] = jump_var / 5;
-          break;
-        }
+    for (size_t i = 1; i < nb; ++i) h[i] = b.t[i] - b.t[i - 1];
+    if (!jumps) return;
+    for (size_t j = 0; j < nb; ++j) {
+      if (!(*jumps)[j]) continue;
+      if (b.after_gap[j]) {
+        q_delta[j] = jump_var;
+        continue;
       }
+      for (size_t i = j >= 2 ? j - 2 : 1; i <= std::min(nb - 1, j + 2); ++i)
+        q_delta[i] = std::max(q_delta[i], jump_var / 5);
     }
   }
   // block i's predicted covariance from block i - 1's
@@ -317,14 +331,23 @@ void MarkJumpBlocks(const Blocks& b, const std::vector<double>& t_rel_s, std::ve
   }
 }
 
-// jump flags at the blocks whose first sample follows a gap in the recording longer than
-// kLongTimeGapS: its motion is unknown (a fusion filter restarts there), so delta may jump by
-// anything (each modelled jump must then pay for itself, as the path's)
-void MarkGapJumps(const ConstraintData& d, const Blocks& b, std::vector<bool>* jump) {
-  for (size_t i = 1; i < b.size(); ++i) {
-    const size_t k = b.begin[i];
-    if (k == 0 || k == b.begin[i + 1]) continue;
-    if (d.t_rel_s[k] - d.t_rel_s[k - 1] > kLongTimeGapS) (*jump)[i] = true;
+// jump flags at the blocks after a gap in the recording longer than kLongTimeGapS (each
+// modelled jump must then pay for itself, as the path's). The gap is the part's step: within
+// margin_s of either side of it there is too little data to tell a jump of the path's from an
+// artifact (as at the recording's ends), so none is modelled there.
+void MarkGapJumps(const ConstraintData& d,
+                  const Blocks& b,
+                  double margin_s,
+                  std::vector<bool>* jump) {
+  const size_t nb = b.size();
+  for (size_t i = 1; i < nb; ++i) {
+    if (!b.after_gap[i]) continue;
+    (*jump)[i] = true;
+    const double before = d.t_rel_s[b.begin[i] - 1], after = d.t_rel_s[b.begin[i]];
+    for (size_t j = i; j-- > 0 && b.t[j] > before - margin_s;)
+      if (!b.after_gap[j]) (*jump)[j] = false;
+    for (size_t j = i + 1; j < nb && b.t[j] < after + margin_s; ++j)
+      if (!b.after_gap[j]) (*jump)[j] = false;
   }
 }
 
@@ -561,7 +584,7 @@ double StepThroughJumps(const ConstraintData& d,
     return e * e;
   };
   double change = 0;
-  for (const auto& [first, last] : JumpEvents(b.t, jump)) {
+  for (const auto& [first, last] : JumpEvents(b, jump)) {
     if (first < 2 || last + 2 >= nb) continue;
     const size_t lo = first - 2, hi = last + 2;
     const size_t k0 = b.begin[lo], k1 = b.begin[hi + 1];
@@ -728,7 +751,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
       }
     }
   }
-  MarkGapJumps(d, b, &path.jump);
+  MarkGapJumps(d, b, p.jump_margin_s, &path.jump);
   // (the carrying angle's first value: the path's; the smoother then estimates it with delta)
   if (carrying.on()) carrying.sin_beta = sin_beta_of(path.delta);
   const std::vector<Vec3> x0 = states_from(path.delta, carrying.sin_beta);
@@ -819,7 +842,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
     // each jump (adjacent jump blocks within a second are one) must pay for itself: without
     // it the fit's cost must rise by more than the path search's jump cost (in the fit's inflated
     // variance), else it goes (a jump where the data cannot tell two branches apart, say)
-    const std::vector<std::pair<size_t, size_t>> events = JumpEvents(b.t, path.jump);
+    const std::vector<std::pair<size_t, size_t>> events = JumpEvents(b, path.jump);
     for (const auto& [first, last] : events) {
       std::vector<bool> without = path.jump;
       for (size_t i = first; i <= last; ++i) without[i] = false;
@@ -946,10 +969,11 @@ double RefineJointly(const ConstraintData& d,
   MarkJumpBlocks(b, jump_t_rel_s, &jump);
   const Transition transition(b, q, &jump, jump_var);
   // a jump's blocks and their neighbours do not inform the axes: the blocks' line cannot follow
-  // a jump (within a sample, say), and its residuals there would pull the axes
+  // a jump (within a sample, say), and its residuals there would pull the axes (a jump after a
+  // gap is in the gap)
   std::vector<bool> use(nb, true);
   for (size_t i = 0; i < nb; ++i)
-    if (jump[i])
+    if (jump[i] && !b.after_gap[i])
       for (size_t j = i >= 1 ? i - 1 : 0; j <= std::min(nb - 1, i + 1); ++j) use[j] = false;
   // the path's state per block: [delta, rate, sin(beta)]
   std::vector<Vec3> x(nb);

@@ -317,6 +317,41 @@ TEST(ScreeningTest, SmootherAcrossAGap) {
   EXPECT_LT(t.metrics.fe_rms_deg, 1.5);
 }
 
+// Two long gaps 0.6 s apart: the fusion restarts after each, so the short part between them has
+// a heading of its own. With the jumps' variance spread over the blocks beside each gap and the
+// path's jumps inside the part kept with the gaps' (one event), delta flipped between branches
+// there (a 10 min recording with 66 gaps: FE errors of 180 deg within such parts, FE RMS 5.3 deg
+// over the recording; now 1.2), and seed 1 here was refused (axis spread 10 deg). Now the part's
+// FE RMS is 1.9 to 3.9 deg.
+TEST(ScreeningTest, ShortPartBetweenTwoGaps) {
+  for (uint64_t seed : {1, 2, 3}) {
+    Scenario sc = Random(40, 100, seed);
+    sc.sensors.orientation.source = "fusion6d";
+    const Recording full = Simulate(sc).recording;
+    std::vector<size_t> keep;
+    for (size_t k = 0; k < full.size(); ++k) {
+      const double t = full.t_s[k] - full.t_s[0];
+      if ((t < 20.0 || t >= 20.5) && (t < 21.1 || t >= 21.6)) keep.push_back(k);
+    }
+    const Recording rec = full.Select(keep);
+    PipelineParams params;
+    params.orientation_source = fusion::Source::k6D;
+    const PipelineResult r = RunPipeline(rec, params);
+    ASSERT_TRUE(r.calibration.usable()) << "seed " << seed << ": " << r.calibration.reason;
+    double part = 0, all = 0;
+    size_t n_part = 0;
+    for (size_t k = 0; k < rec.size(); ++k) {
+      const double e = r.angles.fe_deg[k] - rec.ref_fe_deg[k];
+      all += e * e;
+      const double t = rec.t_s[k] - rec.t_s[0];
+      if (t > 20.5 && t < 21.1) part += e * e, ++n_part;
+    }
+    ASSERT_GT(n_part, 50u);
+    EXPECT_LT(std::sqrt(part / n_part), 5.0) << "seed " << seed;  // the part's own
+    EXPECT_LT(std::sqrt(all / rec.size()), 2.0) << "seed " << seed;
+  }
+}
+
 // heading offsets as they are indoors
 struct HeadingCase {
   double fe_rms_deg, delta_rms_deg, axis_deg;
