@@ -404,8 +404,9 @@ SmootherRun RunSmoother(const ConstraintData& d,
       if (held_only && !out) continue;
       Linearized& l = lin[i];
       l = Linearized{};
-      // cos, sin of delta along the block: exact at its first sample, then (uniform sampling) a
-      // rotation by rate * dt per sample; a block is short, so rounding stays near 1e-15
+      // cos, sin of delta along the block: exact at its first sample, then a rotation by
+      // rate * dt per sample (uniform sampling: one rotation; otherwise each step's from its
+      // small-angle series, or exact beyond it); a block is short, so rounding stays near 1e-15
       double c = 1, sn = 0, cr = 1, sr = 0;
       if (d.uniform_dt_s > 0) {
         cr = std::cos(at[i][1] * d.uniform_dt_s);
@@ -418,7 +419,9 @@ SmootherRun RunSmoother(const ConstraintData& d,
       const bool with_carrying = carrying.on();
       for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
         const double tau = d.t_rel_s[k] - b.t[i];
-        if (k == b.begin[i] || d.uniform_dt_s <= 0) {
+        if (k == b.begin[i] ||
+            (d.uniform_dt_s <= 0 &&
+             !internal::SmallAngleCosSin(at[i][1] * (d.t_rel_s[k] - d.t_rel_s[k - 1]), &cr, &sr))) {
           c = std::cos(at[i][0] + at[i][1] * tau);
           sn = std::sin(at[i][0] + at[i][1] * tau);
         } else {

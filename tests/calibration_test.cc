@@ -577,24 +577,33 @@ TEST(CalibrationTest, AutoKeepsAUsableLineWhereTheSmootherFails) {
 }
 
 TEST(HeadingPhaseTest, RecurrenceStaysOnTheExactPhaseAcrossResyncs) {
-  // cos and sin of a t + b along 1000 uniform samples, by the rotation recurrence with a resync
-  // every kResync samples: within 1e-13 of the exact values, also right after each resync; and
-  // exact at every sample when the spacing is not uniform
+  // cos and sin of a t + b along 1000 samples, by the rotation recurrence with a resync every
+  // kResync samples: within 1e-13 of the exact values, also right after each resync. Uniform
+  // samples rotate by one a dt; jittered ones (with a 0.5 s gap) by each step's small-angle
+  // series (a = 1.5: a dt = 0.015) or exactly beyond it (a = 2.3: 0.023, and the gap)
   for (bool uniform : {true, false}) {
-    ConstraintData d;
-    for (size_t k = 0; k < 1000; ++k)
-      d.t_rel_s.push_back(0.01 * k - 5.0 + (uniform ? 0.0 : 1e-4 * std::sin(k * 1.0)));
-    d.uniform_dt_s = uniform ? 0.01 : 0.0;
-    const double a = 2.3, b = -0.7;
-    internal::HeadingPhase phase(d, a, b, 3);
-    double worst = 0;
-    for (size_t k = 3; k < d.size(); ++k, phase.Next()) {
-      const double delta = a * d.t_rel_s[k] + b;
-      worst = std::max(
-          {worst, std::abs(phase.c() - std::cos(delta)), std::abs(phase.s() - std::sin(delta))});
+    for (double a : {2.3, 1.5}) {
+      ConstraintData d;
+      for (size_t k = 0; k < 1000; ++k)
+        d.t_rel_s.push_back(0.01 * k - 5.0 +
+                            (uniform ? 0.0 : 1e-4 * std::sin(k * 1.0) + (k >= 500 ? 0.5 : 0.0)));
+      d.uniform_dt_s = uniform ? 0.01 : 0.0;
+      const double b = -0.7;
+      internal::HeadingPhase phase(d, a, b, 3);
+      double worst = 0;
+      for (size_t k = 3; k < d.size(); ++k, phase.Next()) {
+        const double delta = a * d.t_rel_s[k] + b;
+        worst = std::max(
+            {worst, std::abs(phase.c() - std::cos(delta)), std::abs(phase.s() - std::sin(delta))});
+      }
+      EXPECT_LT(worst, 1e-13) << (uniform ? "uniform" : "non-uniform") << ", a = " << a;
     }
-    EXPECT_LT(worst, 1e-13) << (uniform ? "uniform" : "non-uniform");
   }
+  double c, s;
+  EXPECT_TRUE(internal::SmallAngleCosSin(internal::kSmallAngle, &c, &s));
+  EXPECT_NEAR(c, std::cos(internal::kSmallAngle), 1e-16);
+  EXPECT_NEAR(s, std::sin(internal::kSmallAngle), 1e-16);
+  EXPECT_FALSE(internal::SmallAngleCosSin(-1.01 * internal::kSmallAngle, &c, &s));
 }
 
 // the shared Gauss-Newton loop on Rosenbrock's function as least squares, r = [10 (y - x^2),

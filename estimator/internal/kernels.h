@@ -12,9 +12,21 @@
 
 namespace elbowcal::internal {
 
-// cos and sin of delta_k = a t_rel_k + b along consecutive samples. With uniform sampling each
-// step is a rotation by a dt, recomputed exactly every kResync samples so that rounding stays
-// near 1e-14; otherwise computed exactly at every sample.
+// cos and sin of a small angle x (|x| <= kSmallAngle) by their Taylor series: the first omitted
+// terms, x^7 / 7! and x^8 / 8!, are below 3e-16 there. Returns false (c, s untouched) beyond.
+constexpr double kSmallAngle = 0.02;
+inline bool SmallAngleCosSin(double x, double* c, double* s) {
+  if (std::abs(x) > kSmallAngle) return false;
+  const double x2 = x * x;
+  *c = 1 - x2 / 2 * (1 - x2 / 12 * (1 - x2 / 30));
+  *s = x * (1 - x2 / 6 * (1 - x2 / 20 * (1 - x2 / 42)));
+  return true;
+}
+
+// cos and sin of delta_k = a t_rel_k + b along consecutive samples. Each step is a rotation by
+// a dt: with uniform sampling cos and sin of a dt once, otherwise per step from its small-angle
+// series (exactly where a dt is beyond it, after a gap, say); recomputed exactly every kResync
+// samples so that rounding stays near 1e-14.
 class HeadingPhase {
  public:
   static constexpr size_t kResync = 64;
@@ -30,7 +42,9 @@ class HeadingPhase {
   double s() const { return s_; }
   void Next() {
     ++k_;
-    if (d_.uniform_dt_s <= 0 || (k_ - first_) % kResync == 0 || k_ >= d_.size()) {
+    if ((k_ - first_) % kResync == 0 || k_ >= d_.size() ||
+        (d_.uniform_dt_s <= 0 &&
+         !SmallAngleCosSin(a_ * (d_.t_rel_s[k_] - d_.t_rel_s[k_ - 1]), &cr_, &sr_))) {
       Exact();
       return;
     }
