@@ -292,8 +292,8 @@ TEST(ScreeningTest, FusionRestartsAfterALongGap) {
   EXPECT_LT(restarted, 6.0);  // the on-sensor filter's own: 1 to 4 deg
   EXPECT_GT(stepped_over, 3 * restarted);
   // bridged short gaps cost nothing; after long ones each sensor's heading starts afresh and
-  // the angles lose a little (sweeps/gaps.yaml: FE / PS RMS 1.6 / 1.3 deg median, 5.2 / 4.0 max,
-  // against 0.8 / 0.7 without gaps)
+  // the angles lose a little (sweeps/gaps.yaml, 2 s gaps: FE / PS RMS 1.2 / 1.9 deg median,
+  // 4.6 / 4.2 max, against 0.8 / 0.7 without gaps)
   const struct { double gap_s, angles_deg; } cases[] = {{0.05, 1.5}, {2.0, 5.0}};
   for (const auto& c : cases) {
     Scenario sc = WithGaps(c.gap_s, 2);
