@@ -788,13 +788,17 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
     SmootherRun run;  // the fit on all blocks, which the folds start from
   };
   std::vector<Model> models;
+  double q_best_plain = 0;  // the best q without jumps
   for (int with_jumps = 0; with_jumps <= (have_jumps ? 1 : 0); ++with_jumps) {
     // the score over q has one minimum: once two q in a row past the group's best score
-    // more than cv_stop above it, larger q are not tried
+    // more than cv_stop above it, larger q are not tried. With the jumps, q beyond the best
+    // without them are not tried either: without the jumps the rate must also follow the steps,
+    // so the q they need is no larger (and a large q with jumps fits the noise)
     double group_best = std::numeric_limits<double>::infinity();
     int worse = 0;
     for (double q : qs) {
       if (worse >= 2) break;
+      if (with_jumps && q > q_best_plain) break;
       const std::vector<bool>* jumps = with_jumps ? &path.jump : nullptr;
       Model m{q,
               with_jumps == 1,
@@ -821,6 +825,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
       m.run.lin = {};  // not needed further (a model's fit is kept for the choice)
       if (m.cv < group_best) {
         group_best = m.cv;
+        if (!with_jumps) q_best_plain = q;
         worse = 0;
       } else if (m.cv > group_best * (1 + p.cv_stop)) {
         ++worse;
