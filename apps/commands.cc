@@ -298,7 +298,10 @@ int RunCalibrate() {
              rec.size(),
              rec.duration_s(),
              rec.rate_hz(),
-             rec.has_reference ? ", with reference angles" : "");
+             !rec.has_reference       ? ""
+             : rec.ReferenceMissing() ? fmt::format(", with reference angles ({} samples without)",
+                                                    rec.ReferenceMissing())
+                                      : std::string(", with reference angles"));
   fmt::print("orientations  {}\n",
              r.orientation_source == fusion::Source::kFile
                  ? std::string("the file's quaternions")
@@ -440,16 +443,24 @@ int CompareWithReference(const std::string& angles_csv, const std::string& recor
         "",
         fmt::format(
             "{} rows, but {} has {} samples", r.angles.fe_deg.size(), recording_csv, rec.size()));
-  std::vector<double> fe, ps;
+  // (over the samples with reference angles)
+  std::vector<double> fe, ps, beta, ref_beta;
   for (size_t k = 0; k < rec.size(); ++k) {
+    if (!rec.HasReferenceAt(k)) continue;
     fe.push_back(Wrap180(r.angles.fe_deg[k] - rec.ref_fe_deg[k]));
     ps.push_back(Wrap180(r.angles.ps_deg[k] - rec.ref_ps_deg[k]));
+    beta.push_back(r.angles.carrying_deg[k]);
+    ref_beta.push_back(rec.ref_carrying_deg[k]);
   }
   const auto [fe_m, fe_s] = MeanStd(fe);
   const auto [ps_m, ps_s] = MeanStd(ps);
-  const auto [b_m, b_s] = MeanStd(r.angles.carrying_deg);
-  const auto [rb_m, rb_s] = MeanStd(rec.ref_carrying_deg);
-  fmt::print("against the reference angles of {} (the seed's Table 1 columns)\n", recording_csv);
+  const auto [b_m, b_s] = MeanStd(beta);
+  const auto [rb_m, rb_s] = MeanStd(ref_beta);
+  fmt::print("against the reference angles of {} (the seed's Table 1 columns{})\n",
+             recording_csv,
+             rec.ReferenceMissing()
+                 ? fmt::format("; {} samples without reference left out", rec.ReferenceMissing())
+                 : "");
   fmt::print("FE error      offset {:+.3f} deg, std {:.3f} deg\n", fe_m, fe_s);
   fmt::print("PS error      offset {:+.3f} deg, std {:.3f} deg\n", ps_m, ps_s);
   fmt::print("stdev(beta)   IMU {:.3f} deg (mean {:.2f}), reference {:.3f} deg (mean {:.2f})\n",

@@ -523,9 +523,12 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
       CheckRange(r.mag_S2.back(), kMagRange, path, ln, mag2);
     }
     if (has_ref) {
-      r.ref_fe_deg.push_back(num("fe_deg"));
-      r.ref_carrying_deg.push_back(num("carrying_deg"));
-      r.ref_ps_deg.push_back(num("ps_deg"));
+      auto optional = [&](const char* name) {
+        return ParseOptionalNumber(f[col.at(name)], path, ln, header[col.at(name)]);
+      };
+      r.ref_fe_deg.push_back(optional("fe_deg"));
+      r.ref_carrying_deg.push_back(optional("carrying_deg"));
+      r.ref_ps_deg.push_back(optional("ps_deg"));
     }
   }
   if (!g1) {

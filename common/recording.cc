@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -95,6 +96,12 @@ Recording Recording::Select(const std::vector<size_t>& indices) const {
     r.ref_ps_deg = pick(ref_ps_deg);
   }
   return r;
+}
+
+size_t Recording::ReferenceMissing() const {
+  if (!has_reference) return 0;
+  return std::count_if(
+      ref_fe_deg.begin(), ref_fe_deg.end(), [](double v) { return std::isnan(v); });
 }
 
 Recording ReadRecordingCsv(const std::string& path) {
@@ -217,9 +224,12 @@ Recording ReadRecordingCsv(std::istream& in, const std::string& path) {
       rec.mag_S2.push_back(vec3(mag_cols, 3));
     }
     if (rec.has_reference) {
-      rec.ref_fe_deg.push_back(parse(ref[0]));
-      rec.ref_carrying_deg.push_back(parse(ref[1]));
-      rec.ref_ps_deg.push_back(parse(ref[2]));
+      auto optional = [&](size_t c) {
+        return ParseOptionalNumber(fields[c], path, line_no, header[c]);
+      };
+      rec.ref_fe_deg.push_back(optional(ref[0]));
+      rec.ref_carrying_deg.push_back(optional(ref[1]));
+      rec.ref_ps_deg.push_back(optional(ref[2]));
     }
     lines.push_back(line_no);
   }
@@ -279,11 +289,27 @@ void CheckRecording(Recording& rec,
       rec.q_E2S2[k] = CheckedUnit(rec.q_E2S2[k], source, line, "quat2_w");
     }
     if (rec.has_reference) {
+      // a sample missing any of the three has none
+      bool missing = false;
       for (auto [v, name] : {std::pair{rec.ref_fe_deg[k], "fe_deg"},
                              std::pair{rec.ref_carrying_deg[k], "carrying_deg"},
-                             std::pair{rec.ref_ps_deg[k], "ps_deg"}})
-        if (!std::isfinite(v)) throw InputError(source, line, name, "value is not finite");
+                             std::pair{rec.ref_ps_deg[k], "ps_deg"}}) {
+        if (std::isnan(v))
+          missing = true;
+        else if (!std::isfinite(v))
+          throw InputError(source, line, name, "value is not finite");
+      }
+      if (missing)
+        rec.ref_fe_deg[k] = rec.ref_carrying_deg[k] = rec.ref_ps_deg[k] =
+            std::numeric_limits<double>::quiet_NaN();
     }
+  }
+  // reference columns without a single value: no reference
+  if (rec.has_reference && n > 0 && rec.ReferenceMissing() == n) {
+    rec.has_reference = false;
+    rec.ref_fe_deg.clear();
+    rec.ref_carrying_deg.clear();
+    rec.ref_ps_deg.clear();
   }
   CheckSampleCount(n, source, last_line);
 }

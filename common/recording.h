@@ -18,6 +18,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cmath>
 #include <istream>
 #include <stdexcept>
 #include <string>
@@ -48,11 +49,14 @@ struct Recording {
   std::vector<Eigen::Vector3d> acc_S1, acc_S2;  // specific force [m/s^2]
   std::vector<Eigen::Vector3d> mag_S1, mag_S2;  // magnetic field [any unit]
 
-  // optional reference angles (e.g. optical motion capture), ISB z-x'-y'' [deg]
+  // optional reference angles (e.g. optical motion capture), ISB z-x'-y'' [deg]; NaN (all three)
+  // where a sample has none (occluded markers)
   bool has_reference = false;
   std::vector<double> ref_fe_deg;
   std::vector<double> ref_carrying_deg;
   std::vector<double> ref_ps_deg;
+  bool HasReferenceAt(size_t k) const { return has_reference && !std::isnan(ref_fe_deg[k]); }
+  size_t ReferenceMissing() const;  // samples without reference angles (0 without the columns)
 
   size_t size() const { return t_s.size(); }
   bool has_quat() const { return !q_E1S1.empty(); }

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 namespace elbowcal {
@@ -77,6 +78,15 @@ double ParseNumber(std::string_view f,
   if (!std::isfinite(v))
     throw InputError(path, line, column, "value is not finite: '" + std::string(f) + "'");
   return v;
+}
+
+double ParseOptionalNumber(std::string_view f,
+                           const std::string& path,
+                           int line,
+                           const std::string& column) {
+  for (std::string_view missing : {"", "nan", "NaN", "NAN", "-nan", "NA", "null"})
+    if (f == missing) return std::numeric_limits<double>::quiet_NaN();
+  return ParseNumber(f, path, line, column);
 }
 
 void CheckTimeIncreases(bool has_previous,

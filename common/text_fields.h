@@ -37,6 +37,13 @@ double ParseNumber(std::string_view field,
                    int line,
                    const std::string& column);
 
+// the same for a value that may be missing (an optical reference whose markers were occluded):
+// an empty field, nan, NaN, NA or null gives NaN
+double ParseOptionalNumber(std::string_view field,
+                           const std::string& path,
+                           int line,
+                           const std::string& column);
+
 // The checks of one sample's values (the reader's and CheckRecording's, written once).
 // t must exceed the previous sample's time (has_previous false: the first sample)
 void CheckTimeIncreases(bool has_previous,

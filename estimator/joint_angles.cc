@@ -31,7 +31,7 @@ JointAngles ComputeJointAngles(const Recording& rec,
   JointAngles out;
   SegmentAlignment align = SegmentAlignment::FromAxes(j1, j2);
   auto relative = [&](size_t k) { return align.Relative(rec.q_E1S1[k], rec.q_E2S2[k], delta[k]); };
-  if (use_reference && rec.has_reference && zero_index < n) {
+  if (use_reference && zero_index < n && rec.HasReferenceAt(zero_index)) {
     // eqs. (14), (15)
     const EulerZXY e0 = EulerZXYFromQuaternion(relative(zero_index));
     const double alpha_r = rec.ref_fe_deg[zero_index] * kDegToRad;
@@ -62,7 +62,8 @@ AxisSigns ResolveAxisSigns(const Recording& rec,
   AxisSigns best;
   const size_t n = rec.size();
   constexpr size_t kMaxSignSamples = 2000;
-  if (rec.has_reference && zero_index < n && n > kMaxSignSamples) {
+  const bool reference = zero_index < n && rec.HasReferenceAt(zero_index);
+  if (reference && n > kMaxSignSamples) {
     // the signs' agreement with the reference does not need every sample: the zero sample and
     // an even spread of the others, as a recording of their own
     std::vector<size_t> indices = {zero_index};
@@ -73,14 +74,15 @@ AxisSigns ResolveAxisSigns(const Recording& rec,
     for (size_t k : indices) sub_delta.push_back(delta[k]);
     return ResolveAxisSigns(rec.Select(indices), j1, j2, sub_delta, 0);
   }
-  if (rec.has_reference && zero_index < n) {
-    // the signs whose zeroed angles agree best with the reference
+  if (reference) {
+    // the signs whose zeroed angles agree best with the reference (where it has any)
     double best_err = std::numeric_limits<double>::infinity();
     for (double s1 : {1.0, -1.0}) {
       for (double s2 : {1.0, -1.0}) {
         const JointAngles a = ComputeJointAngles(rec, s1 * j1, s2 * j2, delta, true, zero_index);
         double err = 0;
         for (size_t k = 0; k < n; ++k) {
+          if (!rec.HasReferenceAt(k)) continue;
           err += std::pow(Wrap180(a.fe_deg[k] - rec.ref_fe_deg[k]), 2) +
                  std::pow(Wrap180(a.ps_deg[k] - rec.ref_ps_deg[k]), 2) +
                  std::pow(a.carrying_deg[k] - rec.ref_carrying_deg[k], 2);

@@ -106,8 +106,12 @@ bool OnlineCalibrator::ZeroFromReference(const Eigen::Vector3d& j1, const Eigen:
   State& st = state_;
   const size_t cap = samples_.size();
   std::vector<size_t> with_reference;
-  for (size_t n = 0; n < st.count; ++n)
-    if (samples_[(st.head + n) % cap].has_reference) with_reference.push_back((st.head + n) % cap);
+  for (size_t n = 0; n < st.count; ++n) {
+    const OnlineSample& s = samples_[(st.head + n) % cap];
+    if (s.has_reference && std::isfinite(s.ref_fe_deg) && std::isfinite(s.ref_carrying_deg) &&
+        std::isfinite(s.ref_ps_deg))
+      with_reference.push_back((st.head + n) % cap);
+  }
   if (with_reference.empty()) return false;
   const size_t stride = (with_reference.size() + kMaxSamples - 1) / kMaxSamples;
   Recording rec;
@@ -250,7 +254,7 @@ OnlineRun RunOnline(const Recording& rec,
     if (rec.has_quat()) s.q_E1S1 = rec.q_E1S1[k], s.q_E2S2 = rec.q_E2S2[k];
     if (rec.has_acc()) s.acc_S1 = rec.acc_S1[k], s.acc_S2 = rec.acc_S2[k];
     if (rec.has_mag()) s.mag_S1 = rec.mag_S1[k], s.mag_S2 = rec.mag_S2[k];
-    if (rec.has_reference) {
+    if (rec.HasReferenceAt(k)) {
       s.has_reference = true;
       s.ref_fe_deg = rec.ref_fe_deg[k];
       s.ref_carrying_deg = rec.ref_carrying_deg[k];

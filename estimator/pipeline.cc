@@ -453,6 +453,27 @@ size_t ZeroIndexOf(const Recording& rec, const PipelineParams& params) {
   return k;
 }
 
+// the sample nearest k in time that has reference angles (k itself when it has them, or when the
+// recording has none)
+size_t NearestWithReference(const Recording& rec, size_t k) {
+  if (!rec.has_reference || k >= rec.size() || rec.HasReferenceAt(k)) return k;
+  size_t best = k;
+  double best_dt = std::numeric_limits<double>::infinity();
+  for (size_t j = k + 1; j < rec.size() && rec.t_s[j] - rec.t_s[k] < best_dt; ++j) {
+    if (rec.HasReferenceAt(j)) {
+      best = j, best_dt = rec.t_s[j] - rec.t_s[k];
+      break;
+    }
+  }
+  for (size_t j = k; j-- > 0 && rec.t_s[k] - rec.t_s[j] < best_dt;) {
+    if (rec.HasReferenceAt(j)) {
+      best = j;
+      break;
+    }
+  }
+  return best;
+}
+
 }  // namespace
 
 PipelineResult RunPipeline(const Recording& input, const PipelineParams& params) {
@@ -500,7 +521,8 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
     view_without_reference.has_reference = false;
     src = &view_without_reference;
   }
-  r.zero_index = ZeroIndexOf(rec, params);
+  // (t_r must have reference angles: where its markers were occluded, the nearest sample with)
+  r.zero_index = NearestWithReference(*src, ZeroIndexOf(rec, params));
   r.signs = ResolveAxisSigns(
       *src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, r.zero_index);
   r.calibration.j1_S1 *= r.signs.s1;

@@ -46,6 +46,7 @@ std::string PipelineResultToJson(const PipelineResult& r,
   j["zero_point"] = r.angles.zeroed_from_reference
                         ? "reference angles at t = " + std::to_string(rec.t_s[r.zero_index]) + " s"
                         : "neutral pose of the axes (eqs. 11, 12); FE and PS offsets are arbitrary";
+  j["reference_missing"] = rec.ReferenceMissing();  // samples without reference angles
   j["noise_floor_rad_s"] = JsonNumber(c.noise_floor_rad_s);
   j["relative_residual"] = JsonNumber(c.relative_residual);
   j["axis_spread_deg"] = AxisSpreadToJson(c.axis_spread);

@@ -74,6 +74,22 @@ sys.exit(0 if abs(float(a['fe_deg'])-float(g['fe_deg']))<1e-3 and abs(float(a['p
 check "--zero-at outside the recording: exit 2" test $? -eq 2
 check "--zero-at outside: one line naming it" test "$(wc -l < "$dir/z2.err")" -eq 1 -a -n "$(grep zero_at "$dir/z2.err")"
 check "--zero-at outside: nothing written" test ! -e "$dir/z2.json"
+# optical reference angles missing (occluded markers: empty fields) over the first 0.5 s: the
+# zero point is the first sample with them, stdout and result.json count the missing ones
+python3 -c "
+lines=open('$dir/rec.csv').read().split('\\n'); out=[]; n=0
+for l in lines:
+    f=l.split(',')
+    if l and not l.startswith('#') and f[0]!='t' and float(f[0])<0.5:
+        f[-3]=f[-2]=f[-1]=''; n+=1
+    out.append(','.join(f))
+open('$dir/occl.csv','w').write('\\n'.join(out))"
+"$bin" calibrate "$dir/occl.csv" --out "$dir/occl.json" --angles "$dir/occl_ang.csv" > "$dir/occl.out" 2> "$dir/occl.err"
+check "missing reference angles: calibrate succeeds" test $? -eq 0
+check "missing reference angles: counted on stdout" grep -q "with reference angles (50 samples without)" "$dir/occl.out"
+check "missing reference angles: the zero point after them" grep -q "zero point    reference angles at t = 0.500 s (sample 50)" "$dir/occl.out"
+check "missing reference angles: in result.json" python3 -c "
+import json,sys; sys.exit(0 if json.load(open('$dir/occl.json'))['reference_missing']==50 else 1)"
 
 # the seed's Fig. 2 for this trial, as a PNG
 "$bin" plot trial --angles "$dir/ang.csv" --truth "$dir/truth.json" --out "$dir/fig2.png" > /dev/null

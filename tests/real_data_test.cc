@@ -5,11 +5,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "common/rotation.h"
 #include "estimator/calibration.h"
 #include "estimator/heading_smoother.h"
+#include "estimator/online.h"
 #include "estimator/pipeline.h"
 #include "estimator/screening.h"
 #include "fusion/recording_fusion.h"
@@ -350,6 +352,59 @@ TEST(ScreeningTest, ShortPartBetweenTwoGaps) {
     EXPECT_LT(std::sqrt(part / n_part), 5.0) << "seed " << seed;  // the part's own
     EXPECT_LT(std::sqrt(all / rec.size()), 2.0) << "seed " << seed;
   }
+}
+
+// Optical reference angles with occluded stretches (NaN), the first samples among them: the zero
+// point is the first sample that has reference angles, the signs come from those that have, and
+// the angles are the ones the complete reference gives with that zero point; with --zero-at on
+// a missing sample, the nearest one with reference angles. The online calibrator skips them too.
+TEST(ScreeningTest, ReferenceAnglesWithOccludedSamples) {
+  const Recording full = Simulate(Random(20, 100, 4)).recording;
+  Recording rec = full;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (size_t k = 0; k < rec.size(); ++k) {
+    const double t = rec.t_s[k] - rec.t_s[0];
+    if (t < 0.3 || (t > 5 && t < 7) || (t > 12 && t < 12.5))
+      rec.ref_fe_deg[k] = rec.ref_carrying_deg[k] = rec.ref_ps_deg[k] = nan;
+  }
+  ASSERT_EQ(rec.ReferenceMissing(), 278u);
+  const PipelineResult r = RunPipeline(rec);
+  ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
+  EXPECT_EQ(r.zero_index, 30u);
+  EXPECT_EQ(r.signs.how, "reference angles");
+  PipelineParams at_30;
+  at_30.zero_index = 30;
+  const PipelineResult f = RunPipeline(full, at_30);
+  ASSERT_EQ(f.angles.fe_deg.size(), r.angles.fe_deg.size());
+  for (size_t k = 0; k < rec.size(); k += 97) {
+    EXPECT_DOUBLE_EQ(r.angles.fe_deg[k], f.angles.fe_deg[k]) << k;
+    EXPECT_DOUBLE_EQ(r.angles.ps_deg[k], f.angles.ps_deg[k]) << k;
+  }
+  // and they agree with the truth (the complete reference) where the reference was missing
+  EXPECT_NEAR(r.angles.fe_deg[600], full.ref_fe_deg[600], 1.5);
+  PipelineParams zero_at;  // 6.2 s is missing: 7.0 s is nearer than 5.0 s; from 5.5 s, 5.0 s
+  zero_at.zero_at_s = rec.t_s[0] + 6.2;
+  EXPECT_EQ(RunPipeline(rec, zero_at).zero_index, 700u);
+  zero_at.zero_at_s = rec.t_s[0] + 5.5;
+  EXPECT_EQ(RunPipeline(rec, zero_at).zero_index, 500u);
+  // online: converges, its zero point and signs from the samples with reference angles
+  OnlineCalibrator online;
+  OnlineEstimate last;
+  for (size_t k = 0; k < rec.size(); ++k) {
+    OnlineSample s;
+    s.t_s = rec.t_s[k];
+    s.w_S1 = rec.w_S1[k], s.w_S2 = rec.w_S2[k];
+    s.q_E1S1 = rec.q_E1S1[k], s.q_E2S2 = rec.q_E2S2[k];
+    s.has_reference = true;  // NaN where the markers were occluded
+    s.ref_fe_deg = rec.ref_fe_deg[k];
+    s.ref_carrying_deg = rec.ref_carrying_deg[k];
+    s.ref_ps_deg = rec.ref_ps_deg[k];
+    last = online.Push(s);
+  }
+  ASSERT_TRUE(last.ready);
+  EXPECT_TRUE(last.zeroed_from_reference);
+  EXPECT_NEAR(last.fe_deg, full.ref_fe_deg.back(), 3.0);
+  EXPECT_NEAR(last.ps_deg, full.ref_ps_deg.back(), 3.0);
 }
 
 // heading offsets as they are indoors

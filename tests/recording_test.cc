@@ -202,6 +202,54 @@ TEST(RecordingTest, RejectsNaN) {
       "not finite");
 }
 
+// an optical reference whose markers were occluded: its fields may be empty or nan (the sample
+// has none, all three angles NaN), a gyro's may not; reference columns with no value at all are no
+// reference; an infinite reference angle is still an error
+TEST(RecordingTest, ReferenceAnglesMayBeMissing) {
+  Recording a = MakeRecording(50, true);
+  const std::string path = TempPath("missing_ref.csv");
+  WriteRecordingCsv(a, path);
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  in.close();
+  auto with_fields = [&](size_t row, const std::string& fe, const std::string& ps) {
+    std::string& l = lines[2 + row];  // a comment and the header first
+    std::vector<std::string> f;
+    for (size_t p = 0, q; p <= l.size(); p = q + 1) {
+      q = std::min(l.find(',', p), l.size());
+      f.push_back(l.substr(p, q - p));
+    }
+    f[f.size() - 3] = fe, f[f.size() - 1] = ps;
+    l.clear();
+    for (size_t i = 0; i < f.size(); ++i) l += (i ? "," : "") + f[i];
+  };
+  with_fields(0, "", "");
+  with_fields(7, "nan", "1.5");  // one angle missing: the sample has none
+  with_fields(8, "NaN", "NA");
+  auto write = [&](const std::string& name) {
+    std::ofstream out(TempPath(name));
+    for (const std::string& l : lines) out << l << "\n";
+    return TempPath(name);
+  };
+  const Recording b = ReadRecordingCsv(write("missing_ref2.csv"));
+  ASSERT_TRUE(b.has_reference);
+  EXPECT_EQ(b.ReferenceMissing(), 3u);
+  EXPECT_FALSE(b.HasReferenceAt(0));
+  EXPECT_FALSE(b.HasReferenceAt(7));
+  EXPECT_TRUE(std::isnan(b.ref_carrying_deg[7]) && std::isnan(b.ref_ps_deg[7]));
+  EXPECT_TRUE(b.HasReferenceAt(1));
+  EXPECT_EQ(b.ref_fe_deg[1], a.ref_fe_deg[1]);
+  // written and read again: the same missing samples
+  WriteRecordingCsv(b, path);
+  EXPECT_EQ(ReadRecordingCsv(path).ReferenceMissing(), 3u);
+  with_fields(9, "inf", "1");
+  ExpectRejected(write("missing_ref3.csv"), 12, "fe_deg", "not finite");
+  with_fields(9, "1", "1");
+  for (size_t k = 0; k < 50; ++k) with_fields(k, "", "");
+  EXPECT_FALSE(ReadRecordingCsv(write("missing_ref4.csv")).has_reference);
+}
+
 TEST(RecordingTest, RejectsNonIncreasingTime) {
   ExpectRejected(
       WriteVariant("time.csv", kHeader, 4, "0.01,0.1,0.2,0.3,0.4,0.5,0.6,1,0,0,0,1,0,0,0"),
