@@ -341,6 +341,12 @@ int RunCalibrate() {
         r.screening.held_samples.size(),
         r.screening.held_samples.front(),
         rec.t_s[r.screening.held_samples.front()]);
+  if (rec.dropped_rows)
+    fmt::print(
+        "dropped       {} rows with a missing IMU value (the first on line {}): lost samples, "
+        "gaps in the time column\n",
+        rec.dropped_rows,
+        rec.first_dropped_line);
   if (!r.screening.gaps.empty()) {
     const auto& gaps = r.screening.gaps;
     size_t missing = 0;

@@ -487,38 +487,55 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
                        "",
                        "expected " + std::to_string(header.size()) + " fields, found " +
                            std::to_string(f.size()));
+    // a missing IMU value (an empty field, nan, ...) makes the row a lost sample: it is dropped,
+    // and its time becomes a gap; t itself must be a number
+    bool lost = false;
     auto num = [&](const char* name) {
-      return ParseNumber(f[col.at(name)], path, ln, header[col.at(name)]);
+      const double v = ParseOptionalNumber(f[col.at(name)], path, ln, header[col.at(name)]);
+      lost = lost || std::isnan(v);
+      return v;
     };
     auto vec = [&](const char* x, const char* y, const char* z) {
       return Eigen::Vector3d(num(x), num(y), num(z));
     };
-    const double t = num("t") * o.time_scale;
+    const double t = ParseNumber(f[col.at("t")], path, ln, header[col.at("t")]) * o.time_scale;
+    Eigen::Vector3d w1, w2, a1, a2, m1, m2;
+    double qa[4], qb[4];
+    if (g1) w1 = vec("gyr1_x", "gyr1_y", "gyr1_z"), w2 = vec("gyr2_x", "gyr2_y", "gyr2_z");
+    if (has_quat) {
+      const char* names1[4] = {"quat1_w", "quat1_x", "quat1_y", "quat1_z"};
+      const char* names2[4] = {"quat2_w", "quat2_x", "quat2_y", "quat2_z"};
+      for (int c = 0; c < 4; ++c) qa[c] = num(names1[c]), qb[c] = num(names2[c]);
+    }
+    if (has_acc) a1 = vec("acc1_x", "acc1_y", "acc1_z"), a2 = vec("acc2_x", "acc2_y", "acc2_z");
+    if (has_mag) m1 = vec("mag1_x", "mag1_y", "mag1_z"), m2 = vec("mag2_x", "mag2_y", "mag2_z");
+    if (lost) {
+      if (r.dropped_rows++ == 0) r.first_dropped_line = ln;
+      continue;
+    }
     CheckTimeIncreases(
         !r.t_s.empty(), r.t_s.empty() ? 0.0 : r.t_s.back(), t, path, ln, header[col.at("t")]);
     r.t_s.push_back(t);
     sample_lines.push_back(ln);
     if (g1) {
-      r.w_S1.push_back(vec("gyr1_x", "gyr1_y", "gyr1_z"));
-      r.w_S2.push_back(vec("gyr2_x", "gyr2_y", "gyr2_z"));
+      r.w_S1.push_back(w1);
+      r.w_S2.push_back(w2);
       CheckRange(r.w_S1.back(), kGyroRange, path, ln, gyr1);
       CheckRange(r.w_S2.back(), kGyroRange, path, ln, gyr2);
     }
     if (has_quat) {
-      const double a[4] = {num("quat1_w"), num("quat1_x"), num("quat1_y"), num("quat1_z")};
-      const double b[4] = {num("quat2_w"), num("quat2_x"), num("quat2_y"), num("quat2_z")};
-      r.q_E1S1.push_back(CheckedUnit(Convert(a, o, o.frame), path, ln, header[col.at("quat1_w")]));
-      r.q_E2S2.push_back(CheckedUnit(Convert(b, o, o.frame), path, ln, header[col.at("quat2_w")]));
+      r.q_E1S1.push_back(CheckedUnit(Convert(qa, o, o.frame), path, ln, header[col.at("quat1_w")]));
+      r.q_E2S2.push_back(CheckedUnit(Convert(qb, o, o.frame), path, ln, header[col.at("quat2_w")]));
     }
     if (has_acc) {
-      r.acc_S1.push_back(vec("acc1_x", "acc1_y", "acc1_z"));
-      r.acc_S2.push_back(vec("acc2_x", "acc2_y", "acc2_z"));
+      r.acc_S1.push_back(a1);
+      r.acc_S2.push_back(a2);
       CheckRange(r.acc_S1.back(), kAccRange, path, ln, acc1);
       CheckRange(r.acc_S2.back(), kAccRange, path, ln, acc2);
     }
     if (has_mag) {
-      r.mag_S1.push_back(vec("mag1_x", "mag1_y", "mag1_z"));
-      r.mag_S2.push_back(vec("mag2_x", "mag2_y", "mag2_z"));
+      r.mag_S1.push_back(m1);
+      r.mag_S2.push_back(m2);
       CheckRange(r.mag_S1.back(), kMagRange, path, ln, mag1);
       CheckRange(r.mag_S2.back(), kMagRange, path, ln, mag2);
     }

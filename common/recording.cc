@@ -198,7 +198,14 @@ Recording ReadRecordingCsv(std::istream& in, const std::string& path) {
                        "",
                        "expected " + std::to_string(header.size()) + " fields, found " +
                            std::to_string(fields.size()));
-    auto parse = [&](size_t c) { return ParseNumber(fields[c], path, line_no, header[c]); };
+    // a missing IMU value (an empty field, nan, ...) makes the row a lost sample: it is dropped,
+    // and its time becomes a gap (common/recording.h); t itself must be a number
+    bool lost = false;
+    auto parse = [&](size_t c) {
+      const double v = ParseOptionalNumber(fields[c], path, line_no, header[c]);
+      lost = lost || std::isnan(v);
+      return v;
+    };
     auto vec3 = [&](const std::vector<size_t>& cols, size_t first) {
       return Eigen::Vector3d(parse(cols[first]), parse(cols[first + 1]), parse(cols[first + 2]));
     };
@@ -208,20 +215,31 @@ Recording ReadRecordingCsv(std::istream& in, const std::string& path) {
                                 parse(quat_cols[first + 2]),
                                 parse(quat_cols[first + 3]));
     };
-    rec.t_s.push_back(parse(base[0]));
-    rec.w_S1.push_back(vec3(base, 1));
-    rec.w_S2.push_back(vec3(base, 4));
+    const double t = ParseNumber(fields[base[0]], path, line_no, header[base[0]]);
+    const Eigen::Vector3d w1 = vec3(base, 1), w2 = vec3(base, 4);
+    Eigen::Quaterniond q1, q2;
+    Eigen::Vector3d a1, a2, m1, m2;
+    if (!quat_cols.empty()) q1 = quat(0), q2 = quat(4);
+    if (!acc_cols.empty()) a1 = vec3(acc_cols, 0), a2 = vec3(acc_cols, 3);
+    if (!mag_cols.empty()) m1 = vec3(mag_cols, 0), m2 = vec3(mag_cols, 3);
+    if (lost) {
+      if (rec.dropped_rows++ == 0) rec.first_dropped_line = line_no;
+      continue;
+    }
+    rec.t_s.push_back(t);
+    rec.w_S1.push_back(w1);
+    rec.w_S2.push_back(w2);
     if (!quat_cols.empty()) {
-      rec.q_E1S1.push_back(quat(0));
-      rec.q_E2S2.push_back(quat(4));
+      rec.q_E1S1.push_back(q1);
+      rec.q_E2S2.push_back(q2);
     }
     if (!acc_cols.empty()) {
-      rec.acc_S1.push_back(vec3(acc_cols, 0));
-      rec.acc_S2.push_back(vec3(acc_cols, 3));
+      rec.acc_S1.push_back(a1);
+      rec.acc_S2.push_back(a2);
     }
     if (!mag_cols.empty()) {
-      rec.mag_S1.push_back(vec3(mag_cols, 0));
-      rec.mag_S2.push_back(vec3(mag_cols, 3));
+      rec.mag_S1.push_back(m1);
+      rec.mag_S2.push_back(m2);
     }
     if (rec.has_reference) {
       auto optional = [&](size_t c) {

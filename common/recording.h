@@ -55,6 +55,10 @@ struct Recording {
   std::vector<double> ref_fe_deg;
   std::vector<double> ref_carrying_deg;
   std::vector<double> ref_ps_deg;
+  // rows the reader dropped as lost samples (an IMU value missing: empty or nan), the first's
+  // line; their times are gaps
+  size_t dropped_rows = 0;
+  int first_dropped_line = 0;
   bool HasReferenceAt(size_t k) const { return has_reference && !std::isnan(ref_fe_deg[k]); }
   size_t ReferenceMissing() const;  // samples without reference angles (0 without the columns)
 

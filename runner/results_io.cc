@@ -59,6 +59,7 @@ std::string PipelineResultToJson(const PipelineResult& r,
                     {"duration_s", JsonNumber(g.duration_s)},
                     {"missing", g.missing}});
   j["time_gaps"] = gaps;
+  j["dropped_rows"] = rec.dropped_rows;  // the reader's: rows with a missing IMU value
   j["heading_model"] = r.heading_model;
   if (!r.smoother.delta_rad.empty()) {
     const HeadingSmootherResult& h = r.smoother;

@@ -245,6 +245,34 @@ TEST(FormatsTest, EveryReaderRefusesBadValuesWithTheSameMessage) {
   }
 }
 
+// and both drop the same rows with a missing IMU value (lost samples)
+TEST(FormatsTest, EveryReaderDropsTheSameLostRows) {
+  const Recording r = Simulated().recording;
+  std::istringstream in(RecordingToCsv(r));
+  std::ostringstream out;
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    if (n == 10 || n == 11 || n == 20) {  // the header is line 2 (after a comment)
+      std::vector<std::string> f;
+      std::stringstream ss(line);
+      for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+      f[n == 20 ? 8 : 3] = n == 20 ? "nan" : "";
+      line.clear();
+      for (size_t c = 0; c < f.size(); ++c) line += (c ? "," : "") + f[c];
+    }
+    out << line << "\n";
+  }
+  const std::string path = TempPath("lost_rows.csv");
+  std::ofstream(path) << out.str();
+  const Recording own = ReadRecordingCsv(path), generic = ReadGenericCsv(path, {});
+  for (const Recording* g : {&own, &generic}) {
+    EXPECT_EQ(g->size(), r.size() - 3);
+    EXPECT_EQ(g->dropped_rows, 3u);
+    EXPECT_EQ(g->first_dropped_line, 10);
+    EXPECT_EQ(g->t_s[7], r.t_s[9]);  // rows 7 and 8 (lines 10, 11) dropped
+  }
+}
+
 TEST(FormatsTest, MotFileIsOpenSims) {
   const std::string mot = AnglesToMot({0, 0.01}, {10, 11}, {12, 12}, {-5, -6}, {1, 1}, "trial");
   std::istringstream in(mot);

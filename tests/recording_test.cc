@@ -194,12 +194,40 @@ TEST(RecordingTest, RejectsNonNumericField) {
       "not a number");
 }
 
-TEST(RecordingTest, RejectsNaN) {
+TEST(RecordingTest, RejectsInfinity) {
   ExpectRejected(
-      WriteVariant("nan.csv", kHeader, 2, "0.02,0.1,0.2,0.3,nan,0.5,0.6,1,0,0,0,1,0,0,0"),
+      WriteVariant("inf.csv", kHeader, 2, "0.02,0.1,0.2,0.3,inf,0.5,0.6,1,0,0,0,1,0,0,0"),
       4,
       "gyr2_x",
       "not finite");
+}
+
+// a row with a missing IMU value (a lost packet exported as an empty field or nan) is a lost
+// sample: dropped, counted, its time a gap; a missing time is still an error
+TEST(RecordingTest, DropsRowsWithAMissingImuValue) {
+  const std::string path = TempPath("lost.csv");
+  {
+    std::ofstream f(path);
+    f << kHeader << "\n";
+    for (int k = 0; k < 20; ++k) {
+      f << 0.01 * k;
+      for (const char* v : {"0.1", "0.2", "0.3", "0.4", "0.5", "0.6", "1", "0", "0", "0"})
+        f << "," << (k == 5 && v[2] == '2' ? "" : v);
+      f << "," << (k >= 8 && k < 11 ? "nan" : "1") << ",0,0,0\n";
+    }
+  }
+  const Recording r = ReadRecordingCsv(path);
+  EXPECT_EQ(r.size(), 16u);
+  EXPECT_EQ(r.dropped_rows, 4u);
+  EXPECT_EQ(r.first_dropped_line, 7);  // the header is line 1, row 5 line 7
+  const std::vector<TimeGap> gaps = r.TimeGaps();
+  ASSERT_EQ(gaps.size(), 2u);
+  EXPECT_EQ(gaps[0].missing, 1u);
+  EXPECT_EQ(gaps[1].missing, 3u);
+  ExpectRejected(WriteVariant("lost_t.csv", kHeader, 2, ",0.1,0.2,0.3,0.4,0.5,0.6,1,0,0,0,1,0,0,0"),
+                 4,
+                 "t",
+                 "not a number");
 }
 
 // an optical reference whose markers were occluded: its fields may be empty or nan (the sample
