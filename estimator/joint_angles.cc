@@ -80,17 +80,21 @@ AxisSigns ResolveAxisSigns(const Recording& rec,
     for (double s1 : {1.0, -1.0}) {
       for (double s2 : {1.0, -1.0}) {
         const JointAngles a = ComputeJointAngles(rec, s1 * j1, s2 * j2, delta, true, zero_index);
-        double err = 0;
+        double err = 0, angles = 0;
+        size_t count = 0;
         for (size_t k = 0; k < n; ++k) {
           if (!rec.HasReferenceAt(k)) continue;
-          err += std::pow(Wrap180(a.fe_deg[k] - rec.ref_fe_deg[k]), 2) +
-                 std::pow(Wrap180(a.ps_deg[k] - rec.ref_ps_deg[k]), 2) +
-                 std::pow(a.carrying_deg[k] - rec.ref_carrying_deg[k], 2);
+          const double fe = std::pow(Wrap180(a.fe_deg[k] - rec.ref_fe_deg[k]), 2),
+                       ps = std::pow(Wrap180(a.ps_deg[k] - rec.ref_ps_deg[k]), 2);
+          err += fe + ps + std::pow(a.carrying_deg[k] - rec.ref_carrying_deg[k], 2);
+          angles += fe + ps;
+          ++count;
         }
         if (err < best_err) {
           best_err = err;
           best.s1 = s1;
           best.s2 = s2;
+          best.reference_rms_deg = std::sqrt(angles / (2.0 * std::max<size_t>(count, 1)));
         }
       }
     }

@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -68,6 +69,9 @@ JointAngles ComputeJointAngles(const Recording& rec,
 struct AxisSigns {
   double s1 = 1, s2 = 1;  // multiply j1, j2 by these
   std::string how;
+  // with reference angles: the RMS of the FE and PS errors against them at these signs [deg]
+  // (over at most 2000 of the samples that have them); NaN without
+  double reference_rms_deg = std::numeric_limits<double>::quiet_NaN();
 };
 AxisSigns ResolveAxisSigns(const Recording& rec,
                            const Eigen::Vector3d& j1_S1,

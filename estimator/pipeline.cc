@@ -474,6 +474,43 @@ size_t NearestWithReference(const Recording& rec, size_t k) {
   return best;
 }
 
+// Sensors exchanged (the forearm's signals in sensor 1's columns): the chain reversed is a 2-DoF
+// joint of the same form (j1 and j2 exchanged, delta negated), so the constraint fits as well
+// and no verdict from the IMU signals can tell. The reference angles can: the angles disagree
+// with them, and agree with the sensors exchanged. Then r is refused (true), the reason naming
+// the cause.
+bool SensorsSwapped(const Recording& rec, PipelineResult* result) {
+  PipelineResult& r = *result;
+  constexpr double kDisagreeDeg = 5.0;  // below, no check (real data: 3 to 5 deg RMS)
+  constexpr double kBetterBy = 3.0;     // the exchanged sensors' RMS this many times smaller
+  const double rms = r.signs.reference_rms_deg;
+  if (!rec.has_reference || !(rms > kDisagreeDeg)) return false;
+  Recording exchanged = rec;
+  std::swap(exchanged.w_S1, exchanged.w_S2);
+  std::swap(exchanged.q_E1S1, exchanged.q_E2S2);
+  std::swap(exchanged.acc_S1, exchanged.acc_S2);
+  std::swap(exchanged.mag_S1, exchanged.mag_S2);
+  std::vector<double> minus_delta(r.heading.delta_rad.size());
+  for (size_t k = 0; k < minus_delta.size(); ++k) minus_delta[k] = -r.heading.delta_rad[k];
+  const AxisSigns other = ResolveAxisSigns(
+      exchanged, r.calibration.j2_S2, r.calibration.j1_S1, minus_delta, r.zero_index);
+  if (!(other.reference_rms_deg * kBetterBy < rms)) return false;
+  char buf[480];
+  std::snprintf(buf,
+                sizeof(buf),
+                "the angles disagree with the reference angles (RMS %.1f deg) but agree with the "
+                "two sensors exchanged (RMS %.1f deg): sensor 1's columns (gyr1, quat1) seem to "
+                "hold the forearm and sensor 2's the upper arm; exchange them (sensor 1 is on the "
+                "upper arm)",
+                rms,
+                other.reference_rms_deg);
+  r.calibration.identifiable = false;
+  r.calibration.reason = buf;
+  r.heading.delta_rad.clear();
+  r.angles = JointAngles{};
+  return true;
+}
+
 }  // namespace
 
 PipelineResult RunPipeline(const Recording& input, const PipelineParams& params) {
@@ -525,6 +562,7 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
   r.zero_index = NearestWithReference(*src, ZeroIndexOf(rec, params));
   r.signs = ResolveAxisSigns(
       *src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, r.zero_index);
+  if (SensorsSwapped(*src, &r)) return r;
   r.calibration.j1_S1 *= r.signs.s1;
   r.calibration.j2_S2 *= r.signs.s2;
   r.calibration.carrying_angle_deg *= r.signs.s1 * r.signs.s2;

@@ -407,6 +407,27 @@ TEST(ScreeningTest, ReferenceAnglesWithOccludedSamples) {
   EXPECT_NEAR(last.ps_deg, full.ref_ps_deg.back(), 3.0);
 }
 
+// the two sensors' columns exchanged (forearm in sensor 1's): the reversed chain is a 2-DoF joint
+// of the same form, so the constraint fits as well (the same residual) and the old code answered,
+// 20 deg RMS off the reference angles; with reference angles it is refused, the reason naming it
+TEST(ScreeningTest, ExchangedSensorsAreNamed) {
+  for (uint64_t seed : {1, 2}) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    Recording rec = Simulate(sc).recording;
+    std::swap(rec.w_S1, rec.w_S2);
+    std::swap(rec.q_E1S1, rec.q_E2S2);
+    const PipelineResult r = RunPipeline(rec);
+    EXPECT_FALSE(r.calibration.identifiable) << "seed " << seed;
+    EXPECT_NE(r.calibration.reason.find("two sensors exchanged"), std::string::npos)
+        << r.calibration.reason;
+    EXPECT_TRUE(r.angles.fe_deg.empty());
+    // without reference angles nothing can tell (the limit in the README)
+    rec.has_reference = false;
+    EXPECT_TRUE(RunPipeline(rec).calibration.usable()) << "seed " << seed;
+  }
+}
+
 // heading offsets as they are indoors
 struct HeadingCase {
   double fe_rms_deg, delta_rms_deg, axis_deg;
