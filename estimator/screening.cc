@@ -219,6 +219,10 @@ ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) 
   struct Hypothesis {
     const char* what;
     bool (*apply)(std::vector<Eigen::Vector3d>*, std::vector<Eigen::Quaterniond>*);
+    double time_scale = 1.0;  // the time column's unit in seconds, if not 1
+  };
+  auto unchanged = [](std::vector<Eigen::Vector3d>*, std::vector<Eigen::Quaterniond>*) {
+    return true;
   };
   const Hypothesis hypotheses[] = {
       {"the quaternions look stored as x, y, z, w (elbowcal reads w, x, y, z)",
@@ -238,6 +242,19 @@ ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) 
          for (auto& wk : *ws) wk *= kDegToRad;
          return true;
        }},
+      {"the gyro looks given in earth coordinates (elbowcal needs the sensor's own)",
+       [](std::vector<Eigen::Vector3d>* ws, std::vector<Eigen::Quaterniond>* qs) {
+         for (size_t k = 0; k < ws->size(); ++k) (*ws)[k] = (*qs)[k].conjugate() * (*ws)[k];
+         return true;
+       }},
+      {"the time column looks like milliseconds (elbowcal needs seconds; --format generic "
+       "--time-scale 0.001 converts)",
+       unchanged,
+       1e-3},
+      {"the time column looks like microseconds (elbowcal needs seconds; --format generic "
+       "--time-scale 1e-6 converts)",
+       unchanged,
+       1e-6},
   };
   char buf[512];
   std::string hint;
@@ -254,7 +271,9 @@ ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) 
       std::vector<Eigen::Vector3d> ws = *w[s];
       std::vector<Eigen::Quaterniond> qs = *q[s];
       h.apply(&ws, &qs);
-      const double m = MismatchOverIntervals(r.t_s, ws, qs, p);
+      std::vector<double> ts = r.t_s;
+      for (double& tk : ts) tk *= h.time_scale;
+      const double m = MismatchOverIntervals(ts, ws, qs, p);
       fits = m >= 0 && m < p.max_rate_mismatch;
       worst_after = std::max(worst_after, m);
     }

@@ -167,6 +167,18 @@ TEST(ScreeningTest, NamesTheConventionMistake) {
          for (auto& w : r->w_S1) w *= kRadToDeg;
          for (auto& w : r->w_S2) w *= kRadToDeg;
        }},
+      {"earth coordinates",
+       [](Recording* r) {
+         for (size_t k = 0; k < r->size(); ++k) r->w_S2[k] = r->q_E2S2[k] * r->w_S2[k];
+       }},
+      {"milliseconds",
+       [](Recording* r) {
+         for (double& t : r->t_s) t *= 1e3;
+       }},
+      {"microseconds",
+       [](Recording* r) {
+         for (double& t : r->t_s) t *= 1e6;
+       }},
   };
   for (const Case& c : cases) {
     Recording rec = sim.recording;
