@@ -93,6 +93,18 @@ def test_raw_signals_are_fused():
     assert axis_error_deg(res["j1"], truth["j1"]) < 3.0
 
 
+def test_occluded_reference_angles_are_nan():
+    rec, truth = elbowcal.simulate({"motion": {"kind": "drinking", "speed": "fast"}}, seed=2)
+    for name in ("fe_deg", "carrying_deg", "ps_deg"):
+        rec[name] = rec[name].copy()
+        rec[name][:20] = np.nan  # the markers occluded over the first 20 samples
+    res = elbowcal.calibrate(rec)
+    assert res["identifiable"] and res["reference_missing"] == 20
+    assert res["zero_point"].startswith("reference angles at t = %.2f" % rec["t"][20])
+    fe_err = res["angles"]["fe_deg"] - truth["fe_deg"]
+    assert np.sqrt(np.mean(fe_err ** 2)) < 2.0
+
+
 def test_a_refused_recording_says_so():
     rec, _ = elbowcal.simulate({"motion": {"kind": "fe_only"}})
     res = elbowcal.calibrate(rec)
