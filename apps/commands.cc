@@ -673,7 +673,9 @@ void RegisterCommands(CLI::App& app) {
   pt->add_option("--angles", g_plot_trial.angles, "angles CSV of calibrate")
       ->required()
       ->check(CLI::ExistingFile);
-  pt->add_option("--truth", g_plot_trial.truth, "truth JSON of simulate")
+  pt->add_option("--truth",
+                 g_plot_trial.truth,
+                 "truth JSON of simulate, or a recording CSV with reference angles (real data)")
       ->required()
       ->check(CLI::ExistingFile);
   pt->add_option("--out", g_plot_trial.out, "PNG to write")->required();

@@ -94,6 +94,9 @@ import json,sys; sys.exit(0 if json.load(open('$dir/occl.json'))['reference_miss
 # the seed's Fig. 2 for this trial, as a PNG
 "$bin" plot trial --angles "$dir/ang.csv" --truth "$dir/truth.json" --out "$dir/fig2.png" > /dev/null
 check "plot trial writes a PNG" test "$(head -c 4 "$dir/fig2.png" | tail -c 3)" = "PNG"
+# real data: against a recording's reference angles (here with the occluded ones)
+"$bin" plot trial --angles "$dir/occl_ang.csv" --truth "$dir/occl.csv" --out "$dir/fig_ref.png" > /dev/null
+check "plot trial against a recording's reference writes a PNG" test "$(head -c 4 "$dir/fig_ref.png" | tail -c 3)" = "PNG"
 
 # a sweep of two trials, its plots, and the same sweep sharded and merged
 cat > "$dir/sweep.yaml" <<'YAML'

@@ -3,7 +3,9 @@
 
   plot.py trial --angles angles.csv --truth truth.json --out fig.png [--title T]
       the seed's Fig. 2: FE, carrying and PS angles, estimated (solid) against true (dashed),
-      and the relative heading offset delta(t), tracked against the truth (injected or emergent)
+      and the relative heading offset delta(t), tracked against the truth (injected or emergent);
+      --truth rec.csv (a recording with reference angles, real data): against the reference,
+      gaps where it has none, and the estimated delta(t) alone
   plot.py sweep DIR
       for each varied key of the sweep in DIR, each metric of trials.csv against it
       (median and interquartile range over all other keys and seeds): DIR/plots/KEY.png
@@ -37,6 +39,40 @@ def read_csv(path):
     return rows[0], rows[1:]
 
 
+def read_truth(path):
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except (OSError, ValueError) as e:
+        fail(f"{path}: {e}")
+
+
+def read_reference(path):
+    """A recording's t and reference angles (NaN where a sample has none)."""
+    header, rows = read_csv(path)
+    names = ["t", "fe_deg", "carrying_deg", "ps_deg"]
+    for n in names:
+        if n not in header:
+            fail(f"{path}: missing column '{n}' (a recording with reference angles)")
+    col = {n: header.index(n) for n in names}
+
+    def value(r, n):
+        v = r[col[n]].strip()
+        return float("nan") if v in ("", "nan", "NaN", "NAN", "-nan", "NA", "null") else float(v)
+
+    try:
+        return {n: [value(r, n) for r in rows] for n in names}
+    except ValueError as e:
+        fail(f"{path}: {e}")
+
+
+def unwrap(deg):
+    out = []
+    for d in deg:
+        out.append(d if not out else d + 360.0 * round((out[-1] - d) / 360.0))
+    return out
+
+
 def plot_trial(args):
     header, rows = read_csv(args.angles)
     need = ["t", "fe_deg", "carrying_deg", "ps_deg", "delta_deg"]
@@ -45,40 +81,51 @@ def plot_trial(args):
             fail(f"{args.angles}: missing column '{n}'")
     col = {n: header.index(n) for n in need}
     est = {n: [float(r[col[n]]) for r in rows] for n in need}
-    try:
-        with open(args.truth) as f:
-            truth = json.load(f)
-    except (OSError, ValueError) as e:
-        fail(f"{args.truth}: {e}")
+    truth = read_reference(args.truth) if args.truth.endswith(".csv") else read_truth(args.truth)
+    if args.truth.endswith(".csv"):
+        # the recording's rows at the angles' times (calibrate drops rows with a missing IMU value)
+        at = {t: k for k, t in enumerate(truth["t"])}
+        missing = [t for t in est["t"] if t not in at]
+        if missing:
+            fail(f"{args.angles}: t = {missing[0]} is not a sample of {args.truth}")
+        truth = {n: [v[at[t]] for t in est["t"]] for n, v in truth.items()}
     if len(truth["t"]) != len(est["t"]):
         fail(f"{args.angles} has {len(est['t'])} rows but {args.truth} has {len(truth['t'])} samples")
-    # the tracked delta is wrapped to (-180, 180]: put it on the truth's branch
-    d_est = [e + 360.0 * round((t - e) / 360.0) for e, t in zip(est["delta_deg"], truth["delta_deg"])]
+    reference = "delta_deg" not in truth  # a recording's reference angles, no delta
+    if not reference:
+        # the tracked delta is wrapped to (-180, 180]: put it on the truth's branch
+        d_est = [e + 360.0 * round((t - e) / 360.0) for e, t in zip(est["delta_deg"], truth["delta_deg"])]
+    else:
+        d_est = unwrap(est["delta_deg"])
 
     fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
     panels = [("fe_deg", "FE alpha [deg]"), ("carrying_deg", "carrying beta [deg]"), ("ps_deg", "PS gamma [deg]")]
     for ax, (key, label) in zip(axes, panels):
-        err = [e - t for e, t in zip(est[key], truth[key])]
-        rms = math.sqrt(sum(x * x for x in err) / len(err))
+        err = [e - t for e, t in zip(est[key], truth[key]) if not math.isnan(t)]
+        rms = math.sqrt(sum(x * x for x in err) / max(1, len(err)))
         ax.plot(est["t"], est[key], "-", color="C0", label="IMU (elbowcal)")
-        ax.plot(truth["t"], truth[key], "--", color="C1", label="truth")
+        ax.plot(truth["t"], truth[key], "--", color="C1", label="reference" if reference else "truth")
         ax.set_ylabel(label)
         ax.text(0.01, 0.05, f"RMS error {rms:.2f} deg", transform=ax.transAxes, fontsize=8)
         ax.grid(alpha=0.3)
     axes[0].legend(loc="upper right", fontsize=8)
     ax = axes[3]
-    rms = math.sqrt(sum((e - t) ** 2 for e, t in zip(d_est, truth["delta_deg"])) / len(d_est))
     ax.plot(est["t"], d_est, "-", color="C0", label="tracked")
-    # the truth's delta: injected, or with a fusion source what the filter's output shows
-    source = truth.get("orientation_source", "injected")
-    label = "injected" if source == "injected" else f"truth (emergent, {source})"
-    ax.plot(truth["t"], truth["delta_deg"], "--", color="C1", label=label)
+    if not reference:
+        rms = math.sqrt(sum((e - t) ** 2 for e, t in zip(d_est, truth["delta_deg"])) / len(d_est))
+        # the truth's delta: injected, or with a fusion source what the filter's output shows
+        source = truth.get("orientation_source", "injected")
+        label = "injected" if source == "injected" else f"truth (emergent, {source})"
+        ax.plot(truth["t"], truth["delta_deg"], "--", color="C1", label=label)
+        ax.text(0.01, 0.05, f"RMS error {rms:.2f} deg", transform=ax.transAxes, fontsize=8)
+    else:
+        ax.text(0.01, 0.05, "no reference for delta in a recording", transform=ax.transAxes, fontsize=8)
     ax.set_ylabel("delta [deg]")
     ax.set_xlabel("t [s]")
-    ax.text(0.01, 0.05, f"RMS error {rms:.2f} deg", transform=ax.transAxes, fontsize=8)
     ax.legend(loc="upper right", fontsize=8)
     ax.grid(alpha=0.3)
-    fig.suptitle(args.title or "Elbow angles: estimated (solid) and true (dashed)")
+    fig.suptitle(args.title or "Elbow angles: estimated (solid) and %s (dashed)" %
+                 ("reference" if reference else "true"))
     fig.tight_layout()
     fig.savefig(args.out, dpi=110)
     print(f"wrote {args.out}")
