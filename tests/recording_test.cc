@@ -212,7 +212,7 @@ TEST(RecordingTest, DropsRowsWithAMissingImuValue) {
     for (int k = 0; k < 20; ++k) {
       f << 0.01 * k;
       for (const char* v : {"0.1", "0.2", "0.3", "0.4", "0.5", "0.6", "1", "0", "0", "0"})
-        f << "," << (k == 5 && v[2] == '2' ? "" : v);
+        f << "," << (k == 5 && std::string(v) == "0.2" ? "" : v);
       f << "," << (k >= 8 && k < 11 ? "nan" : "1") << ",0,0,0\n";
     }
   }
