@@ -133,3 +133,10 @@ gates:
     seeds: [1, 2, 3]
     max: {axis1_err_deg: 1.85, axis2_err_deg: 0.65, delta_rms_deg: 8.85, fe_rms_deg: 8.5, ps_rms_deg: 8.9}
     min: {identifiable: 1}
+  # optical reference with occluded markers (NaN), the first second among them: the zero point
+  # and the signs from the samples that have reference angles (the old code: NaN angles)
+  - name: occluded_reference
+    scenario: {reference: {occlusions_per_s: 0.2, occlusion_s: 0.5, occluded_start_s: 1.0}}
+    seeds: [1, 2, 3]
+    max: {axis1_err_deg: 0.6, axis2_err_deg: 0.5, fe_rms_deg: 0.95, ps_rms_deg: 1.15}
+    min: {identifiable: 1, signs_ok: 1}

@@ -437,6 +437,9 @@ Scenario ParseScenario(const YAML::Node& node, const std::string& file) {
     Section s = top.Sub("reference");
     s.Bool("enabled", sc.reference.enabled);
     s.Number("noise_deg", sc.reference.noise_deg, 0, 30, "deg");
+    s.Number("occlusions_per_s", sc.reference.occlusions_per_s, 0, 10, "1/s");
+    s.Number("occlusion_s", sc.reference.occlusion_s, 0.001, 60, "s");
+    s.Number("occluded_start_s", sc.reference.occluded_start_s, 0, 3600, "s");
     s.Finish();
   }
   {
@@ -662,6 +665,9 @@ std::vector<std::string> ScenarioKeys() {
           "heading.s2.jump_max_deg",
           "reference.enabled",
           "reference.noise_deg",
+          "reference.occlusions_per_s",
+          "reference.occlusion_s",
+          "reference.occluded_start_s",
           "estimator.solver",
           "estimator.window_s",
           "estimator.step_s",

@@ -178,6 +178,10 @@ struct MagneticParams {
 struct ReferenceParams {
   bool enabled = true;     // write reference angles (fe_deg, carrying_deg, ps_deg) into the CSV
   double noise_deg = 0.0;  // white noise on the reference angles [deg] (optical system error)
+  // markers occluded: the reference angles missing (NaN; empty fields in the CSV)
+  double occlusions_per_s = 0.0;  // occlusions starting per second (random times)
+  double occlusion_s = 0.5;       // each one's length [s]
+  double occluded_start_s = 0.0;  // the first seconds occluded as well
 };
 
 struct EstimatorSettings {

@@ -556,6 +556,21 @@ Simulation Simulate(const Scenario& sc) {
       r.ref_carrying_deg.push_back(truth.carrying_deg[k] + s * normal(ref_rng));
       r.ref_ps_deg.push_back(truth.ps_deg[k] + s * normal(ref_rng));
     }
+    // occluded markers (after the noise, so that occlusions leave the other samples' noise as it
+    // was): no reference angles there
+    const ReferenceParams& rp = sc.reference;
+    if (rp.occlusions_per_s > 0 || rp.occluded_start_s > 0) {
+      std::uniform_real_distribution<double> uni(0.0, 1.0);
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      size_t occluded_until = 0;
+      for (size_t k = 0; k < n; ++k) {
+        if (k >= occluded_until && rp.occlusions_per_s > 0 &&
+            uni(ref_rng) < rp.occlusions_per_s * dt)
+          occluded_until = k + std::max<size_t>(1, std::lround(rp.occlusion_s / dt));
+        if (k < occluded_until || r.t_s[k] - r.t_s[0] < rp.occluded_start_s)
+          r.ref_fe_deg[k] = r.ref_carrying_deg[k] = r.ref_ps_deg[k] = nan;
+      }
+    }
   }
   // gaps last: the rows are lost after everything (an on-sensor filter ran through them)
   if (sc.sensors.artifacts.gaps_per_s > 0) {
@@ -585,6 +600,7 @@ Simulation Simulate(const Scenario& sc) {
     select(&truth.mag_S1), select(&truth.mag_S2);
     select(&truth.p_WS1), select(&truth.p_WS2);
   }
+  truth.reference_missing = r.ReferenceMissing();
   out.truth = std::move(truth);
   return out;
 }
@@ -603,6 +619,7 @@ std::string TruthToJson(const Truth& t, const Scenario& sc) {
   j["gyro_bias2_rad_s"] = JsonVector<json>(t.gyro_bias2_rad_s);
   j["artifact_samples"] = t.artifact_samples;
   j["gap_samples"] = t.gap_samples;
+  j["reference_missing"] = t.reference_missing;
   j["t"] = t.t_s;
   j["fe_deg"] = t.fe_deg;
   j["carrying_deg"] = t.carrying_deg;

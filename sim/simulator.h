@@ -32,8 +32,9 @@ struct Truth {
   Eigen::Quaterniond q_B1S1;                           // mounting of sensor 1 on the upper arm
   Eigen::Quaterniond q_B2S2;                           // mounting of sensor 2 on the forearm
   Eigen::Vector3d gyro_bias1_rad_s, gyro_bias2_rad_s;  // constant part of the gyro biases
-  size_t artifact_samples = 0;  // samples hit by a spike or a dropout (both sensors counted)
-  size_t gap_samples = 0;       // samples lost in gaps (rows missing from the recording)
+  size_t artifact_samples = 0;   // samples hit by a spike or a dropout (both sensors counted)
+  size_t gap_samples = 0;        // samples lost in gaps (rows missing from the recording)
+  size_t reference_missing = 0;  // samples whose reference angles are occluded (NaN)
 
   // per sample
   std::vector<double> t_s;

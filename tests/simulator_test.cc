@@ -171,6 +171,30 @@ TEST(SimulatorTest, SeedsAreRepeatableAndIndependent) {
   EXPECT_NE(a.recording.w_S1[10], e.recording.w_S1[10]);
 }
 
+// occluded markers: the reference angles NaN over the first second and over random 0.5 s spans,
+// as many as the truth counts; the other samples' reference is as without occlusions
+TEST(SimulatorTest, ReferenceOcclusionsLeaveNaN) {
+  Scenario sc = DefaultScenario();
+  const Simulation clean = Simulate(sc);
+  sc.reference.occlusions_per_s = 0.2;
+  sc.reference.occlusion_s = 0.5;
+  sc.reference.occluded_start_s = 1.0;
+  const Simulation sim = Simulate(sc);
+  const Recording& r = sim.recording;
+  ASSERT_TRUE(r.has_reference);
+  EXPECT_EQ(r.ReferenceMissing(), sim.truth.reference_missing);
+  EXPECT_GT(sim.truth.reference_missing, 100u);  // the first second and more
+  for (size_t k = 0; k < r.size(); ++k) {
+    if (r.t_s[k] - r.t_s[0] < 1.0) {
+      EXPECT_FALSE(r.HasReferenceAt(k)) << k;
+    }
+    if (r.HasReferenceAt(k)) {
+      EXPECT_EQ(r.ref_fe_deg[k], clean.recording.ref_fe_deg[k]) << k;
+    }
+  }
+  EXPECT_EQ(clean.truth.reference_missing, 0u);
+}
+
 TEST(SimulatorTest, GyroWhiteNoiseScalesWithSampleRate) {
   // std of white noise = density * sqrt(rate): compare two rates
   for (double rate : {100.0, 400.0}) {
