@@ -490,13 +490,17 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
     // a missing IMU value (an empty field, nan, ...) makes the row a lost sample: it is dropped,
     // and its time becomes a gap; t itself must be a number
     bool lost = false;
+    std::string lost_column;
     auto num = [&](const char* name) {
       const double v = ParseOptionalNumber(f[col.at(name)], path, ln, header[col.at(name)]);
+      if (std::isnan(v) && !lost) lost_column = header[col.at(name)];
       lost = lost || std::isnan(v);
       return v;
     };
+    // (the components in column order, so that the first missing one is named)
     auto vec = [&](const char* x, const char* y, const char* z) {
-      return Eigen::Vector3d(num(x), num(y), num(z));
+      const double vx = num(x), vy = num(y), vz = num(z);
+      return Eigen::Vector3d(vx, vy, vz);
     };
     const double t = ParseNumber(f[col.at("t")], path, ln, header[col.at("t")]) * o.time_scale;
     Eigen::Vector3d w1, w2, a1, a2, m1, m2;
@@ -510,7 +514,7 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
     if (has_acc) a1 = vec("acc1_x", "acc1_y", "acc1_z"), a2 = vec("acc2_x", "acc2_y", "acc2_z");
     if (has_mag) m1 = vec("mag1_x", "mag1_y", "mag1_z"), m2 = vec("mag2_x", "mag2_y", "mag2_z");
     if (lost) {
-      if (r.dropped_rows++ == 0) r.first_dropped_line = ln;
+      if (r.dropped_rows++ == 0) r.first_dropped_line = ln, r.first_dropped_column = lost_column;
       continue;
     }
     CheckTimeIncreases(

@@ -201,19 +201,22 @@ Recording ReadRecordingCsv(std::istream& in, const std::string& path) {
     // a missing IMU value (an empty field, nan, ...) makes the row a lost sample: it is dropped,
     // and its time becomes a gap (common/recording.h); t itself must be a number
     bool lost = false;
+    std::string lost_column;
     auto parse = [&](size_t c) {
       const double v = ParseOptionalNumber(fields[c], path, line_no, header[c]);
+      if (std::isnan(v) && !lost) lost_column = header[c];
       lost = lost || std::isnan(v);
       return v;
     };
+    // (the components in column order, so that the first missing one is named)
     auto vec3 = [&](const std::vector<size_t>& cols, size_t first) {
-      return Eigen::Vector3d(parse(cols[first]), parse(cols[first + 1]), parse(cols[first + 2]));
+      const double x = parse(cols[first]), y = parse(cols[first + 1]), z = parse(cols[first + 2]);
+      return Eigen::Vector3d(x, y, z);
     };
     auto quat = [&](size_t first) {
-      return Eigen::Quaterniond(parse(quat_cols[first]),
-                                parse(quat_cols[first + 1]),
-                                parse(quat_cols[first + 2]),
-                                parse(quat_cols[first + 3]));
+      const double w = parse(quat_cols[first]), x = parse(quat_cols[first + 1]),
+                   y = parse(quat_cols[first + 2]), z = parse(quat_cols[first + 3]);
+      return Eigen::Quaterniond(w, x, y, z);
     };
     const double t = ParseNumber(fields[base[0]], path, line_no, header[base[0]]);
     const Eigen::Vector3d w1 = vec3(base, 1), w2 = vec3(base, 4);
@@ -223,7 +226,8 @@ Recording ReadRecordingCsv(std::istream& in, const std::string& path) {
     if (!acc_cols.empty()) a1 = vec3(acc_cols, 0), a2 = vec3(acc_cols, 3);
     if (!mag_cols.empty()) m1 = vec3(mag_cols, 0), m2 = vec3(mag_cols, 3);
     if (lost) {
-      if (rec.dropped_rows++ == 0) rec.first_dropped_line = line_no;
+      if (rec.dropped_rows++ == 0)
+        rec.first_dropped_line = line_no, rec.first_dropped_column = lost_column;
       continue;
     }
     rec.t_s.push_back(t);
@@ -260,6 +264,14 @@ void CheckRecording(Recording& rec,
                     const std::vector<int>& lines,
                     int last_line) {
   const size_t n = rec.size();
+  // rows dropped for a missing value until too few are left: the column named, not the count
+  if (rec.dropped_rows > 0 && n < kMinRecordingSamples)
+    throw InputError(source,
+                     rec.first_dropped_line,
+                     rec.first_dropped_column,
+                     "value missing (empty or nan) in " + std::to_string(rec.dropped_rows) +
+                         " rows, which are dropped as lost samples: " + std::to_string(n) +
+                         " left (at least " + std::to_string(kMinRecordingSamples) + " needed)");
   auto length = [&](size_t m, const char* name, bool optional) {
     if ((optional && m == 0) || m == n) return;
     throw InputError(

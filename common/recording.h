@@ -59,6 +59,7 @@ struct Recording {
   // line; their times are gaps
   size_t dropped_rows = 0;
   int first_dropped_line = 0;
+  std::string first_dropped_column;  // the first missing value's column in that row
   bool HasReferenceAt(size_t k) const { return has_reference && !std::isnan(ref_fe_deg[k]); }
   size_t ReferenceMissing() const;  // samples without reference angles (0 without the columns)
 

@@ -228,6 +228,13 @@ TEST(RecordingTest, DropsRowsWithAMissingImuValue) {
                  4,
                  "t",
                  "not a number");
+  // a column empty in every row: all dropped, and the error names the column, not the count
+  {
+    std::ofstream f(path);
+    f << kHeader << "\n";
+    for (int k = 0; k < 20; ++k) f << 0.01 * k << ",0.1,0.2,,0.4,0.5,0.6,1,0,0,0,1,0,0,0\n";
+  }
+  ExpectRejected(path, 2, "gyr1_z", "value missing (empty or nan) in 20 rows");
 }
 
 // an optical reference whose markers were occluded: its fields may be empty or nan (the sample
