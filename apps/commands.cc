@@ -293,15 +293,16 @@ int RunCalibrate() {
   }
   WriteFilesAtomically(files);
 
+  const size_t without_reference = rec.ReferenceMissing();
   fmt::print("recording     {} ({} samples, {:.1f} s, {:.0f} Hz{})\n",
              o.recording,
              rec.size(),
              rec.duration_s(),
              rec.rate_hz(),
-             !rec.has_reference       ? ""
-             : rec.ReferenceMissing() ? fmt::format(", with reference angles ({} samples without)",
-                                                    rec.ReferenceMissing())
-                                      : std::string(", with reference angles"));
+             !rec.has_reference ? ""
+             : without_reference
+                 ? fmt::format(", with reference angles ({} samples without)", without_reference)
+                 : std::string(", with reference angles"));
   fmt::print("orientations  {}\n",
              r.orientation_source == fusion::Source::kFile
                  ? std::string("the file's quaternions")
@@ -464,8 +465,8 @@ int CompareWithReference(const std::string& angles_csv, const std::string& recor
   const auto [rb_m, rb_s] = MeanStd(ref_beta);
   fmt::print("against the reference angles of {} (the seed's Table 1 columns{})\n",
              recording_csv,
-             rec.ReferenceMissing()
-                 ? fmt::format("; {} samples without reference left out", rec.ReferenceMissing())
+             fe.size() < rec.size()
+                 ? fmt::format("; {} samples without reference left out", rec.size() - fe.size())
                  : "");
   fmt::print("FE error      offset {:+.3f} deg, std {:.3f} deg\n", fe_m, fe_s);
   fmt::print("PS error      offset {:+.3f} deg, std {:.3f} deg\n", ps_m, ps_s);

@@ -487,16 +487,9 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
                        "",
                        "expected " + std::to_string(header.size()) + " fields, found " +
                            std::to_string(f.size()));
-    // a missing IMU value (an empty field, nan, ...) makes the row a lost sample: it is dropped,
-    // and its time becomes a gap; t itself must be a number
-    bool lost = false;
-    std::string lost_column;
-    auto num = [&](const char* name) {
-      const double v = ParseOptionalNumber(f[col.at(name)], path, ln, header[col.at(name)]);
-      if (std::isnan(v) && !lost) lost_column = header[col.at(name)];
-      lost = lost || std::isnan(v);
-      return v;
-    };
+    // (a row with a missing IMU value is a lost sample, RowValues; t itself must be a number)
+    RowValues row(path, ln);
+    auto num = [&](const char* name) { return row.Parse(f[col.at(name)], header[col.at(name)]); };
     // (the components in column order, so that the first missing one is named)
     auto vec = [&](const char* x, const char* y, const char* z) {
       const double vx = num(x), vy = num(y), vz = num(z);
@@ -513,8 +506,8 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
     }
     if (has_acc) a1 = vec("acc1_x", "acc1_y", "acc1_z"), a2 = vec("acc2_x", "acc2_y", "acc2_z");
     if (has_mag) m1 = vec("mag1_x", "mag1_y", "mag1_z"), m2 = vec("mag2_x", "mag2_y", "mag2_z");
-    if (lost) {
-      if (r.dropped_rows++ == 0) r.first_dropped_line = ln, r.first_dropped_column = lost_column;
+    if (row.lost()) {
+      row.Drop(&r);
       continue;
     }
     CheckTimeIncreases(

@@ -104,6 +104,17 @@ size_t Recording::ReferenceMissing() const {
       ref_fe_deg.begin(), ref_fe_deg.end(), [](double v) { return std::isnan(v); });
 }
 
+double RowValues::Parse(std::string_view field, const std::string& column) {
+  const double v = ParseOptionalNumber(field, path_, line_, column);
+  if (std::isnan(v) && missing_column_.empty()) missing_column_ = column;
+  return v;
+}
+
+void RowValues::Drop(Recording* rec) const {
+  if (rec->dropped_rows++ == 0)
+    rec->first_dropped_line = line_, rec->first_dropped_column = missing_column_;
+}
+
 Recording ReadRecordingCsv(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw InputError(path, 0, "", "cannot open recording");
@@ -198,16 +209,9 @@ Recording ReadRecordingCsv(std::istream& in, const std::string& path) {
                        "",
                        "expected " + std::to_string(header.size()) + " fields, found " +
                            std::to_string(fields.size()));
-    // a missing IMU value (an empty field, nan, ...) makes the row a lost sample: it is dropped,
-    // and its time becomes a gap (common/recording.h); t itself must be a number
-    bool lost = false;
-    std::string lost_column;
-    auto parse = [&](size_t c) {
-      const double v = ParseOptionalNumber(fields[c], path, line_no, header[c]);
-      if (std::isnan(v) && !lost) lost_column = header[c];
-      lost = lost || std::isnan(v);
-      return v;
-    };
+    // (a row with a missing IMU value is a lost sample, RowValues; t itself must be a number)
+    RowValues row(path, line_no);
+    auto parse = [&](size_t c) { return row.Parse(fields[c], header[c]); };
     // (the components in column order, so that the first missing one is named)
     auto vec3 = [&](const std::vector<size_t>& cols, size_t first) {
       const double x = parse(cols[first]), y = parse(cols[first + 1]), z = parse(cols[first + 2]);
@@ -225,9 +229,8 @@ Recording ReadRecordingCsv(std::istream& in, const std::string& path) {
     if (!quat_cols.empty()) q1 = quat(0), q2 = quat(4);
     if (!acc_cols.empty()) a1 = vec3(acc_cols, 0), a2 = vec3(acc_cols, 3);
     if (!mag_cols.empty()) m1 = vec3(mag_cols, 0), m2 = vec3(mag_cols, 3);
-    if (lost) {
-      if (rec.dropped_rows++ == 0)
-        rec.first_dropped_line = line_no, rec.first_dropped_column = lost_column;
+    if (row.lost()) {
+      row.Drop(&rec);
       continue;
     }
     rec.t_s.push_back(t);

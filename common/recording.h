@@ -22,6 +22,7 @@
 #include <istream>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -76,6 +77,23 @@ struct Recording {
   Recording Slice(size_t begin, size_t end) const;
   // keeps the samples at these indices, in this order (each < size())
   Recording Select(const std::vector<size_t>& indices) const;
+};
+
+// One row's IMU values as a reader parses them (both CSV readers): a missing value (an empty
+// field, nan, ...) makes the row a lost sample, which Drop counts in the recording (its time then
+// becomes a gap); the row's first missing value's column is kept for the message.
+class RowValues {
+ public:
+  RowValues(const std::string& path, int line) : path_(path), line_(line) {}
+  double Parse(std::string_view field, const std::string& column);
+  bool lost() const { return !missing_column_.empty(); }
+  // counts the lost row in rec (the first's line and column kept)
+  void Drop(Recording* rec) const;
+
+ private:
+  const std::string& path_;
+  int line_;
+  std::string missing_column_;
 };
 
 // The elements of v at these indices, in this order (each < v.size()); empty stays empty (an

@@ -271,9 +271,10 @@ ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) 
       std::vector<Eigen::Vector3d> ws = *w[s];
       std::vector<Eigen::Quaterniond> qs = *q[s];
       h.apply(&ws, &qs);
-      std::vector<double> ts = r.t_s;
-      for (double& tk : ts) tk *= h.time_scale;
-      const double m = MismatchOverIntervals(ts, ws, qs, p);
+      std::vector<double> scaled;
+      if (h.time_scale != 1.0)
+        for (double tk : r.t_s) scaled.push_back(tk * h.time_scale);
+      const double m = MismatchOverIntervals(h.time_scale != 1.0 ? scaled : r.t_s, ws, qs, p);
       fits = m >= 0 && m < p.max_rate_mismatch;
       worst_after = std::max(worst_after, m);
     }
