@@ -154,9 +154,13 @@ int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
   if (!last.ready) {
     std::cerr << fmt::format(
         "elbowcal: {}: online calibration not usable at the end of the recording "
-        "(identifiable: {}{})\n",
+        "(identifiable: {}{}{})\n",
         o.recording,
         last.identifiable,
+        last.sensors_exchanged
+            ? "; the angles disagree with the reference angles but agree with the two sensors "
+              "exchanged: sensor 1's columns seem to hold the forearm; exchange them"
+            : "",
         last.axis_spread.max_deg() > op.calibration.max_axis_spread_deg
             ? fmt::format("; the axes' spread on the last window is {:.1f} deg, limit {:.1f} "
                           "deg, option --max-axis-spread",

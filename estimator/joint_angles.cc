@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <limits>
+#include <utility>
+#include <vector>
 
 #include "common/rotation.h"
 
@@ -136,6 +138,29 @@ AxisSigns ResolveAxisSigns(const Recording& rec,
       "anatomy: carrying angle positive; common sign assumes a hanging upper arm (unreliable when "
       "the shoulder is flexed; give reference angles)";
   return best;
+}
+
+double ExchangedSensorsRms(const Recording& rec,
+                           const AxisSigns& signs,
+                           const Eigen::Vector3d& j1,
+                           const Eigen::Vector3d& j2,
+                           const std::vector<double>& delta,
+                           size_t zero_index) {
+  constexpr double kDisagreeDeg = 5.0;  // below, no check (real data: 3 to 5 deg RMS)
+  constexpr double kBetterBy = 3.0;     // the exchanged sensors' RMS this many times smaller
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double rms = signs.reference_rms_deg;
+  if (!rec.has_reference || !(rms > kDisagreeDeg)) return nan;
+  Recording exchanged = rec;
+  std::swap(exchanged.w_S1, exchanged.w_S2);
+  std::swap(exchanged.q_E1S1, exchanged.q_E2S2);
+  std::swap(exchanged.acc_S1, exchanged.acc_S2);
+  std::swap(exchanged.mag_S1, exchanged.mag_S2);
+  std::vector<double> minus_delta(delta.size());
+  for (size_t k = 0; k < delta.size(); ++k) minus_delta[k] = -delta[k];
+  const double other =
+      ResolveAxisSigns(exchanged, j2, j1, minus_delta, zero_index).reference_rms_deg;
+  return other * kBetterBy < rms ? other : nan;
 }
 
 }  // namespace elbowcal

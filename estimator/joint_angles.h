@@ -79,4 +79,17 @@ AxisSigns ResolveAxisSigns(const Recording& rec,
                            const std::vector<double>& delta_rad,
                            size_t zero_index = 0);
 
+// With reference angles, the two sensors exchanged (the forearm's signals in sensor 1's columns):
+// the reversed chain is a 2-DoF joint of the same form (j1 and j2 exchanged, delta negated), so
+// the constraint fits as well, and only the reference angles tell. Given the signs' RMS against
+// them (signs.reference_rms_deg), the RMS of the exchanged chain's angles, when the angles
+// disagree by more than 5 deg RMS and the exchanged ones agree three times better (NaN
+// otherwise: no exchange named).
+double ExchangedSensorsRms(const Recording& rec,
+                           const AxisSigns& signs,
+                           const Eigen::Vector3d& j1_S1,
+                           const Eigen::Vector3d& j2_S2,
+                           const std::vector<double>& delta_rad,
+                           size_t zero_index = 0);
+
 }  // namespace elbowcal

@@ -85,6 +85,7 @@ OnlineEstimate OnlineCalibrator::Push(const OnlineSample& raw) {
   }
   est.ready = st.have_fit && st.identifiable;
   est.identifiable = st.identifiable;
+  est.sensors_exchanged = st.sensors_exchanged;
   est.axis_spread = st.axis_spread;
   if (!st.have_fit) return est;
   est.j1_S1 = st.j1;
@@ -130,6 +131,7 @@ bool OnlineCalibrator::ZeroFromReference(const Eigen::Vector3d& j1, const Eigen:
     delta.push_back(st.fit.a_rad_s * (s.t_s - st.fit_t_ref_s) + st.fit.b_rad);
   }
   const AxisSigns signs = ResolveAxisSigns(rec, j1, j2, delta, 0);
+  st.sensors_exchanged = !std::isnan(ExchangedSensorsRms(rec, signs, j1, j2, delta, 0));
   st.j1 = signs.s1 * j1;
   st.j2 = signs.s2 * j2;
   const JointAngles angles = ComputeJointAngles(rec, st.j1, st.j2, delta, true, 0);
@@ -219,7 +221,10 @@ void OnlineCalibrator::Refit() {
   st.fit_rms = std::sqrt(best.cost / st.count);
   const bool first = !st.have_fit;
   st.have_fit = true;
+  st.sensors_exchanged = false;
   st.zeroed_from_reference = ZeroFromReference(r.j1_S1, r.j2_S2);
+  // the offline verdict's last check: the reference angles name exchanged sensors
+  if (st.sensors_exchanged) st.identifiable = false;
   if (st.zeroed_from_reference) return;
   // signs continuous with the previous fit, the first with a positive carrying angle; the
   // neutral-pose zero point of eqs. (11), (12)

@@ -10,9 +10,10 @@
 // the estimate is the last fit's: delta(t) extrapolated along its line, the angles from the
 // current axes. The verdict is the offline one on the window, the axis spread included (a fit
 // whose axes move by more than calibration.max_axis_spread_deg when a tenth of the window is left
-// out is not ready). Signs and zero point: when the window holds samples with reference angles, as
-// offline (ResolveAxisSigns, eqs. (14), (15)) on those samples, zeroed at the window's first
-// reference sample; otherwise the neutral-pose zero point of eqs. (11), (12), the axes' signs kept
+// out is not ready), nor is one whose window has reference angles that show the sensors exchanged.
+// Signs and zero point: when the window holds samples with reference angles, as offline
+// (ResolveAxisSigns, eqs. (14), (15)) on those samples, zeroed at the window's first reference
+// sample; otherwise the neutral-pose zero point of eqs. (11), (12), the axes' signs kept
 // continuous from update to update, the first from anatomy (carrying angle positive).
 #pragma once
 
@@ -62,7 +63,10 @@ struct OnlineSample {
 struct OnlineEstimate {
   bool ready = false;         // a usable fit exists
   bool identifiable = false;  // of the last fit, with its axis spread within the limit
-  AxisSpread axis_spread;     // of the last fit on its window (AxisSpreadOf)
+  // the window's reference angles agree with the two sensors exchanged (ExchangedSensorsRms):
+  // not identifiable
+  bool sensors_exchanged = false;
+  AxisSpread axis_spread;  // of the last fit on its window (AxisSpreadOf)
   Eigen::Vector3d j1_S1 = Eigen::Vector3d::Zero(), j2_S2 = Eigen::Vector3d::Zero();
   double delta_rad = 0;
   double fe_deg = 0, carrying_deg = 0, ps_deg = 0;
@@ -106,6 +110,7 @@ class OnlineCalibrator {
     // segment-to-sensor orientations of the angles (eqs. 11, 12, or 14, 15 with a reference)
     SegmentAlignment align;  // eqs. (11), (12), or zeroed from reference angles
     bool zeroed_from_reference = false;
+    bool sensors_exchanged = false;
   } state_;
 };
 

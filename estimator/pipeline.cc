@@ -481,20 +481,10 @@ size_t NearestWithReference(const Recording& rec, size_t k) {
 // the cause.
 bool SensorsSwapped(const Recording& rec, PipelineResult* result) {
   PipelineResult& r = *result;
-  constexpr double kDisagreeDeg = 5.0;  // below, no check (real data: 3 to 5 deg RMS)
-  constexpr double kBetterBy = 3.0;     // the exchanged sensors' RMS this many times smaller
   const double rms = r.signs.reference_rms_deg;
-  if (!rec.has_reference || !(rms > kDisagreeDeg)) return false;
-  Recording exchanged = rec;
-  std::swap(exchanged.w_S1, exchanged.w_S2);
-  std::swap(exchanged.q_E1S1, exchanged.q_E2S2);
-  std::swap(exchanged.acc_S1, exchanged.acc_S2);
-  std::swap(exchanged.mag_S1, exchanged.mag_S2);
-  std::vector<double> minus_delta(r.heading.delta_rad.size());
-  for (size_t k = 0; k < minus_delta.size(); ++k) minus_delta[k] = -r.heading.delta_rad[k];
-  const AxisSigns other = ResolveAxisSigns(
-      exchanged, r.calibration.j2_S2, r.calibration.j1_S1, minus_delta, r.zero_index);
-  if (!(other.reference_rms_deg * kBetterBy < rms)) return false;
+  const double exchanged_rms = ExchangedSensorsRms(
+      rec, r.signs, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, r.zero_index);
+  if (std::isnan(exchanged_rms)) return false;
   char buf[480];
   std::snprintf(buf,
                 sizeof(buf),
@@ -503,7 +493,7 @@ bool SensorsSwapped(const Recording& rec, PipelineResult* result) {
                 "hold the forearm and sensor 2's the upper arm; exchange them (sensor 1 is on the "
                 "upper arm)",
                 rms,
-                other.reference_rms_deg);
+                exchanged_rms);
   r.calibration.identifiable = false;
   r.calibration.reason = buf;
   r.heading.delta_rad.clear();

@@ -317,5 +317,29 @@ import json,sys; j=json.load(open('$dir/online.json'))
 sys.exit(0 if j['mode']=='online' and len(j['j1'])==3 and j['orientation_source']=='file' else 1)"
 check "--online: a CSV row per sample" test "$(( $(wc -l < "$dir/online.csv") - 1 ))" -eq "$(( $(grep -vc '^#' "$dir/rec.csv") - 1 ))"
 
+# the two sensors exchanged (the forearm's columns as sensor 1's): the reference angles tell,
+# offline and online
+python3 - "$dir/rec.csv" "$dir/swap.csv" <<'PY'
+import sys
+lines = open(sys.argv[1]).read().splitlines()
+comments = [l for l in lines if l.startswith('#')]
+rows = [l.split(',') for l in lines if not l.startswith('#')]
+names = rows[0]
+col = {n: i for i, n in enumerate(names)}
+order = [col.get(n.replace('1', '2') if n.startswith(('gyr1', 'quat1')) else
+                 n.replace('2', '1') if n.startswith(('gyr2', 'quat2')) else n) for n in names]
+rows = [rows[0]] + [[r[i] for i in order] for r in rows[1:]]
+open(sys.argv[2], 'w').write('\n'.join(comments + [','.join(r) for r in rows]) + '\n')
+PY
+"$bin" calibrate "$dir/swap.csv" --out "$dir/swap.json" 2> "$dir/swap.err" > /dev/null
+check "exchanged sensors: exit 3" test $? -eq 3
+check "exchanged sensors: the reason names them" grep -q "two sensors exchanged" "$dir/swap.err"
+check "exchanged sensors: no result written" test ! -e "$dir/swap.json"
+"$bin" calibrate "$dir/swap.csv" --online --out "$dir/swap_on.json" 2> "$dir/swap_on.err" > /dev/null
+check "exchanged sensors online: exit 3" test $? -eq 3
+check "exchanged sensors online: the reason names them" grep -q "two sensors exchanged" "$dir/swap_on.err"
+check "exchanged sensors online: one line" test "$(wc -l < "$dir/swap_on.err")" -eq 1
+check "exchanged sensors online: no result written" test ! -e "$dir/swap_on.json"
+
 [ $fail -eq 0 ] && echo "cli_test: all passed"
 exit $fail

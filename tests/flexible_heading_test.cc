@@ -280,6 +280,29 @@ TEST(OnlineTest, UsesTheReferenceAnglesForSignsAndZeroPoint) {
   }
 }
 
+// exchanged sensors (the forearm's signals as sensor 1's) fit the constraint as well as the right
+// ones; the window's reference angles tell, as offline (ScreeningTest.ExchangedSensorsAreNamed):
+// not ready. Before this check the last estimate was ready, its FE angle 37 deg RMS off.
+TEST(OnlineTest, ExchangedSensorsAreNotReady) {
+  for (uint64_t seed : {1, 2}) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    Recording rec = Simulate(sc).recording;
+    const CalibrationResult offline = Calibrate(rec);
+    const OnlineEstimate right =
+        RunOnline(rec, OnlineParams{}, offline.j1_S1, offline.j2_S2).estimates.back();
+    EXPECT_TRUE(right.ready) << "seed " << seed;
+    EXPECT_FALSE(right.sensors_exchanged) << "seed " << seed;
+    std::swap(rec.w_S1, rec.w_S2);
+    std::swap(rec.q_E1S1, rec.q_E2S2);
+    const OnlineRun run = RunOnline(rec, OnlineParams{}, offline.j2_S2, offline.j1_S1);
+    size_t ready = 0;
+    for (const OnlineEstimate& e : run.estimates) ready += e.ready;
+    EXPECT_EQ(ready, 0u) << "seed " << seed;
+    EXPECT_TRUE(run.estimates.back().sensors_exchanged) << "seed " << seed;
+  }
+}
+
 // the offline verdict's axis spread on each window: rigid mounts are ready with a spread of a few
 // tenths of a degree; a loose mount (2 deg RMS, seed 2: its windows pass the other checks) is not
 // ready where its axes spread beyond the limit, and no ready estimate has a spread above it

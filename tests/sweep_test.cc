@@ -21,15 +21,22 @@ TEST(ParallelForTest, RunsEveryIndexOnceAndRethrows) {
   std::vector<std::atomic<int>> count(1000);
   ParallelFor(count.size(), 4, [&](size_t i) { ++count[i]; });
   for (const std::atomic<int>& c : count) EXPECT_EQ(c.load(), 1);
-  std::atomic<int> started{0};
-  EXPECT_THROW(ParallelFor(100000,
-                           2,
-                           [&](size_t i) {
-                             ++started;
-                             if (i == 10) throw std::runtime_error("trial 10");
-                           }),
-               std::runtime_error);
-  EXPECT_LT(started.load(), 100000);
+  // after a throw no index is started: on one thread exactly the eleven up to the throwing one
+  // (on more, how many the others start before the throw is seen depends on scheduling: this
+  // asserted fewer than all 100000 on two threads, and failed when the thrower was descheduled)
+  for (int jobs : {1, 2}) {
+    std::atomic<int> started{0};
+    EXPECT_THROW(ParallelFor(100000,
+                             jobs,
+                             [&](size_t i) {
+                               ++started;
+                               if (i == 10) throw std::runtime_error("trial 10");
+                             }),
+                 std::runtime_error);
+    if (jobs == 1) {
+      EXPECT_EQ(started.load(), 11);
+    }
+  }
   ParallelFor(0, 2, [](size_t) { FAIL() << "no index to run"; });
 }
 namespace fs = std::filesystem;
