@@ -188,6 +188,7 @@ py::dict EstimateToDict(const OnlineEstimate& e) {
   py::dict d;
   d["ready"] = e.ready;
   d["identifiable"] = e.identifiable;
+  d["sensors_exchanged"] = e.sensors_exchanged;    // the window's reference angles say so
   d["axis_spread_deg"] = e.axis_spread.max_deg();  // of the last refit's window
   d["updated"] = e.updated;
   d["j1"] = Rows(std::vector<Eigen::Vector3d>{e.j1_S1}).attr("reshape")(3);

@@ -124,6 +124,7 @@ std::string OnlineRunToJson(const OnlineRun& run, const OnlineParams& params) {
   j["j1"] = {last.j1_S1.x(), last.j1_S1.y(), last.j1_S1.z()};
   j["j2"] = {last.j2_S2.x(), last.j2_S2.y(), last.j2_S2.z()};
   j["identifiable"] = last.identifiable;
+  j["sensors_exchanged"] = last.sensors_exchanged;
   j["axis_spread_deg"] = AxisSpreadToJson(last.axis_spread);
   j["window_s"] = params.window_s;
   j["update_s"] = params.update_s;

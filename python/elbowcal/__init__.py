@@ -132,8 +132,8 @@ class OnlineCalibrator:
 
     @property
     def estimate(self):
-        """ready, identifiable, updated, j1, j2, delta_deg, fe_deg, carrying_deg, ps_deg,
-        zeroed_from_reference of the last push."""
+        """ready, identifiable, sensors_exchanged, axis_spread_deg, updated, j1, j2, delta_deg,
+        fe_deg, carrying_deg, ps_deg, zeroed_from_reference of the last push."""
         return self._impl.estimate
 
     @property

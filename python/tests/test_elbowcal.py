@@ -145,6 +145,7 @@ def test_online_calibrator_converges_and_resets():
     assert est["ready"]
     assert axis_error_deg(est["j1"], truth["j1"]) < 2.0
     assert 0 < est["axis_spread_deg"] < 1.0  # the window's jackknife spread, rigid mounts
+    assert est["sensors_exchanged"] is False
     assert cal.updates > 0
     cal.reset()
     assert cal.buffered == 0 and cal.updates == 0 and not cal.estimate["ready"]
@@ -170,3 +171,18 @@ def test_read_recording_of_other_formats(tmp_path, simulated):
     g = elbowcal.read_recording(str(path), columns=mapping, time_scale=1e-3)
     assert np.allclose(g["t"], r["t"], atol=1e-12)
     assert np.array_equal(g["gyr2"], r["gyr2"])
+
+
+def test_online_names_exchanged_sensors():
+    # the forearm's signals as sensor 1's, with reference angles: never ready, and the estimate
+    # says why (before, the estimate was ready with FE 37 deg RMS off)
+    rec, _ = elbowcal.simulate({})
+    cal = elbowcal.OnlineCalibrator()
+    ready = 0
+    for k in range(len(rec["t"])):
+        est = cal.push(rec["t"][k], rec["gyr2"][k], rec["gyr1"][k], rec["quat2"][k],
+                       rec["quat1"][k], fe_deg=rec["fe_deg"][k],
+                       carrying_deg=rec["carrying_deg"][k], ps_deg=rec["ps_deg"][k])
+        ready += est["ready"]
+    assert ready == 0
+    assert est["sensors_exchanged"] is True
