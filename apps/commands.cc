@@ -67,6 +67,7 @@ struct CalibrateOptions {
   double max_axis_spread_deg = 3.0;
   bool no_despike = false;
   std::string fusion;  // empty: the file's quaternions when present, else 6d
+  double sensor2_lag_s = 0;
 } g_calibrate;
 
 double Rms(const std::vector<double>& v) {
@@ -242,12 +243,33 @@ Recording ReadUserRecording(const CalibrateOptions& o) {
   return ReadRecordingAs(format, o.recordings, io);
 }
 
+// --sensor2-lag: sensor 2's samples paired that much later, in whole samples
+Recording WithSensor2Lag(Recording rec, const CalibrateOptions& o) {
+  if (o.sensor2_lag_s == 0) return rec;
+  if (!rec.TimeGaps().empty())
+    throw std::invalid_argument(
+        "--sensor2-lag: the recording's time column has gaps, so its rows are not a constant "
+        "time apart");
+  const double rate = rec.rate_hz();
+  const long rows = std::lround(o.sensor2_lag_s * rate);
+  if (rows == 0 || std::abs(rows / rate - o.sensor2_lag_s) > 0.01 / rate)
+    throw std::invalid_argument(fmt::format(
+        "--sensor2-lag: {} s is not a whole number of samples at {:.6g} Hz (nearest: {:.6g} s)",
+        o.sensor2_lag_s,
+        rate,
+        rows / rate));
+  fmt::print("sensor 2 lag  {:.1f} ms ({} samples): sensor 2's samples paired that much later\n",
+             1e3 * rows / rate,
+             rows);
+  return rec.PairSensor2Later(rows);
+}
+
 int RunCalibrate() {
   CalibrateOptions& o = g_calibrate;
   o.recording = o.recordings.front();
   if (o.recordings.size() == 2) o.recording += " + " + o.recordings[1];
   CheckOutputPaths(o.recordings, {{"--out", o.out}, {"--angles", o.angles}, {"--mot", o.mot}});
-  const Recording rec = ReadUserRecording(o);
+  const Recording rec = WithSensor2Lag(ReadUserRecording(o), o);
   CalibrateSettings settings;
   settings.solver = o.solver;
   settings.window_s = o.window_s;
@@ -794,6 +816,11 @@ void RegisterCommands(CLI::App& app) {
                   g_calibrate.zero_at_s,
                   "the time [s, the recording's clock] whose reference angles set the zero point "
                   "(eqs. 14, 15; default the first sample)");
+  cal->add_option("--sensor2-lag",
+                  g_calibrate.sensor2_lag_s,
+                  "sensor 2's samples lag sensor 1's by this much [s] (clocks not synchronized): "
+                  "each sample of sensor 1 is paired with sensor 2's this much later (a whole "
+                  "number of samples of a time column without gaps; negative: sensor 2 leads)");
 }
 
 int RunSelectedCommand(CLI::App& app) {

@@ -98,6 +98,26 @@ Recording Recording::Select(const std::vector<size_t>& indices) const {
   return r;
 }
 
+Recording Recording::PairSensor2Later(long rows) const {
+  const size_t m = static_cast<size_t>(std::labs(rows));
+  if (m + 2 > size())
+    throw std::invalid_argument("sensor 2's lag of " + std::to_string(rows) +
+                                " samples leaves fewer than two of the recording's " +
+                                std::to_string(size()));
+  std::vector<size_t> one, two;
+  for (size_t k = 0; k + m < size(); ++k) {
+    one.push_back(rows >= 0 ? k : k + m);
+    two.push_back(rows >= 0 ? k + m : k);
+  }
+  Recording r = Select(one);
+  const Recording s2 = Select(two);
+  r.w_S2 = s2.w_S2;
+  r.q_E2S2 = s2.q_E2S2;
+  r.acc_S2 = s2.acc_S2;
+  r.mag_S2 = s2.mag_S2;
+  return r;
+}
+
 size_t Recording::ReferenceMissing() const {
   if (!has_reference) return 0;
   return std::count_if(

@@ -77,6 +77,10 @@ struct Recording {
   Recording Slice(size_t begin, size_t end) const;
   // keeps the samples at these indices, in this order (each < size())
   Recording Select(const std::vector<size_t>& indices) const;
+  // sensor 2's samples paired with sensor 1's `rows` rows earlier (rows > 0: sensor 2's samples
+  // lag; < 0: they lead), the rows left unpaired at the ends dropped; reference angles and time
+  // stay sensor 1's. Throws std::invalid_argument when |rows| leaves fewer than two rows.
+  Recording PairSensor2Later(long rows) const;
 };
 
 // One row's IMU values as a reader parses them (both CSV readers): a missing value (an empty

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <sstream>
 #include <tuple>
@@ -501,6 +502,117 @@ bool SensorsSwapped(const Recording& rec, PipelineResult* result) {
   return true;
 }
 
+// Sensor 2's samples offset in time from sensor 1's (two clocks not synchronized, a logger's
+// buffering): the constraint pairs each sample of sensor 1 with sensor 2's of the same row, and a
+// lag of tens of milliseconds costs degrees. Lags up to kMaxLagS in steps of about 5 ms, on at
+// most kSamples pairs. The RMS residual at the answer over the lags points to one (the answer was
+// fitted at lag 0, which it therefore favours: its lowest lag, or the side its parabola through
+// the neighbours of 0 leans to); from there the seed's line, refitted at each lag, moves to the
+// neighbouring lag while that fits better. lag_s is where it ends when its RMS residual there is
+// below two thirds of the line's refitted at lag 0, else 0.
+struct TimeOffset {
+  double lag_s = 0;
+  double rms_at_lag = 0, rms_at_zero = 0;  // the line's [rad/s]
+};
+
+TimeOffset FindTimeOffset(const ConstraintData& d,
+                          const CalibrationResult& c,
+                          const std::vector<double>& delta,
+                          const CalibrationParams& options) {
+  constexpr double kMaxLagS = 0.1, kStepS = 0.005, kBetterBy = 2.0 / 3.0;
+  constexpr size_t kSamples = 4000;
+  TimeOffset out;
+  const size_t n = d.size();
+  const double dt = d.uniform_dt_s;
+  if (dt <= 0 || delta.size() != n) return out;  // rows are not a constant time apart
+  const long max_lag = std::lround(kMaxLagS / dt), step = std::max(1L, std::lround(kStepS / dt));
+  if (max_lag < 1 || n < 4 * static_cast<size_t>(max_lag) + 10) return out;
+  const size_t stride = std::max<size_t>(1, (n - 2 * max_lag) / kSamples);
+  std::vector<size_t> rows;  // sensor 1's
+  for (size_t k = max_lag; k + max_lag < n; k += stride) rows.push_back(k);
+  // sensor 1's rows with sensor 2's lag rows later
+  auto pairs_at = [&](long lag) {
+    ConstraintData p;
+    p.t_ref_s = d.t_ref_s;
+    p.half_window_s = d.half_window_s;
+    for (size_t k : rows) {
+      p.t_rel_s.push_back(d.t_rel_s[k]);
+      p.R_E1S1.push_back(d.R_E1S1[k]);
+      p.w_S1_E1.push_back(d.w_S1_E1[k]);
+      p.R_E2S2.push_back(d.R_E2S2[k + lag]);
+      p.w_S2_E2.push_back(d.w_S2_E2[k + lag]);
+    }
+    return p;
+  };
+  // the lowest RMS residual over the lags at axes j1, j2 and delta(row) (e = w_rel . (u x Rz v2)
+  // with sensor 2's terms lag rows later), and the parabola's side where that is lag 0
+  auto lowest = [&](const Eigen::Vector3d& j1, const Eigen::Vector3d& j2, auto delta_of) {
+    std::vector<Eigen::Vector3d> u(rows.size());
+    std::vector<double> cs(rows.size()), sn(rows.size());
+    for (size_t m = 0; m < rows.size(); ++m) {
+      u[m] = d.R_E1S1[rows[m]] * j1;
+      cs[m] = std::cos(delta_of(rows[m]));
+      sn[m] = std::sin(delta_of(rows[m]));
+    }
+    std::vector<Eigen::Vector3d> v2(n);
+    for (size_t k = 0; k < n; ++k) v2[k] = d.R_E2S2[k] * j2;
+    auto rms_at = [&](long lag) {
+      double ee = 0;
+      for (size_t m = 0; m < rows.size(); ++m) {
+        const size_t k = rows[m] + lag;
+        auto rz = [&](const Eigen::Vector3d& x) {
+          return Eigen::Vector3d(
+              cs[m] * x.x() - sn[m] * x.y(), sn[m] * x.x() + cs[m] * x.y(), x.z());
+        };
+        const double e = (d.w_S1_E1[rows[m]] - rz(d.w_S2_E2[k])).dot(u[m].cross(rz(v2[k])));
+        ee += e * e;
+      }
+      return std::sqrt(ee / rows.size());
+    };
+    std::map<long, double> r;
+    long best = 0;
+    for (long lag = -max_lag / step * step; lag <= max_lag; lag += step) {
+      r[lag] = rms_at(lag);
+      if (r[lag] < r[best]) best = lag;
+    }
+    if (best != 0) return best;
+    const double curvature = r[-step] - 2 * r[0] + r[step];
+    const double vertex = curvature > 0 ? 0.5 * (r[-step] - r[step]) / curvature : 0.0;
+    return std::abs(vertex) > 0.25 ? (vertex > 0 ? step : -step) : 0L;
+  };
+  long lag = lowest(c.j1_S1, c.j2_S2, [&](size_t k) { return delta[k]; });
+  if (lag == 0) return out;
+  // the seed's line from the answer, refitted at a lag
+  LinearHeadingParams line;
+  line.j1 = SphericalAxis::FromVector(c.j1_S1);
+  line.j2 = SphericalAxis::FromVector(c.j2_S2);
+  line.a_rad_s = c.a_rad_s;
+  line.b_rad = c.b_rad + c.a_rad_s * (d.t_ref_s - c.t_ref_s);
+  // its RMS residual refitted at a lag, then the lag moved to a better neighbour while there is
+  // one (the line refitted at a lag leans to it, so a scan at its axes alone would stay there)
+  std::map<long, double> fitted;
+  auto fitted_rms = [&](long at) {
+    if (!fitted.count(at)) {
+      const ConstraintData p = pairs_at(at);
+      const LocalSolution sol =
+          SolveGaussNewton(p, line, options, std::numeric_limits<double>::infinity());
+      fitted[at] = std::sqrt(sol.cost / p.size());
+    }
+    return fitted[at];
+  };
+  for (;;) {
+    long better = lag;
+    for (long next : {lag - step, lag + step})
+      if (std::abs(next) <= max_lag && fitted_rms(next) < fitted_rms(better)) better = next;
+    if (better == lag) break;
+    lag = better;
+  }
+  out.rms_at_lag = fitted_rms(lag);
+  out.rms_at_zero = fitted_rms(0);
+  if (out.rms_at_lag < kBetterBy * out.rms_at_zero) out.lag_s = lag * dt;
+  return out;
+}
+
 }  // namespace
 
 PipelineResult RunPipeline(const Recording& input, const PipelineParams& params) {
@@ -533,6 +645,31 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
     ChooseSmoother(rec, d, params, &r);
   } else if (model == HeadingModel::kLinear ? r.calibration.usable() : r.calibration.converged) {
     ChooseAmongLines(rec, d, params, &r);
+  }
+  if (r.calibration.converged) {
+    // (a refused answer's delta is the line's)
+    std::vector<double> delta = r.heading.delta_rad;
+    if (delta.size() != d.size()) {
+      delta.resize(d.size());
+      for (size_t k = 0; k < d.size(); ++k) delta[k] = r.calibration.Delta(rec.t_s[k]);
+    }
+    const TimeOffset offset = FindTimeOffset(d, r.calibration, delta, params.calibration);
+    if (offset.lag_s != 0) {
+      char buf[480];
+      std::snprintf(buf,
+                    sizeof(buf),
+                    "the two sensors' samples seem offset in time: pairing each sample of sensor "
+                    "1 with sensor 2's %.0f ms %s lowers the constraint's RMS residual from %.3g "
+                    "to %.3g rad/s (clocks not synchronized?); align the time columns, or give "
+                    "--sensor2-lag %.3f",
+                    1e3 * std::abs(offset.lag_s),
+                    offset.lag_s > 0 ? "later" : "earlier",
+                    offset.rms_at_zero,
+                    offset.rms_at_lag,
+                    offset.lag_s);
+      r.calibration.identifiable = false;
+      r.calibration.reason = buf;
+    }
   }
   if (!r.calibration.usable()) {
     r.heading.delta_rad.clear();

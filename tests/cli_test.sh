@@ -341,5 +341,14 @@ check "exchanged sensors online: the reason names them" grep -q "two sensors exc
 check "exchanged sensors online: one line" test "$(wc -l < "$dir/swap_on.err")" -eq 1
 check "exchanged sensors online: no result written" test ! -e "$dir/swap_on.json"
 
+# --sensor2-lag: whole samples only; on synchronized data a lag is found and named
+"$bin" calibrate "$dir/rec.csv" --sensor2-lag 0.015 --out "$dir/lag.json" 2> "$dir/lag.err" > /dev/null
+check "--sensor2-lag between samples: exit 2" test $? -eq 2
+check "--sensor2-lag between samples: one line naming the option" test "$(grep -c -- '--sensor2-lag' "$dir/lag.err")" -eq 1
+"$bin" calibrate "$dir/rec.csv" --sensor2-lag 0.02 --out "$dir/lag.json" 2> "$dir/lag.err" > /dev/null
+check "--sensor2-lag on synchronized data: exit 3" test $? -eq 3
+check "--sensor2-lag on synchronized data: the offset named, with the option that undoes it" grep -q -- "offset in time.*--sensor2-lag -0.020" "$dir/lag.err"
+check "--sensor2-lag refused: no result written" test ! -e "$dir/lag.json"
+
 [ $fail -eq 0 ] && echo "cli_test: all passed"
 exit $fail

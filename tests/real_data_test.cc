@@ -440,6 +440,39 @@ TEST(ScreeningTest, ExchangedSensorsAreNamed) {
   }
 }
 
+// two clocks not synchronized: sensor 2's samples 20 ms late (two rows at 100 Hz). The answer was
+// identifiable with FE / PS errors of 2.2 / 2.4 deg RMS (10 ms: 1.3 / 1.4), at 50 ms refused for
+// its axis spread, the reason naming loose mounts. Now refused naming the offset and the option
+// that pairs the rows again, which restores the synchronized answer.
+TEST(ScreeningTest, SensorsOffsetInTimeAreNamed) {
+  for (uint64_t seed : {1, 2}) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    const Recording synced = Simulate(sc).recording;
+    const PipelineResult right = RunPipeline(synced);
+    ASSERT_TRUE(right.calibration.usable()) << right.calibration.reason;
+    for (long rows : {1, 2, 5}) {
+      const Recording late = synced.PairSensor2Later(-rows);  // sensor 2's rows from earlier
+      const PipelineResult r = RunPipeline(late);
+      EXPECT_FALSE(r.calibration.identifiable) << "seed " << seed << ", " << rows << " rows";
+      char option[64];
+      std::snprintf(option, sizeof(option), "--sensor2-lag %.3f", rows / 100.0);
+      EXPECT_NE(r.calibration.reason.find("offset in time"), std::string::npos)
+          << r.calibration.reason;
+      EXPECT_NE(r.calibration.reason.find(option), std::string::npos) << r.calibration.reason;
+      // paired again: the synchronized answer, on the rows both have
+      const PipelineResult fixed = RunPipeline(late.PairSensor2Later(rows));
+      ASSERT_TRUE(fixed.calibration.usable()) << fixed.calibration.reason;
+      EXPECT_LT(
+          AngleBetweenAxes(fixed.calibration.j1_S1, right.calibration.j1_S1, true) * kRadToDeg,
+          0.2);
+      EXPECT_LT(
+          AngleBetweenAxes(fixed.calibration.j2_S2, right.calibration.j2_S2, true) * kRadToDeg,
+          0.2);
+    }
+  }
+}
+
 // heading offsets as they are indoors
 struct HeadingCase {
   double fe_rms_deg, delta_rms_deg, axis_deg;

@@ -340,5 +340,28 @@ TEST(TextFieldsTest, SplitFieldsKeepsEmptyFieldsAndTrims) {
   EXPECT_EQ(SplitFields("1\t2", '\t'), (V{"1", "2"}));
 }
 
+// sensor 2's rows paired later (its clock lags) or earlier: the rows left unpaired go
+TEST(RecordingTest, PairSensor2LaterShiftsSensorTwoOnly) {
+  Recording rec;
+  for (int k = 0; k < 5; ++k) {
+    rec.t_s.push_back(k);
+    rec.w_S1.push_back(Eigen::Vector3d(k, 0, 0));
+    rec.w_S2.push_back(Eigen::Vector3d(10 + k, 0, 0));
+    rec.q_E1S1.push_back(Eigen::Quaterniond::Identity());
+    rec.q_E2S2.push_back(Eigen::Quaterniond::Identity());
+  }
+  const Recording later = rec.PairSensor2Later(2);
+  ASSERT_EQ(later.size(), 3u);
+  EXPECT_EQ(later.t_s.front(), 0.0);
+  EXPECT_EQ(later.w_S1[0].x(), 0.0);
+  EXPECT_EQ(later.w_S2[0].x(), 12.0);
+  const Recording earlier = rec.PairSensor2Later(-2);
+  ASSERT_EQ(earlier.size(), 3u);
+  EXPECT_EQ(earlier.t_s.front(), 2.0);
+  EXPECT_EQ(earlier.w_S1[0].x(), 2.0);
+  EXPECT_EQ(earlier.w_S2[0].x(), 10.0);
+  EXPECT_THROW(rec.PairSensor2Later(4), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace elbowcal
