@@ -246,22 +246,20 @@ Recording ReadUserRecording(const CalibrateOptions& o) {
 // --sensor2-lag: sensor 2's samples paired that much later, in whole samples
 Recording WithSensor2Lag(Recording rec, const CalibrateOptions& o) {
   if (o.sensor2_lag_s == 0) return rec;
-  if (!rec.TimeGaps().empty())
-    throw std::invalid_argument(
-        "--sensor2-lag: the recording's time column has gaps, so its rows are not a constant "
-        "time apart");
-  const double rate = rec.rate_hz();
-  const long rows = std::lround(o.sensor2_lag_s * rate);
-  if (rows == 0 || std::abs(rows / rate - o.sensor2_lag_s) > 0.01 / rate)
-    throw std::invalid_argument(fmt::format(
-        "--sensor2-lag: {} s is not a whole number of samples at {:.6g} Hz (nearest: {:.6g} s)",
-        o.sensor2_lag_s,
-        rate,
-        rows / rate));
+  Recording paired;
+  try {
+    paired = WithSensor2Lag(rec, o.sensor2_lag_s);
+  } catch (const std::invalid_argument& e) {
+    // (named as the flag: the library names its setting, sensor2_lag)
+    const std::string what = e.what(), key = "sensor2_lag";
+    throw std::invalid_argument("--sensor2-lag" +
+                                what.substr(what.rfind(key, 0) == 0 ? key.size() : 0));
+  }
+  const long rows = std::lround(o.sensor2_lag_s * rec.rate_hz());
   fmt::print("sensor 2 lag  {:.1f} ms ({} samples): sensor 2's samples paired that much later\n",
-             1e3 * rows / rate,
+             1e3 * rows / rec.rate_hz(),
              rows);
-  return rec.PairSensor2Later(rows);
+  return paired;
 }
 
 int RunCalibrate() {

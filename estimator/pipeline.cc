@@ -661,7 +661,7 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
                     "the two sensors' samples seem offset in time: pairing each sample of sensor "
                     "1 with sensor 2's %.0f ms %s lowers the constraint's RMS residual from %.3g "
                     "to %.3g rad/s (clocks not synchronized?); align the time columns, or give "
-                    "--sensor2-lag %.3f",
+                    "--sensor2-lag %.3f (Python: sensor2_lag)",
                     1e3 * std::abs(offset.lag_s),
                     offset.lag_s > 0 ? "later" : "earlier",
                     offset.rms_at_zero,
@@ -788,6 +788,27 @@ PipelineParams PipelineParamsFrom(const CalibrateSettings& s) {
   p.calibration.max_axis_spread_deg = s.max_axis_spread_deg;
   p.screening.despike = s.despike;
   return p;
+}
+
+Recording WithSensor2Lag(const Recording& rec, double lag_s) {
+  if (lag_s == 0) return rec;
+  if (!rec.TimeGaps().empty())
+    throw std::invalid_argument(
+        "sensor2_lag: the recording's time column has gaps, so its rows are not a constant time "
+        "apart");
+  const double rate = rec.rate_hz();
+  const long rows = std::lround(lag_s * rate);
+  if (rows == 0 || std::abs(rows / rate - lag_s) > 0.01 / rate) {
+    char buf[200];
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "sensor2_lag: %g s is not a whole number of samples at %g Hz (nearest: %g s)",
+                  lag_s,
+                  rate,
+                  rows / rate);
+    throw std::invalid_argument(buf);
+  }
+  return rec.PairSensor2Later(rows);
 }
 
 }  // namespace elbowcal

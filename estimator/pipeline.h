@@ -111,8 +111,15 @@ struct CalibrateSettings {
   std::vector<double> carrying_range;  // empty, or {min, max} of |carrying angle| [deg]
   double max_axis_spread_deg = 3.0;    // CalibrationParams::max_axis_spread_deg
   bool despike = true;
-  std::string fusion;  // file, 6d, 9d; empty: file when it has quaternions
+  std::string fusion;        // file, 6d, 9d; empty: file when it has quaternions
+  double sensor2_lag_s = 0;  // sensor 2's samples this much late [s]: WithSensor2Lag first
 };
 PipelineParams PipelineParamsFrom(const CalibrateSettings& settings);
+
+// Sensor 2's samples lag_s late (two clocks not synchronized; negative: early): each sample of
+// sensor 1 paired with sensor 2's lag_s later (Recording::PairSensor2Later), the rows left
+// unpaired at the ends dropped. Throws std::invalid_argument naming sensor2_lag unless lag_s is
+// a whole number of samples of a time column without gaps. 0: the recording as it is.
+Recording WithSensor2Lag(const Recording& rec, double lag_s);
 
 }  // namespace elbowcal

@@ -135,7 +135,7 @@ py::dict ReadRecording(const std::vector<std::string>& paths,
 // the same settings, pipeline and writer as `elbowcal calibrate`: the result's JSON text (parsed
 // in Python) and the angles
 py::tuple PyCalibrate(const py::dict& recording, const CalibrateSettings& settings) {
-  const Recording rec = RecordingFromDict(recording);
+  const Recording rec = WithSensor2Lag(RecordingFromDict(recording), settings.sensor2_lag_s);
   PipelineParams params = PipelineParamsFrom(settings);
   params.orientation_source = params.orientation_source.value_or(fusion::DefaultSource(rec));
   fusion::RequireColumns(rec, *params.orientation_source, "<arrays>");
@@ -307,6 +307,7 @@ PYBIND11_MODULE(_elbowcal, m) {
       .def_readwrite("loss_scale_rad_s", &CalibrateSettings::loss_scale_rad_s)
       .def_readwrite("carrying_range", &CalibrateSettings::carrying_range)
       .def_readwrite("max_axis_spread_deg", &CalibrateSettings::max_axis_spread_deg)
+      .def_readwrite("sensor2_lag_s", &CalibrateSettings::sensor2_lag_s)
       .def_readwrite("despike", &CalibrateSettings::despike)
       .def_readwrite("fusion", &CalibrateSettings::fusion);
 

@@ -44,7 +44,7 @@ def read_recording(path, format=None, sensors=None, columns=None, quat_order="wx
 
 def _settings(solver="gn", window=4.0, step=0.25, heading_model="auto", knots=0.0, loss="none",
               loss_scale=0.05, carrying_range=None, max_axis_spread=3.0, despike=True,
-              reference=True, fusion=None, zero_at=None):
+              reference=True, fusion=None, zero_at=None, sensor2_lag=0.0):
     s = _elbowcal.CalibrateSettings()
     s.solver = solver
     s.window_s = float(window)
@@ -59,6 +59,7 @@ def _settings(solver="gn", window=4.0, step=0.25, heading_model="auto", knots=0.
     s.use_reference = bool(reference)
     s.zero_at_s = float("nan") if zero_at is None else float(zero_at)
     s.fusion = fusion or ""
+    s.sensor2_lag_s = float(sensor2_lag)
     return s
 
 
@@ -71,7 +72,9 @@ def calibrate(recording=None, **kwargs):
     "spline", "smoother", "auto"), knots [s], loss ("none", "huber", "cauchy"), loss_scale
     [rad/s], carrying_range ((min, max) deg), max_axis_spread [deg], despike, reference (use the
     reference angles), fusion ("file", "6d", "9d"), zero_at (the time [s] whose reference angles
-    set the zero point; default the first sample). Returns result.json's keys as a dict, and
+    set the zero point; default the first sample), sensor2_lag (sensor 2's samples this much
+    late [s], whole samples: each of sensor 1's paired with sensor 2's that much later; the
+    CLI's --sensor2-lag). Returns result.json's keys as a dict, and
     "angles": a dict of arrays t, fe_deg, carrying_deg, ps_deg, delta_deg (None when
     identifiable is False).
     """

@@ -186,3 +186,18 @@ def test_online_names_exchanged_sensors():
         ready += est["ready"]
     assert ready == 0
     assert est["sensors_exchanged"] is True
+
+
+def test_sensors_offset_in_time_are_named_and_paired():
+    # sensor 2's samples two rows (20 ms) late: refused naming the offset; sensor2_lag pairs them
+    rec, _ = elbowcal.simulate({})
+    late = dict(rec)
+    for key in ("gyr2", "quat2"):
+        late[key] = np.concatenate([rec[key][:2], rec[key][:-2]])
+    res = elbowcal.calibrate(late)
+    assert res["identifiable"] is False and "offset in time" in res["reason"]
+    fixed = elbowcal.calibrate(late, sensor2_lag=0.02)
+    assert fixed["identifiable"]
+    assert len(fixed["angles"]["t"]) == len(rec["t"]) - 2
+    with pytest.raises(ValueError, match="sensor2_lag"):
+        elbowcal.calibrate(late, sensor2_lag=0.015)
