@@ -414,11 +414,15 @@ int RunCalibrate() {
           ? fmt::format(
                 "reference angles at t = {:.3f} s (sample {})", rec.t_s[r.zero_index], r.zero_index)
           : "neutral pose of the axes (FE/PS offsets arbitrary)");
-  fmt::print("tracking      {} windows of {:.2f} s every {:.2f} s, {:.2f} ms\n",
-             r.heading.windows.size(),
-             params.tracking.window_s,
-             params.tracking.step_s,
-             r.tracking_ms);
+  // (the seed's section 2.4 tracker runs only for linear+tracking; the smoother has no windows)
+  if (!r.heading.windows.empty())
+    fmt::print("tracking      {} windows of {:.2f} s every {:.2f} s, {:.2f} ms\n",
+               r.heading.windows.size(),
+               params.tracking.window_s,
+               params.tracking.step_s,
+               r.tracking_ms);
+  else
+    fmt::print("model time    {:.2f} ms (choosing and fitting the heading model)\n", r.tracking_ms);
   fmt::print("wrote         {}{}\n", o.out, o.angles.empty() ? "" : " and " + o.angles);
   return 0;
 }
