@@ -535,6 +535,11 @@ TimeOffset FindTimeOffset(const ConstraintData& d,
     ConstraintData p;
     p.t_ref_s = d.t_ref_s;
     p.half_window_s = d.half_window_s;
+    p.t_rel_s.reserve(rows.size());
+    p.R_E1S1.reserve(rows.size());
+    p.w_S1_E1.reserve(rows.size());
+    p.R_E2S2.reserve(rows.size());
+    p.w_S2_E2.reserve(rows.size());
     for (size_t k : rows) {
       p.t_rel_s.push_back(d.t_rel_s[k]);
       p.R_E1S1.push_back(d.R_E1S1[k]);
@@ -544,43 +549,30 @@ TimeOffset FindTimeOffset(const ConstraintData& d,
     }
     return p;
   };
-  // the lowest RMS residual over the lags at axes j1, j2 and delta(row) (e = w_rel . (u x Rz v2)
-  // with sensor 2's terms lag rows later), and the parabola's side where that is lag 0
-  auto lowest = [&](const Eigen::Vector3d& j1, const Eigen::Vector3d& j2, auto delta_of) {
-    std::vector<Eigen::Vector3d> u(rows.size());
-    std::vector<double> cs(rows.size()), sn(rows.size());
+  // the lowest RMS residual over the lags at the answer (its axes and delta), or the side its
+  // parabola through the neighbours of lag 0 leans to where that is lag 0
+  auto rms_at = [&](long lag) {
+    const ConstraintData p = pairs_at(lag);
+    double ee = 0;
     for (size_t m = 0; m < rows.size(); ++m) {
-      u[m] = d.R_E1S1[rows[m]] * j1;
-      cs[m] = std::cos(delta_of(rows[m]));
-      sn[m] = std::sin(delta_of(rows[m]));
+      double e;
+      const double dk = delta[rows[m]];
+      EvaluateSampleCS(p, m, c.j1_S1, c.j2_S2, std::cos(dk), std::sin(dk), &e, nullptr);
+      ee += e * e;
     }
-    std::vector<Eigen::Vector3d> v2(n);
-    for (size_t k = 0; k < n; ++k) v2[k] = d.R_E2S2[k] * j2;
-    auto rms_at = [&](long lag) {
-      double ee = 0;
-      for (size_t m = 0; m < rows.size(); ++m) {
-        const size_t k = rows[m] + lag;
-        auto rz = [&](const Eigen::Vector3d& x) {
-          return Eigen::Vector3d(
-              cs[m] * x.x() - sn[m] * x.y(), sn[m] * x.x() + cs[m] * x.y(), x.z());
-        };
-        const double e = (d.w_S1_E1[rows[m]] - rz(d.w_S2_E2[k])).dot(u[m].cross(rz(v2[k])));
-        ee += e * e;
-      }
-      return std::sqrt(ee / rows.size());
-    };
-    std::map<long, double> r;
-    long best = 0;
-    for (long lag = -max_lag / step * step; lag <= max_lag; lag += step) {
-      r[lag] = rms_at(lag);
-      if (r[lag] < r[best]) best = lag;
-    }
-    if (best != 0) return best;
+    return std::sqrt(ee / rows.size());
+  };
+  std::map<long, double> r = {{0, rms_at(0)}};
+  long lag = 0;
+  for (long at = -max_lag / step * step; at <= max_lag; at += step) {
+    if (at != 0) r[at] = rms_at(at);
+    if (r[at] < r[lag]) lag = at;
+  }
+  if (lag == 0) {
     const double curvature = r[-step] - 2 * r[0] + r[step];
     const double vertex = curvature > 0 ? 0.5 * (r[-step] - r[step]) / curvature : 0.0;
-    return std::abs(vertex) > 0.25 ? (vertex > 0 ? step : -step) : 0L;
-  };
-  long lag = lowest(c.j1_S1, c.j2_S2, [&](size_t k) { return delta[k]; });
+    if (std::abs(vertex) > 0.25) lag = vertex > 0 ? step : -step;
+  }
   if (lag == 0) return out;
   // the seed's line from the answer, refitted at a lag
   LinearHeadingParams line;
