@@ -28,16 +28,86 @@ double PathTau(const HeadingSmootherParams& p) {
   return std::max(p.path_rate_deg_s * kDegToRad * p.block_s, 2 * kPi / p.grid_states);
 }
 
-// cos and sin of the delta grid -pi + 2 pi j / states
+// cos and sin of the delta grid -pi + 2 pi j / states, and the products BlockCost weighs the
+// moments with (formed as it forms them, so that Costs and BlockCost agree to the bit)
 struct StateGrid {
-  std::vector<double> c, s;
-  explicit StateGrid(int states) : c(states), s(states) {
+  std::vector<double> c, s, c2, s2, cc, cs2, ss;  // 2c, 2s, c^2, 2cs, s^2
+  explicit StateGrid(int states)
+      : c(states), s(states), c2(states), s2(states), cc(states), cs2(states), ss(states) {
     for (int j = 0; j < states; ++j) {
       const double delta = -kPi + 2 * kPi * j / states;
       c[j] = std::cos(delta);
       s[j] = std::sin(delta);
+      c2[j] = 2 * c[j];
+      s2[j] = 2 * s[j];
+      cc[j] = c[j] * c[j];
+      cs2[j] = 2 * c[j] * s[j];
+      ss[j] = s[j] * s[j];
     }
   }
+  int size() const { return static_cast<int>(c.size()); }
+  // BlockCost(m, c[j], s[j]) for every state j (the loop over states vectorizes)
+  void Costs(const std::array<double, 6>& m, double* out) const {
+    for (int j = 0; j < size(); ++j)
+      out[j] = m[0] + c2[j] * m[1] + s2[j] * m[2] + cc[j] * m[3] + cs2[j] * m[4] + ss[j] * m[5];
+  }
+};
+
+// cos and sin of delta along consecutive blocks whose delta is each a line, delta_k = x0 + rate
+// (t_k - t_block): at a block's first sample a rotation of the previous sample's by the
+// difference of their angles (the path is continuous), then a rotation by rate * dt per sample
+// (uniform sampling: one rotation per block; otherwise each step's), each from its small-angle
+// series. Exact every kResync blocks, after Break() (a block skipped) and where an angle step is
+// beyond the series (a jump, a gap), so that rounding stays near 1e-15.
+class BlockPhase {
+ public:
+  explicit BlockPhase(const ConstraintData& d) : d_(d) {}
+  void Break() { chained_ = kResync; }
+  // the next block's line: delta at t_block and its rate
+  void Begin(double x0, double rate, double t_block) {
+    x0_ = x0;
+    rate_ = rate;
+    t_block_ = t_block;
+    first_ = true;
+    if (d_.uniform_dt_s > 0) {
+      const double step = rate * d_.uniform_dt_s;
+      if (!internal::SmallAngleCosSin(step, &cr_, &sr_)) cr_ = std::cos(step), sr_ = std::sin(step);
+    }
+  }
+  // sample k, the block's next one
+  void Next(size_t k) {
+    const double angle = x0_ + rate_ * (d_.t_rel_s[k] - t_block_);
+    double cd, sd;
+    if (first_ && chained_ < kResync && internal::SmallAngleCosSin(angle - last_, &cd, &sd)) {
+      Rotate(cd, sd);
+      ++chained_;
+    } else if (first_ || (d_.uniform_dt_s <= 0 &&
+                          !internal::SmallAngleCosSin(
+                              rate_ * (d_.t_rel_s[k] - d_.t_rel_s[k - 1]), &cr_, &sr_))) {
+      c_ = std::cos(angle);
+      s_ = std::sin(angle);
+      if (first_) chained_ = 0;
+    } else {
+      Rotate(cr_, sr_);
+    }
+    first_ = false;
+    last_ = angle;
+  }
+  double c() const { return c_; }
+  double s() const { return s_; }
+
+ private:
+  static constexpr int kResync = 8;
+  void Rotate(double c, double s) {
+    const double c_next = c_ * c - s_ * s;
+    s_ = s_ * c + c_ * s;
+    c_ = c_next;
+  }
+  const ConstraintData& d_;
+  double x0_ = 0, rate_ = 0, t_block_ = 0;
+  double c_ = 1, s_ = 0, cr_ = 1, sr_ = 0, last_ = 0;
+  int chained_ = kResync;  // blocks since the last exact cos, sin
+  bool first_ = true;
 };
 
 // samples grouped into blocks of block_s, with the 3 x 3 moments of [alpha beta gamma]
@@ -131,14 +201,21 @@ struct CarryingPrior {
   double sin_beta = 0;
   double var = 0;  // std^2 per block; 0: off
   bool on() const { return var > 0; }
-  // the block's cost sum_k (dot_k(delta) - sin_beta)^2 / (2 var n_b) [nats]
-  double BlockNats(const Blocks& b, size_t i, double c, double s) const {
+  // block i's cost sum_k (dot_k(delta) - sin_beta)^2 / (2 var n_b) [nats] at every state of
+  // the grid, into out
+  void Nats(const Blocks& b, size_t i, const StateGrid& grid, double* out) const {
     const size_t n = b.count(i);
-    if (!on() || n == 0) return 0;
+    if (!on() || n == 0) {
+      std::fill(out, out + grid.size(), 0.0);
+      return;
+    }
     const auto& g = b.gc[i];
-    const double sum = BlockCost(b.mc[i], c, s) - 2 * sin_beta * (g[0] + c * g[1] + s * g[2]) +
-                       n * sin_beta * sin_beta;
-    return std::max(0.0, sum) / (2 * var * n);
+    grid.Costs(b.mc[i], out);
+    for (int j = 0; j < grid.size(); ++j) {
+      const double sum = out[j] - 2 * sin_beta * (g[0] + grid.c[j] * g[1] + grid.s[j] * g[2]) +
+                         n * sin_beta * sin_beta;
+      out[j] = std::max(0.0, sum) / (2 * var * n);
+    }
   }
 };
 
@@ -158,15 +235,16 @@ Path ViterbiPath(const Blocks& b,
   const int S = p.grid_states;
   const size_t nb = b.size();
   const StateGrid grid(S);
-  const std::vector<double>&c = grid.c, &s = grid.s;
   // noise floor: the median over blocks of the best constant-delta fit per sample
   std::vector<double> floor_per_sample;
   std::vector<double> node(nb * S);
   for (size_t i = 0; i < nb; ++i) {
+    double* row = node.data() + i * S;
+    grid.Costs(b.m[i], row);
     double lo = std::numeric_limits<double>::infinity();
     for (int j = 0; j < S; ++j) {
-      node[i * S + j] = std::max(0.0, BlockCost(b.m[i], c[j], s[j]));
-      lo = std::min(lo, node[i * S + j]);
+      row[j] = std::max(0.0, row[j]);
+      lo = std::min(lo, row[j]);
     }
     const size_t count = b.begin[i + 1] - b.begin[i];
     if (count >= 2) floor_per_sample.push_back(lo / (count - 1));
@@ -191,54 +269,67 @@ Path ViterbiPath(const Blocks& b,
   }
 
   const double tau = PathTau(p);
-  const int K = std::max(1, static_cast<int>(std::ceil(3 * tau / res)));
+  const int K = std::clamp(static_cast<int>(std::ceil(3 * tau / res)), 1, S);
   std::vector<double> quad(K + 1);
   for (int dk = 0; dk <= K; ++dk)
     quad[dk] = std::min(0.5 * (dk * res) * (dk * res) / (tau * tau), p.path_jump_cost);
-  std::vector<double> V(S, 0.0), Vn(S), Vpad(S + 2 * K);
-  std::vector<int> step(S);  // the best transition into each state: dk, or kJump
-  constexpr int kJump = 0x7fff;
-  // back pointers; the top bit marks a jump
-  std::vector<uint16_t> from(nb * S);
   // each block's cost in nats: the constraint's and the carrying angle's
-  for (size_t i = 0; i < nb; ++i)
-    for (int j = 0; j < S; ++j)
-      node[i * S + j] = node[i * S + j] / (2 * sigma2) + carrying.BlockNats(b, i, c[j], s[j]);
-  for (int j = 0; j < S; ++j) V[j] = node[j];
+  {
+    std::vector<double> carrying_nats(S);
+    for (size_t i = 0; i < nb; ++i) {
+      carrying.Nats(b, i, grid, carrying_nats.data());
+      for (int j = 0; j < S; ++j)
+        node[i * S + j] = node[i * S + j] / (2 * sigma2) + carrying_nats[j];
+    }
+  }
+  // forward: each block's row of node becomes the best path's value into each of its states,
+  // the best of a jump from the previous block's best state and the window of smooth steps (the
+  // window's offsets outermost: the loop over states vectorizes). The back pointers are not
+  // stored: the backtrack finds the one it needs from the previous row
+  std::vector<double> Vpad(S + 2 * K);
+  auto pad = [&](const double* V) {  // V padded circularly, so that the window needs no modulo
+    std::copy(V + S - K, V + S, Vpad.begin());
+    std::copy(V, V + S, Vpad.begin() + K);
+    std::copy(V, V + K, Vpad.begin() + K + S);
+  };
+  auto jump_from = [&](const double* V) { return static_cast<int>(std::min_element(V, V + S) - V); };
+  std::vector<double> best(S);
   for (size_t i = 1; i < nb; ++i) {
-    const int best_prev = static_cast<int>(std::min_element(V.begin(), V.end()) - V.begin());
-    const double jump_value = V[best_prev] + p.path_jump_cost;
-    // V padded circularly, so that the window needs no modulo
-    for (int j = 0; j < S + 2 * K; ++j) Vpad[j] = V[(j - K + S) % S];
-    // the best of a jump and the window of smooth steps into each state, the window's offsets
-    // outermost (the loop over states vectorizes); ties go to the jump, then to the smallest dk
-    std::fill(Vn.begin(), Vn.end(), jump_value);
-    std::fill(step.begin(), step.end(), kJump);
+    const double* V = node.data() + (i - 1) * S;
+    double* Vn = node.data() + i * S;
+    pad(V);
+    std::fill(best.begin(), best.end(), V[jump_from(V)] + p.path_jump_cost);
     for (int dk = -K; dk <= K; ++dk) {
       const double cost = quad[std::abs(dk)];
       const double* from_state = Vpad.data() + K + dk;
-      for (int j = 0; j < S; ++j) {
-        const double v = from_state[j] + cost;
-        const bool better = v < Vn[j];
-        Vn[j] = better ? v : Vn[j];
-        step[j] = better ? dk : step[j];
-      }
+      for (int j = 0; j < S; ++j) best[j] = std::min(best[j], from_state[j] + cost);
     }
-    for (int j = 0; j < S; ++j) {
-      from[i * S + j] =
-          static_cast<uint16_t>(step[j] == kJump ? best_prev | 0x8000 : (j + step[j] + S) % S);
-      Vn[j] += node[i * S + j];
-    }
-    std::swap(V, Vn);
+    for (int j = 0; j < S; ++j) Vn[j] += best[j];
   }
-  // backtrack, then unwrap
+  // backtrack: into state j of block i, the transition of the forward pass's minimum (ties go
+  // to the jump, then to the smallest dk), then unwrap
   std::vector<int> state(nb);
-  state[nb - 1] = static_cast<int>(std::min_element(V.begin(), V.end()) - V.begin());
+  {
+    const double* V = node.data() + (nb - 1) * S;
+    state[nb - 1] = static_cast<int>(std::min_element(V, V + S) - V);
+  }
   path.jump.assign(nb, false);
   for (size_t i = nb - 1; i > 0; --i) {
-    const uint16_t f = from[i * S + state[i]];
-    path.jump[i] = (f & 0x8000) != 0;
-    state[i - 1] = f & 0x7fff;
+    const double* V = node.data() + (i - 1) * S;
+    const int j = state[i], jump_state = jump_from(V);
+    double best = V[jump_state] + p.path_jump_cost;
+    int from = jump_state;
+    path.jump[i] = true;
+    for (int dk = -K; dk <= K; ++dk) {
+      const int prev = (j + dk + S) % S;
+      const double v = V[prev] + quad[std::abs(dk)];
+      if (v < best) {
+        best = v;
+        from = prev;
+        path.jump[i] = false;
+      }
+    }
+    state[i - 1] = from;
   }
   path.delta.resize(nb);
   path.delta[0] = -kPi + res * state[0];
@@ -399,38 +490,26 @@ SmootherRun RunSmoother(const ConstraintData& d,
   std::vector<Linearized> lin(nb);
   // held_only: the held-out blocks' residuals alone (all the last pass of a held-out run needs)
   auto linearize = [&](const std::vector<Vec3>& at, bool held_only) {
+    BlockPhase phase(d);
     for (size_t i = 0; i < nb; ++i) {
       const bool out = held_out && (*held_out)[i];
-      if (held_only && !out) continue;
+      if (held_only && !out) {
+        phase.Break();
+        continue;
+      }
       Linearized& l = lin[i];
       l = Linearized{};
-      // cos, sin of delta along the block: exact at its first sample, then a rotation by
-      // rate * dt per sample (uniform sampling: one rotation; otherwise each step's from its
-      // small-angle series, or exact beyond it); a block is short, so rounding stays near 1e-15
-      double c = 1, sn = 0, cr = 1, sr = 0;
-      if (d.uniform_dt_s > 0) {
-        cr = std::cos(at[i][1] * d.uniform_dt_s);
-        sr = std::sin(at[i][1] * d.uniform_dt_s);
-      }
       // the rows H = [de, de tau, 0] and Hc = [dh, dh tau, -1] summed as their distinct
       // products (the symmetric 3 x 3 sums of H H^T written out: this loop is the smoother's cost)
       double e00 = 0, e01 = 0, e11 = 0, ey0 = 0, ey1 = 0;
       double c00 = 0, c01 = 0, c02 = 0, c11 = 0, c12 = 0, c22 = 0, cy0 = 0, cy1 = 0, cy2 = 0;
       const bool with_carrying = carrying.on();
+      phase.Begin(at[i][0], at[i][1], b.t[i]);
       for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
         const double tau = d.t_rel_s[k] - b.t[i];
-        if (k == b.begin[i] ||
-            (d.uniform_dt_s <= 0 &&
-             !internal::SmallAngleCosSin(at[i][1] * (d.t_rel_s[k] - d.t_rel_s[k - 1]), &cr, &sr))) {
-          c = std::cos(at[i][0] + at[i][1] * tau);
-          sn = std::sin(at[i][0] + at[i][1] * tau);
-        } else {
-          const double c_next = c * cr - sn * sr;
-          sn = sn * cr + c * sr;
-          c = c_next;
-        }
+        phase.Next(k);
         double e, de, h, dh;
-        EvaluateCS(f, k, c, sn, &e, &de, &h, &dh);
+        EvaluateCS(f, k, phase.c(), phase.s(), &e, &de, &h, &dh);
         if (out) {
           l.held += e * e;
           continue;
@@ -943,11 +1022,10 @@ double ProfileCost(const ConstraintData& d,
   const Blocks b = MakeBlocks(d, &f, p.block_s);
   const StateGrid grid(p.grid_states);
   double cost = 0;
+  std::vector<double> costs(p.grid_states);
   for (size_t i = 0; i < b.size(); ++i) {
-    double lo = std::numeric_limits<double>::infinity();
-    for (int j = 0; j < p.grid_states; ++j)
-      lo = std::min(lo, BlockCost(b.m[i], grid.c[j], grid.s[j]));
-    cost += std::max(0.0, lo);
+    grid.Costs(b.m[i], costs.data());
+    cost += std::max(0.0, *std::min_element(costs.begin(), costs.end()));
   }
   return cost;
 }
@@ -1010,14 +1088,21 @@ double RefineJointly(const ConstraintData& d,
   // steps', halved where they would raise it)
   auto objective = [&](const Eigen::Vector3d& u1, const Eigen::Vector3d& u2) {
     double nats = 0;
+    BlockPhase phase(d);
     for (size_t i = 0; i < nb; ++i) {
-      if (!use[i]) continue;
+      if (!use[i]) {
+        phase.Break();
+        continue;
+      }
       double carrying = 0;
+      phase.Begin(x[i][0], x[i][1], b.t[i]);
       for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
+        phase.Next(k);
+        const double c = phase.c(), sn = phase.s();
         double e;
-        EvaluateSample(d, k, u1, u2, sample_delta(i, k), &e, nullptr);
+        EvaluateSampleCS(d, k, u1, u2, c, sn, &e, nullptr);
         nats += e * e / (2 * sigma2);
-        const double r = AxesDot(d, k, u1, u2, sample_delta(i, k)) - x[i][2];
+        const double r = AxesDotCS(d, k, u1, u2, c, sn) - x[i][2];
         carrying += r * r;
       }
       if (carrying_var > 0 && b.count(i) > 0) nats += carrying / (2 * carrying_var * b.count(i));
@@ -1048,14 +1133,20 @@ double RefineJointly(const ConstraintData& d,
       D += ha * ha.transpose() / var;
       y_a += ha * z / var;
     };
+    BlockPhase phase(d);
     for (size_t i = 0; i < nb; ++i) {
       Yxx[i].setZero();
       V[i].setZero();
-      if (!use[i]) continue;
+      if (!use[i]) {
+        phase.Break();
+        continue;
+      }
       const double carrying_n = carrying_var * b.count(i);
+      phase.Begin(x[i][0], x[i][1], b.t[i]);
       for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
         const double tau = d.t_rel_s[k] - b.t[i];
-        const double dl = sample_delta(i, k), c = std::cos(dl), sn = std::sin(dl);
+        phase.Next(k);
+        const double c = phase.c(), sn = phase.s();
         double e;
         SampleDerivatives sd;
         EvaluateSampleCS(d, k, ax.j1, ax.j2, c, sn, &e, &sd);

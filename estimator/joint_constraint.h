@@ -123,18 +123,26 @@ inline void EvaluateSample(const ConstraintData& d,
   EvaluateSampleCS(d, k, j1_S1, j2_S2, std::cos(delta_rad), std::sin(delta_rad), e, deriv);
 }
 
-// u . Rz(delta) v2 at sample k (u = R1 j1_S1, v2 = R2 j2_S2): the cosine of the axes' angle in
-// the world, sin(carrying angle) of the seed's Fig. 1, constant for a 2-DoF joint;
-// |j_n|^2 = 1 - AxesDot^2
+// u . Rz(delta) v2 at sample k (u = R1 j1_S1, v2 = R2 j2_S2; c = cos(delta), s = sin(delta)):
+// the cosine of the axes' angle in the world, sin(carrying angle) of the seed's Fig. 1,
+// constant for a 2-DoF joint; |j_n|^2 = 1 - AxesDot^2
+inline double AxesDotCS(const ConstraintData& d,
+                        size_t k,
+                        const Eigen::Vector3d& j1_S1,
+                        const Eigen::Vector3d& j2_S2,
+                        double c,
+                        double s) {
+  const Eigen::Vector3d u = d.R_E1S1[k] * j1_S1, v2 = d.R_E2S2[k] * j2_S2;
+  return u.z() * v2.z() + c * (u.x() * v2.x() + u.y() * v2.y()) +
+         s * (u.y() * v2.x() - u.x() * v2.y());
+}
+
 inline double AxesDot(const ConstraintData& d,
                       size_t k,
                       const Eigen::Vector3d& j1_S1,
                       const Eigen::Vector3d& j2_S2,
                       double delta_rad) {
-  const Eigen::Vector3d u = d.R_E1S1[k] * j1_S1, v2 = d.R_E2S2[k] * j2_S2;
-  const double c = std::cos(delta_rad), s = std::sin(delta_rad);
-  return u.z() * v2.z() + c * (u.x() * v2.x() + u.y() * v2.y()) +
-         s * (u.y() * v2.x() - u.x() * v2.y());
+  return AxesDotCS(d, k, j1_S1, j2_S2, std::cos(delta_rad), std::sin(delta_rad));
 }
 
 // With the axes fixed the residual is a trigonometric polynomial of first order in delta:
