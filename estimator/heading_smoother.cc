@@ -292,7 +292,9 @@ Path ViterbiPath(const Blocks& b,
     std::copy(V, V + S, Vpad.begin() + K);
     std::copy(V, V + K, Vpad.begin() + K + S);
   };
-  auto jump_from = [&](const double* V) { return static_cast<int>(std::min_element(V, V + S) - V); };
+  auto jump_from = [&](const double* V) {
+    return static_cast<int>(std::min_element(V, V + S) - V);
+  };
   std::vector<double> best(S);
   for (size_t i = 1; i < nb; ++i) {
     const double* V = node.data() + (i - 1) * S;
@@ -870,14 +872,20 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
   double q_best_plain = 0;  // the best q without jumps
   for (int with_jumps = 0; with_jumps <= (have_jumps ? 1 : 0); ++with_jumps) {
     // the score over q has one minimum: once two q in a row past the group's best score
-    // more than cv_stop above it, larger q are not tried. With the jumps, q beyond the best
-    // without them are not tried either: without the jumps the rate must also follow the steps,
-    // so the q they need is no larger (and a large q with jumps fits the noise)
+    // more than cv_stop above it, q further on are not tried. Without the jumps q rises from 0;
+    // with them it falls from the best q without them, as q beyond it are not tried: without the
+    // jumps the rate must also follow the steps, so the q they need is no larger (and a large q
+    // with jumps fits the noise)
+    std::vector<double> group_qs = qs;
+    if (with_jumps) {
+      std::erase_if(group_qs, [&](double q) { return q > q_best_plain; });
+      std::reverse(group_qs.begin(), group_qs.end());
+    }
+    const size_t group_begin = models.size();
     double group_best = std::numeric_limits<double>::infinity();
     int worse = 0;
-    for (double q : qs) {
+    for (double q : group_qs) {
       if (worse >= 2) break;
-      if (with_jumps && q > q_best_plain) break;
       const std::vector<bool>* jumps = with_jumps ? &path.jump : nullptr;
       Model m{q,
               with_jumps == 1,
@@ -911,6 +919,8 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
       }
       models.push_back(std::move(m));
     }
+    // (the models from the simplest up, q rising within each group)
+    if (with_jumps) std::reverse(models.begin() + group_begin, models.end());
   }
   // the best score; then the simplest model within cv_tolerance of it
   double best_cv = std::numeric_limits<double>::infinity();
