@@ -295,18 +295,26 @@ Path ViterbiPath(const Blocks& b,
   auto jump_from = [&](const double* V) {
     return static_cast<int>(std::min_element(V, V + S) - V);
   };
-  std::vector<double> best(S);
   for (size_t i = 1; i < nb; ++i) {
     const double* V = node.data() + (i - 1) * S;
     double* Vn = node.data() + i * S;
     pad(V);
-    std::fill(best.begin(), best.end(), V[jump_from(V)] + p.path_jump_cost);
-    for (int dk = -K; dk <= K; ++dk) {
-      const double cost = quad[std::abs(dk)];
-      const double* from_state = Vpad.data() + K + dk;
-      for (int j = 0; j < S; ++j) best[j] = std::min(best[j], from_state[j] + cost);
+    const double jump_value = V[jump_from(V)] + p.path_jump_cost;
+    // (in chunks of kChunk states held in registers over the window)
+    constexpr int kChunk = 8;
+    using Chunk = Eigen::Array<double, kChunk, 1>;
+    int j0 = 0;
+    for (; j0 + kChunk <= S; j0 += kChunk) {
+      Chunk chunk = Chunk::Constant(jump_value);
+      for (int dk = -K; dk <= K; ++dk)
+        chunk = chunk.min(Eigen::Map<const Chunk>(Vpad.data() + K + dk + j0) + quad[std::abs(dk)]);
+      Eigen::Map<Chunk>(Vn + j0) += chunk;
     }
-    for (int j = 0; j < S; ++j) Vn[j] += best[j];
+    for (int j = j0; j < S; ++j) {
+      double v = jump_value;
+      for (int dk = -K; dk <= K; ++dk) v = std::min(v, Vpad[K + dk + j] + quad[std::abs(dk)]);
+      Vn[j] += v;
+    }
   }
   // backtrack: into state j of block i, the transition of the forward pass's minimum (ties go
   // to the jump, then to the smallest dk), then unwrap
@@ -472,6 +480,77 @@ void Evaluate(const FixedAxesResidual& f,
   EvaluateCS(f, k, std::cos(delta), std::sin(delta), e, de, h, dh);
 }
 
+// Each block's samples linearized at its state at[i] (Linearized). held_out (optional): blocks
+// whose residuals are summed apart (held), without information; held_only: those blocks alone,
+// the others left as they are (all the last pass of a held-out run needs).
+void Linearize(const ConstraintData& d,
+               const FixedAxesResidual& f,
+               const Blocks& b,
+               const std::vector<Vec3>& at,
+               const CarryingPrior& carrying,
+               const std::vector<char>* held_out,
+               bool held_only,
+               std::vector<Linearized>* linearized) {
+  const size_t nb = b.size();
+  std::vector<Linearized>& lin = *linearized;
+  BlockPhase phase(d);
+  for (size_t i = 0; i < nb; ++i) {
+    const bool out = held_out && (*held_out)[i];
+    if (held_only && !out) {
+      phase.Break();
+      continue;
+    }
+    Linearized& l = lin[i];
+    l = Linearized{};
+    // the rows H = [de, de tau, 0] and Hc = [dh, dh tau, -1] summed as their distinct
+    // products (the symmetric 3 x 3 sums of H H^T written out: this loop is the smoother's cost)
+    double e00 = 0, e01 = 0, e11 = 0, ey0 = 0, ey1 = 0;
+    double c00 = 0, c01 = 0, c02 = 0, c11 = 0, c12 = 0, c22 = 0, cy0 = 0, cy1 = 0, cy2 = 0;
+    const bool with_carrying = carrying.on();
+    phase.Begin(at[i][0], at[i][1], b.t[i]);
+    for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
+      const double tau = d.t_rel_s[k] - b.t[i];
+      phase.Next(k);
+      double e, de, h, dh;
+      EvaluateCS(f, k, phase.c(), phase.s(), &e, &de, &h, &dh);
+      if (out) {
+        l.held += e * e;
+        continue;
+      }
+      l.cost += e * e;
+      const double h0 = de, h1 = de * tau;
+      e00 += h0 * h0;
+      e01 += h0 * h1;
+      e11 += h1 * h1;
+      const double ze = h0 * at[i][0] + h1 * at[i][1] - e;
+      ey0 += h0 * ze;
+      ey1 += h1 * ze;
+      if (with_carrying) {
+        // sin(beta) = h + m: the residual h - sin(beta), linear in the state's third component
+        const double r = h - at[i][2];
+        const double g0 = dh, g1 = dh * tau;
+        l.carrying_sq += r * r;
+        c00 += g0 * g0;
+        c01 += g0 * g1;
+        c02 -= g0;
+        c11 += g1 * g1;
+        c12 -= g1;
+        c22 += 1;
+        const double zc = g0 * at[i][0] + g1 * at[i][1] - at[i][2] - r;
+        cy0 += g0 * zc;
+        cy1 += g1 * zc;
+        cy2 -= zc;
+      }
+    }
+    l.Y_e << e00, e01, 0, e01, e11, 0, 0, 0, 0;
+    l.y_e << ey0, ey1, 0;
+    if (with_carrying) {
+      l.Y_c << c00, c01, c02, c01, c11, c12, c02, c12, c22;
+      l.y_c << cy0, cy1, cy2;
+    }
+  }
+}
+
 SmootherRun RunSmoother(const ConstraintData& d,
                         const FixedAxesResidual& f,
                         const Blocks& b,
@@ -490,69 +569,10 @@ SmootherRun RunSmoother(const ConstraintData& d,
   // lin_at_x (optional): the blocks linearized at x (a run's lin on all blocks: its held-out
   // blocks' information is not used)
   std::vector<Linearized> lin(nb);
-  // held_only: the held-out blocks' residuals alone (all the last pass of a held-out run needs)
-  auto linearize = [&](const std::vector<Vec3>& at, bool held_only) {
-    BlockPhase phase(d);
-    for (size_t i = 0; i < nb; ++i) {
-      const bool out = held_out && (*held_out)[i];
-      if (held_only && !out) {
-        phase.Break();
-        continue;
-      }
-      Linearized& l = lin[i];
-      l = Linearized{};
-      // the rows H = [de, de tau, 0] and Hc = [dh, dh tau, -1] summed as their distinct
-      // products (the symmetric 3 x 3 sums of H H^T written out: this loop is the smoother's cost)
-      double e00 = 0, e01 = 0, e11 = 0, ey0 = 0, ey1 = 0;
-      double c00 = 0, c01 = 0, c02 = 0, c11 = 0, c12 = 0, c22 = 0, cy0 = 0, cy1 = 0, cy2 = 0;
-      const bool with_carrying = carrying.on();
-      phase.Begin(at[i][0], at[i][1], b.t[i]);
-      for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
-        const double tau = d.t_rel_s[k] - b.t[i];
-        phase.Next(k);
-        double e, de, h, dh;
-        EvaluateCS(f, k, phase.c(), phase.s(), &e, &de, &h, &dh);
-        if (out) {
-          l.held += e * e;
-          continue;
-        }
-        l.cost += e * e;
-        const double h0 = de, h1 = de * tau;
-        e00 += h0 * h0;
-        e01 += h0 * h1;
-        e11 += h1 * h1;
-        const double ze = h0 * at[i][0] + h1 * at[i][1] - e;
-        ey0 += h0 * ze;
-        ey1 += h1 * ze;
-        if (with_carrying) {
-          // sin(beta) = h + m: the residual h - sin(beta), linear in the state's third component
-          const double r = h - at[i][2];
-          const double g0 = dh, g1 = dh * tau;
-          l.carrying_sq += r * r;
-          c00 += g0 * g0;
-          c01 += g0 * g1;
-          c02 -= g0;
-          c11 += g1 * g1;
-          c12 -= g1;
-          c22 += 1;
-          const double zc = g0 * at[i][0] + g1 * at[i][1] - at[i][2] - r;
-          cy0 += g0 * zc;
-          cy1 += g1 * zc;
-          cy2 -= zc;
-        }
-      }
-      l.Y_e << e00, e01, 0, e01, e11, 0, 0, 0, 0;
-      l.y_e << ey0, ey1, 0;
-      if (with_carrying) {
-        l.Y_c << c00, c01, c02, c01, c11, c12, c02, c12, c22;
-        l.y_c << cy0, cy1, cy2;
-      }
-    }
-  };
   if (lin_at_x)
     lin = *lin_at_x;
   else
-    linearize(x, false);
+    Linearize(d, f, b, x, carrying, held_out, false, &lin);
   const Transition transition(b, q, jumps, jump_var);  // the same in every pass
   std::vector<Vec3> xf(nb), xp(nb), xs(nb);
   std::vector<Mat3> Pf(nb), Pp(nb), Ps(nb);
@@ -606,7 +626,7 @@ SmootherRun RunSmoother(const ConstraintData& d,
       if (!score_only) Ps[i] = Pf[i] + C * (Ps[i + 1] - Pp[i + 1]) * C.transpose();
     }
     // residuals and data information at the new estimate (its linearization for the next pass)
-    linearize(xs, score_only);
+    Linearize(d, f, b, xs, carrying, held_out, score_only, &lin);
     x = xs;
     run.x = xs;
     if (score_only) {
@@ -869,6 +889,9 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
     SmootherRun run;  // the fit on all blocks, which the folds start from
   };
   std::vector<Model> models;
+  // every model's fit starts from x0, linearized once
+  std::vector<Linearized> lin0(nb);
+  Linearize(d, f, b, x0, carrying, nullptr, false, &lin0);
   double q_best_plain = 0;  // the best q without jumps
   for (int with_jumps = 0; with_jumps <= (have_jumps ? 1 : 0); ++with_jumps) {
     // the score over q has one minimum: once two q in a row past the group's best score
@@ -890,7 +913,8 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
       Model m{q,
               with_jumps == 1,
               0.0,
-              RunSmoother(d, f, b, x0, q, jumps, path.sigma2, inflation, carrying, p)};
+              RunSmoother(
+                  d, f, b, x0, q, jumps, path.sigma2, inflation, carrying, p, nullptr, -1, &lin0)};
       if (qs.size() > 1 || have_jumps) {
         // (from the fit's own last linearization, which is at its estimate)
         for (const std::vector<char>& held : fold)
