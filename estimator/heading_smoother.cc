@@ -893,7 +893,11 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
   std::vector<Linearized> lin0(nb);
   Linearize(d, f, b, x0, carrying, nullptr, false, &lin0);
   double q_best_plain = 0;  // the best q without jumps
-  for (int with_jumps = 0; with_jumps <= (have_jumps ? 1 : 0); ++with_jumps) {
+  // (scored only where there is a choice; jumps_only: the group with the jumps alone, every q)
+  const bool compare = qs.size() > 1 || (have_jumps && !p.jumps_only);
+  if (have_jumps && p.jumps_only) q_best_plain = qs.back();
+  for (int with_jumps = have_jumps && p.jumps_only ? 1 : 0; with_jumps <= (have_jumps ? 1 : 0);
+       ++with_jumps) {
     // the score over q has one minimum: once two q in a row past the group's best score
     // more than cv_stop above it, q further on are not tried. Without the jumps q rises from 0;
     // with them it falls from the best q without them, as q beyond it are not tried: without the
@@ -915,7 +919,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
               0.0,
               RunSmoother(
                   d, f, b, x0, q, jumps, path.sigma2, inflation, carrying, p, nullptr, -1, &lin0)};
-      if (qs.size() > 1 || have_jumps) {
+      if (compare) {
         // (from the fit's own last linearization, which is at its estimate)
         for (const std::vector<char>& held : fold)
           m.cv += RunSmoother(d,

@@ -51,6 +51,7 @@ struct HeadingSmootherParams {
   double cv_tolerance = 0.02;  // the simplest model whose score is within this of the best
   double cv_stop = 0.1;        // larger q are not tried past two scoring this much above the best
   bool allow_jumps = true;     // jumps of the path search are tried
+  bool jumps_only = false;     // where there are jumps, the models without them are not tried
   bool allow_wander = true;    // q > 0 is tried
   double fixed_q = -1.0;       // >= 0: this q alone (with the jumps, if allowed)
   bool search_path = true;     // false (with a start): the start is the path, no search

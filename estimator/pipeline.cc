@@ -292,6 +292,11 @@ void RefineSmootherFit(const ConstraintData& d,
     last.q_grid.assign(grid.begin() + (i > 0 ? i - 1 : 0),
                        grid.begin() + std::min(grid.size(), i + 2));
   }
+  // the first round keeps the first fit's choice of jumps, which must still pay for themselves
+  // one by one (not scored against the model without them again: the last round chooses anew)
+  HeadingSmootherParams first = fixed;
+  first.allow_jumps = fixed.allow_jumps && !fit->heading.jump_t_rel_s.empty();
+  first.jumps_only = true;
   std::vector<HeadingSmootherResult::Tried> tried_last;
   // the axes and delta(t) by joint Gauss-Newton at the current model (q and jumps), then delta(t)
   // alone at those axes, where the model may be chosen again
@@ -315,7 +320,7 @@ void RefineSmootherFit(const ConstraintData& d,
     const bool is_last = round + 1 == params.smoother_axes_rounds;
     const double q = fit->heading.q_rad2_s3;
     const size_t jumps = fit->heading.jump_t_rel_s.size();
-    refine(is_last ? last : fixed);
+    refine(is_last ? last : round == 0 ? first : fixed);
     if (is_last && last.fixed_q < 0) {
       tried_last = fit->heading.tried;
       fit->cv_last = fit->heading.cv_cost;
@@ -342,9 +347,12 @@ void AddSmootherWindowStarts(const Recording& rec,
   const double w = params.smoother_window_s;
   const int count = params.smoother_start_windows;
   if (count <= 0 || rec.duration_s() < 2 * w) return;
+  // (a window's line is a start, refined with delta(t) after: a coarser scan than the recording's)
+  CalibrationParams window = params.calibration;
+  window.heading_grid = params.smoother_window_heading_grid;
   for (int i = 0; i < count; ++i) {
     const double t0 = rec.t_s.front() + (rec.duration_s() - w) * (i + 0.5) / count;
-    AddWindowStart(d, t0, t0 + w, params.calibration, starts);
+    AddWindowStart(d, t0, t0 + w, window, starts);
   }
 }
 

@@ -39,11 +39,12 @@ struct PipelineParams {
   //   line's joint estimate is used) unless the data clearly show more than a straight delta(t).
   HeadingModel heading_model = HeadingModel::kAuto;
   HeadingSmootherParams smoother;
-  int smoother_axes_rounds = 2;        // alternations of the smoother with the axes
-  double smoother_window_s = 8.0;      // windows whose lines give more starts of the axes [s]
-  int smoother_start_windows = 4;      // how many (spread over recordings of two windows or more)
-  double pwl_knot_spacing_s = 2.0;     // knots of the piecewise-linear model [s]
-  double spline_knot_spacing_s = 4.0;  // knots of the cubic B-spline model [s]
+  int smoother_axes_rounds = 2;    // alternations of the smoother with the axes
+  double smoother_window_s = 8.0;  // windows whose lines give more starts of the axes [s]
+  int smoother_start_windows = 4;  // how many (spread over recordings of two windows or more)
+  int smoother_window_heading_grid = 12;  // their start scans' grid over delta (30 deg spacing)
+  double pwl_knot_spacing_s = 2.0;        // knots of the piecewise-linear model [s]
+  double spline_knot_spacing_s = 4.0;     // knots of the cubic B-spline model [s]
   FlexibleOptions flexible;
   double strong_evidence_bic = 10.0;  // a richer heading model must lower the BIC by more
   double min_mean_jn2 = 0.5;          // flexible fits with mean |j1 x j2|^2 below are degenerate
