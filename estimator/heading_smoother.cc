@@ -568,11 +568,8 @@ SmootherRun RunSmoother(const ConstraintData& d,
   const double jump_var = std::pow(p.jump_std_deg * kDegToRad, 2);
   // lin_at_x (optional): the blocks linearized at x (a run's lin on all blocks: its held-out
   // blocks' information is not used)
-  std::vector<Linearized> lin(nb);
-  if (lin_at_x)
-    lin = *lin_at_x;
-  else
-    Linearize(d, f, b, x, carrying, held_out, false, &lin);
+  std::vector<Linearized> lin = lin_at_x ? *lin_at_x : std::vector<Linearized>(nb);
+  if (!lin_at_x) Linearize(d, f, b, x, carrying, held_out, false, &lin);
   const Transition transition(b, q, jumps, jump_var);  // the same in every pass
   std::vector<Vec3> xf(nb), xp(nb), xs(nb);
   std::vector<Mat3> Pf(nb), Pp(nb), Ps(nb);
@@ -596,14 +593,29 @@ SmootherRun RunSmoother(const ConstraintData& d,
       Pp[i] = P;
       // (an empty block, inside a gap of the recording, has no information either)
       if ((!held_out || !(*held_out)[i]) && b.count(i) > 0) {
+        // Y = Y_e / sigma2 + Y_c / carrying_var from their distinct elements (Y_e's third row
+        // and column are zero)
         const Linearized& l = lin[i];
-        const double carrying_var = carrying.var * b.count(i);
-        Mat3 Y = l.Y_e / sigma2;
-        Vec3 y = l.y_e / sigma2;
+        Mat3 Y;
+        Vec3 y;
+        Y(0, 0) = l.Y_e(0, 0) / sigma2;
+        Y(0, 1) = l.Y_e(0, 1) / sigma2;
+        Y(1, 1) = l.Y_e(1, 1) / sigma2;
+        y << l.y_e[0] / sigma2, l.y_e[1] / sigma2, 0;
+        Y(0, 2) = Y(1, 2) = Y(2, 2) = 0;
         if (carrying.on()) {
-          Y += l.Y_c / carrying_var;
+          const double carrying_var = carrying.var * b.count(i);
+          Y(0, 0) += l.Y_c(0, 0) / carrying_var;
+          Y(0, 1) += l.Y_c(0, 1) / carrying_var;
+          Y(1, 1) += l.Y_c(1, 1) / carrying_var;
+          Y(0, 2) = l.Y_c(0, 2) / carrying_var;
+          Y(1, 2) = l.Y_c(1, 2) / carrying_var;
+          Y(2, 2) = l.Y_c(2, 2) / carrying_var;
           y += l.y_c / carrying_var;
         }
+        Y(1, 0) = Y(0, 1);
+        Y(2, 0) = Y(0, 2);
+        Y(2, 1) = Y(1, 2);
         // the information update with one inverse: P+ = (P^-1 + Y)^-1 = (I + P Y)^-1 P and
         // x+ = P+ (P^-1 x + y) = (I + P Y)^-1 (x + P y)
         const Mat3 A_inv = (Mat3::Identity() + P * Y).inverse();
@@ -760,9 +772,10 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
   auto residual_stats = [&](const std::vector<double>& delta_per_block, double* mean_e2) {
     double ee = 0, lag = 0, prev = 0;
     for (size_t i = 0; i < nb; ++i) {
+      const double c = std::cos(delta_per_block[i]), sn = std::sin(delta_per_block[i]);
       for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
         double e, de;
-        Evaluate(f, k, delta_per_block[i], &e, &de);
+        EvaluateCS(f, k, c, sn, &e, &de);
         ee += e * e;
         if (k > 0) lag += e * prev;
         prev = e;
@@ -801,9 +814,10 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
   auto sin_beta_of = [&](const std::vector<double>& delta_per_block) {
     std::vector<double> v(n);
     for (size_t i = 0; i < nb; ++i) {
+      const double c = std::cos(delta_per_block[i]), sn = std::sin(delta_per_block[i]);
       for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
         double e, de, h, dh;
-        Evaluate(f, k, delta_per_block[i], &e, &de, &h, &dh);
+        EvaluateCS(f, k, c, sn, &e, &de, &h, &dh);
         v[k] = h;
       }
     }
@@ -963,6 +977,15 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
   for (const Model& m : models) out.tried.push_back({m.q, m.jumps, m.cv});
   const Model& m = models[chosen];
   SmootherRun run = m.run;
+  // the blocks linearized at run.x, where the tests below start (a model's were not kept; a
+  // run that replaces it brings its own)
+  auto at_run = [&]() -> const std::vector<Linearized>* {
+    if (run.lin.empty()) {
+      run.lin.resize(nb);
+      Linearize(d, f, b, run.x, carrying, nullptr, false, &run.lin);
+    }
+    return &run.lin;
+  };
   if (m.jumps) {
     // each jump (adjacent jump blocks within a second are one) must pay for itself: without
     // it the fit's cost must rise by more than the path search's jump cost (in the fit's inflated
@@ -972,7 +995,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
       std::vector<bool> without = path.jump;
       for (size_t i = first; i <= last; ++i) without[i] = false;
       const SmootherRun trial = RunSmoother(
-          d, f, b, run.x, m.q, &without, path.sigma2, inflation, carrying, p, nullptr, 2);
+          d, f, b, run.x, m.q, &without, path.sigma2, inflation, carrying, p, nullptr, 2, at_run());
       if (trial.Nats(run.sigma2) - run.Nats(run.sigma2) < p.path_jump_cost) {
         path.jump = without;
         run = trial;
@@ -1001,8 +1024,19 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
         const size_t from = at_start ? hi : lo;
         for (size_t i = at_start ? 0 : lo + 1; i < (at_start ? hi : nb); ++i)
           x[i] = Vec3(x[from][0] + x[from][1] * (b.t[i] - b.t[from]), x[from][1], x[from][2]);
-        const SmootherRun stay =
-            RunSmoother(d, f, b, run.x, m.q, &without, path.sigma2, inflation, carrying, p);
+        const SmootherRun stay = RunSmoother(d,
+                                             f,
+                                             b,
+                                             run.x,
+                                             m.q,
+                                             &without,
+                                             path.sigma2,
+                                             inflation,
+                                             carrying,
+                                             p,
+                                             nullptr,
+                                             -1,
+                                             at_run());
         const SmootherRun extended =
             RunSmoother(d, f, b, x, m.q, &without, path.sigma2, inflation, carrying, p);
         run = extended.Nats(stay.sigma2) < stay.Nats(stay.sigma2) ? extended : stay;
