@@ -377,14 +377,6 @@ struct SmootherRun {
   double Nats(double sigma2_common) const { return cost / (2 * sigma2_common) + carrying_nats; }
 };
 
-// F P F^T for the transition F = [1 h 0; 0 1 0; 0 0 1] (delta advanced by its rate over h)
-Mat3 PropagateCovariance(const Mat3& P, double h) {
-  Mat3 out = P;
-  out.row(0) += h * P.row(1);
-  out.col(0) += h * out.col(1);
-  return out;
-}
-
 // The transition between blocks: delta advances by its rate over h_i, the rate wanders with
 // intensity q, and a jump's variance (jump_var) is spread over the blocks within two of it (the
 // path search places a jump to within a block or two), except at a block after a gap in the
@@ -407,13 +399,23 @@ struct Transition {
         q_delta[i] = std::max(q_delta[i], jump_var / 5);
     }
   }
-  // block i's predicted covariance from block i - 1's
+  // block i's predicted covariance from block i - 1's: F P F^T for F = [1 h 0; 0 1 0; 0 0 1]
+  // (delta advanced by its rate over h; row 0 first, then column 0), plus the process noise.
+  // Element by element: the Mat3 stays in registers on the filter's sequential path
   Mat3 Predict(const Mat3& P, size_t i) const {
-    Mat3 out = PropagateCovariance(P, h[i]);
-    out(0, 0) += q * h[i] * h[i] * h[i] / 3 + q_delta[i];
-    out(0, 1) += q * h[i] * h[i] / 2;
+    const double hi = h[i];
+    const double p01 = P(0, 1) + hi * P(1, 1), p02 = P(0, 2) + hi * P(1, 2);
+    const double p00 = (P(0, 0) + hi * P(1, 0)) + hi * p01;
+    Mat3 out;
+    out(0, 0) = p00 + (q * hi * hi * hi / 3 + q_delta[i]);
+    out(0, 1) = p01 + q * hi * hi / 2;
+    out(0, 2) = p02;
     out(1, 0) = out(0, 1);
-    out(1, 1) += q * h[i];
+    out(1, 1) = P(1, 1) + q * hi;
+    out(1, 2) = P(1, 2);
+    out(2, 0) = P(2, 0) + hi * P(2, 1);
+    out(2, 1) = P(2, 1);
+    out(2, 2) = P(2, 2);
     return out;
   }
   // the Rauch-Tung-Striebel gain of block i, C = Pf F^T Pp^-1 (Pp: block i + 1's prediction)
