@@ -292,14 +292,14 @@ Path ViterbiPath(const Blocks& b,
     std::copy(V, V + S, Vpad.begin() + K);
     std::copy(V, V + K, Vpad.begin() + K + S);
   };
-  auto jump_from = [&](const double* V) {
-    return static_cast<int>(std::min_element(V, V + S) - V);
-  };
+  // each block's best state, where a jump into the next block comes from
+  std::vector<int> jump_from(nb);
   for (size_t i = 1; i < nb; ++i) {
     const double* V = node.data() + (i - 1) * S;
     double* Vn = node.data() + i * S;
     pad(V);
-    const double jump_value = V[jump_from(V)] + p.path_jump_cost;
+    jump_from[i - 1] = static_cast<int>(std::min_element(V, V + S) - V);
+    const double jump_value = V[jump_from[i - 1]] + p.path_jump_cost;
     // (in chunks of kChunk states held in registers over the window)
     constexpr int kChunk = 8;
     using Chunk = Eigen::Array<double, kChunk, 1>;
@@ -326,7 +326,7 @@ Path ViterbiPath(const Blocks& b,
   path.jump.assign(nb, false);
   for (size_t i = nb - 1; i > 0; --i) {
     const double* V = node.data() + (i - 1) * S;
-    const int j = state[i], jump_state = jump_from(V);
+    const int j = state[i], jump_state = jump_from[i - 1];
     double best = V[jump_state] + p.path_jump_cost;
     int from = jump_state;
     path.jump[i] = true;
