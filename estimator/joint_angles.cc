@@ -163,4 +163,42 @@ double ExchangedSensorsRms(const Recording& rec,
   return other * kBetterBy < rms ? other : nan;
 }
 
+double ReferenceInRadiansRatio(const Recording& rec,
+                               const JointAngles& angles,
+                               double* angles_std_deg,
+                               double* reference_std_deg) {
+  constexpr double kMinMotionDeg = 10.0;                  // below, too little motion to tell
+  constexpr double kLowRatio = 30.0, kHighRatio = 110.0;  // about kRadToDeg = 57.3
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const size_t n = rec.size();
+  if (!rec.has_reference || angles.fe_deg.size() != n || angles.ps_deg.size() != n) return nan;
+  // the spread of a series over the samples with reference angles: the RMS about its mean
+  auto spread = [&](const std::vector<double>& x) {
+    double sum = 0, sum2 = 0;
+    size_t count = 0;
+    for (size_t k = 0; k < n; ++k) {
+      if (!rec.HasReferenceAt(k)) continue;
+      sum += x[k];
+      sum2 += x[k] * x[k];
+      ++count;
+    }
+    if (count < 2) return nan;
+    const double mean = sum / count;
+    return std::max(0.0, sum2 / count - mean * mean);
+  };
+  const double a = std::sqrt(spread(angles.fe_deg) + spread(angles.ps_deg));
+  const double r = std::sqrt(spread(rec.ref_fe_deg) + spread(rec.ref_ps_deg));
+  if (angles_std_deg) *angles_std_deg = a;
+  if (reference_std_deg) *reference_std_deg = r;
+  if (!(a > kMinMotionDeg) || !(r > 0)) return nan;
+  // and radians stay within +-pi
+  for (size_t k = 0; k < n; ++k) {
+    if (!rec.HasReferenceAt(k)) continue;
+    for (double x : {rec.ref_fe_deg[k], rec.ref_carrying_deg[k], rec.ref_ps_deg[k]})
+      if (std::abs(x) > kPi + 1e-6) return nan;
+  }
+  const double ratio = a / r;
+  return ratio >= kLowRatio && ratio <= kHighRatio ? ratio : nan;
+}
+
 }  // namespace elbowcal

@@ -92,4 +92,16 @@ double ExchangedSensorsRms(const Recording& rec,
                            const std::vector<double>& delta_rad,
                            size_t zero_index = 0);
 
+// Reference angles in radians where degrees are read (columns named fe_deg holding radians,
+// say): the zero point then comes from values 57 times too small, and every angle is off by a
+// constant. The signature: the angles (zeroed at the reference) move about 57 times as much as
+// the reference does. Returns the ratio of their spreads over the samples with reference angles
+// (FE and PS pooled: RMS about their means) when it is between 30 and 110, the angles move by
+// more than 10 deg and every reference angle is within +-pi; NaN otherwise. *angles_std_deg,
+// *reference_std_deg (optional): the spreads.
+double ReferenceInRadiansRatio(const Recording& rec,
+                               const JointAngles& angles,
+                               double* angles_std_deg = nullptr,
+                               double* reference_std_deg = nullptr);
+
 }  // namespace elbowcal

@@ -510,6 +510,30 @@ bool SensorsSwapped(const Recording& rec, PipelineResult* result) {
   return true;
 }
 
+// Reference angles in radians (ReferenceInRadiansRatio): the zero point came from them, so every
+// angle is off by a constant. Then r is refused (true), the reason naming the cause.
+bool ReferenceInRadians(const Recording& rec, PipelineResult* result) {
+  PipelineResult& r = *result;
+  double angles_std = 0, reference_std = 0;
+  const double ratio = ReferenceInRadiansRatio(rec, r.angles, &angles_std, &reference_std);
+  if (std::isnan(ratio)) return false;
+  char buf[480];
+  std::snprintf(buf,
+                sizeof(buf),
+                "the reference angles look like radians: the angles move %.0f times as much as "
+                "them (FE and PS spread %.1f deg against %.2f), and the zero point came from "
+                "them; elbowcal reads reference angles in degrees (fe_deg, carrying_deg, ps_deg): "
+                "convert them, or leave them out (--no-reference; Python: reference=False)",
+                ratio,
+                angles_std,
+                reference_std);
+  r.calibration.identifiable = false;
+  r.calibration.reason = buf;
+  r.heading.delta_rad.clear();
+  r.angles = JointAngles{};
+  return true;
+}
+
 // Sensor 2's samples offset in time from sensor 1's (two clocks not synchronized, a logger's
 // buffering): the constraint pairs each sample of sensor 1 with sensor 2's of the same row, and a
 // lag of tens of milliseconds costs degrees. Lags up to kMaxLagS in steps of about 5 ms, on at
@@ -695,6 +719,7 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
   r.calibration.carrying_angle_deg *= r.signs.s1 * r.signs.s2;
   r.angles = ComputeJointAngles(
       *src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, true, r.zero_index);
+  if (ReferenceInRadians(*src, &r)) return r;
   r.calibration.axis_spread = AxisSpreadOf(d,
                                            r.calibration.j1_S1,
                                            r.calibration.j2_S2,

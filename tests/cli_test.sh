@@ -341,6 +341,30 @@ check "exchanged sensors online: the reason names them" grep -q "two sensors exc
 check "exchanged sensors online: one line" test "$(wc -l < "$dir/swap_on.err")" -eq 1
 check "exchanged sensors online: no result written" test ! -e "$dir/swap_on.json"
 
+# reference angles in radians where degrees are read: the zero point would come from them
+python3 - "$dir/rec.csv" "$dir/refrad.csv" <<'PY'
+import math, sys
+lines = open(sys.argv[1]).read().splitlines()
+names = [l for l in lines if not l.startswith('#')][0].split(',')
+ref = [names.index(n) for n in ('fe_deg', 'carrying_deg', 'ps_deg')]
+out = []
+for l in lines:
+    if l.startswith('#') or l.startswith('t,'):
+        out.append(l)
+        continue
+    p = l.split(',')
+    for i in ref:
+        p[i] = repr(math.radians(float(p[i])))
+    out.append(','.join(p))
+open(sys.argv[2], 'w').write('\n'.join(out) + '\n')
+PY
+"$bin" calibrate "$dir/refrad.csv" --out "$dir/refrad.json" 2> "$dir/refrad.err" > /dev/null
+check "reference angles in radians: exit 3" test $? -eq 3
+check "reference angles in radians: the reason names them" grep -q "reference angles look like radians" "$dir/refrad.err"
+check "reference angles in radians: no result written" test ! -e "$dir/refrad.json"
+"$bin" calibrate "$dir/refrad.csv" --no-reference --out "$dir/refrad.json" > /dev/null 2>&1
+check "reference angles in radians: answered with --no-reference" test $? -eq 0
+
 # --sensor2-lag: whole samples only; on synchronized data a lag is found and named
 "$bin" calibrate "$dir/rec.csv" --sensor2-lag 0.015 --out "$dir/lag.json" 2> "$dir/lag.err" > /dev/null
 check "--sensor2-lag between samples: exit 2" test $? -eq 2

@@ -440,6 +440,32 @@ TEST(ScreeningTest, ExchangedSensorsAreNamed) {
   }
 }
 
+// reference angles in radians where degrees are read (the columns fe_deg, ps_deg holding
+// radians): the zero point came from values 57 times too small and the answer was identifiable,
+// its FE 84 deg and PS 6 deg off the truth (the default scenario). Refused now, naming radians;
+// the same recording in degrees and the radians one without its reference are answered
+TEST(ScreeningTest, ReferenceAnglesInRadiansAreNamed) {
+  for (uint64_t seed : {1, 2, 3}) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    Recording rec = Simulate(sc).recording;
+    const PipelineResult right = RunPipeline(rec);
+    ASSERT_TRUE(right.calibration.usable()) << right.calibration.reason;
+    EXPECT_TRUE(std::isnan(ReferenceInRadiansRatio(rec, right.angles))) << "seed " << seed;
+    for (std::vector<double>* ref : {&rec.ref_fe_deg, &rec.ref_carrying_deg, &rec.ref_ps_deg})
+      for (double& x : *ref) x *= kDegToRad;
+    const PipelineResult r = RunPipeline(rec);
+    EXPECT_FALSE(r.calibration.identifiable) << "seed " << seed;
+    EXPECT_NE(r.calibration.reason.find("look like radians"), std::string::npos)
+        << r.calibration.reason;
+    EXPECT_TRUE(r.angles.fe_deg.empty());
+    EXPECT_NEAR(ReferenceInRadiansRatio(rec, right.angles), kRadToDeg, 0.15 * kRadToDeg)
+        << "seed " << seed;
+    rec.has_reference = false;
+    EXPECT_TRUE(RunPipeline(rec).calibration.usable()) << "seed " << seed;
+  }
+}
+
 // two clocks not synchronized: sensor 2's samples 20 ms late (two rows at 100 Hz). The answer was
 // identifiable with FE / PS errors of 2.2 / 2.4 deg RMS (10 ms: 1.3 / 1.4), at 50 ms refused for
 // its axis spread, the reason naming loose mounts. Now refused naming the offset and the option
