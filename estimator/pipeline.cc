@@ -487,7 +487,8 @@ size_t NearestWithReference(const Recording& rec, size_t k) {
 // joint of the same form (j1 and j2 exchanged, delta negated), so the constraint fits as well
 // and no verdict from the IMU signals can tell. The reference angles can: the angles disagree
 // with them, and agree with the sensors exchanged. Then r is refused (true), the reason naming
-// the cause.
+// the cause (or the reference's FE and PS columns exchanged, which look the same: the reversed
+// chain's FE is about j2).
 bool SensorsSwapped(const Recording& rec, PipelineResult* result) {
   PipelineResult& r = *result;
   const double rms = r.signs.reference_rms_deg;
@@ -500,7 +501,8 @@ bool SensorsSwapped(const Recording& rec, PipelineResult* result) {
                 "the angles disagree with the reference angles (RMS %.1f deg) but agree with the "
                 "two sensors exchanged (RMS %.1f deg): sensor 1's columns (gyr1, quat1) seem to "
                 "hold the forearm and sensor 2's the upper arm; exchange them (sensor 1 is on the "
-                "upper arm)",
+                "upper arm), unless it is the reference's fe_deg and ps_deg that are exchanged "
+                "(the chain reversed looks the same)",
                 rms,
                 exchanged_rms);
   r.calibration.identifiable = false;
@@ -527,6 +529,114 @@ bool ReferenceInRadians(const Recording& rec, PipelineResult* result) {
                 ratio,
                 angles_std,
                 reference_std);
+  r.calibration.identifiable = false;
+  r.calibration.reason = buf;
+  r.heading.delta_rad.clear();
+  r.angles = JointAngles{};
+  return true;
+}
+
+// The reference angles offset in time against the IMUs' (an optical system's clock): the spread
+// (RMS about the mean, FE and PS pooled) of the angles' difference from the reference k samples
+// later, over lags up to kMaxLagS on at most kSamples samples of a constant sample period. lag_s
+// is the best lag where its spread is below a third of lag 0's, else 0.
+struct ReferenceLag {
+  double lag_s = 0;
+  double spread_at_zero_deg = 0, spread_at_lag_deg = 0;
+};
+
+ReferenceLag FindReferenceLag(const Recording& rec, const JointAngles& angles) {
+  constexpr double kMaxLagS = 2.0;
+  constexpr size_t kSamples = 2000, kLags = 200;
+  ReferenceLag out;
+  const size_t n = rec.size();
+  if (n < 10 || angles.fe_deg.size() != n || angles.ps_deg.size() != n) return out;
+  const double dt = (rec.t_s.back() - rec.t_s.front()) / (n - 1);
+  for (size_t k = 1; k < n; ++k)
+    if (std::abs(rec.t_s[k] - rec.t_s[k - 1] - dt) > 0.01 * dt) return out;  // not uniform
+  const long max_lag = std::min<long>(std::lround(kMaxLagS / dt), static_cast<long>(n / 4));
+  const long step = std::max(1L, max_lag / static_cast<long>(kLags));
+  const size_t stride = std::max<size_t>(1, (n - 2 * max_lag) / kSamples);
+  auto spread_at = [&](long lag) {
+    double sum[2] = {0, 0}, sum2[2] = {0, 0};
+    size_t count = 0;
+    for (size_t k = max_lag; k + max_lag < n; k += stride) {
+      const size_t j = k + lag;
+      if (!rec.HasReferenceAt(j)) continue;
+      const double d[2] = {Wrap180(angles.fe_deg[k] - rec.ref_fe_deg[j]),
+                           Wrap180(angles.ps_deg[k] - rec.ref_ps_deg[j])};
+      for (int a = 0; a < 2; ++a) sum[a] += d[a], sum2[a] += d[a] * d[a];
+      ++count;
+    }
+    if (count < 10) return std::numeric_limits<double>::infinity();
+    double var = 0;
+    for (int a = 0; a < 2; ++a) var += sum2[a] / count - std::pow(sum[a] / count, 2);
+    return std::sqrt(std::max(0.0, var / 2));
+  };
+  out.spread_at_zero_deg = spread_at(0);
+  long best = 0;
+  double best_spread = out.spread_at_zero_deg;
+  for (long lag = -max_lag; lag <= max_lag; lag += step) {
+    const double v = spread_at(lag);
+    if (v < best_spread) best_spread = v, best = lag;
+  }
+  if (best != 0 && best_spread < out.spread_at_zero_deg / 3) {
+    out.lag_s = best * dt;
+    out.spread_at_lag_deg = best_spread;
+  }
+  return out;
+}
+
+// The angles far from the reference angles (more than kFarDeg RMS, FE and PS pooled, at the signs
+// that agree best) where the checks above found no cause: a reference of another convention
+// (another Euler sequence, its FE and PS columns exchanged), or an answer that is wrong; either
+// way the zero point came from it. Then r is refused (true), the reason naming both.
+// (Rigid mounts on real data: 3 to 7 deg; the simulator's sweeps: at most 10 deg.)
+bool FarFromReference(const Recording& rec, PipelineResult* result) {
+  constexpr double kFarDeg = 20.0;
+  PipelineResult& r = *result;
+  if (!rec.has_reference || !(r.signs.reference_rms_deg > kFarDeg)) return false;
+  double fe = 0, ps = 0;
+  size_t count = 0;
+  for (size_t k = 0; k < rec.size() && k < r.angles.fe_deg.size(); ++k) {
+    if (!rec.HasReferenceAt(k)) continue;
+    fe += std::pow(Wrap180(r.angles.fe_deg[k] - rec.ref_fe_deg[k]), 2);
+    ps += std::pow(Wrap180(r.angles.ps_deg[k] - rec.ref_ps_deg[k]), 2);
+    ++count;
+  }
+  count = std::max<size_t>(count, 1);
+  char buf[720];
+  const ReferenceLag lag = FindReferenceLag(rec, r.angles);
+  if (lag.lag_s != 0) {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the angles disagree with the reference angles by %.0f deg RMS (FE %.1f, PS "
+                  "%.1f), and the reference angles seem offset in time: against the reference "
+                  "%.2f s %s the disagreement's spread falls from %.1f to %.1f deg (the optical "
+                  "system's clock not the IMUs'?); the zero point came from the reference: align "
+                  "its time column with the IMUs', or leave it out (--no-reference; Python: "
+                  "reference=False)",
+                  r.signs.reference_rms_deg,
+                  std::sqrt(fe / count),
+                  std::sqrt(ps / count),
+                  std::abs(lag.lag_s),
+                  lag.lag_s > 0 ? "later" : "earlier",
+                  lag.spread_at_zero_deg,
+                  lag.spread_at_lag_deg);
+  } else {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the angles disagree with the reference angles by %.0f deg RMS (FE %.1f, PS "
+                  "%.1f) although the constraint fits: the reference follows another convention "
+                  "than elbowcal's (ISB z-x'-y'' angles in degrees, q_B1B2 = Rz(FE) Rx(carrying) "
+                  "Ry(PS); columns fe_deg, carrying_deg, ps_deg), or the answer is wrong (a "
+                  "heading offset the model does not follow, a sensor that moves on its segment); "
+                  "the zero point came from the reference: check it, or leave it out "
+                  "(--no-reference; Python: reference=False)",
+                  r.signs.reference_rms_deg,
+                  std::sqrt(fe / count),
+                  std::sqrt(ps / count));
+  }
   r.calibration.identifiable = false;
   r.calibration.reason = buf;
   r.heading.delta_rad.clear();
@@ -719,7 +829,7 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
   r.calibration.carrying_angle_deg *= r.signs.s1 * r.signs.s2;
   r.angles = ComputeJointAngles(
       *src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, true, r.zero_index);
-  if (ReferenceInRadians(*src, &r)) return r;
+  if (ReferenceInRadians(*src, &r) || FarFromReference(*src, &r)) return r;
   r.calibration.axis_spread = AxisSpreadOf(d,
                                            r.calibration.j1_S1,
                                            r.calibration.j2_S2,

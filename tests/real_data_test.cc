@@ -466,6 +466,45 @@ TEST(ScreeningTest, ReferenceAnglesInRadiansAreNamed) {
   }
 }
 
+// reference angles far from the angles (more than 20 deg RMS) where no other check names a cause:
+// refused, as the zero point came from them. A reference 0.5 s ahead of the IMUs (an optical
+// system's clock) was answered with exit 0 and the zero point of the wrong pose; now the lag is
+// named. Another convention (here FE doubled) gets the general reason. The reference's FE and PS
+// columns exchanged look like the sensors exchanged (the reversed chain), which the reason says.
+TEST(ScreeningTest, ReferenceFarFromTheAnglesIsRefused) {
+  Scenario sc = DefaultScenario();
+  const Recording rec = Simulate(sc).recording;
+  ASSERT_TRUE(RunPipeline(rec).calibration.usable());
+  constexpr size_t kShift = 50;  // 0.5 s at 100 Hz
+  std::vector<size_t> rows;
+  for (size_t k = 0; k + kShift < rec.size(); ++k) rows.push_back(k);
+  Recording ahead = rec.Select(rows);
+  for (size_t k = 0; k < ahead.size(); ++k) {
+    ahead.ref_fe_deg[k] = rec.ref_fe_deg[k + kShift];
+    ahead.ref_carrying_deg[k] = rec.ref_carrying_deg[k + kShift];
+    ahead.ref_ps_deg[k] = rec.ref_ps_deg[k + kShift];
+  }
+  const PipelineResult r = RunPipeline(ahead);
+  EXPECT_FALSE(r.calibration.identifiable);
+  EXPECT_NE(r.calibration.reason.find("offset in time"), std::string::npos) << r.calibration.reason;
+  EXPECT_NE(r.calibration.reason.find("0.50 s earlier"), std::string::npos) << r.calibration.reason;
+  EXPECT_TRUE(r.angles.fe_deg.empty());
+
+  Recording doubled = rec;
+  for (double& x : doubled.ref_fe_deg) x *= 2;
+  const PipelineResult d = RunPipeline(doubled);
+  EXPECT_FALSE(d.calibration.identifiable);
+  EXPECT_NE(d.calibration.reason.find("another convention"), std::string::npos)
+      << d.calibration.reason;
+
+  Recording columns = rec;
+  std::swap(columns.ref_fe_deg, columns.ref_ps_deg);
+  const PipelineResult c = RunPipeline(columns);
+  EXPECT_FALSE(c.calibration.identifiable);
+  EXPECT_NE(c.calibration.reason.find("fe_deg and ps_deg that are exchanged"), std::string::npos)
+      << c.calibration.reason;
+}
+
 // two clocks not synchronized: sensor 2's samples 20 ms late (two rows at 100 Hz). The answer was
 // identifiable with FE / PS errors of 2.2 / 2.4 deg RMS (10 ms: 1.3 / 1.4), at 50 ms refused for
 // its axis spread, the reason naming loose mounts. Now refused naming the offset and the option
