@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "common/rotation.h"
+#include "common/stats.h"
 
 namespace elbowcal {
 
@@ -169,34 +170,31 @@ double ReferenceInRadiansRatio(const Recording& rec,
                                double* reference_std_deg) {
   constexpr double kMinMotionDeg = 10.0;                  // below, too little motion to tell
   constexpr double kLowRatio = 30.0, kHighRatio = 110.0;  // about kRadToDeg = 57.3
+  constexpr size_t kMaxSamples = 2000;                    // spreads need no more
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const size_t n = rec.size();
   if (!rec.has_reference || angles.fe_deg.size() != n || angles.ps_deg.size() != n) return nan;
-  // the spread of a series over the samples with reference angles: the RMS about its mean
-  auto spread = [&](const std::vector<double>& x) {
-    double sum = 0, sum2 = 0;
-    size_t count = 0;
-    for (size_t k = 0; k < n; ++k) {
-      if (!rec.HasReferenceAt(k)) continue;
-      sum += x[k];
-      sum2 += x[k] * x[k];
-      ++count;
-    }
-    if (count < 2) return nan;
-    const double mean = sum / count;
-    return std::max(0.0, sum2 / count - mean * mean);
-  };
-  const double a = std::sqrt(spread(angles.fe_deg) + spread(angles.ps_deg));
-  const double r = std::sqrt(spread(rec.ref_fe_deg) + spread(rec.ref_ps_deg));
+  // the series over an even spread of the samples with reference angles
+  std::vector<double> fe, ps, ref_fe, ref_carrying, ref_ps;
+  const size_t stride = (n + kMaxSamples - 1) / kMaxSamples;
+  for (size_t k = 0; k < n; k += stride) {
+    if (!rec.HasReferenceAt(k)) continue;
+    fe.push_back(angles.fe_deg[k]);
+    ps.push_back(angles.ps_deg[k]);
+    ref_fe.push_back(rec.ref_fe_deg[k]);
+    ref_carrying.push_back(rec.ref_carrying_deg[k]);
+    ref_ps.push_back(rec.ref_ps_deg[k]);
+  }
+  if (fe.size() < 2) return nan;
+  const Summary sfe = Summarize(fe), sps = Summarize(ps);
+  const Summary rfe = Summarize(ref_fe), rps = Summarize(ref_ps);
+  const double a = std::hypot(sfe.std, sps.std), r = std::hypot(rfe.std, rps.std);
   if (angles_std_deg) *angles_std_deg = a;
   if (reference_std_deg) *reference_std_deg = r;
   if (!(a > kMinMotionDeg) || !(r > 0)) return nan;
   // and radians stay within +-pi
-  for (size_t k = 0; k < n; ++k) {
-    if (!rec.HasReferenceAt(k)) continue;
-    for (double x : {rec.ref_fe_deg[k], rec.ref_carrying_deg[k], rec.ref_ps_deg[k]})
-      if (std::abs(x) > kPi + 1e-6) return nan;
-  }
+  for (double max_abs : {rfe.max_abs, rps.max_abs, Summarize(ref_carrying).max_abs})
+    if (max_abs > kPi + 1e-6) return nan;
   const double ratio = a / r;
   return ratio >= kLowRatio && ratio <= kHighRatio ? ratio : nan;
 }

@@ -95,9 +95,10 @@ double ExchangedSensorsRms(const Recording& rec,
 // Reference angles in radians where degrees are read (columns named fe_deg holding radians,
 // say): the zero point then comes from values 57 times too small, and every angle is off by a
 // constant. The signature: the angles (zeroed at the reference) move about 57 times as much as
-// the reference does. Returns the ratio of their spreads over the samples with reference angles
-// (FE and PS pooled: RMS about their means) when it is between 30 and 110, the angles move by
-// more than 10 deg and every reference angle is within +-pi; NaN otherwise. *angles_std_deg,
+// the reference does. Returns the ratio of their spreads over an even spread of at most 2000 of
+// the samples with reference angles (FE and PS pooled: the root sum of their standard
+// deviations' squares) when it is between 30 and 110, the angles move by more than 10 deg and
+// those reference angles are all within +-pi; NaN otherwise. *angles_std_deg,
 // *reference_std_deg (optional): the spreads.
 double ReferenceInRadiansRatio(const Recording& rec,
                                const JointAngles& angles,

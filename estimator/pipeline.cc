@@ -483,6 +483,15 @@ size_t NearestWithReference(const Recording& rec, size_t k) {
   return best;
 }
 
+// A check after the angles refuses the answer: not identifiable, the reason given, no delta(t)
+// and no angles
+void RefuseAngles(const std::string& reason, PipelineResult* result) {
+  result->calibration.identifiable = false;
+  result->calibration.reason = reason;
+  result->heading.delta_rad.clear();
+  result->angles = JointAngles{};
+}
+
 // Sensors exchanged (the forearm's signals in sensor 1's columns): the chain reversed is a 2-DoF
 // joint of the same form (j1 and j2 exchanged, delta negated), so the constraint fits as well
 // and no verdict from the IMU signals can tell. The reference angles can: the angles disagree
@@ -505,10 +514,7 @@ bool SensorsSwapped(const Recording& rec, PipelineResult* result) {
                 "(the chain reversed looks the same)",
                 rms,
                 exchanged_rms);
-  r.calibration.identifiable = false;
-  r.calibration.reason = buf;
-  r.heading.delta_rad.clear();
-  r.angles = JointAngles{};
+  RefuseAngles(buf, &r);
   return true;
 }
 
@@ -529,10 +535,7 @@ bool ReferenceInRadians(const Recording& rec, PipelineResult* result) {
                 ratio,
                 angles_std,
                 reference_std);
-  r.calibration.identifiable = false;
-  r.calibration.reason = buf;
-  r.heading.delta_rad.clear();
-  r.angles = JointAngles{};
+  RefuseAngles(buf, &r);
   return true;
 }
 
@@ -545,15 +548,13 @@ struct ReferenceLag {
   double spread_at_zero_deg = 0, spread_at_lag_deg = 0;
 };
 
-ReferenceLag FindReferenceLag(const Recording& rec, const JointAngles& angles) {
+// (dt: the sample period, ConstraintData::uniform_dt_s; 0 where it is not constant: no scan)
+ReferenceLag FindReferenceLag(const Recording& rec, const JointAngles& angles, double dt) {
   constexpr double kMaxLagS = 2.0;
   constexpr size_t kSamples = 2000, kLags = 200;
   ReferenceLag out;
   const size_t n = rec.size();
-  if (n < 10 || angles.fe_deg.size() != n || angles.ps_deg.size() != n) return out;
-  const double dt = (rec.t_s.back() - rec.t_s.front()) / (n - 1);
-  for (size_t k = 1; k < n; ++k)
-    if (std::abs(rec.t_s[k] - rec.t_s[k - 1] - dt) > 0.01 * dt) return out;  // not uniform
+  if (dt <= 0 || n < 10 || angles.fe_deg.size() != n || angles.ps_deg.size() != n) return out;
   const long max_lag = std::min<long>(std::lround(kMaxLagS / dt), static_cast<long>(n / 4));
   const long step = std::max(1L, max_lag / static_cast<long>(kLags));
   const size_t stride = std::max<size_t>(1, (n - 2 * max_lag) / kSamples);
@@ -590,9 +591,10 @@ ReferenceLag FindReferenceLag(const Recording& rec, const JointAngles& angles) {
 // The angles far from the reference angles (more than kFarDeg RMS, FE and PS pooled, at the signs
 // that agree best) where the checks above found no cause: a reference of another convention
 // (another Euler sequence, its FE and PS columns exchanged), or an answer that is wrong; either
-// way the zero point came from it. Then r is refused (true), the reason naming both.
+// way the zero point came from it. Then r is refused (true), the reason naming both (dt: the
+// sample period where it is constant, else 0, for the reference's time offset).
 // (Rigid mounts on real data: 3 to 7 deg; the simulator's sweeps: at most 10 deg.)
-bool FarFromReference(const Recording& rec, PipelineResult* result) {
+bool FarFromReference(const Recording& rec, double dt, PipelineResult* result) {
   constexpr double kFarDeg = 20.0;
   PipelineResult& r = *result;
   if (!rec.has_reference || !(r.signs.reference_rms_deg > kFarDeg)) return false;
@@ -606,7 +608,7 @@ bool FarFromReference(const Recording& rec, PipelineResult* result) {
   }
   count = std::max<size_t>(count, 1);
   char buf[720];
-  const ReferenceLag lag = FindReferenceLag(rec, r.angles);
+  const ReferenceLag lag = FindReferenceLag(rec, r.angles, dt);
   if (lag.lag_s != 0) {
     std::snprintf(buf,
                   sizeof(buf),
@@ -637,10 +639,7 @@ bool FarFromReference(const Recording& rec, PipelineResult* result) {
                   std::sqrt(fe / count),
                   std::sqrt(ps / count));
   }
-  r.calibration.identifiable = false;
-  r.calibration.reason = buf;
-  r.heading.delta_rad.clear();
-  r.angles = JointAngles{};
+  RefuseAngles(buf, &r);
   return true;
 }
 
@@ -829,7 +828,7 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
   r.calibration.carrying_angle_deg *= r.signs.s1 * r.signs.s2;
   r.angles = ComputeJointAngles(
       *src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, true, r.zero_index);
-  if (ReferenceInRadians(*src, &r) || FarFromReference(*src, &r)) return r;
+  if (ReferenceInRadians(*src, &r) || FarFromReference(*src, d.uniform_dt_s, &r)) return r;
   r.calibration.axis_spread = AxisSpreadOf(d,
                                            r.calibration.j1_S1,
                                            r.calibration.j2_S2,
@@ -853,10 +852,7 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
                   worst.first,
                   worst.second,
                   params.calibration.max_axis_spread_deg);
-    r.calibration.identifiable = false;
-    r.calibration.reason = buf;
-    r.heading.delta_rad.clear();
-    r.angles = JointAngles{};
+    RefuseAngles(buf, &r);
   }
   r.angles_ms = MsSince(t0);
   return r;
