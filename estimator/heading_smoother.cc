@@ -126,6 +126,18 @@ struct Blocks {
   size_t size() const { return t.size(); }
 };
 
+// blocks lo to hi of b (inclusive), a window of the recording: the same samples, moments and flags
+Blocks SubBlocks(const Blocks& b, size_t lo, size_t hi) {
+  Blocks w;
+  w.begin.assign(b.begin.begin() + lo, b.begin.begin() + hi + 2);
+  w.t.assign(b.t.begin() + lo, b.t.begin() + hi + 1);
+  w.m.assign(b.m.begin() + lo, b.m.begin() + hi + 1);
+  w.mc.assign(b.mc.begin() + lo, b.mc.begin() + hi + 1);
+  w.gc.assign(b.gc.begin() + lo, b.gc.begin() + hi + 1);
+  w.after_gap.assign(b.after_gap.begin() + lo, b.after_gap.begin() + hi + 1);
+  return w;
+}
+
 // jump blocks grouped into events: [first, last] block, consecutive jump blocks closer than
 // kJumpMergeS in one; a jump after a gap in the recording is an event of its own (the gap places
 // it, so that it is kept or not apart from the path's jumps beside it)
@@ -565,11 +577,13 @@ SmootherRun RunSmoother(const ConstraintData& d,
                         const HeadingSmootherParams& p,
                         const std::vector<char>* held_out = nullptr,
                         int iterations = -1,
-                        const std::vector<Linearized>* lin_at_x = nullptr) {
+                        const std::vector<Linearized>* lin_at_x = nullptr,
+                        double rate_var0 = 1e2) {
   const size_t nb = b.size();
   const double jump_var = std::pow(p.jump_std_deg * kDegToRad, 2);
   // lin_at_x (optional): the blocks linearized at x (a run's lin on all blocks: its held-out
-  // blocks' information is not used)
+  // blocks' information is not used); rate_var0: the first block's rate's prior variance about
+  // x[0]'s rate [rad^2/s^2]
   std::vector<Linearized> lin = lin_at_x ? *lin_at_x : std::vector<Linearized>(nb);
   if (!lin_at_x) Linearize(d, f, b, x, carrying, held_out, false, &lin);
   const Transition transition(b, q, jumps, jump_var);  // the same in every pass
@@ -583,8 +597,8 @@ SmootherRun RunSmoother(const ConstraintData& d,
     Vec3 xe = x[0];
     Mat3 P = Mat3::Zero();
     P(0, 0) = 1e2;
-    P(1, 1) = 1e2;
-    P(2, 2) = 1.0;  // sin(beta) in [-1, 1]
+    P(1, 1) = rate_var0;  // (about x[0]'s rate)
+    P(2, 2) = 1.0;        // sin(beta) in [-1, 1]
     for (size_t i = 0; i < nb; ++i) {
       if (i > 0) {
         xe = xf[i - 1];
@@ -664,7 +678,7 @@ SmootherRun RunSmoother(const ConstraintData& d,
     run.held_out_cost = held;
     run.carrying_nats = carrying_nats;
     // the noise variance for the next pass, from the residuals (degrees of freedom removed)
-    const double n = static_cast<double>(d.size());
+    const double n = static_cast<double>(b.begin.back() - b.begin.front());
     run.sigma2 = sigma2;
     sigma2 = std::max(inflation * cost / std::max(1.0, n - peff), 1e-300);
   }
@@ -745,6 +759,7 @@ void HeadingSmootherParams::Validate() const {
   if (!(path_jump_cost > 0)) fail("path_jump_cost", "must be > 0");
   if (!(jump_std_deg > 0)) fail("jump_std_deg", "must be > 0");
   if (!(jump_margin_s >= 0)) fail("jump_margin_s", "must be >= 0");
+  if (!(jump_test_window_s > 0)) fail("jump_test_window_s", "must be > 0");
   if (iterations < 1) fail("iterations", "must be >= 1");
   if (!(carrying_std_deg >= 0)) fail("carrying_std_deg", "must be >= 0");
   if (!(cv_stop >= 0)) fail("cv_stop", "must be >= 0");
@@ -988,6 +1003,107 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
     }
     return &run.lin;
   };
+  // Each jump event is tested on a window: the blocks within jump_test_window_s of it, or the
+  // whole recording where that would be a quarter of it or more (a window's test costs two runs
+  // on it, the whole recording's one). With q > 0 the estimate near an event hardly depends on
+  // data further away (with the grid's smallest q the rate wanders by 2.6 deg/s in 20 s: the
+  // smoother's memory is a few seconds), so on a long recording with many jumps (a fusion filter
+  // restarting after each gap) each test costs its window, not the whole recording. A window's runs
+  // start from a diffuse state at its first block, with and without the change alike, and are
+  // compared on the window; with q = 0 (a line between the jumps, whose rate is one for the whole
+  // recording and which a window would free) the rate is held at the whole recording's there. An
+  // accepted change replaces the estimate on the window's inner half, and the whole recording is
+  // fitted once more after the tests.
+  struct Window {
+    size_t lo = 0, hi = 0;  // blocks, inclusive
+    bool whole = true;
+    Blocks blocks;  // lo to hi (empty where whole)
+  };
+  auto window_of = [&](size_t first, size_t last) {
+    Window w;
+    const double reach = p.jump_test_window_s;
+    w.lo = std::lower_bound(b.t.begin(), b.t.end(), b.t[first] - reach) - b.t.begin();
+    w.hi = std::upper_bound(b.t.begin(), b.t.end(), b.t[last] + reach) - b.t.begin() - 1;
+    w.whole = 4 * (w.hi - w.lo + 1) >= nb;
+    if (w.whole) {
+      w.lo = 0;
+      w.hi = nb - 1;
+    } else {
+      w.blocks = SubBlocks(b, w.lo, w.hi);
+    }
+    return w;
+  };
+  // a run on the window from x (the whole recording's states) with the jumps; from_run: x is
+  // run.x, whose linearization is at hand
+  auto run_on = [&](const Window& w,
+                    const std::vector<Vec3>& x,
+                    const std::vector<bool>& jumps,
+                    int iterations,
+                    bool from_run) {
+    if (w.whole)
+      return RunSmoother(d,
+                         f,
+                         b,
+                         x,
+                         m.q,
+                         &jumps,
+                         path.sigma2,
+                         inflation,
+                         carrying,
+                         p,
+                         nullptr,
+                         iterations,
+                         from_run ? at_run() : nullptr);
+    const auto lo = static_cast<std::ptrdiff_t>(w.lo), end = static_cast<std::ptrdiff_t>(w.hi + 1);
+    const std::vector<bool> window_jumps(jumps.begin() + lo, jumps.begin() + end);
+    std::vector<Linearized> lin;
+    if (from_run) lin.assign(at_run()->begin() + lo, at_run()->begin() + end);
+    return RunSmoother(d,
+                       f,
+                       w.blocks,
+                       std::vector<Vec3>(x.begin() + lo, x.begin() + end),
+                       m.q,
+                       &window_jumps,
+                       path.sigma2,
+                       inflation,
+                       carrying,
+                       p,
+                       nullptr,
+                       iterations,
+                       from_run ? &lin : nullptr,
+                       m.q == 0 ? 1e-12 : 1e2);
+  };
+  // the current fit on the window: the whole recording's run, or a window's run from it
+  auto current_on = [&](const Window& w, int iterations) {
+    return w.whole ? run : run_on(w, run.x, path.jump, iterations, true);
+  };
+  bool refit = false;  // a window's change was accepted: the whole recording is fitted again
+  // a window's run replaces the fit: the whole run, or on the window's inner half (the states
+  // there and their linearization), turns of 2 pi beyond it carried on to the end
+  auto accept = [&](const Window& w, SmootherRun&& local) {
+    if (w.whole) {
+      run = std::move(local);
+      return;
+    }
+    refit = true;
+    const size_t span = w.hi - w.lo + 1;
+    const size_t a = w.lo == 0 ? 0 : w.lo + span / 4;
+    const size_t c = w.hi + 1 == nb ? w.hi : w.hi - span / 4;
+    auto turns = [&](size_t i) {
+      return std::round((local.x[i - w.lo][0] - run.x[i][0]) / (2 * kPi)) * 2 * kPi;
+    };
+    const double left = turns(a);
+    for (Vec3& x : local.x) x[0] -= left;
+    const double right = turns(c);
+    at_run();
+    for (size_t i = a; i <= c; ++i) {
+      run.x[i] = local.x[i - w.lo];
+      run.lin[i] = local.lin[i - w.lo];
+    }
+    for (size_t i = c + 1; i < nb && right != 0; ++i) run.x[i][0] += right;
+    // (a shifted state's linearization is no longer its own: formed anew when next needed)
+    if (left != 0 || right != 0) run.lin.clear();
+  };
   if (m.jumps) {
     // each jump (adjacent jump blocks within a second are one) must pay for itself: without
     // it the fit's cost must rise by more than the path search's jump cost (in the fit's inflated
@@ -996,11 +1112,21 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
     for (const auto& [first, last] : events) {
       std::vector<bool> without = path.jump;
       for (size_t i = first; i <= last; ++i) without[i] = false;
-      const SmootherRun trial = RunSmoother(
-          d, f, b, run.x, m.q, &without, path.sigma2, inflation, carrying, p, nullptr, 2, at_run());
-      if (trial.Nats(run.sigma2) - run.Nats(run.sigma2) < p.path_jump_cost) {
+      const Window w = window_of(first, last);
+      SmootherRun trial = run_on(w, run.x, without, 2, true);
+      const SmootherRun current = current_on(w, 2);
+      if (getenv("DBGJ"))
+        fprintf(stderr,
+                "pay q=%g t=%.2f [%zu %zu] whole=%d dnats=%.2f\n",
+                m.q,
+                b.t[first],
+                w.lo,
+                w.hi,
+                (int)w.whole,
+                trial.Nats(run.sigma2) - current.Nats(run.sigma2));
+      if (trial.Nats(run.sigma2) - current.Nats(run.sigma2) < p.path_jump_cost) {
         path.jump = without;
-        run = trial;
+        accept(w, std::move(trial));
       }
     }
     // a kept jump must be a step of the heading. Within one the blocks' line fits poorly (delta
@@ -1017,6 +1143,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
       std::vector<bool> without = path.jump;
       for (size_t i = first; i <= last; ++i) without[i] = false;
       const size_t lo = first >= 3 ? first - 3 : 0, hi = std::min(nb - 1, last + 3);
+      const Window w = window_of(first, last);
       const bool at_start = b.t[first] - b.t.front() < p.jump_margin_s;
       if (at_start || b.t.back() - b.t[last] < p.jump_margin_s) {
         // without the jump, from where the fit is and from the inner side's line carried to the
@@ -1026,22 +1153,10 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
         const size_t from = at_start ? hi : lo;
         for (size_t i = at_start ? 0 : lo + 1; i < (at_start ? hi : nb); ++i)
           x[i] = Vec3(x[from][0] + x[from][1] * (b.t[i] - b.t[from]), x[from][1], x[from][2]);
-        const SmootherRun stay = RunSmoother(d,
-                                             f,
-                                             b,
-                                             run.x,
-                                             m.q,
-                                             &without,
-                                             path.sigma2,
-                                             inflation,
-                                             carrying,
-                                             p,
-                                             nullptr,
-                                             -1,
-                                             at_run());
-        const SmootherRun extended =
-            RunSmoother(d, f, b, x, m.q, &without, path.sigma2, inflation, carrying, p);
-        run = extended.Nats(stay.sigma2) < stay.Nats(stay.sigma2) ? extended : stay;
+        SmootherRun stay = run_on(w, run.x, without, -1, true);
+        SmootherRun extended = run_on(w, x, without, -1, false);
+        const bool better = extended.Nats(stay.sigma2) < stay.Nats(stay.sigma2);
+        accept(w, better ? std::move(extended) : std::move(stay));
         continue;
       }
       std::vector<Vec3> x = run.x;
@@ -1063,14 +1178,19 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
       const double carried = 0.5 * (run.x[lo][1] + run.x[hi][1]) * (b.t[hi] - b.t[lo]);
       if (std::abs(step - carried) < 2 * tau) {
         path.jump = without;
-        run = RunSmoother(d, f, b, x, m.q, &without, path.sigma2, inflation, carrying, p);
+        accept(w, run_on(w, x, without, -1, false));
         continue;
       }
-      const SmootherRun straight =
-          RunSmoother(d, f, b, x, m.q, &path.jump, path.sigma2, inflation, carrying, p);
-      if (excursion > std::abs(step) || straight.Nats(run.sigma2) < run.Nats(run.sigma2))
-        run = straight;
+      SmootherRun straight = run_on(w, x, path.jump, -1, false);
+      if (excursion > std::abs(step)) {
+        accept(w, std::move(straight));
+      } else {
+        const SmootherRun current = current_on(w, -1);
+        if (straight.Nats(run.sigma2) < current.Nats(run.sigma2)) accept(w, std::move(straight));
+      }
     }
+    if (refit)
+      run = RunSmoother(d, f, b, run.x, m.q, &path.jump, path.sigma2, inflation, carrying, p);
   }
   for (size_t i = 0; i < nb && have_jumps; ++i)
     if (candidates[i]) out.candidate_jump_t_rel_s.push_back(b.t[i]);

@@ -716,6 +716,39 @@ double Rms(const std::vector<double>& a, const std::vector<double>& b) {
   return std::sqrt(s / a.size());
 }
 
+// Many gaps in a long recording, fused here: the fusion restarts after each, so delta may step
+// there, and the smoother tests a jump at each. On the whole recording each test cost a run over
+// all of it (10 min at 100 Hz with 61 jumps: 7 s); now each runs on the blocks within
+// jump_test_window_s of its jump, and the answer is the one the whole recording's tests give.
+TEST(IndoorHeadingTest, JumpTestsOnWindowsAgreeWithTestsOnTheWholeRecording) {
+  // seed 1: the line between the jumps is chosen (q = 0: a window holds the rate at the whole
+  // recording's); seed 3: a wandering rate (q = 1e-4)
+  for (uint64_t seed : {1, 3}) {
+    Scenario sc = Random(240, 50, seed);
+    sc.sensors.orientation.source = "fusion6d";
+    sc.sensors.artifacts.gaps_per_s = 0.1;
+    sc.sensors.artifacts.gap_s = 0.5;
+    const Recording rec = Simulate(sc).recording;
+    PipelineParams params = PipelineParamsFor(sc);
+    params.orientation_source = fusion::Source::k6D;
+    const PipelineResult windows = RunPipeline(rec, params);
+    params.smoother.jump_test_window_s = 1e6;  // every test on the whole recording
+    const PipelineResult whole = RunPipeline(rec, params);
+    ASSERT_TRUE(windows.calibration.usable()) << seed << ": " << windows.calibration.reason;
+    ASSERT_TRUE(whole.calibration.usable()) << seed << ": " << whole.calibration.reason;
+    EXPECT_EQ(windows.smoother.q_rad2_s3, seed == 1 ? 0.0 : 1e-4) << seed;
+    EXPECT_GT(windows.smoother.jump_t_rel_s.size(), 10u) << seed;  // 25 and 18
+    EXPECT_EQ(windows.smoother.jump_t_rel_s, whole.smoother.jump_t_rel_s) << seed;
+    const double j1 = AngleBetweenAxes(windows.calibration.j1_S1, whole.calibration.j1_S1, true),
+                 j2 = AngleBetweenAxes(windows.calibration.j2_S2, whole.calibration.j2_S2, true);
+    EXPECT_LT(std::max(j1, j2) * kRadToDeg, 0.01) << seed;  // 1e-6 and 2e-4 deg
+    EXPECT_LT(Rms(windows.angles.fe_deg, whole.angles.fe_deg), 0.01) << seed;
+    EXPECT_LT(Rms(windows.angles.ps_deg, whole.angles.ps_deg), 0.01) << seed;
+    EXPECT_LT(Rms(windows.angles.fe_deg, rec.ref_fe_deg), 2.5) << seed;  // 1.9 and 1.2 deg
+    EXPECT_LT(Rms(windows.angles.ps_deg, rec.ref_ps_deg), 2.5) << seed;
+  }
+}
+
 double SmoothStep(double t, double t0, double duration) {
   const double u = std::clamp((t - t0) / duration, 0.0, 1.0);
   return u * u * (3 - 2 * u);
