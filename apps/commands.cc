@@ -138,8 +138,10 @@ int RunSimulate() {
 
 // --online: the samples one at a time through the OnlineCalibrator; per-sample estimates to the
 // angles CSV, and the time until they stay within 2 deg of the offline solution
-int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
+int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
   const CalibrateOptions& o = g_calibrate;
+  Recording rec = file;
+  rec.has_reference = rec.has_reference && params.use_reference;  // --no-reference
   // the offline solution to measure convergence against, on the same orientations
   const fusion::Source source = *params.orientation_source;
   Recording fused = rec;
@@ -158,10 +160,7 @@ int RunCalibrateOnline(const Recording& rec, const PipelineParams& params) {
         "(identifiable: {}{}{})\n",
         o.recording,
         last.identifiable,
-        last.sensors_exchanged
-            ? "; the angles disagree with the reference angles but agree with the two sensors "
-              "exchanged: sensor 1's columns seem to hold the forearm; exchange them"
-            : "",
+        last.reference_mistake ? "; on the last window " + run.reference_reason : "",
         last.axis_spread.max_deg() > op.calibration.max_axis_spread_deg
             ? fmt::format("; the axes' spread on the last window is {:.1f} deg, limit {:.1f} "
                           "deg, option --max-axis-spread",

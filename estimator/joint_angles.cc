@@ -1,7 +1,10 @@
 #include "estimator/joint_angles.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -197,6 +200,154 @@ double ReferenceInRadiansRatio(const Recording& rec,
     if (max_abs > kPi + 1e-6) return nan;
   const double ratio = a / r;
   return ratio >= kLowRatio && ratio <= kHighRatio ? ratio : nan;
+}
+
+namespace {
+
+// The reference angles offset in time against the IMUs' (an optical system's clock): the spread
+// (RMS about the mean, FE and PS pooled) of the angles' difference from the reference k samples
+// later, over lags up to kMaxLagS on at most kSamples samples of a constant sample period dt,
+// where lag 0's spread is above min_spread_deg. lag_s is the best lag where its spread is below a
+// third of lag 0's, else 0.
+struct ReferenceLag {
+  double lag_s = 0;
+  double spread_at_zero_deg = 0, spread_at_lag_deg = 0;
+};
+
+ReferenceLag FindReferenceLag(const Recording& rec,
+                              const JointAngles& angles,
+                              double dt,
+                              double min_spread_deg) {
+  constexpr double kMaxLagS = 2.0;
+  constexpr size_t kSamples = 2000, kLags = 200;
+  ReferenceLag out;
+  const size_t n = rec.size();
+  if (dt <= 0 || n < 10 || angles.fe_deg.size() != n || angles.ps_deg.size() != n) return out;
+  const long max_lag = std::min<long>(std::lround(kMaxLagS / dt), static_cast<long>(n / 4));
+  const long step = std::max(1L, max_lag / static_cast<long>(kLags));
+  const size_t stride = std::max<size_t>(1, (n - 2 * max_lag) / kSamples);
+  auto spread_at = [&](long lag) {
+    double sum[2] = {0, 0}, sum2[2] = {0, 0};
+    size_t count = 0;
+    for (size_t k = max_lag; k + max_lag < n; k += stride) {
+      const size_t j = k + lag;
+      if (!rec.HasReferenceAt(j)) continue;
+      const double d[2] = {Wrap180(angles.fe_deg[k] - rec.ref_fe_deg[j]),
+                           Wrap180(angles.ps_deg[k] - rec.ref_ps_deg[j])};
+      for (int a = 0; a < 2; ++a) sum[a] += d[a], sum2[a] += d[a] * d[a];
+      ++count;
+    }
+    if (count < 10) return std::numeric_limits<double>::infinity();
+    double var = 0;
+    for (int a = 0; a < 2; ++a) var += sum2[a] / count - std::pow(sum[a] / count, 2);
+    return std::sqrt(std::max(0.0, var / 2));
+  };
+  out.spread_at_zero_deg = spread_at(0);
+  if (!(out.spread_at_zero_deg > min_spread_deg)) return out;
+  long best = 0;
+  double best_spread = out.spread_at_zero_deg;
+  for (long lag = -max_lag; lag <= max_lag; lag += step) {
+    const double v = spread_at(lag);
+    if (v < best_spread) best_spread = v, best = lag;
+  }
+  if (best != 0 && best_spread < out.spread_at_zero_deg / 3) {
+    out.lag_s = best * dt;
+    out.spread_at_lag_deg = best_spread;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string ExchangedSensorsReason(const Recording& rec,
+                                   const AxisSigns& signs,
+                                   const Eigen::Vector3d& j1_S1,
+                                   const Eigen::Vector3d& j2_S2,
+                                   const std::vector<double>& delta_rad,
+                                   size_t zero_index) {
+  const double exchanged_rms = ExchangedSensorsRms(rec, signs, j1_S1, j2_S2, delta_rad, zero_index);
+  if (std::isnan(exchanged_rms)) return {};
+  char buf[480];
+  std::snprintf(buf,
+                sizeof(buf),
+                "the angles disagree with the reference angles (RMS %.1f deg) but agree with the "
+                "two sensors exchanged (RMS %.1f deg): sensor 1's columns (gyr1, quat1) seem to "
+                "hold the forearm and sensor 2's the upper arm; exchange them (sensor 1 is on the "
+                "upper arm), unless it is the reference's fe_deg and ps_deg that are exchanged "
+                "(the chain reversed looks the same)",
+                signs.reference_rms_deg,
+                exchanged_rms);
+  return buf;
+}
+
+std::string ReferenceMistakeReason(const Recording& rec,
+                                   const JointAngles& angles,
+                                   double reference_rms_deg,
+                                   double dt) {
+  constexpr double kFarDeg = 20.0, kLagSpreadDeg = 10.0;
+  char buf[720];
+  double angles_std = 0, reference_std = 0;
+  const double ratio = ReferenceInRadiansRatio(rec, angles, &angles_std, &reference_std);
+  if (!std::isnan(ratio)) {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the reference angles look like radians: the angles move %.0f times as much as "
+                  "them (FE and PS spread %.1f deg against %.2f), and the zero point came from "
+                  "them; elbowcal reads reference angles in degrees (fe_deg, carrying_deg, "
+                  "ps_deg): convert them, or leave them out (--no-reference; Python: "
+                  "reference=False)",
+                  ratio,
+                  angles_std,
+                  reference_std);
+    return buf;
+  }
+  if (!rec.has_reference) return {};
+  // the lag is looked for where the angles are far from the reference, or where the spread of
+  // their difference is beyond kLagSpreadDeg (an online window of 8 s, say, whose disagreement
+  // the motion within it keeps below kFarDeg)
+  const bool far = reference_rms_deg > kFarDeg;
+  const ReferenceLag lag = FindReferenceLag(rec, angles, dt, far ? 0.0 : kLagSpreadDeg);
+  if (!far && lag.lag_s == 0) return {};
+  double fe = 0, ps = 0;
+  size_t count = 0;
+  for (size_t k = 0; k < rec.size() && k < angles.fe_deg.size(); ++k) {
+    if (!rec.HasReferenceAt(k)) continue;
+    fe += std::pow(Wrap180(angles.fe_deg[k] - rec.ref_fe_deg[k]), 2);
+    ps += std::pow(Wrap180(angles.ps_deg[k] - rec.ref_ps_deg[k]), 2);
+    ++count;
+  }
+  count = std::max<size_t>(count, 1);
+  if (lag.lag_s != 0) {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the angles disagree with the reference angles by %.0f deg RMS (FE %.1f, PS "
+                  "%.1f), and the reference angles seem offset in time: against the reference "
+                  "%.2f s %s the disagreement's spread falls from %.1f to %.1f deg (the optical "
+                  "system's clock not the IMUs'?); the zero point came from the reference: align "
+                  "its time column with the IMUs', or leave it out (--no-reference; Python: "
+                  "reference=False)",
+                  reference_rms_deg,
+                  std::sqrt(fe / count),
+                  std::sqrt(ps / count),
+                  std::abs(lag.lag_s),
+                  lag.lag_s > 0 ? "later" : "earlier",
+                  lag.spread_at_zero_deg,
+                  lag.spread_at_lag_deg);
+  } else {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the angles disagree with the reference angles by %.0f deg RMS (FE %.1f, PS "
+                  "%.1f) although the constraint fits: the reference follows another convention "
+                  "than elbowcal's (ISB z-x'-y'' angles in degrees, q_B1B2 = Rz(FE) Rx(carrying) "
+                  "Ry(PS); columns fe_deg, carrying_deg, ps_deg), or the answer is wrong (a "
+                  "heading offset the model does not follow, a sensor that moves on its segment); "
+                  "the zero point came from the reference: check it, or leave it out "
+                  "(--no-reference; Python: reference=False)",
+                  reference_rms_deg,
+                  std::sqrt(fe / count),
+                  std::sqrt(ps / count));
+  }
+  return buf;
 }
 
 }  // namespace elbowcal

@@ -50,9 +50,6 @@ bool SphericalAxis::SwitchIfNeeded() {
   return true;
 }
 
-namespace {
-
-// the spacing of t when it is uniform to 1e-9 relative, else 0
 double UniformSpacing(const std::vector<double>& t) {
   const size_t n = t.size();
   if (n < 2) return 0.0;
@@ -61,8 +58,6 @@ double UniformSpacing(const std::vector<double>& t) {
   for (size_t i = 1; i < n && uniform; ++i) uniform = std::abs(t[i] - t[i - 1] - dt) <= 1e-9 * dt;
   return uniform ? dt : 0.0;
 }
-
-}  // namespace
 
 ConstraintData PrepareConstraintData(const Recording& rec, size_t begin, size_t end) {
   end = std::min(end, rec.size());

@@ -68,6 +68,9 @@ struct ConstraintData {
   std::pair<size_t, size_t> Within(double t0_s, double t1_s) const;
 };
 
+// the spacing of the times t when it is uniform to 1e-9 relative, else 0
+double UniformSpacing(const std::vector<double>& t);
+
 // samples [begin, end) of a recording; end = -1: to the end
 ConstraintData PrepareConstraintData(const Recording& rec,
                                      size_t begin = 0,

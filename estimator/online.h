@@ -21,6 +21,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "common/recording.h"
@@ -66,6 +67,10 @@ struct OnlineEstimate {
   // the window's reference angles agree with the two sensors exchanged (ExchangedSensorsRms):
   // not identifiable
   bool sensors_exchanged = false;
+  // the window's reference angles name a mistake, the exchange or another (in radians, offset in
+  // time, far from the angles: ReferenceMistakeReason): not identifiable; the reason is the
+  // calibrator's reference_reason()
+  bool reference_mistake = false;
   AxisSpread axis_spread;  // of the last fit on its window (AxisSpreadOf)
   Eigen::Vector3d j1_S1 = Eigen::Vector3d::Zero(), j2_S2 = Eigen::Vector3d::Zero();
   double delta_rad = 0;
@@ -82,6 +87,8 @@ class OnlineCalibrator {
   void Reset();
   size_t buffered() const { return state_.count; }
   int updates() const { return state_.updates; }
+  // the last refit's reason against the window's reference angles (empty: none)
+  const std::string& reference_reason() const { return state_.reference_reason; }
 
  private:
   void Refit();
@@ -111,6 +118,7 @@ class OnlineCalibrator {
     SegmentAlignment align;  // eqs. (11), (12), or zeroed from reference angles
     bool zeroed_from_reference = false;
     bool sensors_exchanged = false;
+    std::string reference_reason;  // ExchangedSensorsReason, else ReferenceMistakeReason
   } state_;
 };
 
@@ -122,6 +130,7 @@ struct OnlineRun {
   double mean_push_us = 0;     // wall time per Push, mean and worst [us]
   double max_push_us = 0;
   int updates = 0;
+  std::string reference_reason;  // the last refit's (OnlineCalibrator::reference_reason)
 };
 OnlineRun RunOnline(const Recording& rec,
                     const OnlineParams& params,

@@ -492,157 +492,6 @@ void RefuseAngles(const std::string& reason, PipelineResult* result) {
   result->angles = JointAngles{};
 }
 
-// Sensors exchanged (the forearm's signals in sensor 1's columns): the chain reversed is a 2-DoF
-// joint of the same form (j1 and j2 exchanged, delta negated), so the constraint fits as well
-// and no verdict from the IMU signals can tell. The reference angles can: the angles disagree
-// with them, and agree with the sensors exchanged. Then r is refused (true), the reason naming
-// the cause (or the reference's FE and PS columns exchanged, which look the same: the reversed
-// chain's FE is about j2).
-bool SensorsSwapped(const Recording& rec, PipelineResult* result) {
-  PipelineResult& r = *result;
-  const double rms = r.signs.reference_rms_deg;
-  const double exchanged_rms = ExchangedSensorsRms(
-      rec, r.signs, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, r.zero_index);
-  if (std::isnan(exchanged_rms)) return false;
-  char buf[480];
-  std::snprintf(buf,
-                sizeof(buf),
-                "the angles disagree with the reference angles (RMS %.1f deg) but agree with the "
-                "two sensors exchanged (RMS %.1f deg): sensor 1's columns (gyr1, quat1) seem to "
-                "hold the forearm and sensor 2's the upper arm; exchange them (sensor 1 is on the "
-                "upper arm), unless it is the reference's fe_deg and ps_deg that are exchanged "
-                "(the chain reversed looks the same)",
-                rms,
-                exchanged_rms);
-  RefuseAngles(buf, &r);
-  return true;
-}
-
-// Reference angles in radians (ReferenceInRadiansRatio): the zero point came from them, so every
-// angle is off by a constant. Then r is refused (true), the reason naming the cause.
-bool ReferenceInRadians(const Recording& rec, PipelineResult* result) {
-  PipelineResult& r = *result;
-  double angles_std = 0, reference_std = 0;
-  const double ratio = ReferenceInRadiansRatio(rec, r.angles, &angles_std, &reference_std);
-  if (std::isnan(ratio)) return false;
-  char buf[480];
-  std::snprintf(buf,
-                sizeof(buf),
-                "the reference angles look like radians: the angles move %.0f times as much as "
-                "them (FE and PS spread %.1f deg against %.2f), and the zero point came from "
-                "them; elbowcal reads reference angles in degrees (fe_deg, carrying_deg, ps_deg): "
-                "convert them, or leave them out (--no-reference; Python: reference=False)",
-                ratio,
-                angles_std,
-                reference_std);
-  RefuseAngles(buf, &r);
-  return true;
-}
-
-// The reference angles offset in time against the IMUs' (an optical system's clock): the spread
-// (RMS about the mean, FE and PS pooled) of the angles' difference from the reference k samples
-// later, over lags up to kMaxLagS on at most kSamples samples of a constant sample period. lag_s
-// is the best lag where its spread is below a third of lag 0's, else 0.
-struct ReferenceLag {
-  double lag_s = 0;
-  double spread_at_zero_deg = 0, spread_at_lag_deg = 0;
-};
-
-// (dt: the sample period, ConstraintData::uniform_dt_s; 0 where it is not constant: no scan)
-ReferenceLag FindReferenceLag(const Recording& rec, const JointAngles& angles, double dt) {
-  constexpr double kMaxLagS = 2.0;
-  constexpr size_t kSamples = 2000, kLags = 200;
-  ReferenceLag out;
-  const size_t n = rec.size();
-  if (dt <= 0 || n < 10 || angles.fe_deg.size() != n || angles.ps_deg.size() != n) return out;
-  const long max_lag = std::min<long>(std::lround(kMaxLagS / dt), static_cast<long>(n / 4));
-  const long step = std::max(1L, max_lag / static_cast<long>(kLags));
-  const size_t stride = std::max<size_t>(1, (n - 2 * max_lag) / kSamples);
-  auto spread_at = [&](long lag) {
-    double sum[2] = {0, 0}, sum2[2] = {0, 0};
-    size_t count = 0;
-    for (size_t k = max_lag; k + max_lag < n; k += stride) {
-      const size_t j = k + lag;
-      if (!rec.HasReferenceAt(j)) continue;
-      const double d[2] = {Wrap180(angles.fe_deg[k] - rec.ref_fe_deg[j]),
-                           Wrap180(angles.ps_deg[k] - rec.ref_ps_deg[j])};
-      for (int a = 0; a < 2; ++a) sum[a] += d[a], sum2[a] += d[a] * d[a];
-      ++count;
-    }
-    if (count < 10) return std::numeric_limits<double>::infinity();
-    double var = 0;
-    for (int a = 0; a < 2; ++a) var += sum2[a] / count - std::pow(sum[a] / count, 2);
-    return std::sqrt(std::max(0.0, var / 2));
-  };
-  out.spread_at_zero_deg = spread_at(0);
-  long best = 0;
-  double best_spread = out.spread_at_zero_deg;
-  for (long lag = -max_lag; lag <= max_lag; lag += step) {
-    const double v = spread_at(lag);
-    if (v < best_spread) best_spread = v, best = lag;
-  }
-  if (best != 0 && best_spread < out.spread_at_zero_deg / 3) {
-    out.lag_s = best * dt;
-    out.spread_at_lag_deg = best_spread;
-  }
-  return out;
-}
-
-// The angles far from the reference angles (more than kFarDeg RMS, FE and PS pooled, at the signs
-// that agree best) where the checks above found no cause: a reference of another convention
-// (another Euler sequence, its FE and PS columns exchanged), or an answer that is wrong; either
-// way the zero point came from it. Then r is refused (true), the reason naming both (dt: the
-// sample period where it is constant, else 0, for the reference's time offset).
-// (Rigid mounts on real data: 3 to 7 deg; the simulator's sweeps: at most 10 deg.)
-bool FarFromReference(const Recording& rec, double dt, PipelineResult* result) {
-  constexpr double kFarDeg = 20.0;
-  PipelineResult& r = *result;
-  if (!rec.has_reference || !(r.signs.reference_rms_deg > kFarDeg)) return false;
-  double fe = 0, ps = 0;
-  size_t count = 0;
-  for (size_t k = 0; k < rec.size() && k < r.angles.fe_deg.size(); ++k) {
-    if (!rec.HasReferenceAt(k)) continue;
-    fe += std::pow(Wrap180(r.angles.fe_deg[k] - rec.ref_fe_deg[k]), 2);
-    ps += std::pow(Wrap180(r.angles.ps_deg[k] - rec.ref_ps_deg[k]), 2);
-    ++count;
-  }
-  count = std::max<size_t>(count, 1);
-  char buf[720];
-  const ReferenceLag lag = FindReferenceLag(rec, r.angles, dt);
-  if (lag.lag_s != 0) {
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the angles disagree with the reference angles by %.0f deg RMS (FE %.1f, PS "
-                  "%.1f), and the reference angles seem offset in time: against the reference "
-                  "%.2f s %s the disagreement's spread falls from %.1f to %.1f deg (the optical "
-                  "system's clock not the IMUs'?); the zero point came from the reference: align "
-                  "its time column with the IMUs', or leave it out (--no-reference; Python: "
-                  "reference=False)",
-                  r.signs.reference_rms_deg,
-                  std::sqrt(fe / count),
-                  std::sqrt(ps / count),
-                  std::abs(lag.lag_s),
-                  lag.lag_s > 0 ? "later" : "earlier",
-                  lag.spread_at_zero_deg,
-                  lag.spread_at_lag_deg);
-  } else {
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the angles disagree with the reference angles by %.0f deg RMS (FE %.1f, PS "
-                  "%.1f) although the constraint fits: the reference follows another convention "
-                  "than elbowcal's (ISB z-x'-y'' angles in degrees, q_B1B2 = Rz(FE) Rx(carrying) "
-                  "Ry(PS); columns fe_deg, carrying_deg, ps_deg), or the answer is wrong (a "
-                  "heading offset the model does not follow, a sensor that moves on its segment); "
-                  "the zero point came from the reference: check it, or leave it out "
-                  "(--no-reference; Python: reference=False)",
-                  r.signs.reference_rms_deg,
-                  std::sqrt(fe / count),
-                  std::sqrt(ps / count));
-  }
-  RefuseAngles(buf, &r);
-  return true;
-}
-
 // Sensor 2's samples offset in time from sensor 1's (two clocks not synchronized, a logger's
 // buffering): the constraint pairs each sample of sensor 1 with sensor 2's of the same row, and a
 // lag of tens of milliseconds costs degrees. Lags up to kMaxLagS in steps of about 5 ms, on at
@@ -822,13 +671,27 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
   r.zero_index = NearestWithReference(*src, ZeroIndexOf(rec, params));
   r.signs = ResolveAxisSigns(
       *src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, r.zero_index);
-  if (SensorsSwapped(*src, &r)) return r;
+  if (const std::string why = ExchangedSensorsReason(*src,
+                                                     r.signs,
+                                                     r.calibration.j1_S1,
+                                                     r.calibration.j2_S2,
+                                                     r.heading.delta_rad,
+                                                     r.zero_index);
+      !why.empty()) {
+    RefuseAngles(why, &r);
+    return r;
+  }
   r.calibration.j1_S1 *= r.signs.s1;
   r.calibration.j2_S2 *= r.signs.s2;
   r.calibration.carrying_angle_deg *= r.signs.s1 * r.signs.s2;
   r.angles = ComputeJointAngles(
       *src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, true, r.zero_index);
-  if (ReferenceInRadians(*src, &r) || FarFromReference(*src, d.uniform_dt_s, &r)) return r;
+  if (const std::string why =
+          ReferenceMistakeReason(*src, r.angles, r.signs.reference_rms_deg, d.uniform_dt_s);
+      !why.empty()) {
+    RefuseAngles(why, &r);
+    return r;
+  }
   r.calibration.axis_spread = AxisSpreadOf(d,
                                            r.calibration.j1_S1,
                                            r.calibration.j2_S2,

@@ -184,11 +184,13 @@ py::tuple PySimulate(const std::string& path,
   return py::make_tuple(RecordingToDict(sim.recording), TruthToJson(sim.truth, sc));
 }
 
-py::dict EstimateToDict(const OnlineEstimate& e) {
+py::dict EstimateToDict(const OnlineEstimate& e, const std::string& reference_reason) {
   py::dict d;
   d["ready"] = e.ready;
   d["identifiable"] = e.identifiable;
-  d["sensors_exchanged"] = e.sensors_exchanged;    // the window's reference angles say so
+  d["sensors_exchanged"] = e.sensors_exchanged;  // the window's reference angles say so
+  // the window's reference angles name a mistake (the exchange, radians, a clock offset, ...)
+  d["reference_reason"] = e.reference_mistake ? reference_reason : std::string();
   d["axis_spread_deg"] = e.axis_spread.max_deg();  // of the last refit's window
   d["updated"] = e.updated;
   d["j1"] = Rows(std::vector<Eigen::Vector3d>{e.j1_S1}).attr("reshape")(3);
@@ -260,9 +262,9 @@ class PyOnline {
       s.ref_fe_deg = *fe_deg, s.ref_carrying_deg = *carrying_deg, s.ref_ps_deg = *ps_deg;
     }
     last_ = cal_->Push(s);
-    return EstimateToDict(last_);
+    return EstimateToDict(last_, cal_->reference_reason());
   }
-  py::dict estimate() const { return EstimateToDict(last_); }
+  py::dict estimate() const { return EstimateToDict(last_, cal_->reference_reason()); }
   void Reset() {
     cal_->Reset();
     last_ = OnlineEstimate{};

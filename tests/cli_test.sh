@@ -364,6 +364,13 @@ check "reference angles in radians: the reason names them" grep -q "reference an
 check "reference angles in radians: no result written" test ! -e "$dir/refrad.json"
 "$bin" calibrate "$dir/refrad.csv" --no-reference --out "$dir/refrad.json" > /dev/null 2>&1
 check "reference angles in radians: answered with --no-reference" test $? -eq 0
+"$bin" calibrate "$dir/refrad.csv" --online --out "$dir/refrad_on.json" 2> "$dir/refrad_on.err" > /dev/null
+check "reference angles in radians online: exit 3" test $? -eq 3
+check "reference angles in radians online: the reason names them" grep -q "reference angles look like radians" "$dir/refrad_on.err"
+check "reference angles in radians online: one line" test "$(wc -l < "$dir/refrad_on.err")" -eq 1
+check "reference angles in radians online: no result written" test ! -e "$dir/refrad_on.json"
+"$bin" calibrate "$dir/refrad.csv" --online --no-reference --out "$dir/refrad_on.json" > /dev/null 2>&1
+check "reference angles in radians online: answered with --no-reference" test $? -eq 0
 
 # --sensor2-lag: whole samples only; on synchronized data a lag is found and named
 "$bin" calibrate "$dir/rec.csv" --sensor2-lag 0.015 --out "$dir/lag.json" 2> "$dir/lag.err" > /dev/null

@@ -303,6 +303,45 @@ TEST(OnlineTest, ExchangedSensorsAreNotReady) {
   }
 }
 
+// the reference angles' other mistakes, as offline (ScreeningTest.ReferenceAnglesInRadiansAreNamed,
+// ScreeningTest.ReferenceFarFromTheAnglesIsRefused): in radians, or 0.5 s ahead of the IMUs (an
+// optical system's clock). Before, the online estimate was ready with every angle off by the
+// zero point's error; now no window is ready, and the reason names the mistake.
+TEST(OnlineTest, ReferenceMistakesAreNotReady) {
+  const Recording rec = Simulate(DefaultScenario()).recording;
+  const CalibrationResult offline = Calibrate(rec);
+  Recording radians = rec, ahead = rec;
+  for (size_t k = 0; k < rec.size(); ++k) {
+    radians.ref_fe_deg[k] *= kDegToRad;
+    radians.ref_carrying_deg[k] *= kDegToRad;
+    radians.ref_ps_deg[k] *= kDegToRad;
+  }
+  const size_t shift = std::lround(0.5 * rec.rate_hz());
+  for (size_t k = 0; k < rec.size(); ++k) {
+    const size_t j = std::min(rec.size() - 1, k + shift);
+    ahead.ref_fe_deg[k] = rec.ref_fe_deg[j];
+    ahead.ref_carrying_deg[k] = rec.ref_carrying_deg[j];
+    ahead.ref_ps_deg[k] = rec.ref_ps_deg[j];
+  }
+  const OnlineRun right = RunOnline(rec, OnlineParams{}, offline.j1_S1, offline.j2_S2);
+  EXPECT_TRUE(right.estimates.back().ready);
+  EXPECT_FALSE(right.estimates.back().reference_mistake);
+  EXPECT_EQ(right.reference_reason, "");
+  const struct {
+    const Recording* rec;
+    const char* reason;
+  } cases[] = {{&radians, "look like radians"}, {&ahead, "0.50 s earlier"}};
+  for (const auto& c : cases) {
+    const OnlineRun run = RunOnline(*c.rec, OnlineParams{}, offline.j1_S1, offline.j2_S2);
+    size_t ready = 0;
+    for (const OnlineEstimate& e : run.estimates) ready += e.ready;
+    EXPECT_EQ(ready, 0u) << c.reason;
+    EXPECT_TRUE(run.estimates.back().reference_mistake) << c.reason;
+    EXPECT_FALSE(run.estimates.back().sensors_exchanged) << c.reason;
+    EXPECT_NE(run.reference_reason.find(c.reason), std::string::npos) << run.reference_reason;
+  }
+}
+
 // the offline verdict's axis spread on each window: rigid mounts are ready with a spread of a few
 // tenths of a degree; a loose mount (2 deg RMS, seed 2: its windows pass the other checks) is not
 // ready where its axes spread beyond the limit, and no ready estimate has a spread above it

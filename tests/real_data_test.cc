@@ -469,26 +469,36 @@ TEST(ScreeningTest, ReferenceAnglesInRadiansAreNamed) {
 // reference angles far from the angles (more than 20 deg RMS) where no other check names a cause:
 // refused, as the zero point came from them. A reference 0.5 s ahead of the IMUs (an optical
 // system's clock) was answered with exit 0 and the zero point of the wrong pose; now the lag is
-// named. Another convention (here FE doubled) gets the general reason. The reference's FE and PS
+// named, as for 0.3 s (15 deg RMS, but the disagreement's spread, 11.6 deg, falls to 0.3 at the
+// lag). Another convention (here FE doubled) gets the general reason. The reference's FE and PS
 // columns exchanged look like the sensors exchanged (the reversed chain), which the reason says.
 TEST(ScreeningTest, ReferenceFarFromTheAnglesIsRefused) {
   Scenario sc = DefaultScenario();
   const Recording rec = Simulate(sc).recording;
   ASSERT_TRUE(RunPipeline(rec).calibration.usable());
-  constexpr size_t kShift = 50;  // 0.5 s at 100 Hz
-  std::vector<size_t> rows;
-  for (size_t k = 0; k + kShift < rec.size(); ++k) rows.push_back(k);
-  Recording ahead = rec.Select(rows);
-  for (size_t k = 0; k < ahead.size(); ++k) {
-    ahead.ref_fe_deg[k] = rec.ref_fe_deg[k + kShift];
-    ahead.ref_carrying_deg[k] = rec.ref_carrying_deg[k + kShift];
-    ahead.ref_ps_deg[k] = rec.ref_ps_deg[k + kShift];
+  // the reference `shift` samples ahead (at 100 Hz): 0.5 s disagrees by 27 deg RMS, 0.3 s by 15
+  // (its spread 11.6 deg, above the 10 deg at which a lag is looked for), 0.1 s is answered
+  auto ahead_by = [&](size_t shift) {
+    std::vector<size_t> rows;
+    for (size_t k = 0; k + shift < rec.size(); ++k) rows.push_back(k);
+    Recording ahead = rec.Select(rows);
+    for (size_t k = 0; k < ahead.size(); ++k) {
+      ahead.ref_fe_deg[k] = rec.ref_fe_deg[k + shift];
+      ahead.ref_carrying_deg[k] = rec.ref_carrying_deg[k + shift];
+      ahead.ref_ps_deg[k] = rec.ref_ps_deg[k + shift];
+    }
+    return RunPipeline(ahead);
+  };
+  for (const auto& [shift, lag] :
+       {std::pair<size_t, const char*>{50, "0.50 s earlier"}, {30, "0.30 s earlier"}}) {
+    const PipelineResult r = ahead_by(shift);
+    EXPECT_FALSE(r.calibration.identifiable) << lag;
+    EXPECT_NE(r.calibration.reason.find("offset in time"), std::string::npos)
+        << r.calibration.reason;
+    EXPECT_NE(r.calibration.reason.find(lag), std::string::npos) << r.calibration.reason;
+    EXPECT_TRUE(r.angles.fe_deg.empty()) << lag;
   }
-  const PipelineResult r = RunPipeline(ahead);
-  EXPECT_FALSE(r.calibration.identifiable);
-  EXPECT_NE(r.calibration.reason.find("offset in time"), std::string::npos) << r.calibration.reason;
-  EXPECT_NE(r.calibration.reason.find("0.50 s earlier"), std::string::npos) << r.calibration.reason;
-  EXPECT_TRUE(r.angles.fe_deg.empty());
+  EXPECT_TRUE(ahead_by(10).calibration.usable());
 
   Recording doubled = rec;
   for (double& x : doubled.ref_fe_deg) x *= 2;

@@ -135,8 +135,10 @@ class OnlineCalibrator:
 
     @property
     def estimate(self):
-        """ready, identifiable, sensors_exchanged, axis_spread_deg, updated, j1, j2, delta_deg,
-        fe_deg, carrying_deg, ps_deg, zeroed_from_reference of the last push."""
+        """ready, identifiable, sensors_exchanged, reference_reason (the window's reference angles
+        name a mistake: the exchange, radians, a clock offset; "" if none), axis_spread_deg,
+        updated, j1, j2, delta_deg, fe_deg, carrying_deg, ps_deg, zeroed_from_reference of the
+        last push."""
         return self._impl.estimate
 
     @property

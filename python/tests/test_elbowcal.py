@@ -186,6 +186,25 @@ def test_online_names_exchanged_sensors():
         ready += est["ready"]
     assert ready == 0
     assert est["sensors_exchanged"] is True
+    assert "two sensors exchanged" in est["reference_reason"]
+
+
+def test_online_names_reference_angles_in_radians():
+    # reference angles in radians where degrees are read: never ready, the reason names them
+    rec, _ = elbowcal.simulate({})
+    cal = elbowcal.OnlineCalibrator()
+    ready = 0
+    for k in range(len(rec["t"])):
+        est = cal.push(rec["t"][k], rec["gyr1"][k], rec["gyr2"][k], rec["quat1"][k],
+                       rec["quat2"][k], fe_deg=np.radians(rec["fe_deg"][k]),
+                       carrying_deg=np.radians(rec["carrying_deg"][k]),
+                       ps_deg=np.radians(rec["ps_deg"][k]))
+        ready += est["ready"]
+    assert ready == 0
+    assert est["sensors_exchanged"] is False
+    assert "look like radians" in est["reference_reason"]
+    cal.reset()
+    assert cal.estimate["reference_reason"] == ""
 
 
 def test_sensors_offset_in_time_are_named_and_paired():
