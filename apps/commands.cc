@@ -389,6 +389,20 @@ int RunCalibrate() {
             : fmt::format("; fusion bridged those up to {:.1f} s and restarted after longer ones",
                           kLongTimeGapS));
   }
+  for (int i = 0; i < 2; ++i) {
+    const int lag = r.screening.quat_lag_samples[i];
+    if (lag == 0) continue;
+    fmt::print(
+        "aligned       sensor {}'s quaternions were {:.0f} ms ({} samples) {} its gyro: taken from "
+        "the rows that far {} (gyro vs orientation mismatch {:.3f} -> {:.3f})\n",
+        i + 1,
+        1e3 * std::abs(lag) / rec.rate_hz(),
+        std::abs(lag),
+        lag > 0 ? "behind" : "ahead of",
+        lag > 0 ? "later" : "earlier",
+        r.screening.quat_lag_mismatch[i][0],
+        r.screening.quat_lag_mismatch[i][1]);
+  }
   if (!r.screening.spike_samples.empty())
     fmt::print("despiked      {} gyro samples (first: sample {}, t = {:.3f} s)\n",
                r.screening.spike_samples.size(),

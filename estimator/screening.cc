@@ -7,6 +7,7 @@
 
 #include "common/rotation.h"
 #include "common/stats.h"
+#include "estimator/joint_constraint.h"
 
 namespace elbowcal {
 namespace {
@@ -53,6 +54,7 @@ void ScreeningParams::Validate() const {
   if (!(max_rate_mismatch > 0)) fail("max_rate_mismatch", "must be > 0");
   if (!(moving_rate_rad_s >= 0)) fail("moving_rate_rad_s", "must be >= 0");
   if (!(interval_s >= 0)) fail("interval_s", "must be >= 0");
+  if (!(max_quat_lag_s >= 0)) fail("max_quat_lag_s", "must be >= 0");
 }
 
 // rotation vector of a unit quaternion (the shorter way round)
@@ -176,6 +178,69 @@ double MismatchOverIntervals(const std::vector<double>& t,
   return best;
 }
 
+// The quaternions' lag behind the gyro in samples (negative: ahead): MismatchWithStride with the
+// gyro shifted, over at most kSamples samples, for lags up to p.max_quat_lag_s; the lag where
+// the mismatch falls below two thirds of lag 0's and below a quarter, else 0. mismatch[0], [1]: at
+// lag 0 and at the lag (-1: not judged).
+int QuaternionLag(const std::vector<double>& t,
+                  const std::vector<Eigen::Vector3d>& w,
+                  const std::vector<Eigen::Quaterniond>& q,
+                  const ScreeningParams& p,
+                  double mismatch[2]) {
+  constexpr size_t kSamples = 20000;
+  constexpr double kLimit = 0.25;
+  mismatch[0] = mismatch[1] = -1;
+  const double dt = UniformSpacing(t);
+  if (dt <= 0) return 0;
+  const long max_lag = std::lround(p.max_quat_lag_s / dt);
+  const size_t n = std::min(t.size(), kSamples);
+  if (max_lag < 1 || n < static_cast<size_t>(4 * max_lag + 2)) return 0;
+  // the samples [max_lag, n - max_lag), their gyro taken `lag` rows later
+  const std::vector<double> ts(t.begin() + max_lag, t.begin() + (n - max_lag));
+  const std::vector<Eigen::Quaterniond> qs(q.begin() + max_lag, q.begin() + (n - max_lag));
+  std::vector<Eigen::Vector3d> ws(ts.size());
+  auto at = [&](long lag) {
+    for (size_t k = 0; k < ws.size(); ++k) ws[k] = w[k + max_lag + lag];
+    return MismatchWithStride(ts, ws, qs, p, 1, 0.0);
+  };
+  mismatch[0] = at(0);
+  if (!(mismatch[0] > 0)) return 0;
+  long best = 0;
+  double best_mismatch = mismatch[0];
+  for (long lag = -max_lag; lag <= max_lag; ++lag) {
+    if (lag == 0) continue;
+    const double m = at(lag);
+    if (m >= 0 && m < best_mismatch) best_mismatch = m, best = lag;
+  }
+  if (best == 0 || !(best_mismatch < 2.0 / 3 * mismatch[0]) || !(best_mismatch < kLimit)) return 0;
+  mismatch[1] = best_mismatch;
+  // the gyro `best` rows later matches the quaternion: the quaternions are `-best` rows behind
+  return static_cast<int>(-best);
+}
+
+// q[k] taken from row k + lag (the quaternions lag rows behind their gyro); the rows beyond
+// either end continued from the last one there by the gyro's rotation (trapezoidal rates)
+void AlignQuaternions(const std::vector<double>& t,
+                      const std::vector<Eigen::Vector3d>& w,
+                      int lag,
+                      std::vector<Eigen::Quaterniond>* q) {
+  const long n = static_cast<long>(q->size());
+  if (lag == 0 || std::abs(lag) >= n) return;
+  std::vector<Eigen::Quaterniond> out(n);
+  auto turn = [&](long from, long to) {  // the gyro's rotation from row `from` to row `to`
+    const Eigen::Vector3d rate = 0.5 * (w[from] + w[to]);
+    const double angle = rate.norm() * (t[to] - t[from]);  // negative going back
+    return Eigen::Quaterniond(Eigen::AngleAxisd(
+        angle, rate.norm() > 0 ? Eigen::Vector3d(rate.normalized()) : Eigen::Vector3d::UnitX()));
+  };
+  for (long k = 0; k < n; ++k)
+    if (k + lag >= 0 && k + lag < n) out[k] = (*q)[k + lag];
+  for (long k = n - lag; k < n && lag > 0; ++k) out[k] = (out[k - 1] * turn(k - 1, k)).normalized();
+  for (long k = -lag - 1; k >= 0 && lag < 0; --k)
+    out[k] = (out[k + 1] * turn(k + 1, k)).normalized();
+  *q = std::move(out);
+}
+
 void SortUnique(std::vector<size_t>* v) {
   std::sort(v->begin(), v->end());
   v->erase(std::unique(v->begin(), v->end()), v->end());
@@ -208,8 +273,12 @@ ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) 
   }
   if (!p.check_conventions) return out;
 
-  const std::vector<Eigen::Quaterniond>* q[2] = {&r.q_E1S1, &r.q_E2S2};
+  std::vector<Eigen::Quaterniond>* q[2] = {&r.q_E1S1, &r.q_E2S2};
   const std::vector<Eigen::Vector3d>* w[2] = {&r.w_S1, &r.w_S2};
+  for (int s = 0; s < 2 && p.align_quaternions; ++s) {
+    out.quat_lag_samples[s] = QuaternionLag(r.t_s, *w[s], *q[s], p, out.quat_lag_mismatch[s]);
+    AlignQuaternions(r.t_s, *w[s], out.quat_lag_samples[s], q[s]);
+  }
   for (int s = 0; s < 2; ++s) out.rate_mismatch[s] = MismatchOverIntervals(r.t_s, *w[s], *q[s], p);
   const bool bad[2] = {out.rate_mismatch[0] > p.max_rate_mismatch,
                        out.rate_mismatch[1] > p.max_rate_mismatch};

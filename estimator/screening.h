@@ -27,6 +27,12 @@
 // is large the recording breaks the conventions (README) or the two were not recorded together; the
 // check then tries the usual mistakes (quaternions stored x, y, z, w; the conjugate, i.e.
 // earth-to-sensor; gyro in deg/s) and names the one that fits.
+//
+// Quaternions behind (or ahead of) their own gyro: an on-sensor filter's output delayed by its
+// latency, or a logger that stamps the two streams apart. The same mismatch with the gyro shifted
+// by up to max_quat_lag_s, in whole samples of a uniform time column: where one shift lowers it
+// to two thirds or less (and below a quarter), each quaternion is taken from the row that lag
+// away, the rows beyond the end continued with the gyro's rotation, and the lag is reported.
 #pragma once
 
 #include <string>
@@ -47,6 +53,8 @@ struct ScreeningParams {
   double interval_s = 0.1;         // the comparison's interval (at least one sample) [s]
   double moving_rate_rad_s = 0.2;  // intervals turning faster than this on average are compared
   size_t min_moving_samples = 20;  // fewer moving intervals: the check is skipped
+  bool align_quaternions = true;   // quaternions behind their gyro are aligned with it
+  double max_quat_lag_s = 0.1;     // the largest lag looked for [s]
 
   void Validate() const;  // throws std::invalid_argument naming the field
 };
@@ -58,6 +66,10 @@ struct ScreeningResult {
   std::vector<TimeGap> gaps;          // samples missing in the time column (reported only)
   // median relative gyro vs orientation mismatch of each sensor, as given (-1: not judged)
   double rate_mismatch[2] = {-1, -1};
+  // each sensor's quaternions behind their gyro by this many samples (negative: ahead), as given;
+  // nonzero: aligned in recording
+  int quat_lag_samples[2] = {0, 0};
+  double quat_lag_mismatch[2][2] = {{-1, -1}, {-1, -1}};  // the mismatch at lag 0 and at it
   bool conventions_ok = true;
   std::string reason;  // when !conventions_ok: what disagrees and the likely convention mistake
 };

@@ -51,6 +51,11 @@ std::string PipelineResultToJson(const PipelineResult& r,
   j["relative_residual"] = JsonNumber(c.relative_residual);
   j["axis_spread_deg"] = AxisSpreadToJson(c.axis_spread);
   j["rate_mismatch"] = JsonArray(r.screening.rate_mismatch, 2);
+  // each sensor's quaternions behind their gyro, aligned before the calibration [s]
+  auto lag_s = [&](int i) {
+    return std::round(1e6 * r.screening.quat_lag_samples[i] / rec.rate_hz()) / 1e6;
+  };
+  j["quat_lag_s"] = {lag_s(0), lag_s(1)};
   j["despiked_samples"] = r.screening.spike_samples;
   j["held_samples"] = r.screening.held_samples;
   ordered_json gaps = ordered_json::array();

@@ -341,6 +341,26 @@ check "exchanged sensors online: the reason names them" grep -q "two sensors exc
 check "exchanged sensors online: one line" test "$(wc -l < "$dir/swap_on.err")" -eq 1
 check "exchanged sensors online: no result written" test ! -e "$dir/swap_on.json"
 
+# sensor 2's quaternions 5 rows (50 ms at 100 Hz) behind its gyro: found and aligned
+python3 - "$dir/rec.csv" "$dir/qlag.csv" <<'PY'
+import sys
+lines = open(sys.argv[1]).read().splitlines()
+head = [l for l in lines if l.startswith('#') or l.startswith('t,')]
+rows = [l.split(',') for l in lines if not (l.startswith('#') or l.startswith('t,'))]
+names = head[-1].split(',')
+quat2 = [i for i, n in enumerate(names) if n.startswith('quat2_')]
+out = []
+for k, p in enumerate(rows):
+    q = rows[max(0, k - 5)]
+    out.append(','.join(q[i] if i in quat2 else v for i, v in enumerate(p)))
+open(sys.argv[2], 'w').write('\n'.join(head + out) + '\n')
+PY
+"$bin" calibrate "$dir/qlag.csv" --out "$dir/qlag.json" > "$dir/qlag.out" 2>&1
+check "quaternions behind their gyro: exit 0" test $? -eq 0
+check "quaternions behind their gyro: the lag is named" grep -q "sensor 2's quaternions were 50 ms (5 samples) behind its gyro" "$dir/qlag.out"
+check "quaternions behind their gyro: quat_lag_s in the JSON" python3 -c "
+import json,sys; j=json.load(open('$dir/qlag.json')); sys.exit(0 if j['quat_lag_s']==[0.0, 0.05] else 1)"
+
 # reference angles in radians where degrees are read: the zero point would come from them
 python3 - "$dir/rec.csv" "$dir/refrad.csv" <<'PY'
 import math, sys

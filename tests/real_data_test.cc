@@ -515,6 +515,48 @@ TEST(ScreeningTest, ReferenceFarFromTheAnglesIsRefused) {
       << c.calibration.reason;
 }
 
+// Quaternions behind their own gyro (an on-sensor filter's latency, a logger that stamps the
+// streams apart): on the default pick-and-place, 20 ms on both sensors moved j1 by 1.1 deg and
+// 50 ms on sensor 2 the axes by about 2 deg (carrying angle 16.2 instead of 11.7 deg), with an
+// identifiable verdict. Now the lag is found from each sensor's own gyro and quaternions and they
+// are aligned: the answer of the synchronized data. Quaternions ahead of the gyro, likewise;
+// synchronized ones are left as they are.
+TEST(ScreeningTest, QuaternionsBehindTheirGyroAreAligned) {
+  const Recording rec = Simulate(DefaultScenario()).recording;
+  const PipelineResult right = RunPipeline(rec);
+  ASSERT_TRUE(right.calibration.usable());
+  EXPECT_EQ(right.screening.quat_lag_samples[0], 0);
+  EXPECT_EQ(right.screening.quat_lag_samples[1], 0);
+  // quaternion row k holds the orientation of row k - lag (the first rows repeat row 0)
+  auto behind = [&](int lag1, int lag2) {
+    Recording out = rec;
+    for (size_t k = 0; k < rec.size(); ++k) {
+      out.q_E1S1[k] = rec.q_E1S1[std::clamp<long>(static_cast<long>(k) - lag1, 0, rec.size() - 1)];
+      out.q_E2S2[k] = rec.q_E2S2[std::clamp<long>(static_cast<long>(k) - lag2, 0, rec.size() - 1)];
+    }
+    return out;
+  };
+  for (const auto& [lag1, lag2] : {std::pair{2, 5}, std::pair{0, -3}}) {
+    const Recording shifted = behind(lag1, lag2);
+    ScreeningParams off;
+    off.align_quaternions = false;
+    PipelineParams before;
+    before.screening = off;
+    const PipelineResult was = RunPipeline(shifted, before);
+    const PipelineResult r = RunPipeline(shifted);
+    ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
+    EXPECT_EQ(r.screening.quat_lag_samples[0], lag1);
+    EXPECT_EQ(r.screening.quat_lag_samples[1], lag2);
+    const double j1 = AngleBetweenAxes(r.calibration.j1_S1, right.calibration.j1_S1, true),
+                 j2 = AngleBetweenAxes(r.calibration.j2_S2, right.calibration.j2_S2, true);
+    EXPECT_LT(std::max(j1, j2) * kRadToDeg, 0.05) << lag1 << " " << lag2;
+    // (without the alignment: 1 to 2 deg)
+    const double w1 = AngleBetweenAxes(was.calibration.j1_S1, right.calibration.j1_S1, true),
+                 w2 = AngleBetweenAxes(was.calibration.j2_S2, right.calibration.j2_S2, true);
+    EXPECT_GT(std::max(w1, w2) * kRadToDeg, 0.5) << lag1 << " " << lag2;
+  }
+}
+
 // two clocks not synchronized: sensor 2's samples 20 ms late (two rows at 100 Hz). The answer was
 // identifiable with FE / PS errors of 2.2 / 2.4 deg RMS (10 ms: 1.3 / 1.4), at 50 ms refused for
 // its axis spread, the reason naming loose mounts. Now refused naming the offset and the option
