@@ -67,6 +67,16 @@ Eigen::Vector3d Log(Eigen::Quaterniond q) {
 
 namespace {
 
+// the gyro's rotation from sample j to j + 1 (the trapezoidal rate), in S coordinates at j
+Eigen::Quaterniond GyroStep(const std::vector<double>& t,
+                            const std::vector<Eigen::Vector3d>& w,
+                            size_t j) {
+  const Eigen::Vector3d rate = 0.5 * (w[j] + w[j + 1]);
+  const double angle = rate.norm() * (t[j + 1] - t[j]);
+  return Eigen::Quaterniond(Eigen::AngleAxisd(
+      angle, angle > 0 ? Eigen::Vector3d(rate.normalized()) : Eigen::Vector3d::UnitX()));
+}
+
 // RateMismatch over intervals that start every 1 / stride_divisor of an interval; an interval is
 // moving when it turns by more than min_rotation_rad (<= 0: p.moving_rate_rad_s over its span)
 double MismatchWithStride(const std::vector<double>& t,
@@ -87,16 +97,6 @@ double MismatchWithStride(const std::vector<double>& t,
   const size_t stride = std::max<size_t>(1, m / stride_divisor);
   for (size_t k = 0; k + m < n; k += stride) {
     if (!(t[k + m] > t[k])) continue;
-    // the gyro's rotation over the interval (trapezoidal rates), in S coordinates at k
-    Eigen::Quaterniond dq_gyro = Eigen::Quaterniond::Identity();
-    for (size_t j = k; j < k + m; ++j) {
-      const Eigen::Vector3d rate = 0.5 * (w[j] + w[j + 1]);
-      const double angle = rate.norm() * (t[j + 1] - t[j]);
-      dq_gyro =
-          dq_gyro *
-          Eigen::Quaterniond(Eigen::AngleAxisd(
-              angle, angle > 0 ? Eigen::Vector3d(rate.normalized()) : Eigen::Vector3d::UnitX()));
-    }
     // a heading offset that changes (magnetic disturbances) turns the orientation about the
     // vertical without the gyro: only the rotations' horizontal parts are compared
     const Eigen::Vector3d up = (q[k].conjugate() * Eigen::Vector3d::UnitZ()).normalized();
@@ -104,6 +104,9 @@ double MismatchWithStride(const std::vector<double>& t,
       return Eigen::Vector3d(v - v.dot(up) * up);
     };
     const double span = t[k + m] - t[k];
+    // the gyro's rotation over the interval, in S coordinates at k
+    Eigen::Quaterniond dq_gyro = Eigen::Quaterniond::Identity();
+    for (size_t j = k; j < k + m; ++j) dq_gyro = dq_gyro * GyroStep(t, w, j);
     const Eigen::Vector3d rg = horizontal(Log(dq_gyro));
     if (rg.norm() < (min_rotation_rad > 0 ? min_rotation_rad : p.moving_rate_rad_s * span))
       continue;
@@ -178,10 +181,11 @@ double MismatchOverIntervals(const std::vector<double>& t,
   return best;
 }
 
-// The quaternions' lag behind the gyro in samples (negative: ahead): MismatchWithStride with the
-// gyro shifted, over at most kSamples samples, for lags up to p.max_quat_lag_s; the lag where
-// the mismatch falls below two thirds of lag 0's and below a quarter, else 0. mismatch[0], [1]: at
-// lag 0 and at the lag (-1: not judged).
+// The quaternions' lag behind the gyro in samples (negative: ahead): MismatchWithStride's
+// mismatch (consecutive intervals of p.interval_s) with the gyro shifted, over at most kSamples
+// samples, for lags up to p.max_quat_lag_s; the lag where the mismatch falls below two thirds of
+// lag 0's and below a quarter, else 0. mismatch[0], [1]: at lag 0 and at the lag (-1: not
+// judged).
 int QuaternionLag(const std::vector<double>& t,
                   const std::vector<Eigen::Vector3d>& w,
                   const std::vector<Eigen::Quaterniond>& q,
@@ -194,14 +198,41 @@ int QuaternionLag(const std::vector<double>& t,
   if (dt <= 0) return 0;
   const long max_lag = std::lround(p.max_quat_lag_s / dt);
   const size_t n = std::min(t.size(), kSamples);
-  if (max_lag < 1 || n < static_cast<size_t>(4 * max_lag + 2)) return 0;
-  // the samples [max_lag, n - max_lag), their gyro taken `lag` rows later
-  const std::vector<double> ts(t.begin() + max_lag, t.begin() + (n - max_lag));
-  const std::vector<Eigen::Quaterniond> qs(q.begin() + max_lag, q.begin() + (n - max_lag));
-  std::vector<Eigen::Vector3d> ws(ts.size());
+  const size_t m = std::max<size_t>(1, std::lround(p.interval_s / dt));
+  if (max_lag < 1 || n < 2 * max_lag + m + 2) return 0;
+  // the gyro's rotation over [j, j + m] from every sample j, shared by the lags; the
+  // orientations' over consecutive intervals [k, k + m] of the samples [max_lag, n - max_lag)
+  std::vector<Eigen::Vector3d> gyro(n - m);
+  std::vector<Eigen::Quaterniond> steps(n - 1);
+  for (size_t j = 0; j + 1 < n; ++j) steps[j] = GyroStep(t, w, j);
+  for (size_t j = 0; j + m < n; ++j) {
+    Eigen::Quaterniond dq = steps[j];
+    for (size_t i = j + 1; i < j + m; ++i) dq = dq * steps[i];
+    gyro[j] = Log(dq);
+  }
+  struct Interval {
+    size_t k;
+    Eigen::Vector3d up, rq;  // the vertical and the orientations' horizontal rotation, S at k
+  };
+  std::vector<Interval> intervals;
+  for (size_t k = max_lag; k + m + max_lag < n; k += m) {
+    const Eigen::Vector3d up = (q[k].conjugate() * Eigen::Vector3d::UnitZ()).normalized();
+    const Eigen::Vector3d rq = Log(q[k].conjugate() * q[k + m]);
+    intervals.push_back({k, up, rq - rq.dot(up) * up});
+  }
+  std::vector<double> err, mag;
   auto at = [&](long lag) {
-    for (size_t k = 0; k < ws.size(); ++k) ws[k] = w[k + max_lag + lag];
-    return MismatchWithStride(ts, ws, qs, p, 1, 0.0);
+    err.clear();
+    mag.clear();
+    for (const Interval& i : intervals) {
+      const Eigen::Vector3d& g = gyro[i.k + lag];
+      const Eigen::Vector3d rg = g - g.dot(i.up) * i.up;
+      if (rg.norm() < p.moving_rate_rad_s * m * dt) continue;
+      err.push_back((i.rq - rg).norm());
+      mag.push_back(rg.norm());
+    }
+    if (err.size() < p.min_moving_samples) return -1.0;
+    return Median(err) / std::max(Median(mag), 1e-300);
   };
   mismatch[0] = at(0);
   if (!(mismatch[0] > 0)) return 0;
@@ -209,8 +240,8 @@ int QuaternionLag(const std::vector<double>& t,
   double best_mismatch = mismatch[0];
   for (long lag = -max_lag; lag <= max_lag; ++lag) {
     if (lag == 0) continue;
-    const double m = at(lag);
-    if (m >= 0 && m < best_mismatch) best_mismatch = m, best = lag;
+    const double v = at(lag);
+    if (v >= 0 && v < best_mismatch) best_mismatch = v, best = lag;
   }
   if (best == 0 || !(best_mismatch < 2.0 / 3 * mismatch[0]) || !(best_mismatch < kLimit)) return 0;
   mismatch[1] = best_mismatch;
