@@ -1073,9 +1073,11 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
                        from_run ? &lin : nullptr,
                        m.q == 0 ? 1e-12 : 1e2);
   };
-  // the current fit on the window: the whole recording's run, or a window's run from it
-  auto current_on = [&](const Window& w, int iterations) {
-    return w.whole ? run : run_on(w, run.x, path.jump, iterations, true);
+  // the current fit's cost on the window [nats, at run.sigma2]: the whole recording's run, or a
+  // window's run from it
+  auto current_nats = [&](const Window& w, int iterations) {
+    return w.whole ? run.Nats(run.sigma2)
+                   : run_on(w, run.x, path.jump, iterations, true).Nats(run.sigma2);
   };
   bool refit = false;  // a window's change was accepted: the whole recording is fitted again
   // a window's run replaces the fit: the whole run, or on the window's inner half (the states
@@ -1114,17 +1116,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
       for (size_t i = first; i <= last; ++i) without[i] = false;
       const Window w = window_of(first, last);
       SmootherRun trial = run_on(w, run.x, without, 2, true);
-      const SmootherRun current = current_on(w, 2);
-      if (getenv("DBGJ"))
-        fprintf(stderr,
-                "pay q=%g t=%.2f [%zu %zu] whole=%d dnats=%.2f\n",
-                m.q,
-                b.t[first],
-                w.lo,
-                w.hi,
-                (int)w.whole,
-                trial.Nats(run.sigma2) - current.Nats(run.sigma2));
-      if (trial.Nats(run.sigma2) - current.Nats(run.sigma2) < p.path_jump_cost) {
+      if (trial.Nats(run.sigma2) - current_nats(w, 2) < p.path_jump_cost) {
         path.jump = without;
         accept(w, std::move(trial));
       }
@@ -1185,8 +1177,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
       if (excursion > std::abs(step)) {
         accept(w, std::move(straight));
       } else {
-        const SmootherRun current = current_on(w, -1);
-        if (straight.Nats(run.sigma2) < current.Nats(run.sigma2)) accept(w, std::move(straight));
+        if (straight.Nats(run.sigma2) < current_nats(w, -1)) accept(w, std::move(straight));
       }
     }
     if (refit)
