@@ -393,11 +393,12 @@ int RunCalibrate() {
     const int lag = r.screening.quat_lag_samples[i];
     if (lag == 0) continue;
     fmt::print(
-        "aligned       sensor {}'s quaternions were {:.0f} ms ({} samples) {} its gyro: taken from "
-        "the rows that far {} (gyro vs orientation mismatch {:.3f} -> {:.3f})\n",
+        "aligned       sensor {}'s quaternions were {:.0f} ms ({} sample{}) {} its gyro: taken "
+        "from the rows that far {} (gyro vs orientation mismatch {:.3f} -> {:.3f})\n",
         i + 1,
         1e3 * std::abs(lag) / rec.rate_hz(),
         std::abs(lag),
+        std::abs(lag) == 1 ? "" : "s",
         lag > 0 ? "behind" : "ahead of",
         lag > 0 ? "later" : "earlier",
         r.screening.quat_lag_mismatch[i][0],
