@@ -140,8 +140,13 @@ int RunSimulate() {
 // angles CSV, and the time until they stay within 2 deg of the offline solution
 int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
   const CalibrateOptions& o = g_calibrate;
-  Recording rec = file;
-  rec.has_reference = rec.has_reference && params.use_reference;  // --no-reference
+  // --no-reference: the recording without its reference angles, as offline
+  Recording without_reference;
+  if (!params.use_reference && file.has_reference) {
+    without_reference = file;
+    without_reference.has_reference = false;
+  }
+  const Recording& rec = without_reference.size() ? without_reference : file;
   // the offline solution to measure convergence against, on the same orientations
   const fusion::Source source = *params.orientation_source;
   Recording fused = rec;

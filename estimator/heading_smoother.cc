@@ -1040,38 +1040,32 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
                     const std::vector<bool>& jumps,
                     int iterations,
                     bool from_run) {
-    if (w.whole)
-      return RunSmoother(d,
-                         f,
-                         b,
-                         x,
-                         m.q,
-                         &jumps,
-                         path.sigma2,
-                         inflation,
-                         carrying,
-                         p,
-                         nullptr,
-                         iterations,
-                         from_run ? at_run() : nullptr);
-    const auto lo = static_cast<std::ptrdiff_t>(w.lo), end = static_cast<std::ptrdiff_t>(w.hi + 1);
-    const std::vector<bool> window_jumps(jumps.begin() + lo, jumps.begin() + end);
-    std::vector<Linearized> lin;
-    if (from_run) lin.assign(at_run()->begin() + lo, at_run()->begin() + end);
+    // (a window's slices of them)
+    std::vector<Vec3> window_x;
+    std::vector<bool> window_jumps;
+    std::vector<Linearized> window_lin;
+    if (!w.whole) {
+      const auto lo = static_cast<std::ptrdiff_t>(w.lo),
+                 end = static_cast<std::ptrdiff_t>(w.hi + 1);
+      window_x.assign(x.begin() + lo, x.begin() + end);
+      window_jumps.assign(jumps.begin() + lo, jumps.begin() + end);
+      if (from_run) window_lin.assign(at_run()->begin() + lo, at_run()->begin() + end);
+    }
+    const std::vector<Linearized>* lin = !from_run ? nullptr : w.whole ? at_run() : &window_lin;
     return RunSmoother(d,
                        f,
-                       w.blocks,
-                       std::vector<Vec3>(x.begin() + lo, x.begin() + end),
+                       w.whole ? b : w.blocks,
+                       w.whole ? x : window_x,
                        m.q,
-                       &window_jumps,
+                       w.whole ? &jumps : &window_jumps,
                        path.sigma2,
                        inflation,
                        carrying,
                        p,
                        nullptr,
                        iterations,
-                       from_run ? &lin : nullptr,
-                       m.q == 0 ? 1e-12 : 1e2);
+                       lin,
+                       !w.whole && m.q == 0 ? 1e-12 : 1e2);
   };
   // the current fit's cost on the window [nats, at run.sigma2]: the whole recording's run, or a
   // window's run from it
@@ -1174,11 +1168,8 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
         continue;
       }
       SmootherRun straight = run_on(w, x, path.jump, -1, false);
-      if (excursion > std::abs(step)) {
+      if (excursion > std::abs(step) || straight.Nats(run.sigma2) < current_nats(w, -1))
         accept(w, std::move(straight));
-      } else {
-        if (straight.Nats(run.sigma2) < current_nats(w, -1)) accept(w, std::move(straight));
-      }
     }
     if (refit)
       run = RunSmoother(d, f, b, run.x, m.q, &path.jump, path.sigma2, inflation, carrying, p);

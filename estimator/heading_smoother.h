@@ -39,8 +39,8 @@ struct HeadingSmootherParams {
   double path_jump_cost = 40.0;   // the path search's cost of a jump [nats]
   double jump_std_deg = 90.0;     // prior std of a jump's size
   double jump_margin_s = 0.5;     // no jump is modelled this close to either end [s]
-  // a modelled jump is tested on the blocks within this of it (where that is less than half the
-  // recording), so that the tests' cost does not grow with the recording's length [s]
+  // a modelled jump is tested on the blocks within this of it (where that is less than a quarter of
+  // the recording), so that the tests' cost does not grow with the recording's length [s]
   double jump_test_window_s = 20.0;
   // the carrying angle is constant (a 2-DoF joint): u . Rz(delta) v2 = sin(beta) per block, with
   // this std [deg] (beta estimated with delta; the path search takes its path's median); 0: the

@@ -258,17 +258,12 @@ void AlignQuaternions(const std::vector<double>& t,
   const long n = static_cast<long>(q->size());
   if (lag == 0 || std::abs(lag) >= n) return;
   std::vector<Eigen::Quaterniond> out(n);
-  auto turn = [&](long from, long to) {  // the gyro's rotation from row `from` to row `to`
-    const Eigen::Vector3d rate = 0.5 * (w[from] + w[to]);
-    const double angle = rate.norm() * (t[to] - t[from]);  // negative going back
-    return Eigen::Quaterniond(Eigen::AngleAxisd(
-        angle, rate.norm() > 0 ? Eigen::Vector3d(rate.normalized()) : Eigen::Vector3d::UnitX()));
-  };
   for (long k = 0; k < n; ++k)
     if (k + lag >= 0 && k + lag < n) out[k] = (*q)[k + lag];
-  for (long k = n - lag; k < n && lag > 0; ++k) out[k] = (out[k - 1] * turn(k - 1, k)).normalized();
+  for (long k = n - lag; k < n && lag > 0; ++k)
+    out[k] = (out[k - 1] * GyroStep(t, w, k - 1)).normalized();
   for (long k = -lag - 1; k >= 0 && lag < 0; --k)
-    out[k] = (out[k + 1] * turn(k + 1, k)).normalized();
+    out[k] = (out[k + 1] * GyroStep(t, w, k).conjugate()).normalized();
   *q = std::move(out);
 }
 

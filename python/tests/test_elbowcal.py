@@ -173,17 +173,25 @@ def test_read_recording_of_other_formats(tmp_path, simulated):
     assert np.array_equal(g["gyr2"], r["gyr2"])
 
 
+def push_all(cal, rec, first="1", second="2", reference=lambda deg: deg):
+    """Every sample of rec through cal, sensor `first`'s signals as sensor 1's and the reference
+    angles through `reference`; returns how many estimates were ready, and the last one."""
+    ready = 0
+    for k in range(len(rec["t"])):
+        est = cal.push(rec["t"][k], rec["gyr" + first][k], rec["gyr" + second][k],
+                       rec["quat" + first][k], rec["quat" + second][k],
+                       fe_deg=reference(rec["fe_deg"][k]),
+                       carrying_deg=reference(rec["carrying_deg"][k]),
+                       ps_deg=reference(rec["ps_deg"][k]))
+        ready += est["ready"]
+    return ready, est
+
+
 def test_online_names_exchanged_sensors():
     # the forearm's signals as sensor 1's, with reference angles: never ready, and the estimate
     # says why (before, the estimate was ready with FE 37 deg RMS off)
     rec, _ = elbowcal.simulate({})
-    cal = elbowcal.OnlineCalibrator()
-    ready = 0
-    for k in range(len(rec["t"])):
-        est = cal.push(rec["t"][k], rec["gyr2"][k], rec["gyr1"][k], rec["quat2"][k],
-                       rec["quat1"][k], fe_deg=rec["fe_deg"][k],
-                       carrying_deg=rec["carrying_deg"][k], ps_deg=rec["ps_deg"][k])
-        ready += est["ready"]
+    ready, est = push_all(elbowcal.OnlineCalibrator(), rec, first="2", second="1")
     assert ready == 0
     assert est["sensors_exchanged"] is True
     assert "two sensors exchanged" in est["reference_reason"]
@@ -193,13 +201,7 @@ def test_online_names_reference_angles_in_radians():
     # reference angles in radians where degrees are read: never ready, the reason names them
     rec, _ = elbowcal.simulate({})
     cal = elbowcal.OnlineCalibrator()
-    ready = 0
-    for k in range(len(rec["t"])):
-        est = cal.push(rec["t"][k], rec["gyr1"][k], rec["gyr2"][k], rec["quat1"][k],
-                       rec["quat2"][k], fe_deg=np.radians(rec["fe_deg"][k]),
-                       carrying_deg=np.radians(rec["carrying_deg"][k]),
-                       ps_deg=np.radians(rec["ps_deg"][k]))
-        ready += est["ready"]
+    ready, est = push_all(cal, rec, reference=np.radians)
     assert ready == 0
     assert est["sensors_exchanged"] is False
     assert "look like radians" in est["reference_reason"]
