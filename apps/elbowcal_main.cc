@@ -1,5 +1,6 @@
 // elbowcal: the command-line front end. A thin layer: parse flags, call the libraries, report.
 #include <fmt/core.h>
+#include <malloc.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -8,6 +9,13 @@
 #include "apps/commands.h"
 
 int main(int argc, char** argv) {
+  // The heading smoother allocates and frees a few MB per run on long recordings; glibc's
+  // defaults return that memory to the system after each run (its trim threshold follows the
+  // largest freed block) and the next run faults it in again. Kept instead: a 10-minute
+  // recording at 100 Hz took 0.67 s, 0.14 s of it in the kernel (19,400 page faults); 0.59 s
+  // with 0.08 s (12,900). No effect on the results.
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   CLI::App app{"elbowcal: IMU-based elbow angle calibration testbed (Laidig, Mueller, Seel 2017)"};
   app.require_subcommand(1);
   elbowcal::RegisterCommands(app);
