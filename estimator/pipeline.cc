@@ -597,7 +597,30 @@ TimeOffset FindTimeOffset(const ConstraintData& d,
 
 }  // namespace
 
+void PipelineParams::Validate() const {
+  auto need = [](bool ok, const char* field, const char* what) {
+    if (!ok) throw std::invalid_argument(std::string("pipeline.") + field + " " + what);
+  };
+  need(smoother_axes_rounds >= 1, "smoother_axes_rounds", "must be at least 1");
+  need(smoother_window_s > 0, "smoother_window_s", "must be positive [s]");
+  need(smoother_start_windows >= 0, "smoother_start_windows", "must not be negative");
+  need(smoother_window_heading_grid >= 1, "smoother_window_heading_grid", "must be at least 1");
+  need(pwl_knot_spacing_s > 0, "pwl_knot_spacing_s", "must be positive [s]");
+  need(spline_knot_spacing_s > 0, "spline_knot_spacing_s", "must be positive [s]");
+  need(strong_evidence_bic >= 0 && std::isfinite(strong_evidence_bic),
+       "strong_evidence_bic",
+       "must be finite and not negative");
+  need(min_mean_jn2 >= 0 && min_mean_jn2 <= 1, "min_mean_jn2", "must be in [0, 1]");
+  // (0 s: FlexibleStarts' windows never advanced, and pwl or spline looped for ever)
+  need(flexible_window_s > 0, "flexible_window_s", "must be positive [s]");
+  screening.Validate();
+  calibration.Validate();
+  smoother.Validate();
+  fusion.Validate();
+}
+
 PipelineResult RunPipeline(const Recording& input, const PipelineParams& params) {
+  params.Validate();
   PipelineResult r;
   r.orientation_source = params.orientation_source.value_or(fusion::DefaultSource(input));
   if (r.orientation_source == fusion::Source::kFile) {

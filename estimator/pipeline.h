@@ -54,6 +54,10 @@ struct PipelineParams {
   // t_r as a time [s, the recording's clock] instead: the nearest sample (NaN: zero_index).
   // Outside the recording's span RunPipeline throws std::invalid_argument naming zero_at.
   double zero_at_s = std::numeric_limits<double>::quiet_NaN();
+
+  // throws std::invalid_argument naming the field ("pipeline.FIELD", or the member's own
+  // Validate's "calibration.FIELD", ...); RunPipeline calls it first
+  void Validate() const;
 };
 
 struct PipelineResult {

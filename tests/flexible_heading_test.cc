@@ -440,6 +440,46 @@ TEST(OnlineTest, FusesRawSamples) {
 namespace elbowcal {
 namespace {
 
+// PipelineParams' own fields are validated before any work, each bad value named; the members'
+// own Validate too. flexible_window_s = 0 made FlexibleStarts loop for ever under pwl and spline.
+TEST(PipelineParamsTest, DefaultIsValidAndEachBadValueIsNamed) {
+  EXPECT_NO_THROW(PipelineParams{}.Validate());
+  const Recording rec = Simulate(DefaultScenario()).recording;
+  auto message = [&](auto change) {
+    PipelineParams p;
+    change(p);
+    try {
+      RunPipeline(rec, p);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  const std::pair<std::string, std::string> cases[] = {
+      {"pipeline.flexible_window_s", message([](PipelineParams& p) {
+         p.heading_model = HeadingModel::kPwl;
+         p.flexible_window_s = 0;
+       })},
+      {"pipeline.smoother_axes_rounds",
+       message([](PipelineParams& p) { p.smoother_axes_rounds = 0; })},
+      {"pipeline.smoother_window_s", message([](PipelineParams& p) { p.smoother_window_s = -8; })},
+      {"pipeline.smoother_start_windows",
+       message([](PipelineParams& p) { p.smoother_start_windows = -1; })},
+      {"pipeline.smoother_window_heading_grid",
+       message([](PipelineParams& p) { p.smoother_window_heading_grid = 0; })},
+      {"pipeline.pwl_knot_spacing_s",
+       message([](PipelineParams& p) { p.pwl_knot_spacing_s = std::nan(""); })},
+      {"pipeline.spline_knot_spacing_s",
+       message([](PipelineParams& p) { p.spline_knot_spacing_s = 0; })},
+      {"pipeline.strong_evidence_bic",
+       message([](PipelineParams& p) { p.strong_evidence_bic = -1; })},
+      {"pipeline.min_mean_jn2", message([](PipelineParams& p) { p.min_mean_jn2 = 2; })},
+      {"calibration.max_starts", message([](PipelineParams& p) { p.calibration.max_starts = 0; })},
+      {"heading smoother: block_s", message([](PipelineParams& p) { p.smoother.block_s = 0; })},
+  };
+  for (const auto& [field, what] : cases) EXPECT_EQ(what.rfind(field, 0), 0u) << what;
+}
+
 // when a flexible model wins, the result's a, b describe it (its least-squares line), not the
 // seed's line that preceded it; its singular values and rates are its own (DiagnoseTrack)
 TEST(PipelineResultTest, FlexibleWinnerHasItsOwnSummaryLine) {
