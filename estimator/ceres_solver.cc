@@ -217,6 +217,7 @@ FlexibleSolution SolveFlexibleCeres(const ConstraintData& d,
                                     const HeadingBasis& basis,
                                     const FlexibleHeadingParams& start,
                                     const FlexibleOptions& o) {
+  o.Validate();
   FlexibleSolution sol;
   sol.params = start;
   sol.params.j1.SwitchIfNeeded();

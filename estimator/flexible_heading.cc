@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "estimator/internal/kernels.h"
 
@@ -190,10 +192,22 @@ double FlexibleObjective(const ConstraintData& d,
   return 0.5 * Evaluate(d, basis, p, smoothness, nullptr, nullptr) + Prior(p.coeffs, smoothness);
 }
 
+void FlexibleOptions::Validate() const {
+  auto need = [](bool ok, const char* field, const char* what) {
+    if (!ok) throw std::invalid_argument(std::string("flexible.") + field + " " + what);
+  };
+  need(smoothness >= 0 && std::isfinite(smoothness), "smoothness", "must be finite, >= 0");
+  need(max_iterations >= 1, "max_iterations", "must be at least 1");
+  need(cost_tolerance >= 0 && step_tolerance >= 0,
+       "cost_tolerance/step_tolerance",
+       "must not be negative");
+}
+
 FlexibleSolution SolveFlexibleGaussNewton(const ConstraintData& d,
                                           const HeadingBasis& basis,
                                           const FlexibleHeadingParams& start,
                                           const FlexibleOptions& o) {
+  o.Validate();
   // the problem of internal::MinimizeGaussNewton: f = cost / 2 + prior (the prior carries its
   // own 1/2); the sparse LDL^T's pattern is analyzed once (it is the same in either spherical
   // representation)
@@ -267,6 +281,7 @@ FlexibleSolution CalibrateFlexible(const ConstraintData& d,
                                    Solver solver,
                                    const FlexibleOptions& options,
                                    HeadingBasis* basis_out) {
+  options.Validate();
   FlexibleHeadingParams p;
   p.j1 = SphericalAxis::FromVector(j1);
   p.j2 = SphericalAxis::FromVector(j2);

@@ -51,6 +51,8 @@ struct FlexibleOptions {
   double cost_tolerance = 1e-12;
   double step_tolerance = 1e-10;
   RobustLoss loss;  // robust loss of the data term (none by default)
+
+  void Validate() const;  // throws std::invalid_argument naming the field ("flexible.FIELD")
 };
 
 struct FlexibleSolution {

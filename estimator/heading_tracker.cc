@@ -2,12 +2,26 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "common/rotation.h"
 #include "estimator/internal/kernels.h"
 #include "estimator/joint_constraint.h"
 
 namespace elbowcal {
+
+void HeadingTrackerParams::Validate() const {
+  auto need = [](bool ok, const char* field, const char* what) {
+    if (!ok) throw std::invalid_argument(std::string("tracking.") + field + " " + what);
+  };
+  need(window_s > 0, "window_s", "must be positive [s]");
+  // (0 s: the window centres never advanced, and TrackHeading looped for ever)
+  need(step_s > 0 && step_s <= window_s, "step_s", "must be positive and at most window_s [s]");
+  need(prior_rad_s >= 0 && std::isfinite(prior_rad_s), "prior_rad_s", "must be finite, >= 0");
+  need(max_iterations >= 1, "max_iterations", "must be at least 1");
+  need(loss_scale_rad_s > 0, "loss_scale_rad_s", "must be positive [rad/s]");
+}
 
 HeadingTrack TrackHeading(const Recording& rec,
                           const Eigen::Vector3d& j1,
@@ -16,6 +30,7 @@ HeadingTrack TrackHeading(const Recording& rec,
                           double b0,
                           double t_ref0,
                           const HeadingTrackerParams& p) {
+  p.Validate();
   HeadingTrack track;
   const size_t n = rec.size();
   track.delta_rad.assign(n, 0.0);

@@ -25,6 +25,8 @@ struct HeadingTrackerParams {
   LossKind loss =
       LossKind::kNone;  // robust loss of the window fits (RobustLoss), as in calibration
   double loss_scale_rad_s = 0.05;
+
+  void Validate() const;  // throws std::invalid_argument naming the field ("tracking.FIELD")
 };
 
 struct HeadingWindow {

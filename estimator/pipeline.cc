@@ -615,7 +615,9 @@ void PipelineParams::Validate() const {
   need(flexible_window_s > 0, "flexible_window_s", "must be positive [s]");
   screening.Validate();
   calibration.Validate();
+  tracking.Validate();
   smoother.Validate();
+  flexible.Validate();
   fusion.Validate();
 }
 

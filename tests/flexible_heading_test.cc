@@ -441,7 +441,8 @@ namespace elbowcal {
 namespace {
 
 // PipelineParams' own fields are validated before any work, each bad value named; the members'
-// own Validate too. flexible_window_s = 0 made FlexibleStarts loop for ever under pwl and spline.
+// own Validate too. flexible_window_s = 0 made FlexibleStarts loop for ever under pwl and spline,
+// tracking.step_s = 0 TrackHeading.
 TEST(PipelineParamsTest, DefaultIsValidAndEachBadValueIsNamed) {
   EXPECT_NO_THROW(PipelineParams{}.Validate());
   const Recording rec = Simulate(DefaultScenario()).recording;
@@ -476,6 +477,9 @@ TEST(PipelineParamsTest, DefaultIsValidAndEachBadValueIsNamed) {
       {"pipeline.min_mean_jn2", message([](PipelineParams& p) { p.min_mean_jn2 = 2; })},
       {"calibration.max_starts", message([](PipelineParams& p) { p.calibration.max_starts = 0; })},
       {"heading smoother: block_s", message([](PipelineParams& p) { p.smoother.block_s = 0; })},
+      // (tracking.step_s = 0 made TrackHeading loop for ever too)
+      {"tracking.step_s", message([](PipelineParams& p) { p.tracking.step_s = 0; })},
+      {"flexible.smoothness", message([](PipelineParams& p) { p.flexible.smoothness = -1; })},
   };
   for (const auto& [field, what] : cases) EXPECT_EQ(what.rfind(field, 0), 0u) << what;
 }
