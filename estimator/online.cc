@@ -18,6 +18,7 @@ void OnlineParams::Validate() const {
   if (restart_every < 1) throw std::invalid_argument("online.restart_every must be >= 1");
   if (orientation_source != fusion::Source::kFile && !(sample_time_s > 0))
     throw std::invalid_argument("online.sample_time_s must be positive when fusing");
+  calibration.Validate();  // (else only at the first refit, mid-stream)
   fusion.Validate();
 }
 

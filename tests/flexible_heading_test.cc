@@ -373,6 +373,25 @@ TEST(OnlineTest, AxisSpreadIsPartOfTheVerdict) {
   EXPECT_FALSE(loose.estimates.back().ready);
 }
 
+// a bad option is named when the calibrator is made, not at its first refit mid-stream
+TEST(OnlineTest, BadOptionsAreNamedAtConstruction) {
+  auto message = [](auto change) {
+    OnlineParams p;
+    change(p);
+    try {
+      OnlineCalibrator calibrator(p);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_EQ(message([](OnlineParams& p) { p.window_s = 0; }).rfind("online.window_s", 0), 0u);
+  EXPECT_EQ(message([](OnlineParams& p) {
+              p.calibration.max_starts = 0;
+            }).rfind("calibration.max_starts", 0),
+            0u);
+}
+
 TEST(OnlineTest, ResetEqualsAFreshInstance) {
   const Simulation sim = Simulate(DefaultScenario());
   const Recording& r = sim.recording;
