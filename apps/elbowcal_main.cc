@@ -12,7 +12,7 @@ int main(int argc, char** argv) {
   // The heading smoother allocates and frees a few MB per run on long recordings; glibc's
   // defaults return that memory to the system after each run (its trim threshold follows the
   // largest freed block) and the next run faults it in again. Kept instead: a 10-minute
-  // recording at 100 Hz took 0.67 s, 0.14 s of it in the kernel (19,400 page faults); 0.59 s
+  // recording at 100 Hz took 0.68 s, 0.14 s of it in the kernel (19,400 page faults); 0.59 s
   // with 0.08 s (12,900). No effect on the results.
   mallopt(M_MMAP_THRESHOLD, 256 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
