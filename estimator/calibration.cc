@@ -12,13 +12,12 @@
 #include "common/rotation.h"
 #include "common/stats.h"
 #include "estimator/internal/kernels.h"
+#include "estimator/internal/validate.h"
 
 namespace elbowcal {
 
 void CalibrationParams::Validate() const {
-  auto need = [](bool ok, const char* field, const std::string& what) {
-    if (!ok) throw std::invalid_argument(std::string("calibration.") + field + " " + what);
-  };
+  const internal::FieldCheck need("calibration");
   need(loss_scale_rad_s > 0, "loss_scale_rad_s", "must be positive");
   need(max_iterations >= 1, "max_iterations", "must be at least 1");
   need(cost_tolerance >= 0 && step_tolerance >= 0,

@@ -5,10 +5,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <stdexcept>
-#include <string>
 
 #include "estimator/internal/kernels.h"
+#include "estimator/internal/validate.h"
 
 namespace elbowcal {
 
@@ -193,9 +192,7 @@ double FlexibleObjective(const ConstraintData& d,
 }
 
 void FlexibleOptions::Validate() const {
-  auto need = [](bool ok, const char* field, const char* what) {
-    if (!ok) throw std::invalid_argument(std::string("flexible.") + field + " " + what);
-  };
+  const internal::FieldCheck need("flexible");
   need(smoothness >= 0 && std::isfinite(smoothness), "smoothness", "must be finite, >= 0");
   need(max_iterations >= 1, "max_iterations", "must be at least 1");
   need(cost_tolerance >= 0 && step_tolerance >= 0,

@@ -2,19 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
-#include <string>
 
 #include "common/rotation.h"
 #include "estimator/internal/kernels.h"
+#include "estimator/internal/validate.h"
 #include "estimator/joint_constraint.h"
 
 namespace elbowcal {
 
 void HeadingTrackerParams::Validate() const {
-  auto need = [](bool ok, const char* field, const char* what) {
-    if (!ok) throw std::invalid_argument(std::string("tracking.") + field + " " + what);
-  };
+  const internal::FieldCheck need("tracking");
   need(window_s > 0, "window_s", "must be positive [s]");
   // (0 s: the window centres never advanced, and TrackHeading looped for ever)
   need(step_s > 0 && step_s <= window_s, "step_s", "must be positive and at most window_s [s]");

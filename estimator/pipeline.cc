@@ -13,6 +13,7 @@
 #include "common/rotation.h"
 #include "estimator/flexible_heading.h"
 #include "estimator/heading_smoother.h"
+#include "estimator/internal/validate.h"
 #include "estimator/joint_constraint.h"
 
 namespace elbowcal {
@@ -598,9 +599,7 @@ TimeOffset FindTimeOffset(const ConstraintData& d,
 }  // namespace
 
 void PipelineParams::Validate() const {
-  auto need = [](bool ok, const char* field, const char* what) {
-    if (!ok) throw std::invalid_argument(std::string("pipeline.") + field + " " + what);
-  };
+  const internal::FieldCheck need("pipeline");
   need(smoother_axes_rounds >= 1, "smoother_axes_rounds", "must be at least 1");
   need(smoother_window_s > 0, "smoother_window_s", "must be positive [s]");
   need(smoother_start_windows >= 0, "smoother_start_windows", "must not be negative");
