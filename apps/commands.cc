@@ -59,6 +59,7 @@ struct CalibrateOptions {
   bool no_reference = false;
   double zero_at_s = std::numeric_limits<double>::quiet_NaN();
   std::string heading_model = "auto";
+  std::string gyro_heading = "auto";
   double knots_s = 0;
   std::string loss = "none";
   double loss_scale_rad_s = 0.05;
@@ -279,6 +280,7 @@ int RunCalibrate() {
   settings.use_reference = !o.no_reference;
   settings.zero_at_s = o.zero_at_s;
   settings.heading_model = o.heading_model;
+  settings.gyro_heading = o.gyro_heading;
   settings.knots_s = o.knots_s;
   settings.loss = o.loss;
   settings.loss_scale_rad_s = o.loss_scale_rad_s;
@@ -335,6 +337,13 @@ int RunCalibrate() {
              r.orientation_source == fusion::Source::kFile
                  ? std::string("the file's quaternions")
                  : "fused here (" + fusion::SourceName(r.orientation_source) + ")");
+  if (!r.gyro_heading_rad.empty()) {
+    const auto [lo, hi] = std::minmax_element(r.gyro_heading_rad.begin(), r.gyro_heading_rad.end());
+    fmt::print(
+        "gyro heading  {:.1f} deg (range) turned by the orientations without their gyros (a 9D "
+        "filter's magnetometer), taken out before the heading model\n",
+        (*hi - *lo) * kRadToDeg);
+  }
   fmt::print("j1 (S1)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j1_S1.x(), c.j1_S1.y(), c.j1_S1.z());
   fmt::print("j2 (S2)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j2_S2.x(), c.j2_S2.y(), c.j2_S2.z());
   fmt::print("carrying      {:.2f} deg\n", c.carrying_angle_deg);
@@ -798,6 +807,12 @@ void RegisterCommands(CLI::App& app) {
                   "auto (the smoother, falling back to the seed's line by cross-validation; "
                   "default)")
       ->check(CLI::IsMember({"linear", "pwl", "spline", "smoother", "auto"}));
+  cal->add_option("--gyro-heading",
+                  g_calibrate.gyro_heading,
+                  "take the heading the orientations turn by without their gyros (a 9D filter's "
+                  "magnetometer corrections) out of delta(t) before it is modelled: off, on, or "
+                  "auto (where the seed's line then fits better; default)")
+      ->check(CLI::IsMember({"off", "on", "auto"}));
   cal->add_option(
          "--knots", g_calibrate.knots_s, "knot spacing of pwl and spline [s] (default 2 and 4)")
       ->check(CLI::Range(0.2, 600.0));

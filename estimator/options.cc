@@ -14,6 +14,8 @@ constexpr NameTable<HeadingModel, 5> kHeadingModels = {{{HeadingModel::kLinear, 
                                                         {HeadingModel::kSpline, "spline"},
                                                         {HeadingModel::kSmoother, "smoother"},
                                                         {HeadingModel::kAuto, "auto"}}};
+constexpr NameTable<GyroHeading, 3> kGyroHeadings = {
+    {{GyroHeading::kOff, "off"}, {GyroHeading::kOn, "on"}, {GyroHeading::kAuto, "auto"}}};
 
 }  // namespace
 
@@ -25,5 +27,9 @@ HeadingModel HeadingModelFromName(const std::string& name) {
   return ParseName(kHeadingModels, name, "heading model");
 }
 std::string HeadingModelName(HeadingModel m) { return PrintName(kHeadingModels, m); }
+GyroHeading GyroHeadingFromName(const std::string& name) {
+  return ParseName(kGyroHeadings, name, "gyro heading");
+}
+std::string GyroHeadingName(GyroHeading g) { return PrintName(kGyroHeadings, g); }
 
 }  // namespace elbowcal

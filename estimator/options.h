@@ -9,6 +9,7 @@ namespace elbowcal {
 enum class Solver { kGaussNewton, kCeres };                            // "gn", "ceres"
 enum class LossKind { kNone, kHuber, kCauchy };                        // "none", "huber", "cauchy"
 enum class HeadingModel { kLinear, kPwl, kSpline, kSmoother, kAuto };  // their lowercase names
+enum class GyroHeading { kOff, kOn, kAuto };                           // "off", "on", "auto"
 
 // Each From* throws std::invalid_argument naming the value and what is accepted.
 Solver SolverFromName(const std::string& name);
@@ -17,5 +18,7 @@ LossKind LossFromName(const std::string& name);
 std::string LossName(LossKind loss);
 HeadingModel HeadingModelFromName(const std::string& name);
 std::string HeadingModelName(HeadingModel model);
+GyroHeading GyroHeadingFromName(const std::string& name);
+std::string GyroHeadingName(GyroHeading mode);
 
 }  // namespace elbowcal

@@ -443,6 +443,53 @@ void ChooseSmoother(const Recording& rec,
   DiagnoseTrack(d, params.calibration, best.heading.delta_rad, &c);
 }
 
+// the seed's line's residuals per sample
+std::vector<double> LineResiduals(const ConstraintData& d, const CalibrationResult& c) {
+  std::vector<double> e(d.size());
+  for (size_t k = 0; k < d.size(); ++k)
+    EvaluateSample(d, k, c.j1_S1, c.j2_S2, c.Delta(d.t_ref_s + d.t_rel_s[k]), &e[k], nullptr);
+  return e;
+}
+
+// PipelineParams::gyro_heading: sensor 2's orientations turned by eps1 - eps2, the heading the
+// sensors' orientations turn by without their gyros (UnexplainedHeading); under auto only where
+// the seed's line fits the turned recording better on strong evidence (the BIC of
+// ChooseAmongLines, the two lines having the same parameters). Where it is taken out: *turned is
+// the screened recording so turned, *d its constraint data, r->calibration its line, and
+// r->gyro_heading_rad is set.
+void TakeOutGyroHeading(const PipelineParams& params,
+                        Recording* turned_out,
+                        ConstraintData* d,
+                        PipelineResult* r) {
+  Recording turned = r->screening.recording;
+  // a step longer than 1.5 sampling intervals is a gap: no turn is known there
+  const double gap_s = kTimeGapFactor / std::max(turned.rate_hz(), 1e-300);
+  const std::vector<double> e1 = UnexplainedHeading(turned.t_s, turned.w_S1, turned.q_E1S1, gap_s);
+  const std::vector<double> e2 = UnexplainedHeading(turned.t_s, turned.w_S2, turned.q_E2S2, gap_s);
+  if (e1.empty()) return;
+  std::vector<double> eps(e1.size());
+  for (size_t k = 0; k < eps.size(); ++k) {
+    eps[k] = e1[k] - e2[k];
+    turned.q_E2S2[k] = Rz(eps[k]) * turned.q_E2S2[k];
+  }
+  ConstraintData dt = PrepareConstraintData(turned);
+  CalibrationResult ct = Calibrate(dt, params.calibration);
+  if (params.gyro_heading == GyroHeading::kAuto) {
+    const CalibrationResult& c0 = r->calibration;
+    if (!ct.converged) return;
+    if (c0.converged) {
+      const std::vector<double> e0 = LineResiduals(*d, c0), et = LineResiduals(dt, ct);
+      const BicChoice choice =
+          SelectByBic({{&e0, c0.cost, 6.0}, {&et, ct.cost, 6.0}}, 0, params.strong_evidence_bic);
+      if (choice.chosen != 1) return;
+    }
+  }
+  *turned_out = std::move(turned);
+  *d = std::move(dt);
+  r->calibration = std::move(ct);
+  r->gyro_heading_rad = std::move(eps);
+}
+
 // t_r of eqs. (14), (15): params.zero_index, or the sample nearest params.zero_at_s
 size_t ZeroIndexOf(const Recording& rec, const PipelineParams& params) {
   if (std::isnan(params.zero_at_s)) return params.zero_index;
@@ -637,9 +684,14 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
     fusion::FuseOrientations(
         r.screening.recording, r.orientation_source, "<recording>", params.fusion);
   }
-  const Recording& rec = r.screening.recording;
-  const ConstraintData d = PrepareConstraintData(rec);  // once, for every model below
+  ConstraintData d = PrepareConstraintData(r.screening.recording);  // for every model below
   r.calibration = Calibrate(d, params.calibration);
+  Recording turned;
+  if (params.gyro_heading != GyroHeading::kOff && r.screening.conventions_ok)
+    TakeOutGyroHeading(params, &turned, &d, &r);
+  // what the heading model and everything after it see: the screened recording, with the gyro
+  // heading taken out where it is
+  const Recording& rec = r.gyro_heading_rad.empty() ? r.screening.recording : turned;
   if (!r.screening.conventions_ok) {
     r.calibration.identifiable = false;
     r.calibration.reason = r.screening.reason;
@@ -742,6 +794,11 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
     RefuseAngles(buf, &r);
   }
   r.angles_ms = MsSince(t0);
+  if (!r.gyro_heading_rad.empty() && !r.heading.delta_rad.empty()) {
+    // delta(t) of the screened recording: the model's and the turn taken out before it
+    for (size_t k = 0; k < d.size(); ++k) r.heading.delta_rad[k] += r.gyro_heading_rad[k];
+    SetSummaryLine(d, r.heading.delta_rad, &r.calibration);
+  }
   return r;
 }
 
@@ -789,6 +846,7 @@ PipelineParams PipelineParamsFrom(const CalibrateSettings& s) {
   p.use_reference = s.use_reference;
   p.zero_at_s = s.zero_at_s;
   p.heading_model = HeadingModelFromName(s.heading_model);
+  p.gyro_heading = GyroHeadingFromName(s.gyro_heading);
   p.calibration.loss = p.tracking.loss = LossFromName(s.loss);
   p.calibration.loss_scale_rad_s = p.tracking.loss_scale_rad_s = s.loss_scale_rad_s;
   if (s.knots_s > 0) p.pwl_knot_spacing_s = p.spline_knot_spacing_s = s.knots_s;

@@ -49,8 +49,15 @@ struct PipelineParams {
   double strong_evidence_bic = 10.0;  // a richer heading model must lower the BIC by more
   double min_mean_jn2 = 0.5;          // flexible fits with mean |j1 x j2|^2 below are degenerate
   double flexible_window_s = 6.0;     // windows whose linear calibrations start the flexible models
-  bool use_reference = true;          // zero point and signs from the recording's reference angles
-  size_t zero_index = 0;              // t_r of eqs. (14), (15): the first sample, as in the seed
+  // the heading each sensor's orientations turn by without its gyro (UnexplainedHeading: a 9D
+  // filter's magnetometer corrections, which the gyro does not see) taken out of delta(t) before
+  // it is modelled: the heading model sees Rz(eps1 - eps2) q_E2S2 and fits the rest (the gyros'
+  // bias and noise integrated), and the result's delta(t) is the sum. kAuto: where the seed's
+  // line fits the recording so turned better on strong evidence (strong_evidence_bic; a 6D
+  // filter's heading follows its gyro, so there is little to take out and the line decides).
+  GyroHeading gyro_heading = GyroHeading::kAuto;
+  bool use_reference = true;  // zero point and signs from the recording's reference angles
+  size_t zero_index = 0;      // t_r of eqs. (14), (15): the first sample, as in the seed
   // t_r as a time [s, the recording's clock] instead: the nearest sample (NaN: zero_index).
   // Outside the recording's span RunPipeline throws std::invalid_argument naming zero_at.
   double zero_at_s = std::numeric_limits<double>::quiet_NaN();
@@ -62,10 +69,16 @@ struct PipelineParams {
 
 struct PipelineResult {
   fusion::Source orientation_source = fusion::Source::kFile;  // the orientations used
-  ScreeningResult screening;  // what the checks found (the screened recording is what was used)
+  // what the checks found; the screened recording is what was used (heading.delta_rad is its
+  // delta(t), also where the gyro heading was taken out before the heading model)
+  ScreeningResult screening;
   // j1, j2 and the carrying angle carry the resolved signs (signs.s1, signs.s2 applied)
   CalibrationResult calibration;
-  HeadingTrack heading;       // empty unless calibration.usable(); delta_rad is the one used
+  HeadingTrack heading;  // empty unless calibration.usable(); delta_rad is the one used
+  // eps1 - eps2 per sample where it was taken out (PipelineParams::gyro_heading), else empty;
+  // heading.delta_rad and the calibration's summary line then include it, the smoother's
+  // delta_rad does not
+  std::vector<double> gyro_heading_rad;
   std::string heading_model;  // the model used: linear, linear+tracking, pwl, spline or smoother
   HeadingSmootherResult smoother;  // the smoother's fit (heading models smoother and auto)
   double knot_spacing_s = 0;       // of pwl or spline
@@ -110,6 +123,7 @@ struct CalibrateSettings {
   bool use_reference = true;  // zero point and signs from the reference angles
   double zero_at_s = std::numeric_limits<double>::quiet_NaN();  // t_r [s]; NaN: the first sample
   std::string heading_model = "auto";  // linear, pwl, spline, smoother, auto
+  std::string gyro_heading = "auto";   // off, on, auto (PipelineParams::gyro_heading)
   double knots_s = 0;                  // knot spacing of pwl and spline; 0: their defaults
   std::string loss = "none";           // none, huber, cauchy
   double loss_scale_rad_s = 0.05;

@@ -67,14 +67,16 @@ Eigen::Vector3d Log(Eigen::Quaterniond q) {
 
 namespace {
 
-// the gyro's rotation from sample j to j + 1 (the trapezoidal rate), in S coordinates at j
+// the gyro's rotation from sample j to j + 1, in S coordinates at j: the rate linear between the
+// samples, to second order (the trapezoidal rate and the coning term w_j x w_j+1 dt^2 / 12)
 Eigen::Quaterniond GyroStep(const std::vector<double>& t,
                             const std::vector<Eigen::Vector3d>& w,
                             size_t j) {
-  const Eigen::Vector3d rate = 0.5 * (w[j] + w[j + 1]);
-  const double angle = rate.norm() * (t[j + 1] - t[j]);
-  return Eigen::Quaterniond(Eigen::AngleAxisd(
-      angle, angle > 0 ? Eigen::Vector3d(rate.normalized()) : Eigen::Vector3d::UnitX()));
+  const double dt = t[j + 1] - t[j];
+  const Eigen::Vector3d r = 0.5 * dt * (w[j] + w[j + 1]) + dt * dt / 12 * w[j].cross(w[j + 1]);
+  const double angle = r.norm();
+  return Eigen::Quaterniond(
+      Eigen::AngleAxisd(angle, angle > 0 ? Eigen::Vector3d(r / angle) : Eigen::Vector3d::UnitX()));
 }
 
 // RateMismatch over intervals that start every 1 / stride_divisor of an interval; an interval is
@@ -279,6 +281,22 @@ double RateMismatch(const std::vector<double>& t,
                     const std::vector<Eigen::Quaterniond>& q,
                     const ScreeningParams& p) {
   return MismatchWithStride(t, w, q, p, 1, 0.0);
+}
+
+std::vector<double> UnexplainedHeading(const std::vector<double>& t,
+                                       const std::vector<Eigen::Vector3d>& w,
+                                       const std::vector<Eigen::Quaterniond>& q,
+                                       double gap_s) {
+  const size_t n = t.size();
+  if (n < 2) return {};
+  std::vector<double> eps(n, 0.0);
+  for (size_t k = 0; k + 1 < n; ++k) {
+    double turn = 0;
+    if (t[k + 1] - t[k] <= gap_s)
+      turn = HeadingOf(q[k + 1] * (q[k] * GyroStep(t, w, k)).conjugate());
+    eps[k + 1] = eps[k] + turn;
+  }
+  return eps;
 }
 
 ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) {

@@ -82,4 +82,18 @@ double RateMismatch(const std::vector<double>& t_s,
                     const std::vector<Eigen::Quaterniond>& q_ES,
                     const ScreeningParams& params);
 
+// The heading an orientation stream turns by that its own gyro does not turn: per sample k, the
+// sum over j < k of the twist about earth z (HeadingOf) of q(j+1) (q(j) exp(w dt))^-1, the gyro's
+// rotation from j to j + 1 with the rate linear between the samples (to second order). A 9D filter
+// whose magnetometer sees a disturbed field turns its heading without the sensor turning: this is
+// that turn, eps(t) - eps(0) of q_meas = Rz(eps(t)) q_true, to within the gyro's bias integrated
+// about the vertical (a slow drift) and its noise. White orientation noise does not accumulate
+// (each sample's enters two steps with opposite signs). Over a time gap (a step longer than gap_s)
+// the step is taken as no turn: the gyro's rate there is not known. 0 at the first sample; empty
+// for fewer than 2.
+std::vector<double> UnexplainedHeading(const std::vector<double>& t_s,
+                                       const std::vector<Eigen::Vector3d>& w_S,
+                                       const std::vector<Eigen::Quaterniond>& q_ES,
+                                       double gap_s);
+
 }  // namespace elbowcal

@@ -13,6 +13,7 @@ PipelineParams PipelineParamsFor(const Scenario& sc) {
   s.window_s = sc.estimator.window_s;
   s.step_s = sc.estimator.step_s;
   s.heading_model = sc.estimator.heading_model;
+  s.gyro_heading = sc.estimator.gyro_heading;
   s.loss = sc.estimator.loss;
   s.loss_scale_rad_s = sc.estimator.loss_scale_rad_s;
   s.despike = sc.estimator.despike;

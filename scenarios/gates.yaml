@@ -25,7 +25,7 @@ gates:
     max: {axis1_err_deg: 0.45, axis2_err_deg: 0.15, delta_rms_deg: 0.35, fe_rms_deg: 0.55, ps_rms_deg: 0.65}
     min: {identifiable: 1}
   - name: slow_sinusoid
-    scenario: {motion: {kind: pick_and_place, speed: slow}, heading: {preset: "", s2: {kind: sinusoid, amplitude_deg: 80, period_s: 120}}}
+    scenario: {motion: {kind: pick_and_place, speed: slow}, heading: {preset: "", s2: {kind: sinusoid, amplitude_deg: 80, period_s: 120}}, estimator: {gyro_heading: off}}
     seeds: [1, 2]
     max: {axis1_err_deg: 0.5, axis2_err_deg: 0.45, delta_rms_deg: 2.0, fe_rms_deg: 1.15, ps_rms_deg: 0.85}
   - name: linear_model_worst_case
@@ -35,7 +35,7 @@ gates:
     min: {identifiable: 1, converged: 1}
   # heading_model auto: since issue 9 the smoother, not the spline (axes 0.7 instead of 0.4 deg)
   - name: spline_fast_sinusoid
-    scenario: {motion: {speed: slow}, heading: {preset: "", s2: {kind: sinusoid, amplitude_deg: 80, period_s: 20}}}
+    scenario: {motion: {speed: slow}, heading: {preset: "", s2: {kind: sinusoid, amplitude_deg: 80, period_s: 20}}, estimator: {gyro_heading: off}}
     seeds: [1, 2, 3]
     max: {axis1_err_deg: 1.15, axis2_err_deg: 1.2, delta_rms_deg: 4.35, fe_rms_deg: 2.55, ps_rms_deg: 1.15}
     min: {identifiable: 1}
@@ -71,14 +71,26 @@ gates:
     max: {axis1_err_deg: 0.15, axis2_err_deg: 0.1, fe_rms_deg: 0.55}
     min: {identifiable: 1}
   - name: two_heading_jumps
-    scenario: {motion: {duration_s: 30}, heading: {preset: "", s2: {kind: jumps, jumps: 2, jump_min_deg: 30, jump_max_deg: 90, transition_s: 0.3}}}
+    scenario: {motion: {duration_s: 30}, heading: {preset: "", s2: {kind: jumps, jumps: 2, jump_min_deg: 30, jump_max_deg: 90, transition_s: 0.3}}, estimator: {gyro_heading: off}}
     seeds: [1, 3, 4]
     max: {axis1_err_deg: 1.1, axis2_err_deg: 1.3, fe_rms_deg: 1.75, ps_rms_deg: 1.85}
     min: {identifiable: 1}
+  # the four above: the heading models alone (gyro_heading off); with the default the injected
+  # heading is taken out before the model (the two below)
   - name: wandering_heading_40hz
-    scenario: {motion: {kind: random, duration_s: 66, rate_hz: 40}, heading: {preset: "", s1: {kind: wander, amplitude_deg: 60}, s2: {kind: wander, amplitude_deg: 120}}}
+    scenario: {motion: {kind: random, duration_s: 66, rate_hz: 40}, heading: {preset: "", s1: {kind: wander, amplitude_deg: 60}, s2: {kind: wander, amplitude_deg: 120}}, estimator: {gyro_heading: off}}
     seeds: [1, 2, 3]
     max: {axis1_err_deg: 1.15, axis2_err_deg: 0.25, fe_rms_deg: 1.4, ps_rms_deg: 1.8}
+    min: {identifiable: 1}
+  - name: two_heading_jumps_gyro_heading
+    scenario: {motion: {duration_s: 30}, heading: {preset: "", s2: {kind: jumps, jumps: 2, jump_min_deg: 30, jump_max_deg: 90, transition_s: 0.3}}}
+    seeds: [1, 3, 4]
+    max: {axis1_err_deg: 0.45, axis2_err_deg: 0.65, delta_rms_deg: 0.75, fe_rms_deg: 0.75, ps_rms_deg: 0.55}
+    min: {identifiable: 1}
+  - name: wandering_heading_gyro_heading
+    scenario: {motion: {kind: random, duration_s: 66, rate_hz: 40}, heading: {preset: "", s1: {kind: wander, amplitude_deg: 60}, s2: {kind: wander, amplitude_deg: 120}}}
+    seeds: [1, 2, 3]
+    max: {axis1_err_deg: 0.3, axis2_err_deg: 0.2, delta_rms_deg: 0.55, fe_rms_deg: 0.95, ps_rms_deg: 0.7}
     min: {identifiable: 1}
   - name: soft_tissue_40hz
     scenario: {motion: {kind: random, duration_s: 66, rate_hz: 40}, mounting: {s1: {soft_tissue_deg: 3}, s2: {soft_tissue_deg: 5}}}

@@ -450,6 +450,7 @@ Scenario ParseScenario(const YAML::Node& node, const std::string& file) {
     s.Choice("heading_model",
              sc.estimator.heading_model,
              {"linear", "pwl", "spline", "smoother", "auto"});
+    s.Choice("gyro_heading", sc.estimator.gyro_heading, {"off", "on", "auto"});
     s.Choice("loss", sc.estimator.loss, {"none", "huber", "cauchy"});
     s.Number("loss_scale_rad_s", sc.estimator.loss_scale_rad_s, 1e-6, 100, "rad/s");
     s.Bool("online", sc.estimator.online);
@@ -672,6 +673,7 @@ std::vector<std::string> ScenarioKeys() {
           "estimator.window_s",
           "estimator.step_s",
           "estimator.heading_model",
+          "estimator.gyro_heading",
           "estimator.loss",
           "estimator.loss_scale_rad_s",
           "estimator.online",

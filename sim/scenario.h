@@ -189,6 +189,7 @@ struct EstimatorSettings {
   double window_s = 4.0;               // heading tracking window [s]
   double step_s = 0.25;                // heading tracking step [s]
   std::string heading_model = "auto";  // linear, pwl, spline, auto (see estimator/pipeline.h)
+  std::string gyro_heading = "auto";   // off, on, auto (see estimator/pipeline.h)
   std::string loss = "none";           // none, huber, cauchy: robust loss of the calibration
   double loss_scale_rad_s = 0.05;      // residual scale of the robust loss [rad/s]
   bool online = false;                 // also run the online calibrator (online_* metrics)

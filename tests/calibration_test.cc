@@ -313,6 +313,8 @@ TEST(OptionsTest, TablesParseWhatTheyPrintAndRefuseUnknownNames) {
                          HeadingModel::kSmoother,
                          HeadingModel::kAuto})
     EXPECT_EQ(HeadingModelFromName(HeadingModelName(m)), m);
+  for (GyroHeading g : {GyroHeading::kOff, GyroHeading::kOn, GyroHeading::kAuto})
+    EXPECT_EQ(GyroHeadingFromName(GyroHeadingName(g)), g);
   // a typo is an error naming what is accepted, not "no loss" or "every candidate"
   try {
     LossFromName("hubber");
@@ -322,6 +324,7 @@ TEST(OptionsTest, TablesParseWhatTheyPrintAndRefuseUnknownNames) {
   }
   EXPECT_THROW(SolverFromName("Ceres"), std::invalid_argument);
   EXPECT_THROW(HeadingModelFromName("splines"), std::invalid_argument);
+  EXPECT_THROW(GyroHeadingFromName("yes"), std::invalid_argument);
 }
 
 TEST(CalibrationParamsTest, DefaultIsValidAndEachBadValueIsNamed) {

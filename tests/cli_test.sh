@@ -262,12 +262,34 @@ PY
 check "a .sto file calibrates (rates from the orientations)" test $? -eq 0
 check ".mot written with OpenSim's header" grep -q "^endheader" "$dir/sto.mot"
 check ".mot has one row per sample" test "$(( $(wc -l < "$dir/sto.mot") - 7 ))" -eq "$(( $(grep -vc '^#' "$dir/nodrift.csv") - 1 ))"
+check "rates from the orientations: no gyro heading to take out" python3 -c "
+import json,sys; sys.exit(0 if json.load(open('$dir/sto.json'))['gyro_heading'] is False else 1)"
 "$bin" calibrate "$dir/rec.sto" --sensors humerus_imu,ulna_imu --out "$dir/sto2.json" 2> "$dir/sto2.err" > /dev/null
 st=$?
 check ".sto with an unknown sensor: exit 2" test $st -eq 2
 check ".sto with an unknown sensor: names it" grep -q "column 'ulna_imu'" "$dir/sto2.err"
 "$bin" calibrate "$dir/rec.csv" --quat-order xyzw --out "$dir/qo.json" 2> "$dir/qo.err" > /dev/null
 check "--quat-order on elbowcal's own CSV: exit 2" test $? -eq 2
+
+# a 9D-like wandering heading in the orientations, which the gyros do not see: taken out first
+# (stdout and result.json say so), not with --gyro-heading off; a bad value: exit 2
+cat > "$dir/wander.yaml" <<'YAML'
+motion: {kind: random, duration_s: 30, rate_hz: 40}
+heading: {preset: "", s2: {kind: wander, amplitude_deg: 120}}
+YAML
+"$bin" simulate --scenario "$dir/wander.yaml" --out "$dir/wander.csv" --truth "$dir/wander.json" > /dev/null
+"$bin" calibrate "$dir/wander.csv" --out "$dir/gh.json" > "$dir/gh.out"
+check "wandering heading: calibrated" test $? -eq 0
+check "wandering heading: the gyro heading is printed" grep -q "^gyro heading  .* deg (range)" "$dir/gh.out"
+check "wandering heading: and in result.json" python3 -c "
+import json,sys; r=json.load(open('$dir/gh.json')); sys.exit(0 if r['gyro_heading'] is True and r['gyro_heading_range_deg']>60 else 1)"
+"$bin" calibrate "$dir/wander.csv" --out "$dir/gh0.json" --gyro-heading off > "$dir/gh0.out"
+check "--gyro-heading off: not taken out" python3 -c "
+import json,sys; sys.exit(0 if json.load(open('$dir/gh0.json'))['gyro_heading'] is False else 1)"
+check "--gyro-heading off: not printed" test -z "$(grep '^gyro heading' "$dir/gh0.out")"
+"$bin" calibrate "$dir/wander.csv" --out "$dir/gh2.json" --gyro-heading yes 2> "$dir/gh2.err" > /dev/null
+check "bad --gyro-heading: exit 2" test $? -eq 2
+check "bad --gyro-heading: names it" grep -q -- "--gyro-heading" "$dir/gh2.err"
 
 # configuration files that would exhaust the machine or the parser are refused at once
 cat > "$dir/bomb.yaml" <<'YAML'

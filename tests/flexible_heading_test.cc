@@ -114,6 +114,8 @@ TEST(FlexibleHeadingTest, FollowsAnEightyDegreeTwentySecondSinusoid) {
   const int n = 6;
   for (uint64_t seed = 1; seed <= n; ++seed) {
     Scenario sc = Sinusoid(80, 20, seed);
+    // the heading models alone: the gyros' turn would take the injected sinusoid out first
+    sc.estimator.gyro_heading = "off";
     sc.estimator.heading_model = "spline";
     const TrialOutput t = RunTrial(sc);
     ASSERT_TRUE(t.result.calibration.usable());
@@ -515,6 +517,7 @@ TEST(PipelineResultTest, FlexibleWinnerHasItsOwnSummaryLine) {
   const Simulation sim = Simulate(sc);
   PipelineParams p;
   p.heading_model = HeadingModel::kPwl;
+  p.gyro_heading = GyroHeading::kOff;  // the heading model's own delta(t)
   const PipelineResult r = RunPipeline(sim.recording, p);
   ASSERT_EQ(r.heading_model, "pwl");
   const ConstraintData d = PrepareConstraintData(sim.recording);
@@ -532,6 +535,7 @@ TEST(PipelineResultTest, FlexibleWinnerHasItsOwnSummaryLine) {
   // the seed's line of the same recording is a different line
   PipelineParams lin;
   lin.heading_model = HeadingModel::kLinear;
+  lin.gyro_heading = GyroHeading::kOff;
   EXPECT_GT(std::abs(RunPipeline(sim.recording, lin).calibration.a_rad_s - a), 1e-3);
 }
 

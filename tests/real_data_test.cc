@@ -606,7 +606,10 @@ HeadingCase Median(std::vector<HeadingCase> v) {
       med(&HeadingCase::fe_rms_deg), med(&HeadingCase::delta_rms_deg), med(&HeadingCase::axis_deg)};
 }
 
-HeadingCase RunHeading(const Scenario& sc) {
+// the heading model alone: without the gyros' turn (PipelineParams::gyro_heading), which takes an
+// injected heading out before it is modelled (GyroHeadingTest)
+HeadingCase RunHeading(Scenario sc) {
+  sc.estimator.gyro_heading = "off";
   const TrialOutput t = RunTrial(sc);
   EXPECT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
   return {t.metrics.fe_rms_deg,
@@ -682,12 +685,16 @@ TEST(IndoorHeadingTest, CleanDriftIsTheSeedsLine) {
     sc.estimator.heading_model = "linear";
     const TrialOutput l = RunTrial(sc);
     EXPECT_EQ(a.result.heading_model, "linear") << "seed " << seed;
+    // and the line fits the orientations better than with the gyros' turn taken out (their
+    // bias drift): nothing is taken out
+    EXPECT_TRUE(a.result.gyro_heading_rad.empty()) << "seed " << seed;
     EXPECT_LE(a.metrics.delta_rms_deg, l.metrics.delta_rms_deg + 1e-9) << "seed " << seed;
   }
 }
 
 TEST(IndoorHeadingTest, LongRecordingIsCalibrated) {
   Scenario sc = Random(600, 100, 1);
+  sc.estimator.gyro_heading = "off";  // the smoother's cost on a long recording
   sc.heading.s1 = {.kind = "wander", .amplitude_deg = 60};
   sc.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
   const TrialOutput t = RunTrial(sc);
@@ -806,6 +813,14 @@ double SmoothStep(double t, double t0, double duration) {
   return u * u * (3 - 2 * u);
 }
 
+// the heading model alone on the independent generator: without the gyros' turn
+PipelineParams WithoutGyroHeading(HeadingModel model = HeadingModel::kAuto) {
+  PipelineParams p;
+  p.gyro_heading = GyroHeading::kOff;
+  p.heading_model = model;
+  return p;
+}
+
 TEST(OtherGeneratorTest, MechanicalChainWithNineDimensionalHeading) {
   // a slow drift, and what 9D fusion gave indoors in issue 9: a heading wandering over about 100
   // deg in the minute at up to about 16 deg/s (0.04 and 0.1 Hz), with a 60 deg jump within 0.25 s
@@ -814,33 +829,35 @@ TEST(OtherGeneratorTest, MechanicalChainWithNineDimensionalHeading) {
     return 0.7 * std::sin(2 * kPi * 0.04 * t) + 0.2 * std::sin(2 * kPi * 0.1 * t + 1) +
            60 * kDegToRad * SmoothStep(t, 31.0, 0.25);
   };
-  double fe_rms[2], fe_rms_line = 0;
-  for (int i = 0; i < 2; ++i) {
-    Eigen::Vector3d j1, j2;
-    const Recording rec = ChainRecording(66, i == 0 ? drift : indoor, 4, &j1, &j2);
-    const PipelineResult r = RunPipeline(rec);
-    ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
-    EXPECT_LT(AngleBetweenAxes(r.calibration.j1_S1, j1, true) * kRadToDeg, 0.5) << i;
-    EXPECT_LT(AngleBetweenAxes(r.calibration.j2_S2, j2, true) * kRadToDeg, 0.5) << i;
-    EXPECT_LT(std::abs(r.calibration.carrying_angle_deg), 2.0) << i;
-    EXPECT_LT(Rms(r.angles.ps_deg, rec.ref_ps_deg), 3.0) << i;
-    fe_rms[i] = Rms(r.angles.fe_deg, rec.ref_fe_deg);
-    if (i == 1) {
-      PipelineParams seed;
-      seed.heading_model = HeadingModel::kLinear;
-      const PipelineResult l = RunPipeline(rec, seed);
-      fe_rms_line = l.angles.fe_deg.empty() ? 1e9 : Rms(l.angles.fe_deg, rec.ref_fe_deg);
-    }
-  }
-  // measured: FE RMS 0.14 deg with the drift; 1.6 deg with the indoor heading (the seed's line:
-  // 34 deg; 3.5 deg before the jump was modelled; 1.8 before the joint refinement of the axes,
-  // which are now 0.03 / 0.05 deg off). Not the issue's 1.5x of the drift: delta is 1.1 deg RMS
-  // off, most of it in the jump's 0.25 s and at the ends, and its error at the first sample (the
-  // smoother's edge) becomes a constant FE offset of 1.2 deg through the zero point of eqs. (14),
-  // (15) (README, known limits)
-  EXPECT_LT(fe_rms[0], 1.0);
-  EXPECT_LT(fe_rms[1], 2.5);
-  EXPECT_LT(fe_rms[1], fe_rms_line / 2) << "the seed's line: " << fe_rms_line;
+  Eigen::Vector3d j1, j2;
+  auto check = [&](const Recording& rec, const PipelineResult& r, const char* what) {
+    EXPECT_TRUE(r.calibration.usable()) << what << ": " << r.calibration.reason;
+    if (!r.calibration.usable()) return 1e9;
+    EXPECT_LT(AngleBetweenAxes(r.calibration.j1_S1, j1, true) * kRadToDeg, 0.5) << what;
+    EXPECT_LT(AngleBetweenAxes(r.calibration.j2_S2, j2, true) * kRadToDeg, 0.5) << what;
+    EXPECT_LT(std::abs(r.calibration.carrying_angle_deg), 2.0) << what;
+    EXPECT_LT(Rms(r.angles.ps_deg, rec.ref_ps_deg), 3.0) << what;
+    return Rms(r.angles.fe_deg, rec.ref_fe_deg);
+  };
+  const Recording slow = ChainRecording(66, drift, 4, &j1, &j2);
+  const double fe_drift = check(slow, RunPipeline(slow), "drift");
+  const Recording rec = ChainRecording(66, indoor, 4, &j1, &j2);
+  // the heading models alone (the seed's line: FE 34 deg); measured: FE RMS 0.14 deg with the
+  // drift, 1.6 deg with the indoor heading: delta is 1.1 deg RMS off, most of it in the jump's
+  // 0.25 s and at the ends, and its error at the first sample (the smoother's edge) becomes a
+  // constant FE offset of 1.2 deg through the zero point of eqs. (14), (15)
+  const PipelineResult line = RunPipeline(rec, WithoutGyroHeading(HeadingModel::kLinear));
+  const double fe_line = line.angles.fe_deg.empty() ? 1e9 : Rms(line.angles.fe_deg, rec.ref_fe_deg);
+  const double fe_model = check(rec, RunPipeline(rec, WithoutGyroHeading()), "without the turn");
+  EXPECT_LT(fe_drift, 1.0);
+  EXPECT_LT(fe_model, 2.5);
+  EXPECT_LT(fe_model, fe_line / 2) << "the seed's line: " << fe_line;
+  // by default the heading the orientations turn by without the gyros is taken out first: what
+  // is left is the gyros' noise integrated (0.5 deg over the minute), and the wander and the
+  // jump are gone (measured: FE RMS 0.27 deg)
+  const PipelineResult turned = RunPipeline(rec);
+  EXPECT_FALSE(turned.gyro_heading_rad.empty());
+  EXPECT_LT(check(rec, turned, "with the turn"), 2 * fe_drift + 0.1) << "drift " << fe_drift;
 }
 
 // Without noise the independent generator's wandering heading is answered exactly. It was not:
@@ -854,7 +871,7 @@ TEST(OtherGeneratorTest, NoiseFreeWanderingHeadingIsExact) {
   };
   Eigen::Vector3d j1, j2;
   const Recording rec = ChainRecording(66, wander, 1, &j1, &j2, 0.0, false, 0.0);
-  const PipelineResult r = RunPipeline(rec);
+  const PipelineResult r = RunPipeline(rec, WithoutGyroHeading());
   ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
   EXPECT_EQ(r.heading_model, "smoother");
   EXPECT_LT(AngleBetweenAxes(r.calibration.j1_S1, j1, true) * kRadToDeg, 0.01);
@@ -980,6 +997,122 @@ TEST(OtherGeneratorTest, HeadingStepWithinOneSample) {
     worst =
         std::max(worst, std::abs(Wrap180((r.heading.delta_rad[k] - step(rec.t_s[k])) * kRadToDeg)));
   EXPECT_LT(worst, 10.0) << "the heading's worst error";
+}
+
+// The heading the orientations turn by without their gyros (UnexplainedHeading) is the heading
+// injected into them: exactly without noise; with white orientation noise about the vertical the
+// error does not accumulate (each sample's noise enters two steps, with opposite signs); across
+// a time gap no turn is counted
+TEST(GyroHeadingTest, UnexplainedHeadingIsTheInjectedTurn) {
+  double (*indoor)(double) = [](double t) {
+    return 0.7 * std::sin(2 * kPi * 0.04 * t) + 0.2 * std::sin(2 * kPi * 0.1 * t + 1) +
+           60 * kDegToRad * SmoothStep(t, 31.0, 0.25);
+  };
+  Eigen::Vector3d j1, j2;
+  const double gap_s = 1.5 / 40;
+  // (ChainRecording turns sensor 2 by -delta: eps2 = -(delta(t) - delta(0)), eps1 = 0)
+  auto worst_error = [&](const Recording& rec, size_t from, size_t to) {
+    const std::vector<double> e1 = UnexplainedHeading(rec.t_s, rec.w_S1, rec.q_E1S1, gap_s);
+    const std::vector<double> e2 = UnexplainedHeading(rec.t_s, rec.w_S2, rec.q_E2S2, gap_s);
+    double worst = 0;
+    for (size_t k = from; k < to; ++k)
+      worst =
+          std::max(worst, std::abs(e1[k] - e2[k] - indoor(rec.t_s[k]) + indoor(rec.t_s.front())));
+    return worst * kRadToDeg;
+  };
+  const Recording exact = ChainRecording(66, indoor, 1, &j1, &j2, 0.0, false, 0.0);
+  // (measured 0.018 deg over the 66 s: the rates' curvature between samples at 40 Hz; 0.027 deg
+  // without the coning term of the gyro's step)
+  EXPECT_LT(worst_error(exact, 0, exact.size()), 0.05);
+  // 0.5 deg white noise about every axis: the error of each sample is its own noise and the first
+  // sample's, whether early or late in the recording
+  const Recording noisy = ChainRecording(66, indoor, 1, &j1, &j2, 0.5 * kDegToRad, true, 0.0);
+  const size_t n = noisy.size();
+  EXPECT_LT(worst_error(noisy, n - n / 10, n), 4.0);
+  EXPECT_LT(worst_error(noisy, n - n / 10, n), 2 * worst_error(noisy, 0, n / 10) + 0.5);
+  // 0.5 s lost during the jump: the turn over the gap is not known, and counted as none
+  std::vector<size_t> kept;
+  for (size_t k = 0; k < exact.size(); ++k)
+    if (exact.t_s[k] < 31.0 || exact.t_s[k] > 31.5) kept.push_back(k);
+  const Recording gapped = exact.Select(kept);
+  const std::vector<double> e2 = UnexplainedHeading(gapped.t_s, gapped.w_S2, gapped.q_E2S2, gap_s);
+  const size_t after =
+      std::find_if(gapped.t_s.begin(), gapped.t_s.end(), [](double t) { return t > 31.5; }) -
+      gapped.t_s.begin();
+  EXPECT_EQ(e2[after], e2[after - 1]);
+  EXPECT_LT(worst_error(gapped, 0, after), 0.05);
+}
+
+// By default the turn is taken out where the seed's line then fits better: a 9D-like heading
+// injected into the orientations (the simulator's gyros do not see it) is gone before the heading
+// model, which fits the gyros' bias drift that is left. The issue's targets, on the simulator:
+// two jumps of 30 to 90 deg within 0.3 s in 30 s (medians delta RMS <= 2 deg, FE <= 1.5 deg,
+// axes <= 1.5 deg) and a wandering heading within 1.5x of a slow drift (measured medians: jumps
+// delta 0.3 deg, FE 0.3 deg; wander FE 0.35 deg against 0.27 deg with the drift)
+TEST(GyroHeadingTest, JumpsAndWanderAreTakenOut) {
+  auto run = [](const Scenario& sc, bool turned) {
+    const TrialOutput t = RunTrial(sc);
+    EXPECT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+    EXPECT_EQ(!t.result.gyro_heading_rad.empty(), turned) << "seed " << sc.seed;
+    return HeadingCase{t.metrics.fe_rms_deg,
+                       t.metrics.delta_rms_deg,
+                       std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg)};
+  };
+  std::vector<HeadingCase> jumps, wander, drift;
+  for (uint64_t seed = 1; seed <= 6; ++seed) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    sc.motion.duration_s = 30;
+    sc.heading.preset = "";
+    sc.heading.s2 = {.kind = "jumps", .transition_s = 0.3};
+    jumps.push_back(run(sc, true));
+    Scenario r = Random(66, 40, seed);
+    drift.push_back(run(r, false));
+    r.heading.s1 = {.kind = "wander", .amplitude_deg = 60};
+    r.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
+    wander.push_back(run(r, true));
+  }
+  const HeadingCase j = Median(jumps), w = Median(wander), d = Median(drift);
+  EXPECT_LE(j.delta_rms_deg, 1.0);
+  EXPECT_LE(j.fe_rms_deg, 1.0);
+  EXPECT_LE(j.axis_deg, 0.5);
+  EXPECT_LE(w.fe_rms_deg, 1.5 * d.fe_rms_deg) << "drift " << d.fe_rms_deg;
+  EXPECT_LE(w.axis_deg, 0.5);
+}
+
+// What is reported is delta(t) of the orientations as given: the turn plus the model's, and the
+// result's line is the least-squares line through it; forced on, a clean drift is still answered
+// (the line then fits the gyros' bias drift), off leaves the orientations as they are
+TEST(GyroHeadingTest, ReportedHeadingIsOfTheGivenOrientations) {
+  Scenario sc = Random(66, 40, 2);
+  sc.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
+  const Simulation sim = Simulate(sc);
+  PipelineParams on;
+  on.gyro_heading = GyroHeading::kOn;
+  const PipelineResult r = RunPipeline(sim.recording, on);
+  ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
+  ASSERT_EQ(r.gyro_heading_rad.size(), sim.recording.size());
+  double e2 = 0, st = 0, sd = 0, stt = 0, std_ = 0;
+  const size_t n = sim.recording.size();
+  const double t0 = r.calibration.t_ref_s;
+  for (size_t k = 0; k < n; ++k) {
+    const double t = sim.recording.t_s[k] - t0, delta = r.heading.delta_rad[k];
+    e2 += std::pow(Wrap180(delta * kRadToDeg - sim.truth.delta_deg[k]), 2);
+    st += t, sd += delta, stt += t * t, std_ += t * delta;
+  }
+  EXPECT_LT(std::sqrt(e2 / n), 1.0);  // against 120 deg of wander
+  const double a = (n * std_ - st * sd) / (n * stt - st * st);
+  EXPECT_NEAR(r.calibration.a_rad_s, a, 1e-9);
+  EXPECT_NEAR(WrapPi(r.calibration.b_rad - (sd - a * st) / n), 0.0, 1e-9);
+
+  Scenario clean = Random(66, 40, 2);
+  const Simulation c = Simulate(clean);
+  const PipelineResult forced = RunPipeline(c.recording, on);
+  ASSERT_TRUE(forced.calibration.usable()) << forced.calibration.reason;
+  EXPECT_FALSE(forced.gyro_heading_rad.empty());
+  PipelineParams off;
+  off.gyro_heading = GyroHeading::kOff;
+  EXPECT_TRUE(RunPipeline(sim.recording, off).gyro_heading_rad.empty());
 }
 
 // the soft-tissue simulation is consistent: its gyro integrates to its orientations

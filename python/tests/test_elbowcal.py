@@ -65,6 +65,21 @@ def test_options_reach_the_pipeline_as_the_flags_do(simulated):
         elbowcal.calibrate(r, zero_at=1e6)
 
 
+def test_gyro_heading_option_as_the_flag():
+    rec, truth = elbowcal.simulate({"motion": {"kind": "random", "duration_s": 30, "rate_hz": 40},
+                                    "heading": {"preset": "", "s2": {"kind": "wander",
+                                                                     "amplitude_deg": 120}}},
+                                   seed=1)
+    on = elbowcal.calibrate(rec)
+    off = elbowcal.calibrate(rec, gyro_heading="off")
+    assert on["gyro_heading"] is True and off["gyro_heading"] is False
+    # the reported delta(t) is of the given orientations either way: against the truth's
+    err = np.angle(np.exp(1j * np.radians(on["angles"]["delta_deg"] - truth["delta_deg"])))
+    assert np.degrees(np.sqrt(np.mean(err ** 2))) < 1.0
+    with pytest.raises(ValueError, match="gyro heading"):
+        elbowcal.calibrate(rec, gyro_heading="yes")
+
+
 def test_arrays_as_keywords_equal_the_dict(simulated):
     _, rec, _ = simulated
     r = elbowcal.read_recording(rec)
