@@ -205,24 +205,31 @@ const Recording& RealShaped(bool wander) {
   return cache.emplace(wander, Simulate(sc)).first->second.recording;
 }
 
+// range(0): 0 the seed's method (linear, the gyro heading off), 1 auto with the gyro heading off
+// (the heading models alone), 2 the default (auto, the gyro heading auto)
 void BM_Pipeline66s40Hz(benchmark::State& state) {
   const Recording& rec = RealShaped(state.range(1) == 1);
   PipelineParams p;
   p.heading_model = state.range(0) == 0 ? HeadingModel::kLinear : HeadingModel::kAuto;
-  bool usable = false;
+  p.gyro_heading = state.range(0) == 2 ? GyroHeading::kAuto : GyroHeading::kOff;
+  bool usable = false, turned = false;
   for (auto _ : state) {
     const PipelineResult r = RunPipeline(rec, p);
     usable = r.calibration.usable();
+    turned = !r.gyro_heading_rad.empty();
     benchmark::DoNotOptimize(r);
   }
-  state.SetLabel(HeadingModelName(p.heading_model) + (state.range(1) ? ", wander" : ", drift") +
-                 (usable ? "" : ", refused"));
+  state.SetLabel(HeadingModelName(p.heading_model) + ", gyro heading " +
+                 GyroHeadingName(p.gyro_heading) + (turned ? " (taken out)" : "") +
+                 (state.range(1) ? ", wander" : ", drift") + (usable ? "" : ", refused"));
 }
 BENCHMARK(BM_Pipeline66s40Hz)
     ->Args({0, 0})
     ->Args({1, 0})
+    ->Args({2, 0})
     ->Args({0, 1})
     ->Args({1, 1})
+    ->Args({2, 1})
     ->Unit(benchmark::kMillisecond);
 
 // the heading smoother alone (true axes), over recording lengths: cost linear in N

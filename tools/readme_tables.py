@@ -80,8 +80,14 @@ def main(root):
                       ("heading_jumps", "heading.s2.jump_min_deg"),
                       ("heading_wander", "heading.s2.amplitude_deg")):
         t = trials(name)
-        if t:
+        if not t:
+            continue
+        if "estimator.gyro_heading" not in t[0]:
             print(f"**{name}**\n\n{linear_vs_auto(t, key)}\n")
+            continue
+        for g in ("off", "auto"):
+            part = [r for r in t if r["estimator.gyro_heading"] == g]
+            print(f"**{name}**, gyro_heading {g}\n\n{linear_vs_auto(part, key)}\n")
     for name, key in (("heading_rate", "heading.s2.rate_deg_s"),
                       ("inclination_noise", "sensors.orientation.inclination_deg"),
                       ("gyro_noise", "sensors.gyro.noise_density_rad_s_sqrthz"),
@@ -126,13 +132,18 @@ def main(root):
             (("axis err", "axis_err"), ("FE RMS", "fe_rms_deg"), ("PS RMS", "ps_rms_deg"))) + "\n")
     t = trials("wander_noise")
     if t:
-        cols = [(f"{h}, {v} deg", m, v) for h, m in (("axis err", "axis_err"),
-                                                    ("delta RMS", "delta_rms_deg"),
-                                                    ("FE RMS", "fe_rms_deg"),
-                                                    ("PS RMS", "ps_rms_deg"))
-                for v in ("0", "120")]
+        # without wander the gyro heading is not taken out: its rows with auto equal off's
+        t = [r for r in t if r["heading.s2.amplitude_deg"] != "0" or
+             r.get("estimator.gyro_heading", "off") == "off"]
+        for r in t:
+            r["case"] = ("0 deg" if r["heading.s2.amplitude_deg"] == "0" else
+                         f"120 deg {r.get('estimator.gyro_heading', 'off')}")
+        cols = [(f"{h}, {v}", m, v) for h, m in (("delta RMS", "delta_rms_deg"),
+                                                ("FE RMS", "fe_rms_deg"),
+                                                ("PS RMS", "ps_rms_deg"))
+                for v in ("0 deg", "120 deg off", "120 deg auto")]
         print("**wander_noise**\n\n" + table(t, "sensors.gyro.noise_density_rad_s_sqrthz", cols,
-                                               "heading.s2.amplitude_deg") + "\n")
+                                               "case") + "\n")
     t = trials("gaps")
     if t:
         # without gaps the gap length is moot: one of its three identical rows stands for all
