@@ -152,9 +152,14 @@ int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
   const fusion::Source source = *params.orientation_source;
   Recording fused = rec;
   fusion::FuseOrientations(fused, source, o.recording, params.fusion);
-  const CalibrationResult offline = Calibrate(fused, params.calibration);
+  // (the whole pipeline's axes where it answers: the seed's line alone is lost under a wandering
+  // heading that the online calibrator's gyro heading takes out)
+  const PipelineResult pipeline = RunPipeline(rec, params);
+  const CalibrationResult offline =
+      pipeline.calibration.usable() ? pipeline.calibration : Calibrate(fused, params.calibration);
   OnlineParams op;
   op.calibration = params.calibration;
+  op.gyro_heading = params.gyro_heading != GyroHeading::kOff;
   op.orientation_source = source;
   op.fusion = params.fusion;
   op.sample_time_s = 1.0 / rec.rate_hz();

@@ -7,6 +7,7 @@
 
 #include "common/rotation.h"
 #include "estimator/joint_angles.h"
+#include "estimator/screening.h"
 
 namespace elbowcal {
 
@@ -63,6 +64,22 @@ OnlineEstimate OnlineCalibrator::Push(const OnlineSample& raw) {
       s.q_E2S2 = filter2_->quat6d();
     }
   }
+  if (params_.gyro_heading) {
+    // the turn since the previous sample that the gyros do not make, sensor 2's orientation
+    // turned by the sum so far (none across a gap: the rate there is not known)
+    if (st.have_previous) {
+      const OnlineSample& p = st.previous;
+      const double dt = s.t_s - p.t_s;
+      if (dt > 0 && (st.last_dt_s == 0 || dt <= kTimeGapFactor * st.last_dt_s)) {
+        st.eps1 += UnexplainedTurn(dt, p.w_S1, s.w_S1, p.q_E1S1, s.q_E1S1);
+        st.eps2 += UnexplainedTurn(dt, p.w_S2, s.w_S2, p.q_E2S2, s.q_E2S2);
+        st.last_dt_s = dt;
+      }
+    }
+    st.previous = s;
+    st.have_previous = true;
+    s.q_E2S2 = Rz(st.eps1 - st.eps2) * s.q_E2S2;
+  }
   const size_t cap = samples_.size();
   // drop samples older than the window, then append
   while (st.count > 0 && (s.t_s - samples_[st.head].t_s > params_.window_s || st.count == cap)) {
@@ -92,10 +109,12 @@ OnlineEstimate OnlineCalibrator::Push(const OnlineSample& raw) {
   if (!st.have_fit) return est;
   est.j1_S1 = st.j1;
   est.j2_S2 = st.j2;
-  est.delta_rad = st.fit.a_rad_s * (s.t_s - st.fit_t_ref_s) + st.fit.b_rad;
+  const double line = st.fit.a_rad_s * (s.t_s - st.fit_t_ref_s) + st.fit.b_rad;
+  est.gyro_heading_rad = st.eps1 - st.eps2;
+  est.delta_rad = line + est.gyro_heading_rad;
   est.zeroed_from_reference = st.zeroed_from_reference;
-  // angles, eq. (13)
-  const EulerZXY e = st.align.Angles(s.q_E1S1, s.q_E2S2, est.delta_rad);
+  // angles, eq. (13), of the stored orientations (sensor 2's turned by the gyro heading)
+  const EulerZXY e = st.align.Angles(s.q_E1S1, s.q_E2S2, line);
   est.fe_deg = e.alpha_rad * kRadToDeg;
   est.carrying_deg = e.beta_rad * kRadToDeg;
   est.ps_deg = e.gamma_rad * kRadToDeg;

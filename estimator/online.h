@@ -45,6 +45,12 @@ struct OnlineParams {
   fusion::Source orientation_source = fusion::Source::kFile;
   fusion::FilterParams fusion;
   double sample_time_s = 0;  // the filters' sample time, needed when fusing [s]
+  // the heading each sensor's orientations turn by without its gyro (a 9D filter's magnetometer
+  // corrections; UnexplainedTurn, summed as the samples arrive) taken out of sensor 2's before
+  // the window's line is fitted, as offline (PipelineParams::gyro_heading); the estimate's
+  // delta_rad is then the line's plus that turn. A step longer than 1.5 times the previous one
+  // (a gap) counts as no turn.
+  bool gyro_heading = true;
 
   void Validate() const;  // throws std::invalid_argument naming the field
 };
@@ -73,7 +79,8 @@ struct OnlineEstimate {
   bool reference_mistake = false;
   AxisSpread axis_spread;  // of the last fit on its window (AxisSpreadOf)
   Eigen::Vector3d j1_S1 = Eigen::Vector3d::Zero(), j2_S2 = Eigen::Vector3d::Zero();
-  double delta_rad = 0;
+  double delta_rad = 0;         // of the orientations as given (the gyro heading included)
+  double gyro_heading_rad = 0;  // eps1 - eps2 taken out (OnlineParams::gyro_heading)
   double fe_deg = 0, carrying_deg = 0, ps_deg = 0;
   bool zeroed_from_reference = false;  // signs and zero point from reference angles
   bool updated = false;                // this Push refitted
@@ -119,6 +126,10 @@ class OnlineCalibrator {
     bool zeroed_from_reference = false;
     bool sensors_exchanged = false;
     std::string reference_reason;  // ExchangedSensorsReason, else ReferenceMistakeReason
+    // the gyro heading: each sensor's turn so far, and the previous sample it continues from
+    double eps1 = 0, eps2 = 0, last_dt_s = 0;
+    bool have_previous = false;
+    OnlineSample previous;  // its orientations as given
   } state_;
 };
 

@@ -67,16 +67,20 @@ Eigen::Vector3d Log(Eigen::Quaterniond q) {
 
 namespace {
 
-// the gyro's rotation from sample j to j + 1, in S coordinates at j: the rate linear between the
-// samples, to second order (the trapezoidal rate and the coning term w_j x w_j+1 dt^2 / 12)
-Eigen::Quaterniond GyroStep(const std::vector<double>& t,
-                            const std::vector<Eigen::Vector3d>& w,
-                            size_t j) {
-  const double dt = t[j + 1] - t[j];
-  const Eigen::Vector3d r = 0.5 * dt * (w[j] + w[j + 1]) + dt * dt / 12 * w[j].cross(w[j + 1]);
+// the gyro's rotation over dt from rate w0 to w1, in S coordinates at the first: the rate linear
+// between the samples, to second order (the trapezoidal rate and the coning term w0 x w1 dt^2 / 12)
+Eigen::Quaterniond GyroStep(double dt, const Eigen::Vector3d& w0, const Eigen::Vector3d& w1) {
+  const Eigen::Vector3d r = 0.5 * dt * (w0 + w1) + dt * dt / 12 * w0.cross(w1);
   const double angle = r.norm();
   return Eigen::Quaterniond(
       Eigen::AngleAxisd(angle, angle > 0 ? Eigen::Vector3d(r / angle) : Eigen::Vector3d::UnitX()));
+}
+
+// from sample j to j + 1
+Eigen::Quaterniond GyroStep(const std::vector<double>& t,
+                            const std::vector<Eigen::Vector3d>& w,
+                            size_t j) {
+  return GyroStep(t[j + 1] - t[j], w[j], w[j + 1]);
 }
 
 // RateMismatch over intervals that start every 1 / stride_divisor of an interval; an interval is
@@ -283,6 +287,14 @@ double RateMismatch(const std::vector<double>& t,
   return MismatchWithStride(t, w, q, p, 1, 0.0);
 }
 
+double UnexplainedTurn(double dt,
+                       const Eigen::Vector3d& w0,
+                       const Eigen::Vector3d& w1,
+                       const Eigen::Quaterniond& q0,
+                       const Eigen::Quaterniond& q1) {
+  return HeadingOf(q1 * (q0 * GyroStep(dt, w0, w1)).conjugate());
+}
+
 std::vector<double> UnexplainedHeading(const std::vector<double>& t,
                                        const std::vector<Eigen::Vector3d>& w,
                                        const std::vector<Eigen::Quaterniond>& q,
@@ -293,7 +305,7 @@ std::vector<double> UnexplainedHeading(const std::vector<double>& t,
   for (size_t k = 0; k + 1 < n; ++k) {
     double turn = 0;
     if (t[k + 1] - t[k] <= gap_s)
-      turn = HeadingOf(q[k + 1] * (q[k] * GyroStep(t, w, k)).conjugate());
+      turn = UnexplainedTurn(t[k + 1] - t[k], w[k], w[k + 1], q[k], q[k + 1]);
     eps[k + 1] = eps[k] + turn;
   }
   return eps;

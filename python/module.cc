@@ -217,7 +217,9 @@ class PyOnline {
     p.max_rate_hz = max_rate_hz;
     p.orientation_source = source_ = fusion::SourceFromName(fusion_source);
     p.sample_time_s = sample_time_s;
-    p.calibration = PipelineParamsFrom(settings).calibration;  // as offline
+    const PipelineParams offline = PipelineParamsFrom(settings);  // as offline
+    p.calibration = offline.calibration;
+    p.gyro_heading = offline.gyro_heading != GyroHeading::kOff;
     cal_.emplace(p);
   }
   py::dict Push(double t,

@@ -31,6 +31,7 @@ TrialOutput RunTrial(const Scenario& sc) {
   if (sc.estimator.online && out.result.calibration.usable()) {
     OnlineParams op;
     op.calibration = out.params.calibration;
+    op.gyro_heading = out.params.gyro_heading != GyroHeading::kOff;
     const OnlineRun run = RunOnline(
         out.simulation.recording, op, out.result.calibration.j1_S1, out.result.calibration.j2_S2);
     out.metrics.online_convergence_s = run.convergence_s;

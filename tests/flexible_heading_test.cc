@@ -282,6 +282,47 @@ TEST(OnlineTest, UsesTheReferenceAnglesForSignsAndZeroPoint) {
   }
 }
 
+// A 9D-like wandering heading (120 deg range, which the gyros do not see) defeats the window's
+// line: without the gyro heading the last window is refused and the angles are lost; with it
+// (the default) the online estimate follows the truth (measured on three seeds: axes 0.04 to
+// 0.57 deg off at the end, FE 0.42 to 0.47 deg RMS and delta 0.26 to 0.48 deg RMS over the second
+// half, against FE 46 to 73 deg without it)
+TEST(OnlineTest, GyroHeadingTakesOutAWanderingHeading) {
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    sc.motion.kind = "random";
+    sc.motion.duration_s = 40;
+    sc.motion.rate_hz = 40;
+    sc.heading.preset = "";
+    sc.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
+    const Simulation sim = Simulate(sc);
+    const Truth& t = sim.truth;
+    OnlineParams off;
+    off.gyro_heading = false;
+    const OnlineRun without = RunOnline(sim.recording, off, t.j1_S1, t.j2_S2);
+    const OnlineRun with = RunOnline(sim.recording, OnlineParams{}, t.j1_S1, t.j2_S2);
+    const OnlineEstimate& last = with.estimates.back();
+    ASSERT_TRUE(last.ready) << "seed " << seed;
+    EXPECT_LT(AngleBetweenAxes(last.j1_S1, t.j1_S1, true) * kRadToDeg, 1.0) << "seed " << seed;
+    EXPECT_LT(AngleBetweenAxes(last.j2_S2, t.j2_S2, true) * kRadToDeg, 1.0) << "seed " << seed;
+    auto rms_second_half = [&](const OnlineRun& run, bool delta) {
+      double e2 = 0;
+      size_t n = 0;
+      for (size_t k = sim.recording.size() / 2; k < sim.recording.size(); ++k, ++n) {
+        const OnlineEstimate& e = run.estimates[k];
+        const double err =
+            delta ? e.delta_rad * kRadToDeg - t.delta_deg[k] : e.fe_deg - t.fe_deg[k];
+        e2 += std::pow(Wrap180(err), 2);
+      }
+      return std::sqrt(e2 / n);
+    };
+    EXPECT_LT(rms_second_half(with, false), 1.5) << "seed " << seed;
+    EXPECT_LT(rms_second_half(with, true), 1.5) << "seed " << seed;
+    EXPECT_GT(rms_second_half(without, false), 3 * rms_second_half(with, false)) << "seed " << seed;
+  }
+}
+
 // exchanged sensors (the forearm's signals as sensor 1's) fit the constraint as well as the right
 // ones; the window's reference angles tell, as offline (ScreeningTest.ExchangedSensorsAreNamed):
 // not ready. Before this check the last estimate was ready, its FE angle 37 deg RMS off.
