@@ -590,6 +590,24 @@ TEST(ScreeningTest, SensorsOffsetInTimeAreNamed) {
   }
 }
 
+// under a 9D-like wandering heading the seed's line fits no lag; with the gyro heading taken out
+// first it does, and a one-row offset (25 ms at 40 Hz) is named
+TEST(ScreeningTest, SensorsOffsetInTimeAreNamedUnderAWanderingHeading) {
+  Scenario sc = DefaultScenario();
+  sc.motion.kind = "random";
+  sc.motion.duration_s = 66;
+  sc.motion.rate_hz = 40;
+  sc.heading.preset = "";
+  sc.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
+  const Recording late = Simulate(sc).recording.PairSensor2Later(-1);
+  const PipelineResult r = RunPipeline(late);
+  EXPECT_FALSE(r.calibration.identifiable);
+  EXPECT_NE(r.calibration.reason.find("--sensor2-lag 0.025"), std::string::npos)
+      << r.calibration.reason;
+  const PipelineResult fixed = RunPipeline(late.PairSensor2Later(1));
+  EXPECT_TRUE(fixed.calibration.usable()) << fixed.calibration.reason;
+}
+
 // heading offsets as they are indoors
 struct HeadingCase {
   double fe_rms_deg, delta_rms_deg, axis_deg;
