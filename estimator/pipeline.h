@@ -76,8 +76,8 @@ struct PipelineResult {
   CalibrationResult calibration;
   HeadingTrack heading;  // empty unless calibration.usable(); delta_rad is the one used
   // eps1 - eps2 per sample where it was taken out (PipelineParams::gyro_heading), else empty;
-  // heading.delta_rad and the calibration's summary line then include it, the smoother's
-  // delta_rad does not
+  // heading.delta_rad and (where the answer is usable) the calibration's summary line then
+  // include it; a refused answer's line and the smoother's delta_rad do not
   std::vector<double> gyro_heading_rad;
   std::string heading_model;  // the model used: linear, linear+tracking, pwl, spline or smoother
   HeadingSmootherResult smoother;  // the smoother's fit (heading models smoother and auto)
