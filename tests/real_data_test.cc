@@ -872,10 +872,12 @@ TEST(OtherGeneratorTest, MechanicalChainWithNineDimensionalHeading) {
   EXPECT_LT(fe_model, fe_line / 2) << "the seed's line: " << fe_line;
   // by default the heading the orientations turn by without the gyros is taken out first: what
   // is left is the gyros' noise integrated (0.5 deg over the minute), and the wander and the
-  // jump are gone (measured: FE RMS 0.27 deg)
+  // jump are gone (measured: FE RMS 0.27 deg against the drift's 0.14: within 1.5x plus 0.1 deg,
+  // as IndoorHeadingTest.WanderingHeadingWithinOneAndAHalfOfASlowDrift asks; over five mountings
+  // the ratio is 1.2 to 4.6, median 2.0, README known limits)
   const PipelineResult turned = RunPipeline(rec);
   EXPECT_FALSE(turned.gyro_heading_rad.empty());
-  EXPECT_LT(check(rec, turned, "with the turn"), 2 * fe_drift + 0.1) << "drift " << fe_drift;
+  EXPECT_LT(check(rec, turned, "with the turn"), 1.5 * fe_drift + 0.1) << "drift " << fe_drift;
 }
 
 // Without noise the independent generator's wandering heading is answered exactly. It was not:
