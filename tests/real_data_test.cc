@@ -593,11 +593,7 @@ TEST(ScreeningTest, SensorsOffsetInTimeAreNamed) {
 // under a 9D-like wandering heading the seed's line fits no lag; with the gyro heading taken out
 // first it does, and a one-row offset (25 ms at 40 Hz) is named
 TEST(ScreeningTest, SensorsOffsetInTimeAreNamedUnderAWanderingHeading) {
-  Scenario sc = DefaultScenario();
-  sc.motion.kind = "random";
-  sc.motion.duration_s = 66;
-  sc.motion.rate_hz = 40;
-  sc.heading.preset = "";
+  Scenario sc = Random(66, 40, 1);
   sc.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
   const Recording late = Simulate(sc).recording.PairSensor2Later(-1);
   const PipelineResult r = RunPipeline(late);
@@ -635,17 +631,22 @@ HeadingCase RunHeading(Scenario sc) {
           std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg)};
 }
 
+// 30 s of pick-and-place with two jumps of 30 to 90 deg within 0.3 s on sensor 2's heading
+Scenario TwoJumps(uint64_t seed) {
+  Scenario sc = DefaultScenario();
+  sc.seed = seed;
+  sc.motion.duration_s = 30;
+  sc.heading.preset = "";
+  sc.heading.s2 = {.kind = "jumps", .transition_s = 0.3};
+  return sc;
+}
+
 TEST(IndoorHeadingTest, TwoSuddenJumps) {
   // two jumps of 30 to 90 deg within 0.3 s in 30 s of pick-and-place (measured over 6 seeds:
   // medians FE RMS 0.4 deg, axes 0.3 deg, delta RMS 1.0 deg; worst delta RMS 1.5 deg)
   std::vector<HeadingCase> v;
   for (uint64_t seed = 1; seed <= 6; ++seed) {
-    Scenario sc = DefaultScenario();
-    sc.seed = seed;
-    sc.motion.duration_s = 30;
-    sc.heading.preset = "";
-    sc.heading.s2 = {.kind = "jumps", .transition_s = 0.3};
-    v.push_back(RunHeading(sc));
+    v.push_back(RunHeading(TwoJumps(seed)));
     EXPECT_LE(v.back().delta_rms_deg, 3.0) << "seed " << seed;
   }
   const HeadingCase m = Median(v);
@@ -1080,12 +1081,7 @@ TEST(GyroHeadingTest, JumpsAndWanderAreTakenOut) {
   };
   std::vector<HeadingCase> jumps, wander, drift;
   for (uint64_t seed = 1; seed <= 6; ++seed) {
-    Scenario sc = DefaultScenario();
-    sc.seed = seed;
-    sc.motion.duration_s = 30;
-    sc.heading.preset = "";
-    sc.heading.s2 = {.kind = "jumps", .transition_s = 0.3};
-    jumps.push_back(run(sc, true));
+    jumps.push_back(run(TwoJumps(seed), true));
     Scenario r = Random(66, 40, seed);
     drift.push_back(run(r, false));
     r.heading.s1 = {.kind = "wander", .amplitude_deg = 60};
