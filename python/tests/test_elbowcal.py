@@ -161,6 +161,11 @@ def test_online_calibrator_converges_and_resets():
     assert axis_error_deg(est["j1"], truth["j1"]) < 2.0
     assert 0 < est["axis_spread_deg"] < 1.0  # the window's jackknife spread, rigid mounts
     assert est["sensors_exchanged"] is False
+    # the default scenario's 80 deg drift is injected into the orientations only: the gyro
+    # heading takes it out (to within the gyros' bias drift), and delta_deg is the whole offset
+    drift = truth["delta_deg"][-1] - truth["delta_deg"][0]
+    assert abs(est["gyro_heading_deg"] - drift) < 10.0
+    assert abs(est["delta_deg"] - truth["delta_deg"][-1]) < 2.0
     assert cal.updates > 0
     cal.reset()
     assert cal.buffered == 0 and cal.updates == 0 and not cal.estimate["ready"]
