@@ -963,10 +963,11 @@ TEST(OtherGeneratorTest, WhiteOrientationNoiseIsNoConventionMistake) {
 
 // the held-out cases on the independent generator, with white 0.5 deg orientation noise
 // (the screening refused them as a convention mistake) and without: two jumps of +50 and -80 deg
-// within 0.3 s in 30 s (measured: delta RMS 1.3 to 1.4 deg, FE 1.5 deg, axes < 0.25 deg); a
-// wandering heading, seeds 1 and 3 (FE RMS 4.7 and 5.1 deg while the axis rounds kept the first
-// fit's q, chosen on a window's worse axes; now 1.9 and 2.2 deg, most of it the zero point's
-// offset: the smoother's error at the first sample)
+// within 0.3 s in 30 s (measured: FE 0.32 to 0.44 deg with the gyro heading taken out, delta RMS
+// 0.72 to 0.76 deg, which is the orientations' own heading noise; the heading models alone: delta
+// 1.3 deg, FE 1.5 deg; axes < 0.15 deg either way); a wandering heading, seeds 1 and 3 (FE RMS 4.7
+// and 5.1 deg while the axis rounds kept the first fit's q, chosen on a window's worse axes; 1.9
+// and 2.2 deg with the heading models alone, most of it the zero point's offset)
 TEST(OtherGeneratorTest, HeldOutCasesWithNoisyOrientations) {
   double (*jumps)(double) = [](double t) {
     return 0.004 * t + 0.3 + 50 * kDegToRad * SmoothStep(t, 9, 0.3) -
