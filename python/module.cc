@@ -195,7 +195,7 @@ py::dict EstimateToDict(const OnlineEstimate& e, const std::string& reference_re
   d["updated"] = e.updated;
   d["j1"] = Rows(std::vector<Eigen::Vector3d>{e.j1_S1}).attr("reshape")(3);
   d["j2"] = Rows(std::vector<Eigen::Vector3d>{e.j2_S2}).attr("reshape")(3);
-  d["delta_deg"] = Wrap180(e.delta_rad * kRadToDeg);  // the gyro heading included
+  d["delta_deg"] = Wrap180(e.delta_rad * kRadToDeg);       // the gyro heading included
   d["gyro_heading_deg"] = e.gyro_heading_rad * kRadToDeg;  // taken out so far (not wrapped)
   d["fe_deg"] = e.fe_deg;
   d["carrying_deg"] = e.carrying_deg;
