@@ -150,13 +150,15 @@ int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
   const Recording& rec = without_reference.size() ? without_reference : file;
   // the offline solution to measure convergence against, on the same orientations
   const fusion::Source source = *params.orientation_source;
-  Recording fused = rec;
-  fusion::FuseOrientations(fused, source, o.recording, params.fusion);
   // (the whole pipeline's axes where it answers: the seed's line alone is lost under a wandering
-  // heading that the online calibrator's gyro heading takes out)
-  const PipelineResult pipeline = RunPipeline(rec, params);
-  const CalibrationResult offline =
-      pipeline.calibration.usable() ? pipeline.calibration : Calibrate(fused, params.calibration);
+  // heading that the online calibrator's gyro heading takes out; else that line on the same
+  // orientations)
+  CalibrationResult offline = RunPipeline(rec, params).calibration;
+  if (!offline.usable()) {
+    Recording fused = rec;
+    fusion::FuseOrientations(fused, source, o.recording, params.fusion);
+    offline = Calibrate(fused, params.calibration);
+  }
   OnlineParams op;
   op.calibration = params.calibration;
   op.gyro_heading = params.gyro_heading != GyroHeading::kOff;
@@ -342,13 +344,11 @@ int RunCalibrate() {
              r.orientation_source == fusion::Source::kFile
                  ? std::string("the file's quaternions")
                  : "fused here (" + fusion::SourceName(r.orientation_source) + ")");
-  if (!r.gyro_heading_rad.empty()) {
-    const auto [lo, hi] = std::minmax_element(r.gyro_heading_rad.begin(), r.gyro_heading_rad.end());
+  if (!r.gyro_heading_rad.empty())
     fmt::print(
         "gyro heading  {:.1f} deg (range) turned by the orientations without their gyros (a 9D "
         "filter's magnetometer), taken out before the heading model\n",
-        (*hi - *lo) * kRadToDeg);
-  }
+        GyroHeadingRangeRad(r) * kRadToDeg);
   fmt::print("j1 (S1)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j1_S1.x(), c.j1_S1.y(), c.j1_S1.z());
   fmt::print("j2 (S2)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j2_S2.x(), c.j2_S2.y(), c.j2_S2.z());
   fmt::print("carrying      {:.2f} deg\n", c.carrying_angle_deg);

@@ -645,6 +645,12 @@ TimeOffset FindTimeOffset(const ConstraintData& d,
 
 }  // namespace
 
+double GyroHeadingRangeRad(const PipelineResult& r) {
+  if (r.gyro_heading_rad.empty()) return 0.0;
+  const auto [lo, hi] = std::minmax_element(r.gyro_heading_rad.begin(), r.gyro_heading_rad.end());
+  return *hi - *lo;
+}
+
 void PipelineParams::Validate() const {
   const internal::FieldCheck need("pipeline");
   need(smoother_axes_rounds >= 1, "smoother_axes_rounds", "must be at least 1");

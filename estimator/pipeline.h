@@ -92,6 +92,9 @@ struct PipelineResult {
 
 PipelineResult RunPipeline(const Recording& rec, const PipelineParams& params = {});
 
+// the range of r.gyro_heading_rad over the recording [rad]; 0 where it was not taken out
+double GyroHeadingRangeRad(const PipelineResult& r);
+
 // The selection rule of the heading models linear, pwl and spline, a pure function:
 //   rho   = lag-1 correlation of the reference candidate's residuals (clamped to [0, 0.99]),
 //   N_eff = max(2, N (1 - rho) / (1 + rho))  (effectively independent residuals),

@@ -91,16 +91,17 @@ double RateMismatch(const std::vector<double>& t_s,
 // (each sample's enters two steps with opposite signs). Over a time gap (a step longer than gap_s)
 // the step is taken as no turn: the gyro's rate there is not known. 0 at the first sample; empty
 // for fewer than 2.
+std::vector<double> UnexplainedHeading(const std::vector<double>& t_s,
+                                       const std::vector<Eigen::Vector3d>& w_S,
+                                       const std::vector<Eigen::Quaterniond>& q_ES,
+                                       double gap_s);
+
 // One step of it: the twist about earth z of q1 (q0 exp(w dt))^-1, the gyro's rotation from
-// rates w0 at q0 to w1 at q1 over dt (a causal filter's, sample by sample).
+// rates w0 at q0 to w1 at q1 over dt (what the online calibrator sums, sample by sample).
 double UnexplainedTurn(double dt_s,
                        const Eigen::Vector3d& w0_S,
                        const Eigen::Vector3d& w1_S,
                        const Eigen::Quaterniond& q0_ES,
                        const Eigen::Quaterniond& q1_ES);
-std::vector<double> UnexplainedHeading(const std::vector<double>& t_s,
-                                       const std::vector<Eigen::Vector3d>& w_S,
-                                       const std::vector<Eigen::Quaterniond>& q_ES,
-                                       double gap_s);
 
 }  // namespace elbowcal

@@ -68,10 +68,8 @@ std::string PipelineResultToJson(const PipelineResult& r,
   j["heading_model"] = r.heading_model;
   // the heading the orientations turned by without their gyros, taken out before the model
   j["gyro_heading"] = !r.gyro_heading_rad.empty();
-  if (!r.gyro_heading_rad.empty()) {
-    const auto [lo, hi] = std::minmax_element(r.gyro_heading_rad.begin(), r.gyro_heading_rad.end());
-    j["gyro_heading_range_deg"] = JsonNumber((*hi - *lo) * kRadToDeg);
-  }
+  if (!r.gyro_heading_rad.empty())
+    j["gyro_heading_range_deg"] = JsonNumber(GyroHeadingRangeRad(r) * kRadToDeg);
   if (!r.smoother.delta_rad.empty()) {
     const HeadingSmootherResult& h = r.smoother;
     ordered_json jumps = ordered_json::array(), tried = ordered_json::array();
