@@ -60,6 +60,7 @@ struct CalibrateOptions {
   double zero_at_s = std::numeric_limits<double>::quiet_NaN();
   std::string heading_model = "auto";
   std::string gyro_heading = "auto";
+  std::string gyro_lowpass = "auto";
   double knots_s = 0;
   std::string loss = "none";
   double loss_scale_rad_s = 0.05;
@@ -274,6 +275,11 @@ Recording WithSensor2Lag(Recording rec, const CalibrateOptions& o) {
   return paired;
 }
 
+// a cut-off as the low-pass line prints it
+std::string LowpassLabel(double cutoff_hz) {
+  return cutoff_hz > 0 ? fmt::format("{:.2f} Hz", cutoff_hz) : std::string("none");
+}
+
 int RunCalibrate() {
   CalibrateOptions& o = g_calibrate;
   o.recording = o.recordings.front();
@@ -288,6 +294,7 @@ int RunCalibrate() {
   settings.zero_at_s = o.zero_at_s;
   settings.heading_model = o.heading_model;
   settings.gyro_heading = o.gyro_heading;
+  settings.gyro_lowpass = o.gyro_lowpass;
   settings.knots_s = o.knots_s;
   settings.loss = o.loss;
   settings.loss_scale_rad_s = o.loss_scale_rad_s;
@@ -349,6 +356,20 @@ int RunCalibrate() {
         "gyro heading  {:.1f} deg (range) turned by the orientations without their gyros (a 9D "
         "filter's magnetometer), taken out before the heading model\n",
         GyroHeadingRangeRad(r) * kRadToDeg);
+  if (r.gyro_lowpass_hz > 0) {
+    std::string tried;
+    for (const LowpassTrial& t : r.gyro_lowpass_tried)
+      tried += fmt::format(
+          "{}{}",
+          tried.empty() ? "axis spread " : ", ",
+          std::isinf(t.axis_spread_deg)
+              ? fmt::format("{} refused", LowpassLabel(t.cutoff_hz))
+              : fmt::format("{} {:.2f} deg", LowpassLabel(t.cutoff_hz), t.axis_spread_deg));
+    fmt::print(
+        "gyro low-pass {:.2f} Hz for the constraint (a sensor that wobbles on its segment){}\n",
+        r.gyro_lowpass_hz,
+        tried.empty() ? "" : " (" + tried + ")");
+  }
   fmt::print("j1 (S1)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j1_S1.x(), c.j1_S1.y(), c.j1_S1.z());
   fmt::print("j2 (S2)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j2_S2.x(), c.j2_S2.y(), c.j2_S2.z());
   fmt::print("carrying      {:.2f} deg\n", c.carrying_angle_deg);
@@ -818,6 +839,12 @@ void RegisterCommands(CLI::App& app) {
                   "magnetometer corrections) out of delta(t) before it is modelled: off, on, or "
                   "auto (where the seed's line then fits better; default)")
       ->check(CLI::IsMember({"off", "on", "auto"}));
+  cal->add_option("--gyro-lowpass",
+                  g_calibrate.gyro_lowpass,
+                  "low-pass the gyros for the joint constraint (a sensor that wobbles on a soft "
+                  "mount: foam, skin): off, a cut-off in Hz, or auto (where the gyros as recorded "
+                  "give a refused or poorly pinned answer, the half-octave cut-off from 8 to 2 Hz "
+                  "whose axes the data pin best; default)");
   cal->add_option(
          "--knots", g_calibrate.knots_s, "knot spacing of pwl and spline [s] (default 2 and 4)")
       ->check(CLI::Range(0.2, 600.0));

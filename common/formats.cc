@@ -194,6 +194,7 @@ Recording ReadOpenSimSto(const std::string& path, const ImportOptions& o) {
   }
   r.w_S1 = RatesFromOrientations(r.t_s, r.q_E1S1);
   r.w_S2 = RatesFromOrientations(r.t_s, r.q_E2S2);
+  r.rates_from_orientations = true;
   CheckRecording(r, path, sample_lines, lines.empty() ? 0 : lines.back().number);
   return r;
 }
@@ -548,6 +549,7 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
   if (!g1) {
     r.w_S1 = RatesFromOrientations(r.t_s, r.q_E1S1);
     r.w_S2 = RatesFromOrientations(r.t_s, r.q_E2S2);
+    r.rates_from_orientations = true;
   }
   CheckRecording(r, path, sample_lines, lines.empty() ? 0 : lines.back().number);
   return r;

@@ -89,6 +89,7 @@ Recording Recording::Select(const std::vector<size_t>& indices) const {
   r.acc_S2 = pick(acc_S2);
   r.mag_S1 = pick(mag_S1);
   r.mag_S2 = pick(mag_S2);
+  r.rates_from_orientations = rates_from_orientations;
   r.has_reference = has_reference;
   if (has_reference) {
     r.ref_fe_deg = pick(ref_fe_deg);

@@ -52,6 +52,9 @@ struct Recording {
 
   // optional reference angles (e.g. optical motion capture), ISB z-x'-y'' [deg]; NaN (all three)
   // where a sample has none (occluded markers)
+  // the gyro columns were derived from the orientations (RatesFromOrientations: a .sto, a generic
+  // CSV without gyro columns), not measured: they turn exactly as the orientations do
+  bool rates_from_orientations = false;
   bool has_reference = false;
   std::vector<double> ref_fe_deg;
   std::vector<double> ref_carrying_deg;

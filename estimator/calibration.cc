@@ -515,7 +515,9 @@ void DiagnoseTrack(const ConstraintData& d,
   const double abs_beta = std::abs(r->carrying_angle_deg);
   char buf[768];
   r->identifiable = false;
+  r->refusal = Refusal::kNone;
   if (n < options.min_samples || duration < options.min_duration_s) {
+    r->refusal = Refusal::kTooShort;
     std::snprintf(buf,
                   sizeof(buf),
                   "too short: %.2f s, %zu samples (need %.1f s and %zu samples)",
@@ -525,6 +527,7 @@ void DiagnoseTrack(const ConstraintData& d,
                   options.min_samples);
   } else if (r->rms_fe_rate_deg_s < options.min_joint_rate_deg_s &&
              r->rms_ps_rate_deg_s < options.min_joint_rate_deg_s) {
+    r->refusal = Refusal::kNotMoving;
     std::snprintf(buf,
                   sizeof(buf),
                   "the elbow does not move (RMS FE rate %.2f deg/s, PS rate %.2f deg/s, need %.1f)",
@@ -532,6 +535,7 @@ void DiagnoseTrack(const ConstraintData& d,
                   r->rms_ps_rate_deg_s,
                   options.min_joint_rate_deg_s);
   } else if (abs_beta > options.max_abs_carrying_deg || abs_beta < options.min_abs_carrying_deg) {
+    r->refusal = Refusal::kImplausibleCarrying;
     std::snprintf(buf,
                   sizeof(buf),
                   "implausible carrying angle: %.1f deg (the axes are %.1f deg from perpendicular; "
@@ -546,6 +550,7 @@ void DiagnoseTrack(const ConstraintData& d,
                                 : "a loose sensor, or a joint that is not of the seed's form");
   } else if (r->relative_residual > options.max_relative_residual &&
              r->rms_residual > options.max_residual_to_noise * r->noise_floor_rad_s) {
+    r->refusal = Refusal::kConstraintDoesNotFit;
     std::snprintf(buf,
                   sizeof(buf),
                   "the joint constraint does not fit: RMS residual %.3g rad/s is %.0f%% of the "
@@ -558,6 +563,7 @@ void DiagnoseTrack(const ConstraintData& d,
                   r->noise_floor_rad_s > 0 ? r->rms_residual / r->noise_floor_rad_s : 0.0,
                   r->noise_floor_rad_s);
   } else if (r->rms_ps_rate_deg_s < options.min_joint_rate_deg_s) {
+    r->refusal = Refusal::kFlexionOnly;
     std::snprintf(buf,
                   sizeof(buf),
                   "flexion/extension only: pronation/supination is not excited (RMS rate %.2f "
@@ -565,6 +571,7 @@ void DiagnoseTrack(const ConstraintData& d,
                   r->rms_ps_rate_deg_s,
                   options.min_joint_rate_deg_s);
   } else if (r->rms_fe_rate_deg_s < options.min_joint_rate_deg_s) {
+    r->refusal = Refusal::kPronationOnly;
     std::snprintf(buf,
                   sizeof(buf),
                   "pronation/supination only: flexion/extension is not excited (RMS rate %.2f "
@@ -572,6 +579,7 @@ void DiagnoseTrack(const ConstraintData& d,
                   r->rms_fe_rate_deg_s,
                   options.min_joint_rate_deg_s);
   } else if (sv_ratio < options.min_relative_singular_value) {
+    r->refusal = Refusal::kIllConditioned;
     // which parameters the weakest direction moves
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(JtJ);
     const Eigen::Matrix<double, 6, 1> v = es.eigenvectors().col(0).cwiseAbs2();
@@ -592,7 +600,23 @@ void DiagnoseTrack(const ConstraintData& d,
     buf[0] = '\0';
   }
   r->reason = buf;
-  if (r->identifiable && !r->converged) r->reason = "the solver did not converge";
+  if (r->identifiable && !r->converged) {
+    r->reason = "the solver did not converge";
+    r->refusal = Refusal::kNotConverged;
+  }
+}
+
+bool SoftMountMayCause(Refusal refusal) {
+  switch (refusal) {
+    case Refusal::kImplausibleCarrying:
+    case Refusal::kConstraintDoesNotFit:
+    case Refusal::kIllConditioned:
+    case Refusal::kNotConverged:
+    case Refusal::kAxisSpread:
+      return true;
+    default:
+      return false;
+  }
 }
 
 AxisSpread AxisSpreadOf(const ConstraintData& d,

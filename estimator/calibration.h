@@ -74,6 +74,28 @@ struct AxisSpread {
   double time_deg = 0, fe_deg = 0, ps_deg = 0;  // the larger of the two axes' standard errors
   double max_deg() const { return std::max({time_deg, fe_deg, ps_deg}); }
 };
+// Why an answer is refused, most specific first (CalibrationResult::reason says it in words,
+// with the numbers; the numbers themselves are the result's fields).
+enum class Refusal {
+  kNone,                  // usable
+  kTooShort,              // duration or samples below the minimum
+  kNotMoving,             // neither hinge excited
+  kImplausibleCarrying,   // |carrying angle| outside the accepted range (near 90: j1 || j2)
+  kConstraintDoesNotFit,  // residual above both limits
+  kFlexionOnly,           // PS not excited: j2 not identifiable
+  kPronationOnly,         // FE not excited: j1 not identifiable
+  kIllConditioned,        // sigma_min / sigma_max below the limit
+  kNotConverged,          // the solver did not converge
+  kConvention,            // the screening named a convention mistake (ScreeningResult::reason)
+  kSensorsOffsetInTime,   // the two sensors' samples seem offset in time
+  kExchangedSensors,      // the reference angles agree with the sensors exchanged
+  kReferenceMistake,      // the reference angles in radians, offset in time, or far off
+  kAxisSpread,            // the jackknife axis spread above the limit
+};
+// Refusals that a sensor moving on its segment (a soft mount) causes, which low-passing the
+// constraint's gyros may cure; the others are about the data or the motion, not the mount.
+bool SoftMountMayCause(Refusal refusal);
+
 struct CalibrationResult {
   Eigen::Vector3d j1_S1 = Eigen::Vector3d::UnitZ();  // unit FE axis in S1 coordinates
   Eigen::Vector3d j2_S2 = Eigen::Vector3d::UnitY();  // unit PS axis in S2 coordinates
@@ -84,11 +106,12 @@ struct CalibrationResult {
 
   bool converged = false;
   bool identifiable = false;
-  std::string reason;       // why not identifiable or not converged; empty when both are fine
-  int iterations = 0;       // of the start that won
-  int starts = 0;           // starts refined
-  double cost = 0;          // sum of squared residuals [rad^2/s^2]
-  double rms_residual = 0;  // [rad/s]
+  std::string reason;  // why not identifiable or not converged; empty when both are fine
+  Refusal refusal = Refusal::kNone;  // the same, typed
+  int iterations = 0;                // of the start that won
+  int starts = 0;                    // starts refined
+  double cost = 0;                   // sum of squared residuals [rad^2/s^2]
+  double rms_residual = 0;           // [rad/s]
   // singular values of J, descending, with the a column divided by half the window length so
   // that all six parameters are in rad (a recording's length does not change their ratio)
   Eigen::Matrix<double, 6, 1> singular_values = Eigen::Matrix<double, 6, 1>::Zero();

@@ -1,5 +1,9 @@
 #include "estimator/options.h"
 
+#include <cmath>
+#include <cstdlib>
+#include <stdexcept>
+
 #include "common/names.h"
 
 namespace elbowcal {
@@ -31,5 +35,16 @@ GyroHeading GyroHeadingFromName(const std::string& name) {
   return ParseName(kGyroHeadings, name, "gyro heading");
 }
 std::string GyroHeadingName(GyroHeading g) { return PrintName(kGyroHeadings, g); }
+GyroLowpass GyroLowpassFromName(const std::string& name, double* cutoff_hz) {
+  if (name == "off") return GyroLowpass::kOff;
+  if (name == "auto") return GyroLowpass::kAuto;
+  char* end = nullptr;
+  const double hz = std::strtod(name.c_str(), &end);
+  if (name.empty() || end != name.c_str() + name.size() || !(hz > 0) || !std::isfinite(hz))
+    throw std::invalid_argument("unknown gyro low-pass '" + name +
+                                "': expected off, auto or a positive cut-off in Hz");
+  *cutoff_hz = hz;
+  return GyroLowpass::kFixed;
+}
 
 }  // namespace elbowcal

@@ -10,6 +10,8 @@ enum class Solver { kGaussNewton, kCeres };                            // "gn", 
 enum class LossKind { kNone, kHuber, kCauchy };                        // "none", "huber", "cauchy"
 enum class HeadingModel { kLinear, kPwl, kSpline, kSmoother, kAuto };  // their lowercase names
 enum class GyroHeading { kOff, kOn, kAuto };                           // "off", "on", "auto"
+// the constraint's gyros low-passed (soft mounts): "off", "auto", or a cut-off in Hz (kFixed)
+enum class GyroLowpass { kOff, kAuto, kFixed };
 
 // Each From* throws std::invalid_argument naming the value and what is accepted.
 Solver SolverFromName(const std::string& name);
@@ -20,5 +22,7 @@ HeadingModel HeadingModelFromName(const std::string& name);
 std::string HeadingModelName(HeadingModel model);
 GyroHeading GyroHeadingFromName(const std::string& name);
 std::string GyroHeadingName(GyroHeading mode);
+// "off", "auto", or a positive cut-off in Hz ("4", "2.5"): *cutoff_hz is set for the latter
+GyroLowpass GyroLowpassFromName(const std::string& name, double* cutoff_hz);
 
 }  // namespace elbowcal

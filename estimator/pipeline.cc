@@ -12,6 +12,7 @@
 
 #include "common/rotation.h"
 #include "estimator/flexible_heading.h"
+#include "estimator/gyro_lowpass.h"
 #include "estimator/heading_smoother.h"
 #include "estimator/internal/validate.h"
 #include "estimator/joint_constraint.h"
@@ -452,21 +453,25 @@ std::vector<double> LineResiduals(const ConstraintData& d, const CalibrationResu
 }
 
 // PipelineParams::gyro_heading: sensor 2's orientations turned by eps1 - eps2, the heading the
-// sensors' orientations turn by without their gyros (UnexplainedHeading); under auto only where
-// the seed's line fits the turned recording better on strong evidence (the BIC of
-// ChooseAmongLines, the two lines having the same parameters). Where it is taken out: *turned is
+// sensors' orientations turn by without their gyros (UnexplainedHeading); under auto unless
+// that makes the fit worse: where the seed's line fits the orientations as given better on
+// strong evidence (the BIC of ChooseAmongLines, the two lines having the same parameters), or
+// turns a usable line into a refused one. Where it is taken out: *turned is
 // the screened recording so turned, *d its constraint data, r->calibration its line, and
 // r->gyro_heading_rad is set.
 void TakeOutGyroHeading(const PipelineParams& params,
+                        const Recording& constrained,
                         Recording* turned_out,
                         ConstraintData* d,
                         PipelineResult* r) {
-  Recording turned = r->screening.recording;
+  // the turn from the gyros as recorded; the constraint's view (low-passed gyros) is turned by it
+  const Recording& raw = r->screening.recording;
   // a step longer than 1.5 sampling intervals is a gap: no turn is known there
-  const double gap_s = kTimeGapFactor / std::max(turned.rate_hz(), 1e-300);
-  const std::vector<double> e1 = UnexplainedHeading(turned.t_s, turned.w_S1, turned.q_E1S1, gap_s);
-  const std::vector<double> e2 = UnexplainedHeading(turned.t_s, turned.w_S2, turned.q_E2S2, gap_s);
+  const double gap_s = kTimeGapFactor / std::max(raw.rate_hz(), 1e-300);
+  const std::vector<double> e1 = UnexplainedHeading(raw.t_s, raw.w_S1, raw.q_E1S1, gap_s);
+  const std::vector<double> e2 = UnexplainedHeading(raw.t_s, raw.w_S2, raw.q_E2S2, gap_s);
   if (e1.empty()) return;
+  Recording turned = constrained;
   std::vector<double> eps(e1.size());
   for (size_t k = 0; k < eps.size(); ++k) {
     eps[k] = e1[k] - e2[k];
@@ -476,12 +481,17 @@ void TakeOutGyroHeading(const PipelineParams& params,
   CalibrationResult ct = Calibrate(dt, params.calibration);
   if (params.gyro_heading == GyroHeading::kAuto) {
     const CalibrationResult& c0 = r->calibration;
-    if (!ct.converged) return;
+    if (!ct.converged || (c0.usable() && !ct.usable())) return;
     if (c0.converged) {
+      // a usable turned line stands unless the orientations as given fit better on strong
+      // evidence; a refused one (both refused) only where it fits better on strong evidence
       const std::vector<double> e0 = LineResiduals(*d, c0), et = LineResiduals(dt, ct);
-      const BicChoice choice =
-          SelectByBic({{&e0, c0.cost, 6.0}, {&et, ct.cost, 6.0}}, 0, params.strong_evidence_bic);
-      if (choice.chosen != 1) return;
+      const std::vector<BicCandidate> given_first = {{&e0, c0.cost, 6.0}, {&et, ct.cost, 6.0}};
+      const std::vector<BicCandidate> turned_first = {given_first[1], given_first[0]};
+      const bool turned_stands =
+          ct.usable() ? SelectByBic(turned_first, 0, params.strong_evidence_bic).chosen == 0
+                      : SelectByBic(given_first, 0, params.strong_evidence_bic).chosen == 1;
+      if (!turned_stands) return;
     }
   }
   *turned_out = std::move(turned);
@@ -533,9 +543,10 @@ size_t NearestWithReference(const Recording& rec, size_t k) {
 
 // A check after the angles refuses the answer: not identifiable, the reason given, no delta(t)
 // and no angles
-void RefuseAngles(const std::string& reason, PipelineResult* result) {
+void RefuseAngles(Refusal refusal, const std::string& reason, PipelineResult* result) {
   result->calibration.identifiable = false;
   result->calibration.reason = reason;
+  result->calibration.refusal = refusal;
   result->heading.delta_rad.clear();
   result->angles = JointAngles{};
 }
@@ -665,6 +676,18 @@ void PipelineParams::Validate() const {
   need(min_mean_jn2 >= 0 && min_mean_jn2 <= 1, "min_mean_jn2", "must be in [0, 1]");
   // (0 s: FlexibleStarts' windows never advanced, and pwl or spline looped for ever)
   need(flexible_window_s > 0, "flexible_window_s", "must be positive [s]");
+  need(gyro_lowpass != GyroLowpass::kFixed ||
+           (gyro_lowpass_hz > 0 && std::isfinite(gyro_lowpass_hz)),
+       "gyro_lowpass_hz",
+       "must be positive and finite [Hz]");
+  need(std::all_of(gyro_lowpass_grid_hz.begin(),
+                   gyro_lowpass_grid_hz.end(),
+                   [](double hz) { return hz > 0 && std::isfinite(hz); }),
+       "gyro_lowpass_grid_hz",
+       "must hold positive, finite cut-offs [Hz]");
+  need(gyro_lowpass_try_above_spread_deg >= 0,
+       "gyro_lowpass_try_above_spread_deg",
+       "must not be negative [deg]");
   screening.Validate();
   calibration.Validate();
   tracking.Validate();
@@ -673,9 +696,14 @@ void PipelineParams::Validate() const {
   fusion.Validate();
 }
 
-PipelineResult RunPipeline(const Recording& input, const PipelineParams& params) {
-  params.Validate();
+namespace {
+
+// The whole method with the constraint's gyros low-passed at cutoff_hz (0: as recorded).
+PipelineResult RunPipelineAt(const Recording& input,
+                             const PipelineParams& params,
+                             double cutoff_hz) {
   PipelineResult r;
+  r.gyro_lowpass_hz = cutoff_hz;
   r.orientation_source = params.orientation_source.value_or(fusion::DefaultSource(input));
   if (r.orientation_source == fusion::Source::kFile) {
     if (!input.has_quat())
@@ -690,23 +718,34 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
     fusion::FuseOrientations(
         r.screening.recording, r.orientation_source, "<recording>", params.fusion);
   }
-  ConstraintData d = PrepareConstraintData(r.screening.recording);  // for every model below
+  // the constraint's view of the screened recording: its gyros low-passed (soft mounts)
+  Recording constrained = r.screening.recording;
+  if (cutoff_hz > 0) LowPassGyros(cutoff_hz, &constrained);
+  ConstraintData d = PrepareConstraintData(constrained);  // for every model below
   r.calibration = Calibrate(d, params.calibration);
   Recording turned;
-  if (params.gyro_heading != GyroHeading::kOff && r.screening.conventions_ok)
-    TakeOutGyroHeading(params, &turned, &d, &r);
-  // what the heading model and everything after it see: the screened recording, with the gyro
+  // (rates derived from the orientations turn with them: nothing to take out)
+  if (params.gyro_heading != GyroHeading::kOff && r.screening.conventions_ok &&
+      !input.rates_from_orientations)
+    TakeOutGyroHeading(params, constrained, &turned, &d, &r);
+  // what the heading model and everything after it see: the constraint's view, with the gyro
   // heading taken out where it is
-  const Recording& rec = r.gyro_heading_rad.empty() ? r.screening.recording : turned;
+  const Recording& rec = r.gyro_heading_rad.empty() ? constrained : turned;
   if (!r.screening.conventions_ok) {
     r.calibration.identifiable = false;
     r.calibration.reason = r.screening.reason;
+    r.calibration.refusal = Refusal::kConvention;
     return r;
   }
   auto t0 = std::chrono::steady_clock::now();
   const HeadingModel model = params.heading_model;
   if (model == HeadingModel::kSmoother || model == HeadingModel::kAuto) {
-    ChooseSmoother(rec, d, params, &r);
+    // low-passed rates make the residuals correlated over the filter's time constant, where the
+    // smoother's evidence for a jump (a step within a block or two) is not to be trusted, and the
+    // filter smears a jump anyway: the low-passed constraint's delta(t) wanders but does not jump
+    PipelineParams smooth = params;
+    if (cutoff_hz > 0) smooth.smoother.allow_jumps = false;
+    ChooseSmoother(rec, d, smooth, &r);
   } else if (model == HeadingModel::kLinear ? r.calibration.usable() : r.calibration.converged) {
     ChooseAmongLines(rec, d, params, &r);
   }
@@ -733,6 +772,7 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
                     offset.lag_s);
       r.calibration.identifiable = false;
       r.calibration.reason = buf;
+      r.calibration.refusal = Refusal::kSensorsOffsetInTime;
     }
   }
   if (!r.calibration.usable()) {
@@ -760,7 +800,7 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
                                                      r.heading.delta_rad,
                                                      r.zero_index);
       !why.empty()) {
-    RefuseAngles(why, &r);
+    RefuseAngles(Refusal::kExchangedSensors, why, &r);
     return r;
   }
   r.calibration.j1_S1 *= r.signs.s1;
@@ -771,7 +811,7 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
   if (const std::string why =
           ReferenceMistakeReason(*src, r.angles, r.signs.reference_rms_deg, d.uniform_dt_s);
       !why.empty()) {
-    RefuseAngles(why, &r);
+    RefuseAngles(Refusal::kReferenceMistake, why, &r);
     return r;
   }
   r.calibration.axis_spread = AxisSpreadOf(d,
@@ -797,7 +837,7 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
                   worst.first,
                   worst.second,
                   params.calibration.max_axis_spread_deg);
-    RefuseAngles(buf, &r);
+    RefuseAngles(Refusal::kAxisSpread, buf, &r);
   }
   r.angles_ms = MsSince(t0);
   if (!r.gyro_heading_rad.empty() && !r.heading.delta_rad.empty()) {
@@ -806,6 +846,36 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
     SetSummaryLine(d, r.heading.delta_rad, &r.calibration);
   }
   return r;
+}
+
+// the axis spread of a usable answer; infinity for a refused one
+double SpreadOrInfinity(const PipelineResult& r) {
+  return r.calibration.usable() ? r.calibration.axis_spread.max_deg()
+                                : std::numeric_limits<double>::infinity();
+}
+
+}  // namespace
+
+PipelineResult RunPipeline(const Recording& input, const PipelineParams& params) {
+  params.Validate();
+  if (params.gyro_lowpass == GyroLowpass::kOff) return RunPipelineAt(input, params, 0);
+  if (params.gyro_lowpass == GyroLowpass::kFixed)
+    return RunPipelineAt(input, params, params.gyro_lowpass_hz);
+  // auto: the gyros as recorded, and where that answer is refused or not pinned well, each
+  // candidate cut-off; the answer with the smallest axis spread wins
+  PipelineResult best = RunPipelineAt(input, params, 0);
+  const CalibrationResult& c = best.calibration;
+  if (c.usable() ? c.axis_spread.max_deg() <= params.gyro_lowpass_try_above_spread_deg
+                 : !SoftMountMayCause(c.refusal))
+    return best;
+  std::vector<LowpassTrial> tried = {{0.0, SpreadOrInfinity(best)}};
+  for (double hz : LowpassCandidatesHz(params.gyro_lowpass_grid_hz, input.rate_hz())) {
+    PipelineResult r = RunPipelineAt(input, params, hz);
+    tried.push_back({hz, SpreadOrInfinity(r)});
+    if (SpreadOrInfinity(r) < SpreadOrInfinity(best)) best = std::move(r);
+  }
+  best.gyro_lowpass_tried = std::move(tried);
+  return best;
 }
 
 BicChoice SelectByBic(const std::vector<BicCandidate>& c,
@@ -853,6 +923,7 @@ PipelineParams PipelineParamsFrom(const CalibrateSettings& s) {
   p.zero_at_s = s.zero_at_s;
   p.heading_model = HeadingModelFromName(s.heading_model);
   p.gyro_heading = GyroHeadingFromName(s.gyro_heading);
+  p.gyro_lowpass = GyroLowpassFromName(s.gyro_lowpass, &p.gyro_lowpass_hz);
   p.calibration.loss = p.tracking.loss = LossFromName(s.loss);
   p.calibration.loss_scale_rad_s = p.tracking.loss_scale_rad_s = s.loss_scale_rad_s;
   if (s.knots_s > 0) p.pwl_knot_spacing_s = p.spline_knot_spacing_s = s.knots_s;

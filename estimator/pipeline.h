@@ -56,6 +56,15 @@ struct PipelineParams {
   // line fits the recording so turned better on strong evidence (strong_evidence_bic; a 6D
   // filter's heading follows its gyro, so there is little to take out and the line decides).
   GyroHeading gyro_heading = GyroHeading::kAuto;
+  // the constraint's gyros low-passed (gyro_lowpass.h: soft mounts, a sensor that wobbles on its
+  // segment). kOff: as recorded. kFixed: at gyro_lowpass_hz. kAuto (default): as recorded, and
+  // where that answer is refused or its axis spread is above gyro_lowpass_try_above_spread_deg,
+  // also at each cut-off of gyro_lowpass_grid_hz below 0.45 times the sample rate; the answer
+  // with the smallest axis spread is kept (PipelineResult::gyro_lowpass_tried lists them).
+  GyroLowpass gyro_lowpass = GyroLowpass::kAuto;
+  double gyro_lowpass_hz = 0;                                              // kFixed's cut-off [Hz]
+  std::vector<double> gyro_lowpass_grid_hz = {8.0, 5.66, 4.0, 2.83, 2.0};  // half octaves [Hz]
+  double gyro_lowpass_try_above_spread_deg = 1.0;                          // [deg]
   bool use_reference = true;  // zero point and signs from the recording's reference angles
   size_t zero_index = 0;      // t_r of eqs. (14), (15): the first sample, as in the seed
   // t_r as a time [s, the recording's clock] instead: the nearest sample (NaN: zero_index).
@@ -65,6 +74,12 @@ struct PipelineParams {
   // throws std::invalid_argument naming the field ("pipeline.FIELD", or the member's own
   // Validate's "calibration.FIELD", ...); RunPipeline calls it first
   void Validate() const;
+};
+
+// one cut-off the automatic gyro low-pass tried, and the axis spread of its answer
+struct LowpassTrial {
+  double cutoff_hz = 0;        // 0: the gyros as recorded
+  double axis_spread_deg = 0;  // AxisSpread::max_deg; infinity where the answer was refused
 };
 
 struct PipelineResult {
@@ -83,6 +98,8 @@ struct PipelineResult {
   HeadingSmootherResult smoother;  // the smoother's fit (heading models smoother and auto)
   double knot_spacing_s = 0;       // of pwl or spline
   std::vector<std::pair<std::string, double>> model_bic;  // the candidates' criteria
+  double gyro_lowpass_hz = 0;  // the constraint's gyros low-passed at this cut-off (0: not)
+  std::vector<LowpassTrial> gyro_lowpass_tried;  // under GyroLowpass::kAuto, where it tried
   AxisSigns signs;
   size_t zero_index = 0;  // the sample t_r whose reference angles set the zero point
   JointAngles angles;     // empty unless calibration.usable()
@@ -127,6 +144,7 @@ struct CalibrateSettings {
   double zero_at_s = std::numeric_limits<double>::quiet_NaN();  // t_r [s]; NaN: the first sample
   std::string heading_model = "auto";  // linear, pwl, spline, smoother, auto
   std::string gyro_heading = "auto";   // off, on, auto (PipelineParams::gyro_heading)
+  std::string gyro_lowpass = "auto";   // off, auto, or a cut-off in Hz (PipelineParams)
   double knots_s = 0;                  // knot spacing of pwl and spline; 0: their defaults
   std::string loss = "none";           // none, huber, cauchy
   double loss_scale_rad_s = 0.05;

@@ -70,6 +70,17 @@ std::string PipelineResultToJson(const PipelineResult& r,
   j["gyro_heading"] = !r.gyro_heading_rad.empty();
   if (!r.gyro_heading_rad.empty())
     j["gyro_heading_range_deg"] = JsonNumber(GyroHeadingRangeRad(r) * kRadToDeg);
+  // the constraint's gyros low-passed (soft mounts), and the cut-offs the choice tried
+  j["gyro_lowpass_hz"] = JsonNumber(r.gyro_lowpass_hz);
+  if (!r.gyro_lowpass_tried.empty()) {
+    ordered_json tried = ordered_json::array();
+    for (const LowpassTrial& t : r.gyro_lowpass_tried)
+      tried.push_back({{"cutoff_hz", JsonNumber(t.cutoff_hz)},
+                       {"axis_spread_deg",
+                        std::isinf(t.axis_spread_deg) ? ordered_json(nullptr)
+                                                      : JsonNumber(t.axis_spread_deg)}});
+    j["gyro_lowpass_tried"] = tried;
+  }
   if (!r.smoother.delta_rad.empty()) {
     const HeadingSmootherResult& h = r.smoother;
     ordered_json jumps = ordered_json::array(), tried = ordered_json::array();

@@ -91,6 +91,20 @@ class Section {
     value = v;
   }
 
+  // the estimator's gyro low-pass: off, auto, or a cut-off in Hz (a number in (0, hi])
+  void OffAutoOrNumber(const char* key, std::string& value, double hi, const char* unit) {
+    const std::optional<YAML::Node> taken = Take(key);
+    if (!taken) return;
+    const YAML::Node& n = *taken;
+    const std::string expected = "expected off, auto or a number in (0, " + Fmt(hi) + "] " + unit;
+    if (!n.IsScalar()) throw Error(key, n, expected);
+    const std::string v = n.as<std::string>();
+    double x = 0;
+    if (v != "off" && v != "auto" && (!YAML::convert<double>::decode(n, x) || !(x > 0 && x <= hi)))
+      throw Error(key, n, "'" + v + "': " + expected);
+    value = v;
+  }
+
   void Quaternion(const char* key, std::array<double, 4>& q) {
     const std::optional<YAML::Node> taken = Take(key);
     if (!taken) return;
@@ -451,6 +465,7 @@ Scenario ParseScenario(const YAML::Node& node, const std::string& file) {
              sc.estimator.heading_model,
              {"linear", "pwl", "spline", "smoother", "auto"});
     s.Choice("gyro_heading", sc.estimator.gyro_heading, {"off", "on", "auto"});
+    s.OffAutoOrNumber("gyro_lowpass", sc.estimator.gyro_lowpass, 1000, "Hz");
     s.Choice("loss", sc.estimator.loss, {"none", "huber", "cauchy"});
     s.Number("loss_scale_rad_s", sc.estimator.loss_scale_rad_s, 1e-6, 100, "rad/s");
     s.Bool("online", sc.estimator.online);
@@ -674,6 +689,7 @@ std::vector<std::string> ScenarioKeys() {
           "estimator.step_s",
           "estimator.heading_model",
           "estimator.gyro_heading",
+          "estimator.gyro_lowpass",
           "estimator.loss",
           "estimator.loss_scale_rad_s",
           "estimator.online",

@@ -189,6 +189,9 @@ TEST(RobustLossTest, CauchyRecoversTheAxesDespiteGyroSpikes) {
     sc.sensors.artifacts.spikes_per_s = 0.5;
     sc.estimator.despike = false;  // the default Hampel filter would remove these spikes itself
     sc.estimator.heading_model = "linear";  // the robust loss is the seed's calibration's
+    // the loss alone: the default gyro low-pass smears the spikes that the loss is to handle
+    // (with it, all five answer, axes 0.5 to 3.8 deg off within 2.4x of their stated spread)
+    sc.estimator.gyro_lowpass = "off";
     const TrialOutput plain = RunTrial(sc);
     sc.estimator.loss = "cauchy";
     const TrialOutput robust = RunTrial(sc);

@@ -697,18 +697,39 @@ TEST(IndoorHeadingTest, WanderingHeadingWithinOneAndAHalfOfASlowDrift) {
 }
 
 TEST(IndoorHeadingTest, CleanDriftIsTheSeedsLine) {
-  // auto never makes a clean drift worse than the seed's line: it is the line there
+  // the heading model never makes a clean drift worse than the seed's line: it is the line there
+  // (the gyro heading off, as the seed)
   for (uint64_t seed = 1; seed <= 4; ++seed) {
     Scenario sc = Random(66, 40, seed);
+    sc.estimator.gyro_heading = "off";
     const TrialOutput a = RunTrial(sc);
     sc.estimator.heading_model = "linear";
     const TrialOutput l = RunTrial(sc);
     EXPECT_EQ(a.result.heading_model, "linear") << "seed " << seed;
-    // and the line fits the orientations better than with the gyros' turn taken out (their
-    // bias drift): nothing is taken out
-    EXPECT_TRUE(a.result.gyro_heading_rad.empty()) << "seed " << seed;
     EXPECT_LE(a.metrics.delta_rms_deg, l.metrics.delta_rms_deg + 1e-9) << "seed " << seed;
   }
+}
+
+// The gyro heading under auto is taken out unless the orientations as given fit the seed's line
+// better on strong evidence. A clean drift injected into the orientations is the magnetometer's
+// kind of error (the gyros do not see it): where the line fits both about equally it is taken
+// out, and the line then fits the gyros' bias drift, which carries their noise integrated. That
+// costs a little (measured over seeds 1 to 4: delta RMS 0.03-0.13 -> 0.03-0.28 deg, FE RMS
+// within 1.34x); where it is taken out the answer stays within these bounds of the seed's.
+TEST(IndoorHeadingTest, CleanDriftWithTheGyroHeadingCostsLittle) {
+  constexpr double kDeltaExtraDeg = 0.25, kFeRatio = 1.5;
+  int taken_out = 0;
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    Scenario sc = Random(66, 40, seed);
+    const TrialOutput a = RunTrial(sc);
+    sc.estimator.gyro_heading = "off";
+    const TrialOutput off = RunTrial(sc);
+    ASSERT_TRUE(a.result.calibration.usable()) << a.result.calibration.reason;
+    taken_out += !a.result.gyro_heading_rad.empty();
+    EXPECT_LE(a.metrics.delta_rms_deg, off.metrics.delta_rms_deg + kDeltaExtraDeg) << seed;
+    EXPECT_LE(a.metrics.fe_rms_deg, kFeRatio * off.metrics.fe_rms_deg) << seed;
+  }
+  EXPECT_GE(taken_out, 2);  // (3 of 4)
 }
 
 TEST(IndoorHeadingTest, LongRecordingIsCalibrated) {
@@ -809,6 +830,9 @@ TEST(IndoorHeadingTest, JumpTestsOnWindowsAgreeWithTestsOnTheWholeRecording) {
     const Recording rec = Simulate(sc).recording;
     PipelineParams params = PipelineParamsFor(sc);
     params.orientation_source = fusion::Source::k6D;
+    // the smoother's jump tests alone: the orientations as fused, the gyros as recorded
+    params.gyro_heading = GyroHeading::kOff;
+    params.gyro_lowpass = GyroLowpass::kOff;
     const PipelineResult windows = RunPipeline(rec, params);
     params.smoother.jump_test_window_s = 1e6;  // every test on the whole recording
     const PipelineResult whole = RunPipeline(rec, params);
@@ -1065,7 +1089,7 @@ TEST(GyroHeadingTest, UnexplainedHeadingIsTheInjectedTurn) {
   EXPECT_LT(worst_error(gapped, 0, after), 0.05);
 }
 
-// By default the turn is taken out where the seed's line then fits better: a 9D-like heading
+// By default the turn is taken out unless the seed's line fits worse then: a 9D-like heading
 // injected into the orientations (the simulator's gyros do not see it) is gone before the heading
 // model, which fits the gyros' bias drift that is left. The targets, on the simulator:
 // two jumps of 30 to 90 deg within 0.3 s in 30 s (medians delta RMS <= 2 deg, FE <= 1.5 deg,
@@ -1084,7 +1108,9 @@ TEST(GyroHeadingTest, JumpsAndWanderAreTakenOut) {
   for (uint64_t seed = 1; seed <= 6; ++seed) {
     jumps.push_back(run(TwoJumps(seed), true));
     Scenario r = Random(66, 40, seed);
+    r.estimator.gyro_heading = "off";  // the reference: the seed's line on the clean drift
     drift.push_back(run(r, false));
+    r.estimator.gyro_heading = "auto";
     r.heading.s1 = {.kind = "wander", .amplitude_deg = 60};
     r.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
     wander.push_back(run(r, true));

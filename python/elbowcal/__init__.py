@@ -44,13 +44,15 @@ def read_recording(path, format=None, sensors=None, columns=None, quat_order="wx
 
 def _settings(solver="gn", window=4.0, step=0.25, heading_model="auto", knots=0.0, loss="none",
               loss_scale=0.05, carrying_range=None, max_axis_spread=3.0, despike=True,
-              reference=True, fusion=None, zero_at=None, sensor2_lag=0.0, gyro_heading="auto"):
+              reference=True, fusion=None, zero_at=None, sensor2_lag=0.0, gyro_heading="auto",
+              gyro_lowpass="auto"):
     s = _elbowcal.CalibrateSettings()
     s.solver = solver
     s.window_s = float(window)
     s.step_s = float(step)
     s.heading_model = heading_model
     s.gyro_heading = gyro_heading
+    s.gyro_lowpass = str(gyro_lowpass)
     s.knots_s = float(knots)
     s.loss = loss
     s.loss_scale_rad_s = float(loss_scale)
@@ -70,7 +72,8 @@ def calibrate(recording=None, **kwargs):
     recording: a dict as read_recording returns, or the arrays as keyword arguments t, gyr1,
     gyr2, quat1, quat2 (and acc1, acc2, mag1, mag2, fe_deg, carrying_deg, ps_deg). Options, as
     the CLI's flags: solver ("gn", "ceres"), window, step [s], heading_model ("linear", "pwl",
-    "spline", "smoother", "auto"), gyro_heading ("off", "on", "auto"), knots [s], loss ("none", "huber", "cauchy"), loss_scale
+    "spline", "smoother", "auto"), gyro_heading ("off", "on", "auto"), gyro_lowpass ("off",
+    "auto" or a cut-off in Hz: the constraint's gyros low-passed for soft mounts), knots [s], loss ("none", "huber", "cauchy"), loss_scale
     [rad/s], carrying_range ((min, max) deg), max_axis_spread [deg], despike, reference (use the
     reference angles), fusion ("file", "6d", "9d"), zero_at (the time [s] whose reference angles
     set the zero point; default the first sample), sensor2_lag (sensor 2's samples this much
