@@ -50,7 +50,8 @@ struct CalibrateOptions {
   std::string columns;                  // generic: a YAML map file or NAME=COLUMN,...
   std::string quat_order = "wxyz", quat_kind = "active", frame = "enu";
   double time_scale = 1.0;
-  std::string mot;  // OpenSim .mot of the angles
+  std::string gyro_unit = "rad/s", acc_unit = "m/s2";  // generic
+  std::string mot;                                     // OpenSim .mot of the angles
   std::string out;
   std::string angles;
   std::string solver = "gn";
@@ -66,7 +67,7 @@ struct CalibrateOptions {
   double loss_scale_rad_s = 0.05;
   bool online = false;
   std::vector<double> carrying_range;
-  double max_axis_spread_deg = 3.0;
+  double max_axis_spread_deg = CalibrationParams{}.max_axis_spread_deg;
   bool no_despike = false;
   std::string fusion;  // empty: the file's quaternions when present, else 6d
   double sensor2_lag_s = 0;
@@ -236,14 +237,49 @@ std::map<std::string, std::string> ColumnMap(const std::string& text) {
   return map;
 }
 
+// A column map's keys that are not columns but how to read them: the flag of the same name
+// (its value in the map applies where the flag is left at its default)
+constexpr const char* kMapOptions[] = {
+    "gyro_unit", "acc_unit", "time_scale", "quat_order", "quat_kind", "frame"};
+
 // the recording in whatever format the user has
-Recording ReadUserRecording(const CalibrateOptions& o) {
+Recording ReadUserRecording(const CalibrateOptions& given) {
+  CalibrateOptions o = given;
   ImportOptions io;
-  io.quat_order = QuatOrderFromName(o.quat_order);
-  io.quat_kind = QuatKindFromName(o.quat_kind);
-  io.frame = EarthFrameFromName(o.frame);
-  io.sensors = o.sensors;
   io.columns = ColumnMap(o.columns);
+  const CalibrateOptions defaults;
+  for (const char* key : kMapOptions) {
+    const auto it = io.columns.find(key);
+    if (it == io.columns.end()) continue;
+    const std::string value = it->second;
+    io.columns.erase(it);
+    const std::string k = key;
+    if (k == "gyro_unit" && o.gyro_unit == defaults.gyro_unit) o.gyro_unit = value;
+    if (k == "acc_unit" && o.acc_unit == defaults.acc_unit) o.acc_unit = value;
+    if (k == "quat_order" && o.quat_order == defaults.quat_order) o.quat_order = value;
+    if (k == "quat_kind" && o.quat_kind == defaults.quat_kind) o.quat_kind = value;
+    if (k == "frame" && o.frame == defaults.frame) o.frame = value;
+    if (k == "time_scale" && o.time_scale == defaults.time_scale) {
+      char* end = nullptr;
+      o.time_scale = std::strtod(value.c_str(), &end);
+      if (value.empty() || *end != '\0' || !(o.time_scale > 0) || !std::isfinite(o.time_scale))
+        throw ConfigError(
+            o.columns, "time_scale", "expected a positive number of seconds per unit");
+    }
+  }
+  auto named = [&](const char* key, auto parse, const std::string& value) {
+    try {
+      return parse(value);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string(key) + ": " + e.what());
+    }
+  };
+  io.quat_order = named("quat_order", QuatOrderFromName, o.quat_order);
+  io.quat_kind = named("quat_kind", QuatKindFromName, o.quat_kind);
+  io.frame = named("frame", EarthFrameFromName, o.frame);
+  io.gyro_unit = named("gyro_unit", GyroUnitFromName, o.gyro_unit);
+  io.acc_unit = named("acc_unit", AccUnitFromName, o.acc_unit);
+  io.sensors = o.sensors;
   io.time_scale = o.time_scale;
   const FileFormat format = o.format.empty()
                                 ? FormatOfPath(o.recordings.front(), !io.columns.empty())
@@ -253,6 +289,12 @@ Recording ReadUserRecording(const CalibrateOptions& o) {
     throw std::invalid_argument(
         "--quat-order, --quat-kind and --frame convert other programs' files: elbowcal's CSV is "
         "in the README's convention (use --format generic to read this one as another's)");
+  if (format != FileFormat::kGeneric &&
+      (o.gyro_unit != defaults.gyro_unit || o.acc_unit != defaults.acc_unit ||
+       o.time_scale != defaults.time_scale))
+    throw std::invalid_argument(
+        "--gyro-unit, --acc-unit and --time-scale convert a generic CSV (--columns, --format "
+        "generic); elbowcal's CSV, .sto and Xsens exports have fixed units");
   return ReadRecordingAs(format, o.recordings, io);
 }
 
@@ -817,6 +859,13 @@ void RegisterCommands(CLI::App& app) {
                   g_calibrate.time_scale,
                   "generic: seconds per unit of the time column (0.001 for ms)")
       ->check(CLI::PositiveNumber);
+  cal->add_option(
+         "--gyro-unit", g_calibrate.gyro_unit, "generic: the gyro columns' unit: rad/s or deg/s")
+      ->check(CLI::IsMember({"rad/s", "deg/s"}));
+  cal->add_option("--acc-unit",
+                  g_calibrate.acc_unit,
+                  "generic: the accelerometer columns' unit: m/s2 or g (9.80665 m/s^2)")
+      ->check(CLI::IsMember({"m/s2", "g"}));
   cal->add_option("--mot", g_calibrate.mot, "OpenSim .mot of the angles to write");
   cal->add_option("--out", g_calibrate.out, "result JSON to write")->required();
   cal->add_option(
@@ -867,7 +916,7 @@ void RegisterCommands(CLI::App& app) {
   cal->add_option("--max-axis-spread",
                   g_calibrate.max_axis_spread_deg,
                   "refuse axes whose jackknife spread (leaving out a tenth of the recording by "
-                  "time, FE or PS angle) exceeds this [deg] (default 3)")
+                  "time, FE or PS angle) exceeds this [deg] (default 5)")
       ->check(CLI::Range(1e-3, 90.0));
   cal->add_option("--fusion",
                   g_calibrate.fusion,

@@ -64,6 +64,9 @@ constexpr NameTable<EarthFrame, 4> kFrames = {{{EarthFrame::kEnu, "enu"},
                                                {EarthFrame::kNwu, "nwu"},
                                                {EarthFrame::kNed, "ned"},
                                                {EarthFrame::kYup, "yup"}}};
+constexpr NameTable<GyroUnit, 2> kGyroUnits = {
+    {{GyroUnit::kRadPerS, "rad/s"}, {GyroUnit::kDegPerS, "deg/s"}}};
+constexpr NameTable<AccUnit, 2> kAccUnits = {{{AccUnit::kMPerS2, "m/s2"}, {AccUnit::kG, "g"}}};
 constexpr NameTable<FileFormat, 4> kFormats = {{{FileFormat::kElbowcal, "elbowcal"},
                                                 {FileFormat::kSto, "sto"},
                                                 {FileFormat::kXsens, "xsens"},
@@ -84,6 +87,14 @@ FileFormat FileFormatFromName(const std::string& name) {
   return ParseName(kFormats, name, "format");
 }
 std::string FileFormatName(FileFormat f) { return PrintName(kFormats, f); }
+GyroUnit GyroUnitFromName(const std::string& name) {
+  return ParseName(kGyroUnits, name, "gyro unit");
+}
+AccUnit AccUnitFromName(const std::string& name) {
+  return ParseName(kAccUnits, name, "accelerometer unit");
+}
+double RadPerSPer(GyroUnit unit) { return unit == GyroUnit::kDegPerS ? M_PI / 180.0 : 1.0; }
+double MPerS2Per(AccUnit unit) { return unit == AccUnit::kG ? 9.80665 : 1.0; }
 
 FileFormat FormatOfPath(const std::string& path, bool have_column_map) {
   const std::string ext = Lower(std::filesystem::path(path).extension().string());
@@ -476,6 +487,7 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
                                    acc2 = names("acc2_x", "acc2_y", "acc2_z"),
                                    mag1 = names("mag1_x", "mag1_y", "mag1_z"),
                                    mag2 = names("mag2_x", "mag2_y", "mag2_z");
+  const double gyro_scale = RadPerSPer(o.gyro_unit), acc_scale = MPerS2Per(o.acc_unit);
   std::vector<int> sample_lines;
   for (++i; i < lines.size(); ++i) {
     const std::string s = Trim(lines[i].text);
@@ -497,15 +509,19 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
       return Eigen::Vector3d(vx, vy, vz);
     };
     const double t = ParseNumber(f[col.at("t")], path, ln, header[col.at("t")]) * o.time_scale;
-    Eigen::Vector3d w1, w2, a1, a2, m1, m2;
+    Eigen::Vector3d w1 = Eigen::Vector3d::Zero(), w2 = w1, a1 = w1, a2 = w1, m1 = w1, m2 = w1;
     double qa[4], qb[4];
     if (g1) w1 = vec("gyr1_x", "gyr1_y", "gyr1_z"), w2 = vec("gyr2_x", "gyr2_y", "gyr2_z");
+    w1 *= gyro_scale;
+    w2 *= gyro_scale;
     if (has_quat) {
       const char* names1[4] = {"quat1_w", "quat1_x", "quat1_y", "quat1_z"};
       const char* names2[4] = {"quat2_w", "quat2_x", "quat2_y", "quat2_z"};
       for (int c = 0; c < 4; ++c) qa[c] = num(names1[c]), qb[c] = num(names2[c]);
     }
     if (has_acc) a1 = vec("acc1_x", "acc1_y", "acc1_z"), a2 = vec("acc2_x", "acc2_y", "acc2_z");
+    a1 *= acc_scale;
+    a2 *= acc_scale;
     if (has_mag) m1 = vec("mag1_x", "mag1_y", "mag1_z"), m2 = vec("mag2_x", "mag2_y", "mag2_z");
     if (row.lost()) {
       row.Drop(&r);

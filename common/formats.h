@@ -36,6 +36,8 @@ namespace elbowcal {
 enum class QuatOrder { kWxyz, kXyzw };
 enum class QuatKind { kActive, kPassive };
 enum class EarthFrame { kEnu, kNwu, kNed, kYup };
+enum class GyroUnit { kRadPerS, kDegPerS };  // "rad/s", "deg/s"
+enum class AccUnit { kMPerS2, kG };          // "m/s2", "g" (standard gravity, 9.80665 m/s^2)
 enum class FileFormat { kElbowcal, kSto, kXsens, kGeneric };
 
 // Parse and print tables: each From* throws std::invalid_argument listing the accepted names.
@@ -43,6 +45,10 @@ QuatOrder QuatOrderFromName(const std::string& name);    // wxyz, xyzw
 QuatKind QuatKindFromName(const std::string& name);      // active, passive
 EarthFrame EarthFrameFromName(const std::string& name);  // enu, nwu, ned, yup
 FileFormat FileFormatFromName(const std::string& name);  // elbowcal, sto, xsens, generic
+GyroUnit GyroUnitFromName(const std::string& name);      // rad/s, deg/s
+AccUnit AccUnitFromName(const std::string& name);        // m/s2, g
+double RadPerSPer(GyroUnit unit);                        // rad/s per unit of the file
+double MPerS2Per(AccUnit unit);                          // m/s^2 per unit of the file
 std::string FileFormatName(FileFormat format);
 
 // The format of a path when none is given: .sto, .txt (Xsens), else elbowcal's CSV (generic
@@ -62,6 +68,8 @@ struct ImportOptions {
   // they are); "time_scale" is not a column: see time_scale below
   std::map<std::string, std::string> columns;
   double time_scale = 1.0;  // generic: seconds per unit of the time column (1e-3 for ms)
+  GyroUnit gyro_unit = GyroUnit::kRadPerS;  // generic: the gyro columns' unit
+  AccUnit acc_unit = AccUnit::kMPerS2;      // generic: the accelerometer columns' unit
 };
 
 // Angular rate in sensor coordinates from orientations: w_S(k) = Log(q(k-1)^-1 q(k+1)) /

@@ -58,7 +58,7 @@ struct CalibrationParams {
   double max_relative_residual = 0.3;
   double max_residual_to_noise = 30.0;
   // the pipeline refuses axes whose jackknife spread (AxisSpread::max_deg) exceeds this [deg]
-  double max_axis_spread_deg = 3.0;
+  double max_axis_spread_deg = 5.0;
 
   void Validate() const;  // throws std::invalid_argument naming the field
 };

@@ -149,7 +149,7 @@ struct CalibrateSettings {
   std::string loss = "none";           // none, huber, cauchy
   double loss_scale_rad_s = 0.05;
   std::vector<double> carrying_range;  // empty, or {min, max} of |carrying angle| [deg]
-  double max_axis_spread_deg = 3.0;    // CalibrationParams::max_axis_spread_deg
+  double max_axis_spread_deg = 5.0;    // CalibrationParams::max_axis_spread_deg
   bool despike = true;
   std::string fusion;        // file, 6d, 9d; empty: file when it has quaternions
   double sensor2_lag_s = 0;  // sensor 2's samples this much late [s]: WithSensor2Lag first

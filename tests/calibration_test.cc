@@ -522,20 +522,33 @@ TEST(AxisSpreadTest, LinearizedJackknifeMatchesRefitting) {
 // rigid mounts give spreads of tenths of a degree and are answered; a 5 deg loose mount, whose
 // axes come out 4 to 10 deg off, is refused with the spread as the reason (where the residual
 // check alone answered)
-TEST(AxisSpreadTest, RefusesALooseMountAndAnswersARigidOne) {
-  int refused = 0, by_spread = 0;
-  for (int seed = 1; seed <= 4; ++seed) {
+// A loose forearm mount (a random turn of the sensor on its segment within the arm's own band,
+// 1 Hz): the jackknife spread is the answer's stated uncertainty. Rigid: a few tenths of a degree.
+// 5 deg RMS: answered where the spread is a few degrees, refused where the fit is degenerate
+// (measured over seeds 1 to 8: 6 answered, spreads 2.1 to 4.8 deg, axis error / spread 0.6 to
+// 4.2, median 1.8; 2 refused for their carrying angle). 10 deg: all refused (axes 20 to 60 deg
+// off, carrying angles 36 to 69 deg).
+TEST(AxisSpreadTest, StatesTheUncertaintyOfALooseMount) {
+  constexpr double kRigidSpreadDeg = 0.5, kLooseMinSpreadDeg = 2.0, kMedianRatio = 2.5;
+  std::vector<double> ratio;
+  for (int seed = 1; seed <= 8; ++seed) {
     const Trial rigid = RunTrial(LooseMount(0, seed));
     ASSERT_TRUE(rigid.result.calibration.usable()) << rigid.result.calibration.reason;
-    EXPECT_LT(rigid.result.calibration.axis_spread.max_deg(), 0.5);
-    const Trial loose = RunTrial(LooseMount(5, seed + 2));
-    if (loose.result.calibration.usable()) continue;
-    ++refused;
-    by_spread += loose.result.calibration.reason.find("leaving out a tenth") != std::string::npos;
-    EXPECT_TRUE(loose.result.angles.fe_deg.empty());
+    EXPECT_LT(rigid.result.calibration.axis_spread.max_deg(), kRigidSpreadDeg);
+    const Trial loose = RunTrial(LooseMount(5, seed));
+    if (loose.result.calibration.usable()) {
+      const double spread = loose.result.calibration.axis_spread.max_deg();
+      EXPECT_GT(spread, kLooseMinSpreadDeg) << seed;
+      ratio.push_back(std::max(loose.metrics.axis1_err_deg, loose.metrics.axis2_err_deg) / spread);
+    } else {
+      EXPECT_TRUE(loose.result.angles.fe_deg.empty());
+    }
+    const Trial very_loose = RunTrial(LooseMount(10, seed));
+    EXPECT_FALSE(very_loose.result.calibration.usable()) << seed;
   }
-  EXPECT_GE(refused, 3);
-  EXPECT_GE(by_spread, 2);  // the others: an implausible carrying angle
+  ASSERT_GE(ratio.size(), 4u);
+  std::sort(ratio.begin(), ratio.end());
+  EXPECT_LE(ratio[ratio.size() / 2], kMedianRatio);
 }
 
 // with reference angles the signs come from them; a long recording (beyond the 2000 samples

@@ -390,8 +390,9 @@ TEST(OnlineTest, ReferenceMistakesAreNotReady) {
 
 // the offline verdict's axis spread on each window: rigid mounts are ready with a spread of a few
 // tenths of a degree; a loose mount (2 deg RMS, seed 2: its windows pass the other checks) is not
-// ready where its axes spread beyond the limit, and no ready estimate has a spread above it
+// ready where its axes spread beyond a limit of 3 deg, and no ready estimate has a spread above it
 TEST(OnlineTest, AxisSpreadIsPartOfTheVerdict) {
+  constexpr double kLimitDeg = 3.0;  // (the default is 5: this loose mount's windows spread 3 to 5)
   auto run = [](double loose_deg) {
     Scenario sc = DefaultScenario();
     sc.seed = 2;
@@ -400,14 +401,15 @@ TEST(OnlineTest, AxisSpreadIsPartOfTheVerdict) {
     sc.heading.preset = "";
     sc.mounting.s2.loose_deg = loose_deg;
     const Simulation sim = Simulate(sc);
-    return RunOnline(
-        sim.recording, OnlineParams{}, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitY());
+    OnlineParams params;
+    params.calibration.max_axis_spread_deg = kLimitDeg;
+    return RunOnline(sim.recording, params, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitY());
   };
   const OnlineRun rigid = run(0);
   EXPECT_TRUE(rigid.estimates.back().ready);
   EXPECT_LT(rigid.estimates.back().axis_spread.max_deg(), 1.0);
   const OnlineRun loose = run(2);
-  const double limit = CalibrationParams{}.max_axis_spread_deg;
+  const double limit = kLimitDeg;
   int refused_by_spread = 0;
   for (const OnlineEstimate& e : loose.estimates) {
     if (e.ready) {

@@ -43,7 +43,7 @@ def read_recording(path, format=None, sensors=None, columns=None, quat_order="wx
 
 
 def _settings(solver="gn", window=4.0, step=0.25, heading_model="auto", knots=0.0, loss="none",
-              loss_scale=0.05, carrying_range=None, max_axis_spread=3.0, despike=True,
+              loss_scale=0.05, carrying_range=None, max_axis_spread=5.0, despike=True,
               reference=True, fusion=None, zero_at=None, sensor2_lag=0.0, gyro_heading="auto",
               gyro_lowpass="auto"):
     s = _elbowcal.CalibrateSettings()
