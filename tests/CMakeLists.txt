@@ -24,6 +24,16 @@ elbowcal_test(formats_test elbowcal_sim elbowcal_estimator)
 add_test(NAME cli_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:elbowcal>)
 add_test(NAME accuracy_gates COMMAND elbowcal gate ${PROJECT_SOURCE_DIR}/scenarios/gates.yaml)
 
+# the real recordings of ../shared/realdata (tools/realdata.py --check); skipped where a clone has
+# no such folder
+set(ELBOWCAL_REALDATA_DIR "${PROJECT_SOURCE_DIR}/../shared/realdata" CACHE PATH
+    "real recordings with index.json (the realdata test)")
+find_program(ELBOWCAL_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+add_test(NAME realdata
+         COMMAND ${ELBOWCAL_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/realdata.py --check --no-plots
+                 --skip-code 77 --data ${ELBOWCAL_REALDATA_DIR} --elbowcal $<TARGET_FILE:elbowcal>)
+set_tests_properties(realdata PROPERTIES LABELS realdata SKIP_RETURN_CODE 77 TIMEOUT 300)
+
 # a real Slurm: the one that answers sinfo, or the script's own single-node cluster (root)
 add_test(NAME slurm_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh)
 set_tests_properties(slurm_test PROPERTIES LABELS slurm RUN_SERIAL TRUE TIMEOUT 600)

@@ -1,0 +1,224 @@
+#!/usr/bin/env python3
+"""elbowcal on real recordings: every recording of a folder's index.json from the file's
+quaternions, --fusion 6d and --fusion 9d, against the optical reference; one table.
+
+  realdata.py [--data DIR] [--elbowcal BIN] [--out DIR] [--check] [--no-plots] [--skip-code N]
+
+DIR (default ../shared/realdata beside the repository) holds index.json: per recording its CSV
+(elbowcal's format), the reference CSV (t, hinge1_deg, hinge2_deg: the optical rotation about
+each hinge; offsets and signs are the optical frames', so the FE / PS errors are the standard
+deviations of the difference at the better sign), the mount and the nominal axes in sensor
+coordinates. Where DIR has human_arm_lpms.csv it is run too (with the LPMS column map of
+examples/column_maps): no reference, so the table shows how the three orientation sources agree.
+
+Columns: verdict (exit status, or the reason's start), the cut-off of the constraint's gyro
+low-pass, the stated uncertainty (the jackknife axis spread), each axis' angle to nominal, the FE
+and PS error std against the reference, the carrying angle and the wall time of the run.
+
+--check: exit 1 unless every chain recording is answered from every source with FE and PS error
+std of at most 6 deg, rigid mounts' axes within 5 deg of nominal, and the human arm answered from
+the file's quaternions. The seed's Fig. 2 against the reference is drawn for one rigid and one
+foam recording into OUT (default out/realdata) unless --no-plots.
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SOURCES = ["file", "6d", "9d"]
+MAX_ANGLE_STD_DEG = 6.0
+MAX_RIGID_AXIS_DEG = 5.0
+
+
+def fail(msg):
+    print(f"realdata: error: {msg}", file=sys.stderr)
+    sys.exit(2)
+
+
+def read_table(path):
+    with open(path, newline="") as f:
+        rows = [r for r in csv.reader(f) if r and not r[0].startswith("#")]
+    if not rows:
+        fail(f"{path}: empty file")
+    header = rows[0]
+
+    def number(v):
+        v = v.strip()
+        return float("nan") if v in ("", "nan", "NaN") else float(v)
+
+    return {name: [number(r[i]) for r in rows[1:]] for i, name in enumerate(header)}
+
+
+def wrap180(x):
+    return (x + 180.0) % 360.0 - 180.0
+
+
+def error_std(est, ref):
+    """std of est - s ref at the better sign s, the difference wrapped about its own median"""
+    best = float("inf")
+    for s in (1.0, -1.0):
+        d = [wrap180(e - s * r) for e, r in zip(est, ref) if not (math.isnan(e) or math.isnan(r))]
+        if len(d) < 2:
+            return float("nan")
+        m = sorted(d)[len(d) // 2]
+        d = [wrap180(x - m) for x in d]
+        mean = sum(d) / len(d)
+        best = min(best, math.sqrt(sum((x - mean) ** 2 for x in d) / (len(d) - 1)))
+    return best
+
+
+def axis_error_deg(j, nominal):
+    dot = abs(sum(a * b for a, b in zip(j, nominal))) / math.sqrt(sum(b * b for b in nominal))
+    return math.degrees(math.acos(min(1.0, dot)))
+
+
+def calibrate(binary, recording, source, work, extra=()):
+    out, angles = os.path.join(work, "r.json"), os.path.join(work, "a.csv")
+    for p in (out, angles):
+        if os.path.exists(p):
+            os.remove(p)
+    cmd = [binary, "calibrate", recording, "--fusion", source, "--out", out, "--angles", angles]
+    t0 = time.monotonic()
+    p = subprocess.run(cmd + list(extra), capture_output=True, text=True)
+    seconds = time.monotonic() - t0
+    row = {"source": source, "exit": p.returncode, "seconds": seconds}
+    if p.returncode != 0:
+        reason = p.stderr.strip().split("cannot calibrate: ")[-1]
+        row["verdict"] = f"refused: {reason[:60]}" if p.returncode == 3 else f"exit {p.returncode}"
+        return row, None
+    result = json.load(open(out))
+    row["verdict"] = "answered"
+    row["lowpass_hz"] = result.get("gyro_lowpass_hz", 0.0)
+    row["spread_deg"] = max(result["axis_spread_deg"].values())
+    row["carrying_deg"] = result["carrying_angle_deg"]
+    row["j1"], row["j2"] = result["j1"], result["j2"]
+    return row, read_table(angles)
+
+
+def plot_fig2(angles, reference, title, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    t = angles["t"]
+    panels = [("fe_deg", "hinge1_deg", "FE alpha [deg]"), ("carrying_deg", None, "carrying beta [deg]"),
+              ("ps_deg", "hinge2_deg", "PS gamma [deg]")]
+    for ax, (key, ref_key, label) in zip(axes, panels):
+        est = angles[key]
+        ax.plot(t, est, "-", color="C0", label="IMU (elbowcal)")
+        if ref_key:
+            ref = reference[ref_key]
+            # the reference on the estimate's sign and offset (the optical frames' are arbitrary)
+            s = min((1.0, -1.0), key=lambda s: error_std(est, [s * r for r in ref]))
+            d = [wrap180(e - s * r) for e, r in zip(est, ref) if not math.isnan(r)]
+            offset = sorted(d)[len(d) // 2]
+            aligned = [s * r + offset if not math.isnan(r) else float("nan") for r in ref]
+            aligned = [a + 360.0 * round((e - a) / 360.0) if not math.isnan(a) else a
+                       for a, e in zip(aligned, est)]
+            ax.plot(t, aligned, "--", color="C1", label="optical reference (sign, offset aligned)")
+            ax.text(0.01, 0.05, f"error std {error_std(est, ref):.2f} deg", transform=ax.transAxes,
+                    fontsize=8)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--data", default=os.path.join(os.path.dirname(REPO), "shared", "realdata"))
+    p.add_argument("--elbowcal", default=os.path.join(REPO, "build", "apps", "elbowcal"))
+    p.add_argument("--out", default=os.path.join(REPO, "out", "realdata"))
+    p.add_argument("--check", action="store_true")
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--skip-code", type=int, default=0, help="exit status where DIR has no index.json")
+    args = p.parse_args()
+    index_path = os.path.join(args.data, "index.json")
+    if not os.path.isfile(index_path):
+        print(f"realdata: skipped: no {index_path}")
+        return args.skip_code
+    if not os.access(args.elbowcal, os.X_OK):
+        fail(f"{args.elbowcal}: not an executable (build first: scripts/setup)")
+    try:
+        index = json.load(open(index_path))
+    except ValueError as e:
+        fail(f"{index_path}: {e}")
+    os.makedirs(args.out, exist_ok=True)
+    problems, rows = [], []
+    print("| recording | mount | source | verdict | low-pass [Hz] | stated axis SE [deg] | j1 / j2 to nominal [deg] "
+          "| FE / PS error std [deg] | carrying [deg] | time [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as work:
+        for entry in index:
+            recording = os.path.join(args.data, entry["recording"])
+            reference = read_table(os.path.join(args.data, entry["reference"]))
+            name = entry["recording"].rsplit(".", 1)[0]
+            for source in SOURCES:
+                row, angles = calibrate(args.elbowcal, recording, source, work)
+                row.update(recording=name, mount=entry["mount"])
+                if angles is not None:
+                    row["j1_err_deg"] = axis_error_deg(row["j1"], entry["j1_nominal"])
+                    row["j2_err_deg"] = axis_error_deg(row["j2"], entry["j2_nominal"])
+                    row["fe_std_deg"] = error_std(angles["fe_deg"], reference["hinge1_deg"])
+                    row["ps_std_deg"] = error_std(angles["ps_deg"], reference["hinge2_deg"])
+                    print(f"| {name} | {entry['mount']} | {source} | answered | {row['lowpass_hz']:.2f} "
+                          f"| {row['spread_deg']:.2f} | {row['j1_err_deg']:.1f} / {row['j2_err_deg']:.1f} "
+                          f"| {row['fe_std_deg']:.2f} / {row['ps_std_deg']:.2f} | {row['carrying_deg']:.1f} "
+                          f"| {row['seconds']:.2f} |")
+                    if max(row["fe_std_deg"], row["ps_std_deg"]) > MAX_ANGLE_STD_DEG:
+                        problems.append(f"{name} {source}: FE / PS error std above {MAX_ANGLE_STD_DEG} deg")
+                    if entry["mount"] == "rigid" and max(row["j1_err_deg"], row["j2_err_deg"]) > MAX_RIGID_AXIS_DEG:
+                        problems.append(f"{name} {source}: axes more than {MAX_RIGID_AXIS_DEG} deg from nominal")
+                    if source == "file" and not args.no_plots and name.endswith("_24"):
+                        path = os.path.join(args.out, f"fig2_{name}.png")
+                        plot_fig2(angles, reference, f"{name} ({entry['mount']} mount), file quaternions", path)
+                        row["figure"] = path
+                else:
+                    print(f"| {name} | {entry['mount']} | {source} | {row['verdict']} | | | | | | {row['seconds']:.2f} |")
+                    problems.append(f"{name} {source}: {row['verdict']}")
+                rows.append(row)
+        human = os.path.join(args.data, "human_arm_lpms.csv")
+        if os.path.isfile(human):
+            columns = os.path.join(REPO, "examples", "column_maps", "lpms_0_upper.yaml")
+            answers = {}
+            for source in SOURCES:
+                row, angles = calibrate(args.elbowcal, human, source, work, ["--columns", columns])
+                row.update(recording="human_arm_lpms", mount="human arm")
+                rows.append(row)
+                if angles is None:
+                    print(f"| human_arm_lpms | human arm | {source} | {row['verdict']} | | | | | | {row['seconds']:.2f} |")
+                    if source == "file":
+                        problems.append(f"human_arm_lpms file: {row['verdict']}")
+                    continue
+                answers[source] = row
+                agree = ""
+                if source != "file" and "file" in answers:
+                    f = answers["file"]
+                    agree = (f"{axis_error_deg(row['j1'], f['j1']):.1f} / {axis_error_deg(row['j2'], f['j2']):.1f}"
+                             " (to the file's)")
+                print(f"| human_arm_lpms | human arm | {source} | answered | {row['lowpass_hz']:.2f} "
+                      f"| {row['spread_deg']:.2f} | {agree or 'no nominal axes'} | no reference "
+                      f"| {row['carrying_deg']:.1f} | {row['seconds']:.2f} |")
+    with open(os.path.join(args.out, "summary.json"), "w") as f:
+        json.dump(rows, f, indent=1)
+    if args.check and problems:
+        for msg in problems:
+            print(f"realdata: FAIL {msg}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
