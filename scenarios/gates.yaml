@@ -152,3 +152,15 @@ gates:
     seeds: [1, 2, 3]
     max: {axis1_err_deg: 0.6, axis2_err_deg: 0.5, fe_rms_deg: 0.95, ps_rms_deg: 1.15}
     min: {identifiable: 1, signs_ok: 1}
+  # soft mounts (sweeps/soft_mount.yaml): the upper-arm sensor wobbling 3 deg RMS at up to 10 Hz.
+  # The gyros as recorded give the degenerate answer (refused); the default low-passes them and
+  # answers (measured seeds 2-4: FE / PS error std 1.9-2.2 / 2.2-3.2 deg, axes up to 5.8 deg off)
+  - name: soft_mount_3deg_gyros_as_recorded_flagged
+    scenario: {motion: {kind: random, duration_s: 60, rate_hz: 40}, mounting: {s1: {loose_deg: 3, loose_bandwidth_hz: 10}}, estimator: {gyro_lowpass: "off"}}
+    seeds: [2, 3, 4]
+    max: {identifiable: 0}
+  - name: soft_mount_3deg_lowpassed
+    scenario: {motion: {kind: random, duration_s: 60, rate_hz: 40}, mounting: {s1: {loose_deg: 3, loose_bandwidth_hz: 10}}}
+    seeds: [2, 3, 4]
+    max: {axis1_err_deg: 8.7, axis2_err_deg: 4.5, fe_std_deg: 3.4, ps_std_deg: 4.8}
+    min: {identifiable: 1}

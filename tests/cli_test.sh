@@ -423,5 +423,85 @@ check "--sensor2-lag on synchronized data: exit 3" test $? -eq 3
 check "--sensor2-lag on synchronized data: the offset named, with the option that undoes it" grep -q -- "offset in time.*--sensor2-lag -0.020" "$dir/lag.err"
 check "--sensor2-lag refused: no result written" test ! -e "$dir/lag.json"
 
+# a vendor's export: its own column names, gyro in deg/s, accelerometer in g, earth-to-sensor
+# quaternions x, y, z, w; read with one column map holding the units, or the flags
+python3 - "$dir/lab.csv" "$dir/vendor.csv" <<'PY'
+import csv, math, sys
+rows = [r for r in csv.reader(open(sys.argv[1])) if r and not r[0].startswith('#')]
+ix = {n: i for i, n in enumerate(rows[0])}
+with open(sys.argv[2], 'w') as f:
+    f.write('Time;' + ';'.join(f'Gyr{s}{a}' for s in 'AB' for a in 'XYZ') + ';' +
+            ';'.join(f'Acc{s}{a}' for s in 'AB' for a in 'XYZ') + ';' +
+            ';'.join(f'Q{s}{c}' for s in 'AB' for c in '1234') + '\n')
+    for r in rows[1:]:
+        g = [math.degrees(float(r[ix[f'gyr{s}_{a}']])) for s in '12' for a in 'xyz']
+        acc = [float(r[ix[f'acc{s}_{a}']]) / 9.80665 for s in '12' for a in 'xyz']
+        q = []
+        for s in '12':
+            w, x, y, z = (float(r[ix[f'quat{s}_{c}']]) for c in 'wxyz')
+            q += [-x, -y, -z, w]
+        f.write(';'.join(repr(v) for v in [float(r[ix['t']])] + g + acc + q) + '\n')
+PY
+cat > "$dir/vendor.yaml" <<'YAML'
+gyro_unit: deg/s
+acc_unit: g
+quat_kind: passive
+quat_order: xyzw
+t: Time
+gyr1_x: GyrAX
+gyr1_y: GyrAY
+gyr1_z: GyrAZ
+gyr2_x: GyrBX
+gyr2_y: GyrBY
+gyr2_z: GyrBZ
+acc1_x: AccAX
+acc1_y: AccAY
+acc1_z: AccAZ
+acc2_x: AccBX
+acc2_y: AccBY
+acc2_z: AccBZ
+quat1_w: QA1
+quat1_x: QA2
+quat1_y: QA3
+quat1_z: QA4
+quat2_w: QB1
+quat2_x: QB2
+quat2_y: QB3
+quat2_z: QB4
+YAML
+"$bin" calibrate "$dir/lab.csv" --no-reference --out "$dir/own.json" > /dev/null
+"$bin" calibrate "$dir/vendor.csv" --columns "$dir/vendor.yaml" --out "$dir/vendor.json" > /dev/null
+check "vendor export with units in its column map: answered" test $? -eq 0
+check "vendor export: the axes of elbowcal's own file" python3 -c "
+import json,sys; a=json.load(open('$dir/own.json')); b=json.load(open('$dir/vendor.json'))
+sys.exit(0 if all(abs(x-y) < 1e-4 for k in ('j1','j2') for x,y in zip(a[k],b[k])) else 1)"
+"$bin" calibrate "$dir/vendor.csv" --columns "$dir/vendor.yaml" --fusion 6d --out "$dir/vendor6d.json" > /dev/null
+check "vendor export fused here (acc in g converted): answered" test $? -eq 0
+grep -v "_unit" "$dir/vendor.yaml" > "$dir/vendor_nounits.yaml"
+"$bin" calibrate "$dir/vendor.csv" --columns "$dir/vendor_nounits.yaml" --gyro-unit deg/s --acc-unit g --out "$dir/vendor_flags.json" > /dev/null
+check "vendor export with --gyro-unit and --acc-unit: the same axes" python3 -c "
+import json,sys; a=json.load(open('$dir/vendor.json')); b=json.load(open('$dir/vendor_flags.json'))
+sys.exit(0 if a['j1']==b['j1'] and a['j2']==b['j2'] else 1)"
+"$bin" calibrate "$dir/vendor.csv" --columns "$dir/vendor_nounits.yaml" --out "$dir/vendor_rad.json" 2> "$dir/vendor_rad.err" > /dev/null
+check "vendor export read as rad/s: refused naming the gyro units" grep -q "deg/s" "$dir/vendor_rad.err"
+sed 's#gyro_unit: deg/s#gyro_unit: degrees#' "$dir/vendor.yaml" > "$dir/vendor_bad.yaml"
+"$bin" calibrate "$dir/vendor.csv" --columns "$dir/vendor_bad.yaml" --out "$dir/vendor_bad.json" 2> "$dir/vendor_bad.err" > /dev/null
+check "unknown gyro unit in a column map: exit 2" test $? -eq 2
+check "unknown gyro unit: one line naming the key" test "$(grep -c "gyro_unit" "$dir/vendor_bad.err")" -eq 1
+"$bin" calibrate "$dir/rec.csv" --gyro-unit deg/s --out "$dir/u.json" 2> "$dir/u.err" > /dev/null
+check "--gyro-unit on elbowcal's own CSV: exit 2" test $? -eq 2
+check "--gyro-unit on elbowcal's own CSV: says why" grep -q "fixed units" "$dir/u.err"
+
+# the gyro low-pass: off, a cut-off, auto; reported in result.json
+"$bin" calibrate "$dir/rec.csv" --gyro-lowpass 4 --out "$dir/lp.json" > "$dir/lp.out"
+check "--gyro-lowpass 4: answered, printed and in result.json" python3 -c "
+import json,sys; sys.exit(0 if json.load(open('$dir/lp.json'))['gyro_lowpass_hz'] == 4 else 1)"
+check "--gyro-lowpass 4: the line" grep -q "gyro low-pass 4.00 Hz" "$dir/lp.out"
+check "default on a rigid mount: not low-passed" python3 -c "
+import json,sys; sys.exit(0 if json.load(open('$dir/res.json'))['gyro_lowpass_hz'] == 0 else 1)"
+"$bin" calibrate "$dir/rec.csv" --gyro-lowpass 0 --out "$dir/lp0.json" 2> "$dir/lp0.err" > /dev/null
+check "--gyro-lowpass 0: exit 2" test $? -eq 2
+check "--gyro-lowpass 0: names the option" grep -q "gyro low-pass" "$dir/lp0.err"
+
 [ $fail -eq 0 ] && echo "cli_test: all passed"
 exit $fail

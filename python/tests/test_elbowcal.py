@@ -80,6 +80,23 @@ def test_gyro_heading_option_as_the_flag():
         elbowcal.calibrate(rec, gyro_heading="yes")
 
 
+def test_gyro_lowpass_option_as_the_flag():
+    # the upper-arm sensor wobbling on a soft mount: refused with the gyros as recorded, answered
+    # with the default low-pass, whose cut-off and the candidates tried are in the result
+    scenario = {"motion": {"kind": "random", "duration_s": 60, "rate_hz": 40},
+                "mounting": {"s1": {"loose_deg": 3, "loose_bandwidth_hz": 10}}}
+    rec, _ = elbowcal.simulate(scenario, seed=2)
+    off = elbowcal.calibrate(rec, gyro_lowpass="off")
+    assert off["identifiable"] is False and off["gyro_lowpass_hz"] == 0
+    auto = elbowcal.calibrate(rec)
+    assert auto["identifiable"] is True and auto["gyro_lowpass_hz"] > 0
+    assert [t["cutoff_hz"] for t in auto["gyro_lowpass_tried"]][0] == 0
+    fixed = elbowcal.calibrate(rec, gyro_lowpass=4)
+    assert fixed["gyro_lowpass_hz"] == 4
+    with pytest.raises(ValueError, match="gyro low-pass"):
+        elbowcal.calibrate(rec, gyro_lowpass="strong")
+
+
 def test_arrays_as_keywords_equal_the_dict(simulated):
     _, rec, _ = simulated
     r = elbowcal.read_recording(rec)
