@@ -606,13 +606,14 @@ void DiagnoseTrack(const ConstraintData& d,
   }
 }
 
-bool SoftMountMayCause(Refusal refusal) {
+bool LowpassMayHelp(Refusal refusal) {
   switch (refusal) {
     case Refusal::kImplausibleCarrying:
     case Refusal::kConstraintDoesNotFit:
     case Refusal::kIllConditioned:
     case Refusal::kNotConverged:
     case Refusal::kAxisSpread:
+    case Refusal::kHeadingNotFollowed:
       return true;
     default:
       return false;

@@ -91,10 +91,12 @@ enum class Refusal {
   kExchangedSensors,      // the reference angles agree with the sensors exchanged
   kReferenceMistake,      // the reference angles in radians, offset in time, or far off
   kAxisSpread,            // the jackknife axis spread above the limit
+  kHeadingNotFollowed,    // delta(t) misses the heading turns the orientations make
 };
-// Refusals that a sensor moving on its segment (a soft mount) causes, which low-passing the
-// constraint's gyros may cure; the others are about the data or the motion, not the mount.
-bool SoftMountMayCause(Refusal refusal);
+// Refusals that low-passing the constraint's gyros may cure: those a sensor moving on its
+// segment (a soft mount) causes, and the heading models' (whose choices the low-passed residuals
+// inform better); the others are about the data or the motion, not the mount.
+bool LowpassMayHelp(Refusal refusal);
 
 struct CalibrationResult {
   Eigen::Vector3d j1_S1 = Eigen::Vector3d::UnitZ();  // unit FE axis in S1 coordinates
@@ -119,8 +121,9 @@ struct CalibrationResult {
   double rms_ps_rate_deg_s = 0;
   double noise_floor_rad_s =
       0;  // gyro white noise as it reaches e, from the data's 2nd differences
-  double relative_residual = 0;  // RMS residual / RMS |w_rel|
-  AxisSpread axis_spread;        // set by the pipeline, once the angles are known
+  double relative_residual = 0;   // RMS residual / RMS |w_rel|
+  AxisSpread axis_spread;         // set by the pipeline, once the angles are known
+  double heading_missed_deg = 0;  // set by the pipeline where it refuses for it
   std::string solver;
   double solve_ms = 0;
 

@@ -111,10 +111,14 @@ void ChooseAmongLines(const Recording& rec,
     bool converged = true;
   };
   std::vector<Candidate> candidates;
+  // the seed's line is a candidate for every model: a flexible delta(t) must earn its
+  // parameters, or where the constraint hardly sees the heading it follows what it cannot see
+  // (a real chain whose windows pin delta to tens of degrees: FE 36 to 50 deg off with pwl and
+  // spline alone)
+  Candidate line{"linear", c.j1_S1, c.j2_S2, std::vector<double>(n), 6.0};
+  for (size_t k = 0; k < n; ++k) line.delta[k] = c.Delta(rec.t_s[k]);
+  candidates.push_back(line);
   if (model == HeadingModel::kLinear) {
-    Candidate line{"linear", c.j1_S1, c.j2_S2, std::vector<double>(n), 6.0};
-    for (size_t k = 0; k < n; ++k) line.delta[k] = c.Delta(rec.t_s[k]);
-    candidates.push_back(line);
     r.heading = TrackHeading(rec, c.j1_S1, c.j2_S2, c.a_rad_s, c.b_rad, c.t_ref_s, params.tracking);
     candidates.push_back({"linear+tracking",
                           c.j1_S1,
@@ -190,12 +194,6 @@ void ChooseAmongLines(const Recording& rec,
     candidates.push_back(std::move(cand));
   }
 
-  if (candidates.empty()) {  // pwl or spline asked for, but the recording is shorter than two knots
-    Candidate line{"linear", c.j1_S1, c.j2_S2, std::vector<double>(n), 6.0};
-    for (size_t k = 0; k < n; ++k) line.delta[k] = c.Delta(rec.t_s[k]);
-    candidates.push_back(line);
-  }
-
   // residuals and costs; the effective number of independent residuals (residuals of smooth
   // motion are correlated from sample to sample: N_eff = N (1 - rho) / (1 + rho), rho their lag-1
   // correlation)
@@ -217,8 +215,10 @@ void ChooseAmongLines(const Recording& rec,
   // rho from the line's residuals where there is one: a line that misfits correlates its
   // residuals and so asks more evidence of the flexible models, which keeps the seed's model
   // wherever the data do not clearly need more
+  // (under pwl or spline the best fit's: the line's misfit would ask more evidence than any
+  // flexible model can give on a bending delta(t))
   size_t reference = std::min_element(cost.begin(), cost.end()) - cost.begin();
-  if (candidates.front().name == "linear") reference = 0;
+  if (model == HeadingModel::kLinear) reference = 0;
   std::vector<BicCandidate> fits;
   for (size_t i = 0; i < candidates.size(); ++i) fits.push_back({&e[i], cost[i], candidates[i].p});
   const BicChoice choice = SelectByBic(fits, reference, params.strong_evidence_bic);
@@ -452,6 +452,58 @@ std::vector<double> LineResiduals(const ConstraintData& d, const CalibrationResu
   return e;
 }
 
+// eps1 - eps2 per sample: the heading each sensor's orientations turn by without its gyro
+// (UnexplainedHeading), sensor 1's less sensor 2's; empty for fewer than two samples
+std::vector<double> RelativeGyroHeading(const Recording& rec) {
+  // a step longer than 1.5 sampling intervals is a gap: no turn is known there
+  const double gap_s = kTimeGapFactor / std::max(rec.rate_hz(), 1e-300);
+  std::vector<double> e1 = UnexplainedHeading(rec.t_s, rec.w_S1, rec.q_E1S1, gap_s);
+  const std::vector<double> e2 = UnexplainedHeading(rec.t_s, rec.w_S2, rec.q_E2S2, gap_s);
+  for (size_t k = 0; k < e1.size(); ++k) e1[k] -= e2[k];
+  return e1;
+}
+
+// Where the gyro heading was left in: how far the heading model's delta(t) is from what the
+// orientations' own turns say it is. Their heading errors are the turns their gyros do not make
+// (a 9D filter's magnetometer corrections, eps1 - eps2) plus the gyros' bias integrated, which
+// over a window of kHeadingMissedWindowS is a line to within their noise; so delta(t) - (eps1 -
+// eps2) is a line on each window for any heading model that follows the heading. The RMS about
+// the windows' least-squares lines [rad] (each stretch between long time gaps on its own: a
+// filter restarts there): tenths of a degree where the model follows, large where the constraint
+// hardly sees the heading and the model missed the turns.
+constexpr double kHeadingMissedWindowS = 20.0;
+double HeadingMissedRad(const ConstraintData& d,
+                        const std::vector<double>& delta_rad,
+                        const std::vector<double>& eps_rad) {
+  const size_t n = delta_rad.size();
+  if (n < 3 || eps_rad.size() != n) return 0;
+  double ss = 0;
+  size_t counted = 0;
+  for (size_t begin = 0; begin < n;) {
+    size_t end = begin + 1;
+    while (end < n && d.t_rel_s[end] - d.t_rel_s[begin] < kHeadingMissedWindowS &&
+           d.t_rel_s[end] - d.t_rel_s[end - 1] <= kLongTimeGapS)
+      ++end;
+    const size_t m = end - begin;
+    if (m >= 3) {
+      double st = 0, sg = 0, stt = 0, stg = 0;
+      for (size_t k = begin; k < end; ++k) {
+        const double t = d.t_rel_s[k] - d.t_rel_s[begin], g = delta_rad[k] - eps_rad[k];
+        st += t, sg += g, stt += t * t, stg += t * g;
+      }
+      const double den = m * stt - st * st;
+      const double a = den > 0 ? (m * stg - st * sg) / den : 0.0, b = (sg - a * st) / m;
+      for (size_t k = begin; k < end; ++k) {
+        const double t = d.t_rel_s[k] - d.t_rel_s[begin];
+        ss += std::pow(delta_rad[k] - eps_rad[k] - a * t - b, 2);
+      }
+      counted += m;
+    }
+    begin = end;
+  }
+  return counted ? std::sqrt(ss / counted) : 0.0;
+}
+
 // PipelineParams::gyro_heading: sensor 2's orientations turned by eps1 - eps2, the heading the
 // sensors' orientations turn by without their gyros (UnexplainedHeading); under auto unless
 // that makes the fit worse: where the seed's line fits the orientations as given better on
@@ -465,18 +517,10 @@ void TakeOutGyroHeading(const PipelineParams& params,
                         ConstraintData* d,
                         PipelineResult* r) {
   // the turn from the gyros as recorded; the constraint's view (low-passed gyros) is turned by it
-  const Recording& raw = r->screening.recording;
-  // a step longer than 1.5 sampling intervals is a gap: no turn is known there
-  const double gap_s = kTimeGapFactor / std::max(raw.rate_hz(), 1e-300);
-  const std::vector<double> e1 = UnexplainedHeading(raw.t_s, raw.w_S1, raw.q_E1S1, gap_s);
-  const std::vector<double> e2 = UnexplainedHeading(raw.t_s, raw.w_S2, raw.q_E2S2, gap_s);
-  if (e1.empty()) return;
+  std::vector<double> eps = RelativeGyroHeading(r->screening.recording);
+  if (eps.empty()) return;
   Recording turned = constrained;
-  std::vector<double> eps(e1.size());
-  for (size_t k = 0; k < eps.size(); ++k) {
-    eps[k] = e1[k] - e2[k];
-    turned.q_E2S2[k] = Rz(eps[k]) * turned.q_E2S2[k];
-  }
+  for (size_t k = 0; k < eps.size(); ++k) turned.q_E2S2[k] = Rz(eps[k]) * turned.q_E2S2[k];
   ConstraintData dt = PrepareConstraintData(turned);
   CalibrationResult ct = Calibrate(dt, params.calibration);
   if (params.gyro_heading == GyroHeading::kAuto) {
@@ -685,6 +729,7 @@ void PipelineParams::Validate() const {
                    [](double hz) { return hz > 0 && std::isfinite(hz); }),
        "gyro_lowpass_grid_hz",
        "must hold positive, finite cut-offs [Hz]");
+  need(max_heading_missed_deg > 0, "max_heading_missed_deg", "must be positive [deg]");
   need(gyro_lowpass_try_above_spread_deg >= 0,
        "gyro_lowpass_try_above_spread_deg",
        "must not be negative [deg]");
@@ -838,6 +883,23 @@ PipelineResult RunPipelineAt(const Recording& input,
                   worst.second,
                   params.calibration.max_axis_spread_deg);
     RefuseAngles(Refusal::kAxisSpread, buf, &r);
+  } else if (r.gyro_heading_rad.empty() && !input.rates_from_orientations) {
+    // the heading left in the orientations: did the model follow it?
+    const double missed =
+        HeadingMissedRad(d, r.heading.delta_rad, RelativeGyroHeading(r.screening.recording));
+    if (missed > params.max_heading_missed_deg * kDegToRad) {
+      char buf[640];
+      std::snprintf(buf,
+                    sizeof(buf),
+                    "the heading model does not follow the heading the orientations turn by "
+                    "without their gyros (a 9D filter's magnetometer): %.1f deg RMS apart beyond "
+                    "a line (limit %.1f deg), where the constraint hardly sees the heading; the "
+                    "angles would be off by as much (take it out: --gyro-heading on)",
+                    missed * kRadToDeg,
+                    params.max_heading_missed_deg);
+      r.calibration.heading_missed_deg = missed * kRadToDeg;
+      RefuseAngles(Refusal::kHeadingNotFollowed, buf, &r);
+    }
   }
   r.angles_ms = MsSince(t0);
   if (!r.gyro_heading_rad.empty() && !r.heading.delta_rad.empty()) {
@@ -866,7 +928,7 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
   PipelineResult best = RunPipelineAt(input, params, 0);
   const CalibrationResult& c = best.calibration;
   if (c.usable() ? c.axis_spread.max_deg() <= params.gyro_lowpass_try_above_spread_deg
-                 : !SoftMountMayCause(c.refusal))
+                 : !LowpassMayHelp(c.refusal))
     return best;
   std::vector<LowpassTrial> tried = {{0.0, SpreadOrInfinity(best)}};
   for (double hz : LowpassCandidatesHz(params.gyro_lowpass_grid_hz, input.rate_hz())) {

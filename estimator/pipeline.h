@@ -65,6 +65,10 @@ struct PipelineParams {
   double gyro_lowpass_hz = 0;                                              // kFixed's cut-off [Hz]
   std::vector<double> gyro_lowpass_grid_hz = {8.0, 5.66, 4.0, 2.83, 2.0};  // half octaves [Hz]
   double gyro_lowpass_try_above_spread_deg = 1.0;                          // [deg]
+  // where the gyro heading is left in (off, or auto keeping the orientations as given): refuse
+  // when the heading model's delta(t) is further than this RMS from the orientations' own turns
+  // beyond a line on each 20 s (the gyros' bias integrated) [deg]
+  double max_heading_missed_deg = 5.0;
   bool use_reference = true;  // zero point and signs from the recording's reference angles
   size_t zero_index = 0;      // t_r of eqs. (14), (15): the first sample, as in the seed
   // t_r as a time [s, the recording's clock] instead: the nearest sample (NaN: zero_index).

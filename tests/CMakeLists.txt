@@ -34,6 +34,14 @@ add_test(NAME realdata
          COMMAND ${ELBOWCAL_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/realdata.py --check --no-plots
                  --skip-code 77 --data ${ELBOWCAL_REALDATA_DIR} --elbowcal $<TARGET_FILE:elbowcal>)
 set_tests_properties(realdata PROPERTIES LABELS realdata SKIP_RETURN_CODE 77 TIMEOUT 300)
+# every heading model, loss and switch on the seg2-seg4 recordings: within the bound or refused
+# (about a minute: pwl and spline with the low-pass candidates; label slow, not under sanitizers)
+add_test(NAME realdata_options
+         COMMAND ${ELBOWCAL_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/realdata.py --check --no-plots
+                 --options --skip-code 77 --data ${ELBOWCAL_REALDATA_DIR}
+                 --elbowcal $<TARGET_FILE:elbowcal>)
+set_tests_properties(realdata_options PROPERTIES LABELS "realdata;slow" SKIP_RETURN_CODE 77
+                     TIMEOUT 600)
 
 # a real Slurm: the one that answers sinfo, or the script's own single-node cluster (root)
 add_test(NAME slurm_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh)

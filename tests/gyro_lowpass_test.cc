@@ -54,7 +54,9 @@ TEST(GyroLowpassTest, ZeroPhaseButterworthResponse) {
       xc += r.w_S1[k].x() * std::cos(2 * M_PI * f * r.t_s[k]);
       xs += r.w_S1[k].x() * std::sin(2 * M_PI * f * r.t_s[k]);
     }
-    if (expected > 0.1) EXPECT_LT(std::abs(xc), 1e-3 * std::abs(xs)) << f << " Hz";
+    if (expected > 0.1) {
+      EXPECT_LT(std::abs(xc), 1e-3 * std::abs(xs)) << f << " Hz";
+    }
     EXPECT_NEAR(r.w_S2[2000].x(), -r.w_S1[2000].x(), 1e-12);  // both sensors, every axis
   }
   Recording dc = GyroSignal(500, kRateHz, [](double) { return 0.7; });

@@ -1184,3 +1184,31 @@ TEST(SoftTissueTest, GyroIntegratesToTheWobblingOrientation) {
 
 }  // namespace
 }  // namespace elbowcal
+
+namespace elbowcal {
+namespace {
+
+// With the gyro heading left in, a heading model that cannot follow the turns the orientations
+// make without their gyros is refused, naming them: the seed's line under a 40 deg wandering
+// heading (before: answered with delta 9 deg RMS off, the residual check and the axis spread
+// passed). The smoother follows the same wander and is answered.
+TEST(GyroHeadingTest, AModelThatMissesTheTurnsIsRefused) {
+  for (uint64_t seed : {1, 2}) {
+    Scenario sc = Random(66, 40, seed);
+    sc.heading.s2 = {.kind = "wander", .amplitude_deg = 40};
+    sc.estimator.gyro_heading = "off";
+    sc.estimator.heading_model = "linear";
+    const TrialOutput line = RunTrial(sc);
+    EXPECT_FALSE(line.result.calibration.usable()) << seed;
+    EXPECT_EQ(line.result.calibration.refusal, Refusal::kHeadingNotFollowed)
+        << seed << ": " << line.result.calibration.reason;
+    EXPECT_GT(line.result.calibration.heading_missed_deg, 5.0) << seed;
+    EXPECT_NE(line.result.calibration.reason.find("--gyro-heading on"), std::string::npos);
+    sc.estimator.heading_model = "auto";
+    const TrialOutput smoother = RunTrial(sc);
+    EXPECT_TRUE(smoother.result.calibration.usable()) << smoother.result.calibration.reason;
+  }
+}
+
+}  // namespace
+}  // namespace elbowcal

@@ -2,7 +2,8 @@
 """elbowcal on real recordings: every recording of a folder's index.json from the file's
 quaternions, --fusion 6d and --fusion 9d, against the optical reference; one table.
 
-  realdata.py [--data DIR] [--elbowcal BIN] [--out DIR] [--check] [--no-plots] [--skip-code N]
+  realdata.py [--data DIR] [--elbowcal BIN] [--out DIR] [--check] [--no-plots] [--options]
+              [--skip-code N]
 
 DIR (default ../shared/realdata beside the repository) holds index.json: per recording its CSV
 (elbowcal's format), the reference CSV (t, hinge1_deg, hinge2_deg: the optical rotation about
@@ -14,6 +15,10 @@ examples/column_maps): no reference, so the table shows how the three orientatio
 Columns: verdict (exit status, or the reason's start), the cut-off of the constraint's gyro
 low-pass, the stated uncertainty (the jackknife axis spread), each axis' angle to nominal, the FE
 and PS error std against the reference, the carrying angle and the wall time of the run.
+
+--options: also each heading model, loss and switch (OPTION_SETS) from the file's quaternions on
+the seg2-seg4 recordings, whose heading the constraint sees least; under --check each must answer
+within the same bound or refuse.
 
 --check: exit 1 unless every chain recording is answered from every source with FE and PS error
 std of at most 6 deg, rigid mounts' axes within 5 deg of nominal, and the human arm answered from
@@ -34,6 +39,11 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SOURCES = ["file", "6d", "9d"]
 MAX_ANGLE_STD_DEG = 6.0
 MAX_RIGID_AXIS_DEG = 5.0
+# --options: every heading model, loss and switch, each answering within MAX_ANGLE_STD_DEG or refusing
+OPTION_SETS = [["--heading-model", m] for m in ("linear", "pwl", "spline", "smoother")] + \
+    [["--loss", "huber"], ["--loss", "cauchy"], ["--loss", "cauchy", "--loss-scale", "1e-6"],
+     ["--gyro-heading", "off"], ["--gyro-heading", "on"], ["--gyro-lowpass", "off"],
+     ["--solver", "ceres"]]
 
 
 def fail(msg):
@@ -143,6 +153,8 @@ def main():
     p.add_argument("--out", default=os.path.join(REPO, "out", "realdata"))
     p.add_argument("--check", action="store_true")
     p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--options", action="store_true",
+                   help="also every heading model, loss and switch on the seg2-seg4 recordings")
     p.add_argument("--skip-code", type=int, default=0, help="exit status where DIR has no index.json")
     args = p.parse_args()
     index_path = os.path.join(args.data, "index.json")
@@ -211,6 +223,30 @@ def main():
                 print(f"| human_arm_lpms | human arm | {source} | answered | {row['lowpass_hz']:.2f} "
                       f"| {row['spread_deg']:.2f} | {agree or 'no nominal axes'} | no reference "
                       f"| {row['carrying_deg']:.1f} | {row['seconds']:.2f} |")
+        if args.options:
+            print()
+            print("| recording | options | verdict | stated axis SE [deg] | FE / PS error std [deg] | time [s] |")
+            print("|---|---|---|---|---|---|")
+            for entry in index:
+                if not entry["recording"].endswith("_24.csv"):
+                    continue  # the pair whose heading the constraint sees least
+                recording = os.path.join(args.data, entry["recording"])
+                reference = read_table(os.path.join(args.data, entry["reference"]))
+                name = entry["recording"].rsplit(".", 1)[0]
+                for options in OPTION_SETS:
+                    row, angles = calibrate(args.elbowcal, recording, "file", work, options)
+                    row.update(recording=name, options=" ".join(options))
+                    rows.append(row)
+                    if angles is None:
+                        print(f"| {name} | {row['options']} | {row['verdict']} | | | {row['seconds']:.2f} |")
+                        continue
+                    row["fe_std_deg"] = error_std(angles["fe_deg"], reference["hinge1_deg"])
+                    row["ps_std_deg"] = error_std(angles["ps_deg"], reference["hinge2_deg"])
+                    print(f"| {name} | {row['options']} | answered | {row['spread_deg']:.2f} "
+                          f"| {row['fe_std_deg']:.2f} / {row['ps_std_deg']:.2f} | {row['seconds']:.2f} |")
+                    if max(row["fe_std_deg"], row["ps_std_deg"]) > MAX_ANGLE_STD_DEG:
+                        problems.append(f"{name} {row['options']}: answered with FE / PS error std above "
+                                        f"{MAX_ANGLE_STD_DEG} deg (a confident wrong answer)")
     with open(os.path.join(args.out, "summary.json"), "w") as f:
         json.dump(rows, f, indent=1)
     if args.check and problems:
