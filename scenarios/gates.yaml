@@ -33,7 +33,7 @@ gates:
     seeds: [1, 2, 3]
     max: {axis1_err_deg: 0.6, axis2_err_deg: 0.5, delta_rms_deg: 1.3, fe_rms_deg: 0.7, ps_rms_deg: 0.65, carrying_std_deg: 1.1}
     min: {identifiable: 1, converged: 1}
-  # heading_model auto: since issue 9 the smoother, not the spline (axes 0.7 instead of 0.4 deg)
+  # heading_model auto: the smoother, not the spline (axes 0.7 instead of 0.4 deg)
   - name: spline_fast_sinusoid
     scenario: {motion: {speed: slow}, heading: {preset: "", s2: {kind: sinusoid, amplitude_deg: 80, period_s: 20}}, estimator: {gyro_heading: off}}
     seeds: [1, 2, 3]
@@ -64,7 +64,7 @@ gates:
     scenario: {motion: {kind: random, duration_s: 2}}
     seeds: [1]
     max: {identifiable: 0}
-  # real recordings (issue 9): what failed on data the project had never seen
+  # real recordings: what failed on data the project had never seen
   - name: long_recording_300s
     scenario: {motion: {kind: random, duration_s: 300, rate_hz: 50}, heading: {preset: "", s2: {kind: ramp, rate_deg_s: 0.2}}}
     seeds: [1]
@@ -126,7 +126,7 @@ gates:
     seeds: [1, 2, 3]
     max: {axis1_err_deg: 6.25, axis2_err_deg: 3.85}
     min: {identifiable: 1}
-  # raw signals through this project's fusion (issue 10): the magnetic lab, 9D and 6D, and at 8x
+  # raw signals through this project's fusion: the magnetic lab, 9D and 6D, and at 8x
   # its disturbance strength (where the seed's line gives delta 26 deg at worst: auto must hold)
   - name: magnetic_lab_fusion9d
     scenario: magnetic_lab.yaml

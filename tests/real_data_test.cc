@@ -745,7 +745,7 @@ TEST(IndoorHeadingTest, LongRecordingIsCalibrated) {
 }
 
 // A generator that is not the simulator: a mechanical 2-DoF chain (perpendicular hinges, carrying
-// angle 0, as the real recordings of issue 9), analytic orientations, rates from central
+// angle 0, as the real chain's recordings), analytic orientations, rates from central
 // differences at 1e-5 s, 40 Hz, its own noise on the gyros and orientations, and a 9D-like
 // relative heading given as a function of time. Reference angles are the chain's own.
 // orientation noise: white per sample, std jitter_rad per axis (about the horizontal axes only
@@ -865,7 +865,7 @@ PipelineParams WithoutGyroHeading(HeadingModel model = HeadingModel::kAuto) {
 }
 
 TEST(OtherGeneratorTest, MechanicalChainWithNineDimensionalHeading) {
-  // a slow drift, and what 9D fusion gave indoors in issue 9: a heading wandering over about 100
+  // a slow drift, and what 9D fusion gave indoors on the real chain: a heading wandering over about 100
   // deg in the minute at up to about 16 deg/s (0.04 and 0.1 Hz), with a 60 deg jump within 0.25 s
   double (*drift)(double) = [](double t) { return 0.004 * t + 0.3; };
   double (*indoor)(double) = [](double t) {
@@ -953,7 +953,7 @@ TEST(OtherGeneratorTest, JointRefinementReachesTheAxesOfTheData) {
   }
 }
 
-// the independent generator's pure drift with white 0.5 deg orientation noise (issue 9): the
+// the independent generator's pure drift with white 0.5 deg orientation noise: the
 // convention check compared 0.1 s intervals, where the noise of the slow upper arm made gyro and
 // orientations "disagree" (mismatch 0.7, refused as a convention mistake); over longer intervals
 // they agree. auto keeps the seed's line there (measured axis errors 0.03 to 0.09 deg)

@@ -119,7 +119,7 @@ def main(root):
         cols = [(f"axis err, {l}", "axis_err", l) for l in ("none", "huber", "cauchy")]
         cols += [(f"FE RMS, {l}", "fe_rms_deg", l) for l in ("none", "cauchy")]
         print(f"**artifacts**\n\n{table(t, 'spikes/s, dropouts/s', cols, 'estimator.loss')}\n")
-    # orientation sources (issue 10): each metric per source
+    # orientation sources: each metric per source
     def by_source(t, row_key, sources, metrics, split_key="sensors.orientation.source"):
         cols = [(f"{h}, {src}", m, src) for h, m in metrics for src in sources]
         return table(t, row_key, cols, split_key)

@@ -1,6 +1,6 @@
 # A wandering relative heading as 9D fusion gives it indoors: both sensors' headings band-limited
 # random (0.02 to 0.15 Hz), sensor 2's range as varied (sensor 1: range 0); 66 s of random
-# motion at 40 Hz, as the real recordings of issue 9. The gyros do not see it (as a 9D filter's
+# motion at 40 Hz, as the real chain's recordings. The gyros do not see it (as a 9D filter's
 # magnetometer corrections): with gyro_heading auto (the default) it is taken out before the
 # heading model, off shows the heading models alone.
 name: heading_wander
