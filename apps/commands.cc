@@ -760,6 +760,15 @@ int RunPlotScript(std::vector<std::string> args) {
 
 }  // namespace
 
+// a finite number: CLI::Range lets NaN through (its comparisons are false), and NaN is the
+// "not given" of --zero-at
+const CLI::Validator kFinite(
+    [](std::string& text) {
+      const double v = std::strtod(text.c_str(), nullptr);
+      return std::isfinite(v) ? std::string() : "must be a finite number, not '" + text + "'";
+    },
+    "FINITE");
+
 void RegisterCommands(CLI::App& app) {
   CLI::App* sim =
       app.add_subcommand("simulate", "simulate a scenario: recording CSV and truth JSON");
@@ -858,7 +867,8 @@ void RegisterCommands(CLI::App& app) {
   cal->add_option("--time-scale",
                   g_calibrate.time_scale,
                   "generic: seconds per unit of the time column (0.001 for ms)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::PositiveNumber)
+      ->check(kFinite);
   cal->add_option(
          "--gyro-unit", g_calibrate.gyro_unit, "generic: the gyro columns' unit: rad/s or deg/s")
       ->check(CLI::IsMember({"rad/s", "deg/s"}));
@@ -873,9 +883,11 @@ void RegisterCommands(CLI::App& app) {
   cal->add_option("--solver", g_calibrate.solver, "gn (Gauss-Newton) or ceres")
       ->check(CLI::IsMember({"gn", "ceres"}));
   cal->add_option("--window", g_calibrate.window_s, "heading tracking window [s]")
-      ->check(CLI::Range(0.1, 600.0));
+      ->check(CLI::Range(0.1, 600.0))
+      ->check(kFinite);
   cal->add_option("--step", g_calibrate.step_s, "heading tracking step [s]")
-      ->check(CLI::Range(0.01, 600.0));
+      ->check(CLI::Range(0.01, 600.0))
+      ->check(kFinite);
   cal->add_option("--heading-model",
                   g_calibrate.heading_model,
                   "linear (the seed), pwl, spline, smoother (wandering and jumping offsets), or "
@@ -896,13 +908,15 @@ void RegisterCommands(CLI::App& app) {
                   "whose axes the data pin best; default)");
   cal->add_option(
          "--knots", g_calibrate.knots_s, "knot spacing of pwl and spline [s] (default 2 and 4)")
-      ->check(CLI::Range(0.2, 600.0));
+      ->check(CLI::Range(0.2, 600.0))
+      ->check(kFinite);
   cal->add_option(
          "--loss", g_calibrate.loss, "robust loss against spikes and dropouts: none, huber, cauchy")
       ->check(CLI::IsMember({"none", "huber", "cauchy"}));
   cal->add_option(
          "--loss-scale", g_calibrate.loss_scale_rad_s, "residual scale of the robust loss [rad/s]")
-      ->check(CLI::Range(1e-6, 100.0));
+      ->check(CLI::Range(1e-6, 100.0))
+      ->check(kFinite);
   cal->add_flag("--online",
                 g_calibrate.online,
                 "stream the samples through the online calibrator (sliding window, warm starts)");
@@ -912,12 +926,14 @@ void RegisterCommands(CLI::App& app) {
          "accepted |carrying angle| MIN,MAX [deg] (default 0,30: human elbows 5 to 20 deg, "
          "mechanical 2-DoF joints 0)")
       ->delimiter(',')
-      ->expected(2);
+      ->expected(2)
+      ->check(kFinite);
   cal->add_option("--max-axis-spread",
                   g_calibrate.max_axis_spread_deg,
                   "refuse axes whose jackknife spread (leaving out a tenth of the recording by "
                   "time, FE or PS angle) exceeds this [deg] (default 5)")
-      ->check(CLI::Range(1e-3, 90.0));
+      ->check(CLI::Range(1e-3, 90.0))
+      ->check(kFinite);
   cal->add_option("--fusion",
                   g_calibrate.fusion,
                   "orientations: file (the quaternion columns), 6d (gyro + acc) or 9d (+ mag); "
@@ -932,12 +948,14 @@ void RegisterCommands(CLI::App& app) {
   cal->add_option("--zero-at",
                   g_calibrate.zero_at_s,
                   "the time [s, the recording's clock] whose reference angles set the zero point "
-                  "(eqs. 14, 15; default the first sample)");
+                  "(eqs. 14, 15; default the first sample)")
+      ->check(kFinite);
   cal->add_option("--sensor2-lag",
                   g_calibrate.sensor2_lag_s,
                   "sensor 2's samples lag sensor 1's by this much [s] (clocks not synchronized): "
                   "each sample of sensor 1 is paired with sensor 2's this much later (a whole "
-                  "number of samples of a time column without gaps; negative: sensor 2 leads)");
+                  "number of samples of a time column without gaps; negative: sensor 2 leads)")
+      ->check(kFinite);
 }
 
 int RunSelectedCommand(CLI::App& app) {

@@ -305,20 +305,39 @@ XsensFile ReadXsens(const std::string& path, const ImportOptions& o) {
     auto vec = [&](const std::vector<size_t>& c) {
       return Eigen::Vector3d(num(c[0]), num(c[1]), num(c[2]));
     };
-    if (counter) {
-      // 16-bit packet counter: unwrap
-      const long long c = static_cast<long long>(num(*counter));
-      if (previous_counter >= 0 && c < previous_counter) counter_wraps += 65536;
-      previous_counter = c;
-      x.counter.push_back(c + counter_wraps);
-    }
-    if (fine) {
-      // 32-bit count of 1e-4 s: unwrap
-      const long long c = static_cast<long long>(num(*fine));
-      if (previous_fine >= 0 && c < previous_fine) time_wraps += 4294967296LL;
-      previous_fine = c;
-      x.time_s.push_back(1e-4 * static_cast<double>(c + time_wraps));
-    }
+    // an unsigned counter of `range` values that only increases: a step back of more than half
+    // the range is its wrap; any other step back, or a repeat, is a row out of order
+    auto unwrap = [&](size_t column, long long range, long long* previous, long long* wraps) {
+      const double v = num(column);
+      if (!(v >= 0 && v < static_cast<double>(range)) || v != std::floor(v))
+        throw InputError(path,
+                         ln,
+                         header[column],
+                         "expected a whole number in [0, " + std::to_string(range) + "), found " +
+                             f[column]);
+      const long long c = static_cast<long long>(v);
+      if (*previous >= 0 && c <= *previous) {
+        if (*previous - c > range / 2) {
+          *wraps += range;
+        } else {
+          throw InputError(path,
+                           ln,
+                           header[column],
+                           (c == *previous ? "repeats the previous row's " : "steps back from ") +
+                               std::to_string(*previous) + (c == *previous ? "" : " to ") +
+                               (c == *previous ? std::string() : std::to_string(c)) +
+                               ": it must increase (rows out of order, or a duplicated packet)");
+        }
+      }
+      *previous = c;
+      return c + *wraps;
+    };
+    // 16-bit packet counter
+    if (counter) x.counter.push_back(unwrap(*counter, 65536, &previous_counter, &counter_wraps));
+    // 32-bit count of 1e-4 s
+    if (fine)
+      x.time_s.push_back(1e-4 * static_cast<double>(
+                                    unwrap(*fine, 4294967296LL, &previous_fine, &time_wraps)));
     x.gyr.push_back(vec(gyr));
     CheckRange(x.gyr.back(), kGyroRange, path, ln, gyr_names);
     if (x.has_acc) {

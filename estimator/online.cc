@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "common/rotation.h"
+#include "common/text_fields.h"
 #include "estimator/joint_angles.h"
 #include "estimator/screening.h"
 
@@ -47,10 +48,53 @@ void OnlineCalibrator::Reset() {
   if (filter1_) filter1_->Reset(), filter2_->Reset();
 }
 
+void OnlineCalibrator::CheckSample(const OnlineSample& s) const {
+  const std::string where = "online sample " + std::to_string(state_.pushed) + ": ";
+  auto fail = [&](const std::string& what) { throw std::invalid_argument(where + what); };
+  if (!std::isfinite(s.t_s)) fail("t is not finite");
+  if (state_.pushed > 0 && !(s.t_s > state_.last_t_s))
+    fail("t must increase (" + std::to_string(s.t_s) + " s after " +
+         std::to_string(state_.last_t_s) + " s)");
+  auto vector = [&](const Eigen::Vector3d& v, double max, const char* name) {
+    if (!v.allFinite()) fail(std::string(name) + " is not finite");
+    if (v.cwiseAbs().maxCoeff() > max)
+      fail(std::string(name) + " is out of range (beyond " + std::to_string(max) + ")");
+  };
+  vector(s.w_S1, kMaxGyroRadS, "gyr1 [rad/s]");
+  vector(s.w_S2, kMaxGyroRadS, "gyr2 [rad/s]");
+  if (filter1_) {
+    vector(s.acc_S1, kMaxAccMS2, "acc1 [m/s^2]");
+    vector(s.acc_S2, kMaxAccMS2, "acc2 [m/s^2]");
+    if (params_.orientation_source == fusion::Source::k9D) {
+      vector(s.mag_S1, kMagRange.limit, "mag1");
+      vector(s.mag_S2, kMagRange.limit, "mag2");
+    }
+  } else {
+    for (const auto& [q, name] : {std::pair{&s.q_E1S1, "quat1"}, std::pair{&s.q_E2S2, "quat2"}}) {
+      if (!q->coeffs().allFinite()) fail(std::string(name) + " is not finite");
+      if (std::abs(q->norm() - 1.0) > kQuatNormTolerance)
+        fail(std::string(name) + " is not a unit quaternion (norm " + std::to_string(q->norm()) +
+             ")");
+    }
+  }
+  if (s.has_reference &&
+      !(std::isfinite(s.ref_fe_deg) && std::isfinite(s.ref_carrying_deg) &&
+        std::isfinite(s.ref_ps_deg)))
+    fail("reference angles are not finite (leave has_reference false for a sample without)");
+}
+
 OnlineEstimate OnlineCalibrator::Push(const OnlineSample& raw) {
+  CheckSample(raw);
   State& st = state_;
-  // the orientations: the sample's, or the filters' on its raw signals
+  ++st.pushed;
+  st.last_t_s = raw.t_s;
+  // the orientations: the sample's (renormalized, as the readers do), or the filters' on its raw
+  // signals
   OnlineSample s = raw;
+  if (!filter1_) {
+    for (Eigen::Quaterniond* q : {&s.q_E1S1, &s.q_E2S2})
+      if (std::abs(q->norm() - 1.0) > 1e-12) q->normalize();
+  }
   if (filter1_) {
     if (params_.orientation_source == fusion::Source::k9D) {
       filter1_->Update(raw.w_S1, raw.acc_S1, raw.mag_S1);

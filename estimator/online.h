@@ -89,6 +89,9 @@ struct OnlineEstimate {
 class OnlineCalibrator {
  public:
   explicit OnlineCalibrator(const OnlineParams& params = {});
+  // A sample the offline reader would refuse (not finite, out of range, a quaternion that is not
+  // unit, time not after the last sample's) throws std::invalid_argument naming it, and the
+  // calibrator is left as it was: a NaN never enters the window, so no angle becomes NaN.
   OnlineEstimate Push(const OnlineSample& s);
   // back to a fresh instance's state (same parameters)
   void Reset();
@@ -130,7 +133,12 @@ class OnlineCalibrator {
     double eps1 = 0, eps2 = 0, last_dt_s = 0;
     bool have_previous = false;
     OnlineSample previous;  // its orientations as given
+    size_t pushed = 0;      // samples accepted since the last reset
+    double last_t_s = 0;    // the last accepted sample's time
   } state_;
+  // throws std::invalid_argument naming the sample and the field unless s is finite, within the
+  // readers' ranges, its quaternions unit (where they are read) and its time after the last
+  void CheckSample(const OnlineSample& s) const;
 };
 
 // A whole recording pushed through an OnlineCalibrator, measured against reference axes (the

@@ -503,5 +503,14 @@ import json,sys; sys.exit(0 if json.load(open('$dir/res.json'))['gyro_lowpass_hz
 check "--gyro-lowpass 0: exit 2" test $? -eq 2
 check "--gyro-lowpass 0: names the option" grep -q "gyro low-pass" "$dir/lp0.err"
 
+# NaN in numeric options is an error, not a default (NaN had meant sample 0 for --zero-at and a
+# lag of -9223372036854775808 samples for --sensor2-lag)
+for opt in "--zero-at nan" "--sensor2-lag nan" "--window nan" "--loss-scale nan" "--max-axis-spread nan"; do
+  "$bin" calibrate "$dir/rec.csv" $opt --out "$dir/nan.json" 2> "$dir/nan.err" > /dev/null
+  check "$opt: exit 2" test $? -eq 2
+  check "$opt: one line naming the option" test "$(grep -c -- "${opt% *}: must be a finite number" "$dir/nan.err")" -eq 1
+done
+check "NaN options: no result written" test ! -e "$dir/nan.json"
+
 [ $fail -eq 0 ] && echo "cli_test: all passed"
 exit $fail

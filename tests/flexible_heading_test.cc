@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include <random>
 
 #include "common/rotation.h"
@@ -419,6 +421,59 @@ TEST(OnlineTest, AxisSpreadIsPartOfTheVerdict) {
   }
   EXPECT_GT(refused_by_spread, 0);
   EXPECT_FALSE(loose.estimates.back().ready);
+}
+
+// A sample the offline reader would refuse is refused per sample, naming it, and leaves the
+// calibrator as it was (before: one NaN gyro sample made fe_deg NaN for the rest of the stream
+// while ready was true; non-unit quaternions and time going back were taken silently)
+TEST(OnlineTest, BadSamplesAreRefusedAndLeaveNoTrace) {
+  const Simulation sim = Simulate(DefaultScenario());
+  const Recording& rec = sim.recording;
+  auto sample = [&](size_t k) {
+    OnlineSample s;
+    s.t_s = rec.t_s[k];
+    s.w_S1 = rec.w_S1[k];
+    s.w_S2 = rec.w_S2[k];
+    s.q_E1S1 = rec.q_E1S1[k];
+    s.q_E2S2 = rec.q_E2S2[k];
+    return s;
+  };
+  OnlineCalibrator clean, dirty;
+  const size_t bad_at = rec.size() / 2;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<std::pair<std::string, std::function<void(OnlineSample*)>>> faults = {
+      {"gyr1 [rad/s] is not finite", [&](OnlineSample* s) { s->w_S1.x() = nan; }},
+      {"gyr2 [rad/s] is out of range", [](OnlineSample* s) { s->w_S2.y() = 1e308; }},
+      {"quat1 is not finite", [&](OnlineSample* s) { s->q_E1S1.w() = nan; }},
+      {"quat2 is not a unit quaternion", [](OnlineSample* s) { s->q_E2S2.coeffs() *= 0.5; }},
+      {"t must increase", [](OnlineSample* s) { s->t_s -= 1.0; }},
+      {"t is not finite", [](OnlineSample* s) { s->t_s = INFINITY; }},
+  };
+  OnlineEstimate last_clean, last_dirty;
+  for (size_t k = 0; k < rec.size(); ++k) {
+    last_clean = clean.Push(sample(k));
+    if (k == bad_at) {
+      for (const auto& [message, fault] : faults) {
+        OnlineSample s = sample(k + 1);
+        fault(&s);
+        try {
+          dirty.Push(s);
+          ADD_FAILURE() << "accepted: " << message;
+        } catch (const std::invalid_argument& e) {
+          EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+          EXPECT_NE(std::string(e.what()).find("online sample " + std::to_string(k)),
+                    std::string::npos)
+              << e.what();
+        }
+      }
+    }
+    last_dirty = dirty.Push(sample(k));
+    if (last_dirty.ready) ASSERT_TRUE(std::isfinite(last_dirty.fe_deg)) << k;
+  }
+  // the refused samples left nothing: the same estimate as the clean stream's, bit for bit
+  EXPECT_TRUE(last_dirty.ready);
+  EXPECT_EQ(last_dirty.fe_deg, last_clean.fe_deg);
+  EXPECT_EQ(last_dirty.j1_S1, last_clean.j1_S1);
 }
 
 // a bad option is named when the calibrator is made, not at its first refit mid-stream

@@ -160,6 +160,63 @@ TEST(FormatsTest, XsensPairIsJoinedByPacketCounterAcrossItsWrap) {
   EXPECT_NE(e.find("no packet counter in common"), std::string::npos) << e;
 }
 
+// Counters that step back are rows out of order, not a wrap: SampleTimeFine 300 ticks back on one
+// row had been taken as a 32-bit wrap (a 429,497 s gap: the default run grew to gigabytes), and
+// two forearm rows swapped or a counter of 1e300 (undefined as an integer) answered on a third of
+// the samples without a word. A wrap is a step back by more than half the counter's range.
+TEST(FormatsTest, XsensCountersOutOfOrderAreRefused) {
+  const Simulation sim = Simulated("fusion9d");
+  const Recording& r = sim.recording;
+  WriteXsens(TempPath("o1.txt"), r, 1, 100);
+  WriteXsens(TempPath("o2.txt"), r, 2, 100);
+  std::vector<std::string> lines;
+  {
+    std::ifstream in(TempPath("o2.txt"));
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+  }
+  const size_t header = 6, row = header + 50;  // a data row well inside the file
+  auto with = [&](const std::function<void(std::vector<std::string>*)>& change) {
+    std::vector<std::string> v = lines;
+    change(&v);
+    std::ofstream out(TempPath("o3.txt"));
+    for (const std::string& l : v) out << l << "\n";
+    return ErrorOf([&] { ReadXsensPair(TempPath("o1.txt"), TempPath("o3.txt")); });
+  };
+  auto set_field = [](std::string* line, int field, const std::string& value) {
+    std::vector<std::string> f;
+    std::stringstream ss(*line);
+    for (std::string x; std::getline(ss, x, '\t');) f.push_back(x);
+    f[field] = value;
+    std::string out;
+    for (size_t i = 0; i < f.size(); ++i) out += (i ? "\t" : "") + f[i];
+    *line = out;
+  };
+  const std::string back = with([&](std::vector<std::string>* v) {
+    set_field(&(*v)[row], 1, std::to_string(123456 + 100 * 50 - 300 - 100));
+  });
+  EXPECT_NE(back.find("column 'SampleTimeFine'"), std::string::npos) << back;
+  EXPECT_NE(back.find("must increase"), std::string::npos) << back;
+  const std::string swapped =
+      with([&](std::vector<std::string>* v) { std::swap((*v)[row], (*v)[row + 1]); });
+  EXPECT_NE(swapped.find("column 'PacketCounter'"), std::string::npos) << swapped;
+  EXPECT_NE(swapped.find("steps back from 151 to 150"), std::string::npos) << swapped;
+  const std::string huge =
+      with([&](std::vector<std::string>* v) { set_field(&(*v)[row], 0, "1e300"); });
+  EXPECT_NE(huge.find("expected a whole number in [0, 65536)"), std::string::npos) << huge;
+  const std::string repeated = with([&](std::vector<std::string>* v) {
+    set_field(&(*v)[row], 0, std::to_string(100 + 49));
+  });
+  EXPECT_NE(repeated.find("repeats"), std::string::npos) << repeated;
+  // a real wrap of SampleTimeFine (2^32 ticks) is still one
+  const std::string wrapped = with([&](std::vector<std::string>* v) {
+    for (size_t i = header; i < v->size(); ++i) {
+      const long long fine = 4294967296LL - 5000 + 100LL * static_cast<long long>(i - header);
+      set_field(&(*v)[i], 1, std::to_string(fine % 4294967296LL));
+    }
+  });
+  EXPECT_EQ(wrapped, "") << wrapped;
+}
+
 TEST(FormatsTest, GenericCsvConvertsOrderKindFrameAndTime) {
   // another program's CSV: its own names, quaternion columns q1..q4 holding x y z w, earth-to-
   // sensor quaternions in a north-east-down frame, time in milliseconds, no gyro columns

@@ -28,8 +28,9 @@ def strip(x):
         return [strip(v) for v in x]
     return x
 ok = True
-if not job.strip().isdigit():
-    print(f"FAIL the script printed '{job}', not a Slurm job id"); ok = False
+words = job.split()
+if len(words) != 2 or words[0] != "job" or not words[1].isdigit():
+    print(f"FAIL the script printed '{job}', not 'job N' with a Slurm job id"); ok = False
 a, b = rows(slurm), rows(plain)
 if len(a) != 12 or a != b:
     print(f"FAIL trials.csv differs ({len(a)} rows merged, {len(b)} unsharded)"); ok = False
@@ -37,6 +38,6 @@ sa = strip(json.load(open(f"{slurm}/summary.json")))
 sb = strip(json.load(open(f"{plain}/summary.json")))
 if sa != sb:
     print("FAIL summary.json differs"); ok = False
-print(f"{'ok' if ok else 'FAIL'}: job {job.strip()}, 12 trials in 3 array tasks merged")
+print(f"{'ok' if ok else 'FAIL'}: {job.strip()}, 12 trials in 3 array tasks merged")
 sys.exit(0 if ok else 1)
 PY

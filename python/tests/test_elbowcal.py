@@ -259,3 +259,20 @@ def test_sensors_offset_in_time_are_named_and_paired():
     assert len(fixed["angles"]["t"]) == len(rec["t"]) - 2
     with pytest.raises(ValueError, match="sensor2_lag"):
         elbowcal.calibrate(late, sensor2_lag=0.015)
+
+
+def test_online_refuses_a_bad_sample_and_goes_on():
+    # a NaN gyro sample raises ValueError naming it; the stream goes on as if it had not come
+    rec, _ = elbowcal.simulate({})
+    cal = elbowcal.OnlineCalibrator()
+    for k in range(len(rec["t"])):
+        if k == 600:
+            bad = np.array(rec["gyr1"][k])
+            bad[0] = np.nan
+            with pytest.raises(ValueError, match="online sample 600: gyr1"):
+                cal.push(rec["t"][k], bad, rec["gyr2"][k], rec["quat1"][k], rec["quat2"][k])
+        est = cal.push(rec["t"][k], rec["gyr1"][k], rec["gyr2"][k], rec["quat1"][k],
+                       rec["quat2"][k])
+        if est["ready"]:
+            assert np.isfinite(est["fe_deg"])
+    assert est["ready"]
