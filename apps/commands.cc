@@ -540,9 +540,20 @@ void ReadAnglesCsv(const std::string& path, PipelineResult* r) {
         throw InputError(path, 1, "", "expected the header t,fe_deg,carrying_deg,ps_deg,delta_deg");
       continue;
     }
+    // five numbers; the angles and delta may be empty (an online run's rows before it is ready)
     double v[5];
-    if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf", &v[0], &v[1], &v[2], &v[3], &v[4]) != 5)
-      throw InputError(path, line_no, "", "expected 5 numbers");
+    std::stringstream fields(line);
+    std::string field;
+    for (int i = 0; i < 5; ++i) {
+      if (!std::getline(fields, field, ','))
+        throw InputError(
+            path, line_no, "", "expected 5 fields: t, fe_deg, carrying_deg, ps_deg, delta_deg");
+      char* end = nullptr;
+      v[i] = field.empty() && i > 0 ? std::numeric_limits<double>::quiet_NaN()
+                                    : std::strtod(field.c_str(), &end);
+      if (!(field.empty() && i > 0) && (field.empty() || *end != '\0'))
+        throw InputError(path, line_no, "", "not a number: '" + field + "'");
+    }
     r->angles.fe_deg.push_back(v[1]);
     r->angles.carrying_deg.push_back(v[2]);
     r->angles.ps_deg.push_back(v[3]);
@@ -576,7 +587,12 @@ int CompareWithReference(const std::string& angles_csv, const std::string& recor
             "{} rows, but {} has {} samples", r.angles.fe_deg.size(), recording_csv, rec.size()));
   // (over the samples with reference angles)
   std::vector<double> fe, ps, beta, ref_beta;
+  size_t without_estimate = 0;
   for (size_t k = 0; k < rec.size(); ++k) {
+    if (std::isnan(r.angles.fe_deg[k])) {  // an online run's rows before it was ready
+      ++without_estimate;
+      continue;
+    }
     if (!rec.HasReferenceAt(k)) continue;
     fe.push_back(Wrap180(r.angles.fe_deg[k] - rec.ref_fe_deg[k]));
     ps.push_back(Wrap180(r.angles.ps_deg[k] - rec.ref_ps_deg[k]));
@@ -587,11 +603,17 @@ int CompareWithReference(const std::string& angles_csv, const std::string& recor
   const auto [ps_m, ps_s] = MeanStd(ps);
   const auto [b_m, b_s] = MeanStd(beta);
   const auto [rb_m, rb_s] = MeanStd(ref_beta);
-  fmt::print("against the reference angles of {} (the seed's Table 1 columns{})\n",
+  if (fe.empty())
+    throw InputError(angles_csv, 0, "", "no row with both an estimate and reference angles");
+  fmt::print("against the reference angles of {} (the seed's Table 1 columns{}{})\n",
              recording_csv,
-             fe.size() < rec.size()
-                 ? fmt::format("; {} samples without reference left out", rec.size() - fe.size())
-                 : "");
+             fe.size() + without_estimate < rec.size()
+                 ? fmt::format("; {} samples without reference left out",
+                               rec.size() - fe.size() - without_estimate)
+                 : "",
+             without_estimate ? fmt::format("; {} rows without an estimate (not ready) left out",
+                                            without_estimate)
+                              : "");
   fmt::print("FE error      offset {:+.3f} deg, std {:.3f} deg\n", fe_m, fe_s);
   fmt::print("PS error      offset {:+.3f} deg, std {:.3f} deg\n", ps_m, ps_s);
   fmt::print("stdev(beta)   IMU {:.3f} deg (mean {:.2f}), reference {:.3f} deg (mean {:.2f})\n",
@@ -631,6 +653,15 @@ int RunCompare() {
         "",
         fmt::format(
             "{} rows, but the truth has {} samples", r.angles.fe_deg.size(), truth.t_s.size()));
+  const size_t without_estimate = static_cast<size_t>(std::count_if(
+      r.angles.fe_deg.begin(), r.angles.fe_deg.end(), [](double x) { return std::isnan(x); }));
+  if (without_estimate > 0)
+    throw InputError(o.angles,
+                     0,
+                     "",
+                     fmt::format("{} rows have no estimate (an online run before it was ready): "
+                                 "compare against the recording's reference angles instead",
+                                 without_estimate));
   const TrialMetrics m = ComputeMetrics(truth, r);
   fmt::print("axis errors   j1 {:.3f} deg, j2 {:.3f} deg (up to sign)\n",
              m.axis1_err_deg,

@@ -118,6 +118,7 @@ class CsvWriter {
     out_.append(buf, p);
     out_ += end;
   }
+  void Text(const char* text) { out_ += text; }
   std::string Take() { return std::move(out_); }
 
  private:
@@ -160,6 +161,10 @@ std::string OnlineEstimatesToCsv(const OnlineRun& run, const Recording& rec) {
   for (size_t k = 0; k < rec.size() && k < run.estimates.size(); ++k) {
     const OnlineEstimate& e = run.estimates[k];
     csv.Put(rec.t_s[k], ',');
+    if (!e.ready) {  // no estimate yet: empty fields, as a recording's missing values
+      csv.Text(",,,,,,,,,,0\n");
+      continue;
+    }
     csv.Put(e.fe_deg, ',');
     csv.Put(e.carrying_deg, ',');
     csv.Put(e.ps_deg, ',');

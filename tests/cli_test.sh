@@ -503,6 +503,15 @@ import json,sys; sys.exit(0 if json.load(open('$dir/res.json'))['gyro_lowpass_hz
 check "--gyro-lowpass 0: exit 2" test $? -eq 2
 check "--gyro-lowpass 0: names the option" grep -q "gyro low-pass" "$dir/lp0.err"
 
+# --online --angles: rows before the calibrator is ready are empty, not zeros; compare leaves them out
+"$bin" calibrate "$dir/rec.csv" --online --out "$dir/on.json" --angles "$dir/on.csv" > /dev/null
+check "online angles: the documented header" test "$(head -1 "$dir/on.csv")" = "t,fe_deg,carrying_deg,ps_deg,delta_deg,j1_x,j1_y,j1_z,j2_x,j2_y,j2_z,ready"
+check "online angles: rows before ready are empty" grep -q "^0,,,,,,,,,,,0$" "$dir/on.csv"
+"$bin" compare "$dir/on.json" "$dir/on.csv" "$dir/rec.csv" > "$dir/on_cmp.out"
+check "online angles against the reference: the rows not ready left out" grep -q "rows without an estimate (not ready) left out" "$dir/on_cmp.out"
+check "online angles against the reference: FE std of the ready rows" python3 -c "
+import re,sys; m=re.search(r'FE error .*std ([0-9.]+)', open('$dir/on_cmp.out').read()); sys.exit(0 if m and float(m.group(1)) < 2 else 1)"
+
 # NaN in numeric options is an error, not a default (NaN had meant sample 0 for --zero-at and a
 # lag of -9223372036854775808 samples for --sensor2-lag)
 for opt in "--zero-at nan" "--sensor2-lag nan" "--window nan" "--loss-scale nan" "--max-axis-spread nan"; do
