@@ -77,10 +77,10 @@ void OnlineCalibrator::CheckSample(const OnlineSample& s) const {
              ")");
     }
   }
+  // (NaN reference angles are a sample without them, occluded markers; infinity is an error)
   if (s.has_reference &&
-      !(std::isfinite(s.ref_fe_deg) && std::isfinite(s.ref_carrying_deg) &&
-        std::isfinite(s.ref_ps_deg)))
-    fail("reference angles are not finite (leave has_reference false for a sample without)");
+      (std::isinf(s.ref_fe_deg) || std::isinf(s.ref_carrying_deg) || std::isinf(s.ref_ps_deg)))
+    fail("reference angles are infinite (NaN, or has_reference false, for a sample without)");
 }
 
 OnlineEstimate OnlineCalibrator::Push(const OnlineSample& raw) {

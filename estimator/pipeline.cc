@@ -743,10 +743,13 @@ void PipelineParams::Validate() const {
 
 namespace {
 
+constexpr double kLossScaleToNoise = 3.0;
+
 // The whole method with the constraint's gyros low-passed at cutoff_hz (0: as recorded).
 PipelineResult RunPipelineAt(const Recording& input,
-                             const PipelineParams& params,
+                             const PipelineParams& given,
                              double cutoff_hz) {
+  PipelineParams params = given;  // (the robust loss's scale floored below)
   PipelineResult r;
   r.gyro_lowpass_hz = cutoff_hz;
   r.orientation_source = params.orientation_source.value_or(fusion::DefaultSource(input));
@@ -767,6 +770,16 @@ PipelineResult RunPipelineAt(const Recording& input,
   Recording constrained = r.screening.recording;
   if (cutoff_hz > 0) LowPassGyros(cutoff_hz, &constrained);
   ConstraintData d = PrepareConstraintData(constrained);  // for every model below
+  // a robust loss's scale below the residuals' own noise makes every sample an outlier (a
+  // Cauchy scale of 1e-6 rad/s gave axes 4.5 to 12 deg off): floored at kLossScaleToNoise times
+  // the gyro noise floor the data show
+  if (params.calibration.loss != LossKind::kNone) {
+    const double floor_rad_s = kLossScaleToNoise * NoiseFloor(d);
+    params.calibration.loss_scale_rad_s =
+        std::max(params.calibration.loss_scale_rad_s, floor_rad_s);
+    params.tracking.loss_scale_rad_s = std::max(params.tracking.loss_scale_rad_s, floor_rad_s);
+  }
+  r.loss_scale_rad_s = params.calibration.loss_scale_rad_s;
   r.calibration = Calibrate(d, params.calibration);
   Recording turned;
   // (rates derived from the orientations turn with them: nothing to take out)

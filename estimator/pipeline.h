@@ -103,6 +103,9 @@ struct PipelineResult {
   double knot_spacing_s = 0;       // of pwl or spline
   std::vector<std::pair<std::string, double>> model_bic;  // the candidates' criteria
   double gyro_lowpass_hz = 0;  // the constraint's gyros low-passed at this cut-off (0: not)
+  // the robust loss's scale used [rad/s]: the given one, or 3x the gyro noise floor the data
+  // show where that is larger (a scale below the noise makes every sample an outlier)
+  double loss_scale_rad_s = 0;
   std::vector<LowpassTrial> gyro_lowpass_tried;  // under GyroLowpass::kAuto, where it tried
   AxisSigns signs;
   size_t zero_index = 0;  // the sample t_r whose reference angles set the zero point

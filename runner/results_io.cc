@@ -72,6 +72,8 @@ std::string PipelineResultToJson(const PipelineResult& r,
     j["gyro_heading_range_deg"] = JsonNumber(GyroHeadingRangeRad(r) * kRadToDeg);
   // the constraint's gyros low-passed (soft mounts), and the cut-offs the choice tried
   j["gyro_lowpass_hz"] = JsonNumber(r.gyro_lowpass_hz);
+  if (params.calibration.loss != LossKind::kNone)
+    j["loss_scale_rad_s"] = JsonNumber(r.loss_scale_rad_s);  // as used (floored at the noise)
   if (!r.gyro_lowpass_tried.empty()) {
     ordered_json tried = ordered_json::array();
     for (const LowpassTrial& t : r.gyro_lowpass_tried)

@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <functional>
-
 #include <random>
 
 #include "common/rotation.h"
@@ -178,6 +177,23 @@ TEST(ArtifactsTest, SimulatorInjectsSpikesAndDropoutsAndCountsThem) {
     changed += clean.recording.w_S2[k] != dirty.recording.w_S2[k];
   }
   EXPECT_EQ(changed, dirty.truth.artifact_samples);
+}
+
+// A loss scale far below the residuals' noise made every sample an outlier (Cauchy at 1e-6 rad/s:
+// axes 4.5 to 12 deg off on seeds 1, 2, 4); the scale is floored at 3x the gyro noise floor the
+// data show (measured: about 8e-3 rad/s here, axes within 0.8 deg)
+TEST(RobustLossTest, ATinyScaleIsFlooredAtTheNoise) {
+  constexpr double kAxisTolDeg = 1.0;
+  for (uint64_t seed : {1, 2, 4}) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    sc.estimator.loss = "cauchy";
+    sc.estimator.loss_scale_rad_s = 1e-6;
+    const TrialOutput t = RunTrial(sc);
+    ASSERT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+    EXPECT_GT(t.result.loss_scale_rad_s, 1e-3) << seed;
+    EXPECT_LT(std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg), kAxisTolDeg) << seed;
+  }
 }
 
 TEST(RobustLossTest, CauchyRecoversTheAxesDespiteGyroSpikes) {

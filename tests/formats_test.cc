@@ -203,9 +203,8 @@ TEST(FormatsTest, XsensCountersOutOfOrderAreRefused) {
   const std::string huge =
       with([&](std::vector<std::string>* v) { set_field(&(*v)[row], 0, "1e300"); });
   EXPECT_NE(huge.find("expected a whole number in [0, 65536)"), std::string::npos) << huge;
-  const std::string repeated = with([&](std::vector<std::string>* v) {
-    set_field(&(*v)[row], 0, std::to_string(100 + 49));
-  });
+  const std::string repeated = with(
+      [&](std::vector<std::string>* v) { set_field(&(*v)[row], 0, std::to_string(100 + 49)); });
   EXPECT_NE(repeated.find("repeats"), std::string::npos) << repeated;
   // a real wrap of SampleTimeFine (2^32 ticks) is still one
   const std::string wrapped = with([&](std::vector<std::string>* v) {

@@ -865,8 +865,9 @@ PipelineParams WithoutGyroHeading(HeadingModel model = HeadingModel::kAuto) {
 }
 
 TEST(OtherGeneratorTest, MechanicalChainWithNineDimensionalHeading) {
-  // a slow drift, and what 9D fusion gave indoors on the real chain: a heading wandering over about 100
-  // deg in the minute at up to about 16 deg/s (0.04 and 0.1 Hz), with a 60 deg jump within 0.25 s
+  // a slow drift, and what 9D fusion gave indoors on the real chain: a heading wandering over about
+  // 100 deg in the minute at up to about 16 deg/s (0.04 and 0.1 Hz), with a 60 deg jump within 0.25
+  // s
   double (*drift)(double) = [](double t) { return 0.004 * t + 0.3; };
   double (*indoor)(double) = [](double t) {
     return 0.7 * std::sin(2 * kPi * 0.04 * t) + 0.2 * std::sin(2 * kPi * 0.1 * t + 1) +
