@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
-"""The README's sweep tables, from the sweeps' trials.csv.
+"""The sweep tables of docs/results.md, from the sweeps' trials.csv.
 
     for f in scenarios/sweeps/*.yaml; do elbowcal sweep $f --out out/$(basename $f .yaml); done
-    tools/readme_tables.py out            # prints every table the README shows
+    tools/readme_tables.py out            # prints every table docs/results.md shows
 
 Cells are the median over the seeds of a combination, with the maximum in brackets; "axis err"
 is the larger of the two axis errors of a trial; angle and heading metrics are taken over the
@@ -99,6 +99,14 @@ def main(root):
         t = trials(name)
         if t:
             print(f"**{name}**\n\n{table(t, key, PLAIN)}\n")
+    t = trials("soft_mount")
+    if t:
+        cols = []
+        for header, metric in (("identifiable", "identifiable"), ("axis err", "axis_err"),
+                               ("FE RMS", "fe_rms_deg"), ("PS RMS", "ps_rms_deg")):
+            for lp in ("off", "auto"):
+                cols.append((f"{header}, low-pass {lp}", metric, lp))
+        print(f"**soft_mount**\n\n{table(t, 'mounting.s1.loose_deg', cols, 'estimator.gyro_lowpass')}\n")
     t = trials("soft_tissue")
     if t:
         for r in t:
