@@ -310,11 +310,11 @@ XsensFile ReadXsens(const std::string& path, const ImportOptions& o) {
     auto unwrap = [&](size_t column, long long range, long long* previous, long long* wraps) {
       const double v = num(column);
       if (!(v >= 0 && v < static_cast<double>(range)) || v != std::floor(v))
-        throw InputError(path,
-                         ln,
-                         header[column],
-                         "expected a whole number in [0, " + std::to_string(range) + "), found " +
-                             f[column]);
+        throw InputError(
+            path,
+            ln,
+            header[column],
+            "expected a whole number in [0, " + std::to_string(range) + "), found " + f[column]);
       const long long c = static_cast<long long>(v);
       if (*previous >= 0 && c <= *previous) {
         if (*previous - c > range / 2) {
@@ -336,8 +336,8 @@ XsensFile ReadXsens(const std::string& path, const ImportOptions& o) {
     if (counter) x.counter.push_back(unwrap(*counter, 65536, &previous_counter, &counter_wraps));
     // 32-bit count of 1e-4 s
     if (fine)
-      x.time_s.push_back(1e-4 * static_cast<double>(
-                                    unwrap(*fine, 4294967296LL, &previous_fine, &time_wraps)));
+      x.time_s.push_back(
+          1e-4 * static_cast<double>(unwrap(*fine, 4294967296LL, &previous_fine, &time_wraps)));
     x.gyr.push_back(vec(gyr));
     CheckRange(x.gyr.back(), kGyroRange, path, ln, gyr_names);
     if (x.has_acc) {
