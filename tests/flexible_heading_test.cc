@@ -484,7 +484,9 @@ TEST(OnlineTest, BadSamplesAreRefusedAndLeaveNoTrace) {
       }
     }
     last_dirty = dirty.Push(sample(k));
-    if (last_dirty.ready) ASSERT_TRUE(std::isfinite(last_dirty.fe_deg)) << k;
+    if (last_dirty.ready) {
+      ASSERT_TRUE(std::isfinite(last_dirty.fe_deg)) << k;
+    }
   }
   // the refused samples left nothing: the same estimate as the clean stream's, bit for bit
   EXPECT_TRUE(last_dirty.ready);
