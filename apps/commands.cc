@@ -735,6 +735,8 @@ int RunSweepCommand() {
 }
 
 int RunMerge() {
+  // the merged directory must not be one of the shards it reads
+  CheckOutputPaths(g_merge.dirs, {{"--out", g_merge.out}});
   const std::vector<TrialRow> rows = MergeSweeps(g_merge.dirs, g_merge.out);
   fmt::print("merged {} trials from {} directories into {}\n",
              rows.size(),

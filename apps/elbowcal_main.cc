@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "apps/commands.h"
+#include "common/recording.h"
 
 int main(int argc, char** argv) {
   // The heading smoother allocates and frees a few MB per run on long recordings; glibc's
@@ -16,6 +17,8 @@ int main(int argc, char** argv) {
   // with 0.08 s (12,900). No effect on the results.
   mallopt(M_MMAP_THRESHOLD, 256 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  // an interrupted write leaves no temporary behind
+  elbowcal::RemoveTemporariesOnSignal();
   CLI::App app{"elbowcal: IMU-based elbow angle calibration testbed (Laidig, Mueller, Seel 2017)"};
   app.require_subcommand(1);
   elbowcal::RegisterCommands(app);

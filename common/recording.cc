@@ -7,7 +7,9 @@
 #include <atomic>
 #include <charconv>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -421,13 +423,68 @@ void WriteRecordingCsv(const Recording& rec, const std::string& path) {
 
 namespace {
 
-// a temporary name beside path, unique per process and call (two writers never share one)
+// a temporary name in path's directory, unique per process and call (two writers never share
+// one), short (a legal 255-byte file name must not become an illegal one)
 std::string TemporaryName(const std::string& path) {
   static std::atomic<unsigned> counter{0};
-  return path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  const std::string name =
+      ".elbowcal-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".tmp";
+  return (dir / name).string();
+}
+
+// The temporaries being written, for RemoveTemporariesOnSignal: fixed storage, since a signal
+// handler may neither allocate nor lock.
+constexpr int kMaxTemporaries = 16;
+char g_temporaries[kMaxTemporaries][4096];
+std::atomic<bool> g_temporary_used[kMaxTemporaries];
+
+int RegisterTemporary(const std::string& path) {
+  for (int i = 0; i < kMaxTemporaries; ++i) {
+    bool expected = false;
+    if (path.size() < sizeof(g_temporaries[i]) &&
+        g_temporary_used[i].compare_exchange_strong(expected, true)) {
+      std::memcpy(g_temporaries[i], path.c_str(), path.size() + 1);
+      return i;
+    }
+  }
+  return -1;  // not registered: a signal may then leave it behind
+}
+void UnregisterTemporary(int slot) {
+  if (slot >= 0) g_temporary_used[slot] = false;
+}
+
+extern "C" void RemoveTemporariesAndReraise(int signal) {
+  for (int i = 0; i < kMaxTemporaries; ++i)
+    if (g_temporary_used[i]) ::unlink(g_temporaries[i]);
+  std::signal(signal, SIG_DFL);
+  std::raise(signal);
+}
+
+// an existing path that is not a regular file (a symlink is resolved to its target): the rename
+// would replace a FIFO, a device or a directory with a regular file
+std::string Destination(const std::string& path) {
+  std::error_code ec;
+  std::filesystem::path p = path;
+  if (std::filesystem::is_symlink(std::filesystem::symlink_status(p, ec))) {
+    p = std::filesystem::canonical(p, ec);
+    if (ec) throw InputError(path, 0, "", "is a symbolic link whose target cannot be resolved");
+  }
+  const std::filesystem::file_status st = std::filesystem::status(p, ec);
+  if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+    throw InputError(path,
+                     0,
+                     "",
+                     "exists and is not a regular file (a directory, FIFO or device): elbowcal "
+                     "writes whole files by a rename, which would replace it; give a file's path");
+  return p.string();
 }
 
 }  // namespace
+
+void RemoveTemporariesOnSignal() {
+  for (int signal : {SIGINT, SIGTERM, SIGHUP}) std::signal(signal, RemoveTemporariesAndReraise);
+}
 
 void WriteFileAtomically(const std::string& path, const std::string& content) {
   WriteFilesAtomically({{path, content}});
@@ -435,12 +492,18 @@ void WriteFileAtomically(const std::string& path, const std::string& content) {
 
 void WriteFilesAtomically(const std::vector<std::pair<std::string, std::string>>& files) {
   // every content to its temporary first; any failure removes them all and touches no file
-  std::vector<std::string> tmps;
-  auto discard = [&tmps] {
+  std::vector<std::string> tmps, targets;
+  std::vector<int> slots;
+  auto discard = [&] {
     for (const std::string& t : tmps) std::remove(t.c_str());
+    for (int slot : slots) UnregisterTemporary(slot);
   };
-  for (const auto& [path, content] : files) {
-    tmps.push_back(TemporaryName(path));
+  for (const auto& file : files) targets.push_back(Destination(file.first));
+  for (size_t i = 0; i < files.size(); ++i) {
+    const std::string& path = files[i].first;
+    const std::string& content = files[i].second;
+    tmps.push_back(TemporaryName(targets[i]));
+    slots.push_back(RegisterTemporary(tmps.back()));
     std::ofstream f(tmps.back(), std::ios::binary | std::ios::trunc);
     if (!f) {
       discard();
@@ -457,13 +520,15 @@ void WriteFilesAtomically(const std::vector<std::pair<std::string, std::string>>
   // then into place
   for (size_t i = 0; i < files.size(); ++i) {
     std::error_code ec;
-    std::filesystem::rename(tmps[i], files[i].first, ec);
+    std::filesystem::rename(tmps[i], targets[i], ec);
     if (ec) {
       for (size_t j = i; j < tmps.size(); ++j) std::remove(tmps[j].c_str());
+      for (int slot : slots) UnregisterTemporary(slot);
       throw InputError(
           files[i].first, 0, "", "cannot move the finished file into place: " + ec.message());
     }
   }
+  for (int slot : slots) UnregisterTemporary(slot);
 }
 
 void CheckOutputPaths(const std::vector<std::string>& inputs,

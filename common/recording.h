@@ -162,8 +162,13 @@ std::string RecordingToCsv(const Recording& rec);
 // reader never sees a half-written file. Throws InputError when the file cannot be written.
 void WriteFileAtomically(const std::string& path, const std::string& content);
 // Several files as one: (path, content) pairs, all written to temporaries before any is moved
-// into place, so that a failure leaves none of them written.
+// into place, so that a failure leaves none of them written. A path that is a symbolic link is
+// written through to its target; one that exists and is not a regular file (a directory, FIFO or
+// device) is refused (InputError), since the rename would replace it.
 void WriteFilesAtomically(const std::vector<std::pair<std::string, std::string>>& files);
+// Installs handlers of SIGINT, SIGTERM and SIGHUP that remove the temporaries being written and
+// then end the process as the signal would (for programs; the library installs none itself).
+void RemoveTemporariesOnSignal();
 // Refuses (InputError) an output path that names an input, or the same file as another output:
 // outputs are (flag, path) pairs for the message; empty paths are skipped.
 void CheckOutputPaths(const std::vector<std::string>& inputs,

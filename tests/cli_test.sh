@@ -512,6 +512,27 @@ check "online angles against the reference: the rows not ready left out" grep -q
 check "online angles against the reference: FE std of the ready rows" python3 -c "
 import re,sys; m=re.search(r'FE error .*std ([0-9.]+)', open('$dir/on_cmp.out').read()); sys.exit(0 if m and float(m.group(1)) < 2 else 1)"
 
+# output paths: a symlink is written through to its target, a FIFO or device is refused (it had
+# been replaced by a regular file), a legal 255-byte name works (the temporary's suffix had made
+# it illegal), merge refuses to overwrite one of its shards
+: > "$dir/target.json"
+ln -s "$dir/target.json" "$dir/link.json"
+"$bin" calibrate "$dir/rec.csv" --out "$dir/link.json" > /dev/null
+check "--out a symlink: answered" test $? -eq 0
+check "--out a symlink: still a symlink, its target written" test -L "$dir/link.json" -a -s "$dir/target.json"
+mkfifo "$dir/fifo.json"
+"$bin" calibrate "$dir/rec.csv" --out "$dir/fifo.json" 2> "$dir/fifo.err" > /dev/null
+check "--out a FIFO: exit 2" test $? -eq 2
+check "--out a FIFO: still a FIFO, the reason said" test -p "$dir/fifo.json" -a "$(grep -c "not a regular file" "$dir/fifo.err")" -eq 1
+long=$(printf 'a%.0s' $(seq 250)).json
+"$bin" calibrate "$dir/rec.csv" --out "$dir/$long" > /dev/null
+check "--out a 255-byte file name: written" test -s "$dir/$long"
+check "no temporaries left" test -z "$(ls -a "$dir" | grep '\.tmp$')"
+mkdir -p "$dir/sh0" "$dir/sh1"
+"$bin" merge "$dir/sh0" "$dir/sh1" --out "$dir/sh0" 2> "$dir/merge.err" > /dev/null
+check "merge --out one of its shards: exit 2" test $? -eq 2
+check "merge --out one of its shards: says so" grep -q "would overwrite the input" "$dir/merge.err"
+
 # NaN in numeric options is an error, not a default (NaN had meant sample 0 for --zero-at and a
 # lag of -9223372036854775808 samples for --sensor2-lag)
 for opt in "--zero-at nan" "--sensor2-lag nan" "--window nan" "--loss-scale nan" "--max-axis-spread nan"; do
