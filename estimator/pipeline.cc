@@ -26,20 +26,38 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 
 // a, b, t_ref of a result whose delta(t) is not a line: the least-squares line through it, so
 // that the result's fields describe the model that was used, not the seed's line before it
+// the least-squares line y = a (t - t0) + b through samples [begin, end) (a = 0 where the
+// times do not differ)
+struct Line {
+  double a = 0, b = 0;
+};
+Line FitLine(const std::vector<double>& t,
+             const std::vector<double>& y,
+             size_t begin,
+             size_t end,
+             double t0) {
+  const size_t n = end - begin;
+  double st = 0, sy = 0, stt = 0, sty = 0;
+  for (size_t k = begin; k < end; ++k) {
+    const double tk = t[k] - t0;
+    st += tk;
+    sy += y[k];
+    stt += tk * tk;
+    sty += tk * y[k];
+  }
+  const double den = n * stt - st * st;
+  Line line;
+  line.a = den > 0 ? (n * sty - st * sy) / den : 0.0;
+  line.b = n ? (sy - line.a * st) / n : 0.0;
+  return line;
+}
+
 void SetSummaryLine(const ConstraintData& d,
                     const std::vector<double>& delta,
                     CalibrationResult* c) {
-  const size_t n = d.size();
-  double st = 0, sd = 0, stt = 0, std_ = 0;
-  for (size_t k = 0; k < n; ++k) {
-    st += d.t_rel_s[k];
-    sd += delta[k];
-    stt += d.t_rel_s[k] * d.t_rel_s[k];
-    std_ += d.t_rel_s[k] * delta[k];
-  }
-  const double den = n * stt - st * st;
-  c->a_rad_s = den > 0 ? (n * std_ - st * sd) / den : 0.0;
-  c->b_rad = n ? WrapPi((sd - c->a_rad_s * st) / n) : 0.0;
+  const Line line = FitLine(d.t_rel_s, delta, 0, d.size(), 0.0);
+  c->a_rad_s = line.a;
+  c->b_rad = d.size() ? WrapPi(line.b) : 0.0;
   c->t_ref_s = d.t_ref_s;
 }
 
@@ -477,6 +495,8 @@ double HeadingMissedRad(const ConstraintData& d,
                         const std::vector<double>& eps_rad) {
   const size_t n = delta_rad.size();
   if (n < 3 || eps_rad.size() != n) return 0;
+  std::vector<double> gap(n);
+  for (size_t k = 0; k < n; ++k) gap[k] = delta_rad[k] - eps_rad[k];
   double ss = 0;
   size_t counted = 0;
   for (size_t begin = 0; begin < n;) {
@@ -484,20 +504,12 @@ double HeadingMissedRad(const ConstraintData& d,
     while (end < n && d.t_rel_s[end] - d.t_rel_s[begin] < kHeadingMissedWindowS &&
            d.t_rel_s[end] - d.t_rel_s[end - 1] <= kLongTimeGapS)
       ++end;
-    const size_t m = end - begin;
-    if (m >= 3) {
-      double st = 0, sg = 0, stt = 0, stg = 0;
-      for (size_t k = begin; k < end; ++k) {
-        const double t = d.t_rel_s[k] - d.t_rel_s[begin], g = delta_rad[k] - eps_rad[k];
-        st += t, sg += g, stt += t * t, stg += t * g;
-      }
-      const double den = m * stt - st * st;
-      const double a = den > 0 ? (m * stg - st * sg) / den : 0.0, b = (sg - a * st) / m;
-      for (size_t k = begin; k < end; ++k) {
-        const double t = d.t_rel_s[k] - d.t_rel_s[begin];
-        ss += std::pow(delta_rad[k] - eps_rad[k] - a * t - b, 2);
-      }
-      counted += m;
+    if (end - begin >= 3) {
+      const double t0 = d.t_rel_s[begin];
+      const Line line = FitLine(d.t_rel_s, gap, begin, end, t0);
+      for (size_t k = begin; k < end; ++k)
+        ss += std::pow(gap[k] - line.a * (d.t_rel_s[k] - t0) - line.b, 2);
+      counted += end - begin;
     }
     begin = end;
   }
@@ -511,13 +523,14 @@ double HeadingMissedRad(const ConstraintData& d,
 // turns a usable line into a refused one. Where it is taken out: *turned is
 // the screened recording so turned, *d its constraint data, r->calibration its line, and
 // r->gyro_heading_rad is set.
+// eps: RelativeGyroHeading of the gyros as recorded; the constraint's view (low-passed gyros) is
+// turned by it
 void TakeOutGyroHeading(const PipelineParams& params,
                         const Recording& constrained,
+                        std::vector<double> eps,
                         Recording* turned_out,
                         ConstraintData* d,
                         PipelineResult* r) {
-  // the turn from the gyros as recorded; the constraint's view (low-passed gyros) is turned by it
-  std::vector<double> eps = RelativeGyroHeading(r->screening.recording);
   if (eps.empty()) return;
   Recording turned = constrained;
   for (size_t k = 0; k < eps.size(); ++k) turned.q_E2S2[k] = Rz(eps[k]) * turned.q_E2S2[k];
@@ -745,27 +758,47 @@ namespace {
 
 constexpr double kLossScaleToNoise = 3.0;
 
-// The whole method with the constraint's gyros low-passed at cutoff_hz (0: as recorded).
-PipelineResult RunPipelineAt(const Recording& input,
-                             const PipelineParams& given,
-                             double cutoff_hz) {
-  PipelineParams params = given;  // (the robust loss's scale floored below)
-  PipelineResult r;
-  r.gyro_lowpass_hz = cutoff_hz;
-  r.orientation_source = params.orientation_source.value_or(fusion::DefaultSource(input));
-  if (r.orientation_source == fusion::Source::kFile) {
+// What the low-pass's cut-off does not change, computed once: the screened recording (fused
+// where asked) and the heading its orientations turn by without their gyros.
+struct Screened {
+  fusion::Source orientation_source = fusion::Source::kFile;
+  ScreeningResult screening;
+  // RelativeGyroHeading of the screened recording; empty where the conventions check failed or
+  // the rates come from the orientations (they turn with them: nothing to take out or compare)
+  std::vector<double> gyro_heading_rad;
+};
+
+Screened Screen(const Recording& input, const PipelineParams& params) {
+  Screened s;
+  s.orientation_source = params.orientation_source.value_or(fusion::DefaultSource(input));
+  if (s.orientation_source == fusion::Source::kFile) {
     if (!input.has_quat())
       throw std::invalid_argument(
           "the recording has no quaternion columns: give orientations or fuse them (6d, 9d)");
-    r.screening = ScreenRecording(input, params.screening);
+    s.screening = ScreenRecording(input, params.screening);
   } else {
     // despike, then fuse: a spike integrated by the filter would stay in its heading
     ScreeningParams screening = params.screening;
     screening.check_conventions = false;
-    r.screening = ScreenRecording(input, screening);
+    s.screening = ScreenRecording(input, screening);
     fusion::FuseOrientations(
-        r.screening.recording, r.orientation_source, "<recording>", params.fusion);
+        s.screening.recording, s.orientation_source, "<recording>", params.fusion);
   }
+  if (s.screening.conventions_ok && !input.rates_from_orientations)
+    s.gyro_heading_rad = RelativeGyroHeading(s.screening.recording);
+  return s;
+}
+
+// The whole method on the screened recording with the constraint's gyros low-passed at
+// cutoff_hz (0: as recorded).
+PipelineResult RunPipelineAt(const Screened& screened,
+                             const PipelineParams& given,
+                             double cutoff_hz) {
+  PipelineParams params = given;  // (the loss scale floored, the jumps, below)
+  PipelineResult r;
+  r.gyro_lowpass_hz = cutoff_hz;
+  r.orientation_source = screened.orientation_source;
+  r.screening = screened.screening;
   // the constraint's view of the screened recording: its gyros low-passed (soft mounts)
   Recording constrained = r.screening.recording;
   if (cutoff_hz > 0) LowPassGyros(cutoff_hz, &constrained);
@@ -782,10 +815,8 @@ PipelineResult RunPipelineAt(const Recording& input,
   r.loss_scale_rad_s = params.calibration.loss_scale_rad_s;
   r.calibration = Calibrate(d, params.calibration);
   Recording turned;
-  // (rates derived from the orientations turn with them: nothing to take out)
-  if (params.gyro_heading != GyroHeading::kOff && r.screening.conventions_ok &&
-      !input.rates_from_orientations)
-    TakeOutGyroHeading(params, constrained, &turned, &d, &r);
+  if (params.gyro_heading != GyroHeading::kOff)
+    TakeOutGyroHeading(params, constrained, screened.gyro_heading_rad, &turned, &d, &r);
   // what the heading model and everything after it see: the constraint's view, with the gyro
   // heading taken out where it is
   const Recording& rec = r.gyro_heading_rad.empty() ? constrained : turned;
@@ -801,9 +832,8 @@ PipelineResult RunPipelineAt(const Recording& input,
     // low-passed rates make the residuals correlated over the filter's time constant, where the
     // smoother's evidence for a jump (a step within a block or two) is not to be trusted, and the
     // filter smears a jump anyway: the low-passed constraint's delta(t) wanders but does not jump
-    PipelineParams smooth = params;
-    if (cutoff_hz > 0) smooth.smoother.allow_jumps = false;
-    ChooseSmoother(rec, d, smooth, &r);
+    if (cutoff_hz > 0) params.smoother.allow_jumps = false;
+    ChooseSmoother(rec, d, params, &r);
   } else if (model == HeadingModel::kLinear ? r.calibration.usable() : r.calibration.converged) {
     ChooseAmongLines(rec, d, params, &r);
   }
@@ -896,10 +926,9 @@ PipelineResult RunPipelineAt(const Recording& input,
                   worst.second,
                   params.calibration.max_axis_spread_deg);
     RefuseAngles(Refusal::kAxisSpread, buf, &r);
-  } else if (r.gyro_heading_rad.empty() && !input.rates_from_orientations) {
+  } else if (r.gyro_heading_rad.empty() && !screened.gyro_heading_rad.empty()) {
     // the heading left in the orientations: did the model follow it?
-    const double missed =
-        HeadingMissedRad(d, r.heading.delta_rad, RelativeGyroHeading(r.screening.recording));
+    const double missed = HeadingMissedRad(d, r.heading.delta_rad, screened.gyro_heading_rad);
     if (missed > params.max_heading_missed_deg * kDegToRad) {
       char buf[640];
       std::snprintf(buf,
@@ -933,19 +962,20 @@ double SpreadOrInfinity(const PipelineResult& r) {
 
 PipelineResult RunPipeline(const Recording& input, const PipelineParams& params) {
   params.Validate();
-  if (params.gyro_lowpass == GyroLowpass::kOff) return RunPipelineAt(input, params, 0);
+  const Screened screened = Screen(input, params);
+  if (params.gyro_lowpass == GyroLowpass::kOff) return RunPipelineAt(screened, params, 0);
   if (params.gyro_lowpass == GyroLowpass::kFixed)
-    return RunPipelineAt(input, params, params.gyro_lowpass_hz);
+    return RunPipelineAt(screened, params, params.gyro_lowpass_hz);
   // auto: the gyros as recorded, and where that answer is refused or not pinned well, each
   // candidate cut-off; the answer with the smallest axis spread wins
-  PipelineResult best = RunPipelineAt(input, params, 0);
+  PipelineResult best = RunPipelineAt(screened, params, 0);
   const CalibrationResult& c = best.calibration;
   if (c.usable() ? c.axis_spread.max_deg() <= params.gyro_lowpass_try_above_spread_deg
                  : !LowpassMayHelp(c.refusal))
     return best;
   std::vector<LowpassTrial> tried = {{0.0, SpreadOrInfinity(best)}};
   for (double hz : LowpassCandidatesHz(params.gyro_lowpass_grid_hz, input.rate_hz())) {
-    PipelineResult r = RunPipelineAt(input, params, hz);
+    PipelineResult r = RunPipelineAt(screened, params, hz);
     tried.push_back({hz, SpreadOrInfinity(r)});
     if (SpreadOrInfinity(r) < SpreadOrInfinity(best)) best = std::move(r);
   }
