@@ -21,6 +21,7 @@
 #include "common/paths.h"
 #include "common/recording.h"
 #include "common/rotation.h"
+#include "common/text_fields.h"
 #include "estimator/online.h"
 #include "estimator/pipeline.h"
 #include "runner/gates.h"
@@ -541,19 +542,14 @@ void ReadAnglesCsv(const std::string& path, PipelineResult* r) {
       continue;
     }
     // five numbers; the angles and delta may be empty (an online run's rows before it is ready)
+    static const std::string kColumns[5] = {"t", "fe_deg", "carrying_deg", "ps_deg", "delta_deg"};
+    const std::vector<std::string> fields = SplitFields(line, ',');
+    if (fields.size() < 5)
+      throw InputError(
+          path, line_no, "", "expected 5 fields: t, fe_deg, carrying_deg, ps_deg, delta_deg");
     double v[5];
-    std::stringstream fields(line);
-    std::string field;
-    for (int i = 0; i < 5; ++i) {
-      if (!std::getline(fields, field, ','))
-        throw InputError(
-            path, line_no, "", "expected 5 fields: t, fe_deg, carrying_deg, ps_deg, delta_deg");
-      char* end = nullptr;
-      v[i] = field.empty() && i > 0 ? std::numeric_limits<double>::quiet_NaN()
-                                    : std::strtod(field.c_str(), &end);
-      if (!(field.empty() && i > 0) && (field.empty() || *end != '\0'))
-        throw InputError(path, line_no, "", "not a number: '" + field + "'");
-    }
+    v[0] = ParseNumber(fields[0], path, line_no, kColumns[0]);
+    for (int i = 1; i < 5; ++i) v[i] = ParseOptionalNumber(fields[i], path, line_no, kColumns[i]);
     r->angles.fe_deg.push_back(v[1]);
     r->angles.carrying_deg.push_back(v[2]);
     r->angles.ps_deg.push_back(v[3]);
