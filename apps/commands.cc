@@ -63,6 +63,7 @@ struct CalibrateOptions {
   std::string heading_model = "auto";
   std::string gyro_heading = "auto";
   std::string gyro_lowpass = "auto";
+  std::string joint = "auto";
   double knots_s = 0;
   std::string loss = "none";
   double loss_scale_rad_s = 0.05;
@@ -338,6 +339,7 @@ int RunCalibrate() {
   settings.heading_model = o.heading_model;
   settings.gyro_heading = o.gyro_heading;
   settings.gyro_lowpass = o.gyro_lowpass;
+  settings.joint = o.joint;
   settings.knots_s = o.knots_s;
   settings.loss = o.loss;
   settings.loss_scale_rad_s = o.loss_scale_rad_s;
@@ -348,6 +350,10 @@ int RunCalibrate() {
   PipelineParams params = PipelineParamsFrom(settings);
   params.orientation_source = params.orientation_source.value_or(fusion::DefaultSource(rec));
   fusion::RequireColumns(rec, *params.orientation_source, o.recording);
+  if (o.online && params.joint == JointModel::kHinge)
+    throw std::invalid_argument(
+        "--joint hinge: the online calibrator has the elbow model only (offline: without "
+        "--online)");
   if (o.online) return RunCalibrateOnline(rec, params);
   const PipelineResult r = RunPipeline(rec, params);
   const CalibrationResult& c = r.calibration;
@@ -413,16 +419,36 @@ int RunCalibrate() {
         r.gyro_lowpass_hz,
         tried.empty() ? "" : " (" + tried + ")");
   }
-  fmt::print("j1 (S1)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j1_S1.x(), c.j1_S1.y(), c.j1_S1.z());
-  fmt::print("j2 (S2)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j2_S2.x(), c.j2_S2.y(), c.j2_S2.z());
-  fmt::print("carrying      {:.2f} deg\n", c.carrying_angle_deg);
-  fmt::print(
-      "axis spread   {:.2f} deg (jackknife standard error, tenths left out by time {:.2f}, FE "
-      "{:.2f}, PS {:.2f})\n",
-      c.axis_spread.max_deg(),
-      c.axis_spread.time_deg,
-      c.axis_spread.fe_deg,
-      c.axis_spread.ps_deg);
+  if (r.joint_model == JointModel::kHinge) {
+    const HingeResult& h = r.hinge;
+    fmt::print("joint         hinge (1-DoF): the FE column is the hinge angle; no PS, no carrying\n");
+    fmt::print("axis (S1)     [{:+.4f} {:+.4f} {:+.4f}]\n", c.j1_S1.x(), c.j1_S1.y(), c.j1_S1.z());
+    fmt::print("axis (S2)     [{:+.4f} {:+.4f} {:+.4f}]\n", c.j2_S2.x(), c.j2_S2.y(), c.j2_S2.z());
+    fmt::print(
+        "hinge fit     axis seen from the two sensors {:.2f} deg apart (RMS), angle spread "
+        "{:.1f} deg, axis {:.1f} deg from the vertical (RMS; the heading offset is observable "
+        "to the extent it tilts)\n",
+        h.rms_misfit_deg,
+        h.angle_spread_deg,
+        h.axis_tilt_deg);
+    fmt::print(
+        "axis spread   {:.2f} deg (jackknife standard error, tenths left out by time {:.2f}, "
+        "angle {:.2f})\n",
+        c.axis_spread.max_deg(),
+        c.axis_spread.time_deg,
+        c.axis_spread.fe_deg);
+  } else {
+    fmt::print("j1 (S1)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j1_S1.x(), c.j1_S1.y(), c.j1_S1.z());
+    fmt::print("j2 (S2)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j2_S2.x(), c.j2_S2.y(), c.j2_S2.z());
+    fmt::print("carrying      {:.2f} deg\n", c.carrying_angle_deg);
+    fmt::print(
+        "axis spread   {:.2f} deg (jackknife standard error, tenths left out by time {:.2f}, FE "
+        "{:.2f}, PS {:.2f})\n",
+        c.axis_spread.max_deg(),
+        c.axis_spread.time_deg,
+        c.axis_spread.fe_deg,
+        c.axis_spread.ps_deg);
+  }
   fmt::print(
       "heading       delta(t) = {:.3f} deg/s * (t - {:.2f} s) + {:.2f} deg over the recording\n",
       c.a_rad_s * kRadToDeg,
@@ -492,25 +518,35 @@ int RunCalibrate() {
                r.screening.spike_samples.size(),
                r.screening.spike_samples.front(),
                rec.t_s[r.screening.spike_samples.front()]);
-  fmt::print(
-      "solver        {}: {} iterations (best of {} starts), {:.2f} ms, RMS residual "
-      "{:.4f} rad/s\n",
-      c.solver,
-      c.iterations,
-      c.starts,
-      c.solve_ms,
-      c.rms_residual);
-  fmt::print("excitation    RMS FE rate {:.1f} deg/s, PS rate {:.1f} deg/s; sigma_min/max {:.2e}\n",
-             c.rms_fe_rate_deg_s,
-             c.rms_ps_rate_deg_s,
-             c.singular_values[5] / c.singular_values[0]);
+  if (r.joint_model == JointModel::kHinge) {
+    fmt::print("solver        hinge: {} iterations\n", c.iterations);
+    fmt::print("excitation    RMS hinge rate {:.1f} deg/s\n", c.rms_fe_rate_deg_s);
+  } else {
+    fmt::print(
+        "solver        {}: {} iterations (best of {} starts), {:.2f} ms, RMS residual "
+        "{:.4f} rad/s\n",
+        c.solver,
+        c.iterations,
+        c.starts,
+        c.solve_ms,
+        c.rms_residual);
+    fmt::print(
+        "excitation    RMS FE rate {:.1f} deg/s, PS rate {:.1f} deg/s; sigma_min/max {:.2e}\n",
+        c.rms_fe_rate_deg_s,
+        c.rms_ps_rate_deg_s,
+        c.singular_values[5] / c.singular_values[0]);
+  }
   fmt::print("signs         {}\n", r.signs.how);
   fmt::print(
       "zero point    {}\n",
       r.angles.zeroed_from_reference
           ? fmt::format(
                 "reference angles at t = {:.3f} s (sample {})", rec.t_s[r.zero_index], r.zero_index)
-          : "neutral pose of the axes (FE/PS offsets arbitrary)");
+          : r.joint_model == JointModel::kHinge
+              ? fmt::format("the hinge angle is 0 at t = {:.3f} s (sample {})",
+                            rec.t_s[r.zero_index],
+                            r.zero_index)
+              : std::string("neutral pose of the axes (FE/PS offsets arbitrary)"));
   // (the seed's section 2.4 tracker runs only for linear+tracking; the smoother has no windows)
   if (!r.heading.windows.empty())
     fmt::print("tracking      {} windows of {:.2f} s every {:.2f} s, {:.2f} ms\n",
@@ -630,11 +666,18 @@ int RunCompare() {
     std::ifstream in(o.result);
     if (!in) throw InputError(o.result, 0, "", "cannot open result file");
     const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
-    if (j.is_discarded() || !j.contains("j1") || !j.contains("j2"))
-      throw InputError(o.result, 0, "", "not a calibrate result (needs j1, j2)");
+    const bool hinge = !j.is_discarded() && j.value("joint_model", "elbow") == "hinge";
+    const char* second = hinge ? "j1_in_s2" : "j2";
+    if (j.is_discarded() || !j.contains("j1") || !j.contains(second))
+      throw InputError(o.result,
+                       0,
+                       "",
+                       hinge ? "not a calibrate result (needs j1, j1_in_s2)"
+                             : "not a calibrate result (needs j1, j2)");
+    if (hinge) r.joint_model = JointModel::kHinge;
     for (int i = 0; i < 3; ++i) {
       r.calibration.j1_S1[i] = j["j1"][i].get<double>();
-      r.calibration.j2_S2[i] = j["j2"][i].get<double>();
+      r.calibration.j2_S2[i] = j[second][i].get<double>();
     }
     r.calibration.converged = j.value("converged", false);
     r.calibration.identifiable = j.value("identifiable", false);
@@ -659,6 +702,18 @@ int RunCompare() {
                                  "compare against the recording's reference angles instead",
                                  without_estimate));
   const TrialMetrics m = ComputeMetrics(truth, r);
+  if (m.hinge) {
+    fmt::print("axis error    hinge axis to the true FE axis {:.3f} deg (up to sign)\n",
+               m.axis1_err_deg);
+    fmt::print("heading       delta error RMS {:.3f} deg, max {:.3f} deg\n",
+               m.delta_rms_deg,
+               m.delta_max_deg);
+    fmt::print("hinge error   offset {:+.3f} deg, std {:.3f} deg, RMS {:.3f} deg (against FE)\n",
+               m.fe_offset_deg,
+               m.fe_std_deg,
+               m.fe_rms_deg);
+    return 0;
+  }
   fmt::print("axis errors   j1 {:.3f} deg, j2 {:.3f} deg (up to sign)\n",
              m.axis1_err_deg,
              m.axis2_err_deg);
@@ -935,6 +990,12 @@ void RegisterCommands(CLI::App& app) {
                   "mount: foam, skin): off, a cut-off in Hz, or auto (where the gyros as recorded "
                   "give a refused or poorly pinned answer, the half-octave cut-off from 8 to 2 Hz "
                   "whose axes the data pin best; default)");
+  cal->add_option("--joint",
+                  g_calibrate.joint,
+                  "the joint model: elbow (2-DoF), hinge (1-DoF), or auto (the elbow where it is "
+                  "identifiable, the hinge where the elbow's answer is degenerate and a hinge "
+                  "fits; default)")
+      ->check(CLI::IsMember({"elbow", "hinge", "auto"}));
   cal->add_option(
          "--knots", g_calibrate.knots_s, "knot spacing of pwl and spline [s] (default 2 and 4)")
       ->check(CLI::Range(0.2, 600.0))

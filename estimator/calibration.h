@@ -92,6 +92,10 @@ enum class Refusal {
   kReferenceMistake,      // the reference angles in radians, offset in time, or far off
   kAxisSpread,            // the jackknife axis spread above the limit
   kHeadingNotFollowed,    // delta(t) misses the heading turns the orientations make
+  // the hinge model's (hinge.h)
+  kNotAHinge,            // the axis seen from the two sensors differs by more than the limit
+  kHingeNotTurning,      // the hinge angle hardly varies: its axis is not identifiable
+  kHeadingUnobservable,  // the hinge axis stays near the vertical: delta(t) is not observable
 };
 // Refusals that low-passing the constraint's gyros may cure: those a sensor moving on its
 // segment (a soft mount) causes, and the heading models' (whose choices the low-passed residuals

@@ -21,6 +21,9 @@ constexpr NameTable<HeadingModel, 5> kHeadingModels = {{{HeadingModel::kLinear, 
 constexpr NameTable<GyroHeading, 3> kGyroHeadings = {
     {{GyroHeading::kOff, "off"}, {GyroHeading::kOn, "on"}, {GyroHeading::kAuto, "auto"}}};
 
+constexpr NameTable<JointModel, 3> kJointModels = {
+    {{JointModel::kElbow, "elbow"}, {JointModel::kHinge, "hinge"}, {JointModel::kAuto, "auto"}}};
+
 }  // namespace
 
 Solver SolverFromName(const std::string& name) { return ParseName(kSolvers, name, "solver"); }
@@ -35,6 +38,10 @@ GyroHeading GyroHeadingFromName(const std::string& name) {
   return ParseName(kGyroHeadings, name, "gyro heading");
 }
 std::string GyroHeadingName(GyroHeading g) { return PrintName(kGyroHeadings, g); }
+JointModel JointModelFromName(const std::string& name) {
+  return ParseName(kJointModels, name, "joint model");
+}
+std::string JointModelName(JointModel m) { return PrintName(kJointModels, m); }
 GyroLowpass GyroLowpassFromName(const std::string& name, double* cutoff_hz) {
   if (name == "off") return GyroLowpass::kOff;
   if (name == "auto") return GyroLowpass::kAuto;

@@ -746,7 +746,12 @@ void PipelineParams::Validate() const {
   need(gyro_lowpass_try_above_spread_deg >= 0,
        "gyro_lowpass_try_above_spread_deg",
        "must not be negative [deg]");
+  need(joint != JointModel::kHinge ||
+           (heading_model != HeadingModel::kPwl && heading_model != HeadingModel::kSpline),
+       "heading_model",
+       "pwl and spline are the elbow's: the hinge takes linear, smoother or auto");
   screening.Validate();
+  hinge.Validate();
   calibration.Validate();
   tracking.Validate();
   smoother.Validate();
@@ -952,17 +957,259 @@ PipelineResult RunPipelineAt(const Screened& screened,
   return r;
 }
 
+// The hinge's verdict on its diagnostics (hinge.h), most specific first; kNone where it passes.
+Refusal HingeVerdict(const HingeResult& h,
+                     const ConstraintData& d,
+                     const PipelineParams& params,
+                     std::string* reason) {
+  const CalibrationParams& c = params.calibration;
+  const HingeParams& p = params.hinge;
+  char buf[480];
+  auto say = [&](Refusal refusal) {
+    *reason = buf;
+    return refusal;
+  };
+  const double duration = d.size() ? 2 * d.half_window_s : 0.0;
+  if (d.size() < c.min_samples || duration < c.min_duration_s) {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "too short: %zu samples over %.1f s (at least %zu and %.1f s)",
+                  d.size(),
+                  duration,
+                  c.min_samples,
+                  c.min_duration_s);
+    return say(Refusal::kTooShort);
+  }
+  if (!h.converged) {
+    std::snprintf(buf, sizeof(buf), "the hinge fit did not converge (%d iterations)", h.iterations);
+    return say(Refusal::kNotConverged);
+  }
+  if (h.rms_rate_deg_s < p.min_hinge_rate_deg_s) {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the hinge does not move: RMS rate about its axis %.1f deg/s (at least %.1f)",
+                  h.rms_rate_deg_s,
+                  p.min_hinge_rate_deg_s);
+    return say(Refusal::kNotMoving);
+  }
+  if (h.angle_spread_deg < p.min_angle_spread_deg) {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the hinge angle hardly varies (circular spread %.1f deg, at least %.1f): its "
+                  "axis is not identifiable",
+                  h.angle_spread_deg,
+                  p.min_angle_spread_deg);
+    return say(Refusal::kHingeNotTurning);
+  }
+  if (h.rms_misfit_deg > p.max_misfit_deg) {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "not a hinge: the axis seen from the two sensors is %.1f deg apart (RMS; limit "
+                  "%.1f deg): the joint turns about more than one axis",
+                  h.rms_misfit_deg,
+                  p.max_misfit_deg);
+    return say(Refusal::kNotAHinge);
+  }
+  if (h.axis_tilt_deg < p.min_axis_tilt_deg) {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the hinge axis stays within %.1f deg of the vertical (RMS; at least %.1f): the "
+                  "heading offset between the sensors is not observable there, and the hinge "
+                  "angle would take up its error",
+                  h.axis_tilt_deg,
+                  p.min_axis_tilt_deg);
+    return say(Refusal::kHeadingUnobservable);
+  }
+  return Refusal::kNone;
+}
+
+// the per-sample chord |R1 j1 - Rz R2 j2| of a hinge fit, as residuals for the BIC
+std::vector<double> HingeChords(const ConstraintData& d,
+                                const HingeResult& h,
+                                const std::vector<double>& delta) {
+  std::vector<double> e(d.size());
+  for (size_t k = 0; k < d.size(); ++k)
+    e[k] = (d.R_E1S1[k] * h.j1_S1 - Rz(delta[k]) * (d.R_E2S2[k] * h.j1_S2)).norm();
+  return e;
+}
+
+std::vector<double> HingeLineDelta(const ConstraintData& d, const HingeResult& h) {
+  std::vector<double> delta(d.size());
+  for (size_t k = 0; k < d.size(); ++k) delta[k] = h.line.Delta(d.t_rel_s[k]);
+  return delta;
+}
+
+// The hinge model on the screened recording (hinge.h): the line, the gyro heading taken out as
+// for the elbow (auto: unless the orientations as given fit the line better on strong evidence),
+// the smoother's delta(t) under heading models smoother and auto (alternating with the axes'
+// closed form), the verdict, the hinge angle and the axes' jackknife spread.
+PipelineResult RunHinge(const Screened& screened, const PipelineParams& params) {
+  PipelineResult r;
+  r.joint_model = JointModel::kHinge;
+  r.orientation_source = screened.orientation_source;
+  r.screening = screened.screening;
+  CalibrationResult& c = r.calibration;
+  c.solver = "hinge";
+  c.carrying_angle_deg = std::numeric_limits<double>::quiet_NaN();
+  if (!r.screening.conventions_ok) {
+    c.reason = r.screening.reason;
+    c.refusal = Refusal::kConvention;
+    return r;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  Recording rec = r.screening.recording;
+  ConstraintData d = PrepareConstraintData(rec);
+  HingeResult h = FitHingeLine(d, params.calibration, params.hinge);
+  const std::vector<double>& eps = screened.gyro_heading_rad;
+  if (params.gyro_heading != GyroHeading::kOff && !eps.empty()) {
+    Recording turned = rec;
+    for (size_t k = 0; k < eps.size(); ++k) turned.q_E2S2[k] = Rz(eps[k]) * turned.q_E2S2[k];
+    ConstraintData dt = PrepareConstraintData(turned);
+    HingeResult ht = FitHingeLine(dt, params.calibration, params.hinge);
+    bool take = params.gyro_heading == GyroHeading::kOn;
+    if (!take && ht.converged) {
+      take = !h.converged;
+      if (!take) {
+        const std::vector<double> e0 = HingeChords(d, h, HingeLineDelta(d, h));
+        const std::vector<double> et = HingeChords(dt, ht, HingeLineDelta(dt, ht));
+        const std::vector<BicCandidate> turned_first = {{&et, ht.cost, 6.0}, {&e0, h.cost, 6.0}};
+        take = SelectByBic(turned_first, 0, params.strong_evidence_bic).chosen == 0;
+      }
+    }
+    if (take) {
+      rec = std::move(turned);
+      d = std::move(dt);
+      h = ht;
+      r.gyro_heading_rad = eps;
+    }
+  }
+  std::vector<double> delta = HingeLineDelta(d, h);
+  r.heading_model = "linear";
+  if (h.converged && params.heading_model != HeadingModel::kLinear) {
+    HeadingSmootherParams smoother = params.smoother;
+    smoother.carrying_std_deg = std::max(smoother.carrying_std_deg, 1.0);  // tells the branches
+    for (int round = 0; round < params.smoother_axes_rounds; ++round) {
+      const FixedAxesResidual f = PrepareHingeFixedAxes(d, h.j1_S1, h.j1_S2);
+      r.smoother = SmoothHeading(d, f, smoother, delta);
+      delta = r.smoother.delta_rad;
+      HingeAxesFor(HingeMoment(d, delta), &h.j1_S1, &h.j1_S2);
+    }
+    const bool line = r.smoother.q_rad2_s3 == 0 && r.smoother.jump_t_rel_s.empty();
+    r.heading_model = line ? "linear" : "smoother";
+  }
+  DiagnoseHinge(d, delta, &h);
+  r.tracking_ms = MsSince(t0);
+  c.converged = h.converged;
+  c.iterations = h.iterations;
+  c.starts = 1;
+  c.cost = h.cost;
+  c.rms_residual = h.rms_misfit_deg * kDegToRad;
+  c.rms_fe_rate_deg_s = h.rms_rate_deg_s;
+  c.j1_S1 = h.j1_S1;
+  c.j2_S2 = h.j1_S2;
+  std::string reason;
+  c.refusal = HingeVerdict(h, d, params, &reason);
+  c.identifiable = c.refusal == Refusal::kNone || c.refusal == Refusal::kNotConverged;
+  c.reason = reason;
+  r.hinge = h;
+  if (!c.usable()) {
+    SetSummaryLine(d, delta, &c);
+    return r;
+  }
+
+  const auto t1 = std::chrono::steady_clock::now();
+  const bool with_reference = params.use_reference && rec.has_reference;
+  r.zero_index = with_reference ? NearestWithReference(rec, ZeroIndexOf(rec, params))
+                                : ZeroIndexOf(rec, params);
+  std::vector<double> angle = HingeAngleDeg(d, h.j1_S1, h.j1_S2, delta, r.zero_index);
+  r.signs.how = "the hinge axis's sign is arbitrary without reference angles";
+  if (with_reference) {
+    // the sign whose angles follow the reference's (both about their means)
+    double ma = 0, mr = 0, dot = 0;
+    size_t n = 0;
+    for (size_t k = 0; k < rec.size(); ++k)
+      if (rec.HasReferenceAt(k)) ma += angle[k], mr += rec.ref_fe_deg[k], ++n;
+    if (n) ma /= n, mr /= n;
+    for (size_t k = 0; k < rec.size(); ++k)
+      if (rec.HasReferenceAt(k)) dot += (angle[k] - ma) * (rec.ref_fe_deg[k] - mr);
+    if (dot < 0) {
+      h.j1_S1 = -h.j1_S1;
+      h.j1_S2 = -h.j1_S2;
+      for (double& a : angle) a = -a;
+    }
+    r.signs.how = "reference angles";
+    if (rec.HasReferenceAt(r.zero_index)) {
+      const double offset = rec.ref_fe_deg[r.zero_index];
+      for (double& a : angle) a += offset;
+      r.angles.zeroed_from_reference = true;
+    }
+  }
+  c.j1_S1 = h.j1_S1;
+  c.j2_S2 = h.j1_S2;
+  r.hinge = h;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  r.angles.fe_deg = angle;
+  r.angles.carrying_deg.assign(angle.size(), nan);
+  r.angles.ps_deg.assign(angle.size(), nan);
+  r.heading.delta_rad = delta;
+  c.axis_spread = HingeAxisSpread(d, delta, angle);
+  if (c.axis_spread.max_deg() > params.calibration.max_axis_spread_deg) {
+    char buf[400];
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the hinge axis depends on which part of the recording it comes from: leaving "
+                  "out a tenth of it moves it by %.1f deg (jackknife standard error; limit %.1f "
+                  "deg): a sensor that moves on its segment, or a joint that is not a hinge",
+                  c.axis_spread.max_deg(),
+                  params.calibration.max_axis_spread_deg);
+    RefuseAngles(Refusal::kAxisSpread, buf, &r);
+    return r;
+  }
+  if (r.gyro_heading_rad.empty() && !eps.empty()) {
+    const double missed = HeadingMissedRad(d, delta, eps);
+    if (missed > params.max_heading_missed_deg * kDegToRad) {
+      char buf[400];
+      std::snprintf(buf,
+                    sizeof(buf),
+                    "the heading model does not follow the heading the orientations turn by "
+                    "without their gyros: %.1f deg RMS apart beyond a line (limit %.1f deg)",
+                    missed * kRadToDeg,
+                    params.max_heading_missed_deg);
+      c.heading_missed_deg = missed * kRadToDeg;
+      RefuseAngles(Refusal::kHeadingNotFollowed, buf, &r);
+      return r;
+    }
+  }
+  if (!r.gyro_heading_rad.empty())
+    for (size_t k = 0; k < d.size(); ++k) r.heading.delta_rad[k] += r.gyro_heading_rad[k];
+  SetSummaryLine(d, r.heading.delta_rad, &c);
+  r.angles_ms = MsSince(t1);
+  return r;
+}
+
+// Refusals of the elbow model that a hinge may answer: those of a degenerate 2-DoF fit.
+bool HingeMayAnswer(Refusal refusal) {
+  switch (refusal) {
+    case Refusal::kImplausibleCarrying:
+    case Refusal::kFlexionOnly:
+    case Refusal::kPronationOnly:
+    case Refusal::kIllConditioned:
+    case Refusal::kNotConverged:
+    case Refusal::kAxisSpread:
+      return true;
+    default:
+      return false;
+  }
+}
+
 // the axis spread of a usable answer; infinity for a refused one
 double SpreadOrInfinity(const PipelineResult& r) {
   return r.calibration.usable() ? r.calibration.axis_spread.max_deg()
                                 : std::numeric_limits<double>::infinity();
 }
 
-}  // namespace
-
-PipelineResult RunPipeline(const Recording& input, const PipelineParams& params) {
-  params.Validate();
-  const Screened screened = Screen(input, params);
+// The elbow model, with the low-pass as PipelineParams::gyro_lowpass says.
+PipelineResult RunElbow(const Screened& screened, const PipelineParams& params, double rate_hz) {
   if (params.gyro_lowpass == GyroLowpass::kOff) return RunPipelineAt(screened, params, 0);
   if (params.gyro_lowpass == GyroLowpass::kFixed)
     return RunPipelineAt(screened, params, params.gyro_lowpass_hz);
@@ -974,13 +1221,29 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
                  : !LowpassMayHelp(c.refusal))
     return best;
   std::vector<LowpassTrial> tried = {{0.0, SpreadOrInfinity(best)}};
-  for (double hz : LowpassCandidatesHz(params.gyro_lowpass_grid_hz, input.rate_hz())) {
+  for (double hz : LowpassCandidatesHz(params.gyro_lowpass_grid_hz, rate_hz)) {
     PipelineResult r = RunPipelineAt(screened, params, hz);
     tried.push_back({hz, SpreadOrInfinity(r)});
     if (SpreadOrInfinity(r) < SpreadOrInfinity(best)) best = std::move(r);
   }
   best.gyro_lowpass_tried = std::move(tried);
   return best;
+}
+
+}  // namespace
+
+PipelineResult RunPipeline(const Recording& input, const PipelineParams& params) {
+  params.Validate();
+  const Screened screened = Screen(input, params);
+  if (params.joint == JointModel::kHinge) return RunHinge(screened, params);
+  PipelineResult elbow = RunElbow(screened, params, input.rate_hz());
+  if (params.joint == JointModel::kAuto && !elbow.calibration.usable() &&
+      HingeMayAnswer(elbow.calibration.refusal) && params.heading_model != HeadingModel::kPwl &&
+      params.heading_model != HeadingModel::kSpline) {
+    PipelineResult hinge = RunHinge(screened, params);
+    if (hinge.calibration.usable()) return hinge;
+  }
+  return elbow;
 }
 
 BicChoice SelectByBic(const std::vector<BicCandidate>& c,
@@ -1028,6 +1291,7 @@ PipelineParams PipelineParamsFrom(const CalibrateSettings& s) {
   p.zero_at_s = s.zero_at_s;
   p.heading_model = HeadingModelFromName(s.heading_model);
   p.gyro_heading = GyroHeadingFromName(s.gyro_heading);
+  p.joint = JointModelFromName(s.joint);
   p.gyro_lowpass = GyroLowpassFromName(s.gyro_lowpass, &p.gyro_lowpass_hz);
   p.calibration.loss = p.tracking.loss = LossFromName(s.loss);
   p.calibration.loss_scale_rad_s = p.tracking.loss_scale_rad_s = s.loss_scale_rad_s;

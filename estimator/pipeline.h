@@ -11,6 +11,7 @@
 #include "estimator/flexible_heading.h"
 #include "estimator/heading_smoother.h"
 #include "estimator/heading_tracker.h"
+#include "estimator/hinge.h"
 #include "estimator/joint_angles.h"
 #include "estimator/screening.h"
 #include "fusion/recording_fusion.h"
@@ -69,6 +70,13 @@ struct PipelineParams {
   // when the heading model's delta(t) is further than this RMS from the orientations' own turns
   // beyond a line on each 20 s (the gyros' bias integrated) [deg]
   double max_heading_missed_deg = 5.0;
+  // the joint model (options.h): kAuto (default) answers with the 2-DoF elbow where it is
+  // identifiable, and with the hinge (hinge.h) where the elbow's answer is refused as degenerate
+  // (parallel axes, one hinge not excited, ill-conditioned, not converged, or axes that depend on
+  // the part of the recording) and the hinge passes its own checks. The hinge takes the heading
+  // models linear, smoother and auto (pwl and spline are the elbow's).
+  JointModel joint = JointModel::kAuto;
+  HingeParams hinge;
   bool use_reference = true;  // zero point and signs from the recording's reference angles
   size_t zero_index = 0;      // t_r of eqs. (14), (15): the first sample, as in the seed
   // t_r as a time [s, the recording's clock] instead: the nearest sample (NaN: zero_index).
@@ -87,6 +95,11 @@ struct LowpassTrial {
 };
 
 struct PipelineResult {
+  // the model of the answer; for kHinge, calibration.j1_S1 and j2_S2 are the hinge axis in S1
+  // and in S2, calibration.carrying_angle_deg is NaN, angles.fe_deg is the hinge angle (PS and
+  // carrying NaN), and `hinge` holds its diagnostics
+  JointModel joint_model = JointModel::kElbow;
+  HingeResult hinge;
   fusion::Source orientation_source = fusion::Source::kFile;  // the orientations used
   // what the checks found; the screened recording is what was used (heading.delta_rad is its
   // delta(t), also where the gyro heading was taken out before the heading model)
@@ -147,7 +160,8 @@ struct CalibrateSettings {
   std::string solver = "gn";  // gn, ceres
   double window_s = 4.0;      // heading tracking window [s]
   double step_s = 0.25;       // heading tracking step [s]
-  bool use_reference = true;  // zero point and signs from the reference angles
+  std::string joint = "auto";  // elbow, hinge, auto (PipelineParams::joint)
+  bool use_reference = true;   // zero point and signs from the reference angles
   double zero_at_s = std::numeric_limits<double>::quiet_NaN();  // t_r [s]; NaN: the first sample
   std::string heading_model = "auto";  // linear, pwl, spline, smoother, auto
   std::string gyro_heading = "auto";   // off, on, auto (PipelineParams::gyro_heading)

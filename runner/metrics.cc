@@ -24,6 +24,7 @@ std::vector<std::pair<std::string, double>> TrialMetrics::Columns() const {
           {"signs_ok", signs_ok ? 1.0 : 0.0},
           {"converged", converged ? 1.0 : 0.0},
           {"identifiable", identifiable ? 1.0 : 0.0},
+          {"hinge", hinge ? 1.0 : 0.0},
           {"iterations", double(iterations)},
           {"solve_ms", solve_ms},
           {"online_convergence_s", online_convergence_s},
@@ -35,11 +36,12 @@ TrialMetrics ComputeMetrics(const Truth& truth, const PipelineResult& r) {
   const CalibrationResult& c = r.calibration;
   m.converged = c.converged;
   m.identifiable = c.identifiable;
+  m.hinge = r.joint_model == JointModel::kHinge;
   m.iterations = c.iterations;
   m.solve_ms = c.solve_ms;
   m.axis1_err_deg = AngleBetweenAxes(c.j1_S1, truth.j1_S1, true) * kRadToDeg;
   m.axis2_err_deg = AngleBetweenAxes(c.j2_S2, truth.j2_S2, true) * kRadToDeg;
-  m.signs_ok = c.j1_S1.dot(truth.j1_S1) > 0 && c.j2_S2.dot(truth.j2_S2) > 0;
+  m.signs_ok = c.j1_S1.dot(truth.j1_S1) > 0 && (m.hinge || c.j2_S2.dot(truth.j2_S2) > 0);
   const size_t n = truth.t_s.size();
   if (r.angles.fe_deg.size() != n || r.heading.delta_rad.size() != n) {
     const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -47,6 +49,7 @@ TrialMetrics ComputeMetrics(const Truth& truth, const PipelineResult& r) {
     m.fe_offset_deg = m.fe_std_deg = m.fe_rms_deg = nan;
     m.ps_offset_deg = m.ps_std_deg = m.ps_rms_deg = nan;
     m.carrying_err_deg = m.carrying_std_deg = nan;
+    if (m.hinge) m.axis2_err_deg = nan;
     return m;
   }
   std::vector<double> dd(n), fe(n), ps(n);
@@ -67,6 +70,12 @@ TrialMetrics ComputeMetrics(const Truth& truth, const PipelineResult& r) {
   m.ps_rms_deg = sp.rms;
   m.carrying_err_deg = sc.mean - truth.carrying_angle_deg;
   m.carrying_std_deg = sc.std;
+  if (m.hinge) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    m.axis2_err_deg = nan;
+    m.ps_offset_deg = m.ps_std_deg = m.ps_rms_deg = nan;
+    m.carrying_err_deg = m.carrying_std_deg = nan;
+  }
   return m;
 }
 

@@ -25,6 +25,9 @@ struct TrialMetrics {
   bool signs_ok = false;        // j1 and j2 point as the truth's (not just up to sign)
   bool converged = false;
   bool identifiable = false;
+  // the answer is the hinge model's (PipelineResult::joint_model): axis1 is then the hinge axis
+  // against the true FE axis, FE the hinge angle, and axis2, PS and carrying are NaN
+  bool hinge = false;
   int iterations = 0;
   double solve_ms = 0;
   // online calibration (estimator.online): time until the axes stay within 2 deg of the offline

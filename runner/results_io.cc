@@ -24,12 +24,23 @@ std::string PipelineResultToJson(const PipelineResult& r,
                                  const Recording& rec) {
   const CalibrationResult& c = r.calibration;
   ordered_json j;
+  const bool hinge = r.joint_model == JointModel::kHinge;
+  j["joint_model"] = hinge ? "hinge" : "elbow";
   j["j1"] = JsonVector(c.j1_S1);
-  j["j2"] = JsonVector(c.j2_S2);
+  if (hinge) {
+    // the hinge axis in S1 (j1) and in S2; nothing about j2, PS or the carrying angle
+    j["j1_in_s2"] = JsonVector(c.j2_S2);
+    j["hinge"] = {{"rms_misfit_deg", JsonNumber(r.hinge.rms_misfit_deg)},
+                  {"rms_rate_deg_s", JsonNumber(r.hinge.rms_rate_deg_s)},
+                  {"angle_spread_deg", JsonNumber(r.hinge.angle_spread_deg)},
+                  {"axis_tilt_deg", JsonNumber(r.hinge.axis_tilt_deg)}};
+  } else {
+    j["j2"] = JsonVector(c.j2_S2);
+  }
   j["heading"] = {{"a_rad_per_s", JsonNumber(c.a_rad_s)},
                   {"b_rad", JsonNumber(c.b_rad)},
                   {"t_ref_s", JsonNumber(c.t_ref_s)}};
-  j["carrying_angle_deg"] = JsonNumber(c.carrying_angle_deg);
+  if (!hinge) j["carrying_angle_deg"] = JsonNumber(c.carrying_angle_deg);
   j["converged"] = c.converged;
   j["identifiable"] = c.identifiable;
   j["reason"] = c.reason;
@@ -114,7 +125,12 @@ std::string PipelineResultToJson(const PipelineResult& r,
 class CsvWriter {
  public:
   explicit CsvWriter(std::string header) : out_(std::move(header)) {}
+  // NaN as an empty field (a hinge's PS and carrying columns)
   void Put(double x, char end) {
+    if (std::isnan(x)) {
+      out_ += end;
+      return;
+    }
     char buf[32];
     const auto [p, ec] = std::to_chars(buf, buf + sizeof(buf), x);
     out_.append(buf, p);

@@ -15,6 +15,7 @@ PipelineParams PipelineParamsFor(const Scenario& sc) {
   s.heading_model = sc.estimator.heading_model;
   s.gyro_heading = sc.estimator.gyro_heading;
   s.gyro_lowpass = sc.estimator.gyro_lowpass;
+  s.joint = sc.estimator.joint;
   s.loss = sc.estimator.loss;
   s.loss_scale_rad_s = sc.estimator.loss_scale_rad_s;
   s.despike = sc.estimator.despike;

@@ -466,6 +466,7 @@ Scenario ParseScenario(const YAML::Node& node, const std::string& file) {
              {"linear", "pwl", "spline", "smoother", "auto"});
     s.Choice("gyro_heading", sc.estimator.gyro_heading, {"off", "on", "auto"});
     s.OffAutoOrNumber("gyro_lowpass", sc.estimator.gyro_lowpass, 1000, "Hz");
+    s.Choice("joint", sc.estimator.joint, {"elbow", "hinge", "auto"});
     s.Choice("loss", sc.estimator.loss, {"none", "huber", "cauchy"});
     s.Number("loss_scale_rad_s", sc.estimator.loss_scale_rad_s, 1e-6, 100, "rad/s");
     s.Bool("online", sc.estimator.online);
@@ -690,6 +691,7 @@ std::vector<std::string> ScenarioKeys() {
           "estimator.heading_model",
           "estimator.gyro_heading",
           "estimator.gyro_lowpass",
+          "estimator.joint",
           "estimator.loss",
           "estimator.loss_scale_rad_s",
           "estimator.online",

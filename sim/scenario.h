@@ -191,6 +191,7 @@ struct EstimatorSettings {
   std::string heading_model = "auto";  // linear, pwl, spline, auto (see estimator/pipeline.h)
   std::string gyro_heading = "auto";   // off, on, auto (see estimator/pipeline.h)
   std::string gyro_lowpass = "auto";   // off, auto, or a cut-off in Hz (estimator/pipeline.h)
+  std::string joint = "auto";          // elbow, hinge, auto (estimator/pipeline.h)
   std::string loss = "none";           // none, huber, cauchy: robust loss of the calibration
   double loss_scale_rad_s = 0.05;      // residual scale of the robust loss [rad/s]
   bool online = false;                 // also run the online calibrator (online_* metrics)
