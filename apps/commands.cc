@@ -421,7 +421,8 @@ int RunCalibrate() {
   }
   if (r.joint_model == JointModel::kHinge) {
     const HingeResult& h = r.hinge;
-    fmt::print("joint         hinge (1-DoF): the FE column is the hinge angle; no PS, no carrying\n");
+    fmt::print(
+        "joint         hinge (1-DoF): the FE column is the hinge angle; no PS, no carrying\n");
     fmt::print("axis (S1)     [{:+.4f} {:+.4f} {:+.4f}]\n", c.j1_S1.x(), c.j1_S1.y(), c.j1_S1.z());
     fmt::print("axis (S2)     [{:+.4f} {:+.4f} {:+.4f}]\n", c.j2_S2.x(), c.j2_S2.y(), c.j2_S2.z());
     fmt::print(
@@ -542,11 +543,11 @@ int RunCalibrate() {
       r.angles.zeroed_from_reference
           ? fmt::format(
                 "reference angles at t = {:.3f} s (sample {})", rec.t_s[r.zero_index], r.zero_index)
-          : r.joint_model == JointModel::kHinge
-              ? fmt::format("the hinge angle is 0 at t = {:.3f} s (sample {})",
-                            rec.t_s[r.zero_index],
-                            r.zero_index)
-              : std::string("neutral pose of the axes (FE/PS offsets arbitrary)"));
+      : r.joint_model == JointModel::kHinge
+          ? fmt::format("the hinge angle is 0 at t = {:.3f} s (sample {})",
+                        rec.t_s[r.zero_index],
+                        r.zero_index)
+          : std::string("neutral pose of the axes (FE/PS offsets arbitrary)"));
   // (the seed's section 2.4 tracker runs only for linear+tracking; the smoother has no windows)
   if (!r.heading.windows.empty())
     fmt::print("tracking      {} windows of {:.2f} s every {:.2f} s, {:.2f} ms\n",

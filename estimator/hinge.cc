@@ -1,5 +1,6 @@
 #include "estimator/hinge.h"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
@@ -189,6 +190,9 @@ void HingeParams::Validate() const {
   need(min_angle_spread_deg >= 0, "min_angle_spread_deg", "must be >= 0");
   need(max_misfit_deg > 0, "max_misfit_deg", "must be positive");
   need(min_axis_tilt_deg >= 0 && min_axis_tilt_deg < 90, "min_axis_tilt_deg", "must be in [0, 90)");
+  need(min_relative_singular_value >= 0 && min_relative_singular_value < 1,
+       "min_relative_singular_value",
+       "must be in [0, 1)");
 }
 
 Eigen::Matrix3d HingeMoment(const ConstraintData& d, const std::vector<double>& delta_rad) {
@@ -226,12 +230,20 @@ HingeResult FitHingeLine(const ConstraintData& d,
   controls.max_iterations = params.max_iterations;
   controls.cost_tolerance = scan.cost_tolerance;
   controls.step_tolerance = scan.step_tolerance;
-  const internal::GaussNewtonOutcome out = internal::MinimizeGaussNewton<HingeLineProblem,
-                                                                         HingeLineProblem::Vector>(
-      problem, controls);
+  const internal::GaussNewtonOutcome out =
+      internal::MinimizeGaussNewton<HingeLineProblem, HingeLineProblem::Vector>(problem, controls);
   r.converged = out.converged;
   r.iterations = out.iterations;
   r.line = problem.params();
+  {
+    Eigen::Matrix<double, 6, 6> H = problem.H;
+    const double w = std::max(d.half_window_s, 1e-3);
+    H.row(4) /= w;
+    H.col(4) /= w;
+    const Eigen::Matrix<double, 6, 1> ev =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>>(H).eigenvalues();
+    r.relative_singular_value = ev(5) > 0 ? std::sqrt(std::max(ev(0), 0.0) / ev(5)) : 0.0;
+  }
   r.line.b_rad = std::remainder(r.line.b_rad, 2 * kPi);
   r.j1_S1 = r.line.j1.Vector();
   r.j1_S2 = r.line.j2.Vector();
@@ -362,8 +374,9 @@ AxisSpread HingeAxisSpread(const ConstraintData& d,
   if (angle_deg.size() == n) {
     std::vector<size_t> order(n);
     for (size_t k = 0; k < n; ++k) order[k] = k;
-    std::stable_sort(
-        order.begin(), order.end(), [&](size_t a, size_t b) { return angle_deg[a] < angle_deg[b]; });
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+      return angle_deg[a] < angle_deg[b];
+    });
     for (size_t i = 0; i < n; ++i) cluster[order[i]] = static_cast<int>(i * clusters / n);
     out.fe_deg = spread_of(cluster);
   }

@@ -45,6 +45,9 @@ struct HingeParams {
   double max_misfit_deg = 10.0;
   // the axis's RMS tilt from the vertical below this: the heading offset is not observable [deg]
   double min_axis_tilt_deg = 15.0;
+  // HingeResult::relative_singular_value below this: the axis in S1 and delta(t) are not
+  // identifiable apart (about the angle in rad by which sensor 1's segment tilts)
+  double min_relative_singular_value = 0.05;
   void Validate() const;  // throws std::invalid_argument naming the field ("hinge.FIELD")
 };
 
@@ -55,11 +58,15 @@ struct HingeResult {
   double t_ref_s = 0;
   bool converged = false;
   int iterations = 0;
-  double cost = 0;             // sum_k |r_k|^2
-  double rms_misfit_deg = 0;   // RMS angle between R1 j1 and Rz R2 j2
-  double rms_rate_deg_s = 0;   // RMS relative rate about the hinge
+  double cost = 0;              // sum_k |r_k|^2
+  double rms_misfit_deg = 0;    // RMS angle between R1 j1 and Rz R2 j2
+  double rms_rate_deg_s = 0;    // RMS relative rate about the hinge
   double angle_spread_deg = 0;  // circular spread of the hinge angle (from M's singular values)
   double axis_tilt_deg = 0;     // RMS angle of the axis from the vertical (asin of |u_h| RMS)
+  // sqrt(lambda_min / lambda_max) of the line fit's J^T J (the slope's column divided by half the
+  // window): small where the axis in S1 and the heading offset trade off, as when sensor 1's
+  // segment does not tilt (still, or turning about the vertical only)
+  double relative_singular_value = 0;
 };
 
 // Sum over samples of R1^T Rz(delta_k) R2 (the matrix M above).

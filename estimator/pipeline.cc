@@ -980,6 +980,16 @@ Refusal HingeVerdict(const HingeResult& h,
                   c.min_duration_s);
     return say(Refusal::kTooShort);
   }
+  if (h.relative_singular_value < p.min_relative_singular_value) {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the hinge axis in sensor 1 and the heading offset trade off (relative singular "
+                  "value %.3f, at least %.3f): sensor 1's segment hardly tilts (still, or turning "
+                  "about the vertical only), so neither is identifiable; move it too",
+                  h.relative_singular_value,
+                  p.min_relative_singular_value);
+    return say(Refusal::kIllConditioned);
+  }
   if (!h.converged) {
     std::snprintf(buf, sizeof(buf), "the hinge fit did not converge (%d iterations)", h.iterations);
     return say(Refusal::kNotConverged);
@@ -1098,7 +1108,7 @@ PipelineResult RunHinge(const Screened& screened, const PipelineParams& params) 
     r.heading_model = line ? "linear" : "smoother";
   }
   DiagnoseHinge(d, delta, &h);
-  r.tracking_ms = MsSince(t0);
+  r.tracking_ms = c.solve_ms = MsSince(t0);
   c.converged = h.converged;
   c.iterations = h.iterations;
   c.starts = 1;
@@ -1242,6 +1252,8 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
       params.heading_model != HeadingModel::kSpline) {
     PipelineResult hinge = RunHinge(screened, params);
     if (hinge.calibration.usable()) return hinge;
+    if (!hinge.calibration.reason.empty())
+      elbow.calibration.reason += "; as a hinge: " + hinge.calibration.reason;
   }
   return elbow;
 }

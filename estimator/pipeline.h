@@ -157,9 +157,9 @@ BicChoice SelectByBic(const std::vector<BicCandidate>& candidates,
 // place that turns them into PipelineParams, so that both give the same numbers. Throws
 // std::invalid_argument naming the option for a value it does not accept.
 struct CalibrateSettings {
-  std::string solver = "gn";  // gn, ceres
-  double window_s = 4.0;      // heading tracking window [s]
-  double step_s = 0.25;       // heading tracking step [s]
+  std::string solver = "gn";   // gn, ceres
+  double window_s = 4.0;       // heading tracking window [s]
+  double step_s = 0.25;        // heading tracking step [s]
   std::string joint = "auto";  // elbow, hinge, auto (PipelineParams::joint)
   bool use_reference = true;   // zero point and signs from the reference angles
   double zero_at_s = std::numeric_limits<double>::quiet_NaN();  // t_r [s]; NaN: the first sample

@@ -41,7 +41,12 @@ TrialMetrics ComputeMetrics(const Truth& truth, const PipelineResult& r) {
   m.solve_ms = c.solve_ms;
   m.axis1_err_deg = AngleBetweenAxes(c.j1_S1, truth.j1_S1, true) * kRadToDeg;
   m.axis2_err_deg = AngleBetweenAxes(c.j2_S2, truth.j2_S2, true) * kRadToDeg;
-  m.signs_ok = c.j1_S1.dot(truth.j1_S1) > 0 && (m.hinge || c.j2_S2.dot(truth.j2_S2) > 0);
+  // a hinge answer is the FE hinge (its axis in S1 is j1) or the PS hinge (its axis in S2 is
+  // j2), whichever it is nearer: its axis and angle are compared with that one's
+  const bool ps_hinge = m.hinge && m.axis2_err_deg < m.axis1_err_deg;
+  if (ps_hinge) m.axis1_err_deg = m.axis2_err_deg;
+  m.signs_ok = m.hinge ? ps_hinge ? c.j2_S2.dot(truth.j2_S2) > 0 : c.j1_S1.dot(truth.j1_S1) > 0
+                       : c.j1_S1.dot(truth.j1_S1) > 0 && c.j2_S2.dot(truth.j2_S2) > 0;
   const size_t n = truth.t_s.size();
   if (r.angles.fe_deg.size() != n || r.heading.delta_rad.size() != n) {
     const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -55,7 +60,7 @@ TrialMetrics ComputeMetrics(const Truth& truth, const PipelineResult& r) {
   std::vector<double> dd(n), fe(n), ps(n);
   for (size_t k = 0; k < n; ++k) {
     dd[k] = Wrap180(r.heading.delta_rad[k] * kRadToDeg - truth.delta_deg[k]);
-    fe[k] = Wrap180(r.angles.fe_deg[k] - truth.fe_deg[k]);
+    fe[k] = Wrap180(r.angles.fe_deg[k] - (ps_hinge ? truth.ps_deg[k] : truth.fe_deg[k]));
     ps[k] = Wrap180(r.angles.ps_deg[k] - truth.ps_deg[k]);
   }
   const Summary sd = Summarize(dd), sf = Summarize(fe), sp = Summarize(ps);

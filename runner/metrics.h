@@ -26,7 +26,8 @@ struct TrialMetrics {
   bool converged = false;
   bool identifiable = false;
   // the answer is the hinge model's (PipelineResult::joint_model): axis1 is then the hinge axis
-  // against the true FE axis, FE the hinge angle, and axis2, PS and carrying are NaN
+  // against the true axis it is nearer (FE's in S1 or PS's in S2), FE the hinge angle against
+  // that angle, and axis2, PS and carrying are NaN
   bool hinge = false;
   int iterations = 0;
   double solve_ms = 0;

@@ -33,7 +33,8 @@ std::string PipelineResultToJson(const PipelineResult& r,
     j["hinge"] = {{"rms_misfit_deg", JsonNumber(r.hinge.rms_misfit_deg)},
                   {"rms_rate_deg_s", JsonNumber(r.hinge.rms_rate_deg_s)},
                   {"angle_spread_deg", JsonNumber(r.hinge.angle_spread_deg)},
-                  {"axis_tilt_deg", JsonNumber(r.hinge.axis_tilt_deg)}};
+                  {"axis_tilt_deg", JsonNumber(r.hinge.axis_tilt_deg)},
+                  {"relative_singular_value", JsonNumber(r.hinge.relative_singular_value)}};
   } else {
     j["j2"] = JsonVector(c.j2_S2);
   }

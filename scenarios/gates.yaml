@@ -106,10 +106,19 @@ gates:
     scenario: {sensors: {orientation: {quat_order: xyzw}}}
     seeds: [1, 2]
     max: {identifiable: 0}
-  - name: flexion_with_free_shoulder_flagged
-    scenario: {motion: {kind: fe_shoulder}}
+  - name: flexion_with_free_shoulder_flagged_by_the_elbow_model
+    scenario: {motion: {kind: fe_shoulder}, estimator: {joint: elbow}}
     seeds: [1, 2]
     max: {identifiable: 0}
+  # one hinge moving (sweeps/hinge.yaml): the default joint model answers with the hinge, its
+  # angle as accurate as FE is on random motion (measured seeds 1-10: axis 0.02-0.29 deg, angle
+  # RMS 0.21-0.54 deg against random motion's FE 0.31 (0.56)); with the upper arm still the axis
+  # in sensor 1 and the heading offset trade off: refused
+  - name: flexion_with_free_shoulder_hinge
+    scenario: {motion: {kind: fe_shoulder, duration_s: 30}}
+    seeds: [1, 2, 3]
+    max: {axis1_err_deg: 0.5, fe_rms_deg: 0.8, delta_rms_deg: 0.5}
+    min: {identifiable: 1, hinge: 1, signs_ok: 1}
   - name: loose_mount_flagged
     scenario: {motion: {kind: random, duration_s: 30, rate_hz: 40}, mounting: {s1: {loose_deg: 20, loose_bandwidth_hz: 1}, s2: {loose_deg: 20, loose_bandwidth_hz: 1}}}
     seeds: [1, 2]

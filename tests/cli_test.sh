@@ -119,6 +119,27 @@ check "unidentifiable exits with status 3" test $rc -eq 3
 check "unidentifiable says why in one line" test "$(wc -l < "$dir/err.txt")" -eq 1
 check "unidentifiable names the reason" grep -q "cannot calibrate" "$dir/err.txt"
 check "unidentifiable writes nothing" test ! -e "$dir/fe_res.json" -a ! -e "$dir/fe_ang.csv"
+check "the upper arm still: the hinge says why" grep -q "trade off" "$dir/err.txt"
+
+# flexion alone with the shoulder moving: the elbow model refuses, the hinge model answers
+cat > "$dir/fe_shoulder.yaml" <<'YAML'
+motion: {kind: fe_shoulder, duration_s: 20}
+YAML
+"$bin" simulate --scenario "$dir/fe_shoulder.yaml" --out "$dir/fs.csv" --truth "$dir/fs.json" > /dev/null
+"$bin" calibrate "$dir/fs.csv" --joint elbow --out "$dir/fs_e.json" 2> "$dir/err.txt"
+check "flexion only, --joint elbow: exit 3" test $? -eq 3
+check "flexion only, --joint elbow: parallel axes named" grep -q "carrying angle" "$dir/err.txt"
+"$bin" calibrate "$dir/fs.csv" --out "$dir/fs_h.json" --angles "$dir/fs_h.csv" > "$dir/fs.out"
+check "flexion only: answered by the hinge model" grep -q "joint         hinge" "$dir/fs.out"
+check "hinge result: joint_model and the axis in sensor 2" \
+  python3 -c "import json,sys; j=json.load(open(sys.argv[1])); assert j['joint_model']=='hinge' and len(j['j1_in_s2'])==3 and 'j2' not in j and 'carrying_angle_deg' not in j" "$dir/fs_h.json"
+check "hinge angles: PS and carrying empty" test "$(sed -n 2p "$dir/fs_h.csv" | cut -d, -f3,4)" = ","
+"$bin" compare "$dir/fs_h.json" "$dir/fs_h.csv" "$dir/fs.json" > "$dir/cmp.out"
+check "compare of a hinge answer" grep -q "hinge error" "$dir/cmp.out"
+"$bin" calibrate "$dir/fs.csv" --joint hinge --online --out "$dir/x.json" 2> "$dir/err.txt"
+check "--joint hinge --online: exit 2, one line" test $? -eq 2 -a "$(wc -l < "$dir/err.txt")" -eq 1
+"$bin" calibrate "$dir/fs.csv" --joint knee --out "$dir/x.json" 2> /dev/null
+check "--joint knee: exit 2" test $? -eq 2
 
 # bad CSV: one line naming file, line and column
 sed '5s/^\([^,]*\),[^,]*,/\1,oops,/' "$dir/rec.csv" > "$dir/bad.csv"

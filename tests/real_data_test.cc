@@ -99,6 +99,7 @@ TEST(VerdictTest, OneHingeOnlyIsRefusedWhateverTheShoulderDoes) {
     for (uint64_t seed = 1; seed <= 3; ++seed) {
       Scenario sc = Random(20, 100, seed);
       sc.motion.kind = kind;
+      sc.estimator.joint = "elbow";  // (auto answers flexion with a moving shoulder as a hinge)
       const std::string reason = ReasonOf(sc);
       const bool named = reason.find("implausible carrying angle") != std::string::npos ||
                          reason.find("only") != std::string::npos ||
