@@ -46,9 +46,10 @@ struct SimulateOptions {
 struct CalibrateOptions {
   std::vector<std::string> recordings;  // one file, or two for Xsens (one per sensor)
   std::string recording;                // for messages: the file, or "A + B"
-  std::string format;                   // elbowcal, sto, xsens, generic; empty: by extension
-  std::vector<std::string> sensors;     // .sto: the two IMU columns
-  std::string columns;                  // generic: a YAML map file or NAME=COLUMN,...
+  std::string format;  // elbowcal, sto, xsens, repoimu, generic; empty: by extension
+  bool drop_glitches = false;
+  std::vector<std::string> sensors;  // .sto: the two IMU columns
+  std::string columns;               // generic: a YAML map file or NAME=COLUMN,...
   std::string quat_order = "wxyz", quat_kind = "active", frame = "enu";
   double time_scale = 1.0;
   std::string gyro_unit = "rad/s", acc_unit = "m/s2";  // generic
@@ -283,6 +284,7 @@ Recording ReadUserRecording(const CalibrateOptions& given) {
   io.acc_unit = named("acc_unit", AccUnitFromName, o.acc_unit);
   io.sensors = o.sensors;
   io.time_scale = o.time_scale;
+  io.drop_glitches = o.drop_glitches;
   const FileFormat format = o.format.empty()
                                 ? FormatOfPath(o.recordings.front(), !io.columns.empty())
                                 : FileFormatFromName(o.format);
@@ -297,6 +299,10 @@ Recording ReadUserRecording(const CalibrateOptions& given) {
     throw std::invalid_argument(
         "--gyro-unit, --acc-unit and --time-scale convert a generic CSV (--columns, --format "
         "generic); elbowcal's CSV, .sto and Xsens exports have fixed units");
+  if (o.drop_glitches && format != FileFormat::kRepoImu)
+    throw std::invalid_argument(
+        "--drop-glitches drops a RepoIMU export's repeated time stamps (--format repoimu); other "
+        "formats refuse them");
   return ReadRecordingAs(format, o.recordings, io);
 }
 
@@ -475,6 +481,10 @@ int RunCalibrate() {
         r.screening.held_samples.size(),
         r.screening.held_samples.front(),
         rec.t_s[r.screening.held_samples.front()]);
+  if (rec.glitch_rows)
+    fmt::print("glitches      {} rows with a repeated time stamp dropped (the first on line {})\n",
+               rec.glitch_rows,
+               rec.first_glitch_line);
   if (rec.dropped_rows)
     fmt::print(
         "dropped       {} rows with a missing IMU value (the first on line {}): lost samples, "
@@ -922,14 +932,19 @@ void RegisterCommands(CLI::App& app) {
       "calibrate", "identify j1, j2 and the heading offset; track it; compute the elbow angles");
   cal->add_option("recording",
                   g_calibrate.recordings,
-                  "recording: elbowcal CSV, OpenSim .sto, generic CSV (--columns), or two Xsens "
-                  "MT Manager .txt exports, upper arm first (see README)")
+                  "recording: elbowcal CSV, OpenSim .sto, generic CSV (--columns), or two "
+                  "exports of one sensor each, proximal first: Xsens MT Manager .txt, RepoIMU "
+                  "(--format repoimu) (see README)")
       ->required()
       ->expected(1, 2)
       ->check(CLI::ExistingFile);
   cal->add_option(
          "--format", g_calibrate.format, "elbowcal, sto, xsens or generic (default: by extension)")
-      ->check(CLI::IsMember({"elbowcal", "sto", "xsens", "generic"}));
+      ->check(CLI::IsMember({"elbowcal", "sto", "xsens", "repoimu", "generic"}));
+  cal->add_flag("--drop-glitches",
+                g_calibrate.drop_glitches,
+                "drop the rows of a RepoIMU export whose time stamp repeats the previous one's "
+                "(counted in result.json's glitch_rows) instead of refusing the file");
   cal->add_option("--sensors",
                   g_calibrate.sensors,
                   ".sto: the IMU columns NAME1,NAME2 (default: the first two)")

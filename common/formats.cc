@@ -67,9 +67,10 @@ constexpr NameTable<EarthFrame, 4> kFrames = {{{EarthFrame::kEnu, "enu"},
 constexpr NameTable<GyroUnit, 2> kGyroUnits = {
     {{GyroUnit::kRadPerS, "rad/s"}, {GyroUnit::kDegPerS, "deg/s"}}};
 constexpr NameTable<AccUnit, 2> kAccUnits = {{{AccUnit::kMPerS2, "m/s2"}, {AccUnit::kG, "g"}}};
-constexpr NameTable<FileFormat, 4> kFormats = {{{FileFormat::kElbowcal, "elbowcal"},
+constexpr NameTable<FileFormat, 5> kFormats = {{{FileFormat::kElbowcal, "elbowcal"},
                                                 {FileFormat::kSto, "sto"},
                                                 {FileFormat::kXsens, "xsens"},
+                                                {FileFormat::kRepoImu, "repoimu"},
                                                 {FileFormat::kGeneric, "generic"}}};
 
 }  // namespace
@@ -429,6 +430,129 @@ Recording ReadXsensPair(const std::string& path1,
   return r;
 }
 
+namespace {
+
+// One RepoIMU file: per data row its line, time, acc, gyro, mag.
+struct RepoImuFile {
+  std::vector<int> line;
+  std::vector<double> t;
+  std::vector<Eigen::Vector3d> acc, gyr, mag;
+};
+
+RepoImuFile ReadRepoImu(const std::string& path) {
+  const std::vector<NumberedLine> lines = ReadNumberedLines(path);
+  if (lines.size() < 2 || lines[0].text.rfind("Time;", 0) != 0)
+    throw InputError(
+        path,
+        1,
+        "",
+        "not a RepoIMU export: expected a first row 'Time;Vicon Orientation;...' and a "
+        "row of units");
+  // the group names' positions: Time, Vicon Orientation (4), IMU Acceleration, Gyroscope,
+  // Magnetometer (3 each)
+  const std::vector<std::string> groups = SplitFields(lines[0].text, ';');
+  const char* expected[] = {"Time",
+                            "Vicon Orientation",
+                            "",
+                            "",
+                            "",
+                            "IMU Acceleration",
+                            "",
+                            "",
+                            "IMU Gyroscope",
+                            "",
+                            "",
+                            "IMU Magnetometer"};
+  for (size_t i = 0; i < std::size(expected); ++i)
+    if (i >= groups.size() || Trim(groups[i]) != expected[i])
+      throw InputError(path,
+                       1,
+                       i < groups.size() ? groups[i] : "",
+                       std::string("expected the column group '") + expected[i] + "' in field " +
+                           std::to_string(i + 1));
+  static const char* kNames[14] = {"Time",
+                                   "Vicon W",
+                                   "Vicon X",
+                                   "Vicon Y",
+                                   "Vicon Z",
+                                   "IMU Acceleration X",
+                                   "IMU Acceleration Y",
+                                   "IMU Acceleration Z",
+                                   "IMU Gyroscope X",
+                                   "IMU Gyroscope Y",
+                                   "IMU Gyroscope Z",
+                                   "IMU Magnetometer X",
+                                   "IMU Magnetometer Y",
+                                   "IMU Magnetometer Z"};
+  RepoImuFile f;
+  for (size_t i = 2; i < lines.size(); ++i) {
+    if (Trim(lines[i].text).empty()) continue;
+    const std::vector<std::string> fields = SplitFields(lines[i].text, ';');
+    if (fields.size() < 14)
+      throw InputError(path,
+                       lines[i].number,
+                       "",
+                       "expected 14 fields (time, 4 Vicon, 3 each of acc, gyro, mag), got " +
+                           std::to_string(fields.size()));
+    double v[14];
+    // (the optical columns are not the IMU's and are not read: exports carry glitches there)
+    for (int c = 0; c < 14; ++c)
+      if (c == 0 || c > 4) v[c] = ParseNumber(fields[c], path, lines[i].number, kNames[c]);
+    f.line.push_back(lines[i].number);
+    f.t.push_back(v[0]);
+    f.acc.emplace_back(v[5], v[6], v[7]);
+    f.gyr.emplace_back(v[8], v[9], v[10]);
+    f.mag.emplace_back(v[11], v[12], v[13]);
+  }
+  return f;
+}
+
+}  // namespace
+
+Recording ReadRepoImuPair(const std::string& path1,
+                          const std::string& path2,
+                          const ImportOptions& o) {
+  const RepoImuFile a = ReadRepoImu(path1), b = ReadRepoImu(path2);
+  if (a.t.size() != b.t.size())
+    throw InputError(path2,
+                     0,
+                     "Time",
+                     "has " + std::to_string(b.t.size()) + " rows, " + path1 + " has " +
+                         std::to_string(a.t.size()) + ": the two files are paired row by row");
+  Recording r;
+  std::vector<int> sample_lines;
+  for (size_t i = 0; i < a.t.size(); ++i) {
+    if (std::abs(a.t[i] - b.t[i]) > 1e-9 * std::max(1.0, std::abs(a.t[i])))
+      throw InputError(path2,
+                       b.line[i],
+                       "Time",
+                       "differs from " + path1 + "'s on its line " + std::to_string(a.line[i]) +
+                           ": the two files must share the time column");
+    if (!r.t_s.empty() && a.t[i] == r.t_s.back() && o.drop_glitches) {
+      if (r.glitch_rows++ == 0) r.first_glitch_line = a.line[i];
+      continue;
+    }
+    if (!r.t_s.empty() && a.t[i] == r.t_s.back())
+      throw InputError(path1,
+                       a.line[i],
+                       "Time",
+                       "repeats the previous time stamp (the logger's repeat): drop such rows "
+                       "with --drop-glitches");
+    CheckTimeIncreases(
+        !r.t_s.empty(), r.t_s.empty() ? 0.0 : r.t_s.back(), a.t[i], path1, a.line[i], "Time");
+    r.t_s.push_back(a.t[i]);
+    sample_lines.push_back(a.line[i]);
+    r.w_S1.push_back(a.gyr[i]);
+    r.w_S2.push_back(b.gyr[i]);
+    r.acc_S1.push_back(a.acc[i]);
+    r.acc_S2.push_back(b.acc[i]);
+    r.mag_S1.push_back(a.mag[i]);
+    r.mag_S2.push_back(b.mag[i]);
+  }
+  CheckRecording(r, path1, sample_lines, a.line.empty() ? 0 : a.line.back());
+  return r;
+}
+
 Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
   for (const auto& entry : o.columns) {
     const std::string& name = entry.first;  // (clang 14 cannot capture a structured binding)
@@ -593,7 +717,7 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
 Recording ReadRecordingAs(FileFormat format,
                           const std::vector<std::string>& paths,
                           const ImportOptions& options) {
-  const size_t need = format == FileFormat::kXsens ? 2 : 1;
+  const size_t need = format == FileFormat::kXsens || format == FileFormat::kRepoImu ? 2 : 1;
   if (paths.size() != need)
     throw std::invalid_argument("format " + FileFormatName(format) + " needs " +
                                 std::to_string(need) +
@@ -606,6 +730,8 @@ Recording ReadRecordingAs(FileFormat format,
       return ReadOpenSimSto(paths[0], options);
     case FileFormat::kXsens:
       return ReadXsensPair(paths[0], paths[1], options);
+    case FileFormat::kRepoImu:
+      return ReadRepoImuPair(paths[0], paths[1], options);
     case FileFormat::kGeneric:
       return ReadGenericCsv(paths[0], options);
   }

@@ -8,6 +8,13 @@
 //     PacketCounter, SampleTimeFine (1e-4 s ticks), Acc_X.., Gyr_X.., Mag_X.., Quat_q0..q3
 //     (q_LS: sensor to the local ENU frame, w first); the two files are paired by PacketCounter
 //     (16-bit, unwrapped), else row by row.
+//   RepoIMU-style exports (Szczesna et al. 2016), one file per sensor: `;`-separated, a row of
+//     group names (Time, Vicon Orientation, IMU Acceleration, IMU Gyroscope, IMU Magnetometer),
+//     a row of units (s; W X Y Z; X Y Z ...), then t, the optical orientation (read, not used:
+//     its frame is not the IMU's), acc [m/s^2], gyro [rad/s], mag; the two files share the time
+//     column row by row. No IMU orientation: it is fused (6d, 9d). Repeated time stamps (the
+//     logger's repeats) are refused unless ImportOptions::drop_glitches drops them (counted in
+//     Recording::glitch_rows).
 //   generic CSVs: a column map from elbowcal's column names (t, gyr1_x, quat1_w, acc1_x, ...) to
 //     the file's (unmapped names are taken as they are), delimiter , ; or tab, with the
 //     quaternion order and kind and the earth frame converted on reading; without gyro columns
@@ -38,13 +45,13 @@ enum class QuatKind { kActive, kPassive };
 enum class EarthFrame { kEnu, kNwu, kNed, kYup };
 enum class GyroUnit { kRadPerS, kDegPerS };  // "rad/s", "deg/s"
 enum class AccUnit { kMPerS2, kG };          // "m/s2", "g" (standard gravity, 9.80665 m/s^2)
-enum class FileFormat { kElbowcal, kSto, kXsens, kGeneric };
+enum class FileFormat { kElbowcal, kSto, kXsens, kRepoImu, kGeneric };
 
 // Parse and print tables: each From* throws std::invalid_argument listing the accepted names.
 QuatOrder QuatOrderFromName(const std::string& name);    // wxyz, xyzw
 QuatKind QuatKindFromName(const std::string& name);      // active, passive
 EarthFrame EarthFrameFromName(const std::string& name);  // enu, nwu, ned, yup
-FileFormat FileFormatFromName(const std::string& name);  // elbowcal, sto, xsens, generic
+FileFormat FileFormatFromName(const std::string& name);  // elbowcal, sto, xsens, repoimu, generic
 GyroUnit GyroUnitFromName(const std::string& name);      // rad/s, deg/s
 AccUnit AccUnitFromName(const std::string& name);        // m/s2, g
 double RadPerSPer(GyroUnit unit);                        // rad/s per unit of the file
@@ -70,6 +77,9 @@ struct ImportOptions {
   double time_scale = 1.0;  // generic: seconds per unit of the time column (1e-3 for ms)
   GyroUnit gyro_unit = GyroUnit::kRadPerS;  // generic: the gyro columns' unit
   AccUnit acc_unit = AccUnit::kMPerS2;      // generic: the accelerometer columns' unit
+  // repoimu: a row whose time stamp repeats the previous one's is dropped (and counted) instead
+  // of refusing the file
+  bool drop_glitches = false;
 };
 
 // Angular rate in sensor coordinates from orientations: w_S(k) = Log(q(k-1)^-1 q(k+1)) /
@@ -84,9 +94,12 @@ Recording ReadOpenSimSto(const std::string& path, const ImportOptions& options =
 Recording ReadXsensPair(const std::string& path1,
                         const std::string& path2,
                         const ImportOptions& options = {});
+Recording ReadRepoImuPair(const std::string& path1,
+                          const std::string& path2,
+                          const ImportOptions& options = {});
 Recording ReadGenericCsv(const std::string& path, const ImportOptions& options);
 
-// One entry point: the format, and the files it needs (two for Xsens, one otherwise).
+// One entry point: the format, and the files it needs (two for Xsens and RepoIMU, one otherwise).
 Recording ReadRecordingAs(FileFormat format,
                           const std::vector<std::string>& paths,
                           const ImportOptions& options = {});

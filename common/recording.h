@@ -64,6 +64,10 @@ struct Recording {
   size_t dropped_rows = 0;
   int first_dropped_line = 0;
   std::string first_dropped_column;  // the first missing value's column in that row
+  // rows the reader dropped as glitches where asked to (ImportOptions::drop_glitches: a repeated
+  // time stamp), the first's line
+  size_t glitch_rows = 0;
+  int first_glitch_line = 0;
   bool HasReferenceAt(size_t k) const { return has_reference && !std::isnan(ref_fe_deg[k]); }
   size_t ReferenceMissing() const;  // samples without reference angles (0 without the columns)
 

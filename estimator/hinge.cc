@@ -274,6 +274,13 @@ void DiagnoseHinge(const ConstraintData& d, const std::vector<double>& delta_rad
       Eigen::JacobiSVD<Eigen::Matrix3d>(HingeMoment(d, delta_rad)).singularValues();
   const double R = sv(0) > 0 ? std::clamp(0.5 * (sv(1) + sv(2)) / sv(0), 1e-12, 1.0) : 1.0;
   r->angle_spread_deg = std::sqrt(-2 * std::log(R)) * kRadToDeg;
+  double mirror2 = 0;
+  for (size_t k = 0; k < n; ++k) {
+    const double c = std::cos(delta_rad[k] + kPi), s = std::sin(delta_rad[k] + kPi);
+    const double chord = (d.R_E1S1[k] * r->j1_S1 + RotZ(c, s, d.R_E2S2[k] * r->j1_S2)).norm();
+    mirror2 += std::pow(2 * std::asin(std::min(1.0, 0.5 * chord)), 2);
+  }
+  r->mirror_misfit_deg = std::sqrt(mirror2 / n) * kRadToDeg;
 }
 
 FixedAxesResidual PrepareHingeFixedAxes(const ConstraintData& d,

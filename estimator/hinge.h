@@ -47,7 +47,7 @@ struct HingeParams {
   double min_axis_tilt_deg = 15.0;
   // HingeResult::relative_singular_value below this: the axis in S1 and delta(t) are not
   // identifiable apart (about the angle in rad by which sensor 1's segment tilts)
-  double min_relative_singular_value = 0.05;
+  double min_relative_singular_value = 0.01;
   void Validate() const;  // throws std::invalid_argument naming the field ("hinge.FIELD")
 };
 
@@ -67,6 +67,10 @@ struct HingeResult {
   // window): small where the axis in S1 and the heading offset trade off, as when sensor 1's
   // segment does not tilt (still, or turning about the vertical only)
   double relative_singular_value = 0;
+  // the mirror answer's RMS misfit [deg]: the axis in S2 reversed and delta(t) turned by 180 deg,
+  // which fits as well wherever the axis is horizontal (a planar swing seen without a common
+  // heading: the two are told apart by the axis's vertical part only)
+  double mirror_misfit_deg = 0;
 };
 
 // Sum over samples of R1^T Rz(delta_k) R2 (the matrix M above).

@@ -1095,7 +1095,9 @@ PipelineResult RunHinge(const Screened& screened, const PipelineParams& params) 
   }
   std::vector<double> delta = HingeLineDelta(d, h);
   r.heading_model = "linear";
-  if (h.converged && params.heading_model != HeadingModel::kLinear) {
+  // (a line that misses by far more than the limit is no hinge: the smoother is not tried)
+  if (h.converged && params.heading_model != HeadingModel::kLinear &&
+      h.rms_misfit_deg <= 2 * params.hinge.max_misfit_deg) {
     HeadingSmootherParams smoother = params.smoother;
     smoother.carrying_std_deg = std::max(smoother.carrying_std_deg, 1.0);  // tells the branches
     for (int round = 0; round < params.smoother_axes_rounds; ++round) {
@@ -1108,6 +1110,23 @@ PipelineResult RunHinge(const Screened& screened, const PipelineParams& params) 
     r.heading_model = line ? "linear" : "smoother";
   }
   DiagnoseHinge(d, delta, &h);
+  // the mirror answer (hinge.h): taken where it fits better; where neither fits better on strong
+  // evidence (a horizontal axis), the data cannot tell the two hinge angles apart
+  bool mirror_ambiguous = false;
+  if (h.converged) {
+    HingeResult m = h;
+    m.j1_S2 = -h.j1_S2;
+    std::vector<double> mirror_delta = delta;
+    for (double& x : mirror_delta) x += kPi;
+    DiagnoseHinge(d, mirror_delta, &m);
+    if (m.cost < h.cost) {
+      std::swap(h, m);
+      std::swap(delta, mirror_delta);
+    }
+    const std::vector<double> e = HingeChords(d, h, delta), em = HingeChords(d, m, mirror_delta);
+    const std::vector<BicCandidate> mirror_first = {{&em, m.cost, 6.0}, {&e, h.cost, 6.0}};
+    mirror_ambiguous = SelectByBic(mirror_first, 0, params.strong_evidence_bic).chosen != 1;
+  }
   r.tracking_ms = c.solve_ms = MsSince(t0);
   c.converged = h.converged;
   c.iterations = h.iterations;
@@ -1119,6 +1138,21 @@ PipelineResult RunHinge(const Screened& screened, const PipelineParams& params) 
   c.j2_S2 = h.j1_S2;
   std::string reason;
   c.refusal = HingeVerdict(h, d, params, &reason);
+  if (c.refusal == Refusal::kNone && mirror_ambiguous) {
+    char buf[400];
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the hinge axis stays horizontal (%.1f deg from the vertical, RMS): its mirror "
+                  "answer, the axis in sensor 2 reversed and the heading offset turned by 180 deg, "
+                  "fits about as well (%.2f vs %.2f deg RMS), and the two give different hinge "
+                  "angles; orientations with a common heading (a magnetometer in a homogeneous "
+                  "field) tell them apart",
+                  h.axis_tilt_deg,
+                  h.mirror_misfit_deg,
+                  h.rms_misfit_deg);
+    reason = buf;
+    c.refusal = Refusal::kHeadingUnobservable;
+  }
   c.identifiable = c.refusal == Refusal::kNone || c.refusal == Refusal::kNotConverged;
   c.reason = reason;
   r.hinge = h;
@@ -1247,14 +1281,31 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
   const Screened screened = Screen(input, params);
   if (params.joint == JointModel::kHinge) return RunHinge(screened, params);
   PipelineResult elbow = RunElbow(screened, params, input.rate_hz());
-  if (params.joint == JointModel::kAuto && !elbow.calibration.usable() &&
-      HingeMayAnswer(elbow.calibration.refusal) && params.heading_model != HeadingModel::kPwl &&
-      params.heading_model != HeadingModel::kSpline) {
-    PipelineResult hinge = RunHinge(screened, params);
-    if (hinge.calibration.usable()) return hinge;
-    if (!hinge.calibration.reason.empty())
-      elbow.calibration.reason += "; as a hinge: " + hinge.calibration.reason;
+  if (params.joint == JointModel::kElbow || params.heading_model == HeadingModel::kPwl ||
+      params.heading_model == HeadingModel::kSpline)
+    return elbow;
+  // auto: a refused elbow answer of the degenerate kind, or a usable one whose two axes are both
+  // the hinge's (within kSameAxisDeg, the line's hinge fit): one hinge moves, and the elbow's
+  // other axis is free (the moving hinge's axis as j2 fits with any j1)
+  if (elbow.calibration.usable()) {
+    const ConstraintData d = PrepareConstraintData(elbow.screening.recording);
+    const HingeResult line = FitHingeLine(d, params.calibration, params.hinge);
+    constexpr double kSameAxisDeg = 20.0;
+    auto apart_deg = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+      return std::acos(std::min(1.0, std::abs(a.dot(b)))) * kRadToDeg;
+    };
+    if (!line.converged || line.rms_misfit_deg > params.hinge.max_misfit_deg ||
+        apart_deg(line.j1_S1, elbow.calibration.j1_S1) > kSameAxisDeg ||
+        apart_deg(line.j1_S2, elbow.calibration.j2_S2) > kSameAxisDeg)
+      return elbow;
+  } else if (!HingeMayAnswer(elbow.calibration.refusal)) {
+    return elbow;
   }
+  PipelineResult hinge = RunHinge(screened, params);
+  if (hinge.calibration.usable()) return hinge;
+  if (!elbow.calibration.usable() && hinge.calibration.refusal != Refusal::kNotAHinge &&
+      !hinge.calibration.reason.empty())
+    elbow.calibration.reason += "; as a hinge: " + hinge.calibration.reason;
   return elbow;
 }
 

@@ -309,6 +309,7 @@ PYBIND11_MODULE(_elbowcal, m) {
       .def_readwrite("heading_model", &CalibrateSettings::heading_model)
       .def_readwrite("gyro_heading", &CalibrateSettings::gyro_heading)
       .def_readwrite("gyro_lowpass", &CalibrateSettings::gyro_lowpass)
+      .def_readwrite("joint", &CalibrateSettings::joint)
       .def_readwrite("knots_s", &CalibrateSettings::knots_s)
       .def_readwrite("loss", &CalibrateSettings::loss)
       .def_readwrite("loss_scale_rad_s", &CalibrateSettings::loss_scale_rad_s)

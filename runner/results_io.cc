@@ -34,7 +34,8 @@ std::string PipelineResultToJson(const PipelineResult& r,
                   {"rms_rate_deg_s", JsonNumber(r.hinge.rms_rate_deg_s)},
                   {"angle_spread_deg", JsonNumber(r.hinge.angle_spread_deg)},
                   {"axis_tilt_deg", JsonNumber(r.hinge.axis_tilt_deg)},
-                  {"relative_singular_value", JsonNumber(r.hinge.relative_singular_value)}};
+                  {"relative_singular_value", JsonNumber(r.hinge.relative_singular_value)},
+                  {"mirror_misfit_deg", JsonNumber(r.hinge.mirror_misfit_deg)}};
   } else {
     j["j2"] = JsonVector(c.j2_S2);
   }
@@ -77,6 +78,7 @@ std::string PipelineResultToJson(const PipelineResult& r,
                     {"missing", g.missing}});
   j["time_gaps"] = gaps;
   j["dropped_rows"] = rec.dropped_rows;  // the reader's: rows with a missing IMU value
+  j["glitch_rows"] = rec.glitch_rows;    // rows dropped as glitches (--drop-glitches)
   j["heading_model"] = r.heading_model;
   // the heading the orientations turned by without their gyros, taken out before the model
   j["gyro_heading"] = !r.gyro_heading_rad.empty();

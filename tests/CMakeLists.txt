@@ -21,6 +21,7 @@ elbowcal_test(real_data_test elbowcal_runner)
 elbowcal_test(fusion_test elbowcal_sim elbowcal_fusion)
 elbowcal_test(formats_test elbowcal_sim elbowcal_estimator)
 elbowcal_test(gyro_lowpass_test elbowcal_runner)
+elbowcal_test(hinge_test elbowcal_runner)
 
 add_test(NAME cli_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:elbowcal>)
 add_test(NAME accuracy_gates COMMAND elbowcal gate ${PROJECT_SOURCE_DIR}/scenarios/gates.yaml)
@@ -49,3 +50,10 @@ set_tests_properties(slurm_test PROPERTIES LABELS slurm RUN_SERIAL TRUE TIMEOUT 
 # installed as a library and found by find_package (builds a small consumer: about 30 s)
 add_test(NAME install_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(install_test PROPERTIES TIMEOUT 600)
+# the hinge model on the RepoIMU pendulum (tools/pendulum.py --check: seg1-seg2 within 2 deg of
+# the optical hinge angle from 6d and 9d); label slow (15k samples a pair), not under sanitizers
+add_test(NAME realdata_hinge
+         COMMAND ${ELBOWCAL_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/pendulum.py --check
+                 --skip-code 77 --data ${ELBOWCAL_REALDATA_DIR} --elbowcal $<TARGET_FILE:elbowcal>)
+set_tests_properties(realdata_hinge PROPERTIES LABELS "realdata;slow" SKIP_RETURN_CODE 77
+                     TIMEOUT 300)

@@ -45,8 +45,9 @@ def read_recording(path, format=None, sensors=None, columns=None, quat_order="wx
 def _settings(solver="gn", window=4.0, step=0.25, heading_model="auto", knots=0.0, loss="none",
               loss_scale=0.05, carrying_range=None, max_axis_spread=5.0, despike=True,
               reference=True, fusion=None, zero_at=None, sensor2_lag=0.0, gyro_heading="auto",
-              gyro_lowpass="auto"):
+              gyro_lowpass="auto", joint="auto"):
     s = _elbowcal.CalibrateSettings()
+    s.joint = joint
     s.solver = solver
     s.window_s = float(window)
     s.step_s = float(step)
@@ -73,7 +74,8 @@ def calibrate(recording=None, **kwargs):
     gyr2, quat1, quat2 (and acc1, acc2, mag1, mag2, fe_deg, carrying_deg, ps_deg). Options, as
     the CLI's flags: solver ("gn", "ceres"), window, step [s], heading_model ("linear", "pwl",
     "spline", "smoother", "auto"), gyro_heading ("off", "on", "auto"), gyro_lowpass ("off",
-    "auto" or a cut-off in Hz: the constraint's gyros low-passed for soft mounts), knots [s], loss ("none", "huber", "cauchy"), loss_scale
+    "auto" or a cut-off in Hz: the constraint's gyros low-passed for soft mounts), joint ("elbow",
+    "hinge", "auto": the 1-DoF hinge model where only one hinge moves), knots [s], loss ("none", "huber", "cauchy"), loss_scale
     [rad/s], carrying_range ((min, max) deg), max_axis_spread [deg], despike, reference (use the
     reference angles), fusion ("file", "6d", "9d"), zero_at (the time [s] whose reference angles
     set the zero point; default the first sample), sensor2_lag (sensor 2's samples this much

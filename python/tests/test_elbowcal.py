@@ -276,3 +276,12 @@ def test_online_refuses_a_bad_sample_and_goes_on():
         if est["ready"]:
             assert np.isfinite(est["fe_deg"])
     assert est["ready"]
+
+
+def test_flexion_with_the_shoulder_moving_is_answered_as_a_hinge():
+    rec, truth = elbowcal.simulate({"motion": {"kind": "fe_shoulder", "duration_s": 20}})
+    res = elbowcal.calibrate(rec)
+    assert res["joint_model"] == "hinge"
+    assert "j2" not in res and len(res["j1_in_s2"]) == 3
+    elbow = elbowcal.calibrate(rec, joint="elbow")
+    assert elbow["identifiable"] is False
