@@ -298,7 +298,10 @@ Recording ReadUserRecording(const CalibrateOptions& given) {
        o.time_scale != defaults.time_scale))
     throw std::invalid_argument(
         "--gyro-unit, --acc-unit and --time-scale convert a generic CSV (--columns, --format "
-        "generic); elbowcal's CSV, .sto and Xsens exports have fixed units");
+        "generic); elbowcal's CSV, .sto, Xsens and RepoIMU exports have fixed units");
+  if (!o.sensors.empty() && format != FileFormat::kSto)
+    throw std::invalid_argument("--sensors names the two IMU columns of an OpenSim .sto; " +
+                                FileFormatName(format) + " files have one pair of sensors");
   if (o.drop_glitches && format != FileFormat::kRepoImu)
     throw std::invalid_argument(
         "--drop-glitches drops a RepoIMU export's repeated time stamps (--format repoimu); other "

@@ -140,6 +140,36 @@ check "compare of a hinge answer" grep -q "hinge error" "$dir/cmp.out"
 check "--joint hinge --online: exit 2, one line" test $? -eq 2 -a "$(wc -l < "$dir/err.txt")" -eq 1
 "$bin" calibrate "$dir/fs.csv" --joint knee --out "$dir/x.json" 2> /dev/null
 check "--joint knee: exit 2" test $? -eq 2
+"$bin" calibrate "$dir/fs.csv" --sensors a,b --out "$dir/x.json" 2> "$dir/err.txt"
+check "--sensors on elbowcal's CSV: exit 2 naming the option" test $? -eq 2
+check "--sensors on elbowcal's CSV: the message" grep -q "sensors names" "$dir/err.txt"
+"$bin" calibrate "$dir/fs.csv" --time-scale 0.001 --out "$dir/x.json" 2> /dev/null
+check "--time-scale on elbowcal's CSV: exit 2" test $? -eq 2
+
+# a RepoIMU pair (two files sharing the time column), with a repeated time stamp
+printf 'motion: {kind: random, duration_s: 15}\nsensors: {orientation: {source: fusion6d}}\n' > "$dir/raw.yaml"
+"$bin" simulate --scenario "$dir/raw.yaml" --out "$dir/raw.csv" --truth "$dir/raw.json" > /dev/null
+python3 - "$dir/raw.csv" "$dir/repo1.csv" "$dir/repo2.csv" <<'PY'
+import csv, sys
+rows = list(csv.DictReader(l for l in open(sys.argv[1]) if not l.startswith("#")))
+for n, path in ((1, sys.argv[2]), (2, sys.argv[3])):
+    with open(path, "w") as f:
+        f.write("Time;Vicon Orientation;;;;IMU Acceleration;;;IMU Gyroscope;;;IMU Magnetometer;;\n")
+        f.write("s;W;X;Y;Z;X;Y;Z;X;Y;Z;X;Y;Z\n")
+        for k, r in enumerate(rows[:1500]):
+            acc = [r[f"acc{n}_{a}"] for a in "xyz"]
+            gyr = [r[f"gyr{n}_{a}"] for a in "xyz"]
+            line = ";".join([r["t"], "1", "0", "0", "0"] + acc + gyr + ["0.2", "0", "-0.4"])
+            f.write(line + "\n")
+            if k == 700:
+                f.write(line + "\n")  # the logger's repeat
+PY
+"$bin" calibrate "$dir/repo1.csv" "$dir/repo2.csv" --format repoimu --fusion 6d --out "$dir/x.json" 2> "$dir/err.txt"
+check "repoimu: a repeated time stamp refused, naming --drop-glitches" grep -q "drop-glitches" "$dir/err.txt"
+"$bin" calibrate "$dir/repo1.csv" "$dir/repo2.csv" --format repoimu --fusion 6d --drop-glitches --out "$dir/repo.json" > "$dir/repo.out" 2>&1
+check "repoimu --drop-glitches: read, the row counted" \
+  python3 -c "import json,sys; assert json.load(open(sys.argv[1]))['glitch_rows']==1" "$dir/repo.json"
+check "repoimu --drop-glitches: said on stdout" grep -q "glitches      1 rows" "$dir/repo.out"
 
 # bad CSV: one line naming file, line and column
 sed '5s/^\([^,]*\),[^,]*,/\1,oops,/' "$dir/rec.csv" > "$dir/bad.csv"

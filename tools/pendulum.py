@@ -8,7 +8,8 @@ twist about the hinge axis that the Vicon rotations themselves show (the first p
 of the rotation vectors since the first sample). Rows whose Vicon quaternion is not a unit one,
 and reference samples more than 10 deg from the median of their 11 neighbours (marker glitches),
 carry no reference. Prints one table: verdict, joint model, stated axis spread, hinge angle error
-std at the better sign, and the reference's own range.
+std at the better sign (and 1.4826 times its median absolute deviation, which the reference's
+remaining glitches and the estimate's worst moments leave out), and the reference's own range.
 
 --check: exit 1 unless pair 1-2 is answered as a hinge within 2 deg error std from both sources.
 Exit 77 (skip) where DIR/pendulum does not exist.
@@ -84,7 +85,7 @@ def reference(path_a, path_b):
     return a[:, 0], th
 
 
-def error_std(angles_csv, t_ref, ref):
+def error_std(angles_csv, t_ref, ref, robust=False):
     with open(angles_csv) as f:
         rows = list(csv.DictReader(f))
     t = np.array([float(r["t"]) for r in rows])
@@ -94,7 +95,10 @@ def error_std(angles_csv, t_ref, ref):
     for sign in (1, -1):
         e = sign * fe - m
         e = e[~np.isnan(e)]
-        best = min(best, float(np.std(e)))
+        if robust:  # 1.4826 times the median absolute deviation: the std that outliers leave
+            best = min(best, 1.4826 * float(np.median(np.abs(e - np.median(e)))))
+        else:
+            best = min(best, float(np.std(e)))
     return best
 
 
@@ -112,8 +116,8 @@ def main():
         return args.skip_code
     failures = []
     print("| pair | source | verdict | joint model | stated axis SE [deg] | hinge angle error std "
-          "[deg] | reference range [deg] | time [s] |")
-    print("|---|---|---|---|---|---|---|---|")
+          "[deg] | robust std [deg] | reference range [deg] | time [s] |")
+    print("|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as work:
         for i, j in ((1, 2), (2, 3)):
             pa, pb = os.path.join(folder, NAME % i), os.path.join(folder, NAME % j)
@@ -133,12 +137,14 @@ def main():
                     model = res["joint_model"]
                     spread = max(res["axis_spread_deg"].values())
                     err = error_std(ang, t_ref, ref)
+                    robust = error_std(ang, t_ref, ref, robust=True)
                     print(f"| seg{i}-seg{j} | {source} | answered | {model} | {spread:.2f} | "
-                          f"{err:.2f} | {span[0]:.0f} to {span[1]:.0f} | {seconds:.2f} |")
+                          f"{err:.2f} | {robust:.2f} | {span[0]:.0f} to {span[1]:.0f} | "
+                          f"{seconds:.2f} |")
                     ok = model == "hinge" and err <= 2.0
                 else:
                     reason = run.stderr.strip().splitlines()[-1] if run.stderr else "?"
-                    print(f"| seg{i}-seg{j} | {source} | refused: {reason[:80]} | - | - | - | "
+                    print(f"| seg{i}-seg{j} | {source} | refused: {reason[:80]} | - | - | - | - | "
                           f"{span[0]:.0f} to {span[1]:.0f} | {seconds:.2f} |")
                     ok = False
                 if (i, j) == (1, 2) and not ok:

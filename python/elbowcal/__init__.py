@@ -42,28 +42,56 @@ def read_recording(path, format=None, sensors=None, columns=None, quat_order="wx
                                     quat_order, quat_kind, frame, float(time_scale))
 
 
+def _number(name, value):
+    """value as a float; ValueError naming the option for anything but a real number."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name}: expected a number, got {value!r}")
+    return float(value)
+
+
+def _flag(name, value):
+    """value as a bool; ValueError naming the option for anything but True or False."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name}: expected True or False, got {value!r}")
+    return bool(value)
+
+
+def _text(name, value):
+    if not isinstance(value, str):
+        raise ValueError(f"{name}: expected a string, got {value!r}")
+    return value
+
+
+def _integer(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name}: expected a whole number, got {value!r}")
+    return int(value)
+
+
 def _settings(solver="gn", window=4.0, step=0.25, heading_model="auto", knots=0.0, loss="none",
               loss_scale=0.05, carrying_range=None, max_axis_spread=5.0, despike=True,
               reference=True, fusion=None, zero_at=None, sensor2_lag=0.0, gyro_heading="auto",
               gyro_lowpass="auto", joint="auto"):
     s = _elbowcal.CalibrateSettings()
-    s.joint = joint
-    s.solver = solver
-    s.window_s = float(window)
-    s.step_s = float(step)
-    s.heading_model = heading_model
-    s.gyro_heading = gyro_heading
-    s.gyro_lowpass = str(gyro_lowpass)
-    s.knots_s = float(knots)
-    s.loss = loss
-    s.loss_scale_rad_s = float(loss_scale)
-    s.carrying_range = [float(x) for x in carrying_range] if carrying_range is not None else []
-    s.max_axis_spread_deg = float(max_axis_spread)
-    s.despike = bool(despike)
-    s.use_reference = bool(reference)
-    s.zero_at_s = float("nan") if zero_at is None else float(zero_at)
-    s.fusion = fusion or ""
-    s.sensor2_lag_s = float(sensor2_lag)
+    s.joint = _text("joint", joint)
+    s.solver = _text("solver", solver)
+    s.window_s = _number("window", window)
+    s.step_s = _number("step", step)
+    s.heading_model = _text("heading_model", heading_model)
+    s.gyro_heading = _text("gyro_heading", gyro_heading)
+    s.gyro_lowpass = (gyro_lowpass if isinstance(gyro_lowpass, str)
+                      else repr(_number("gyro_lowpass", gyro_lowpass)))
+    s.knots_s = _number("knots", knots)
+    s.loss = _text("loss", loss)
+    s.loss_scale_rad_s = _number("loss_scale", loss_scale)
+    s.carrying_range = ([_number("carrying_range", x) for x in carrying_range]
+                        if carrying_range is not None else [])
+    s.max_axis_spread_deg = _number("max_axis_spread", max_axis_spread)
+    s.despike = _flag("despike", despike)
+    s.use_reference = _flag("reference", reference)
+    s.zero_at_s = float("nan") if zero_at is None else _number("zero_at", zero_at)
+    s.fusion = "" if fusion is None else _text("fusion", fusion)
+    s.sensor2_lag_s = _number("sensor2_lag", sensor2_lag)
     return s
 
 
@@ -109,7 +137,7 @@ def simulate(scenario=None, seed=None):
         text = json.dumps(scenario)
     elif scenario is not None:
         path = str(scenario)
-    rec, truth_json = _elbowcal.simulate(path, text, None if seed is None else int(seed))
+    rec, truth_json = _elbowcal.simulate(path, text, None if seed is None else _integer("seed", seed))
     truth = json.loads(truth_json)
     for key, value in truth.items():
         if isinstance(value, list):
@@ -128,15 +156,24 @@ class OnlineCalibrator:
 
     def __init__(self, window_s=8.0, update_s=0.5, fusion="file", sample_time_s=0.0,
                  max_rate_hz=1000.0, **options):
-        self._impl = _elbowcal.OnlineCalibrator(float(window_s), float(update_s), fusion,
-                                                float(sample_time_s), float(max_rate_hz),
-                                                _settings(**options))
+        window_s, update_s = _number("window_s", window_s), _number("update_s", update_s)
+        sample_time_s = _number("sample_time_s", sample_time_s)
+        max_rate_hz = _number("max_rate_hz", max_rate_hz)
+        # (the window is buffered: at max_rate_hz a window of an hour holds 3.6 million samples)
+        if not 0 < window_s <= 3600:
+            raise ValueError(f"window_s: expected a window in (0, 3600] s, got {window_s!r}")
+        self._impl = _elbowcal.OnlineCalibrator(window_s, update_s, _text("fusion", fusion),
+                                                sample_time_s, max_rate_hz, _settings(**options))
 
     def push(self, t, gyr1, gyr2, quat1=None, quat2=None, acc1=None, acc2=None, mag1=None,
              mag2=None, fe_deg=None, carrying_deg=None, ps_deg=None):
         """One sample; returns the current estimate (see `estimate`)."""
-        arr = lambda a: None if a is None else np.asarray(a, dtype=float).ravel()
-        return self._impl.push(float(t), arr(gyr1), arr(gyr2), arr(quat1), arr(quat2), arr(acc1),
+        def arr(a):
+            try:
+                return None if a is None else np.asarray(a, dtype=float).ravel()
+            except (TypeError, ValueError):
+                raise ValueError(f"push: expected arrays of numbers, got {a!r}") from None
+        return self._impl.push(_number("t", t), arr(gyr1), arr(gyr2), arr(quat1), arr(quat2), arr(acc1),
                                arr(acc2), arr(mag1), arr(mag2), fe_deg, carrying_deg, ps_deg)
 
     @property

@@ -285,3 +285,16 @@ def test_flexion_with_the_shoulder_moving_is_answered_as_a_hinge():
     assert "j2" not in res and len(res["j1_in_s2"]) == 3
     elbow = elbowcal.calibrate(rec, joint="elbow")
     assert elbow["identifiable"] is False
+
+
+def test_option_types_are_checked(simulated):
+    rec = elbowcal.read_recording(simulated[1])
+    # ("no" despiked before: any non-empty string is true; 1.5 ran as seed 1)
+    for bad in ({"despike": "no"}, {"window": "4"}, {"reference": 1}, {"loss": 3},
+                {"max_axis_spread": None}):
+        with pytest.raises(ValueError, match=list(bad)[0]):
+            elbowcal.calibrate(rec, **bad)
+    with pytest.raises(ValueError, match="seed"):
+        elbowcal.simulate(None, seed=1.5)
+    with pytest.raises(ValueError, match="window_s"):
+        elbowcal.OnlineCalibrator(window_s=1e9)
