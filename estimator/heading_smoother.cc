@@ -165,41 +165,61 @@ void AddMoments(double a, double b, double g, std::array<double, 6>* m) {
   (*m)[5] += g * g;
 }
 
-// f: the moments' residuals (nullptr: the blocks' samples and times alone)
-Blocks MakeBlocks(const ConstraintData& d, const FixedAxesResidual* f, double block_s) {
+// f: the moments' residuals (nullptr: the blocks' samples and times alone). Blocks of block_s
+// seconds on a grid from the first sample; within a time gap of the recording at most max_empty
+// empty blocks are kept (the grid moves on to the next sample's block), so that the blocks are
+// bounded by the samples, not the gaps' length: max_empty is chosen so that the path search can
+// turn by a full circle across them anyway (MaxEmptyBlocks), and the smoother's transition over
+// the gap is exact whatever the number of blocks in it.
+Blocks MakeBlocks(const ConstraintData& d,
+                  const FixedAxesResidual* f,
+                  double block_s,
+                  size_t max_empty) {
   Blocks b;
   const size_t n = d.size();
-  const double t0 = d.t_rel_s.front();
-  const size_t nb = static_cast<size_t>(std::floor((d.t_rel_s.back() - t0) / block_s + 1e-9)) + 1;
-  b.begin.assign(nb + 1, n);
-  b.t.assign(nb, 0.0);
-  b.m.assign(nb, {0, 0, 0, 0, 0, 0});
-  b.mc.assign(nb, {0, 0, 0, 0, 0, 0});
-  b.gc.assign(nb, {0, 0, 0});
-  b.after_gap.assign(nb, 0);
+  double origin = d.t_rel_s.front();  // the grid's origin, moved on past skipped empty blocks
+  const double last = d.t_rel_s.back();
   size_t k = 0;
-  for (size_t i = 0; i < nb; ++i) {
-    b.begin[i] = k;
-    const double end = t0 + (i + 1) * block_s;
+  for (size_t i = 0;; ++i) {
+    const double end = origin + (i + 1) * block_s;
+    const bool final = std::floor((last - origin) / block_s + 1e-9) <= static_cast<double>(i);
+    b.begin.push_back(k);
+    b.m.push_back({0, 0, 0, 0, 0, 0});
+    b.mc.push_back({0, 0, 0, 0, 0, 0});
+    b.gc.push_back({0, 0, 0});
     double ts = 0;
     size_t count = 0;
-    for (; k < n && (d.t_rel_s[k] < end || i + 1 == nb); ++k, ++count) {
+    for (; k < n && (d.t_rel_s[k] < end || final); ++k, ++count) {
       ts += d.t_rel_s[k];
       if (!f) continue;
-      AddMoments(f->alpha[k], f->beta[k], f->gamma[k], &b.m[i]);
-      AddMoments(f->dot0[k], f->dotc[k], f->dots[k], &b.mc[i]);
-      b.gc[i][0] += f->dot0[k];
-      b.gc[i][1] += f->dotc[k];
-      b.gc[i][2] += f->dots[k];
+      AddMoments(f->alpha[k], f->beta[k], f->gamma[k], &b.m.back());
+      AddMoments(f->dot0[k], f->dotc[k], f->dots[k], &b.mc.back());
+      b.gc.back()[0] += f->dot0[k];
+      b.gc.back()[1] += f->dotc[k];
+      b.gc.back()[2] += f->dots[k];
     }
-    b.t[i] = count ? ts / count : t0 + (i + 0.5) * block_s;
+    b.t.push_back(count ? ts / count : origin + (i + 0.5) * block_s);
+    if (final) break;
+    // a gap: the empty blocks before the next sample's beyond max_empty are skipped
+    if (k < n) {
+      const double empty = std::floor((d.t_rel_s[k] - end) / block_s + 1e-9);
+      if (empty > static_cast<double>(max_empty))
+        origin += (empty - static_cast<double>(max_empty)) * block_s;
+    }
   }
-  b.begin[nb] = n;
+  const size_t nb = b.t.size();
+  b.begin.push_back(n);
+  b.after_gap.assign(nb, 0);
   for (size_t i = 1; i < nb; ++i) {
     const size_t k = b.begin[i];
     b.after_gap[i] = k > 0 && k < b.begin[i + 1] && d.t_rel_s[k] - d.t_rel_s[k - 1] > kLongTimeGapS;
   }
   return b;
+}
+
+// the empty blocks across which the path search turns by a full circle in smooth steps
+size_t MaxEmptyBlocks(const HeadingSmootherParams& p) {
+  return static_cast<size_t>(std::ceil(2 * kPi / PathTau(p))) + 1;
 }
 
 double BlockCost(const std::array<double, 6>& m, double c, double s) {
@@ -780,7 +800,7 @@ HeadingSmootherResult SmoothHeading(const ConstraintData& d,
     out.delta_rad.assign(n, start_delta.empty() ? 0.0 : start_delta.front());
     return out;
   }
-  const Blocks b = MakeBlocks(d, &f, p.block_s);
+  const Blocks b = MakeBlocks(d, &f, p.block_s, MaxEmptyBlocks(p));
   const size_t nb = b.size();
   // the residuals of smooth motion are correlated from sample to sample (inclination errors,
   // soft tissue): from the first path's residuals, the variance inflation (1 + rho) / (1 - rho)
@@ -1195,7 +1215,7 @@ double ProfileCost(const ConstraintData& d,
                    const HeadingSmootherParams& p) {
   p.Validate();
   if (d.size() < 2) return 0;
-  const Blocks b = MakeBlocks(d, &f, p.block_s);
+  const Blocks b = MakeBlocks(d, &f, p.block_s, MaxEmptyBlocks(p));
   const StateGrid grid(p.grid_states);
   double cost = 0;
   std::vector<double> costs(p.grid_states);
@@ -1221,7 +1241,7 @@ double RefineJointly(const ConstraintData& d,
   if (n < 2 || delta->size() != n) return std::numeric_limits<double>::quiet_NaN();
   p.Validate();
   SphericalAxis a1 = SphericalAxis::FromVector(*j1), a2 = SphericalAxis::FromVector(*j2);
-  const Blocks b = MakeBlocks(d, nullptr, p.block_s);
+  const Blocks b = MakeBlocks(d, nullptr, p.block_s, MaxEmptyBlocks(p));
   const size_t nb = b.size();
   const double sigma2 = std::max(sigma_rad_s * sigma_rad_s, 1e-300);
   const double carrying_var = std::pow(p.carrying_std_deg * kDegToRad, 2);
