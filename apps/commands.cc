@@ -302,10 +302,10 @@ Recording ReadUserRecording(const CalibrateOptions& given) {
   if (!o.sensors.empty() && format != FileFormat::kSto)
     throw std::invalid_argument("--sensors names the two IMU columns of an OpenSim .sto; " +
                                 FileFormatName(format) + " files have one pair of sensors");
-  if (o.drop_glitches && format != FileFormat::kRepoImu)
+  if (o.drop_glitches && format != FileFormat::kRepoImu && format != FileFormat::kGeneric)
     throw std::invalid_argument(
-        "--drop-glitches drops a RepoIMU export's repeated time stamps (--format repoimu); other "
-        "formats refuse them");
+        "--drop-glitches drops the glitch rows of a RepoIMU export or a generic CSV (repeated "
+        "time stamps, non-unit quaternions); elbowcal's CSV, .sto and Xsens exports refuse them");
   return ReadRecordingAs(format, o.recordings, io);
 }
 
@@ -485,9 +485,11 @@ int RunCalibrate() {
         r.screening.held_samples.front(),
         rec.t_s[r.screening.held_samples.front()]);
   if (rec.glitch_rows)
-    fmt::print("glitches      {} rows with a repeated time stamp dropped (the first on line {})\n",
-               rec.glitch_rows,
-               rec.first_glitch_line);
+    fmt::print(
+        "glitches      {} rows dropped (a repeated time stamp or a non-unit quaternion; the first "
+        "on line {})\n",
+        rec.glitch_rows,
+        rec.first_glitch_line);
   if (rec.dropped_rows)
     fmt::print(
         "dropped       {} rows with a missing IMU value (the first on line {}): lost samples, "
@@ -946,8 +948,9 @@ void RegisterCommands(CLI::App& app) {
       ->check(CLI::IsMember({"elbowcal", "sto", "xsens", "repoimu", "generic"}));
   cal->add_flag("--drop-glitches",
                 g_calibrate.drop_glitches,
-                "drop the rows of a RepoIMU export whose time stamp repeats the previous one's "
-                "(counted in result.json's glitch_rows) instead of refusing the file");
+                "drop the glitch rows of a RepoIMU export or a generic CSV (a time stamp "
+                "repeating the previous one's, a quaternion that is not a unit one), counted in "
+                "result.json's glitch_rows, instead of refusing the file");
   cal->add_option("--sensors",
                   g_calibrate.sensors,
                   ".sto: the IMU columns NAME1,NAME2 (default: the first two)")

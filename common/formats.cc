@@ -553,6 +553,19 @@ Recording ReadRepoImuPair(const std::string& path1,
   return r;
 }
 
+// A glitch of an optical or exported orientation file (ImportOptions::drop_glitches): a row
+// repeating the previous row's time stamp, or a quaternion that is not a unit one (a marker
+// lost: norms of 0.1 to 0.97 in public optical data). qa, qb: the row's quaternions, or null.
+bool IsGlitch(const Recording& r, double t, const double* qa, const double* qb) {
+  if (!r.t_s.empty() && t == r.t_s.back()) return true;
+  for (const double* q : {qa, qb}) {
+    if (!q) continue;
+    const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (!(std::abs(norm - 1) <= kQuatNormTolerance)) return true;
+  }
+  return false;
+}
+
 Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
   for (const auto& entry : o.columns) {
     const std::string& name = entry.first;  // (clang 14 cannot capture a structured binding)
@@ -668,6 +681,10 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
     if (has_mag) m1 = vec("mag1_x", "mag1_y", "mag1_z"), m2 = vec("mag2_x", "mag2_y", "mag2_z");
     if (row.lost()) {
       row.Drop(&r);
+      continue;
+    }
+    if (o.drop_glitches && IsGlitch(r, t, has_quat ? qa : nullptr, has_quat ? qb : nullptr)) {
+      if (r.glitch_rows++ == 0) r.first_glitch_line = ln;
       continue;
     }
     CheckTimeIncreases(

@@ -77,8 +77,9 @@ struct ImportOptions {
   double time_scale = 1.0;  // generic: seconds per unit of the time column (1e-3 for ms)
   GyroUnit gyro_unit = GyroUnit::kRadPerS;  // generic: the gyro columns' unit
   AccUnit acc_unit = AccUnit::kMPerS2;      // generic: the accelerometer columns' unit
-  // repoimu: a row whose time stamp repeats the previous one's is dropped (and counted) instead
-  // of refusing the file
+  // repoimu and generic: a row whose time stamp repeats the previous one's, and (generic) a row
+  // whose quaternion is not a unit one (beyond kQuatNormTolerance), is dropped and counted
+  // (Recording::glitch_rows) instead of refusing the file
   bool drop_glitches = false;
 };
 

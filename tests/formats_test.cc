@@ -2,6 +2,7 @@
 #include "common/formats.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -17,8 +18,11 @@
 namespace elbowcal {
 namespace {
 
+// a file name of this process's own (two test runs at once do not share it)
 std::string TempPath(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("elbowcal_formats_test_" + name)).string();
+  return (std::filesystem::temp_directory_path() /
+          ("elbowcal_formats_test_" + std::to_string(::getpid()) + "_" + name))
+      .string();
 }
 
 std::string ErrorOf(const std::function<void()>& f) {
@@ -327,6 +331,38 @@ TEST(FormatsTest, EveryReaderDropsTheSameLostRows) {
     EXPECT_EQ(g->first_dropped_line, 10);
     EXPECT_EQ(g->t_s[7], r.t_s[9]);  // rows 7 and 8 (lines 10, 11) dropped
   }
+}
+
+// Exported orientations with glitches: a repeated time stamp and a quaternion whose markers were
+// lost (norm 0.5). Refused by default, naming the line; dropped and counted where asked.
+TEST(FormatsTest, GlitchRowsAreRefusedOrDroppedAndCounted) {
+  const Simulation sim = Simulated();
+  const Recording& r = sim.recording;
+  const std::string path = TempPath("glitches.csv");
+  {
+    std::ofstream f(path);
+    f << "t,quat1_w,quat1_x,quat1_y,quat1_z,quat2_w,quat2_x,quat2_y,quat2_z\n";
+    f.precision(17);
+    for (size_t k = 0; k < r.size(); ++k) {
+      auto row = [&](double scale) {
+        f << r.t_s[k];
+        for (const Eigen::Quaterniond& q : {r.q_E1S1[k], r.q_E2S2[k]})
+          f << "," << scale * q.w() << "," << scale * q.x() << "," << scale * q.y() << ","
+            << scale * q.z();
+        f << "\n";
+      };
+      row(k == 200 ? 0.5 : 1.0);  // line 202: markers lost
+      if (k == 300) row(1.0);     // line 303: the time stamp repeated
+    }
+  }
+  ImportOptions o;
+  EXPECT_NE(ErrorOf([&] { ReadGenericCsv(path, o); }).find(":202:"), std::string::npos);
+  o.drop_glitches = true;
+  const Recording g = ReadGenericCsv(path, o);
+  EXPECT_EQ(g.glitch_rows, 2u);
+  EXPECT_EQ(g.first_glitch_line, 202);
+  EXPECT_EQ(g.size(), r.size() - 1);  // the repeat's first row kept, the lost sample gone
+  std::filesystem::remove(path);
 }
 
 TEST(FormatsTest, MotFileIsOpenSims) {
