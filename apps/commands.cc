@@ -447,6 +447,11 @@ int RunCalibrate() {
         c.axis_spread.max_deg(),
         c.axis_spread.time_deg,
         c.axis_spread.fe_deg);
+    fmt::print(
+        "angle         uncertainty {:.2f} deg (the axis's jackknife {:.2f} deg, with the "
+        "orientations' error the misfit shows)\n",
+        r.angle_uncertainty.fe_deg,
+        r.angle_se.fe_deg);
   } else {
     fmt::print("j1 (S1)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j1_S1.x(), c.j1_S1.y(), c.j1_S1.z());
     fmt::print("j2 (S2)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j2_S2.x(), c.j2_S2.y(), c.j2_S2.z());
@@ -458,6 +463,13 @@ int RunCalibrate() {
         c.axis_spread.time_deg,
         c.axis_spread.fe_deg,
         c.axis_spread.ps_deg);
+    fmt::print(
+        "angles        uncertainty FE {:.2f} deg, PS {:.2f} deg (the axes' jackknife {:.2f} / "
+        "{:.2f} deg, with the orientations' error the carrying angle shows)\n",
+        r.angle_uncertainty.fe_deg,
+        r.angle_uncertainty.ps_deg,
+        r.angle_se.fe_deg,
+        r.angle_se.ps_deg);
   }
   fmt::print(
       "heading       delta(t) = {:.3f} deg/s * (t - {:.2f} s) + {:.2f} deg over the recording\n",

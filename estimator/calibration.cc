@@ -626,7 +626,8 @@ AxisSpread AxisSpreadOf(const ConstraintData& d,
                         const std::vector<double>& delta,
                         const std::vector<double>& fe_deg,
                         const std::vector<double>& ps_deg,
-                        int clusters) {
+                        int clusters,
+                        std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>* fold_axes) {
   using Mat4 = Eigen::Matrix4d;
   using Vec4 = Eigen::Vector4d;
   const size_t n = d.size();
@@ -652,6 +653,8 @@ AxisSpread AxisSpreadOf(const ConstraintData& d,
     for (size_t i = 0; i < n; ++i) bin[order[i]] = static_cast<int>(i * clusters / n);
     return bin;
   };
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> folds, worst_folds;
+  double worst = -1;
   auto spread = [&](const std::vector<int>& bin) {
     std::vector<Mat4> H(clusters, Mat4::Zero());
     std::vector<Vec4> g(clusters, Vec4::Zero());
@@ -683,14 +686,43 @@ AxisSpread AxisSpreadOf(const ConstraintData& d,
       v2 += (d2[c] - m2).squaredNorm();
     }
     const double f = (clusters - 1.0) / clusters;  // the jackknife's variance factor
-    return std::sqrt(f * std::max(v1, v2)) * kRadToDeg;
+    const double se = std::sqrt(f * std::max(v1, v2)) * kRadToDeg;
+    if (fold_axes && se > worst) {
+      worst = se;
+      worst_folds.clear();
+      for (int c = 0; c < clusters; ++c)
+        worst_folds.emplace_back((ax.j1 + d1[c]).normalized(), (ax.j2 + d2[c]).normalized());
+    }
+    return se;
   };
   std::vector<int> block(n);
   for (size_t k = 0; k < n; ++k) block[k] = static_cast<int>(k * clusters / n);
   out.time_deg = spread(block);
   out.fe_deg = spread(quantile_bins(fe_deg));
   out.ps_deg = spread(quantile_bins(ps_deg));
+  if (fold_axes) *fold_axes = std::move(worst_folds);
   return out;
+}
+
+double AngleSpreadOf(const std::vector<double>& full,
+                     const std::vector<std::vector<double>>& fold) {
+  const size_t K = fold.size(), n = full.size();
+  if (K < 2 || n == 0) return 0;
+  // each fold's difference from the full series, its mean over the samples taken out
+  std::vector<std::vector<double>> diff(K, std::vector<double>(n));
+  for (size_t c = 0; c < K; ++c) {
+    double mean = 0;
+    for (size_t k = 0; k < n; ++k) mean += (diff[c][k] = Wrap180(fold[c][k] - full[k])) / n;
+    for (double& x : diff[c]) x -= mean;
+  }
+  double sum = 0;
+  for (size_t k = 0; k < n; ++k) {
+    double m = 0, v = 0;
+    for (size_t c = 0; c < K; ++c) m += diff[c][k] / K;
+    for (size_t c = 0; c < K; ++c) v += (diff[c][k] - m) * (diff[c][k] - m);
+    sum += (K - 1.0) / K * v;
+  }
+  return std::sqrt(sum / n);
 }
 
 CalibrationResult Calibrate(const Recording& rec, const CalibrationParams& options) {

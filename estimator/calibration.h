@@ -161,13 +161,23 @@ std::vector<LinearHeadingParams> GlobalStarts(const ConstraintData& data,
                                               const std::vector<double>& weights = {});
 
 // The jackknife spread of the axes; zero when there are fewer than 4 samples per cluster.
-AxisSpread AxisSpreadOf(const ConstraintData& data,
-                        const Eigen::Vector3d& j1_S1,
-                        const Eigen::Vector3d& j2_S2,
-                        const std::vector<double>& delta_rad,
-                        const std::vector<double>& fe_deg,
-                        const std::vector<double>& ps_deg,
-                        int clusters = 10);
+// fold_axes (optional): the axes with each cluster left out (unit vectors, j1 then j2), of the
+// clustering whose spread is the largest: what the angles' jackknife (AngleSpreadOf) uses.
+AxisSpread AxisSpreadOf(
+    const ConstraintData& data,
+    const Eigen::Vector3d& j1_S1,
+    const Eigen::Vector3d& j2_S2,
+    const std::vector<double>& delta_rad,
+    const std::vector<double>& fe_deg,
+    const std::vector<double>& ps_deg,
+    int clusters = 10,
+    std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>* fold_axes = nullptr);
+
+// The jackknife standard error of an angle series [deg] from its series with each cluster left
+// out (fold[c], computed with that fold's axes): per sample sqrt((K - 1) / K sum_c (x_c - mean)^2)
+// of the folds' differences from `full`, each fold's mean difference taken out first (the
+// angles' offsets are a matter of the zero point), as the RMS over the samples; 0 without folds.
+double AngleSpreadOf(const std::vector<double>& full, const std::vector<std::vector<double>>& fold);
 
 // Calibrates on the whole recording. Never throws for data it cannot support: the result says
 // so through converged / identifiable / reason.

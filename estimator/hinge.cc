@@ -343,7 +343,8 @@ std::vector<double> HingeAngleDeg(const ConstraintData& d,
 AxisSpread HingeAxisSpread(const ConstraintData& d,
                            const std::vector<double>& delta_rad,
                            const std::vector<double>& angle_deg,
-                           int clusters) {
+                           int clusters,
+                           std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>* fold_axes) {
   AxisSpread out;
   const size_t n = d.size();
   if (clusters < 2 || n < static_cast<size_t>(4 * clusters)) return out;
@@ -359,6 +360,7 @@ AxisSpread HingeAxisSpread(const ConstraintData& d,
   Eigen::Vector3d j1, j2;
   HingeAxesFor(M, &j1, &j2);
   // cluster[k]: by time, then by angle quantile
+  double worst = -1;
   auto spread_of = [&](const std::vector<int>& cluster) {
     std::vector<Eigen::Matrix3d> part(clusters, Eigen::Matrix3d::Zero());
     for (size_t k = 0; k < n; ++k) part[cluster[k]] += per[k];
@@ -373,7 +375,13 @@ AxisSpread HingeAxisSpread(const ConstraintData& d,
       e1.push_back(a1);
       e2.push_back(a2);
     }
-    return std::max(JackknifeSe(e1), JackknifeSe(e2)) * kRadToDeg;
+    const double se = std::max(JackknifeSe(e1), JackknifeSe(e2)) * kRadToDeg;
+    if (fold_axes && se > worst) {
+      worst = se;
+      fold_axes->clear();
+      for (int c = 0; c < clusters; ++c) fold_axes->emplace_back(e1[c], e2[c]);
+    }
+    return se;
   };
   std::vector<int> cluster(n);
   for (size_t k = 0; k < n; ++k) cluster[k] = static_cast<int>(k * clusters / n);

@@ -109,9 +109,13 @@ std::vector<double> HingeAngleDeg(const ConstraintData& d,
 // The jackknife spread of the axes (with delta(t) fixed; leaving a cluster out is exact: M less
 // the cluster's part): K time blocks (time_deg) and K quantile bins of the hinge angle (fe_deg);
 // ps_deg stays 0.
-AxisSpread HingeAxisSpread(const ConstraintData& d,
-                           const std::vector<double>& delta_rad,
-                           const std::vector<double>& angle_deg,
-                           int clusters = 10);
+// fold_axes (optional): the axes (in S1, in S2) with each cluster left out, of the clustering
+// whose spread is the largest (for the angle's jackknife, AngleSpreadOf).
+AxisSpread HingeAxisSpread(
+    const ConstraintData& d,
+    const std::vector<double>& delta_rad,
+    const std::vector<double>& angle_deg,
+    int clusters = 10,
+    std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>* fold_axes = nullptr);
 
 }  // namespace elbowcal

@@ -11,6 +11,7 @@
 #include <tuple>
 
 #include "common/rotation.h"
+#include "common/stats.h"
 #include "estimator/flexible_heading.h"
 #include "estimator/gyro_lowpass.h"
 #include "estimator/heading_smoother.h"
@@ -907,12 +908,30 @@ PipelineResult RunPipelineAt(const Screened& screened,
     RefuseAngles(Refusal::kReferenceMistake, why, &r);
     return r;
   }
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> folds;
   r.calibration.axis_spread = AxisSpreadOf(d,
                                            r.calibration.j1_S1,
                                            r.calibration.j2_S2,
                                            r.heading.delta_rad,
                                            r.angles.fe_deg,
-                                           r.angles.ps_deg);
+                                           r.angles.ps_deg,
+                                           10,
+                                           &folds);
+  {
+    // the angles with each fold's axes (their zero point as the answer's)
+    std::vector<std::vector<double>> fe(folds.size()), ps(folds.size());
+    for (size_t c = 0; c < folds.size(); ++c) {
+      const JointAngles a = ComputeJointAngles(
+          *src, folds[c].first, folds[c].second, r.heading.delta_rad, true, r.zero_index);
+      fe[c] = a.fe_deg;
+      ps[c] = a.ps_deg;
+    }
+    r.angle_se.fe_deg = AngleSpreadOf(r.angles.fe_deg, fe);
+    r.angle_se.ps_deg = AngleSpreadOf(r.angles.ps_deg, ps);
+    const double s = Summarize(r.angles.carrying_deg).std;
+    r.angle_uncertainty.fe_deg = std::hypot(r.angle_se.fe_deg, s);
+    r.angle_uncertainty.ps_deg = std::hypot(r.angle_se.ps_deg, s);
+  }
   const AxisSpread& spread = r.calibration.axis_spread;
   if (spread.max_deg() > params.calibration.max_axis_spread_deg) {
     const std::pair<const char*, double> parts[] = {
@@ -1196,7 +1215,20 @@ PipelineResult RunHinge(const Screened& screened, const PipelineParams& params) 
   r.angles.carrying_deg.assign(angle.size(), nan);
   r.angles.ps_deg.assign(angle.size(), nan);
   r.heading.delta_rad = delta;
-  c.axis_spread = HingeAxisSpread(d, delta, angle);
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> folds;
+  c.axis_spread = HingeAxisSpread(d, delta, angle, 10, &folds);
+  {
+    std::vector<std::vector<double>> fold_angles;
+    for (const auto& [a1, a2] : folds) {
+      // (each fold's sign as the answer's, which the reference may have flipped)
+      const double s = a1.dot(h.j1_S1) < 0 ? -1.0 : 1.0;
+      fold_angles.push_back(HingeAngleDeg(d, s * a1, s * a2, delta, r.zero_index));
+      if (r.angles.zeroed_from_reference)
+        for (double& x : fold_angles.back()) x += rec.ref_fe_deg[r.zero_index];
+    }
+    r.angle_se.fe_deg = AngleSpreadOf(angle, fold_angles);
+    r.angle_uncertainty.fe_deg = std::hypot(r.angle_se.fe_deg, h.rms_misfit_deg / std::sqrt(2.0));
+  }
   if (c.axis_spread.max_deg() > params.calibration.max_axis_spread_deg) {
     char buf[400];
     std::snprintf(buf,

@@ -123,6 +123,22 @@ struct PipelineResult {
   AxisSigns signs;
   size_t zero_index = 0;  // the sample t_r whose reference angles set the zero point
   JointAngles angles;     // empty unless calibration.usable()
+  // how well the data pin the angles: the jackknife standard error of the FE and PS series
+  // (AngleSpreadOf, with the axes of the axis spread's folds) [deg]. The part of the angles'
+  // error that the axes carry; the orientations' own errors add to it. For a hinge: fe_deg is
+  // the hinge angle's, ps_deg 0.
+  struct {
+    double fe_deg = 0, ps_deg = 0;
+  } angle_se;
+  // the angles' stated uncertainty [deg]: sqrt(angle_se^2 + s^2) with s the orientations' error
+  // the data show in the one angle that must be constant, the carrying angle's standard
+  // deviation over the recording (elbow), or the hinge's RMS misfit / sqrt 2 (the axis seen
+  // from the two sensors differs in two directions); taken as the same about the other axes.
+  // Measured: the true angle error std is 0.7 to 1.5 times it on simulated loose and soft mounts
+  // and on the real foam recordings (docs/verdicts.md).
+  struct {
+    double fe_deg = 0, ps_deg = 0;
+  } angle_uncertainty;
   double tracking_ms = 0;
   double angles_ms = 0;
 };

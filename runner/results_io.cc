@@ -63,6 +63,17 @@ std::string PipelineResultToJson(const PipelineResult& r,
   j["noise_floor_rad_s"] = JsonNumber(c.noise_floor_rad_s);
   j["relative_residual"] = JsonNumber(c.relative_residual);
   j["axis_spread_deg"] = AxisSpreadToJson(c.axis_spread);
+  // the angles' jackknife standard error (PipelineResult::angle_se)
+  // and the angles' stated uncertainty (PipelineResult::angle_uncertainty)
+  if (hinge) {
+    j["angle_se_deg"] = {{"hinge", JsonNumber(r.angle_se.fe_deg)}};
+    j["angle_uncertainty_deg"] = {{"hinge", JsonNumber(r.angle_uncertainty.fe_deg)}};
+  } else {
+    j["angle_se_deg"] = {{"fe", JsonNumber(r.angle_se.fe_deg)},
+                         {"ps", JsonNumber(r.angle_se.ps_deg)}};
+    j["angle_uncertainty_deg"] = {{"fe", JsonNumber(r.angle_uncertainty.fe_deg)},
+                                  {"ps", JsonNumber(r.angle_uncertainty.ps_deg)}};
+  }
   j["rate_mismatch"] = JsonArray(r.screening.rate_mismatch, 2);
   // each sensor's quaternions behind their gyro, aligned before the calibration [s]
   auto lag_s = [&](int i) {

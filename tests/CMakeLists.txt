@@ -23,6 +23,7 @@ elbowcal_test(formats_test elbowcal_sim elbowcal_estimator)
 elbowcal_test(gyro_lowpass_test elbowcal_runner)
 elbowcal_test(hinge_test elbowcal_runner)
 elbowcal_test(heading_smoother_test elbowcal_runner)
+elbowcal_test(pipeline_test elbowcal_runner)
 
 add_test(NAME cli_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:elbowcal>)
 add_test(NAME accuracy_gates COMMAND elbowcal gate ${PROJECT_SOURCE_DIR}/scenarios/gates.yaml)

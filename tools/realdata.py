@@ -106,8 +106,13 @@ def calibrate(binary, recording, source, work, extra=()):
     row["verdict"] = "answered"
     row["lowpass_hz"] = result.get("gyro_lowpass_hz", 0.0)
     row["spread_deg"] = max(result["axis_spread_deg"].values())
+    if result.get("joint_model", "elbow") != "elbow":
+        row["verdict"] = f"answered as a {result['joint_model']}"
+        return row, None
     row["carrying_deg"] = result["carrying_angle_deg"]
     row["j1"], row["j2"] = result["j1"], result["j2"]
+    row["unc_fe_deg"] = result["angle_uncertainty_deg"]["fe"]
+    row["unc_ps_deg"] = result["angle_uncertainty_deg"]["ps"]
     return row, read_table(angles)
 
 
@@ -170,8 +175,8 @@ def main():
     os.makedirs(args.out, exist_ok=True)
     problems, rows = [], []
     print("| recording | mount | source | verdict | low-pass [Hz] | stated axis SE [deg] | j1 / j2 to nominal [deg] "
-          "| FE / PS error std [deg] | carrying [deg] | time [s] |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "| FE / PS error std [deg] | stated FE / PS uncertainty [deg] | carrying [deg] | time [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as work:
         for entry in index:
             recording = os.path.join(args.data, entry["recording"])
@@ -187,7 +192,8 @@ def main():
                     row["ps_std_deg"] = error_std(angles["ps_deg"], reference["hinge2_deg"])
                     print(f"| {name} | {entry['mount']} | {source} | answered | {row['lowpass_hz']:.2f} "
                           f"| {row['spread_deg']:.2f} | {row['j1_err_deg']:.1f} / {row['j2_err_deg']:.1f} "
-                          f"| {row['fe_std_deg']:.2f} / {row['ps_std_deg']:.2f} | {row['carrying_deg']:.1f} "
+                          f"| {row['fe_std_deg']:.2f} / {row['ps_std_deg']:.2f} "
+                          f"| {row['unc_fe_deg']:.2f} / {row['unc_ps_deg']:.2f} | {row['carrying_deg']:.1f} "
                           f"| {row['seconds']:.2f} |")
                     if max(row["fe_std_deg"], row["ps_std_deg"]) > MAX_ANGLE_STD_DEG:
                         problems.append(f"{name} {source}: FE / PS error std above {MAX_ANGLE_STD_DEG} deg")
@@ -198,7 +204,7 @@ def main():
                         plot_fig2(angles, reference, f"{name} ({entry['mount']} mount), file quaternions", path)
                         row["figure"] = path
                 else:
-                    print(f"| {name} | {entry['mount']} | {source} | {row['verdict']} | | | | | | {row['seconds']:.2f} |")
+                    print(f"| {name} | {entry['mount']} | {source} | {row['verdict']} | | | | | | | {row['seconds']:.2f} |")
                     problems.append(f"{name} {source}: {row['verdict']}")
                 rows.append(row)
         human = os.path.join(args.data, "human_arm_lpms.csv")
@@ -210,7 +216,7 @@ def main():
                 row.update(recording="human_arm_lpms", mount="human arm")
                 rows.append(row)
                 if angles is None:
-                    print(f"| human_arm_lpms | human arm | {source} | {row['verdict']} | | | | | | {row['seconds']:.2f} |")
+                    print(f"| human_arm_lpms | human arm | {source} | {row['verdict']} | | | | | | | {row['seconds']:.2f} |")
                     if source == "file":
                         problems.append(f"human_arm_lpms file: {row['verdict']}")
                     continue
@@ -222,6 +228,7 @@ def main():
                              " (to the file's)")
                 print(f"| human_arm_lpms | human arm | {source} | answered | {row['lowpass_hz']:.2f} "
                       f"| {row['spread_deg']:.2f} | {agree or 'no nominal axes'} | no reference "
+                      f"| {row['unc_fe_deg']:.2f} / {row['unc_ps_deg']:.2f} "
                       f"| {row['carrying_deg']:.1f} | {row['seconds']:.2f} |")
         if args.options:
             print()
