@@ -614,6 +614,7 @@ bool LowpassMayHelp(Refusal refusal) {
     case Refusal::kNotConverged:
     case Refusal::kAxisSpread:
     case Refusal::kHeadingNotFollowed:
+    case Refusal::kAnglesUncertain:
       return true;
     default:
       return false;

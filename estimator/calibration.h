@@ -92,6 +92,7 @@ enum class Refusal {
   kReferenceMistake,      // the reference angles in radians, offset in time, or far off
   kAxisSpread,            // the jackknife axis spread above the limit
   kHeadingNotFollowed,    // delta(t) misses the heading turns the orientations make
+  kAnglesUncertain,       // the angles' stated uncertainty above the limit
   // the hinge model's (hinge.h)
   kNotAHinge,            // the axis seen from the two sensors differs by more than the limit
   kHingeNotTurning,      // the hinge angle hardly varies: its axis is not identifiable

@@ -744,6 +744,7 @@ void PipelineParams::Validate() const {
        "gyro_lowpass_grid_hz",
        "must hold positive, finite cut-offs [Hz]");
   need(max_heading_missed_deg > 0, "max_heading_missed_deg", "must be positive [deg]");
+  need(max_angle_uncertainty_deg > 0, "max_angle_uncertainty_deg", "must be positive [deg]");
   need(gyro_lowpass_try_above_spread_deg >= 0,
        "gyro_lowpass_try_above_spread_deg",
        "must not be negative [deg]");
@@ -966,6 +967,21 @@ PipelineResult RunPipelineAt(const Screened& screened,
       r.calibration.heading_missed_deg = missed * kRadToDeg;
       RefuseAngles(Refusal::kHeadingNotFollowed, buf, &r);
     }
+  }
+  if (const double u = !r.calibration.usable()
+                           ? 0.0
+                           : std::max(r.angle_uncertainty.fe_deg, r.angle_uncertainty.ps_deg);
+      u > params.max_angle_uncertainty_deg) {
+    char buf[400];
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the angles are not pinned: their stated uncertainty is %.1f deg (limit %.1f): "
+                  "the carrying angle varies by %.1f deg (std) over the recording, which no elbow "
+                  "does (a wrong answer, or orientations far off)",
+                  u,
+                  params.max_angle_uncertainty_deg,
+                  Summarize(r.angles.carrying_deg).std);
+    RefuseAngles(Refusal::kAnglesUncertain, buf, &r);
   }
   r.angles_ms = MsSince(t0);
   if (!r.gyro_heading_rad.empty() && !r.heading.delta_rad.empty()) {
@@ -1272,6 +1288,7 @@ bool HingeMayAnswer(Refusal refusal) {
     case Refusal::kIllConditioned:
     case Refusal::kNotConverged:
     case Refusal::kAxisSpread:
+    case Refusal::kAnglesUncertain:
       return true;
     default:
       return false;

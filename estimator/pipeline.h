@@ -70,6 +70,10 @@ struct PipelineParams {
   // when the heading model's delta(t) is further than this RMS from the orientations' own turns
   // beyond a line on each 20 s (the gyros' bias integrated) [deg]
   double max_heading_missed_deg = 5.0;
+  // refuse where the angles' stated uncertainty (PipelineResult::angle_uncertainty, FE or PS)
+  // is above this [deg]: the carrying angle then varies by tens of degrees, which no elbow does
+  // (human arms: about 10 deg of soft tissue)
+  double max_angle_uncertainty_deg = 20.0;
   // the joint model (options.h): kAuto (default) answers with the 2-DoF elbow where it is
   // identifiable, and with the hinge (hinge.h) where the elbow's answer is refused as degenerate
   // (parallel axes, one hinge not excited, ill-conditioned, not converged, or axes that depend on

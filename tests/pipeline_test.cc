@@ -21,9 +21,8 @@ TEST(PipelineTest, TheAnglesStatedUncertaintyIsOfTheErrorsSize) {
     const char* name;
     double loose_deg, bandwidth_hz, duration_s, rate_hz;
   };
-  for (const Case& c : {Case{"fixed", 0, 1, 30, 100},
-                        Case{"loose", 5, 1, 60, 40},
-                        Case{"soft", 3, 10, 60, 40}}) {
+  for (const Case& c :
+       {Case{"fixed", 0, 1, 30, 100}, Case{"loose", 5, 1, 60, 40}, Case{"soft", 3, 10, 60, 40}}) {
     for (uint64_t seed = 2; seed <= 4; ++seed) {
       Scenario sc = DefaultScenario();
       sc.seed = seed;

@@ -43,7 +43,9 @@ MAX_RIGID_AXIS_DEG = 5.0
 OPTION_SETS = [["--heading-model", m] for m in ("linear", "pwl", "spline", "smoother")] + \
     [["--loss", "huber"], ["--loss", "cauchy"], ["--loss", "cauchy", "--loss-scale", "1e-6"],
      ["--gyro-heading", "off"], ["--gyro-heading", "on"], ["--gyro-lowpass", "off"],
-     ["--solver", "ceres"]]
+     ["--solver", "ceres"],
+     # the orientations fused here with the gyros as recorded: on foam the degenerate answer
+     ["--fusion", "6d", "--gyro-lowpass", "off"]]
 
 
 def fail(msg):
@@ -241,7 +243,12 @@ def main():
                 reference = read_table(os.path.join(args.data, entry["reference"]))
                 name = entry["recording"].rsplit(".", 1)[0]
                 for options in OPTION_SETS:
-                    row, angles = calibrate(args.elbowcal, recording, "file", work, options)
+                    source, extra = "file", list(options)
+                    if "--fusion" in extra:  # (calibrate passes the source as --fusion)
+                        at = extra.index("--fusion")
+                        source = extra[at + 1]
+                        del extra[at:at + 2]
+                    row, angles = calibrate(args.elbowcal, recording, source, work, extra)
                     row.update(recording=name, options=" ".join(options))
                     rows.append(row)
                     if angles is None:
