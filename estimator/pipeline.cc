@@ -1325,8 +1325,29 @@ PipelineResult RunElbow(const Screened& screened, const PipelineParams& params, 
 
 }  // namespace
 
-PipelineResult RunPipeline(const Recording& input, const PipelineParams& params) {
-  params.Validate();
+namespace {
+
+// The rate of delta(t) per sample of a result: its delta(t)'s (central differences), or its
+// line's slope where only the line is known; empty where neither is.
+std::vector<double> HeadingRate(const PipelineResult& r, const Recording& rec) {
+  const size_t n = rec.size();
+  const std::vector<double>& delta = r.heading.delta_rad;
+  if (delta.size() == n && n >= 2) {
+    std::vector<double> rate(n);
+    for (size_t k = 0; k < n; ++k) {
+      const size_t a = k > 0 ? k - 1 : 0, b = std::min(k + 1, n - 1);
+      const double dt = rec.t_s[b] - rec.t_s[a];
+      // (across a long gap delta may step: no rate there)
+      rate[k] = dt > 0 && dt < 2 * kLongTimeGapS ? (delta[b] - delta[a]) / dt : 0.0;
+    }
+    return rate;
+  }
+  if (r.calibration.converged) return std::vector<double>(n, r.calibration.a_rad_s);
+  return {};
+}
+
+// the method once on a recording (RunPipeline less the rates-from-orientations iteration)
+PipelineResult RunOnce(const Recording& input, const PipelineParams& params) {
   const Screened screened = Screen(input, params);
   if (params.joint == JointModel::kHinge) return RunHinge(screened, params);
   PipelineResult elbow = RunElbow(screened, params, input.rate_hz());
@@ -1356,6 +1377,38 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
       !hinge.calibration.reason.empty())
     elbow.calibration.reason += "; as a hinge: " + hinge.calibration.reason;
   return elbow;
+}
+
+}  // namespace
+
+// Where the rates come from the orientations (a .sto, a generic CSV without gyros), each
+// sensor's rate carries its orientations' heading drift about the vertical: in E1 the relative
+// rate is the true one plus d delta / dt ez (the heading model's own derivative), which the
+// constraint would take for joint motion. It is taken out by a fixed point: sensor 2's rates get
+// d delta / dt R2^T ez from the previous answer's delta(t), until its line's slope settles
+// (kRateHeadingRounds at most).
+constexpr int kRateHeadingRounds = 4;
+constexpr double kRateHeadingSettledRadS = 1e-4;
+
+PipelineResult RunPipeline(const Recording& input, const PipelineParams& params) {
+  params.Validate();
+  PipelineResult r = RunOnce(input, params);
+  if (!input.rates_from_orientations) return r;
+  Recording rec = input;
+  for (int round = 0; round < kRateHeadingRounds; ++round) {
+    const std::vector<double> rate = HeadingRate(r, rec);
+    if (rate.empty()) break;
+    for (size_t k = 0; k < rec.size(); ++k)
+      rec.w_S2[k] =
+          input.w_S2[k] + rate[k] * (rec.q_E2S2[k].conjugate() * Eigen::Vector3d::UnitZ());
+    PipelineResult next = RunOnce(rec, params);
+    const bool settled =
+        next.calibration.converged && r.calibration.converged &&
+        std::abs(next.calibration.a_rad_s - r.calibration.a_rad_s) < kRateHeadingSettledRadS;
+    r = std::move(next);
+    if (settled) break;
+  }
+  return r;
 }
 
 BicChoice SelectByBic(const std::vector<BicCandidate>& c,

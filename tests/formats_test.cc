@@ -83,6 +83,29 @@ TEST(FormatsTest, StoOrientationsRoundTripAndRatesComeFromThem) {
   EXPECT_LT(AngleBetweenAxes(p.calibration.j2_S2, sim.truth.j2_S2, true) * kRadToDeg, 2.0);
 }
 
+// A .sto with the seed's 80 deg heading drift: the rates derived from the orientations carry the
+// drift's rate about the vertical, which the pipeline takes out (d delta / dt ez of its own
+// heading model), so that it calibrates as the same recording with its gyros does (the axes
+// within 1.5 deg of the gyros' answer; before, refused for an implausible carrying angle).
+TEST(FormatsTest, StoWithADriftingHeadingCalibratesAsWithItsGyros) {
+  const Simulation sim = Simulated("injected", true);
+  const std::string path = TempPath("drift.sto");
+  WriteSto(path, sim.recording);
+  const Recording r = ReadOpenSimSto(path);
+  ASSERT_TRUE(r.rates_from_orientations);
+  const PipelineResult gyros = RunPipeline(sim.recording);
+  const PipelineResult sto = RunPipeline(r);
+  ASSERT_TRUE(gyros.calibration.usable()) << gyros.calibration.reason;
+  ASSERT_TRUE(sto.calibration.usable()) << sto.calibration.reason;
+  EXPECT_LT(AngleBetweenAxes(sto.calibration.j1_S1, gyros.calibration.j1_S1, true) * kRadToDeg,
+            1.5);
+  EXPECT_LT(AngleBetweenAxes(sto.calibration.j2_S2, gyros.calibration.j2_S2, true) * kRadToDeg,
+            1.5);
+  EXPECT_LT(AngleBetweenAxes(sto.calibration.j1_S1, sim.truth.j1_S1, true) * kRadToDeg, 1.5);
+  EXPECT_LT(AngleBetweenAxes(sto.calibration.j2_S2, sim.truth.j2_S2, true) * kRadToDeg, 1.5);
+  std::filesystem::remove(path);
+}
+
 TEST(FormatsTest, RatesFromOrientationsAreExactForAConstantRate) {
   // q(t) = Exp(w t): central differences give w exactly
   const Eigen::Vector3d w(0.3, -1.2, 0.7);
