@@ -3,11 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
+#include <random>
 
 #include "common/rotation.h"
 #include "common/stats.h"
 #include "runner/trial.h"
 #include "sim/scenario.h"
+#include "test_scenarios.h"
 
 namespace elbowcal {
 namespace {
@@ -42,6 +45,137 @@ TEST(PipelineTest, TheAnglesStatedUncertaintyIsOfTheErrorsSize) {
       EXPECT_LT(t.result.angle_se.fe_deg, u.fe_deg);
     }
   }
+}
+
+// A loss scale far below the residuals' noise made every sample an outlier (Cauchy at 1e-6 rad/s:
+// axes 4.5 to 12 deg off on seeds 1, 2, 4); the scale is floored at 3x the gyro noise floor the
+// data show (measured: about 8e-3 rad/s here, axes within 0.8 deg)
+TEST(RobustLossTest, ATinyScaleIsFlooredAtTheNoise) {
+  constexpr double kAxisTolDeg = 1.0;
+  for (uint64_t seed : {1, 2, 4}) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    sc.estimator.loss = "cauchy";
+    sc.estimator.loss_scale_rad_s = 1e-6;
+    const TrialOutput t = RunTrial(sc);
+    ASSERT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+    EXPECT_GT(t.result.loss_scale_rad_s, 1e-3) << seed;
+    EXPECT_LT(std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg), kAxisTolDeg) << seed;
+  }
+}
+
+TEST(RobustLossTest, CauchyRecoversTheAxesDespiteGyroSpikes) {
+  // one 2 rad/s spike every two seconds per sensor ruins least squares; the robust loss (with
+  // a reweighted start scan) keeps the axes
+  int plain_ok = 0, robust_ok = 0;
+  const int n = 5;
+  for (uint64_t seed = 1; seed <= n; ++seed) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    sc.sensors.artifacts.spikes_per_s = 0.5;
+    sc.estimator.despike = false;  // the default Hampel filter would remove these spikes itself
+    sc.estimator.heading_model = "linear";  // the robust loss is the seed's calibration's
+    // the loss alone: the default gyro low-pass smears the spikes that the loss is to handle
+    // (with it, all five answer, axes 0.5 to 3.8 deg off within 2.4x of their stated spread)
+    sc.estimator.gyro_lowpass = "off";
+    const TrialOutput plain = RunTrial(sc);
+    sc.estimator.loss = "cauchy";
+    const TrialOutput robust = RunTrial(sc);
+    plain_ok += std::max(plain.metrics.axis1_err_deg, plain.metrics.axis2_err_deg) < 2.0;
+    robust_ok += std::max(robust.metrics.axis1_err_deg, robust.metrics.axis2_err_deg) < 2.0;
+  }
+  EXPECT_EQ(robust_ok, n);
+  EXPECT_LT(plain_ok, n);
+}
+
+TEST(RobustLossTest, GaussNewtonIrlsAndCeresLossAgree) {
+  Scenario sc = DefaultScenario();
+  sc.sensors.artifacts.spikes_per_s = 0.5;
+  const Simulation sim = Simulate(sc);
+  CalibrationParams gn, ce;
+  gn.loss = ce.loss = LossKind::kHuber;
+  ce.solver = Solver::kCeres;
+  const CalibrationResult a = Calibrate(sim.recording, gn), b = Calibrate(sim.recording, ce);
+  EXPECT_LT(AngleBetweenAxes(a.j1_S1, b.j1_S1, true), 1e-6);
+  EXPECT_LT(AngleBetweenAxes(a.j2_S2, b.j2_S2, true), 1e-6);
+}
+
+// PipelineParams' own fields are validated before any work, each bad value named; the members'
+// own Validate too. flexible_window_s = 0 made FlexibleStarts loop for ever under pwl and spline,
+// tracking.step_s = 0 TrackHeading.
+TEST(PipelineParamsTest, DefaultIsValidAndEachBadValueIsNamed) {
+  EXPECT_NO_THROW(PipelineParams{}.Validate());
+  const Recording rec = Simulate(DefaultScenario()).recording;
+  auto message = [&](auto change) {
+    PipelineParams p;
+    change(p);
+    try {
+      RunPipeline(rec, p);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  const std::pair<std::string, std::string> cases[] = {
+      {"pipeline.flexible_window_s", message([](PipelineParams& p) {
+         p.heading_model = HeadingModel::kPwl;
+         p.flexible_window_s = 0;
+       })},
+      {"pipeline.smoother_axes_rounds",
+       message([](PipelineParams& p) { p.smoother_axes_rounds = 0; })},
+      {"pipeline.smoother_window_s", message([](PipelineParams& p) { p.smoother_window_s = -8; })},
+      {"pipeline.smoother_start_windows",
+       message([](PipelineParams& p) { p.smoother_start_windows = -1; })},
+      {"pipeline.smoother_window_heading_grid",
+       message([](PipelineParams& p) { p.smoother_window_heading_grid = 0; })},
+      {"pipeline.pwl_knot_spacing_s",
+       message([](PipelineParams& p) { p.pwl_knot_spacing_s = std::nan(""); })},
+      {"pipeline.spline_knot_spacing_s",
+       message([](PipelineParams& p) { p.spline_knot_spacing_s = 0; })},
+      {"pipeline.strong_evidence_bic",
+       message([](PipelineParams& p) { p.strong_evidence_bic = -1; })},
+      {"pipeline.min_mean_jn2", message([](PipelineParams& p) { p.min_mean_jn2 = 2; })},
+      {"calibration.max_starts", message([](PipelineParams& p) { p.calibration.max_starts = 0; })},
+      {"heading smoother: block_s", message([](PipelineParams& p) { p.smoother.block_s = 0; })},
+      // (tracking.step_s = 0 made TrackHeading loop for ever too)
+      {"tracking.step_s", message([](PipelineParams& p) { p.tracking.step_s = 0; })},
+      {"flexible.smoothness", message([](PipelineParams& p) { p.flexible.smoothness = -1; })},
+  };
+  for (const auto& [field, what] : cases) EXPECT_EQ(what.rfind(field, 0), 0u) << what;
+}
+
+// when a flexible model wins, the result's a, b describe it (its least-squares line), not the
+// seed's line that preceded it; its singular values and rates are its own (DiagnoseTrack)
+TEST(PipelineResultTest, FlexibleWinnerHasItsOwnSummaryLine) {
+  Scenario sc = DefaultScenario();
+  sc.motion.speed = "slow";
+  sc.heading.preset.clear();
+  sc.heading.s2.kind = "sinusoid";
+  sc.heading.s2.amplitude_deg = 80;
+  sc.heading.s2.period_s = 20;
+  const Simulation sim = Simulate(sc);
+  PipelineParams p;
+  p.heading_model = HeadingModel::kPwl;
+  p.gyro_heading = GyroHeading::kOff;  // the heading model's own delta(t)
+  const PipelineResult r = RunPipeline(sim.recording, p);
+  ASSERT_EQ(r.heading_model, "pwl");
+  const ConstraintData d = PrepareConstraintData(sim.recording);
+  double st = 0, sd = 0, stt = 0, std_ = 0;
+  const size_t n = d.size();
+  for (size_t k = 0; k < n; ++k) {
+    st += d.t_rel_s[k];
+    sd += r.heading.delta_rad[k];
+    stt += d.t_rel_s[k] * d.t_rel_s[k];
+    std_ += d.t_rel_s[k] * r.heading.delta_rad[k];
+  }
+  const double a = (n * std_ - st * sd) / (n * stt - st * st);
+  EXPECT_NEAR(r.calibration.a_rad_s, a, 1e-9);
+  EXPECT_NEAR(WrapPi(r.calibration.b_rad - (sd - a * st) / n), 0.0, 1e-9);
+  // the seed's line of the same recording is a different line
+  PipelineParams lin;
+  lin.heading_model = HeadingModel::kLinear;
+  lin.gyro_heading = GyroHeading::kOff;
+  EXPECT_GT(std::abs(RunPipeline(sim.recording, lin).calibration.a_rad_s - a), 1e-3);
 }
 
 }  // namespace

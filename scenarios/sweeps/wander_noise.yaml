@@ -1,7 +1,7 @@
 # Where a wandering heading stops being as good as a drift: the heading_wander recordings (66 s of
 # random motion at 40 Hz, 9D-like band-limited random headings) with sensor 2's range 0 (no wander)
 # or 120 deg, at gyro white noise from Xsens MTw class (1.75e-4 rad/s/sqrt(Hz)) to a poor MEMS
-# (3e-3). The independent generator of tests/real_data_test.cc has about 1.1e-3. With the gyro
+# (3e-3). The independent generator of tests/verdict_test.cc has about 1.1e-3. With the gyro
 # heading taken out (auto, the default) the gyros' noise integrated is what is left of the wander.
 name: wander_noise
 base: ../default.yaml

@@ -1,0 +1,353 @@
+// The online calibrator: a sliding window with warm starts, per-sample checks, its verdicts.
+#include "estimator/online.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <random>
+
+#include "common/rotation.h"
+#include "estimator/pipeline.h"
+#include "runner/trial.h"
+#include "test_scenarios.h"
+
+namespace elbowcal {
+namespace {
+
+TEST(OnlineTest, ConvergesToTheOfflineSolutionInConstantMemory) {
+  for (const char* kind : {"pick_and_place", "random"}) {
+    Scenario sc = DefaultScenario();
+    sc.motion.kind = kind;
+    sc.motion.duration_s = 30;
+    const Simulation sim = Simulate(sc);
+    const CalibrationResult offline = Calibrate(sim.recording);
+    ASSERT_TRUE(offline.usable());
+    OnlineParams p;
+    const OnlineRun run = RunOnline(sim.recording, p, offline.j1_S1, offline.j2_S2);
+    // converged once and stayed: the first refit after min_duration_s is already within 2 deg
+    ASSERT_FALSE(std::isnan(run.convergence_s)) << kind;
+    EXPECT_LE(run.convergence_s, p.calibration.min_duration_s + 2 * p.update_s) << kind;
+    const OnlineEstimate& last = run.estimates.back();
+    EXPECT_TRUE(last.ready);
+    // an 8 s window sees less motion than the whole recording: within 2 deg of the truth
+    constexpr double kOnlineAxisTolDeg = 2.0;
+    EXPECT_LT(AngleBetweenAxes(last.j1_S1, sim.truth.j1_S1, true) * kRadToDeg, kOnlineAxisTolDeg)
+        << kind;
+    EXPECT_LT(AngleBetweenAxes(last.j2_S2, sim.truth.j2_S2, true) * kRadToDeg, kOnlineAxisTolDeg)
+        << kind;
+    // delta follows the injected drift (modulo 360 deg)
+    const size_t k = sim.recording.size() - 1;
+    EXPECT_LT(std::abs(Wrap180(last.delta_rad * kRadToDeg - sim.truth.delta_deg[k])), 3.0) << kind;
+    // signs stay continuous from refit to refit
+    for (size_t i = 1; i < run.estimates.size(); ++i) {
+      if (!run.estimates[i - 1].ready || !run.estimates[i].ready) continue;
+      ASSERT_GT(run.estimates[i].j1_S1.dot(run.estimates[i - 1].j1_S1), 0.9) << i;
+    }
+  }
+}
+
+// with reference angles the online angles carry the offline zero point and signs (eqs. 14, 15):
+// after convergence they agree with the truth, not just up to an arbitrary offset
+TEST(OnlineTest, UsesTheReferenceAnglesForSignsAndZeroPoint) {
+  constexpr double kAngleTolDeg = 2.0;
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    sc.motion.kind = "drinking";  // the anatomical sign rule fails on drinking (README)
+    sc.motion.duration_s = 30;
+    const Simulation sim = Simulate(sc);
+    const CalibrationResult offline = Calibrate(sim.recording);
+    const OnlineRun run = RunOnline(sim.recording, OnlineParams{}, offline.j1_S1, offline.j2_S2);
+    double fe2 = 0, ps2 = 0;
+    size_t n = 0;
+    for (size_t k = sim.recording.size() / 2; k < sim.recording.size(); ++k) {
+      const OnlineEstimate& e = run.estimates[k];
+      ASSERT_TRUE(e.ready && e.zeroed_from_reference) << "seed " << seed << " sample " << k;
+      fe2 += std::pow(Wrap180(e.fe_deg - sim.truth.fe_deg[k]), 2);
+      ps2 += std::pow(Wrap180(e.ps_deg - sim.truth.ps_deg[k]), 2);
+      ++n;
+    }
+    EXPECT_LT(std::sqrt(fe2 / n), kAngleTolDeg) << "seed " << seed;
+    EXPECT_LT(std::sqrt(ps2 / n), kAngleTolDeg) << "seed " << seed;
+    // without them: the neutral pose, an arbitrary zero point
+    Recording bare = sim.recording;
+    bare.has_reference = false;
+    const OnlineRun b = RunOnline(bare, OnlineParams{}, offline.j1_S1, offline.j2_S2);
+    EXPECT_FALSE(b.estimates.back().zeroed_from_reference);
+  }
+}
+
+// A 9D-like wandering heading (120 deg range, which the gyros do not see) defeats the window's
+// line: without the gyro heading the last window is refused and the angles are lost; with it
+// (the default) the online estimate follows the truth (measured on three seeds: axes 0.04 to
+// 0.57 deg off at the end, FE 0.42 to 0.47 deg RMS and delta 0.26 to 0.48 deg RMS over the second
+// half, against FE 46 to 73 deg without it)
+TEST(OnlineTest, GyroHeadingTakesOutAWanderingHeading) {
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    sc.motion.kind = "random";
+    sc.motion.duration_s = 40;
+    sc.motion.rate_hz = 40;
+    sc.heading.preset = "";
+    sc.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
+    const Simulation sim = Simulate(sc);
+    const Truth& t = sim.truth;
+    OnlineParams off;
+    off.gyro_heading = false;
+    const OnlineRun without = RunOnline(sim.recording, off, t.j1_S1, t.j2_S2);
+    const OnlineRun with = RunOnline(sim.recording, OnlineParams{}, t.j1_S1, t.j2_S2);
+    const OnlineEstimate& last = with.estimates.back();
+    ASSERT_TRUE(last.ready) << "seed " << seed;
+    EXPECT_LT(AngleBetweenAxes(last.j1_S1, t.j1_S1, true) * kRadToDeg, 1.0) << "seed " << seed;
+    EXPECT_LT(AngleBetweenAxes(last.j2_S2, t.j2_S2, true) * kRadToDeg, 1.0) << "seed " << seed;
+    auto rms_second_half = [&](const OnlineRun& run, bool delta) {
+      double e2 = 0;
+      size_t n = 0;
+      for (size_t k = sim.recording.size() / 2; k < sim.recording.size(); ++k, ++n) {
+        const OnlineEstimate& e = run.estimates[k];
+        const double err =
+            delta ? e.delta_rad * kRadToDeg - t.delta_deg[k] : e.fe_deg - t.fe_deg[k];
+        e2 += std::pow(Wrap180(err), 2);
+      }
+      return std::sqrt(e2 / n);
+    };
+    EXPECT_LT(rms_second_half(with, false), 1.5) << "seed " << seed;
+    EXPECT_LT(rms_second_half(with, true), 1.5) << "seed " << seed;
+    EXPECT_GT(rms_second_half(without, false), 3 * rms_second_half(with, false)) << "seed " << seed;
+  }
+}
+
+// exchanged sensors (the forearm's signals as sensor 1's) fit the constraint as well as the right
+// ones; the window's reference angles tell, as offline (ScreeningTest.ExchangedSensorsAreNamed):
+// not ready. Before this check the last estimate was ready, its FE angle 37 deg RMS off.
+TEST(OnlineTest, ExchangedSensorsAreNotReady) {
+  for (uint64_t seed : {1, 2}) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    Recording rec = Simulate(sc).recording;
+    const CalibrationResult offline = Calibrate(rec);
+    const OnlineEstimate right =
+        RunOnline(rec, OnlineParams{}, offline.j1_S1, offline.j2_S2).estimates.back();
+    EXPECT_TRUE(right.ready) << "seed " << seed;
+    EXPECT_FALSE(right.sensors_exchanged) << "seed " << seed;
+    std::swap(rec.w_S1, rec.w_S2);
+    std::swap(rec.q_E1S1, rec.q_E2S2);
+    const OnlineRun run = RunOnline(rec, OnlineParams{}, offline.j2_S2, offline.j1_S1);
+    size_t ready = 0;
+    for (const OnlineEstimate& e : run.estimates) ready += e.ready;
+    EXPECT_EQ(ready, 0u) << "seed " << seed;
+    EXPECT_TRUE(run.estimates.back().sensors_exchanged) << "seed " << seed;
+  }
+}
+
+// the reference angles' other mistakes, as offline (ScreeningTest.ReferenceAnglesInRadiansAreNamed,
+// ScreeningTest.ReferenceFarFromTheAnglesIsRefused): in radians, or 0.5 s ahead of the IMUs (an
+// optical system's clock). Before, the online estimate was ready with every angle off by the
+// zero point's error; now no window is ready, and the reason names the mistake.
+TEST(OnlineTest, ReferenceMistakesAreNotReady) {
+  const Recording rec = Simulate(DefaultScenario()).recording;
+  const CalibrationResult offline = Calibrate(rec);
+  Recording radians = rec, ahead = rec;
+  for (size_t k = 0; k < rec.size(); ++k) {
+    radians.ref_fe_deg[k] *= kDegToRad;
+    radians.ref_carrying_deg[k] *= kDegToRad;
+    radians.ref_ps_deg[k] *= kDegToRad;
+  }
+  const size_t shift = std::lround(0.5 * rec.rate_hz());
+  for (size_t k = 0; k < rec.size(); ++k) {
+    const size_t j = std::min(rec.size() - 1, k + shift);
+    ahead.ref_fe_deg[k] = rec.ref_fe_deg[j];
+    ahead.ref_carrying_deg[k] = rec.ref_carrying_deg[j];
+    ahead.ref_ps_deg[k] = rec.ref_ps_deg[j];
+  }
+  const OnlineRun right = RunOnline(rec, OnlineParams{}, offline.j1_S1, offline.j2_S2);
+  EXPECT_TRUE(right.estimates.back().ready);
+  EXPECT_FALSE(right.estimates.back().reference_mistake);
+  EXPECT_EQ(right.reference_reason, "");
+  const struct {
+    const Recording* rec;
+    const char* reason;
+  } cases[] = {{&radians, "look like radians"}, {&ahead, "0.50 s earlier"}};
+  for (const auto& c : cases) {
+    const OnlineRun run = RunOnline(*c.rec, OnlineParams{}, offline.j1_S1, offline.j2_S2);
+    size_t ready = 0;
+    for (const OnlineEstimate& e : run.estimates) ready += e.ready;
+    EXPECT_EQ(ready, 0u) << c.reason;
+    EXPECT_TRUE(run.estimates.back().reference_mistake) << c.reason;
+    EXPECT_FALSE(run.estimates.back().sensors_exchanged) << c.reason;
+    EXPECT_NE(run.reference_reason.find(c.reason), std::string::npos) << run.reference_reason;
+  }
+}
+
+// the offline verdict's axis spread on each window: rigid mounts are ready with a spread of a few
+// tenths of a degree; a loose mount (2 deg RMS, seed 2: its windows pass the other checks) is not
+// ready where its axes spread beyond a limit of 3 deg, and no ready estimate has a spread above it
+TEST(OnlineTest, AxisSpreadIsPartOfTheVerdict) {
+  constexpr double kLimitDeg = 3.0;  // (the default is 5: this loose mount's windows spread 3 to 5)
+  auto run = [](double loose_deg) {
+    Scenario sc = DefaultScenario();
+    sc.seed = 2;
+    sc.motion.kind = "random";
+    sc.motion.duration_s = 30;
+    sc.heading.preset = "";
+    sc.mounting.s2.loose_deg = loose_deg;
+    const Simulation sim = Simulate(sc);
+    OnlineParams params;
+    params.calibration.max_axis_spread_deg = kLimitDeg;
+    return RunOnline(sim.recording, params, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitY());
+  };
+  const OnlineRun rigid = run(0);
+  EXPECT_TRUE(rigid.estimates.back().ready);
+  EXPECT_LT(rigid.estimates.back().axis_spread.max_deg(), 1.0);
+  const OnlineRun loose = run(2);
+  const double limit = kLimitDeg;
+  int refused_by_spread = 0;
+  for (const OnlineEstimate& e : loose.estimates) {
+    if (e.ready) {
+      EXPECT_LE(e.axis_spread.max_deg(), limit);
+    }
+    if (e.updated && !e.identifiable && e.axis_spread.max_deg() > limit) ++refused_by_spread;
+  }
+  EXPECT_GT(refused_by_spread, 0);
+  EXPECT_FALSE(loose.estimates.back().ready);
+}
+
+// A sample the offline reader would refuse is refused per sample, naming it, and leaves the
+// calibrator as it was (before: one NaN gyro sample made fe_deg NaN for the rest of the stream
+// while ready was true; non-unit quaternions and time going back were taken silently)
+TEST(OnlineTest, BadSamplesAreRefusedAndLeaveNoTrace) {
+  const Simulation sim = Simulate(DefaultScenario());
+  const Recording& rec = sim.recording;
+  auto sample = [&](size_t k) {
+    OnlineSample s;
+    s.t_s = rec.t_s[k];
+    s.w_S1 = rec.w_S1[k];
+    s.w_S2 = rec.w_S2[k];
+    s.q_E1S1 = rec.q_E1S1[k];
+    s.q_E2S2 = rec.q_E2S2[k];
+    return s;
+  };
+  OnlineCalibrator clean, dirty;
+  const size_t bad_at = rec.size() / 2;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<std::pair<std::string, std::function<void(OnlineSample*)>>> faults = {
+      {"gyr1 [rad/s] is not finite", [&](OnlineSample* s) { s->w_S1.x() = nan; }},
+      {"gyr2 [rad/s] is out of range", [](OnlineSample* s) { s->w_S2.y() = 1e308; }},
+      {"quat1 is not finite", [&](OnlineSample* s) { s->q_E1S1.w() = nan; }},
+      {"quat2 is not a unit quaternion", [](OnlineSample* s) { s->q_E2S2.coeffs() *= 0.5; }},
+      {"t must increase", [](OnlineSample* s) { s->t_s -= 1.0; }},
+      {"t is not finite", [](OnlineSample* s) { s->t_s = INFINITY; }},
+  };
+  OnlineEstimate last_clean, last_dirty;
+  for (size_t k = 0; k < rec.size(); ++k) {
+    last_clean = clean.Push(sample(k));
+    if (k == bad_at) {
+      for (const auto& [message, fault] : faults) {
+        OnlineSample s = sample(k + 1);
+        fault(&s);
+        try {
+          dirty.Push(s);
+          ADD_FAILURE() << "accepted: " << message;
+        } catch (const std::invalid_argument& e) {
+          EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+          EXPECT_NE(std::string(e.what()).find("online sample " + std::to_string(k)),
+                    std::string::npos)
+              << e.what();
+        }
+      }
+    }
+    last_dirty = dirty.Push(sample(k));
+    if (last_dirty.ready) {
+      ASSERT_TRUE(std::isfinite(last_dirty.fe_deg)) << k;
+    }
+  }
+  // the refused samples left nothing: the same estimate as the clean stream's, bit for bit
+  EXPECT_TRUE(last_dirty.ready);
+  EXPECT_EQ(last_dirty.fe_deg, last_clean.fe_deg);
+  EXPECT_EQ(last_dirty.j1_S1, last_clean.j1_S1);
+}
+
+// a bad option is named when the calibrator is made, not at its first refit mid-stream
+TEST(OnlineTest, BadOptionsAreNamedAtConstruction) {
+  auto message = [](auto change) {
+    OnlineParams p;
+    change(p);
+    try {
+      OnlineCalibrator calibrator(p);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_EQ(message([](OnlineParams& p) { p.window_s = 0; }).rfind("online.window_s", 0), 0u);
+  EXPECT_EQ(message([](OnlineParams& p) {
+              p.calibration.max_starts = 0;
+            }).rfind("calibration.max_starts", 0),
+            0u);
+}
+
+TEST(OnlineTest, ResetEqualsAFreshInstance) {
+  const Simulation sim = Simulate(DefaultScenario());
+  const Recording& r = sim.recording;
+  OnlineCalibrator used, fresh;
+  for (size_t k = 0; k < r.size(); ++k)
+    used.Push({r.t_s[k], r.w_S1[k], r.w_S2[k], r.q_E1S1[k], r.q_E2S2[k]});
+  used.Reset();
+  EXPECT_EQ(used.buffered(), 0u);
+  EXPECT_EQ(used.updates(), 0);
+  for (size_t k = 0; k < r.size(); ++k) {
+    const OnlineSample s{r.t_s[k], r.w_S1[k], r.w_S2[k], r.q_E1S1[k], r.q_E2S2[k]};
+    const OnlineEstimate a = used.Push(s), b = fresh.Push(s);
+    ASSERT_EQ(a.ready, b.ready) << k;
+    ASSERT_EQ(a.identifiable, b.identifiable) << k;
+    ASSERT_EQ(a.fe_deg, b.fe_deg) << k;
+    ASSERT_EQ(a.j1_S1, b.j1_S1) << k;
+  }
+}
+
+TEST(OnlineTest, BufferHoldsExactlyTheLastWindow) {
+  // the buffer holds the samples no older than window_s before the newest, counted here from
+  // the time stamps independently of the ring buffer
+  OnlineParams p;
+  p.window_s = 2.0;
+  p.max_rate_hz = 100;
+  OnlineCalibrator cal(p);
+  const Simulation sim = Simulate(DefaultScenario());
+  const Recording& r = sim.recording;
+  for (size_t k = 0; k < r.size(); ++k) {
+    cal.Push({r.t_s[k], r.w_S1[k], r.w_S2[k], r.q_E1S1[k], r.q_E2S2[k]});
+    size_t expected = 0;
+    for (size_t i = 0; i <= k; ++i)
+      if (r.t_s[k] - r.t_s[i] <= p.window_s) ++expected;
+    ASSERT_EQ(cal.buffered(),
+              std::min(expected, static_cast<size_t>(p.window_s * p.max_rate_hz) + 1))
+        << "sample " << k;
+  }
+  EXPECT_GT(cal.updates(), 0);
+}
+
+TEST(OnlineTest, FusesRawSamples) {
+  // raw gyro and accelerometer in, no quaternions: the calibrator's own 6D filters
+  Scenario sc = LoadScenario(std::string(ELBOWCAL_SOURCE_DIR) + "/scenarios/magnetic_lab.yaml");
+  sc.motion.duration_s = 30;
+  const Simulation sim = Simulate(sc);
+  Recording raw = sim.recording;
+  raw.q_E1S1.clear();
+  raw.q_E2S2.clear();
+  OnlineParams p;
+  EXPECT_THROW(RunOnline(raw, p, sim.truth.j1_S1, sim.truth.j2_S2), InputError);
+  p.orientation_source = fusion::Source::k6D;
+  EXPECT_THROW(OnlineCalibrator{p}, std::invalid_argument);  // no sample time
+  p.sample_time_s = 1.0 / sc.motion.rate_hz;
+  const OnlineRun run = RunOnline(raw, p, sim.truth.j1_S1, sim.truth.j2_S2, 3.0);
+  EXPECT_FALSE(std::isnan(run.convergence_s));
+  const OnlineEstimate& last = run.estimates.back();
+  ASSERT_TRUE(last.ready);
+  EXPECT_LT(AngleBetweenAxes(last.j1_S1, sim.truth.j1_S1, true) * kRadToDeg, 3.0);
+  EXPECT_LT(AngleBetweenAxes(last.j2_S2, sim.truth.j2_S2, true) * kRadToDeg, 3.0);
+}
+
+}  // namespace
+}  // namespace elbowcal

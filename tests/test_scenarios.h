@@ -1,0 +1,38 @@
+// Scenarios the estimator's tests share: random motion with a slow drift, the seed's default
+// with a sinusoidal heading, and constraint data prepared from a simulation.
+#pragma once
+
+#include <cstdint>
+
+#include "estimator/joint_constraint.h"
+#include "sim/scenario.h"
+#include "sim/simulator.h"
+
+namespace elbowcal {
+
+// random motion of duration_s at rate_hz, sensor 2's heading drifting at 0.2 deg/s
+inline Scenario Random(double duration_s, double rate_hz, uint64_t seed) {
+  Scenario sc = DefaultScenario();
+  sc.seed = seed;
+  sc.motion.kind = "random";
+  sc.motion.duration_s = duration_s;
+  sc.motion.rate_hz = rate_hz;
+  sc.heading.preset = "";
+  sc.heading.s2 = {.kind = "ramp", .rate_deg_s = 0.2};
+  return sc;
+}
+
+inline ConstraintData SimulatedData(const Scenario& sc) {
+  return PrepareConstraintData(Simulate(sc).recording);
+}
+
+inline Scenario Sinusoid(double amplitude_deg, double period_s, uint64_t seed) {
+  Scenario sc = DefaultScenario();
+  sc.seed = seed;
+  sc.motion.speed = "slow";  // 17 s
+  sc.heading.preset = "";
+  sc.heading.s2 = {.kind = "sinusoid", .amplitude_deg = amplitude_deg, .period_s = period_s};
+  return sc;
+}
+
+}  // namespace elbowcal
