@@ -42,7 +42,7 @@ struct HingeParams {
   double min_hinge_rate_deg_s = 5.0;  // RMS rate about the hinge below this: not moving
   double min_angle_spread_deg = 5.0;  // circular spread of the hinge angle below this: axis unknown
   // the RMS angle between the axis seen from either sensor above this: not a hinge [deg]
-  double max_misfit_deg = 10.0;
+  double max_misfit_deg = 5.0;
   // the axis's RMS tilt from the vertical below this: the heading offset is not observable [deg]
   double min_axis_tilt_deg = 15.0;
   // HingeResult::relative_singular_value below this: the axis in S1 and delta(t) are not

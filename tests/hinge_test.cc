@@ -127,5 +127,20 @@ TEST(HingeTest, BothHingesMovingStayWithTheElbow) {
   EXPECT_EQ(h.result.calibration.refusal, Refusal::kNotAHinge) << h.result.calibration.reason;
 }
 
+// The seed's pick-and-place, whose PS moves little: a hinge fits it to a few degrees, with an axis
+// that is neither FE's nor PS's (at a misfit limit of 10 deg one seed answered 45 deg off, FE 75
+// deg RMS off). Forced to the hinge model, it is refused.
+TEST(HingeTest, AnElbowWhosePronationMovesLittleIsNotAHinge) {
+  for (uint64_t seed = 1; seed <= 5; ++seed) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    sc.motion.duration_s = 15;
+    sc.estimator.joint = "hinge";
+    const TrialOutput t = RunTrial(sc);
+    EXPECT_FALSE(t.result.calibration.usable())
+        << "seed " << seed << ": axis " << t.metrics.axis1_err_deg << " deg off";
+  }
+}
+
 }  // namespace
 }  // namespace elbowcal
