@@ -26,8 +26,8 @@ def num(row, key):
 
 
 def cell(rows, key):
-    if key == "identifiable":
-        return f"{round(100 * sum(float(r['identifiable']) for r in rows) / len(rows))}%"
+    if key in ("identifiable", "hinge"):
+        return f"{round(100 * sum(float(r[key]) for r in rows) / len(rows))}%"
     if key != "axis_err" and not key.startswith("axis"):
         rows = [r for r in rows if float(r["identifiable"]) > 0]
     values = sorted(v for v in (num(r, key) for r in rows) if not math.isnan(v))
@@ -99,6 +99,12 @@ def main(root):
         t = trials(name)
         if t:
             print(f"**{name}**\n\n{table(t, key, PLAIN)}\n")
+    t = trials("hinge")
+    if t:
+        cols = [("identifiable", "identifiable", None), ("answered as a hinge", "hinge", None),
+                ("axis err [deg]", "axis_err", None), ("delta RMS [deg]", "delta_rms_deg", None),
+                ("FE (hinge) RMS [deg]", "fe_rms_deg", None), ("PS RMS [deg]", "ps_rms_deg", None)]
+        print(f"**hinge**\n\n{table(t, 'motion.kind', cols)}\n")
     t = trials("soft_mount")
     if t:
         cols = []
