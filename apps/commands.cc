@@ -867,7 +867,10 @@ int RunPlotScript(std::vector<std::string> args) {
     throw InputError(python, 0, "", "cannot run the plotting script");
   int status = 0;
   if (waitpid(pid, &status, 0) < 0) return 4;
-  return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? 0 : 4;
+  // the script's own exit status 2 is bad input (it printed the one line); anything else is 4
+  if (WIFEXITED(status) && (WEXITSTATUS(status) == 0 || WEXITSTATUS(status) == 2))
+    return WEXITSTATUS(status);
+  return 4;
 }
 
 }  // namespace

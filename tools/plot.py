@@ -80,7 +80,22 @@ def plot_trial(args):
         if n not in header:
             fail(f"{args.angles}: missing column '{n}'")
     col = {n: header.index(n) for n in need}
-    est = {n: [float(r[col[n]]) for r in rows] for n in need}
+
+    def number(v, k):
+        v = v.strip()
+        if v in ("", "nan", "NaN", "NAN", "-nan", "NA", "null"):
+            return float("nan")
+        try:
+            return float(v)
+        except ValueError:
+            fail(f"{args.angles}:{k + 2}: not a number: '{v}'")
+
+    est = {n: [number(r[col[n]], k) for k, r in enumerate(rows)] for n in need}
+    out_dir = os.path.dirname(os.path.abspath(args.out))
+    if not os.path.isdir(out_dir):
+        fail(f"--out {args.out}: no such directory {out_dir}")
+    # a hinge answer (joint_model "hinge"): the FE column is the hinge angle, PS and carrying empty
+    hinge = all(math.isnan(x) for x in est["ps_deg"]) and all(math.isnan(x) for x in est["carrying_deg"])
     truth = read_reference(args.truth) if args.truth.endswith(".csv") else read_truth(args.truth)
     if args.truth.endswith(".csv"):
         # the recording's rows at the angles' times (calibrate drops rows with a missing IMU value)
@@ -98,10 +113,12 @@ def plot_trial(args):
     else:
         d_est = unwrap(est["delta_deg"])
 
-    fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
     panels = [("fe_deg", "FE alpha [deg]"), ("carrying_deg", "carrying beta [deg]"), ("ps_deg", "PS gamma [deg]")]
+    if hinge:
+        panels = [("fe_deg", "hinge angle [deg]")]
+    fig, axes = plt.subplots(len(panels) + 1, 1, figsize=(8, 3 + 2 * len(panels)), sharex=True)
     for ax, (key, label) in zip(axes, panels):
-        err = [e - t for e, t in zip(est[key], truth[key]) if not math.isnan(t)]
+        err = [e - t for e, t in zip(est[key], truth[key]) if not math.isnan(t) and not math.isnan(e)]
         rms = math.sqrt(sum(x * x for x in err) / max(1, len(err)))
         ax.plot(est["t"], est[key], "-", color="C0", label="IMU (elbowcal)")
         ax.plot(truth["t"], truth[key], "--", color="C1", label="reference" if reference else "truth")
@@ -109,7 +126,7 @@ def plot_trial(args):
         ax.text(0.01, 0.05, f"RMS error {rms:.2f} deg", transform=ax.transAxes, fontsize=8)
         ax.grid(alpha=0.3)
     axes[0].legend(loc="upper right", fontsize=8)
-    ax = axes[3]
+    ax = axes[-1]
     ax.plot(est["t"], d_est, "-", color="C0", label="tracked")
     if not reference:
         rms = math.sqrt(sum((e - t) ** 2 for e, t in zip(d_est, truth["delta_deg"])) / len(d_est))
@@ -124,10 +141,13 @@ def plot_trial(args):
     ax.set_xlabel("t [s]")
     ax.legend(loc="upper right", fontsize=8)
     ax.grid(alpha=0.3)
-    fig.suptitle(args.title or "Elbow angles: estimated (solid) and %s (dashed)" %
-                 ("reference" if reference else "true"))
+    fig.suptitle(args.title or "%s: estimated (solid) and %s (dashed)" %
+                 ("Hinge angle" if hinge else "Elbow angles", "reference" if reference else "true"))
     fig.tight_layout()
-    fig.savefig(args.out, dpi=110)
+    try:
+        fig.savefig(args.out, dpi=110)
+    except (OSError, ValueError) as e:
+        fail(f"--out {args.out}: cannot write the figure: {e}")
     print(f"wrote {args.out}")
 
 
