@@ -136,12 +136,10 @@ check "hinge result: joint_model and the axis in sensor 2" \
 check "hinge angles: PS and carrying empty" test "$(sed -n 2p "$dir/fs_h.csv" | cut -d, -f3,4)" = ","
 "$bin" compare "$dir/fs_h.json" "$dir/fs_h.csv" "$dir/fs.json" > "$dir/cmp.out"
 check "compare of a hinge answer" grep -q "hinge error" "$dir/cmp.out"
-if python3 -c "import matplotlib" 2> /dev/null; then
-  "$bin" plot trial --angles "$dir/fs_h.csv" --truth "$dir/fs.json" --out "$dir/hinge.png" > /dev/null
-  check "plot of a hinge answer" test -s "$dir/hinge.png"
-  "$bin" plot trial --angles "$dir/fs_h.csv" --truth "$dir/fs.json" --out "$dir/no/such/fig.png" 2> "$dir/err.txt"
-  check "plot with a bad --out: exit 2, one line" test $? -eq 2 -a "$(wc -l < "$dir/err.txt")" -eq 1
-fi
+"$bin" plot trial --angles "$dir/fs_h.csv" --truth "$dir/fs.json" --out "$dir/hinge.png" > /dev/null
+check "plot of a hinge answer" test "$(head -c 4 "$dir/hinge.png" | tail -c 3)" = "PNG"
+"$bin" plot trial --angles "$dir/fs_h.csv" --truth "$dir/fs.json" --out "$dir/no/such/fig.png" 2> "$dir/err.txt"
+check "plot with a bad --out: exit 2, one line" test $? -eq 2 -a "$(wc -l < "$dir/err.txt")" -eq 1
 "$bin" calibrate "$dir/fs.csv" --joint hinge --online --out "$dir/x.json" 2> "$dir/err.txt"
 check "--joint hinge --online: exit 2, one line" test $? -eq 2 -a "$(wc -l < "$dir/err.txt")" -eq 1
 "$bin" calibrate "$dir/fs.csv" --joint knee --out "$dir/x.json" 2> /dev/null
