@@ -1084,6 +1084,141 @@ std::vector<double> HingeLineDelta(const ConstraintData& d, const HingeResult& h
   return delta;
 }
 
+// The gyro heading taken out of the hinge's orientations as for the elbow: under kOn, or under
+// kAuto unless the orientations as given fit the line better on strong evidence (or the turned
+// fit does not converge). *rec, *d, *h become the turned ones; r->gyro_heading_rad is set.
+void TakeOutHingeGyroHeading(const PipelineParams& params,
+                             const std::vector<double>& eps,
+                             Recording* rec,
+                             ConstraintData* d,
+                             HingeResult* h,
+                             PipelineResult* r) {
+  if (params.gyro_heading == GyroHeading::kOff || eps.empty()) return;
+  Recording turned = *rec;
+  for (size_t k = 0; k < eps.size(); ++k) turned.q_E2S2[k] = Rz(eps[k]) * turned.q_E2S2[k];
+  ConstraintData dt = PrepareConstraintData(turned);
+  HingeResult ht = FitHingeLine(dt, params.calibration, params.hinge);
+  bool take = params.gyro_heading == GyroHeading::kOn;
+  if (!take && ht.converged) {
+    take = !h->converged;
+    if (!take) {
+      const std::vector<double> e0 = HingeChords(*d, *h, HingeLineDelta(*d, *h));
+      const std::vector<double> et = HingeChords(dt, ht, HingeLineDelta(dt, ht));
+      const std::vector<BicCandidate> turned_first = {{&et, ht.cost, 6.0}, {&e0, h->cost, 6.0}};
+      take = SelectByBic(turned_first, 0, params.strong_evidence_bic).chosen == 0;
+    }
+  }
+  if (!take) return;
+  *rec = std::move(turned);
+  *d = std::move(dt);
+  *h = ht;
+  r->gyro_heading_rad = eps;
+}
+
+// delta(t) of the hinge under heading models smoother and auto: the elbow's smoother on the
+// hinge's heading residual, alternating with the axes' closed form (a line that misses by far
+// more than the misfit limit is no hinge: the smoother is not tried). Sets r->heading_model.
+void FollowHingeHeading(const ConstraintData& d,
+                        const PipelineParams& params,
+                        HingeResult* h,
+                        std::vector<double>* delta,
+                        PipelineResult* r) {
+  r->heading_model = "linear";
+  if (!h->converged || params.heading_model == HeadingModel::kLinear ||
+      h->rms_misfit_deg > 2 * params.hinge.max_misfit_deg)
+    return;
+  HeadingSmootherParams smoother = params.smoother;
+  smoother.carrying_std_deg = std::max(smoother.carrying_std_deg, 1.0);  // tells the branches
+  for (int round = 0; round < params.smoother_axes_rounds; ++round) {
+    const FixedAxesResidual f = PrepareHingeFixedAxes(d, h->j1_S1, h->j1_S2);
+    r->smoother = SmoothHeading(d, f, smoother, *delta);
+    *delta = r->smoother.delta_rad;
+    HingeAxesFor(HingeMoment(d, *delta), &h->j1_S1, &h->j1_S2);
+  }
+  const bool line = r->smoother.q_rad2_s3 == 0 && r->smoother.jump_t_rel_s.empty();
+  r->heading_model = line ? "linear" : "smoother";
+}
+
+// The mirror answer (hinge.h) taken where it fits better. Returns whether neither fits better on
+// strong evidence (a horizontal axis): the data cannot tell the two hinge angles apart.
+bool TakeBetterMirror(const ConstraintData& d,
+                      const PipelineParams& params,
+                      HingeResult* h,
+                      std::vector<double>* delta) {
+  if (!h->converged) return false;
+  HingeResult m = *h;
+  m.j1_S2 = -h->j1_S2;
+  std::vector<double> mirror_delta = *delta;
+  for (double& x : mirror_delta) x += kPi;
+  DiagnoseHinge(d, mirror_delta, &m);
+  if (m.cost < h->cost) {
+    std::swap(*h, m);
+    std::swap(*delta, mirror_delta);
+  }
+  const std::vector<double> e = HingeChords(d, *h, *delta), em = HingeChords(d, m, mirror_delta);
+  const std::vector<BicCandidate> mirror_first = {{&em, m.cost, 6.0}, {&e, h->cost, 6.0}};
+  return SelectByBic(mirror_first, 0, params.strong_evidence_bic).chosen != 1;
+}
+
+// The hinge angle with its zero point (t_r) and sign: with reference angles the sign whose angle
+// follows the reference's (both about their means, *h's axes flipped with it) and the reference's
+// value at t_r; without, the axis's sign is arbitrary. Sets r->zero_index, r->signs.how and
+// r->angles.zeroed_from_reference.
+std::vector<double> SignedHingeAngle(const Recording& rec,
+                                     const ConstraintData& d,
+                                     const std::vector<double>& delta,
+                                     const PipelineParams& params,
+                                     HingeResult* h,
+                                     PipelineResult* r) {
+  const bool with_reference = params.use_reference && rec.has_reference;
+  r->zero_index = with_reference ? NearestWithReference(rec, ZeroIndexOf(rec, params))
+                                 : ZeroIndexOf(rec, params);
+  std::vector<double> angle = HingeAngleDeg(d, h->j1_S1, h->j1_S2, delta, r->zero_index);
+  r->signs.how = "the hinge axis's sign is arbitrary without reference angles";
+  if (!with_reference) return angle;
+  double ma = 0, mr = 0, dot = 0;
+  size_t n = 0;
+  for (size_t k = 0; k < rec.size(); ++k)
+    if (rec.HasReferenceAt(k)) ma += angle[k], mr += rec.ref_fe_deg[k], ++n;
+  if (n) ma /= n, mr /= n;
+  for (size_t k = 0; k < rec.size(); ++k)
+    if (rec.HasReferenceAt(k)) dot += (angle[k] - ma) * (rec.ref_fe_deg[k] - mr);
+  if (dot < 0) {
+    h->j1_S1 = -h->j1_S1;
+    h->j1_S2 = -h->j1_S2;
+    for (double& a : angle) a = -a;
+  }
+  r->signs.how = "reference angles";
+  if (rec.HasReferenceAt(r->zero_index)) {
+    const double offset = rec.ref_fe_deg[r->zero_index];
+    for (double& a : angle) a += offset;
+    r->angles.zeroed_from_reference = true;
+  }
+  return angle;
+}
+
+// The hinge axes' jackknife spread and the angle's: its standard error with each fold's axes,
+// and the stated uncertainty with the misfit's share (PipelineResult::angle_uncertainty).
+void HingeUncertainty(const Recording& rec,
+                      const ConstraintData& d,
+                      const std::vector<double>& delta,
+                      const std::vector<double>& angle,
+                      const HingeResult& h,
+                      PipelineResult* r) {
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> folds;
+  r->calibration.axis_spread = HingeAxisSpread(d, delta, angle, 10, &folds);
+  std::vector<std::vector<double>> fold_angles;
+  for (const auto& [a1, a2] : folds) {
+    // (each fold's sign as the answer's, which the reference may have flipped)
+    const double s = a1.dot(h.j1_S1) < 0 ? -1.0 : 1.0;
+    fold_angles.push_back(HingeAngleDeg(d, s * a1, s * a2, delta, r->zero_index));
+    if (r->angles.zeroed_from_reference)
+      for (double& x : fold_angles.back()) x += rec.ref_fe_deg[r->zero_index];
+  }
+  r->angle_se.fe_deg = AngleSpreadOf(angle, fold_angles);
+  r->angle_uncertainty.fe_deg = std::hypot(r->angle_se.fe_deg, h.rms_misfit_deg / std::sqrt(2.0));
+}
+
 // The hinge model on the screened recording (hinge.h): the line, the gyro heading taken out as
 // for the elbow (auto: unless the orientations as given fit the line better on strong evidence),
 // the smoother's delta(t) under heading models smoother and auto (alternating with the axes'
@@ -1106,62 +1241,11 @@ PipelineResult RunHinge(const Screened& screened, const PipelineParams& params) 
   ConstraintData d = PrepareConstraintData(rec);
   HingeResult h = FitHingeLine(d, params.calibration, params.hinge);
   const std::vector<double>& eps = screened.gyro_heading_rad;
-  if (params.gyro_heading != GyroHeading::kOff && !eps.empty()) {
-    Recording turned = rec;
-    for (size_t k = 0; k < eps.size(); ++k) turned.q_E2S2[k] = Rz(eps[k]) * turned.q_E2S2[k];
-    ConstraintData dt = PrepareConstraintData(turned);
-    HingeResult ht = FitHingeLine(dt, params.calibration, params.hinge);
-    bool take = params.gyro_heading == GyroHeading::kOn;
-    if (!take && ht.converged) {
-      take = !h.converged;
-      if (!take) {
-        const std::vector<double> e0 = HingeChords(d, h, HingeLineDelta(d, h));
-        const std::vector<double> et = HingeChords(dt, ht, HingeLineDelta(dt, ht));
-        const std::vector<BicCandidate> turned_first = {{&et, ht.cost, 6.0}, {&e0, h.cost, 6.0}};
-        take = SelectByBic(turned_first, 0, params.strong_evidence_bic).chosen == 0;
-      }
-    }
-    if (take) {
-      rec = std::move(turned);
-      d = std::move(dt);
-      h = ht;
-      r.gyro_heading_rad = eps;
-    }
-  }
+  TakeOutHingeGyroHeading(params, eps, &rec, &d, &h, &r);
   std::vector<double> delta = HingeLineDelta(d, h);
-  r.heading_model = "linear";
-  // (a line that misses by far more than the limit is no hinge: the smoother is not tried)
-  if (h.converged && params.heading_model != HeadingModel::kLinear &&
-      h.rms_misfit_deg <= 2 * params.hinge.max_misfit_deg) {
-    HeadingSmootherParams smoother = params.smoother;
-    smoother.carrying_std_deg = std::max(smoother.carrying_std_deg, 1.0);  // tells the branches
-    for (int round = 0; round < params.smoother_axes_rounds; ++round) {
-      const FixedAxesResidual f = PrepareHingeFixedAxes(d, h.j1_S1, h.j1_S2);
-      r.smoother = SmoothHeading(d, f, smoother, delta);
-      delta = r.smoother.delta_rad;
-      HingeAxesFor(HingeMoment(d, delta), &h.j1_S1, &h.j1_S2);
-    }
-    const bool line = r.smoother.q_rad2_s3 == 0 && r.smoother.jump_t_rel_s.empty();
-    r.heading_model = line ? "linear" : "smoother";
-  }
+  FollowHingeHeading(d, params, &h, &delta, &r);
   DiagnoseHinge(d, delta, &h);
-  // the mirror answer (hinge.h): taken where it fits better; where neither fits better on strong
-  // evidence (a horizontal axis), the data cannot tell the two hinge angles apart
-  bool mirror_ambiguous = false;
-  if (h.converged) {
-    HingeResult m = h;
-    m.j1_S2 = -h.j1_S2;
-    std::vector<double> mirror_delta = delta;
-    for (double& x : mirror_delta) x += kPi;
-    DiagnoseHinge(d, mirror_delta, &m);
-    if (m.cost < h.cost) {
-      std::swap(h, m);
-      std::swap(delta, mirror_delta);
-    }
-    const std::vector<double> e = HingeChords(d, h, delta), em = HingeChords(d, m, mirror_delta);
-    const std::vector<BicCandidate> mirror_first = {{&em, m.cost, 6.0}, {&e, h.cost, 6.0}};
-    mirror_ambiguous = SelectByBic(mirror_first, 0, params.strong_evidence_bic).chosen != 1;
-  }
+  const bool mirror_ambiguous = TakeBetterMirror(d, params, &h, &delta);
   r.tracking_ms = c.solve_ms = MsSince(t0);
   c.converged = h.converged;
   c.iterations = h.iterations;
@@ -1197,32 +1281,7 @@ PipelineResult RunHinge(const Screened& screened, const PipelineParams& params) 
   }
 
   const auto t1 = std::chrono::steady_clock::now();
-  const bool with_reference = params.use_reference && rec.has_reference;
-  r.zero_index = with_reference ? NearestWithReference(rec, ZeroIndexOf(rec, params))
-                                : ZeroIndexOf(rec, params);
-  std::vector<double> angle = HingeAngleDeg(d, h.j1_S1, h.j1_S2, delta, r.zero_index);
-  r.signs.how = "the hinge axis's sign is arbitrary without reference angles";
-  if (with_reference) {
-    // the sign whose angles follow the reference's (both about their means)
-    double ma = 0, mr = 0, dot = 0;
-    size_t n = 0;
-    for (size_t k = 0; k < rec.size(); ++k)
-      if (rec.HasReferenceAt(k)) ma += angle[k], mr += rec.ref_fe_deg[k], ++n;
-    if (n) ma /= n, mr /= n;
-    for (size_t k = 0; k < rec.size(); ++k)
-      if (rec.HasReferenceAt(k)) dot += (angle[k] - ma) * (rec.ref_fe_deg[k] - mr);
-    if (dot < 0) {
-      h.j1_S1 = -h.j1_S1;
-      h.j1_S2 = -h.j1_S2;
-      for (double& a : angle) a = -a;
-    }
-    r.signs.how = "reference angles";
-    if (rec.HasReferenceAt(r.zero_index)) {
-      const double offset = rec.ref_fe_deg[r.zero_index];
-      for (double& a : angle) a += offset;
-      r.angles.zeroed_from_reference = true;
-    }
-  }
+  const std::vector<double> angle = SignedHingeAngle(rec, d, delta, params, &h, &r);
   c.j1_S1 = h.j1_S1;
   c.j2_S2 = h.j1_S2;
   r.hinge = h;
@@ -1231,20 +1290,7 @@ PipelineResult RunHinge(const Screened& screened, const PipelineParams& params) 
   r.angles.carrying_deg.assign(angle.size(), nan);
   r.angles.ps_deg.assign(angle.size(), nan);
   r.heading.delta_rad = delta;
-  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> folds;
-  c.axis_spread = HingeAxisSpread(d, delta, angle, 10, &folds);
-  {
-    std::vector<std::vector<double>> fold_angles;
-    for (const auto& [a1, a2] : folds) {
-      // (each fold's sign as the answer's, which the reference may have flipped)
-      const double s = a1.dot(h.j1_S1) < 0 ? -1.0 : 1.0;
-      fold_angles.push_back(HingeAngleDeg(d, s * a1, s * a2, delta, r.zero_index));
-      if (r.angles.zeroed_from_reference)
-        for (double& x : fold_angles.back()) x += rec.ref_fe_deg[r.zero_index];
-    }
-    r.angle_se.fe_deg = AngleSpreadOf(angle, fold_angles);
-    r.angle_uncertainty.fe_deg = std::hypot(r.angle_se.fe_deg, h.rms_misfit_deg / std::sqrt(2.0));
-  }
+  HingeUncertainty(rec, d, delta, angle, h, &r);
   if (c.axis_spread.max_deg() > params.calibration.max_axis_spread_deg) {
     char buf[400];
     std::snprintf(buf,
