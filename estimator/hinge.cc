@@ -17,6 +17,15 @@ Eigen::Vector3d RotZ(double c, double s, const Eigen::Vector3d& x) {
   return {c * x.x() - s * x.y(), s * x.x() + c * x.y(), x.z()};
 }
 
+// R1^T Rz(delta) R2 at sample k: sensor 2's coordinates to sensor 1's through the two earth
+// frames (the hinge's relative rotation)
+Eigen::Matrix3d RelativeRotation(const ConstraintData& d, size_t k, double delta_rad) {
+  const double c = std::cos(delta_rad), s = std::sin(delta_rad);
+  Eigen::Matrix3d RzR2;
+  for (int col = 0; col < 3; ++col) RzR2.col(col) = RotZ(c, s, d.R_E2S2[k].col(col));
+  return d.R_E1S1[k].transpose() * RzR2;
+}
+
 // R1^T Rz R2 = A0 + cos(delta) Ac + sin(delta) As, per sample
 struct HingeTerms {
   Eigen::Matrix3d a0, ac, as;
@@ -197,12 +206,7 @@ void HingeParams::Validate() const {
 
 Eigen::Matrix3d HingeMoment(const ConstraintData& d, const std::vector<double>& delta_rad) {
   Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
-  for (size_t k = 0; k < d.size(); ++k) {
-    const double c = std::cos(delta_rad[k]), s = std::sin(delta_rad[k]);
-    Eigen::Matrix3d RzR2 = d.R_E2S2[k];
-    for (int col = 0; col < 3; ++col) RzR2.col(col) = RotZ(c, s, d.R_E2S2[k].col(col));
-    M.noalias() += d.R_E1S1[k].transpose() * RzR2;
-  }
+  for (size_t k = 0; k < d.size(); ++k) M += RelativeRotation(d, k, delta_rad[k]);
   return M;
 }
 
@@ -311,12 +315,7 @@ std::vector<double> HingeAngleDeg(const ConstraintData& d,
   std::vector<double> out(n);
   if (n == 0) return out;
   zero_index = std::min(zero_index, n - 1);
-  auto relative = [&](size_t k) {
-    Eigen::Matrix3d RzR2 = d.R_E2S2[k];
-    const double c = std::cos(delta_rad[k]), s = std::sin(delta_rad[k]);
-    for (int col = 0; col < 3; ++col) RzR2.col(col) = RotZ(c, s, d.R_E2S2[k].col(col));
-    return Eigen::Matrix3d(d.R_E1S1[k].transpose() * RzR2);  // S2 to S1 coordinates
-  };
+  auto relative = [&](size_t k) { return RelativeRotation(d, k, delta_rad[k]); };
   // a direction perpendicular to the axis in S2, and where it points at the zero sample in S1
   Eigen::Vector3d e = Eigen::Vector3d::Zero();
   int least;
@@ -351,10 +350,7 @@ AxisSpread HingeAxisSpread(const ConstraintData& d,
   std::vector<Eigen::Matrix3d> per(n);
   Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
   for (size_t k = 0; k < n; ++k) {
-    const double c = std::cos(delta_rad[k]), s = std::sin(delta_rad[k]);
-    Eigen::Matrix3d RzR2 = d.R_E2S2[k];
-    for (int col = 0; col < 3; ++col) RzR2.col(col) = RotZ(c, s, d.R_E2S2[k].col(col));
-    per[k] = d.R_E1S1[k].transpose() * RzR2;
+    per[k] = RelativeRotation(d, k, delta_rad[k]);
     M += per[k];
   }
   Eigen::Vector3d j1, j2;

@@ -910,6 +910,7 @@ PipelineResult RunPipelineAt(const Screened& screened,
     return r;
   }
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> folds;
+  double carrying_std_deg = 0;  // the orientations' error the carrying angle shows [deg]
   r.calibration.axis_spread = AxisSpreadOf(d,
                                            r.calibration.j1_S1,
                                            r.calibration.j2_S2,
@@ -929,9 +930,9 @@ PipelineResult RunPipelineAt(const Screened& screened,
     }
     r.angle_se.fe_deg = AngleSpreadOf(r.angles.fe_deg, fe);
     r.angle_se.ps_deg = AngleSpreadOf(r.angles.ps_deg, ps);
-    const double s = Summarize(r.angles.carrying_deg).std;
-    r.angle_uncertainty.fe_deg = std::hypot(r.angle_se.fe_deg, s);
-    r.angle_uncertainty.ps_deg = std::hypot(r.angle_se.ps_deg, s);
+    carrying_std_deg = Summarize(r.angles.carrying_deg).std;
+    r.angle_uncertainty.fe_deg = std::hypot(r.angle_se.fe_deg, carrying_std_deg);
+    r.angle_uncertainty.ps_deg = std::hypot(r.angle_se.ps_deg, carrying_std_deg);
   }
   const AxisSpread& spread = r.calibration.axis_spread;
   if (spread.max_deg() > params.calibration.max_axis_spread_deg) {
@@ -980,7 +981,7 @@ PipelineResult RunPipelineAt(const Screened& screened,
                   "does (a wrong answer, or orientations far off)",
                   u,
                   params.max_angle_uncertainty_deg,
-                  Summarize(r.angles.carrying_deg).std);
+                  carrying_std_deg);
     RefuseAngles(Refusal::kAnglesUncertain, buf, &r);
   }
   r.angles_ms = MsSince(t0);
@@ -1223,7 +1224,10 @@ void HingeUncertainty(const Recording& rec,
 // for the elbow (auto: unless the orientations as given fit the line better on strong evidence),
 // the smoother's delta(t) under heading models smoother and auto (alternating with the axes'
 // closed form), the verdict, the hinge angle and the axes' jackknife spread.
-PipelineResult RunHinge(const Screened& screened, const PipelineParams& params) {
+// line: the line's fit on the screened recording where the caller has it already, else null
+PipelineResult RunHinge(const Screened& screened,
+                        const PipelineParams& params,
+                        const HingeResult* line = nullptr) {
   PipelineResult r;
   r.joint_model = JointModel::kHinge;
   r.orientation_source = screened.orientation_source;
@@ -1239,7 +1243,7 @@ PipelineResult RunHinge(const Screened& screened, const PipelineParams& params) 
   const auto t0 = std::chrono::steady_clock::now();
   Recording rec = r.screening.recording;
   ConstraintData d = PrepareConstraintData(rec);
-  HingeResult h = FitHingeLine(d, params.calibration, params.hinge);
+  HingeResult h = line ? *line : FitHingeLine(d, params.calibration, params.hinge);
   const std::vector<double>& eps = screened.gyro_heading_rad;
   TakeOutHingeGyroHeading(params, eps, &rec, &d, &h, &r);
   std::vector<double> delta = HingeLineDelta(d, h);
@@ -1403,12 +1407,15 @@ PipelineResult RunOnce(const Recording& input, const PipelineParams& params) {
   // auto: a refused elbow answer of the degenerate kind, or a usable one whose two axes are both
   // the hinge's (within kSameAxisDeg, the line's hinge fit): one hinge moves, and the elbow's
   // other axis is free (the moving hinge's axis as j2 fits with any j1)
-  if (elbow.calibration.usable()) {
-    const ConstraintData d = PrepareConstraintData(elbow.screening.recording);
-    const HingeResult line = FitHingeLine(d, params.calibration, params.hinge);
+  HingeResult line;
+  const bool have_line = elbow.calibration.usable();
+  if (have_line) {
+    // (the elbow's screened recording is the hinge's: the low-pass feeds the constraint only)
+    const ConstraintData d = PrepareConstraintData(screened.screening.recording);
+    line = FitHingeLine(d, params.calibration, params.hinge);
     constexpr double kSameAxisDeg = 20.0;
     auto apart_deg = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-      return std::acos(std::min(1.0, std::abs(a.dot(b)))) * kRadToDeg;
+      return AngleBetweenAxes(a, b, true) * kRadToDeg;  // up to sign
     };
     if (!line.converged || line.rms_misfit_deg > params.hinge.max_misfit_deg ||
         apart_deg(line.j1_S1, elbow.calibration.j1_S1) > kSameAxisDeg ||
@@ -1417,7 +1424,7 @@ PipelineResult RunOnce(const Recording& input, const PipelineParams& params) {
   } else if (!HingeMayAnswer(elbow.calibration.refusal)) {
     return elbow;
   }
-  PipelineResult hinge = RunHinge(screened, params);
+  PipelineResult hinge = RunHinge(screened, params, have_line ? &line : nullptr);
   if (hinge.calibration.usable()) return hinge;
   if (!elbow.calibration.usable() && hinge.calibration.refusal != Refusal::kNotAHinge &&
       !hinge.calibration.reason.empty())

@@ -12,8 +12,9 @@
 namespace elbowcal {
 namespace {
 
+// the angle between two axes up to sign [deg]
 double AxisErrorDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::acos(std::min(1.0, std::abs(a.dot(b)))) * kRadToDeg;
+  return AngleBetweenAxes(a, b, true) * kRadToDeg;
 }
 
 // The smoother's blocks are bounded by the samples, not by the length of a gap in the time

@@ -51,8 +51,9 @@ HingeRecording MakeHinge(double delta_rad) {
   return out;
 }
 
+// the angle between two axes up to sign [deg]
 double AxisErrorDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::acos(std::min(1.0, std::abs(a.dot(b)))) * kRadToDeg;
+  return AngleBetweenAxes(a, b, true) * kRadToDeg;
 }
 
 // On exact orientations the closed-form scan and Gauss-Newton find the axis in both sensors and
