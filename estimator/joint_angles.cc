@@ -110,38 +110,36 @@ AxisSigns ResolveAxisSigns(const Recording& rec,
 
   // anatomy: carrying angle positive fixes the relative sign
   double c = 0;
-  Eigen::Vector3d up_S1 = Eigen::Vector3d::Zero();
   for (size_t k = 0; k < n; ++k) {
     const Eigen::Vector3d u = rec.q_E1S1[k] * j1;
     const Eigen::Vector3d v = Rz(delta[k]) * (rec.q_E2S2[k] * j2);
     c += u.dot(v);
-    up_S1 += rec.q_E1S1[k].conjugate() * Eigen::Vector3d::UnitZ();
   }
   best.s2 = c >= 0 ? 1.0 : -1.0;
-  // the common sign: the upper arm's proximal axis y_B1 is taken as the mean "up" in S1,
-  // perpendicular to j1; FE alpha is the angle from y_B1 to the forearm's proximal axis about j1
-  const Eigen::Vector3d jj1 = j1.normalized();
-  Eigen::Vector3d y = up_S1 - up_S1.dot(jj1) * jj1;
-  if (y.norm() < 0.2 * std::max<double>(1.0, n)) {
+  // the common sign: the hanging-arm rule
+  HangingArmVote vote;
+  for (size_t k = 0; k < n; ++k) {
+    const Eigen::Matrix3d R1 = rec.q_E1S1[k].toRotationMatrix();
+    vote.Add(R1, R1.transpose() * (Rz(delta[k]) * (rec.q_E2S2[k] * (best.s2 * j2))));
+  }
+  const int common = vote.CommonSign(j1);
+  if (common == 0) {
     best.how = "anatomy: carrying angle positive; common sign undetermined (upper arm not hanging)";
     return best;
   }
-  y.normalize();
-  double mean_cos = 0;
-  for (size_t k = 0; k < n; ++k) {
-    const Eigen::Vector3d p =
-        rec.q_E1S1[k].conjugate() * (Rz(delta[k]) * (rec.q_E2S2[k] * (best.s2 * j2)));
-    mean_cos += p.dot(y);
-  }
-  // flipping both axes maps alpha to 180 deg - alpha: keep the sign with alpha nearer extension
-  if (mean_cos < 0) {
-    best.s1 = -best.s1;
-    best.s2 = -best.s2;
-  }
+  best.s1 *= common;
+  best.s2 *= common;
   best.how =
       "anatomy: carrying angle positive; common sign assumes a hanging upper arm (unreliable when "
       "the shoulder is flexed; give reference angles)";
   return best;
+}
+
+int HangingArmVote::CommonSign(const Eigen::Vector3d& j1_S1) const {
+  const Eigen::Vector3d jj1 = j1_S1.normalized();
+  const Eigen::Vector3d y = up_S1 - up_S1.dot(jj1) * jj1;
+  if (y.norm() < 0.2 * std::max<double>(1.0, count)) return 0;
+  return forearm_S1.dot(y) < 0 ? -1 : 1;
 }
 
 double ExchangedSensorsRms(const Recording& rec,

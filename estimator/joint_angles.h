@@ -73,6 +73,27 @@ struct AxisSigns {
   // (over at most 2000 of the samples that have them); NaN without
   double reference_rms_deg = std::numeric_limits<double>::quiet_NaN();
 };
+// The hanging-arm rule's evidence for the common sign of (j1, j2), summed sample by sample so
+// that the offline rule (the whole recording) and the online one (every sample so far) are one:
+// the upper arm's "up" in S1 (R_E1S1^T e_z) and the forearm's proximal axis in S1
+// (R_E1S1^T Rz(delta) R_E2S2 j2). FE alpha is the angle from y_B1 (up, perpendicular to j1) to
+// the forearm's axis about j1; flipping both axes maps alpha to 180 deg - alpha, and the rule
+// keeps the sign with alpha nearer extension on average.
+struct HangingArmVote {
+  Eigen::Vector3d up_S1 = Eigen::Vector3d::Zero();
+  Eigen::Vector3d forearm_S1 = Eigen::Vector3d::Zero();
+  size_t count = 0;
+
+  void Add(const Eigen::Matrix3d& R_E1S1, const Eigen::Vector3d& j2_in_S1) {
+    up_S1 += R_E1S1.transpose().col(2);
+    forearm_S1 += j2_in_S1;
+    ++count;
+  }
+  // +1: keep the signs, -1: flip both, 0: undetermined (the upper arm's up, perpendicular to
+  // j1, averages below a fifth of a unit vector: the arm does not hang on average)
+  int CommonSign(const Eigen::Vector3d& j1_S1) const;
+};
+
 AxisSigns ResolveAxisSigns(const Recording& rec,
                            const Eigen::Vector3d& j1_S1,
                            const Eigen::Vector3d& j2_S2,

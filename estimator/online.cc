@@ -307,6 +307,21 @@ void OnlineCalibrator::Refit() {
   } else if (r.carrying_angle_deg < 0) {
     j2 = -j2;
   }
+  // the common sign by the offline rule (a hanging upper arm) on every sample so far: the
+  // window's samples not counted yet are added at these axes' signs; both axes flip where the
+  // votes say so (a short first window may decide wrongly: the angles then jump once)
+  for (size_t k = 0; k < st.count; ++k) {
+    if (window_.t_rel_s[k] + window_.t_ref_s <= st.voted_until_s) continue;
+    const double delta = r.a_rad_s * window_.t_rel_s[k] + r.b_rad;
+    st.vote.Add(window_.R_E1S1[k],
+                window_.R_E1S1[k].transpose() * (Rz(delta) * (window_.R_E2S2[k] * j2)));
+  }
+  st.voted_until_s = t_last;
+  if (st.vote.CommonSign(j1) < 0) {
+    j1 = -j1;
+    j2 = -j2;
+    st.vote.forearm_S1 = -st.vote.forearm_S1;
+  }
   st.j1 = j1;
   st.j2 = j2;
   st.align = SegmentAlignment::FromAxes(j1, j2);

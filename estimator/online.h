@@ -14,12 +14,15 @@
 // Signs and zero point: when the window holds samples with reference angles, as offline
 // (ResolveAxisSigns, eqs. (14), (15)) on those samples, zeroed at the window's first reference
 // sample; otherwise the neutral-pose zero point of eqs. (11), (12), the axes' signs kept
-// continuous from update to update, the first from anatomy (carrying angle positive).
+// continuous from update to update, the relative one from anatomy (carrying angle positive) and
+// the common one by the offline hanging-arm rule on every sample pushed so far (HangingArmVote),
+// so that both axes flip, once, where the first windows decided otherwise than the whole stream.
 #pragma once
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -127,6 +130,9 @@ class OnlineCalibrator {
     // segment-to-sensor orientations of the angles (eqs. 11, 12, or 14, 15 with a reference)
     SegmentAlignment align;  // eqs. (11), (12), or zeroed from reference angles
     bool zeroed_from_reference = false;
+    // the hanging-arm rule's evidence on the samples up to voted_until_s (without reference)
+    HangingArmVote vote;
+    double voted_until_s = -std::numeric_limits<double>::infinity();
     bool sensors_exchanged = false;
     std::string reference_reason;  // ExchangedSensorsReason, else ReferenceMistakeReason
     // the gyro heading: each sensor's turn so far, and the previous sample it continues from

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <random>
@@ -75,6 +76,45 @@ TEST(OnlineTest, UsesTheReferenceAnglesForSignsAndZeroPoint) {
     bare.has_reference = false;
     const OnlineRun b = RunOnline(bare, OnlineParams{}, offline.j1_S1, offline.j2_S2);
     EXPECT_FALSE(b.estimates.back().zeroed_from_reference);
+  }
+}
+
+// without reference angles the common sign comes from the offline rule (a hanging upper arm),
+// voted on every sample so far: a short first window may decide otherwise (on the default
+// recording it did, FE = -truth - 90 deg to the end), but the stream's end has the offline
+// answer's signs and angles. Before the vote, seeds 1 and 2 ended with both axes reversed.
+TEST(OnlineTest, WithoutReferenceTheSignsAreTheOfflineOnes) {
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    Recording bare = Simulate(sc).recording;
+    bare.has_reference = false;
+    const PipelineResult offline = RunPipeline(bare);
+    ASSERT_TRUE(offline.calibration.usable()) << "seed " << seed;
+    const Eigen::Vector3d& j1 = offline.calibration.j1_S1;
+    const Eigen::Vector3d& j2 = offline.calibration.j2_S2;
+    const OnlineRun run = RunOnline(bare, OnlineParams{}, j1, j2);
+    const OnlineEstimate& last = run.estimates.back();
+    ASSERT_TRUE(last.ready) << "seed " << seed;
+    EXPECT_GT(last.j1_S1.dot(j1), 0.99) << "seed " << seed;
+    EXPECT_GT(last.j2_S2.dot(j2), 0.99) << "seed " << seed;
+    // both axes flip at most once, and before the last quarter of the stream
+    size_t flips = 0, settled = 0;
+    for (size_t k = 1; k < bare.size(); ++k) {
+      const OnlineEstimate &a = run.estimates[k - 1], &b = run.estimates[k];
+      if (a.ready && b.ready && a.j1_S1.dot(b.j1_S1) < 0) ++flips, settled = k;
+    }
+    EXPECT_LE(flips, 1u) << "seed " << seed;
+    EXPECT_LT(settled, bare.size() * 3 / 4) << "seed " << seed;
+    // from then on the same neutral-pose zero point: the angles agree as the axes do (2 deg)
+    double fe2 = 0, ps2 = 0;
+    size_t n = 0;
+    for (size_t k = std::max(settled, bare.size() / 2); k < bare.size(); ++k, ++n) {
+      fe2 += std::pow(Wrap180(run.estimates[k].fe_deg - offline.angles.fe_deg[k]), 2);
+      ps2 += std::pow(Wrap180(run.estimates[k].ps_deg - offline.angles.ps_deg[k]), 2);
+    }
+    EXPECT_LT(std::sqrt(fe2 / n), 2.0) << "seed " << seed;
+    EXPECT_LT(std::sqrt(ps2 / n), 2.0) << "seed " << seed;
   }
 }
 

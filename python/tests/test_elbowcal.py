@@ -298,3 +298,17 @@ def test_option_types_are_checked(simulated):
         elbowcal.simulate(None, seed=1.5)
     with pytest.raises(ValueError, match="window_s"):
         elbowcal.OnlineCalibrator(window_s=1e9)
+
+
+def test_online_without_reference_has_the_offline_signs():
+    # push without reference angles: the common sign by the offline rule (a hanging upper arm) on
+    # every sample so far, so the stream ends with calibrate's signs (it had ended reversed)
+    rec, _ = elbowcal.simulate()
+    offline = elbowcal.calibrate(rec, reference=False)
+    cal = elbowcal.OnlineCalibrator()
+    for k in range(len(rec["t"])):
+        est = cal.push(rec["t"][k], rec["gyr1"][k], rec["gyr2"][k], rec["quat1"][k],
+                       rec["quat2"][k])
+    assert est["ready"] and not est["zeroed_from_reference"]
+    assert np.dot(est["j1"], offline["j1"]) > 0.99
+    assert np.dot(est["j2"], offline["j2"]) > 0.99
