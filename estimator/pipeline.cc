@@ -15,453 +15,17 @@
 #include "estimator/flexible_heading.h"
 #include "estimator/gyro_lowpass.h"
 #include "estimator/heading_smoother.h"
+#include "estimator/internal/axis_refinement.h"
+#include "estimator/internal/pipeline_steps.h"
 #include "estimator/internal/validate.h"
 #include "estimator/joint_constraint.h"
 
 namespace elbowcal {
+
+// the steps shared with heading_choice.cc and pipeline_hinge.cc (internal/pipeline_steps.h)
+using namespace internal;
+
 namespace {
-
-double MsSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-
-// a, b, t_ref of a result whose delta(t) is not a line: the least-squares line through it, so
-// that the result's fields describe the model that was used, not the seed's line before it
-// the least-squares line y = a (t - t0) + b through samples [begin, end) (a = 0 where the
-// times do not differ)
-struct Line {
-  double a = 0, b = 0;
-};
-Line FitLine(const std::vector<double>& t,
-             const std::vector<double>& y,
-             size_t begin,
-             size_t end,
-             double t0) {
-  const size_t n = end - begin;
-  double st = 0, sy = 0, stt = 0, sty = 0;
-  for (size_t k = begin; k < end; ++k) {
-    const double tk = t[k] - t0;
-    st += tk;
-    sy += y[k];
-    stt += tk * tk;
-    sty += tk * y[k];
-  }
-  const double den = n * stt - st * st;
-  Line line;
-  line.a = den > 0 ? (n * sty - st * sy) / den : 0.0;
-  line.b = n ? (sy - line.a * st) / n : 0.0;
-  return line;
-}
-
-void SetSummaryLine(const ConstraintData& d,
-                    const std::vector<double>& delta,
-                    CalibrationResult* c) {
-  const Line line = FitLine(d.t_rel_s, delta, 0, d.size(), 0.0);
-  c->a_rad_s = line.a;
-  c->b_rad = d.size() ? WrapPi(line.b) : 0.0;
-  c->t_ref_s = d.t_ref_s;
-}
-
-struct AxesStart {
-  Eigen::Vector3d j1, j2;
-  double a, b, t_ref;
-  bool converged = true;  // the calibration the axes come from
-};
-
-AxesStart StartOf(const CalibrationResult& c) {
-  return {c.j1_S1, c.j2_S2, c.a_rad_s, c.b_rad, c.t_ref_s, c.converged};
-}
-
-// adds s to starts unless both its axes are within 2 deg of a start already there
-void AddIfNew(const AxesStart& s, std::vector<AxesStart>* starts) {
-  for (const AxesStart& k : *starts)
-    if (AngleBetweenAxes(s.j1, k.j1, true) < 2 * kDegToRad &&
-        AngleBetweenAxes(s.j2, k.j2, true) < 2 * kDegToRad)
-      return;
-  starts->push_back(s);
-}
-
-// the seed's calibration on the samples with t in [t0, t1], added to starts when usable and new
-void AddWindowStart(const ConstraintData& d,
-                    double t0,
-                    double t1,
-                    const CalibrationParams& options,
-                    std::vector<AxesStart>* starts) {
-  const auto [lo, hi] = d.Within(t0, t1);
-  const CalibrationResult wc = Calibrate(d.Slice(lo, hi), options);
-  if (wc.usable()) AddIfNew(StartOf(wc), starts);
-}
-
-// the whole recording's linear calibration, and linear calibrations of windows of
-// params.flexible_window_s every half window
-std::vector<AxesStart> FlexibleStarts(const Recording& rec,
-                                      const ConstraintData& d,
-                                      const CalibrationResult& c,
-                                      const PipelineParams& params) {
-  std::vector<AxesStart> starts = {StartOf(c)};
-  const double w = params.flexible_window_s;
-  if (rec.duration_s() < 1.5 * w) return starts;
-  for (double t0 = rec.t_s.front(); t0 + w <= rec.t_s.back() + 0.5 * w; t0 += 0.5 * w) {
-    const double t1 = std::min(t0 + w, rec.t_s.back());
-    AddWindowStart(d, std::max(rec.t_s.front(), t1 - w), t1, params.calibration, &starts);
-    if (t1 >= rec.t_s.back()) break;
-  }
-  return starts;
-}
-
-// the seed's line, its section 2.4 tracker and the flexible pwl / spline models, chosen by BIC
-void ChooseAmongLines(const Recording& rec,
-                      const ConstraintData& d,
-                      const PipelineParams& params,
-                      PipelineResult* result) {
-  PipelineResult& r = *result;
-  const CalibrationResult c = r.calibration;
-  const size_t n = rec.size();
-  const HeadingModel model = params.heading_model;
-
-  // the candidate delta(t) models, each with its axes
-  struct Candidate {
-    std::string name;
-    Eigen::Vector3d j1, j2;
-    std::vector<double> delta;
-    double p = 0;  // number of parameters
-    double knots_s = 0;
-    int iterations = 0;
-    bool converged = true;
-  };
-  std::vector<Candidate> candidates;
-  // the seed's line is a candidate for every model: a flexible delta(t) must earn its
-  // parameters, or where the constraint hardly sees the heading it follows what it cannot see
-  // (a real chain whose windows pin delta to tens of degrees: FE 36 to 50 deg off with pwl and
-  // spline alone)
-  Candidate line{"linear", c.j1_S1, c.j2_S2, std::vector<double>(n), 6.0};
-  for (size_t k = 0; k < n; ++k) line.delta[k] = c.Delta(rec.t_s[k]);
-  candidates.push_back(line);
-  if (model == HeadingModel::kLinear) {
-    r.heading = TrackHeading(rec, c.j1_S1, c.j2_S2, c.a_rad_s, c.b_rad, c.t_ref_s, params.tracking);
-    candidates.push_back({"linear+tracking",
-                          c.j1_S1,
-                          c.j2_S2,
-                          r.heading.delta_rad,
-                          4.0 + 2.0 * std::max(1.0, rec.duration_s() / params.tracking.window_s)});
-  }
-  // starts of the flexible models, shared by pwl and spline: the axes of the whole recording's
-  // line and of lines fitted on short windows, where a bending delta(t) is nearly straight, each
-  // with delta(t) from tracking with those axes (computed once, when a flexible model is asked for)
-  struct FlexibleStart {
-    AxesStart axes;
-    std::vector<double> delta;
-  };
-  std::vector<FlexibleStart> flexible_starts;
-  if (model == HeadingModel::kPwl || model == HeadingModel::kSpline) {
-    for (const AxesStart& s : FlexibleStarts(rec, d, c, params)) {
-      const bool is_line = s.j1 == c.j1_S1 && s.j2 == c.j2_S2 && !r.heading.delta_rad.empty();
-      flexible_starts.push_back(
-          {s,
-           is_line ? r.heading.delta_rad
-                   : TrackHeading(rec, s.j1, s.j2, s.a, s.b, s.t_ref, params.tracking).delta_rad});
-    }
-  }
-  FlexibleOptions flexible_options = params.flexible;
-  flexible_options.loss =
-      RobustLoss::Make(params.calibration.loss, params.calibration.loss_scale_rad_s);
-  for (auto [name, which, kind, spacing] :
-       {std::tuple{
-            "pwl", HeadingModel::kPwl, HeadingBasis::kPiecewiseLinear, params.pwl_knot_spacing_s},
-        std::tuple{"spline",
-                   HeadingModel::kSpline,
-                   HeadingBasis::kCubicSpline,
-                   params.spline_knot_spacing_s}}) {
-    if (model != which) continue;
-    if (rec.duration_s() < 2 * spacing) continue;  // no more freedom than the line
-    HeadingBasis basis;
-    FlexibleSolution f;
-    f.cost = std::numeric_limits<double>::infinity();
-    for (const FlexibleStart& s : flexible_starts) {
-      HeadingBasis b;
-      const FlexibleSolution g = CalibrateFlexible(d,
-                                                   s.axes.j1,
-                                                   s.axes.j2,
-                                                   s.delta,
-                                                   kind,
-                                                   spacing,
-                                                   params.calibration.solver,
-                                                   flexible_options,
-                                                   &b);
-      if (g.cost < f.cost) {
-        f = g;
-        basis = b;
-      }
-    }
-    if (!f.converged) continue;  // a flexible fit that did not converge is no candidate
-    Candidate cand{name,
-                   f.params.j1.Vector(),
-                   f.params.j2.Vector(),
-                   std::vector<double>(n),
-                   4.0 + basis.size,
-                   spacing,
-                   f.iterations,
-                   f.converged};
-    for (size_t k = 0; k < n; ++k) cand.delta[k] = basis.Delta(f.params.coeffs, d.t_rel_s[k]);
-    // a flexible delta(t) can turn sensor 2's axis after sensor 1's, making j1 and j2 nearly
-    // parallel in the world: j_n and so every residual vanish, a perfect but meaningless fit.
-    // A real elbow keeps them near perpendicular (|j_n| = cos(carrying angle)): refuse such fits
-    double jn2 = 0;
-    const Eigen::Vector3d u1 = cand.j1.normalized(), u2 = cand.j2.normalized();
-    for (size_t k = 0; k < n; ++k) jn2 += 1 - std::pow(AxesDot(d, k, u1, u2, cand.delta[k]), 2);
-    if (jn2 / n < params.min_mean_jn2) continue;
-    candidates.push_back(std::move(cand));
-  }
-
-  // residuals and costs; the effective number of independent residuals (residuals of smooth
-  // motion are correlated from sample to sample: N_eff = N (1 - rho) / (1 + rho), rho their lag-1
-  // correlation)
-  // (with a robust loss, cost is sum rho(e^2) and the correlation uses the IRLS-weighted residuals)
-  const RobustLoss loss =
-      RobustLoss::Make(params.calibration.loss, params.calibration.loss_scale_rad_s);
-  std::vector<std::vector<double>> e(candidates.size(), std::vector<double>(n));
-  std::vector<double> cost(candidates.size(), 0.0);
-  for (size_t i = 0; i < candidates.size(); ++i) {
-    for (size_t k = 0; k < n; ++k) {
-      EvaluateSample(
-          d, k, candidates[i].j1, candidates[i].j2, candidates[i].delta[k], &e[i][k], nullptr);
-      double rho = e[i][k] * e[i][k], drho = 1.0;
-      if (loss.kind != LossKind::kNone) loss.Evaluate(rho, &rho, &drho);
-      cost[i] += rho;
-      e[i][k] *= std::sqrt(drho);
-    }
-  }
-  // rho from the line's residuals where there is one: a line that misfits correlates its
-  // residuals and so asks more evidence of the flexible models, which keeps the seed's model
-  // wherever the data do not clearly need more
-  // (under pwl or spline the best fit's: the line's misfit would ask more evidence than any
-  // flexible model can give on a bending delta(t))
-  size_t reference = std::min_element(cost.begin(), cost.end()) - cost.begin();
-  if (model == HeadingModel::kLinear) reference = 0;
-  std::vector<BicCandidate> fits;
-  for (size_t i = 0; i < candidates.size(); ++i) fits.push_back({&e[i], cost[i], candidates[i].p});
-  const BicChoice choice = SelectByBic(fits, reference, params.strong_evidence_bic);
-  r.model_bic.clear();
-  for (size_t i = 0; i < candidates.size(); ++i)
-    r.model_bic.emplace_back(candidates[i].name, choice.bic[i]);
-  const size_t chosen = choice.chosen;
-  const Candidate& pick = candidates[chosen];
-  r.heading_model = pick.name;
-  r.knot_spacing_s = pick.knots_s;
-  r.heading.delta_rad = pick.delta;
-  r.calibration.j1_S1 = pick.j1;
-  r.calibration.j2_S2 = pick.j2;
-  if (pick.knots_s > 0) {
-    // the flexible model's axes and delta(t): its own diagnostics and verdict (the line's may not
-    // hold for it)
-    r.calibration.iterations += pick.iterations;
-    r.calibration.converged = r.calibration.converged && pick.converged;
-    SetSummaryLine(d, pick.delta, &r.calibration);
-    DiagnoseTrack(d, params.calibration, pick.delta, &r.calibration);
-  }
-}
-
-// the state-space smoother of delta(t) (heading_smoother.h), alternating with the axes, from the
-// line's axes and from lines fitted on a few windows (a wandering delta is nearly straight there)
-struct SmootherFit {
-  Eigen::Vector3d j1, j2;
-  HeadingSmootherResult heading;
-  bool axes_converged = false;
-  // the cross-validation score of the last round's choice (NaN: no choice made there)
-  double cv_last = std::numeric_limits<double>::quiet_NaN();
-};
-
-// whether the line stands against a fit: the fit's score is not cv_tolerance below the line's
-// (false where either is NaN)
-bool LineStands(double fit_cv, double line_cv, const HeadingSmootherParams& p) {
-  return fit_cv * (1 + p.cv_tolerance) >= line_cv;
-}
-
-// the score of the line (q = 0, no jumps) among a fit's models (NaN: not tried)
-double LineScore(const HeadingSmootherResult& h) {
-  for (const HeadingSmootherResult::Tried& t : h.tried)
-    if (t.q_rad2_s3 == 0 && !t.jumps) return t.cv_cost;
-  return std::numeric_limits<double>::quiet_NaN();
-}
-
-// the refinement of a first fit: in each round the axes and delta(t) by joint Gauss-Newton at the
-// fit's model, then delta(t) at those axes with the first fit's rate-change intensity (the last
-// round choosing it again among its grid neighbours)
-// line_cv: the line's score where the line stands unless the fit scores 2% below it (NaN: none);
-// a fit that does not is not refined further
-void RefineSmootherFit(const ConstraintData& d,
-                       const PipelineParams& params,
-                       double line_cv,
-                       SmootherFit* fit) {
-  const std::vector<HeadingSmootherResult::Tried> tried = fit->heading.tried;
-  HeadingSmootherParams fixed = params.smoother;
-  fixed.fixed_q = fit->heading.q_rad2_s3;
-  fixed.search_path = false;
-  // the first fit's candidate jumps are offered again in every round (with better axes a jump
-  // the first fit did not model may pay for itself); where it had none, none are tried
-  const std::vector<double> candidates = fit->heading.candidate_jump_t_rel_s;
-  fixed.allow_jumps = params.smoother.allow_jumps && !candidates.empty();
-  // the last round chooses q again among the first choice and its grid neighbours: the first
-  // fit's axes (a window's line) were worse, and axis errors make a smoother delta(t) look better
-  // in the cross-validation (a q ten times too small on an independent generator)
-  HeadingSmootherParams last = fixed;
-  const std::vector<double>& grid = params.smoother.q_grid;
-  const auto at = std::find(grid.begin(), grid.end(), fixed.fixed_q);
-  if (params.smoother.fixed_q < 0 && params.smoother.allow_wander && at != grid.end()) {
-    const size_t i = at - grid.begin();
-    last.fixed_q = -1;
-    last.q_grid.assign(grid.begin() + (i > 0 ? i - 1 : 0),
-                       grid.begin() + std::min(grid.size(), i + 2));
-  }
-  // the first round keeps the first fit's choice of jumps, which must still pay for themselves
-  // one by one (not scored against the model without them again: the last round chooses anew)
-  HeadingSmootherParams first = fixed;
-  first.allow_jumps = fixed.allow_jumps && !fit->heading.jump_t_rel_s.empty();
-  first.jumps_only = true;
-  std::vector<HeadingSmootherResult::Tried> tried_last;
-  // the axes and delta(t) by joint Gauss-Newton at the current model (q and jumps), then delta(t)
-  // alone at those axes, where the model may be chosen again
-  auto refine = [&](const HeadingSmootherParams& smoother) {
-    const HeadingSmootherResult& h = fit->heading;
-    fit->axes_converged = false;
-    RefineJointly(d,
-                  params.smoother,
-                  h.q_rad2_s3,
-                  h.jump_t_rel_s,
-                  h.sigma_rad_s,
-                  5,
-                  &fit->j1,
-                  &fit->j2,
-                  &fit->heading.delta_rad,
-                  &fit->axes_converged);
-    fit->heading = SmoothHeading(
-        d, PrepareFixedAxes(d, fit->j1, fit->j2), smoother, fit->heading.delta_rad, candidates);
-  };
-  for (int round = 0; round < params.smoother_axes_rounds; ++round) {
-    const bool is_last = round + 1 == params.smoother_axes_rounds;
-    const double q = fit->heading.q_rad2_s3;
-    const size_t jumps = fit->heading.jump_t_rel_s.size();
-    refine(is_last ? last : round == 0 ? first : fixed);
-    if (is_last && last.fixed_q < 0) {
-      tried_last = fit->heading.tried;
-      fit->cv_last = fit->heading.cv_cost;
-    }
-    // the last round chose another model than the axes were refined at: once more at it
-    if (is_last && !LineStands(fit->cv_last, line_cv, params.smoother) &&
-        (fit->heading.q_rad2_s3 != q || fit->heading.jump_t_rel_s.size() != jumps)) {
-      HeadingSmootherParams chosen = fixed;
-      chosen.fixed_q = fit->heading.q_rad2_s3;
-      refine(chosen);
-    }
-  }
-  // what the choices of q were made from: the first fit's, then the last round's
-  fit->heading.tried = tried;
-  fit->heading.tried.insert(fit->heading.tried.end(), tried_last.begin(), tried_last.end());
-}
-
-// params.smoother_start_windows windows of params.smoother_window_s spread over recordings of
-// two windows or more
-void AddSmootherWindowStarts(const Recording& rec,
-                             const ConstraintData& d,
-                             const PipelineParams& params,
-                             std::vector<AxesStart>* starts) {
-  const double w = params.smoother_window_s;
-  const int count = params.smoother_start_windows;
-  if (count <= 0 || rec.duration_s() < 2 * w) return;
-  // (a window's line is a start, refined with delta(t) after: a coarser scan than the recording's)
-  CalibrationParams window = params.calibration;
-  window.heading_grid = params.smoother_window_heading_grid;
-  for (int i = 0; i < count; ++i) {
-    const double t0 = rec.t_s.front() + (rec.duration_s() - w) * (i + 0.5) / count;
-    AddWindowStart(d, t0, t0 + w, window, starts);
-  }
-}
-
-void ChooseSmoother(const Recording& rec,
-                    const ConstraintData& d,
-                    const PipelineParams& params,
-                    PipelineResult* result) {
-  PipelineResult& r = *result;
-  const CalibrationResult& line = r.calibration;
-  const size_t n = rec.size();
-  auto fit_from = [&](const AxesStart& s, const HeadingSmootherParams& smoother) {
-    // the smoother from a start's axes, with its line as a first delta(t)
-    std::vector<double> line_delta(n);
-    for (size_t k = 0; k < n; ++k) line_delta[k] = s.a * (rec.t_s[k] - s.t_ref) + s.b;
-    return SmootherFit{s.j1,
-                       s.j2,
-                       SmoothHeading(d, PrepareFixedAxes(d, s.j1, s.j2), smoother, line_delta),
-                       s.converged};
-  };
-  // the seed's line is the answer: its delta(t) per sample
-  auto answer_with_line = [&] {
-    r.heading_model = "linear";
-    r.heading.delta_rad.resize(n);
-    for (size_t k = 0; k < n; ++k) r.heading.delta_rad[k] = line.Delta(rec.t_s[k]);
-  };
-  auto straight = [](const SmootherFit& f) {
-    return f.heading.q_rad2_s3 == 0 && f.heading.jump_t_rel_s.empty();
-  };
-  // from the line's axes first, when the line is an answer: where the evidence asks for no more
-  // than the line, the seed's line it is (the same model, estimated jointly with the axes;
-  // refining would keep q = 0 and no jumps), and no other start is needed
-  SmootherFit best;  // from the line's axes when the line is usable
-  std::vector<AxesStart> starts;
-  if (line.converged) starts.push_back(StartOf(line));
-  double line_cv = std::numeric_limits<double>::quiet_NaN();  // the line's score at its axes
-  if (line.usable()) {
-    best = fit_from(starts.front(), params.smoother);
-    line_cv = LineScore(best.heading);
-    if (params.heading_model == HeadingModel::kAuto && straight(best)) {
-      r.smoother = best.heading;
-      answer_with_line();
-      return;
-    }
-  }
-  // else lines on windows, where a wandering delta is nearly straight, may give better axes: the
-  // start whose axes fit best with delta free per block (the smoother runs once, from it)
-  AddSmootherWindowStarts(rec, d, params, &starts);
-  if (starts.empty()) return;  // the line's verdict stands
-  size_t best_start = 0;
-  double best_profile = std::numeric_limits<double>::infinity();
-  for (size_t i = 0; i < starts.size() && starts.size() > 1; ++i) {
-    const double c =
-        ProfileCost(d, PrepareFixedAxes(d, starts[i].j1, starts[i].j2), params.smoother);
-    if (c < best_profile) {
-      best_profile = c;
-      best_start = i;
-    }
-  }
-  const bool line_start = line.converged && best_start == 0;
-  if (!line.usable() || !line_start) best = fit_from(starts[best_start], params.smoother);
-  RefineSmootherFit(d,
-                    params,
-                    params.heading_model == HeadingModel::kAuto
-                        ? line_cv
-                        : std::numeric_limits<double>::quiet_NaN(),
-                    &best);
-  // the smoother's models contain the line (q = 0, no jumps): a fit that did not converge or
-  // fits worse than a usable line failed (blocks of a single sample at 10 Hz, say); the line
-  // stands
-  // nor where the refined fit's axes predict the held-out data no better than the line's axes
-  // with the line (a flexible delta(t) and the axes fitted together can follow the inclination
-  // errors of a short recording, which the cross-validation then shows)
-  if (params.heading_model == HeadingModel::kAuto && line.usable() &&
-      (!best.axes_converged || best.heading.cost > line.cost ||
-       LineStands(best.cv_last, line_cv, params.smoother))) {
-    answer_with_line();
-    return;
-  }
-  r.smoother = best.heading;
-  r.heading_model = "smoother";
-  r.heading.delta_rad = best.heading.delta_rad;
-  CalibrationResult& c = r.calibration;
-  c.j1_S1 = best.j1;
-  c.j2_S2 = best.j2;
-  SetSummaryLine(d, best.heading.delta_rad, &c);
-  c.converged = best.axes_converged;
-  DiagnoseTrack(d, params.calibration, best.heading.delta_rad, &c);
-}
 
 // the seed's line's residuals per sample
 std::vector<double> LineResiduals(const ConstraintData& d, const CalibrationResult& c) {
@@ -480,41 +44,6 @@ std::vector<double> RelativeGyroHeading(const Recording& rec) {
   const std::vector<double> e2 = UnexplainedHeading(rec.t_s, rec.w_S2, rec.q_E2S2, gap_s);
   for (size_t k = 0; k < e1.size(); ++k) e1[k] -= e2[k];
   return e1;
-}
-
-// Where the gyro heading was left in: how far the heading model's delta(t) is from what the
-// orientations' own turns say it is. Their heading errors are the turns their gyros do not make
-// (a 9D filter's magnetometer corrections, eps1 - eps2) plus the gyros' bias integrated, which
-// over a window of kHeadingMissedWindowS is a line to within their noise; so delta(t) - (eps1 -
-// eps2) is a line on each window for any heading model that follows the heading. The RMS about
-// the windows' least-squares lines [rad] (each stretch between long time gaps on its own: a
-// filter restarts there): tenths of a degree where the model follows, large where the constraint
-// hardly sees the heading and the model missed the turns.
-constexpr double kHeadingMissedWindowS = 20.0;
-double HeadingMissedRad(const ConstraintData& d,
-                        const std::vector<double>& delta_rad,
-                        const std::vector<double>& eps_rad) {
-  const size_t n = delta_rad.size();
-  if (n < 3 || eps_rad.size() != n) return 0;
-  std::vector<double> gap(n);
-  for (size_t k = 0; k < n; ++k) gap[k] = delta_rad[k] - eps_rad[k];
-  double ss = 0;
-  size_t counted = 0;
-  for (size_t begin = 0; begin < n;) {
-    size_t end = begin + 1;
-    while (end < n && d.t_rel_s[end] - d.t_rel_s[begin] < kHeadingMissedWindowS &&
-           d.t_rel_s[end] - d.t_rel_s[end - 1] <= kLongTimeGapS)
-      ++end;
-    if (end - begin >= 3) {
-      const double t0 = d.t_rel_s[begin];
-      const Line line = FitLine(d.t_rel_s, gap, begin, end, t0);
-      for (size_t k = begin; k < end; ++k)
-        ss += std::pow(gap[k] - line.a * (d.t_rel_s[k] - t0) - line.b, 2);
-      counted += end - begin;
-    }
-    begin = end;
-  }
-  return counted ? std::sqrt(ss / counted) : 0.0;
 }
 
 // PipelineParams::gyro_heading: sensor 2's orientations turned by eps1 - eps2, the heading the
@@ -558,7 +87,36 @@ void TakeOutGyroHeading(const PipelineParams& params,
   r->gyro_heading_rad = std::move(eps);
 }
 
-// t_r of eqs. (14), (15): params.zero_index, or the sample nearest params.zero_at_s
+}  // namespace
+
+namespace internal {
+
+double HeadingMissedRad(const ConstraintData& d,
+                        const std::vector<double>& delta_rad,
+                        const std::vector<double>& eps_rad) {
+  const size_t n = delta_rad.size();
+  if (n < 3 || eps_rad.size() != n) return 0;
+  std::vector<double> gap(n);
+  for (size_t k = 0; k < n; ++k) gap[k] = delta_rad[k] - eps_rad[k];
+  double ss = 0;
+  size_t counted = 0;
+  for (size_t begin = 0; begin < n;) {
+    size_t end = begin + 1;
+    while (end < n && d.t_rel_s[end] - d.t_rel_s[begin] < kHeadingMissedWindowS &&
+           d.t_rel_s[end] - d.t_rel_s[end - 1] <= kLongTimeGapS)
+      ++end;
+    if (end - begin >= 3) {
+      const double t0 = d.t_rel_s[begin];
+      const Line line = FitLine(d.t_rel_s, gap, begin, end, t0);
+      for (size_t k = begin; k < end; ++k)
+        ss += std::pow(gap[k] - line.a * (d.t_rel_s[k] - t0) - line.b, 2);
+      counted += end - begin;
+    }
+    begin = end;
+  }
+  return counted ? std::sqrt(ss / counted) : 0.0;
+}
+
 size_t ZeroIndexOf(const Recording& rec, const PipelineParams& params) {
   if (std::isnan(params.zero_at_s)) return params.zero_index;
   const double t = params.zero_at_s;
@@ -578,8 +136,6 @@ size_t ZeroIndexOf(const Recording& rec, const PipelineParams& params) {
   return k;
 }
 
-// the sample nearest k in time that has reference angles (k itself when it has them, or when the
-// recording has none)
 size_t NearestWithReference(const Recording& rec, size_t k) {
   if (!rec.has_reference || k >= rec.size() || rec.HasReferenceAt(k)) return k;
   size_t best = k;
@@ -599,8 +155,6 @@ size_t NearestWithReference(const Recording& rec, size_t k) {
   return best;
 }
 
-// A check after the angles refuses the answer: not identifiable, the reason given, no delta(t)
-// and no angles
 void RefuseAngles(Refusal refusal, const std::string& reason, PipelineResult* result) {
   result->calibration.identifiable = false;
   result->calibration.reason = reason;
@@ -608,6 +162,10 @@ void RefuseAngles(Refusal refusal, const std::string& reason, PipelineResult* re
   result->heading.delta_rad.clear();
   result->angles = JointAngles{};
 }
+
+}  // namespace internal
+
+namespace {
 
 // Sensor 2's samples offset in time from sensor 1's (two clocks not synchronized, a logger's
 // buffering): the constraint pairs each sample of sensor 1 with sensor 2's of the same row, and a
@@ -764,16 +322,6 @@ void PipelineParams::Validate() const {
 namespace {
 
 constexpr double kLossScaleToNoise = 3.0;
-
-// What the low-pass's cut-off does not change, computed once: the screened recording (fused
-// where asked) and the heading its orientations turn by without their gyros.
-struct Screened {
-  fusion::Source orientation_source = fusion::Source::kFile;
-  ScreeningResult screening;
-  // RelativeGyroHeading of the screened recording; empty where the conventions check failed or
-  // the rates come from the orientations (they turn with them: nothing to take out or compare)
-  std::vector<double> gyro_heading_rad;
-};
 
 Screened Screen(const Recording& input, const PipelineParams& params) {
   Screened s;
@@ -993,342 +541,6 @@ PipelineResult RunPipelineAt(const Screened& screened,
   return r;
 }
 
-// The hinge's verdict on its diagnostics (hinge.h), most specific first; kNone where it passes.
-Refusal HingeVerdict(const HingeResult& h,
-                     const ConstraintData& d,
-                     const PipelineParams& params,
-                     std::string* reason) {
-  const CalibrationParams& c = params.calibration;
-  const HingeParams& p = params.hinge;
-  char buf[480];
-  auto say = [&](Refusal refusal) {
-    *reason = buf;
-    return refusal;
-  };
-  const double duration = d.size() ? 2 * d.half_window_s : 0.0;
-  if (d.size() < c.min_samples || duration < c.min_duration_s) {
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "too short: %zu samples over %.1f s (at least %zu and %.1f s)",
-                  d.size(),
-                  duration,
-                  c.min_samples,
-                  c.min_duration_s);
-    return say(Refusal::kTooShort);
-  }
-  if (h.relative_singular_value < p.min_relative_singular_value) {
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the hinge axis in sensor 1 and the heading offset trade off (relative singular "
-                  "value %.3f, at least %.3f): sensor 1's segment hardly tilts (still, or turning "
-                  "about the vertical only), so neither is identifiable; move it too",
-                  h.relative_singular_value,
-                  p.min_relative_singular_value);
-    return say(Refusal::kIllConditioned);
-  }
-  if (!h.converged) {
-    std::snprintf(buf, sizeof(buf), "the hinge fit did not converge (%d iterations)", h.iterations);
-    return say(Refusal::kNotConverged);
-  }
-  if (h.rms_rate_deg_s < p.min_hinge_rate_deg_s) {
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the hinge does not move: RMS rate about its axis %.1f deg/s (at least %.1f)",
-                  h.rms_rate_deg_s,
-                  p.min_hinge_rate_deg_s);
-    return say(Refusal::kNotMoving);
-  }
-  if (h.angle_spread_deg < p.min_angle_spread_deg) {
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the hinge angle hardly varies (circular spread %.1f deg, at least %.1f): its "
-                  "axis is not identifiable",
-                  h.angle_spread_deg,
-                  p.min_angle_spread_deg);
-    return say(Refusal::kHingeNotTurning);
-  }
-  if (h.rms_misfit_deg > p.max_misfit_deg) {
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "not a hinge: the axis seen from the two sensors is %.1f deg apart (RMS; limit "
-                  "%.1f deg): the joint turns about more than one axis",
-                  h.rms_misfit_deg,
-                  p.max_misfit_deg);
-    return say(Refusal::kNotAHinge);
-  }
-  if (h.axis_tilt_deg < p.min_axis_tilt_deg) {
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the hinge axis stays within %.1f deg of the vertical (RMS; at least %.1f): the "
-                  "heading offset between the sensors is not observable there, and the hinge "
-                  "angle would take up its error",
-                  h.axis_tilt_deg,
-                  p.min_axis_tilt_deg);
-    return say(Refusal::kHeadingUnobservable);
-  }
-  return Refusal::kNone;
-}
-
-// the per-sample chord |R1 j1 - Rz R2 j2| of a hinge fit, as residuals for the BIC
-std::vector<double> HingeChords(const ConstraintData& d,
-                                const HingeResult& h,
-                                const std::vector<double>& delta) {
-  std::vector<double> e(d.size());
-  for (size_t k = 0; k < d.size(); ++k)
-    e[k] = (d.R_E1S1[k] * h.j1_S1 - Rz(delta[k]) * (d.R_E2S2[k] * h.j1_S2)).norm();
-  return e;
-}
-
-std::vector<double> HingeLineDelta(const ConstraintData& d, const HingeResult& h) {
-  std::vector<double> delta(d.size());
-  for (size_t k = 0; k < d.size(); ++k) delta[k] = h.line.Delta(d.t_rel_s[k]);
-  return delta;
-}
-
-// The gyro heading taken out of the hinge's orientations as for the elbow: under kOn, or under
-// kAuto unless the orientations as given fit the line better on strong evidence (or the turned
-// fit does not converge). *rec, *d, *h become the turned ones; r->gyro_heading_rad is set.
-void TakeOutHingeGyroHeading(const PipelineParams& params,
-                             const std::vector<double>& eps,
-                             Recording* rec,
-                             ConstraintData* d,
-                             HingeResult* h,
-                             PipelineResult* r) {
-  if (params.gyro_heading == GyroHeading::kOff || eps.empty()) return;
-  Recording turned = *rec;
-  for (size_t k = 0; k < eps.size(); ++k) turned.q_E2S2[k] = Rz(eps[k]) * turned.q_E2S2[k];
-  ConstraintData dt = PrepareConstraintData(turned);
-  HingeResult ht = FitHingeLine(dt, params.calibration, params.hinge);
-  bool take = params.gyro_heading == GyroHeading::kOn;
-  if (!take && ht.converged) {
-    take = !h->converged;
-    if (!take) {
-      const std::vector<double> e0 = HingeChords(*d, *h, HingeLineDelta(*d, *h));
-      const std::vector<double> et = HingeChords(dt, ht, HingeLineDelta(dt, ht));
-      const std::vector<BicCandidate> turned_first = {{&et, ht.cost, 6.0}, {&e0, h->cost, 6.0}};
-      take = SelectByBic(turned_first, 0, params.strong_evidence_bic).chosen == 0;
-    }
-  }
-  if (!take) return;
-  *rec = std::move(turned);
-  *d = std::move(dt);
-  *h = ht;
-  r->gyro_heading_rad = eps;
-}
-
-// delta(t) of the hinge under heading models smoother and auto: the elbow's smoother on the
-// hinge's heading residual, alternating with the axes' closed form (a line that misses by far
-// more than the misfit limit is no hinge: the smoother is not tried). Sets r->heading_model.
-void FollowHingeHeading(const ConstraintData& d,
-                        const PipelineParams& params,
-                        HingeResult* h,
-                        std::vector<double>* delta,
-                        PipelineResult* r) {
-  r->heading_model = "linear";
-  if (!h->converged || params.heading_model == HeadingModel::kLinear ||
-      h->rms_misfit_deg > 2 * params.hinge.max_misfit_deg)
-    return;
-  HeadingSmootherParams smoother = params.smoother;
-  smoother.carrying_std_deg = std::max(smoother.carrying_std_deg, 1.0);  // tells the branches
-  for (int round = 0; round < params.smoother_axes_rounds; ++round) {
-    const FixedAxesResidual f = PrepareHingeFixedAxes(d, h->j1_S1, h->j1_S2);
-    r->smoother = SmoothHeading(d, f, smoother, *delta);
-    *delta = r->smoother.delta_rad;
-    HingeAxesFor(HingeMoment(d, *delta), &h->j1_S1, &h->j1_S2);
-  }
-  const bool line = r->smoother.q_rad2_s3 == 0 && r->smoother.jump_t_rel_s.empty();
-  r->heading_model = line ? "linear" : "smoother";
-}
-
-// The mirror answer (hinge.h) taken where it fits better. Returns whether neither fits better on
-// strong evidence (a horizontal axis): the data cannot tell the two hinge angles apart.
-bool TakeBetterMirror(const ConstraintData& d,
-                      const PipelineParams& params,
-                      HingeResult* h,
-                      std::vector<double>* delta) {
-  if (!h->converged) return false;
-  HingeResult m = *h;
-  m.j1_S2 = -h->j1_S2;
-  std::vector<double> mirror_delta = *delta;
-  for (double& x : mirror_delta) x += kPi;
-  DiagnoseHinge(d, mirror_delta, &m);
-  if (m.cost < h->cost) {
-    std::swap(*h, m);
-    std::swap(*delta, mirror_delta);
-  }
-  const std::vector<double> e = HingeChords(d, *h, *delta), em = HingeChords(d, m, mirror_delta);
-  const std::vector<BicCandidate> mirror_first = {{&em, m.cost, 6.0}, {&e, h->cost, 6.0}};
-  return SelectByBic(mirror_first, 0, params.strong_evidence_bic).chosen != 1;
-}
-
-// The hinge angle with its zero point (t_r) and sign: with reference angles the sign whose angle
-// follows the reference's (both about their means, *h's axes flipped with it) and the reference's
-// value at t_r; without, the axis's sign is arbitrary. Sets r->zero_index, r->signs.how and
-// r->angles.zeroed_from_reference.
-std::vector<double> SignedHingeAngle(const Recording& rec,
-                                     const ConstraintData& d,
-                                     const std::vector<double>& delta,
-                                     const PipelineParams& params,
-                                     HingeResult* h,
-                                     PipelineResult* r) {
-  const bool with_reference = params.use_reference && rec.has_reference;
-  r->zero_index = with_reference ? NearestWithReference(rec, ZeroIndexOf(rec, params))
-                                 : ZeroIndexOf(rec, params);
-  std::vector<double> angle = HingeAngleDeg(d, h->j1_S1, h->j1_S2, delta, r->zero_index);
-  r->signs.how = "the hinge axis's sign is arbitrary without reference angles";
-  if (!with_reference) return angle;
-  double ma = 0, mr = 0, dot = 0;
-  size_t n = 0;
-  for (size_t k = 0; k < rec.size(); ++k)
-    if (rec.HasReferenceAt(k)) ma += angle[k], mr += rec.ref_fe_deg[k], ++n;
-  if (n) ma /= n, mr /= n;
-  for (size_t k = 0; k < rec.size(); ++k)
-    if (rec.HasReferenceAt(k)) dot += (angle[k] - ma) * (rec.ref_fe_deg[k] - mr);
-  if (dot < 0) {
-    h->j1_S1 = -h->j1_S1;
-    h->j1_S2 = -h->j1_S2;
-    for (double& a : angle) a = -a;
-  }
-  r->signs.how = "reference angles";
-  if (rec.HasReferenceAt(r->zero_index)) {
-    const double offset = rec.ref_fe_deg[r->zero_index];
-    for (double& a : angle) a += offset;
-    r->angles.zeroed_from_reference = true;
-  }
-  return angle;
-}
-
-// The hinge axes' jackknife spread and the angle's: its standard error with each fold's axes,
-// and the stated uncertainty with the misfit's share (PipelineResult::angle_uncertainty).
-void HingeUncertainty(const Recording& rec,
-                      const ConstraintData& d,
-                      const std::vector<double>& delta,
-                      const std::vector<double>& angle,
-                      const HingeResult& h,
-                      PipelineResult* r) {
-  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> folds;
-  r->calibration.axis_spread = HingeAxisSpread(d, delta, angle, 10, &folds);
-  std::vector<std::vector<double>> fold_angles;
-  for (const auto& [a1, a2] : folds) {
-    // (each fold's sign as the answer's, which the reference may have flipped)
-    const double s = a1.dot(h.j1_S1) < 0 ? -1.0 : 1.0;
-    fold_angles.push_back(HingeAngleDeg(d, s * a1, s * a2, delta, r->zero_index));
-    if (r->angles.zeroed_from_reference)
-      for (double& x : fold_angles.back()) x += rec.ref_fe_deg[r->zero_index];
-  }
-  r->angle_se.fe_deg = AngleSpreadOf(angle, fold_angles);
-  r->angle_uncertainty.fe_deg = std::hypot(r->angle_se.fe_deg, h.rms_misfit_deg / std::sqrt(2.0));
-}
-
-// The hinge model on the screened recording (hinge.h): the line, the gyro heading taken out as
-// for the elbow (auto: unless the orientations as given fit the line better on strong evidence),
-// the smoother's delta(t) under heading models smoother and auto (alternating with the axes'
-// closed form), the verdict, the hinge angle and the axes' jackknife spread.
-// line: the line's fit on the screened recording where the caller has it already, else null
-PipelineResult RunHinge(const Screened& screened,
-                        const PipelineParams& params,
-                        const HingeResult* line = nullptr) {
-  PipelineResult r;
-  r.joint_model = JointModel::kHinge;
-  r.orientation_source = screened.orientation_source;
-  r.screening = screened.screening;
-  CalibrationResult& c = r.calibration;
-  c.solver = "hinge";
-  c.carrying_angle_deg = std::numeric_limits<double>::quiet_NaN();
-  if (!r.screening.conventions_ok) {
-    c.reason = r.screening.reason;
-    c.refusal = Refusal::kConvention;
-    return r;
-  }
-  const auto t0 = std::chrono::steady_clock::now();
-  Recording rec = r.screening.recording;
-  ConstraintData d = PrepareConstraintData(rec);
-  HingeResult h = line ? *line : FitHingeLine(d, params.calibration, params.hinge);
-  const std::vector<double>& eps = screened.gyro_heading_rad;
-  TakeOutHingeGyroHeading(params, eps, &rec, &d, &h, &r);
-  std::vector<double> delta = HingeLineDelta(d, h);
-  FollowHingeHeading(d, params, &h, &delta, &r);
-  DiagnoseHinge(d, delta, &h);
-  const bool mirror_ambiguous = TakeBetterMirror(d, params, &h, &delta);
-  r.tracking_ms = c.solve_ms = MsSince(t0);
-  c.converged = h.converged;
-  c.iterations = h.iterations;
-  c.starts = 1;
-  c.cost = h.cost;
-  c.rms_residual = h.rms_misfit_deg * kDegToRad;
-  c.rms_fe_rate_deg_s = h.rms_rate_deg_s;
-  c.j1_S1 = h.j1_S1;
-  c.j2_S2 = h.j1_S2;
-  std::string reason;
-  c.refusal = HingeVerdict(h, d, params, &reason);
-  if (c.refusal == Refusal::kNone && mirror_ambiguous) {
-    char buf[400];
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the hinge axis stays horizontal (%.1f deg from the vertical, RMS): its mirror "
-                  "answer, the axis in sensor 2 reversed and the heading offset turned by 180 deg, "
-                  "fits about as well (%.2f vs %.2f deg RMS), and the two give different hinge "
-                  "angles; orientations with a common heading (a magnetometer in a homogeneous "
-                  "field) tell them apart",
-                  h.axis_tilt_deg,
-                  h.mirror_misfit_deg,
-                  h.rms_misfit_deg);
-    reason = buf;
-    c.refusal = Refusal::kHeadingUnobservable;
-  }
-  c.identifiable = c.refusal == Refusal::kNone || c.refusal == Refusal::kNotConverged;
-  c.reason = reason;
-  r.hinge = h;
-  if (!c.usable()) {
-    SetSummaryLine(d, delta, &c);
-    return r;
-  }
-
-  const auto t1 = std::chrono::steady_clock::now();
-  const std::vector<double> angle = SignedHingeAngle(rec, d, delta, params, &h, &r);
-  c.j1_S1 = h.j1_S1;
-  c.j2_S2 = h.j1_S2;
-  r.hinge = h;
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  r.angles.fe_deg = angle;
-  r.angles.carrying_deg.assign(angle.size(), nan);
-  r.angles.ps_deg.assign(angle.size(), nan);
-  r.heading.delta_rad = delta;
-  HingeUncertainty(rec, d, delta, angle, h, &r);
-  if (c.axis_spread.max_deg() > params.calibration.max_axis_spread_deg) {
-    char buf[400];
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the hinge axis depends on which part of the recording it comes from: leaving "
-                  "out a tenth of it moves it by %.1f deg (jackknife standard error; limit %.1f "
-                  "deg): a sensor that moves on its segment, or a joint that is not a hinge",
-                  c.axis_spread.max_deg(),
-                  params.calibration.max_axis_spread_deg);
-    RefuseAngles(Refusal::kAxisSpread, buf, &r);
-    return r;
-  }
-  if (r.gyro_heading_rad.empty() && !eps.empty()) {
-    const double missed = HeadingMissedRad(d, delta, eps);
-    if (missed > params.max_heading_missed_deg * kDegToRad) {
-      char buf[400];
-      std::snprintf(buf,
-                    sizeof(buf),
-                    "the heading model does not follow the heading the orientations turn by "
-                    "without their gyros: %.1f deg RMS apart beyond a line (limit %.1f deg)",
-                    missed * kRadToDeg,
-                    params.max_heading_missed_deg);
-      c.heading_missed_deg = missed * kRadToDeg;
-      RefuseAngles(Refusal::kHeadingNotFollowed, buf, &r);
-      return r;
-    }
-  }
-  if (!r.gyro_heading_rad.empty())
-    for (size_t k = 0; k < d.size(); ++k) r.heading.delta_rad[k] += r.gyro_heading_rad[k];
-  SetSummaryLine(d, r.heading.delta_rad, &c);
-  r.angles_ms = MsSince(t1);
-  return r;
-}
-
 // Refusals of the elbow model that a hinge may answer: those of a degenerate 2-DoF fit.
 bool HingeMayAnswer(Refusal refusal) {
   switch (refusal) {
@@ -1372,10 +584,6 @@ PipelineResult RunElbow(const Screened& screened, const PipelineParams& params, 
   best.gyro_lowpass_tried = std::move(tried);
   return best;
 }
-
-}  // namespace
-
-namespace {
 
 // The rate of delta(t) per sample of a result: its delta(t)'s (central differences), or its
 // line's slope where only the line is known; empty where neither is.

@@ -8,6 +8,7 @@
 
 #include "common/rotation.h"
 #include "estimator/heading_smoother.h"
+#include "estimator/internal/axis_refinement.h"
 #include "estimator/internal/kernels.h"
 #include "estimator/pipeline.h"
 #include "runner/metrics.h"
@@ -484,7 +485,7 @@ TEST(AxisSpreadTest, LinearizedJackknifeMatchesRefitting) {
   const ConstraintData d = PrepareConstraintData(t.result.screening.recording);
   Eigen::Vector3d j1 = t.result.calibration.j1_S1, j2 = t.result.calibration.j2_S2;
   const std::vector<double>& delta = t.result.heading.delta_rad;
-  RefineAxes(d, delta, 50, &j1, &j2, nullptr);  // the least-squares axes for this delta(t)
+  internal::RefineAxes(d, delta, 50, &j1, &j2, nullptr);  // the least-squares axes for this delta(t)
   const AxisSpread linear =
       AxisSpreadOf(d, j1, j2, delta, t.result.angles.fe_deg, t.result.angles.ps_deg);
   const int K = 10;
@@ -505,7 +506,7 @@ TEST(AxisSpreadTest, LinearizedJackknifeMatchesRefitting) {
     }
     Eigen::Vector3d a = j1, b = j2;
     bool converged = false;
-    RefineAxes(rest, rest_delta, 50, &a, &b, &converged);
+    internal::RefineAxes(rest, rest_delta, 50, &a, &b, &converged);
     EXPECT_TRUE(converged);
     d1.push_back(a - j1);
     d2.push_back(b - j2);

@@ -11,6 +11,7 @@
 #include "common/rotation.h"
 #include "estimator/calibration.h"
 #include "estimator/heading_smoother.h"
+#include "estimator/internal/axis_refinement.h"
 #include "estimator/online.h"
 #include "estimator/pipeline.h"
 #include "estimator/screening.h"
@@ -476,7 +477,7 @@ TEST(OtherGeneratorTest, JointRefinementReachesTheAxesOfTheData) {
     std::vector<double> delta(rec.size());
     for (size_t k = 0; k < rec.size(); ++k) delta[k] = wander(rec.t_s[k]) + kDegToRad;
     bool converged = false;
-    RefineJointly(d, {}, 1e-3, {}, 0.01, 10, &a, &b, &delta, &converged);
+    internal::RefineJointly(d, {}, 1e-3, {}, 0.01, 10, &a, &b, &delta, &converged);
     EXPECT_TRUE(converged) << seed;
     EXPECT_LT(AngleBetweenAxes(a, j1, true) * kRadToDeg, 0.15) << seed;
     EXPECT_LT(AngleBetweenAxes(b, j2, true) * kRadToDeg, 0.15) << seed;

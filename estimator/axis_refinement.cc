@@ -1,0 +1,290 @@
+#include "estimator/internal/axis_refinement.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "common/recording.h"
+#include "common/rotation.h"
+#include "common/stats.h"
+#include "estimator/internal/heading_blocks.h"
+#include "estimator/internal/kernels.h"
+
+namespace elbowcal::internal {
+
+double RefineJointly(const ConstraintData& d,
+                     const HeadingSmootherParams& p,
+                     double q,
+                     const std::vector<double>& jump_t_rel_s,
+                     double sigma_rad_s,
+                     int iterations,
+                     Eigen::Vector3d* j1,
+                     Eigen::Vector3d* j2,
+                     std::vector<double>* delta,
+                     bool* converged) {
+  const size_t n = d.size();
+  if (converged) *converged = false;
+  if (n < 2 || delta->size() != n) return std::numeric_limits<double>::quiet_NaN();
+  p.Validate();
+  SphericalAxis a1 = SphericalAxis::FromVector(*j1), a2 = SphericalAxis::FromVector(*j2);
+  const Blocks b = MakeBlocks(d, nullptr, p.block_s, MaxEmptyBlocks(p));
+  const size_t nb = b.size();
+  const double sigma2 = std::max(sigma_rad_s * sigma_rad_s, 1e-300);
+  const double carrying_var = std::pow(p.carrying_std_deg * kDegToRad, 2);
+  const double jump_var = std::pow(p.jump_std_deg * kDegToRad, 2);
+  // the jumps' blocks, their variance spread as in the smoother
+  std::vector<bool> jump(nb, false);
+  MarkJumpBlocks(b, jump_t_rel_s, &jump);
+  const Transition transition(b, q, &jump, jump_var);
+  // a jump's blocks and their neighbours do not inform the axes: the blocks' line cannot follow
+  // a jump (within a sample, say), and its residuals there would pull the axes (a jump after a
+  // gap is in the gap)
+  std::vector<bool> use(nb, true);
+  for (size_t i = 0; i < nb; ++i)
+    if (jump[i] && !b.after_gap[i])
+      for (size_t j = i >= 1 ? i - 1 : 0; j <= std::min(nb - 1, i + 1); ++j) use[j] = false;
+  // the path's state per block: [delta, rate, sin(beta)]
+  std::vector<Vec3> x(nb);
+  auto sample_delta = [&](size_t i, size_t k) {
+    return x[i][0] + x[i][1] * (d.t_rel_s[k] - b.t[i]);
+  };
+  {
+    std::vector<double> sb;
+    for (size_t k = 0; k < n; ++k) sb.push_back(AxesDot(d, k, *j1, *j2, (*delta)[k]));
+    const double sin_beta = Median(std::move(sb));
+    for (size_t i = 0; i < nb; ++i) {
+      const size_t k0 = b.begin[i], k1 = b.begin[i + 1];
+      if (k1 == k0) {
+        x[i] = i > 0 ? x[i - 1] : Vec3::Zero();
+        continue;
+      }
+      // delta at the block time and its rate, from the block's first and last samples
+      const double rate = k1 - k0 >= 2 ? ((*delta)[k1 - 1] - (*delta)[k0]) /
+                                             std::max(1e-9, d.t_rel_s[k1 - 1] - d.t_rel_s[k0])
+                                       : 0.0;
+      x[i] = Vec3((*delta)[k0] + rate * (b.t[i] - d.t_rel_s[k0]), rate, sin_beta);
+    }
+  }
+  // the data's cost at the current axes and states, sum e^2 / (2 sigma2) plus the carrying
+  // angle's (the path's prior is not in it: the steps it accepts are the joint Gauss-Newton
+  // steps', halved where they would raise it)
+  auto objective = [&](const Eigen::Vector3d& u1, const Eigen::Vector3d& u2) {
+    double nats = 0;
+    BlockPhase phase(d);
+    for (size_t i = 0; i < nb; ++i) {
+      if (!use[i]) {
+        phase.Break();
+        continue;
+      }
+      double carrying = 0;
+      phase.Begin(x[i][0], x[i][1], b.t[i]);
+      for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
+        phase.Next(k);
+        const double c = phase.c(), sn = phase.s();
+        double e;
+        EvaluateSampleCS(d, k, u1, u2, c, sn, &e, nullptr);
+        nats += e * e / (2 * sigma2);
+        const double r = AxesDotCS(d, k, u1, u2, c, sn) - x[i][2];
+        carrying += r * r;
+      }
+      if (carrying_var > 0 && b.count(i) > 0) nats += carrying / (2 * carrying_var * b.count(i));
+    }
+    return nats;
+  };
+  double nats = objective(*j1, *j2);
+  // the joint linear system, path states x and axis steps a, is block tridiagonal in x with a
+  // dense border in a. It is solved by the smoother's recursions with five right-hand sides
+  // (the path's information and the four columns of its coupling to a, through the same gains),
+  // then the 4 x 4 Schur complement in a: x(a) = x_hat - M a, (D - B^T M) a = y_a - B^T x_hat
+  using Mat35 = Eigen::Matrix<double, 3, 5>;
+  using Mat34 = Eigen::Matrix<double, 3, 4>;
+  std::vector<Mat3> Yxx(nb), Pf(nb), Pp(nb);
+  std::vector<Mat35> V(nb), Mf(nb), Mp(nb), Ms(nb);  // V: [y_x, Y_xa] per block
+  std::vector<Vec3> xs(nb);
+  for (int it = 0; it < iterations; ++it) {
+    const internal::AxesTangents ax(a1, a2);
+    Eigen::Matrix4d D = Eigen::Matrix4d::Identity() * 1e-2;  // the axis steps' vague prior
+    Eigen::Vector4d y_a = Eigen::Vector4d::Zero();
+    // each block's samples linearized at its state and the current axes (steps 0): a row
+    // [H_x, H_a] adds H_x H_x^T to Y_xx, H_x H_a^T to Y_xa, H_a H_a^T to D
+    auto add = [&](size_t i, const Vec3& hx, const Eigen::Vector4d& ha, double r, double var) {
+      const double z = hx.dot(x[i]) - r;
+      Yxx[i] += hx * hx.transpose() / var;
+      V[i].col(0) += hx * z / var;
+      V[i].rightCols<4>() += hx * ha.transpose() / var;
+      D += ha * ha.transpose() / var;
+      y_a += ha * z / var;
+    };
+    BlockPhase phase(d);
+    for (size_t i = 0; i < nb; ++i) {
+      Yxx[i].setZero();
+      V[i].setZero();
+      if (!use[i]) {
+        phase.Break();
+        continue;
+      }
+      const double carrying_n = carrying_var * b.count(i);
+      phase.Begin(x[i][0], x[i][1], b.t[i]);
+      for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) {
+        const double tau = d.t_rel_s[k] - b.t[i];
+        phase.Next(k);
+        const double c = phase.c(), sn = phase.s();
+        double e;
+        SampleDerivatives sd;
+        EvaluateSampleCS(d, k, ax.j1, ax.j2, c, sn, &e, &sd);
+        add(i, Vec3(sd.de_ddelta, sd.de_ddelta * tau, 0), ax.Row(sd), e, sigma2);
+        if (carrying_var <= 0) continue;
+        // h = u . Rz(delta) v2 - sin(beta), its derivatives in delta and the axes
+        const Eigen::Vector3d u = d.R_E1S1[k] * ax.j1, v2 = d.R_E2S2[k] * ax.j2;
+        const Eigen::Vector3d v(c * v2.x() - sn * v2.y(), sn * v2.x() + c * v2.y(), v2.z());
+        const Eigen::Vector3d ut(c * u.x() + sn * u.y(), -sn * u.x() + c * u.y(), u.z());
+        const double dh = u.x() * -v.y() + u.y() * v.x();  // u . (ez x v)
+        const Eigen::Vector3d dh_dj1 = d.R_E1S1[k].transpose() * v;
+        const Eigen::Vector3d dh_dj2 = d.R_E2S2[k].transpose() * ut;
+        const Eigen::Vector4d ga(
+            dh_dj1.dot(ax.j1_th), dh_dj1.dot(ax.j1_ph), dh_dj2.dot(ax.j2_th), dh_dj2.dot(ax.j2_ph));
+        add(i, Vec3(dh, dh * tau, -1), ga, u.dot(v) - x[i][2], carrying_n);
+      }
+    }
+    // forward filter (the path's prior mean in column 0, none for the coupling's columns), then
+    // Rauch-Tung-Striebel
+    Mat35 M = Mat35::Zero();
+    M.col(0) = x[0];
+    Mat3 P = Mat3::Zero();
+    P.diagonal() << 1e2, 1e2, 1.0;
+    for (size_t i = 0; i < nb; ++i) {
+      if (i > 0) {
+        M = Mf[i - 1];
+        M.row(0) += transition.h[i] * M.row(1);
+        P = transition.Predict(Pf[i - 1], i);
+      }
+      Mp[i] = M;
+      Pp[i] = P;
+      const Mat3 A_inv = (Mat3::Identity() + P * Yxx[i]).inverse();
+      M = A_inv * (M + P * V[i]);
+      P = A_inv * P;
+      P = 0.5 * (P + P.transpose()).eval();
+      Mf[i] = M;
+      Pf[i] = P;
+    }
+    Ms[nb - 1] = Mf[nb - 1];
+    for (size_t i = nb - 1; i-- > 0;) {
+      const Mat3 C = transition.SmootherGain(Pf[i], Pp[i + 1], i);
+      Ms[i] = Mf[i] + C * (Ms[i + 1] - Mp[i + 1]);
+    }
+    Eigen::Vector4d g = y_a;
+    for (size_t i = 0; i < nb; ++i) {
+      const Mat34 B = V[i].rightCols<4>();
+      D -= B.transpose() * Ms[i].rightCols<4>();
+      g -= B.transpose() * Ms[i].col(0);
+    }
+    const Eigen::Vector4d step = (0.5 * (D + D.transpose())).ldlt().solve(g);
+    if (!step.allFinite()) break;
+    for (size_t i = 0; i < nb; ++i) xs[i] = Ms[i].col(0) - Ms[i].rightCols<4>() * step;
+    // the step, taken where it lowers the cost (halved until it does)
+    const std::vector<Vec3> x_old = x;
+    const SphericalAxis b1 = a1, b2 = a2;
+    double trial = std::numeric_limits<double>::infinity();
+    for (double alpha = 1; alpha > 1e-3; alpha *= 0.5) {
+      a1 = b1;
+      a2 = b2;
+      const Eigen::Vector4d dx = alpha * step;
+      internal::StepAxes(dx.data(), &a1, &a2);
+      for (size_t i = 0; i < nb; ++i) x[i] = x_old[i] + alpha * (xs[i] - x_old[i]);
+      trial = objective(a1.Vector(), a2.Vector());
+      if (trial < nats) break;
+    }
+    if (!(trial < nats)) {  // no step lowers the cost: at its minimum
+      a1 = b1;
+      a2 = b2;
+      x = x_old;
+      if (converged) *converged = true;
+      break;
+    }
+    a1.SwitchIfNeeded();
+    a2.SwitchIfNeeded();
+    const double decrease = nats - trial;
+    nats = trial;
+    if (decrease < 1e-6 * nats) {
+      if (converged) *converged = true;
+      break;
+    }
+  }
+  *j1 = a1.Vector();
+  *j2 = a2.Vector();
+  for (size_t i = 0; i < nb; ++i)
+    for (size_t k = b.begin[i]; k < b.begin[i + 1]; ++k) (*delta)[k] = sample_delta(i, k);
+  return nats;
+}
+
+double RefineAxes(const ConstraintData& d,
+                  const std::vector<double>& delta,
+                  int iterations,
+                  Eigen::Vector3d* j1,
+                  Eigen::Vector3d* j2,
+                  bool* converged) {
+  using Vec4 = Eigen::Vector4d;
+  // the problem of internal::MinimizeGaussNewton: f = cost / 2 in the axes alone
+  struct Problem : internal::DenseLeastSquares<4> {
+    Problem(const ConstraintData& d, const std::vector<double>& delta) : d(d) {
+      for (double x : delta) c.push_back(std::cos(x)), s.push_back(std::sin(x));
+    }
+    const ConstraintData& d;
+    std::vector<double> c, s;  // cos and sin of delta_k
+    SphericalAxis a1, a2, b1, b2;
+    double trial_cost = 0;
+    double Evaluate(const SphericalAxis& p1, const SphericalAxis& p2, bool normal_equations) {
+      const internal::AxesTangents ax(p1, p2);
+      double f = 0;
+      if (normal_equations) H.setZero(), g.setZero();
+      SampleDerivatives sd;
+      for (size_t k = 0; k < d.size(); ++k) {
+        double e;
+        EvaluateSampleCS(d, k, ax.j1, ax.j2, c[k], s[k], &e, normal_equations ? &sd : nullptr);
+        f += e * e;
+        if (!normal_equations) continue;
+        const Vec4 row = ax.Row(sd);
+        H.selfadjointView<Eigen::Lower>().rankUpdate(row);
+        g += row * e;
+      }
+      if (normal_equations) H = H.selfadjointView<Eigen::Lower>();
+      return f;
+    }
+    double Try(double alpha, const Vec4& dx) {
+      const Vec4 step = alpha * dx;
+      b1 = a1;
+      b2 = a2;
+      internal::StepAxes(step.data(), &b1, &b2);
+      trial_cost = Evaluate(b1, b2, false);
+      return 0.5 * trial_cost;
+    }
+    void Accept() {
+      a1 = b1;
+      a2 = b2;
+      a1.SwitchIfNeeded();
+      a2.SwitchIfNeeded();
+      cost = Evaluate(a1, a2, true);
+    }
+    double StepSize(double alpha, const Vec4& dx) const { return alpha * dx.cwiseAbs().maxCoeff(); }
+  };
+  Problem p(d, delta);
+  p.a1 = SphericalAxis::FromVector(*j1);
+  p.a2 = SphericalAxis::FromVector(*j2);
+  p.cost = p.Evaluate(p.a1, p.a2, true);
+  internal::GaussNewtonControls controls;
+  controls.max_iterations = iterations;
+  controls.max_halvings = 20;
+  const internal::GaussNewtonOutcome out =
+      internal::MinimizeGaussNewton<Problem, Vec4>(p, controls);
+  if (converged) *converged = out.converged;
+  *j1 = p.a1.Vector();
+  *j2 = p.a2.Vector();
+  return p.cost;
+}
+
+}  // namespace elbowcal::internal

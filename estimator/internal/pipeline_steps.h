@@ -1,0 +1,93 @@
+// The pipeline's steps shared by its files (estimator/pipeline.h): the elbow's heading model
+// choice (heading_choice.cc), the screening and the checks after the angles (pipeline.cc), the
+// hinge model's run (pipeline_hinge.cc). Not installed.
+#pragma once
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include "estimator/hinge.h"
+#include "estimator/joint_constraint.h"
+#include "estimator/pipeline.h"
+#include "estimator/screening.h"
+
+namespace elbowcal::internal {
+
+inline double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// a, b, t_ref of a result whose delta(t) is not a line: the least-squares line through it, so
+// that the result's fields describe the model that was used, not the seed's line before it
+// the least-squares line y = a (t - t0) + b through samples [begin, end) (a = 0 where the
+// times do not differ)
+struct Line {
+  double a = 0, b = 0;
+};
+Line FitLine(const std::vector<double>& t,
+             const std::vector<double>& y,
+             size_t begin,
+             size_t end,
+             double t0);
+
+void SetSummaryLine(const ConstraintData& d,
+                    const std::vector<double>& delta,
+                    CalibrationResult* c);
+
+// the seed's line, its section 2.4 tracker and the flexible pwl / spline models, chosen by BIC
+void ChooseAmongLines(const Recording& rec,
+                      const ConstraintData& d,
+                      const PipelineParams& params,
+                      PipelineResult* result);
+
+// the heading smoother and its refinements, against the seed's line (heading models smoother, auto)
+void ChooseSmoother(const Recording& rec,
+                    const ConstraintData& d,
+                    const PipelineParams& params,
+                    PipelineResult* result);
+
+// Where the gyro heading was left in: how far the heading model's delta(t) is from what the
+// orientations' own turns say it is. Their heading errors are the turns their gyros do not make
+// (a 9D filter's magnetometer corrections, eps1 - eps2) plus the gyros' bias integrated, which
+// over a window of kHeadingMissedWindowS is a line to within their noise; so delta(t) - (eps1 -
+// eps2) is a line on each window for any heading model that follows the heading. The RMS about
+// the windows' least-squares lines [rad] (each stretch between long time gaps on its own: a
+// filter restarts there): tenths of a degree where the model follows, large where the constraint
+// hardly sees the heading and the model missed the turns.
+constexpr double kHeadingMissedWindowS = 20.0;
+double HeadingMissedRad(const ConstraintData& d,
+                        const std::vector<double>& delta_rad,
+                        const std::vector<double>& eps_rad);
+
+// t_r of eqs. (14), (15): params.zero_index, or the sample nearest params.zero_at_s
+size_t ZeroIndexOf(const Recording& rec, const PipelineParams& params);
+
+// the sample nearest k in time that has reference angles (k itself when it has them, or when the
+// recording has none)
+size_t NearestWithReference(const Recording& rec, size_t k);
+
+// A check after the angles refuses the answer: not identifiable, the reason given, no delta(t)
+// and no angles
+void RefuseAngles(Refusal refusal, const std::string& reason, PipelineResult* result);
+
+// What the low-pass's cut-off does not change, computed once: the screened recording (fused
+// where asked) and the heading its orientations turn by without their gyros.
+struct Screened {
+  fusion::Source orientation_source = fusion::Source::kFile;
+  ScreeningResult screening;
+  // RelativeGyroHeading of the screened recording; empty where the conventions check failed or
+  // the rates come from the orientations (they turn with them: nothing to take out or compare)
+  std::vector<double> gyro_heading_rad;
+};
+
+// The hinge model on the screened recording (hinge.h): the line, the gyro heading taken out as
+// for the elbow (auto: unless the orientations as given fit the line better on strong evidence),
+// the smoother's delta(t) under heading models smoother and auto (alternating with the axes'
+// closed form), the verdict, the hinge angle and the axes' jackknife spread.
+// line: the line's fit on the screened recording where the caller has it already, else null
+PipelineResult RunHinge(const Screened& screened,
+                        const PipelineParams& params,
+                        const HingeResult* line = nullptr);
+
+}  // namespace elbowcal::internal

@@ -1,0 +1,360 @@
+// The hinge model's run on the screened recording (estimator/hinge.h): its heading, verdict,
+// signed angle and uncertainty.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <sstream>
+#include <tuple>
+
+#include "common/rotation.h"
+#include "common/stats.h"
+#include "estimator/flexible_heading.h"
+#include "estimator/gyro_lowpass.h"
+#include "estimator/heading_smoother.h"
+#include "estimator/hinge.h"
+#include "estimator/internal/axis_refinement.h"
+#include "estimator/internal/pipeline_steps.h"
+#include "estimator/internal/validate.h"
+#include "estimator/joint_constraint.h"
+
+namespace elbowcal::internal {
+namespace {
+
+// The hinge's verdict on its diagnostics (hinge.h), most specific first; kNone where it passes.
+Refusal HingeVerdict(const HingeResult& h,
+                     const ConstraintData& d,
+                     const PipelineParams& params,
+                     std::string* reason) {
+  const CalibrationParams& c = params.calibration;
+  const HingeParams& p = params.hinge;
+  char buf[480];
+  auto say = [&](Refusal refusal) {
+    *reason = buf;
+    return refusal;
+  };
+  const double duration = d.size() ? 2 * d.half_window_s : 0.0;
+  if (d.size() < c.min_samples || duration < c.min_duration_s) {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "too short: %zu samples over %.1f s (at least %zu and %.1f s)",
+                  d.size(),
+                  duration,
+                  c.min_samples,
+                  c.min_duration_s);
+    return say(Refusal::kTooShort);
+  }
+  if (h.relative_singular_value < p.min_relative_singular_value) {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the hinge axis in sensor 1 and the heading offset trade off (relative singular "
+                  "value %.3f, at least %.3f): sensor 1's segment hardly tilts (still, or turning "
+                  "about the vertical only), so neither is identifiable; move it too",
+                  h.relative_singular_value,
+                  p.min_relative_singular_value);
+    return say(Refusal::kIllConditioned);
+  }
+  if (!h.converged) {
+    std::snprintf(buf, sizeof(buf), "the hinge fit did not converge (%d iterations)", h.iterations);
+    return say(Refusal::kNotConverged);
+  }
+  if (h.rms_rate_deg_s < p.min_hinge_rate_deg_s) {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the hinge does not move: RMS rate about its axis %.1f deg/s (at least %.1f)",
+                  h.rms_rate_deg_s,
+                  p.min_hinge_rate_deg_s);
+    return say(Refusal::kNotMoving);
+  }
+  if (h.angle_spread_deg < p.min_angle_spread_deg) {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the hinge angle hardly varies (circular spread %.1f deg, at least %.1f): its "
+                  "axis is not identifiable",
+                  h.angle_spread_deg,
+                  p.min_angle_spread_deg);
+    return say(Refusal::kHingeNotTurning);
+  }
+  if (h.rms_misfit_deg > p.max_misfit_deg) {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "not a hinge: the axis seen from the two sensors is %.1f deg apart (RMS; limit "
+                  "%.1f deg): the joint turns about more than one axis",
+                  h.rms_misfit_deg,
+                  p.max_misfit_deg);
+    return say(Refusal::kNotAHinge);
+  }
+  if (h.axis_tilt_deg < p.min_axis_tilt_deg) {
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the hinge axis stays within %.1f deg of the vertical (RMS; at least %.1f): the "
+                  "heading offset between the sensors is not observable there, and the hinge "
+                  "angle would take up its error",
+                  h.axis_tilt_deg,
+                  p.min_axis_tilt_deg);
+    return say(Refusal::kHeadingUnobservable);
+  }
+  return Refusal::kNone;
+}
+
+// the per-sample chord |R1 j1 - Rz R2 j2| of a hinge fit, as residuals for the BIC
+std::vector<double> HingeChords(const ConstraintData& d,
+                                const HingeResult& h,
+                                const std::vector<double>& delta) {
+  std::vector<double> e(d.size());
+  for (size_t k = 0; k < d.size(); ++k)
+    e[k] = (d.R_E1S1[k] * h.j1_S1 - Rz(delta[k]) * (d.R_E2S2[k] * h.j1_S2)).norm();
+  return e;
+}
+
+std::vector<double> HingeLineDelta(const ConstraintData& d, const HingeResult& h) {
+  std::vector<double> delta(d.size());
+  for (size_t k = 0; k < d.size(); ++k) delta[k] = h.line.Delta(d.t_rel_s[k]);
+  return delta;
+}
+
+// The gyro heading taken out of the hinge's orientations as for the elbow: under kOn, or under
+// kAuto unless the orientations as given fit the line better on strong evidence (or the turned
+// fit does not converge). *rec, *d, *h become the turned ones; r->gyro_heading_rad is set.
+void TakeOutHingeGyroHeading(const PipelineParams& params,
+                             const std::vector<double>& eps,
+                             Recording* rec,
+                             ConstraintData* d,
+                             HingeResult* h,
+                             PipelineResult* r) {
+  if (params.gyro_heading == GyroHeading::kOff || eps.empty()) return;
+  Recording turned = *rec;
+  for (size_t k = 0; k < eps.size(); ++k) turned.q_E2S2[k] = Rz(eps[k]) * turned.q_E2S2[k];
+  ConstraintData dt = PrepareConstraintData(turned);
+  HingeResult ht = FitHingeLine(dt, params.calibration, params.hinge);
+  bool take = params.gyro_heading == GyroHeading::kOn;
+  if (!take && ht.converged) {
+    take = !h->converged;
+    if (!take) {
+      const std::vector<double> e0 = HingeChords(*d, *h, HingeLineDelta(*d, *h));
+      const std::vector<double> et = HingeChords(dt, ht, HingeLineDelta(dt, ht));
+      const std::vector<BicCandidate> turned_first = {{&et, ht.cost, 6.0}, {&e0, h->cost, 6.0}};
+      take = SelectByBic(turned_first, 0, params.strong_evidence_bic).chosen == 0;
+    }
+  }
+  if (!take) return;
+  *rec = std::move(turned);
+  *d = std::move(dt);
+  *h = ht;
+  r->gyro_heading_rad = eps;
+}
+
+// delta(t) of the hinge under heading models smoother and auto: the elbow's smoother on the
+// hinge's heading residual, alternating with the axes' closed form (a line that misses by far
+// more than the misfit limit is no hinge: the smoother is not tried). Sets r->heading_model.
+void FollowHingeHeading(const ConstraintData& d,
+                        const PipelineParams& params,
+                        HingeResult* h,
+                        std::vector<double>* delta,
+                        PipelineResult* r) {
+  r->heading_model = "linear";
+  if (!h->converged || params.heading_model == HeadingModel::kLinear ||
+      h->rms_misfit_deg > 2 * params.hinge.max_misfit_deg)
+    return;
+  HeadingSmootherParams smoother = params.smoother;
+  smoother.carrying_std_deg = std::max(smoother.carrying_std_deg, 1.0);  // tells the branches
+  for (int round = 0; round < params.smoother_axes_rounds; ++round) {
+    const FixedAxesResidual f = PrepareHingeFixedAxes(d, h->j1_S1, h->j1_S2);
+    r->smoother = SmoothHeading(d, f, smoother, *delta);
+    *delta = r->smoother.delta_rad;
+    HingeAxesFor(HingeMoment(d, *delta), &h->j1_S1, &h->j1_S2);
+  }
+  const bool line = r->smoother.q_rad2_s3 == 0 && r->smoother.jump_t_rel_s.empty();
+  r->heading_model = line ? "linear" : "smoother";
+}
+
+// The mirror answer (hinge.h) taken where it fits better. Returns whether neither fits better on
+// strong evidence (a horizontal axis): the data cannot tell the two hinge angles apart.
+bool TakeBetterMirror(const ConstraintData& d,
+                      const PipelineParams& params,
+                      HingeResult* h,
+                      std::vector<double>* delta) {
+  if (!h->converged) return false;
+  HingeResult m = *h;
+  m.j1_S2 = -h->j1_S2;
+  std::vector<double> mirror_delta = *delta;
+  for (double& x : mirror_delta) x += kPi;
+  DiagnoseHinge(d, mirror_delta, &m);
+  if (m.cost < h->cost) {
+    std::swap(*h, m);
+    std::swap(*delta, mirror_delta);
+  }
+  const std::vector<double> e = HingeChords(d, *h, *delta), em = HingeChords(d, m, mirror_delta);
+  const std::vector<BicCandidate> mirror_first = {{&em, m.cost, 6.0}, {&e, h->cost, 6.0}};
+  return SelectByBic(mirror_first, 0, params.strong_evidence_bic).chosen != 1;
+}
+
+// The hinge angle with its zero point (t_r) and sign: with reference angles the sign whose angle
+// follows the reference's (both about their means, *h's axes flipped with it) and the reference's
+// value at t_r; without, the axis's sign is arbitrary. Sets r->zero_index, r->signs.how and
+// r->angles.zeroed_from_reference.
+std::vector<double> SignedHingeAngle(const Recording& rec,
+                                     const ConstraintData& d,
+                                     const std::vector<double>& delta,
+                                     const PipelineParams& params,
+                                     HingeResult* h,
+                                     PipelineResult* r) {
+  const bool with_reference = params.use_reference && rec.has_reference;
+  r->zero_index = with_reference ? NearestWithReference(rec, ZeroIndexOf(rec, params))
+                                 : ZeroIndexOf(rec, params);
+  std::vector<double> angle = HingeAngleDeg(d, h->j1_S1, h->j1_S2, delta, r->zero_index);
+  r->signs.how = "the hinge axis's sign is arbitrary without reference angles";
+  if (!with_reference) return angle;
+  double ma = 0, mr = 0, dot = 0;
+  size_t n = 0;
+  for (size_t k = 0; k < rec.size(); ++k)
+    if (rec.HasReferenceAt(k)) ma += angle[k], mr += rec.ref_fe_deg[k], ++n;
+  if (n) ma /= n, mr /= n;
+  for (size_t k = 0; k < rec.size(); ++k)
+    if (rec.HasReferenceAt(k)) dot += (angle[k] - ma) * (rec.ref_fe_deg[k] - mr);
+  if (dot < 0) {
+    h->j1_S1 = -h->j1_S1;
+    h->j1_S2 = -h->j1_S2;
+    for (double& a : angle) a = -a;
+  }
+  r->signs.how = "reference angles";
+  if (rec.HasReferenceAt(r->zero_index)) {
+    const double offset = rec.ref_fe_deg[r->zero_index];
+    for (double& a : angle) a += offset;
+    r->angles.zeroed_from_reference = true;
+  }
+  return angle;
+}
+
+// The hinge axes' jackknife spread and the angle's: its standard error with each fold's axes,
+// and the stated uncertainty with the misfit's share (PipelineResult::angle_uncertainty).
+void HingeUncertainty(const Recording& rec,
+                      const ConstraintData& d,
+                      const std::vector<double>& delta,
+                      const std::vector<double>& angle,
+                      const HingeResult& h,
+                      PipelineResult* r) {
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> folds;
+  r->calibration.axis_spread = HingeAxisSpread(d, delta, angle, 10, &folds);
+  std::vector<std::vector<double>> fold_angles;
+  for (const auto& [a1, a2] : folds) {
+    // (each fold's sign as the answer's, which the reference may have flipped)
+    const double s = a1.dot(h.j1_S1) < 0 ? -1.0 : 1.0;
+    fold_angles.push_back(HingeAngleDeg(d, s * a1, s * a2, delta, r->zero_index));
+    if (r->angles.zeroed_from_reference)
+      for (double& x : fold_angles.back()) x += rec.ref_fe_deg[r->zero_index];
+  }
+  r->angle_se.fe_deg = AngleSpreadOf(angle, fold_angles);
+  r->angle_uncertainty.fe_deg = std::hypot(r->angle_se.fe_deg, h.rms_misfit_deg / std::sqrt(2.0));
+}
+
+}  // namespace
+
+PipelineResult RunHinge(const Screened& screened,
+                        const PipelineParams& params,
+                        const HingeResult* line) {
+  PipelineResult r;
+  r.joint_model = JointModel::kHinge;
+  r.orientation_source = screened.orientation_source;
+  r.screening = screened.screening;
+  CalibrationResult& c = r.calibration;
+  c.solver = "hinge";
+  c.carrying_angle_deg = std::numeric_limits<double>::quiet_NaN();
+  if (!r.screening.conventions_ok) {
+    c.reason = r.screening.reason;
+    c.refusal = Refusal::kConvention;
+    return r;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  Recording rec = r.screening.recording;
+  ConstraintData d = PrepareConstraintData(rec);
+  HingeResult h = line ? *line : FitHingeLine(d, params.calibration, params.hinge);
+  const std::vector<double>& eps = screened.gyro_heading_rad;
+  TakeOutHingeGyroHeading(params, eps, &rec, &d, &h, &r);
+  std::vector<double> delta = HingeLineDelta(d, h);
+  FollowHingeHeading(d, params, &h, &delta, &r);
+  DiagnoseHinge(d, delta, &h);
+  const bool mirror_ambiguous = TakeBetterMirror(d, params, &h, &delta);
+  r.tracking_ms = c.solve_ms = MsSince(t0);
+  c.converged = h.converged;
+  c.iterations = h.iterations;
+  c.starts = 1;
+  c.cost = h.cost;
+  c.rms_residual = h.rms_misfit_deg * kDegToRad;
+  c.rms_fe_rate_deg_s = h.rms_rate_deg_s;
+  c.j1_S1 = h.j1_S1;
+  c.j2_S2 = h.j1_S2;
+  std::string reason;
+  c.refusal = HingeVerdict(h, d, params, &reason);
+  if (c.refusal == Refusal::kNone && mirror_ambiguous) {
+    char buf[400];
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the hinge axis stays horizontal (%.1f deg from the vertical, RMS): its mirror "
+                  "answer, the axis in sensor 2 reversed and the heading offset turned by 180 deg, "
+                  "fits about as well (%.2f vs %.2f deg RMS), and the two give different hinge "
+                  "angles; orientations with a common heading (a magnetometer in a homogeneous "
+                  "field) tell them apart",
+                  h.axis_tilt_deg,
+                  h.mirror_misfit_deg,
+                  h.rms_misfit_deg);
+    reason = buf;
+    c.refusal = Refusal::kHeadingUnobservable;
+  }
+  c.identifiable = c.refusal == Refusal::kNone || c.refusal == Refusal::kNotConverged;
+  c.reason = reason;
+  r.hinge = h;
+  if (!c.usable()) {
+    SetSummaryLine(d, delta, &c);
+    return r;
+  }
+
+  const auto t1 = std::chrono::steady_clock::now();
+  const std::vector<double> angle = SignedHingeAngle(rec, d, delta, params, &h, &r);
+  c.j1_S1 = h.j1_S1;
+  c.j2_S2 = h.j1_S2;
+  r.hinge = h;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  r.angles.fe_deg = angle;
+  r.angles.carrying_deg.assign(angle.size(), nan);
+  r.angles.ps_deg.assign(angle.size(), nan);
+  r.heading.delta_rad = delta;
+  HingeUncertainty(rec, d, delta, angle, h, &r);
+  if (c.axis_spread.max_deg() > params.calibration.max_axis_spread_deg) {
+    char buf[400];
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the hinge axis depends on which part of the recording it comes from: leaving "
+                  "out a tenth of it moves it by %.1f deg (jackknife standard error; limit %.1f "
+                  "deg): a sensor that moves on its segment, or a joint that is not a hinge",
+                  c.axis_spread.max_deg(),
+                  params.calibration.max_axis_spread_deg);
+    RefuseAngles(Refusal::kAxisSpread, buf, &r);
+    return r;
+  }
+  if (r.gyro_heading_rad.empty() && !eps.empty()) {
+    const double missed = HeadingMissedRad(d, delta, eps);
+    if (missed > params.max_heading_missed_deg * kDegToRad) {
+      char buf[400];
+      std::snprintf(buf,
+                    sizeof(buf),
+                    "the heading model does not follow the heading the orientations turn by "
+                    "without their gyros: %.1f deg RMS apart beyond a line (limit %.1f deg)",
+                    missed * kRadToDeg,
+                    params.max_heading_missed_deg);
+      c.heading_missed_deg = missed * kRadToDeg;
+      RefuseAngles(Refusal::kHeadingNotFollowed, buf, &r);
+      return r;
+    }
+  }
+  if (!r.gyro_heading_rad.empty())
+    for (size_t k = 0; k < d.size(); ++k) r.heading.delta_rad[k] += r.gyro_heading_rad[k];
+  SetSummaryLine(d, r.heading.delta_rad, &c);
+  r.angles_ms = MsSince(t1);
+  return r;
+}
+
+}  // namespace elbowcal::internal
