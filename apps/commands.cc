@@ -21,6 +21,7 @@
 #include "common/paths.h"
 #include "common/recording.h"
 #include "common/rotation.h"
+#include "common/stats.h"
 #include "common/text_fields.h"
 #include "estimator/online.h"
 #include "estimator/pipeline.h"
@@ -130,7 +131,10 @@ int RunSimulate() {
   fmt::print("carrying      {:.1f} deg\n", t.carrying_angle_deg);
   fmt::print("FE range      {:.1f} .. {:.1f} deg\n", fe_lo, fe_hi);
   fmt::print("PS range      {:.1f} .. {:.1f} deg\n", ps_lo, ps_hi);
-  fmt::print("delta         {:.1f} .. {:.1f} deg (delta1 - delta2)\n", dl_lo, dl_hi);
+  fmt::print("delta         {:.1f} .. {:.1f} deg (delta1 - delta2), std {:.1f} deg\n",
+             dl_lo,
+             dl_hi,
+             Summarize(t.delta_deg).std);
   std::vector<double> w1, w2;
   for (size_t k = 0; k < t.w_S1.size(); ++k) {
     w1.push_back(t.w_S1[k].norm());

@@ -154,6 +154,13 @@ gates:
     seeds: [1, 2, 3]
     max: {axis1_err_deg: 1.85, axis2_err_deg: 0.65, delta_rms_deg: 8.85, fe_rms_deg: 8.5, ps_rms_deg: 8.9}
     min: {identifiable: 1}
+  # the magnetic lab as real recordings see it (stale magnetometer calibration, a motor): the
+  # relative heading wanders by tens of degrees in the minute; the gyro heading takes it out
+  - name: magnetic_lab_real_fusion9d
+    scenario: magnetic_lab_real.yaml
+    seeds: [1, 2, 3]
+    max: {axis1_err_deg: 0.55, axis2_err_deg: 0.45, delta_rms_deg: 0.7, fe_rms_deg: 1.95, ps_rms_deg: 2.4}
+    min: {identifiable: 1, converged: 1}
   # optical reference with occluded markers (NaN), the first second among them: the zero point
   # and the signs from the samples that have reference angles (the old code: NaN angles)
   - name: occluded_reference

@@ -391,6 +391,8 @@ Scenario ParseScenario(const YAML::Node& node, const std::string& file) {
     o.Choice("source", sc.sensors.orientation.source, {"injected", "fusion6d", "fusion9d"});
     o.Number("inclination_deg", sc.sensors.orientation.inclination_deg, 0, 20, "deg");
     o.Number("correlation_s", sc.sensors.orientation.correlation_s, 0.001, 1000, "s");
+    o.Number("mag_tau_s", sc.sensors.orientation.mag_tau_s, 0.01, 1000, "s");
+    o.Bool("mag_rejection", sc.sensors.orientation.mag_rejection);
     o.Choice("quat_order", sc.sensors.orientation.quat_order, {"wxyz", "xyzw"});
     o.Finish();
     Section a = s.Sub("artifacts");
@@ -638,6 +640,8 @@ std::vector<std::string> ScenarioKeys() {
           "sensors.orientation.source",
           "sensors.orientation.inclination_deg",
           "sensors.orientation.correlation_s",
+          "sensors.orientation.mag_tau_s",
+          "sensors.orientation.mag_rejection",
           "sensors.orientation.quat_order",
           "sensors.artifacts.spikes_per_s",
           "sensors.artifacts.spike_rad_s",

@@ -89,6 +89,12 @@ struct OrientationNoiseParams {
   std::string source = "injected";
   double inclination_deg = 0.2;  // std of the time-varying inclination error [deg]
   double correlation_s = 1.0;    // time constant of the (Gauss-Markov) inclination error [s]
+  // fusion9d: the filter's magnetometer heading correction, its time constant [s] and whether
+  // it rejects disturbed samples (this project's filter: 9 s, on). An outside filter that
+  // follows the field quickly (1 s, no rejection) turns with every local disturbance, as the
+  // 9D orientations of real recordings indoors do (tens of degrees within a minute)
+  double mag_tau_s = 9.0;
+  bool mag_rejection = true;
   // how the CSV stores the quaternions: wxyz (the README's convention) or xyzw in the w, x, y, z
   // columns (a convention mistake, as a test input)
   std::string quat_order = "wxyz";

@@ -527,7 +527,10 @@ Simulation Simulate(const Scenario& sc) {
       auto& delta = sensor == 0 ? truth.delta1_deg : truth.delta2_deg;
       auto& incl = sensor == 0 ? truth.incl1_err_deg : truth.incl2_err_deg;
       // warm started, as a filter that was running before the trial began
-      q = fusion::FuseOffline(w, acc, nine ? &mag : nullptr, dt);
+      fusion::FilterParams filter;
+      filter.tau_mag_s = sc.sensors.orientation.mag_tau_s;
+      filter.mag_disturbance_rejection = sc.sensors.orientation.mag_rejection;
+      q = fusion::FuseOffline(w, acc, nine ? &mag : nullptr, dt, filter);
       double previous = 0;
       for (size_t k = 0; k < n; ++k) {
         // q_err = Rz(delta) q_incl, q_incl about a horizontal axis (swing-twist): delta is the

@@ -188,6 +188,18 @@ def main(root):
         print("**magnetic_strength**\n\n" +
               table(t, "orientations, model", cols, "magnetic.scale") + "\n")
 
+    t = trials("magnetic_real_lab")
+    if t:
+        for r in t:
+            r["gyro heading, model"] = (f"{r['estimator.gyro_heading']}, "
+                                        f"{r['estimator.heading_model']}")
+        cols = [(h, m, None) for h, m in (("identifiable", "identifiable"),
+                                          ("axis err", "axis_err"),
+                                          ("delta RMS", "delta_rms_deg"),
+                                          ("FE RMS", "fe_rms_deg"),
+                                          ("PS RMS", "ps_rms_deg"))]
+        print("**magnetic_real_lab**\n\n" + table(t, "gyro heading, model", cols) + "\n")
+
 
 if __name__ == "__main__":
     if len(sys.argv) != 2:
