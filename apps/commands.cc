@@ -545,6 +545,18 @@ int RunCalibrate() {
         r.screening.quat_lag_mismatch[i][0],
         r.screening.quat_lag_mismatch[i][1]);
   }
+  for (const GyroSaturation& g : r.screening.saturation)
+    fmt::print(
+        "saturated     gyro {} {} at {:.2f} rad/s ({:.0f} deg/s) in {} runs, {} samples "
+        "(first t = {:.3f} s): the rate beyond its range is lost, so the orientations "
+        "and angles after each run are off until the fusion recovers\n",
+        g.sensor,
+        "xyz"[g.axis],
+        g.range_rad_s,
+        g.range_rad_s * kRadToDeg,
+        g.runs.size(),
+        g.samples(),
+        rec.t_s[g.runs.front().first]);
   if (!r.screening.spike_samples.empty())
     fmt::print("despiked      {} gyro samples (first: sample {}, t = {:.3f} s)\n",
                r.screening.spike_samples.size(),

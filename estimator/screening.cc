@@ -311,11 +311,56 @@ std::vector<double> UnexplainedHeading(const std::vector<double>& t,
   return eps;
 }
 
+size_t GyroSaturation::samples() const {
+  size_t count = 0;
+  for (const auto& [first, last] : runs) count += last - first + 1;
+  return count;
+}
+
+std::vector<GyroSaturation> FindGyroSaturation(const std::vector<Eigen::Vector3d>& w, int sensor) {
+  constexpr double kBand = 0.95;    // within 5 % of the largest |value|
+  constexpr double kFlat = 4.0;     // the step into or out of a run over its mean inner step
+  constexpr size_t kMinLength = 5;  // samples of a run
+  constexpr size_t kMinRuns = 3;
+  std::vector<GyroSaturation> found;
+  const size_t n = w.size();
+  for (int axis = 0; axis < 3; ++axis) {
+    GyroSaturation g;
+    g.sensor = sensor;
+    g.axis = axis;
+    for (const Eigen::Vector3d& v : w) g.range_rad_s = std::max(g.range_rad_s, std::abs(v[axis]));
+    if (!(g.range_rad_s > 0)) continue;
+    auto in_band = [&](size_t k) { return std::abs(w[k][axis]) >= kBand * g.range_rad_s; };
+    for (size_t i = 1; i + 1 < n; ++i) {
+      if (!in_band(i)) continue;
+      size_t j = i;
+      while (j + 1 < n && in_band(j + 1)) ++j;
+      if (j + 1 < n && j + 1 >= i + kMinLength) {
+        // flat inside, steep at its edges: a natural peak's steps grow smoothly towards them
+        double inner = 0;
+        for (size_t k = i + 1; k <= j; ++k) inner += std::abs(w[k][axis] - w[k - 1][axis]);
+        inner /= j - i;
+        const double edge =
+            std::max(std::abs(w[i][axis] - w[i - 1][axis]), std::abs(w[j + 1][axis] - w[j][axis]));
+        if (edge > kFlat * inner) g.runs.emplace_back(i, j);
+      }
+      i = j;
+    }
+    if (g.runs.size() >= kMinRuns) found.push_back(std::move(g));
+  }
+  return found;
+}
+
 ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) {
   p.Validate();
   ScreeningResult out;
   out.recording = rec;
   out.gaps = rec.TimeGaps();
+  if (!rec.rates_from_orientations) {
+    for (int s = 0; s < 2; ++s)
+      for (GyroSaturation& g : FindGyroSaturation(s == 0 ? rec.w_S1 : rec.w_S2, s + 1))
+        out.saturation.push_back(std::move(g));
+  }
   Recording& r = out.recording;
   if (p.bridge_holds) {
     BridgeHolds(r.t_s, &r.w_S1, &r.q_E1S1, &r.acc_S1, &r.mag_S1, p.min_held, &out.held_samples);

@@ -36,6 +36,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/recording.h"
@@ -59,11 +60,28 @@ struct ScreeningParams {
   void Validate() const;  // throws std::invalid_argument naming the field
 };
 
+// A gyro axis that hit its measuring range: the rate there is not known (it was higher), so the
+// orientations fused from it, and angles from them, are off after it until the fusion recovers
+// (seconds). A natural peak of the rate curves, its steps growing smoothly away from it; a clipped
+// one is flat at the range, entered and left in a step. Found as at least three runs of five or
+// more samples within 5 % of the axis's largest |value|, each entered or left by a step more than
+// four times its mean step inside. (The real pendulum's lowest segment: 10 runs at 10.5 rad/s.)
+struct GyroSaturation {
+  int sensor = 0;          // 1 or 2
+  int axis = 0;            // 0, 1, 2: x, y, z of the sensor
+  double range_rad_s = 0;  // the axis's largest |value|: its range, as the data show it
+  // the steep runs: first and last sample of each (0-based)
+  std::vector<std::pair<size_t, size_t>> runs;
+  size_t samples() const;  // in the runs
+};
+std::vector<GyroSaturation> FindGyroSaturation(const std::vector<Eigen::Vector3d>& w_S, int sensor);
+
 struct ScreeningResult {
-  Recording recording;                // the recording with gyro spikes replaced
-  std::vector<size_t> spike_samples;  // sample indices (0-based) replaced, either sensor
-  std::vector<size_t> held_samples;   // held samples bridged (0-based), either sensor
-  std::vector<TimeGap> gaps;          // samples missing in the time column (reported only)
+  Recording recording;                     // the recording with gyro spikes replaced
+  std::vector<size_t> spike_samples;       // sample indices (0-based) replaced, either sensor
+  std::vector<size_t> held_samples;        // held samples bridged (0-based), either sensor
+  std::vector<TimeGap> gaps;               // samples missing in the time column (reported only)
+  std::vector<GyroSaturation> saturation;  // gyro axes at their range (reported only)
   // median relative gyro vs orientation mismatch of each sensor, as given (-1: not judged)
   double rate_mismatch[2] = {-1, -1};
   // each sensor's quaternions behind their gyro by this many samples (negative: ahead), as given;

@@ -88,6 +88,18 @@ std::string PipelineResultToJson(const PipelineResult& r,
                     {"duration_s", JsonNumber(g.duration_s)},
                     {"missing", g.missing}});
   j["time_gaps"] = gaps;
+  ordered_json saturation = ordered_json::array();
+  for (const GyroSaturation& g : r.screening.saturation) {
+    ordered_json runs = ordered_json::array();
+    for (const auto& [first, last] : g.runs)
+      runs.push_back({JsonNumber(rec.t_s[first]), JsonNumber(rec.t_s[last])});
+    saturation.push_back({{"sensor", g.sensor},
+                          {"axis", std::string(1, "xyz"[g.axis])},
+                          {"range_rad_s", JsonNumber(g.range_rad_s)},
+                          {"samples", g.samples()},
+                          {"runs_t_s", runs}});
+  }
+  j["gyro_saturation"] = saturation;
   j["dropped_rows"] = rec.dropped_rows;  // the reader's: rows with a missing IMU value
   j["glitch_rows"] = rec.glitch_rows;    // rows dropped as glitches (--drop-glitches)
   j["heading_model"] = r.heading_model;

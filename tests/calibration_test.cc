@@ -485,7 +485,8 @@ TEST(AxisSpreadTest, LinearizedJackknifeMatchesRefitting) {
   const ConstraintData d = PrepareConstraintData(t.result.screening.recording);
   Eigen::Vector3d j1 = t.result.calibration.j1_S1, j2 = t.result.calibration.j2_S2;
   const std::vector<double>& delta = t.result.heading.delta_rad;
-  internal::RefineAxes(d, delta, 50, &j1, &j2, nullptr);  // the least-squares axes for this delta(t)
+  internal::RefineAxes(
+      d, delta, 50, &j1, &j2, nullptr);  // the least-squares axes for this delta(t)
   const AxisSpread linear =
       AxisSpreadOf(d, j1, j2, delta, t.result.angles.fe_deg, t.result.angles.ps_deg);
   const int K = 10;

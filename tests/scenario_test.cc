@@ -111,7 +111,8 @@ TEST(ScenarioTest, EveryListedKeyIsAccepted) {
       value = YAML::Load("[{kind: steel, center_m: [0, 0, 0.7], size_m: [1, 1, 0.02]}]");
     else if (key.find("quat") != std::string::npos)
       value = YAML::Load("[1, 0, 0, 0]");
-    else if (key == "reference.enabled" || key == "estimator.online" || key == "estimator.despike")
+    else if (key == "reference.enabled" || key == "estimator.online" ||
+             key == "estimator.despike" || key == "sensors.orientation.mag_rejection")
       value = true;
     else if (key == "model.file" || key == "motion.file")
       continue;  // need a real file

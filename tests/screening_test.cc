@@ -482,3 +482,39 @@ TEST(ScreeningTest, SensorsOffsetInTimeAreNamedUnderAWanderingHeading) {
 
 }  // namespace
 }  // namespace elbowcal
+
+namespace elbowcal {
+namespace {
+
+// A gyro that clips at its range flattens every peak beyond it (the real pendulum's lowest
+// segment at 10.5 rad/s); a smooth signal is not taken for one. Sensor 2's z clipped at 60 % of
+// its largest value is found, with its range and runs; the same recordings unclipped, every
+// simulated motion and both sensors, are not.
+TEST(ScreeningTest, ClippedGyrosAreFound) {
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    Recording rec = Simulate(Random(60, 100, seed)).recording;
+    for (int s = 1; s <= 2; ++s)
+      EXPECT_TRUE(FindGyroSaturation(s == 1 ? rec.w_S1 : rec.w_S2, s).empty()) << seed;
+    double peak = 0;
+    for (const Eigen::Vector3d& w : rec.w_S2) peak = std::max(peak, std::abs(w.z()));
+    const double range = 0.6 * peak;
+    for (Eigen::Vector3d& w : rec.w_S2) w.z() = std::clamp(w.z(), -range, range);
+    const std::vector<GyroSaturation> found = FindGyroSaturation(rec.w_S2, 2);
+    ASSERT_EQ(found.size(), 1u) << seed;
+    EXPECT_EQ(found[0].sensor, 2);
+    EXPECT_EQ(found[0].axis, 2);
+    EXPECT_DOUBLE_EQ(found[0].range_rad_s, range);
+    EXPECT_GE(found[0].runs.size(), 3u);
+    EXPECT_TRUE(ScreenRecording(rec).saturation.size() == 1) << seed;
+  }
+  for (const char* kind : {"pick_and_place", "drinking"}) {
+    Scenario sc = DefaultScenario();
+    sc.motion.kind = kind;
+    sc.motion.duration_s = 300;
+    const Recording rec = Simulate(sc).recording;
+    EXPECT_TRUE(ScreenRecording(rec).saturation.empty()) << kind;
+  }
+}
+
+}  // namespace
+}  // namespace elbowcal

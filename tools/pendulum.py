@@ -9,7 +9,9 @@ of the rotation vectors since the first sample). Rows whose Vicon quaternion is 
 and reference samples more than 10 deg from the median of their 11 neighbours (marker glitches),
 carry no reference. Prints one table: verdict, joint model, stated axis spread, hinge angle error
 std at the better sign (and 1.4826 times its median absolute deviation, which the reference's
-remaining glitches and the estimate's worst moments leave out), and the reference's own range.
+remaining glitches and the estimate's worst moments leave out), the gyro runs at their range that
+elbowcal reports (gyro_saturation) and the error std away from them (each run and the 2 s after
+it left out), and the reference's own range.
 
 --check: exit 1 unless pair 1-2 is answered as a hinge within 2 deg error std from both sources.
 Exit 77 (skip) where DIR/pendulum does not exist.
@@ -27,6 +29,7 @@ import numpy as np
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 NAME = "Pendulum_Test02a_Trial1_Segment_%d.csv"
+AFTER_SATURATION_S = 2.0  # the fusion's recovery after a gyro run at its range (tau_acc 2 s)
 
 
 def load(path):
@@ -85,12 +88,15 @@ def reference(path_a, path_b):
     return a[:, 0], th
 
 
-def error_std(angles_csv, t_ref, ref, robust=False):
+def error_std(angles_csv, t_ref, ref, robust=False, leave_out=()):
+    """leave_out: (t0, t1) spans whose samples are not counted"""
     with open(angles_csv) as f:
         rows = list(csv.DictReader(f))
     t = np.array([float(r["t"]) for r in rows])
     fe = np.array([float(r["fe_deg"]) if r["fe_deg"] else np.nan for r in rows])
     m = np.interp(t, t_ref, ref)
+    for t0, t1 in leave_out:
+        m[(t >= t0) & (t <= t1)] = np.nan
     best = np.inf
     for sign in (1, -1):
         e = sign * fe - m
@@ -116,8 +122,9 @@ def main():
         return args.skip_code
     failures = []
     print("| pair | source | verdict | joint model | stated axis SE [deg] | hinge angle error std "
-          "[deg] | robust std [deg] | reference range [deg] | time [s] |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "[deg] | robust std [deg] | gyro saturated | std away from it [deg] | reference range "
+          "[deg] | time [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as work:
         for i, j in ((1, 2), (2, 3)):
             pa, pb = os.path.join(folder, NAME % i), os.path.join(folder, NAME % j)
@@ -138,14 +145,18 @@ def main():
                     spread = max(res["axis_spread_deg"].values())
                     err = error_std(ang, t_ref, ref)
                     robust = error_std(ang, t_ref, ref, robust=True)
+                    # the gyro runs at the range, and the AFTER_SATURATION_S after each
+                    runs = [r for g in res["gyro_saturation"] for r in g["runs_t_s"]]
+                    away = error_std(ang, t_ref, ref, leave_out=[
+                        (a, b + AFTER_SATURATION_S) for a, b in runs])
                     print(f"| seg{i}-seg{j} | {source} | answered | {model} | {spread:.2f} | "
-                          f"{err:.2f} | {robust:.2f} | {span[0]:.0f} to {span[1]:.0f} | "
-                          f"{seconds:.2f} |")
+                          f"{err:.2f} | {robust:.2f} | {len(runs)} runs | {away:.2f} | "
+                          f"{span[0]:.0f} to {span[1]:.0f} | {seconds:.2f} |")
                     ok = model == "hinge" and err <= 2.0
                 else:
                     reason = run.stderr.strip().splitlines()[-1] if run.stderr else "?"
                     print(f"| seg{i}-seg{j} | {source} | refused: {reason[:80]} | - | - | - | - | "
-                          f"{span[0]:.0f} to {span[1]:.0f} | {seconds:.2f} |")
+                          f"- | - | {span[0]:.0f} to {span[1]:.0f} | {seconds:.2f} |")
                     ok = False
                 if (i, j) == (1, 2) and not ok:
                     failures.append(f"seg{i}-seg{j} {source}")
