@@ -14,16 +14,10 @@
 #include "common/rotation.h"
 #include "estimator/pipeline.h"
 #include "sim/simulator.h"
+#include "test_paths.h"
 
 namespace elbowcal {
 namespace {
-
-// a file name of this process's own (two test runs at once do not share it)
-std::string TempPath(const std::string& name) {
-  return (std::filesystem::temp_directory_path() /
-          ("elbowcal_formats_test_" + std::to_string(::getpid()) + "_" + name))
-      .string();
-}
 
 std::string ErrorOf(const std::function<void()>& f) {
   try {
@@ -60,7 +54,7 @@ void WriteSto(const std::string& path, const Recording& r) {
 
 TEST(FormatsTest, StoOrientationsRoundTripAndRatesComeFromThem) {
   const Simulation sim = Simulated("injected", false);
-  const std::string path = TempPath("a.sto");
+  const std::string path = TempPath("formats_test_a.sto");
   WriteSto(path, sim.recording);
   const Recording r = ReadOpenSimSto(path);
   ASSERT_EQ(r.size(), sim.recording.size());
@@ -89,7 +83,7 @@ TEST(FormatsTest, StoOrientationsRoundTripAndRatesComeFromThem) {
 // within 1.5 deg of the gyros' answer; before, refused for an implausible carrying angle).
 TEST(FormatsTest, StoWithADriftingHeadingCalibratesAsWithItsGyros) {
   const Simulation sim = Simulated("injected", true);
-  const std::string path = TempPath("drift.sto");
+  const std::string path = TempPath("formats_test_drift.sto");
   WriteSto(path, sim.recording);
   const Recording r = ReadOpenSimSto(path);
   ASSERT_TRUE(r.rates_from_orientations);
@@ -120,7 +114,7 @@ TEST(FormatsTest, RatesFromOrientationsAreExactForAConstantRate) {
 
 TEST(FormatsTest, StoPicksSensorsByNameAndNamesWhatIsMissing) {
   const Simulation sim = Simulated();
-  const std::string path = TempPath("b.sto");
+  const std::string path = TempPath("formats_test_b.sto");
   WriteSto(path, sim.recording);
   ImportOptions o;
   o.sensors = {"radius_r_imu", "humerus_r_imu"};
@@ -130,8 +124,8 @@ TEST(FormatsTest, StoPicksSensorsByNameAndNamesWhatIsMissing) {
   const std::string e = ErrorOf([&] { ReadOpenSimSto(path, o); });
   EXPECT_NE(e.find("column 'ulna_imu'"), std::string::npos) << e;
   EXPECT_NE(e.find("humerus_r_imu, radius_r_imu"), std::string::npos) << e;
-  std::ofstream(TempPath("c.sto")) << "time\ta\tb\n0\t1,0,0,0\t1,0,0,0\n";
-  EXPECT_NE(ErrorOf([&] { ReadOpenSimSto(TempPath("c.sto")); }).find("endheader"),
+  std::ofstream(TempPath("formats_test_c.sto")) << "time\ta\tb\n0\t1,0,0,0\t1,0,0,0\n";
+  EXPECT_NE(ErrorOf([&] { ReadOpenSimSto(TempPath("formats_test_c.sto")); }).find("endheader"),
             std::string::npos);
 }
 
@@ -166,9 +160,11 @@ void WriteXsens(const std::string& path,
 TEST(FormatsTest, XsensPairIsJoinedByPacketCounterAcrossItsWrap) {
   const Simulation sim = Simulated("fusion9d");
   const Recording& r = sim.recording;
-  WriteXsens(TempPath("s1.txt"), r, 1, 65500);
-  WriteXsens(TempPath("s2.txt"), r, 2, 65500, {40, 41});  // two packets lost on sensor 2
-  const Recording x = ReadXsensPair(TempPath("s1.txt"), TempPath("s2.txt"));
+  WriteXsens(TempPath("formats_test_s1.txt"), r, 1, 65500);
+  WriteXsens(
+      TempPath("formats_test_s2.txt"), r, 2, 65500, {40, 41});  // two packets lost on sensor 2
+  const Recording x =
+      ReadXsensPair(TempPath("formats_test_s1.txt"), TempPath("formats_test_s2.txt"));
   ASSERT_EQ(x.size(), r.size() - 2);
   ASSERT_TRUE(x.has_quat() && x.has_acc() && x.has_mag());
   for (size_t k : {0ul, 39ul, 40ul, 100ul, x.size() - 1}) {
@@ -182,8 +178,9 @@ TEST(FormatsTest, XsensPairIsJoinedByPacketCounterAcrossItsWrap) {
   ASSERT_TRUE(p.calibration.usable()) << p.calibration.reason;
   EXPECT_LT(AngleBetweenAxes(p.calibration.j1_S1, sim.truth.j1_S1, true) * kRadToDeg, 2.0);
   // files not recorded together
-  WriteXsens(TempPath("s3.txt"), r, 2, 1000);
-  const std::string e = ErrorOf([&] { ReadXsensPair(TempPath("s1.txt"), TempPath("s3.txt")); });
+  WriteXsens(TempPath("formats_test_s3.txt"), r, 2, 1000);
+  const std::string e = ErrorOf(
+      [&] { ReadXsensPair(TempPath("formats_test_s1.txt"), TempPath("formats_test_s3.txt")); });
   EXPECT_NE(e.find("no packet counter in common"), std::string::npos) << e;
 }
 
@@ -194,20 +191,21 @@ TEST(FormatsTest, XsensPairIsJoinedByPacketCounterAcrossItsWrap) {
 TEST(FormatsTest, XsensCountersOutOfOrderAreRefused) {
   const Simulation sim = Simulated("fusion9d");
   const Recording& r = sim.recording;
-  WriteXsens(TempPath("o1.txt"), r, 1, 100);
-  WriteXsens(TempPath("o2.txt"), r, 2, 100);
+  WriteXsens(TempPath("formats_test_o1.txt"), r, 1, 100);
+  WriteXsens(TempPath("formats_test_o2.txt"), r, 2, 100);
   std::vector<std::string> lines;
   {
-    std::ifstream in(TempPath("o2.txt"));
+    std::ifstream in(TempPath("formats_test_o2.txt"));
     for (std::string l; std::getline(in, l);) lines.push_back(l);
   }
   const size_t header = 6, row = header + 50;  // a data row well inside the file
   auto with = [&](const std::function<void(std::vector<std::string>*)>& change) {
     std::vector<std::string> v = lines;
     change(&v);
-    std::ofstream out(TempPath("o3.txt"));
+    std::ofstream out(TempPath("formats_test_o3.txt"));
     for (const std::string& l : v) out << l << "\n";
-    return ErrorOf([&] { ReadXsensPair(TempPath("o1.txt"), TempPath("o3.txt")); });
+    return ErrorOf(
+        [&] { ReadXsensPair(TempPath("formats_test_o1.txt"), TempPath("formats_test_o3.txt")); });
   };
   auto set_field = [](std::string* line, int field, const std::string& value) {
     std::vector<std::string> f;
@@ -249,7 +247,7 @@ TEST(FormatsTest, GenericCsvConvertsOrderKindFrameAndTime) {
   const Simulation sim = Simulated();
   const Recording& r = sim.recording;
   const Eigen::Quaterniond q_NZ = ZUpFromFrame(EarthFrame::kNed).conjugate();
-  const std::string path = TempPath("generic.csv");
+  const std::string path = TempPath("formats_test_generic.csv");
   {
     std::ofstream f(path);
     f << "time_ms;ua_q1;ua_q2;ua_q3;ua_q4;fa_q1;fa_q2;fa_q3;fa_q4\n";
@@ -319,7 +317,7 @@ TEST(FormatsTest, EveryReaderRefusesBadValuesWithTheSameMessage) {
       }
       out << line << "\n";
     }
-    const std::string path = TempPath("bad_values.csv");
+    const std::string path = TempPath("formats_test_bad_values.csv");
     std::ofstream(path) << out.str();
     const std::string own = ErrorOf([&] { ReadRecordingCsv(path); });
     const std::string generic = ErrorOf([&] { ReadGenericCsv(path, {}); });
@@ -345,7 +343,7 @@ TEST(FormatsTest, EveryReaderDropsTheSameLostRows) {
     }
     out << line << "\n";
   }
-  const std::string path = TempPath("lost_rows.csv");
+  const std::string path = TempPath("formats_test_lost_rows.csv");
   std::ofstream(path) << out.str();
   const Recording own = ReadRecordingCsv(path), generic = ReadGenericCsv(path, {});
   for (const Recording* g : {&own, &generic}) {
@@ -361,7 +359,7 @@ TEST(FormatsTest, EveryReaderDropsTheSameLostRows) {
 TEST(FormatsTest, GlitchRowsAreRefusedOrDroppedAndCounted) {
   const Simulation sim = Simulated();
   const Recording& r = sim.recording;
-  const std::string path = TempPath("glitches.csv");
+  const std::string path = TempPath("formats_test_glitches.csv");
   {
     std::ofstream f(path);
     f << "t,quat1_w,quat1_x,quat1_y,quat1_z,quat2_w,quat2_x,quat2_y,quat2_z\n";

@@ -7,13 +7,10 @@
 #include <random>
 
 #include "common/text_fields.h"
+#include "test_paths.h"
 
 namespace elbowcal {
 namespace {
-
-std::string TempPath(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("elbowcal_recording_test_" + name)).string();
-}
 
 Recording MakeRecording(size_t n, bool reference) {
   std::mt19937_64 rng(3);
@@ -40,7 +37,7 @@ Recording MakeRecording(size_t n, bool reference) {
 TEST(RecordingTest, CsvRoundTripIsBitwise) {
   for (bool ref : {false, true}) {
     const Recording a = MakeRecording(50, ref);
-    const std::string path = TempPath("roundtrip.csv");
+    const std::string path = TempPath("recording_test_roundtrip.csv");
     WriteRecordingCsv(a, path);
     const Recording b = ReadRecordingCsv(path);
     ASSERT_EQ(b.size(), a.size());
@@ -70,7 +67,7 @@ TEST(RecordingTest, RawColumnsRoundTripWithOrWithoutQuaternions) {
       a.mag_S2.emplace_back(20 + g(rng), g(rng), -45 + g(rng));
     }
     if (!quats) a.q_E1S1.clear(), a.q_E2S2.clear();
-    const std::string path = TempPath("raw.csv");
+    const std::string path = TempPath("recording_test_raw.csv");
     WriteRecordingCsv(a, path);
     const Recording b = ReadRecordingCsv(path);
     ASSERT_EQ(b.has_quat(), quats);
@@ -88,7 +85,7 @@ TEST(RecordingTest, RawColumnsRoundTripWithOrWithoutQuaternions) {
 }
 
 TEST(RecordingTest, RawColumnGroupsComeWhole) {
-  const std::string path = TempPath("raw_groups.csv");
+  const std::string path = TempPath("recording_test_raw_groups.csv");
   auto error_of = [&](const std::string& header, const std::string& row) {
     std::ofstream f(path);
     f << header << "\n";
@@ -122,7 +119,7 @@ TEST(RecordingTest, RawColumnGroupsComeWhole) {
 }
 
 TEST(RecordingTest, ColumnsInAnyOrderCommentsAndExtraColumns) {
-  const std::string path = TempPath("order.csv");
+  const std::string path = TempPath("recording_test_order.csv");
   std::ofstream f(path);
   f << "# from some other device\n\n";
   f << "quat2_w,quat2_x,quat2_y,quat2_z,extra,t,gyr2_x,gyr2_y,gyr2_z,gyr1_x,gyr1_y,gyr1_z,"
@@ -205,7 +202,7 @@ TEST(RecordingTest, RejectsInfinity) {
 // a row with a missing IMU value (a lost packet exported as an empty field or nan) is a lost
 // sample: dropped, counted, its time a gap; a missing time is still an error
 TEST(RecordingTest, DropsRowsWithAMissingImuValue) {
-  const std::string path = TempPath("lost.csv");
+  const std::string path = TempPath("recording_test_lost.csv");
   {
     std::ofstream f(path);
     f << kHeader << "\n";
@@ -242,7 +239,7 @@ TEST(RecordingTest, DropsRowsWithAMissingImuValue) {
 // reference; an infinite reference angle is still an error
 TEST(RecordingTest, ReferenceAnglesMayBeMissing) {
   Recording a = MakeRecording(50, true);
-  const std::string path = TempPath("missing_ref.csv");
+  const std::string path = TempPath("recording_test_missing_ref.csv");
   WriteRecordingCsv(a, path);
   std::ifstream in(path);
   std::vector<std::string> lines;
@@ -325,7 +322,7 @@ TEST(RecordingTest, RejectsTooFewRows) {
 
 TEST(RecordingTest, RejectsWrongFieldCountAndMissingFile) {
   ExpectRejected(WriteVariant("fields.csv", kHeader, 1, "0.01,0.1,0.2"), 3, "", "fields");
-  EXPECT_THROW(ReadRecordingCsv(TempPath("does_not_exist.csv")), InputError);
+  EXPECT_THROW(ReadRecordingCsv(TempPath("recording_test_does_not_exist.csv")), InputError);
 }
 
 // fields as the readers see them: trimmed, empty ones kept, a trailing separator an empty last

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "runner/sweep.h"
+#include "test_paths.h"
 
 namespace elbowcal {
 namespace {
@@ -140,7 +141,7 @@ TEST(ScenarioTest, EveryListedKeyIsAccepted) {
 }
 
 TEST(ScenarioTest, DuplicatedKeyNamesKeyAndLine) {
-  const std::string path = (std::filesystem::temp_directory_path() / "elbowcal_dup.yaml").string();
+  const std::string path = TempPath("scenario_test_dup.yaml");
   std::ofstream(path) << "motion:\n  kind: random\n  rate_hz: 50\n  kind: fe_only\n";
   try {
     LoadScenario(path);
@@ -154,7 +155,7 @@ TEST(ScenarioTest, DuplicatedKeyNamesKeyAndLine) {
 }
 
 TEST(ScenarioTest, BadYamlFileNamesFileAndLine) {
-  const std::string path = (std::filesystem::temp_directory_path() / "elbowcal_bad.yaml").string();
+  const std::string path = TempPath("scenario_test_bad.yaml");
   std::ofstream(path) << "motion:\n  kind: [unclosed\n";
   try {
     LoadScenario(path);
@@ -173,8 +174,7 @@ namespace {
 // found by fuzz/fuzz_scenario: a tagged, null map key ("!s2:") made yaml-cpp's conversion throw
 // out of the loaders, a message without the file
 TEST(ScenarioTest, TaggedNullKeyIsAConfigErrorNamingTheFile) {
-  const std::string path =
-      (std::filesystem::temp_directory_path() / "elbowcal_tagged_key.yaml").string();
+  const std::string path = TempPath("scenario_test_tagged_key.yaml");
   std::ofstream(path) << "heading: {preset: \"\", !s2: {kind: wander}}\n";
   try {
     LoadScenario(path);
@@ -189,8 +189,7 @@ TEST(ScenarioTest, TaggedNullKeyIsAConfigErrorNamingTheFile) {
 // found by fuzz/fuzz_scenario: an alias of itself is a cycle, which overflowed the stack of the
 // size check
 TEST(ScenarioTest, AliasOfItselfIsRefused) {
-  const std::string path =
-      (std::filesystem::temp_directory_path() / "elbowcal_alias_cycle.yaml").string();
+  const std::string path = TempPath("scenario_test_alias_cycle.yaml");
   std::ofstream(path) << "a: &a [1,1]\nb: &b [*b]\n";
   try {
     LoadScenario(path);
@@ -203,8 +202,7 @@ TEST(ScenarioTest, AliasOfItselfIsRefused) {
 // found by fuzz/fuzz_scenario: a base or file name the file system refuses (longer than a name
 // may be) threw std::filesystem_error out of the loaders
 TEST(ScenarioTest, AnUnusablePathIsAConfigError) {
-  const std::string path =
-      (std::filesystem::temp_directory_path() / "elbowcal_long_name.yaml").string();
+  const std::string path = TempPath("scenario_test_long_name.yaml");
   const std::string name(5000, 'x');
   std::ofstream(path) << "name: s\nbase: " << name << "\n";
   EXPECT_THROW(LoadSweep(path), ConfigError);
@@ -216,8 +214,7 @@ TEST(ScenarioTest, AnUnusablePathIsAConfigError) {
 // "!x:") split into no parts and indexed past them (a crash); every dotted key with an empty
 // part is refused, naming the file and the line
 TEST(ScenarioTest, AnEmptySetKeyIsAConfigErrorNamingTheLine) {
-  const std::string path =
-      (std::filesystem::temp_directory_path() / "elbowcal_empty_set_key.yaml").string();
+  const std::string path = TempPath("scenario_test_empty_set_key.yaml");
   for (const char* set : {"{!eading_model:tude, step: 20}",
                           "{\"\": 1}",
                           "{motion: {\"\": 1}}",

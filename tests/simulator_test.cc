@@ -8,6 +8,7 @@
 
 #include "common/rotation.h"
 #include "sim/motion.h"
+#include "test_paths.h"
 
 namespace elbowcal {
 namespace {
@@ -33,7 +34,7 @@ TEST(SimulatorTest, MujocoGyroIsBodyRateInSiteFrame) {
       "'/><geom size='0.1' mass='1'/><site name='s' quat='" + std::to_string(q_BS.w()) + " " +
       std::to_string(q_BS.x()) + " " + std::to_string(q_BS.y()) + " " + std::to_string(q_BS.z()) +
       "'/></body></worldbody><sensor><gyro site='s'/></sensor></mujoco>";
-  const std::string path = (std::filesystem::temp_directory_path() / "elbowcal_hinge.xml").string();
+  const std::string path = TempPath("simulator_test_hinge.xml");
   std::ofstream(path) << xml;
   char err[500] = "";
   mjModel* m = mj_loadXML(path.c_str(), nullptr, err, sizeof(err));
@@ -252,8 +253,7 @@ TEST(SimulatorTest, TaskDurationsFollowSpeed) {
 }
 
 TEST(SimulatorTest, ReplayDrivesTheModelThroughTheFile) {
-  const std::string path =
-      (std::filesystem::temp_directory_path() / "elbowcal_replay.csv").string();
+  const std::string path = TempPath("simulator_test_replay.csv");
   {
     std::ofstream f(path);
     f.precision(17);

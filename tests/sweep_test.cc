@@ -11,6 +11,7 @@
 
 #include "runner/gates.h"
 #include "runner/parallel.h"
+#include "test_paths.h"
 
 namespace elbowcal {
 namespace {
@@ -42,7 +43,7 @@ TEST(ParallelForTest, RunsEveryIndexOnceAndRethrows) {
 namespace fs = std::filesystem;
 
 fs::path TempDir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("elbowcal_sweep_test_" + name);
+  const fs::path p = TempPath("sweep_test_" + name);
   fs::remove_all(p);
   fs::create_directories(p);
   return p;
