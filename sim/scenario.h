@@ -1,8 +1,8 @@
 // Scenario: everything one simulated trial needs, one struct per section, with defaults and units.
 //
 // Loaded from YAML by a validating loader: an unknown key, a wrong type or an out-of-range value is
-// a ConfigError naming the file, the key and what is accepted. The same keys, written as dotted
-// paths ("motion.speed"), are what a sweep varies.
+// a ConfigError (common/yaml_config.h) naming the file, the key and what is accepted. The same
+// keys, written as dotted paths ("motion.speed"), are what a sweep varies.
 #pragma once
 
 #include <yaml-cpp/yaml.h>
@@ -13,16 +13,9 @@
 #include <string>
 #include <vector>
 
-namespace elbowcal {
+#include "common/yaml_config.h"
 
-// A configuration file is wrong: names the file, the key (dotted path) and the reason.
-class ConfigError : public std::runtime_error {
- public:
-  ConfigError(const std::string& file,
-              const std::string& key,
-              const std::string& reason,
-              int line = 0);
-};
+namespace elbowcal {
 
 struct ModelParams {
   std::string file;                  // MJCF file; empty: the shipped models/arm.xml
@@ -237,48 +230,9 @@ struct Scenario {
 // The built-in default scenario (scenarios/default.yaml spells out the same).
 Scenario DefaultScenario();
 
-// Runs f, turning a yaml-cpp exception that escapes a loader (a node of a kind it does not expect,
-// such as a tagged or null key) into a ConfigError naming the file and line.
-template <typename F>
-auto WithYamlErrors(const std::string& file, F&& f) -> decltype(f()) {
-  try {
-    return f();
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(
-        file, "", "unexpected YAML: " + e.msg, e.mark.line >= 0 ? e.mark.line + 1 : 0);
-  }
-}
-
 // Parses a scenario from a YAML node; `file` is used in error messages only.
 Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file);
 Scenario LoadScenario(const std::string& path);
-
-// Loads a YAML file for one of the loaders (`what`: "scenario", "sweep", ...), with one-line
-// ConfigErrors for a file that cannot be opened, invalid YAML, nesting deeper than the parser
-// takes, a tree that expands through aliases to more than kMaxYamlNodes nodes (an alias bomb is
-// refused before anything copies it) and duplicated keys.
-constexpr size_t kMaxYamlNodes = 200000;
-YAML::Node LoadYamlFile(const std::string& path, const std::string& what);
-// The size check alone: throws ConfigError naming the file when the tree (aliases expanded)
-// has more than kMaxYamlNodes nodes; stops counting there.
-void CheckYamlSize(const YAML::Node& node, const std::string& file);
-
-// Throws ConfigError (file, dotted key, line) for a key that appears twice in one map, anywhere
-// below node (yaml-cpp would silently take the first).
-void RejectDuplicateKeys(const YAML::Node& node,
-                         const std::string& file,
-                         const std::string& path = "");
-
-// Sets a dotted key ("motion.speed") in a YAML tree, creating maps on the way. Throws
-// std::invalid_argument for a key with an empty part ("", "a..b", "a.").
-void SetYamlKey(YAML::Node root, const std::string& dotted_key, const YAML::Node& value);
-// Merges the map `over` into `base` leaf by leaf (nested maps override only the keys they name;
-// dotted keys allowed at any level). Throws ConfigError naming file and section for a key that
-// is not a plain non-empty name.
-void OverlayYaml(YAML::Node base,
-                 const YAML::Node& over,
-                 const std::string& file,
-                 const std::string& section);
 
 // Every valid dotted key of a scenario, for error messages and sweep validation.
 std::vector<std::string> ScenarioKeys();
