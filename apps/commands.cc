@@ -17,12 +17,12 @@
 #include <sstream>
 
 #include "common/formats.h"
+#include "common/internal/text_fields.h"
 #include "common/json_values.h"
 #include "common/paths.h"
 #include "common/recording.h"
 #include "common/rotation.h"
 #include "common/stats.h"
-#include "common/text_fields.h"
 #include "estimator/online.h"
 #include "estimator/pipeline.h"
 #include "runner/gates.h"

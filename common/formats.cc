@@ -10,8 +10,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/internal/text_fields.h"
 #include "common/names.h"
-#include "common/text_fields.h"
 
 namespace elbowcal {
 namespace {

@@ -17,7 +17,7 @@
 #include <optional>
 #include <sstream>
 
-#include "common/text_fields.h"
+#include "common/internal/text_fields.h"
 
 namespace elbowcal {
 namespace {

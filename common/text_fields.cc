@@ -1,4 +1,4 @@
-#include "common/text_fields.h"
+#include "common/internal/text_fields.h"
 
 #include <cctype>
 #include <charconv>

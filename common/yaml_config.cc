@@ -6,7 +6,7 @@
 #include <set>
 #include <vector>
 
-#include "common/text_fields.h"
+#include "common/internal/text_fields.h"
 
 namespace elbowcal {
 

@@ -5,8 +5,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "common/internal/text_fields.h"
 #include "common/rotation.h"
-#include "common/text_fields.h"
 #include "estimator/joint_angles.h"
 #include "estimator/screening.h"
 

@@ -8,7 +8,7 @@
 #include <map>
 #include <set>
 
-#include "runner/parallel.h"
+#include "runner/internal/parallel.h"
 #include "runner/trial.h"
 #include "sim/scenario.h"
 

@@ -22,7 +22,7 @@
 #include "common/recording.h"
 #include "common/stats.h"
 #include "estimator/pipeline.h"
-#include "runner/parallel.h"
+#include "runner/internal/parallel.h"
 #include "runner/results_io.h"
 #include "runner/trial.h"
 

@@ -10,7 +10,7 @@
 #include <set>
 #include <sstream>
 
-#include "common/text_fields.h"
+#include "common/internal/text_fields.h"
 
 namespace elbowcal {
 namespace {

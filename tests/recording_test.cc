@@ -6,7 +6,7 @@
 #include <fstream>
 #include <random>
 
-#include "common/text_fields.h"
+#include "common/internal/text_fields.h"
 #include "test_paths.h"
 
 namespace elbowcal {

@@ -10,7 +10,7 @@
 #include <sstream>
 
 #include "runner/gates.h"
-#include "runner/parallel.h"
+#include "runner/internal/parallel.h"
 #include "test_paths.h"
 
 namespace elbowcal {

@@ -1,4 +1,4 @@
-// A minimal work queue for independent trials.
+// A minimal work queue for independent trials (internal: not installed).
 #pragma once
 
 #include <algorithm>

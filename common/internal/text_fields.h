@@ -1,5 +1,5 @@
-// The text layer every recording reader shares: lines, fields, numbers, and the checks of one
-// sample's values, each throwing InputError with the file, line and column.
+// The text layer every recording reader shares (internal: not installed): lines, fields, numbers,
+// and the checks of one sample's values, each throwing InputError with the file, line and column.
 #pragma once
 
 #include <Eigen/Core>
