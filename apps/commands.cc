@@ -19,6 +19,7 @@
 #include "common/formats.h"
 #include "common/internal/text_fields.h"
 #include "common/json_values.h"
+#include "common/option_text.h"
 #include "common/paths.h"
 #include "common/recording.h"
 #include "common/rotation.h"
@@ -182,7 +183,9 @@ int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
         "(identifiable: {}{}{})\n",
         o.recording,
         last.identifiable,
-        last.reference_mistake ? "; on the last window " + run.reference_reason : "",
+        last.reference_mistake
+            ? "; on the last window " + RenderOptions(run.reference_reason, Frontend::kCli)
+            : "",
         last.axis_spread.max_deg() > op.calibration.max_axis_spread_deg
             ? fmt::format("; the axes' spread on the last window is {:.1f} deg, limit {:.1f} "
                           "deg, option --max-axis-spread",
@@ -374,7 +377,7 @@ int RunCalibrate() {
     std::cerr << fmt::format(
         "elbowcal: {}: cannot calibrate: {} (RMS residual {:.3g} rad/s, {} samples, {:.1f} s)\n",
         o.recording,
-        c.reason,
+        RenderOptions(c.reason, Frontend::kCli),
         c.rms_residual,
         rec.size(),
         rec.duration_s());
@@ -1129,7 +1132,7 @@ int RunSelectedCommand(CLI::App& app) {
                  "has (a recording, sweep or model far larger than intended?)\n";
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "elbowcal: error: " << e.what() << "\n";
+    std::cerr << "elbowcal: error: " << RenderOptions(e.what(), Frontend::kCli) << "\n";
     return 2;
   }
   return 1;

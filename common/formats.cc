@@ -161,7 +161,7 @@ Recording ReadOpenSimSto(const std::string& path, const ImportOptions& o) {
                        "two IMU columns needed, the file has " + std::to_string(imu.size()));
   } else {
     if (o.sensors.size() != 2)
-      throw std::invalid_argument("--sensors: expected two names, NAME1,NAME2");
+      throw std::invalid_argument("{--sensors}: expected two names, NAME1,NAME2");
     for (const std::string& name : o.sensors) {
       const std::optional<size_t> c = column(name);
       if (!c) {
@@ -537,7 +537,7 @@ Recording ReadRepoImuPair(const std::string& path1,
                        a.line[i],
                        "Time",
                        "repeats the previous time stamp (the logger's repeat): drop such rows "
-                       "with --drop-glitches");
+                       "with {--drop-glitches}");
     CheckTimeIncreases(
         !r.t_s.empty(), r.t_s.empty() ? 0.0 : r.t_s.back(), a.t[i], path1, a.line[i], "Time");
     r.t_s.push_back(a.t[i]);
@@ -574,7 +574,7 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
         }) == std::end(kCanonical)) {
       std::string accepted;
       for (const char* c : kCanonical) accepted += (accepted.empty() ? "" : ", ") + std::string(c);
-      throw std::invalid_argument("--columns: '" + name +
+      throw std::invalid_argument("{--columns}: '" + name +
                                   "' is not an elbowcal column (accepted: " + accepted + ")");
     }
   }

@@ -516,8 +516,10 @@ void DiagnoseTrack(const ConstraintData& d,
   char buf[768];
   r->identifiable = false;
   r->refusal = Refusal::kNone;
+  r->refusal_detail = {};
   if (n < options.min_samples || duration < options.min_duration_s) {
     r->refusal = Refusal::kTooShort;
+    r->refusal_detail = {"duration_s", duration, options.min_duration_s};
     std::snprintf(buf,
                   sizeof(buf),
                   "too short: %.2f s, %zu samples (need %.1f s and %zu samples)",
@@ -528,6 +530,9 @@ void DiagnoseTrack(const ConstraintData& d,
   } else if (r->rms_fe_rate_deg_s < options.min_joint_rate_deg_s &&
              r->rms_ps_rate_deg_s < options.min_joint_rate_deg_s) {
     r->refusal = Refusal::kNotMoving;
+    r->refusal_detail = {"rms_joint_rate_deg_s",
+                         std::max(r->rms_fe_rate_deg_s, r->rms_ps_rate_deg_s),
+                         options.min_joint_rate_deg_s};
     std::snprintf(buf,
                   sizeof(buf),
                   "the elbow does not move (RMS FE rate %.2f deg/s, PS rate %.2f deg/s, need %.1f)",
@@ -536,10 +541,14 @@ void DiagnoseTrack(const ConstraintData& d,
                   options.min_joint_rate_deg_s);
   } else if (abs_beta > options.max_abs_carrying_deg || abs_beta < options.min_abs_carrying_deg) {
     r->refusal = Refusal::kImplausibleCarrying;
+    r->refusal_detail = {"carrying_angle_deg",
+                         r->carrying_angle_deg,
+                         options.min_abs_carrying_deg,
+                         options.max_abs_carrying_deg};
     std::snprintf(buf,
                   sizeof(buf),
                   "implausible carrying angle: %.1f deg (the axes are %.1f deg from perpendicular; "
-                  "accepted |carrying angle| %.1f to %.1f deg, option --carrying-range); %s",
+                  "accepted |carrying angle| %.1f to %.1f deg, option {--carrying-range}); %s",
                   r->carrying_angle_deg,
                   abs_beta,
                   options.min_abs_carrying_deg,
@@ -551,6 +560,7 @@ void DiagnoseTrack(const ConstraintData& d,
   } else if (r->relative_residual > options.max_relative_residual &&
              r->rms_residual > options.max_residual_to_noise * r->noise_floor_rad_s) {
     r->refusal = Refusal::kConstraintDoesNotFit;
+    r->refusal_detail = {"relative_residual", r->relative_residual, options.max_relative_residual};
     std::snprintf(buf,
                   sizeof(buf),
                   "the joint constraint does not fit: RMS residual %.3g rad/s is %.0f%% of the "
@@ -564,6 +574,7 @@ void DiagnoseTrack(const ConstraintData& d,
                   r->noise_floor_rad_s);
   } else if (r->rms_ps_rate_deg_s < options.min_joint_rate_deg_s) {
     r->refusal = Refusal::kFlexionOnly;
+    r->refusal_detail = {"rms_ps_rate_deg_s", r->rms_ps_rate_deg_s, options.min_joint_rate_deg_s};
     std::snprintf(buf,
                   sizeof(buf),
                   "flexion/extension only: pronation/supination is not excited (RMS rate %.2f "
@@ -572,6 +583,7 @@ void DiagnoseTrack(const ConstraintData& d,
                   options.min_joint_rate_deg_s);
   } else if (r->rms_fe_rate_deg_s < options.min_joint_rate_deg_s) {
     r->refusal = Refusal::kPronationOnly;
+    r->refusal_detail = {"rms_fe_rate_deg_s", r->rms_fe_rate_deg_s, options.min_joint_rate_deg_s};
     std::snprintf(buf,
                   sizeof(buf),
                   "pronation/supination only: flexion/extension is not excited (RMS rate %.2f "
@@ -580,6 +592,7 @@ void DiagnoseTrack(const ConstraintData& d,
                   options.min_joint_rate_deg_s);
   } else if (sv_ratio < options.min_relative_singular_value) {
     r->refusal = Refusal::kIllConditioned;
+    r->refusal_detail = {"relative_singular_value", sv_ratio, options.min_relative_singular_value};
     // which parameters the weakest direction moves
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(JtJ);
     const Eigen::Matrix<double, 6, 1> v = es.eigenvectors().col(0).cwiseAbs2();
@@ -603,7 +616,52 @@ void DiagnoseTrack(const ConstraintData& d,
   if (r->identifiable && !r->converged) {
     r->reason = "the solver did not converge";
     r->refusal = Refusal::kNotConverged;
+    r->refusal_detail = {};
   }
+}
+
+const char* RefusalName(Refusal refusal) {
+  switch (refusal) {
+    case Refusal::kNone:
+      return "none";
+    case Refusal::kTooShort:
+      return "too_short";
+    case Refusal::kNotMoving:
+      return "not_moving";
+    case Refusal::kImplausibleCarrying:
+      return "implausible_carrying_angle";
+    case Refusal::kConstraintDoesNotFit:
+      return "constraint_does_not_fit";
+    case Refusal::kFlexionOnly:
+      return "flexion_only";
+    case Refusal::kPronationOnly:
+      return "pronation_only";
+    case Refusal::kIllConditioned:
+      return "ill_conditioned";
+    case Refusal::kNotConverged:
+      return "not_converged";
+    case Refusal::kConvention:
+      return "convention";
+    case Refusal::kSensorsOffsetInTime:
+      return "sensors_offset_in_time";
+    case Refusal::kExchangedSensors:
+      return "exchanged_sensors";
+    case Refusal::kReferenceMistake:
+      return "reference_mistake";
+    case Refusal::kAxisSpread:
+      return "axis_spread";
+    case Refusal::kHeadingNotFollowed:
+      return "heading_not_followed";
+    case Refusal::kAnglesUncertain:
+      return "angles_uncertain";
+    case Refusal::kNotAHinge:
+      return "not_a_hinge";
+    case Refusal::kHingeNotTurning:
+      return "hinge_not_turning";
+    case Refusal::kHeadingUnobservable:
+      return "heading_unobservable";
+  }
+  return "unknown";
 }
 
 bool LowpassMayHelp(Refusal refusal) {

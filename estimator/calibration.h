@@ -98,6 +98,21 @@ enum class Refusal {
   kHingeNotTurning,      // the hinge angle hardly varies: its axis is not identifiable
   kHeadingUnobservable,  // the hinge axis stays near the vertical: delta(t) is not observable
 };
+// The refusal's name in result.json and Python ("too_short", "implausible_carrying_angle", ...;
+// "none" for kNone).
+const char* RefusalName(Refusal refusal);
+
+// What a refusal is about, as numbers: the measured quantity (`value`, named by `quantity`, with
+// its unit) and the limit it crossed (`limit`; a range's ends in `limit` and `limit_high`). NaN
+// where a refusal has no such number (kNotConverged, kConvention, kExchangedSensors,
+// kReferenceMistake: their reason describes the finding).
+struct RefusalDetail {
+  std::string quantity;  // e.g. "carrying_angle_deg", "axis_spread_deg", "duration_s"
+  double value = std::numeric_limits<double>::quiet_NaN();
+  double limit = std::numeric_limits<double>::quiet_NaN();
+  double limit_high = std::numeric_limits<double>::quiet_NaN();
+};
+
 // Refusals that low-passing the constraint's gyros may cure: those a sensor moving on its
 // segment (a soft mount) causes, and the heading models' (whose choices the low-passed residuals
 // inform better); the others are about the data or the motion, not the mount.
@@ -115,6 +130,7 @@ struct CalibrationResult {
   bool identifiable = false;
   std::string reason;  // why not identifiable or not converged; empty when both are fine
   Refusal refusal = Refusal::kNone;  // the same, typed
+  RefusalDetail refusal_detail;      // and its numbers
   int iterations = 0;                // of the start that won
   int starts = 0;                    // starts refined
   double cost = 0;                   // sum of squared residuals [rad^2/s^2]

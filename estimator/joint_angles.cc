@@ -292,8 +292,7 @@ std::string ReferenceMistakeReason(const Recording& rec,
                   "the reference angles look like radians: the angles move %.0f times as much as "
                   "them (FE and PS spread %.1f deg against %.2f), and the zero point came from "
                   "them; elbowcal reads reference angles in degrees (fe_deg, carrying_deg, "
-                  "ps_deg): convert them, or leave them out (--no-reference; Python: "
-                  "reference=False)",
+                  "ps_deg): convert them, or leave them out ({--no-reference})",
                   ratio,
                   angles_std,
                   reference_std);
@@ -322,8 +321,7 @@ std::string ReferenceMistakeReason(const Recording& rec,
                   "%.1f), and the reference angles seem offset in time: against the reference "
                   "%.2f s %s the disagreement's spread falls from %.1f to %.1f deg (the optical "
                   "system's clock not the IMUs'?); the zero point came from the reference: align "
-                  "its time column with the IMUs', or leave it out (--no-reference; Python: "
-                  "reference=False)",
+                  "its time column with the IMUs', or leave it out ({--no-reference})",
                   reference_rms_deg,
                   std::sqrt(fe / count),
                   std::sqrt(ps / count),
@@ -340,7 +338,7 @@ std::string ReferenceMistakeReason(const Recording& rec,
                   "Ry(PS); columns fe_deg, carrying_deg, ps_deg), or the answer is wrong (a "
                   "heading offset the model does not follow, a sensor that moves on its segment); "
                   "the zero point came from the reference: check it, or leave it out "
-                  "(--no-reference; Python: reference=False)",
+                  "({--no-reference})",
                   reference_rms_deg,
                   std::sqrt(fe / count),
                   std::sqrt(ps / count));

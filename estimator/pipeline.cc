@@ -155,10 +155,14 @@ size_t NearestWithReference(const Recording& rec, size_t k) {
   return best;
 }
 
-void RefuseAngles(Refusal refusal, const std::string& reason, PipelineResult* result) {
+void RefuseAngles(Refusal refusal,
+                  const RefusalDetail& detail,
+                  const std::string& reason,
+                  PipelineResult* result) {
   result->calibration.identifiable = false;
   result->calibration.reason = reason;
   result->calibration.refusal = refusal;
+  result->calibration.refusal_detail = detail;
   result->heading.delta_rad.clear();
   result->angles = JointAngles{};
 }
@@ -379,6 +383,7 @@ PipelineResult RunPipelineAt(const Screened& screened,
     r.calibration.identifiable = false;
     r.calibration.reason = r.screening.reason;
     r.calibration.refusal = Refusal::kConvention;
+    r.calibration.refusal_detail = {};
     return r;
   }
   auto t0 = std::chrono::steady_clock::now();
@@ -407,7 +412,7 @@ PipelineResult RunPipelineAt(const Screened& screened,
                     "the two sensors' samples seem offset in time: pairing each sample of sensor "
                     "1 with sensor 2's %.0f ms %s lowers the constraint's RMS residual from %.3g "
                     "to %.3g rad/s (clocks not synchronized?); align the time columns, or give "
-                    "--sensor2-lag %.3f (Python: sensor2_lag)",
+                    "{--sensor2-lag %.3f}",
                     1e3 * std::abs(offset.lag_s),
                     offset.lag_s > 0 ? "later" : "earlier",
                     offset.rms_at_zero,
@@ -416,6 +421,7 @@ PipelineResult RunPipelineAt(const Screened& screened,
       r.calibration.identifiable = false;
       r.calibration.reason = buf;
       r.calibration.refusal = Refusal::kSensorsOffsetInTime;
+      r.calibration.refusal_detail = {"sensor2_lag_s", offset.lag_s};
     }
   }
   if (!r.calibration.usable()) {
@@ -443,7 +449,7 @@ PipelineResult RunPipelineAt(const Screened& screened,
                                                      r.heading.delta_rad,
                                                      r.zero_index);
       !why.empty()) {
-    RefuseAngles(Refusal::kExchangedSensors, why, &r);
+    RefuseAngles(Refusal::kExchangedSensors, {}, why, &r);
     return r;
   }
   r.calibration.j1_S1 *= r.signs.s1;
@@ -454,7 +460,7 @@ PipelineResult RunPipelineAt(const Screened& screened,
   if (const std::string why =
           ReferenceMistakeReason(*src, r.angles, r.signs.reference_rms_deg, d.uniform_dt_s);
       !why.empty()) {
-    RefuseAngles(Refusal::kReferenceMistake, why, &r);
+    RefuseAngles(Refusal::kReferenceMistake, {}, why, &r);
     return r;
   }
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> folds;
@@ -493,13 +499,16 @@ PipelineResult RunPipelineAt(const Screened& screened,
                   sizeof(buf),
                   "the axes depend on which part of the recording they come from: leaving out a "
                   "tenth of it (by %s) moves them by %.1f deg (jackknife standard error; limit "
-                  "%.1f deg, option --max-axis-spread): a sensor that moves on its segment (a "
+                  "%.1f deg, option {--max-axis-spread}): a sensor that moves on its segment (a "
                   "loose mount), a heading offset the model does not follow, or large orientation "
                   "errors",
                   worst.first,
                   worst.second,
                   params.calibration.max_axis_spread_deg);
-    RefuseAngles(Refusal::kAxisSpread, buf, &r);
+    RefuseAngles(Refusal::kAxisSpread,
+                 {"axis_spread_deg", spread.max_deg(), params.calibration.max_axis_spread_deg},
+                 buf,
+                 &r);
   } else if (r.gyro_heading_rad.empty() && !screened.gyro_heading_rad.empty()) {
     // the heading left in the orientations: did the model follow it?
     const double missed = HeadingMissedRad(d, r.heading.delta_rad, screened.gyro_heading_rad);
@@ -510,11 +519,14 @@ PipelineResult RunPipelineAt(const Screened& screened,
                     "the heading model does not follow the heading the orientations turn by "
                     "without their gyros (a 9D filter's magnetometer): %.1f deg RMS apart beyond "
                     "a line (limit %.1f deg), where the constraint hardly sees the heading; the "
-                    "angles would be off by as much (take it out: --gyro-heading on)",
+                    "angles would be off by as much (take it out: {--gyro-heading on})",
                     missed * kRadToDeg,
                     params.max_heading_missed_deg);
       r.calibration.heading_missed_deg = missed * kRadToDeg;
-      RefuseAngles(Refusal::kHeadingNotFollowed, buf, &r);
+      RefuseAngles(Refusal::kHeadingNotFollowed,
+                   {"heading_missed_deg", missed * kRadToDeg, params.max_heading_missed_deg},
+                   buf,
+                   &r);
     }
   }
   if (const double u = !r.calibration.usable()
@@ -530,7 +542,10 @@ PipelineResult RunPipelineAt(const Screened& screened,
                   u,
                   params.max_angle_uncertainty_deg,
                   carrying_std_deg);
-    RefuseAngles(Refusal::kAnglesUncertain, buf, &r);
+    RefuseAngles(Refusal::kAnglesUncertain,
+                 {"angle_uncertainty_deg", u, params.max_angle_uncertainty_deg},
+                 buf,
+                 &r);
   }
   r.angles_ms = MsSince(t0);
   if (!r.gyro_heading_rad.empty() && !r.heading.delta_rad.empty()) {

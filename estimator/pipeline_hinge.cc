@@ -28,12 +28,14 @@ namespace {
 Refusal HingeVerdict(const HingeResult& h,
                      const ConstraintData& d,
                      const PipelineParams& params,
-                     std::string* reason) {
+                     std::string* reason,
+                     RefusalDetail* detail) {
   const CalibrationParams& c = params.calibration;
   const HingeParams& p = params.hinge;
   char buf[480];
-  auto say = [&](Refusal refusal) {
+  auto say = [&](Refusal refusal, RefusalDetail numbers) {
     *reason = buf;
+    *detail = std::move(numbers);
     return refusal;
   };
   const double duration = d.size() ? 2 * d.half_window_s : 0.0;
@@ -45,7 +47,7 @@ Refusal HingeVerdict(const HingeResult& h,
                   duration,
                   c.min_samples,
                   c.min_duration_s);
-    return say(Refusal::kTooShort);
+    return say(Refusal::kTooShort, {"duration_s", duration, c.min_duration_s});
   }
   if (h.relative_singular_value < p.min_relative_singular_value) {
     std::snprintf(buf,
@@ -55,11 +57,13 @@ Refusal HingeVerdict(const HingeResult& h,
                   "about the vertical only), so neither is identifiable; move it too",
                   h.relative_singular_value,
                   p.min_relative_singular_value);
-    return say(Refusal::kIllConditioned);
+    return say(
+        Refusal::kIllConditioned,
+        {"relative_singular_value", h.relative_singular_value, p.min_relative_singular_value});
   }
   if (!h.converged) {
     std::snprintf(buf, sizeof(buf), "the hinge fit did not converge (%d iterations)", h.iterations);
-    return say(Refusal::kNotConverged);
+    return say(Refusal::kNotConverged, {});
   }
   if (h.rms_rate_deg_s < p.min_hinge_rate_deg_s) {
     std::snprintf(buf,
@@ -67,7 +71,8 @@ Refusal HingeVerdict(const HingeResult& h,
                   "the hinge does not move: RMS rate about its axis %.1f deg/s (at least %.1f)",
                   h.rms_rate_deg_s,
                   p.min_hinge_rate_deg_s);
-    return say(Refusal::kNotMoving);
+    return say(Refusal::kNotMoving,
+               {"rms_hinge_rate_deg_s", h.rms_rate_deg_s, p.min_hinge_rate_deg_s});
   }
   if (h.angle_spread_deg < p.min_angle_spread_deg) {
     std::snprintf(buf,
@@ -76,7 +81,8 @@ Refusal HingeVerdict(const HingeResult& h,
                   "axis is not identifiable",
                   h.angle_spread_deg,
                   p.min_angle_spread_deg);
-    return say(Refusal::kHingeNotTurning);
+    return say(Refusal::kHingeNotTurning,
+               {"hinge_angle_spread_deg", h.angle_spread_deg, p.min_angle_spread_deg});
   }
   if (h.rms_misfit_deg > p.max_misfit_deg) {
     std::snprintf(buf,
@@ -85,7 +91,7 @@ Refusal HingeVerdict(const HingeResult& h,
                   "%.1f deg): the joint turns about more than one axis",
                   h.rms_misfit_deg,
                   p.max_misfit_deg);
-    return say(Refusal::kNotAHinge);
+    return say(Refusal::kNotAHinge, {"hinge_misfit_deg", h.rms_misfit_deg, p.max_misfit_deg});
   }
   if (h.axis_tilt_deg < p.min_axis_tilt_deg) {
     std::snprintf(buf,
@@ -95,7 +101,8 @@ Refusal HingeVerdict(const HingeResult& h,
                   "angle would take up its error",
                   h.axis_tilt_deg,
                   p.min_axis_tilt_deg);
-    return say(Refusal::kHeadingUnobservable);
+    return say(Refusal::kHeadingUnobservable,
+               {"hinge_axis_tilt_deg", h.axis_tilt_deg, p.min_axis_tilt_deg});
   }
   return Refusal::kNone;
 }
@@ -266,6 +273,7 @@ PipelineResult RunHinge(const Screened& screened,
   if (!r.screening.conventions_ok) {
     c.reason = r.screening.reason;
     c.refusal = Refusal::kConvention;
+    c.refusal_detail = {};
     return r;
   }
   const auto t0 = std::chrono::steady_clock::now();
@@ -288,7 +296,7 @@ PipelineResult RunHinge(const Screened& screened,
   c.j1_S1 = h.j1_S1;
   c.j2_S2 = h.j1_S2;
   std::string reason;
-  c.refusal = HingeVerdict(h, d, params, &reason);
+  c.refusal = HingeVerdict(h, d, params, &reason, &c.refusal_detail);
   if (c.refusal == Refusal::kNone && mirror_ambiguous) {
     char buf[400];
     std::snprintf(buf,
@@ -303,6 +311,7 @@ PipelineResult RunHinge(const Screened& screened,
                   h.rms_misfit_deg);
     reason = buf;
     c.refusal = Refusal::kHeadingUnobservable;
+    c.refusal_detail = {"hinge_mirror_misfit_deg", h.mirror_misfit_deg, h.rms_misfit_deg};
   }
   c.identifiable = c.refusal == Refusal::kNone || c.refusal == Refusal::kNotConverged;
   c.reason = reason;
@@ -332,7 +341,11 @@ PipelineResult RunHinge(const Screened& screened,
                   "deg): a sensor that moves on its segment, or a joint that is not a hinge",
                   c.axis_spread.max_deg(),
                   params.calibration.max_axis_spread_deg);
-    RefuseAngles(Refusal::kAxisSpread, buf, &r);
+    RefuseAngles(
+        Refusal::kAxisSpread,
+        {"axis_spread_deg", c.axis_spread.max_deg(), params.calibration.max_axis_spread_deg},
+        buf,
+        &r);
     return r;
   }
   if (r.gyro_heading_rad.empty() && !eps.empty()) {
@@ -346,7 +359,10 @@ PipelineResult RunHinge(const Screened& screened,
                     missed * kRadToDeg,
                     params.max_heading_missed_deg);
       c.heading_missed_deg = missed * kRadToDeg;
-      RefuseAngles(Refusal::kHeadingNotFollowed, buf, &r);
+      RefuseAngles(Refusal::kHeadingNotFollowed,
+                   {"heading_missed_deg", missed * kRadToDeg, params.max_heading_missed_deg},
+                   buf,
+                   &r);
       return r;
     }
   }

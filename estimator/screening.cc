@@ -417,12 +417,12 @@ ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) 
          for (size_t k = 0; k < ws->size(); ++k) (*ws)[k] = (*qs)[k].conjugate() * (*ws)[k];
          return true;
        }},
-      {"the time column looks like milliseconds (elbowcal needs seconds; --format generic "
-       "--time-scale 0.001 converts)",
+      {"the time column looks like milliseconds (elbowcal needs seconds; {--format generic "
+       "--time-scale 0.001} converts)",
        unchanged,
        1e-3},
-      {"the time column looks like microseconds (elbowcal needs seconds; --format generic "
-       "--time-scale 1e-6 converts)",
+      {"the time column looks like microseconds (elbowcal needs seconds; {--format generic "
+       "--time-scale 1e-6} converts)",
        unchanged,
        1e-6},
   };

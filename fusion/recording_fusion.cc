@@ -20,20 +20,21 @@ Source DefaultSource(const Recording& rec) { return rec.has_quat() ? Source::kFi
 
 void RequireColumns(const Recording& rec, Source source, const std::string& file) {
   if (source == Source::kFile && !rec.has_quat())
-    throw InputError(file,
-                     0,
-                     "quat1_w",
-                     "the recording has no quaternion columns: use --fusion 6d or 9d to compute "
-                     "them from acc1_*, acc2_* (and mag1_*, mag2_*)");
+    throw InputError(
+        file,
+        0,
+        "quat1_w",
+        "the recording has no quaternion columns: use {--fusion 6d} or {--fusion 9d} to compute "
+        "them from acc1_*, acc2_* (and mag1_*, mag2_*)");
   if (source != Source::kFile && !rec.has_acc())
     throw InputError(
         file,
         0,
         "acc1_x",
-        "--fusion " + SourceName(source) + " needs the accelerometer columns acc1_x .. acc2_z");
+        "{--fusion " + SourceName(source) + "} needs the accelerometer columns acc1_x .. acc2_z");
   if (source == Source::k9D && !rec.has_mag())
     throw InputError(
-        file, 0, "mag1_x", "--fusion 9d needs the magnetometer columns mag1_x .. mag2_z");
+        file, 0, "mag1_x", "{--fusion 9d} needs the magnetometer columns mag1_x .. mag2_z");
 }
 
 void FuseOrientations(Recording& rec,

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "common/formats.h"
+#include "common/option_text.h"
 #include "common/recording.h"
 #include "common/rotation.h"
 #include "estimator/online.h"
@@ -145,7 +146,7 @@ py::tuple PyCalibrate(const py::dict& recording, const CalibrateSettings& settin
     r = RunPipeline(rec, params);
   }
   if (!r.calibration.usable())
-    return py::make_tuple(PipelineResultToJson(r, params, rec), py::none());
+    return py::make_tuple(PipelineResultToJson(r, params, rec, Frontend::kPython), py::none());
   std::vector<double> delta(r.heading.delta_rad.size());
   for (size_t k = 0; k < delta.size(); ++k) delta[k] = Wrap180(r.heading.delta_rad[k] * kRadToDeg);
   py::dict angles;
@@ -154,7 +155,7 @@ py::tuple PyCalibrate(const py::dict& recording, const CalibrateSettings& settin
   angles["carrying_deg"] = Column(r.angles.carrying_deg);
   angles["ps_deg"] = Column(r.angles.ps_deg);
   angles["delta_deg"] = Column(delta);
-  return py::make_tuple(PipelineResultToJson(r, params, rec), angles);
+  return py::make_tuple(PipelineResultToJson(r, params, rec, Frontend::kPython), angles);
 }
 
 // scenario: a path, or YAML/JSON text of a scenario tree (the Python half dumps a dict as JSON)
@@ -190,7 +191,8 @@ py::dict EstimateToDict(const OnlineEstimate& e, const std::string& reference_re
   d["identifiable"] = e.identifiable;
   d["sensors_exchanged"] = e.sensors_exchanged;  // the window's reference angles say so
   // the window's reference angles name a mistake (the exchange, radians, a clock offset, ...)
-  d["reference_reason"] = e.reference_mistake ? reference_reason : std::string();
+  d["reference_reason"] =
+      e.reference_mistake ? RenderOptions(reference_reason, Frontend::kPython) : std::string();
   d["axis_spread_deg"] = e.axis_spread.max_deg();  // of the last refit's window
   d["updated"] = e.updated;
   d["j1"] = Rows(std::vector<Eigen::Vector3d>{e.j1_S1}).attr("reshape")(3);
@@ -293,9 +295,11 @@ PYBIND11_MODULE(_elbowcal, m) {
     try {
       if (p) std::rethrow_exception(p);
     } catch (const InputError& e) {
-      PyErr_SetString(PyExc_ValueError, e.what());
+      PyErr_SetString(PyExc_ValueError, RenderOptions(e.what(), Frontend::kPython).c_str());
     } catch (const ConfigError& e) {
-      PyErr_SetString(PyExc_ValueError, e.what());
+      PyErr_SetString(PyExc_ValueError, RenderOptions(e.what(), Frontend::kPython).c_str());
+    } catch (const std::invalid_argument& e) {
+      PyErr_SetString(PyExc_ValueError, RenderOptions(e.what(), Frontend::kPython).c_str());
     }
   });
 

@@ -21,7 +21,8 @@ ordered_json AxisSpreadToJson(const AxisSpread& s) {
 
 std::string PipelineResultToJson(const PipelineResult& r,
                                  const PipelineParams& params,
-                                 const Recording& rec) {
+                                 const Recording& rec,
+                                 Frontend frontend) {
   const CalibrationResult& c = r.calibration;
   ordered_json j;
   const bool hinge = r.joint_model == JointModel::kHinge;
@@ -45,7 +46,17 @@ std::string PipelineResultToJson(const PipelineResult& r,
   if (!hinge) j["carrying_angle_deg"] = JsonNumber(c.carrying_angle_deg);
   j["converged"] = c.converged;
   j["identifiable"] = c.identifiable;
-  j["reason"] = c.reason;
+  j["reason"] = RenderOptions(c.reason, frontend);
+  // the same, typed: the refusal's kind and its numbers (RefusalDetail)
+  ordered_json refusal = {{"kind", RefusalName(c.refusal)}};
+  if (!c.refusal_detail.quantity.empty()) {
+    refusal["quantity"] = c.refusal_detail.quantity;
+    refusal["value"] = JsonNumber(c.refusal_detail.value);
+    refusal["limit"] = JsonNumber(c.refusal_detail.limit);
+    if (!std::isnan(c.refusal_detail.limit_high))
+      refusal["limit_high"] = JsonNumber(c.refusal_detail.limit_high);
+  }
+  j["refusal"] = refusal;
   j["iterations"] = c.iterations;
   j["starts"] = c.starts;
   j["rms_residual"] = JsonNumber(c.rms_residual);

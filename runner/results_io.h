@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "common/option_text.h"
 #include "common/recording.h"
 #include "estimator/online.h"
 #include "estimator/pipeline.h"
@@ -11,10 +12,12 @@
 namespace elbowcal {
 
 // The result JSON (README "The CLI"), by nlohmann-json: strings escaped, doubles with the digits
-// that round trip, non-finite numbers as null.
+// that round trip, non-finite numbers as null; the reason's options named for the front end
+// (common/option_text.h).
 std::string PipelineResultToJson(const PipelineResult& r,
                                  const PipelineParams& params,
-                                 const Recording& rec);
+                                 const Recording& rec,
+                                 Frontend frontend = Frontend::kCli);
 
 // axis_spread_deg of the result JSON (offline and online): {time, fe, ps}
 nlohmann::ordered_json AxisSpreadToJson(const AxisSpread& s);

@@ -367,7 +367,7 @@ class DirectoryLock {
                        "",
                        "another elbowcal sweep or merge is writing into this directory "
                        "(it holds " +
-                           path + "); wait for it or use another --out");
+                           path + "); wait for it or use another {--out}");
     }
   }
   ~DirectoryLock() {
@@ -384,7 +384,7 @@ class DirectoryLock {
 
 std::vector<TrialRow> RunSweep(const Sweep& sweep, const SweepOptions& o) {
   if (o.shard_count == 0 || o.shard_index >= o.shard_count)
-    throw ConfigError("--shard", "", "K/N needs 0 <= K < N");
+    throw ConfigError("{--shard}", "", "K/N needs 0 <= K < N");
   fs::create_directories(o.out_dir);
   const DirectoryLock lock(o.out_dir);
   const std::string fingerprint = sweep.Fingerprint();
@@ -396,7 +396,8 @@ std::vector<TrialRow> RunSweep(const Sweep& sweep, const SweepOptions& o) {
       std::stringstream b;
       b << in.rdbuf();
       if (b.str() != fingerprint)
-        throw InputError(o.out_dir, 0, "", "holds results of a different sweep; use another --out");
+        throw InputError(
+            o.out_dir, 0, "", "holds results of a different sweep; use another {--out}");
     } else {
       WriteFileAtomically(sweep_file, fingerprint);
     }

@@ -11,6 +11,7 @@ endfunction()
 
 elbowcal_test(rotation_test elbowcal_common)
 elbowcal_test(recording_test elbowcal_common)
+elbowcal_test(option_text_test elbowcal_runner)
 elbowcal_test(scenario_test elbowcal_runner)
 elbowcal_test(simulator_test elbowcal_sim)
 elbowcal_test(jacobian_test elbowcal_estimator Ceres::ceres)

@@ -69,7 +69,10 @@ size_t NearestWithReference(const Recording& rec, size_t k);
 
 // A check after the angles refuses the answer: not identifiable, the reason given, no delta(t)
 // and no angles
-void RefuseAngles(Refusal refusal, const std::string& reason, PipelineResult* result);
+void RefuseAngles(Refusal refusal,
+                  const RefusalDetail& detail,
+                  const std::string& reason,
+                  PipelineResult* result);
 
 // What the low-pass's cut-off does not change, computed once: the screened recording (fused
 // where asked) and the heading its orientations turn by without their gyros.
