@@ -7,6 +7,7 @@
 
 #include "common/internal/text_fields.h"
 #include "common/rotation.h"
+#include "estimator/gyro_lowpass.h"
 #include "estimator/joint_angles.h"
 #include "estimator/screening.h"
 
@@ -20,6 +21,11 @@ void OnlineParams::Validate() const {
   if (restart_every < 1) throw std::invalid_argument("online.restart_every must be >= 1");
   if (orientation_source != fusion::Source::kFile && !(sample_time_s > 0))
     throw std::invalid_argument("online.sample_time_s must be positive when fusing");
+  for (double hz : lowpass_grid_hz)
+    if (!(hz > 0) || !std::isfinite(hz))
+      throw std::invalid_argument("online.lowpass_grid_hz: cut-offs must be positive and finite");
+  if (!(lowpass_try_above_spread_deg >= 0))
+    throw std::invalid_argument("online.lowpass_try_above_spread_deg must be >= 0");
   calibration.Validate();  // (else only at the first refit, mid-stream)
   fusion.Validate();
 }
@@ -150,6 +156,7 @@ OnlineEstimate OnlineCalibrator::Push(const OnlineSample& raw) {
   est.sensors_exchanged = st.sensors_exchanged;
   est.reference_mistake = !st.reference_reason.empty();
   est.axis_spread = st.axis_spread;
+  est.lowpass_hz = st.lowpass_hz;
   if (!st.have_fit) return est;
   est.j1_S1 = st.j1;
   est.j2_S2 = st.j2;
@@ -234,21 +241,53 @@ void OnlineCalibrator::Refit() {
   ++st.updates;
 
   const CalibrationParams& o = params_.calibration;
-  auto solve =
-      [&](const LinearHeadingParams& start, const CalibrationParams& options, double abandon) {
-        return o.solver == Solver::kCeres ? SolveCeres(window_, start, options, abandon)
-                                          : SolveGaussNewton(window_, start, options, abandon);
-      };
+  auto solve = [&](const ConstraintData& data,
+                   const LinearHeadingParams& start,
+                   const CalibrationParams& options,
+                   double abandon) {
+    return o.solver == Solver::kCeres ? SolveCeres(data, start, options, abandon)
+                                      : SolveGaussNewton(data, start, options, abandon);
+  };
+  // the offline verdict on a window's fit, its axis spread included: clusters by time, FE and PS
+  // angle (the neutral-pose angles of eqs. (11), (12): a zero point only shifts the clusters'
+  // bounds); the spread is computed for the fits that pass the other checks
+  auto verdict = [&](const ConstraintData& data, const LocalSolution& sol, AxisSpread* spread) {
+    CalibrationResult c;
+    c.j1_S1 = sol.params.j1.Vector();
+    c.j2_S2 = sol.params.j2.Vector();
+    c.a_rad_s = sol.params.a_rad_s;
+    c.b_rad = sol.params.b_rad;
+    c.converged = true;
+    Diagnose(data, o, &c);
+    *spread = AxisSpread{};
+    if (!c.identifiable) return c;
+    const size_t n = st.count;
+    std::vector<double> delta(n), fe(n), ps(n);
+    const SegmentAlignment align = SegmentAlignment::FromAxes(c.j1_S1, c.j2_S2);
+    for (size_t k = 0; k < n; ++k) {
+      const size_t i = (st.head + k) % cap;
+      delta[k] = c.a_rad_s * data.t_rel_s[k] + c.b_rad;
+      const EulerZXY e = align.Angles(samples_[i].q_E1S1, samples_[i].q_E2S2, delta[k]);
+      fe[k] = e.alpha_rad * kRadToDeg;
+      ps[k] = e.gamma_rad * kRadToDeg;
+    }
+    *spread = AxisSpreadOf(data, c.j1_S1, c.j2_S2, delta, fe, ps);
+    if (spread->max_deg() > o.max_axis_spread_deg) {
+      c.identifiable = false;
+      c.refusal = Refusal::kAxisSpread;
+    }
+    return c;
+  };
   LocalSolution best;
   best.cost = std::numeric_limits<double>::infinity();
   bool warm = false;
-  if (st.have_fit) {
+  if (st.have_fit && st.lowpass_hz == 0) {
     // warm start: the previous fit, its heading line moved to the new window centre
     LinearHeadingParams start = st.fit;
     start.b_rad += st.fit.a_rad_s * (window_.t_ref_s - st.fit_t_ref_s);
     CalibrationParams wo = o;
     wo.max_iterations = params_.warm_iterations;
-    best = solve(start, wo, std::numeric_limits<double>::infinity());
+    best = solve(window_, start, wo, std::numeric_limits<double>::infinity());
     warm = true;
   }
   const double warm_rms = warm ? std::sqrt(best.cost / st.count) : 0.0;
@@ -256,34 +295,56 @@ void OnlineCalibrator::Refit() {
       !warm || st.updates % params_.restart_every == 0 || warm_rms > 3 * st.fit_rms;
   if (restart) {
     for (const LinearHeadingParams& s : GlobalStarts(window_, o)) {
-      const LocalSolution sol = solve(s, o, o.race_factor * best.cost);
+      const LocalSolution sol = solve(window_, s, o, o.race_factor * best.cost);
       if (sol.cost < best.cost) best = sol;
     }
   }
   if (!std::isfinite(best.cost)) return;
-  CalibrationResult r;
-  r.j1_S1 = best.params.j1.Vector();
-  r.j2_S2 = best.params.j2.Vector();
-  r.a_rad_s = best.params.a_rad_s;
-  r.b_rad = best.params.b_rad;
-  r.converged = true;
-  Diagnose(window_, o, &r);
-  st.axis_spread = AxisSpread{};  // computed for the fits that pass the other checks
-  if (r.identifiable) {
-    // the offline verdict's axis spread, on the window: clusters by time, FE and PS angle (the
-    // neutral-pose angles of eqs. (11), (12): a zero point only shifts the clusters' bounds)
-    const size_t n = st.count;
-    std::vector<double> delta(n), fe(n), ps(n);
-    const SegmentAlignment align = SegmentAlignment::FromAxes(r.j1_S1, r.j2_S2);
-    for (size_t k = 0; k < n; ++k) {
-      const size_t i = (st.head + k) % cap;
-      delta[k] = r.a_rad_s * window_.t_rel_s[k] + r.b_rad;
-      const EulerZXY e = align.Angles(samples_[i].q_E1S1, samples_[i].q_E2S2, delta[k]);
-      fe[k] = e.alpha_rad * kRadToDeg;
-      ps[k] = e.gamma_rad * kRadToDeg;
+  CalibrationResult r = verdict(window_, best, &st.axis_spread);
+  st.lowpass_hz = 0;
+  // soft mounts, as offline (PipelineParams::gyro_lowpass auto): where the window's answer is
+  // refused for a reason a sensor moving on its segment causes (or its spread is above
+  // lowpass_try_above_spread_deg), the window's gyros low-passed (zero phase: the window is past)
+  // at each candidate cut-off, fitted afresh; the identifiable fit with the smallest spread wins
+  const bool try_lowpass =
+      params_.gyro_lowpass &&
+      (r.identifiable ? st.axis_spread.max_deg() > params_.lowpass_try_above_spread_deg
+                      : LowpassMayHelp(r.refusal));
+  if (try_lowpass) {
+    Recording rates;  // the window's sensor-frame rates, as LowPassGyros filters them
+    for (size_t k = 0; k < st.count; ++k) {
+      const OnlineSample& s = samples_[(st.head + k) % cap];
+      rates.t_s.push_back(s.t_s);
+      rates.w_S1.push_back(s.w_S1);
+      rates.w_S2.push_back(s.w_S2);
     }
-    st.axis_spread = AxisSpreadOf(window_, r.j1_S1, r.j2_S2, delta, fe, ps);
-    if (st.axis_spread.max_deg() > o.max_axis_spread_deg) r.identifiable = false;
+    double best_spread =
+        r.identifiable ? st.axis_spread.max_deg() : std::numeric_limits<double>::infinity();
+    for (double hz : LowpassCandidatesHz(params_.lowpass_grid_hz, rates.rate_hz())) {
+      Recording filtered = rates;
+      LowPassGyros(hz, &filtered);
+      ConstraintData lp = window_;
+      for (size_t k = 0; k < st.count; ++k) {
+        lp.w_S1_E1[k] = lp.R_E1S1[k] * filtered.w_S1[k];
+        lp.w_S2_E2[k] = lp.R_E2S2[k] * filtered.w_S2[k];
+      }
+      LocalSolution sol;
+      sol.cost = std::numeric_limits<double>::infinity();
+      for (const LinearHeadingParams& s : GlobalStarts(lp, o)) {
+        const LocalSolution trial = solve(lp, s, o, o.race_factor * sol.cost);
+        if (trial.cost < sol.cost) sol = trial;
+      }
+      if (!std::isfinite(sol.cost)) continue;
+      AxisSpread spread;
+      const CalibrationResult c = verdict(lp, sol, &spread);
+      if (c.identifiable && spread.max_deg() < best_spread) {
+        best_spread = spread.max_deg();
+        best = sol;
+        r = c;
+        st.axis_spread = spread;
+        st.lowpass_hz = hz;
+      }
+    }
   }
   st.identifiable = r.identifiable;
   st.fit = best.params;

@@ -54,6 +54,17 @@ struct OnlineParams {
   // delta_rad is then the line's plus that turn. A step longer than 1.5 times the previous one
   // (a gap) counts as no turn.
   bool gyro_heading = true;
+  // soft mounts, as offline (PipelineParams::gyro_lowpass auto): where a window's answer is
+  // refused for a reason a sensor moving on its segment causes (LowpassMayHelp: the axis spread
+  // above its limit among them), or its axis spread is above lowpass_try_above_spread_deg, the
+  // window's gyros are low-passed at each cut-off of lowpass_grid_hz below 0.45 times its rate
+  // (zero phase over the window, which is past) and fitted afresh; the identifiable fit with the
+  // smallest spread is kept (OnlineEstimate::lowpass_hz). false: the gyros as recorded. Unlike
+  // offline (1 deg) only refused windows try it by default: a window of seconds has a larger
+  // spread than a whole recording on any mount.
+  bool gyro_lowpass = true;
+  std::vector<double> lowpass_grid_hz = {8.0, 5.66, 4.0, 2.83, 2.0};              // [Hz]
+  double lowpass_try_above_spread_deg = std::numeric_limits<double>::infinity();  // [deg]
 
   void Validate() const;  // throws std::invalid_argument naming the field
 };
@@ -87,6 +98,7 @@ struct OnlineEstimate {
   double fe_deg = 0, carrying_deg = 0, ps_deg = 0;
   bool zeroed_from_reference = false;  // signs and zero point from reference angles
   bool updated = false;                // this Push refitted
+  double lowpass_hz = 0;  // the last fit's gyros low-passed at this cut-off (0: as recorded)
 };
 
 class OnlineCalibrator {
@@ -124,6 +136,7 @@ class OnlineCalibrator {
     double fit_rms = 0;
     LinearHeadingParams fit;
     double fit_t_ref_s = 0;
+    double lowpass_hz = 0;  // the fit's (warm starts only from a fit on the gyros as recorded)
     bool identifiable = false;
     AxisSpread axis_spread;
     Eigen::Vector3d j1 = Eigen::Vector3d::Zero(), j2 = Eigen::Vector3d::Zero();

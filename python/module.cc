@@ -191,6 +191,7 @@ py::dict EstimateToDict(const OnlineEstimate& e, const std::string& reference_re
   d["identifiable"] = e.identifiable;
   d["sensors_exchanged"] = e.sensors_exchanged;  // the window's reference angles say so
   // the window's reference angles name a mistake (the exchange, radians, a clock offset, ...)
+  d["lowpass_hz"] = e.lowpass_hz;
   d["reference_reason"] =
       e.reference_mistake ? RenderOptions(reference_reason, Frontend::kPython) : std::string();
   d["axis_spread_deg"] = e.axis_spread.max_deg();  // of the last refit's window

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "common/rotation.h"
+#include "common/stats.h"
 #include "estimator/pipeline.h"
 #include "runner/trial.h"
 #include "test_scenarios.h"
@@ -387,6 +388,56 @@ TEST(OnlineTest, FusesRawSamples) {
   ASSERT_TRUE(last.ready);
   EXPECT_LT(AngleBetweenAxes(last.j1_S1, sim.truth.j1_S1, true) * kRadToDeg, 3.0);
   EXPECT_LT(AngleBetweenAxes(last.j2_S2, sim.truth.j2_S2, true) * kRadToDeg, 3.0);
+}
+
+}  // namespace
+}  // namespace elbowcal
+
+namespace elbowcal {
+namespace {
+
+// Sensors that wobble on their segments (the simulator's loose mount at 10 Hz, 3 deg RMS, both,
+// as GyroLowpassTest.WobblingSensorsAreAnsweredWithTheirUncertainty): with the gyros as recorded
+// the online windows are refused (the degenerate carrying angle); with the default the refused
+// windows' gyros are low-passed, as offline, and part of the stream's second half is ready
+// (measured on seeds 2 to 4: 37-48 %, FE / PS error std 6.4-9.2 / 6.6-7.1 deg against the truth:
+// twice offline's 2.9-4.3 / 3.5-6.2 on the whole recording; an 8 s window pins a wobbling mount
+// less well).
+TEST(OnlineTest, WobblingSensorsAreAnsweredLowPassed) {
+  for (uint64_t seed = 2; seed <= 4; ++seed) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    sc.motion.kind = "random";
+    sc.motion.duration_s = 60;
+    sc.motion.rate_hz = 40;
+    for (SensorMount* m : {&sc.mounting.s1, &sc.mounting.s2}) {
+      m->loose_deg = 3;
+      m->loose_bandwidth_hz = 10;
+    }
+    const Simulation sim = Simulate(sc);
+    const Truth& t = sim.truth;
+    OnlineParams raw;
+    raw.gyro_lowpass = false;
+    const OnlineRun off = RunOnline(sim.recording, raw, t.j1_S1, t.j2_S2);
+    const OnlineRun on = RunOnline(sim.recording, OnlineParams{}, t.j1_S1, t.j2_S2);
+    const size_t n = sim.recording.size();
+    size_t ready_off = 0, ready_on = 0, lowpassed = 0;
+    std::vector<double> fe, ps;
+    for (size_t k = n / 2; k < n; ++k) {
+      ready_off += off.estimates[k].ready;
+      const OnlineEstimate& e = on.estimates[k];
+      if (!e.ready) continue;
+      ++ready_on;
+      lowpassed += e.lowpass_hz > 0;
+      fe.push_back(Wrap180(e.fe_deg - t.fe_deg[k]));
+      ps.push_back(Wrap180(e.ps_deg - t.ps_deg[k]));
+    }
+    EXPECT_LT(ready_off, (n - n / 2) / 4) << seed;
+    EXPECT_GT(ready_on, (n - n / 2) / 4) << seed;
+    EXPECT_GT(lowpassed, 0u) << seed;
+    EXPECT_LT(Summarize(fe).std, 10.0) << seed;
+    EXPECT_LT(Summarize(ps).std, 10.0) << seed;
+  }
 }
 
 }  // namespace
