@@ -320,10 +320,10 @@ void OnlineCalibrator::Refit() {
     }
     double best_spread =
         r.identifiable ? st.axis_spread.max_deg() : std::numeric_limits<double>::infinity();
+    ConstraintData lp = window_;  // its rates replaced by each cut-off's
     for (double hz : LowpassCandidatesHz(params_.lowpass_grid_hz, rates.rate_hz())) {
       Recording filtered = rates;
       LowPassGyros(hz, &filtered);
-      ConstraintData lp = window_;
       for (size_t k = 0; k < st.count; ++k) {
         lp.w_S1_E1[k] = lp.R_E1S1[k] * filtered.w_S1[k];
         lp.w_S2_E2[k] = lp.R_E2S2[k] * filtered.w_S2[k];

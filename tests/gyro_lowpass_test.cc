@@ -7,6 +7,7 @@
 #include "common/rotation.h"
 #include "runner/trial.h"
 #include "sim/scenario.h"
+#include "test_scenarios.h"
 
 namespace elbowcal {
 namespace {
@@ -89,15 +90,7 @@ TEST(GyroLowpassTest, WobblingSensorsAreAnsweredWithTheirUncertainty) {
   constexpr double kMaxAngleStdDeg = 7.0, kMaxMedianRatio = 3.5;
   std::vector<double> ratio;
   for (uint64_t seed = 2; seed <= 6; ++seed) {
-    Scenario sc = DefaultScenario();
-    sc.seed = seed;
-    sc.motion.kind = "random";
-    sc.motion.duration_s = 60;
-    sc.motion.rate_hz = 40;
-    for (SensorMount* m : {&sc.mounting.s1, &sc.mounting.s2}) {
-      m->loose_deg = 3;
-      m->loose_bandwidth_hz = 10;
-    }
+    Scenario sc = WobblingMounts(seed);
     sc.estimator.gyro_lowpass = "off";
     const TrialOutput off = RunTrial(sc);
     EXPECT_FALSE(off.result.calibration.usable()) << seed;

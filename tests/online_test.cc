@@ -405,16 +405,7 @@ namespace {
 // less well).
 TEST(OnlineTest, WobblingSensorsAreAnsweredLowPassed) {
   for (uint64_t seed = 2; seed <= 4; ++seed) {
-    Scenario sc = DefaultScenario();
-    sc.seed = seed;
-    sc.motion.kind = "random";
-    sc.motion.duration_s = 60;
-    sc.motion.rate_hz = 40;
-    for (SensorMount* m : {&sc.mounting.s1, &sc.mounting.s2}) {
-      m->loose_deg = 3;
-      m->loose_bandwidth_hz = 10;
-    }
-    const Simulation sim = Simulate(sc);
+    const Simulation sim = Simulate(WobblingMounts(seed));
     const Truth& t = sim.truth;
     OnlineParams raw;
     raw.gyro_lowpass = false;

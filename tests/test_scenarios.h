@@ -1,5 +1,5 @@
-// Scenarios the estimator's tests share: random motion with a slow drift, the seed's default
-// with a sinusoidal heading, and constraint data prepared from a simulation.
+// Scenarios the estimator's tests share: random motion with a slow drift, wobbling mounts, the
+// seed's default with a sinusoidal heading, and constraint data prepared from a simulation.
 #pragma once
 
 #include <cstdint>
@@ -19,6 +19,21 @@ inline Scenario Random(double duration_s, double rate_hz, uint64_t seed) {
   sc.motion.rate_hz = rate_hz;
   sc.heading.preset = "";
   sc.heading.s2 = {.kind = "ramp", .rate_deg_s = 0.2};
+  return sc;
+}
+
+// 60 s of random motion at 40 Hz, both sensors wobbling on their segments (the simulator's loose
+// mount at 10 Hz, 3 deg RMS): as the real chain's foam pads
+inline Scenario WobblingMounts(uint64_t seed) {
+  Scenario sc = DefaultScenario();
+  sc.seed = seed;
+  sc.motion.kind = "random";
+  sc.motion.duration_s = 60;
+  sc.motion.rate_hz = 40;
+  for (SensorMount* m : {&sc.mounting.s1, &sc.mounting.s2}) {
+    m->loose_deg = 3;
+    m->loose_bandwidth_hz = 10;
+  }
   return sc;
 }
 
