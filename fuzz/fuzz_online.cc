@@ -4,6 +4,7 @@
 // integers scaled to their ranges; fuzz/corpus/online/ holds a simulated arm that gets ready.
 // Every Push either takes the sample or throws std::invalid_argument naming it; a ready estimate
 // has finite angles and unit axes, whatever came before.
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -43,9 +44,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   params.update_s = 0.2;
   params.max_rate_hz = 200;
   params.calibration.min_duration_s = 1.0;
+  // one low-pass cut-off (the path taken, at a sixth of the grid's cost) and at most 250 samples:
+  // sparse samples refit at nearly every push, which under the sanitizers took 17 s for 400
+  params.lowpass_grid_hz = {4.0};
+  constexpr size_t kMaxSamples = 250;
   OnlineCalibrator cal(params);
   double t = 0;
-  for (size_t at = 0; at + kSample <= size; at += kSample) {
+  for (size_t at = 0; at + kSample <= std::min(size, kMaxSamples * kSample); at += kSample) {
     const uint8_t* b = data + at;
     // little-endian 16-bit integers from byte 4 on: gyros [1e-3 rad/s], rotation vectors
     auto scaled = [&](int k, double scale) {
