@@ -340,12 +340,8 @@ std::string LowpassLabel(double cutoff_hz) {
   return cutoff_hz > 0 ? fmt::format("{:.2f} Hz", cutoff_hz) : std::string("none");
 }
 
-int RunCalibrate() {
-  CalibrateOptions& o = g_calibrate;
-  o.recording = o.recordings.front();
-  if (o.recordings.size() == 2) o.recording += " + " + o.recordings[1];
-  CheckOutputPaths(o.recordings, {{"--out", o.out}, {"--angles", o.angles}, {"--mot", o.mot}});
-  const Recording rec = WithSensor2Lag(ReadUserRecording(o), o);
+// the pipeline's parameters from the command line's, the orientation source resolved
+PipelineParams PipelineParamsFromCli(const CalibrateOptions& o, const Recording& rec) {
   CalibrateSettings settings;
   settings.solver = o.solver;
   settings.window_s = o.window_s;
@@ -366,24 +362,14 @@ int RunCalibrate() {
   PipelineParams params = PipelineParamsFrom(settings);
   params.orientation_source = params.orientation_source.value_or(fusion::DefaultSource(rec));
   fusion::RequireColumns(rec, *params.orientation_source, o.recording);
-  if (o.online && params.joint == JointModel::kHinge)
-    throw std::invalid_argument(
-        "--joint hinge: the online calibrator has the elbow model only (offline: without "
-        "--online)");
-  if (o.online) return RunCalibrateOnline(rec, params);
-  const PipelineResult r = RunPipeline(rec, params);
-  const CalibrationResult& c = r.calibration;
-  if (!c.usable()) {
-    std::cerr << fmt::format(
-        "elbowcal: {}: cannot calibrate: {} (RMS residual {:.3g} rad/s, {} samples, {:.1f} s)\n",
-        o.recording,
-        RenderOptions(c.reason, Frontend::kCli),
-        c.rms_residual,
-        rec.size(),
-        rec.duration_s());
-    return 3;
-  }
-  // everything computed before anything is written
+  return params;
+}
+
+// result.json, --angles and --mot, each formed before any is written
+void WriteCalibrateOutputs(const PipelineResult& r,
+                           const PipelineParams& params,
+                           const Recording& rec,
+                           const CalibrateOptions& o) {
   const std::string json = PipelineResultToJson(r, params, rec);
   const std::string angles = o.angles.empty() ? "" : AnglesToCsv(r, rec);
   std::vector<std::pair<std::string, std::string>> files = {{o.out, json}};
@@ -401,7 +387,12 @@ int RunCalibrate() {
                                  "elbowcal angles of " + o.recording)});
   }
   WriteFilesAtomically(files);
+}
 
+// the report's lines on the recording, the orientations and the gyros' preparation
+void PrintRecordingReport(const PipelineResult& r,
+                          const Recording& rec,
+                          const CalibrateOptions& o) {
   const size_t without_reference = rec.ReferenceMissing();
   fmt::print("recording     {} ({} samples, {:.1f} s, {:.0f} Hz{})\n",
              o.recording,
@@ -435,6 +426,11 @@ int RunCalibrate() {
         r.gyro_lowpass_hz,
         tried.empty() ? "" : " (" + tried + ")");
   }
+}
+
+// the axes, their spread and the angles' uncertainty
+void PrintAxesReport(const PipelineResult& r) {
+  const CalibrationResult& c = r.calibration;
   if (r.joint_model == JointModel::kHinge) {
     const HingeResult& h = r.hinge;
     fmt::print(
@@ -478,6 +474,11 @@ int RunCalibrate() {
         r.angle_se.fe_deg,
         r.angle_se.ps_deg);
   }
+}
+
+// the heading model
+void PrintHeadingReport(const PipelineResult& r) {
+  const CalibrationResult& c = r.calibration;
   fmt::print(
       "heading       delta(t) = {:.3f} deg/s * (t - {:.2f} s) + {:.2f} deg over the recording\n",
       c.a_rad_s * kRadToDeg,
@@ -497,6 +498,11 @@ int RunCalibrate() {
              r.heading_model,
              r.knot_spacing_s > 0 ? fmt::format(", knots every {:.1f} s", r.knot_spacing_s) : "",
              detail.empty() ? "" : " (" + detail + ")");
+}
+
+// what screening found and did: held samples, glitches, dropped rows, gaps, quaternion lag,
+// saturated gyros, spikes
+void PrintScreeningReport(const PipelineResult& r, const Recording& rec) {
   if (!r.screening.held_samples.empty())
     fmt::print(
         "held          {} samples bridged (a dropout's repeats; first: sample {}, t = {:.3f} s)\n",
@@ -565,6 +571,14 @@ int RunCalibrate() {
                r.screening.spike_samples.size(),
                r.screening.spike_samples.front(),
                rec.t_s[r.screening.spike_samples.front()]);
+}
+
+// the solver, the excitation, the signs, the zero point and the heading model's time
+void PrintSolverReport(const PipelineResult& r,
+                       const PipelineParams& params,
+                       const Recording& rec,
+                       const CalibrateOptions& o) {
+  const CalibrationResult& c = r.calibration;
   if (r.joint_model == JointModel::kHinge) {
     fmt::print("solver        hinge: {} iterations\n", c.iterations);
     fmt::print("excitation    RMS hinge rate {:.1f} deg/s\n", c.rms_fe_rate_deg_s);
@@ -604,6 +618,38 @@ int RunCalibrate() {
   else
     fmt::print("model time    {:.2f} ms (choosing and fitting the heading model)\n", r.tracking_ms);
   fmt::print("wrote         {}{}\n", o.out, o.angles.empty() ? "" : " and " + o.angles);
+}
+
+int RunCalibrate() {
+  CalibrateOptions& o = g_calibrate;
+  o.recording = o.recordings.front();
+  if (o.recordings.size() == 2) o.recording += " + " + o.recordings[1];
+  CheckOutputPaths(o.recordings, {{"--out", o.out}, {"--angles", o.angles}, {"--mot", o.mot}});
+  const Recording rec = WithSensor2Lag(ReadUserRecording(o), o);
+  const PipelineParams params = PipelineParamsFromCli(o, rec);
+  if (o.online && params.joint == JointModel::kHinge)
+    throw std::invalid_argument(
+        "--joint hinge: the online calibrator has the elbow model only (offline: without "
+        "--online)");
+  if (o.online) return RunCalibrateOnline(rec, params);
+  const PipelineResult r = RunPipeline(rec, params);
+  const CalibrationResult& c = r.calibration;
+  if (!c.usable()) {
+    std::cerr << fmt::format(
+        "elbowcal: {}: cannot calibrate: {} (RMS residual {:.3g} rad/s, {} samples, {:.1f} s)\n",
+        o.recording,
+        RenderOptions(c.reason, Frontend::kCli),
+        c.rms_residual,
+        rec.size(),
+        rec.duration_s());
+    return 3;
+  }
+  WriteCalibrateOutputs(r, params, rec, o);
+  PrintRecordingReport(r, rec, o);
+  PrintAxesReport(r);
+  PrintHeadingReport(r);
+  PrintScreeningReport(r, rec);
+  PrintSolverReport(r, params, rec, o);
   return 0;
 }
 

@@ -103,8 +103,9 @@ double RefineJointly(const ConstraintData& d,
   // then the 4 x 4 Schur complement in a: x(a) = x_hat - M a, (D - B^T M) a = y_a - B^T x_hat
   using Mat35 = Eigen::Matrix<double, 3, 5>;
   using Mat34 = Eigen::Matrix<double, 3, 4>;
-  std::vector<Mat3> Yxx(nb), Pf(nb), Pp(nb);
-  std::vector<Mat35> V(nb), Mf(nb), Mp(nb), Ms(nb);  // V: [y_x, Y_xa] per block
+  std::vector<Mat3> Yxx(nb);
+  std::vector<Mat35> V(nb);  // [y_x, Y_xa] per block
+  RtsPass<Mat35> pass(nb);
   std::vector<Vec3> xs(nb);
   for (int it = 0; it < iterations; ++it) {
     const internal::AxesTangents ax(a1, a2);
@@ -151,32 +152,19 @@ double RefineJointly(const ConstraintData& d,
         add(i, Vec3(dh, dh * tau, -1), ga, u.dot(v) - x[i][2], carrying_n);
       }
     }
-    // forward filter (the path's prior mean in column 0, none for the coupling's columns), then
-    // Rauch-Tung-Striebel
-    Mat35 M = Mat35::Zero();
-    M.col(0) = x[0];
-    Mat3 P = Mat3::Zero();
-    P.diagonal() << 1e2, 1e2, 1.0;
-    for (size_t i = 0; i < nb; ++i) {
-      if (i > 0) {
-        M = Mf[i - 1];
-        M.row(0) += transition.h[i] * M.row(1);
-        P = transition.Predict(Pf[i - 1], i);
-      }
-      Mp[i] = M;
-      Pp[i] = P;
-      const Mat3 A_inv = (Mat3::Identity() + P * Yxx[i]).inverse();
-      M = A_inv * (M + P * V[i]);
-      P = A_inv * P;
-      P = 0.5 * (P + P.transpose()).eval();
-      Mf[i] = M;
-      Pf[i] = P;
-    }
-    Ms[nb - 1] = Mf[nb - 1];
-    for (size_t i = nb - 1; i-- > 0;) {
-      const Mat3 C = transition.SmootherGain(Pf[i], Pp[i + 1], i);
-      Ms[i] = Mf[i] + C * (Ms[i + 1] - Mp[i + 1]);
-    }
+    // filtered and smoothed: the path's prior mean in column 0, none for the coupling's columns
+    Mat35 prior = Mat35::Zero();
+    prior.col(0) = x[0];
+    Mat3 P0 = Mat3::Zero();
+    P0.diagonal() << 1e2, 1e2, 1.0;
+    auto information = [&](size_t i, Mat3* Y, Mat35* y) {
+      if (!use[i] || b.count(i) == 0) return false;
+      *Y = Yxx[i];
+      *y = V[i];
+      return true;
+    };
+    RunRts(transition, prior, P0, information, false, &pass);
+    const std::vector<Mat35>& Ms = pass.smoothed;
     Eigen::Vector4d g = y_a;
     for (size_t i = 0; i < nb; ++i) {
       const Mat34 B = V[i].rightCols<4>();

@@ -107,94 +107,61 @@ void Linearize(const ConstraintData& d,
     }
   }
 }
-SmootherRun RunSmoother(const ConstraintData& d,
-                        const FixedAxesResidual& f,
+SmootherRun RunSmoother(const SmootherProblem& problem,
                         const Blocks& b,
-                        std::vector<Vec3> x,  // linearization point per block
-                        double q,
-                        const std::vector<bool>* jumps,
-                        double sigma2,
-                        double inflation,
-                        const CarryingPrior& carrying,
-                        const HeadingSmootherParams& p,
-                        const std::vector<char>* held_out,
-                        int iterations,
-                        const std::vector<Linearized>* lin_at_x,
-                        double rate_var0) {
+                        std::vector<Vec3> x,
+                        const SmootherRunSpec& spec) {
+  const ConstraintData& d = problem.d;
+  const FixedAxesResidual& f = problem.f;
+  const CarryingPrior& carrying = problem.carrying;
+  const std::vector<char>* held_out = spec.held_out;
   const size_t nb = b.size();
-  const double jump_var = std::pow(p.jump_std_deg * kDegToRad, 2);
-  // lin_at_x (optional): the blocks linearized at x (a run's lin on all blocks: its held-out
-  // blocks' information is not used); rate_var0: the first block's rate's prior variance about
-  // x[0]'s rate [rad^2/s^2]
-  std::vector<Linearized> lin = lin_at_x ? *lin_at_x : std::vector<Linearized>(nb);
-  if (!lin_at_x) Linearize(d, f, b, x, carrying, held_out, false, &lin);
-  const Transition transition(b, q, jumps, jump_var);  // the same in every pass
-  std::vector<Vec3> xf(nb), xp(nb), xs(nb);
-  std::vector<Mat3> Pf(nb), Pp(nb), Ps(nb);
+  const double jump_var = std::pow(problem.p.jump_std_deg * kDegToRad, 2);
+  std::vector<Linearized> lin = spec.lin_at_x ? *spec.lin_at_x : std::vector<Linearized>(nb);
+  if (!spec.lin_at_x) Linearize(d, f, b, x, carrying, held_out, false, &lin);
+  const Transition transition(b, spec.q, spec.jumps, jump_var);  // the same in every pass
+  RtsPass<Vec3> pass(nb);
   SmootherRun run;
-  const int passes = iterations > 0 ? iterations : p.iterations;
-  for (int it = 0; it < passes; ++it) {
-    // forward filter: predict, then the block's information (none in a held-out block: the
-    // state only predicts there)
-    Vec3 xe = x[0];
-    Mat3 P = Mat3::Zero();
-    P(0, 0) = 1e2;
-    P(1, 1) = rate_var0;  // (about x[0]'s rate)
-    P(2, 2) = 1.0;        // sin(beta) in [-1, 1]
-    for (size_t i = 0; i < nb; ++i) {
-      if (i > 0) {
-        xe = xf[i - 1];
-        xe[0] += transition.h[i] * xe[1];
-        P = transition.Predict(Pf[i - 1], i);
-      }
-      xp[i] = xe;
-      Pp[i] = P;
-      // (an empty block, inside a gap of the recording, has no information either)
-      if ((!held_out || !(*held_out)[i]) && b.count(i) > 0) {
-        // Y = Y_e / sigma2 + Y_c / carrying_var from their distinct elements (Y_e's third row
-        // and column are zero)
-        const Linearized& l = lin[i];
-        Mat3 Y;
-        Vec3 y;
-        Y(0, 0) = l.Y_e(0, 0) / sigma2;
-        Y(0, 1) = l.Y_e(0, 1) / sigma2;
-        Y(1, 1) = l.Y_e(1, 1) / sigma2;
-        y << l.y_e[0] / sigma2, l.y_e[1] / sigma2, 0;
-        Y(0, 2) = Y(1, 2) = Y(2, 2) = 0;
-        if (carrying.on()) {
-          const double carrying_var = carrying.var * b.count(i);
-          Y(0, 0) += l.Y_c(0, 0) / carrying_var;
-          Y(0, 1) += l.Y_c(0, 1) / carrying_var;
-          Y(1, 1) += l.Y_c(1, 1) / carrying_var;
-          Y(0, 2) = l.Y_c(0, 2) / carrying_var;
-          Y(1, 2) = l.Y_c(1, 2) / carrying_var;
-          Y(2, 2) = l.Y_c(2, 2) / carrying_var;
-          y += l.y_c / carrying_var;
-        }
-        Y(1, 0) = Y(0, 1);
-        Y(2, 0) = Y(0, 2);
-        Y(2, 1) = Y(1, 2);
-        // the information update with one inverse: P+ = (P^-1 + Y)^-1 = (I + P Y)^-1 P and
-        // x+ = P+ (P^-1 x + y) = (I + P Y)^-1 (x + P y)
-        const Mat3 A_inv = (Mat3::Identity() + P * Y).inverse();
-        xe = A_inv * (xe + P * y);
-        P = A_inv * P;
-        P = 0.5 * (P + P.transpose()).eval();
-      }
-      xf[i] = xe;
-      Pf[i] = P;
+  double sigma2 = problem.sigma2;
+  // a block's information: Y = Y_e / sigma2 + Y_c / carrying_var from their distinct elements
+  // (Y_e's third row and column are zero); none in a held-out block (the state only predicts
+  // there) nor in an empty one, inside a gap of the recording
+  auto information = [&](size_t i, Mat3* Y_out, Vec3* y_out) {
+    if ((held_out && (*held_out)[i]) || b.count(i) == 0) return false;
+    const Linearized& l = lin[i];
+    Mat3& Y = *Y_out;
+    Vec3& y = *y_out;
+    Y(0, 0) = l.Y_e(0, 0) / sigma2;
+    Y(0, 1) = l.Y_e(0, 1) / sigma2;
+    Y(1, 1) = l.Y_e(1, 1) / sigma2;
+    y << l.y_e[0] / sigma2, l.y_e[1] / sigma2, 0;
+    Y(0, 2) = Y(1, 2) = Y(2, 2) = 0;
+    if (carrying.on()) {
+      const double carrying_var = carrying.var * b.count(i);
+      Y(0, 0) += l.Y_c(0, 0) / carrying_var;
+      Y(0, 1) += l.Y_c(0, 1) / carrying_var;
+      Y(1, 1) += l.Y_c(1, 1) / carrying_var;
+      Y(0, 2) = l.Y_c(0, 2) / carrying_var;
+      Y(1, 2) = l.Y_c(1, 2) / carrying_var;
+      Y(2, 2) = l.Y_c(2, 2) / carrying_var;
+      y += l.y_c / carrying_var;
     }
+    Y(1, 0) = Y(0, 1);
+    Y(2, 0) = Y(0, 2);
+    Y(2, 1) = Y(1, 2);
+    return true;
+  };
+  const int passes = spec.iterations > 0 ? spec.iterations : problem.p.iterations;
+  for (int it = 0; it < passes; ++it) {
+    Mat3 P0 = Mat3::Zero();
+    P0(0, 0) = 1e2;
+    P0(1, 1) = spec.rate_var0;  // (about x[0]'s rate)
+    P0(2, 2) = 1.0;             // sin(beta) in [-1, 1]
     // the last pass of a run with held-out blocks: its score alone (the held-out blocks'
     // residuals at the estimate), without the covariances and the fit's own cost
     const bool score_only = held_out && it + 1 == passes;
-    // backward (Rauch-Tung-Striebel)
-    xs[nb - 1] = xf[nb - 1];
-    Ps[nb - 1] = Pf[nb - 1];
-    for (size_t i = nb - 1; i-- > 0;) {
-      const Mat3 C = transition.SmootherGain(Pf[i], Pp[i + 1], i);
-      xs[i] = xf[i] + C * (xs[i + 1] - xp[i + 1]);
-      if (!score_only) Ps[i] = Pf[i] + C * (Ps[i + 1] - Pp[i + 1]) * C.transpose();
-    }
+    RunRts(transition, x[0], P0, information, !score_only, &pass);
+    const std::vector<Vec3>& xs = pass.smoothed;
     // residuals and data information at the new estimate (its linearization for the next pass)
     Linearize(d, f, b, xs, carrying, held_out, score_only, &lin);
     x = xs;
@@ -211,7 +178,7 @@ SmootherRun RunSmoother(const ConstraintData& d,
     for (size_t i = 0; i < nb; ++i) {
       cost += lin[i].cost;
       held += lin[i].held;
-      peff += (lin[i].Y_e * Ps[i]).trace() / sigma2;
+      peff += (lin[i].Y_e * pass.P_smoothed[i]).trace() / sigma2;
       if (carrying.on() && b.count(i) > 0)
         carrying_nats += lin[i].carrying_sq / (2 * carrying.var * b.count(i));
     }
@@ -222,7 +189,7 @@ SmootherRun RunSmoother(const ConstraintData& d,
     // the noise variance for the next pass, from the residuals (degrees of freedom removed)
     const double n = static_cast<double>(b.begin.back() - b.begin.front());
     run.sigma2 = sigma2;
-    sigma2 = std::max(inflation * cost / std::max(1.0, n - peff), 1e-300);
+    sigma2 = std::max(problem.inflation * cost / std::max(1.0, n - peff), 1e-300);
   }
   if (!held_out) run.lin = std::move(lin);
   return run;

@@ -240,38 +240,13 @@ Wobble MakeWobble(const SensorMount& m,
 thread_local std::string g_mujoco_warning;
 void OnMujocoWarning(const char* msg) { g_mujoco_warning = msg; }
 
-}  // namespace
-
-std::string DefaultModelPath() {
-  if (const char* env = std::getenv("ELBOWCAL_MODEL")) return env;
-  return FindDataFile("models/arm.xml");
-}
-
-Simulation Simulate(const Scenario& sc) {
-  static std::once_flag hook;
-  std::call_once(hook, [] { mju_user_warning = OnMujocoWarning; });
-  g_mujoco_warning.clear();
-
-  auto seed_of = [&](int64_t override_seed) {
-    return override_seed >= 0 ? static_cast<uint64_t>(override_seed) : sc.seed;
-  };
-  std::mt19937_64 motion_rng = MakeStream(seed_of(sc.seeds.motion), Stream::kMotion);
-  std::mt19937_64 mount_rng = MakeStream(seed_of(sc.seeds.mounting), Stream::kMounting);
-  std::mt19937_64 noise_rng = MakeStream(seed_of(sc.seeds.noise), Stream::kNoise);
-  std::mt19937_64 dist_rng = MakeStream(seed_of(sc.seeds.disturbance), Stream::kDisturbance);
-  std::mt19937_64 ref_rng = MakeStream(sc.seed, Stream::kReference);
-
-  const std::unique_ptr<Motion> motion = MakeMotion(sc, motion_rng);
-  const double duration = motion->duration_s();
-  const double dt = 1.0 / sc.motion.rate_hz;
-  const size_t n = static_cast<size_t>(std::floor(duration * sc.motion.rate_hz + 1e-9)) + 1;
-  if (n < kMinRecordingSamples)
-    throw ConfigError("<scenario>", "motion.duration_s", "trial too short for a recording");
-
-  // model, with the scenario's geometry and mounting applied to a private copy
-  const std::string model_path = sc.model.file.empty() ? DefaultModelPath() : sc.model.file;
-  const mjModel* base = CachedModel(model_path);
-  ModelPtr m(mj_copyModel(nullptr, base));
+// The arm model with the scenario's geometry and the sensors' mountings (drawn from the
+// mounting stream where random) applied to a private copy; the mountings and axes into truth.
+ModelPtr MountedArm(const Scenario& sc,
+                    const std::string& model_path,
+                    std::mt19937_64& mount_rng,
+                    Truth* truth) {
+  ModelPtr m(mj_copyModel(nullptr, CachedModel(model_path)));
   const int b_elbow = Id(m.get(), mjOBJ_BODY, "elbow", model_path);
   const int b_forearm = Id(m.get(), mjOBJ_BODY, "forearm", model_path);
   const int s_imu1 = Id(m.get(), mjOBJ_SITE, "imu1", model_path);
@@ -285,7 +260,6 @@ Simulation Simulate(const Scenario& sc) {
   SetQuat(m->body_quat + 4 * b_forearm,
           AxisAngle(sc.model.carrying_angle_deg * kDegToRad, Eigen::Vector3d::UnitX()));
 
-  Truth truth;
   std::uniform_real_distribution<double> azimuth(-kPi, kPi);
   auto mount = [&](const SensorMount& p,
                    int site,
@@ -308,19 +282,32 @@ Simulation Simulate(const Scenario& sc) {
         s_imu1,
         sc.model.upper_arm_length_m,
         Eigen::Vector3d::UnitZ(),
-        truth.q_B1S1,
-        truth.j1_S1);
+        truth->q_B1S1,
+        truth->j1_S1);
   mount(sc.mounting.s2,
         s_imu2,
         sc.model.forearm_length_m,
         Eigen::Vector3d::UnitY(),
-        truth.q_B2S2,
-        truth.j2_S2);
-  truth.carrying_angle_deg = sc.model.carrying_angle_deg;
+        truth->q_B2S2,
+        truth->j2_S2);
+  truth->carrying_angle_deg = sc.model.carrying_angle_deg;
+  return m;
+}
 
-  // the room's magnetic field: the earth's through MuJoCo's magnetometer, the disturbances added
+// The motion's kinematics and the error-free sensor readings per sample into truth: MuJoCo's
+// sensors, the room's magnetic field (the earth's through MuJoCo's magnetometer, the
+// disturbances added).
+void RecordKinematics(const Scenario& sc,
+                      const std::string& model_path,
+                      const Motion& motion,
+                      size_t n,
+                      mjModel* m,
+                      Truth* truth) {
+  const double dt = 1.0 / sc.motion.rate_hz;
   const MagneticField field(sc.magnetic);
   for (int i = 0; i < 3; ++i) m->opt.magnetic[i] = field.earth_W()[i];
+  const int s_imu1 = Id(m, mjOBJ_SITE, "imu1", model_path);
+  const int s_imu2 = Id(m, mjOBJ_SITE, "imu2", model_path);
   auto disturbance_S = [&](const mjData* data, int site) {
     if (field.dipoles() == 0) return Eigen::Vector3d(Eigen::Vector3d::Zero());
     const Eigen::Vector3d p_W(
@@ -329,58 +316,315 @@ Simulation Simulate(const Scenario& sc) {
                                                                               9 * site);
     return Eigen::Vector3d(R_WS.transpose() * field.DisturbanceAt(p_W));
   };
-
   auto sensor_adr = [&](const char* name) {
-    return m->sensor_adr[Id(m.get(), mjOBJ_SENSOR, name, model_path)];
+    return m->sensor_adr[Id(m, mjOBJ_SENSOR, name, model_path)];
   };
   const int a_gyr1 = sensor_adr("gyr1"), a_acc1 = sensor_adr("acc1"), a_mag1 = sensor_adr("mag1"),
             a_quat1 = sensor_adr("quat1"), a_gyr2 = sensor_adr("gyr2"), a_acc2 = sensor_adr("acc2"),
             a_mag2 = sensor_adr("mag2"), a_quat2 = sensor_adr("quat2");
 
-  // kinematics and error-free sensor readings
-  DataPtr d(mj_makeData(m.get()));
-  truth.t_s.resize(n);
+  DataPtr d(mj_makeData(m));
+  truth->t_s.resize(n);
   for (size_t k = 0; k < n; ++k) {
     const double t = k * dt;
-    truth.t_s[k] = t;
-    const JointState js = motion->Evaluate(t);
+    truth->t_s[k] = t;
+    const JointState js = motion.Evaluate(t);
     for (int j = 0; j < kNumJoints; ++j) {
       d->qpos[j] = js.q[j];
       d->qvel[j] = js.qd[j];
       d->qacc[j] = js.qdd[j];
     }
-    mj_fwdPosition(m.get(), d.get());
-    mj_sensorPos(m.get(), d.get());
-    mj_fwdVelocity(m.get(), d.get());
-    mj_sensorVel(m.get(), d.get());
-    mj_sensorAcc(m.get(), d.get());
+    mj_fwdPosition(m, d.get());
+    mj_sensorPos(m, d.get());
+    mj_fwdVelocity(m, d.get());
+    mj_sensorVel(m, d.get());
+    mj_sensorAcc(m, d.get());
     const mjtNum* s = d->sensordata;
     auto vec = [&](int a) { return Eigen::Vector3d(s[a], s[a + 1], s[a + 2]); };
     auto quat = [&](int a) {
       return Eigen::Quaterniond(s[a], s[a + 1], s[a + 2], s[a + 3]).normalized();
     };
-    truth.w_S1.push_back(vec(a_gyr1));
-    truth.w_S2.push_back(vec(a_gyr2));
-    truth.acc_S1.push_back(vec(a_acc1));
-    truth.acc_S2.push_back(vec(a_acc2));
-    truth.p_WS1.emplace_back(
+    truth->w_S1.push_back(vec(a_gyr1));
+    truth->w_S2.push_back(vec(a_gyr2));
+    truth->acc_S1.push_back(vec(a_acc1));
+    truth->acc_S2.push_back(vec(a_acc2));
+    truth->p_WS1.emplace_back(
         d->site_xpos[3 * s_imu1], d->site_xpos[3 * s_imu1 + 1], d->site_xpos[3 * s_imu1 + 2]);
-    truth.p_WS2.emplace_back(
+    truth->p_WS2.emplace_back(
         d->site_xpos[3 * s_imu2], d->site_xpos[3 * s_imu2 + 1], d->site_xpos[3 * s_imu2 + 2]);
-    truth.mag_S1.push_back(vec(a_mag1) + disturbance_S(d.get(), s_imu1));
-    truth.mag_S2.push_back(vec(a_mag2) + disturbance_S(d.get(), s_imu2));
-    truth.q_ES1.push_back(quat(a_quat1));
-    truth.q_ES2.push_back(quat(a_quat2));
-    truth.fe_deg.push_back(js.q[kFe] * kRadToDeg);
-    truth.ps_deg.push_back(js.q[kPs] * kRadToDeg);
-    truth.fe_rate_rad_s.push_back(js.qd[kFe]);
-    truth.ps_rate_rad_s.push_back(js.qd[kPs]);
-    truth.carrying_deg.push_back(sc.model.carrying_angle_deg);
+    truth->mag_S1.push_back(vec(a_mag1) + disturbance_S(d.get(), s_imu1));
+    truth->mag_S2.push_back(vec(a_mag2) + disturbance_S(d.get(), s_imu2));
+    truth->q_ES1.push_back(quat(a_quat1));
+    truth->q_ES2.push_back(quat(a_quat2));
+    truth->fe_deg.push_back(js.q[kFe] * kRadToDeg);
+    truth->ps_deg.push_back(js.q[kPs] * kRadToDeg);
+    truth->fe_rate_rad_s.push_back(js.qd[kFe]);
+    truth->ps_rate_rad_s.push_back(js.qd[kPs]);
+    truth->carrying_deg.push_back(sc.model.carrying_angle_deg);
   }
   for (int w = 0; w < mjNWARNING; ++w) {
     if (d->warning[w].number > 0)
       throw std::runtime_error("MuJoCo warning during simulation: " + g_mujoco_warning);
   }
+}
+
+// the accelerometers' and magnetometers' readings with their errors (for a fusion filter)
+struct RawReadings {
+  std::vector<Eigen::Vector3d> acc1, acc2, mag1, mag2;
+};
+RawReadings ReadRawSensors(const Scenario& sc,
+                           const Truth& truth,
+                           std::normal_distribution<double>& normal,
+                           std::mt19937_64& raw_rng) {
+  RawReadings raw;
+  auto rvec = [&] { return Eigen::Vector3d(normal(raw_rng), normal(raw_rng), normal(raw_rng)); };
+  const AccelerometerParams& pa = sc.sensors.accelerometer;
+  const MagnetometerParams& pm = sc.sensors.magnetometer;
+  const Eigen::Vector3d ba1 = pa.bias_m_s2 * rvec(), ba2 = pa.bias_m_s2 * rvec();
+  const Eigen::Vector3d bm1 = pm.bias_ut * rvec(), bm2 = pm.bias_ut * rvec();
+  const double sa = pa.noise_density_m_s2_sqrthz * std::sqrt(sc.motion.rate_hz);
+  const double sm = pm.noise_density_ut_sqrthz * std::sqrt(sc.motion.rate_hz);
+  for (size_t k = 0; k < truth.t_s.size(); ++k) {
+    raw.acc1.push_back(truth.acc_S1[k] + ba1 + sa * rvec());
+    raw.acc2.push_back(truth.acc_S2[k] + ba2 + sa * rvec());
+    raw.mag1.push_back(truth.mag_S1[k] + bm1 + sm * rvec());
+    raw.mag2.push_back(truth.mag_S2[k] + bm2 + sm * rvec());
+  }
+  return raw;
+}
+
+// The gyros with bias, bias walk and white noise, and the orientations with the heading errors
+// d1, d2 and a correlated inclination error (noise stream), into the recording; the errors
+// into truth.
+void ReadGyrosAndOrientations(const Scenario& sc,
+                              const std::vector<double>& d1,
+                              const std::vector<double>& d2,
+                              std::normal_distribution<double>& normal,
+                              std::mt19937_64& noise_rng,
+                              Truth* truth,
+                              Recording* r) {
+  const size_t n = truth->t_s.size();
+  const double dt = 1.0 / sc.motion.rate_hz;
+  const GyroParams& g = sc.sensors.gyro;
+  auto nvec = [&] {
+    return Eigen::Vector3d(normal(noise_rng), normal(noise_rng), normal(noise_rng));
+  };
+  Eigen::Vector3d walk1 = Eigen::Vector3d::Zero(), walk2 = Eigen::Vector3d::Zero();
+  Eigen::Vector2d incl1 = Eigen::Vector2d::Zero(), incl2 = Eigen::Vector2d::Zero();
+  const double sigma_w = g.noise_density_rad_s_sqrthz * std::sqrt(sc.motion.rate_hz);
+  const double sigma_walk = g.bias_walk_rad_s2_sqrthz * std::sqrt(dt);
+  const double phi = std::exp(-dt / sc.sensors.orientation.correlation_s);
+  const double sigma_incl = sc.sensors.orientation.inclination_deg * kDegToRad;
+  const double drive = sigma_incl * std::sqrt(1 - phi * phi);
+  auto draw_incl = [&](Eigen::Vector2d& e, bool first) {
+    const Eigen::Vector2d z(normal(noise_rng), normal(noise_rng));
+    e = first ? Eigen::Vector2d(sigma_incl * z) : Eigen::Vector2d(phi * e + drive * z);
+    return AxisAngle(e.norm(), Eigen::Vector3d(e.x(), e.y(), 0));
+  };
+  r->t_s = truth->t_s;
+  for (size_t k = 0; k < n; ++k) {
+    if (k > 0) {
+      walk1 += sigma_walk * nvec();
+      walk2 += sigma_walk * nvec();
+    }
+    r->w_S1.push_back(truth->w_S1[k] + truth->gyro_bias1_rad_s + walk1 + sigma_w * nvec());
+    r->w_S2.push_back(truth->w_S2[k] + truth->gyro_bias2_rad_s + walk2 + sigma_w * nvec());
+    const Eigen::Quaterniond e1 = draw_incl(incl1, k == 0), e2 = draw_incl(incl2, k == 0);
+    r->q_E1S1.push_back((Rz(d1[k]) * e1 * truth->q_ES1[k]).normalized());
+    r->q_E2S2.push_back((Rz(d2[k]) * e2 * truth->q_ES2[k]).normalized());
+    truth->delta1_deg.push_back(d1[k] * kRadToDeg);
+    truth->delta2_deg.push_back(d2[k] * kRadToDeg);
+    truth->delta_deg.push_back((d1[k] - d2[k]) * kRadToDeg);
+    truth->incl1_err_deg.push_back(incl1.norm() * kRadToDeg);
+    truth->incl2_err_deg.push_back(incl2.norm() * kRadToDeg);
+  }
+}
+
+// Artefacts: Poisson dropouts (every signal of the sensor held) and gyro spikes per sensor
+// (noise stream), and the scenario's one spike at a given time.
+void AddArtifacts(const Scenario& sc,
+                  std::normal_distribution<double>& normal,
+                  std::mt19937_64& noise_rng,
+                  Recording* r,
+                  RawReadings* raw,
+                  Truth* truth) {
+  const ArtifactParams& a = sc.sensors.artifacts;
+  const size_t n = r->t_s.size();
+  const double dt = 1.0 / sc.motion.rate_hz;
+  auto nvec = [&] {
+    return Eigen::Vector3d(normal(noise_rng), normal(noise_rng), normal(noise_rng));
+  };
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  for (int sensor = 0; sensor < 2; ++sensor) {
+    std::vector<Eigen::Vector3d>& w = sensor == 0 ? r->w_S1 : r->w_S2;
+    std::vector<Eigen::Quaterniond>& q = sensor == 0 ? r->q_E1S1 : r->q_E2S2;
+    std::vector<Eigen::Vector3d>& acc = sensor == 0 ? raw->acc1 : raw->acc2;
+    std::vector<Eigen::Vector3d>& mag = sensor == 0 ? raw->mag1 : raw->mag2;
+    auto hold = [&](size_t k) {
+      w[k] = w[k - 1];
+      q[k] = q[k - 1];
+      if (!acc.empty()) acc[k] = acc[k - 1], mag[k] = mag[k - 1];
+      ++truth->artifact_samples;
+    };
+    size_t hold_until = 0;
+    for (size_t k = 1; k < n; ++k) {
+      if (k < hold_until) {
+        hold(k);
+        continue;
+      }
+      if (a.dropouts_per_s > 0 && uni(noise_rng) < a.dropouts_per_s * dt) {
+        hold_until = k + static_cast<size_t>(std::lround(a.dropout_s / dt));
+        hold(k);
+        continue;
+      }
+      if (a.spikes_per_s > 0 && uni(noise_rng) < a.spikes_per_s * dt) {
+        w[k] += a.spike_rad_s * nvec().normalized();
+        ++truth->artifact_samples;
+      }
+    }
+  }
+  if (a.spike_at_s >= 0) {
+    const size_t k = std::min(n - 1, static_cast<size_t>(std::lround(a.spike_at_s / dt)));
+    r->w_S1[k] += a.spike_rad_s * Eigen::Vector3d(1, 1, 1).normalized();
+    ++truth->artifact_samples;
+  }
+}
+
+// The orientations from this project's fusion filter on the raw readings (6D, or 9D with the
+// magnetometers): their heading and inclination errors emerge and go into truth.
+void FuseOrientations(const Scenario& sc, RawReadings&& raw, Recording* r, Truth* truth) {
+  const size_t n = r->t_s.size();
+  const double dt = 1.0 / sc.motion.rate_hz;
+  const bool nine = sc.sensors.orientation.source == "fusion9d";
+  truth->orientation_source = sc.sensors.orientation.source;
+  r->acc_S1 = std::move(raw.acc1), r->acc_S2 = std::move(raw.acc2);
+  r->mag_S1 = std::move(raw.mag1), r->mag_S2 = std::move(raw.mag2);
+  for (int sensor = 0; sensor < 2; ++sensor) {
+    const auto& w = sensor == 0 ? r->w_S1 : r->w_S2;
+    const auto& acc = sensor == 0 ? r->acc_S1 : r->acc_S2;
+    const auto& mag = sensor == 0 ? r->mag_S1 : r->mag_S2;
+    const auto& q_true = sensor == 0 ? truth->q_ES1 : truth->q_ES2;
+    auto& q = sensor == 0 ? r->q_E1S1 : r->q_E2S2;
+    auto& delta = sensor == 0 ? truth->delta1_deg : truth->delta2_deg;
+    auto& incl = sensor == 0 ? truth->incl1_err_deg : truth->incl2_err_deg;
+    // warm started, as a filter that was running before the trial began
+    fusion::FilterParams filter;
+    filter.tau_mag_s = sc.sensors.orientation.mag_tau_s;
+    filter.mag_disturbance_rejection = sc.sensors.orientation.mag_rejection;
+    q = fusion::FuseOffline(w, acc, nine ? &mag : nullptr, dt, filter);
+    double previous = 0;
+    for (size_t k = 0; k < n; ++k) {
+      // q_err = Rz(delta) q_incl, q_incl about a horizontal axis (swing-twist): delta is the
+      // twist, the inclination error the swing's angle
+      const Eigen::Quaterniond e = (q[k] * q_true[k].conjugate()).normalized();
+      const double heading = HeadingOf(e);
+      // continuous over the trial (unwrapped)
+      const double value = k == 0 ? heading : previous + WrapPi(heading - previous);
+      delta[k] = value * kRadToDeg;
+      previous = value;
+      incl[k] = InclinationOf(e) * kRadToDeg;
+    }
+  }
+  for (size_t k = 0; k < n; ++k) truth->delta_deg[k] = truth->delta1_deg[k] - truth->delta2_deg[k];
+}
+
+// The optical reference: the true angles with noise (reference stream), occluded markers
+// (after the noise, so that occlusions leave the other samples' noise as it was) NaN.
+void AddReference(const Scenario& sc,
+                  const Truth& truth,
+                  std::normal_distribution<double>& normal,
+                  std::mt19937_64& ref_rng,
+                  Recording* r) {
+  const size_t n = r->t_s.size();
+  const double dt = 1.0 / sc.motion.rate_hz;
+  r->has_reference = true;
+  for (size_t k = 0; k < n; ++k) {
+    const double s = sc.reference.noise_deg;
+    r->ref_fe_deg.push_back(truth.fe_deg[k] + s * normal(ref_rng));
+    r->ref_carrying_deg.push_back(truth.carrying_deg[k] + s * normal(ref_rng));
+    r->ref_ps_deg.push_back(truth.ps_deg[k] + s * normal(ref_rng));
+  }
+  const ReferenceParams& rp = sc.reference;
+  if (rp.occlusions_per_s > 0 || rp.occluded_start_s > 0) {
+    std::uniform_real_distribution<double> uni(0.0, 1.0);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    size_t occluded_until = 0;
+    for (size_t k = 0; k < n; ++k) {
+      if (k >= occluded_until && rp.occlusions_per_s > 0 && uni(ref_rng) < rp.occlusions_per_s * dt)
+        occluded_until = k + std::max<size_t>(1, std::lround(rp.occlusion_s / dt));
+      if (k < occluded_until || r->t_s[k] - r->t_s[0] < rp.occluded_start_s)
+        r->ref_fe_deg[k] = r->ref_carrying_deg[k] = r->ref_ps_deg[k] = nan;
+    }
+  }
+}
+
+// Gaps: rows lost after everything else (an on-sensor filter ran through them), never at the
+// ends (a recording starts and stops with a sample); the truth loses the same rows.
+void DropGaps(const Scenario& sc, std::mt19937_64& noise_rng, Recording* r, Truth* truth) {
+  const ArtifactParams& a = sc.sensors.artifacts;
+  const size_t n = r->t_s.size();
+  const double dt = 1.0 / sc.motion.rate_hz;
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  std::vector<size_t> keep;
+  keep.reserve(n);
+  size_t lost_until = 0;
+  for (size_t k = 0; k < n; ++k) {
+    if (k > 0 && k + 1 < n && k >= lost_until && uni(noise_rng) < a.gaps_per_s * dt)
+      lost_until = std::min(n - 1, k + std::max<size_t>(1, std::lround(a.gap_s / dt)));
+    if (k < lost_until) continue;
+    keep.push_back(k);
+  }
+  truth->gap_samples = n - keep.size();
+  *r = r->Select(keep);
+  auto select = [&](auto* v) { *v = SelectIndices(*v, keep); };
+  select(&truth->t_s);
+  select(&truth->fe_deg), select(&truth->carrying_deg), select(&truth->ps_deg);
+  select(&truth->fe_rate_rad_s), select(&truth->ps_rate_rad_s);
+  select(&truth->delta1_deg), select(&truth->delta2_deg), select(&truth->delta_deg);
+  select(&truth->incl1_err_deg), select(&truth->incl2_err_deg);
+  select(&truth->q_ES1), select(&truth->q_ES2);
+  select(&truth->w_S1), select(&truth->w_S2);
+  select(&truth->acc_S1), select(&truth->acc_S2);
+  select(&truth->mag_S1), select(&truth->mag_S2);
+  select(&truth->p_WS1), select(&truth->p_WS2);
+}
+
+}  // namespace
+
+std::string DefaultModelPath() {
+  if (const char* env = std::getenv("ELBOWCAL_MODEL")) return env;
+  return FindDataFile("models/arm.xml");
+}
+
+// Each step draws from its own stream (or, in the noise stream, in a fixed order: the gyros
+// and orientations, the artefacts, the gaps), so that a scenario's other draws stay as they
+// were when one part is switched on.
+Simulation Simulate(const Scenario& sc) {
+  static std::once_flag hook;
+  std::call_once(hook, [] { mju_user_warning = OnMujocoWarning; });
+  g_mujoco_warning.clear();
+
+  auto seed_of = [&](int64_t override_seed) {
+    return override_seed >= 0 ? static_cast<uint64_t>(override_seed) : sc.seed;
+  };
+  std::mt19937_64 motion_rng = MakeStream(seed_of(sc.seeds.motion), Stream::kMotion);
+  std::mt19937_64 mount_rng = MakeStream(seed_of(sc.seeds.mounting), Stream::kMounting);
+  std::mt19937_64 noise_rng = MakeStream(seed_of(sc.seeds.noise), Stream::kNoise);
+  std::mt19937_64 dist_rng = MakeStream(seed_of(sc.seeds.disturbance), Stream::kDisturbance);
+  std::mt19937_64 ref_rng = MakeStream(sc.seed, Stream::kReference);
+  std::mt19937_64 raw_rng = MakeStream(seed_of(sc.seeds.noise), Stream::kRawSensors);
+
+  const std::unique_ptr<Motion> motion = MakeMotion(sc, motion_rng);
+  const double duration = motion->duration_s();
+  const double dt = 1.0 / sc.motion.rate_hz;
+  const size_t n = static_cast<size_t>(std::floor(duration * sc.motion.rate_hz + 1e-9)) + 1;
+  if (n < kMinRecordingSamples)
+    throw ConfigError("<scenario>", "motion.duration_s", "trial too short for a recording");
+
+  const std::string model_path = sc.model.file.empty() ? DefaultModelPath() : sc.model.file;
+  Truth truth;
+  const ModelPtr m = MountedArm(sc, model_path, mount_rng, &truth);
+  RecordKinematics(sc, model_path, *motion, n, m.get(), &truth);
 
   // soft tissue and loose mounts (mounting stream, drawn only when asked for, so that other
   // scenarios keep their draws): the sensors turn on their segments
@@ -412,197 +656,32 @@ Simulation Simulate(const Scenario& sc) {
   const std::vector<double> d1 = HeadingError(h1, truth.t_s, dist_rng);
   const std::vector<double> d2 = HeadingError(h2, truth.t_s, dist_rng);
 
-  // sensor errors
-  const GyroParams& g = sc.sensors.gyro;
+  // one normal distribution for the sensor and reference streams: it keeps the second value of
+  // each pair it draws, which the next draw returns whatever the stream, so the order of the
+  // draws below is part of every scenario's numbers
   std::normal_distribution<double> normal(0.0, 1.0);
-  auto nvec = [&] {
-    return Eigen::Vector3d(normal(noise_rng), normal(noise_rng), normal(noise_rng));
+  auto gyro_bias = [&] {
+    const double s = sc.sensors.gyro.bias_rad_s;
+    return Eigen::Vector3d(
+        s * Eigen::Vector3d(normal(noise_rng), normal(noise_rng), normal(noise_rng)));
   };
-  truth.gyro_bias1_rad_s = g.bias_rad_s * nvec();
-  truth.gyro_bias2_rad_s = g.bias_rad_s * nvec();
-  Eigen::Vector3d walk1 = Eigen::Vector3d::Zero(), walk2 = Eigen::Vector3d::Zero();
-  Eigen::Vector2d incl1 = Eigen::Vector2d::Zero(), incl2 = Eigen::Vector2d::Zero();
-  const double sigma_w = g.noise_density_rad_s_sqrthz * std::sqrt(sc.motion.rate_hz);
-  const double sigma_walk = g.bias_walk_rad_s2_sqrthz * std::sqrt(dt);
-  const double phi = std::exp(-dt / sc.sensors.orientation.correlation_s);
-  const double sigma_incl = sc.sensors.orientation.inclination_deg * kDegToRad;
-  const double drive = sigma_incl * std::sqrt(1 - phi * phi);
-  auto draw_incl = [&](Eigen::Vector2d& e, bool first) {
-    const Eigen::Vector2d z(normal(noise_rng), normal(noise_rng));
-    e = first ? Eigen::Vector2d(sigma_incl * z) : Eigen::Vector2d(phi * e + drive * z);
-    return AxisAngle(e.norm(), Eigen::Vector3d(e.x(), e.y(), 0));
-  };
-
-  // accelerometer and magnetometer errors, from their own stream
-  std::mt19937_64 raw_rng = MakeStream(seed_of(sc.seeds.noise), Stream::kRawSensors);
+  truth.gyro_bias1_rad_s = gyro_bias();
+  truth.gyro_bias2_rad_s = gyro_bias();
   const bool fused = sc.sensors.orientation.source != "injected";
-  std::vector<Eigen::Vector3d> acc1, acc2, mag1, mag2;
-  if (fused) {
-    auto rvec = [&] { return Eigen::Vector3d(normal(raw_rng), normal(raw_rng), normal(raw_rng)); };
-    const AccelerometerParams& pa = sc.sensors.accelerometer;
-    const MagnetometerParams& pm = sc.sensors.magnetometer;
-    const Eigen::Vector3d ba1 = pa.bias_m_s2 * rvec(), ba2 = pa.bias_m_s2 * rvec();
-    const Eigen::Vector3d bm1 = pm.bias_ut * rvec(), bm2 = pm.bias_ut * rvec();
-    const double sa = pa.noise_density_m_s2_sqrthz * std::sqrt(sc.motion.rate_hz);
-    const double sm = pm.noise_density_ut_sqrthz * std::sqrt(sc.motion.rate_hz);
-    for (size_t k = 0; k < n; ++k) {
-      acc1.push_back(truth.acc_S1[k] + ba1 + sa * rvec());
-      acc2.push_back(truth.acc_S2[k] + ba2 + sa * rvec());
-      mag1.push_back(truth.mag_S1[k] + bm1 + sm * rvec());
-      mag2.push_back(truth.mag_S2[k] + bm2 + sm * rvec());
-    }
-  }
-
+  RawReadings raw;
+  if (fused) raw = ReadRawSensors(sc, truth, normal, raw_rng);
   Simulation out;
   Recording& r = out.recording;
-  r.t_s = truth.t_s;
-  for (size_t k = 0; k < n; ++k) {
-    if (k > 0) {
-      walk1 += sigma_walk * nvec();
-      walk2 += sigma_walk * nvec();
-    }
-    r.w_S1.push_back(truth.w_S1[k] + truth.gyro_bias1_rad_s + walk1 + sigma_w * nvec());
-    r.w_S2.push_back(truth.w_S2[k] + truth.gyro_bias2_rad_s + walk2 + sigma_w * nvec());
-    const Eigen::Quaterniond e1 = draw_incl(incl1, k == 0), e2 = draw_incl(incl2, k == 0);
-    r.q_E1S1.push_back((Rz(d1[k]) * e1 * truth.q_ES1[k]).normalized());
-    r.q_E2S2.push_back((Rz(d2[k]) * e2 * truth.q_ES2[k]).normalized());
-    truth.delta1_deg.push_back(d1[k] * kRadToDeg);
-    truth.delta2_deg.push_back(d2[k] * kRadToDeg);
-    truth.delta_deg.push_back((d1[k] - d2[k]) * kRadToDeg);
-    truth.incl1_err_deg.push_back(incl1.norm() * kRadToDeg);
-    truth.incl2_err_deg.push_back(incl2.norm() * kRadToDeg);
-  }
-  const double a_spike_at = sc.sensors.artifacts.spike_at_s;
-  // artefacts: Poisson events per sensor
-  {
-    const ArtifactParams& a = sc.sensors.artifacts;
-    std::uniform_real_distribution<double> uni(0.0, 1.0);
-    for (int sensor = 0; sensor < 2; ++sensor) {
-      std::vector<Eigen::Vector3d>& w = sensor == 0 ? r.w_S1 : r.w_S2;
-      std::vector<Eigen::Quaterniond>& q = sensor == 0 ? r.q_E1S1 : r.q_E2S2;
-      std::vector<Eigen::Vector3d>& acc = sensor == 0 ? acc1 : acc2;
-      std::vector<Eigen::Vector3d>& mag = sensor == 0 ? mag1 : mag2;
-      // a dropout holds every signal of the sensor
-      auto hold = [&](size_t k) {
-        w[k] = w[k - 1];
-        q[k] = q[k - 1];
-        if (!acc.empty()) acc[k] = acc[k - 1], mag[k] = mag[k - 1];
-        ++truth.artifact_samples;
-      };
-      size_t hold_until = 0;
-      for (size_t k = 1; k < n; ++k) {
-        if (k < hold_until) {
-          hold(k);
-          continue;
-        }
-        if (a.dropouts_per_s > 0 && uni(noise_rng) < a.dropouts_per_s * dt) {
-          hold_until = k + static_cast<size_t>(std::lround(a.dropout_s / dt));
-          hold(k);
-          continue;
-        }
-        if (a.spikes_per_s > 0 && uni(noise_rng) < a.spikes_per_s * dt) {
-          w[k] += a.spike_rad_s * nvec().normalized();
-          ++truth.artifact_samples;
-        }
-      }
-    }
-  }
-  if (a_spike_at >= 0) {
-    const size_t k = std::min(n - 1, static_cast<size_t>(std::lround(a_spike_at / dt)));
-    r.w_S1[k] += sc.sensors.artifacts.spike_rad_s * Eigen::Vector3d(1, 1, 1).normalized();
-    ++truth.artifact_samples;
-  }
-  if (fused) {
-    // the orientations are the filter's; their heading and inclination errors emerge
-    const bool nine = sc.sensors.orientation.source == "fusion9d";
-    truth.orientation_source = sc.sensors.orientation.source;
-    r.acc_S1 = acc1, r.acc_S2 = acc2;
-    r.mag_S1 = mag1, r.mag_S2 = mag2;
-    for (int sensor = 0; sensor < 2; ++sensor) {
-      const auto& w = sensor == 0 ? r.w_S1 : r.w_S2;
-      const auto& acc = sensor == 0 ? r.acc_S1 : r.acc_S2;
-      const auto& mag = sensor == 0 ? r.mag_S1 : r.mag_S2;
-      const auto& q_true = sensor == 0 ? truth.q_ES1 : truth.q_ES2;
-      auto& q = sensor == 0 ? r.q_E1S1 : r.q_E2S2;
-      auto& delta = sensor == 0 ? truth.delta1_deg : truth.delta2_deg;
-      auto& incl = sensor == 0 ? truth.incl1_err_deg : truth.incl2_err_deg;
-      // warm started, as a filter that was running before the trial began
-      fusion::FilterParams filter;
-      filter.tau_mag_s = sc.sensors.orientation.mag_tau_s;
-      filter.mag_disturbance_rejection = sc.sensors.orientation.mag_rejection;
-      q = fusion::FuseOffline(w, acc, nine ? &mag : nullptr, dt, filter);
-      double previous = 0;
-      for (size_t k = 0; k < n; ++k) {
-        // q_err = Rz(delta) q_incl, q_incl about a horizontal axis (swing-twist): delta is the
-        // twist, the inclination error the swing's angle
-        const Eigen::Quaterniond e = (q[k] * q_true[k].conjugate()).normalized();
-        const double heading = HeadingOf(e);
-        // continuous over the trial (unwrapped)
-        const double value = k == 0 ? heading : previous + WrapPi(heading - previous);
-        delta[k] = value * kRadToDeg;
-        previous = value;
-        incl[k] = InclinationOf(e) * kRadToDeg;
-      }
-    }
-    for (size_t k = 0; k < n; ++k) truth.delta_deg[k] = truth.delta1_deg[k] - truth.delta2_deg[k];
-  }
+  ReadGyrosAndOrientations(sc, d1, d2, normal, noise_rng, &truth, &r);
+  AddArtifacts(sc, normal, noise_rng, &r, &raw, &truth);
+  if (fused) FuseOrientations(sc, std::move(raw), &r, &truth);
   if (sc.sensors.orientation.quat_order == "xyzw") {
     // the columns w, x, y, z hold x, y, z, w
     for (auto* qs : {&r.q_E1S1, &r.q_E2S2})
       for (Eigen::Quaterniond& q : *qs) q = Eigen::Quaterniond(q.x(), q.y(), q.z(), q.w());
   }
-  if (sc.reference.enabled) {
-    r.has_reference = true;
-    for (size_t k = 0; k < n; ++k) {
-      const double s = sc.reference.noise_deg;
-      r.ref_fe_deg.push_back(truth.fe_deg[k] + s * normal(ref_rng));
-      r.ref_carrying_deg.push_back(truth.carrying_deg[k] + s * normal(ref_rng));
-      r.ref_ps_deg.push_back(truth.ps_deg[k] + s * normal(ref_rng));
-    }
-    // occluded markers (after the noise, so that occlusions leave the other samples' noise as it
-    // was): no reference angles there
-    const ReferenceParams& rp = sc.reference;
-    if (rp.occlusions_per_s > 0 || rp.occluded_start_s > 0) {
-      std::uniform_real_distribution<double> uni(0.0, 1.0);
-      const double nan = std::numeric_limits<double>::quiet_NaN();
-      size_t occluded_until = 0;
-      for (size_t k = 0; k < n; ++k) {
-        if (k >= occluded_until && rp.occlusions_per_s > 0 &&
-            uni(ref_rng) < rp.occlusions_per_s * dt)
-          occluded_until = k + std::max<size_t>(1, std::lround(rp.occlusion_s / dt));
-        if (k < occluded_until || r.t_s[k] - r.t_s[0] < rp.occluded_start_s)
-          r.ref_fe_deg[k] = r.ref_carrying_deg[k] = r.ref_ps_deg[k] = nan;
-      }
-    }
-  }
-  // gaps last: the rows are lost after everything (an on-sensor filter ran through them)
-  if (sc.sensors.artifacts.gaps_per_s > 0) {
-    const ArtifactParams& a = sc.sensors.artifacts;
-    std::uniform_real_distribution<double> uni(0.0, 1.0);
-    std::vector<size_t> keep;
-    keep.reserve(n);
-    size_t lost_until = 0;
-    for (size_t k = 0; k < n; ++k) {
-      // not at the ends: a recording starts and stops with a sample
-      if (k > 0 && k + 1 < n && k >= lost_until && uni(noise_rng) < a.gaps_per_s * dt)
-        lost_until = std::min(n - 1, k + std::max<size_t>(1, std::lround(a.gap_s / dt)));
-      if (k < lost_until) continue;
-      keep.push_back(k);
-    }
-    truth.gap_samples = n - keep.size();
-    r = r.Select(keep);
-    auto select = [&](auto* v) { *v = SelectIndices(*v, keep); };
-    select(&truth.t_s);
-    select(&truth.fe_deg), select(&truth.carrying_deg), select(&truth.ps_deg);
-    select(&truth.fe_rate_rad_s), select(&truth.ps_rate_rad_s);
-    select(&truth.delta1_deg), select(&truth.delta2_deg), select(&truth.delta_deg);
-    select(&truth.incl1_err_deg), select(&truth.incl2_err_deg);
-    select(&truth.q_ES1), select(&truth.q_ES2);
-    select(&truth.w_S1), select(&truth.w_S2);
-    select(&truth.acc_S1), select(&truth.acc_S2);
-    select(&truth.mag_S1), select(&truth.mag_S2);
-    select(&truth.p_WS1), select(&truth.p_WS2);
-  }
+  if (sc.reference.enabled) AddReference(sc, truth, normal, ref_rng, &r);
+  if (sc.sensors.artifacts.gaps_per_s > 0) DropGaps(sc, noise_rng, &r, &truth);
   truth.reference_missing = r.ReferenceMissing();
   out.truth = std::move(truth);
   return out;

@@ -264,6 +264,65 @@ struct Transition {
   }
 };
 
+// One forward information filter and Rauch-Tung-Striebel backward pass over the blocks, which
+// the smoother and the joint refinement of axes and delta share. R is the state (Vec3), or the
+// state with further columns (a 3 x k matrix) that pass through the same gains: the refinement's
+// coupling of the states to the axes. The filter starts from `prior` with covariance P0 at block
+// 0; info(i, &Y, &y) sets block i's information (y shaped as R) and returns false where the
+// block has none (held out, empty), which leaves the prediction as it is. The covariances of the
+// smoothed states are formed only where asked for.
+template <class R>
+struct RtsPass {
+  std::vector<R> filtered, predicted, smoothed;
+  std::vector<Mat3> P_filtered, P_predicted, P_smoothed;
+  explicit RtsPass(size_t n)
+      : filtered(n), predicted(n), smoothed(n), P_filtered(n), P_predicted(n), P_smoothed(n) {}
+};
+
+template <class R, class Info>
+void RunRts(const Transition& transition,
+            const R& prior,
+            const Mat3& P0,
+            Info&& info,
+            bool smoothed_covariances,
+            RtsPass<R>* pass) {
+  const size_t nb = pass->filtered.size();
+  R xe = prior;
+  Mat3 P = P0;
+  Mat3 Y;
+  R y;
+  for (size_t i = 0; i < nb; ++i) {
+    if (i > 0) {
+      // delta advances by its rate over h_i
+      xe = pass->filtered[i - 1];
+      xe.row(0) += transition.h[i] * xe.row(1);
+      P = transition.Predict(pass->P_filtered[i - 1], i);
+    }
+    pass->predicted[i] = xe;
+    pass->P_predicted[i] = P;
+    if (info(i, &Y, &y)) {
+      // the information update with one inverse: P+ = (P^-1 + Y)^-1 = (I + P Y)^-1 P and
+      // x+ = P+ (P^-1 x + y) = (I + P Y)^-1 (x + P y)
+      const Mat3 A_inv = (Mat3::Identity() + P * Y).inverse();
+      xe = A_inv * (xe + P * y);
+      P = A_inv * P;
+      P = 0.5 * (P + P.transpose()).eval();
+    }
+    pass->filtered[i] = xe;
+    pass->P_filtered[i] = P;
+  }
+  pass->smoothed[nb - 1] = pass->filtered[nb - 1];
+  pass->P_smoothed[nb - 1] = pass->P_filtered[nb - 1];
+  for (size_t i = nb - 1; i-- > 0;) {
+    const Mat3 C = transition.SmootherGain(pass->P_filtered[i], pass->P_predicted[i + 1], i);
+    pass->smoothed[i] = pass->filtered[i] + C * (pass->smoothed[i + 1] - pass->predicted[i + 1]);
+    if (smoothed_covariances)
+      pass->P_smoothed[i] =
+          pass->P_filtered[i] +
+          C * (pass->P_smoothed[i + 1] - pass->P_predicted[i + 1]) * C.transpose();
+  }
+}
+
 // jump flags per block from jump times: the first block at or after each time
 void MarkJumpBlocks(const Blocks& b, const std::vector<double>& t_rel_s, std::vector<bool>* jump);
 
@@ -308,20 +367,38 @@ void Linearize(const ConstraintData& d,
                bool held_only,
                std::vector<Linearized>* linearized);
 
-SmootherRun RunSmoother(const ConstraintData& d,
-                        const FixedAxesResidual& f,
+// What the smoother's runs on one recording share: the data at fixed axes, the carrying angle's
+// prior, the noise variance the first pass starts from and the inflation of the residuals'
+// variance for their correlation (heading_smoother.cc).
+struct SmootherProblem {
+  const ConstraintData& d;
+  const FixedAxesResidual& f;
+  const HeadingSmootherParams& p;
+  CarryingPrior carrying;
+  double sigma2 = 0;
+  double inflation = 1;
+};
+
+// One run's choices.
+struct SmootherRunSpec {
+  double q = 0;                              // the rate's wander [rad^2/s^3]
+  const std::vector<bool>* jumps = nullptr;  // blocks a jump enters (nullptr: none)
+  // blocks whose residuals are scored apart, without their information (cross-validation)
+  const std::vector<char>* held_out = nullptr;
+  int iterations = -1;  // passes; -1: p.iterations
+  // the blocks linearized at the start x (a run's lin on all blocks), which saves the first
+  // linearization; nullptr: formed here
+  const std::vector<Linearized>* lin_at_x = nullptr;
+  double rate_var0 = 1e2;  // the first block's rate's prior variance about x[0]'s [rad^2/s^2]
+};
+
+// The iterated smoother from the linearization point x per block: each pass filters and smooths
+// (RunRts) the blocks linearized at the previous pass's estimate, with the noise variance
+// re-estimated from its residuals.
+SmootherRun RunSmoother(const SmootherProblem& problem,
                         const Blocks& b,
-                        std::vector<Vec3> x,  // linearization point per block
-                        double q,
-                        const std::vector<bool>* jumps,
-                        double sigma2,
-                        double inflation,
-                        const CarryingPrior& carrying,
-                        const HeadingSmootherParams& p,
-                        const std::vector<char>* held_out = nullptr,
-                        int iterations = -1,
-                        const std::vector<Linearized>* lin_at_x = nullptr,
-                        double rate_var0 = 1e2);
+                        std::vector<Vec3> x,
+                        const SmootherRunSpec& spec);
 
 std::vector<double> PerSample(const ConstraintData& d, const Blocks& b, const std::vector<Vec3>& x);
 
