@@ -938,8 +938,6 @@ int RunPlotScript(std::vector<std::string> args) {
   return 4;
 }
 
-}  // namespace
-
 // a finite number: CLI::Range lets NaN through (its comparisons are false), and NaN is the
 // "not given" of --zero-at
 const CLI::Validator kFinite(
@@ -949,7 +947,8 @@ const CLI::Validator kFinite(
     },
     "FINITE");
 
-void RegisterCommands(CLI::App& app) {
+// elbowcal simulate
+void RegisterSimulate(CLI::App& app) {
   CLI::App* sim =
       app.add_subcommand("simulate", "simulate a scenario: recording CSV and truth JSON");
   sim->add_option("--scenario", g_simulate.scenario, "scenario YAML (default: built-in default)")
@@ -957,7 +956,10 @@ void RegisterCommands(CLI::App& app) {
   sim->add_option("--seed", g_simulate.seed, "overrides the scenario's seed");
   sim->add_option("--out", g_simulate.out, "recording CSV to write")->required();
   sim->add_option("--truth", g_simulate.truth, "truth JSON to write")->required();
+}
 
+// elbowcal sweep, merge and gate
+void RegisterSweep(CLI::App& app) {
   CLI::App* sw =
       app.add_subcommand("sweep", "run a sweep of scenarios (resumes into an existing --out)");
   sw->add_option("file", g_sweep.file, "sweep YAML")->required()->check(CLI::ExistingFile);
@@ -980,7 +982,10 @@ void RegisterCommands(CLI::App& app) {
       app.add_subcommand("gate", "run accuracy regression gates; non-zero exit on failure");
   gt->add_option("file", g_gate.file, "gates YAML")->required()->check(CLI::ExistingFile);
   gt->add_option("--jobs", g_gate.jobs, "parallel trials (default: all cores)");
+}
 
+// elbowcal plot and compare
+void RegisterPlotAndCompare(CLI::App& app) {
   CLI::App* pl = app.add_subcommand("plot", "draw PNGs (python3-matplotlib)");
   pl->require_subcommand(1);
   CLI::App* pt = pl->add_subcommand("trial", "the seed's Fig. 2 for one trial, with delta(t)");
@@ -1012,7 +1017,10 @@ void RegisterCommands(CLI::App& app) {
                   "truth JSON of simulate, or a recording CSV with reference angles (real data)")
       ->required()
       ->check(CLI::ExistingFile);
+}
 
+// calibrate's input options: the recording, its format and the conversions of others' files
+CLI::App* RegisterCalibrateInput(CLI::App& app) {
   CLI::App* cal = app.add_subcommand(
       "calibrate", "identify j1, j2 and the heading offset; track it; compute the elbow angles");
   cal->add_option("recording",
@@ -1062,6 +1070,11 @@ void RegisterCommands(CLI::App& app) {
                   g_calibrate.acc_unit,
                   "generic: the accelerometer columns' unit: m/s2 or g (9.80665 m/s^2)")
       ->check(CLI::IsMember({"m/s2", "g"}));
+  return cal;
+}
+
+// calibrate's outputs and the estimator's options
+void RegisterCalibrateEstimator(CLI::App* cal) {
   cal->add_option("--mot", g_calibrate.mot, "OpenSim .mot of the angles to write");
   cal->add_option("--out", g_calibrate.out, "result JSON to write")->required();
   cal->add_option(
@@ -1148,6 +1161,15 @@ void RegisterCommands(CLI::App& app) {
                   "each sample of sensor 1 is paired with sensor 2's this much later (a whole "
                   "number of samples of a time column without gaps; negative: sensor 2 leads)")
       ->check(kFinite);
+}
+
+}  // namespace
+
+void RegisterCommands(CLI::App& app) {
+  RegisterSimulate(app);
+  RegisterSweep(app);
+  RegisterPlotAndCompare(app);
+  RegisterCalibrateEstimator(RegisterCalibrateInput(app));
 }
 
 int RunSelectedCommand(CLI::App& app) {

@@ -454,12 +454,15 @@ double NoiseFloor(const ConstraintData& d) {
   return std::sqrt(2.0) * sigma;
 }
 
-void DiagnoseTrack(const ConstraintData& d,
-                   const CalibrationParams& options,
-                   const std::vector<double>& delta,
-                   CalibrationResult* r) {
+namespace {
+
+// The statistics the verdict looks at, of the fit r at delta per sample, into r: the residual,
+// the Jacobian's singular values, the carrying angle and the hinge rates. Returns the normal
+// matrix J^T J of the axes and a local heading perturbation.
+Eigen::Matrix<double, 6, 6> MeasureTrack(const ConstraintData& d,
+                                         const std::vector<double>& delta,
+                                         CalibrationResult* r) {
   const size_t n = d.size();
-  ELBOWCAL_CHECK(delta.size() == n);
   // residuals and the Jacobian in the axes and a local heading perturbation
   // delta_k + db + da t_rel_k / half_window (both in rad, so that a recording's length does not
   // change the columns' scale)
@@ -507,8 +510,16 @@ void DiagnoseTrack(const ConstraintData& d,
   r->rms_ps_rate_deg_s = n ? std::sqrt(ps2 / n) * kRadToDeg : 0;
   r->noise_floor_rad_s = NoiseFloor(d);
   r->relative_residual = wrel2 > 0 ? std::sqrt(cost / wrel2) : 0;
+  return JtJ;
+}
 
-  // identifiability, most specific reason first
+// Identifiability from the statistics (MeasureTrack's JtJ among them), most specific reason
+// first: r->identifiable, its refusal and reason.
+void JudgeIdentifiability(const ConstraintData& d,
+                          const CalibrationParams& options,
+                          const Eigen::Matrix<double, 6, 6>& JtJ,
+                          CalibrationResult* r) {
+  const size_t n = d.size();
   const double duration = 2 * d.half_window_s;
   const double sv_ratio =
       r->singular_values[0] > 0 ? r->singular_values[5] / r->singular_values[0] : 0.0;
@@ -613,6 +624,17 @@ void DiagnoseTrack(const ConstraintData& d,
     buf[0] = '\0';
   }
   r->reason = buf;
+}
+
+}  // namespace
+
+void DiagnoseTrack(const ConstraintData& d,
+                   const CalibrationParams& options,
+                   const std::vector<double>& delta,
+                   CalibrationResult* r) {
+  ELBOWCAL_CHECK(delta.size() == d.size());
+  const Eigen::Matrix<double, 6, 6> JtJ = MeasureTrack(d, delta, r);
+  JudgeIdentifiability(d, options, JtJ, r);
   if (r->identifiable && !r->converged) {
     r->reason = "the solver did not converge";
     r->refusal = Refusal::kNotConverged;
@@ -782,6 +804,20 @@ double AngleSpreadOf(const std::vector<double>& full,
     sum += (K - 1.0) / K * v;
   }
   return std::sqrt(sum / n);
+}
+
+AngleUncertainty AngleUncertaintyOf(const std::vector<double>& fe_deg,
+                                    const std::vector<double>& ps_deg,
+                                    const std::vector<double>& carrying_deg,
+                                    const std::vector<std::vector<double>>& fe_folds,
+                                    const std::vector<std::vector<double>>& ps_folds) {
+  AngleUncertainty u;
+  u.fe_se_deg = AngleSpreadOf(fe_deg, fe_folds);
+  u.ps_se_deg = AngleSpreadOf(ps_deg, ps_folds);
+  u.carrying_std_deg = Summarize(carrying_deg).std;
+  u.fe_deg = std::hypot(u.fe_se_deg, u.carrying_std_deg);
+  u.ps_deg = std::hypot(u.ps_se_deg, u.carrying_std_deg);
+  return u;
 }
 
 CalibrationResult Calibrate(const Recording& rec, const CalibrationParams& options) {

@@ -196,6 +196,23 @@ AxisSpread AxisSpreadOf(
 // angles' offsets are a matter of the zero point), as the RMS over the samples; 0 without folds.
 double AngleSpreadOf(const std::vector<double>& full, const std::vector<std::vector<double>>& fold);
 
+// The angles' stated uncertainty [deg]: the axes' part, the angles' jackknife over the axis
+// spread's folds (AngleSpreadOf; fe_folds[c], ps_folds[c]: the angles with fold c's axes), in
+// quadrature with the orientations' error, which the carrying angle's std over the samples shows
+// (an elbow's carrying angle does not change): sqrt(se^2 + std(carrying)^2). Offline and online
+// answers state it alike.
+struct AngleUncertainty {
+  double fe_deg = 0, ps_deg = 0;        // the stated uncertainty
+  double fe_se_deg = 0, ps_se_deg = 0;  // the axes' part
+  double carrying_std_deg = 0;          // the orientations' part
+  double max_deg() const { return std::max(fe_deg, ps_deg); }
+};
+AngleUncertainty AngleUncertaintyOf(const std::vector<double>& fe_deg,
+                                    const std::vector<double>& ps_deg,
+                                    const std::vector<double>& carrying_deg,
+                                    const std::vector<std::vector<double>>& fe_folds,
+                                    const std::vector<std::vector<double>>& ps_folds);
+
 // Calibrates on the whole recording. Never throws for data it cannot support: the result says
 // so through converged / identifiable / reason.
 CalibrationResult Calibrate(const Recording& rec, const CalibrationParams& options = {});

@@ -216,7 +216,7 @@ bool OnlineCalibrator::ZeroFromReference(const Eigen::Vector3d& j1, const Eigen:
   return true;
 }
 
-void OnlineCalibrator::Refit() {
+void OnlineCalibrator::LoadWindow() {
   State& st = state_;
   // the window as ConstraintData, reusing its storage
   const size_t cap = samples_.size();
@@ -238,46 +238,138 @@ void OnlineCalibrator::Refit() {
     window_.w_S2_E2.push_back(w2_[i]);
   }
   window_.uniform_dt_s = 0;  // arrival times need not be uniform
-  ++st.updates;
+}
 
+LocalSolution OnlineCalibrator::Solve(const ConstraintData& data,
+                                      const LinearHeadingParams& start,
+                                      const CalibrationParams& options,
+                                      double abandon) const {
+  return params_.calibration.solver == Solver::kCeres
+             ? SolveCeres(data, start, options, abandon)
+             : SolveGaussNewton(data, start, options, abandon);
+}
+
+LocalSolution OnlineCalibrator::SolveFromGlobalStarts(const ConstraintData& data,
+                                                      LocalSolution best) const {
   const CalibrationParams& o = params_.calibration;
-  auto solve = [&](const ConstraintData& data,
-                   const LinearHeadingParams& start,
-                   const CalibrationParams& options,
-                   double abandon) {
-    return o.solver == Solver::kCeres ? SolveCeres(data, start, options, abandon)
-                                      : SolveGaussNewton(data, start, options, abandon);
-  };
-  // the offline verdict on a window's fit, its axis spread included: clusters by time, FE and PS
-  // angle (the neutral-pose angles of eqs. (11), (12): a zero point only shifts the clusters'
-  // bounds); the spread is computed for the fits that pass the other checks
-  auto verdict = [&](const ConstraintData& data, const LocalSolution& sol, AxisSpread* spread) {
-    CalibrationResult c;
-    c.j1_S1 = sol.params.j1.Vector();
-    c.j2_S2 = sol.params.j2.Vector();
-    c.a_rad_s = sol.params.a_rad_s;
-    c.b_rad = sol.params.b_rad;
-    c.converged = true;
-    Diagnose(data, o, &c);
-    *spread = AxisSpread{};
-    if (!c.identifiable) return c;
-    const size_t n = st.count;
-    std::vector<double> delta(n), fe(n), ps(n);
-    const SegmentAlignment align = SegmentAlignment::FromAxes(c.j1_S1, c.j2_S2);
-    for (size_t k = 0; k < n; ++k) {
-      const size_t i = (st.head + k) % cap;
-      delta[k] = c.a_rad_s * data.t_rel_s[k] + c.b_rad;
-      const EulerZXY e = align.Angles(samples_[i].q_E1S1, samples_[i].q_E2S2, delta[k]);
-      fe[k] = e.alpha_rad * kRadToDeg;
-      ps[k] = e.gamma_rad * kRadToDeg;
+  for (const LinearHeadingParams& s : GlobalStarts(data, o)) {
+    const LocalSolution sol = Solve(data, s, o, o.race_factor * best.cost);
+    if (sol.cost < best.cost) best = sol;
+  }
+  return best;
+}
+
+// The offline verdict on a window's fit, its axis spread included: clusters by time, FE and PS
+// angle (the neutral-pose angles of eqs. (11), (12): a zero point only shifts the clusters'
+// bounds); the spread is computed for the fits that pass the other checks.
+CalibrationResult OnlineCalibrator::WindowVerdict(const ConstraintData& data,
+                                                  const LocalSolution& sol,
+                                                  AxisSpread* spread) const {
+  const State& st = state_;
+  const CalibrationParams& o = params_.calibration;
+  const size_t cap = samples_.size();
+  CalibrationResult c;
+  c.j1_S1 = sol.params.j1.Vector();
+  c.j2_S2 = sol.params.j2.Vector();
+  c.a_rad_s = sol.params.a_rad_s;
+  c.b_rad = sol.params.b_rad;
+  c.converged = true;
+  Diagnose(data, o, &c);
+  *spread = AxisSpread{};
+  if (!c.identifiable) return c;
+  const size_t n = st.count;
+  std::vector<double> delta(n), fe(n), ps(n);
+  const SegmentAlignment align = SegmentAlignment::FromAxes(c.j1_S1, c.j2_S2);
+  for (size_t k = 0; k < n; ++k) {
+    const size_t i = (st.head + k) % cap;
+    delta[k] = c.a_rad_s * data.t_rel_s[k] + c.b_rad;
+    const EulerZXY e = align.Angles(samples_[i].q_E1S1, samples_[i].q_E2S2, delta[k]);
+    fe[k] = e.alpha_rad * kRadToDeg;
+    ps[k] = e.gamma_rad * kRadToDeg;
+  }
+  *spread = AxisSpreadOf(data, c.j1_S1, c.j2_S2, delta, fe, ps);
+  if (spread->max_deg() > o.max_axis_spread_deg) {
+    c.identifiable = false;
+    c.refusal = Refusal::kAxisSpread;
+  }
+  return c;
+}
+
+// Soft mounts, as offline (PipelineParams::gyro_lowpass auto): the window's gyros low-passed
+// (zero phase: the window is past) at each candidate cut-off and fitted afresh; the identifiable
+// fit with the smallest spread, where it beats the given one (*best, *r), replaces it.
+void OnlineCalibrator::FitLowPassed(LocalSolution* best, CalibrationResult* r) {
+  State& st = state_;
+  const size_t cap = samples_.size();
+  Recording rates;  // the window's sensor-frame rates, as LowPassGyros filters them
+  for (size_t k = 0; k < st.count; ++k) {
+    const OnlineSample& s = samples_[(st.head + k) % cap];
+    rates.t_s.push_back(s.t_s);
+    rates.w_S1.push_back(s.w_S1);
+    rates.w_S2.push_back(s.w_S2);
+  }
+  double best_spread =
+      r->identifiable ? st.axis_spread.max_deg() : std::numeric_limits<double>::infinity();
+  ConstraintData lp = window_;  // its rates replaced by each cut-off's
+  for (double hz : LowpassCandidatesHz(params_.lowpass_grid_hz, rates.rate_hz())) {
+    Recording filtered = rates;
+    LowPassGyros(hz, &filtered);
+    for (size_t k = 0; k < st.count; ++k) {
+      lp.w_S1_E1[k] = lp.R_E1S1[k] * filtered.w_S1[k];
+      lp.w_S2_E2[k] = lp.R_E2S2[k] * filtered.w_S2[k];
     }
-    *spread = AxisSpreadOf(data, c.j1_S1, c.j2_S2, delta, fe, ps);
-    if (spread->max_deg() > o.max_axis_spread_deg) {
-      c.identifiable = false;
-      c.refusal = Refusal::kAxisSpread;
+    LocalSolution none;
+    none.cost = std::numeric_limits<double>::infinity();
+    const LocalSolution sol = SolveFromGlobalStarts(lp, none);
+    if (!std::isfinite(sol.cost)) continue;
+    AxisSpread spread;
+    const CalibrationResult c = WindowVerdict(lp, sol, &spread);
+    if (c.identifiable && spread.max_deg() < best_spread) {
+      best_spread = spread.max_deg();
+      *best = sol;
+      *r = c;
+      st.axis_spread = spread;
+      st.lowpass_hz = hz;
     }
-    return c;
-  };
+  }
+}
+
+// Signs continuous with the previous fit, the first with a positive carrying angle; the
+// neutral-pose zero point of eqs. (11), (12). The common sign by the offline rule (a hanging
+// upper arm) on every sample so far: the window's samples not counted yet are added at these
+// axes' signs; both axes flip where the votes say so (a short first window may decide wrongly:
+// the angles then jump once).
+void OnlineCalibrator::ChooseSigns(const CalibrationResult& r, bool first) {
+  State& st = state_;
+  Eigen::Vector3d j1 = r.j1_S1, j2 = r.j2_S2;
+  if (!first) {
+    if (j1.dot(st.j1) < 0) j1 = -j1;
+    if (j2.dot(st.j2) < 0) j2 = -j2;
+  } else if (r.carrying_angle_deg < 0) {
+    j2 = -j2;
+  }
+  for (size_t k = 0; k < st.count; ++k) {
+    if (window_.t_rel_s[k] + window_.t_ref_s <= st.voted_until_s) continue;
+    const double delta = r.a_rad_s * window_.t_rel_s[k] + r.b_rad;
+    st.vote.Add(window_.R_E1S1[k],
+                window_.R_E1S1[k].transpose() * (Rz(delta) * (window_.R_E2S2[k] * j2)));
+  }
+  st.voted_until_s = samples_[(st.head + st.count - 1) % samples_.size()].t_s;  // the last
+  if (st.vote.CommonSign(j1) < 0) {
+    j1 = -j1;
+    j2 = -j2;
+    st.vote.forearm_S1 = -st.vote.forearm_S1;
+  }
+  st.j1 = j1;
+  st.j2 = j2;
+  st.align = SegmentAlignment::FromAxes(j1, j2);
+}
+
+void OnlineCalibrator::Refit() {
+  State& st = state_;
+  LoadWindow();
+  ++st.updates;
+  const CalibrationParams& o = params_.calibration;
   LocalSolution best;
   best.cost = std::numeric_limits<double>::infinity();
   bool warm = false;
@@ -287,65 +379,23 @@ void OnlineCalibrator::Refit() {
     start.b_rad += st.fit.a_rad_s * (window_.t_ref_s - st.fit_t_ref_s);
     CalibrationParams wo = o;
     wo.max_iterations = params_.warm_iterations;
-    best = solve(window_, start, wo, std::numeric_limits<double>::infinity());
+    best = Solve(window_, start, wo, std::numeric_limits<double>::infinity());
     warm = true;
   }
   const double warm_rms = warm ? std::sqrt(best.cost / st.count) : 0.0;
   const bool restart =
       !warm || st.updates % params_.restart_every == 0 || warm_rms > 3 * st.fit_rms;
-  if (restart) {
-    for (const LinearHeadingParams& s : GlobalStarts(window_, o)) {
-      const LocalSolution sol = solve(window_, s, o, o.race_factor * best.cost);
-      if (sol.cost < best.cost) best = sol;
-    }
-  }
+  if (restart) best = SolveFromGlobalStarts(window_, best);
   if (!std::isfinite(best.cost)) return;
-  CalibrationResult r = verdict(window_, best, &st.axis_spread);
+  CalibrationResult r = WindowVerdict(window_, best, &st.axis_spread);
   st.lowpass_hz = 0;
-  // soft mounts, as offline (PipelineParams::gyro_lowpass auto): where the window's answer is
-  // refused for a reason a sensor moving on its segment causes (or its spread is above
-  // lowpass_try_above_spread_deg), the window's gyros low-passed (zero phase: the window is past)
-  // at each candidate cut-off, fitted afresh; the identifiable fit with the smallest spread wins
+  // where the window's answer is refused for a reason a sensor moving on its segment causes (or
+  // its spread is above lowpass_try_above_spread_deg): the low-passed fits
   const bool try_lowpass =
       params_.gyro_lowpass &&
       (r.identifiable ? st.axis_spread.max_deg() > params_.lowpass_try_above_spread_deg
                       : LowpassMayHelp(r.refusal));
-  if (try_lowpass) {
-    Recording rates;  // the window's sensor-frame rates, as LowPassGyros filters them
-    for (size_t k = 0; k < st.count; ++k) {
-      const OnlineSample& s = samples_[(st.head + k) % cap];
-      rates.t_s.push_back(s.t_s);
-      rates.w_S1.push_back(s.w_S1);
-      rates.w_S2.push_back(s.w_S2);
-    }
-    double best_spread =
-        r.identifiable ? st.axis_spread.max_deg() : std::numeric_limits<double>::infinity();
-    ConstraintData lp = window_;  // its rates replaced by each cut-off's
-    for (double hz : LowpassCandidatesHz(params_.lowpass_grid_hz, rates.rate_hz())) {
-      Recording filtered = rates;
-      LowPassGyros(hz, &filtered);
-      for (size_t k = 0; k < st.count; ++k) {
-        lp.w_S1_E1[k] = lp.R_E1S1[k] * filtered.w_S1[k];
-        lp.w_S2_E2[k] = lp.R_E2S2[k] * filtered.w_S2[k];
-      }
-      LocalSolution sol;
-      sol.cost = std::numeric_limits<double>::infinity();
-      for (const LinearHeadingParams& s : GlobalStarts(lp, o)) {
-        const LocalSolution trial = solve(lp, s, o, o.race_factor * sol.cost);
-        if (trial.cost < sol.cost) sol = trial;
-      }
-      if (!std::isfinite(sol.cost)) continue;
-      AxisSpread spread;
-      const CalibrationResult c = verdict(lp, sol, &spread);
-      if (c.identifiable && spread.max_deg() < best_spread) {
-        best_spread = spread.max_deg();
-        best = sol;
-        r = c;
-        st.axis_spread = spread;
-        st.lowpass_hz = hz;
-      }
-    }
-  }
+  if (try_lowpass) FitLowPassed(&best, &r);
   st.identifiable = r.identifiable;
   st.fit = best.params;
   st.fit_t_ref_s = window_.t_ref_s;
@@ -358,34 +408,7 @@ void OnlineCalibrator::Refit() {
   // the offline verdict's last checks: the reference angles name a mistake (exchanged sensors,
   // radians, a clock offset, another convention)
   if (!st.reference_reason.empty()) st.identifiable = false;
-  if (st.zeroed_from_reference) return;
-  // signs continuous with the previous fit, the first with a positive carrying angle; the
-  // neutral-pose zero point of eqs. (11), (12)
-  Eigen::Vector3d j1 = r.j1_S1, j2 = r.j2_S2;
-  if (!first) {
-    if (j1.dot(st.j1) < 0) j1 = -j1;
-    if (j2.dot(st.j2) < 0) j2 = -j2;
-  } else if (r.carrying_angle_deg < 0) {
-    j2 = -j2;
-  }
-  // the common sign by the offline rule (a hanging upper arm) on every sample so far: the
-  // window's samples not counted yet are added at these axes' signs; both axes flip where the
-  // votes say so (a short first window may decide wrongly: the angles then jump once)
-  for (size_t k = 0; k < st.count; ++k) {
-    if (window_.t_rel_s[k] + window_.t_ref_s <= st.voted_until_s) continue;
-    const double delta = r.a_rad_s * window_.t_rel_s[k] + r.b_rad;
-    st.vote.Add(window_.R_E1S1[k],
-                window_.R_E1S1[k].transpose() * (Rz(delta) * (window_.R_E2S2[k] * j2)));
-  }
-  st.voted_until_s = t_last;
-  if (st.vote.CommonSign(j1) < 0) {
-    j1 = -j1;
-    j2 = -j2;
-    st.vote.forearm_S1 = -st.vote.forearm_S1;
-  }
-  st.j1 = j1;
-  st.j2 = j2;
-  st.align = SegmentAlignment::FromAxes(j1, j2);
+  if (!st.zeroed_from_reference) ChooseSigns(r, first);
 }
 
 OnlineRun RunOnline(const Recording& rec,

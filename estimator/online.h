@@ -117,6 +117,19 @@ class OnlineCalibrator {
 
  private:
   void Refit();
+  // the buffered samples as the window's ConstraintData
+  void LoadWindow();
+  LocalSolution Solve(const ConstraintData& data,
+                      const LinearHeadingParams& start,
+                      const CalibrationParams& options,
+                      double abandon) const;
+  // the best of best and the fits from GlobalStarts
+  LocalSolution SolveFromGlobalStarts(const ConstraintData& data, LocalSolution best) const;
+  CalibrationResult WindowVerdict(const ConstraintData& data,
+                                  const LocalSolution& sol,
+                                  AxisSpread* spread) const;
+  void FitLowPassed(LocalSolution* best, CalibrationResult* r);
+  void ChooseSigns(const CalibrationResult& r, bool first);
   // signs and zero point from the window's reference angles; false when it has none
   bool ZeroFromReference(const Eigen::Vector3d& j1, const Eigen::Vector3d& j2);
   OnlineParams params_;

@@ -348,101 +348,53 @@ Screened Screen(const Recording& input, const PipelineParams& params) {
   return s;
 }
 
-// The whole method on the screened recording with the constraint's gyros low-passed at
-// cutoff_hz (0: as recorded).
-PipelineResult RunPipelineAt(const Screened& screened,
-                             const PipelineParams& given,
-                             double cutoff_hz) {
-  PipelineParams params = given;  // (the loss scale floored, the jumps, below)
-  PipelineResult r;
-  r.gyro_lowpass_hz = cutoff_hz;
-  r.orientation_source = screened.orientation_source;
-  r.screening = screened.screening;
-  // the constraint's view of the screened recording: its gyros low-passed (soft mounts)
-  Recording constrained = r.screening.recording;
-  if (cutoff_hz > 0) LowPassGyros(cutoff_hz, &constrained);
-  ConstraintData d = PrepareConstraintData(constrained);  // for every model below
-  // a robust loss's scale below the residuals' own noise makes every sample an outlier (a
-  // Cauchy scale of 1e-6 rad/s gave axes 4.5 to 12 deg off): floored at kLossScaleToNoise times
-  // the gyro noise floor the data show
-  if (params.calibration.loss != LossKind::kNone) {
-    const double floor_rad_s = kLossScaleToNoise * NoiseFloor(d);
-    params.calibration.loss_scale_rad_s =
-        std::max(params.calibration.loss_scale_rad_s, floor_rad_s);
-    params.tracking.loss_scale_rad_s = std::max(params.tracking.loss_scale_rad_s, floor_rad_s);
+// The two sensors' samples offset in time (clocks not synchronized): refused with the lag that
+// fits, where pairing them that much apart lowers the constraint's residual.
+void CheckTimeOffset(const Recording& rec,
+                     const ConstraintData& d,
+                     const PipelineParams& params,
+                     PipelineResult* r_out) {
+  PipelineResult& r = *r_out;
+  // (a refused answer's delta is the line's)
+  std::vector<double> delta = r.heading.delta_rad;
+  if (delta.size() != d.size()) {
+    delta.resize(d.size());
+    for (size_t k = 0; k < d.size(); ++k) delta[k] = r.calibration.Delta(rec.t_s[k]);
   }
-  r.loss_scale_rad_s = params.calibration.loss_scale_rad_s;
-  r.calibration = Calibrate(d, params.calibration);
-  Recording turned;
-  if (params.gyro_heading != GyroHeading::kOff)
-    TakeOutGyroHeading(params, constrained, screened.gyro_heading_rad, &turned, &d, &r);
-  // what the heading model and everything after it see: the constraint's view, with the gyro
-  // heading taken out where it is
-  const Recording& rec = r.gyro_heading_rad.empty() ? constrained : turned;
-  if (!r.screening.conventions_ok) {
+  const TimeOffset offset = FindTimeOffset(d, r.calibration, delta, params.calibration);
+  if (offset.lag_s != 0) {
+    char buf[480];
+    std::snprintf(buf,
+                  sizeof(buf),
+                  "the two sensors' samples seem offset in time: pairing each sample of sensor "
+                  "1 with sensor 2's %.0f ms %s lowers the constraint's RMS residual from %.3g "
+                  "to %.3g rad/s (clocks not synchronized?); align the time columns, or give "
+                  "{--sensor2-lag %.3f}",
+                  1e3 * std::abs(offset.lag_s),
+                  offset.lag_s > 0 ? "later" : "earlier",
+                  offset.rms_at_zero,
+                  offset.rms_at_lag,
+                  offset.lag_s);
     r.calibration.identifiable = false;
-    r.calibration.reason = r.screening.reason;
-    r.calibration.refusal = Refusal::kConvention;
-    r.calibration.refusal_detail = {};
-    return r;
+    r.calibration.reason = buf;
+    r.calibration.refusal = Refusal::kSensorsOffsetInTime;
+    r.calibration.refusal_detail = {"sensor2_lag_s", offset.lag_s};
   }
-  auto t0 = std::chrono::steady_clock::now();
-  const HeadingModel model = params.heading_model;
-  if (model == HeadingModel::kSmoother || model == HeadingModel::kAuto) {
-    // low-passed rates make the residuals correlated over the filter's time constant, where the
-    // smoother's evidence for a jump (a step within a block or two) is not to be trusted, and the
-    // filter smears a jump anyway: the low-passed constraint's delta(t) wanders but does not jump
-    if (cutoff_hz > 0) params.smoother.allow_jumps = false;
-    ChooseSmoother(rec, d, params, &r);
-  } else if (model == HeadingModel::kLinear ? r.calibration.usable() : r.calibration.converged) {
-    ChooseAmongLines(rec, d, params, &r);
-  }
-  if (r.calibration.converged) {
-    // (a refused answer's delta is the line's)
-    std::vector<double> delta = r.heading.delta_rad;
-    if (delta.size() != d.size()) {
-      delta.resize(d.size());
-      for (size_t k = 0; k < d.size(); ++k) delta[k] = r.calibration.Delta(rec.t_s[k]);
-    }
-    const TimeOffset offset = FindTimeOffset(d, r.calibration, delta, params.calibration);
-    if (offset.lag_s != 0) {
-      char buf[480];
-      std::snprintf(buf,
-                    sizeof(buf),
-                    "the two sensors' samples seem offset in time: pairing each sample of sensor "
-                    "1 with sensor 2's %.0f ms %s lowers the constraint's RMS residual from %.3g "
-                    "to %.3g rad/s (clocks not synchronized?); align the time columns, or give "
-                    "{--sensor2-lag %.3f}",
-                    1e3 * std::abs(offset.lag_s),
-                    offset.lag_s > 0 ? "later" : "earlier",
-                    offset.rms_at_zero,
-                    offset.rms_at_lag,
-                    offset.lag_s);
-      r.calibration.identifiable = false;
-      r.calibration.reason = buf;
-      r.calibration.refusal = Refusal::kSensorsOffsetInTime;
-      r.calibration.refusal_detail = {"sensor2_lag_s", offset.lag_s};
-    }
-  }
-  if (!r.calibration.usable()) {
-    r.heading.delta_rad.clear();
-    return r;
-  }
-  r.tracking_ms = MsSince(t0);
+}
 
-  t0 = std::chrono::steady_clock::now();
-  Recording view_without_reference;
-  const Recording* src = &rec;
-  if (!params.use_reference && rec.has_reference) {
-    view_without_reference = rec;
-    view_without_reference.has_reference = false;
-    src = &view_without_reference;
-  }
+// The signs of the axes, then the angles from the zero point on src; false where they are
+// refused (sensors exchanged, a reference that disagrees).
+bool ComputeAngles(const Recording& src,
+                   const Recording& rec,
+                   const ConstraintData& d,
+                   const PipelineParams& params,
+                   PipelineResult* r_out) {
+  PipelineResult& r = *r_out;
   // (t_r must have reference angles: where its markers were occluded, the nearest sample with)
-  r.zero_index = NearestWithReference(*src, ZeroIndexOf(rec, params));
+  r.zero_index = NearestWithReference(src, ZeroIndexOf(rec, params));
   r.signs = ResolveAxisSigns(
-      *src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, r.zero_index);
-  if (const std::string why = ExchangedSensorsReason(*src,
+      src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, r.zero_index);
+  if (const std::string why = ExchangedSensorsReason(src,
                                                      r.signs,
                                                      r.calibration.j1_S1,
                                                      r.calibration.j2_S2,
@@ -450,19 +402,27 @@ PipelineResult RunPipelineAt(const Screened& screened,
                                                      r.zero_index);
       !why.empty()) {
     RefuseAngles(Refusal::kExchangedSensors, {}, why, &r);
-    return r;
+    return false;
   }
   r.calibration.j1_S1 *= r.signs.s1;
   r.calibration.j2_S2 *= r.signs.s2;
   r.calibration.carrying_angle_deg *= r.signs.s1 * r.signs.s2;
   r.angles = ComputeJointAngles(
-      *src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, true, r.zero_index);
+      src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, true, r.zero_index);
   if (const std::string why =
-          ReferenceMistakeReason(*src, r.angles, r.signs.reference_rms_deg, d.uniform_dt_s);
+          ReferenceMistakeReason(src, r.angles, r.signs.reference_rms_deg, d.uniform_dt_s);
       !why.empty()) {
     RefuseAngles(Refusal::kReferenceMistake, {}, why, &r);
-    return r;
+    return false;
   }
+  return true;
+}
+
+// The axes' jackknife over tenths of the recording, the angles' spread over its folds and
+// their stated uncertainty (with the orientations' error the carrying angle's std shows, which
+// is returned) [deg].
+double StateUncertainty(const Recording& src, const ConstraintData& d, PipelineResult* r_out) {
+  PipelineResult& r = *r_out;
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> folds;
   double carrying_std_deg = 0;  // the orientations' error the carrying angle shows [deg]
   r.calibration.axis_spread = AxisSpreadOf(d,
@@ -473,21 +433,32 @@ PipelineResult RunPipelineAt(const Screened& screened,
                                            r.angles.ps_deg,
                                            10,
                                            &folds);
-  {
-    // the angles with each fold's axes (their zero point as the answer's)
-    std::vector<std::vector<double>> fe(folds.size()), ps(folds.size());
-    for (size_t c = 0; c < folds.size(); ++c) {
-      const JointAngles a = ComputeJointAngles(
-          *src, folds[c].first, folds[c].second, r.heading.delta_rad, true, r.zero_index);
-      fe[c] = a.fe_deg;
-      ps[c] = a.ps_deg;
-    }
-    r.angle_se.fe_deg = AngleSpreadOf(r.angles.fe_deg, fe);
-    r.angle_se.ps_deg = AngleSpreadOf(r.angles.ps_deg, ps);
-    carrying_std_deg = Summarize(r.angles.carrying_deg).std;
-    r.angle_uncertainty.fe_deg = std::hypot(r.angle_se.fe_deg, carrying_std_deg);
-    r.angle_uncertainty.ps_deg = std::hypot(r.angle_se.ps_deg, carrying_std_deg);
+  // the angles with each fold's axes (their zero point as the answer's)
+  std::vector<std::vector<double>> fe(folds.size()), ps(folds.size());
+  for (size_t c = 0; c < folds.size(); ++c) {
+    const JointAngles a = ComputeJointAngles(
+        src, folds[c].first, folds[c].second, r.heading.delta_rad, true, r.zero_index);
+    fe[c] = a.fe_deg;
+    ps[c] = a.ps_deg;
   }
+  const AngleUncertainty u =
+      AngleUncertaintyOf(r.angles.fe_deg, r.angles.ps_deg, r.angles.carrying_deg, fe, ps);
+  r.angle_se.fe_deg = u.fe_se_deg;
+  r.angle_se.ps_deg = u.ps_se_deg;
+  r.angle_uncertainty.fe_deg = u.fe_deg;
+  r.angle_uncertainty.ps_deg = u.ps_deg;
+  carrying_std_deg = u.carrying_std_deg;
+  return carrying_std_deg;
+}
+
+// The verdicts on a fitted answer: the axes' spread, a heading the model did not follow, and
+// angles whose stated uncertainty is beyond the limit.
+void PostFitVerdicts(const Screened& screened,
+                     const ConstraintData& d,
+                     const PipelineParams& params,
+                     double carrying_std_deg,
+                     PipelineResult* r_out) {
+  PipelineResult& r = *r_out;
   const AxisSpread& spread = r.calibration.axis_spread;
   if (spread.max_deg() > params.calibration.max_axis_spread_deg) {
     const std::pair<const char*, double> parts[] = {
@@ -547,6 +518,75 @@ PipelineResult RunPipelineAt(const Screened& screened,
                  buf,
                  &r);
   }
+}
+
+// The whole method on the screened recording with the constraint's gyros low-passed at
+// cutoff_hz (0: as recorded).
+PipelineResult RunPipelineAt(const Screened& screened,
+                             const PipelineParams& given,
+                             double cutoff_hz) {
+  PipelineParams params = given;  // (the loss scale floored, the jumps, below)
+  PipelineResult r;
+  r.gyro_lowpass_hz = cutoff_hz;
+  r.orientation_source = screened.orientation_source;
+  r.screening = screened.screening;
+  // the constraint's view of the screened recording: its gyros low-passed (soft mounts)
+  Recording constrained = r.screening.recording;
+  if (cutoff_hz > 0) LowPassGyros(cutoff_hz, &constrained);
+  ConstraintData d = PrepareConstraintData(constrained);  // for every model below
+  // a robust loss's scale below the residuals' own noise makes every sample an outlier (a
+  // Cauchy scale of 1e-6 rad/s gave axes 4.5 to 12 deg off): floored at kLossScaleToNoise times
+  // the gyro noise floor the data show
+  if (params.calibration.loss != LossKind::kNone) {
+    const double floor_rad_s = kLossScaleToNoise * NoiseFloor(d);
+    params.calibration.loss_scale_rad_s =
+        std::max(params.calibration.loss_scale_rad_s, floor_rad_s);
+    params.tracking.loss_scale_rad_s = std::max(params.tracking.loss_scale_rad_s, floor_rad_s);
+  }
+  r.loss_scale_rad_s = params.calibration.loss_scale_rad_s;
+  r.calibration = Calibrate(d, params.calibration);
+  Recording turned;
+  if (params.gyro_heading != GyroHeading::kOff)
+    TakeOutGyroHeading(params, constrained, screened.gyro_heading_rad, &turned, &d, &r);
+  // what the heading model and everything after it see: the constraint's view, with the gyro
+  // heading taken out where it is
+  const Recording& rec = r.gyro_heading_rad.empty() ? constrained : turned;
+  if (!r.screening.conventions_ok) {
+    r.calibration.identifiable = false;
+    r.calibration.reason = r.screening.reason;
+    r.calibration.refusal = Refusal::kConvention;
+    r.calibration.refusal_detail = {};
+    return r;
+  }
+  auto t0 = std::chrono::steady_clock::now();
+  const HeadingModel model = params.heading_model;
+  if (model == HeadingModel::kSmoother || model == HeadingModel::kAuto) {
+    // low-passed rates make the residuals correlated over the filter's time constant, where the
+    // smoother's evidence for a jump (a step within a block or two) is not to be trusted, and the
+    // filter smears a jump anyway: the low-passed constraint's delta(t) wanders but does not jump
+    if (cutoff_hz > 0) params.smoother.allow_jumps = false;
+    ChooseSmoother(rec, d, params, &r);
+  } else if (model == HeadingModel::kLinear ? r.calibration.usable() : r.calibration.converged) {
+    ChooseAmongLines(rec, d, params, &r);
+  }
+  if (r.calibration.converged) CheckTimeOffset(rec, d, params, &r);
+  if (!r.calibration.usable()) {
+    r.heading.delta_rad.clear();
+    return r;
+  }
+  r.tracking_ms = MsSince(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  Recording view_without_reference;
+  const Recording* src = &rec;
+  if (!params.use_reference && rec.has_reference) {
+    view_without_reference = rec;
+    view_without_reference.has_reference = false;
+    src = &view_without_reference;
+  }
+  if (!ComputeAngles(*src, rec, d, params, &r)) return r;
+  const double carrying_std_deg = StateUncertainty(*src, d, &r);
+  PostFitVerdicts(screened, d, params, carrying_std_deg, &r);
   r.angles_ms = MsSince(t0);
   if (!r.gyro_heading_rad.empty() && !r.heading.delta_rad.empty()) {
     // delta(t) of the screened recording: the model's and the turn taken out before it

@@ -291,186 +291,203 @@ Scenario ScenarioFromYaml(const YAML::Node& node, const std::string& file) {
 }
 
 namespace {
+// the seeds of the random streams, each overriding the scenario's seed where given
+void ReadSeeds(Section s, const YAML::Node& node, const std::string& file, Scenario& sc) {
+  for (auto [key, field] : {std::pair{"motion", &sc.seeds.motion},
+                            {"mounting", &sc.seeds.mounting},
+                            {"noise", &sc.seeds.noise},
+                            {"disturbance", &sc.seeds.disturbance}}) {
+    uint64_t v = 0;
+    bool given = node && node["seeds"] && node["seeds"][key];
+    s.Integer(key, v);
+    if (given) *field = static_cast<int64_t>(v);
+  }
+  s.Finish();
+}
+
+// the arm's geometry (and another model file)
+void ReadModel(Section s, const YAML::Node& node, const std::string& file, Scenario& sc) {
+  s.ExistingFile("file", sc.model.file);
+  s.Number("carrying_angle_deg", sc.model.carrying_angle_deg, -30, 30, "deg");
+  s.Number("upper_arm_length_m", sc.model.upper_arm_length_m, 0.15, 0.5, "m");
+  s.Number("forearm_length_m", sc.model.forearm_length_m, 0.12, 0.45, "m");
+  s.Finish();
+}
+
+// the sensors' mountings and their soft tissue or loose mounts
+void ReadMounting(Section s, const YAML::Node& node, const std::string& file, Scenario& sc) {
+  s.Choice("mode", sc.mounting.mode, {"random", "fixed"});
+  ReadMount(s.Sub("s1"), sc.mounting.s1);
+  ReadMount(s.Sub("s2"), sc.mounting.s2);
+  s.Finish();
+}
+
+// the motion: its kind, speed, duration, rate and the replayed file
+void ReadMotion(Section s, const YAML::Node& node, const std::string& file, Scenario& sc) {
+  s.Choice("kind",
+           sc.motion.kind,
+           {"pick_and_place",
+            "drinking",
+            "random",
+            "fe_only",
+            "ps_only",
+            "shoulder_only",
+            "fe_shoulder",
+            "replay"});
+  s.Choice("speed", sc.motion.speed, {"slow", "medium", "fast"});
+  s.Number("duration_s", sc.motion.duration_s, 0.0, 3600, "s");
+  s.Number("rate_hz", sc.motion.rate_hz, 10, 2000, "Hz");
+  s.Number("amplitude_deg", sc.motion.amplitude_deg, 0.0, 90, "deg");
+  s.Number("bandwidth_hz", sc.motion.bandwidth_hz, 0.05, 10, "Hz");
+  s.Number("variability_deg", sc.motion.variability_deg, 0.0, 30, "deg");
+  s.ExistingFile("file", sc.motion.file);
+  s.Finish();
+  if (sc.motion.kind == "replay" && sc.motion.file.empty())
+    throw ConfigError(file, "motion.file", "motion kind 'replay' needs a joint-angle CSV file");
+  if (sc.motion.duration_s > 0 && sc.motion.duration_s * sc.motion.rate_hz < 10)
+    throw ConfigError(file, "motion.duration_s", "fewer than 10 samples at motion.rate_hz");
+}
+
+// the sensors' errors: gyros, accelerometers, magnetometers, orientations, artefacts
+void ReadSensors(Section s, const YAML::Node& node, const std::string& file, Scenario& sc) {
+  Section g = s.Sub("gyro");
+  g.Number("noise_density_rad_s_sqrthz",
+           sc.sensors.gyro.noise_density_rad_s_sqrthz,
+           0,
+           0.1,
+           "rad/s/sqrt(Hz)");
+  g.Number("bias_rad_s", sc.sensors.gyro.bias_rad_s, 0, 1, "rad/s");
+  g.Number("bias_walk_rad_s2_sqrthz",
+           sc.sensors.gyro.bias_walk_rad_s2_sqrthz,
+           0,
+           0.1,
+           "rad/s^2/sqrt(Hz)");
+  g.Finish();
+  Section acc = s.Sub("accelerometer");
+  acc.Number("noise_density_m_s2_sqrthz",
+             sc.sensors.accelerometer.noise_density_m_s2_sqrthz,
+             0,
+             1,
+             "m/s^2/sqrt(Hz)");
+  acc.Number("bias_m_s2", sc.sensors.accelerometer.bias_m_s2, 0, 10, "m/s^2");
+  acc.Finish();
+  Section mag = s.Sub("magnetometer");
+  mag.Number("noise_density_ut_sqrthz",
+             sc.sensors.magnetometer.noise_density_ut_sqrthz,
+             0,
+             10,
+             "uT/sqrt(Hz)");
+  mag.Number("bias_ut", sc.sensors.magnetometer.bias_ut, 0, 100, "uT");
+  mag.Finish();
+  Section o = s.Sub("orientation");
+  o.Choice("source", sc.sensors.orientation.source, {"injected", "fusion6d", "fusion9d"});
+  o.Number("inclination_deg", sc.sensors.orientation.inclination_deg, 0, 20, "deg");
+  o.Number("correlation_s", sc.sensors.orientation.correlation_s, 0.001, 1000, "s");
+  o.Number("mag_tau_s", sc.sensors.orientation.mag_tau_s, 0.01, 1000, "s");
+  o.Bool("mag_rejection", sc.sensors.orientation.mag_rejection);
+  o.Choice("quat_order", sc.sensors.orientation.quat_order, {"wxyz", "xyzw"});
+  o.Finish();
+  Section a = s.Sub("artifacts");
+  a.Number("spikes_per_s", sc.sensors.artifacts.spikes_per_s, 0, 100, "1/s");
+  a.Number("spike_rad_s", sc.sensors.artifacts.spike_rad_s, 0, 100, "rad/s");
+  a.Number("dropouts_per_s", sc.sensors.artifacts.dropouts_per_s, 0, 10, "1/s");
+  a.Number("dropout_s", sc.sensors.artifacts.dropout_s, 0, 10, "s");
+  a.Number("spike_at_s", sc.sensors.artifacts.spike_at_s, -1, 1e6, "s");
+  a.Number("gaps_per_s", sc.sensors.artifacts.gaps_per_s, 0, 10, "1/s");
+  a.Number("gap_s", sc.sensors.artifacts.gap_s, 0, 600, "s");
+  a.Finish();
+  s.Finish();
+}
+
+// the injected heading errors: a preset, or each sensor's
+void ReadHeadingSection(Section s, const YAML::Node& node, const std::string& file, Scenario& sc) {
+  s.Choice("preset", sc.heading.preset, {"", "paper_worst_case"});
+  Section s1 = s.Sub("s1");
+  Section s2 = s.Sub("s2");
+  const bool given = node && node["heading"] && (node["heading"]["s1"] || node["heading"]["s2"]);
+  if (given && !(node["heading"]["preset"])) sc.heading.preset.clear();
+  if (given && !sc.heading.preset.empty())
+    throw ConfigError(file, "heading.preset", "give either a preset or s1/s2, not both");
+  ReadHeading(std::move(s1), sc.heading.s1);
+  ReadHeading(std::move(s2), sc.heading.s2);
+  s.Finish();
+}
+
+// the room's magnetic field and its disturbances
+void ReadMagnetic(Section s, const YAML::Node& node, const std::string& file, Scenario& sc) {
+  MagneticParams& m = sc.magnetic;
+  s.Number("earth_ut", m.earth_ut, 1, 1000, "uT");
+  s.Number("dip_deg", m.dip_deg, -90, 90, "deg");
+  s.Number("declination_deg", m.declination_deg, -180, 180, "deg");
+  s.Integer("layout_seed", m.layout_seed);
+  s.Number("scale", m.scale, 0, 1000, "");
+  s.Number("shift_z_m", m.shift_z_m, -100, 100, "m");
+  if (const std::optional<YAML::Node> list = s.Raw("disturbances")) {
+    if (!list->IsSequence())
+      throw ConfigError(file,
+                        "magnetic.disturbances",
+                        "expected a list of disturbances ({kind: dipole|steel|random_dipoles, "
+                        "...})",
+                        list->Mark().line + 1);
+    for (size_t i = 0; i < list->size(); ++i) {
+      const YAML::Node item = (*list)[i];
+      const std::string key = "magnetic.disturbances[" + std::to_string(i) + "]";
+      if (!item.IsMap())
+        throw ConfigError(file, key, "expected a map of keys", item.Mark().line + 1);
+      m.disturbances.emplace_back();
+      // the kind decides the type of moment_am2: read it first
+      if (item["kind"] && item["kind"].IsScalar())
+        m.disturbances.back().kind = item["kind"].as<std::string>();
+      ReadDisturbance(Section(item, file, key), m.disturbances.back(), item);
+    }
+  }
+  s.Finish();
+}
+
+// the optical reference: noise and occlusions
+void ReadReference(Section s, const YAML::Node& node, const std::string& file, Scenario& sc) {
+  s.Bool("enabled", sc.reference.enabled);
+  s.Number("noise_deg", sc.reference.noise_deg, 0, 30, "deg");
+  s.Number("occlusions_per_s", sc.reference.occlusions_per_s, 0, 10, "1/s");
+  s.Number("occlusion_s", sc.reference.occlusion_s, 0.001, 60, "s");
+  s.Number("occluded_start_s", sc.reference.occluded_start_s, 0, 3600, "s");
+  s.Finish();
+}
+
+// the estimator's options for the trial
+void ReadEstimator(Section s, const YAML::Node& node, const std::string& file, Scenario& sc) {
+  s.Choice("solver", sc.estimator.solver, {"gn", "ceres"});
+  s.Number("window_s", sc.estimator.window_s, 0.1, 600, "s");
+  s.Number("step_s", sc.estimator.step_s, 0.01, 600, "s");
+  s.Choice(
+      "heading_model", sc.estimator.heading_model, {"linear", "pwl", "spline", "smoother", "auto"});
+  s.Choice("gyro_heading", sc.estimator.gyro_heading, {"off", "on", "auto"});
+  s.OffAutoOrNumber("gyro_lowpass", sc.estimator.gyro_lowpass, 1000, "Hz");
+  s.Choice("joint", sc.estimator.joint, {"elbow", "hinge", "auto"});
+  s.Choice("loss", sc.estimator.loss, {"none", "huber", "cauchy"});
+  s.Number("loss_scale_rad_s", sc.estimator.loss_scale_rad_s, 1e-6, 100, "rad/s");
+  s.Bool("online", sc.estimator.online);
+  s.Bool("despike", sc.estimator.despike);
+  s.Choice("fusion", sc.estimator.fusion, {"file", "6d", "9d"});
+  s.Finish();
+  if (sc.estimator.step_s > sc.estimator.window_s)
+    throw ConfigError(file, "estimator.step_s", "must not exceed estimator.window_s");
+}
+
 Scenario ParseScenario(const YAML::Node& node, const std::string& file) {
   Scenario sc = DefaultScenario();
   Section top(node, file, "");
   top.String("name", sc.name);
   top.Integer("seed", sc.seed);
-  {
-    Section s = top.Sub("seeds");
-    for (auto [key, field] : {std::pair{"motion", &sc.seeds.motion},
-                              {"mounting", &sc.seeds.mounting},
-                              {"noise", &sc.seeds.noise},
-                              {"disturbance", &sc.seeds.disturbance}}) {
-      uint64_t v = 0;
-      bool given = node && node["seeds"] && node["seeds"][key];
-      s.Integer(key, v);
-      if (given) *field = static_cast<int64_t>(v);
-    }
-    s.Finish();
-  }
-  {
-    Section s = top.Sub("model");
-    s.ExistingFile("file", sc.model.file);
-    s.Number("carrying_angle_deg", sc.model.carrying_angle_deg, -30, 30, "deg");
-    s.Number("upper_arm_length_m", sc.model.upper_arm_length_m, 0.15, 0.5, "m");
-    s.Number("forearm_length_m", sc.model.forearm_length_m, 0.12, 0.45, "m");
-    s.Finish();
-  }
-  {
-    Section s = top.Sub("mounting");
-    s.Choice("mode", sc.mounting.mode, {"random", "fixed"});
-    ReadMount(s.Sub("s1"), sc.mounting.s1);
-    ReadMount(s.Sub("s2"), sc.mounting.s2);
-    s.Finish();
-  }
-  {
-    Section s = top.Sub("motion");
-    s.Choice("kind",
-             sc.motion.kind,
-             {"pick_and_place",
-              "drinking",
-              "random",
-              "fe_only",
-              "ps_only",
-              "shoulder_only",
-              "fe_shoulder",
-              "replay"});
-    s.Choice("speed", sc.motion.speed, {"slow", "medium", "fast"});
-    s.Number("duration_s", sc.motion.duration_s, 0.0, 3600, "s");
-    s.Number("rate_hz", sc.motion.rate_hz, 10, 2000, "Hz");
-    s.Number("amplitude_deg", sc.motion.amplitude_deg, 0.0, 90, "deg");
-    s.Number("bandwidth_hz", sc.motion.bandwidth_hz, 0.05, 10, "Hz");
-    s.Number("variability_deg", sc.motion.variability_deg, 0.0, 30, "deg");
-    s.ExistingFile("file", sc.motion.file);
-    s.Finish();
-    if (sc.motion.kind == "replay" && sc.motion.file.empty())
-      throw ConfigError(file, "motion.file", "motion kind 'replay' needs a joint-angle CSV file");
-    if (sc.motion.duration_s > 0 && sc.motion.duration_s * sc.motion.rate_hz < 10)
-      throw ConfigError(file, "motion.duration_s", "fewer than 10 samples at motion.rate_hz");
-  }
-  {
-    Section s = top.Sub("sensors");
-    Section g = s.Sub("gyro");
-    g.Number("noise_density_rad_s_sqrthz",
-             sc.sensors.gyro.noise_density_rad_s_sqrthz,
-             0,
-             0.1,
-             "rad/s/sqrt(Hz)");
-    g.Number("bias_rad_s", sc.sensors.gyro.bias_rad_s, 0, 1, "rad/s");
-    g.Number("bias_walk_rad_s2_sqrthz",
-             sc.sensors.gyro.bias_walk_rad_s2_sqrthz,
-             0,
-             0.1,
-             "rad/s^2/sqrt(Hz)");
-    g.Finish();
-    Section acc = s.Sub("accelerometer");
-    acc.Number("noise_density_m_s2_sqrthz",
-               sc.sensors.accelerometer.noise_density_m_s2_sqrthz,
-               0,
-               1,
-               "m/s^2/sqrt(Hz)");
-    acc.Number("bias_m_s2", sc.sensors.accelerometer.bias_m_s2, 0, 10, "m/s^2");
-    acc.Finish();
-    Section mag = s.Sub("magnetometer");
-    mag.Number("noise_density_ut_sqrthz",
-               sc.sensors.magnetometer.noise_density_ut_sqrthz,
-               0,
-               10,
-               "uT/sqrt(Hz)");
-    mag.Number("bias_ut", sc.sensors.magnetometer.bias_ut, 0, 100, "uT");
-    mag.Finish();
-    Section o = s.Sub("orientation");
-    o.Choice("source", sc.sensors.orientation.source, {"injected", "fusion6d", "fusion9d"});
-    o.Number("inclination_deg", sc.sensors.orientation.inclination_deg, 0, 20, "deg");
-    o.Number("correlation_s", sc.sensors.orientation.correlation_s, 0.001, 1000, "s");
-    o.Number("mag_tau_s", sc.sensors.orientation.mag_tau_s, 0.01, 1000, "s");
-    o.Bool("mag_rejection", sc.sensors.orientation.mag_rejection);
-    o.Choice("quat_order", sc.sensors.orientation.quat_order, {"wxyz", "xyzw"});
-    o.Finish();
-    Section a = s.Sub("artifacts");
-    a.Number("spikes_per_s", sc.sensors.artifacts.spikes_per_s, 0, 100, "1/s");
-    a.Number("spike_rad_s", sc.sensors.artifacts.spike_rad_s, 0, 100, "rad/s");
-    a.Number("dropouts_per_s", sc.sensors.artifacts.dropouts_per_s, 0, 10, "1/s");
-    a.Number("dropout_s", sc.sensors.artifacts.dropout_s, 0, 10, "s");
-    a.Number("spike_at_s", sc.sensors.artifacts.spike_at_s, -1, 1e6, "s");
-    a.Number("gaps_per_s", sc.sensors.artifacts.gaps_per_s, 0, 10, "1/s");
-    a.Number("gap_s", sc.sensors.artifacts.gap_s, 0, 600, "s");
-    a.Finish();
-    s.Finish();
-  }
-  {
-    Section s = top.Sub("heading");
-    s.Choice("preset", sc.heading.preset, {"", "paper_worst_case"});
-    Section s1 = s.Sub("s1");
-    Section s2 = s.Sub("s2");
-    const bool given = node && node["heading"] && (node["heading"]["s1"] || node["heading"]["s2"]);
-    if (given && !(node["heading"]["preset"])) sc.heading.preset.clear();
-    if (given && !sc.heading.preset.empty())
-      throw ConfigError(file, "heading.preset", "give either a preset or s1/s2, not both");
-    ReadHeading(std::move(s1), sc.heading.s1);
-    ReadHeading(std::move(s2), sc.heading.s2);
-    s.Finish();
-  }
-  {
-    Section s = top.Sub("magnetic");
-    MagneticParams& m = sc.magnetic;
-    s.Number("earth_ut", m.earth_ut, 1, 1000, "uT");
-    s.Number("dip_deg", m.dip_deg, -90, 90, "deg");
-    s.Number("declination_deg", m.declination_deg, -180, 180, "deg");
-    s.Integer("layout_seed", m.layout_seed);
-    s.Number("scale", m.scale, 0, 1000, "");
-    s.Number("shift_z_m", m.shift_z_m, -100, 100, "m");
-    if (const std::optional<YAML::Node> list = s.Raw("disturbances")) {
-      if (!list->IsSequence())
-        throw ConfigError(file,
-                          "magnetic.disturbances",
-                          "expected a list of disturbances ({kind: dipole|steel|random_dipoles, "
-                          "...})",
-                          list->Mark().line + 1);
-      for (size_t i = 0; i < list->size(); ++i) {
-        const YAML::Node item = (*list)[i];
-        const std::string key = "magnetic.disturbances[" + std::to_string(i) + "]";
-        if (!item.IsMap())
-          throw ConfigError(file, key, "expected a map of keys", item.Mark().line + 1);
-        m.disturbances.emplace_back();
-        // the kind decides the type of moment_am2: read it first
-        if (item["kind"] && item["kind"].IsScalar())
-          m.disturbances.back().kind = item["kind"].as<std::string>();
-        ReadDisturbance(Section(item, file, key), m.disturbances.back(), item);
-      }
-    }
-    s.Finish();
-  }
-  {
-    Section s = top.Sub("reference");
-    s.Bool("enabled", sc.reference.enabled);
-    s.Number("noise_deg", sc.reference.noise_deg, 0, 30, "deg");
-    s.Number("occlusions_per_s", sc.reference.occlusions_per_s, 0, 10, "1/s");
-    s.Number("occlusion_s", sc.reference.occlusion_s, 0.001, 60, "s");
-    s.Number("occluded_start_s", sc.reference.occluded_start_s, 0, 3600, "s");
-    s.Finish();
-  }
-  {
-    Section s = top.Sub("estimator");
-    s.Choice("solver", sc.estimator.solver, {"gn", "ceres"});
-    s.Number("window_s", sc.estimator.window_s, 0.1, 600, "s");
-    s.Number("step_s", sc.estimator.step_s, 0.01, 600, "s");
-    s.Choice("heading_model",
-             sc.estimator.heading_model,
-             {"linear", "pwl", "spline", "smoother", "auto"});
-    s.Choice("gyro_heading", sc.estimator.gyro_heading, {"off", "on", "auto"});
-    s.OffAutoOrNumber("gyro_lowpass", sc.estimator.gyro_lowpass, 1000, "Hz");
-    s.Choice("joint", sc.estimator.joint, {"elbow", "hinge", "auto"});
-    s.Choice("loss", sc.estimator.loss, {"none", "huber", "cauchy"});
-    s.Number("loss_scale_rad_s", sc.estimator.loss_scale_rad_s, 1e-6, 100, "rad/s");
-    s.Bool("online", sc.estimator.online);
-    s.Bool("despike", sc.estimator.despike);
-    s.Choice("fusion", sc.estimator.fusion, {"file", "6d", "9d"});
-    s.Finish();
-    if (sc.estimator.step_s > sc.estimator.window_s)
-      throw ConfigError(file, "estimator.step_s", "must not exceed estimator.window_s");
-  }
+  ReadSeeds(top.Sub("seeds"), node, file, sc);
+  ReadModel(top.Sub("model"), node, file, sc);
+  ReadMounting(top.Sub("mounting"), node, file, sc);
+  ReadMotion(top.Sub("motion"), node, file, sc);
+  ReadSensors(top.Sub("sensors"), node, file, sc);
+  ReadHeadingSection(top.Sub("heading"), node, file, sc);
+  ReadMagnetic(top.Sub("magnetic"), node, file, sc);
+  ReadReference(top.Sub("reference"), node, file, sc);
+  ReadEstimator(top.Sub("estimator"), node, file, sc);
   top.Finish();
   return sc;
 }
