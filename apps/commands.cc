@@ -169,11 +169,8 @@ int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
     fusion::FuseOrientations(fused, source, o.recording, params.fusion);
     offline = Calibrate(fused, params.calibration);
   }
-  OnlineParams op;
-  op.calibration = params.calibration;
-  op.gyro_heading = params.gyro_heading != GyroHeading::kOff;
+  OnlineParams op = OnlineParamsFrom(params);
   op.orientation_source = source;
-  op.fusion = params.fusion;
   op.sample_time_s = 1.0 / rec.rate_hz();
   const OnlineRun run = RunOnline(rec, op, offline.j1_S1, offline.j2_S2);
   const OnlineEstimate& last = run.estimates.back();
@@ -191,6 +188,11 @@ int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
                           "deg, option --max-axis-spread",
                           last.axis_spread.max_deg(),
                           op.calibration.max_axis_spread_deg)
+        : last.angle_uncertainty.max_deg() > op.max_angle_uncertainty_deg
+            ? fmt::format("; the angles' stated uncertainty on the last window is {:.1f} deg, "
+                          "limit {:.1f} deg",
+                          last.angle_uncertainty.max_deg(),
+                          op.max_angle_uncertainty_deg)
             : "");
     return 3;
   }
@@ -211,6 +213,13 @@ int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
              last.axis_spread.time_deg,
              last.axis_spread.fe_deg,
              last.axis_spread.ps_deg);
+  fmt::print(
+      "angles        uncertainty FE {:.2f} deg, PS {:.2f} deg on the last window (its axes' "
+      "jackknife {:.2f} / {:.2f} deg, with the orientations' error the carrying angle shows)\n",
+      last.angle_uncertainty.fe_deg,
+      last.angle_uncertainty.ps_deg,
+      last.angle_uncertainty.fe_se_deg,
+      last.angle_uncertainty.ps_se_deg);
   fmt::print("converged     {} (axes within 2 deg of the offline solution from then on)\n",
              std::isnan(run.convergence_s) ? std::string("never")
                                            : fmt::format("after {:.2f} s", run.convergence_s));

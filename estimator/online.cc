@@ -26,8 +26,21 @@ void OnlineParams::Validate() const {
       throw std::invalid_argument("online.lowpass_grid_hz: cut-offs must be positive and finite");
   if (!(lowpass_try_above_spread_deg >= 0))
     throw std::invalid_argument("online.lowpass_try_above_spread_deg must be >= 0");
+  if (!(max_angle_uncertainty_deg > 0))
+    throw std::invalid_argument("online.max_angle_uncertainty_deg must be positive");
   calibration.Validate();  // (else only at the first refit, mid-stream)
   fusion.Validate();
+}
+
+OnlineParams OnlineParamsFrom(const PipelineParams& offline) {
+  OnlineParams p;
+  p.calibration = offline.calibration;
+  p.gyro_heading = offline.gyro_heading != GyroHeading::kOff;
+  p.fusion = offline.fusion;
+  p.max_angle_uncertainty_deg = offline.max_angle_uncertainty_deg;
+  p.gyro_lowpass = offline.gyro_lowpass != GyroLowpass::kOff;
+  if (offline.gyro_lowpass == GyroLowpass::kFixed) p.lowpass_grid_hz = {offline.gyro_lowpass_hz};
+  return p;
 }
 
 OnlineCalibrator::OnlineCalibrator(const OnlineParams& params) : params_(params) {
@@ -156,6 +169,7 @@ OnlineEstimate OnlineCalibrator::Push(const OnlineSample& raw) {
   est.sensors_exchanged = st.sensors_exchanged;
   est.reference_mistake = !st.reference_reason.empty();
   est.axis_spread = st.axis_spread;
+  est.angle_uncertainty = st.angle_uncertainty;
   est.lowpass_hz = st.lowpass_hz;
   if (!st.have_fit) return est;
   est.j1_S1 = st.j1;
@@ -259,12 +273,15 @@ LocalSolution OnlineCalibrator::SolveFromGlobalStarts(const ConstraintData& data
   return best;
 }
 
-// The offline verdict on a window's fit, its axis spread included: clusters by time, FE and PS
-// angle (the neutral-pose angles of eqs. (11), (12): a zero point only shifts the clusters'
-// bounds); the spread is computed for the fits that pass the other checks.
+// The offline verdict on a window's fit, its axis spread and its angles' stated uncertainty
+// included: clusters by time, FE and PS angle (the neutral-pose angles of eqs. (11), (12): a zero
+// point only shifts the clusters' bounds, and the folds' angles are compared with their mean
+// offsets taken out); the spread and the uncertainty are computed for the fits that pass the
+// other checks.
 CalibrationResult OnlineCalibrator::WindowVerdict(const ConstraintData& data,
                                                   const LocalSolution& sol,
-                                                  AxisSpread* spread) const {
+                                                  AxisSpread* spread,
+                                                  AngleUncertainty* uncertainty) const {
   const State& st = state_;
   const CalibrationParams& o = params_.calibration;
   const size_t cap = samples_.size();
@@ -276,21 +293,39 @@ CalibrationResult OnlineCalibrator::WindowVerdict(const ConstraintData& data,
   c.converged = true;
   Diagnose(data, o, &c);
   *spread = AxisSpread{};
+  *uncertainty = AngleUncertainty{};
   if (!c.identifiable) return c;
   const size_t n = st.count;
-  std::vector<double> delta(n), fe(n), ps(n);
+  std::vector<double> delta(n), fe(n), ps(n), carrying(n);
   const SegmentAlignment align = SegmentAlignment::FromAxes(c.j1_S1, c.j2_S2);
   for (size_t k = 0; k < n; ++k) {
     const size_t i = (st.head + k) % cap;
     delta[k] = c.a_rad_s * data.t_rel_s[k] + c.b_rad;
     const EulerZXY e = align.Angles(samples_[i].q_E1S1, samples_[i].q_E2S2, delta[k]);
     fe[k] = e.alpha_rad * kRadToDeg;
+    carrying[k] = e.beta_rad * kRadToDeg;
     ps[k] = e.gamma_rad * kRadToDeg;
   }
-  *spread = AxisSpreadOf(data, c.j1_S1, c.j2_S2, delta, fe, ps);
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> folds;
+  *spread = AxisSpreadOf(data, c.j1_S1, c.j2_S2, delta, fe, ps, 10, &folds);
+  std::vector<std::vector<double>> fe_folds(folds.size(), std::vector<double>(n)),
+      ps_folds(folds.size(), std::vector<double>(n));
+  for (size_t f = 0; f < folds.size(); ++f) {
+    const SegmentAlignment fold = SegmentAlignment::FromAxes(folds[f].first, folds[f].second);
+    for (size_t k = 0; k < n; ++k) {
+      const size_t i = (st.head + k) % cap;
+      const EulerZXY e = fold.Angles(samples_[i].q_E1S1, samples_[i].q_E2S2, delta[k]);
+      fe_folds[f][k] = e.alpha_rad * kRadToDeg;
+      ps_folds[f][k] = e.gamma_rad * kRadToDeg;
+    }
+  }
+  *uncertainty = AngleUncertaintyOf(fe, ps, carrying, fe_folds, ps_folds);
   if (spread->max_deg() > o.max_axis_spread_deg) {
     c.identifiable = false;
     c.refusal = Refusal::kAxisSpread;
+  } else if (uncertainty->max_deg() > params_.max_angle_uncertainty_deg) {
+    c.identifiable = false;
+    c.refusal = Refusal::kAnglesUncertain;
   }
   return c;
 }
@@ -323,12 +358,14 @@ void OnlineCalibrator::FitLowPassed(LocalSolution* best, CalibrationResult* r) {
     const LocalSolution sol = SolveFromGlobalStarts(lp, none);
     if (!std::isfinite(sol.cost)) continue;
     AxisSpread spread;
-    const CalibrationResult c = WindowVerdict(lp, sol, &spread);
+    AngleUncertainty uncertainty;
+    const CalibrationResult c = WindowVerdict(lp, sol, &spread, &uncertainty);
     if (c.identifiable && spread.max_deg() < best_spread) {
       best_spread = spread.max_deg();
       *best = sol;
       *r = c;
       st.axis_spread = spread;
+      st.angle_uncertainty = uncertainty;
       st.lowpass_hz = hz;
     }
   }
@@ -387,7 +424,7 @@ void OnlineCalibrator::Refit() {
       !warm || st.updates % params_.restart_every == 0 || warm_rms > 3 * st.fit_rms;
   if (restart) best = SolveFromGlobalStarts(window_, best);
   if (!std::isfinite(best.cost)) return;
-  CalibrationResult r = WindowVerdict(window_, best, &st.axis_spread);
+  CalibrationResult r = WindowVerdict(window_, best, &st.axis_spread, &st.angle_uncertainty);
   st.lowpass_hz = 0;
   // where the window's answer is refused for a reason a sensor moving on its segment causes (or
   // its spread is above lowpass_try_above_spread_deg): the low-passed fits

@@ -31,6 +31,7 @@
 #include "estimator/calibration.h"
 #include "estimator/joint_angles.h"
 #include "estimator/joint_constraint.h"
+#include "estimator/pipeline.h"
 #include "fusion/orientation_filter.h"
 #include "fusion/recording_fusion.h"
 
@@ -65,9 +66,20 @@ struct OnlineParams {
   bool gyro_lowpass = true;
   std::vector<double> lowpass_grid_hz = {8.0, 5.66, 4.0, 2.83, 2.0};              // [Hz]
   double lowpass_try_above_spread_deg = std::numeric_limits<double>::infinity();  // [deg]
+  // a window's answer is refused where its angles' stated uncertainty (FE or PS,
+  // OnlineEstimate::angle_uncertainty) is above this [deg], as offline
+  // (PipelineParams::max_angle_uncertainty_deg)
+  double max_angle_uncertainty_deg = 20.0;
 
   void Validate() const;  // throws std::invalid_argument naming the field
 };
+
+// The offline options' online counterparts: the calibration's options and limits, the gyro
+// heading (auto and on: on), the fusion filter's options, the angles' uncertainty limit and the
+// gyro low-pass (off: off; auto: a refused window tries the grid; a cut-off: a refused window
+// tries that one). The orientation source and the filters' sample time are the recording's, left
+// to the caller.
+OnlineParams OnlineParamsFrom(const PipelineParams& offline);
 
 struct OnlineSample {
   double t_s = 0;
@@ -92,6 +104,9 @@ struct OnlineEstimate {
   // calibrator's reference_reason()
   bool reference_mistake = false;
   AxisSpread axis_spread;  // of the last fit on its window (AxisSpreadOf)
+  // the angles' stated uncertainty on the last fit's window (AngleUncertaintyOf, as offline:
+  // the angles' jackknife over the window's folds with the carrying angle's std there) [deg]
+  AngleUncertainty angle_uncertainty;
   Eigen::Vector3d j1_S1 = Eigen::Vector3d::Zero(), j2_S2 = Eigen::Vector3d::Zero();
   double delta_rad = 0;         // of the orientations as given (the gyro heading included)
   double gyro_heading_rad = 0;  // eps1 - eps2 taken out (OnlineParams::gyro_heading)
@@ -127,7 +142,8 @@ class OnlineCalibrator {
   LocalSolution SolveFromGlobalStarts(const ConstraintData& data, LocalSolution best) const;
   CalibrationResult WindowVerdict(const ConstraintData& data,
                                   const LocalSolution& sol,
-                                  AxisSpread* spread) const;
+                                  AxisSpread* spread,
+                                  AngleUncertainty* uncertainty) const;
   void FitLowPassed(LocalSolution* best, CalibrationResult* r);
   void ChooseSigns(const CalibrationResult& r, bool first);
   // signs and zero point from the window's reference angles; false when it has none
@@ -152,6 +168,7 @@ class OnlineCalibrator {
     double lowpass_hz = 0;  // the fit's (warm starts only from a fit on the gyros as recorded)
     bool identifiable = false;
     AxisSpread axis_spread;
+    AngleUncertainty angle_uncertainty;
     Eigen::Vector3d j1 = Eigen::Vector3d::Zero(), j2 = Eigen::Vector3d::Zero();
     // segment-to-sensor orientations of the angles (eqs. 11, 12, or 14, 15 with a reference)
     SegmentAlignment align;  // eqs. (11), (12), or zeroed from reference angles

@@ -195,6 +195,9 @@ py::dict EstimateToDict(const OnlineEstimate& e, const std::string& reference_re
   d["reference_reason"] =
       e.reference_mistake ? RenderOptions(reference_reason, Frontend::kPython) : std::string();
   d["axis_spread_deg"] = e.axis_spread.max_deg();  // of the last refit's window
+  // the angles' stated uncertainty on the last refit's window [deg]
+  d["fe_uncertainty_deg"] = e.angle_uncertainty.fe_deg;
+  d["ps_uncertainty_deg"] = e.angle_uncertainty.ps_deg;
   d["updated"] = e.updated;
   d["j1"] = Rows(std::vector<Eigen::Vector3d>{e.j1_S1}).attr("reshape")(3);
   d["j2"] = Rows(std::vector<Eigen::Vector3d>{e.j2_S2}).attr("reshape")(3);
@@ -215,15 +218,12 @@ class PyOnline {
            double sample_time_s,
            double max_rate_hz,
            const CalibrateSettings& settings) {
-    OnlineParams p;
+    OnlineParams p = OnlineParamsFrom(PipelineParamsFrom(settings));  // as offline
     p.window_s = window_s;
     p.update_s = update_s;
     p.max_rate_hz = max_rate_hz;
     p.orientation_source = source_ = fusion::SourceFromName(fusion_source);
     p.sample_time_s = sample_time_s;
-    const PipelineParams offline = PipelineParamsFrom(settings);  // as offline
-    p.calibration = offline.calibration;
-    p.gyro_heading = offline.gyro_heading != GyroHeading::kOff;
     cal_.emplace(p);
   }
   py::dict Push(double t,

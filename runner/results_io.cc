@@ -202,6 +202,8 @@ std::string OnlineRunToJson(const OnlineRun& run, const OnlineParams& params) {
   j["identifiable"] = last.identifiable;
   j["sensors_exchanged"] = last.sensors_exchanged;
   j["axis_spread_deg"] = AxisSpreadToJson(last.axis_spread);
+  j["angle_uncertainty_deg"] = {{"fe", JsonNumber(last.angle_uncertainty.fe_deg)},
+                                {"ps", JsonNumber(last.angle_uncertainty.ps_deg)}};
   j["window_s"] = params.window_s;
   j["update_s"] = params.update_s;
   j["updates"] = run.updates;
@@ -212,12 +214,14 @@ std::string OnlineRunToJson(const OnlineRun& run, const OnlineParams& params) {
 }
 
 std::string OnlineEstimatesToCsv(const OnlineRun& run, const Recording& rec) {
-  CsvWriter csv("t,fe_deg,carrying_deg,ps_deg,delta_deg,j1_x,j1_y,j1_z,j2_x,j2_y,j2_z,ready\n");
+  CsvWriter csv(
+      "t,fe_deg,carrying_deg,ps_deg,delta_deg,j1_x,j1_y,j1_z,j2_x,j2_y,j2_z,ready,"
+      "fe_uncertainty_deg,ps_uncertainty_deg\n");
   for (size_t k = 0; k < rec.size() && k < run.estimates.size(); ++k) {
     const OnlineEstimate& e = run.estimates[k];
     csv.Put(rec.t_s[k], ',');
     if (!e.ready) {  // no estimate yet: empty fields, as a recording's missing values
-      csv.Text(",,,,,,,,,,0\n");
+      csv.Text(",,,,,,,,,,0,,\n");
       continue;
     }
     csv.Put(e.fe_deg, ',');
@@ -226,7 +230,9 @@ std::string OnlineEstimatesToCsv(const OnlineRun& run, const Recording& rec) {
     csv.Put(Wrap180(e.delta_rad * kRadToDeg), ',');
     for (const Eigen::Vector3d& axis : {e.j1_S1, e.j2_S2})
       for (int i = 0; i < 3; ++i) csv.Put(axis[i], ',');
-    csv.Put(e.ready ? 1 : 0, '\n');
+    csv.Put(e.ready ? 1 : 0, ',');
+    csv.Put(e.angle_uncertainty.fe_deg, ',');
+    csv.Put(e.angle_uncertainty.ps_deg, '\n');
   }
   return csv.Take();
 }

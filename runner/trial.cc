@@ -31,9 +31,7 @@ TrialOutput RunTrial(const Scenario& sc) {
   out.result = RunPipeline(out.simulation.recording, out.params);
   out.metrics = ComputeMetrics(out.simulation.truth, out.result);
   if (sc.estimator.online && out.result.calibration.usable()) {
-    OnlineParams op;
-    op.calibration = out.params.calibration;
-    op.gyro_heading = out.params.gyro_heading != GyroHeading::kOff;
+    const OnlineParams op = OnlineParamsFrom(out.params);
     const OnlineRun run = RunOnline(
         out.simulation.recording, op, out.result.calibration.j1_S1, out.result.calibration.j2_S2);
     out.metrics.online_convergence_s = run.convergence_s;

@@ -431,5 +431,64 @@ TEST(OnlineTest, WobblingSensorsAreAnsweredLowPassed) {
   }
 }
 
+// The online answer states its angles' uncertainty per window as offline does (the jackknife
+// over the window's folds with the carrying angle's std): larger where the sensors wobble, of the
+// size of the true error, and windows stated beyond the limit are refused.
+TEST(OnlineTest, WindowsStateTheirAnglesUncertainty) {
+  struct Stated {
+    double stated_fe = 0, stated_ps = 0, error_fe = 0, error_ps = 0;
+    size_t ready = 0;
+  };
+  auto run = [](const Scenario& sc, const OnlineParams& p) {
+    const Simulation sim = Simulate(sc);
+    const Truth& t = sim.truth;
+    const OnlineRun r = RunOnline(sim.recording, p, t.j1_S1, t.j2_S2);
+    std::vector<double> ufe, ups, fe, ps;
+    const size_t n = sim.recording.size();
+    Stated s;
+    for (size_t k = n / 2; k < n; ++k) {
+      const OnlineEstimate& e = r.estimates[k];
+      if (!e.ready) continue;
+      EXPECT_TRUE(std::isfinite(e.angle_uncertainty.fe_deg) && e.angle_uncertainty.fe_deg > 0);
+      EXPECT_LE(e.angle_uncertainty.max_deg(), p.max_angle_uncertainty_deg);
+      ufe.push_back(e.angle_uncertainty.fe_deg);
+      ups.push_back(e.angle_uncertainty.ps_deg);
+      fe.push_back(Wrap180(e.fe_deg - t.fe_deg[k]));
+      ps.push_back(Wrap180(e.ps_deg - t.ps_deg[k]));
+    }
+    s.ready = fe.size();
+    if (s.ready == 0) return s;
+    s.stated_fe = Median(ufe);
+    s.stated_ps = Median(ups);
+    s.error_fe = Summarize(fe).std;
+    s.error_ps = Summarize(ps).std;
+    return s;
+  };
+  for (uint64_t seed = 2; seed <= 4; ++seed) {
+    Scenario rigid = WobblingMounts(seed);
+    for (SensorMount* m : {&rigid.mounting.s1, &rigid.mounting.s2}) m->loose_deg = 0;
+    const Stated r = run(rigid, OnlineParams{});
+    const Stated w = run(WobblingMounts(seed), OnlineParams{});
+    ASSERT_GT(r.ready, 0u) << seed;
+    ASSERT_GT(w.ready, 0u) << seed;
+    // measured: the stated uncertainty is 1.4 to 2.9 times below the true error's std over the
+    // second half (whose neutral-pose offset also moves from window to window), rigid and
+    // wobbling alike (as offline: README's results); a wobbling mount's is 10 to 18 times
+    // a rigid one's
+    for (const Stated& x : {r, w}) {
+      EXPECT_GT(x.error_fe, x.stated_fe) << seed;
+      EXPECT_LT(x.error_fe, 4 * x.stated_fe) << seed;
+      EXPECT_GT(x.error_ps, x.stated_ps) << seed;
+      EXPECT_LT(x.error_ps, 4 * x.stated_ps) << seed;
+    }
+    EXPECT_GT(w.stated_fe, 5 * r.stated_fe) << seed;
+    EXPECT_GT(w.stated_ps, 5 * r.stated_ps) << seed;
+    // a limit below what the windows state: none is answered
+    OnlineParams strict;
+    strict.max_angle_uncertainty_deg = 1.0;
+    EXPECT_EQ(run(WobblingMounts(seed), strict).ready, 0u) << seed;
+  }
+}
+
 }  // namespace
 }  // namespace elbowcal

@@ -177,6 +177,8 @@ def test_online_calibrator_converges_and_resets():
     assert est["ready"]
     assert axis_error_deg(est["j1"], truth["j1"]) < 2.0
     assert 0 < est["axis_spread_deg"] < 1.0  # the window's jackknife spread, rigid mounts
+    # the angles' stated uncertainty on the window, as offline's: a fraction of a degree here
+    assert 0 < est["fe_uncertainty_deg"] < 2.0 and 0 < est["ps_uncertainty_deg"] < 2.0
     assert est["sensors_exchanged"] is False
     # the default scenario's 80 deg drift is injected into the orientations only: the gyro
     # heading takes it out (to within the gyros' bias drift), and delta_deg is the whole offset
