@@ -180,3 +180,17 @@ gates:
     seeds: [2, 3, 4]
     max: {axis1_err_deg: 8.7, axis2_err_deg: 4.5, fe_std_deg: 3.4, ps_std_deg: 4.8}
     min: {identifiable: 1}
+  # soft pads under both sensors (../soft_pad.yaml: the real chain's foam pads fitted, resonant at
+  # 11 Hz). The gyros as recorded give the degenerate answer (refused, as the real foam pads are);
+  # the default low-passes them and answers (measured seeds 1-3: axes 2.5-6.4 / 2.6-3.3 deg off,
+  # FE / PS RMS 2.0-2.4 / 1.1-4.0 deg)
+  - name: soft_pad_gyros_as_recorded_refused
+    scenario: soft_pad.yaml
+    set: {estimator: {gyro_lowpass: "off"}}
+    seeds: [1, 2, 3]
+    max: {identifiable: 0}
+  - name: soft_pad_lowpassed
+    scenario: soft_pad.yaml
+    seeds: [1, 2, 3]
+    max: {axis1_err_deg: 8.4, axis2_err_deg: 4.4, fe_rms_deg: 3.1, ps_rms_deg: 5.3}
+    min: {identifiable: 1}

@@ -218,6 +218,13 @@ void ReadMount(Section s, SensorMount& m) {
   s.Number("soft_tissue_deg", m.soft_tissue_deg, 0.0, 30, "deg");
   s.Number("loose_deg", m.loose_deg, 0.0, 30, "deg");
   s.Number("loose_bandwidth_hz", m.loose_bandwidth_hz, 0.1, 20, "Hz");
+  Section pad = s.Sub("pad");
+  pad.Number("natural_hz", m.pad.natural_hz, 0.0, 200, "Hz");
+  pad.Number("damping_ratio", m.pad.damping_ratio, 0.01, 2, "");
+  pad.Vector3("inertial", m.pad.inertial, -10, 10, "");
+  pad.Vector3("tilt_per_m_s2", m.pad.tilt_per_m_s2, -1000, 1000, "rad/s^2 per m/s^2");
+  pad.Number("drive_rad_s2_sqrthz", m.pad.drive_rad_s2_sqrthz, 0, 1000, "rad/s^2/sqrt(Hz)");
+  pad.Finish();
   s.Finish();
 }
 
@@ -516,12 +523,22 @@ std::vector<std::string> ScenarioKeys() {
           "mounting.s1.soft_tissue_deg",
           "mounting.s1.loose_deg",
           "mounting.s1.loose_bandwidth_hz",
+          "mounting.s1.pad.natural_hz",
+          "mounting.s1.pad.damping_ratio",
+          "mounting.s1.pad.inertial",
+          "mounting.s1.pad.tilt_per_m_s2",
+          "mounting.s1.pad.drive_rad_s2_sqrthz",
           "mounting.s2.distance_from_distal_m",
           "mounting.s2.radial_offset_m",
           "mounting.s2.quat",
           "mounting.s2.soft_tissue_deg",
           "mounting.s2.loose_deg",
           "mounting.s2.loose_bandwidth_hz",
+          "mounting.s2.pad.natural_hz",
+          "mounting.s2.pad.damping_ratio",
+          "mounting.s2.pad.inertial",
+          "mounting.s2.pad.tilt_per_m_s2",
+          "mounting.s2.pad.drive_rad_s2_sqrthz",
           "motion.kind",
           "motion.speed",
           "motion.duration_s",

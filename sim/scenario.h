@@ -24,6 +24,29 @@ struct ModelParams {
   double forearm_length_m = 0.26;    // elbow to wrist [m]
 };
 
+// A sensor on a soft pad (foam, skin): a lightly damped rotation theta of the sensor on its
+// segment, driven by the segment's motion, per axis of the sensor's coordinates:
+//   theta'' + 2 zeta w_n theta' + w_n^2 theta = -inertial alpha_S + tilt_per_m_s2 (z_S x f_S) + n
+// (the products per component; n a white drive)
+// with alpha_S the segment's angular acceleration and f_S the specific force at the site (its
+// mean over the trial taken out: the pad's mean tilt is part of the mounting), z_S the pad's
+// normal. The sensor lags the segment's turns (inertial) and its centre of mass above the pad
+// tips it under the site's acceleration (tilt_per_m_s2, the height over the squared radius of
+// gyration, about x and y). Fitted to the real foam pads of the shared chain recordings
+// (docs/scenarios.md): a resonance at 10 to 12 Hz, damping ratio 0.05 to 0.1.
+struct PadParams {
+  double natural_hz = 0;  // the resonance; 0: no pad [Hz]
+  double damping_ratio = 0.1;
+  // the share of the segment's angular acceleration the sensor lags, about x, y, z
+  std::array<double, 3> inertial = {1, 1, 1};
+  std::array<double, 3> tilt_per_m_s2 = {0, 0, 0};  // about x, y, z [rad/s^2 per m/s^2]
+  // a white drive of angular acceleration on every axis, its density [rad/s^2/sqrt(Hz)]: the
+  // motion's content near the pad's resonance (impacts, jerks, tremor) that the simulator's
+  // smooth motions lack; on the real chain it is the 35 to 40 % of the wobble the segment's
+  // measured motion does not explain (mounting stream)
+  double drive_rad_s2_sqrthz = 0;
+};
+
 struct SensorMount {
   // distance of the site from the segment's distal joint (elbow for S1, wrist for S2) [m]
   double distance_from_distal_m = 0.08;
@@ -37,6 +60,7 @@ struct SensorMount {
   // a loose mount: a band-limited random rotation of the sensor on its segment, RMS [deg]
   double loose_deg = 0.0;
   double loose_bandwidth_hz = 3.0;  // its highest frequency [Hz]
+  PadParams pad;                    // a soft pad under the sensor (off by default)
 };
 
 struct MountingParams {

@@ -167,6 +167,89 @@ Eigen::Matrix3d RightJacobian(const Eigen::Vector3d& theta) {
          (a - std::sin(a)) / (a * a * a) * K * K;
 }
 
+// one sensor's error-free signals per sample
+struct SensorSignals {
+  std::vector<Eigen::Quaterniond>* q_ES;
+  std::vector<Eigen::Vector3d>* w_S;
+  std::vector<Eigen::Vector3d>* acc_S;
+  std::vector<Eigen::Vector3d>* mag_S;
+};
+
+// sample k of a sensor turned on its segment by theta (a rotation vector in sensor coordinates)
+// at the rate theta': q_ES = q_ES_rigid Exp(theta), w_S = Exp(theta)^T w_S_rigid + J_r(theta)
+// theta' (the turn's own accelerations are neglected)
+void TurnOnSegment(const Eigen::Vector3d& th,
+                   const Eigen::Vector3d& thd,
+                   size_t k,
+                   const SensorSignals& s) {
+  const Eigen::Quaterniond e = AxisAngle(th.norm(), th);
+  const Eigen::Matrix3d Rt = e.toRotationMatrix().transpose();
+  (*s.q_ES)[k] = ((*s.q_ES)[k] * e).normalized();
+  (*s.w_S)[k] = Rt * (*s.w_S)[k] + RightJacobian(th) * thd;
+  (*s.acc_S)[k] = Rt * (*s.acc_S)[k];
+  (*s.mag_S)[k] = Rt * (*s.mag_S)[k];
+}
+
+// A soft pad (PadParams): theta(t) integrated from the rigid site's signals, per axis by RK4
+// with the drive interpolated linearly between samples, from rest; then the sensor turned.
+void ApplyPad(const PadParams& pad,
+              const std::vector<double>& t,
+              std::mt19937_64& mount_rng,
+              const SensorSignals& s) {
+  const size_t n = t.size();
+  if (pad.natural_hz <= 0 || n < 3) return;
+  const double wn = 2 * kPi * pad.natural_hz, c = 2 * pad.damping_ratio * wn, k2 = wn * wn;
+  Eigen::Vector3d f_mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& f : *s.acc_S) f_mean += f / n;
+  const Eigen::Vector3d tilt(pad.tilt_per_m_s2[0], pad.tilt_per_m_s2[1], pad.tilt_per_m_s2[2]);
+  const Eigen::Vector3d inertial(pad.inertial[0], pad.inertial[1], pad.inertial[2]);
+  // the drive per sample: -inertial alpha_S (central differences of the rigid rates) plus the
+  // tilt of the site's acceleration about the pad's normal z
+  std::vector<Eigen::Vector3d> drive(n);
+  const std::vector<Eigen::Vector3d>& w = *s.w_S;
+  for (size_t k = 0; k < n; ++k) {
+    const size_t lo = k > 0 ? k - 1 : 0, hi = k + 1 < n ? k + 1 : n - 1;
+    const Eigen::Vector3d alpha = (w[hi] - w[lo]) / (t[hi] - t[lo]);
+    const Eigen::Vector3d f = (*s.acc_S)[k] - f_mean;
+    drive[k] = -inertial.cwiseProduct(alpha) + tilt.cwiseProduct(Eigen::Vector3d::UnitZ().cross(f));
+  }
+  if (pad.drive_rad_s2_sqrthz > 0) {
+    // (drawn only when asked for, so that other scenarios keep their draws)
+    std::normal_distribution<double> normal(0.0, 1.0);
+    const double sigma = pad.drive_rad_s2_sqrthz * std::sqrt((n - 1) / (t.back() - t.front()));
+    for (Eigen::Vector3d& d : drive)
+      d += sigma * Eigen::Vector3d(normal(mount_rng), normal(mount_rng), normal(mount_rng));
+  }
+  constexpr int kSubsteps = 4;
+  Eigen::Vector3d th = Eigen::Vector3d::Zero(), thd = Eigen::Vector3d::Zero();
+  auto accel = [&](const Eigen::Vector3d& x, const Eigen::Vector3d& v, const Eigen::Vector3d& u) {
+    return Eigen::Vector3d(u - c * v - k2 * x);
+  };
+  std::vector<Eigen::Vector3d> theta(n), rate(n);
+  theta[0] = th;
+  rate[0] = thd;
+  for (size_t k = 1; k < n; ++k) {
+    const double h = (t[k] - t[k - 1]) / kSubsteps;
+    for (int j = 0; j < kSubsteps; ++j) {
+      auto u = [&](double frac) {
+        return Eigen::Vector3d(drive[k - 1] + (drive[k] - drive[k - 1]) * frac);
+      };
+      const double f0 = static_cast<double>(j) / kSubsteps, f1 = (j + 1.0) / kSubsteps;
+      const double fm = 0.5 * (f0 + f1);
+      const Eigen::Vector3d a1 = accel(th, thd, u(f0));
+      const Eigen::Vector3d a2 = accel(th + 0.5 * h * thd, thd + 0.5 * h * a1, u(fm));
+      const Eigen::Vector3d a3 =
+          accel(th + 0.5 * h * (thd + 0.5 * h * a1), thd + 0.5 * h * a2, u(fm));
+      const Eigen::Vector3d a4 = accel(th + h * (thd + 0.5 * h * a2), thd + h * a3, u(f1));
+      th += h * thd + h * h / 6 * (a1 + a2 + a3);
+      thd += h / 6 * (a1 + 2 * a2 + 2 * a3 + a4);
+    }
+    theta[k] = th;
+    rate[k] = thd;
+  }
+  for (size_t k = 0; k < n; ++k) TurnOnSegment(theta[k], rate[k], k, s);
+}
+
 // soft tissue and loose mounts: theta(t), theta'(t) of the sensor's rotation on its segment
 // (a rotation vector in sensor coordinates, q_ES = q_ES_rigid Exp(theta))
 struct Wobble {
@@ -178,25 +261,16 @@ struct Wobble {
   };
   std::vector<Term> loose;
   bool active() const { return soft_axis.squaredNorm() > 0 || !loose.empty(); }
-  // turns one sensor's error-free signals: q_ES = q_ES_rigid Exp(theta), w_S = Exp(theta)^T
-  // w_S_rigid + J_r(theta) theta' (the wobble's own accelerations are neglected)
+  // turns one sensor's error-free signals (TurnOnSegment)
   void Apply(const std::vector<double>& t,
              const std::vector<double>& joint_deg,
              const std::vector<double>& joint_rate_rad_s,
-             std::vector<Eigen::Quaterniond>* q_ES,
-             std::vector<Eigen::Vector3d>* w_S,
-             std::vector<Eigen::Vector3d>* acc_S,
-             std::vector<Eigen::Vector3d>* mag_S) const {
+             SensorSignals signals) const {
     if (!active()) return;
     for (size_t k = 0; k < t.size(); ++k) {
       Eigen::Vector3d th, thd;
       Eval(t[k], joint_deg[k] * kDegToRad, joint_rate_rad_s[k], &th, &thd);
-      const Eigen::Quaterniond e = AxisAngle(th.norm(), th);
-      const Eigen::Matrix3d Rt = e.toRotationMatrix().transpose();
-      (*q_ES)[k] = ((*q_ES)[k] * e).normalized();
-      (*w_S)[k] = Rt * (*w_S)[k] + RightJacobian(th) * thd;
-      (*acc_S)[k] = Rt * (*acc_S)[k];
-      (*mag_S)[k] = Rt * (*mag_S)[k];
+      TurnOnSegment(th, thd, k, signals);
     }
   }
   void Eval(
@@ -630,20 +704,13 @@ Simulation Simulate(const Scenario& sc) {
   // scenarios keep their draws): the sensors turn on their segments
   const Wobble wobble1 = MakeWobble(sc.mounting.s1, truth.fe_deg, mount_rng);
   const Wobble wobble2 = MakeWobble(sc.mounting.s2, truth.ps_deg, mount_rng);
-  wobble1.Apply(truth.t_s,
-                truth.fe_deg,
-                truth.fe_rate_rad_s,
-                &truth.q_ES1,
-                &truth.w_S1,
-                &truth.acc_S1,
-                &truth.mag_S1);
-  wobble2.Apply(truth.t_s,
-                truth.ps_deg,
-                truth.ps_rate_rad_s,
-                &truth.q_ES2,
-                &truth.w_S2,
-                &truth.acc_S2,
-                &truth.mag_S2);
+  const SensorSignals sensor1{&truth.q_ES1, &truth.w_S1, &truth.acc_S1, &truth.mag_S1};
+  const SensorSignals sensor2{&truth.q_ES2, &truth.w_S2, &truth.acc_S2, &truth.mag_S2};
+  // soft pads, driven by the rigid site's motion (no draws)
+  ApplyPad(sc.mounting.s1.pad, truth.t_s, mount_rng, sensor1);
+  ApplyPad(sc.mounting.s2.pad, truth.t_s, mount_rng, sensor2);
+  wobble1.Apply(truth.t_s, truth.fe_deg, truth.fe_rate_rad_s, sensor1);
+  wobble2.Apply(truth.t_s, truth.ps_deg, truth.ps_rate_rad_s, sensor2);
 
   // heading disturbance
   HeadingParams h1 = sc.heading.s1, h2 = sc.heading.s2;

@@ -40,6 +40,11 @@ add_test(NAME realdata
          COMMAND ${ELBOWCAL_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/realdata.py --check --no-plots
                  --skip-code 77 --data ${ELBOWCAL_REALDATA_DIR} --elbowcal $<TARGET_FILE:elbowcal>)
 set_tests_properties(realdata PROPERTIES LABELS realdata SKIP_RETURN_CODE 77 TIMEOUT 300)
+# the simulator's soft pad beside the real foam pads (wobble spectrum, verdicts, answers)
+add_test(NAME realdata_soft_pad
+         COMMAND ${ELBOWCAL_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/soft_pad.py --check
+                 --skip-code 77 --data ${ELBOWCAL_REALDATA_DIR} --elbowcal $<TARGET_FILE:elbowcal>)
+set_tests_properties(realdata_soft_pad PROPERTIES LABELS realdata SKIP_RETURN_CODE 77 TIMEOUT 300)
 # every heading model, loss and switch on the seg2-seg4 recordings: within the bound or refused
 # (about a minute: pwl and spline with the low-pass candidates; label slow, not under sanitizers)
 add_test(NAME realdata_options

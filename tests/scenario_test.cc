@@ -64,6 +64,30 @@ mounting: {mode: fixed, s1: {quat: [0, 0, 0, 2]}}
   EXPECT_EQ(s.mounting.s1.quat[3], 1.0);  // normalized
 }
 
+// a soft pad's keys (PadParams), read and named where wrong; the shipped soft_pad.yaml loads
+TEST(ScenarioTest, SoftPadKeys) {
+  const Scenario s = Parse(R"(
+mounting: {s2: {pad: {natural_hz: 11, damping_ratio: 0.2, inertial: [2, 0.3, 0.2],
+                      tilt_per_m_s2: [-34, -6, 0], drive_rad_s2_sqrthz: 4}}}
+)");
+  EXPECT_EQ(s.mounting.s2.pad.natural_hz, 11);
+  EXPECT_EQ(s.mounting.s2.pad.damping_ratio, 0.2);
+  EXPECT_EQ(s.mounting.s2.pad.inertial[1], 0.3);
+  EXPECT_EQ(s.mounting.s2.pad.tilt_per_m_s2[0], -34);
+  EXPECT_EQ(s.mounting.s2.pad.drive_rad_s2_sqrthz, 4);
+  EXPECT_EQ(s.mounting.s1.pad.natural_hz, 0);  // off unless given
+  ExpectErrorMentions("mounting: {s1: {pad: {natural_hz: -1}}}",
+                      {"mounting.s1.pad.natural_hz", "out of range"});
+  ExpectErrorMentions("mounting: {s1: {pad: {tilt_per_m_s2: [1, 2]}}}",
+                      {"mounting.s1.pad.tilt_per_m_s2", "[x, y, z]"});
+  ExpectErrorMentions("mounting: {s1: {pad: {stiffness: 3}}}",
+                      {"mounting.s1.pad.stiffness", "unknown key", "natural_hz"});
+  const Scenario shipped =
+      LoadScenario(std::string(ELBOWCAL_SOURCE_DIR) + "/scenarios/soft_pad.yaml");
+  EXPECT_EQ(shipped.mounting.s1.pad.natural_hz, 11);
+  EXPECT_EQ(shipped.mounting.s2.pad.natural_hz, 11);
+}
+
 TEST(ScenarioTest, UnknownKeyNamesKeyAndAccepted) {
   ExpectErrorMentions("motion: {kind: random, sped: fast}",
                       {"test.yaml", "motion.sped", "unknown key", "speed"});
@@ -112,6 +136,9 @@ TEST(ScenarioTest, EveryListedKeyIsAccepted) {
       value = YAML::Load("[{kind: steel, center_m: [0, 0, 0.7], size_m: [1, 1, 0.02]}]");
     else if (key.find("quat") != std::string::npos)
       value = YAML::Load("[1, 0, 0, 0]");
+    else if (key.find(".pad.inertial") != std::string::npos ||
+             key.find(".pad.tilt_per_m_s2") != std::string::npos)
+      value = YAML::Load("[1, 0, 0]");
     else if (key == "reference.enabled" || key == "estimator.online" ||
              key == "estimator.despike" || key == "sensors.orientation.mag_rejection")
       value = true;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
+#include <complex>
 #include <filesystem>
 #include <fstream>
 
@@ -287,6 +288,67 @@ TEST(SimulatorTest, ReplayDrivesTheModelThroughTheFile) {
     EXPECT_EQ(e.line(), 3);
     EXPECT_EQ(e.column(), "fe_deg");
   }
+}
+
+// a pad under sensor 1 as scenarios/soft_pad.yaml's (the real foam pads fitted)
+Scenario PaddedSensor1(double rate_hz, double duration_s, double natural_hz) {
+  Scenario sc = Noiseless();
+  sc.motion.kind = "random";
+  sc.motion.duration_s = duration_s;
+  sc.motion.rate_hz = rate_hz;
+  sc.mounting.s1.pad = {.natural_hz = natural_hz,
+                        .damping_ratio = 0.1,
+                        .inertial = {2, 0.3, 0.2},
+                        .tilt_per_m_s2 = {-34, -6, 0},
+                        .drive_rad_s2_sqrthz = 4};
+  return sc;
+}
+
+// The soft pad turns its sensor on the segment at the pad's resonance and leaves the rest as the
+// rigid twin has it: the motion, the truth's axes, the other sensor; its rate is the derivative
+// of its orientation (the turn's rate J_r(theta) theta' included).
+TEST(SimulatorTest, SoftPadRingsAtItsResonanceAndKeepsTheMotion) {
+  const Simulation pad = Simulate(PaddedSensor1(100, 30, 11));
+  const Simulation rigid = Simulate(PaddedSensor1(100, 30, 0));
+  const Truth &p = pad.truth, &r = rigid.truth;
+  ASSERT_EQ(p.t_s.size(), r.t_s.size());
+  EXPECT_EQ(p.fe_deg, r.fe_deg);
+  EXPECT_EQ(p.j1_S1, r.j1_S1);
+  EXPECT_EQ(pad.recording.w_S2, rigid.recording.w_S2);
+  // the wobble's rate: its power's peak over 1 to 20 Hz, and its size
+  const size_t n = p.t_s.size();
+  double best_power = 0, peak_hz = 0, sum2 = 0, max_turn = 0;
+  for (size_t k = 0; k < n; ++k) {
+    sum2 += (p.w_S1[k] - r.w_S1[k]).squaredNorm();
+    max_turn = std::max(max_turn, AngleBetween(p.q_ES1[k], r.q_ES1[k]));
+  }
+  for (double f = 1.0; f <= 20.0; f += 0.25) {
+    double power = 0;
+    for (int axis = 0; axis < 3; ++axis) {
+      std::complex<double> s = 0;
+      for (size_t k = 0; k < n; ++k)
+        s += (p.w_S1[k][axis] - r.w_S1[k][axis]) * std::polar(1.0, -2 * kPi * f * p.t_s[k]);
+      power += std::norm(s);
+    }
+    if (power > best_power) best_power = power, peak_hz = f;
+  }
+  EXPECT_NEAR(peak_hz, 11.0, 1.5);
+  EXPECT_GT(std::sqrt(sum2 / n), 0.3);  // rad/s: the real pads' 0.8 to 1.1
+  EXPECT_LT(max_turn * kRadToDeg, 10.0);
+  EXPECT_GT(max_turn * kRadToDeg, 0.5);
+
+  // the padded sensor's rate integrates to its orientation (as the rigid one's does)
+  const Truth t = Simulate(PaddedSensor1(1000, 5, 11)).truth;
+  Eigen::Quaterniond q = t.q_ES1[0];
+  double worst = 0;
+  for (size_t k = 0; k + 1 < t.t_s.size(); ++k) {
+    const double dt = t.t_s[k + 1] - t.t_s[k];
+    const Eigen::Vector3d w =
+        0.5 * (t.w_S1[k] + t.w_S1[k + 1]) + dt / 12.0 * t.w_S1[k].cross(t.w_S1[k + 1]);
+    q = (q * AxisAngle(w.norm() * dt, w)).normalized();
+    worst = std::max(worst, AngleBetween(q, t.q_ES1[k + 1]));
+  }
+  EXPECT_LT(worst * kRadToDeg, 0.05);
 }
 
 }  // namespace

@@ -113,6 +113,14 @@ def main(root):
             for lp in ("off", "auto"):
                 cols.append((f"{header}, low-pass {lp}", metric, lp))
         print(f"**soft_mount**\n\n{table(t, 'mounting.s1.loose_deg', cols, 'estimator.gyro_lowpass')}\n")
+    t = trials("soft_pad")
+    if t:
+        cols = []
+        for header, metric in (("identifiable", "identifiable"), ("axis err", "axis_err"),
+                               ("FE RMS", "fe_rms_deg"), ("PS RMS", "ps_rms_deg")):
+            for lp in ("off", "auto"):
+                cols.append((f"{header}, low-pass {lp}", metric, lp))
+        print(f"**soft_pad**\n\n{table(t, 'mounting.s1.pad.drive_rad_s2_sqrthz', cols, 'estimator.gyro_lowpass')}\n")
     t = trials("soft_tissue")
     if t:
         for r in t:
