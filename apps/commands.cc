@@ -58,24 +58,10 @@ struct CalibrateOptions {
   std::string mot;                                     // OpenSim .mot of the angles
   std::string out;
   std::string angles;
-  std::string solver = "gn";
-  double window_s = HeadingTrackerParams{}.window_s;
-  double step_s = HeadingTrackerParams{}.step_s;
+  // the estimator's options, bound to their flags (--no-reference and --no-despike: below)
+  CalibrateSettings settings;
   bool no_reference = false;
-  double zero_at_s = std::numeric_limits<double>::quiet_NaN();
-  std::string heading_model = "auto";
-  std::string gyro_heading = "auto";
-  std::string gyro_lowpass = "auto";
-  std::string joint = "auto";
-  double knots_s = 0;
-  std::string loss = "none";
-  double loss_scale_rad_s = 0.05;
-  bool online = false;
-  std::vector<double> carrying_range;
-  double max_axis_spread_deg = CalibrationParams{}.max_axis_spread_deg;
   bool no_despike = false;
-  std::string fusion;  // empty: the file's quaternions when present, else 6d
-  double sensor2_lag_s = 0;
 } g_calibrate;
 
 double Rms(const std::vector<double>& v) {
@@ -327,17 +313,17 @@ Recording ReadUserRecording(const CalibrateOptions& given) {
 
 // --sensor2-lag: sensor 2's samples paired that much later, in whole samples
 Recording WithSensor2Lag(Recording rec, const CalibrateOptions& o) {
-  if (o.sensor2_lag_s == 0) return rec;
+  if (o.settings.sensor2_lag_s == 0) return rec;
   Recording paired;
   try {
-    paired = WithSensor2Lag(rec, o.sensor2_lag_s);
+    paired = WithSensor2Lag(rec, o.settings.sensor2_lag_s);
   } catch (const std::invalid_argument& e) {
     // (named as the flag: the library names its setting, sensor2_lag)
     const std::string what = e.what(), key = "sensor2_lag";
     throw std::invalid_argument("--sensor2-lag" +
                                 what.substr(what.rfind(key, 0) == 0 ? key.size() : 0));
   }
-  const long rows = std::lround(o.sensor2_lag_s * rec.rate_hz());
+  const long rows = std::lround(o.settings.sensor2_lag_s * rec.rate_hz());
   fmt::print("sensor 2 lag  {:.1f} ms ({} samples): sensor 2's samples paired that much later\n",
              1e3 * rows / rec.rate_hz(),
              rows);
@@ -351,23 +337,9 @@ std::string LowpassLabel(double cutoff_hz) {
 
 // the pipeline's parameters from the command line's, the orientation source resolved
 PipelineParams PipelineParamsFromCli(const CalibrateOptions& o, const Recording& rec) {
-  CalibrateSettings settings;
-  settings.solver = o.solver;
-  settings.window_s = o.window_s;
-  settings.step_s = o.step_s;
+  CalibrateSettings settings = o.settings;
   settings.use_reference = !o.no_reference;
-  settings.zero_at_s = o.zero_at_s;
-  settings.heading_model = o.heading_model;
-  settings.gyro_heading = o.gyro_heading;
-  settings.gyro_lowpass = o.gyro_lowpass;
-  settings.joint = o.joint;
-  settings.knots_s = o.knots_s;
-  settings.loss = o.loss;
-  settings.loss_scale_rad_s = o.loss_scale_rad_s;
-  settings.carrying_range = o.carrying_range;
-  settings.max_axis_spread_deg = o.max_axis_spread_deg;
   settings.despike = !o.no_despike;
-  settings.fusion = o.fusion;
   PipelineParams params = PipelineParamsFrom(settings);
   params.orientation_source = params.orientation_source.value_or(fusion::DefaultSource(rec));
   fusion::RequireColumns(rec, *params.orientation_source, o.recording);
@@ -636,11 +608,11 @@ int RunCalibrate() {
   CheckOutputPaths(o.recordings, {{"--out", o.out}, {"--angles", o.angles}, {"--mot", o.mot}});
   const Recording rec = WithSensor2Lag(ReadUserRecording(o), o);
   const PipelineParams params = PipelineParamsFromCli(o, rec);
-  if (o.online && params.joint == JointModel::kHinge)
+  if (o.settings.online && params.joint == JointModel::kHinge)
     throw std::invalid_argument(
         "--joint hinge: the online calibrator has the elbow model only (offline: without "
         "--online)");
-  if (o.online) return RunCalibrateOnline(rec, params);
+  if (o.settings.online) return RunCalibrateOnline(rec, params);
   const PipelineResult r = RunPipeline(rec, params);
   const CalibrationResult& c = r.calibration;
   if (!c.usable()) {
@@ -1088,68 +1060,71 @@ void RegisterCalibrateEstimator(CLI::App* cal) {
   cal->add_option("--out", g_calibrate.out, "result JSON to write")->required();
   cal->add_option(
       "--angles", g_calibrate.angles, "angles CSV to write (t, fe, carrying, ps, delta)");
-  cal->add_option("--solver", g_calibrate.solver, "gn (Gauss-Newton) or ceres")
+  cal->add_option("--solver", g_calibrate.settings.solver, "gn (Gauss-Newton) or ceres")
       ->check(CLI::IsMember({"gn", "ceres"}));
-  cal->add_option("--window", g_calibrate.window_s, "heading tracking window [s]")
+  cal->add_option("--window", g_calibrate.settings.window_s, "heading tracking window [s]")
       ->check(CLI::Range(0.1, 600.0))
       ->check(kFinite);
-  cal->add_option("--step", g_calibrate.step_s, "heading tracking step [s]")
+  cal->add_option("--step", g_calibrate.settings.step_s, "heading tracking step [s]")
       ->check(CLI::Range(0.01, 600.0))
       ->check(kFinite);
   cal->add_option("--heading-model",
-                  g_calibrate.heading_model,
+                  g_calibrate.settings.heading_model,
                   "linear (the seed), pwl, spline, smoother (wandering and jumping offsets), or "
                   "auto (the smoother, falling back to the seed's line by cross-validation; "
                   "default)")
       ->check(CLI::IsMember({"linear", "pwl", "spline", "smoother", "auto"}));
   cal->add_option("--gyro-heading",
-                  g_calibrate.gyro_heading,
+                  g_calibrate.settings.gyro_heading,
                   "take the heading the orientations turn by without their gyros (a 9D filter's "
                   "magnetometer corrections) out of delta(t) before it is modelled: off, on, or "
                   "auto (where the seed's line then fits better; default)")
       ->check(CLI::IsMember({"off", "on", "auto"}));
   cal->add_option("--gyro-lowpass",
-                  g_calibrate.gyro_lowpass,
+                  g_calibrate.settings.gyro_lowpass,
                   "low-pass the gyros for the joint constraint (a sensor that wobbles on a soft "
                   "mount: foam, skin): off, a cut-off in Hz, or auto (where the gyros as recorded "
                   "give a refused or poorly pinned answer, the half-octave cut-off from 8 to 2 Hz "
                   "whose axes the data pin best; default)");
   cal->add_option("--joint",
-                  g_calibrate.joint,
+                  g_calibrate.settings.joint,
                   "the joint model: elbow (2-DoF), hinge (1-DoF), or auto (the elbow where it is "
                   "identifiable, the hinge where the elbow's answer is degenerate and a hinge "
                   "fits; default)")
       ->check(CLI::IsMember({"elbow", "hinge", "auto"}));
-  cal->add_option(
-         "--knots", g_calibrate.knots_s, "knot spacing of pwl and spline [s] (default 2 and 4)")
+  cal->add_option("--knots",
+                  g_calibrate.settings.knots_s,
+                  "knot spacing of pwl and spline [s] (default 2 and 4)")
       ->check(CLI::Range(0.2, 600.0))
       ->check(kFinite);
-  cal->add_option(
-         "--loss", g_calibrate.loss, "robust loss against spikes and dropouts: none, huber, cauchy")
+  cal->add_option("--loss",
+                  g_calibrate.settings.loss,
+                  "robust loss against spikes and dropouts: none, huber, cauchy")
       ->check(CLI::IsMember({"none", "huber", "cauchy"}));
-  cal->add_option(
-         "--loss-scale", g_calibrate.loss_scale_rad_s, "residual scale of the robust loss [rad/s]")
+  cal->add_option("--loss-scale",
+                  g_calibrate.settings.loss_scale_rad_s,
+                  "residual scale of the robust loss [rad/s]")
       ->check(CLI::Range(1e-6, 100.0))
       ->check(kFinite);
   cal->add_flag("--online",
-                g_calibrate.online,
+                g_calibrate.settings.online,
                 "stream the samples through the online calibrator (sliding window, warm starts)");
   cal->add_option(
          "--carrying-range",
-         g_calibrate.carrying_range,
+         g_calibrate.settings.carrying_range,
          "accepted |carrying angle| MIN,MAX [deg] (default 0,30: human elbows 5 to 20 deg, "
          "mechanical 2-DoF joints 0)")
       ->delimiter(',')
       ->expected(2)
       ->check(kFinite);
   cal->add_option("--max-axis-spread",
-                  g_calibrate.max_axis_spread_deg,
+                  g_calibrate.settings.max_axis_spread_deg,
                   "refuse axes whose jackknife spread (leaving out a tenth of the recording by "
                   "time, FE or PS angle) exceeds this [deg] (default 5)")
       ->check(CLI::Range(1e-3, 90.0))
       ->check(kFinite);
   cal->add_option("--fusion",
-                  g_calibrate.fusion,
+                  g_calibrate.settings.fusion,
                   "orientations: file (the quaternion columns), 6d (gyro + acc) or 9d (+ mag); "
                   "default file when the recording has quaternions, else 6d")
       ->check(CLI::IsMember({"file", "6d", "9d"}));
@@ -1160,12 +1135,12 @@ void RegisterCalibrateEstimator(CLI::App* cal) {
                 g_calibrate.no_reference,
                 "ignore reference angles: signs from anatomy, zero point from the axes");
   cal->add_option("--zero-at",
-                  g_calibrate.zero_at_s,
+                  g_calibrate.settings.zero_at_s,
                   "the time [s, the recording's clock] whose reference angles set the zero point "
                   "(eqs. 14, 15; default the first sample)")
       ->check(kFinite);
   cal->add_option("--sensor2-lag",
-                  g_calibrate.sensor2_lag_s,
+                  g_calibrate.settings.sensor2_lag_s,
                   "sensor 2's samples lag sensor 1's by this much [s] (clocks not synchronized): "
                   "each sample of sensor 1 is paired with sensor 2's this much later (a whole "
                   "number of samples of a time column without gaps; negative: sensor 2 leads)")

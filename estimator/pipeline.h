@@ -14,6 +14,7 @@
 #include "estimator/hinge.h"
 #include "estimator/joint_angles.h"
 #include "estimator/screening.h"
+#include "estimator/settings.h"
 #include "fusion/recording_fusion.h"
 
 namespace elbowcal {
@@ -173,28 +174,9 @@ BicChoice SelectByBic(const std::vector<BicCandidate>& candidates,
                       size_t reference,
                       double strong_evidence);
 
-// The calibrate options as the CLI and the Python module take them; PipelineParamsFrom is the one
-// place that turns them into PipelineParams, so that both give the same numbers. Throws
-// std::invalid_argument naming the option for a value it does not accept.
-struct CalibrateSettings {
-  std::string solver = "gn";   // gn, ceres
-  double window_s = 4.0;       // heading tracking window [s]
-  double step_s = 0.25;        // heading tracking step [s]
-  std::string joint = "auto";  // elbow, hinge, auto (PipelineParams::joint)
-  bool use_reference = true;   // zero point and signs from the reference angles
-  double zero_at_s = std::numeric_limits<double>::quiet_NaN();  // t_r [s]; NaN: the first sample
-  std::string heading_model = "auto";  // linear, pwl, spline, smoother, auto
-  std::string gyro_heading = "auto";   // off, on, auto (PipelineParams::gyro_heading)
-  std::string gyro_lowpass = "auto";   // off, auto, or a cut-off in Hz (PipelineParams)
-  double knots_s = 0;                  // knot spacing of pwl and spline; 0: their defaults
-  std::string loss = "none";           // none, huber, cauchy
-  double loss_scale_rad_s = 0.05;
-  std::vector<double> carrying_range;  // empty, or {min, max} of |carrying angle| [deg]
-  double max_axis_spread_deg = 5.0;    // CalibrationParams::max_axis_spread_deg
-  bool despike = true;
-  std::string fusion;        // file, 6d, 9d; empty: file when it has quaternions
-  double sensor2_lag_s = 0;  // sensor 2's samples this much late [s]: WithSensor2Lag first
-};
+// The calibrate options as text (estimator/settings.h) turned into PipelineParams: the one place
+// that does, so that the CLI, the scenario files, Python and the runner give the same numbers.
+// Throws std::invalid_argument naming the option for a value it does not accept.
 PipelineParams PipelineParamsFrom(const CalibrateSettings& settings);
 
 // Sensor 2's samples lag_s late (two clocks not synchronized; negative: early): each sample of

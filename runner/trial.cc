@@ -8,19 +8,7 @@ namespace elbowcal {
 
 PipelineParams PipelineParamsFor(const Scenario& sc) {
   // through the same mapping as the CLI's and the Python module's options
-  CalibrateSettings s;
-  s.solver = sc.estimator.solver;
-  s.window_s = sc.estimator.window_s;
-  s.step_s = sc.estimator.step_s;
-  s.heading_model = sc.estimator.heading_model;
-  s.gyro_heading = sc.estimator.gyro_heading;
-  s.gyro_lowpass = sc.estimator.gyro_lowpass;
-  s.joint = sc.estimator.joint;
-  s.loss = sc.estimator.loss;
-  s.loss_scale_rad_s = sc.estimator.loss_scale_rad_s;
-  s.despike = sc.estimator.despike;
-  s.fusion = sc.estimator.fusion;
-  return PipelineParamsFrom(s);
+  return PipelineParamsFrom(sc.estimator);
 }
 
 TrialOutput RunTrial(const Scenario& sc) {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "common/yaml_config.h"
+#include "estimator/settings.h"
 
 namespace elbowcal {
 
@@ -207,24 +208,6 @@ struct ReferenceParams {
   double occluded_start_s = 0.0;  // the first seconds occluded as well
 };
 
-struct EstimatorSettings {
-  std::string solver = "gn";           // gn, ceres
-  double window_s = 4.0;               // heading tracking window [s]
-  double step_s = 0.25;                // heading tracking step [s]
-  std::string heading_model = "auto";  // linear, pwl, spline, auto (see estimator/pipeline.h)
-  std::string gyro_heading = "auto";   // off, on, auto (see estimator/pipeline.h)
-  std::string gyro_lowpass = "auto";   // off, auto, or a cut-off in Hz (estimator/pipeline.h)
-  std::string joint = "auto";          // elbow, hinge, auto (estimator/pipeline.h)
-  std::string loss = "none";           // none, huber, cauchy: robust loss of the calibration
-  double loss_scale_rad_s = 0.05;      // residual scale of the robust loss [rad/s]
-  bool online = false;                 // also run the online calibrator (online_* metrics)
-  bool despike = true;                 // the Hampel filter on the gyros before calibration
-  // the orientations the estimator uses: file (the recording's quaternions), or this project's
-  // 6d / 9d fusion of the recording's raw signals (sensors.orientation.source fusion6d or
-  // fusion9d, which write them)
-  std::string fusion = "file";
-};
-
 // Seeds of the separate random streams; -1: derived from Scenario::seed. Setting one changes that
 // stream alone (a new noise draw over the same motion, say).
 struct StreamSeeds {
@@ -245,7 +228,9 @@ struct Scenario {
   HeadingDisturbance heading;
   MagneticParams magnetic;
   ReferenceParams reference;
-  EstimatorSettings estimator;
+  // the estimator's options for the trial (the scenario's `estimator` keys, as the CLI's flags);
+  // `online` also runs the online calibrator (online_* metrics)
+  CalibrateSettings estimator;
 
   // the trial duration after defaults are resolved [s]
   double ResolvedDuration() const;

@@ -103,6 +103,35 @@ TEST(RobustLossTest, GaussNewtonIrlsAndCeresLossAgree) {
 // PipelineParams' own fields are validated before any work, each bad value named; the members'
 // own Validate too. flexible_window_s = 0 made FlexibleStarts loop for ever under pwl and spline,
 // tracking.step_s = 0 TrackHeading.
+// The options as text have the typed options' defaults: the CLI without flags, a scenario
+// without an estimator section and Python without keywords run the defaults of PipelineParams.
+TEST(PipelineParamsTest, DefaultSettingsAreTheDefaultParams) {
+  const PipelineParams d;
+  for (const CalibrateSettings& s : {CalibrateSettings{}, DefaultScenario().estimator}) {
+    const PipelineParams p = PipelineParamsFrom(s);
+    EXPECT_EQ(p.calibration.solver, d.calibration.solver);
+    EXPECT_EQ(p.tracking.window_s, d.tracking.window_s);
+    EXPECT_EQ(p.tracking.step_s, d.tracking.step_s);
+    EXPECT_EQ(p.use_reference, d.use_reference);
+    EXPECT_TRUE(std::isnan(p.zero_at_s) && std::isnan(d.zero_at_s));
+    EXPECT_EQ(p.heading_model, d.heading_model);
+    EXPECT_EQ(p.gyro_heading, d.gyro_heading);
+    EXPECT_EQ(p.gyro_lowpass, d.gyro_lowpass);
+    EXPECT_EQ(p.joint, d.joint);
+    EXPECT_EQ(p.calibration.loss, d.calibration.loss);
+    EXPECT_EQ(p.tracking.loss, d.tracking.loss);
+    EXPECT_EQ(p.calibration.loss_scale_rad_s, d.calibration.loss_scale_rad_s);
+    EXPECT_EQ(p.tracking.loss_scale_rad_s, d.tracking.loss_scale_rad_s);
+    EXPECT_EQ(p.pwl_knot_spacing_s, d.pwl_knot_spacing_s);
+    EXPECT_EQ(p.spline_knot_spacing_s, d.spline_knot_spacing_s);
+    EXPECT_EQ(p.calibration.min_abs_carrying_deg, d.calibration.min_abs_carrying_deg);
+    EXPECT_EQ(p.calibration.max_abs_carrying_deg, d.calibration.max_abs_carrying_deg);
+    EXPECT_EQ(p.calibration.max_axis_spread_deg, d.calibration.max_axis_spread_deg);
+    EXPECT_EQ(p.screening.despike, d.screening.despike);
+    EXPECT_EQ(p.orientation_source, d.orientation_source);
+  }
+}
+
 TEST(PipelineParamsTest, DefaultIsValidAndEachBadValueIsNamed) {
   EXPECT_NO_THROW(PipelineParams{}.Validate());
   const Recording rec = Simulate(DefaultScenario()).recording;

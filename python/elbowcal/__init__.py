@@ -68,30 +68,44 @@ def _integer(name, value):
     return int(value)
 
 
-def _settings(solver="gn", window=4.0, step=0.25, heading_model="auto", knots=0.0, loss="none",
-              loss_scale=0.05, carrying_range=None, max_axis_spread=5.0, despike=True,
-              reference=True, fusion=None, zero_at=None, sensor2_lag=0.0, gyro_heading="auto",
-              gyro_lowpass="auto", joint="auto"):
+def _lowpass(name, value):
+    return value if isinstance(value, str) else repr(_number(name, value))
+
+
+def _range(name, value):
+    return [] if value is None else [_number(name, x) for x in value]
+
+
+def _time_or_first(name, value):
+    return float("nan") if value is None else _number(name, value)
+
+
+def _text_or_default(name, value):
+    return "" if value is None else _text(name, value)
+
+
+# each keyword: the CalibrateSettings field it sets (the CLI's flag, estimator/settings.h) and how
+# its value is checked
+_OPTIONS = {
+    "solver": ("solver", _text), "window": ("window_s", _number), "step": ("step_s", _number),
+    "heading_model": ("heading_model", _text), "gyro_heading": ("gyro_heading", _text),
+    "gyro_lowpass": ("gyro_lowpass", _lowpass), "joint": ("joint", _text),
+    "knots": ("knots_s", _number), "loss": ("loss", _text), "loss_scale": ("loss_scale_rad_s", _number),
+    "carrying_range": ("carrying_range", _range), "max_axis_spread": ("max_axis_spread_deg", _number),
+    "despike": ("despike", _flag), "reference": ("use_reference", _flag),
+    "fusion": ("fusion", _text_or_default), "zero_at": ("zero_at_s", _time_or_first),
+    "sensor2_lag": ("sensor2_lag_s", _number),
+}
+
+
+def _settings(**options):
+    """The options given, over the C++ defaults (CalibrateSettings: the CLI's)."""
     s = _elbowcal.CalibrateSettings()
-    s.joint = _text("joint", joint)
-    s.solver = _text("solver", solver)
-    s.window_s = _number("window", window)
-    s.step_s = _number("step", step)
-    s.heading_model = _text("heading_model", heading_model)
-    s.gyro_heading = _text("gyro_heading", gyro_heading)
-    s.gyro_lowpass = (gyro_lowpass if isinstance(gyro_lowpass, str)
-                      else repr(_number("gyro_lowpass", gyro_lowpass)))
-    s.knots_s = _number("knots", knots)
-    s.loss = _text("loss", loss)
-    s.loss_scale_rad_s = _number("loss_scale", loss_scale)
-    s.carrying_range = ([_number("carrying_range", x) for x in carrying_range]
-                        if carrying_range is not None else [])
-    s.max_axis_spread_deg = _number("max_axis_spread", max_axis_spread)
-    s.despike = _flag("despike", despike)
-    s.use_reference = _flag("reference", reference)
-    s.zero_at_s = float("nan") if zero_at is None else _number("zero_at", zero_at)
-    s.fusion = "" if fusion is None else _text("fusion", fusion)
-    s.sensor2_lag_s = _number("sensor2_lag", sensor2_lag)
+    for name, value in options.items():
+        if name not in _OPTIONS:
+            raise ValueError(f"unknown option {name!r} (accepted: {', '.join(sorted(_OPTIONS))})")
+        field, check = _OPTIONS[name]
+        setattr(s, field, check(name, value))
     return s
 
 
@@ -116,7 +130,7 @@ def calibrate(recording=None, **kwargs):
     for key in _RECORDING_KEYS:
         if key in kwargs:
             rec[key] = kwargs.pop(key)
-    unknown = set(kwargs) - set(_settings.__code__.co_varnames[:_settings.__code__.co_argcount])
+    unknown = set(kwargs) - set(_OPTIONS)
     if unknown:
         raise ValueError(f"calibrate: unknown option(s) {', '.join(sorted(unknown))}")
     text, angles = _elbowcal.calibrate(rec, _settings(**kwargs))
