@@ -64,16 +64,6 @@ struct CalibrateOptions {
   bool no_despike = false;
 } g_calibrate;
 
-double Rms(const std::vector<double>& v) {
-  double s = 0;
-  for (double x : v) s += x * x;
-  return v.empty() ? 0 : std::sqrt(s / v.size());
-}
-
-std::pair<double, double> MinMax(const std::vector<double>& v) {
-  auto [lo, hi] = std::minmax_element(v.begin(), v.end());
-  return {*lo, *hi};
-}
 
 // a whole number in [0, 2^64): digits only, no sign, no overflow (flag names the option)
 uint64_t ParseUnsigned(const std::string& text, const std::string& flag) {
@@ -103,9 +93,7 @@ int RunSimulate() {
       {{o.out, RecordingToCsv(sim.recording)}, {o.truth, TruthToJson(sim.truth, sc)}});
 
   const Truth& t = sim.truth;
-  const auto [fe_lo, fe_hi] = MinMax(t.fe_deg);
-  const auto [ps_lo, ps_hi] = MinMax(t.ps_deg);
-  const auto [dl_lo, dl_hi] = MinMax(t.delta_deg);
+  const Summary fe = Summarize(t.fe_deg), ps = Summarize(t.ps_deg), delta = Summarize(t.delta_deg);
   fmt::print("scenario      {} (seed {})\n", sc.name, sc.seed);
   fmt::print("motion        {} {}, {:.1f} s at {:.0f} Hz, {} samples\n",
              sc.motion.kind,
@@ -116,19 +104,21 @@ int RunSimulate() {
   fmt::print("truth j1_S1   [{:+.4f} {:+.4f} {:+.4f}]\n", t.j1_S1.x(), t.j1_S1.y(), t.j1_S1.z());
   fmt::print("truth j2_S2   [{:+.4f} {:+.4f} {:+.4f}]\n", t.j2_S2.x(), t.j2_S2.y(), t.j2_S2.z());
   fmt::print("carrying      {:.1f} deg\n", t.carrying_angle_deg);
-  fmt::print("FE range      {:.1f} .. {:.1f} deg\n", fe_lo, fe_hi);
-  fmt::print("PS range      {:.1f} .. {:.1f} deg\n", ps_lo, ps_hi);
+  fmt::print("FE range      {:.1f} .. {:.1f} deg\n", fe.min, fe.max);
+  fmt::print("PS range      {:.1f} .. {:.1f} deg\n", ps.min, ps.max);
   fmt::print("delta         {:.1f} .. {:.1f} deg (delta1 - delta2), std {:.1f} deg\n",
-             dl_lo,
-             dl_hi,
-             Summarize(t.delta_deg).std);
+             delta.min,
+             delta.max,
+             delta.std);
   std::vector<double> w1, w2;
   for (size_t k = 0; k < t.w_S1.size(); ++k) {
     w1.push_back(t.w_S1[k].norm());
     w2.push_back(t.w_S2[k].norm());
   }
   fmt::print(
-      "|w| RMS       S1 {:.1f} deg/s, S2 {:.1f} deg/s\n", Rms(w1) * kRadToDeg, Rms(w2) * kRadToDeg);
+      "|w| RMS       S1 {:.1f} deg/s, S2 {:.1f} deg/s\n",
+      Summarize(w1).rms * kRadToDeg,
+      Summarize(w2).rms * kRadToDeg);
   fmt::print("wrote         {} and {}\n", o.out, o.truth);
   return 0;
 }
@@ -667,14 +657,6 @@ void ReadAnglesCsv(const std::string& path, PipelineResult* r) {
   }
 }
 
-// mean and standard deviation
-std::pair<double, double> MeanStd(const std::vector<double>& v) {
-  double m = 0, s2 = 0;
-  for (double x : v) m += x;
-  m /= v.size();
-  for (double x : v) s2 += (x - m) * (x - m);
-  return {m, std::sqrt(s2 / v.size())};
-}
 
 // against a recording's reference angles (real data with motion capture): the seed's Table 1
 int CompareWithReference(const std::string& angles_csv, const std::string& recording_csv) {
@@ -705,12 +687,10 @@ int CompareWithReference(const std::string& angles_csv, const std::string& recor
     beta.push_back(r.angles.carrying_deg[k]);
     ref_beta.push_back(rec.ref_carrying_deg[k]);
   }
-  const auto [fe_m, fe_s] = MeanStd(fe);
-  const auto [ps_m, ps_s] = MeanStd(ps);
-  const auto [b_m, b_s] = MeanStd(beta);
-  const auto [rb_m, rb_s] = MeanStd(ref_beta);
   if (fe.empty())
     throw InputError(angles_csv, 0, "", "no row with both an estimate and reference angles");
+  const Summary fe_error = Summarize(fe), ps_error = Summarize(ps), b = Summarize(beta),
+                rb = Summarize(ref_beta);
   fmt::print("against the reference angles of {} (the seed's Table 1 columns{}{})\n",
              recording_csv,
              fe.size() + without_estimate < rec.size()
@@ -720,13 +700,13 @@ int CompareWithReference(const std::string& angles_csv, const std::string& recor
              without_estimate ? fmt::format("; {} rows without an estimate (not ready) left out",
                                             without_estimate)
                               : "");
-  fmt::print("FE error      offset {:+.3f} deg, std {:.3f} deg\n", fe_m, fe_s);
-  fmt::print("PS error      offset {:+.3f} deg, std {:.3f} deg\n", ps_m, ps_s);
+  fmt::print("FE error      offset {:+.3f} deg, std {:.3f} deg\n", fe_error.mean, fe_error.std);
+  fmt::print("PS error      offset {:+.3f} deg, std {:.3f} deg\n", ps_error.mean, ps_error.std);
   fmt::print("stdev(beta)   IMU {:.3f} deg (mean {:.2f}), reference {:.3f} deg (mean {:.2f})\n",
-             b_s,
-             b_m,
-             rb_s,
-             rb_m);
+             b.std,
+             b.mean,
+             rb.std,
+             rb.mean);
   return 0;
 }
 

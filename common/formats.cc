@@ -566,27 +566,23 @@ bool IsGlitch(const Recording& r, double t, const double* qa, const double* qb) 
   return false;
 }
 
-Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
-  for (const auto& entry : o.columns) {
-    const std::string& name = entry.first;  // (clang 14 cannot capture a structured binding)
-    if (std::find_if(std::begin(kCanonical), std::end(kCanonical), [&](const char* c) {
-          return name == c;
-        }) == std::end(kCanonical)) {
-      std::string accepted;
-      for (const char* c : kCanonical) accepted += (accepted.empty() ? "" : ", ") + std::string(c);
-      throw std::invalid_argument("{--columns}: '" + name +
-                                  "' is not an elbowcal column (accepted: " + accepted + ")");
-    }
-  }
-  const std::vector<NumberedLine> lines = ReadNumberedLines(path);
-  size_t i = 0;
-  while (i < lines.size() && (Trim(lines[i].text).empty() || Trim(lines[i].text)[0] == '#')) ++i;
-  if (i == lines.size()) throw InputError(path, 0, "", "no header row (expected column names)");
-  const int header_line = lines[i].number;
-  const char sep = DelimiterOf(lines[i].text);
-  const std::vector<std::string> header = SplitFields(lines[i].text, sep);
-  // each elbowcal column: the file's column it maps to, if present
+namespace {
+
+// A generic CSV's header resolved: each elbowcal column's index in the file (its name mapped by
+// --columns, else its own), which groups are present, the rules checked (a group all or none, t
+// always, gyros for both sensors or neither, quaternions where the gyros are missing, quaternions
+// or accelerometers).
+struct GenericLayout {
   std::map<std::string, size_t> col;
+  bool gyro = false, quat = false, acc = false, mag = false, ref = false;
+};
+
+GenericLayout ResolveGenericColumns(const std::vector<std::string>& header,
+                                    const ImportOptions& o,
+                                    const std::string& path,
+                                    int header_line) {
+  GenericLayout layout;
+  std::map<std::string, size_t>& col = layout.col;
   for (const char* name : kCanonical) {
     const auto m = o.columns.find(name);
     const std::string file_name = m == o.columns.end() ? name : m->second;
@@ -629,6 +625,39 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
     throw InputError(
         path, header_line, "quat1_w", "required column is missing (or accelerometer columns)");
 
+  layout.gyro = g1;
+  layout.quat = has_quat;
+  layout.acc = has_acc;
+  layout.mag = has_mag;
+  layout.ref = has_ref;
+  return layout;
+}
+
+}  // namespace
+
+Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
+  for (const auto& entry : o.columns) {
+    const std::string& name = entry.first;  // (clang 14 cannot capture a structured binding)
+    if (std::find_if(std::begin(kCanonical), std::end(kCanonical), [&](const char* c) {
+          return name == c;
+        }) == std::end(kCanonical)) {
+      std::string accepted;
+      for (const char* c : kCanonical) accepted += (accepted.empty() ? "" : ", ") + std::string(c);
+      throw std::invalid_argument("{--columns}: '" + name +
+                                  "' is not an elbowcal column (accepted: " + accepted + ")");
+    }
+  }
+  const std::vector<NumberedLine> lines = ReadNumberedLines(path);
+  size_t i = 0;
+  while (i < lines.size() && (Trim(lines[i].text).empty() || Trim(lines[i].text)[0] == '#')) ++i;
+  if (i == lines.size()) throw InputError(path, 0, "", "no header row (expected column names)");
+  const int header_line = lines[i].number;
+  const char sep = DelimiterOf(lines[i].text);
+  const std::vector<std::string> header = SplitFields(lines[i].text, sep);
+  const GenericLayout layout = ResolveGenericColumns(header, o, path, header_line);
+  const std::map<std::string, size_t>& col = layout.col;
+  const bool g1 = layout.gyro, has_quat = layout.quat, has_acc = layout.acc, has_mag = layout.mag,
+             has_ref = layout.ref;
   Recording r;
   r.has_reference = has_ref;
   // the file's names of a group's three columns, once (not per line)
