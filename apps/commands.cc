@@ -64,7 +64,6 @@ struct CalibrateOptions {
   bool no_despike = false;
 } g_calibrate;
 
-
 // a whole number in [0, 2^64): digits only, no sign, no overflow (flag names the option)
 uint64_t ParseUnsigned(const std::string& text, const std::string& flag) {
   uint64_t v = 0;
@@ -115,10 +114,9 @@ int RunSimulate() {
     w1.push_back(t.w_S1[k].norm());
     w2.push_back(t.w_S2[k].norm());
   }
-  fmt::print(
-      "|w| RMS       S1 {:.1f} deg/s, S2 {:.1f} deg/s\n",
-      Summarize(w1).rms * kRadToDeg,
-      Summarize(w2).rms * kRadToDeg);
+  fmt::print("|w| RMS       S1 {:.1f} deg/s, S2 {:.1f} deg/s\n",
+             Summarize(w1).rms * kRadToDeg,
+             Summarize(w2).rms * kRadToDeg);
   fmt::print("wrote         {} and {}\n", o.out, o.truth);
   return 0;
 }
@@ -656,7 +654,6 @@ void ReadAnglesCsv(const std::string& path, PipelineResult* r) {
     r->heading.delta_rad.push_back(v[4] * kDegToRad);
   }
 }
-
 
 // against a recording's reference angles (real data with motion capture): the seed's Table 1
 int CompareWithReference(const std::string& angles_csv, const std::string& recording_csv) {

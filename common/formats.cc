@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/internal/column_groups.h"
 #include "common/internal/text_fields.h"
 #include "common/names.h"
 
@@ -593,38 +594,20 @@ GenericLayout ResolveGenericColumns(const std::vector<std::string>& header,
       throw InputError(
           path, header_line, file_name, std::string("column missing (mapped to ") + name + ")");
   }
-  auto group = [&](std::vector<std::string> names) {
-    int present = 0;
-    for (const std::string& n : names) present += col.count(n);
-    if (present != 0 && present != static_cast<int>(names.size()))
-      for (const std::string& n : names)
-        if (!col.count(n))
-          throw InputError(
-              path, header_line, n, "required column is missing (its group is partly present)");
-    return present != 0;
-  };
-  if (!col.count("t")) throw InputError(path, header_line, "t", "required column is missing");
-  const bool g1 = group({"gyr1_x", "gyr1_y", "gyr1_z"}), g2 = group({"gyr2_x", "gyr2_y", "gyr2_z"});
-  const bool has_quat = group(
-      {"quat1_w", "quat1_x", "quat1_y", "quat1_z", "quat2_w", "quat2_x", "quat2_y", "quat2_z"});
-  const bool has_acc = group({"acc1_x", "acc1_y", "acc1_z", "acc2_x", "acc2_y", "acc2_z"});
-  const bool has_mag = group({"mag1_x", "mag1_y", "mag1_z", "mag2_x", "mag2_y", "mag2_z"});
-  const bool has_ref = group({"fe_deg", "carrying_deg", "ps_deg"});
-  if (g1 != g2)
-    throw InputError(path,
-                     header_line,
-                     g1 ? "gyr2_x" : "gyr1_x",
-                     "required column is missing (gyro columns for one sensor only)");
-  if (!g1 && !has_quat)
-    throw InputError(path,
-                     header_line,
-                     "quat1_w",
-                     "required column is missing (without gyro columns the rates come from the "
-                     "quaternions)");
-  if (!has_quat && !has_acc)
-    throw InputError(
-        path, header_line, "quat1_w", "required column is missing (or accelerometer columns)");
-
+  // the rules (common/internal/column_groups.h), the columns named as the file has them; the
+  // gyros may be missing where quaternions are
+  const ColumnLayout rules(
+      col,
+      [&](const std::string& name) {
+        const auto m = o.columns.find(name);
+        return m == o.columns.end() ? name : m->second;
+      },
+      ColumnRules{.gyro_required = false},
+      path,
+      header_line);
+  const bool g1 = rules.has(kGyro1Columns), has_quat = rules.has(kQuatColumns),
+             has_acc = rules.has(kAccColumns), has_mag = rules.has(kMagColumns),
+             has_ref = rules.has(kReferenceColumns);
   layout.gyro = g1;
   layout.quat = has_quat;
   layout.acc = has_acc;

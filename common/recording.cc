@@ -17,20 +17,11 @@
 #include <optional>
 #include <sstream>
 
+#include "common/internal/column_groups.h"
 #include "common/internal/text_fields.h"
 
 namespace elbowcal {
 namespace {
-
-constexpr std::array<const char*, 7> kBaseColumns = {
-    "t", "gyr1_x", "gyr1_y", "gyr1_z", "gyr2_x", "gyr2_y", "gyr2_z"};
-constexpr std::array<const char*, 8> kQuatColumns = {
-    "quat1_w", "quat1_x", "quat1_y", "quat1_z", "quat2_w", "quat2_x", "quat2_y", "quat2_z"};
-constexpr std::array<const char*, 6> kAccColumns = {
-    "acc1_x", "acc1_y", "acc1_z", "acc2_x", "acc2_y", "acc2_z"};
-constexpr std::array<const char*, 6> kMagColumns = {
-    "mag1_x", "mag1_y", "mag1_z", "mag2_x", "mag2_y", "mag2_z"};
-constexpr std::array<const char*, 3> kReferenceColumns = {"fe_deg", "carrying_deg", "ps_deg"};
 
 // the three components' names of a vector column group: "gyr1" -> gyr1_x, gyr1_y, gyr1_z
 std::array<std::string, 3> Components(const std::string& group) {
@@ -163,62 +154,18 @@ Recording ReadRecordingCsv(std::istream& in, const std::string& path) {
     if (!index.emplace(header[c], c).second && !header[c].empty())
       throw InputError(path, header_line, header[c], "column appears twice in the header");
   }
-  // column groups: the base columns always, each optional group all or none
-  auto find = [&](const char* name) -> std::optional<size_t> {
-    auto it = index.find(name);
-    return it == index.end() ? std::nullopt : std::optional<size_t>(it->second);
-  };
-  auto group = [&](const auto& names, const char* what) -> std::vector<size_t> {
-    std::vector<size_t> cols;
-    const char* present = nullptr;
-    for (const char* c : names)
-      if (find(c)) present = c;
-    if (!present) return cols;
-    for (const char* c : names) {
-      if (!find(c))
-        throw InputError(path,
-                         header_line,
-                         c,
-                         std::string("required column is missing (") + present + " is present: " +
-                             what + " come as a set of " + std::to_string(names.size()) + ")");
-      cols.push_back(*find(c));
-    }
-    return cols;
-  };
-  std::vector<size_t> base;
-  for (const char* c : kBaseColumns) {
-    if (!find(c)) throw InputError(path, header_line, c, "required column is missing");
-    base.push_back(*find(c));
-  }
-  const std::vector<size_t> quat_cols = group(kQuatColumns, "the quaternion columns");
-  const std::vector<size_t> acc_cols = group(kAccColumns, "the accelerometer columns");
-  const std::vector<size_t> mag_cols = group(kMagColumns, "the magnetometer columns");
-  if (quat_cols.empty() && acc_cols.empty())
-    throw InputError(path,
-                     header_line,
-                     "quat1_w",
-                     "required column is missing (or give acc1_x .. acc2_z, and mag1_x .. mag2_z, "
-                     "to compute the orientations by fusion)");
-  if (!mag_cols.empty() && acc_cols.empty())
-    throw InputError(path,
-                     header_line,
-                     "acc1_x",
-                     "required column is missing (magnetometer columns need the accelerometer "
-                     "columns)");
+  const ColumnLayout layout(
+      index, [](const std::string& name) { return name; }, ColumnRules{}, path, header_line);
+  std::vector<size_t> base = {layout.at("t")};
+  for (const ColumnGroup* g : {&kGyro1Columns, &kGyro2Columns})
+    for (size_t c : layout.columns(*g)) base.push_back(c);
+  const std::vector<size_t>& quat_cols = layout.columns(kQuatColumns);
+  const std::vector<size_t>& acc_cols = layout.columns(kAccColumns);
+  const std::vector<size_t>& mag_cols = layout.columns(kMagColumns);
   Recording rec;
+  rec.has_reference = layout.has(kReferenceColumns);
   std::array<size_t, 3> ref{};
-  int n_ref = 0;
-  for (size_t i = 0; i < kReferenceColumns.size(); ++i) {
-    auto it = index.find(kReferenceColumns[i]);
-    if (it != index.end()) {
-      ref[i] = it->second;
-      ++n_ref;
-    }
-  }
-  if (n_ref != 0 && n_ref != 3)
-    throw InputError(
-        path, header_line, "", "reference angles need all of fe_deg, carrying_deg, ps_deg");
-  rec.has_reference = n_ref == 3;
+  if (rec.has_reference) std::copy_n(layout.columns(kReferenceColumns).begin(), 3, ref.begin());
 
   std::vector<int> lines;  // each sample's line, for CheckRecording's messages
   std::vector<std::string_view> fields;
@@ -379,15 +326,18 @@ std::string RecordingToCsv(const Recording& rec) {
   if (rec.has_acc()) out += ", acc [m/s^2] specific force";
   if (rec.has_mag()) out += ", mag [uT]";
   out += "\n";
-  std::vector<const char*> names(kBaseColumns.begin(), kBaseColumns.end());
-  if (rec.has_quat()) names.insert(names.end(), kQuatColumns.begin(), kQuatColumns.end());
-  if (rec.has_acc()) names.insert(names.end(), kAccColumns.begin(), kAccColumns.end());
-  if (rec.has_mag()) names.insert(names.end(), kMagColumns.begin(), kMagColumns.end());
-  for (size_t i = 0; i < names.size(); ++i) {
-    if (i) out += ',';
-    out += names[i];
-  }
-  if (rec.has_reference) out += ",fe_deg,carrying_deg,ps_deg";
+  // the groups in the reader's order (common/internal/column_groups.h)
+  out += "t";
+  for (const ColumnGroup* g : {&kGyro1Columns, &kGyro2Columns})
+    for (const std::string& name : g->names) out += "," + name;
+  auto group = [&](bool present, const ColumnGroup& g) {
+    if (present)
+      for (const std::string& name : g.names) out += "," + name;
+  };
+  group(rec.has_quat(), kQuatColumns);
+  group(rec.has_acc(), kAccColumns);
+  group(rec.has_mag(), kMagColumns);
+  group(rec.has_reference, kReferenceColumns);
   out += '\n';
   char buf[32];
   bool first = true;

@@ -229,7 +229,7 @@ void ReadMount(Section s, SensorMount& m) {
 }
 
 void ReadDisturbance(Section s, MagneticDisturbance& d, const YAML::Node& node) {
-  s.Choice("kind", d.kind, {"dipole", "steel", "random_dipoles"});
+  s.Choice("kind", d.kind, ScenarioNames::kDisturbanceKinds);
   s.String("name", d.name);
   s.Vector3("center_m", d.center_m, -100, 100, "m");
   if (d.kind == "dipole") {
@@ -252,9 +252,7 @@ void ReadDisturbance(Section s, MagneticDisturbance& d, const YAML::Node& node) 
 }
 
 void ReadHeading(Section s, HeadingParams& h) {
-  s.Choice("kind",
-           h.kind,
-           {"none", "constant", "ramp", "sinusoid", "steps", "random_walk", "wander", "jumps"});
+  s.Choice("kind", h.kind, ScenarioNames::kHeadingKinds);
   s.Number("offset_deg", h.offset_deg, -3600, 3600, "deg");
   s.Number("rate_deg_s", h.rate_deg_s, -360, 360, "deg/s");
   s.Number("amplitude_deg", h.amplitude_deg, -3600, 3600, "deg");
@@ -281,6 +279,47 @@ double Scenario::ResolvedDuration() const {
   }
   if (motion.kind == "replay") return 0.0;  // the file's span
   return 20.0;
+}
+
+const std::vector<std::string> ScenarioNames::kMotionKinds = {"pick_and_place",
+                                                              "drinking",
+                                                              "random",
+                                                              "fe_only",
+                                                              "ps_only",
+                                                              "shoulder_only",
+                                                              "fe_shoulder",
+                                                              "replay"};
+const std::vector<std::string> ScenarioNames::kSpeeds = {"slow", "medium", "fast"};
+const std::vector<std::string> ScenarioNames::kMountingModes = {"random", "fixed"};
+const std::vector<std::string> ScenarioNames::kHeadingKinds = {
+    "none", "constant", "ramp", "sinusoid", "steps", "random_walk", "wander", "jumps"};
+const std::vector<std::string> ScenarioNames::kHeadingPresets = {"", "paper_worst_case"};
+const std::vector<std::string> ScenarioNames::kOrientationSources = {
+    "injected", "fusion6d", "fusion9d"};
+const std::vector<std::string> ScenarioNames::kQuatOrders = {"wxyz", "xyzw"};
+const std::vector<std::string> ScenarioNames::kDisturbanceKinds = {
+    "dipole", "steel", "random_dipoles"};
+
+void Scenario::Validate() const {
+  auto check =
+      [](const std::string& key, const std::string& value, const std::vector<std::string>& names) {
+        if (std::find(names.begin(), names.end(), value) == names.end())
+          throw ConfigError("<scenario>", key, "'" + value + "' is not one of " + Join(names));
+      };
+  check("motion.kind", motion.kind, ScenarioNames::kMotionKinds);
+  check("motion.speed", motion.speed, ScenarioNames::kSpeeds);
+  check("mounting.mode", mounting.mode, ScenarioNames::kMountingModes);
+  check("heading.preset", heading.preset, ScenarioNames::kHeadingPresets);
+  check("heading.s1.kind", heading.s1.kind, ScenarioNames::kHeadingKinds);
+  check("heading.s2.kind", heading.s2.kind, ScenarioNames::kHeadingKinds);
+  check(
+      "sensors.orientation.source", sensors.orientation.source, ScenarioNames::kOrientationSources);
+  check(
+      "sensors.orientation.quat_order", sensors.orientation.quat_order, ScenarioNames::kQuatOrders);
+  for (size_t i = 0; i < magnetic.disturbances.size(); ++i)
+    check("magnetic.disturbances[" + std::to_string(i) + "].kind",
+          magnetic.disturbances[i].kind,
+          ScenarioNames::kDisturbanceKinds);
 }
 
 Scenario DefaultScenario() {
@@ -323,7 +362,7 @@ void ReadModel(Section s, const YAML::Node& node, const std::string& file, Scena
 
 // the sensors' mountings and their soft tissue or loose mounts
 void ReadMounting(Section s, const YAML::Node& node, const std::string& file, Scenario& sc) {
-  s.Choice("mode", sc.mounting.mode, {"random", "fixed"});
+  s.Choice("mode", sc.mounting.mode, ScenarioNames::kMountingModes);
   ReadMount(s.Sub("s1"), sc.mounting.s1);
   ReadMount(s.Sub("s2"), sc.mounting.s2);
   s.Finish();
@@ -331,17 +370,8 @@ void ReadMounting(Section s, const YAML::Node& node, const std::string& file, Sc
 
 // the motion: its kind, speed, duration, rate and the replayed file
 void ReadMotion(Section s, const YAML::Node& node, const std::string& file, Scenario& sc) {
-  s.Choice("kind",
-           sc.motion.kind,
-           {"pick_and_place",
-            "drinking",
-            "random",
-            "fe_only",
-            "ps_only",
-            "shoulder_only",
-            "fe_shoulder",
-            "replay"});
-  s.Choice("speed", sc.motion.speed, {"slow", "medium", "fast"});
+  s.Choice("kind", sc.motion.kind, ScenarioNames::kMotionKinds);
+  s.Choice("speed", sc.motion.speed, ScenarioNames::kSpeeds);
   s.Number("duration_s", sc.motion.duration_s, 0.0, 3600, "s");
   s.Number("rate_hz", sc.motion.rate_hz, 10, 2000, "Hz");
   s.Number("amplitude_deg", sc.motion.amplitude_deg, 0.0, 90, "deg");
@@ -387,12 +417,12 @@ void ReadSensors(Section s, const YAML::Node& node, const std::string& file, Sce
   mag.Number("bias_ut", sc.sensors.magnetometer.bias_ut, 0, 100, "uT");
   mag.Finish();
   Section o = s.Sub("orientation");
-  o.Choice("source", sc.sensors.orientation.source, {"injected", "fusion6d", "fusion9d"});
+  o.Choice("source", sc.sensors.orientation.source, ScenarioNames::kOrientationSources);
   o.Number("inclination_deg", sc.sensors.orientation.inclination_deg, 0, 20, "deg");
   o.Number("correlation_s", sc.sensors.orientation.correlation_s, 0.001, 1000, "s");
   o.Number("mag_tau_s", sc.sensors.orientation.mag_tau_s, 0.01, 1000, "s");
   o.Bool("mag_rejection", sc.sensors.orientation.mag_rejection);
-  o.Choice("quat_order", sc.sensors.orientation.quat_order, {"wxyz", "xyzw"});
+  o.Choice("quat_order", sc.sensors.orientation.quat_order, ScenarioNames::kQuatOrders);
   o.Finish();
   Section a = s.Sub("artifacts");
   a.Number("spikes_per_s", sc.sensors.artifacts.spikes_per_s, 0, 100, "1/s");
@@ -408,7 +438,7 @@ void ReadSensors(Section s, const YAML::Node& node, const std::string& file, Sce
 
 // the injected heading errors: a preset, or each sensor's
 void ReadHeadingSection(Section s, const YAML::Node& node, const std::string& file, Scenario& sc) {
-  s.Choice("preset", sc.heading.preset, {"", "paper_worst_case"});
+  s.Choice("preset", sc.heading.preset, ScenarioNames::kHeadingPresets);
   Section s1 = s.Sub("s1");
   Section s2 = s.Sub("s2");
   const bool given = node && node["heading"] && (node["heading"]["s1"] || node["heading"]["s2"]);

@@ -234,6 +234,16 @@ struct Scenario {
 
   // the trial duration after defaults are resolved [s]
   double ResolvedDuration() const;
+  // Throws ConfigError naming the key where a named field (a kind, a mode, a source) is not
+  // one of its names (ScenarioNames), as the YAML loader does: a scenario built in C++ with a
+  // mistyped kind is refused, not simulated as another. Simulate calls it.
+  void Validate() const;
+};
+
+// The names each named field accepts, one table each: the YAML loader's and Validate's.
+struct ScenarioNames {
+  static const std::vector<std::string> kMotionKinds, kSpeeds, kMountingModes, kHeadingKinds,
+      kHeadingPresets, kOrientationSources, kQuatOrders, kDisturbanceKinds;
 };
 
 // The built-in default scenario (scenarios/default.yaml spells out the same).

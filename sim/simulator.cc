@@ -674,6 +674,7 @@ std::string DefaultModelPath() {
 // and orientations, the artefacts, the gaps), so that a scenario's other draws stay as they
 // were when one part is switched on.
 Simulation Simulate(const Scenario& sc) {
+  sc.Validate();
   static std::once_flag hook;
   std::call_once(hook, [] { mju_user_warning = OnMujocoWarning; });
   g_mujoco_warning.clear();

@@ -290,6 +290,33 @@ TEST(SimulatorTest, ReplayDrivesTheModelThroughTheFile) {
   }
 }
 
+// A scenario built in C++ has its named fields checked as the YAML loader checks them: a
+// mistyped kind is refused, naming the key and the names it accepts (it had been simulated as
+// random motion, or as no heading error)
+TEST(SimulatorTest, AMistypedKindIsRefusedNotSimulatedAsAnother) {
+  auto error_of = [](const Scenario& sc) {
+    try {
+      Simulate(sc);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  Scenario motion = DefaultScenario();
+  motion.motion.kind = "pick_and_plce";
+  const std::string m = error_of(motion);
+  EXPECT_NE(m.find("motion.kind"), std::string::npos) << m;
+  EXPECT_NE(m.find("pick_and_place"), std::string::npos) << m;
+  Scenario heading = DefaultScenario();
+  heading.heading.preset = "";
+  heading.heading.s2.kind = "rmap";
+  EXPECT_NE(error_of(heading).find("heading.s2.kind"), std::string::npos);
+  Scenario source = DefaultScenario();
+  source.sensors.orientation.source = "fusion6D";
+  EXPECT_NE(error_of(source).find("sensors.orientation.source"), std::string::npos);
+  EXPECT_EQ(error_of(DefaultScenario()), "");
+}
+
 // a pad under sensor 1 as scenarios/soft_pad.yaml's (the real foam pads fitted)
 Scenario PaddedSensor1(double rate_hz, double duration_s, double natural_hz) {
   Scenario sc = Noiseless();
