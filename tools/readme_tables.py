@@ -70,6 +70,16 @@ PLAIN = [("identifiable", "identifiable", None), ("axis err [deg]", "axis_err", 
          ("PS RMS [deg]", "ps_rms_deg", None)]
 
 
+def lowpass_table(trials, row_key):
+    """the soft-mount sweeps: each metric with the constraint's gyros as recorded and low-passed"""
+    cols = []
+    for header, metric in (("identifiable", "identifiable"), ("axis err", "axis_err"),
+                           ("FE RMS", "fe_rms_deg"), ("PS RMS", "ps_rms_deg")):
+        for lp in ("off", "auto"):
+            cols.append((f"{header}, low-pass {lp}", metric, lp))
+    return table(trials, row_key, cols, "estimator.gyro_lowpass")
+
+
 def main(root):
     def trials(name):
         path = os.path.join(root, name, "trials.csv")
@@ -105,22 +115,11 @@ def main(root):
                 ("axis err [deg]", "axis_err", None), ("delta RMS [deg]", "delta_rms_deg", None),
                 ("FE (hinge) RMS [deg]", "fe_rms_deg", None), ("PS RMS [deg]", "ps_rms_deg", None)]
         print(f"**hinge**\n\n{table(t, 'motion.kind', cols)}\n")
-    t = trials("soft_mount")
-    if t:
-        cols = []
-        for header, metric in (("identifiable", "identifiable"), ("axis err", "axis_err"),
-                               ("FE RMS", "fe_rms_deg"), ("PS RMS", "ps_rms_deg")):
-            for lp in ("off", "auto"):
-                cols.append((f"{header}, low-pass {lp}", metric, lp))
-        print(f"**soft_mount**\n\n{table(t, 'mounting.s1.loose_deg', cols, 'estimator.gyro_lowpass')}\n")
-    t = trials("soft_pad")
-    if t:
-        cols = []
-        for header, metric in (("identifiable", "identifiable"), ("axis err", "axis_err"),
-                               ("FE RMS", "fe_rms_deg"), ("PS RMS", "ps_rms_deg")):
-            for lp in ("off", "auto"):
-                cols.append((f"{header}, low-pass {lp}", metric, lp))
-        print(f"**soft_pad**\n\n{table(t, 'mounting.s1.pad.drive_rad_s2_sqrthz', cols, 'estimator.gyro_lowpass')}\n")
+    for name, row_key in (("soft_mount", "mounting.s1.loose_deg"),
+                          ("soft_pad", "mounting.s1.pad.drive_rad_s2_sqrthz")):
+        t = trials(name)
+        if t:
+            print(f"**{name}**\n\n{lowpass_table(t, row_key)}\n")
     t = trials("soft_tissue")
     if t:
         for r in t:
