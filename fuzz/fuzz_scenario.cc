@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <string>
 
@@ -11,7 +12,7 @@
 #include "sim/scenario.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  // the loaders read files: one per process, rewritten for every input
+  // the loaders read files: one per process, written for every input and removed after it
   static const std::string path = "/tmp/elbowcal_fuzz_" + std::to_string(::getpid()) + ".yaml";
   {
     std::ofstream f(path, std::ios::binary | std::ios::trunc);
@@ -28,5 +29,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   } catch (const elbowcal::ConfigError&) {
   } catch (const elbowcal::InputError&) {
   }
+  std::remove(path.c_str());
   return 0;
 }
