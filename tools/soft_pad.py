@@ -34,16 +34,15 @@ import tempfile
 
 import numpy as np
 
+import realdata  # (this folder's: its CSV reader and error std)
+
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PAIRS = {"24": ("seg2", "seg4"), "35": ("seg3", "seg5")}
 
 
 def read_csv(path):
-    lines = [line for line in open(path) if line.strip() and not line.startswith("#")]
-    names = lines[0].strip().split(",")
-    rows = [[float(x) if x else math.nan for x in line.strip().split(",")] for line in lines[1:]]
-    data = np.array(rows)
-    return {n: data[:, i] for i, n in enumerate(names)}
+    """a CSV as columns of numpy arrays (realdata.py's reader)"""
+    return {name: np.array(values) for name, values in realdata.read_table(path).items()}
 
 
 def vectors(table, prefix):
@@ -133,16 +132,6 @@ def calibrate(binary, recording, work, extra=()):
     return row
 
 
-def error_std(est, ref):
-    best = math.inf
-    for s in (1.0, -1.0):
-        d = np.array([(e - s * r + 180) % 360 - 180 for e, r in zip(est, ref)
-                      if not (math.isnan(e) or math.isnan(r))])
-        d = (d - np.median(d) + 180) % 360 - 180
-        best = min(best, float(d.std(ddof=1)))
-    return best
-
-
 def carrying_of(reason):
     marker = "implausible carrying angle: "
     return reason.split(marker)[1].split(" deg")[0] + " deg" if marker in reason else reason[:40]
@@ -217,11 +206,12 @@ def main():
                 continue
             if ref.endswith(".json"):
                 t = json.load(open(ref))
-                fe, ps = error_std(d["angles"]["fe_deg"], t["fe_deg"]), error_std(d["angles"]["ps_deg"], t["ps_deg"])
+                fe = realdata.error_std(d["angles"]["fe_deg"], t["fe_deg"])
+                ps = realdata.error_std(d["angles"]["ps_deg"], t["ps_deg"])
             else:
                 r = read_csv(ref)
-                fe = error_std(d["angles"]["fe_deg"], r["hinge1_deg"])
-                ps = error_std(d["angles"]["ps_deg"], r["hinge2_deg"])
+                fe = realdata.error_std(d["angles"]["fe_deg"], r["hinge1_deg"])
+                ps = realdata.error_std(d["angles"]["ps_deg"], r["hinge2_deg"])
             print(f"| {label} | {verdict} | {d['lowpass_hz']:.2f} | {d['spread_deg']:.2f} | "
                   f"{d['rms_residual']:.3f} | {fe:.2f} / {ps:.2f} |")
     if args.check and problems:
