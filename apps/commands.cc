@@ -26,6 +26,7 @@
 #include "common/stats.h"
 #include "estimator/online.h"
 #include "estimator/pipeline.h"
+#include "frontend/refusal_messages.h"
 #include "runner/gates.h"
 #include "runner/metrics.h"
 #include "runner/results_io.h"
@@ -155,7 +156,9 @@ int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
         o.recording,
         last.identifiable,
         last.reference_mistake
-            ? "; on the last window " + RenderOptions(run.reference_reason, Frontend::kCli)
+            ? "; on the last window " + RefusalMessage(run.reference_verdict.refusal,
+                                                       run.reference_verdict.detail,
+                                                       JointModel::kElbow)
             : "",
         last.axis_spread.max_deg() > op.calibration.max_axis_spread_deg
             ? fmt::format("; the axes' spread on the last window is {:.1f} deg, limit {:.1f} "
@@ -607,7 +610,7 @@ int RunCalibrate() {
     std::cerr << fmt::format(
         "elbowcal: {}: cannot calibrate: {} (RMS residual {:.3g} rad/s, {} samples, {:.1f} s)\n",
         o.recording,
-        RenderOptions(c.reason, Frontend::kCli),
+        RefusalMessage(c, r.joint_model),
         c.rms_residual,
         rec.size(),
         rec.duration_s());

@@ -513,8 +513,8 @@ Eigen::Matrix<double, 6, 6> MeasureTrack(const ConstraintData& d,
   return JtJ;
 }
 
-// Identifiability from the statistics (MeasureTrack's JtJ among them), most specific reason
-// first: r->identifiable, its refusal and reason.
+// Identifiability from the statistics (MeasureTrack's JtJ among them), most specific refusal
+// first: r->identifiable, its refusal and the numbers behind it.
 void JudgeIdentifiability(const ConstraintData& d,
                           const CalibrationParams& options,
                           const Eigen::Matrix<double, 6, 6>& JtJ,
@@ -524,106 +524,70 @@ void JudgeIdentifiability(const ConstraintData& d,
   const double sv_ratio =
       r->singular_values[0] > 0 ? r->singular_values[5] / r->singular_values[0] : 0.0;
   const double abs_beta = std::abs(r->carrying_angle_deg);
-  char buf[768];
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::pair<std::string, double> rates[] = {{"rms_fe_rate_deg_s", r->rms_fe_rate_deg_s},
+                                                  {"rms_ps_rate_deg_s", r->rms_ps_rate_deg_s}};
   r->identifiable = false;
   r->refusal = Refusal::kNone;
   r->refusal_detail = {};
+  RefusalDetail& detail = r->refusal_detail;
   if (n < options.min_samples || duration < options.min_duration_s) {
     r->refusal = Refusal::kTooShort;
-    r->refusal_detail = {"duration_s", duration, options.min_duration_s};
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "too short: %.2f s, %zu samples (need %.1f s and %zu samples)",
-                  duration,
-                  n,
-                  options.min_duration_s,
-                  options.min_samples);
+    detail = {"duration_s",
+              duration,
+              options.min_duration_s,
+              nan,
+              Finding::kNone,
+              {{"samples", static_cast<double>(n)},
+               {"min_samples", static_cast<double>(options.min_samples)}}};
   } else if (r->rms_fe_rate_deg_s < options.min_joint_rate_deg_s &&
              r->rms_ps_rate_deg_s < options.min_joint_rate_deg_s) {
     r->refusal = Refusal::kNotMoving;
-    r->refusal_detail = {"rms_joint_rate_deg_s",
-                         std::max(r->rms_fe_rate_deg_s, r->rms_ps_rate_deg_s),
-                         options.min_joint_rate_deg_s};
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the elbow does not move (RMS FE rate %.2f deg/s, PS rate %.2f deg/s, need %.1f)",
-                  r->rms_fe_rate_deg_s,
-                  r->rms_ps_rate_deg_s,
-                  options.min_joint_rate_deg_s);
+    detail = {"rms_joint_rate_deg_s",
+              std::max(r->rms_fe_rate_deg_s, r->rms_ps_rate_deg_s),
+              options.min_joint_rate_deg_s,
+              nan,
+              Finding::kNone,
+              {std::begin(rates), std::end(rates)}};
   } else if (abs_beta > options.max_abs_carrying_deg || abs_beta < options.min_abs_carrying_deg) {
     r->refusal = Refusal::kImplausibleCarrying;
-    r->refusal_detail = {"carrying_angle_deg",
-                         r->carrying_angle_deg,
-                         options.min_abs_carrying_deg,
-                         options.max_abs_carrying_deg};
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "implausible carrying angle: %.1f deg (the axes are %.1f deg from perpendicular; "
-                  "accepted |carrying angle| %.1f to %.1f deg, option {--carrying-range}); %s",
-                  r->carrying_angle_deg,
-                  abs_beta,
-                  options.min_abs_carrying_deg,
-                  options.max_abs_carrying_deg,
-                  abs_beta > 60 ? "j1 and j2 nearly parallel is the degenerate solution of motion "
-                                  "that does not excite both hinges (flexion only, say), or of a "
-                                  "sensor that moves on its segment"
-                                : "a loose sensor, or a joint that is not of the seed's form");
+    detail = {"carrying_angle_deg",
+              r->carrying_angle_deg,
+              options.min_abs_carrying_deg,
+              options.max_abs_carrying_deg};
   } else if (r->relative_residual > options.max_relative_residual &&
              r->rms_residual > options.max_residual_to_noise * r->noise_floor_rad_s) {
     r->refusal = Refusal::kConstraintDoesNotFit;
-    r->refusal_detail = {"relative_residual", r->relative_residual, options.max_relative_residual};
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the joint constraint does not fit: RMS residual %.3g rad/s is %.0f%% of the "
-                  "relative angular rate (need below %.0f%%) and %.0fx the gyro noise floor "
-                  "%.2g rad/s; a convention mistake (quaternion order or direction, gyro units), "
-                  "unsynchronized sensors, or sensors moving on their segments",
-                  r->rms_residual,
-                  100 * r->relative_residual,
-                  100 * options.max_relative_residual,
-                  r->noise_floor_rad_s > 0 ? r->rms_residual / r->noise_floor_rad_s : 0.0,
-                  r->noise_floor_rad_s);
+    detail = {"relative_residual",
+              r->relative_residual,
+              options.max_relative_residual,
+              nan,
+              Finding::kNone,
+              {{"rms_residual_rad_s", r->rms_residual},
+               {"noise_floor_rad_s", r->noise_floor_rad_s},
+               {"max_residual_to_noise", options.max_residual_to_noise}}};
   } else if (r->rms_ps_rate_deg_s < options.min_joint_rate_deg_s) {
     r->refusal = Refusal::kFlexionOnly;
-    r->refusal_detail = {"rms_ps_rate_deg_s", r->rms_ps_rate_deg_s, options.min_joint_rate_deg_s};
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "flexion/extension only: pronation/supination is not excited (RMS rate %.2f "
-                  "deg/s, need %.1f), so j2 is not identifiable",
-                  r->rms_ps_rate_deg_s,
-                  options.min_joint_rate_deg_s);
+    detail = {"rms_ps_rate_deg_s", r->rms_ps_rate_deg_s, options.min_joint_rate_deg_s};
   } else if (r->rms_fe_rate_deg_s < options.min_joint_rate_deg_s) {
     r->refusal = Refusal::kPronationOnly;
-    r->refusal_detail = {"rms_fe_rate_deg_s", r->rms_fe_rate_deg_s, options.min_joint_rate_deg_s};
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "pronation/supination only: flexion/extension is not excited (RMS rate %.2f "
-                  "deg/s, need %.1f), so j1 is not identifiable",
-                  r->rms_fe_rate_deg_s,
-                  options.min_joint_rate_deg_s);
+    detail = {"rms_fe_rate_deg_s", r->rms_fe_rate_deg_s, options.min_joint_rate_deg_s};
   } else if (sv_ratio < options.min_relative_singular_value) {
     r->refusal = Refusal::kIllConditioned;
-    r->refusal_detail = {"relative_singular_value", sv_ratio, options.min_relative_singular_value};
     // which parameters the weakest direction moves
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(JtJ);
     const Eigen::Matrix<double, 6, 1> v = es.eigenvectors().col(0).cwiseAbs2();
     const double w1 = v[0] + v[1], w2 = v[2] + v[3], wh = v[4] + v[5];
-    const char* what = w1 >= w2 && w1 >= wh ? "j1 (flexion/extension axis)"
-                       : w2 >= wh           ? "j2 (pronation/supination axis)"
-                                            : "the heading offset";
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "ill-conditioned: sigma_min/sigma_max of the Jacobian is %.2e (need %.1e), the "
-                  "weakest direction is mostly %s; typical of motion that does not excite both "
-                  "hinges (flexion/extension only, pronation/supination only, shoulder only)",
-                  sv_ratio,
-                  options.min_relative_singular_value,
-                  what);
+    detail = {"relative_singular_value",
+              sv_ratio,
+              options.min_relative_singular_value,
+              nan,
+              w1 >= w2 && w1 >= wh ? Finding::kWeakestJ1
+              : w2 >= wh           ? Finding::kWeakestJ2
+                                   : Finding::kWeakestHeading};
   } else {
     r->identifiable = true;
-    buf[0] = '\0';
   }
-  r->reason = buf;
 }
 
 }  // namespace
@@ -636,68 +600,8 @@ void DiagnoseTrack(const ConstraintData& d,
   const Eigen::Matrix<double, 6, 6> JtJ = MeasureTrack(d, delta, r);
   JudgeIdentifiability(d, options, JtJ, r);
   if (r->identifiable && !r->converged) {
-    r->reason = "the solver did not converge";
     r->refusal = Refusal::kNotConverged;
     r->refusal_detail = {};
-  }
-}
-
-const char* RefusalName(Refusal refusal) {
-  switch (refusal) {
-    case Refusal::kNone:
-      return "none";
-    case Refusal::kTooShort:
-      return "too_short";
-    case Refusal::kNotMoving:
-      return "not_moving";
-    case Refusal::kImplausibleCarrying:
-      return "implausible_carrying_angle";
-    case Refusal::kConstraintDoesNotFit:
-      return "constraint_does_not_fit";
-    case Refusal::kFlexionOnly:
-      return "flexion_only";
-    case Refusal::kPronationOnly:
-      return "pronation_only";
-    case Refusal::kIllConditioned:
-      return "ill_conditioned";
-    case Refusal::kNotConverged:
-      return "not_converged";
-    case Refusal::kConvention:
-      return "convention";
-    case Refusal::kSensorsOffsetInTime:
-      return "sensors_offset_in_time";
-    case Refusal::kExchangedSensors:
-      return "exchanged_sensors";
-    case Refusal::kReferenceMistake:
-      return "reference_mistake";
-    case Refusal::kAxisSpread:
-      return "axis_spread";
-    case Refusal::kHeadingNotFollowed:
-      return "heading_not_followed";
-    case Refusal::kAnglesUncertain:
-      return "angles_uncertain";
-    case Refusal::kNotAHinge:
-      return "not_a_hinge";
-    case Refusal::kHingeNotTurning:
-      return "hinge_not_turning";
-    case Refusal::kHeadingUnobservable:
-      return "heading_unobservable";
-  }
-  return "unknown";
-}
-
-bool LowpassMayHelp(Refusal refusal) {
-  switch (refusal) {
-    case Refusal::kImplausibleCarrying:
-    case Refusal::kConstraintDoesNotFit:
-    case Refusal::kIllConditioned:
-    case Refusal::kNotConverged:
-    case Refusal::kAxisSpread:
-    case Refusal::kHeadingNotFollowed:
-    case Refusal::kAnglesUncertain:
-      return true;
-    default:
-      return false;
   }
 }
 

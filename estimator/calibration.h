@@ -20,6 +20,7 @@
 
 #include "common/recording.h"
 #include "estimator/joint_constraint.h"
+#include "estimator/refusal.h"
 
 namespace elbowcal {
 
@@ -74,50 +75,6 @@ struct AxisSpread {
   double time_deg = 0, fe_deg = 0, ps_deg = 0;  // the larger of the two axes' standard errors
   double max_deg() const { return std::max({time_deg, fe_deg, ps_deg}); }
 };
-// Why an answer is refused, most specific first (CalibrationResult::reason says it in words,
-// with the numbers; the numbers themselves are the result's fields).
-enum class Refusal {
-  kNone,                  // usable
-  kTooShort,              // duration or samples below the minimum
-  kNotMoving,             // neither hinge excited
-  kImplausibleCarrying,   // |carrying angle| outside the accepted range (near 90: j1 || j2)
-  kConstraintDoesNotFit,  // residual above both limits
-  kFlexionOnly,           // PS not excited: j2 not identifiable
-  kPronationOnly,         // FE not excited: j1 not identifiable
-  kIllConditioned,        // sigma_min / sigma_max below the limit
-  kNotConverged,          // the solver did not converge
-  kConvention,            // the screening named a convention mistake (ScreeningResult::reason)
-  kSensorsOffsetInTime,   // the two sensors' samples seem offset in time
-  kExchangedSensors,      // the reference angles agree with the sensors exchanged
-  kReferenceMistake,      // the reference angles in radians, offset in time, or far off
-  kAxisSpread,            // the jackknife axis spread above the limit
-  kHeadingNotFollowed,    // delta(t) misses the heading turns the orientations make
-  kAnglesUncertain,       // the angles' stated uncertainty above the limit
-  // the hinge model's (hinge.h)
-  kNotAHinge,            // the axis seen from the two sensors differs by more than the limit
-  kHingeNotTurning,      // the hinge angle hardly varies: its axis is not identifiable
-  kHeadingUnobservable,  // the hinge axis stays near the vertical: delta(t) is not observable
-};
-// The refusal's name in result.json and Python ("too_short", "implausible_carrying_angle", ...;
-// "none" for kNone).
-const char* RefusalName(Refusal refusal);
-
-// What a refusal is about, as numbers: the measured quantity (`value`, named by `quantity`, with
-// its unit) and the limit it crossed (`limit`; a range's ends in `limit` and `limit_high`). NaN
-// where a refusal has no such number (kNotConverged, kConvention, kExchangedSensors,
-// kReferenceMistake: their reason describes the finding).
-struct RefusalDetail {
-  std::string quantity;  // e.g. "carrying_angle_deg", "axis_spread_deg", "duration_s"
-  double value = std::numeric_limits<double>::quiet_NaN();
-  double limit = std::numeric_limits<double>::quiet_NaN();
-  double limit_high = std::numeric_limits<double>::quiet_NaN();
-};
-
-// Refusals that low-passing the constraint's gyros may cure: those a sensor moving on its
-// segment (a soft mount) causes, and the heading models' (whose choices the low-passed residuals
-// inform better); the others are about the data or the motion, not the mount.
-bool LowpassMayHelp(Refusal refusal);
-
 struct CalibrationResult {
   Eigen::Vector3d j1_S1 = Eigen::Vector3d::UnitZ();  // unit FE axis in S1 coordinates
   Eigen::Vector3d j2_S2 = Eigen::Vector3d::UnitY();  // unit PS axis in S2 coordinates
@@ -128,13 +85,15 @@ struct CalibrationResult {
 
   bool converged = false;
   bool identifiable = false;
-  std::string reason;  // why not identifiable or not converged; empty when both are fine
-  Refusal refusal = Refusal::kNone;  // the same, typed
+  Refusal refusal = Refusal::kNone;  // why not identifiable or not converged (refusal.h)
   RefusalDetail refusal_detail;      // and its numbers
-  int iterations = 0;                // of the start that won
-  int starts = 0;                    // starts refined
-  double cost = 0;                   // sum of squared residuals [rad^2/s^2]
-  double rms_residual = 0;           // [rad/s]
+  // --joint auto: the hinge model's refusal too, where the 2-DoF answer is refused and the
+  // hinge model was tried and refused as well (other than kNotAHinge)
+  Verdict as_hinge;
+  int iterations = 0;       // of the start that won
+  int starts = 0;           // starts refined
+  double cost = 0;          // sum of squared residuals [rad^2/s^2]
+  double rms_residual = 0;  // [rad/s]
   // singular values of J, descending, with the a column divided by half the window length so
   // that all six parameters are in rad (a recording's length does not change their ratio)
   Eigen::Matrix<double, 6, 1> singular_values = Eigen::Matrix<double, 6, 1>::Zero();

@@ -257,46 +257,39 @@ ReferenceLag FindReferenceLag(const Recording& rec,
 
 }  // namespace
 
-std::string ExchangedSensorsReason(const Recording& rec,
-                                   const AxisSigns& signs,
-                                   const Eigen::Vector3d& j1_S1,
-                                   const Eigen::Vector3d& j2_S2,
-                                   const std::vector<double>& delta_rad,
-                                   size_t zero_index) {
+Verdict ExchangedSensorsVerdict(const Recording& rec,
+                                const AxisSigns& signs,
+                                const Eigen::Vector3d& j1_S1,
+                                const Eigen::Vector3d& j2_S2,
+                                const std::vector<double>& delta_rad,
+                                size_t zero_index) {
   const double exchanged_rms = ExchangedSensorsRms(rec, signs, j1_S1, j2_S2, delta_rad, zero_index);
   if (std::isnan(exchanged_rms)) return {};
-  char buf[480];
-  std::snprintf(buf,
-                sizeof(buf),
-                "the angles disagree with the reference angles (RMS %.1f deg) but agree with the "
-                "two sensors exchanged (RMS %.1f deg): sensor 1's columns (gyr1, quat1) seem to "
-                "hold the forearm and sensor 2's the upper arm; exchange them (sensor 1 is on the "
-                "upper arm), unless it is the reference's fe_deg and ps_deg that are exchanged "
-                "(the chain reversed looks the same)",
-                signs.reference_rms_deg,
-                exchanged_rms);
-  return buf;
+  return {Refusal::kExchangedSensors,
+          {"exchanged_reference_rms_deg",
+           exchanged_rms,
+           std::numeric_limits<double>::quiet_NaN(),
+           std::numeric_limits<double>::quiet_NaN(),
+           Finding::kNone,
+           {{"reference_rms_deg", signs.reference_rms_deg}}}};
 }
 
-std::string ReferenceMistakeReason(const Recording& rec,
-                                   const JointAngles& angles,
-                                   double reference_rms_deg,
-                                   double dt) {
+Verdict ReferenceMistakeVerdict(const Recording& rec,
+                                const JointAngles& angles,
+                                double reference_rms_deg,
+                                double dt) {
   constexpr double kFarDeg = 20.0, kLagSpreadDeg = 10.0;
-  char buf[720];
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   double angles_std = 0, reference_std = 0;
   const double ratio = ReferenceInRadiansRatio(rec, angles, &angles_std, &reference_std);
   if (!std::isnan(ratio)) {
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the reference angles look like radians: the angles move %.0f times as much as "
-                  "them (FE and PS spread %.1f deg against %.2f), and the zero point came from "
-                  "them; elbowcal reads reference angles in degrees (fe_deg, carrying_deg, "
-                  "ps_deg): convert them, or leave them out ({--no-reference})",
-                  ratio,
-                  angles_std,
-                  reference_std);
-    return buf;
+    return {Refusal::kReferenceMistake,
+            {"angles_to_reference_spread",
+             ratio,
+             nan,
+             nan,
+             Finding::kReferenceInRadians,
+             {{"angles_std_deg", angles_std}, {"reference_std_deg", reference_std}}}};
   }
   if (!rec.has_reference) return {};
   // the lag is looked for where the angles are far from the reference, or where the spread of
@@ -314,36 +307,21 @@ std::string ReferenceMistakeReason(const Recording& rec,
     ++count;
   }
   count = std::max<size_t>(count, 1);
+  Verdict v{Refusal::kReferenceMistake,
+            {"reference_rms_deg",
+             reference_rms_deg,
+             kFarDeg,
+             nan,
+             Finding::kReferenceOtherConvention,
+             {{"fe_rms_deg", std::sqrt(fe / count)}, {"ps_rms_deg", std::sqrt(ps / count)}}}};
   if (lag.lag_s != 0) {
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the angles disagree with the reference angles by %.0f deg RMS (FE %.1f, PS "
-                  "%.1f), and the reference angles seem offset in time: against the reference "
-                  "%.2f s %s the disagreement's spread falls from %.1f to %.1f deg (the optical "
-                  "system's clock not the IMUs'?); the zero point came from the reference: align "
-                  "its time column with the IMUs', or leave it out ({--no-reference})",
-                  reference_rms_deg,
-                  std::sqrt(fe / count),
-                  std::sqrt(ps / count),
-                  std::abs(lag.lag_s),
-                  lag.lag_s > 0 ? "later" : "earlier",
-                  lag.spread_at_zero_deg,
-                  lag.spread_at_lag_deg);
-  } else {
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the angles disagree with the reference angles by %.0f deg RMS (FE %.1f, PS "
-                  "%.1f) although the constraint fits: the reference follows another convention "
-                  "than elbowcal's (ISB z-x'-y'' angles in degrees, q_B1B2 = Rz(FE) Rx(carrying) "
-                  "Ry(PS); columns fe_deg, carrying_deg, ps_deg), or the answer is wrong (a "
-                  "heading offset the model does not follow, a sensor that moves on its segment); "
-                  "the zero point came from the reference: check it, or leave it out "
-                  "({--no-reference})",
-                  reference_rms_deg,
-                  std::sqrt(fe / count),
-                  std::sqrt(ps / count));
+    v.detail.finding = Finding::kReferenceOffsetInTime;
+    v.detail.numbers.insert(v.detail.numbers.end(),
+                            {{"reference_lag_s", lag.lag_s},
+                             {"spread_at_zero_deg", lag.spread_at_zero_deg},
+                             {"spread_at_lag_deg", lag.spread_at_lag_deg}});
   }
-  return buf;
+  return v;
 }
 
 }  // namespace elbowcal

@@ -21,6 +21,7 @@
 
 #include "common/recording.h"
 #include "common/rotation.h"
+#include "estimator/refusal.h"
 
 namespace elbowcal {
 
@@ -127,27 +128,27 @@ double ReferenceInRadiansRatio(const Recording& rec,
                                double* reference_std_deg = nullptr);
 
 // The mistakes in the reference angles that the angles show, offline and online alike; each is
-// a reason to refuse the answer, the zero point having come from the reference. Empty where none
+// a reason to refuse the answer, the zero point having come from the reference. kNone where none
 // is named.
-// ExchangedSensorsReason, before the signs are applied: the two sensors exchanged
+// ExchangedSensorsVerdict, before the signs are applied: the two sensors exchanged
 // (ExchangedSensorsRms), or the reference's fe_deg and ps_deg exchanged, which look the same (the
 // reversed chain's FE is about j2).
-std::string ExchangedSensorsReason(const Recording& rec,
-                                   const AxisSigns& signs,
-                                   const Eigen::Vector3d& j1_S1,
-                                   const Eigen::Vector3d& j2_S2,
-                                   const std::vector<double>& delta_rad,
-                                   size_t zero_index = 0);
-// ReferenceMistakeReason, on the angles at those signs (reference_rms_deg: theirs,
+Verdict ExchangedSensorsVerdict(const Recording& rec,
+                                const AxisSigns& signs,
+                                const Eigen::Vector3d& j1_S1,
+                                const Eigen::Vector3d& j2_S2,
+                                const std::vector<double>& delta_rad,
+                                size_t zero_index = 0);
+// ReferenceMistakeVerdict, on the angles at those signs (reference_rms_deg: theirs,
 // AxisSigns::reference_rms_deg): the reference in radians (ReferenceInRadiansRatio); its clock
 // offset from the IMUs', where the disagreement's spread (FE and PS pooled) falls to a third at
 // some lag within 2 s and the angles are more than 20 deg RMS from the reference or that spread
 // is above 10 deg (dt: the sample period where it is constant, else 0: no lag scanned); else,
 // more than 20 deg RMS from it, another convention or a wrong answer. (Rigid mounts on real data
 // disagree by 3 to 7 deg, the simulator's sweeps by at most 10.)
-std::string ReferenceMistakeReason(const Recording& rec,
-                                   const JointAngles& angles,
-                                   double reference_rms_deg,
-                                   double dt);
+Verdict ReferenceMistakeVerdict(const Recording& rec,
+                                const JointAngles& angles,
+                                double reference_rms_deg,
+                                double dt);
 
 }  // namespace elbowcal

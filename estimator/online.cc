@@ -167,7 +167,7 @@ OnlineEstimate OnlineCalibrator::Push(const OnlineSample& raw) {
   est.ready = st.have_fit && st.identifiable;
   est.identifiable = st.identifiable;
   est.sensors_exchanged = st.sensors_exchanged;
-  est.reference_mistake = !st.reference_reason.empty();
+  est.reference_mistake = st.reference_verdict.refused();
   est.axis_spread = st.axis_spread;
   est.angle_uncertainty = st.angle_uncertainty;
   est.lowpass_hz = st.lowpass_hz;
@@ -217,16 +217,16 @@ bool OnlineCalibrator::ZeroFromReference(const Eigen::Vector3d& j1, const Eigen:
     delta.push_back(st.fit.a_rad_s * (s.t_s - st.fit_t_ref_s) + st.fit.b_rad);
   }
   const AxisSigns signs = ResolveAxisSigns(rec, j1, j2, delta, 0);
-  st.reference_reason = ExchangedSensorsReason(rec, signs, j1, j2, delta, 0);
-  st.sensors_exchanged = !st.reference_reason.empty();
+  st.reference_verdict = ExchangedSensorsVerdict(rec, signs, j1, j2, delta, 0);
+  st.sensors_exchanged = st.reference_verdict.refused();
   st.j1 = signs.s1 * j1;
   st.j2 = signs.s2 * j2;
   const JointAngles angles = ComputeJointAngles(rec, st.j1, st.j2, delta, true, 0);
   st.align = {angles.q_S1B1, angles.q_S2B2};
   // the offline checks after the angles, on the window's samples (their spacing: the stride's)
   if (!st.sensors_exchanged)
-    st.reference_reason =
-        ReferenceMistakeReason(rec, angles, signs.reference_rms_deg, UniformSpacing(rec.t_s));
+    st.reference_verdict =
+        ReferenceMistakeVerdict(rec, angles, signs.reference_rms_deg, UniformSpacing(rec.t_s));
   return true;
 }
 
@@ -440,11 +440,11 @@ void OnlineCalibrator::Refit() {
   const bool first = !st.have_fit;
   st.have_fit = true;
   st.sensors_exchanged = false;
-  st.reference_reason.clear();
+  st.reference_verdict = {};
   st.zeroed_from_reference = ZeroFromReference(r.j1_S1, r.j2_S2);
   // the offline verdict's last checks: the reference angles name a mistake (exchanged sensors,
   // radians, a clock offset, another convention)
-  if (!st.reference_reason.empty()) st.identifiable = false;
+  if (st.reference_verdict.refused()) st.identifiable = false;
   if (!st.zeroed_from_reference) ChooseSigns(r, first);
 }
 
@@ -489,7 +489,7 @@ OnlineRun RunOnline(const Recording& rec,
   }
   run.mean_push_us = rec.size() ? total_us / rec.size() : 0;
   run.updates = cal.updates();
-  run.reference_reason = cal.reference_reason();
+  run.reference_verdict = cal.reference_verdict();
   return run;
 }
 

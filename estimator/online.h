@@ -100,8 +100,8 @@ struct OnlineEstimate {
   // not identifiable
   bool sensors_exchanged = false;
   // the window's reference angles name a mistake, the exchange or another (in radians, offset in
-  // time, far from the angles: ReferenceMistakeReason): not identifiable; the reason is the
-  // calibrator's reference_reason()
+  // time, far from the angles: ReferenceMistakeVerdict): not identifiable; which it is, with
+  // its numbers, is the calibrator's reference_verdict()
   bool reference_mistake = false;
   AxisSpread axis_spread;  // of the last fit on its window (AxisSpreadOf)
   // the angles' stated uncertainty on the last fit's window (AngleUncertaintyOf, as offline:
@@ -127,8 +127,8 @@ class OnlineCalibrator {
   void Reset();
   size_t buffered() const { return state_.count; }
   int updates() const { return state_.updates; }
-  // the last refit's reason against the window's reference angles (empty: none)
-  const std::string& reference_reason() const { return state_.reference_reason; }
+  // the last refit's verdict against the window's reference angles (kNone: none)
+  const Verdict& reference_verdict() const { return state_.reference_verdict; }
 
  private:
   void Refit();
@@ -177,7 +177,7 @@ class OnlineCalibrator {
     HangingArmVote vote;
     double voted_until_s = -std::numeric_limits<double>::infinity();
     bool sensors_exchanged = false;
-    std::string reference_reason;  // ExchangedSensorsReason, else ReferenceMistakeReason
+    Verdict reference_verdict;  // ExchangedSensorsVerdict, else ReferenceMistakeVerdict
     // the gyro heading: each sensor's turn so far, and the previous sample it continues from
     double eps1 = 0, eps2 = 0, last_dt_s = 0;
     bool have_previous = false;
@@ -198,7 +198,7 @@ struct OnlineRun {
   double mean_push_us = 0;     // wall time per Push, mean and worst [us]
   double max_push_us = 0;
   int updates = 0;
-  std::string reference_reason;  // the last refit's (OnlineCalibrator::reference_reason)
+  Verdict reference_verdict;  // the last refit's (OnlineCalibrator::reference_verdict)
 };
 OnlineRun RunOnline(const Recording& rec,
                     const OnlineParams& params,

@@ -155,16 +155,21 @@ size_t NearestWithReference(const Recording& rec, size_t k) {
   return best;
 }
 
-void RefuseAngles(Refusal refusal,
-                  const RefusalDetail& detail,
-                  const std::string& reason,
-                  PipelineResult* result) {
+void RefuseAngles(Refusal refusal, const RefusalDetail& detail, PipelineResult* result) {
   result->calibration.identifiable = false;
-  result->calibration.reason = reason;
   result->calibration.refusal = refusal;
   result->calibration.refusal_detail = detail;
   result->heading.delta_rad.clear();
   result->angles = JointAngles{};
+}
+
+RefusalDetail AxisSpreadDetail(const AxisSpread& spread, double limit_deg) {
+  return {"axis_spread_deg",
+          spread.max_deg(),
+          limit_deg,
+          std::numeric_limits<double>::quiet_NaN(),
+          Finding::kNone,
+          {{"time_deg", spread.time_deg}, {"fe_deg", spread.fe_deg}, {"ps_deg", spread.ps_deg}}};
 }
 
 }  // namespace internal
@@ -363,22 +368,16 @@ void CheckTimeOffset(const Recording& rec,
   }
   const TimeOffset offset = FindTimeOffset(d, r.calibration, delta, params.calibration);
   if (offset.lag_s != 0) {
-    char buf[480];
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the two sensors' samples seem offset in time: pairing each sample of sensor "
-                  "1 with sensor 2's %.0f ms %s lowers the constraint's RMS residual from %.3g "
-                  "to %.3g rad/s (clocks not synchronized?); align the time columns, or give "
-                  "{--sensor2-lag %.3f}",
-                  1e3 * std::abs(offset.lag_s),
-                  offset.lag_s > 0 ? "later" : "earlier",
-                  offset.rms_at_zero,
-                  offset.rms_at_lag,
-                  offset.lag_s);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
     r.calibration.identifiable = false;
-    r.calibration.reason = buf;
     r.calibration.refusal = Refusal::kSensorsOffsetInTime;
-    r.calibration.refusal_detail = {"sensor2_lag_s", offset.lag_s};
+    r.calibration.refusal_detail = {"sensor2_lag_s",
+                                    offset.lag_s,
+                                    nan,
+                                    nan,
+                                    Finding::kNone,
+                                    {{"rms_residual_at_zero_rad_s", offset.rms_at_zero},
+                                     {"rms_residual_at_lag_rad_s", offset.rms_at_lag}}};
   }
 }
 
@@ -394,14 +393,14 @@ bool ComputeAngles(const Recording& src,
   r.zero_index = NearestWithReference(src, ZeroIndexOf(rec, params));
   r.signs = ResolveAxisSigns(
       src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, r.zero_index);
-  if (const std::string why = ExchangedSensorsReason(src,
-                                                     r.signs,
-                                                     r.calibration.j1_S1,
-                                                     r.calibration.j2_S2,
-                                                     r.heading.delta_rad,
-                                                     r.zero_index);
-      !why.empty()) {
-    RefuseAngles(Refusal::kExchangedSensors, {}, why, &r);
+  if (const Verdict v = ExchangedSensorsVerdict(src,
+                                                r.signs,
+                                                r.calibration.j1_S1,
+                                                r.calibration.j2_S2,
+                                                r.heading.delta_rad,
+                                                r.zero_index);
+      v.refused()) {
+    RefuseAngles(v.refusal, v.detail, &r);
     return false;
   }
   r.calibration.j1_S1 *= r.signs.s1;
@@ -409,10 +408,10 @@ bool ComputeAngles(const Recording& src,
   r.calibration.carrying_angle_deg *= r.signs.s1 * r.signs.s2;
   r.angles = ComputeJointAngles(
       src, r.calibration.j1_S1, r.calibration.j2_S2, r.heading.delta_rad, true, r.zero_index);
-  if (const std::string why =
-          ReferenceMistakeReason(src, r.angles, r.signs.reference_rms_deg, d.uniform_dt_s);
-      !why.empty()) {
-    RefuseAngles(Refusal::kReferenceMistake, {}, why, &r);
+  if (const Verdict v =
+          ReferenceMistakeVerdict(src, r.angles, r.signs.reference_rms_deg, d.uniform_dt_s);
+      v.refused()) {
+    RefuseAngles(v.refusal, v.detail, &r);
     return false;
   }
   return true;
@@ -461,42 +460,15 @@ void PostFitVerdicts(const Screened& screened,
   PipelineResult& r = *r_out;
   const AxisSpread& spread = r.calibration.axis_spread;
   if (spread.max_deg() > params.calibration.max_axis_spread_deg) {
-    const std::pair<const char*, double> parts[] = {
-        {"time", spread.time_deg}, {"FE angle", spread.fe_deg}, {"PS angle", spread.ps_deg}};
-    const auto worst = *std::max_element(
-        std::begin(parts), std::end(parts), [](auto a, auto b) { return a.second < b.second; });
-    char buf[640];
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the axes depend on which part of the recording they come from: leaving out a "
-                  "tenth of it (by %s) moves them by %.1f deg (jackknife standard error; limit "
-                  "%.1f deg, option {--max-axis-spread}): a sensor that moves on its segment (a "
-                  "loose mount), a heading offset the model does not follow, or large orientation "
-                  "errors",
-                  worst.first,
-                  worst.second,
-                  params.calibration.max_axis_spread_deg);
-    RefuseAngles(Refusal::kAxisSpread,
-                 {"axis_spread_deg", spread.max_deg(), params.calibration.max_axis_spread_deg},
-                 buf,
-                 &r);
+    RefuseAngles(
+        Refusal::kAxisSpread, AxisSpreadDetail(spread, params.calibration.max_axis_spread_deg), &r);
   } else if (r.gyro_heading_rad.empty() && !screened.gyro_heading_rad.empty()) {
     // the heading left in the orientations: did the model follow it?
     const double missed = HeadingMissedRad(d, r.heading.delta_rad, screened.gyro_heading_rad);
     if (missed > params.max_heading_missed_deg * kDegToRad) {
-      char buf[640];
-      std::snprintf(buf,
-                    sizeof(buf),
-                    "the heading model does not follow the heading the orientations turn by "
-                    "without their gyros (a 9D filter's magnetometer): %.1f deg RMS apart beyond "
-                    "a line (limit %.1f deg), where the constraint hardly sees the heading; the "
-                    "angles would be off by as much (take it out: {--gyro-heading on})",
-                    missed * kRadToDeg,
-                    params.max_heading_missed_deg);
       r.calibration.heading_missed_deg = missed * kRadToDeg;
       RefuseAngles(Refusal::kHeadingNotFollowed,
                    {"heading_missed_deg", missed * kRadToDeg, params.max_heading_missed_deg},
-                   buf,
                    &r);
     }
   }
@@ -504,18 +476,14 @@ void PostFitVerdicts(const Screened& screened,
                            ? 0.0
                            : std::max(r.angle_uncertainty.fe_deg, r.angle_uncertainty.ps_deg);
       u > params.max_angle_uncertainty_deg) {
-    char buf[400];
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the angles are not pinned: their stated uncertainty is %.1f deg (limit %.1f): "
-                  "the carrying angle varies by %.1f deg (std) over the recording, which no elbow "
-                  "does (a wrong answer, or orientations far off)",
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    RefuseAngles(Refusal::kAnglesUncertain,
+                 {"angle_uncertainty_deg",
                   u,
                   params.max_angle_uncertainty_deg,
-                  carrying_std_deg);
-    RefuseAngles(Refusal::kAnglesUncertain,
-                 {"angle_uncertainty_deg", u, params.max_angle_uncertainty_deg},
-                 buf,
+                  nan,
+                  Finding::kNone,
+                  {{"carrying_std_deg", carrying_std_deg}}},
                  &r);
   }
 }
@@ -553,9 +521,8 @@ PipelineResult RunPipelineAt(const Screened& screened,
   const Recording& rec = r.gyro_heading_rad.empty() ? constrained : turned;
   if (!r.screening.conventions_ok) {
     r.calibration.identifiable = false;
-    r.calibration.reason = r.screening.reason;
     r.calibration.refusal = Refusal::kConvention;
-    r.calibration.refusal_detail = {};
+    r.calibration.refusal_detail = r.screening.convention;
     return r;
   }
   auto t0 = std::chrono::steady_clock::now();
@@ -689,9 +656,8 @@ PipelineResult RunOnce(const Recording& input, const PipelineParams& params) {
   }
   PipelineResult hinge = RunHinge(screened, params, have_line ? &line : nullptr);
   if (hinge.calibration.usable()) return hinge;
-  if (!elbow.calibration.usable() && hinge.calibration.refusal != Refusal::kNotAHinge &&
-      !hinge.calibration.reason.empty())
-    elbow.calibration.reason += "; as a hinge: " + hinge.calibration.reason;
+  if (!elbow.calibration.usable() && hinge.calibration.refusal != Refusal::kNotAHinge)
+    elbow.calibration.as_hinge = {hinge.calibration.refusal, hinge.calibration.refusal_detail};
   return elbow;
 }
 

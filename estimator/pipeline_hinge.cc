@@ -25,86 +25,46 @@ namespace elbowcal::internal {
 namespace {
 
 // The hinge's verdict on its diagnostics (hinge.h), most specific first; kNone where it passes.
-Refusal HingeVerdict(const HingeResult& h,
-                     const ConstraintData& d,
-                     const PipelineParams& params,
-                     std::string* reason,
-                     RefusalDetail* detail) {
+Verdict HingeVerdict(const HingeResult& h, const ConstraintData& d, const PipelineParams& params) {
   const CalibrationParams& c = params.calibration;
   const HingeParams& p = params.hinge;
-  char buf[480];
-  auto say = [&](Refusal refusal, RefusalDetail numbers) {
-    *reason = buf;
-    *detail = std::move(numbers);
-    return refusal;
-  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   const double duration = d.size() ? 2 * d.half_window_s : 0.0;
-  if (d.size() < c.min_samples || duration < c.min_duration_s) {
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "too short: %zu samples over %.1f s (at least %zu and %.1f s)",
-                  d.size(),
-                  duration,
-                  c.min_samples,
-                  c.min_duration_s);
-    return say(Refusal::kTooShort, {"duration_s", duration, c.min_duration_s});
-  }
-  if (h.relative_singular_value < p.min_relative_singular_value) {
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the hinge axis in sensor 1 and the heading offset trade off (relative singular "
-                  "value %.3f, at least %.3f): sensor 1's segment hardly tilts (still, or turning "
-                  "about the vertical only), so neither is identifiable; move it too",
-                  h.relative_singular_value,
-                  p.min_relative_singular_value);
-    return say(
-        Refusal::kIllConditioned,
-        {"relative_singular_value", h.relative_singular_value, p.min_relative_singular_value});
-  }
-  if (!h.converged) {
-    std::snprintf(buf, sizeof(buf), "the hinge fit did not converge (%d iterations)", h.iterations);
-    return say(Refusal::kNotConverged, {});
-  }
-  if (h.rms_rate_deg_s < p.min_hinge_rate_deg_s) {
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the hinge does not move: RMS rate about its axis %.1f deg/s (at least %.1f)",
-                  h.rms_rate_deg_s,
-                  p.min_hinge_rate_deg_s);
-    return say(Refusal::kNotMoving,
-               {"rms_hinge_rate_deg_s", h.rms_rate_deg_s, p.min_hinge_rate_deg_s});
-  }
-  if (h.angle_spread_deg < p.min_angle_spread_deg) {
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the hinge angle hardly varies (circular spread %.1f deg, at least %.1f): its "
-                  "axis is not identifiable",
-                  h.angle_spread_deg,
-                  p.min_angle_spread_deg);
-    return say(Refusal::kHingeNotTurning,
-               {"hinge_angle_spread_deg", h.angle_spread_deg, p.min_angle_spread_deg});
-  }
-  if (h.rms_misfit_deg > p.max_misfit_deg) {
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "not a hinge: the axis seen from the two sensors is %.1f deg apart (RMS; limit "
-                  "%.1f deg): the joint turns about more than one axis",
-                  h.rms_misfit_deg,
-                  p.max_misfit_deg);
-    return say(Refusal::kNotAHinge, {"hinge_misfit_deg", h.rms_misfit_deg, p.max_misfit_deg});
-  }
-  if (h.axis_tilt_deg < p.min_axis_tilt_deg) {
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the hinge axis stays within %.1f deg of the vertical (RMS; at least %.1f): the "
-                  "heading offset between the sensors is not observable there, and the hinge "
-                  "angle would take up its error",
-                  h.axis_tilt_deg,
-                  p.min_axis_tilt_deg);
-    return say(Refusal::kHeadingUnobservable,
-               {"hinge_axis_tilt_deg", h.axis_tilt_deg, p.min_axis_tilt_deg});
-  }
-  return Refusal::kNone;
+  if (d.size() < c.min_samples || duration < c.min_duration_s)
+    return {Refusal::kTooShort,
+            {"duration_s",
+             duration,
+             c.min_duration_s,
+             nan,
+             Finding::kNone,
+             {{"samples", static_cast<double>(d.size())},
+              {"min_samples", static_cast<double>(c.min_samples)}}}};
+  if (h.relative_singular_value < p.min_relative_singular_value)
+    return {Refusal::kIllConditioned,
+            {"relative_singular_value",
+             h.relative_singular_value,
+             p.min_relative_singular_value,
+             nan,
+             Finding::kWeakestHeading}};
+  if (!h.converged)
+    return {Refusal::kNotConverged,
+            {"", nan, nan, nan, Finding::kNone, {{"iterations", double(h.iterations)}}}};
+  if (h.rms_rate_deg_s < p.min_hinge_rate_deg_s)
+    return {Refusal::kNotMoving,
+            {"rms_hinge_rate_deg_s", h.rms_rate_deg_s, p.min_hinge_rate_deg_s}};
+  if (h.angle_spread_deg < p.min_angle_spread_deg)
+    return {Refusal::kHingeNotTurning,
+            {"hinge_angle_spread_deg", h.angle_spread_deg, p.min_angle_spread_deg}};
+  if (h.rms_misfit_deg > p.max_misfit_deg)
+    return {Refusal::kNotAHinge, {"hinge_misfit_deg", h.rms_misfit_deg, p.max_misfit_deg}};
+  if (h.axis_tilt_deg < p.min_axis_tilt_deg)
+    return {Refusal::kHeadingUnobservable,
+            {"hinge_axis_tilt_deg",
+             h.axis_tilt_deg,
+             p.min_axis_tilt_deg,
+             nan,
+             Finding::kHingeAxisNearVertical}};
+  return {};
 }
 
 // the per-sample chord |R1 j1 - Rz R2 j2| of a hinge fit, as residuals for the BIC
@@ -271,9 +231,8 @@ PipelineResult RunHinge(const Screened& screened,
   c.solver = "hinge";
   c.carrying_angle_deg = std::numeric_limits<double>::quiet_NaN();
   if (!r.screening.conventions_ok) {
-    c.reason = r.screening.reason;
     c.refusal = Refusal::kConvention;
-    c.refusal_detail = {};
+    c.refusal_detail = r.screening.convention;
     return r;
   }
   const auto t0 = std::chrono::steady_clock::now();
@@ -295,26 +254,19 @@ PipelineResult RunHinge(const Screened& screened,
   c.rms_fe_rate_deg_s = h.rms_rate_deg_s;
   c.j1_S1 = h.j1_S1;
   c.j2_S2 = h.j1_S2;
-  std::string reason;
-  c.refusal = HingeVerdict(h, d, params, &reason, &c.refusal_detail);
+  const Verdict verdict = HingeVerdict(h, d, params);
+  c.refusal = verdict.refusal;
+  c.refusal_detail = verdict.detail;
   if (c.refusal == Refusal::kNone && mirror_ambiguous) {
-    char buf[400];
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the hinge axis stays horizontal (%.1f deg from the vertical, RMS): its mirror "
-                  "answer, the axis in sensor 2 reversed and the heading offset turned by 180 deg, "
-                  "fits about as well (%.2f vs %.2f deg RMS), and the two give different hinge "
-                  "angles; orientations with a common heading (a magnetometer in a homogeneous "
-                  "field) tell them apart",
-                  h.axis_tilt_deg,
-                  h.mirror_misfit_deg,
-                  h.rms_misfit_deg);
-    reason = buf;
     c.refusal = Refusal::kHeadingUnobservable;
-    c.refusal_detail = {"hinge_mirror_misfit_deg", h.mirror_misfit_deg, h.rms_misfit_deg};
+    c.refusal_detail = {"hinge_mirror_misfit_deg",
+                        h.mirror_misfit_deg,
+                        h.rms_misfit_deg,
+                        std::numeric_limits<double>::quiet_NaN(),
+                        Finding::kHingeMirrorFitsAsWell,
+                        {{"hinge_axis_tilt_deg", h.axis_tilt_deg}}};
   }
   c.identifiable = c.refusal == Refusal::kNone || c.refusal == Refusal::kNotConverged;
-  c.reason = reason;
   r.hinge = h;
   if (!c.usable()) {
     SetSummaryLine(d, delta, &c);
@@ -333,35 +285,17 @@ PipelineResult RunHinge(const Screened& screened,
   r.heading.delta_rad = delta;
   HingeUncertainty(rec, d, delta, angle, h, &r);
   if (c.axis_spread.max_deg() > params.calibration.max_axis_spread_deg) {
-    char buf[400];
-    std::snprintf(buf,
-                  sizeof(buf),
-                  "the hinge axis depends on which part of the recording it comes from: leaving "
-                  "out a tenth of it moves it by %.1f deg (jackknife standard error; limit %.1f "
-                  "deg): a sensor that moves on its segment, or a joint that is not a hinge",
-                  c.axis_spread.max_deg(),
-                  params.calibration.max_axis_spread_deg);
-    RefuseAngles(
-        Refusal::kAxisSpread,
-        {"axis_spread_deg", c.axis_spread.max_deg(), params.calibration.max_axis_spread_deg},
-        buf,
-        &r);
+    RefuseAngles(Refusal::kAxisSpread,
+                 AxisSpreadDetail(c.axis_spread, params.calibration.max_axis_spread_deg),
+                 &r);
     return r;
   }
   if (r.gyro_heading_rad.empty() && !eps.empty()) {
     const double missed = HeadingMissedRad(d, delta, eps);
     if (missed > params.max_heading_missed_deg * kDegToRad) {
-      char buf[400];
-      std::snprintf(buf,
-                    sizeof(buf),
-                    "the heading model does not follow the heading the orientations turn by "
-                    "without their gyros: %.1f deg RMS apart beyond a line (limit %.1f deg)",
-                    missed * kRadToDeg,
-                    params.max_heading_missed_deg);
       c.heading_missed_deg = missed * kRadToDeg;
       RefuseAngles(Refusal::kHeadingNotFollowed,
                    {"heading_missed_deg", missed * kRadToDeg, params.max_heading_missed_deg},
-                   buf,
                    &r);
       return r;
     }

@@ -387,7 +387,7 @@ ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) 
 
   // the usual mistakes, each tried on the sensors that disagree
   struct Hypothesis {
-    const char* what;
+    Finding mistake;
     bool (*apply)(std::vector<Eigen::Vector3d>*, std::vector<Eigen::Quaterniond>*);
     double time_scale = 1.0;  // the time column's unit in seconds, if not 1
   };
@@ -395,39 +395,31 @@ ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) 
     return true;
   };
   const Hypothesis hypotheses[] = {
-      {"the quaternions look stored as x, y, z, w (elbowcal reads w, x, y, z)",
+      {Finding::kQuaternionsXyzw,
        [](std::vector<Eigen::Vector3d>*, std::vector<Eigen::Quaterniond>* qs) {
          // read (w, x, y, z) = (x, y, z, w) of the true quaternion
          for (auto& qk : *qs) qk = Eigen::Quaterniond(qk.z(), qk.w(), qk.x(), qk.y());
          return true;
        }},
-      {"the quaternions look conjugated (earth-to-sensor; elbowcal needs sensor-to-earth, "
-       "v_E = q v_S q^-1)",
+      {Finding::kQuaternionsConjugated,
        [](std::vector<Eigen::Vector3d>*, std::vector<Eigen::Quaterniond>* qs) {
          for (auto& qk : *qs) qk = qk.conjugate();
          return true;
        }},
-      {"the gyro looks recorded in deg/s (elbowcal needs rad/s)",
+      {Finding::kGyroInDegS,
        [](std::vector<Eigen::Vector3d>* ws, std::vector<Eigen::Quaterniond>*) {
          for (auto& wk : *ws) wk *= kDegToRad;
          return true;
        }},
-      {"the gyro looks given in earth coordinates (elbowcal needs the sensor's own)",
+      {Finding::kGyroInEarthFrame,
        [](std::vector<Eigen::Vector3d>* ws, std::vector<Eigen::Quaterniond>* qs) {
          for (size_t k = 0; k < ws->size(); ++k) (*ws)[k] = (*qs)[k].conjugate() * (*ws)[k];
          return true;
        }},
-      {"the time column looks like milliseconds (elbowcal needs seconds; {--format generic "
-       "--time-scale 0.001} converts)",
-       unchanged,
-       1e-3},
-      {"the time column looks like microseconds (elbowcal needs seconds; {--format generic "
-       "--time-scale 1e-6} converts)",
-       unchanged,
-       1e-6},
+      {Finding::kTimeInMilliseconds, unchanged, 1e-3},
+      {Finding::kTimeInMicroseconds, unchanged, 1e-6},
   };
-  char buf[512];
-  std::string hint;
+  Finding hint = Finding::kNoConventionExplains;
   // a hypothesis fits when it brings every sensor that disagrees below the limit and halves the
   // worst mismatch (a slowly turning sensor disagrees only a little even when mistaken)
   double worst = 0;
@@ -449,22 +441,18 @@ ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) 
       worst_after = std::max(worst_after, m);
     }
     if (fits && worst_after < worst / 2) {
-      hint = h.what;
+      hint = h.mistake;
       break;
     }
   }
   out.conventions_ok = false;
-  std::snprintf(buf,
-                sizeof(buf),
-                "gyro and orientations disagree (median mismatch %.2f for sensor 1, %.2f for "
-                "sensor 2, need below %.2f): %s",
-                out.rate_mismatch[0],
-                out.rate_mismatch[1],
-                p.max_rate_mismatch,
-                hint.empty() ? "the orientations do not integrate the gyro (not recorded "
-                               "together, or another convention than the README's)"
-                             : hint.c_str());
-  out.reason = buf;
+  out.convention = {"rate_mismatch",
+                    std::max(out.rate_mismatch[0], out.rate_mismatch[1]),
+                    p.max_rate_mismatch,
+                    std::numeric_limits<double>::quiet_NaN(),
+                    hint,
+                    {{"rate_mismatch_sensor1", out.rate_mismatch[0]},
+                     {"rate_mismatch_sensor2", out.rate_mismatch[1]}}};
   return out;
 }
 

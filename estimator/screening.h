@@ -40,6 +40,7 @@
 #include <vector>
 
 #include "common/recording.h"
+#include "estimator/refusal.h"
 
 namespace elbowcal {
 
@@ -89,7 +90,9 @@ struct ScreeningResult {
   int quat_lag_samples[2] = {0, 0};
   double quat_lag_mismatch[2][2] = {{-1, -1}, {-1, -1}};  // the mismatch at lag 0 and at it
   bool conventions_ok = true;
-  std::string reason;  // when !conventions_ok: what disagrees and the likely convention mistake
+  // when !conventions_ok: the larger mismatch against its limit, each sensor's, and the
+  // convention mistake that explains them (Finding::kQuaternionsXyzw, ...), if one does
+  RefusalDetail convention;
 };
 
 ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& params = {});

@@ -14,6 +14,7 @@
 #include "common/rotation.h"
 #include "estimator/online.h"
 #include "estimator/pipeline.h"
+#include "frontend/refusal_messages.h"
 #include "runner/results_io.h"
 #include "sim/scenario.h"
 #include "sim/simulator.h"
@@ -185,7 +186,7 @@ py::tuple PySimulate(const std::string& path,
   return py::make_tuple(RecordingToDict(sim.recording), TruthToJson(sim.truth, sc));
 }
 
-py::dict EstimateToDict(const OnlineEstimate& e, const std::string& reference_reason) {
+py::dict EstimateToDict(const OnlineEstimate& e, const Verdict& reference) {
   py::dict d;
   d["ready"] = e.ready;
   d["identifiable"] = e.identifiable;
@@ -193,7 +194,10 @@ py::dict EstimateToDict(const OnlineEstimate& e, const std::string& reference_re
   // the window's reference angles name a mistake (the exchange, radians, a clock offset, ...)
   d["lowpass_hz"] = e.lowpass_hz;
   d["reference_reason"] =
-      e.reference_mistake ? RenderOptions(reference_reason, Frontend::kPython) : std::string();
+      e.reference_mistake
+          ? RefusalMessage(
+                reference.refusal, reference.detail, JointModel::kElbow, Frontend::kPython)
+          : std::string();
   d["axis_spread_deg"] = e.axis_spread.max_deg();  // of the last refit's window
   // the angles' stated uncertainty on the last refit's window [deg]
   d["fe_uncertainty_deg"] = e.angle_uncertainty.fe_deg;
@@ -268,9 +272,9 @@ class PyOnline {
       s.ref_fe_deg = *fe_deg, s.ref_carrying_deg = *carrying_deg, s.ref_ps_deg = *ps_deg;
     }
     last_ = cal_->Push(s);
-    return EstimateToDict(last_, cal_->reference_reason());
+    return EstimateToDict(last_, cal_->reference_verdict());
   }
-  py::dict estimate() const { return EstimateToDict(last_, cal_->reference_reason()); }
+  py::dict estimate() const { return EstimateToDict(last_, cal_->reference_verdict()); }
   void Reset() {
     cal_->Reset();
     last_ = OnlineEstimate{};

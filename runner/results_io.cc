@@ -6,11 +6,25 @@
 
 #include "common/json_values.h"
 #include "common/rotation.h"
+#include "frontend/refusal_messages.h"
 
 namespace elbowcal {
 namespace {
 
 using nlohmann::ordered_json;
+
+ordered_json RefusalToJson(Refusal refusal, const RefusalDetail& d) {
+  ordered_json j = {{"kind", RefusalName(refusal)}};
+  if (d.finding != Finding::kNone) j["finding"] = FindingName(d.finding);
+  if (!d.quantity.empty()) {
+    j["quantity"] = d.quantity;
+    j["value"] = JsonNumber(d.value);
+    if (!std::isnan(d.limit)) j["limit"] = JsonNumber(d.limit);
+    if (!std::isnan(d.limit_high)) j["limit_high"] = JsonNumber(d.limit_high);
+  }
+  for (const auto& [name, value] : d.numbers) j[name] = JsonNumber(value);
+  return j;
+}
 
 }  // namespace
 
@@ -46,17 +60,11 @@ std::string PipelineResultToJson(const PipelineResult& r,
   if (!hinge) j["carrying_angle_deg"] = JsonNumber(c.carrying_angle_deg);
   j["converged"] = c.converged;
   j["identifiable"] = c.identifiable;
-  j["reason"] = RenderOptions(c.reason, frontend);
-  // the same, typed: the refusal's kind and its numbers (RefusalDetail)
-  ordered_json refusal = {{"kind", RefusalName(c.refusal)}};
-  if (!c.refusal_detail.quantity.empty()) {
-    refusal["quantity"] = c.refusal_detail.quantity;
-    refusal["value"] = JsonNumber(c.refusal_detail.value);
-    refusal["limit"] = JsonNumber(c.refusal_detail.limit);
-    if (!std::isnan(c.refusal_detail.limit_high))
-      refusal["limit_high"] = JsonNumber(c.refusal_detail.limit_high);
-  }
-  j["refusal"] = refusal;
+  j["reason"] = RefusalMessage(c, r.joint_model, frontend);
+  // the same, as data: the refusal's kind, its case and its numbers (RefusalDetail)
+  j["refusal"] = RefusalToJson(c.refusal, c.refusal_detail);
+  if (c.as_hinge.refused())
+    j["refusal_as_hinge"] = RefusalToJson(c.as_hinge.refusal, c.as_hinge.detail);
   j["iterations"] = c.iterations;
   j["starts"] = c.starts;
   j["rms_residual"] = JsonNumber(c.rms_residual);

@@ -13,6 +13,7 @@
 #include "estimator/pipeline.h"
 #include "runner/metrics.h"
 #include "sim/simulator.h"
+#include "tests/why.h"
 
 namespace elbowcal {
 namespace {
@@ -50,7 +51,7 @@ PipelineParams SeedMethod() {
 TEST(CalibrationTest, DefaultScenarioMeetsTargets) {
   const Trial t = RunTrial(DefaultScenario(), SeedMethod());
   const TrialMetrics& m = t.metrics;
-  ASSERT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+  ASSERT_TRUE(t.result.calibration.usable()) << Why(t.result);
   EXPECT_LE(m.axis1_err_deg, kAxisTolDeg);
   EXPECT_LE(m.axis2_err_deg, kAxisTolDeg);
   EXPECT_LE(m.delta_rms_deg, kDeltaRmsTolDeg);
@@ -171,7 +172,8 @@ TEST_P(DegenerateMotionTest, IsFlaggedNotIdentifiable) {
   const CalibrationResult r = Calibrate(sim.recording);
   EXPECT_FALSE(r.identifiable) << "axes " << r.j1_S1.transpose() << " / " << r.j2_S2.transpose();
   EXPECT_FALSE(r.usable());
-  EXPECT_FALSE(r.reason.empty());
+  EXPECT_NE(r.refusal, Refusal::kNone);
+  EXPECT_FALSE(Why(r).empty());
 }
 
 INSTANTIATE_TEST_SUITE_P(Motions,
@@ -184,7 +186,7 @@ TEST(CalibrationTest, TooShortIsFlagged) {
   sc.motion.duration_s = 1.5;
   const CalibrationResult r = Calibrate(Simulate(sc).recording);
   EXPECT_FALSE(r.identifiable);
-  EXPECT_NE(r.reason.find("too short"), std::string::npos) << r.reason;
+  EXPECT_NE(Why(r).find("too short"), std::string::npos) << Why(r);
 }
 
 TEST(HeadingTrackerTest, FollowsAnEightyDegreeSinusoidWithTrueAxes) {
@@ -263,7 +265,7 @@ TEST(CalibrationTest, WorksOnRecordingsFromAnotherGenerator) {
     std::vector<double> delta;
     const Recording rec = AnalyticRecording(rate, 15.0, q_B1S1, q_B2S2, 0.15, 0.05, 3, &delta);
     const CalibrationResult r = Calibrate(rec);
-    ASSERT_TRUE(r.usable()) << rate << ": " << r.reason;
+    ASSERT_TRUE(r.usable()) << rate << ": " << Why(r);
     EXPECT_LT(
         AngleBetweenAxes(r.j1_S1, q_B1S1.conjugate() * Eigen::Vector3d::UnitZ(), true) * kRadToDeg,
         kAxisTolDeg)
@@ -481,7 +483,7 @@ Scenario LooseMount(double loose_deg, int seed) {
 // spread is a degree or two, the two standard errors agree within 20%
 TEST(AxisSpreadTest, LinearizedJackknifeMatchesRefitting) {
   const Trial t = RunTrial(LooseMount(2, 1));
-  ASSERT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+  ASSERT_TRUE(t.result.calibration.usable()) << Why(t.result);
   const ConstraintData d = PrepareConstraintData(t.result.screening.recording);
   Eigen::Vector3d j1 = t.result.calibration.j1_S1, j2 = t.result.calibration.j2_S2;
   const std::vector<double>& delta = t.result.heading.delta_rad;
@@ -535,7 +537,7 @@ TEST(AxisSpreadTest, StatesTheUncertaintyOfALooseMount) {
   std::vector<double> ratio;
   for (int seed = 1; seed <= 8; ++seed) {
     const Trial rigid = RunTrial(LooseMount(0, seed));
-    ASSERT_TRUE(rigid.result.calibration.usable()) << rigid.result.calibration.reason;
+    ASSERT_TRUE(rigid.result.calibration.usable()) << Why(rigid.result);
     EXPECT_LT(rigid.result.calibration.axis_spread.max_deg(), kRigidSpreadDeg);
     const Trial loose = RunTrial(LooseMount(5, seed));
     if (loose.result.calibration.usable()) {
@@ -586,9 +588,9 @@ TEST(CalibrationTest, AutoKeepsAUsableLineWhereTheSmootherFails) {
   sc.motion.duration_s = 40;
   sc.motion.rate_hz = 10;
   const Trial line = RunTrial(sc, SeedMethod());
-  ASSERT_TRUE(line.result.calibration.usable()) << line.result.calibration.reason;
+  ASSERT_TRUE(line.result.calibration.usable()) << Why(line.result);
   const Trial automatic = RunTrial(sc);
-  ASSERT_TRUE(automatic.result.calibration.usable()) << automatic.result.calibration.reason;
+  ASSERT_TRUE(automatic.result.calibration.usable()) << Why(automatic.result);
   EXPECT_LT(automatic.metrics.axis1_err_deg, kAxisTolDeg);
   EXPECT_LT(automatic.metrics.axis2_err_deg, kAxisTolDeg);
   EXPECT_LE(automatic.result.calibration.rms_residual, line.result.calibration.rms_residual);

@@ -15,6 +15,7 @@
 #include "estimator/pipeline.h"
 #include "sim/simulator.h"
 #include "test_paths.h"
+#include "tests/why.h"
 
 namespace elbowcal {
 namespace {
@@ -72,7 +73,7 @@ TEST(FormatsTest, StoOrientationsRoundTripAndRatesComeFromThem) {
   EXPECT_LT(std::sqrt(err2 / w2), 0.05);
   // and they calibrate
   const PipelineResult p = RunPipeline(r);
-  ASSERT_TRUE(p.calibration.usable()) << p.calibration.reason;
+  ASSERT_TRUE(p.calibration.usable()) << Why(p);
   EXPECT_LT(AngleBetweenAxes(p.calibration.j1_S1, sim.truth.j1_S1, true) * kRadToDeg, 2.0);
   EXPECT_LT(AngleBetweenAxes(p.calibration.j2_S2, sim.truth.j2_S2, true) * kRadToDeg, 2.0);
 }
@@ -89,8 +90,8 @@ TEST(FormatsTest, StoWithADriftingHeadingCalibratesAsWithItsGyros) {
   ASSERT_TRUE(r.rates_from_orientations);
   const PipelineResult gyros = RunPipeline(sim.recording);
   const PipelineResult sto = RunPipeline(r);
-  ASSERT_TRUE(gyros.calibration.usable()) << gyros.calibration.reason;
-  ASSERT_TRUE(sto.calibration.usable()) << sto.calibration.reason;
+  ASSERT_TRUE(gyros.calibration.usable()) << Why(gyros);
+  ASSERT_TRUE(sto.calibration.usable()) << Why(sto);
   EXPECT_LT(AngleBetweenAxes(sto.calibration.j1_S1, gyros.calibration.j1_S1, true) * kRadToDeg,
             1.5);
   EXPECT_LT(AngleBetweenAxes(sto.calibration.j2_S2, gyros.calibration.j2_S2, true) * kRadToDeg,
@@ -231,7 +232,7 @@ TEST(FormatsTest, XsensPairIsJoinedByPacketCounterAcrossItsWrap) {
   }
   // the files' pair calibrates like the original (one packet pair fewer changes little)
   const PipelineResult p = RunPipeline(x);
-  ASSERT_TRUE(p.calibration.usable()) << p.calibration.reason;
+  ASSERT_TRUE(p.calibration.usable()) << Why(p);
   EXPECT_LT(AngleBetweenAxes(p.calibration.j1_S1, sim.truth.j1_S1, true) * kRadToDeg, 2.0);
   // files not recorded together
   WriteXsens(TempPath("formats_test_s3.txt"), r, 2, 1000);

@@ -8,6 +8,7 @@
 #include "runner/trial.h"
 #include "sim/scenario.h"
 #include "test_scenarios.h"
+#include "tests/why.h"
 
 namespace elbowcal {
 namespace {
@@ -97,7 +98,7 @@ TEST(GyroLowpassTest, WobblingSensorsAreAnsweredWithTheirUncertainty) {
     EXPECT_EQ(off.result.calibration.refusal, Refusal::kImplausibleCarrying) << seed;
     sc.estimator.gyro_lowpass = "auto";
     const TrialOutput t = RunTrial(sc);
-    ASSERT_TRUE(t.result.calibration.usable()) << seed << ": " << t.result.calibration.reason;
+    ASSERT_TRUE(t.result.calibration.usable()) << seed << ": " << Why(t.result);
     EXPECT_GT(t.result.gyro_lowpass_hz, 0) << seed;
     EXPECT_FALSE(t.result.gyro_lowpass_tried.empty()) << seed;
     EXPECT_LT(t.metrics.fe_std_deg, kMaxAngleStdDeg) << seed;
@@ -112,7 +113,7 @@ TEST(GyroLowpassTest, WobblingSensorsAreAnsweredWithTheirUncertainty) {
 // rigid mounts are not low-passed: their answer is pinned to a few tenths of a degree already
 TEST(GyroLowpassTest, RigidMountsKeepTheGyrosAsRecorded) {
   const TrialOutput t = RunTrial(DefaultScenario());
-  ASSERT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+  ASSERT_TRUE(t.result.calibration.usable()) << Why(t.result);
   EXPECT_EQ(t.result.gyro_lowpass_hz, 0.0);
   EXPECT_TRUE(t.result.gyro_lowpass_tried.empty());
 }

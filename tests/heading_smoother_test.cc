@@ -8,6 +8,7 @@
 #include "estimator/pipeline.h"
 #include "sim/scenario.h"
 #include "sim/simulator.h"
+#include "tests/why.h"
 
 namespace elbowcal {
 namespace {
@@ -31,7 +32,7 @@ TEST(HeadingSmootherTest, ALongTimeGapCostsNoMoreThanItsSamples) {
     Recording rec = sim.recording;
     for (size_t k = rec.size() / 2; k < rec.size(); ++k) rec.t_s[k] += gap_s;
     const PipelineResult r = RunPipeline(rec);
-    ASSERT_TRUE(r.calibration.usable()) << gap_s << ": " << r.calibration.reason;
+    ASSERT_TRUE(r.calibration.usable()) << gap_s << ": " << Why(r);
     EXPECT_LT(AxisErrorDeg(r.calibration.j1_S1, sim.truth.j1_S1), 1.0) << gap_s;
     EXPECT_LT(AxisErrorDeg(r.calibration.j2_S2, sim.truth.j2_S2), 1.0) << gap_s;
     ASSERT_EQ(r.heading.delta_rad.size(), rec.size());

@@ -8,6 +8,7 @@
 #include "estimator/pipeline.h"
 #include "runner/trial.h"
 #include "sim/scenario.h"
+#include "tests/why.h"
 
 namespace elbowcal {
 namespace {
@@ -92,7 +93,7 @@ TEST(HingeTest, FlexionWithTheShoulderMovingIsAnsweredAsAHinge) {
     sc.motion.kind = "fe_shoulder";
     sc.motion.duration_s = 30;
     const TrialOutput t = RunTrial(sc);
-    ASSERT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+    ASSERT_TRUE(t.result.calibration.usable()) << Why(t.result);
     EXPECT_EQ(t.result.joint_model, JointModel::kHinge);
     EXPECT_LT(t.metrics.axis1_err_deg, 0.5);
     EXPECT_LT(t.metrics.fe_rms_deg, 0.8);
@@ -111,7 +112,7 @@ TEST(HingeTest, AStillUpperArmIsRefused) {
   sc.estimator.joint = "hinge";
   const TrialOutput t = RunTrial(sc);
   EXPECT_FALSE(t.result.calibration.usable());
-  EXPECT_EQ(t.result.calibration.refusal, Refusal::kIllConditioned) << t.result.calibration.reason;
+  EXPECT_EQ(t.result.calibration.refusal, Refusal::kIllConditioned) << Why(t.result);
 }
 
 // Both hinges moving: the hinge does not fit and auto keeps the elbow's answer.
@@ -125,7 +126,7 @@ TEST(HingeTest, BothHingesMovingStayWithTheElbow) {
   EXPECT_EQ(t.result.joint_model, JointModel::kElbow);
   sc.estimator.joint = "hinge";
   const TrialOutput h = RunTrial(sc);
-  EXPECT_EQ(h.result.calibration.refusal, Refusal::kNotAHinge) << h.result.calibration.reason;
+  EXPECT_EQ(h.result.calibration.refusal, Refusal::kNotAHinge) << Why(h.result);
 }
 
 // The seed's pick-and-place, whose PS moves little: a hinge fits it to a few degrees, with an axis

@@ -13,6 +13,7 @@
 #include "estimator/pipeline.h"
 #include "runner/trial.h"
 #include "test_scenarios.h"
+#include "tests/why.h"
 
 namespace elbowcal {
 namespace {
@@ -206,7 +207,7 @@ TEST(OnlineTest, ReferenceMistakesAreNotReady) {
   const OnlineRun right = RunOnline(rec, OnlineParams{}, offline.j1_S1, offline.j2_S2);
   EXPECT_TRUE(right.estimates.back().ready);
   EXPECT_FALSE(right.estimates.back().reference_mistake);
-  EXPECT_EQ(right.reference_reason, "");
+  EXPECT_EQ(Why(right.reference_verdict), "");
   const struct {
     const Recording* rec;
     const char* reason;
@@ -218,7 +219,8 @@ TEST(OnlineTest, ReferenceMistakesAreNotReady) {
     EXPECT_EQ(ready, 0u) << c.reason;
     EXPECT_TRUE(run.estimates.back().reference_mistake) << c.reason;
     EXPECT_FALSE(run.estimates.back().sensors_exchanged) << c.reason;
-    EXPECT_NE(run.reference_reason.find(c.reason), std::string::npos) << run.reference_reason;
+    EXPECT_NE(Why(run.reference_verdict).find(c.reason), std::string::npos)
+        << Why(run.reference_verdict);
   }
 }
 

@@ -3,8 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "estimator/pipeline.h"
 #include "test_scenarios.h"
+#include "tests/why.h"
 
 namespace elbowcal {
 namespace {
@@ -40,9 +43,14 @@ TEST(OptionTextTest, ARefusalNamesItsOptionAndNumbers) {
   EXPECT_DOUBLE_EQ(r.calibration.refusal_detail.value, r.calibration.carrying_angle_deg);
   EXPECT_EQ(r.calibration.refusal_detail.limit, p.calibration.min_abs_carrying_deg);
   EXPECT_EQ(r.calibration.refusal_detail.limit_high, p.calibration.max_abs_carrying_deg);
-  EXPECT_NE(r.calibration.reason.find("{--carrying-range}"), std::string::npos);
-  EXPECT_NE(RenderOptions(r.calibration.reason, Frontend::kPython).find("option carrying_range"),
-            std::string::npos);
+  // the words are the front ends', made from those numbers, each naming the option its way
+  const std::string cli = RefusalMessage(r.calibration, r.joint_model, Frontend::kCli);
+  const std::string python = RefusalMessage(r.calibration, r.joint_model, Frontend::kPython);
+  EXPECT_NE(cli.find("option --carrying-range"), std::string::npos) << cli;
+  EXPECT_NE(python.find("option carrying_range"), std::string::npos) << python;
+  char carrying[32];
+  std::snprintf(carrying, sizeof(carrying), "%.1f deg", r.calibration.carrying_angle_deg);
+  EXPECT_NE(cli.find(carrying), std::string::npos) << cli;
 }
 
 }  // namespace

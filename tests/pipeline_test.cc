@@ -11,6 +11,7 @@
 #include "runner/trial.h"
 #include "sim/scenario.h"
 #include "test_scenarios.h"
+#include "tests/why.h"
 
 namespace elbowcal {
 namespace {
@@ -58,7 +59,7 @@ TEST(RobustLossTest, ATinyScaleIsFlooredAtTheNoise) {
     sc.estimator.loss = "cauchy";
     sc.estimator.loss_scale_rad_s = 1e-6;
     const TrialOutput t = RunTrial(sc);
-    ASSERT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+    ASSERT_TRUE(t.result.calibration.usable()) << Why(t.result);
     EXPECT_GT(t.result.loss_scale_rad_s, 1e-3) << seed;
     EXPECT_LT(std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg), kAxisTolDeg) << seed;
   }

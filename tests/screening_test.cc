@@ -18,6 +18,7 @@
 #include "runner/trial.h"
 #include "sim/simulator.h"
 #include "test_scenarios.h"
+#include "tests/why.h"
 
 namespace elbowcal {
 namespace {
@@ -70,7 +71,7 @@ TEST(ScreeningTest, NamesTheConventionMistake) {
     c.spoil(&rec);
     const PipelineResult r = RunPipeline(rec);
     EXPECT_FALSE(r.calibration.usable()) << c.expect;
-    EXPECT_NE(r.calibration.reason.find(c.expect), std::string::npos) << r.calibration.reason;
+    EXPECT_NE(Why(r).find(c.expect), std::string::npos) << Why(r);
   }
   // and the untouched recording passes, with a mismatch far below the threshold
   const ScreeningResult ok = ScreenRecording(sim.recording);
@@ -84,7 +85,7 @@ TEST(ScreeningTest, XyzwFromTheSimulatorIsRefused) {
   sc.sensors.orientation.quat_order = "xyzw";
   const TrialOutput t = RunTrial(sc);
   EXPECT_FALSE(t.result.calibration.usable());
-  EXPECT_NE(t.result.calibration.reason.find("x, y, z, w"), std::string::npos);
+  EXPECT_NE(Why(t.result).find("x, y, z, w"), std::string::npos);
 }
 
 TEST(ScreeningTest, OneLargeSpikeIsReplacedAndNamed) {
@@ -93,7 +94,7 @@ TEST(ScreeningTest, OneLargeSpikeIsReplacedAndNamed) {
   sc.sensors.artifacts.spike_at_s = 7.3;
   sc.sensors.artifacts.spike_rad_s = 30;
   const TrialOutput t = RunTrial(sc);
-  ASSERT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+  ASSERT_TRUE(t.result.calibration.usable()) << Why(t.result);
   EXPECT_LT(std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg), 1.0);
   ASSERT_EQ(t.result.screening.spike_samples.size(), 1u);
   EXPECT_EQ(t.result.screening.spike_samples[0], 730u);
@@ -124,7 +125,7 @@ TEST(ScreeningTest, DropoutsAreBridged) {
   }
   EXPECT_LT(bridged, held / 4);
   const TrialOutput t = RunTrial(sc);
-  ASSERT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+  ASSERT_TRUE(t.result.calibration.usable()) << Why(t.result);
   EXPECT_LT(std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg), 1.0);
   EXPECT_LT(t.metrics.fe_rms_deg, 1.0);
   // a sensor at rest that repeats a sample or two is no dropout; clean data have no holds
@@ -189,7 +190,7 @@ TEST(ScreeningTest, FusionRestartsAfterALongGap) {
     Scenario sc = WithGaps(c.gap_s, 2);
     sc.estimator.fusion = "6d";
     const TrialOutput t = RunTrial(sc);
-    ASSERT_TRUE(t.result.calibration.usable()) << c.gap_s << " s: " << t.result.calibration.reason;
+    ASSERT_TRUE(t.result.calibration.usable()) << c.gap_s << " s: " << Why(t.result);
     EXPECT_LT(std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg), 1.5) << c.gap_s;
     EXPECT_LT(t.metrics.fe_rms_deg, c.angles_deg) << c.gap_s << " s";
     EXPECT_LT(t.metrics.ps_rms_deg, c.angles_deg) << c.gap_s << " s";
@@ -202,7 +203,7 @@ TEST(ScreeningTest, SmootherAcrossAGap) {
   Scenario sc = WithGaps(2.0, 3);
   sc.estimator.heading_model = "smoother";
   const TrialOutput t = RunTrial(sc);
-  ASSERT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+  ASSERT_TRUE(t.result.calibration.usable()) << Why(t.result);
   EXPECT_LT(std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg), 1.0);
   EXPECT_LT(t.metrics.fe_rms_deg, 1.5);
 }
@@ -227,7 +228,7 @@ TEST(ScreeningTest, ShortPartBetweenTwoGaps) {
     PipelineParams params;
     params.orientation_source = fusion::Source::k6D;
     const PipelineResult r = RunPipeline(rec, params);
-    ASSERT_TRUE(r.calibration.usable()) << "seed " << seed << ": " << r.calibration.reason;
+    ASSERT_TRUE(r.calibration.usable()) << "seed " << seed << ": " << Why(r);
     double part = 0, all = 0;
     size_t n_part = 0;
     for (size_t k = 0; k < rec.size(); ++k) {
@@ -257,7 +258,7 @@ TEST(ScreeningTest, ReferenceAnglesWithOccludedSamples) {
   }
   ASSERT_EQ(rec.ReferenceMissing(), 278u);
   const PipelineResult r = RunPipeline(rec);
-  ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
+  ASSERT_TRUE(r.calibration.usable()) << Why(r);
   EXPECT_EQ(r.zero_index, 30u);
   EXPECT_EQ(r.signs.how, "reference angles");
   PipelineParams at_30;
@@ -307,8 +308,7 @@ TEST(ScreeningTest, ExchangedSensorsAreNamed) {
     std::swap(rec.q_E1S1, rec.q_E2S2);
     const PipelineResult r = RunPipeline(rec);
     EXPECT_FALSE(r.calibration.identifiable) << "seed " << seed;
-    EXPECT_NE(r.calibration.reason.find("two sensors exchanged"), std::string::npos)
-        << r.calibration.reason;
+    EXPECT_NE(Why(r).find("two sensors exchanged"), std::string::npos) << Why(r);
     EXPECT_TRUE(r.angles.fe_deg.empty());
     // without reference angles nothing can tell (the limit in the README)
     rec.has_reference = false;
@@ -326,14 +326,13 @@ TEST(ScreeningTest, ReferenceAnglesInRadiansAreNamed) {
     sc.seed = seed;
     Recording rec = Simulate(sc).recording;
     const PipelineResult right = RunPipeline(rec);
-    ASSERT_TRUE(right.calibration.usable()) << right.calibration.reason;
+    ASSERT_TRUE(right.calibration.usable()) << Why(right);
     EXPECT_TRUE(std::isnan(ReferenceInRadiansRatio(rec, right.angles))) << "seed " << seed;
     for (std::vector<double>* ref : {&rec.ref_fe_deg, &rec.ref_carrying_deg, &rec.ref_ps_deg})
       for (double& x : *ref) x *= kDegToRad;
     const PipelineResult r = RunPipeline(rec);
     EXPECT_FALSE(r.calibration.identifiable) << "seed " << seed;
-    EXPECT_NE(r.calibration.reason.find("look like radians"), std::string::npos)
-        << r.calibration.reason;
+    EXPECT_NE(Why(r).find("look like radians"), std::string::npos) << Why(r);
     EXPECT_TRUE(r.angles.fe_deg.empty());
     EXPECT_NEAR(ReferenceInRadiansRatio(rec, right.angles), kRadToDeg, 0.15 * kRadToDeg)
         << "seed " << seed;
@@ -369,9 +368,8 @@ TEST(ScreeningTest, ReferenceFarFromTheAnglesIsRefused) {
        {std::pair<size_t, const char*>{50, "0.50 s earlier"}, {30, "0.30 s earlier"}}) {
     const PipelineResult r = ahead_by(shift);
     EXPECT_FALSE(r.calibration.identifiable) << lag;
-    EXPECT_NE(r.calibration.reason.find("offset in time"), std::string::npos)
-        << r.calibration.reason;
-    EXPECT_NE(r.calibration.reason.find(lag), std::string::npos) << r.calibration.reason;
+    EXPECT_NE(Why(r).find("offset in time"), std::string::npos) << Why(r);
+    EXPECT_NE(Why(r).find(lag), std::string::npos) << Why(r);
     EXPECT_TRUE(r.angles.fe_deg.empty()) << lag;
   }
   EXPECT_TRUE(ahead_by(10).calibration.usable());
@@ -380,15 +378,13 @@ TEST(ScreeningTest, ReferenceFarFromTheAnglesIsRefused) {
   for (double& x : doubled.ref_fe_deg) x *= 2;
   const PipelineResult d = RunPipeline(doubled);
   EXPECT_FALSE(d.calibration.identifiable);
-  EXPECT_NE(d.calibration.reason.find("another convention"), std::string::npos)
-      << d.calibration.reason;
+  EXPECT_NE(Why(d).find("another convention"), std::string::npos) << Why(d);
 
   Recording columns = rec;
   std::swap(columns.ref_fe_deg, columns.ref_ps_deg);
   const PipelineResult c = RunPipeline(columns);
   EXPECT_FALSE(c.calibration.identifiable);
-  EXPECT_NE(c.calibration.reason.find("fe_deg and ps_deg that are exchanged"), std::string::npos)
-      << c.calibration.reason;
+  EXPECT_NE(Why(c).find("fe_deg and ps_deg that are exchanged"), std::string::npos) << Why(c);
 }
 
 // Quaternions behind their own gyro (an on-sensor filter's latency, a logger that stamps the
@@ -420,7 +416,7 @@ TEST(ScreeningTest, QuaternionsBehindTheirGyroAreAligned) {
     before.screening = off;
     const PipelineResult was = RunPipeline(shifted, before);
     const PipelineResult r = RunPipeline(shifted);
-    ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
+    ASSERT_TRUE(r.calibration.usable()) << Why(r);
     EXPECT_EQ(r.screening.quat_lag_samples[0], lag1);
     EXPECT_EQ(r.screening.quat_lag_samples[1], lag2);
     const double j1 = AngleBetweenAxes(r.calibration.j1_S1, right.calibration.j1_S1, true),
@@ -443,19 +439,18 @@ TEST(ScreeningTest, SensorsOffsetInTimeAreNamed) {
     sc.seed = seed;
     const Recording synced = Simulate(sc).recording;
     const PipelineResult right = RunPipeline(synced);
-    ASSERT_TRUE(right.calibration.usable()) << right.calibration.reason;
+    ASSERT_TRUE(right.calibration.usable()) << Why(right);
     for (long rows : {1, 2, 5}) {
       const Recording late = synced.PairSensor2Later(-rows);  // sensor 2's rows from earlier
       const PipelineResult r = RunPipeline(late);
       EXPECT_FALSE(r.calibration.identifiable) << "seed " << seed << ", " << rows << " rows";
       char option[64];
       std::snprintf(option, sizeof(option), "--sensor2-lag %.3f", rows / 100.0);
-      EXPECT_NE(r.calibration.reason.find("offset in time"), std::string::npos)
-          << r.calibration.reason;
-      EXPECT_NE(r.calibration.reason.find(option), std::string::npos) << r.calibration.reason;
+      EXPECT_NE(Why(r).find("offset in time"), std::string::npos) << Why(r);
+      EXPECT_NE(Why(r).find(option), std::string::npos) << Why(r);
       // paired again: the synchronized answer, on the rows both have
       const PipelineResult fixed = RunPipeline(late.PairSensor2Later(rows));
-      ASSERT_TRUE(fixed.calibration.usable()) << fixed.calibration.reason;
+      ASSERT_TRUE(fixed.calibration.usable()) << Why(fixed);
       EXPECT_LT(
           AngleBetweenAxes(fixed.calibration.j1_S1, right.calibration.j1_S1, true) * kRadToDeg,
           0.2);
@@ -474,10 +469,9 @@ TEST(ScreeningTest, SensorsOffsetInTimeAreNamedUnderAWanderingHeading) {
   const Recording late = Simulate(sc).recording.PairSensor2Later(-1);
   const PipelineResult r = RunPipeline(late);
   EXPECT_FALSE(r.calibration.identifiable);
-  EXPECT_NE(r.calibration.reason.find("--sensor2-lag 0.025"), std::string::npos)
-      << r.calibration.reason;
+  EXPECT_NE(Why(r).find("--sensor2-lag 0.025"), std::string::npos) << Why(r);
   const PipelineResult fixed = RunPipeline(late.PairSensor2Later(1));
-  EXPECT_TRUE(fixed.calibration.usable()) << fixed.calibration.reason;
+  EXPECT_TRUE(fixed.calibration.usable()) << Why(fixed);
 }
 
 }  // namespace

@@ -19,6 +19,7 @@
 #include "runner/trial.h"
 #include "sim/simulator.h"
 #include "test_scenarios.h"
+#include "tests/why.h"
 
 namespace elbowcal {
 namespace {
@@ -40,7 +41,7 @@ TEST(VerdictTest, SameAtAnyLengthAndRate) {
     sc.estimator.heading_model = "linear";
     const TrialOutput t = RunTrial(sc);
     const CalibrationResult& r = t.result.calibration;
-    EXPECT_TRUE(r.identifiable) << c.duration_s << " s at " << c.rate_hz << " Hz: " << r.reason;
+    EXPECT_TRUE(r.identifiable) << c.duration_s << " s at " << c.rate_hz << " Hz: " << Why(r);
     EXPECT_LT(t.metrics.axis1_err_deg, 2.0) << c.duration_s << " s at " << c.rate_hz << " Hz";
     lo = std::min(lo, SvRatio(r));
     hi = std::max(hi, SvRatio(r));
@@ -63,7 +64,7 @@ TEST(VerdictTest, TimeOffsetChangesNothing) {
 std::string ReasonOf(const Scenario& sc) {
   const TrialOutput t = RunTrial(sc);
   EXPECT_FALSE(t.result.calibration.usable());
-  return t.result.calibration.reason;
+  return Why(t.result);
 }
 
 TEST(VerdictTest, TooShort) {
@@ -121,8 +122,7 @@ TEST(VerdictTest, ImplausibleCarryingAngleNamesTheOption) {
   p.calibration.max_abs_carrying_deg = 5;  // a mechanical joint's range
   const PipelineResult r = RunPipeline(sim.recording, p);
   EXPECT_FALSE(r.calibration.identifiable);
-  EXPECT_NE(r.calibration.reason.find("--carrying-range"), std::string::npos)
-      << r.calibration.reason;
+  EXPECT_NE(Why(r).find("--carrying-range"), std::string::npos) << Why(r);
 }
 
 TEST(VerdictTest, ConstraintMisfitIsRefused) {
@@ -135,7 +135,8 @@ TEST(VerdictTest, ConstraintMisfitIsRefused) {
   p.screening.check_conventions = false;  // the residual check alone
   const PipelineResult r = RunPipeline(mixed, p);
   EXPECT_FALSE(r.calibration.usable());
-  EXPECT_FALSE(r.calibration.reason.empty());
+  EXPECT_NE(r.calibration.refusal, Refusal::kNone);
+  EXPECT_FALSE(Why(r).empty());
 }
 
 // heading offsets as they are indoors
@@ -159,7 +160,7 @@ HeadingCase Median(std::vector<HeadingCase> v) {
 HeadingCase RunHeading(Scenario sc) {
   sc.estimator.gyro_heading = "off";
   const TrialOutput t = RunTrial(sc);
-  EXPECT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+  EXPECT_TRUE(t.result.calibration.usable()) << Why(t.result);
   return {t.metrics.fe_rms_deg,
           t.metrics.delta_rms_deg,
           std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg)};
@@ -258,7 +259,7 @@ TEST(IndoorHeadingTest, CleanDriftWithTheGyroHeadingCostsLittle) {
     const TrialOutput a = RunTrial(sc);
     sc.estimator.gyro_heading = "off";
     const TrialOutput off = RunTrial(sc);
-    ASSERT_TRUE(a.result.calibration.usable()) << a.result.calibration.reason;
+    ASSERT_TRUE(a.result.calibration.usable()) << Why(a.result);
     taken_out += !a.result.gyro_heading_rad.empty();
     EXPECT_LE(a.metrics.delta_rms_deg, off.metrics.delta_rms_deg + kDeltaExtraDeg) << seed;
     EXPECT_LE(a.metrics.fe_rms_deg, kFeRatio * off.metrics.fe_rms_deg) << seed;
@@ -272,7 +273,7 @@ TEST(IndoorHeadingTest, LongRecordingIsCalibrated) {
   sc.heading.s1 = {.kind = "wander", .amplitude_deg = 60};
   sc.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
   const TrialOutput t = RunTrial(sc);
-  ASSERT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+  ASSERT_TRUE(t.result.calibration.usable()) << Why(t.result);
   EXPECT_EQ(t.result.heading_model, "smoother");
   EXPECT_LT(std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg), 1.0);
   EXPECT_LT(t.metrics.fe_rms_deg, 1.5);
@@ -370,8 +371,8 @@ TEST(IndoorHeadingTest, JumpTestsOnWindowsAgreeWithTestsOnTheWholeRecording) {
     const PipelineResult windows = RunPipeline(rec, params);
     params.smoother.jump_test_window_s = 1e6;  // every test on the whole recording
     const PipelineResult whole = RunPipeline(rec, params);
-    ASSERT_TRUE(windows.calibration.usable()) << seed << ": " << windows.calibration.reason;
-    ASSERT_TRUE(whole.calibration.usable()) << seed << ": " << whole.calibration.reason;
+    ASSERT_TRUE(windows.calibration.usable()) << seed << ": " << Why(windows);
+    ASSERT_TRUE(whole.calibration.usable()) << seed << ": " << Why(whole);
     EXPECT_EQ(windows.smoother.q_rad2_s3, seed == 1 ? 0.0 : 1e-4) << seed;
     EXPECT_GT(windows.smoother.jump_t_rel_s.size(), 10u) << seed;  // 25 and 18
     EXPECT_EQ(windows.smoother.jump_t_rel_s, whole.smoother.jump_t_rel_s) << seed;
@@ -409,7 +410,7 @@ TEST(OtherGeneratorTest, MechanicalChainWithNineDimensionalHeading) {
   };
   Eigen::Vector3d j1, j2;
   auto check = [&](const Recording& rec, const PipelineResult& r, const char* what) {
-    EXPECT_TRUE(r.calibration.usable()) << what << ": " << r.calibration.reason;
+    EXPECT_TRUE(r.calibration.usable()) << what << ": " << Why(r);
     if (!r.calibration.usable()) return 1e9;
     EXPECT_LT(AngleBetweenAxes(r.calibration.j1_S1, j1, true) * kRadToDeg, 0.5) << what;
     EXPECT_LT(AngleBetweenAxes(r.calibration.j2_S2, j2, true) * kRadToDeg, 0.5) << what;
@@ -452,7 +453,7 @@ TEST(OtherGeneratorTest, NoiseFreeWanderingHeadingIsExact) {
   Eigen::Vector3d j1, j2;
   const Recording rec = ChainRecording(66, wander, 1, &j1, &j2, 0.0, false, 0.0);
   const PipelineResult r = RunPipeline(rec, WithoutGyroHeading());
-  ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
+  ASSERT_TRUE(r.calibration.usable()) << Why(r);
   EXPECT_EQ(r.heading_model, "smoother");
   EXPECT_LT(AngleBetweenAxes(r.calibration.j1_S1, j1, true) * kRadToDeg, 0.01);
   EXPECT_LT(AngleBetweenAxes(r.calibration.j2_S2, j2, true) * kRadToDeg, 0.01);
@@ -498,8 +499,8 @@ TEST(OtherGeneratorTest, WhiteOrientationNoiseIsNoConventionMistake) {
     Eigen::Vector3d j1, j2;
     const Recording rec = ChainRecording(66, drift, seed, &j1, &j2, 0.5 * kDegToRad, true);
     const PipelineResult r = RunPipeline(rec);
-    ASSERT_TRUE(r.screening.conventions_ok) << r.screening.reason;
-    ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
+    ASSERT_TRUE(r.screening.conventions_ok) << Why(r.screening);
+    ASSERT_TRUE(r.calibration.usable()) << Why(r);
     PipelineParams seed_method;
     seed_method.heading_model = HeadingModel::kLinear;
     const PipelineResult l = RunPipeline(rec, seed_method);
@@ -516,7 +517,7 @@ TEST(OtherGeneratorTest, WhiteOrientationNoiseIsNoConventionMistake) {
     for (Eigen::Quaterniond& q : xyzw.q_E2S2) q = Eigen::Quaterniond(q.x(), q.y(), q.z(), q.w());
     const ScreeningResult bad = ScreenRecording(xyzw);
     EXPECT_FALSE(bad.conventions_ok) << "seed " << seed;
-    EXPECT_NE(bad.reason.find("x, y, z, w"), std::string::npos) << bad.reason;
+    EXPECT_NE(Why(bad).find("x, y, z, w"), std::string::npos) << Why(bad);
   }
 }
 
@@ -536,7 +537,7 @@ TEST(OtherGeneratorTest, HeldOutCasesWithNoisyOrientations) {
     Eigen::Vector3d j1, j2;
     const Recording rec = ChainRecording(30, jumps, seed, &j1, &j2, 0.5 * kDegToRad, true);
     const PipelineResult r = RunPipeline(rec);
-    ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
+    ASSERT_TRUE(r.calibration.usable()) << Why(r);
     EXPECT_LT(std::max(AngleBetweenAxes(r.calibration.j1_S1, j1, true),
                        AngleBetweenAxes(r.calibration.j2_S2, j2, true)) *
                   kRadToDeg,
@@ -555,7 +556,7 @@ TEST(OtherGeneratorTest, HeldOutCasesWithNoisyOrientations) {
     Eigen::Vector3d j1, j2;
     const Recording rec = ChainRecording(66, wander, seed, &j1, &j2);
     const PipelineResult r = RunPipeline(rec);
-    ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
+    ASSERT_TRUE(r.calibration.usable()) << Why(r);
     EXPECT_LT(Rms(r.angles.fe_deg, rec.ref_fe_deg), 3.0) << "seed " << seed;
   }
 }
@@ -570,7 +571,7 @@ TEST(OtherGeneratorTest, HeadingStepWithinOneSample) {
   Eigen::Vector3d j1, j2;
   const Recording rec = ChainRecording(40, step, 5, &j1, &j2);
   const PipelineResult r = RunPipeline(rec);
-  ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
+  ASSERT_TRUE(r.calibration.usable()) << Why(r);
   EXPECT_LT(AngleBetweenAxes(r.calibration.j1_S1, j1, true) * kRadToDeg, 1.0);
   EXPECT_LT(Rms(r.angles.fe_deg, rec.ref_fe_deg), 0.5);
   double worst = 0;
@@ -633,7 +634,7 @@ TEST(GyroHeadingTest, UnexplainedHeadingIsTheInjectedTurn) {
 TEST(GyroHeadingTest, JumpsAndWanderAreTakenOut) {
   auto run = [](const Scenario& sc, bool turned) {
     const TrialOutput t = RunTrial(sc);
-    EXPECT_TRUE(t.result.calibration.usable()) << t.result.calibration.reason;
+    EXPECT_TRUE(t.result.calibration.usable()) << Why(t.result);
     EXPECT_EQ(!t.result.gyro_heading_rad.empty(), turned) << "seed " << sc.seed;
     return HeadingCase{t.metrics.fe_rms_deg,
                        t.metrics.delta_rms_deg,
@@ -668,7 +669,7 @@ TEST(GyroHeadingTest, ReportedHeadingIsOfTheGivenOrientations) {
   PipelineParams on;
   on.gyro_heading = GyroHeading::kOn;
   const PipelineResult r = RunPipeline(sim.recording, on);
-  ASSERT_TRUE(r.calibration.usable()) << r.calibration.reason;
+  ASSERT_TRUE(r.calibration.usable()) << Why(r);
   ASSERT_EQ(r.gyro_heading_rad.size(), sim.recording.size());
   double e2 = 0, st = 0, sd = 0, stt = 0, std_ = 0;
   const size_t n = sim.recording.size();
@@ -686,7 +687,7 @@ TEST(GyroHeadingTest, ReportedHeadingIsOfTheGivenOrientations) {
   Scenario clean = Random(66, 40, 2);
   const Simulation c = Simulate(clean);
   const PipelineResult forced = RunPipeline(c.recording, on);
-  ASSERT_TRUE(forced.calibration.usable()) << forced.calibration.reason;
+  ASSERT_TRUE(forced.calibration.usable()) << Why(forced);
   EXPECT_FALSE(forced.gyro_heading_rad.empty());
   PipelineParams off;
   off.gyro_heading = GyroHeading::kOff;
@@ -736,12 +737,12 @@ TEST(GyroHeadingTest, AModelThatMissesTheTurnsIsRefused) {
     const TrialOutput line = RunTrial(sc);
     EXPECT_FALSE(line.result.calibration.usable()) << seed;
     EXPECT_EQ(line.result.calibration.refusal, Refusal::kHeadingNotFollowed)
-        << seed << ": " << line.result.calibration.reason;
+        << seed << ": " << Why(line.result);
     EXPECT_GT(line.result.calibration.heading_missed_deg, 5.0) << seed;
-    EXPECT_NE(line.result.calibration.reason.find("--gyro-heading on"), std::string::npos);
+    EXPECT_NE(Why(line.result).find("--gyro-heading on"), std::string::npos);
     sc.estimator.heading_model = "auto";
     const TrialOutput smoother = RunTrial(sc);
-    EXPECT_TRUE(smoother.result.calibration.usable()) << smoother.result.calibration.reason;
+    EXPECT_TRUE(smoother.result.calibration.usable()) << Why(smoother.result);
   }
 }
 

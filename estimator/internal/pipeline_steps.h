@@ -67,12 +67,13 @@ size_t ZeroIndexOf(const Recording& rec, const PipelineParams& params);
 // recording has none)
 size_t NearestWithReference(const Recording& rec, size_t k);
 
-// A check after the angles refuses the answer: not identifiable, the reason given, no delta(t)
+// A check after the angles refuses the answer: not identifiable, the refusal given, no delta(t)
 // and no angles
-void RefuseAngles(Refusal refusal,
-                  const RefusalDetail& detail,
-                  const std::string& reason,
-                  PipelineResult* result);
+void RefuseAngles(Refusal refusal, const RefusalDetail& detail, PipelineResult* result);
+
+// kAxisSpread's detail: the largest spread against the limit, with each clustering's
+// ("time_deg", "fe_deg", "ps_deg")
+RefusalDetail AxisSpreadDetail(const AxisSpread& spread, double limit_deg);
 
 // What the low-pass's cut-off does not change, computed once: the screened recording (fused
 // where asked) and the heading its orientations turn by without their gyros.
