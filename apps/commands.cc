@@ -96,8 +96,8 @@ int RunSimulate() {
   const Summary fe = Summarize(t.fe_deg), ps = Summarize(t.ps_deg), delta = Summarize(t.delta_deg);
   fmt::print("scenario      {} (seed {})\n", sc.name, sc.seed);
   fmt::print("motion        {} {}, {:.1f} s at {:.0f} Hz, {} samples\n",
-             sc.motion.kind,
-             sc.motion.speed,
+             MotionKindName(sc.motion.kind),
+             MotionSpeedName(sc.motion.speed),
              sim.recording.duration_s(),
              sim.recording.rate_hz(),
              sim.recording.size());

@@ -26,7 +26,7 @@ const Simulation& RecordingOf(size_t n) {
   auto it = cache.find(n);
   if (it != cache.end()) return it->second;
   Scenario sc = DefaultScenario();
-  sc.motion.kind = "random";
+  sc.motion.kind = MotionKind::kRandom;
   sc.motion.duration_s = (n - 1) / sc.motion.rate_hz;
   return cache.emplace(n, Simulate(sc)).first->second;
 }
@@ -193,14 +193,14 @@ const Recording& RealShaped(bool wander) {
   auto it = cache.find(wander);
   if (it != cache.end()) return it->second.recording;
   Scenario sc = DefaultScenario();
-  sc.motion.kind = "random";
+  sc.motion.kind = MotionKind::kRandom;
   sc.motion.duration_s = 66;
   sc.motion.rate_hz = 40;
-  sc.heading.preset = "";
-  sc.heading.s2 = {.kind = "ramp", .rate_deg_s = 0.2};
+  sc.heading.preset = HeadingPreset::kNone;
+  sc.heading.s2 = {.kind = HeadingKind::kRamp, .rate_deg_s = 0.2};
   if (wander) {
-    sc.heading.s1 = {.kind = "wander", .amplitude_deg = 60};
-    sc.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
+    sc.heading.s1 = {.kind = HeadingKind::kWander, .amplitude_deg = 60};
+    sc.heading.s2 = {.kind = HeadingKind::kWander, .amplitude_deg = 120};
   }
   return cache.emplace(wander, Simulate(sc)).first->second.recording;
 }
@@ -255,9 +255,9 @@ BENCHMARK(BM_SmoothHeading)
 const Simulation& RawRecording() {
   static const Simulation sim = [] {
     Scenario sc = DefaultScenario();
-    sc.motion.kind = "random";
+    sc.motion.kind = MotionKind::kRandom;
     sc.motion.duration_s = 60;
-    sc.sensors.orientation.source = "fusion9d";
+    sc.sensors.orientation.source = OrientationSource::kFusion9d;
     return Simulate(sc);
   }();
   return sim;
@@ -294,7 +294,7 @@ BENCHMARK(BM_FuseOffline9D)->Unit(benchmark::kMillisecond);
 
 void BM_Simulate(benchmark::State& state) {
   Scenario sc = DefaultScenario();
-  sc.motion.kind = "random";
+  sc.motion.kind = MotionKind::kRandom;
   sc.motion.duration_s = 17;
   size_t samples = 0;
   for (auto _ : state) {

@@ -41,7 +41,7 @@ MagneticField::MagneticField(const MagneticParams& p) {
   std::mt19937_64 rng(p.layout_seed * 0x9E3779B97F4A7C15ull + 7);
   std::normal_distribution<double> normal(0.0, 1.0);
   for (const MagneticDisturbance& d : p.disturbances) {
-    if (d.kind == "dipole") {
+    if (d.kind == DisturbanceKind::kDipole) {
       pos_.emplace_back(d.center_m[0], d.center_m[1], d.center_m[2] + p.shift_z_m);
       moment_.push_back(p.scale *
                         Eigen::Vector3d(d.moment_am2[0], d.moment_am2[1], d.moment_am2[2]));
@@ -52,7 +52,7 @@ MagneticField::MagneticField(const MagneticParams& p) {
     const double spacing = std::min({d.grid_m, d.size_m[0], d.size_m[1], d.size_m[2]});
     for (const Eigen::Vector3d& c : cells) {
       pos_.push_back(c);
-      if (d.kind == "steel") {
+      if (d.kind == DisturbanceKind::kSteel) {
         // induced by the earth's field, spread evenly over the cells
         moment_.push_back(p.scale * d.strength_am2 / cells.size() * earth_dir);
       } else {

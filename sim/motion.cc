@@ -101,7 +101,7 @@ struct Keyframe {
 };
 
 // one cycle of each task, from rest back to rest (rest is the first keyframe, not repeated)
-const std::vector<Keyframe>& TaskCycle(const std::string& kind) {
+const std::vector<Keyframe>& TaskCycle(MotionKind kind) {
   // poses: shoulder flexion, abduction, rotation, fe, ps [deg]
   static const std::vector<Keyframe> pick_and_place = {
       {{40, 15, 10, 25, -60}, 1.0, 0.25},   // reach to the object, pronated grasp
@@ -118,14 +118,14 @@ const std::vector<Keyframe>& TaskCycle(const std::string& kind) {
       {{35, 10, 5, 30, 10}, 1.2, 0.2},    // put the cup down
       {{10, 10, 0, 80, 0}, 1.0, 0.3},     // back to rest
   };
-  return kind == "drinking" ? drinking : pick_and_place;
+  return kind == MotionKind::kDrinking ? drinking : pick_and_place;
 }
 
 std::unique_ptr<Motion> MakeTaskMotion(const Scenario& sc, std::mt19937_64& rng) {
   const double duration = sc.ResolvedDuration();
-  const double nominal_cycle_s = sc.motion.speed == "slow"   ? 8.5
-                                 : sc.motion.speed == "fast" ? 3.5
-                                                             : 6.0;
+  const double nominal_cycle_s = sc.motion.speed == MotionSpeed::kSlow   ? 8.5
+                                 : sc.motion.speed == MotionSpeed::kFast ? 3.5
+                                                                         : 6.0;
   const int cycles = std::max(1, static_cast<int>(std::lround(duration / nominal_cycle_s)));
   const std::vector<Keyframe>& cycle = TaskCycle(sc.motion.kind);
   double units = 0;
@@ -199,11 +199,11 @@ std::unique_ptr<Motion> MakeRandomMotion(const Scenario& sc, std::mt19937_64& rn
                      std::min(a, 70.0),
                      std::min(a, 75.0)};
   std::array<bool, 5> active = {true, true, true, true, true};
-  const std::string& k = sc.motion.kind;
-  if (k == "fe_only") active = {false, false, false, true, false};
-  if (k == "ps_only") active = {false, false, false, false, true};
-  if (k == "shoulder_only") active = {true, true, true, false, false};
-  if (k == "fe_shoulder") active = {true, true, true, true, false};
+  const MotionKind k = sc.motion.kind;
+  if (k == MotionKind::kFeOnly) active = {false, false, false, true, false};
+  if (k == MotionKind::kPsOnly) active = {false, false, false, false, true};
+  if (k == MotionKind::kShoulderOnly) active = {true, true, true, false, false};
+  if (k == MotionKind::kFeShoulder) active = {true, true, true, true, false};
   std::array<SineSum, 5> x;
   const double f_lo = std::min(0.05, 0.5 * sc.motion.bandwidth_hz);
   for (SineSum& s : x) s = SineSum::Random(6, f_lo, sc.motion.bandwidth_hz, rng);
@@ -335,9 +335,9 @@ std::unique_ptr<Motion> MakeReplayMotion(const Scenario& sc) {
 }  // namespace
 
 std::unique_ptr<Motion> MakeMotion(const Scenario& sc, std::mt19937_64& rng) {
-  const std::string& k = sc.motion.kind;
-  if (k == "pick_and_place" || k == "drinking") return MakeTaskMotion(sc, rng);
-  if (k == "replay") return MakeReplayMotion(sc);
+  const MotionKind k = sc.motion.kind;
+  if (k == MotionKind::kPickAndPlace || k == MotionKind::kDrinking) return MakeTaskMotion(sc, rng);
+  if (k == MotionKind::kReplay) return MakeReplayMotion(sc);
   return MakeRandomMotion(sc, rng);
 }
 

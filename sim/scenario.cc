@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "common/internal/text_fields.h"
+#include "common/names.h"
 
 namespace elbowcal {
 namespace {
@@ -89,6 +90,20 @@ class Section {
     if (std::find(options.begin(), options.end(), v) == options.end())
       throw Error(key, n, "'" + v + "' is not one of " + Join(options));
     value = v;
+  }
+
+  // a named field: its name read by from_name (whose message lists the accepted names)
+  template <typename E>
+  void Choice(const char* key, E& value, E (*from_name)(const std::string&)) {
+    const std::optional<YAML::Node> taken = Take(key);
+    if (!taken) return;
+    const YAML::Node& n = *taken;
+    if (!n.IsScalar()) throw Error(key, n, "expected a name");
+    try {
+      value = from_name(n.as<std::string>());
+    } catch (const std::invalid_argument& e) {
+      throw Error(key, n, e.what());
+    }
   }
 
   // the estimator's gyro low-pass: off, auto, or a cut-off in Hz (a number in (0, hi])
@@ -229,10 +244,10 @@ void ReadMount(Section s, SensorMount& m) {
 }
 
 void ReadDisturbance(Section s, MagneticDisturbance& d, const YAML::Node& node) {
-  s.Choice("kind", d.kind, ScenarioNames::kDisturbanceKinds);
+  s.Choice("kind", d.kind, DisturbanceKindFromName);  // first: it decides moment_am2's type
   s.String("name", d.name);
   s.Vector3("center_m", d.center_m, -100, 100, "m");
-  if (d.kind == "dipole") {
+  if (d.kind == DisturbanceKind::kDipole) {
     s.Vector3("moment_am2", d.moment_am2, -1e4, 1e4, "A m^2");
   } else {
     s.Number("moment_am2", d.strength_am2, 0, 1e4, "A m^2");
@@ -252,7 +267,7 @@ void ReadDisturbance(Section s, MagneticDisturbance& d, const YAML::Node& node) 
 }
 
 void ReadHeading(Section s, HeadingParams& h) {
-  s.Choice("kind", h.kind, ScenarioNames::kHeadingKinds);
+  s.Choice("kind", h.kind, HeadingKindFromName);
   s.Number("offset_deg", h.offset_deg, -3600, 3600, "deg");
   s.Number("rate_deg_s", h.rate_deg_s, -360, 360, "deg/s");
   s.Number("amplitude_deg", h.amplitude_deg, -3600, 3600, "deg");
@@ -272,59 +287,95 @@ void ReadHeading(Section s, HeadingParams& h) {
 
 double Scenario::ResolvedDuration() const {
   if (motion.duration_s > 0) return motion.duration_s;
-  if (motion.kind == "pick_and_place" || motion.kind == "drinking") {
-    if (motion.speed == "slow") return 17.0;
-    if (motion.speed == "fast") return 7.0;
+  if (motion.kind == MotionKind::kPickAndPlace || motion.kind == MotionKind::kDrinking) {
+    if (motion.speed == MotionSpeed::kSlow) return 17.0;
+    if (motion.speed == MotionSpeed::kFast) return 7.0;
     return 12.0;
   }
-  if (motion.kind == "replay") return 0.0;  // the file's span
+  if (motion.kind == MotionKind::kReplay) return 0.0;  // the file's span
   return 20.0;
 }
 
-const std::vector<std::string> ScenarioNames::kMotionKinds = {"pick_and_place",
-                                                              "drinking",
-                                                              "random",
-                                                              "fe_only",
-                                                              "ps_only",
-                                                              "shoulder_only",
-                                                              "fe_shoulder",
-                                                              "replay"};
-const std::vector<std::string> ScenarioNames::kSpeeds = {"slow", "medium", "fast"};
-const std::vector<std::string> ScenarioNames::kMountingModes = {"random", "fixed"};
-const std::vector<std::string> ScenarioNames::kHeadingKinds = {
-    "none", "constant", "ramp", "sinusoid", "steps", "random_walk", "wander", "jumps"};
-const std::vector<std::string> ScenarioNames::kHeadingPresets = {"", "paper_worst_case"};
-const std::vector<std::string> ScenarioNames::kOrientationSources = {
-    "injected", "fusion6d", "fusion9d"};
-const std::vector<std::string> ScenarioNames::kQuatOrders = {"wxyz", "xyzw"};
-const std::vector<std::string> ScenarioNames::kDisturbanceKinds = {
-    "dipole", "steel", "random_dipoles"};
+namespace {
+
+constexpr NameTable<MotionKind, 8> kMotionKinds = {{{MotionKind::kPickAndPlace, "pick_and_place"},
+                                                    {MotionKind::kDrinking, "drinking"},
+                                                    {MotionKind::kRandom, "random"},
+                                                    {MotionKind::kFeOnly, "fe_only"},
+                                                    {MotionKind::kPsOnly, "ps_only"},
+                                                    {MotionKind::kShoulderOnly, "shoulder_only"},
+                                                    {MotionKind::kFeShoulder, "fe_shoulder"},
+                                                    {MotionKind::kReplay, "replay"}}};
+constexpr NameTable<MotionSpeed, 3> kSpeeds = {
+    {{MotionSpeed::kSlow, "slow"}, {MotionSpeed::kMedium, "medium"}, {MotionSpeed::kFast, "fast"}}};
+constexpr NameTable<MountingMode, 2> kMountingModes = {
+    {{MountingMode::kRandom, "random"}, {MountingMode::kFixed, "fixed"}}};
+constexpr NameTable<HeadingKind, 8> kHeadingKinds = {{{HeadingKind::kNone, "none"},
+                                                      {HeadingKind::kConstant, "constant"},
+                                                      {HeadingKind::kRamp, "ramp"},
+                                                      {HeadingKind::kSinusoid, "sinusoid"},
+                                                      {HeadingKind::kSteps, "steps"},
+                                                      {HeadingKind::kRandomWalk, "random_walk"},
+                                                      {HeadingKind::kWander, "wander"},
+                                                      {HeadingKind::kJumps, "jumps"}}};
+constexpr NameTable<HeadingPreset, 2> kHeadingPresets = {
+    {{HeadingPreset::kNone, "none"}, {HeadingPreset::kPaperWorstCase, "paper_worst_case"}}};
+constexpr NameTable<OrientationSource, 3> kOrientationSources = {
+    {{OrientationSource::kInjected, "injected"},
+     {OrientationSource::kFusion6d, "fusion6d"},
+     {OrientationSource::kFusion9d, "fusion9d"}}};
+constexpr NameTable<DisturbanceKind, 3> kDisturbanceKinds = {
+    {{DisturbanceKind::kDipole, "dipole"},
+     {DisturbanceKind::kSteel, "steel"},
+     {DisturbanceKind::kRandomDipoles, "random_dipoles"}}};
+
+}  // namespace
+
+MotionKind MotionKindFromName(const std::string& name) {
+  return ParseName(kMotionKinds, name, "motion kind");
+}
+std::string MotionKindName(MotionKind kind) { return PrintName(kMotionKinds, kind); }
+MotionSpeed MotionSpeedFromName(const std::string& name) {
+  return ParseName(kSpeeds, name, "motion speed");
+}
+std::string MotionSpeedName(MotionSpeed speed) { return PrintName(kSpeeds, speed); }
+MountingMode MountingModeFromName(const std::string& name) {
+  return ParseName(kMountingModes, name, "mounting mode");
+}
+std::string MountingModeName(MountingMode mode) { return PrintName(kMountingModes, mode); }
+HeadingKind HeadingKindFromName(const std::string& name) {
+  return ParseName(kHeadingKinds, name, "heading kind");
+}
+std::string HeadingKindName(HeadingKind kind) { return PrintName(kHeadingKinds, kind); }
+HeadingPreset HeadingPresetFromName(const std::string& name) {
+  return name.empty() ? HeadingPreset::kNone : ParseName(kHeadingPresets, name, "heading preset");
+}
+std::string HeadingPresetName(HeadingPreset preset) { return PrintName(kHeadingPresets, preset); }
+OrientationSource OrientationSourceFromName(const std::string& name) {
+  return ParseName(kOrientationSources, name, "orientation source");
+}
+std::string OrientationSourceName(OrientationSource source) {
+  return PrintName(kOrientationSources, source);
+}
+DisturbanceKind DisturbanceKindFromName(const std::string& name) {
+  return ParseName(kDisturbanceKinds, name, "disturbance kind");
+}
+std::string DisturbanceKindName(DisturbanceKind kind) { return PrintName(kDisturbanceKinds, kind); }
 
 void Scenario::Validate() const {
-  auto check =
-      [](const std::string& key, const std::string& value, const std::vector<std::string>& names) {
-        if (std::find(names.begin(), names.end(), value) == names.end())
-          throw ConfigError("<scenario>", key, "'" + value + "' is not one of " + Join(names));
-      };
-  check("motion.kind", motion.kind, ScenarioNames::kMotionKinds);
-  check("motion.speed", motion.speed, ScenarioNames::kSpeeds);
-  check("mounting.mode", mounting.mode, ScenarioNames::kMountingModes);
-  check("heading.preset", heading.preset, ScenarioNames::kHeadingPresets);
-  check("heading.s1.kind", heading.s1.kind, ScenarioNames::kHeadingKinds);
-  check("heading.s2.kind", heading.s2.kind, ScenarioNames::kHeadingKinds);
-  check(
-      "sensors.orientation.source", sensors.orientation.source, ScenarioNames::kOrientationSources);
-  check(
-      "sensors.orientation.quat_order", sensors.orientation.quat_order, ScenarioNames::kQuatOrders);
-  for (size_t i = 0; i < magnetic.disturbances.size(); ++i)
-    check("magnetic.disturbances[" + std::to_string(i) + "].kind",
-          magnetic.disturbances[i].kind,
-          ScenarioNames::kDisturbanceKinds);
+  if (motion.kind == MotionKind::kReplay && motion.file.empty())
+    throw ConfigError(
+        "<scenario>", "motion.file", "motion kind 'replay' needs a joint-angle CSV file");
+  if (heading.preset != HeadingPreset::kNone &&
+      (heading.s1.kind != HeadingKind::kNone || heading.s2.kind != HeadingKind::kNone))
+    throw ConfigError("<scenario>",
+                      "heading.preset",
+                      "give either a preset or s1/s2, not both (the preset would replace them)");
 }
 
 Scenario DefaultScenario() {
   Scenario s;
-  s.heading.preset = "paper_worst_case";
+  s.heading.preset = HeadingPreset::kPaperWorstCase;
   return s;
 }
 
@@ -362,7 +413,7 @@ void ReadModel(Section s, const YAML::Node& node, const std::string& file, Scena
 
 // the sensors' mountings and their soft tissue or loose mounts
 void ReadMounting(Section s, const YAML::Node& node, const std::string& file, Scenario& sc) {
-  s.Choice("mode", sc.mounting.mode, ScenarioNames::kMountingModes);
+  s.Choice("mode", sc.mounting.mode, MountingModeFromName);
   ReadMount(s.Sub("s1"), sc.mounting.s1);
   ReadMount(s.Sub("s2"), sc.mounting.s2);
   s.Finish();
@@ -370,8 +421,8 @@ void ReadMounting(Section s, const YAML::Node& node, const std::string& file, Sc
 
 // the motion: its kind, speed, duration, rate and the replayed file
 void ReadMotion(Section s, const YAML::Node& node, const std::string& file, Scenario& sc) {
-  s.Choice("kind", sc.motion.kind, ScenarioNames::kMotionKinds);
-  s.Choice("speed", sc.motion.speed, ScenarioNames::kSpeeds);
+  s.Choice("kind", sc.motion.kind, MotionKindFromName);
+  s.Choice("speed", sc.motion.speed, MotionSpeedFromName);
   s.Number("duration_s", sc.motion.duration_s, 0.0, 3600, "s");
   s.Number("rate_hz", sc.motion.rate_hz, 10, 2000, "Hz");
   s.Number("amplitude_deg", sc.motion.amplitude_deg, 0.0, 90, "deg");
@@ -379,7 +430,7 @@ void ReadMotion(Section s, const YAML::Node& node, const std::string& file, Scen
   s.Number("variability_deg", sc.motion.variability_deg, 0.0, 30, "deg");
   s.ExistingFile("file", sc.motion.file);
   s.Finish();
-  if (sc.motion.kind == "replay" && sc.motion.file.empty())
+  if (sc.motion.kind == MotionKind::kReplay && sc.motion.file.empty())
     throw ConfigError(file, "motion.file", "motion kind 'replay' needs a joint-angle CSV file");
   if (sc.motion.duration_s > 0 && sc.motion.duration_s * sc.motion.rate_hz < 10)
     throw ConfigError(file, "motion.duration_s", "fewer than 10 samples at motion.rate_hz");
@@ -417,12 +468,12 @@ void ReadSensors(Section s, const YAML::Node& node, const std::string& file, Sce
   mag.Number("bias_ut", sc.sensors.magnetometer.bias_ut, 0, 100, "uT");
   mag.Finish();
   Section o = s.Sub("orientation");
-  o.Choice("source", sc.sensors.orientation.source, ScenarioNames::kOrientationSources);
+  o.Choice("source", sc.sensors.orientation.source, OrientationSourceFromName);
   o.Number("inclination_deg", sc.sensors.orientation.inclination_deg, 0, 20, "deg");
   o.Number("correlation_s", sc.sensors.orientation.correlation_s, 0.001, 1000, "s");
   o.Number("mag_tau_s", sc.sensors.orientation.mag_tau_s, 0.01, 1000, "s");
   o.Bool("mag_rejection", sc.sensors.orientation.mag_rejection);
-  o.Choice("quat_order", sc.sensors.orientation.quat_order, ScenarioNames::kQuatOrders);
+  o.Choice("quat_order", sc.sensors.orientation.quat_order, QuatOrderFromName);
   o.Finish();
   Section a = s.Sub("artifacts");
   a.Number("spikes_per_s", sc.sensors.artifacts.spikes_per_s, 0, 100, "1/s");
@@ -438,12 +489,12 @@ void ReadSensors(Section s, const YAML::Node& node, const std::string& file, Sce
 
 // the injected heading errors: a preset, or each sensor's
 void ReadHeadingSection(Section s, const YAML::Node& node, const std::string& file, Scenario& sc) {
-  s.Choice("preset", sc.heading.preset, ScenarioNames::kHeadingPresets);
+  s.Choice("preset", sc.heading.preset, HeadingPresetFromName);
   Section s1 = s.Sub("s1");
   Section s2 = s.Sub("s2");
   const bool given = node && node["heading"] && (node["heading"]["s1"] || node["heading"]["s2"]);
-  if (given && !(node["heading"]["preset"])) sc.heading.preset.clear();
-  if (given && !sc.heading.preset.empty())
+  if (given && !(node["heading"]["preset"])) sc.heading.preset = HeadingPreset::kNone;
+  if (given && sc.heading.preset != HeadingPreset::kNone)
     throw ConfigError(file, "heading.preset", "give either a preset or s1/s2, not both");
   ReadHeading(std::move(s1), sc.heading.s1);
   ReadHeading(std::move(s2), sc.heading.s2);
@@ -472,9 +523,6 @@ void ReadMagnetic(Section s, const YAML::Node& node, const std::string& file, Sc
       if (!item.IsMap())
         throw ConfigError(file, key, "expected a map of keys", item.Mark().line + 1);
       m.disturbances.emplace_back();
-      // the kind decides the type of moment_am2: read it first
-      if (item["kind"] && item["kind"].IsScalar())
-        m.disturbances.back().kind = item["kind"].as<std::string>();
       ReadDisturbance(Section(item, file, key), m.disturbances.back(), item);
     }
   }

@@ -13,10 +13,60 @@
 #include <string>
 #include <vector>
 
+#include "common/formats.h"
 #include "common/yaml_config.h"
 #include "estimator/settings.h"
 
 namespace elbowcal {
+
+// The named fields' values; each has one table of names (what the YAML files spell), read by
+// XFromName (std::invalid_argument listing the accepted names) and printed by XName.
+enum class MotionKind {
+  kPickAndPlace,  // pick_and_place: the seed's task
+  kDrinking,      // drinking
+  kRandom,        // random: band-limited random motion of every joint
+  kFeOnly,        // fe_only: flexion/extension only
+  kPsOnly,        // ps_only: pronation/supination only
+  kShoulderOnly,  // shoulder_only: the elbow still
+  kFeShoulder,    // fe_shoulder: flexion with the shoulder moving, PS still
+  kReplay,        // replay: joint angles from a CSV file
+};
+enum class MotionSpeed { kSlow, kMedium, kFast };  // slow, medium, fast
+enum class MountingMode {
+  kRandom,  // random: uniformly random sensor orientations (mounting stream)
+  kFixed,   // fixed: each mount's quat
+};
+enum class HeadingKind {
+  kNone,
+  kConstant,
+  kRamp,
+  kSinusoid,
+  kSteps,
+  kRandomWalk,  // random_walk
+  kWander,
+  kJumps,
+};
+enum class HeadingPreset {
+  kNone,            // none (or ""): s1 and s2 as given
+  kPaperWorstCase,  // paper_worst_case: sensor 2 ramps by 80 deg, sensor 1 undisturbed
+};
+enum class OrientationSource { kInjected, kFusion6d, kFusion9d };  // injected, fusion6d, fusion9d
+enum class DisturbanceKind { kDipole, kSteel, kRandomDipoles };    // dipole, steel, random_dipoles
+
+MotionKind MotionKindFromName(const std::string& name);
+std::string MotionKindName(MotionKind kind);
+MotionSpeed MotionSpeedFromName(const std::string& name);
+std::string MotionSpeedName(MotionSpeed speed);
+MountingMode MountingModeFromName(const std::string& name);
+std::string MountingModeName(MountingMode mode);
+HeadingKind HeadingKindFromName(const std::string& name);
+std::string HeadingKindName(HeadingKind kind);
+HeadingPreset HeadingPresetFromName(const std::string& name);  // "" is none
+std::string HeadingPresetName(HeadingPreset preset);
+OrientationSource OrientationSourceFromName(const std::string& name);
+std::string OrientationSourceName(OrientationSource source);
+DisturbanceKind DisturbanceKindFromName(const std::string& name);
+std::string DisturbanceKindName(DisturbanceKind kind);
 
 struct ModelParams {
   std::string file;                  // MJCF file; empty: the shipped models/arm.xml
@@ -65,16 +115,14 @@ struct SensorMount {
 };
 
 struct MountingParams {
-  std::string mode = "random";  // random: uniformly random orientations (mounting stream); fixed
-  SensorMount s1;               // upper arm sensor, near the elbow
-  SensorMount s2;               // forearm sensor, near the wrist
+  MountingMode mode = MountingMode::kRandom;
+  SensorMount s1;  // upper arm sensor, near the elbow
+  SensorMount s2;  // forearm sensor, near the wrist
 };
 
 struct MotionParams {
-  // pick_and_place, drinking, random, fe_only, ps_only, shoulder_only, fe_shoulder (flexion
-  // with the shoulder moving, PS still), replay
-  std::string kind = "pick_and_place";
-  std::string speed = "medium";  // slow, medium, fast (pick_and_place, drinking)
+  MotionKind kind = MotionKind::kPickAndPlace;
+  MotionSpeed speed = MotionSpeed::kMedium;  // of the tasks (pick_and_place, drinking)
   double duration_s = 0.0;       // 0: the speed's default (17, 12, 7 s) or the replay file's span
   double rate_hz = 100.0;        // output sample rate [Hz]
   double amplitude_deg = 40.0;   // random and degenerate motions: half range per joint [deg]
@@ -104,7 +152,7 @@ struct OrientationNoiseParams {
   // inclination errors below and in heading:), fusion6d or fusion9d (this project's filter on
   // the simulated raw gyro, accelerometer and magnetometer signals: the errors emerge, and the
   // heading section is not used)
-  std::string source = "injected";
+  OrientationSource source = OrientationSource::kInjected;
   double inclination_deg = 0.2;  // std of the time-varying inclination error [deg]
   double correlation_s = 1.0;    // time constant of the (Gauss-Markov) inclination error [s]
   // fusion9d: the filter's magnetometer heading correction, its time constant [s] and whether
@@ -115,7 +163,7 @@ struct OrientationNoiseParams {
   bool mag_rejection = true;
   // how the CSV stores the quaternions: wxyz (the README's convention) or xyzw in the w, x, y, z
   // columns (a convention mistake, as a test input)
-  std::string quat_order = "wxyz";
+  QuatOrder quat_order = QuatOrder::kWxyz;
 };
 
 // Transmission and sensor artefacts, as Poisson events per sensor, from the noise stream.
@@ -141,8 +189,7 @@ struct SensorErrorParams {
 
 // Heading error injected into one sensor: q_meas = Rz(delta_i(t)) * q_true.
 struct HeadingParams {
-  // none, constant, ramp, sinusoid, steps, random_walk, wander, jumps
-  std::string kind = "none";
+  HeadingKind kind = HeadingKind::kNone;
   double offset_deg = 0.0;      // constant part [deg]
   double rate_deg_s = 0.0;      // ramp slope [deg/s]
   double amplitude_deg = 0.0;   // sinusoid amplitude [deg]; steps: height of each step [deg]
@@ -163,8 +210,8 @@ struct HeadingParams {
 
 struct HeadingDisturbance {
   // paper_worst_case: sensor 2 ramps by 80 deg over the trial, sensor 1 undisturbed (the seed's
-  // worst case); empty: s1 and s2 as given
-  std::string preset;
+  // worst case); none: s1 and s2 as given
+  HeadingPreset preset = HeadingPreset::kNone;
   HeadingParams s1;
   HeadingParams s2;
 };
@@ -179,7 +226,7 @@ struct HeadingDisturbance {
 //                    of RMS moment moment_am2 (a reinforced floor, the building's steel), drawn
 //                    from magnetic.layout_seed
 struct MagneticDisturbance {
-  std::string kind = "dipole";
+  DisturbanceKind kind = DisturbanceKind::kDipole;
   std::string name;  // for the reader only
   std::array<double, 3> center_m = {0, 0, 0};
   std::array<double, 3> moment_am2 = {0, 0, 0};  // dipole
@@ -234,16 +281,10 @@ struct Scenario {
 
   // the trial duration after defaults are resolved [s]
   double ResolvedDuration() const;
-  // Throws ConfigError naming the key where a named field (a kind, a mode, a source) is not
-  // one of its names (ScenarioNames), as the YAML loader does: a scenario built in C++ with a
-  // mistyped kind is refused, not simulated as another. Simulate calls it.
+  // Throws ConfigError naming the key where the fields do not go together as the YAML loader
+  // requires (a replayed motion without its file, a preset beside s1 / s2 headings). Simulate
+  // calls it.
   void Validate() const;
-};
-
-// The names each named field accepts, one table each: the YAML loader's and Validate's.
-struct ScenarioNames {
-  static const std::vector<std::string> kMotionKinds, kSpeeds, kMountingModes, kHeadingKinds,
-      kHeadingPresets, kOrientationSources, kQuatOrders, kDisturbanceKinds;
 };
 
 // The built-in default scenario (scenarios/default.yaml spells out the same).

@@ -99,11 +99,11 @@ std::vector<double> HeadingError(const HeadingParams& h,
   double walk = 0;
   for (size_t k = 0; k < t.size(); ++k) {
     double v = h.offset_deg;
-    if (h.kind == "none") v = 0;
-    if (h.kind == "ramp") v += h.rate_deg_s * t[k];
-    if (h.kind == "sinusoid")
+    if (h.kind == HeadingKind::kNone) v = 0;
+    if (h.kind == HeadingKind::kRamp) v += h.rate_deg_s * t[k];
+    if (h.kind == HeadingKind::kSinusoid)
       v += h.amplitude_deg * std::sin(2 * kPi * t[k] / h.period_s + h.phase_deg * kDegToRad);
-    if (h.kind == "steps") {
+    if (h.kind == HeadingKind::kSteps) {
       // smooth steps (the fusion filter's heading converges within transition_s)
       const double x = t[k] / h.period_s;
       double steps = std::floor(x);
@@ -113,13 +113,13 @@ std::vector<double> HeadingError(const HeadingParams& h,
       }
       v += h.amplitude_deg * std::max(0.0, steps);
     }
-    if (h.kind == "random_walk") {
+    if (h.kind == HeadingKind::kRandomWalk) {
       if (k > 0) walk += h.walk_deg_sqrts * std::sqrt(t[k] - t[k - 1]) * n(rng);
       v += walk;
     }
     d[k] = v * kDegToRad;
   }
-  if (h.kind == "wander" && !t.empty()) {
+  if (h.kind == HeadingKind::kWander && !t.empty()) {
     // a sum of sines with random frequencies and phases, scaled to the range amplitude_deg
     std::uniform_real_distribution<double> freq(std::min(h.wander_low_hz, h.wander_high_hz),
                                                 std::max(h.wander_low_hz, h.wander_high_hz));
@@ -138,7 +138,7 @@ std::vector<double> HeadingError(const HeadingParams& h,
     for (size_t k = 0; k < t.size(); ++k)
       d[k] += (range > 0 ? (x[k] - mid) / range : 0.0) * h.amplitude_deg * kDegToRad;
   }
-  if (h.kind == "jumps" && !t.empty()) {
+  if (h.kind == HeadingKind::kJumps && !t.empty()) {
     // jumps at random times (not within a transition of the ends), smooth over transition_s
     std::uniform_real_distribution<double> when(
         t.front() + 1.0, std::max(t.front() + 1.0, t.back() - 1.0 - h.transition_s));
@@ -342,8 +342,8 @@ ModelPtr MountedArm(const Scenario& sc,
                    Eigen::Quaterniond& q_BS,
                    Eigen::Vector3d& j_S) {
     // the site sits on the skin: distance from the distal joint along -y, radial offset around y
-    const double phi = sc.mounting.mode == "random" ? azimuth(mount_rng) : 0.0;
-    q_BS = sc.mounting.mode == "random"
+    const double phi = sc.mounting.mode == MountingMode::kRandom ? azimuth(mount_rng) : 0.0;
+    q_BS = sc.mounting.mode == MountingMode::kRandom
                ? RandomQuaternion(mount_rng)
                : Eigen::Quaterniond(p.quat[0], p.quat[1], p.quat[2], p.quat[3]).normalized();
     m->site_pos[3 * site + 0] = p.radial_offset_m * std::sin(phi);
@@ -569,8 +569,8 @@ void AddArtifacts(const Scenario& sc,
 void FuseOrientations(const Scenario& sc, RawReadings&& raw, Recording* r, Truth* truth) {
   const size_t n = r->t_s.size();
   const double dt = 1.0 / sc.motion.rate_hz;
-  const bool nine = sc.sensors.orientation.source == "fusion9d";
-  truth->orientation_source = sc.sensors.orientation.source;
+  const bool nine = sc.sensors.orientation.source == OrientationSource::kFusion9d;
+  truth->orientation_source = OrientationSourceName(sc.sensors.orientation.source);
   r->acc_S1 = std::move(raw.acc1), r->acc_S2 = std::move(raw.acc2);
   r->mag_S1 = std::move(raw.mag1), r->mag_S2 = std::move(raw.mag2);
   for (int sensor = 0; sensor < 2; ++sensor) {
@@ -715,10 +715,10 @@ Simulation Simulate(const Scenario& sc) {
 
   // heading disturbance
   HeadingParams h1 = sc.heading.s1, h2 = sc.heading.s2;
-  if (sc.heading.preset == "paper_worst_case") {
+  if (sc.heading.preset == HeadingPreset::kPaperWorstCase) {
     h1 = HeadingParams{};
     h2 = HeadingParams{};
-    h2.kind = "ramp";
+    h2.kind = HeadingKind::kRamp;
     h2.rate_deg_s = 80.0 / std::max(duration, dt);
   }
   const std::vector<double> d1 = HeadingError(h1, truth.t_s, dist_rng);
@@ -735,7 +735,7 @@ Simulation Simulate(const Scenario& sc) {
   };
   truth.gyro_bias1_rad_s = gyro_bias();
   truth.gyro_bias2_rad_s = gyro_bias();
-  const bool fused = sc.sensors.orientation.source != "injected";
+  const bool fused = sc.sensors.orientation.source != OrientationSource::kInjected;
   RawReadings raw;
   if (fused) raw = ReadRawSensors(sc, truth, normal, raw_rng);
   Simulation out;
@@ -743,7 +743,7 @@ Simulation Simulate(const Scenario& sc) {
   ReadGyrosAndOrientations(sc, d1, d2, normal, noise_rng, &truth, &r);
   AddArtifacts(sc, normal, noise_rng, &r, &raw, &truth);
   if (fused) FuseOrientations(sc, std::move(raw), &r, &truth);
-  if (sc.sensors.orientation.quat_order == "xyzw") {
+  if (sc.sensors.orientation.quat_order == QuatOrder::kXyzw) {
     // the columns w, x, y, z hold x, y, z, w
     for (auto* qs : {&r.q_E1S1, &r.q_E2S2})
       for (Eigen::Quaterniond& q : *qs) q = Eigen::Quaterniond(q.x(), q.y(), q.z(), q.w());

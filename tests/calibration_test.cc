@@ -13,6 +13,7 @@
 #include "estimator/pipeline.h"
 #include "runner/metrics.h"
 #include "sim/simulator.h"
+#include "tests/test_trial.h"
 #include "tests/why.h"
 
 namespace elbowcal {
@@ -27,29 +28,8 @@ constexpr double kCarryingTolDeg = 1.0;
 // within the noise-induced error of a couple of degrees
 constexpr double kRightBasinTolDeg = 3.0;
 
-struct Trial {
-  Simulation sim;
-  PipelineResult result;
-  TrialMetrics metrics;
-};
-
-Trial RunTrial(const Scenario& sc, const PipelineParams& params = {}) {
-  Trial t;
-  t.sim = Simulate(sc);
-  t.result = RunPipeline(t.sim.recording, params);
-  t.metrics = ComputeMetrics(t.sim.truth, t.result);
-  return t;
-}
-
-// the seed's method (heading_model linear: the line, then the line or tracking)
-PipelineParams SeedMethod() {
-  PipelineParams p;
-  p.heading_model = HeadingModel::kLinear;
-  return p;
-}
-
 TEST(CalibrationTest, DefaultScenarioMeetsTargets) {
-  const Trial t = RunTrial(DefaultScenario(), SeedMethod());
+  const PipelineTrial t = RunPipelineTrial(DefaultScenario(), SeedMethod());
   const TrialMetrics& m = t.metrics;
   ASSERT_TRUE(t.result.calibration.usable()) << Why(t.result);
   EXPECT_LE(m.axis1_err_deg, kAxisTolDeg);
@@ -69,7 +49,7 @@ TEST(CalibrationTest, DefaultScenarioMeetsTargets) {
 TEST(CalibrationTest, DefaultScenarioWithAutomaticHeadingModel) {
   // the default pipeline may pick a richer heading model here (the evidence cannot tell sensor
   // errors from heading changes); angles and axes keep the targets, delta stays within 1.5 deg
-  const Trial t = RunTrial(DefaultScenario());
+  const PipelineTrial t = RunPipelineTrial(DefaultScenario());
   const TrialMetrics& m = t.metrics;
   ASSERT_TRUE(t.result.calibration.usable());
   EXPECT_LE(m.axis1_err_deg, kAxisTolDeg);
@@ -83,13 +63,13 @@ TEST(CalibrationTest, DefaultScenarioWithAutomaticHeadingModel) {
 TEST(CalibrationTest, TargetsHoldOnAverageOverSeedsAndTasks) {
   double axis = 0, fe = 0, ps = 0;
   int n = 0;
-  for (const char* kind : {"pick_and_place", "drinking"}) {
+  for (MotionKind kind : {MotionKind::kPickAndPlace, MotionKind::kDrinking}) {
     for (uint64_t seed = 2; seed <= 6; ++seed) {
       Scenario sc = DefaultScenario();
       sc.motion.kind = kind;
       sc.seed = seed;
-      const Trial t = RunTrial(sc, SeedMethod());
-      ASSERT_TRUE(t.result.calibration.usable()) << kind << " " << seed;
+      const PipelineTrial t = RunPipelineTrial(sc, SeedMethod());
+      ASSERT_TRUE(t.result.calibration.usable()) << MotionKindName(kind) << " " << seed;
       axis += std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg);
       fe += t.metrics.fe_rms_deg;
       ps += t.metrics.ps_rms_deg;
@@ -108,8 +88,8 @@ TEST(CalibrationTest, StartDoesNotMatterOverRandomMountings) {
   for (int seed = 100; seed < 100 + n; ++seed) {
     Scenario sc = DefaultScenario();
     sc.seed = static_cast<uint64_t>(seed);
-    sc.motion.kind = seed % 2 ? "pick_and_place" : "drinking";
-    const Trial t = RunTrial(sc);
+    sc.motion.kind = seed % 2 ? MotionKind::kPickAndPlace : MotionKind::kDrinking;
+    const PipelineTrial t = RunPipelineTrial(sc);
     if (t.metrics.axis1_err_deg < kRightBasinTolDeg && t.metrics.axis2_err_deg < kRightBasinTolDeg)
       ++right;
     else
@@ -167,7 +147,7 @@ class DegenerateMotionTest : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(DegenerateMotionTest, IsFlaggedNotIdentifiable) {
   Scenario sc = DefaultScenario();
-  sc.motion.kind = GetParam();
+  sc.motion.kind = MotionKindFromName(GetParam());
   const Simulation sim = Simulate(sc);
   const CalibrationResult r = Calibrate(sim.recording);
   EXPECT_FALSE(r.identifiable) << "axes " << r.j1_S1.transpose() << " / " << r.j2_S2.transpose();
@@ -182,31 +162,11 @@ INSTANTIATE_TEST_SUITE_P(Motions,
 
 TEST(CalibrationTest, TooShortIsFlagged) {
   Scenario sc = DefaultScenario();
-  sc.motion.kind = "random";
+  sc.motion.kind = MotionKind::kRandom;
   sc.motion.duration_s = 1.5;
   const CalibrationResult r = Calibrate(Simulate(sc).recording);
   EXPECT_FALSE(r.identifiable);
   EXPECT_NE(Why(r).find("too short"), std::string::npos) << Why(r);
-}
-
-TEST(HeadingTrackerTest, FollowsAnEightyDegreeSinusoidWithTrueAxes) {
-  // 80 deg amplitude, 30 s period on sensor 2, through +-180 deg thanks to an offset of 150 deg
-  Scenario sc = DefaultScenario();
-  sc.heading.preset = "";
-  sc.heading.s2 = {.kind = "sinusoid", .offset_deg = 150, .amplitude_deg = 80, .period_s = 30};
-  sc.motion.duration_s = 60;
-  const Simulation sim = Simulate(sc);
-  const Truth& t = sim.truth;
-  const HeadingTrack track =
-      TrackHeading(sim.recording, t.j1_S1, t.j2_S2, 0.0, t.delta_deg[0] * kDegToRad, t.t_s[0]);
-  double sum2 = 0;
-  for (size_t k = 0; k < t.t_s.size(); ++k)
-    sum2 += std::pow(Wrap180(track.delta_rad[k] * kRadToDeg - t.delta_deg[k]), 2);
-  const double rms = std::sqrt(sum2 / t.t_s.size());
-  EXPECT_LE(rms, 2.0);
-  // and the wrap through +-180 deg left it continuous
-  for (size_t k = 1; k < t.t_s.size(); ++k)
-    ASSERT_LT(std::abs(track.delta_rad[k] - track.delta_rad[k - 1]), 0.05) << k;
 }
 
 // A recording made without MuJoCo: analytic segment orientations, rates by exact differentiation
@@ -279,56 +239,11 @@ TEST(CalibrationTest, WorksOnRecordingsFromAnotherGenerator) {
   }
 }
 
-TEST(JointAnglesTest, ZeroPointFromReferenceMakesAnglesMatchAtTr) {
-  const Trial t = RunTrial(DefaultScenario());
-  const JointAngles& a = t.result.angles;
-  ASSERT_TRUE(a.zeroed_from_reference);
-  EXPECT_NEAR(a.fe_deg[0], t.sim.recording.ref_fe_deg[0], 1e-9);
-  EXPECT_NEAR(a.ps_deg[0], t.sim.recording.ref_ps_deg[0], 1e-9);
-}
-
-TEST(JointAnglesTest, WithoutReferenceCarryingIsPositiveAndOffsetsAreConstant) {
-  PipelineParams p = SeedMethod();
-  p.use_reference = false;
-  const Trial t = RunTrial(DefaultScenario(), p);
-  ASSERT_TRUE(t.result.calibration.usable());
-  EXPECT_FALSE(t.result.angles.zeroed_from_reference);
-  EXPECT_GT(t.result.calibration.carrying_angle_deg, 0);
-  // the neutral pose of the axes shifts FE and PS by constants: the error's spread stays small
-  EXPECT_LE(t.metrics.fe_std_deg, kAngleRmsTolDeg);
-  EXPECT_LE(t.metrics.ps_std_deg, kAngleRmsTolDeg);
-}
-
 }  // namespace
 }  // namespace elbowcal
 
 namespace elbowcal {
 namespace {
-
-TEST(OptionsTest, TablesParseWhatTheyPrintAndRefuseUnknownNames) {
-  for (Solver s : {Solver::kGaussNewton, Solver::kCeres})
-    EXPECT_EQ(SolverFromName(SolverName(s)), s);
-  for (LossKind l : {LossKind::kNone, LossKind::kHuber, LossKind::kCauchy})
-    EXPECT_EQ(LossFromName(LossName(l)), l);
-  for (HeadingModel m : {HeadingModel::kLinear,
-                         HeadingModel::kPwl,
-                         HeadingModel::kSpline,
-                         HeadingModel::kSmoother,
-                         HeadingModel::kAuto})
-    EXPECT_EQ(HeadingModelFromName(HeadingModelName(m)), m);
-  for (GyroHeading g : {GyroHeading::kOff, GyroHeading::kOn, GyroHeading::kAuto})
-    EXPECT_EQ(GyroHeadingFromName(GyroHeadingName(g)), g);
-  // a typo is an error naming what is accepted, not "no loss" or "every candidate"
-  try {
-    LossFromName("hubber");
-    FAIL() << "hubber accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("none, huber, cauchy"), std::string::npos) << e.what();
-  }
-  EXPECT_THROW(SolverFromName("Ceres"), std::invalid_argument);
-  EXPECT_THROW(HeadingModelFromName("splines"), std::invalid_argument);
-  EXPECT_THROW(GyroHeadingFromName("yes"), std::invalid_argument);
-}
 
 TEST(CalibrationParamsTest, DefaultIsValidAndEachBadValueIsNamed) {
   EXPECT_NO_THROW(CalibrationParams{}.Validate());
@@ -420,57 +335,10 @@ TEST(SelectByBicTest, CorrelatedResidualsAskForMoreEvidence) {
   EXPECT_THROW(SelectByBic({}, 0, 10.0), std::invalid_argument);
 }
 
-TEST(RobustLossTest, EvaluateMatchesItsFormulaAndDerivative) {
-  // rho(s) and rho'(s) of each loss at points below and above the scale, rho' against a central
-  // difference (step 1e-6 relative: error O(h^2) ~ 1e-12, tolerance 1e-6 relative)
-  for (LossKind kind : {LossKind::kNone, LossKind::kHuber, LossKind::kCauchy}) {
-    const RobustLoss loss = RobustLoss::Make(kind, 0.05);
-    for (double e : {0.001, 0.03, 0.07, 0.5, 3.0}) {
-      const double s = e * e;
-      double rho = 0, drho = 0;
-      loss.Evaluate(s, &rho, &drho);
-      const double c2 = 0.0025;
-      const double expected = kind == LossKind::kNone ? s
-                              : kind == LossKind::kHuber
-                                  ? (s <= c2 ? s : 2 * 0.05 * std::sqrt(s) - c2)
-                                  : c2 * std::log1p(s / c2);
-      EXPECT_NEAR(rho, expected, 1e-15 + 1e-12 * expected) << LossName(kind) << " e " << e;
-      const double h = 1e-6 * s;
-      double rp = 0, rm = 0, unused = 0;
-      loss.Evaluate(s + h, &rp, &unused);
-      loss.Evaluate(s - h, &rm, &unused);
-      EXPECT_NEAR(drho, (rp - rm) / (2 * h), 1e-6 * std::max(1.0, drho))
-          << LossName(kind) << " e " << e;
-    }
-  }
-}
-
-// a window cut from prepared data equals the window prepared from the recording: the same
-// samples, its own middle as t_ref, the same spacing flag
-TEST(ConstraintDataTest, SliceEqualsTheWindowPreparedAgain) {
-  const Recording rec = Simulate(DefaultScenario()).recording;
-  const ConstraintData d = PrepareConstraintData(rec);
-  const auto [lo, hi] = d.Within(rec.t_s[100], rec.t_s[600]);
-  EXPECT_EQ(lo, 100u);
-  EXPECT_EQ(hi, 601u);
-  const ConstraintData a = d.Slice(lo, hi), b = PrepareConstraintData(rec.Slice(lo, hi));
-  ASSERT_EQ(a.size(), b.size());
-  EXPECT_NEAR(a.t_ref_s, b.t_ref_s, 1e-12);
-  EXPECT_NEAR(a.half_window_s, b.half_window_s, 1e-12);
-  EXPECT_NEAR(a.uniform_dt_s, b.uniform_dt_s, 1e-12);
-  EXPECT_GT(a.uniform_dt_s, 0);
-  for (size_t k = 0; k < a.size(); ++k) {
-    EXPECT_NEAR(a.t_rel_s[k], b.t_rel_s[k], 1e-12);
-    EXPECT_EQ(a.R_E1S1[k], b.R_E1S1[k]);
-    EXPECT_EQ(a.w_S2_E2[k], b.w_S2_E2[k]);
-  }
-  EXPECT_EQ(d.Slice(5, 5).size(), 0u);
-}
-
 Scenario LooseMount(double loose_deg, int seed) {
   Scenario sc = DefaultScenario();
   sc.seed = seed;
-  sc.motion.kind = "random";
+  sc.motion.kind = MotionKind::kRandom;
   sc.motion.duration_s = 30;
   sc.motion.rate_hz = 40;
   sc.mounting.s2.loose_deg = loose_deg;
@@ -482,7 +350,7 @@ Scenario LooseMount(double loose_deg, int seed) {
 // axes refitted (Gauss-Newton to convergence, delta(t) fixed); on a 2 deg loose mount, where the
 // spread is a degree or two, the two standard errors agree within 20%
 TEST(AxisSpreadTest, LinearizedJackknifeMatchesRefitting) {
-  const Trial t = RunTrial(LooseMount(2, 1));
+  const PipelineTrial t = RunPipelineTrial(LooseMount(2, 1));
   ASSERT_TRUE(t.result.calibration.usable()) << Why(t.result);
   const ConstraintData d = PrepareConstraintData(t.result.screening.recording);
   Eigen::Vector3d j1 = t.result.calibration.j1_S1, j2 = t.result.calibration.j2_S2;
@@ -536,10 +404,10 @@ TEST(AxisSpreadTest, StatesTheUncertaintyOfALooseMount) {
   constexpr double kRigidSpreadDeg = 0.5, kLooseMinSpreadDeg = 2.0, kMedianRatio = 2.5;
   std::vector<double> ratio;
   for (int seed = 1; seed <= 8; ++seed) {
-    const Trial rigid = RunTrial(LooseMount(0, seed));
+    const PipelineTrial rigid = RunPipelineTrial(LooseMount(0, seed));
     ASSERT_TRUE(rigid.result.calibration.usable()) << Why(rigid.result);
     EXPECT_LT(rigid.result.calibration.axis_spread.max_deg(), kRigidSpreadDeg);
-    const Trial loose = RunTrial(LooseMount(5, seed));
+    const PipelineTrial loose = RunPipelineTrial(LooseMount(5, seed));
     if (loose.result.calibration.usable()) {
       const double spread = loose.result.calibration.axis_spread.max_deg();
       EXPECT_GT(spread, kLooseMinSpreadDeg) << seed;
@@ -547,7 +415,7 @@ TEST(AxisSpreadTest, StatesTheUncertaintyOfALooseMount) {
     } else {
       EXPECT_TRUE(loose.result.angles.fe_deg.empty());
     }
-    const Trial very_loose = RunTrial(LooseMount(10, seed));
+    const PipelineTrial very_loose = RunPipelineTrial(LooseMount(10, seed));
     EXPECT_FALSE(very_loose.result.calibration.usable()) << seed;
   }
   ASSERT_GE(ratio.size(), 4u);
@@ -555,41 +423,17 @@ TEST(AxisSpreadTest, StatesTheUncertaintyOfALooseMount) {
   EXPECT_LE(ratio[ratio.size() / 2], kMedianRatio);
 }
 
-// with reference angles the signs come from them; a long recording (beyond the 2000 samples
-// the rule looks at) is decided the same, for each of the four sign flips of the true axes
-TEST(AxisSignsTest, ReferenceAnglesFixTheSignsOfLongRecordingsToo) {
-  for (double duration : {10.0, 60.0}) {
-    Scenario sc = DefaultScenario();
-    sc.motion.kind = "random";
-    sc.motion.duration_s = duration;
-    const Simulation sim = Simulate(sc);
-    ASSERT_TRUE(sim.recording.has_reference);
-    const Recording& rec = sim.recording;
-    std::vector<double> delta(rec.size());
-    for (size_t k = 0; k < rec.size(); ++k) delta[k] = sim.truth.delta_deg[k] * kDegToRad;
-    for (double f1 : {1.0, -1.0}) {
-      for (double f2 : {1.0, -1.0}) {
-        const AxisSigns s =
-            ResolveAxisSigns(rec, f1 * sim.truth.j1_S1, f2 * sim.truth.j2_S2, delta, 7);
-        EXPECT_EQ(s.s1, f1) << duration << " s";
-        EXPECT_EQ(s.s2, f2) << duration << " s";
-        EXPECT_EQ(s.how, "reference angles");
-      }
-    }
-  }
-}
-
 // at 10 Hz the smoother's 0.1 s blocks hold one sample each and its fit fails (RMS residual
 // 0.4 rad/s, not converged); auto keeps the usable line instead of refusing the recording
 TEST(CalibrationTest, AutoKeepsAUsableLineWhereTheSmootherFails) {
   Scenario sc = DefaultScenario();
   sc.seed = 2;
-  sc.motion.kind = "random";
+  sc.motion.kind = MotionKind::kRandom;
   sc.motion.duration_s = 40;
   sc.motion.rate_hz = 10;
-  const Trial line = RunTrial(sc, SeedMethod());
+  const PipelineTrial line = RunPipelineTrial(sc, SeedMethod());
   ASSERT_TRUE(line.result.calibration.usable()) << Why(line.result);
-  const Trial automatic = RunTrial(sc);
+  const PipelineTrial automatic = RunPipelineTrial(sc);
   ASSERT_TRUE(automatic.result.calibration.usable()) << Why(automatic.result);
   EXPECT_LT(automatic.metrics.axis1_err_deg, kAxisTolDeg);
   EXPECT_LT(automatic.metrics.axis2_err_deg, kAxisTolDeg);

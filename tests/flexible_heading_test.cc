@@ -120,12 +120,12 @@ TEST(FlexibleHeadingTest, FollowsAnEightyDegreeTwentySecondSinusoid) {
 }
 
 TEST(FlexibleHeadingTest, NoWorseThanTheLineOnConstantAndRampOffsets) {
-  for (const char* kind : {"constant", "ramp"}) {
+  for (HeadingKind kind : {HeadingKind::kConstant, HeadingKind::kRamp}) {
     double auto_delta = 0, line_delta = 0, auto_axis = 0, line_axis = 0;
     for (uint64_t seed = 1; seed <= 8; ++seed) {
       Scenario sc = DefaultScenario();
       sc.seed = seed;
-      sc.heading.preset = "";
+      sc.heading.preset = HeadingPreset::kNone;
       sc.heading.s2 = {.kind = kind, .offset_deg = 30, .rate_deg_s = 5};
       const TrialOutput a = RunTrial(sc);
       sc.estimator.heading_model = "linear";
@@ -138,8 +138,8 @@ TEST(FlexibleHeadingTest, NoWorseThanTheLineOnConstantAndRampOffsets) {
     // means over the seeds, within 0.1 deg: in a few trials a richer model wins on evidence that
     // is really correlated sensor error (measured: +0.06 deg delta RMS, +0.003 deg axes)
     constexpr double kMarginDeg = 0.1, n = 8;
-    EXPECT_LE(auto_delta / n, line_delta / n + kMarginDeg) << kind;
-    EXPECT_LE(auto_axis / n, line_axis / n + kMarginDeg) << kind;
+    EXPECT_LE(auto_delta / n, line_delta / n + kMarginDeg) << HeadingKindName(kind);
+    EXPECT_LE(auto_axis / n, line_axis / n + kMarginDeg) << HeadingKindName(kind);
   }
 }
 

@@ -29,10 +29,10 @@ std::string ErrorOf(const std::function<void()>& f) {
   return "";
 }
 
-Simulation Simulated(const std::string& source = "injected", bool drift = true) {
+Simulation Simulated(OrientationSource source = OrientationSource::kInjected, bool drift = true) {
   Scenario sc = DefaultScenario();
   sc.sensors.orientation.source = source;
-  if (!drift) sc.heading.preset.clear();
+  if (!drift) sc.heading.preset = HeadingPreset::kNone;
   return Simulate(sc);
 }
 
@@ -54,7 +54,7 @@ void WriteSto(const std::string& path, const Recording& r) {
 }
 
 TEST(FormatsTest, StoOrientationsRoundTripAndRatesComeFromThem) {
-  const Simulation sim = Simulated("injected", false);
+  const Simulation sim = Simulated(OrientationSource::kInjected, false);
   const std::string path = TempPath("formats_test_a.sto");
   WriteSto(path, sim.recording);
   const Recording r = ReadOpenSimSto(path);
@@ -83,7 +83,7 @@ TEST(FormatsTest, StoOrientationsRoundTripAndRatesComeFromThem) {
 // heading model), so that it calibrates as the same recording with its gyros does (the axes
 // within 1.5 deg of the gyros' answer; before, refused for an implausible carrying angle).
 TEST(FormatsTest, StoWithADriftingHeadingCalibratesAsWithItsGyros) {
-  const Simulation sim = Simulated("injected", true);
+  const Simulation sim = Simulated(OrientationSource::kInjected, true);
   const std::string path = TempPath("formats_test_drift.sto");
   WriteSto(path, sim.recording);
   const Recording r = ReadOpenSimSto(path);
@@ -215,7 +215,7 @@ void WriteXsens(const std::string& path,
 }
 
 TEST(FormatsTest, XsensPairIsJoinedByPacketCounterAcrossItsWrap) {
-  const Simulation sim = Simulated("fusion9d");
+  const Simulation sim = Simulated(OrientationSource::kFusion9d);
   const Recording& r = sim.recording;
   WriteXsens(TempPath("formats_test_s1.txt"), r, 1, 65500);
   WriteXsens(
@@ -246,7 +246,7 @@ TEST(FormatsTest, XsensPairIsJoinedByPacketCounterAcrossItsWrap) {
 // two forearm rows swapped or a counter of 1e300 (undefined as an integer) answered on a third of
 // the samples without a word. A wrap is a step back by more than half the counter's range.
 TEST(FormatsTest, XsensCountersOutOfOrderAreRefused) {
-  const Simulation sim = Simulated("fusion9d");
+  const Simulation sim = Simulated(OrientationSource::kFusion9d);
   const Recording& r = sim.recording;
   WriteXsens(TempPath("formats_test_o1.txt"), r, 1, 100);
   WriteXsens(TempPath("formats_test_o2.txt"), r, 2, 100);

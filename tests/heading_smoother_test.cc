@@ -25,7 +25,7 @@ double AxisErrorDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 TEST(HeadingSmootherTest, ALongTimeGapCostsNoMoreThanItsSamples) {
   Scenario sc = DefaultScenario();
   sc.seed = 5;
-  sc.motion.kind = "random";
+  sc.motion.kind = MotionKind::kRandom;
   sc.motion.duration_s = 20;
   const Simulation sim = Simulate(sc);
   for (double gap_s : {10.0, 1e6}) {

@@ -90,7 +90,7 @@ TEST(HingeTest, FlexionWithTheShoulderMovingIsAnsweredAsAHinge) {
   for (uint64_t seed = 1; seed <= 2; ++seed) {
     Scenario sc = DefaultScenario();
     sc.seed = seed;
-    sc.motion.kind = "fe_shoulder";
+    sc.motion.kind = MotionKind::kFeShoulder;
     sc.motion.duration_s = 30;
     const TrialOutput t = RunTrial(sc);
     ASSERT_TRUE(t.result.calibration.usable()) << Why(t.result);
@@ -108,7 +108,7 @@ TEST(HingeTest, FlexionWithTheShoulderMovingIsAnsweredAsAHinge) {
 TEST(HingeTest, AStillUpperArmIsRefused) {
   Scenario sc = DefaultScenario();
   sc.seed = 2;
-  sc.motion.kind = "fe_only";
+  sc.motion.kind = MotionKind::kFeOnly;
   sc.estimator.joint = "hinge";
   const TrialOutput t = RunTrial(sc);
   EXPECT_FALSE(t.result.calibration.usable());
@@ -119,7 +119,7 @@ TEST(HingeTest, AStillUpperArmIsRefused) {
 TEST(HingeTest, BothHingesMovingStayWithTheElbow) {
   Scenario sc = DefaultScenario();
   sc.seed = 3;
-  sc.motion.kind = "random";
+  sc.motion.kind = MotionKind::kRandom;
   sc.motion.duration_s = 20;
   const TrialOutput t = RunTrial(sc);
   ASSERT_TRUE(t.result.calibration.usable());

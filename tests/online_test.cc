@@ -21,7 +21,7 @@ namespace {
 TEST(OnlineTest, ConvergesToTheOfflineSolutionInConstantMemory) {
   for (const char* kind : {"pick_and_place", "random"}) {
     Scenario sc = DefaultScenario();
-    sc.motion.kind = kind;
+    sc.motion.kind = MotionKindFromName(kind);
     sc.motion.duration_s = 30;
     const Simulation sim = Simulate(sc);
     const CalibrationResult offline = Calibrate(sim.recording);
@@ -57,7 +57,7 @@ TEST(OnlineTest, UsesTheReferenceAnglesForSignsAndZeroPoint) {
   for (uint64_t seed = 1; seed <= 3; ++seed) {
     Scenario sc = DefaultScenario();
     sc.seed = seed;
-    sc.motion.kind = "drinking";  // the anatomical sign rule fails on drinking (README)
+    sc.motion.kind = MotionKind::kDrinking;  // the anatomical sign rule fails on drinking (README)
     sc.motion.duration_s = 30;
     const Simulation sim = Simulate(sc);
     const CalibrationResult offline = Calibrate(sim.recording);
@@ -129,11 +129,11 @@ TEST(OnlineTest, GyroHeadingTakesOutAWanderingHeading) {
   for (uint64_t seed = 1; seed <= 3; ++seed) {
     Scenario sc = DefaultScenario();
     sc.seed = seed;
-    sc.motion.kind = "random";
+    sc.motion.kind = MotionKind::kRandom;
     sc.motion.duration_s = 40;
     sc.motion.rate_hz = 40;
-    sc.heading.preset = "";
-    sc.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
+    sc.heading.preset = HeadingPreset::kNone;
+    sc.heading.s2 = {.kind = HeadingKind::kWander, .amplitude_deg = 120};
     const Simulation sim = Simulate(sc);
     const Truth& t = sim.truth;
     OnlineParams off;
@@ -232,9 +232,9 @@ TEST(OnlineTest, AxisSpreadIsPartOfTheVerdict) {
   auto run = [](double loose_deg) {
     Scenario sc = DefaultScenario();
     sc.seed = 2;
-    sc.motion.kind = "random";
+    sc.motion.kind = MotionKind::kRandom;
     sc.motion.duration_s = 30;
-    sc.heading.preset = "";
+    sc.heading.preset = HeadingPreset::kNone;
     sc.mounting.s2.loose_deg = loose_deg;
     const Simulation sim = Simulate(sc);
     OnlineParams params;

@@ -32,7 +32,7 @@ TEST(OptionTextTest, TokensBecomeFlagsOrKeywords) {
 // a refusal names the option that sets its limit as a token, and its numbers typed
 TEST(OptionTextTest, ARefusalNamesItsOptionAndNumbers) {
   Scenario sc = DefaultScenario();
-  sc.motion.kind = "fe_only";
+  sc.motion.kind = MotionKind::kFeOnly;
   PipelineParams p;
   p.joint = JointModel::kElbow;
   const PipelineResult r = RunPipeline(Simulate(sc).recording, p);

@@ -30,7 +30,7 @@ TEST(PipelineTest, TheAnglesStatedUncertaintyIsOfTheErrorsSize) {
     for (uint64_t seed = 2; seed <= 4; ++seed) {
       Scenario sc = DefaultScenario();
       sc.seed = seed;
-      sc.motion.kind = "random";
+      sc.motion.kind = MotionKind::kRandom;
       sc.motion.duration_s = c.duration_s;
       sc.motion.rate_hz = c.rate_hz;
       sc.mounting.s1.loose_deg = c.loose_deg;
@@ -178,9 +178,9 @@ TEST(PipelineParamsTest, DefaultIsValidAndEachBadValueIsNamed) {
 // seed's line that preceded it; its singular values and rates are its own (DiagnoseTrack)
 TEST(PipelineResultTest, FlexibleWinnerHasItsOwnSummaryLine) {
   Scenario sc = DefaultScenario();
-  sc.motion.speed = "slow";
-  sc.heading.preset.clear();
-  sc.heading.s2.kind = "sinusoid";
+  sc.motion.speed = MotionSpeed::kSlow;
+  sc.heading.preset = HeadingPreset::kNone;
+  sc.heading.s2.kind = HeadingKind::kSinusoid;
   sc.heading.s2.amplitude_deg = 80;
   sc.heading.s2.period_s = 20;
   const Simulation sim = Simulate(sc);

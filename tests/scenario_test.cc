@@ -31,8 +31,8 @@ void ExpectErrorMentions(const std::string& yaml, const std::vector<std::string>
 
 TEST(ScenarioTest, DefaultIsValidAndMatchesShippedFile) {
   const Scenario d = DefaultScenario();
-  EXPECT_EQ(d.motion.kind, "pick_and_place");
-  EXPECT_EQ(d.heading.preset, "paper_worst_case");
+  EXPECT_EQ(d.motion.kind, MotionKind::kPickAndPlace);
+  EXPECT_EQ(d.heading.preset, HeadingPreset::kPaperWorstCase);
   const Scenario f = LoadScenario(std::string(ELBOWCAL_SOURCE_DIR) + "/scenarios/default.yaml");
   EXPECT_EQ(f.motion.kind, d.motion.kind);
   EXPECT_EQ(f.motion.speed, d.motion.speed);
@@ -56,10 +56,10 @@ mounting: {mode: fixed, s1: {quat: [0, 0, 0, 2]}}
 )");
   EXPECT_EQ(s.seed, 42u);
   EXPECT_EQ(s.model.carrying_angle_deg, 5);
-  EXPECT_EQ(s.motion.kind, "drinking");
+  EXPECT_EQ(s.motion.kind, MotionKind::kDrinking);
   EXPECT_EQ(s.ResolvedDuration(), 7.0);
-  EXPECT_EQ(s.heading.preset, "");
-  EXPECT_EQ(s.heading.s1.kind, "sinusoid");
+  EXPECT_EQ(s.heading.preset, HeadingPreset::kNone);
+  EXPECT_EQ(s.heading.s1.kind, HeadingKind::kSinusoid);
   EXPECT_EQ(s.heading.s2.offset_deg, 10);
   EXPECT_EQ(s.mounting.s1.quat[3], 1.0);  // normalized
 }
@@ -106,7 +106,7 @@ TEST(ScenarioTest, OutOfRangeNamesKeyAndRange) {
                       {"model.carrying_angle_deg", "out of range", "[-30, 30]"});
   ExpectErrorMentions("motion: {rate_hz: 1}", {"motion.rate_hz", "out of range"});
   ExpectErrorMentions("motion: {speed: ludicrous}",
-                      {"motion.speed", "not one of", "slow, medium, fast"});
+                      {"motion.speed", "ludicrous", "accepted: slow, medium, fast"});
   ExpectErrorMentions("estimator: {window_s: 1, step_s: 2}", {"estimator.step_s"});
 }
 
@@ -260,6 +260,52 @@ TEST(ScenarioTest, AnEmptySetKeyIsAConfigErrorNamingTheLine) {
   EXPECT_THROW(SetYamlKey(root, "a..b", YAML::Node(1)), std::invalid_argument);
   SetYamlKey(root, "a.b", YAML::Node(1));
   EXPECT_EQ(root["a"]["b"].as<int>(), 1);
+}
+
+// The named fields are enums, each with one table of names: every value prints as a name that
+// reads back as itself, and a mistyped name is refused naming the ones accepted (as a file's key:
+// the loader's message names the key too). A C++ scenario's fields that do not go together are
+// refused as the loader refuses them: a preset beside an s2 heading (the preset replaced it)
+TEST(ScenarioNamesTest, EveryValueHasOneNameAndAMistypedNameIsRefused) {
+  for (int k = 0; k <= static_cast<int>(MotionKind::kReplay); ++k) {
+    const auto kind = static_cast<MotionKind>(k);
+    EXPECT_EQ(MotionKindFromName(MotionKindName(kind)), kind) << MotionKindName(kind);
+  }
+  for (int k = 0; k <= static_cast<int>(HeadingKind::kJumps); ++k) {
+    const auto kind = static_cast<HeadingKind>(k);
+    EXPECT_EQ(HeadingKindFromName(HeadingKindName(kind)), kind) << HeadingKindName(kind);
+  }
+  for (int k = 0; k <= static_cast<int>(DisturbanceKind::kRandomDipoles); ++k) {
+    const auto kind = static_cast<DisturbanceKind>(k);
+    EXPECT_EQ(DisturbanceKindFromName(DisturbanceKindName(kind)), kind);
+  }
+  for (auto source :
+       {OrientationSource::kInjected, OrientationSource::kFusion6d, OrientationSource::kFusion9d})
+    EXPECT_EQ(OrientationSourceFromName(OrientationSourceName(source)), source);
+  EXPECT_EQ(HeadingPresetFromName(""), HeadingPreset::kNone);
+  EXPECT_EQ(HeadingPresetFromName("paper_worst_case"), HeadingPreset::kPaperWorstCase);
+  try {
+    MotionKindFromName("pick_and_plce");
+    ADD_FAILURE() << "a mistyped motion kind was read";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("pick_and_place, drinking, random"), std::string::npos)
+        << e.what();
+  }
+  const std::string yaml = TempPath("mistyped_kind.yaml");
+  std::ofstream(yaml) << "motion:\n  kind: pick_and_plce\n";
+  try {
+    LoadScenario(yaml);
+    ADD_FAILURE() << "a mistyped motion kind was loaded";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("motion.kind"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("pick_and_place"), std::string::npos) << e.what();
+  }
+  Scenario both = DefaultScenario();  // the paper's preset
+  both.heading.s2.kind = HeadingKind::kRamp;
+  EXPECT_THROW(Simulate(both), ConfigError);
+  Scenario replay = DefaultScenario();
+  replay.motion.kind = MotionKind::kReplay;
+  EXPECT_THROW(Simulate(replay), ConfigError);
 }
 
 }  // namespace

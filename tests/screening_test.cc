@@ -26,7 +26,8 @@ namespace {
 // samples lost in the time column (a wireless logger's dropped packets)
 Scenario WithGaps(double gap_s, uint64_t seed) {
   Scenario sc = Random(60, 100, seed);
-  sc.sensors.orientation.source = "fusion6d";  // raw signals in the recording, fused on the sensor
+  sc.sensors.orientation.source =
+      OrientationSource::kFusion6d;  // raw signals in the recording, fused on the sensor
   sc.sensors.artifacts.gaps_per_s = 0.1;
   sc.sensors.artifacts.gap_s = gap_s;
   return sc;
@@ -82,7 +83,7 @@ TEST(ScreeningTest, NamesTheConventionMistake) {
 
 TEST(ScreeningTest, XyzwFromTheSimulatorIsRefused) {
   Scenario sc = DefaultScenario();
-  sc.sensors.orientation.quat_order = "xyzw";
+  sc.sensors.orientation.quat_order = QuatOrder::kXyzw;
   const TrialOutput t = RunTrial(sc);
   EXPECT_FALSE(t.result.calibration.usable());
   EXPECT_NE(Why(t.result).find("x, y, z, w"), std::string::npos);
@@ -217,7 +218,7 @@ TEST(ScreeningTest, SmootherAcrossAGap) {
 TEST(ScreeningTest, ShortPartBetweenTwoGaps) {
   for (uint64_t seed : {1, 2, 3}) {
     Scenario sc = Random(40, 100, seed);
-    sc.sensors.orientation.source = "fusion6d";
+    sc.sensors.orientation.source = OrientationSource::kFusion6d;
     const Recording full = Simulate(sc).recording;
     std::vector<size_t> keep;
     for (size_t k = 0; k < full.size(); ++k) {
@@ -465,7 +466,7 @@ TEST(ScreeningTest, SensorsOffsetInTimeAreNamed) {
 // first it does, and a one-row offset (25 ms at 40 Hz) is named
 TEST(ScreeningTest, SensorsOffsetInTimeAreNamedUnderAWanderingHeading) {
   Scenario sc = Random(66, 40, 1);
-  sc.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
+  sc.heading.s2 = {.kind = HeadingKind::kWander, .amplitude_deg = 120};
   const Recording late = Simulate(sc).recording.PairSensor2Later(-1);
   const PipelineResult r = RunPipeline(late);
   EXPECT_FALSE(r.calibration.identifiable);
@@ -503,7 +504,7 @@ TEST(ScreeningTest, ClippedGyrosAreFound) {
   }
   for (const char* kind : {"pick_and_place", "drinking"}) {
     Scenario sc = DefaultScenario();
-    sc.motion.kind = kind;
+    sc.motion.kind = MotionKindFromName(kind);
     sc.motion.duration_s = 300;
     const Recording rec = Simulate(sc).recording;
     EXPECT_TRUE(ScreenRecording(rec).saturation.empty()) << kind;

@@ -19,7 +19,7 @@ Scenario Noiseless() {
   Scenario s = DefaultScenario();
   s.sensors.gyro = {0, 0, 0};
   s.sensors.orientation.inclination_deg = 0;
-  s.heading.preset = "";
+  s.heading.preset = HeadingPreset::kNone;
   return s;
 }
 
@@ -58,7 +58,7 @@ TEST(SimulatorTest, GyroReadingsEqualAnalyticHingeRates) {
   //   w_rel_B2 = fe' Ry(-ps) Rx(-beta) z + ps' y,
   // and in S2 coordinates w_S2 - R_S2S1 w_S1 = q_B2S2^-1 w_rel_B2.
   Scenario sc = Noiseless();
-  sc.motion.kind = "random";
+  sc.motion.kind = MotionKind::kRandom;
   sc.motion.duration_s = 5;
   const Simulation sim = Simulate(sc);
   const Truth& t = sim.truth;
@@ -80,7 +80,7 @@ TEST(SimulatorTest, IntegratedGyroReproducesOrientation) {
   // second-order integration q_{k+1} = q_k Exp((w_k + w_{k+1}) dt / 4 ...) of the error-free gyro;
   // at 1 kHz the local error is O(dt^3 |w'|^2) and the drift over 5 s stays far below 0.01 deg
   Scenario sc = Noiseless();
-  sc.motion.kind = "random";
+  sc.motion.kind = MotionKind::kRandom;
   sc.motion.duration_s = 5;
   sc.motion.rate_hz = 1000;
   const Simulation sim = Simulate(sc);
@@ -102,8 +102,9 @@ TEST(SimulatorTest, IntegratedGyroReproducesOrientation) {
 
 TEST(SimulatorTest, HeadingErrorsAreExactAndLeaveInclinationUntouched) {
   Scenario sc = Noiseless();
-  sc.heading.s1 = {.kind = "sinusoid", .offset_deg = 5, .amplitude_deg = 80, .period_s = 20};
-  sc.heading.s2 = {.kind = "ramp", .offset_deg = -10, .rate_deg_s = 6};
+  sc.heading.s1 = {
+      .kind = HeadingKind::kSinusoid, .offset_deg = 5, .amplitude_deg = 80, .period_s = 20};
+  sc.heading.s2 = {.kind = HeadingKind::kRamp, .offset_deg = -10, .rate_deg_s = 6};
   const Simulation sim = Simulate(sc);
   const Truth& t = sim.truth;
   const Recording& r = sim.recording;
@@ -129,7 +130,7 @@ TEST(SimulatorTest, AxesInWorldKeepNinetyMinusCarryingAngle) {
   for (double carrying : {0.0, 12.0, -8.0}) {
     Scenario sc = DefaultScenario();  // with all sensor errors: the truth is error-free
     sc.model.carrying_angle_deg = carrying;
-    sc.motion.kind = "random";
+    sc.motion.kind = MotionKind::kRandom;
     const Simulation sim = Simulate(sc);
     const Truth& t = sim.truth;
     for (size_t k = 0; k < t.t_s.size(); ++k) {
@@ -219,7 +220,7 @@ TEST(SimulatorTest, GyroWhiteNoiseScalesWithSampleRate) {
 
 TEST(SimulatorTest, AccelerometerAtRestReadsGravityUp) {
   Scenario sc = Noiseless();
-  sc.motion.kind = "random";
+  sc.motion.kind = MotionKind::kRandom;
   sc.motion.amplitude_deg = 0;  // still
   const Simulation sim = Simulate(sc);
   const Eigen::Vector3d up = sim.truth.q_ES1[0].conjugate() * Eigen::Vector3d(0, 0, 9.81);
@@ -231,8 +232,8 @@ TEST(SimulatorTest, MotionsStayInAnatomicalRange) {
        {"pick_and_place", "drinking", "random", "fe_only", "ps_only", "shoulder_only"}) {
     for (const char* speed : {"slow", "fast"}) {
       Scenario sc = DefaultScenario();
-      sc.motion.kind = kind;
-      sc.motion.speed = speed;
+      sc.motion.kind = MotionKindFromName(kind);
+      sc.motion.speed = MotionSpeedFromName(speed);
       sc.motion.amplitude_deg = 90;
       const Simulation sim = Simulate(sc);
       for (size_t k = 0; k < sim.truth.t_s.size(); ++k) {
@@ -248,7 +249,7 @@ TEST(SimulatorTest, MotionsStayInAnatomicalRange) {
 TEST(SimulatorTest, TaskDurationsFollowSpeed) {
   for (auto [speed, duration] : {std::pair{"slow", 17.0}, {"medium", 12.0}, {"fast", 7.0}}) {
     Scenario sc = DefaultScenario();
-    sc.motion.speed = speed;
+    sc.motion.speed = MotionSpeedFromName(speed);
     EXPECT_NEAR(Simulate(sc).recording.duration_s(), duration, 1e-9);
   }
 }
@@ -266,7 +267,7 @@ TEST(SimulatorTest, ReplayDrivesTheModelThroughTheFile) {
     }
   }
   Scenario sc = Noiseless();
-  sc.motion.kind = "replay";
+  sc.motion.kind = MotionKind::kReplay;
   sc.motion.file = path;
   const Simulation sim = Simulate(sc);
   EXPECT_NEAR(sim.recording.duration_s(), 5.0, 1e-9);
@@ -290,37 +291,10 @@ TEST(SimulatorTest, ReplayDrivesTheModelThroughTheFile) {
   }
 }
 
-// A scenario built in C++ has its named fields checked as the YAML loader checks them: a
-// mistyped kind is refused, naming the key and the names it accepts (it had been simulated as
-// random motion, or as no heading error)
-TEST(SimulatorTest, AMistypedKindIsRefusedNotSimulatedAsAnother) {
-  auto error_of = [](const Scenario& sc) {
-    try {
-      Simulate(sc);
-    } catch (const ConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  };
-  Scenario motion = DefaultScenario();
-  motion.motion.kind = "pick_and_plce";
-  const std::string m = error_of(motion);
-  EXPECT_NE(m.find("motion.kind"), std::string::npos) << m;
-  EXPECT_NE(m.find("pick_and_place"), std::string::npos) << m;
-  Scenario heading = DefaultScenario();
-  heading.heading.preset = "";
-  heading.heading.s2.kind = "rmap";
-  EXPECT_NE(error_of(heading).find("heading.s2.kind"), std::string::npos);
-  Scenario source = DefaultScenario();
-  source.sensors.orientation.source = "fusion6D";
-  EXPECT_NE(error_of(source).find("sensors.orientation.source"), std::string::npos);
-  EXPECT_EQ(error_of(DefaultScenario()), "");
-}
-
 // a pad under sensor 1 as scenarios/soft_pad.yaml's (the real foam pads fitted)
 Scenario PaddedSensor1(double rate_hz, double duration_s, double natural_hz) {
   Scenario sc = Noiseless();
-  sc.motion.kind = "random";
+  sc.motion.kind = MotionKind::kRandom;
   sc.motion.duration_s = duration_s;
   sc.motion.rate_hz = rate_hz;
   sc.mounting.s1.pad = {.natural_hz = natural_hz,

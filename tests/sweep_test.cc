@@ -96,9 +96,9 @@ TEST(SweepTest, CartesianProductInFixedOrder) {
   EXPECT_EQ(s.Combination(2), (std::vector<size_t>{0, 1}));
   EXPECT_EQ(s.Combination(4), (std::vector<size_t>{1, 0}));
   EXPECT_EQ(s.ScenarioOf(5).model.carrying_angle_deg, 15);
-  EXPECT_EQ(s.ScenarioOf(5).motion.speed, "slow");
+  EXPECT_EQ(s.ScenarioOf(5).motion.speed, MotionSpeed::kSlow);
   EXPECT_EQ(s.ScenarioOf(5).seed, 2u);
-  EXPECT_EQ(s.ScenarioOf(5).motion.kind, "random");
+  EXPECT_EQ(s.ScenarioOf(5).motion.kind, MotionKind::kRandom);
 }
 
 TEST(SweepTest, RangesExpandInclusively) {
@@ -278,21 +278,6 @@ TEST(SweepTest, BadSweepFilesNameTheKey) {
   EXPECT_NE(SweepError("vary: {motion.duration_s: {from: 5, to: 1, step: 1}}\n").find("range"),
             std::string::npos);
   EXPECT_NE(SweepError("seeds: 0\n").find("seeds"), std::string::npos);
-}
-
-TEST(GatesTest, FailingThresholdIsReportedWithValue) {
-  const fs::path d = TempDir("gates");
-  const fs::path f = d / "gates.yaml";
-  std::ofstream(f)
-      << "gates:\n  - name: strict\n    scenario: {motion: {kind: random, duration_s: 4}}\n"
-         "    max: {axis1_err_deg: 1.0e-9}\n    min: {identifiable: 1}\n";
-  const std::vector<GateCheck> checks = RunGates(f.string(), 1);
-  ASSERT_EQ(checks.size(), 2u);
-  EXPECT_FALSE(checks[0].passed);  // no estimate is that exact
-  EXPECT_GT(checks[0].worst, 1e-9);
-  EXPECT_TRUE(checks[1].passed);
-  std::ofstream(f) << "gates:\n  - name: bad\n    max: {no_such_metric: 1}\n";
-  EXPECT_THROW(RunGates(f.string(), 1), ConfigError);
 }
 
 }  // namespace

@@ -14,11 +14,11 @@ namespace elbowcal {
 inline Scenario Random(double duration_s, double rate_hz, uint64_t seed) {
   Scenario sc = DefaultScenario();
   sc.seed = seed;
-  sc.motion.kind = "random";
+  sc.motion.kind = MotionKind::kRandom;
   sc.motion.duration_s = duration_s;
   sc.motion.rate_hz = rate_hz;
-  sc.heading.preset = "";
-  sc.heading.s2 = {.kind = "ramp", .rate_deg_s = 0.2};
+  sc.heading.preset = HeadingPreset::kNone;
+  sc.heading.s2 = {.kind = HeadingKind::kRamp, .rate_deg_s = 0.2};
   return sc;
 }
 
@@ -27,7 +27,7 @@ inline Scenario Random(double duration_s, double rate_hz, uint64_t seed) {
 inline Scenario WobblingMounts(uint64_t seed) {
   Scenario sc = DefaultScenario();
   sc.seed = seed;
-  sc.motion.kind = "random";
+  sc.motion.kind = MotionKind::kRandom;
   sc.motion.duration_s = 60;
   sc.motion.rate_hz = 40;
   for (SensorMount* m : {&sc.mounting.s1, &sc.mounting.s2}) {
@@ -44,9 +44,10 @@ inline ConstraintData SimulatedData(const Scenario& sc) {
 inline Scenario Sinusoid(double amplitude_deg, double period_s, uint64_t seed) {
   Scenario sc = DefaultScenario();
   sc.seed = seed;
-  sc.motion.speed = "slow";  // 17 s
-  sc.heading.preset = "";
-  sc.heading.s2 = {.kind = "sinusoid", .amplitude_deg = amplitude_deg, .period_s = period_s};
+  sc.motion.speed = MotionSpeed::kSlow;  // 17 s
+  sc.heading.preset = HeadingPreset::kNone;
+  sc.heading.s2 = {
+      .kind = HeadingKind::kSinusoid, .amplitude_deg = amplitude_deg, .period_s = period_s};
   return sc;
 }
 

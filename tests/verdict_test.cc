@@ -76,7 +76,7 @@ TEST(VerdictTest, ElbowDoesNotMove) {
   // with the elbow still, the best fit is the degenerate j1 || j2 (any hinge rates then fit the
   // shoulder's motion): refused either for the stillness or for the implausible carrying angle
   Scenario sc = Random(20, 100, 1);
-  sc.motion.kind = "shoulder_only";
+  sc.motion.kind = MotionKind::kShoulderOnly;
   const std::string reason = ReasonOf(sc);
   EXPECT_TRUE(reason.find("the elbow does not move") != std::string::npos ||
               reason.find("implausible carrying angle: -89") != std::string::npos ||
@@ -90,7 +90,7 @@ TEST(VerdictTest, OneHingeOnlyIsRefusedWhateverTheShoulderDoes) {
   for (const char* kind : {"fe_only", "fe_shoulder", "ps_only"}) {
     for (uint64_t seed = 1; seed <= 3; ++seed) {
       Scenario sc = Random(20, 100, seed);
-      sc.motion.kind = kind;
+      sc.motion.kind = MotionKindFromName(kind);
       sc.estimator.joint = "elbow";  // (auto answers flexion with a moving shoulder as a hinge)
       const std::string reason = ReasonOf(sc);
       const bool named = reason.find("implausible carrying angle") != std::string::npos ||
@@ -171,8 +171,8 @@ Scenario TwoJumps(uint64_t seed) {
   Scenario sc = DefaultScenario();
   sc.seed = seed;
   sc.motion.duration_s = 30;
-  sc.heading.preset = "";
-  sc.heading.s2 = {.kind = "jumps", .transition_s = 0.3};
+  sc.heading.preset = HeadingPreset::kNone;
+  sc.heading.s2 = {.kind = HeadingKind::kJumps, .transition_s = 0.3};
   return sc;
 }
 
@@ -199,17 +199,17 @@ TEST(IndoorHeadingTest, NoOtherBranchInAJumpOrAtTheEnds) {
     Scenario sc = DefaultScenario();
     sc.seed = 10;
     sc.motion.duration_s = 30;
-    sc.heading.preset = "";
-    sc.heading.s2 = {.kind = "jumps", .transition_s = 0.3, .jump_min_deg = size_deg};
+    sc.heading.preset = HeadingPreset::kNone;
+    sc.heading.s2 = {.kind = HeadingKind::kJumps, .transition_s = 0.3, .jump_min_deg = size_deg};
     const HeadingCase c = RunHeading(sc);
     EXPECT_LT(c.delta_rms_deg, 2.5) << size_deg;
     EXPECT_LT(c.fe_rms_deg, 1.0) << size_deg;
   }
   Scenario sc = DefaultScenario();
   sc.seed = 3;
-  sc.motion.speed = "slow";
-  sc.heading.preset = "";
-  sc.heading.s2 = {.kind = "sinusoid", .amplitude_deg = 80, .period_s = 10};
+  sc.motion.speed = MotionSpeed::kSlow;
+  sc.heading.preset = HeadingPreset::kNone;
+  sc.heading.s2 = {.kind = HeadingKind::kSinusoid, .amplitude_deg = 80, .period_s = 10};
   const HeadingCase c = RunHeading(sc);
   EXPECT_LT(c.delta_rms_deg, 3.0);
   EXPECT_LT(c.fe_rms_deg, 3.0);
@@ -220,8 +220,8 @@ TEST(IndoorHeadingTest, WanderingHeadingWithinOneAndAHalfOfASlowDrift) {
   for (uint64_t seed = 1; seed <= 6; ++seed) {
     Scenario sc = Random(66, 40, seed);
     drift.push_back(RunHeading(sc));
-    sc.heading.s1 = {.kind = "wander", .amplitude_deg = 60};
-    sc.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
+    sc.heading.s1 = {.kind = HeadingKind::kWander, .amplitude_deg = 60};
+    sc.heading.s2 = {.kind = HeadingKind::kWander, .amplitude_deg = 120};
     wander.push_back(RunHeading(sc));
   }
   // 1.5x, plus 0.1 deg: both are a few tenths of a degree, where a ratio alone is noise
@@ -270,8 +270,8 @@ TEST(IndoorHeadingTest, CleanDriftWithTheGyroHeadingCostsLittle) {
 TEST(IndoorHeadingTest, LongRecordingIsCalibrated) {
   Scenario sc = Random(600, 100, 1);
   sc.estimator.gyro_heading = "off";  // the smoother's cost on a long recording
-  sc.heading.s1 = {.kind = "wander", .amplitude_deg = 60};
-  sc.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
+  sc.heading.s1 = {.kind = HeadingKind::kWander, .amplitude_deg = 60};
+  sc.heading.s2 = {.kind = HeadingKind::kWander, .amplitude_deg = 120};
   const TrialOutput t = RunTrial(sc);
   ASSERT_TRUE(t.result.calibration.usable()) << Why(t.result);
   EXPECT_EQ(t.result.heading_model, "smoother");
@@ -359,7 +359,7 @@ TEST(IndoorHeadingTest, JumpTestsOnWindowsAgreeWithTestsOnTheWholeRecording) {
   // recording's); seed 3: a wandering rate (q = 1e-4)
   for (uint64_t seed : {1, 3}) {
     Scenario sc = Random(240, 50, seed);
-    sc.sensors.orientation.source = "fusion6d";
+    sc.sensors.orientation.source = OrientationSource::kFusion6d;
     sc.sensors.artifacts.gaps_per_s = 0.1;
     sc.sensors.artifacts.gap_s = 0.5;
     const Recording rec = Simulate(sc).recording;
@@ -647,8 +647,8 @@ TEST(GyroHeadingTest, JumpsAndWanderAreTakenOut) {
     r.estimator.gyro_heading = "off";  // the reference: the seed's line on the clean drift
     drift.push_back(run(r, false));
     r.estimator.gyro_heading = "auto";
-    r.heading.s1 = {.kind = "wander", .amplitude_deg = 60};
-    r.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
+    r.heading.s1 = {.kind = HeadingKind::kWander, .amplitude_deg = 60};
+    r.heading.s2 = {.kind = HeadingKind::kWander, .amplitude_deg = 120};
     wander.push_back(run(r, true));
   }
   const HeadingCase j = Median(jumps), w = Median(wander), d = Median(drift);
@@ -664,7 +664,7 @@ TEST(GyroHeadingTest, JumpsAndWanderAreTakenOut) {
 // (the line then fits the gyros' bias drift), off leaves the orientations as they are
 TEST(GyroHeadingTest, ReportedHeadingIsOfTheGivenOrientations) {
   Scenario sc = Random(66, 40, 2);
-  sc.heading.s2 = {.kind = "wander", .amplitude_deg = 120};
+  sc.heading.s2 = {.kind = HeadingKind::kWander, .amplitude_deg = 120};
   const Simulation sim = Simulate(sc);
   PipelineParams on;
   on.gyro_heading = GyroHeading::kOn;
@@ -731,7 +731,7 @@ namespace {
 TEST(GyroHeadingTest, AModelThatMissesTheTurnsIsRefused) {
   for (uint64_t seed : {1, 2}) {
     Scenario sc = Random(66, 40, seed);
-    sc.heading.s2 = {.kind = "wander", .amplitude_deg = 40};
+    sc.heading.s2 = {.kind = HeadingKind::kWander, .amplitude_deg = 40};
     sc.estimator.gyro_heading = "off";
     sc.estimator.heading_model = "linear";
     const TrialOutput line = RunTrial(sc);

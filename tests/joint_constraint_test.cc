@@ -1,13 +1,16 @@
-// The analytic Jacobian of the seed's eq. (9) against central finite differences and against
-// Ceres' automatic differentiation of the same residual, at named points: random, near the poles
-// of both spherical representations, and across delta = +-pi.
+// The joint constraint: the analytic Jacobian of the seed's eq. (9) against central finite
+// differences and against Ceres' automatic differentiation of the same residual, at named points
+// (random, near the poles of both spherical representations, across delta = +-pi); the robust
+// loss; the constraint's data prepared from a recording and sliced.
+#include "estimator/joint_constraint.h"
+
 #include <ceres/ceres.h>
 #include <gtest/gtest.h>
 
 #include <random>
 
 #include "common/rotation.h"
-#include "estimator/joint_constraint.h"
+#include "sim/simulator.h"
 
 namespace elbowcal {
 namespace {
@@ -252,6 +255,53 @@ TEST(ConstraintTest, VanishesForAnIdealTwoDofJoint) {
   p.b_rad = delta + 0.1;
   EvaluateResiduals(d, p, &e, nullptr);
   EXPECT_GT(e.cwiseAbs().maxCoeff(), 1e-2);  // and a wrong heading offset does not fit
+}
+
+TEST(RobustLossTest, EvaluateMatchesItsFormulaAndDerivative) {
+  // rho(s) and rho'(s) of each loss at points below and above the scale, rho' against a central
+  // difference (step 1e-6 relative: error O(h^2) ~ 1e-12, tolerance 1e-6 relative)
+  for (LossKind kind : {LossKind::kNone, LossKind::kHuber, LossKind::kCauchy}) {
+    const RobustLoss loss = RobustLoss::Make(kind, 0.05);
+    for (double e : {0.001, 0.03, 0.07, 0.5, 3.0}) {
+      const double s = e * e;
+      double rho = 0, drho = 0;
+      loss.Evaluate(s, &rho, &drho);
+      const double c2 = 0.0025;
+      const double expected = kind == LossKind::kNone ? s
+                              : kind == LossKind::kHuber
+                                  ? (s <= c2 ? s : 2 * 0.05 * std::sqrt(s) - c2)
+                                  : c2 * std::log1p(s / c2);
+      EXPECT_NEAR(rho, expected, 1e-15 + 1e-12 * expected) << LossName(kind) << " e " << e;
+      const double h = 1e-6 * s;
+      double rp = 0, rm = 0, unused = 0;
+      loss.Evaluate(s + h, &rp, &unused);
+      loss.Evaluate(s - h, &rm, &unused);
+      EXPECT_NEAR(drho, (rp - rm) / (2 * h), 1e-6 * std::max(1.0, drho))
+          << LossName(kind) << " e " << e;
+    }
+  }
+}
+
+// a window cut from prepared data equals the window prepared from the recording: the same
+// samples, its own middle as t_ref, the same spacing flag
+TEST(ConstraintDataTest, SliceEqualsTheWindowPreparedAgain) {
+  const Recording rec = Simulate(DefaultScenario()).recording;
+  const ConstraintData d = PrepareConstraintData(rec);
+  const auto [lo, hi] = d.Within(rec.t_s[100], rec.t_s[600]);
+  EXPECT_EQ(lo, 100u);
+  EXPECT_EQ(hi, 601u);
+  const ConstraintData a = d.Slice(lo, hi), b = PrepareConstraintData(rec.Slice(lo, hi));
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_NEAR(a.t_ref_s, b.t_ref_s, 1e-12);
+  EXPECT_NEAR(a.half_window_s, b.half_window_s, 1e-12);
+  EXPECT_NEAR(a.uniform_dt_s, b.uniform_dt_s, 1e-12);
+  EXPECT_GT(a.uniform_dt_s, 0);
+  for (size_t k = 0; k < a.size(); ++k) {
+    EXPECT_NEAR(a.t_rel_s[k], b.t_rel_s[k], 1e-12);
+    EXPECT_EQ(a.R_E1S1[k], b.R_E1S1[k]);
+    EXPECT_EQ(a.w_S2_E2[k], b.w_S2_E2[k]);
+  }
+  EXPECT_EQ(d.Slice(5, 5).size(), 0u);
 }
 
 }  // namespace

@@ -1,4 +1,6 @@
 // The orientation filter of fusion/ against hand-derived cases and the simulator's truth.
+#include "fusion/orientation_filter.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -7,7 +9,6 @@
 
 #include "common/rotation.h"
 #include "common/stats.h"
-#include "fusion/orientation_filter.h"
 #include "fusion/recording_fusion.h"
 #include "sim/magnetic.h"
 #include "sim/simulator.h"
@@ -28,27 +29,6 @@ struct Errors {
 Errors ErrorsOf(const Eigen::Quaterniond& est, const Eigen::Quaterniond& truth) {
   const Eigen::Quaterniond e = (est * truth.conjugate()).normalized();
   return {HeadingOf(e) * kRadToDeg, InclinationOf(e) * kRadToDeg};
-}
-
-TEST(FusionParamsTest, DefaultIsValidAndBadValuesAreNamed) {
-  EXPECT_NO_THROW(FilterParams{}.Validate());
-  FilterParams p;
-  p.tau_acc_s = 0;
-  try {
-    p.Validate();
-    FAIL() << "tau_acc_s = 0 accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("tau_acc_s"), std::string::npos) << e.what();
-  }
-  p = FilterParams{};
-  p.mag_rejection_factor = 0.5;
-  try {
-    p.Validate();
-    FAIL() << "mag_rejection_factor = 0.5 accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("mag_rejection_factor"), std::string::npos) << e.what();
-  }
-  EXPECT_THROW(OrientationFilter(0.0), std::invalid_argument);
 }
 
 TEST(FusionTest, StaticTiltIsTheAccelerometersAndHeadingTheMagnetometers) {
@@ -90,10 +70,10 @@ TEST(FusionTest, RestEstimatesTheGyroBias) {
 }
 
 // the seed's twelve trials (paper.yaml) with fusion on the simulated raw signals
-std::vector<Simulation> PaperTrials(const std::string& source) {
+std::vector<Simulation> PaperTrials(OrientationSource source) {
   std::vector<Simulation> out;
-  for (const char* kind : {"pick_and_place", "drinking"})
-    for (const char* speed : {"slow", "medium", "fast"})
+  for (MotionKind kind : {MotionKind::kPickAndPlace, MotionKind::kDrinking})
+    for (MotionSpeed speed : {MotionSpeed::kSlow, MotionSpeed::kMedium, MotionSpeed::kFast})
       for (uint64_t seed = 1; seed <= 2; ++seed) {
         Scenario sc = DefaultScenario();
         sc.motion.kind = kind;
@@ -116,7 +96,7 @@ TEST(FusionTest, InclinationErrorOfThePapersMotionsIsBelowOneDegree) {
   // inclination errors are the filter's against the error-free orientations
   constexpr double kMedianTolDeg = 1.0, kWorstTolDeg = 1.5;
   std::vector<double> rms;
-  for (const Simulation& s : PaperTrials("fusion6d")) {
+  for (const Simulation& s : PaperTrials(OrientationSource::kFusion6d)) {
     ASSERT_EQ(s.truth.incl1_err_deg.size(), s.recording.size());
     rms.push_back(Rms(s.truth.incl1_err_deg));
     rms.push_back(Rms(s.truth.incl2_err_deg));
@@ -130,10 +110,10 @@ TEST(FusionTest, SixDHeadingDriftIsTheResidualBiasIntegrated) {
   // d heading / dt = e_z . R_ES (b_true - b_est(t)); integrate that along the trial and compare
   // with the heading error the filter shows
   Scenario sc = DefaultScenario();
-  sc.motion.kind = "random";
+  sc.motion.kind = MotionKind::kRandom;
   sc.motion.duration_s = 60;
   sc.sensors.gyro.bias_walk_rad_s2_sqrthz = 0;  // a constant bias, known exactly
-  sc.sensors.orientation.source = "fusion6d";
+  sc.sensors.orientation.source = OrientationSource::kFusion6d;
   const Simulation sim = Simulate(sc);
   const Recording& r = sim.recording;
   const double dt = 1.0 / sc.motion.rate_hz;
@@ -158,7 +138,7 @@ TEST(FusionTest, SixDHeadingDriftIsTheResidualBiasIntegrated) {
 TEST(FusionTest, NineDHeadingConvergesInAHomogeneousField) {
   constexpr double kHeadingTolDeg = 2.0;
   std::vector<double> rms;
-  for (const Simulation& s : PaperTrials("fusion9d")) {
+  for (const Simulation& s : PaperTrials(OrientationSource::kFusion9d)) {
     rms.push_back(Rms(s.truth.delta1_deg));
     rms.push_back(Rms(s.truth.delta2_deg));
   }
@@ -196,8 +176,8 @@ TEST(FusionTest, DisturbedSamplesAreRejectedAndTheHeadingDegradesGracefully) {
 TEST(FusionTest, WarmStartFusesTheFirstSecondsAsWell) {
   // offline, the backward pass gives the first samples a settled inclination
   Scenario sc = DefaultScenario();
-  sc.motion.speed = "fast";
-  sc.sensors.orientation.source = "fusion6d";
+  sc.motion.speed = MotionSpeed::kFast;
+  sc.sensors.orientation.source = OrientationSource::kFusion6d;
   const Simulation sim = Simulate(sc);
   const Recording& r = sim.recording;
   OrientationFilter causal(0.01);
@@ -211,85 +191,6 @@ TEST(FusionTest, WarmStartFusesTheFirstSecondsAsWell) {
   }
   EXPECT_LT(Rms(o), 1.0);
   EXPECT_LT(Rms(o), Rms(c));
-}
-
-TEST(MagneticFieldTest, DipoleFieldIsTheTextbooks) {
-  // on the axis of a dipole m = 1 A m^2 along z, 0.5 m away: B = 0.1 * 2 m / r^3 = 1.6 uT along z;
-  // in its equatorial plane: -0.1 m / r^3 = -0.8 uT
-  MagneticParams p;
-  MagneticDisturbance d;
-  d.kind = "dipole";
-  d.center_m = {0, 0, 1};
-  d.moment_am2 = {0, 0, 1};
-  p.disturbances.push_back(d);
-  const MagneticField f(p);
-  EXPECT_NEAR(f.DisturbanceAt({0, 0, 1.5}).z(), 1.6, 1e-12);
-  EXPECT_NEAR(f.DisturbanceAt({0.5, 0, 1}).z(), -0.8, 1e-12);
-  EXPECT_NEAR(f.earth_W().norm(), p.earth_ut, 1e-12);
-  EXPECT_NEAR(std::asin(-f.earth_W().z() / f.earth_W().norm()) * kRadToDeg, p.dip_deg, 1e-9);
-}
-
-TEST(MagneticFieldTest, TheSimulatedMagnetometerSeesTheRoomsFieldAtTheSensor) {
-  Scenario sc = LoadScenario(std::string(ELBOWCAL_SOURCE_DIR) + "/scenarios/magnetic_lab.yaml");
-  sc.mounting.s1.soft_tissue_deg = sc.mounting.s2.soft_tissue_deg = 0;
-  const Simulation sim = Simulate(sc);
-  const MagneticField field(sc.magnetic);
-  for (size_t k = 0; k < sim.truth.t_s.size(); k += 97) {
-    const Eigen::Vector3d expected = sim.truth.q_ES2[k].conjugate() *
-                                     (field.earth_W() + field.DisturbanceAt(sim.truth.p_WS2[k]));
-    EXPECT_LT((sim.truth.mag_S2[k] - expected).norm(), 1e-9) << "sample " << k;
-  }
-  EXPECT_EQ(sim.truth.orientation_source, "fusion9d");
-  EXPECT_TRUE(sim.recording.has_acc() && sim.recording.has_mag());
-}
-
-TEST(MagneticFieldTest, TheLabsDisturbanceGrowsTowardsTheTableAndFloor) {
-  // the heading error of a level sensor: a few degrees a metre above the floor, tens of degrees
-  // close to the floor and to the table top
-  const Scenario sc =
-      LoadScenario(std::string(ELBOWCAL_SOURCE_DIR) + "/scenarios/magnetic_lab.yaml");
-  const MagneticField f(sc.magnetic);
-  auto heading_error_deg = [&](const Eigen::Vector3d& p) {
-    const Eigen::Vector3d b = f.earth_W() + f.DisturbanceAt(p);
-    return std::abs(std::atan2(b.y(), b.x()) - std::atan2(f.earth_W().y(), f.earth_W().x())) *
-           kRadToDeg;
-  };
-  double far = 0, near_floor = 0;
-  // away from the table (x 0.1 to 0.9, y -0.7 to 0.5) and the cabinet
-  for (double x : {-0.6, -0.3}) {
-    for (double y : {0.3, 0.6}) {
-      far = std::max(far, heading_error_deg({x, y, 1.0}));
-      near_floor = std::max(near_floor, heading_error_deg({x, y, 0.05}));
-    }
-  }
-  double near_table = 0;
-  for (double x : {0.3, 0.5, 0.7})
-    near_table = std::max(near_table, heading_error_deg({x, 0.0, 0.85}));
-  EXPECT_GT(near_table, 10.0);
-  EXPECT_LT(far, 8.0);
-  EXPECT_GT(far, 0.3);
-  EXPECT_GT(near_floor, 10.0);
-}
-
-TEST(RecordingFusionTest, CalibrateFusesRawSignalsWhenTheFileHasNoQuaternions) {
-  Scenario sc = LoadScenario(std::string(ELBOWCAL_SOURCE_DIR) + "/scenarios/magnetic_lab.yaml");
-  Simulation sim = Simulate(sc);
-  Recording raw = sim.recording;
-  raw.q_E1S1.clear();
-  raw.q_E2S2.clear();
-  EXPECT_EQ(fusion::DefaultSource(raw), fusion::Source::k6D);
-  EXPECT_THROW(fusion::RequireColumns(raw, fusion::Source::kFile, "x.csv"), InputError);
-  Recording nine = raw;
-  fusion::FuseOrientations(nine, fusion::Source::k9D, "x.csv");
-  // what the simulator wrote is the same filter on the same signals (the sample time, from the
-  // time stamps here, differs in its last bits, and the filter's timers with it)
-  for (size_t k = 0; k < nine.size(); k += 50)
-    EXPECT_LT(AngleBetween(nine.q_E1S1[k], sim.recording.q_E1S1[k]), 1e-4);
-  Recording no_mag = raw;
-  no_mag.mag_S1.clear();
-  no_mag.mag_S2.clear();
-  EXPECT_THROW(fusion::RequireColumns(no_mag, fusion::Source::k9D, "x.csv"), InputError);
-  EXPECT_THROW(fusion::SourceFromName("9D"), std::invalid_argument);
 }
 
 }  // namespace
