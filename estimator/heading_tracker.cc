@@ -20,6 +20,87 @@ void HeadingTrackerParams::Validate() const {
   need(loss_scale_rad_s > 0, "loss_scale_rad_s", "must be positive [rad/s]");
 }
 
+namespace {
+
+// One window's line delta = a (t - t_c) + b, x = [a, b], for internal::MinimizeGaussNewton:
+// f = (sum_k rho(e_k^2) + lambda ((half a - half a_pred)^2 + (b - b_pred)^2)) / 2 over the
+// window's samples, the prior pulling towards the previous window's prediction (the slope counted
+// over the half window). A step moves b by at most 0.5 rad: the cost is periodic in b.
+struct WindowFit : internal::DenseLeastSquares<2> {
+  WindowFit(const ConstraintData& d,
+            const std::vector<double>& t_s,
+            const FixedAxesResidual& f,
+            const RobustLoss& loss,
+            size_t lo,
+            size_t hi,
+            double t_center_s,
+            double half_s)
+      : d(d), t_s(t_s), f(f), loss(loss), lo(lo), hi(hi), t_center_s(t_center_s), half_s(half_s) {}
+  const ConstraintData& d;
+  const std::vector<double>& t_s;  // the recording's times [s]
+  const FixedAxesResidual& f;
+  const RobustLoss loss;
+  const size_t lo, hi;
+  const double t_center_s, half_s;
+  double lambda = 0;
+  Eigen::Vector2d prior, x, trial_x;
+  double trial_cost = 0;
+  Eigen::Matrix2d H_trial;
+  Eigen::Vector2d g_trial;
+
+  // the cost at x and its normal equations
+  double Evaluate(const Eigen::Vector2d& at, Eigen::Matrix2d* H_out, Eigen::Vector2d* g_out) const {
+    const double a_scale = half_s * half_s;
+    const Eigen::Vector2d dp = at - prior;
+    double cost = lambda * (a_scale * dp[0] * dp[0] + dp[1] * dp[1]);
+    double h00 = lambda * a_scale, h01 = 0, h11 = lambda;
+    double g0 = lambda * a_scale * dp[0], g1 = lambda * dp[1];
+    // delta_k = a (t_k - t_c) + b = a t_rel_k + (b - a (t_c - t_ref)); e = alpha + beta cos + gamma
+    // sin
+    internal::HeadingPhase phase(d, at[0], at[1] - at[0] * (t_center_s - d.t_ref_s), lo);
+    for (size_t k = lo; k < hi; ++k, phase.Next()) {
+      const double c = phase.c(), sn = phase.s(), tau = t_s[k] - t_center_s;
+      const double e = f.alpha[k] + f.beta[k] * c + f.gamma[k] * sn;
+      const double de = -f.beta[k] * sn + f.gamma[k] * c;
+      // the IRLS weight rho'(e^2) of the robust loss (1 without one)
+      double rho = e * e, wgt = 1.0;
+      if (loss.kind != LossKind::kNone) loss.Evaluate(e * e, &rho, &wgt);
+      cost += rho;
+      const double wde2 = wgt * de * de;
+      h00 += wde2 * tau * tau;
+      h01 += wde2 * tau;
+      h11 += wde2;
+      g0 += wgt * e * de * tau;
+      g1 += wgt * e * de;
+    }
+    *H_out << h00, h01, h01, h11;
+    *g_out << g0, g1;
+    return cost;
+  }
+  bool Direction(Eigen::Vector2d* dx) const {
+    *dx = internal::DenseStep<2>(H, g);
+    *dx *= std::min(1.0, 0.5 / std::max(1e-12, std::abs((*dx)[1])));
+    return true;
+  }
+  double Try(double alpha, const Eigen::Vector2d& dx) {
+    trial_x = x + alpha * dx;
+    trial_cost = Evaluate(trial_x, &H_trial, &g_trial);
+    return 0.5 * trial_cost;
+  }
+  void Accept() {
+    x = trial_x;
+    cost = trial_cost;
+    H = H_trial;
+    g = g_trial;
+  }
+  // in rad: the slope counts with its effect over the half window
+  double StepSize(double alpha, const Eigen::Vector2d& dx) const {
+    return alpha * std::max(std::abs(dx[1]), std::abs(dx[0]) * half_s);
+  }
+};
+
+}  // namespace
+
 HeadingTrack TrackHeading(const Recording& rec,
                           const Eigen::Vector3d& j1,
                           const Eigen::Vector3d& j2,
@@ -50,47 +131,18 @@ HeadingTrack TrackHeading(const Recording& rec,
     HeadingWindow w;
     w.t_center_s = cc;
     w.samples = static_cast<int>(hi - lo);
-    const double lambda = std::max(1.0, double(hi - lo)) * p.prior_rad_s * p.prior_rad_s;
-    const double a_scale = half * half;  // the prior on a counts over the half window
-    for (int it = 0; it < p.max_iterations; ++it) {
-      // normal equations of [a b] with the prior; e = alpha + beta cos + gamma sin
-      Eigen::Matrix2d H = Eigen::Matrix2d::Zero();
-      Eigen::Vector2d g = Eigen::Vector2d::Zero();
-      H(0, 0) = lambda * a_scale;
-      H(1, 1) = lambda;
-      g << lambda * a_scale * (a - a_pred), lambda * (b - b_pred);
-      // delta_k = a (t_k - cc) + b = a t_rel_k + (b - a (cc - t_ref))
-      internal::HeadingPhase phase(d, a, b - a * (cc - d.t_ref_s), lo);
-      double h00 = 0, h01 = 0, h11 = 0, g0 = 0, g1 = 0;
-      for (size_t k = lo; k < hi; ++k, phase.Next()) {
-        const double c = phase.c(), sn = phase.s(), tau = rec.t_s[k] - cc;
-        const double e = f.alpha[k] + f.beta[k] * c + f.gamma[k] * sn;
-        const double de = -f.beta[k] * sn + f.gamma[k] * c;
-        // IRLS weight rho'(e^2) of the robust loss (1 without one)
-        double rho = 0, wgt = 1.0;
-        if (loss.kind != LossKind::kNone) loss.Evaluate(e * e, &rho, &wgt);
-        const double wde2 = wgt * de * de;
-        h00 += wde2 * tau * tau;
-        h01 += wde2 * tau;
-        h11 += wde2;
-        g0 += wgt * e * de * tau;
-        g1 += wgt * e * de;
-      }
-      H(0, 0) += h00;
-      H(0, 1) += h01;
-      H(1, 0) += h01;
-      H(1, 1) += h11;
-      g += Eigen::Vector2d(g0, g1);
-      const Eigen::Vector2d dx = -H.ldlt().solve(g);
-      // keep steps moderate: the cost is periodic in b
-      const double scale = std::min(1.0, 0.5 / std::max(1e-12, std::abs(dx[1])));
-      a += scale * dx[0];
-      b += scale * dx[1];
-      if (std::abs(dx[1]) < 1e-9 && std::abs(dx[0]) * half < 1e-9) {
-        w.converged = true;
-        break;
-      }
-    }
+    WindowFit fit(d, rec.t_s, f, loss, lo, hi, cc, half);
+    fit.lambda = std::max(1.0, double(hi - lo)) * p.prior_rad_s * p.prior_rad_s;
+    fit.prior = Eigen::Vector2d(a_pred, b_pred);
+    fit.x = fit.prior;
+    fit.cost = fit.Evaluate(fit.x, &fit.H, &fit.g);
+    internal::GaussNewtonControls controls;
+    controls.max_iterations = p.max_iterations;
+    controls.step_tolerance = 1e-7;  // [rad]: far below any heading error that matters
+    w.converged =
+        internal::MinimizeGaussNewton<WindowFit, Eigen::Vector2d>(fit, controls).converged;
+    a = fit.x[0];
+    b = fit.x[1];
     w.a_rad_s = a;
     w.b_rad = b;
     track.windows.push_back(w);
