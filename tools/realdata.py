@@ -3,7 +3,7 @@
 quaternions, --fusion 6d and --fusion 9d, against the optical reference; one table.
 
   realdata.py [--data DIR] [--elbowcal BIN] [--out DIR] [--check] [--no-plots] [--options]
-              [--skip-code N]
+              [--online] [--skip-code N]
 
 DIR (default ../shared/realdata beside the repository) holds index.json: per recording its CSV
 (elbowcal's format), the reference CSV (t, hinge1_deg, hinge2_deg: the optical rotation about
@@ -19,6 +19,11 @@ and PS error std against the reference, the carrying angle and the wall time of 
 --options: also each heading model, loss and switch (OPTION_SETS) from the file's quaternions on
 the seg2-seg4 recordings, whose heading the constraint sees least; under --check each must answer
 within the same bound or refuse.
+
+--online: also the online calibrator on each chain recording (file quaternions): the share of
+samples whose window is ready, the first ready time, the FE / PS error std over the ready rows
+(and over the second half's), beside the median uncertainty the ready windows state and the
+offline answer's error std (the target: within 1.5x of it).
 
 --check: exit 1 unless every chain recording is answered from every source with FE and PS error
 std of at most 6 deg, rigid mounts' axes within 5 deg of nominal, and the human arm answered from
@@ -153,6 +158,55 @@ def plot_fig2(angles, reference, title, path):
     plt.close(fig)
 
 
+def median(values):
+    v = sorted(x for x in values if not math.isnan(x))
+    return v[len(v) // 2] if v else float("nan")
+
+
+def online_table(args, index, rows, work):
+    """the online calibrator's ready rows against the reference and its stated uncertainty"""
+    offline = {(r["recording"], r["source"]): r for r in rows if "fe_std_deg" in r and "options" not in r}
+    print("| recording | mount | ready | first ready [s] | FE / PS error std, ready rows [deg] "
+          "| the same, 2nd half [deg] | stated FE / PS, median [deg] | offline FE / PS [deg] |")
+    print("|---|---|---|---|---|---|---|---|")
+    for entry in index:
+        recording = os.path.join(args.data, entry["recording"])
+        reference = read_table(os.path.join(args.data, entry["reference"]))
+        name = entry["recording"].rsplit(".", 1)[0]
+        angles_path = os.path.join(work, "online.csv")
+        if os.path.exists(angles_path):
+            os.remove(angles_path)
+        cmd = [args.elbowcal, "calibrate", recording, "--online", "--angles", angles_path,
+               "--out", os.path.join(work, "online.json")]
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        row = {"recording": name, "mount": entry["mount"], "options": "--online", "exit": done.returncode}
+        rows.append(row)
+        if not os.path.isfile(angles_path):
+            print(f"| {name} | {entry['mount']} | exit {done.returncode} | | | | | |")
+            continue
+        angles = read_table(angles_path)
+        n = len(angles["t"])
+        ready = [k for k in range(n) if angles["ready"][k] == 1]
+        if not ready:
+            print(f"| {name} | {entry['mount']} | never | | | | | |")
+            continue
+
+        def stds(ks):
+            return (error_std([angles["fe_deg"][k] for k in ks], [reference["hinge1_deg"][k] for k in ks]),
+                    error_std([angles["ps_deg"][k] for k in ks], [reference["hinge2_deg"][k] for k in ks]))
+
+        fe, ps = stds(ready)
+        fe2, ps2 = stds([k for k in ready if k >= n // 2])
+        ufe = median(angles["fe_uncertainty_deg"][k] for k in ready)
+        ups = median(angles["ps_uncertainty_deg"][k] for k in ready)
+        row.update(ready_share=len(ready) / n, first_ready_s=angles["t"][ready[0]] - angles["t"][0],
+                   fe_std_deg=fe, ps_std_deg=ps, unc_fe_deg=ufe, unc_ps_deg=ups)
+        off = offline.get((name, "file"))
+        off_text = f"{off['fe_std_deg']:.2f} / {off['ps_std_deg']:.2f}" if off else "refused"
+        print(f"| {name} | {entry['mount']} | {100 * len(ready) / n:.0f} % | {row['first_ready_s']:.1f} "
+              f"| {fe:.2f} / {ps:.2f} | {fe2:.2f} / {ps2:.2f} | {ufe:.2f} / {ups:.2f} | {off_text} |")
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--data", default=os.path.join(os.path.dirname(REPO), "shared", "realdata"))
@@ -162,6 +216,8 @@ def main():
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("--options", action="store_true",
                    help="also every heading model, loss and switch on the seg2-seg4 recordings")
+    p.add_argument("--online", action="store_true",
+                   help="also the online calibrator on each chain recording, against the offline answer")
     p.add_argument("--skip-code", type=int, default=0, help="exit status where DIR has no index.json")
     args = p.parse_args()
     index_path = os.path.join(args.data, "index.json")
@@ -261,6 +317,9 @@ def main():
                     if max(row["fe_std_deg"], row["ps_std_deg"]) > MAX_ANGLE_STD_DEG:
                         problems.append(f"{name} {row['options']}: answered with FE / PS error std above "
                                         f"{MAX_ANGLE_STD_DEG} deg (a confident wrong answer)")
+        if args.online:
+            print()
+            online_table(args, index, rows, work)
     with open(os.path.join(args.out, "summary.json"), "w") as f:
         json.dump(rows, f, indent=1)
     if args.check and problems:
