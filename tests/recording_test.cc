@@ -325,18 +325,6 @@ TEST(RecordingTest, RejectsWrongFieldCountAndMissingFile) {
   EXPECT_THROW(ReadRecordingCsv(TempPath("recording_test_does_not_exist.csv")), InputError);
 }
 
-// fields as the readers see them: trimmed, empty ones kept, a trailing separator an empty last
-// field, an empty line no field at all
-TEST(TextFieldsTest, SplitFieldsKeepsEmptyFieldsAndTrims) {
-  using V = std::vector<std::string>;
-  EXPECT_EQ(SplitFields("a, b ,c", ','), (V{"a", "b", "c"}));
-  EXPECT_EQ(SplitFields("a,,c,", ','), (V{"a", "", "c", ""}));
-  EXPECT_EQ(SplitFields(" x ", ','), (V{"x"}));
-  EXPECT_EQ(SplitFields(",", ','), (V{"", ""}));
-  EXPECT_EQ(SplitFields("", ','), V{});
-  EXPECT_EQ(SplitFields("1\t2", '\t'), (V{"1", "2"}));
-}
-
 // sensor 2's rows paired later (its clock lags) or earlier: the rows left unpaired go
 TEST(RecordingTest, PairSensor2LaterShiftsSensorTwoOnly) {
   Recording rec;

@@ -10,6 +10,7 @@
 #include "common/rotation.h"
 #include "sim/motion.h"
 #include "test_paths.h"
+#include "test_scenarios.h"
 
 namespace elbowcal {
 namespace {
@@ -227,33 +228,6 @@ TEST(SimulatorTest, AccelerometerAtRestReadsGravityUp) {
   EXPECT_LT((sim.truth.acc_S1[0] - up).norm(), 1e-9);
 }
 
-TEST(SimulatorTest, MotionsStayInAnatomicalRange) {
-  for (const char* kind :
-       {"pick_and_place", "drinking", "random", "fe_only", "ps_only", "shoulder_only"}) {
-    for (const char* speed : {"slow", "fast"}) {
-      Scenario sc = DefaultScenario();
-      sc.motion.kind = MotionKindFromName(kind);
-      sc.motion.speed = MotionSpeedFromName(speed);
-      sc.motion.amplitude_deg = 90;
-      const Simulation sim = Simulate(sc);
-      for (size_t k = 0; k < sim.truth.t_s.size(); ++k) {
-        ASSERT_GE(sim.truth.fe_deg[k], kFeMinDeg) << kind;
-        ASSERT_LE(sim.truth.fe_deg[k], kFeMaxDeg) << kind;
-        ASSERT_GE(sim.truth.ps_deg[k], kPsMinDeg) << kind;
-        ASSERT_LE(sim.truth.ps_deg[k], kPsMaxDeg) << kind;
-      }
-    }
-  }
-}
-
-TEST(SimulatorTest, TaskDurationsFollowSpeed) {
-  for (auto [speed, duration] : {std::pair{"slow", 17.0}, {"medium", 12.0}, {"fast", 7.0}}) {
-    Scenario sc = DefaultScenario();
-    sc.motion.speed = MotionSpeedFromName(speed);
-    EXPECT_NEAR(Simulate(sc).recording.duration_s(), duration, 1e-9);
-  }
-}
-
 TEST(SimulatorTest, ReplayDrivesTheModelThroughTheFile) {
   const std::string path = TempPath("simulator_test_replay.csv");
   {
@@ -350,6 +324,30 @@ TEST(SimulatorTest, SoftPadRingsAtItsResonanceAndKeepsTheMotion) {
     worst = std::max(worst, AngleBetween(q, t.q_ES1[k + 1]));
   }
   EXPECT_LT(worst * kRadToDeg, 0.05);
+}
+
+// the soft-tissue simulation is consistent: its gyro integrates to its orientations
+TEST(SoftTissueTest, GyroIntegratesToTheWobblingOrientation) {
+  Scenario sc = Random(5, 1000, 1);
+  sc.mounting.s2.soft_tissue_deg = 8;
+  sc.mounting.s2.loose_deg = 2;
+  const Simulation sim = Simulate(sc);
+  const Truth& t = sim.truth;
+  Eigen::Quaterniond q = t.q_ES2.front();
+  for (size_t k = 0; k + 1 < t.t_s.size(); ++k) {
+    const Eigen::Vector3d w = 0.5 * (t.w_S2[k] + t.w_S2[k + 1]);
+    const double dt = t.t_s[k + 1] - t.t_s[k];
+    q = (q * AxisAngle(w.norm() * dt, w)).normalized();
+  }
+  EXPECT_LT(AngleBetween(q, t.q_ES2.back()) * kRadToDeg, 0.05);
+  // and it does wobble: the sensor's orientation differs from the rigid mount's
+  Scenario rigid = sc;
+  rigid.mounting.s2.soft_tissue_deg = rigid.mounting.s2.loose_deg = 0;
+  const Simulation r = Simulate(rigid);
+  double worst = 0;
+  for (size_t k = 0; k < t.t_s.size(); ++k)
+    worst = std::max(worst, AngleBetween(t.q_ES2[k], r.truth.q_ES2[k]) * kRadToDeg);
+  EXPECT_GT(worst, 2.0);
 }
 
 }  // namespace

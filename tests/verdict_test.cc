@@ -694,30 +694,6 @@ TEST(GyroHeadingTest, ReportedHeadingIsOfTheGivenOrientations) {
   EXPECT_TRUE(RunPipeline(sim.recording, off).gyro_heading_rad.empty());
 }
 
-// the soft-tissue simulation is consistent: its gyro integrates to its orientations
-TEST(SoftTissueTest, GyroIntegratesToTheWobblingOrientation) {
-  Scenario sc = Random(5, 1000, 1);
-  sc.mounting.s2.soft_tissue_deg = 8;
-  sc.mounting.s2.loose_deg = 2;
-  const Simulation sim = Simulate(sc);
-  const Truth& t = sim.truth;
-  Eigen::Quaterniond q = t.q_ES2.front();
-  for (size_t k = 0; k + 1 < t.t_s.size(); ++k) {
-    const Eigen::Vector3d w = 0.5 * (t.w_S2[k] + t.w_S2[k + 1]);
-    const double dt = t.t_s[k + 1] - t.t_s[k];
-    q = (q * AxisAngle(w.norm() * dt, w)).normalized();
-  }
-  EXPECT_LT(AngleBetween(q, t.q_ES2.back()) * kRadToDeg, 0.05);
-  // and it does wobble: the sensor's orientation differs from the rigid mount's
-  Scenario rigid = sc;
-  rigid.mounting.s2.soft_tissue_deg = rigid.mounting.s2.loose_deg = 0;
-  const Simulation r = Simulate(rigid);
-  double worst = 0;
-  for (size_t k = 0; k < t.t_s.size(); ++k)
-    worst = std::max(worst, AngleBetween(t.q_ES2[k], r.truth.q_ES2[k]) * kRadToDeg);
-  EXPECT_GT(worst, 2.0);
-}
-
 }  // namespace
 }  // namespace elbowcal
 
