@@ -363,6 +363,7 @@ void WriteCalibrateOutputs(const PipelineResult& r,
 
 // the report's lines on the recording, the orientations and the gyros' preparation
 void PrintRecordingReport(const PipelineResult& r,
+                          const PipelineParams& params,
                           const Recording& rec,
                           const CalibrateOptions& o) {
   const size_t without_reference = rec.ReferenceMissing();
@@ -378,7 +379,12 @@ void PrintRecordingReport(const PipelineResult& r,
   fmt::print("orientations  {}\n",
              r.orientation_source == fusion::Source::kFile
                  ? std::string("the file's quaternions")
-                 : "fused here (" + fusion::SourceName(r.orientation_source) + ")");
+                 : fmt::format("fused here ({}, accelerometer time constant {:g} s{})",
+                               fusion::SourceName(r.orientation_source),
+                               r.fusion_tau_acc_s,
+                               r.fusion_tau_acc_s == params.fusion.tau_acc_s
+                                   ? ""
+                                   : ", chosen: the carrying angle most constant"));
   if (!r.gyro_heading_rad.empty())
     fmt::print(
         "gyro heading  {:.1f} deg (range) turned by the orientations without their gyros (a 9D "
@@ -617,7 +623,7 @@ int RunCalibrate() {
     return 3;
   }
   WriteCalibrateOutputs(r, params, rec, o);
-  PrintRecordingReport(r, rec, o);
+  PrintRecordingReport(r, params, rec, o);
   PrintAxesReport(r);
   PrintHeadingReport(r);
   PrintScreeningReport(r, rec);

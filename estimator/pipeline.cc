@@ -299,6 +299,8 @@ void PipelineParams::Validate() const {
        "strong_evidence_bic",
        "must be finite and not negative");
   need(min_mean_jn2 >= 0 && min_mean_jn2 <= 1, "min_mean_jn2", "must be in [0, 1]");
+  for (double tau : fusion_tau_acc_choices_s)
+    need(tau > 0 && std::isfinite(tau), "fusion_tau_acc_choices_s", "each must be positive [s]");
   // (0 s: FlexibleStarts' windows never advanced, and pwl or spline looped for ever)
   need(flexible_window_s > 0, "flexible_window_s", "must be positive [s]");
   need(gyro_lowpass != GyroLowpass::kFixed ||
@@ -672,9 +674,44 @@ PipelineResult RunOnce(const Recording& input, const PipelineParams& params) {
 constexpr int kRateHeadingRounds = 4;
 constexpr double kRateHeadingSettledRadS = 1e-4;
 
+// The larger of an answer's stated FE and PS uncertainties (the hinge's angle alone); infinite
+// where it is refused.
+double StatedUncertainty(const PipelineResult& r) {
+  if (!r.calibration.usable()) return std::numeric_limits<double>::infinity();
+  const double fe = r.angle_uncertainty.fe_deg, ps = r.angle_uncertainty.ps_deg;
+  return std::isnan(ps) ? fe : std::max(fe, ps);
+}
+
+// RunOnce with fused orientations at each accelerometer time constant offered
+// (PipelineParams::fusion_tau_acc_choices_s), keeping the one whose answer states the smallest
+// uncertainty where it beats the given time constant's by the margin.
+PipelineResult RunOnceChoosingFusion(const Recording& input, const PipelineParams& params) {
+  constexpr double kFusionTauMargin = 0.1;
+  PipelineResult given = RunOnce(input, params);
+  if (given.orientation_source == fusion::Source::kFile) return given;
+  given.fusion_tau_acc_s = params.fusion.tau_acc_s;
+  const double given_u = StatedUncertainty(given);
+  PipelineResult best;
+  double best_u = std::numeric_limits<double>::infinity();
+  for (double tau : params.fusion_tau_acc_choices_s) {
+    if (tau == params.fusion.tau_acc_s) continue;
+    PipelineParams p = params;
+    p.fusion.tau_acc_s = tau;
+    PipelineResult r = RunOnce(input, p);
+    const double u = StatedUncertainty(r);
+    if (u < best_u) {
+      best = std::move(r);
+      best.fusion_tau_acc_s = tau;
+      best_u = u;
+    }
+  }
+  if (std::isfinite(best_u) && best_u < (1 - kFusionTauMargin) * given_u) return best;
+  return given;
+}
+
 PipelineResult RunPipeline(const Recording& input, const PipelineParams& params) {
   params.Validate();
-  PipelineResult r = RunOnce(input, params);
+  PipelineResult r = RunOnceChoosingFusion(input, params);
   if (!input.rates_from_orientations) return r;
   Recording rec = input;
   for (int round = 0; round < kRateHeadingRounds; ++round) {

@@ -25,6 +25,13 @@ struct PipelineParams {
   // check, which compares the gyros with another program's orientations, is then skipped.
   std::optional<fusion::Source> orientation_source;
   fusion::FilterParams fusion;
+  // Fused orientations (6d, 9d): the accelerometer time constants tried besides
+  // fusion.tau_acc_s [s]. A sensor on a soft pad tilts with the site's acceleration, a rigid one
+  // does not, and what suits one does not suit the other; the data tell which by how constant
+  // the carrying angle stays: the answer whose stated angle uncertainty (angle_uncertainty) is
+  // the smallest is kept where it is at least kFusionTauMargin (a tenth) below fusion.tau_acc_s's
+  // (or where that one is refused). Empty: fusion.tau_acc_s only.
+  std::vector<double> fusion_tau_acc_choices_s = {0.5, 1.0, 4.0};
   ScreeningParams screening;  // despiking and the convention check, before anything else
   CalibrationParams calibration;
   HeadingTrackerParams tracking;
@@ -106,6 +113,7 @@ struct PipelineResult {
   JointModel joint_model = JointModel::kElbow;
   HingeResult hinge;
   fusion::Source orientation_source = fusion::Source::kFile;  // the orientations used
+  double fusion_tau_acc_s = 0;  // fused: the accelerometer time constant chosen [s] (0: file)
   // what the checks found; the screened recording is what was used (heading.delta_rad is its
   // delta(t), also where the gyro heading was taken out before the heading model)
   ScreeningResult screening;

@@ -73,6 +73,9 @@ std::string PipelineResultToJson(const PipelineResult& r,
   j["rms_ps_rate_deg_s"] = JsonNumber(c.rms_ps_rate_deg_s);
   j["solver"] = c.solver;
   j["orientation_source"] = fusion::SourceName(r.orientation_source);
+  // fused: the accelerometer time constant chosen (PipelineParams::fusion_tau_acc_choices_s)
+  if (r.orientation_source != fusion::Source::kFile)
+    j["fusion_tau_acc_s"] = JsonNumber(r.fusion_tau_acc_s);
   j["solve_ms"] = JsonNumber(c.solve_ms);
   j["signs_from"] = r.signs.how;
   j["zero_point"] = r.angles.zeroed_from_reference

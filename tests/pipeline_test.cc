@@ -8,6 +8,7 @@
 
 #include "common/rotation.h"
 #include "common/stats.h"
+#include "runner/metrics.h"
 #include "runner/trial.h"
 #include "sim/scenario.h"
 #include "test_scenarios.h"
@@ -106,6 +107,48 @@ TEST(RobustLossTest, GaussNewtonIrlsAndCeresLossAgree) {
 // tracking.step_s = 0 TrackHeading.
 // The options as text have the typed options' defaults: the CLI without flags, a scenario
 // without an estimator section and Python without keywords run the defaults of PipelineParams.
+// Fused orientations: the accelerometer time constant whose answer keeps the carrying angle the
+// most constant (the smallest stated uncertainty) is chosen. On the soft pad fitted to the real
+// foam (scenarios/soft_pad.yaml, fused 6d) that lowers the true angle error on the seeds where
+// another time constant is chosen and leaves it otherwise, and the rigid default is no worse.
+TEST(PipelineTest, TheFusionTimeConstantIsChosenFromTheData) {
+  int chosen_elsewhere = 0;
+  for (const char* file : {"scenarios/soft_pad.yaml", "scenarios/default.yaml"}) {
+    for (uint64_t seed = 1; seed <= 3; ++seed) {
+      Scenario sc = LoadScenario(std::string(ELBOWCAL_SOURCE_DIR) + "/" + file);
+      sc.seed = seed;
+      sc.motion.duration_s = 30;
+      sc.sensors.orientation.source = OrientationSource::kFusion6d;
+      const Simulation sim = Simulate(sc);
+      PipelineParams given;
+      given.orientation_source = fusion::Source::k6D;  // from the simulated raw signals
+      given.fusion_tau_acc_choices_s.clear();
+      PipelineParams choosing = given;
+      choosing.fusion_tau_acc_choices_s = PipelineParams{}.fusion_tau_acc_choices_s;
+      const PipelineResult a = RunPipeline(sim.recording, given);
+      const PipelineResult b = RunPipeline(sim.recording, choosing);
+      ASSERT_TRUE(a.calibration.usable()) << file << " seed " << seed << ": " << Why(a);
+      ASSERT_TRUE(b.calibration.usable()) << file << " seed " << seed << ": " << Why(b);
+      EXPECT_EQ(a.fusion_tau_acc_s, given.fusion.tau_acc_s);
+      const TrialMetrics ma = ComputeMetrics(sim.truth, a), mb = ComputeMetrics(sim.truth, b);
+      const double err_a = std::max(ma.fe_std_deg, ma.ps_std_deg);
+      const double err_b = std::max(mb.fe_std_deg, mb.ps_std_deg);
+      if (b.fusion_tau_acc_s == given.fusion.tau_acc_s) {
+        EXPECT_EQ(err_b, err_a) << file << " seed " << seed;
+        continue;
+      }
+      ++chosen_elsewhere;
+      // its stated uncertainty a tenth below the given one's, its true error not above it
+      // (beyond the 0.15 deg a rigid mount's answers scatter by)
+      EXPECT_LT(std::max(b.angle_uncertainty.fe_deg, b.angle_uncertainty.ps_deg),
+                0.9 * std::max(a.angle_uncertainty.fe_deg, a.angle_uncertainty.ps_deg));
+      EXPECT_LE(err_b, err_a + 0.15)
+          << file << " seed " << seed << ": tau " << b.fusion_tau_acc_s << " s";
+    }
+  }
+  EXPECT_GE(chosen_elsewhere, 1);
+}
+
 TEST(PipelineParamsTest, DefaultSettingsAreTheDefaultParams) {
   const PipelineParams d;
   for (const CalibrateSettings& s : {CalibrateSettings{}, DefaultScenario().estimator}) {
