@@ -100,8 +100,9 @@ TEST(RefusalMessagesTest, EachRefusalIsNamedAndItsWordsQuoteItsNumbers) {
       EXPECT_GT(words.size(), 40u) << c.what << ": " << words;
       EXPECT_EQ(words.find("nan"), std::string::npos) << c.what << ": " << words;
       EXPECT_EQ(words.find("{--"), std::string::npos) << c.what << ": " << words;
-      if (f == Frontend::kPython)  // options as keyword arguments, not flags
+      if (f == Frontend::kPython) {  // options as keyword arguments, not flags
         EXPECT_EQ(words.find("--"), std::string::npos) << c.what << ": " << words;
+      }
     }
   }
 }
