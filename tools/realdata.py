@@ -35,6 +35,7 @@ import csv
 import json
 import math
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -158,11 +159,6 @@ def plot_fig2(angles, reference, title, path):
     plt.close(fig)
 
 
-def median(values):
-    v = sorted(x for x in values if not math.isnan(x))
-    return v[len(v) // 2] if v else float("nan")
-
-
 def online_table(args, index, rows, work):
     """the online calibrator's ready rows against the reference and its stated uncertainty"""
     offline = {(r["recording"], r["source"]): r for r in rows if "fe_std_deg" in r and "options" not in r}
@@ -197,8 +193,8 @@ def online_table(args, index, rows, work):
 
         fe, ps = stds(ready)
         fe2, ps2 = stds([k for k in ready if k >= n // 2])
-        ufe = median(angles["fe_uncertainty_deg"][k] for k in ready)
-        ups = median(angles["ps_uncertainty_deg"][k] for k in ready)
+        ufe = statistics.median(angles["fe_uncertainty_deg"][k] for k in ready)
+        ups = statistics.median(angles["ps_uncertainty_deg"][k] for k in ready)
         row.update(ready_share=len(ready) / n, first_ready_s=angles["t"][ready[0]] - angles["t"][0],
                    fe_std_deg=fe, ps_std_deg=ps, unc_fe_deg=ufe, unc_ps_deg=ups)
         off = offline.get((name, "file"))
