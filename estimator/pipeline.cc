@@ -682,14 +682,26 @@ double StatedUncertainty(const PipelineResult& r) {
   return std::isnan(ps) ? fe : std::max(fe, ps);
 }
 
+// Whether the fusion restarts within the recording: a time gap longer than it bridges
+// (fusion/recording_fusion.h), after which each part's orientations start afresh.
+bool FusionRestarts(const Recording& rec) {
+  for (const TimeGap& g : rec.TimeGaps())
+    if (g.duration_s > kLongTimeGapS) return true;
+  return false;
+}
+
 // RunOnce with fused orientations at each accelerometer time constant offered
 // (PipelineParams::fusion_tau_acc_choices_s), keeping the one whose answer states the smallest
-// uncertainty where it beats the given time constant's by the margin.
+// uncertainty where it beats the given time constant's by the margin. Not where the fusion
+// restarts: each restart's settling shows in the carrying angle for about one time constant,
+// so the shorter ones look more constant there whatever they do to the rest (on the gaps
+// sweep's 2 s gaps the choice doubled some trials' FE error).
 PipelineResult RunOnceChoosingFusion(const Recording& input, const PipelineParams& params) {
   constexpr double kFusionTauMargin = 0.1;
   PipelineResult given = RunOnce(input, params);
   if (given.orientation_source == fusion::Source::kFile) return given;
   given.fusion_tau_acc_s = params.fusion.tau_acc_s;
+  if (FusionRestarts(input)) return given;
   const double given_u = StatedUncertainty(given);
   PipelineResult best;
   double best_u = std::numeric_limits<double>::infinity();

@@ -30,7 +30,8 @@ struct PipelineParams {
   // does not, and what suits one does not suit the other; the data tell which by how constant
   // the carrying angle stays: the answer whose stated angle uncertainty (angle_uncertainty) is
   // the smallest is kept where it is at least kFusionTauMargin (a tenth) below fusion.tau_acc_s's
-  // (or where that one is refused). Empty: fusion.tau_acc_s only.
+  // (or where that one is refused). Not where the fusion restarts after a long time gap (each
+  // restart's settling favours the short ones). Empty: fusion.tau_acc_s only.
   std::vector<double> fusion_tau_acc_choices_s = {0.5, 1.0, 4.0};
   ScreeningParams screening;  // despiking and the convention check, before anything else
   CalibrationParams calibration;

@@ -149,6 +149,31 @@ TEST(PipelineTest, TheFusionTimeConstantIsChosenFromTheData) {
   EXPECT_GE(chosen_elsewhere, 1);
 }
 
+TEST(PipelineTest, TheFusionTimeConstantIsNotChosenWhereTheFusionRestarts) {
+  // sweeps/gaps.yaml's 2 s gaps, on the seeds whose answers had chosen another time constant
+  // (two of the three with their FE error std up by 0.2 and 1.0 deg): the fusion restarts after
+  // each gap, and the restarts' settling favoured the shortest
+  for (uint64_t seed : {1, 3, 4}) {
+    Scenario sc = LoadScenario(std::string(ELBOWCAL_SOURCE_DIR) + "/scenarios/magnetic_lab.yaml");
+    sc.seed = seed;
+    sc.motion.kind = MotionKind::kRandom;
+    sc.motion.duration_s = 60;
+    sc.motion.rate_hz = 100;
+    sc.sensors.orientation.source = OrientationSource::kFusion6d;
+    sc.sensors.artifacts.gaps_per_s = 0.1;
+    sc.sensors.artifacts.gap_s = 2;
+    const Simulation sim = Simulate(sc);
+    int long_gaps = 0;
+    for (const TimeGap& g : sim.recording.TimeGaps()) long_gaps += g.duration_s > kLongTimeGapS;
+    ASSERT_GE(long_gaps, 1) << "seed " << seed;
+    PipelineParams params;
+    params.orientation_source = fusion::Source::k6D;
+    const PipelineResult r = RunPipeline(sim.recording, params);
+    ASSERT_TRUE(r.calibration.usable()) << "seed " << seed << ": " << Why(r);
+    EXPECT_EQ(r.fusion_tau_acc_s, params.fusion.tau_acc_s) << "seed " << seed;
+  }
+}
+
 TEST(PipelineParamsTest, DefaultSettingsAreTheDefaultParams) {
   const PipelineParams d;
   for (const CalibrateSettings& s : {CalibrateSettings{}, DefaultScenario().estimator}) {
