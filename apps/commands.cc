@@ -59,10 +59,9 @@ struct CalibrateOptions {
   std::string mot;                                     // OpenSim .mot of the angles
   std::string out;
   std::string angles;
-  // the estimator's options, bound to their flags (--no-reference and --no-despike: below)
-  CalibrateSettings settings;
-  bool no_reference = false;
-  bool no_despike = false;
+  PipelineParams params;  // the estimator's options, each flag setting its field(s)
+  bool online = false;
+  double sensor2_lag_s = 0;  // [s]
 } g_calibrate;
 
 // a whole number in [0, 2^64): digits only, no sign, no overflow (flag names the option)
@@ -304,17 +303,17 @@ Recording ReadUserRecording(const CalibrateOptions& given) {
 
 // --sensor2-lag: sensor 2's samples paired that much later, in whole samples
 Recording WithSensor2Lag(Recording rec, const CalibrateOptions& o) {
-  if (o.settings.sensor2_lag_s == 0) return rec;
+  if (o.sensor2_lag_s == 0) return rec;
   Recording paired;
   try {
-    paired = WithSensor2Lag(rec, o.settings.sensor2_lag_s);
+    paired = WithSensor2Lag(rec, o.sensor2_lag_s);
   } catch (const std::invalid_argument& e) {
     // (named as the flag: the library names its setting, sensor2_lag)
     const std::string what = e.what(), key = "sensor2_lag";
     throw std::invalid_argument("--sensor2-lag" +
                                 what.substr(what.rfind(key, 0) == 0 ? key.size() : 0));
   }
-  const long rows = std::lround(o.settings.sensor2_lag_s * rec.rate_hz());
+  const long rows = std::lround(o.sensor2_lag_s * rec.rate_hz());
   fmt::print("sensor 2 lag  {:.1f} ms ({} samples): sensor 2's samples paired that much later\n",
              1e3 * rows / rec.rate_hz(),
              rows);
@@ -328,10 +327,9 @@ std::string LowpassLabel(double cutoff_hz) {
 
 // the pipeline's parameters from the command line's, the orientation source resolved
 PipelineParams PipelineParamsFromCli(const CalibrateOptions& o, const Recording& rec) {
-  CalibrateSettings settings = o.settings;
-  settings.use_reference = !o.no_reference;
-  settings.despike = !o.no_despike;
-  PipelineParams params = PipelineParamsFrom(settings);
+  PipelineParams params = o.params;
+  if (params.tracking.step_s > params.tracking.window_s)
+    throw std::invalid_argument("--step: must be at most --window");
   params.orientation_source = params.orientation_source.value_or(fusion::DefaultSource(rec));
   fusion::RequireColumns(rec, *params.orientation_source, o.recording);
   return params;
@@ -605,11 +603,11 @@ int RunCalibrate() {
   CheckOutputPaths(o.recordings, {{"--out", o.out}, {"--angles", o.angles}, {"--mot", o.mot}});
   const Recording rec = WithSensor2Lag(ReadUserRecording(o), o);
   const PipelineParams params = PipelineParamsFromCli(o, rec);
-  if (o.settings.online && params.joint == JointModel::kHinge)
+  if (o.online && params.joint == JointModel::kHinge)
     throw std::invalid_argument(
         "--joint hinge: the online calibrator has the elbow model only (offline: without "
         "--online)");
-  if (o.settings.online) return RunCalibrateOnline(rec, params);
+  if (o.online) return RunCalibrateOnline(rec, params);
   const PipelineResult r = RunPipeline(rec, params);
   const CalibrationResult& c = r.calibration;
   if (!c.usable()) {
@@ -1040,93 +1038,136 @@ CLI::App* RegisterCalibrateInput(CLI::App& app) {
   return cal;
 }
 
+// a named option's value read by from_name, whose message (it lists the accepted names) becomes
+// the flag's error
+template <typename FromName>
+auto Named(const std::string& flag, const std::string& value, FromName from_name) {
+  try {
+    return from_name(value);
+  } catch (const std::invalid_argument& e) {
+    throw CLI::ValidationError(flag, e.what());
+  }
+}
+
+// a flag setting a named field
+template <typename E>
+void AddNamed(CLI::App* app,
+              const std::string& flag,
+              E& field,
+              E (*from_name)(const std::string&),
+              const std::string& help) {
+  app->add_option_function<std::string>(
+      flag,
+      [flag, &field, from_name](const std::string& v) { field = Named(flag, v, from_name); },
+      help);
+}
+
 // calibrate's outputs and the estimator's options
 void RegisterCalibrateEstimator(CLI::App* cal) {
   cal->add_option("--mot", g_calibrate.mot, "OpenSim .mot of the angles to write");
   cal->add_option("--out", g_calibrate.out, "result JSON to write")->required();
   cal->add_option(
       "--angles", g_calibrate.angles, "angles CSV to write (t, fe, carrying, ps, delta)");
-  cal->add_option("--solver", g_calibrate.settings.solver, "gn (Gauss-Newton) or ceres")
-      ->check(CLI::IsMember({"gn", "ceres"}));
-  cal->add_option("--window", g_calibrate.settings.window_s, "heading tracking window [s]")
+  PipelineParams& p = g_calibrate.params;
+  AddNamed(cal, "--solver", p.calibration.solver, SolverFromName, "gn (Gauss-Newton) or ceres");
+  cal->add_option("--window", p.tracking.window_s, "heading tracking window [s]")
       ->check(CLI::Range(0.1, 600.0))
       ->check(kFinite);
-  cal->add_option("--step", g_calibrate.settings.step_s, "heading tracking step [s]")
+  cal->add_option("--step", p.tracking.step_s, "heading tracking step [s]")
       ->check(CLI::Range(0.01, 600.0))
       ->check(kFinite);
-  cal->add_option("--heading-model",
-                  g_calibrate.settings.heading_model,
-                  "linear (the seed), pwl, spline, smoother (wandering and jumping offsets), or "
-                  "auto (the smoother, falling back to the seed's line by cross-validation; "
-                  "default)")
-      ->check(CLI::IsMember({"linear", "pwl", "spline", "smoother", "auto"}));
-  cal->add_option("--gyro-heading",
-                  g_calibrate.settings.gyro_heading,
-                  "take the heading the orientations turn by without their gyros (a 9D filter's "
-                  "magnetometer corrections) out of delta(t) before it is modelled: off, on, or "
-                  "auto (where the seed's line then fits better; default)")
-      ->check(CLI::IsMember({"off", "on", "auto"}));
-  cal->add_option("--gyro-lowpass",
-                  g_calibrate.settings.gyro_lowpass,
-                  "low-pass the gyros for the joint constraint (a sensor that wobbles on a soft "
-                  "mount: foam, skin): off, a cut-off in Hz, or auto (where the gyros as recorded "
-                  "give a refused or poorly pinned answer, the half-octave cut-off from 8 to 2 Hz "
-                  "whose axes the data pin best; default)");
-  cal->add_option("--joint",
-                  g_calibrate.settings.joint,
-                  "the joint model: elbow (2-DoF), hinge (1-DoF), or auto (the elbow where it is "
-                  "identifiable, the hinge where the elbow's answer is degenerate and a hinge "
-                  "fits; default)")
-      ->check(CLI::IsMember({"elbow", "hinge", "auto"}));
-  cal->add_option("--knots",
-                  g_calibrate.settings.knots_s,
-                  "knot spacing of pwl and spline [s] (default 2 and 4)")
+  AddNamed(cal,
+           "--heading-model",
+           p.heading_model,
+           HeadingModelFromName,
+           "linear (the seed), pwl, spline, smoother (wandering and jumping offsets), or auto (the "
+           "smoother, falling back to the seed's line by cross-validation; default)");
+  AddNamed(cal,
+           "--gyro-heading",
+           p.gyro_heading,
+           GyroHeadingFromName,
+           "take the heading the orientations turn by without their gyros (a 9D filter's "
+           "magnetometer corrections) out of delta(t) before it is modelled: off, on, or auto "
+           "(where the seed's line then fits better; default)");
+  cal->add_option_function<std::string>(
+      "--gyro-lowpass",
+      [&p](const std::string& v) {
+        p.gyro_lowpass = Named("--gyro-lowpass", v, [&p](const std::string& name) {
+          return GyroLowpassFromName(name, &p.gyro_lowpass_hz);
+        });
+      },
+      "low-pass the gyros for the joint constraint (a sensor that wobbles on a soft mount: "
+      "foam, skin): off, a cut-off in Hz, or auto (where the gyros as recorded give a refused "
+      "or poorly pinned answer, the half-octave cut-off from 8 to 2 Hz whose axes the data pin "
+      "best; default)");
+  AddNamed(cal,
+           "--joint",
+           p.joint,
+           JointModelFromName,
+           "the joint model: elbow (2-DoF), hinge (1-DoF), or auto (the elbow where it is "
+           "identifiable, the hinge where the elbow's answer is degenerate and a hinge fits; "
+           "default)");
+  cal->add_option_function<double>(
+         "--knots",
+         [&p](double s) { SetKnotSpacing(p, s); },
+         "knot spacing of pwl and spline [s] (default 2 and 4)")
       ->check(CLI::Range(0.2, 600.0))
       ->check(kFinite);
-  cal->add_option("--loss",
-                  g_calibrate.settings.loss,
-                  "robust loss against spikes and dropouts: none, huber, cauchy")
-      ->check(CLI::IsMember({"none", "huber", "cauchy"}));
-  cal->add_option("--loss-scale",
-                  g_calibrate.settings.loss_scale_rad_s,
-                  "residual scale of the robust loss [rad/s]")
+  cal->add_option_function<std::string>(
+      "--loss",
+      [&p](const std::string& v) { SetLoss(p, Named("--loss", v, LossFromName)); },
+      "robust loss against spikes and dropouts: none, huber, cauchy");
+  cal->add_option_function<double>(
+         "--loss-scale",
+         [&p](double scale) { SetLossScale(p, scale); },
+         "residual scale of the robust loss [rad/s]")
       ->check(CLI::Range(1e-6, 100.0))
       ->check(kFinite);
   cal->add_flag("--online",
-                g_calibrate.settings.online,
+                g_calibrate.online,
                 "stream the samples through the online calibrator (sliding window, warm starts)");
-  cal->add_option(
+  cal->add_option_function<std::vector<double>>(
          "--carrying-range",
-         g_calibrate.settings.carrying_range,
+         [&p](const std::vector<double>& range) {
+           if (!(range[0] >= 0 && range[1] > range[0] && range[1] <= 90))
+             throw CLI::ValidationError("--carrying-range",
+                                        "expected MIN,MAX with 0 <= MIN < MAX <= 90");
+           p.calibration.min_abs_carrying_deg = range[0];
+           p.calibration.max_abs_carrying_deg = range[1];
+         },
          "accepted |carrying angle| MIN,MAX [deg] (default 0,30: human elbows 5 to 20 deg, "
          "mechanical 2-DoF joints 0)")
       ->delimiter(',')
       ->expected(2)
       ->check(kFinite);
   cal->add_option("--max-axis-spread",
-                  g_calibrate.settings.max_axis_spread_deg,
+                  p.calibration.max_axis_spread_deg,
                   "refuse axes whose jackknife spread (leaving out a tenth of the recording by "
                   "time, FE or PS angle) exceeds this [deg] (default 5)")
       ->check(CLI::Range(1e-3, 90.0))
       ->check(kFinite);
-  cal->add_option("--fusion",
-                  g_calibrate.settings.fusion,
-                  "orientations: file (the quaternion columns), 6d (gyro + acc) or 9d (+ mag); "
-                  "default file when the recording has quaternions, else 6d")
-      ->check(CLI::IsMember({"file", "6d", "9d"}));
-  cal->add_flag("--no-despike",
-                g_calibrate.no_despike,
-                "keep gyro spikes (default: a Hampel filter replaces them, listed in the result)");
-  cal->add_flag("--no-reference",
-                g_calibrate.no_reference,
-                "ignore reference angles: signs from anatomy, zero point from the axes");
+  cal->add_option_function<std::string>(
+      "--fusion",
+      [&p](const std::string& v) {
+        p.orientation_source = Named("--fusion", v, fusion::SourceFromName);
+      },
+      "orientations: file (the quaternion columns), 6d (gyro + acc) or 9d (+ mag); default "
+      "file when the recording has quaternions, else 6d");
+  cal->add_flag_callback(
+      "--no-despike",
+      [&p] { p.screening.despike = false; },
+      "keep gyro spikes (default: a Hampel filter replaces them, listed in the result)");
+  cal->add_flag_callback(
+      "--no-reference",
+      [&p] { p.use_reference = false; },
+      "ignore reference angles: signs from anatomy, zero point from the axes");
   cal->add_option("--zero-at",
-                  g_calibrate.settings.zero_at_s,
+                  p.zero_at_s,
                   "the time [s, the recording's clock] whose reference angles set the zero point "
                   "(eqs. 14, 15; default the first sample)")
       ->check(kFinite);
   cal->add_option("--sensor2-lag",
-                  g_calibrate.settings.sensor2_lag_s,
+                  g_calibrate.sensor2_lag_s,
                   "sensor 2's samples lag sensor 1's by this much [s] (clocks not synchronized): "
                   "each sample of sensor 1 is paired with sensor 2's this much later (a whole "
                   "number of samples of a time column without gaps; negative: sensor 2 leads)")

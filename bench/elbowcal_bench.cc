@@ -309,7 +309,7 @@ BENCHMARK(BM_Simulate)->Unit(benchmark::kMillisecond);
 // simulate, calibrate, track, angles, metrics: the default scenario (12 s pick-and-place)
 void EndToEnd(benchmark::State& state, const char* heading_model) {
   Scenario sc = DefaultScenario();
-  sc.estimator.heading_model = heading_model;
+  sc.estimator.heading_model = HeadingModelFromName(heading_model);
   double solve_ms = 0, total_ms = 0;
   for (auto _ : state) {
     const TrialOutput t = RunTrial(sc);

@@ -772,40 +772,16 @@ BicChoice SelectByBic(const std::vector<BicCandidate>& c,
   return out;
 }
 
-PipelineParams PipelineParamsFrom(const CalibrateSettings& s) {
-  if (!(s.window_s > 0)) throw std::invalid_argument("window: must be positive");
-  if (!(s.step_s > 0) || s.step_s > s.window_s)
-    throw std::invalid_argument("step: must be positive and at most the window");
-  if (!(s.loss_scale_rad_s > 0)) throw std::invalid_argument("loss_scale: must be positive");
-  if (s.knots_s < 0) throw std::invalid_argument("knots: must not be negative");
-  PipelineParams p;
-  if (!s.fusion.empty()) p.orientation_source = fusion::SourceFromName(s.fusion);
-  p.calibration.solver = SolverFromName(s.solver);
-  p.tracking.window_s = s.window_s;
-  p.tracking.step_s = s.step_s;
-  p.use_reference = s.use_reference;
-  p.zero_at_s = s.zero_at_s;
-  p.heading_model = HeadingModelFromName(s.heading_model);
-  p.gyro_heading = GyroHeadingFromName(s.gyro_heading);
-  p.joint = JointModelFromName(s.joint);
-  p.gyro_lowpass = GyroLowpassFromName(s.gyro_lowpass, &p.gyro_lowpass_hz);
-  p.calibration.loss = p.tracking.loss = LossFromName(s.loss);
-  p.calibration.loss_scale_rad_s = p.tracking.loss_scale_rad_s = s.loss_scale_rad_s;
-  if (s.knots_s > 0) p.pwl_knot_spacing_s = p.spline_knot_spacing_s = s.knots_s;
-  if (!s.carrying_range.empty()) {
-    if (s.carrying_range.size() != 2)
-      throw std::invalid_argument("carrying_range: expected MIN,MAX");
-    const double lo = s.carrying_range[0], hi = s.carrying_range[1];
-    if (!(lo >= 0 && hi > lo && hi <= 90))
-      throw std::invalid_argument("carrying_range: expected MIN,MAX with 0 <= MIN < MAX <= 90");
-    p.calibration.min_abs_carrying_deg = lo;
-    p.calibration.max_abs_carrying_deg = hi;
-  }
-  if (!(s.max_axis_spread_deg > 0))
-    throw std::invalid_argument("max_axis_spread: must be positive [deg]");
-  p.calibration.max_axis_spread_deg = s.max_axis_spread_deg;
-  p.screening.despike = s.despike;
-  return p;
+void SetLoss(PipelineParams& params, LossKind loss) {
+  params.calibration.loss = params.tracking.loss = loss;
+}
+
+void SetLossScale(PipelineParams& params, double scale_rad_s) {
+  params.calibration.loss_scale_rad_s = params.tracking.loss_scale_rad_s = scale_rad_s;
+}
+
+void SetKnotSpacing(PipelineParams& params, double spacing_s) {
+  params.pwl_knot_spacing_s = params.spline_knot_spacing_s = spacing_s;
 }
 
 Recording WithSensor2Lag(const Recording& rec, double lag_s) {

@@ -14,7 +14,6 @@
 #include "estimator/hinge.h"
 #include "estimator/joint_angles.h"
 #include "estimator/screening.h"
-#include "estimator/settings.h"
 #include "fusion/recording_fusion.h"
 
 namespace elbowcal {
@@ -183,10 +182,12 @@ BicChoice SelectByBic(const std::vector<BicCandidate>& candidates,
                       size_t reference,
                       double strong_evidence);
 
-// The calibrate options as text (estimator/settings.h) turned into PipelineParams: the one place
-// that does, so that the CLI, the scenario files, Python and the runner give the same numbers.
-// Throws std::invalid_argument naming the option for a value it does not accept.
-PipelineParams PipelineParamsFrom(const CalibrateSettings& settings);
+// The options the front ends (the CLI's flags, a scenario's `estimator` keys, Python's keywords)
+// set as one and PipelineParams holds twice, each set here alone: the robust loss and its scale
+// are the calibration's and the heading tracker's; the knot spacing is pwl's and spline's.
+void SetLoss(PipelineParams& params, LossKind loss);
+void SetLossScale(PipelineParams& params, double scale_rad_s);
+void SetKnotSpacing(PipelineParams& params, double spacing_s);
 
 // Sensor 2's samples lag_s late (two clocks not synchronized; negative: early): each sample of
 // sensor 1 paired with sensor 2's lag_s later (Recording::PairSensor2Later), the rows left

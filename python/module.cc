@@ -136,9 +136,8 @@ py::dict ReadRecording(const std::vector<std::string>& paths,
 
 // the same settings, pipeline and writer as `elbowcal calibrate`: the result's JSON text (parsed
 // in Python) and the angles
-py::tuple PyCalibrate(const py::dict& recording, const CalibrateSettings& settings) {
-  const Recording rec = WithSensor2Lag(RecordingFromDict(recording), settings.sensor2_lag_s);
-  PipelineParams params = PipelineParamsFrom(settings);
+py::tuple PyCalibrate(const py::dict& recording, PipelineParams params, double sensor2_lag_s) {
+  const Recording rec = WithSensor2Lag(RecordingFromDict(recording), sensor2_lag_s);
   params.orientation_source = params.orientation_source.value_or(fusion::DefaultSource(rec));
   fusion::RequireColumns(rec, *params.orientation_source, "<arrays>");
   PipelineResult r;
@@ -221,8 +220,8 @@ class PyOnline {
            const std::string& fusion_source,
            double sample_time_s,
            double max_rate_hz,
-           const CalibrateSettings& settings) {
-    OnlineParams p = OnlineParamsFrom(PipelineParamsFrom(settings));  // as offline
+           const PipelineParams& params) {
+    OnlineParams p = OnlineParamsFrom(params);  // as offline
     p.window_s = window_s;
     p.update_s = update_s;
     p.max_rate_hz = max_rate_hz;
@@ -308,25 +307,72 @@ PYBIND11_MODULE(_elbowcal, m) {
     }
   });
 
-  py::class_<CalibrateSettings>(m, "CalibrateSettings")
+  // the estimator's options, each property one of calibrate()'s keywords (the CLI's flag of that
+  // name), names as text, unset ones at PipelineParams' defaults
+  using P = PipelineParams;
+  py::class_<P>(m, "Options")
       .def(py::init<>())
-      .def_readwrite("solver", &CalibrateSettings::solver)
-      .def_readwrite("window_s", &CalibrateSettings::window_s)
-      .def_readwrite("step_s", &CalibrateSettings::step_s)
-      .def_readwrite("use_reference", &CalibrateSettings::use_reference)
-      .def_readwrite("zero_at_s", &CalibrateSettings::zero_at_s)
-      .def_readwrite("heading_model", &CalibrateSettings::heading_model)
-      .def_readwrite("gyro_heading", &CalibrateSettings::gyro_heading)
-      .def_readwrite("gyro_lowpass", &CalibrateSettings::gyro_lowpass)
-      .def_readwrite("joint", &CalibrateSettings::joint)
-      .def_readwrite("knots_s", &CalibrateSettings::knots_s)
-      .def_readwrite("loss", &CalibrateSettings::loss)
-      .def_readwrite("loss_scale_rad_s", &CalibrateSettings::loss_scale_rad_s)
-      .def_readwrite("carrying_range", &CalibrateSettings::carrying_range)
-      .def_readwrite("max_axis_spread_deg", &CalibrateSettings::max_axis_spread_deg)
-      .def_readwrite("sensor2_lag_s", &CalibrateSettings::sensor2_lag_s)
-      .def_readwrite("despike", &CalibrateSettings::despike)
-      .def_readwrite("fusion", &CalibrateSettings::fusion);
+      .def_property(
+          "solver",
+          [](const P& p) { return SolverName(p.calibration.solver); },
+          [](P& p, const std::string& v) { p.calibration.solver = SolverFromName(v); })
+      .def_property(
+          "window",
+          [](const P& p) { return p.tracking.window_s; },
+          [](P& p, double v) { p.tracking.window_s = v; })
+      .def_property(
+          "step",
+          [](const P& p) { return p.tracking.step_s; },
+          [](P& p, double v) { p.tracking.step_s = v; })
+      .def_property(
+          "heading_model",
+          [](const P& p) { return HeadingModelName(p.heading_model); },
+          [](P& p, const std::string& v) { p.heading_model = HeadingModelFromName(v); })
+      .def_property(
+          "gyro_heading",
+          [](const P& p) { return GyroHeadingName(p.gyro_heading); },
+          [](P& p, const std::string& v) { p.gyro_heading = GyroHeadingFromName(v); })
+      .def_property_readonly("gyro_lowpass_hz", [](const P& p) { return p.gyro_lowpass_hz; })
+      .def("set_gyro_lowpass",
+           [](P& p, const std::string& v) {
+             p.gyro_lowpass = GyroLowpassFromName(v, &p.gyro_lowpass_hz);
+           })
+      .def_property(
+          "joint",
+          [](const P& p) { return JointModelName(p.joint); },
+          [](P& p, const std::string& v) { p.joint = JointModelFromName(v); })
+      .def("set_knots", [](P& p, double spacing_s) { SetKnotSpacing(p, spacing_s); })
+      .def_property(
+          "loss",
+          [](const P& p) { return LossName(p.calibration.loss); },
+          [](P& p, const std::string& v) { SetLoss(p, LossFromName(v)); })
+      .def_property(
+          "loss_scale",
+          [](const P& p) { return p.calibration.loss_scale_rad_s; },
+          [](P& p, double v) { SetLossScale(p, v); })
+      .def("set_carrying_range",
+           [](P& p, double lo, double hi) {
+             if (!(lo >= 0 && hi > lo && hi <= 90))
+               throw std::invalid_argument(
+                   "carrying_range: expected (MIN, MAX) with 0 <= MIN < MAX <= 90");
+             p.calibration.min_abs_carrying_deg = lo;
+             p.calibration.max_abs_carrying_deg = hi;
+           })
+      .def_property(
+          "max_axis_spread",
+          [](const P& p) { return p.calibration.max_axis_spread_deg; },
+          [](P& p, double v) { p.calibration.max_axis_spread_deg = v; })
+      .def_property(
+          "despike",
+          [](const P& p) { return p.screening.despike; },
+          [](P& p, bool v) { p.screening.despike = v; })
+      .def_readwrite("reference", &P::use_reference)
+      .def_readwrite("zero_at", &P::zero_at_s)
+      .def("set_fusion", [](P& p, const std::string& v) {
+        // "": the default (the file's quaternions when the recording has them, else 6d)
+        p.orientation_source.reset();
+        if (!v.empty()) p.orientation_source = fusion::SourceFromName(v);
+      });
 
   m.def("read_recording",
         &ReadRecording,
@@ -338,17 +384,21 @@ PYBIND11_MODULE(_elbowcal, m) {
         py::arg("quat_kind"),
         py::arg("frame"),
         py::arg("time_scale"));
-  m.def("calibrate", &PyCalibrate, py::arg("recording"), py::arg("settings"));
+  m.def("calibrate",
+        &PyCalibrate,
+        py::arg("recording"),
+        py::arg("options"),
+        py::arg("sensor2_lag_s"));
   m.def("simulate", &PySimulate, py::arg("path"), py::arg("text"), py::arg("seed"));
 
   py::class_<PyOnline>(m, "OnlineCalibrator")
-      .def(py::init<double, double, const std::string&, double, double, const CalibrateSettings&>(),
+      .def(py::init<double, double, const std::string&, double, double, const PipelineParams&>(),
            py::arg("window_s"),
            py::arg("update_s"),
            py::arg("fusion"),
            py::arg("sample_time_s"),
            py::arg("max_rate_hz"),
-           py::arg("settings"))
+           py::arg("options"))
       .def("push",
            &PyOnline::Push,
            py::arg("t"),

@@ -6,19 +6,14 @@
 
 namespace elbowcal {
 
-PipelineParams PipelineParamsFor(const Scenario& sc) {
-  // through the same mapping as the CLI's and the Python module's options
-  return PipelineParamsFrom(sc.estimator);
-}
-
 TrialOutput RunTrial(const Scenario& sc) {
   const auto t0 = std::chrono::steady_clock::now();
   TrialOutput out;
   out.simulation = Simulate(sc);
-  out.params = PipelineParamsFor(sc);
+  out.params = sc.estimator;
   out.result = RunPipeline(out.simulation.recording, out.params);
   out.metrics = ComputeMetrics(out.simulation.truth, out.result);
-  if (sc.estimator.online && out.result.calibration.usable()) {
+  if (sc.online && out.result.calibration.usable()) {
     const OnlineParams op = OnlineParamsFrom(out.params);
     const OnlineRun run = RunOnline(
         out.simulation.recording, op, out.result.calibration.j1_S1, out.result.calibration.j2_S2);

@@ -1,4 +1,4 @@
-// One trial: simulate a scenario, run the estimator with the scenario's settings, measure.
+// One trial: simulate a scenario, run the estimator with the scenario's options, measure.
 #pragma once
 
 #include "estimator/pipeline.h"
@@ -15,7 +15,6 @@ struct TrialOutput {
   TrialMetrics metrics;
 };
 
-PipelineParams PipelineParamsFor(const Scenario& scenario);
 TrialOutput RunTrial(const Scenario& scenario);
 
 }  // namespace elbowcal

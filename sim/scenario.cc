@@ -92,11 +92,12 @@ class Section {
     value = v;
   }
 
-  // a named field: its name read by from_name (whose message lists the accepted names)
+  // a named field: its name read by from_name (whose message lists the accepted names);
+  // whether the key was given
   template <typename E>
-  void Choice(const char* key, E& value, E (*from_name)(const std::string&)) {
+  bool Choice(const char* key, E& value, E (*from_name)(const std::string&)) {
     const std::optional<YAML::Node> taken = Take(key);
-    if (!taken) return;
+    if (!taken) return false;
     const YAML::Node& n = *taken;
     if (!n.IsScalar()) throw Error(key, n, "expected a name");
     try {
@@ -104,20 +105,28 @@ class Section {
     } catch (const std::invalid_argument& e) {
       throw Error(key, n, e.what());
     }
+    return true;
   }
 
-  // the estimator's gyro low-pass: off, auto, or a cut-off in Hz (a number in (0, hi])
-  void OffAutoOrNumber(const char* key, std::string& value, double hi, const char* unit) {
+  // the estimator's gyro low-pass: off, auto, or a cut-off in Hz (a number in (0, hi_hz])
+  void GyroLowpass(const char* key, elbowcal::GyroLowpass& mode, double& cutoff_hz, double hi_hz) {
     const std::optional<YAML::Node> taken = Take(key);
     if (!taken) return;
     const YAML::Node& n = *taken;
-    const std::string expected = "expected off, auto or a number in (0, " + Fmt(hi) + "] " + unit;
+    const std::string expected = "expected off, auto or a number in (0, " + Fmt(hi_hz) + "] Hz";
     if (!n.IsScalar()) throw Error(key, n, expected);
     const std::string v = n.as<std::string>();
-    double x = 0;
-    if (v != "off" && v != "auto" && (!YAML::convert<double>::decode(n, x) || !(x > 0 && x <= hi)))
+    double hz = 0;
+    elbowcal::GyroLowpass m;
+    try {
+      m = GyroLowpassFromName(v, &hz);
+    } catch (const std::invalid_argument&) {
       throw Error(key, n, "'" + v + "': " + expected);
-    value = v;
+    }
+    if (m == elbowcal::GyroLowpass::kFixed && hz > hi_hz)
+      throw Error(key, n, "'" + v + "': " + expected);
+    mode = m;
+    if (m == elbowcal::GyroLowpass::kFixed) cutoff_hz = hz;
   }
 
   void Quaternion(const char* key, std::array<double, 4>& q) {
@@ -539,23 +548,28 @@ void ReadReference(Section s, const YAML::Node& node, const std::string& file, S
   s.Finish();
 }
 
-// the estimator's options for the trial
+// the estimator's options for the trial, each key set as the CLI's flag of that name sets it
 void ReadEstimator(Section s, const YAML::Node& node, const std::string& file, Scenario& sc) {
-  s.Choice("solver", sc.estimator.solver, {"gn", "ceres"});
-  s.Number("window_s", sc.estimator.window_s, 0.1, 600, "s");
-  s.Number("step_s", sc.estimator.step_s, 0.01, 600, "s");
-  s.Choice(
-      "heading_model", sc.estimator.heading_model, {"linear", "pwl", "spline", "smoother", "auto"});
-  s.Choice("gyro_heading", sc.estimator.gyro_heading, {"off", "on", "auto"});
-  s.OffAutoOrNumber("gyro_lowpass", sc.estimator.gyro_lowpass, 1000, "Hz");
-  s.Choice("joint", sc.estimator.joint, {"elbow", "hinge", "auto"});
-  s.Choice("loss", sc.estimator.loss, {"none", "huber", "cauchy"});
-  s.Number("loss_scale_rad_s", sc.estimator.loss_scale_rad_s, 1e-6, 100, "rad/s");
-  s.Bool("online", sc.estimator.online);
-  s.Bool("despike", sc.estimator.despike);
-  s.Choice("fusion", sc.estimator.fusion, {"file", "6d", "9d"});
+  PipelineParams& p = sc.estimator;
+  s.Choice("solver", p.calibration.solver, SolverFromName);
+  s.Number("window_s", p.tracking.window_s, 0.1, 600, "s");
+  s.Number("step_s", p.tracking.step_s, 0.01, 600, "s");
+  s.Choice("heading_model", p.heading_model, HeadingModelFromName);
+  s.Choice("gyro_heading", p.gyro_heading, GyroHeadingFromName);
+  s.GyroLowpass("gyro_lowpass", p.gyro_lowpass, p.gyro_lowpass_hz, 1000);
+  s.Choice("joint", p.joint, JointModelFromName);
+  LossKind loss = p.calibration.loss;
+  s.Choice("loss", loss, LossFromName);
+  SetLoss(p, loss);
+  double loss_scale_rad_s = p.calibration.loss_scale_rad_s;
+  s.Number("loss_scale_rad_s", loss_scale_rad_s, 1e-6, 100, "rad/s");
+  SetLossScale(p, loss_scale_rad_s);
+  s.Bool("online", sc.online);
+  s.Bool("despike", p.screening.despike);
+  fusion::Source source = p.orientation_source.value_or(fusion::Source::kFile);
+  if (s.Choice("fusion", source, fusion::SourceFromName)) p.orientation_source = source;
   s.Finish();
-  if (sc.estimator.step_s > sc.estimator.window_s)
+  if (p.tracking.step_s > p.tracking.window_s)
     throw ConfigError(file, "estimator.step_s", "must not exceed estimator.window_s");
 }
 

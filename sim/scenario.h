@@ -15,7 +15,7 @@
 
 #include "common/formats.h"
 #include "common/yaml_config.h"
-#include "estimator/settings.h"
+#include "estimator/pipeline.h"
 
 namespace elbowcal {
 
@@ -275,9 +275,11 @@ struct Scenario {
   HeadingDisturbance heading;
   MagneticParams magnetic;
   ReferenceParams reference;
-  // the estimator's options for the trial (the scenario's `estimator` keys, as the CLI's flags);
-  // `online` also runs the online calibrator (online_* metrics)
-  CalibrateSettings estimator;
+  // the estimator's options for the trial (the scenario's `estimator` keys, named as the CLI's
+  // flags; the rest at their defaults)
+  PipelineParams estimator;
+  // `estimator.online`: the online calibrator also runs on the trial (online_* metrics)
+  bool online = false;
 
   // the trial duration after defaults are resolved [s]
   double ResolvedDuration() const;

@@ -104,13 +104,13 @@ TEST(FlexibleHeadingTest, FollowsAnEightyDegreeTwentySecondSinusoid) {
   for (uint64_t seed = 1; seed <= n; ++seed) {
     Scenario sc = Sinusoid(80, 20, seed);
     // the heading models alone: the gyros' turn would take the injected sinusoid out first
-    sc.estimator.gyro_heading = "off";
-    sc.estimator.heading_model = "spline";
+    sc.estimator.gyro_heading = GyroHeading::kOff;
+    sc.estimator.heading_model = HeadingModel::kSpline;
     const TrialOutput t = RunTrial(sc);
     ASSERT_TRUE(t.result.calibration.usable());
     axis += std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg);
     delta += t.metrics.delta_rms_deg;
-    sc.estimator.heading_model = "linear";
+    sc.estimator.heading_model = HeadingModel::kLinear;
     const TrialOutput l = RunTrial(sc);
     axis_linear += std::max(l.metrics.axis1_err_deg, l.metrics.axis2_err_deg);
   }
@@ -128,7 +128,7 @@ TEST(FlexibleHeadingTest, NoWorseThanTheLineOnConstantAndRampOffsets) {
       sc.heading.preset = HeadingPreset::kNone;
       sc.heading.s2 = {.kind = kind, .offset_deg = 30, .rate_deg_s = 5};
       const TrialOutput a = RunTrial(sc);
-      sc.estimator.heading_model = "linear";
+      sc.estimator.heading_model = HeadingModel::kLinear;
       const TrialOutput l = RunTrial(sc);
       auto_delta += a.metrics.delta_rms_deg;
       line_delta += l.metrics.delta_rms_deg;

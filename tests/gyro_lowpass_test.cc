@@ -92,11 +92,11 @@ TEST(GyroLowpassTest, WobblingSensorsAreAnsweredWithTheirUncertainty) {
   std::vector<double> ratio;
   for (uint64_t seed = 2; seed <= 6; ++seed) {
     Scenario sc = WobblingMounts(seed);
-    sc.estimator.gyro_lowpass = "off";
+    sc.estimator.gyro_lowpass = GyroLowpass::kOff;
     const TrialOutput off = RunTrial(sc);
     EXPECT_FALSE(off.result.calibration.usable()) << seed;
     EXPECT_EQ(off.result.calibration.refusal, Refusal::kImplausibleCarrying) << seed;
-    sc.estimator.gyro_lowpass = "auto";
+    sc.estimator.gyro_lowpass = GyroLowpass::kAuto;
     const TrialOutput t = RunTrial(sc);
     ASSERT_TRUE(t.result.calibration.usable()) << seed << ": " << Why(t.result);
     EXPECT_GT(t.result.gyro_lowpass_hz, 0) << seed;

@@ -98,7 +98,7 @@ TEST(HingeTest, FlexionWithTheShoulderMovingIsAnsweredAsAHinge) {
     EXPECT_LT(t.metrics.axis1_err_deg, 0.5);
     EXPECT_LT(t.metrics.fe_rms_deg, 0.8);
     EXPECT_TRUE(std::isnan(t.metrics.ps_rms_deg));
-    sc.estimator.joint = "elbow";
+    sc.estimator.joint = JointModel::kElbow;
     EXPECT_FALSE(RunTrial(sc).result.calibration.usable());
   }
 }
@@ -109,7 +109,7 @@ TEST(HingeTest, AStillUpperArmIsRefused) {
   Scenario sc = DefaultScenario();
   sc.seed = 2;
   sc.motion.kind = MotionKind::kFeOnly;
-  sc.estimator.joint = "hinge";
+  sc.estimator.joint = JointModel::kHinge;
   const TrialOutput t = RunTrial(sc);
   EXPECT_FALSE(t.result.calibration.usable());
   EXPECT_EQ(t.result.calibration.refusal, Refusal::kIllConditioned) << Why(t.result);
@@ -124,7 +124,7 @@ TEST(HingeTest, BothHingesMovingStayWithTheElbow) {
   const TrialOutput t = RunTrial(sc);
   ASSERT_TRUE(t.result.calibration.usable());
   EXPECT_EQ(t.result.joint_model, JointModel::kElbow);
-  sc.estimator.joint = "hinge";
+  sc.estimator.joint = JointModel::kHinge;
   const TrialOutput h = RunTrial(sc);
   EXPECT_EQ(h.result.calibration.refusal, Refusal::kNotAHinge) << Why(h.result);
 }
@@ -137,7 +137,7 @@ TEST(HingeTest, AnElbowWhosePronationMovesLittleIsNotAHinge) {
     Scenario sc = DefaultScenario();
     sc.seed = seed;
     sc.motion.duration_s = 15;
-    sc.estimator.joint = "hinge";
+    sc.estimator.joint = JointModel::kHinge;
     const TrialOutput t = RunTrial(sc);
     EXPECT_FALSE(t.result.calibration.usable())
         << "seed " << seed << ": axis " << t.metrics.axis1_err_deg << " deg off";

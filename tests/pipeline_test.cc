@@ -57,8 +57,8 @@ TEST(RobustLossTest, ATinyScaleIsFlooredAtTheNoise) {
   for (uint64_t seed : {1, 2, 4}) {
     Scenario sc = DefaultScenario();
     sc.seed = seed;
-    sc.estimator.loss = "cauchy";
-    sc.estimator.loss_scale_rad_s = 1e-6;
+    SetLoss(sc.estimator, LossKind::kCauchy);
+    SetLossScale(sc.estimator, 1e-6);
     const TrialOutput t = RunTrial(sc);
     ASSERT_TRUE(t.result.calibration.usable()) << Why(t.result);
     EXPECT_GT(t.result.loss_scale_rad_s, 1e-3) << seed;
@@ -75,13 +75,15 @@ TEST(RobustLossTest, CauchyRecoversTheAxesDespiteGyroSpikes) {
     Scenario sc = DefaultScenario();
     sc.seed = seed;
     sc.sensors.artifacts.spikes_per_s = 0.5;
-    sc.estimator.despike = false;  // the default Hampel filter would remove these spikes itself
-    sc.estimator.heading_model = "linear";  // the robust loss is the seed's calibration's
+    sc.estimator.screening.despike =
+        false;  // the default Hampel filter would remove these spikes itself
+    sc.estimator.heading_model =
+        HeadingModel::kLinear;  // the robust loss is the seed's calibration's
     // the loss alone: the default gyro low-pass smears the spikes that the loss is to handle
     // (with it, all five answer, axes 0.5 to 3.8 deg off within 2.4x of their stated spread)
-    sc.estimator.gyro_lowpass = "off";
+    sc.estimator.gyro_lowpass = GyroLowpass::kOff;
     const TrialOutput plain = RunTrial(sc);
-    sc.estimator.loss = "cauchy";
+    SetLoss(sc.estimator, LossKind::kCauchy);
     const TrialOutput robust = RunTrial(sc);
     plain_ok += std::max(plain.metrics.axis1_err_deg, plain.metrics.axis2_err_deg) < 2.0;
     robust_ok += std::max(robust.metrics.axis1_err_deg, robust.metrics.axis2_err_deg) < 2.0;
@@ -174,10 +176,10 @@ TEST(PipelineTest, TheFusionTimeConstantIsNotChosenWhereTheFusionRestarts) {
   }
 }
 
-TEST(PipelineParamsTest, DefaultSettingsAreTheDefaultParams) {
+TEST(PipelineParamsTest, TheDefaultScenarioFileSpellsOutTheDefaults) {
   const PipelineParams d;
-  for (const CalibrateSettings& s : {CalibrateSettings{}, DefaultScenario().estimator}) {
-    const PipelineParams p = PipelineParamsFrom(s);
+  const Scenario file = LoadScenario(std::string(ELBOWCAL_SOURCE_DIR) + "/scenarios/default.yaml");
+  for (const PipelineParams& p : {DefaultScenario().estimator, file.estimator}) {
     EXPECT_EQ(p.calibration.solver, d.calibration.solver);
     EXPECT_EQ(p.tracking.window_s, d.tracking.window_s);
     EXPECT_EQ(p.tracking.step_s, d.tracking.step_s);
@@ -199,6 +201,28 @@ TEST(PipelineParamsTest, DefaultSettingsAreTheDefaultParams) {
     EXPECT_EQ(p.screening.despike, d.screening.despike);
     EXPECT_EQ(p.orientation_source, d.orientation_source);
   }
+}
+
+TEST(PipelineParamsTest, TheFrontEndsOneOptionSetsBothFields) {
+  PipelineParams p;
+  SetLoss(p, LossKind::kHuber);
+  SetLossScale(p, 0.3);
+  SetKnotSpacing(p, 1.5);
+  EXPECT_EQ(p.calibration.loss, LossKind::kHuber);
+  EXPECT_EQ(p.tracking.loss, LossKind::kHuber);
+  EXPECT_EQ(p.calibration.loss_scale_rad_s, 0.3);
+  EXPECT_EQ(p.tracking.loss_scale_rad_s, 0.3);
+  EXPECT_EQ(p.pwl_knot_spacing_s, 1.5);
+  EXPECT_EQ(p.spline_knot_spacing_s, 1.5);
+  // and a scenario's keys as the CLI's flags
+  const Scenario sc = ScenarioFromYaml(
+      YAML::Load("estimator: {loss: cauchy, loss_scale_rad_s: 0.2, gyro_lowpass: 3, fusion: 6d}"),
+      "<test>");
+  EXPECT_EQ(sc.estimator.tracking.loss, LossKind::kCauchy);
+  EXPECT_EQ(sc.estimator.tracking.loss_scale_rad_s, 0.2);
+  EXPECT_EQ(sc.estimator.gyro_lowpass, GyroLowpass::kFixed);
+  EXPECT_EQ(sc.estimator.gyro_lowpass_hz, 3);
+  EXPECT_EQ(sc.estimator.orientation_source, fusion::Source::k6D);
 }
 
 TEST(PipelineParamsTest, DefaultIsValidAndEachBadValueIsNamed) {

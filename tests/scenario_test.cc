@@ -40,7 +40,7 @@ TEST(ScenarioTest, DefaultIsValidAndMatchesShippedFile) {
   EXPECT_EQ(f.sensors.gyro.noise_density_rad_s_sqrthz, d.sensors.gyro.noise_density_rad_s_sqrthz);
   EXPECT_EQ(f.sensors.orientation.inclination_deg, d.sensors.orientation.inclination_deg);
   EXPECT_EQ(f.heading.preset, d.heading.preset);
-  EXPECT_EQ(f.estimator.window_s, d.estimator.window_s);
+  EXPECT_EQ(f.estimator.tracking.window_s, d.estimator.tracking.window_s);
   EXPECT_EQ(f.seed, d.seed);
 }
 

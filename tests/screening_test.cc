@@ -189,7 +189,7 @@ TEST(ScreeningTest, FusionRestartsAfterALongGap) {
   const struct { double gap_s, angles_deg; } cases[] = {{0.05, 1.5}, {2.0, 5.0}};
   for (const auto& c : cases) {
     Scenario sc = WithGaps(c.gap_s, 2);
-    sc.estimator.fusion = "6d";
+    sc.estimator.orientation_source = fusion::Source::k6D;
     const TrialOutput t = RunTrial(sc);
     ASSERT_TRUE(t.result.calibration.usable()) << c.gap_s << " s: " << Why(t.result);
     EXPECT_LT(std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg), 1.5) << c.gap_s;
@@ -202,7 +202,7 @@ TEST(ScreeningTest, FusionRestartsAfterALongGap) {
 // the recording was refused as "pronation/supination is not excited (RMS rate 0.00 deg/s)")
 TEST(ScreeningTest, SmootherAcrossAGap) {
   Scenario sc = WithGaps(2.0, 3);
-  sc.estimator.heading_model = "smoother";
+  sc.estimator.heading_model = HeadingModel::kSmoother;
   const TrialOutput t = RunTrial(sc);
   ASSERT_TRUE(t.result.calibration.usable()) << Why(t.result);
   EXPECT_LT(std::max(t.metrics.axis1_err_deg, t.metrics.axis2_err_deg), 1.0);

@@ -38,7 +38,7 @@ TEST(VerdictTest, SameAtAnyLengthAndRate) {
   double lo = 1, hi = 0;
   for (const Case& c : cases) {
     Scenario sc = Random(c.duration_s, c.rate_hz, 1);
-    sc.estimator.heading_model = "linear";
+    sc.estimator.heading_model = HeadingModel::kLinear;
     const TrialOutput t = RunTrial(sc);
     const CalibrationResult& r = t.result.calibration;
     EXPECT_TRUE(r.identifiable) << c.duration_s << " s at " << c.rate_hz << " Hz: " << Why(r);
@@ -91,7 +91,8 @@ TEST(VerdictTest, OneHingeOnlyIsRefusedWhateverTheShoulderDoes) {
     for (uint64_t seed = 1; seed <= 3; ++seed) {
       Scenario sc = Random(20, 100, seed);
       sc.motion.kind = MotionKindFromName(kind);
-      sc.estimator.joint = "elbow";  // (auto answers flexion with a moving shoulder as a hinge)
+      sc.estimator.joint =
+          JointModel::kElbow;  // (auto answers flexion with a moving shoulder as a hinge)
       const std::string reason = ReasonOf(sc);
       const bool named = reason.find("implausible carrying angle") != std::string::npos ||
                          reason.find("only") != std::string::npos ||
@@ -158,7 +159,7 @@ HeadingCase Median(std::vector<HeadingCase> v) {
 // the heading model alone: without the gyros' turn (PipelineParams::gyro_heading), which takes an
 // injected heading out before it is modelled (GyroHeadingTest)
 HeadingCase RunHeading(Scenario sc) {
-  sc.estimator.gyro_heading = "off";
+  sc.estimator.gyro_heading = GyroHeading::kOff;
   const TrialOutput t = RunTrial(sc);
   EXPECT_TRUE(t.result.calibration.usable()) << Why(t.result);
   return {t.metrics.fe_rms_deg,
@@ -236,9 +237,9 @@ TEST(IndoorHeadingTest, CleanDriftIsTheSeedsLine) {
   // (the gyro heading off, as the seed)
   for (uint64_t seed = 1; seed <= 4; ++seed) {
     Scenario sc = Random(66, 40, seed);
-    sc.estimator.gyro_heading = "off";
+    sc.estimator.gyro_heading = GyroHeading::kOff;
     const TrialOutput a = RunTrial(sc);
-    sc.estimator.heading_model = "linear";
+    sc.estimator.heading_model = HeadingModel::kLinear;
     const TrialOutput l = RunTrial(sc);
     EXPECT_EQ(a.result.heading_model, "linear") << "seed " << seed;
     EXPECT_LE(a.metrics.delta_rms_deg, l.metrics.delta_rms_deg + 1e-9) << "seed " << seed;
@@ -257,7 +258,7 @@ TEST(IndoorHeadingTest, CleanDriftWithTheGyroHeadingCostsLittle) {
   for (uint64_t seed = 1; seed <= 4; ++seed) {
     Scenario sc = Random(66, 40, seed);
     const TrialOutput a = RunTrial(sc);
-    sc.estimator.gyro_heading = "off";
+    sc.estimator.gyro_heading = GyroHeading::kOff;
     const TrialOutput off = RunTrial(sc);
     ASSERT_TRUE(a.result.calibration.usable()) << Why(a.result);
     taken_out += !a.result.gyro_heading_rad.empty();
@@ -269,7 +270,7 @@ TEST(IndoorHeadingTest, CleanDriftWithTheGyroHeadingCostsLittle) {
 
 TEST(IndoorHeadingTest, LongRecordingIsCalibrated) {
   Scenario sc = Random(600, 100, 1);
-  sc.estimator.gyro_heading = "off";  // the smoother's cost on a long recording
+  sc.estimator.gyro_heading = GyroHeading::kOff;  // the smoother's cost on a long recording
   sc.heading.s1 = {.kind = HeadingKind::kWander, .amplitude_deg = 60};
   sc.heading.s2 = {.kind = HeadingKind::kWander, .amplitude_deg = 120};
   const TrialOutput t = RunTrial(sc);
@@ -363,7 +364,7 @@ TEST(IndoorHeadingTest, JumpTestsOnWindowsAgreeWithTestsOnTheWholeRecording) {
     sc.sensors.artifacts.gaps_per_s = 0.1;
     sc.sensors.artifacts.gap_s = 0.5;
     const Recording rec = Simulate(sc).recording;
-    PipelineParams params = PipelineParamsFor(sc);
+    PipelineParams params = sc.estimator;
     params.orientation_source = fusion::Source::k6D;
     // the smoother's jump tests alone: the orientations as fused, the gyros as recorded
     params.gyro_heading = GyroHeading::kOff;
@@ -644,9 +645,10 @@ TEST(GyroHeadingTest, JumpsAndWanderAreTakenOut) {
   for (uint64_t seed = 1; seed <= 6; ++seed) {
     jumps.push_back(run(TwoJumps(seed), true));
     Scenario r = Random(66, 40, seed);
-    r.estimator.gyro_heading = "off";  // the reference: the seed's line on the clean drift
+    r.estimator.gyro_heading =
+        GyroHeading::kOff;  // the reference: the seed's line on the clean drift
     drift.push_back(run(r, false));
-    r.estimator.gyro_heading = "auto";
+    r.estimator.gyro_heading = GyroHeading::kAuto;
     r.heading.s1 = {.kind = HeadingKind::kWander, .amplitude_deg = 60};
     r.heading.s2 = {.kind = HeadingKind::kWander, .amplitude_deg = 120};
     wander.push_back(run(r, true));
@@ -708,15 +710,15 @@ TEST(GyroHeadingTest, AModelThatMissesTheTurnsIsRefused) {
   for (uint64_t seed : {1, 2}) {
     Scenario sc = Random(66, 40, seed);
     sc.heading.s2 = {.kind = HeadingKind::kWander, .amplitude_deg = 40};
-    sc.estimator.gyro_heading = "off";
-    sc.estimator.heading_model = "linear";
+    sc.estimator.gyro_heading = GyroHeading::kOff;
+    sc.estimator.heading_model = HeadingModel::kLinear;
     const TrialOutput line = RunTrial(sc);
     EXPECT_FALSE(line.result.calibration.usable()) << seed;
     EXPECT_EQ(line.result.calibration.refusal, Refusal::kHeadingNotFollowed)
         << seed << ": " << Why(line.result);
     EXPECT_GT(line.result.calibration.heading_missed_deg, 5.0) << seed;
     EXPECT_NE(Why(line.result).find("--gyro-heading on"), std::string::npos);
-    sc.estimator.heading_model = "auto";
+    sc.estimator.heading_model = HeadingModel::kAuto;
     const TrialOutput smoother = RunTrial(sc);
     EXPECT_TRUE(smoother.result.calibration.usable()) << Why(smoother.result);
   }

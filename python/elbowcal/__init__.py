@@ -68,12 +68,15 @@ def _integer(name, value):
     return int(value)
 
 
+_DEFAULT = object()  # an option given as None where None means its default
+
+
 def _lowpass(name, value):
     return value if isinstance(value, str) else repr(_number(name, value))
 
 
 def _range(name, value):
-    return [] if value is None else [_number(name, x) for x in value]
+    return _DEFAULT if value is None else tuple(_number(name, x) for x in value)
 
 
 def _time_or_first(name, value):
@@ -84,29 +87,45 @@ def _text_or_default(name, value):
     return "" if value is None else _text(name, value)
 
 
-# each keyword: the CalibrateSettings field it sets (the CLI's flag, estimator/settings.h) and how
-# its value is checked
+def _positive(name, value):
+    value = _number(name, value)
+    if not value > 0:
+        raise ValueError(f"{name}: must be positive, got {value!r}")
+    return value
+
+
+# each keyword: how its value is checked and how it sets the options (_elbowcal.Options, the C++
+# PipelineParams, whose properties are named as these keywords and the CLI's flags)
 _OPTIONS = {
-    "solver": ("solver", _text), "window": ("window_s", _number), "step": ("step_s", _number),
-    "heading_model": ("heading_model", _text), "gyro_heading": ("gyro_heading", _text),
-    "gyro_lowpass": ("gyro_lowpass", _lowpass), "joint": ("joint", _text),
-    "knots": ("knots_s", _number), "loss": ("loss", _text), "loss_scale": ("loss_scale_rad_s", _number),
-    "carrying_range": ("carrying_range", _range), "max_axis_spread": ("max_axis_spread_deg", _number),
-    "despike": ("despike", _flag), "reference": ("use_reference", _flag),
-    "fusion": ("fusion", _text_or_default), "zero_at": ("zero_at_s", _time_or_first),
-    "sensor2_lag": ("sensor2_lag_s", _number),
+    "solver": _text, "window": _positive, "step": _positive, "heading_model": _text,
+    "gyro_heading": _text, "gyro_lowpass": _lowpass, "joint": _text, "knots": _positive,
+    "loss": _text, "loss_scale": _positive, "carrying_range": _range,
+    "max_axis_spread": _positive,
+    "despike": _flag, "reference": _flag, "fusion": _text_or_default, "zero_at": _time_or_first,
 }
+_SETTERS = {"gyro_lowpass": "set_gyro_lowpass", "knots": "set_knots",
+            "carrying_range": "set_carrying_range", "fusion": "set_fusion"}
 
 
-def _settings(**options):
-    """The options given, over the C++ defaults (CalibrateSettings: the CLI's)."""
-    s = _elbowcal.CalibrateSettings()
+def _options(**options):
+    """The options given over the C++ defaults (PipelineParams: the CLI's), and sensor2_lag."""
+    o = _elbowcal.Options()
+    lag = _number("sensor2_lag", options.pop("sensor2_lag", 0.0))
     for name, value in options.items():
         if name not in _OPTIONS:
-            raise ValueError(f"unknown option {name!r} (accepted: {', '.join(sorted(_OPTIONS))})")
-        field, check = _OPTIONS[name]
-        setattr(s, field, check(name, value))
-    return s
+            accepted = ", ".join(sorted([*_OPTIONS, "sensor2_lag"]))
+            raise ValueError(f"unknown option {name!r} (accepted: {accepted})")
+        value = _OPTIONS[name](name, value)
+        if value is _DEFAULT:
+            continue
+        if name in _SETTERS:
+            setter = getattr(o, _SETTERS[name])
+            setter(*value) if isinstance(value, tuple) else setter(value)
+        else:
+            setattr(o, name, value)
+    if o.step > o.window:
+        raise ValueError("step: must be at most the window")
+    return o, lag
 
 
 def calibrate(recording=None, **kwargs):
@@ -130,10 +149,11 @@ def calibrate(recording=None, **kwargs):
     for key in _RECORDING_KEYS:
         if key in kwargs:
             rec[key] = kwargs.pop(key)
-    unknown = set(kwargs) - set(_OPTIONS)
+    unknown = set(kwargs) - set(_OPTIONS) - {"sensor2_lag"}
     if unknown:
         raise ValueError(f"calibrate: unknown option(s) {', '.join(sorted(unknown))}")
-    text, angles = _elbowcal.calibrate(rec, _settings(**kwargs))
+    options, sensor2_lag_s = _options(**kwargs)
+    text, angles = _elbowcal.calibrate(rec, options, sensor2_lag_s)
     result = json.loads(text)
     result["angles"] = angles
     return result
@@ -177,7 +197,7 @@ class OnlineCalibrator:
         if not 0 < window_s <= 3600:
             raise ValueError(f"window_s: expected a window in (0, 3600] s, got {window_s!r}")
         self._impl = _elbowcal.OnlineCalibrator(window_s, update_s, _text("fusion", fusion),
-                                                sample_time_s, max_rate_hz, _settings(**options))
+                                                sample_time_s, max_rate_hz, _options(**options)[0])
 
     def push(self, t, gyr1, gyr2, quat1=None, quat2=None, acc1=None, acc2=None, mag1=None,
              mag2=None, fe_deg=None, carrying_deg=None, ps_deg=None):

@@ -293,7 +293,7 @@ def test_option_types_are_checked(simulated):
     rec = elbowcal.read_recording(simulated[1])
     # ("no" despiked before: any non-empty string is true; 1.5 ran as seed 1)
     for bad in ({"despike": "no"}, {"window": "4"}, {"reference": 1}, {"loss": 3},
-                {"max_axis_spread": None}):
+                {"max_axis_spread": None}, {"knots": 0}, {"step": 5}, {"carrying_range": (30, 20)}):
         with pytest.raises(ValueError, match=list(bad)[0]):
             elbowcal.calibrate(rec, **bad)
     with pytest.raises(ValueError, match="seed"):
@@ -314,3 +314,15 @@ def test_online_without_reference_has_the_offline_signs():
     assert est["ready"] and not est["zeroed_from_reference"]
     assert np.dot(est["j1"], offline["j1"]) > 0.99
     assert np.dot(est["j2"], offline["j2"]) > 0.99
+
+
+def test_the_options_defaults_are_the_clis():
+    # the keywords set the C++ options (PipelineParams) the CLI's flags set, over its defaults
+    o = elbowcal._elbowcal.Options()
+    assert (o.solver, o.heading_model, o.gyro_heading, o.joint, o.loss) == \
+        ("gn", "auto", "auto", "auto", "none")
+    assert o.reference and o.despike and o.window == 4.0 and o.step == 0.25
+    o.loss = "huber"
+    assert o.loss == "huber"
+    with pytest.raises(ValueError, match="unknown heading model 'seed'"):
+        o.heading_model = "seed"
