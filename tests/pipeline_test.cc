@@ -122,11 +122,10 @@ TEST(PipelineTest, TheFusionTimeConstantIsChosenFromTheData) {
       sc.motion.duration_s = 30;
       sc.sensors.orientation.source = OrientationSource::kFusion6d;
       const Simulation sim = Simulate(sc);
-      PipelineParams given;
-      given.orientation_source = fusion::Source::k6D;  // from the simulated raw signals
+      PipelineParams choosing;
+      choosing.orientation_source = fusion::Source::k6D;  // from the simulated raw signals
+      PipelineParams given = choosing;
       given.fusion_tau_acc_choices_s.clear();
-      PipelineParams choosing = given;
-      choosing.fusion_tau_acc_choices_s = PipelineParams{}.fusion_tau_acc_choices_s;
       const PipelineResult a = RunPipeline(sim.recording, given);
       const PipelineResult b = RunPipeline(sim.recording, choosing);
       ASSERT_TRUE(a.calibration.usable()) << file << " seed " << seed << ": " << Why(a);
