@@ -14,7 +14,10 @@ examples/column_maps): no reference, so the table shows how the three orientatio
 
 Columns: verdict (exit status, or the reason's start), the cut-off of the constraint's gyro
 low-pass, the stated uncertainty (the jackknife axis spread), each axis' angle to nominal, the FE
-and PS error std against the reference, the carrying angle and the wall time of the run.
+and PS error std against the reference, the reference's lag (the optical clock's offset from the
+IMUs', within 0.1 s: the one at which the FE and PS errors' variances are smallest together)
+and the error std with the reference so aligned, the angles' stated uncertainty, the carrying
+angle and the wall time of the run.
 
 --options: also each heading model, loss and switch (OPTION_SETS) from the file's quaternions on
 the seg2-seg4 recordings, whose heading the constraint sees least; under --check each must answer
@@ -22,12 +25,14 @@ within the same bound or refuse.
 
 --online: also the online calibrator on each chain recording (file quaternions): the share of
 samples whose window is ready, the first ready time, the FE / PS error std over the ready rows
-(and over the second half's), beside the median uncertainty the ready windows state and the
-offline answer's error std (the target: within 1.5x of it).
+(over the second half's, and with the reference at the lag the offline answer found), beside
+the median uncertainty the ready windows state and the offline answer's error std (the target:
+within 1.5x of it).
 
 --check: exit 1 unless every chain recording is answered from every source with FE and PS error
-std of at most 6 deg, rigid mounts' axes within 5 deg of nominal, and the human arm answered from
-the file's quaternions. The seed's Fig. 2 against the reference is drawn for one rigid and one
+std of at most 6 deg and the error std against the aligned reference between a third of and twice
+the stated uncertainty, rigid mounts' axes within 5 deg of nominal, and the human arm answered
+from the file's quaternions. The seed's Fig. 2 against the reference is drawn for one rigid and one
 foam recording into OUT (default out/realdata) unless --no-plots.
 """
 import argparse
@@ -45,6 +50,8 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SOURCES = ["file", "6d", "9d"]
 MAX_ANGLE_STD_DEG = 6.0
 MAX_RIGID_AXIS_DEG = 5.0
+# --check: the error std against the aligned reference over the stated uncertainty, FE and PS
+COVERAGE_RANGE = (1 / 3, 2.0)
 # --options: every heading model, loss and switch, each answering within MAX_ANGLE_STD_DEG or refusing
 OPTION_SETS = [["--heading-model", m] for m in ("linear", "pwl", "spline", "smoother")] + \
     [["--loss", "huber"], ["--loss", "cauchy"], ["--loss", "cauchy", "--loss-scale", "1e-6"],
@@ -89,6 +96,40 @@ def error_std(est, ref):
         mean = sum(d) / len(d)
         best = min(best, math.sqrt(sum((x - mean) ** 2 for x in d) / (len(d) - 1)))
     return best
+
+
+def shifted(ref, lag):
+    """ref (one sample per row, uniform rows) lag rows later, linearly interpolated across the
+    wrap (NaN where a neighbour is NaN or outside)"""
+    whole = math.floor(lag)
+    frac = lag - whole
+    out = []
+    for k in range(len(ref)):
+        i = k + whole
+        if i < 0 or i + 1 >= len(ref) or math.isnan(ref[i]) or math.isnan(ref[i + 1]):
+            out.append(float("nan"))
+        else:
+            out.append(ref[i] + frac * wrap180(ref[i + 1] - ref[i]))
+    return out
+
+
+def reference_lag(angles, reference, max_lag_s=0.1):
+    """The optical clock's offset from the IMUs': the lag [s] of the reference (one grid of 5 ms,
+    then 1 ms about the best) at which the FE and PS errors' variances are smallest together,
+    and the FE / PS error std there. Both hinges share it (one optical system)."""
+    t = angles["t"]
+    dt = (t[-1] - t[0]) / (len(t) - 1)
+
+    def cost(lag_s):
+        fe = error_std(angles["fe_deg"], shifted(reference["hinge1_deg"], lag_s / dt))
+        ps = error_std(angles["ps_deg"], shifted(reference["hinge2_deg"], lag_s / dt))
+        return fe * fe + ps * ps, fe, ps
+
+    grid = [i * 0.005 for i in range(-round(max_lag_s / 0.005), round(max_lag_s / 0.005) + 1)]
+    best = min(grid, key=lambda lag: cost(lag)[0])
+    best = min((best + i * 0.001 for i in range(-4, 5)), key=lambda lag: cost(lag)[0])
+    _, fe, ps = cost(best)
+    return best, fe, ps
 
 
 def axis_error_deg(j, nominal):
@@ -163,8 +204,9 @@ def online_table(args, index, rows, work):
     """the online calibrator's ready rows against the reference and its stated uncertainty"""
     offline = {(r["recording"], r["source"]): r for r in rows if "fe_std_deg" in r and "options" not in r}
     print("| recording | mount | ready | first ready [s] | FE / PS error std, ready rows [deg] "
-          "| the same, 2nd half [deg] | stated FE / PS, median [deg] | offline FE / PS [deg] |")
-    print("|---|---|---|---|---|---|---|---|")
+          "| the same, 2nd half [deg] | the same, reference aligned [deg] "
+          "| stated FE / PS, median [deg] | offline FE / PS [deg] | offline, reference aligned [deg] |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for entry in index:
         recording = os.path.join(args.data, entry["recording"])
         reference = read_table(os.path.join(args.data, entry["reference"]))
@@ -178,29 +220,39 @@ def online_table(args, index, rows, work):
         row = {"recording": name, "mount": entry["mount"], "options": "--online", "exit": done.returncode}
         rows.append(row)
         if not os.path.isfile(angles_path):
-            print(f"| {name} | {entry['mount']} | exit {done.returncode} | | | | | |")
+            print(f"| {name} | {entry['mount']} | exit {done.returncode} | | | | | | | |")
             continue
         angles = read_table(angles_path)
         n = len(angles["t"])
         ready = [k for k in range(n) if angles["ready"][k] == 1]
         if not ready:
-            print(f"| {name} | {entry['mount']} | never | | | | | |")
+            print(f"| {name} | {entry['mount']} | never | | | | | | | |")
             continue
 
-        def stds(ks):
-            return (error_std([angles["fe_deg"][k] for k in ks], [reference["hinge1_deg"][k] for k in ks]),
-                    error_std([angles["ps_deg"][k] for k in ks], [reference["hinge2_deg"][k] for k in ks]))
+        off = offline.get((name, "file"))
 
-        fe, ps = stds(ready)
-        fe2, ps2 = stds([k for k in ready if k >= n // 2])
+        def stds(ks, ref):
+            return (error_std([angles["fe_deg"][k] for k in ks], [ref["hinge1_deg"][k] for k in ks]),
+                    error_std([angles["ps_deg"][k] for k in ks], [ref["hinge2_deg"][k] for k in ks]))
+
+        fe, ps = stds(ready, reference)
+        fe2, ps2 = stds([k for k in ready if k >= n // 2], reference)
+        # the reference at the optical clock's offset the offline answer found
+        t = angles["t"]
+        rows_late = (off["reference_lag_ms"] * 1e-3 if off else 0.0) / ((t[-1] - t[0]) / (n - 1))
+        aligned = {key: shifted(reference[key], rows_late) for key in ("hinge1_deg", "hinge2_deg")}
+        fea, psa = stds(ready, aligned)
         ufe = statistics.median(angles["fe_uncertainty_deg"][k] for k in ready)
         ups = statistics.median(angles["ps_uncertainty_deg"][k] for k in ready)
         row.update(ready_share=len(ready) / n, first_ready_s=angles["t"][ready[0]] - angles["t"][0],
-                   fe_std_deg=fe, ps_std_deg=ps, unc_fe_deg=ufe, unc_ps_deg=ups)
-        off = offline.get((name, "file"))
-        off_text = f"{off['fe_std_deg']:.2f} / {off['ps_std_deg']:.2f}" if off else "refused"
+                   fe_std_deg=fe, ps_std_deg=ps, fe_std_aligned_deg=fea, ps_std_aligned_deg=psa,
+                   unc_fe_deg=ufe, unc_ps_deg=ups)
+        off_text = (f"{off['fe_std_deg']:.2f} / {off['ps_std_deg']:.2f} | "
+                    f"{off['fe_std_aligned_deg']:.2f} / {off['ps_std_aligned_deg']:.2f}"
+                    if off else "refused | refused")
         print(f"| {name} | {entry['mount']} | {100 * len(ready) / n:.0f} % | {row['first_ready_s']:.1f} "
-              f"| {fe:.2f} / {ps:.2f} | {fe2:.2f} / {ps2:.2f} | {ufe:.2f} / {ups:.2f} | {off_text} |")
+              f"| {fe:.2f} / {ps:.2f} | {fe2:.2f} / {ps2:.2f} | {fea:.2f} / {psa:.2f} "
+              f"| {ufe:.2f} / {ups:.2f} | {off_text} |")
 
 
 def main():
@@ -229,8 +281,9 @@ def main():
     os.makedirs(args.out, exist_ok=True)
     problems, rows = [], []
     print("| recording | mount | source | verdict | low-pass [Hz] | stated axis SE [deg] | j1 / j2 to nominal [deg] "
-          "| FE / PS error std [deg] | stated FE / PS uncertainty [deg] | carrying [deg] | time [s] |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "| FE / PS error std [deg] | reference lag [ms] | FE / PS error std, reference aligned [deg] "
+          "| stated FE / PS uncertainty [deg] | carrying [deg] | time [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as work:
         for entry in index:
             recording = os.path.join(args.data, entry["recording"])
@@ -244,13 +297,22 @@ def main():
                     row["j2_err_deg"] = axis_error_deg(row["j2"], entry["j2_nominal"])
                     row["fe_std_deg"] = error_std(angles["fe_deg"], reference["hinge1_deg"])
                     row["ps_std_deg"] = error_std(angles["ps_deg"], reference["hinge2_deg"])
+                    lag, row["fe_std_aligned_deg"], row["ps_std_aligned_deg"] = reference_lag(angles, reference)
+                    row["reference_lag_ms"] = 1e3 * lag
                     print(f"| {name} | {entry['mount']} | {source} | answered | {row['lowpass_hz']:.2f} "
                           f"| {row['spread_deg']:.2f} | {row['j1_err_deg']:.1f} / {row['j2_err_deg']:.1f} "
                           f"| {row['fe_std_deg']:.2f} / {row['ps_std_deg']:.2f} "
+                          f"| {row['reference_lag_ms']:+.0f} | {row['fe_std_aligned_deg']:.2f} / "
+                          f"{row['ps_std_aligned_deg']:.2f} "
                           f"| {row['unc_fe_deg']:.2f} / {row['unc_ps_deg']:.2f} | {row['carrying_deg']:.1f} "
                           f"| {row['seconds']:.2f} |")
                     if max(row["fe_std_deg"], row["ps_std_deg"]) > MAX_ANGLE_STD_DEG:
                         problems.append(f"{name} {source}: FE / PS error std above {MAX_ANGLE_STD_DEG} deg")
+                    for angle in ("fe", "ps"):
+                        ratio = row[f"{angle}_std_aligned_deg"] / row[f"unc_{angle}_deg"]
+                        if not COVERAGE_RANGE[0] <= ratio <= COVERAGE_RANGE[1]:
+                            problems.append(f"{name} {source}: {angle.upper()} error std (reference "
+                                            f"aligned) {ratio:.2f} times the stated uncertainty")
                     if entry["mount"] == "rigid" and max(row["j1_err_deg"], row["j2_err_deg"]) > MAX_RIGID_AXIS_DEG:
                         problems.append(f"{name} {source}: axes more than {MAX_RIGID_AXIS_DEG} deg from nominal")
                     if source == "file" and not args.no_plots and name.endswith("_24"):
@@ -258,7 +320,7 @@ def main():
                         plot_fig2(angles, reference, f"{name} ({entry['mount']} mount), file quaternions", path)
                         row["figure"] = path
                 else:
-                    print(f"| {name} | {entry['mount']} | {source} | {row['verdict']} | | | | | | | {row['seconds']:.2f} |")
+                    print(f"| {name} | {entry['mount']} | {source} | {row['verdict']} | | | | | | | | | {row['seconds']:.2f} |")
                     problems.append(f"{name} {source}: {row['verdict']}")
                 rows.append(row)
         human = os.path.join(args.data, "human_arm_lpms.csv")
@@ -270,7 +332,7 @@ def main():
                 row.update(recording="human_arm_lpms", mount="human arm")
                 rows.append(row)
                 if angles is None:
-                    print(f"| human_arm_lpms | human arm | {source} | {row['verdict']} | | | | | | | {row['seconds']:.2f} |")
+                    print(f"| human_arm_lpms | human arm | {source} | {row['verdict']} | | | | | | | | | {row['seconds']:.2f} |")
                     if source == "file":
                         problems.append(f"human_arm_lpms file: {row['verdict']}")
                     continue
@@ -281,7 +343,7 @@ def main():
                     agree = (f"{axis_error_deg(row['j1'], f['j1']):.1f} / {axis_error_deg(row['j2'], f['j2']):.1f}"
                              " (to the file's)")
                 print(f"| human_arm_lpms | human arm | {source} | answered | {row['lowpass_hz']:.2f} "
-                      f"| {row['spread_deg']:.2f} | {agree or 'no nominal axes'} | no reference "
+                      f"| {row['spread_deg']:.2f} | {agree or 'no nominal axes'} | no reference | | "
                       f"| {row['unc_fe_deg']:.2f} / {row['unc_ps_deg']:.2f} "
                       f"| {row['carrying_deg']:.1f} | {row['seconds']:.2f} |")
         if args.options:
