@@ -584,6 +584,13 @@ void PrintSolverReport(const PipelineResult& r,
                         rec.t_s[r.zero_index],
                         r.zero_index)
           : std::string("neutral pose of the axes (FE/PS offsets arbitrary)"));
+  if (std::isfinite(r.reference_clock.lag_s))
+    fmt::print(
+        "reference     its clock {:+.1f} ms from the IMUs' (the angles' difference from it spreads "
+        "{:.2f} deg as recorded, {:.2f} deg at that lag)\n",
+        1e3 * r.reference_clock.lag_s,
+        r.reference_clock.spread_at_zero_deg,
+        r.reference_clock.spread_at_lag_deg);
   // (the seed's section 2.4 tracker runs only for linear+tracking; the smoother has no windows)
   if (!r.heading.windows.empty())
     fmt::print("tracking      {} windows of {:.2f} s every {:.2f} s, {:.2f} ms\n",
@@ -711,6 +718,17 @@ int CompareWithReference(const std::string& angles_csv, const std::string& recor
              b.mean,
              rb.std,
              rb.mean);
+  // (an online run's rows before it was ready have no estimate: no lag is looked for there)
+  const ReferenceClock clock = without_estimate == 0
+                                   ? EstimateReferenceClock(rec, r.angles, UniformSpacing(rec.t_s))
+                                   : ReferenceClock{};
+  if (std::isfinite(clock.lag_s))
+    fmt::print(
+        "reference lag {:+.1f} ms: the reference's clock behind the IMUs' (the error's spread, FE "
+        "and PS pooled, {:.3f} deg as recorded, {:.3f} deg at that lag)\n",
+        1e3 * clock.lag_s,
+        clock.spread_at_zero_deg,
+        clock.spread_at_lag_deg);
   return 0;
 }
 

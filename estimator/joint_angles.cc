@@ -202,11 +202,40 @@ double ReferenceInRadiansRatio(const Recording& rec,
 
 namespace {
 
+// The spread (RMS about the mean, FE and PS pooled) of the angles' difference from the reference
+// `lag` samples later (between samples: the reference interpolated across the wrap), over every
+// stride-th sample of [margin, n - margin); infinity on fewer than 10 samples with reference.
+double DifferenceSpread(
+    const Recording& rec, const JointAngles& angles, double lag, size_t margin, size_t stride) {
+  const long whole = static_cast<long>(std::floor(lag));
+  const double frac = lag - whole;
+  const size_t n = rec.size();
+  double sum[2] = {0, 0}, sum2[2] = {0, 0};
+  size_t count = 0;
+  for (size_t k = margin; k + margin < n; k += stride) {
+    const long j = static_cast<long>(k) + whole;
+    if (j < 0 || j >= static_cast<long>(n) || !rec.HasReferenceAt(j)) continue;
+    double ref[2] = {rec.ref_fe_deg[j], rec.ref_ps_deg[j]};
+    if (frac > 0) {
+      if (j + 1 >= static_cast<long>(n) || !rec.HasReferenceAt(j + 1)) continue;
+      ref[0] += frac * Wrap180(rec.ref_fe_deg[j + 1] - ref[0]);
+      ref[1] += frac * Wrap180(rec.ref_ps_deg[j + 1] - ref[1]);
+    }
+    const double d[2] = {Wrap180(angles.fe_deg[k] - ref[0]), Wrap180(angles.ps_deg[k] - ref[1])};
+    for (int a = 0; a < 2; ++a) sum[a] += d[a], sum2[a] += d[a] * d[a];
+    ++count;
+  }
+  if (count < 10) return std::numeric_limits<double>::infinity();
+  double var = 0;
+  for (int a = 0; a < 2; ++a) var += sum2[a] / count - std::pow(sum[a] / count, 2);
+  return std::sqrt(std::max(0.0, var / 2));
+}
+
 // The reference angles offset in time against the IMUs' (an optical system's clock): the spread
-// (RMS about the mean, FE and PS pooled) of the angles' difference from the reference k samples
-// later, over lags up to kMaxLagS on at most kSamples samples of a constant sample period dt,
-// where lag 0's spread is above min_spread_deg. lag_s is the best lag where its spread is below a
-// third of lag 0's, else 0.
+// of the angles' difference from the reference k samples later (DifferenceSpread), over lags up
+// to kMaxLagS on at most kSamples samples of a constant sample period dt, where lag 0's spread
+// is above min_spread_deg. lag_s is the best lag where its spread is below a third of lag 0's,
+// else 0.
 struct ReferenceLag {
   double lag_s = 0;
   double spread_at_zero_deg = 0, spread_at_lag_deg = 0;
@@ -224,22 +253,7 @@ ReferenceLag FindReferenceLag(const Recording& rec,
   const long max_lag = std::min<long>(std::lround(kMaxLagS / dt), static_cast<long>(n / 4));
   const long step = std::max(1L, max_lag / static_cast<long>(kLags));
   const size_t stride = std::max<size_t>(1, (n - 2 * max_lag) / kSamples);
-  auto spread_at = [&](long lag) {
-    double sum[2] = {0, 0}, sum2[2] = {0, 0};
-    size_t count = 0;
-    for (size_t k = max_lag; k + max_lag < n; k += stride) {
-      const size_t j = k + lag;
-      if (!rec.HasReferenceAt(j)) continue;
-      const double d[2] = {Wrap180(angles.fe_deg[k] - rec.ref_fe_deg[j]),
-                           Wrap180(angles.ps_deg[k] - rec.ref_ps_deg[j])};
-      for (int a = 0; a < 2; ++a) sum[a] += d[a], sum2[a] += d[a] * d[a];
-      ++count;
-    }
-    if (count < 10) return std::numeric_limits<double>::infinity();
-    double var = 0;
-    for (int a = 0; a < 2; ++a) var += sum2[a] / count - std::pow(sum[a] / count, 2);
-    return std::sqrt(std::max(0.0, var / 2));
-  };
+  auto spread_at = [&](long lag) { return DifferenceSpread(rec, angles, lag, max_lag, stride); };
   out.spread_at_zero_deg = spread_at(0);
   if (!(out.spread_at_zero_deg > min_spread_deg)) return out;
   long best = 0;
@@ -256,6 +270,43 @@ ReferenceLag FindReferenceLag(const Recording& rec,
 }
 
 }  // namespace
+
+ReferenceClock EstimateReferenceClock(const Recording& rec,
+                                      const JointAngles& angles,
+                                      double dt,
+                                      double max_lag_s) {
+  constexpr size_t kSamples = 20000;
+  ReferenceClock out;
+  const size_t n = rec.size();
+  if (!rec.has_reference || !(dt > 0) || angles.fe_deg.size() != n || angles.ps_deg.size() != n)
+    return out;
+  const long max_lag = std::min<long>(std::lround(max_lag_s / dt), static_cast<long>(n / 4));
+  if (max_lag < 1) return out;
+  const size_t margin = max_lag + 1;
+  const size_t stride = std::max<size_t>(1, (n - 2 * margin) / kSamples);
+  auto variance_at = [&](double lag) {
+    const double s = DifferenceSpread(rec, angles, lag, margin, stride);
+    return s * s;
+  };
+  long best = 0;
+  double best_var = variance_at(0);
+  if (!std::isfinite(best_var)) return out;
+  for (long lag = -max_lag; lag <= max_lag; ++lag) {
+    const double v = variance_at(lag);
+    if (v < best_var) best_var = v, best = lag;
+  }
+  // between samples: the vertex of the parabola through the best lag and its neighbours
+  double lag = best;
+  if (std::abs(best) < max_lag) {
+    const double lo = variance_at(best - 1), hi = variance_at(best + 1);
+    const double curvature = lo - 2 * best_var + hi;
+    if (curvature > 0) lag += std::clamp(0.5 * (lo - hi) / curvature, -0.5, 0.5);
+  }
+  out.lag_s = lag * dt;
+  out.spread_at_zero_deg = std::sqrt(variance_at(0));
+  out.spread_at_lag_deg = std::sqrt(variance_at(lag));
+  return out;
+}
 
 Verdict ExchangedSensorsVerdict(const Recording& rec,
                                 const AxisSigns& signs,

@@ -151,4 +151,24 @@ Verdict ReferenceMistakeVerdict(const Recording& rec,
                                 double reference_rms_deg,
                                 double dt);
 
+// The reference's clock against the IMUs' that the answer's angles show (a motion-capture
+// system's latency, a logger's buffering): the lag within max_lag_s at which the angles'
+// difference from the reference that much later (interpolated between samples) spreads least,
+// FE and PS pooled (RMS about the mean), to a fraction of a sample (the vertex of a parabola
+// through the best whole lag and its neighbours), with that spread there and at no lag [deg].
+// Positive: the reference runs late. Meaningful where the angles' signs and zero point come from
+// the reference (JointAngles::zeroed_from_reference); NaN where the recording has no reference
+// or dt (its constant sample period) is 0. The stated uncertainty knows nothing of it, and a
+// comparison with the reference as recorded adds it to the error: at 100 deg/s of joint rate
+// one 25 ms sample is 2.5 deg.
+struct ReferenceClock {
+  double lag_s = std::numeric_limits<double>::quiet_NaN();
+  double spread_at_zero_deg = std::numeric_limits<double>::quiet_NaN();
+  double spread_at_lag_deg = std::numeric_limits<double>::quiet_NaN();
+};
+ReferenceClock EstimateReferenceClock(const Recording& rec,
+                                      const JointAngles& angles,
+                                      double dt,
+                                      double max_lag_s = 0.25);
+
 }  // namespace elbowcal

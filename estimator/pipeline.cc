@@ -416,6 +416,8 @@ bool ComputeAngles(const Recording& src,
     RefuseAngles(v.refusal, v.detail, &r);
     return false;
   }
+  if (r.angles.zeroed_from_reference)
+    r.reference_clock = EstimateReferenceClock(src, r.angles, d.uniform_dt_s);
   return true;
 }
 

@@ -136,6 +136,9 @@ struct PipelineResult {
   AxisSigns signs;
   size_t zero_index = 0;  // the sample t_r whose reference angles set the zero point
   JointAngles angles;     // empty unless calibration.usable()
+  // the reference's clock against the IMUs' that the angles show (EstimateReferenceClock), where
+  // the recording's reference angles set the signs and zero point; NaN otherwise
+  ReferenceClock reference_clock;
   // how well the data pin the angles: the jackknife standard error of the FE and PS series
   // (AngleSpreadOf, with the axes of the axis spread's folds) [deg]. The part of the angles'
   // error that the axes carry; the orientations' own errors add to it. For a hinge: fe_deg is

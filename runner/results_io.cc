@@ -82,6 +82,11 @@ std::string PipelineResultToJson(const PipelineResult& r,
                         ? "reference angles at t = " + std::to_string(rec.t_s[r.zero_index]) + " s"
                         : "neutral pose of the axes (eqs. 11, 12); FE and PS offsets are arbitrary";
   j["reference_missing"] = rec.ReferenceMissing();  // samples without reference angles
+  if (std::isfinite(r.reference_clock.lag_s))       // (PipelineResult::reference_clock)
+    j["reference_clock"] = {
+        {"lag_s", JsonNumber(r.reference_clock.lag_s)},
+        {"spread_at_zero_deg", JsonNumber(r.reference_clock.spread_at_zero_deg)},
+        {"spread_at_lag_deg", JsonNumber(r.reference_clock.spread_at_lag_deg)}};
   j["noise_floor_rad_s"] = JsonNumber(c.noise_floor_rad_s);
   j["relative_residual"] = JsonNumber(c.relative_residual);
   j["axis_spread_deg"] = AxisSpreadToJson(c.axis_spread);

@@ -26,6 +26,11 @@ check "angles header" test "$(head -1 "$dir/ang.csv")" = "t,fe_deg,carrying_deg,
 check "compare prints axis errors" grep -q "axis errors" "$dir/cmp.out"
 "$bin" compare "$dir/res.json" "$dir/ang.csv" "$dir/rec.csv" > "$dir/cmp_ref.out"
 check "compare against reference angles prints stdev(beta)" grep -q "stdev(beta)" "$dir/cmp_ref.out"
+check "compare against reference angles prints the reference's lag" grep -q "^reference lag" "$dir/cmp_ref.out"
+check "calibrate prints the reference's clock" grep -q "^reference     its clock" "$dir/cal.out"
+check "result.json has the reference's clock" python3 -c "
+import json,sys; r=json.load(open('$dir/res.json'))
+sys.exit(0 if abs(r['reference_clock']['lag_s']) < 0.005 else 1)"
 
 # convention mistakes and implausible answers are refused with exit 3 and a reason that names them
 cat > "$dir/xyzw.yaml" <<'YAML'

@@ -3,9 +3,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "estimator/pipeline.h"
 #include "sim/simulator.h"
 #include "tests/test_trial.h"
+#include "tests/why.h"
 
 namespace elbowcal {
 namespace {
@@ -57,4 +61,36 @@ TEST(AxisSignsTest, ReferenceAnglesFixTheSignsOfLongRecordingsToo) {
 }
 
 }  // namespace
+// The simulator's reference angles are the truth, on the IMUs' clock: shifted by a known lag (a
+// motion-capture system's latency, linearly interpolated), the answer's angles find it.
+TEST(ReferenceClockTest, TheReferencesLagIsFoundToAFractionOfASample) {
+  const Simulation sim = Simulate(DefaultScenario());  // 100 Hz, reference angles on
+  for (double lag_s : {0.0, 0.025, -0.013, 0.0437}) {
+    Recording rec = sim.recording;
+    for (std::vector<double>* ref : {&rec.ref_fe_deg, &rec.ref_carrying_deg, &rec.ref_ps_deg}) {
+      const std::vector<double> orig = *ref;
+      for (size_t k = 0; k < rec.size(); ++k) {
+        // the reference sample k holds the truth at t_k - lag (late for a positive lag)
+        const double at = rec.t_s[k] - lag_s, u = (at - rec.t_s[0]) / 0.01;
+        const long i = std::clamp(static_cast<long>(std::floor(u)), 0L, long(rec.size()) - 2);
+        (*ref)[k] = orig[i] + (u - i) * (orig[i + 1] - orig[i]);
+      }
+    }
+    const PipelineResult r = RunPipeline(rec);
+    ASSERT_TRUE(r.calibration.usable()) << "lag " << lag_s << ": " << Why(r);
+    ASSERT_TRUE(r.angles.zeroed_from_reference);
+    // within a fifth of the 10 ms sample period
+    EXPECT_NEAR(r.reference_clock.lag_s, lag_s, 0.002) << "lag " << lag_s;
+    EXPECT_LE(r.reference_clock.spread_at_lag_deg, r.reference_clock.spread_at_zero_deg + 1e-9);
+    if (lag_s != 0) {  // the lag is most of the disagreement as recorded
+      EXPECT_LT(r.reference_clock.spread_at_lag_deg, 0.6 * r.reference_clock.spread_at_zero_deg)
+          << "lag " << lag_s;
+    }
+  }
+  // without reference angles nothing is claimed
+  Recording none = sim.recording;
+  none.has_reference = false;
+  EXPECT_TRUE(std::isnan(RunPipeline(none).reference_clock.lag_s));
+}
+
 }  // namespace elbowcal
