@@ -320,6 +320,13 @@ Recording WithSensor2Lag(Recording rec, const CalibrateOptions& o) {
   return paired;
 }
 
+// the stated uncertainty's part from a gyro's clipped runs, as the angles line quotes it
+std::string SaturationPart(const PipelineResult& r) {
+  const double deg = r.angle_uncertainty.saturation_deg;
+  return deg > 0 ? fmt::format(", and {:.2f} deg that a gyro's clipped runs leave", deg)
+                 : std::string();
+}
+
 // a cut-off as the low-pass line prints it
 std::string LowpassLabel(double cutoff_hz) {
   return cutoff_hz > 0 ? fmt::format("{:.2f} Hz", cutoff_hz) : std::string("none");
@@ -428,9 +435,10 @@ void PrintAxesReport(const PipelineResult& r) {
         c.axis_spread.fe_deg);
     fmt::print(
         "angle         uncertainty {:.2f} deg (the axis's jackknife {:.2f} deg, with the "
-        "orientations' error the misfit shows)\n",
+        "orientations' error the misfit shows{})\n",
         r.angle_uncertainty.fe_deg,
-        r.angle_se.fe_deg);
+        r.angle_se.fe_deg,
+        SaturationPart(r));
   } else {
     fmt::print("j1 (S1)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j1_S1.x(), c.j1_S1.y(), c.j1_S1.z());
     fmt::print("j2 (S2)       [{:+.4f} {:+.4f} {:+.4f}]\n", c.j2_S2.x(), c.j2_S2.y(), c.j2_S2.z());
@@ -444,11 +452,12 @@ void PrintAxesReport(const PipelineResult& r) {
         c.axis_spread.ps_deg);
     fmt::print(
         "angles        uncertainty FE {:.2f} deg, PS {:.2f} deg (the axes' jackknife {:.2f} / "
-        "{:.2f} deg, with the orientations' error the carrying angle shows)\n",
+        "{:.2f} deg, with the orientations' error the carrying angle shows{})\n",
         r.angle_uncertainty.fe_deg,
         r.angle_uncertainty.ps_deg,
         r.angle_se.fe_deg,
-        r.angle_se.ps_deg);
+        r.angle_se.ps_deg,
+        SaturationPart(r));
   }
 }
 

@@ -172,6 +172,13 @@ RefusalDetail AxisSpreadDetail(const AxisSpread& spread, double limit_deg) {
           {{"time_deg", spread.time_deg}, {"fe_deg", spread.fe_deg}, {"ps_deg", spread.ps_deg}}};
 }
 
+double SaturationDeg(const Screened& screened, const PipelineParams& params) {
+  constexpr double kSettleTimeConstants = 3.0;  // e^-3: 5 % of the error left
+  return kRadToDeg * SaturationErrorRms(screened.screening.saturation,
+                                        screened.screening.recording,
+                                        kSettleTimeConstants * params.fusion.tau_acc_s);
+}
+
 }  // namespace internal
 
 namespace {
@@ -423,8 +430,11 @@ bool ComputeAngles(const Recording& src,
 
 // The axes' jackknife over tenths of the recording, the angles' spread over its folds and
 // their stated uncertainty (with the orientations' error the carrying angle's std shows, which
-// is returned) [deg].
-double StateUncertainty(const Recording& src, const ConstraintData& d, PipelineResult* r_out) {
+// is returned, and the gyros' clipped runs leave: SaturationDeg) [deg].
+double StateUncertainty(const Recording& src,
+                        const ConstraintData& d,
+                        double saturation_deg,
+                        PipelineResult* r_out) {
   PipelineResult& r = *r_out;
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> folds;
   double carrying_std_deg = 0;  // the orientations' error the carrying angle shows [deg]
@@ -448,8 +458,9 @@ double StateUncertainty(const Recording& src, const ConstraintData& d, PipelineR
       AngleUncertaintyOf(r.angles.fe_deg, r.angles.ps_deg, r.angles.carrying_deg, fe, ps);
   r.angle_se.fe_deg = u.fe_se_deg;
   r.angle_se.ps_deg = u.ps_se_deg;
-  r.angle_uncertainty.fe_deg = u.fe_deg;
-  r.angle_uncertainty.ps_deg = u.ps_deg;
+  r.angle_uncertainty.saturation_deg = saturation_deg;
+  r.angle_uncertainty.fe_deg = std::hypot(u.fe_deg, saturation_deg);
+  r.angle_uncertainty.ps_deg = std::hypot(u.ps_deg, saturation_deg);
   carrying_std_deg = u.carrying_std_deg;
   return carrying_std_deg;
 }
@@ -556,7 +567,7 @@ PipelineResult RunPipelineAt(const Screened& screened,
     src = &view_without_reference;
   }
   if (!ComputeAngles(*src, rec, d, params, &r)) return r;
-  const double carrying_std_deg = StateUncertainty(*src, d, &r);
+  const double carrying_std_deg = StateUncertainty(*src, d, SaturationDeg(screened, params), &r);
   PostFitVerdicts(screened, d, params, carrying_std_deg, &r);
   r.angles_ms = MsSince(t0);
   if (!r.gyro_heading_rad.empty() && !r.heading.delta_rad.empty()) {

@@ -149,11 +149,14 @@ struct PipelineResult {
   // the angles' stated uncertainty [deg]: sqrt(angle_se^2 + s^2) with s the orientations' error
   // the data show in the one angle that must be constant, the carrying angle's standard
   // deviation over the recording (elbow), or the hinge's RMS misfit / sqrt 2 (the axis seen
-  // from the two sensors differs in two directions); taken as the same about the other axes.
-  // Measured: the true angle error std is 0.7 to 1.5 times it on simulated loose and soft mounts
-  // and on the real foam recordings (docs/verdicts.md).
+  // from the two sensors differs in two directions); taken as the same about the other axes;
+  // and, in quadrature, the orientations' error a gyro's clipped runs leave (saturation_deg:
+  // their own correction after each run, SaturationErrorRms). Measured: the true angle error
+  // std is 0.7 to 1.5 times it on simulated loose and soft mounts and on the real chain
+  // recordings (docs/verdicts.md).
   struct {
     double fe_deg = 0, ps_deg = 0;
+    double saturation_deg = 0;
   } angle_uncertainty;
   double tracking_ms = 0;
   double angles_ms = 0;

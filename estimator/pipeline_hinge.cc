@@ -197,12 +197,14 @@ std::vector<double> SignedHingeAngle(const Recording& rec,
 }
 
 // The hinge axes' jackknife spread and the angle's: its standard error with each fold's axes,
-// and the stated uncertainty with the misfit's share (PipelineResult::angle_uncertainty).
+// and the stated uncertainty with the misfit's share and the clipped runs' (SaturationDeg)
+// (PipelineResult::angle_uncertainty).
 void HingeUncertainty(const Recording& rec,
                       const ConstraintData& d,
                       const std::vector<double>& delta,
                       const std::vector<double>& angle,
                       const HingeResult& h,
+                      double saturation_deg,
                       PipelineResult* r) {
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> folds;
   r->calibration.axis_spread = HingeAxisSpread(d, delta, angle, 10, &folds);
@@ -215,7 +217,10 @@ void HingeUncertainty(const Recording& rec,
       for (double& x : fold_angles.back()) x += rec.ref_fe_deg[r->zero_index];
   }
   r->angle_se.fe_deg = AngleSpreadOf(angle, fold_angles);
-  r->angle_uncertainty.fe_deg = std::hypot(r->angle_se.fe_deg, h.rms_misfit_deg / std::sqrt(2.0));
+  r->angle_uncertainty.saturation_deg = saturation_deg;
+  r->angle_uncertainty.fe_deg =
+      std::sqrt(std::pow(r->angle_se.fe_deg, 2) + std::pow(h.rms_misfit_deg, 2) / 2 +
+                std::pow(saturation_deg, 2));
 }
 
 }  // namespace
@@ -283,7 +288,7 @@ PipelineResult RunHinge(const Screened& screened,
   r.angles.carrying_deg.assign(angle.size(), nan);
   r.angles.ps_deg.assign(angle.size(), nan);
   r.heading.delta_rad = delta;
-  HingeUncertainty(rec, d, delta, angle, h, &r);
+  HingeUncertainty(rec, d, delta, angle, h, SaturationDeg(screened, params), &r);
   if (c.axis_spread.max_deg() > params.calibration.max_axis_spread_deg) {
     RefuseAngles(Refusal::kAxisSpread,
                  AxisSpreadDetail(c.axis_spread, params.calibration.max_axis_spread_deg),

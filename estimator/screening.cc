@@ -351,6 +351,51 @@ std::vector<GyroSaturation> FindGyroSaturation(const std::vector<Eigen::Vector3d
   return found;
 }
 
+namespace {
+
+// the rotation vector of q (the shorter way round) [rad]
+Eigen::Vector3d RotationVectorOf(Eigen::Quaterniond q) {
+  if (q.w() < 0) q.coeffs() = -q.coeffs();
+  const double s = q.vec().norm();
+  return s > 1e-12 ? Eigen::Vector3d(2 * std::atan2(s, q.w()) / s * q.vec())
+                   : Eigen::Vector3d(2 * q.vec());
+}
+
+}  // namespace
+
+double SaturationErrorRms(const std::vector<GyroSaturation>& saturation,
+                          const Recording& rec,
+                          double settle_s) {
+  const size_t n = rec.size();
+  if (saturation.empty() || n < 2) return 0;
+  const double duration = rec.t_s.back() - rec.t_s.front();
+  if (!(duration > 0)) return 0;
+  double sum_sq = 0;  // of the remaining error over time [rad^2 s]
+  for (const GyroSaturation& g : saturation) {
+    const std::vector<Eigen::Quaterniond>& q = g.sensor == 1 ? rec.q_E1S1 : rec.q_E2S2;
+    const std::vector<Eigen::Vector3d>& w = g.sensor == 1 ? rec.w_S1 : rec.w_S2;
+    if (q.size() != n || w.size() != n) continue;
+    for (size_t r = 0; r < g.runs.size(); ++r) {
+      const size_t begin = g.runs[r].second + 1;
+      const size_t next = r + 1 < g.runs.size() ? g.runs[r + 1].first : n - 1;
+      size_t end = begin;
+      while (end < next && rec.t_s[end] - rec.t_s[begin] < settle_s) ++end;
+      if (end <= begin) continue;
+      // the correction made by each sample after the run's end, and their sum
+      std::vector<Eigen::Vector3d> made(end - begin + 1, Eigen::Vector3d::Zero());
+      for (size_t k = begin; k < end; ++k) {
+        const double dt = rec.t_s[k + 1] - rec.t_s[k];
+        const Eigen::Vector3d turned = RotationVectorOf(q[k].conjugate() * q[k + 1]);
+        made[k - begin + 1] = made[k - begin] + turned - 0.5 * (w[k] + w[k + 1]) * dt;
+      }
+      const Eigen::Vector3d total = made.back();
+      for (size_t k = begin; k < end; ++k)
+        sum_sq += (total - made[k - begin]).squaredNorm() * (rec.t_s[k + 1] - rec.t_s[k]);
+    }
+  }
+  return std::sqrt(sum_sq / duration);
+}
+
 ScreeningResult ScreenRecording(const Recording& rec, const ScreeningParams& p) {
   p.Validate();
   ScreeningResult out;

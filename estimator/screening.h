@@ -77,6 +77,19 @@ struct GyroSaturation {
 };
 std::vector<GyroSaturation> FindGyroSaturation(const std::vector<Eigen::Vector3d>& w_S, int sensor);
 
+// The error the clipped runs leave in the orientations, as an RMS over the recording [rad]. After
+// a run a sensor's orientation is off by the rotation its gyro did not measure, and its filter
+// turns it back towards the accelerometer's (and the magnetometer's) inclination over the next
+// seconds, by more than the gyro says: that difference, the rotation of q_k^-1 q_k+1 minus the
+// gyro's over the step (in sensor coordinates, summed from the run's end), is the correction made
+// so far, and what remains of its sum over settle_s (or up to the sensor's next run) is the error
+// still there. The orientations' own correction, so it holds for fused orientations and a
+// file's alike; the part about the vertical a 6D filter does not correct, and the rotation lost
+// within the run, are not in it. 0 without saturation.
+double SaturationErrorRms(const std::vector<GyroSaturation>& saturation,
+                          const Recording& rec,
+                          double settle_s);
+
 struct ScreeningResult {
   Recording recording;                     // the recording with gyro spikes replaced
   std::vector<size_t> spike_samples;       // sample indices (0-based) replaced, either sensor

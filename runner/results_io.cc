@@ -101,6 +101,9 @@ std::string PipelineResultToJson(const PipelineResult& r,
     j["angle_uncertainty_deg"] = {{"fe", JsonNumber(r.angle_uncertainty.fe_deg)},
                                   {"ps", JsonNumber(r.angle_uncertainty.ps_deg)}};
   }
+  // the part of it a gyro's clipped runs leave (where the screening found them)
+  if (!r.screening.saturation.empty())
+    j["angle_uncertainty_deg"]["saturation"] = JsonNumber(r.angle_uncertainty.saturation_deg);
   j["rate_mismatch"] = JsonArray(r.screening.rate_mismatch, 2);
   // each sensor's quaternions behind their gyro, aligned before the calibration [s]
   auto lag_s = [&](int i) {

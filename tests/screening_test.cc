@@ -511,5 +511,46 @@ TEST(ScreeningTest, ClippedGyrosAreFound) {
   }
 }
 
+// The orientations fused from a clipped gyro are off after each run until the fusion has pulled
+// them back: the stated uncertainty takes that error from the orientations' own correction
+// (SaturationErrorRms), so it grows as the true error does. Sensor 2's z clipped at 60 % of its
+// largest rate, fused 6d; against the truth.
+TEST(ScreeningTest, ClippedRunsRaiseTheStatedUncertaintyAsTheyRaiseTheError) {
+  double worst_without = 0;
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    Scenario sc = Random(60, 100, seed);
+    sc.sensors.orientation.source = OrientationSource::kFusion6d;
+    const Simulation sim = Simulate(sc);
+    Recording clipped = sim.recording;
+    double peak = 0;
+    for (const Eigen::Vector3d& w : clipped.w_S2) peak = std::max(peak, std::abs(w.z()));
+    for (Eigen::Vector3d& w : clipped.w_S2) w.z() = std::clamp(w.z(), -0.6 * peak, 0.6 * peak);
+    PipelineParams params;
+    params.orientation_source = fusion::Source::k6D;
+    const PipelineResult a = RunPipeline(sim.recording, params);
+    const PipelineResult b = RunPipeline(clipped, params);
+    ASSERT_TRUE(a.calibration.usable()) << seed << ": " << Why(a);
+    ASSERT_TRUE(b.calibration.usable()) << seed << ": " << Why(b);
+    ASSERT_FALSE(b.screening.saturation.empty()) << seed;
+    EXPECT_EQ(a.angle_uncertainty.saturation_deg, 0) << seed;
+    EXPECT_GT(b.angle_uncertainty.saturation_deg, 0) << seed;
+    const TrialMetrics ma = ComputeMetrics(sim.truth, a), mb = ComputeMetrics(sim.truth, b);
+    const double stated_a = std::max(a.angle_uncertainty.fe_deg, a.angle_uncertainty.ps_deg);
+    const double stated_b = std::max(b.angle_uncertainty.fe_deg, b.angle_uncertainty.ps_deg);
+    const double err_a = std::max(ma.fe_std_deg, ma.ps_std_deg);
+    const double err_b = std::max(mb.fe_std_deg, mb.ps_std_deg);
+    // (measured: the clean answers' error 0.47 to 0.59 deg at a stated 0.29 to 0.33; clipped,
+    // 3.25 to 4.67 deg at a stated 2.27 to 4.30, of which the clipped runs' part 1.76 to 3.88)
+    EXPECT_GT(stated_b, 3 * stated_a) << seed;
+    EXPECT_GT(err_b / stated_b, 1.0 / 3) << seed;
+    EXPECT_LT(err_b / stated_b, 2.5) << seed;
+    // without that part the clipped answers' error is 1.6 to 3.3 times the rest of the stated
+    const double without =
+        std::sqrt(std::pow(stated_b, 2) - std::pow(b.angle_uncertainty.saturation_deg, 2));
+    worst_without = std::max(worst_without, err_b / without);
+  }
+  EXPECT_GT(worst_without, 2.5);
+}
+
 }  // namespace
 }  // namespace elbowcal

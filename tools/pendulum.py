@@ -9,11 +9,13 @@ of the rotation vectors since the first sample). Rows whose Vicon quaternion is 
 and reference samples more than 10 deg from the median of their 11 neighbours (marker glitches),
 carry no reference. Prints one table: verdict, joint model, stated axis spread, hinge angle error
 std at the better sign (and 1.4826 times its median absolute deviation, which the reference's
-remaining glitches and the estimate's worst moments leave out), the gyro runs at their range that
+remaining glitches and the estimate's worst moments leave out), the stated angle uncertainty, the
+gyro runs at their range that
 elbowcal reports (gyro_saturation) and the error std away from them (each run and the 2 s after
 it left out), and the reference's own range.
 
---check: exit 1 unless pair 1-2 is answered as a hinge within 2 deg error std from both sources.
+--check: exit 1 unless pair 1-2 is answered as a hinge within 2 deg error std from both sources,
+and a pair whose gyro clips states an angle uncertainty of at least half its error std.
 Exit 77 (skip) where DIR/pendulum does not exist.
 """
 import argparse
@@ -30,6 +32,7 @@ import numpy as np
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 NAME = "Pendulum_Test02a_Trial1_Segment_%d.csv"
 AFTER_SATURATION_S = 2.0  # the fusion's recovery after a gyro run at its range (tau_acc 2 s)
+MAX_ERROR_TO_STATED = 2.0  # --check: a pair with clipped runs, its error std over the stated
 
 
 def load(path):
@@ -122,9 +125,9 @@ def main():
         return args.skip_code
     failures = []
     print("| pair | source | verdict | joint model | stated axis SE [deg] | hinge angle error std "
-          "[deg] | robust std [deg] | gyro saturated | std away from it [deg] | reference range "
-          "[deg] | time [s] |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "[deg] | stated angle uncertainty [deg] | robust std [deg] | gyro saturated | std away "
+          "from it [deg] | reference range [deg] | time [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as work:
         for i, j in ((1, 2), (2, 3)):
             pa, pb = os.path.join(folder, NAME % i), os.path.join(folder, NAME % j)
@@ -149,14 +152,18 @@ def main():
                     runs = [r for g in res["gyro_saturation"] for r in g["runs_t_s"]]
                     away = error_std(ang, t_ref, ref, leave_out=[
                         (a, b + AFTER_SATURATION_S) for a, b in runs])
+                    stated = max(res["angle_uncertainty_deg"].get(k, 0.0) for k in ("hinge", "fe", "ps"))
                     print(f"| seg{i}-seg{j} | {source} | answered | {model} | {spread:.2f} | "
-                          f"{err:.2f} | {robust:.2f} | {len(runs)} runs | {away:.2f} | "
+                          f"{err:.2f} | {stated:.2f} | {robust:.2f} | {len(runs)} runs | {away:.2f} | "
                           f"{span[0]:.0f} to {span[1]:.0f} | {seconds:.2f} |")
                     ok = model == "hinge" and err <= 2.0
+                    if runs and not err <= MAX_ERROR_TO_STATED * stated:
+                        failures.append(f"seg{i}-seg{j} {source}: error std {err:.2f} deg above "
+                                        f"{MAX_ERROR_TO_STATED} times the stated {stated:.2f}")
                 else:
                     reason = run.stderr.strip().splitlines()[-1] if run.stderr else "?"
                     print(f"| seg{i}-seg{j} | {source} | refused: {reason[:80]} | - | - | - | - | "
-                          f"- | - | {span[0]:.0f} to {span[1]:.0f} | {seconds:.2f} |")
+                          f"- | - | - | {span[0]:.0f} to {span[1]:.0f} | {seconds:.2f} |")
                     ok = False
                 if (i, j) == (1, 2) and not ok:
                     failures.append(f"seg{i}-seg{j} {source}")

@@ -85,6 +85,11 @@ struct Screened {
   std::vector<double> gyro_heading_rad;
 };
 
+// The orientations' error the gyros' clipped runs leave (SaturationErrorRms on the screened
+// recording over three of the fusion's accelerometer time constants; a file's orientations are
+// taken to settle as this project's filter does) [deg]. 0 without saturation.
+double SaturationDeg(const Screened& screened, const PipelineParams& params);
+
 // The hinge model on the screened recording (hinge.h): the line, the gyro heading taken out as
 // for the elbow (auto: unless the orientations as given fit the line better on strong evidence),
 // the smoother's delta(t) under heading models smoother and auto (alternating with the axes'
