@@ -649,35 +649,6 @@ struct CompareOptions {
   std::string result, angles, truth;
 } g_compare;
 
-// angles.csv as written by calibrate: t, fe_deg, carrying_deg, ps_deg, delta_deg
-void ReadAnglesCsv(const std::string& path, PipelineResult* r) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, 0, "", "cannot open angles file");
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line_no == 1) {
-      if (line.rfind("t,fe_deg,carrying_deg,ps_deg,delta_deg", 0) != 0)
-        throw InputError(path, 1, "", "expected the header t,fe_deg,carrying_deg,ps_deg,delta_deg");
-      continue;
-    }
-    // five numbers; the angles and delta may be empty (an online run's rows before it is ready)
-    static const std::string kColumns[5] = {"t", "fe_deg", "carrying_deg", "ps_deg", "delta_deg"};
-    const std::vector<std::string> fields = SplitFields(line, ',');
-    if (fields.size() < 5)
-      throw InputError(
-          path, line_no, "", "expected 5 fields: t, fe_deg, carrying_deg, ps_deg, delta_deg");
-    double v[5];
-    v[0] = ParseNumber(fields[0], path, line_no, kColumns[0]);
-    for (int i = 1; i < 5; ++i) v[i] = ParseOptionalNumber(fields[i], path, line_no, kColumns[i]);
-    r->angles.fe_deg.push_back(v[1]);
-    r->angles.carrying_deg.push_back(v[2]);
-    r->angles.ps_deg.push_back(v[3]);
-    r->heading.delta_rad.push_back(v[4] * kDegToRad);
-  }
-}
-
 // against a recording's reference angles (real data with motion capture): the seed's Table 1
 int CompareWithReference(const std::string& angles_csv, const std::string& recording_csv) {
   const Recording rec = ReadRecordingCsv(recording_csv);

@@ -2,8 +2,12 @@
 
 #include <charconv>
 #include <cmath>
+#include <fstream>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
+#include "common/internal/text_fields.h"
 #include "common/json_values.h"
 #include "common/rotation.h"
 #include "frontend/refusal_messages.h"
@@ -209,6 +213,37 @@ std::string AnglesToCsv(const PipelineResult& r, const Recording& rec) {
     csv.Put(Wrap180(r.heading.delta_rad[k] * kRadToDeg), '\n');
   }
   return csv.Take();
+}
+
+void ReadAnglesCsv(const std::string& path, PipelineResult* r) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, 0, "", "cannot open angles file");
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line_no == 1) {
+      if (line.rfind("t,fe_deg,carrying_deg,ps_deg,delta_deg", 0) != 0)
+        throw InputError(path, 1, "", "expected the header t,fe_deg,carrying_deg,ps_deg,delta_deg");
+      continue;
+    }
+    // five numbers; the angles and delta may be empty (an online run's rows before it is ready)
+    static const std::string kColumns[5] = {"t", "fe_deg", "carrying_deg", "ps_deg", "delta_deg"};
+    const std::vector<std::string> fields = SplitFields(line, ',');
+    if (fields.size() < 5)
+      throw InputError(
+          path, line_no, "", "expected 5 fields: t, fe_deg, carrying_deg, ps_deg, delta_deg");
+    double v[5];
+    v[0] = ParseNumber(fields[0], path, line_no, kColumns[0]);
+    for (int i = 1; i < 5; ++i) v[i] = ParseOptionalNumber(fields[i], path, line_no, kColumns[i]);
+    r->angles.fe_deg.push_back(v[1]);
+    r->angles.carrying_deg.push_back(v[2]);
+    r->angles.ps_deg.push_back(v[3]);
+    r->heading.delta_rad.push_back(v[4] * kDegToRad);
+  }
+  if (line_no == 0)
+    throw InputError(
+        path, 0, "", "empty: expected the header t,fe_deg,carrying_deg,ps_deg,delta_deg");
 }
 
 std::string OnlineRunToJson(const OnlineRun& run, const OnlineParams& params) {

@@ -26,6 +26,11 @@ nlohmann::ordered_json AxisSpreadToJson(const AxisSpread& s);
 // to (-180, 180], in the convention q_E1S2 = Rz(delta) q_E2S2), every number with the digits
 // that round trip.
 std::string AnglesToCsv(const PipelineResult& r, const Recording& rec);
+// Its reader: the angles and delta(t) of an angles CSV (calibrate's, or an online run's, whose
+// rows before it was ready have them empty: NaN) into r->angles and r->heading.delta_rad.
+// Throws InputError naming the file and line for a file that cannot be opened, another header,
+// a row with fewer than five fields or a field that is not a number.
+void ReadAnglesCsv(const std::string& path, PipelineResult* r);
 
 // What `elbowcal calibrate --online` writes: the result JSON of the last estimate (mode "online",
 // README "Online calibration"), and the per-sample estimates as CSV (the angles CSV's columns,
