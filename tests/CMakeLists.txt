@@ -44,6 +44,7 @@ elbowcal_test(magnetic_test elbowcal_sim)
 elbowcal_test(formats_test elbowcal_runner)
 elbowcal_test(gyro_lowpass_test elbowcal_runner)
 elbowcal_test(hinge_test elbowcal_runner)
+elbowcal_test(pipeline_hinge_test elbowcal_runner)
 elbowcal_test(heading_smoother_test elbowcal_runner)
 elbowcal_test(pipeline_test elbowcal_runner)
 

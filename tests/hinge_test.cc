@@ -6,9 +6,6 @@
 
 #include "common/rotation.h"
 #include "estimator/pipeline.h"
-#include "runner/trial.h"
-#include "sim/scenario.h"
-#include "tests/why.h"
 
 namespace elbowcal {
 namespace {
@@ -82,66 +79,6 @@ TEST(HingeTest, ExactOrientationsGiveTheAxisTheOffsetAndTheAngle) {
   // the jackknife of exact data: no spread
   const AxisSpread spread = HingeAxisSpread(d, delta, angle);
   EXPECT_LT(spread.max_deg(), 1e-4);
-}
-
-// Flexion alone with the shoulder moving: the elbow model refuses it as degenerate, the default
-// joint model answers with the hinge, its angle as accurate as FE is on random motion.
-TEST(HingeTest, FlexionWithTheShoulderMovingIsAnsweredAsAHinge) {
-  for (uint64_t seed = 1; seed <= 2; ++seed) {
-    Scenario sc = DefaultScenario();
-    sc.seed = seed;
-    sc.motion.kind = MotionKind::kFeShoulder;
-    sc.motion.duration_s = 30;
-    const TrialOutput t = RunTrial(sc);
-    ASSERT_TRUE(t.result.calibration.usable()) << Why(t.result);
-    EXPECT_EQ(t.result.joint_model, JointModel::kHinge);
-    EXPECT_LT(t.metrics.axis1_err_deg, 0.5);
-    EXPECT_LT(t.metrics.fe_rms_deg, 0.8);
-    EXPECT_TRUE(std::isnan(t.metrics.ps_rms_deg));
-    sc.estimator.joint = JointModel::kElbow;
-    EXPECT_FALSE(RunTrial(sc).result.calibration.usable());
-  }
-}
-
-// With the upper arm still, the axis in sensor 1 and the heading offset trade off: refused, and
-// the reason says so.
-TEST(HingeTest, AStillUpperArmIsRefused) {
-  Scenario sc = DefaultScenario();
-  sc.seed = 2;
-  sc.motion.kind = MotionKind::kFeOnly;
-  sc.estimator.joint = JointModel::kHinge;
-  const TrialOutput t = RunTrial(sc);
-  EXPECT_FALSE(t.result.calibration.usable());
-  EXPECT_EQ(t.result.calibration.refusal, Refusal::kIllConditioned) << Why(t.result);
-}
-
-// Both hinges moving: the hinge does not fit and auto keeps the elbow's answer.
-TEST(HingeTest, BothHingesMovingStayWithTheElbow) {
-  Scenario sc = DefaultScenario();
-  sc.seed = 3;
-  sc.motion.kind = MotionKind::kRandom;
-  sc.motion.duration_s = 20;
-  const TrialOutput t = RunTrial(sc);
-  ASSERT_TRUE(t.result.calibration.usable());
-  EXPECT_EQ(t.result.joint_model, JointModel::kElbow);
-  sc.estimator.joint = JointModel::kHinge;
-  const TrialOutput h = RunTrial(sc);
-  EXPECT_EQ(h.result.calibration.refusal, Refusal::kNotAHinge) << Why(h.result);
-}
-
-// The seed's pick-and-place, whose PS moves little: a hinge fits it to a few degrees, with an axis
-// that is neither FE's nor PS's (at a misfit limit of 10 deg one seed answered 45 deg off, FE 75
-// deg RMS off). Forced to the hinge model, it is refused.
-TEST(HingeTest, AnElbowWhosePronationMovesLittleIsNotAHinge) {
-  for (uint64_t seed = 1; seed <= 5; ++seed) {
-    Scenario sc = DefaultScenario();
-    sc.seed = seed;
-    sc.motion.duration_s = 15;
-    sc.estimator.joint = JointModel::kHinge;
-    const TrialOutput t = RunTrial(sc);
-    EXPECT_FALSE(t.result.calibration.usable())
-        << "seed " << seed << ": axis " << t.metrics.axis1_err_deg << " deg off";
-  }
 }
 
 }  // namespace
