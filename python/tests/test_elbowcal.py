@@ -326,3 +326,16 @@ def test_the_options_defaults_are_the_clis():
     assert o.loss == "huber"
     with pytest.raises(ValueError, match="unknown heading model 'seed'"):
         o.heading_model = "seed"
+
+
+def test_the_references_clock_is_stated():
+    # the simulator's reference angles on the IMUs' clock, then 30 ms late
+    rec, _ = elbowcal.simulate({})
+    on_time = elbowcal.calibrate(rec)
+    assert abs(on_time["reference_clock"]["lag_s"]) < 0.002
+    late = dict(rec)
+    for key in ("fe_deg", "carrying_deg", "ps_deg"):
+        late[key] = np.interp(rec["t"] - 0.03, rec["t"], rec[key])
+    res = elbowcal.calibrate(late)
+    assert abs(res["reference_clock"]["lag_s"] - 0.03) < 0.002
+    assert res["reference_clock"]["spread_at_lag_deg"] < res["reference_clock"]["spread_at_zero_deg"]
