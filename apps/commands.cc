@@ -138,7 +138,7 @@ int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
   // heading that the online calibrator's gyro heading takes out; else that line on the same
   // orientations)
   CalibrationResult offline = RunPipeline(rec, params).calibration;
-  if (!offline.usable()) {
+  if (!offline.usable() && params.joint != JointModel::kHinge) {
     Recording fused = rec;
     fusion::FuseOrientations(fused, source, o.recording, params.fusion);
     offline = Calibrate(fused, params.calibration);
@@ -157,7 +157,7 @@ int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
         last.reference_mistake
             ? "; on the last window " + RefusalMessage(run.reference_verdict.refusal,
                                                        run.reference_verdict.detail,
-                                                       JointModel::kElbow)
+                                                       op.joint)
             : "",
         last.axis_spread.max_deg() > op.calibration.max_axis_spread_deg
             ? fmt::format("; the axes' spread on the last window is {:.1f} deg, limit {:.1f} "
@@ -182,20 +182,38 @@ int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
              op.update_s);
   fmt::print(
       "j1 (S1)       [{:+.4f} {:+.4f} {:+.4f}]\n", last.j1_S1.x(), last.j1_S1.y(), last.j1_S1.z());
-  fmt::print(
-      "j2 (S2)       [{:+.4f} {:+.4f} {:+.4f}]\n", last.j2_S2.x(), last.j2_S2.y(), last.j2_S2.z());
-  fmt::print("axis spread   {:.2f} deg on the last window (time {:.2f}, FE {:.2f}, PS {:.2f})\n",
-             last.axis_spread.max_deg(),
-             last.axis_spread.time_deg,
-             last.axis_spread.fe_deg,
-             last.axis_spread.ps_deg);
-  fmt::print(
-      "angles        uncertainty FE {:.2f} deg, PS {:.2f} deg on the last window (its axes' "
-      "jackknife {:.2f} / {:.2f} deg, with the orientations' error the carrying angle shows)\n",
-      last.angle_uncertainty.fe_deg,
-      last.angle_uncertainty.ps_deg,
-      last.angle_uncertainty.fe_se_deg,
-      last.angle_uncertainty.ps_se_deg);
+  const bool hinge = op.joint == JointModel::kHinge;
+  fmt::print("{}[{:+.4f} {:+.4f} {:+.4f}]\n",
+             hinge ? "j1 (S2)       " : "j2 (S2)       ",
+             last.j2_S2.x(),
+             last.j2_S2.y(),
+             last.j2_S2.z());
+  if (hinge) {
+    fmt::print(
+        "joint         hinge (1-DoF): the FE column is the hinge angle; no PS, no carrying\n");
+    fmt::print("axis spread   {:.2f} deg on the last window (time {:.2f}, angle {:.2f})\n",
+               last.axis_spread.max_deg(),
+               last.axis_spread.time_deg,
+               last.axis_spread.fe_deg);
+    fmt::print(
+        "angle         uncertainty {:.2f} deg on the last window (its axis's jackknife {:.2f} deg, "
+        "with the orientations' error the misfit shows)\n",
+        last.angle_uncertainty.fe_deg,
+        last.angle_uncertainty.fe_se_deg);
+  } else {
+    fmt::print("axis spread   {:.2f} deg on the last window (time {:.2f}, FE {:.2f}, PS {:.2f})\n",
+               last.axis_spread.max_deg(),
+               last.axis_spread.time_deg,
+               last.axis_spread.fe_deg,
+               last.axis_spread.ps_deg);
+    fmt::print(
+        "angles        uncertainty FE {:.2f} deg, PS {:.2f} deg on the last window (its axes' "
+        "jackknife {:.2f} / {:.2f} deg, with the orientations' error the carrying angle shows)\n",
+        last.angle_uncertainty.fe_deg,
+        last.angle_uncertainty.ps_deg,
+        last.angle_uncertainty.fe_se_deg,
+        last.angle_uncertainty.ps_se_deg);
+  }
   fmt::print("converged     {} (axes within 2 deg of the offline solution from then on)\n",
              std::isnan(run.convergence_s) ? std::string("never")
                                            : fmt::format("after {:.2f} s", run.convergence_s));
@@ -619,10 +637,6 @@ int RunCalibrate() {
   CheckOutputPaths(o.recordings, {{"--out", o.out}, {"--angles", o.angles}, {"--mot", o.mot}});
   const Recording rec = WithSensor2Lag(ReadUserRecording(o), o);
   const PipelineParams params = PipelineParamsFromCli(o, rec);
-  if (o.online && params.joint == JointModel::kHinge)
-    throw std::invalid_argument(
-        "--joint hinge: the online calibrator has the elbow model only (offline: without "
-        "--online)");
   if (o.online) return RunCalibrateOnline(rec, params);
   const PipelineResult r = RunPipeline(rec, params);
   const CalibrationResult& c = r.calibration;
@@ -691,13 +705,20 @@ int CompareWithReference(const std::string& angles_csv, const std::string& recor
              without_estimate ? fmt::format("; {} rows without an estimate (not ready) left out",
                                             without_estimate)
                               : "");
-  fmt::print("FE error      offset {:+.3f} deg, std {:.3f} deg\n", fe_error.mean, fe_error.std);
-  fmt::print("PS error      offset {:+.3f} deg, std {:.3f} deg\n", ps_error.mean, ps_error.std);
-  fmt::print("stdev(beta)   IMU {:.3f} deg (mean {:.2f}), reference {:.3f} deg (mean {:.2f})\n",
-             b.std,
-             b.mean,
-             rb.std,
-             rb.mean);
+  // a hinge's angles have no PS and no carrying angle (NaN): its angle is against FE
+  const bool hinge = std::isnan(ps_error.mean) && std::isnan(b.mean);
+  fmt::print("{} offset {:+.3f} deg, std {:.3f} deg\n",
+             hinge ? "hinge error  " : "FE error     ",
+             fe_error.mean,
+             fe_error.std);
+  if (!hinge) {
+    fmt::print("PS error      offset {:+.3f} deg, std {:.3f} deg\n", ps_error.mean, ps_error.std);
+    fmt::print("stdev(beta)   IMU {:.3f} deg (mean {:.2f}), reference {:.3f} deg (mean {:.2f})\n",
+               b.std,
+               b.mean,
+               rb.std,
+               rb.mean);
+  }
   // (an online run's rows before it was ready have no estimate: no lag is looked for there)
   const ReferenceClock clock = without_estimate == 0
                                    ? EstimateReferenceClock(rec, r.angles, UniformSpacing(rec.t_s))

@@ -8,6 +8,8 @@
 #include "common/internal/text_fields.h"
 #include "common/rotation.h"
 #include "estimator/gyro_lowpass.h"
+#include "estimator/hinge.h"
+#include "estimator/internal/pipeline_steps.h"
 #include "estimator/joint_angles.h"
 #include "estimator/screening.h"
 
@@ -28,8 +30,11 @@ void OnlineParams::Validate() const {
     throw std::invalid_argument("online.lowpass_try_above_spread_deg must be >= 0");
   if (!(max_angle_uncertainty_deg > 0))
     throw std::invalid_argument("online.max_angle_uncertainty_deg must be positive");
+  if (joint == JointModel::kAuto)
+    throw std::invalid_argument("online.joint must be elbow or hinge (online there is no auto)");
   calibration.Validate();  // (else only at the first refit, mid-stream)
   fusion.Validate();
+  hinge.Validate();
 }
 
 OnlineParams OnlineParamsFrom(const PipelineParams& offline) {
@@ -40,6 +45,9 @@ OnlineParams OnlineParamsFrom(const PipelineParams& offline) {
   p.max_angle_uncertainty_deg = offline.max_angle_uncertainty_deg;
   p.gyro_lowpass = offline.gyro_lowpass != GyroLowpass::kOff;
   if (offline.gyro_lowpass == GyroLowpass::kFixed) p.lowpass_grid_hz = {offline.gyro_lowpass_hz};
+  p.joint = offline.joint == JointModel::kHinge ? JointModel::kHinge : JointModel::kElbow;
+  p.hinge = offline.hinge;
+  p.strong_evidence_bic = offline.strong_evidence_bic;
   return p;
 }
 
@@ -171,6 +179,7 @@ OnlineEstimate OnlineCalibrator::Push(const OnlineSample& raw) {
   est.axis_spread = st.axis_spread;
   est.angle_uncertainty = st.angle_uncertainty;
   est.lowpass_hz = st.lowpass_hz;
+  est.joint_model = params_.joint;
   if (!st.have_fit) return est;
   est.j1_S1 = st.j1;
   est.j2_S2 = st.j2;
@@ -178,6 +187,11 @@ OnlineEstimate OnlineCalibrator::Push(const OnlineSample& raw) {
   est.gyro_heading_rad = st.eps1 - st.eps2;
   est.delta_rad = line + est.gyro_heading_rad;
   est.zeroed_from_reference = st.zeroed_from_reference;
+  if (params_.joint == JointModel::kHinge) {
+    est.fe_deg = HingeAngleOf(s, line);
+    est.carrying_deg = est.ps_deg = std::numeric_limits<double>::quiet_NaN();
+    return est;
+  }
   // angles, eq. (13), of the stored orientations (sensor 2's turned by the gyro heading)
   const EulerZXY e = st.align.Angles(s.q_E1S1, s.q_E2S2, line);
   est.fe_deg = e.alpha_rad * kRadToDeg;
@@ -406,6 +420,7 @@ void OnlineCalibrator::Refit() {
   State& st = state_;
   LoadWindow();
   ++st.updates;
+  if (params_.joint == JointModel::kHinge) return RefitHinge();
   const CalibrationParams& o = params_.calibration;
   LocalSolution best;
   best.cost = std::numeric_limits<double>::infinity();
@@ -446,6 +461,100 @@ void OnlineCalibrator::Refit() {
   // radians, a clock offset, another convention)
   if (st.reference_verdict.refused()) st.identifiable = false;
   if (!st.zeroed_from_reference) ChooseSigns(r, first);
+}
+
+// The hinge on the window, as offline's line (FitHingeWindow: the fit, its mirror, the verdict),
+// with the offline axis spread and angle uncertainty on the window and their limits. The axes'
+// signs continue the previous fit's, and the angle's frame is carried over to the new axes so
+// that the angle continues; with reference angles, the sign whose angle follows them and the
+// zero point at the window's first reference sample.
+void OnlineCalibrator::RefitHinge() {
+  State& st = state_;
+  st.lowpass_hz = 0;
+  st.axis_spread = AxisSpread{};
+  st.angle_uncertainty = AngleUncertainty{};
+  const internal::HingeWindowFit fit = internal::FitHingeWindow(
+      window_, params_.calibration, params_.hinge, params_.strong_evidence_bic);
+  st.identifiable = false;
+  if (!fit.hinge.converged) return;
+  HingeResult h = fit.hinge;
+  if (st.have_fit && h.j1_S1.dot(st.j1) < 0) h.j1_S1 = -h.j1_S1, h.j1_S2 = -h.j1_S2;
+  // the spread and the uncertainty on the window's angle (zero at its first sample)
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> folds;
+  std::vector<double> angle = elbowcal::HingeAngleDeg(window_, h.j1_S1, h.j1_S2, fit.delta_rad, 0);
+  st.axis_spread = HingeAxisSpread(window_, fit.delta_rad, angle, 10, &folds);
+  std::vector<std::vector<double>> fold_angles;
+  for (const auto& [a1, a2] : folds) {
+    const double sign = a1.dot(h.j1_S1) < 0 ? -1.0 : 1.0;
+    fold_angles.push_back(elbowcal::HingeAngleDeg(window_, sign * a1, sign * a2, fit.delta_rad, 0));
+  }
+  st.angle_uncertainty.fe_se_deg = AngleSpreadOf(angle, fold_angles);
+  st.angle_uncertainty.fe_deg =
+      std::hypot(st.angle_uncertainty.fe_se_deg, h.rms_misfit_deg / std::sqrt(2.0));
+  st.identifiable = !fit.verdict.refused() &&
+                    st.axis_spread.max_deg() <= params_.calibration.max_axis_spread_deg &&
+                    st.angle_uncertainty.fe_deg <= params_.max_angle_uncertainty_deg;
+  // the window's first reference sample and the correlation of the angle with the reference
+  const size_t cap = samples_.size();
+  size_t first_reference = st.count;
+  double ma = 0, mr = 0, dot = 0;
+  size_t n_ref = 0;
+  for (size_t k = 0; k < st.count; ++k) {
+    const OnlineSample& s = samples_[(st.head + k) % cap];
+    if (!s.has_reference || !std::isfinite(s.ref_fe_deg)) continue;
+    if (first_reference == st.count) first_reference = k;
+    ma += angle[k], mr += s.ref_fe_deg, ++n_ref;
+  }
+  if (n_ref > 0) {
+    ma /= n_ref, mr /= n_ref;
+    for (size_t k = 0; k < st.count; ++k) {
+      const OnlineSample& s = samples_[(st.head + k) % cap];
+      if (s.has_reference && std::isfinite(s.ref_fe_deg))
+        dot += (angle[k] - ma) * (s.ref_fe_deg - mr);
+    }
+    if (dot < 0) h.j1_S1 = -h.j1_S1, h.j1_S2 = -h.j1_S2;
+  }
+  // the angle's frame: perpendicular to the new axes, carried over where there is one
+  const Eigen::Vector3d& j1 = h.j1_S1;
+  const Eigen::Vector3d& j2 = h.j1_S2;
+  auto flat = [](const Eigen::Vector3d& v, const Eigen::Vector3d& axis) {
+    return Eigen::Vector3d(v - v.dot(axis) * axis);
+  };
+  if (!st.have_hinge_frame || n_ref > 0) {
+    Eigen::Vector3d e = Eigen::Vector3d::Zero();
+    int least;
+    j2.cwiseAbs().minCoeff(&least);
+    e(least) = 1;
+    st.hinge_x2 = j2.cross(e).normalized();
+    // zero at the window's first reference sample (its reference angle), else at its last
+    const size_t zero = n_ref > 0 ? first_reference : st.count - 1;
+    const size_t i = (st.head + zero) % cap;
+    const Eigen::Matrix3d R_S1S2 =
+        R1_[i].transpose() * Rz(fit.delta_rad[zero]).toRotationMatrix() * R2_[i];
+    st.hinge_x1 = flat(R_S1S2 * st.hinge_x2, j1).normalized();
+    st.hinge_offset_deg = n_ref > 0 ? samples_[i].ref_fe_deg : 0.0;
+    st.hinge_last_rad = 0;
+    st.have_hinge_frame = true;
+  } else {
+    st.hinge_x2 = flat(st.hinge_x2, j2).normalized();
+    st.hinge_x1 = flat(st.hinge_x1, j1).normalized();
+  }
+  st.hinge_y1 = j1.cross(st.hinge_x1);
+  st.zeroed_from_reference = n_ref > 0;
+  st.j1 = j1;
+  st.j2 = j2;
+  st.fit = h.line;
+  st.fit_t_ref_s = window_.t_ref_s;
+  st.fit_rms = h.rms_misfit_deg;
+  st.have_fit = true;
+}
+
+double OnlineCalibrator::HingeAngleOf(const OnlineSample& s, double delta_rad) {
+  State& st = state_;
+  const Eigen::Vector3d w = s.q_E1S1.conjugate() * (Rz(delta_rad) * (s.q_E2S2 * st.hinge_x2));
+  const double angle = std::atan2(w.dot(st.hinge_y1), w.dot(st.hinge_x1));
+  st.hinge_last_rad += std::remainder(angle - st.hinge_last_rad, 2 * kPi);  // continuous
+  return st.hinge_last_rad * kRadToDeg + st.hinge_offset_deg;
 }
 
 OnlineRun RunOnline(const Recording& rec,

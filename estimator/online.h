@@ -70,15 +70,20 @@ struct OnlineParams {
   // OnlineEstimate::angle_uncertainty) is above this [deg], as offline
   // (PipelineParams::max_angle_uncertainty_deg)
   double max_angle_uncertainty_deg = 20.0;
+  // the joint model: kElbow (the seed's 2-DoF model) or kHinge (hinge.h: the window's line fit,
+  // its mirror answer and verdict, FitHingeWindow); online there is no kAuto
+  JointModel joint = JointModel::kElbow;
+  HingeParams hinge;
+  double strong_evidence_bic = PipelineParams{}.strong_evidence_bic;  // the hinge's mirror test
 
   void Validate() const;  // throws std::invalid_argument naming the field
 };
 
 // The offline options' online counterparts: the calibration's options and limits, the gyro
-// heading (auto and on: on), the fusion filter's options, the angles' uncertainty limit and the
+// heading (auto and on: on), the fusion filter's options, the angles' uncertainty limit, the
 // gyro low-pass (off: off; auto: a refused window tries the grid; a cut-off: a refused window
-// tries that one). The orientation source and the filters' sample time are the recording's, left
-// to the caller.
+// tries that one) and the joint model (hinge: the hinge; elbow and auto: the elbow). The
+// orientation source and the filters' sample time are the recording's, left to the caller.
 OnlineParams OnlineParamsFrom(const PipelineParams& offline);
 
 struct OnlineSample {
@@ -110,7 +115,10 @@ struct OnlineEstimate {
   Eigen::Vector3d j1_S1 = Eigen::Vector3d::Zero(), j2_S2 = Eigen::Vector3d::Zero();
   double delta_rad = 0;         // of the orientations as given (the gyro heading included)
   double gyro_heading_rad = 0;  // eps1 - eps2 taken out (OnlineParams::gyro_heading)
+  // the angles; a hinge's: fe_deg the hinge angle, carrying_deg and ps_deg NaN, j2_S2 the hinge
+  // axis in S2 (and angle_uncertainty's ps parts 0)
   double fe_deg = 0, carrying_deg = 0, ps_deg = 0;
+  JointModel joint_model = JointModel::kElbow;
   bool zeroed_from_reference = false;  // signs and zero point from reference angles
   bool updated = false;                // this Push refitted
   double lowpass_hz = 0;  // the last fit's gyros low-passed at this cut-off (0: as recorded)
@@ -132,6 +140,10 @@ class OnlineCalibrator {
 
  private:
   void Refit();
+  // the hinge's refit on the window (OnlineParams::joint kHinge)
+  void RefitHinge();
+  // the hinge angle of a sample at delta [deg], continuing the previous one's
+  double HingeAngleOf(const OnlineSample& s, double delta_rad);
   // the buffered samples as the window's ConstraintData
   void LoadWindow();
   LocalSolution Solve(const ConstraintData& data,
@@ -184,6 +196,13 @@ class OnlineCalibrator {
     OnlineSample previous;  // its orientations as given
     size_t pushed = 0;      // samples accepted since the last reset
     double last_t_s = 0;    // the last accepted sample's time
+    // the hinge angle's frame: a direction perpendicular to the axis in S2 (x2), where it points
+    // at the zero point in S1 (x1, y1 = j1 x x1), the zero point's angle (offset) and the last
+    // angle (the next continues it) [rad]
+    Eigen::Vector3d hinge_x1 = Eigen::Vector3d::Zero(), hinge_y1 = Eigen::Vector3d::Zero();
+    Eigen::Vector3d hinge_x2 = Eigen::Vector3d::Zero();
+    double hinge_offset_deg = 0, hinge_last_rad = 0;
+    bool have_hinge_frame = false;
   } state_;
   // throws std::invalid_argument naming the sample and the field unless s is finite, within the
   // readers' ranges, its quaternions unit (where they are read) and its time after the last

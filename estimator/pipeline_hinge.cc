@@ -22,12 +22,11 @@
 #include "estimator/joint_constraint.h"
 
 namespace elbowcal::internal {
-namespace {
 
-// The hinge's verdict on its diagnostics (hinge.h), most specific first; kNone where it passes.
-Verdict HingeVerdict(const HingeResult& h, const ConstraintData& d, const PipelineParams& params) {
-  const CalibrationParams& c = params.calibration;
-  const HingeParams& p = params.hinge;
+Verdict HingeVerdict(const HingeResult& h,
+                     const ConstraintData& d,
+                     const CalibrationParams& c,
+                     const HingeParams& p) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double duration = d.size() ? 2 * d.half_window_s : 0.0;
   if (d.size() < c.min_samples || duration < c.min_duration_s)
@@ -66,6 +65,8 @@ Verdict HingeVerdict(const HingeResult& h, const ConstraintData& d, const Pipeli
              Finding::kHingeAxisNearVertical}};
   return {};
 }
+
+namespace {
 
 // the per-sample chord |R1 j1 - Rz R2 j2| of a hinge fit, as residuals for the BIC
 std::vector<double> HingeChords(const ConstraintData& d,
@@ -141,7 +142,7 @@ void FollowHingeHeading(const ConstraintData& d,
 // The mirror answer (hinge.h) taken where it fits better. Returns whether neither fits better on
 // strong evidence (a horizontal axis): the data cannot tell the two hinge angles apart.
 bool TakeBetterMirror(const ConstraintData& d,
-                      const PipelineParams& params,
+                      double strong_evidence_bic,
                       HingeResult* h,
                       std::vector<double>* delta) {
   if (!h->converged) return false;
@@ -156,7 +157,20 @@ bool TakeBetterMirror(const ConstraintData& d,
   }
   const std::vector<double> e = HingeChords(d, *h, *delta), em = HingeChords(d, m, mirror_delta);
   const std::vector<BicCandidate> mirror_first = {{&em, m.cost, 6.0}, {&e, h->cost, 6.0}};
-  return SelectByBic(mirror_first, 0, params.strong_evidence_bic).chosen != 1;
+  return SelectByBic(mirror_first, 0, strong_evidence_bic).chosen != 1;
+}
+
+// the verdict where the mirror answer fits as well: the heading not observable, unless the
+// verdict refuses for a reason of its own already
+Verdict MirrorVerdict(const HingeResult& h, const Verdict& verdict) {
+  if (verdict.refused()) return verdict;
+  return {Refusal::kHeadingUnobservable,
+          {"hinge_mirror_misfit_deg",
+           h.mirror_misfit_deg,
+           h.rms_misfit_deg,
+           std::numeric_limits<double>::quiet_NaN(),
+           Finding::kHingeMirrorFitsAsWell,
+           {{"hinge_axis_tilt_deg", h.axis_tilt_deg}}}};
 }
 
 // The hinge angle with its zero point (t_r) and sign: with reference angles the sign whose angle
@@ -225,6 +239,21 @@ void HingeUncertainty(const Recording& rec,
 
 }  // namespace
 
+HingeWindowFit FitHingeWindow(const ConstraintData& d,
+                              const CalibrationParams& calibration,
+                              const HingeParams& hinge,
+                              double strong_evidence_bic) {
+  HingeWindowFit out;
+  out.hinge = FitHingeLine(d, calibration, hinge);
+  out.delta_rad = HingeLineDelta(d, out.hinge);
+  DiagnoseHinge(d, out.delta_rad, &out.hinge);
+  const bool mirror_ambiguous =
+      TakeBetterMirror(d, strong_evidence_bic, &out.hinge, &out.delta_rad);
+  out.verdict = HingeVerdict(out.hinge, d, calibration, hinge);
+  if (mirror_ambiguous) out.verdict = MirrorVerdict(out.hinge, out.verdict);
+  return out;
+}
+
 PipelineResult RunHinge(const Screened& screened,
                         const PipelineParams& params,
                         const HingeResult* line) {
@@ -249,7 +278,7 @@ PipelineResult RunHinge(const Screened& screened,
   std::vector<double> delta = HingeLineDelta(d, h);
   FollowHingeHeading(d, params, &h, &delta, &r);
   DiagnoseHinge(d, delta, &h);
-  const bool mirror_ambiguous = TakeBetterMirror(d, params, &h, &delta);
+  const bool mirror_ambiguous = TakeBetterMirror(d, params.strong_evidence_bic, &h, &delta);
   r.tracking_ms = c.solve_ms = MsSince(t0);
   c.converged = h.converged;
   c.iterations = h.iterations;
@@ -259,18 +288,11 @@ PipelineResult RunHinge(const Screened& screened,
   c.rms_fe_rate_deg_s = h.rms_rate_deg_s;
   c.j1_S1 = h.j1_S1;
   c.j2_S2 = h.j1_S2;
-  const Verdict verdict = HingeVerdict(h, d, params);
+  const Verdict verdict =
+      mirror_ambiguous ? MirrorVerdict(h, HingeVerdict(h, d, params.calibration, params.hinge))
+                       : HingeVerdict(h, d, params.calibration, params.hinge);
   c.refusal = verdict.refusal;
   c.refusal_detail = verdict.detail;
-  if (c.refusal == Refusal::kNone && mirror_ambiguous) {
-    c.refusal = Refusal::kHeadingUnobservable;
-    c.refusal_detail = {"hinge_mirror_misfit_deg",
-                        h.mirror_misfit_deg,
-                        h.rms_misfit_deg,
-                        std::numeric_limits<double>::quiet_NaN(),
-                        Finding::kHingeMirrorFitsAsWell,
-                        {{"hinge_axis_tilt_deg", h.axis_tilt_deg}}};
-  }
   c.identifiable = c.refusal == Refusal::kNone || c.refusal == Refusal::kNotConverged;
   r.hinge = h;
   if (!c.usable()) {

@@ -206,6 +206,7 @@ py::dict EstimateToDict(const OnlineEstimate& e, const Verdict& reference) {
   d["j2"] = Rows(std::vector<Eigen::Vector3d>{e.j2_S2}).attr("reshape")(3);
   d["delta_deg"] = Wrap180(e.delta_rad * kRadToDeg);       // the gyro heading included
   d["gyro_heading_deg"] = e.gyro_heading_rad * kRadToDeg;  // taken out so far (not wrapped)
+  d["joint_model"] = JointModelName(e.joint_model);
   d["fe_deg"] = e.fe_deg;
   d["carrying_deg"] = e.carrying_deg;
   d["ps_deg"] = e.ps_deg;

@@ -251,13 +251,19 @@ std::string OnlineRunToJson(const OnlineRun& run, const OnlineParams& params) {
   ordered_json j;
   j["mode"] = "online";
   j["orientation_source"] = fusion::SourceName(params.orientation_source);
+  const bool hinge = params.joint == JointModel::kHinge;
+  j["joint_model"] = JointModelName(params.joint);
   j["j1"] = {last.j1_S1.x(), last.j1_S1.y(), last.j1_S1.z()};
-  j["j2"] = {last.j2_S2.x(), last.j2_S2.y(), last.j2_S2.z()};
+  // (a hinge's axis in S2, as offline's j1_in_s2)
+  j[hinge ? "j1_in_s2" : "j2"] = {last.j2_S2.x(), last.j2_S2.y(), last.j2_S2.z()};
   j["identifiable"] = last.identifiable;
   j["sensors_exchanged"] = last.sensors_exchanged;
   j["axis_spread_deg"] = AxisSpreadToJson(last.axis_spread);
-  j["angle_uncertainty_deg"] = {{"fe", JsonNumber(last.angle_uncertainty.fe_deg)},
-                                {"ps", JsonNumber(last.angle_uncertainty.ps_deg)}};
+  if (hinge)
+    j["angle_uncertainty_deg"] = {{"hinge", JsonNumber(last.angle_uncertainty.fe_deg)}};
+  else
+    j["angle_uncertainty_deg"] = {{"fe", JsonNumber(last.angle_uncertainty.fe_deg)},
+                                  {"ps", JsonNumber(last.angle_uncertainty.ps_deg)}};
   j["window_s"] = params.window_s;
   j["update_s"] = params.update_s;
   j["updates"] = run.updates;

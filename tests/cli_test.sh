@@ -145,8 +145,12 @@ check "compare of a hinge answer" grep -q "hinge error" "$dir/cmp.out"
 check "plot of a hinge answer" test "$(head -c 4 "$dir/hinge.png" | tail -c 3)" = "PNG"
 "$bin" plot trial --angles "$dir/fs_h.csv" --truth "$dir/fs.json" --out "$dir/no/such/fig.png" 2> "$dir/err.txt"
 check "plot with a bad --out: exit 2, one line" test $? -eq 2 -a "$(wc -l < "$dir/err.txt")" -eq 1
-"$bin" calibrate "$dir/fs.csv" --joint hinge --online --out "$dir/x.json" 2> "$dir/err.txt"
-check "--joint hinge --online: exit 2, one line" test $? -eq 2 -a "$(wc -l < "$dir/err.txt")" -eq 1
+"$bin" calibrate "$dir/fs.csv" --joint hinge --online --out "$dir/fs_o.json" --angles "$dir/fs_o.csv" > "$dir/fs_o.out"
+check "--joint hinge --online: answered as a hinge" grep -q "joint         hinge" "$dir/fs_o.out"
+check "online hinge result: joint_model and the axis in sensor 2" \
+  python3 -c "import json,sys; j=json.load(open(sys.argv[1])); assert j['mode']=='online' and j['joint_model']=='hinge' and len(j['j1_in_s2'])==3 and 'j2' not in j" "$dir/fs_o.json"
+"$bin" compare "$dir/fs_o.json" "$dir/fs_o.csv" "$dir/fs.csv" > "$dir/cmp_o.out"
+check "compare of an online hinge against the reference" grep -q "^hinge error" "$dir/cmp_o.out"
 "$bin" calibrate "$dir/fs.csv" --joint knee --out "$dir/x.json" 2> /dev/null
 check "--joint knee: exit 2" test $? -eq 2
 "$bin" calibrate "$dir/fs.csv" --sensors a,b --out "$dir/x.json" 2> "$dir/err.txt"

@@ -492,5 +492,61 @@ TEST(OnlineTest, WindowsStateTheirAnglesUncertainty) {
   }
 }
 
+// The hinge online (OnlineParams::joint kHinge): flexion with the shoulder moving, which the
+// elbow model cannot answer, followed window by window as offline's hinge answers it: the axes
+// within 2 deg of offline's soon after the first window, the hinge angle's error std against the
+// truth within twice offline's, and nothing claimed about PS or the carrying angle. Without
+// reference angles the axis's sign is arbitrary: the angle is right up to its sign.
+TEST(OnlineTest, AHingeIsFollowedWindowByWindow) {
+  for (uint64_t seed = 1; seed <= 2; ++seed) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    sc.motion.kind = MotionKind::kFeShoulder;
+    sc.motion.duration_s = 30;
+    const Simulation sim = Simulate(sc);
+    PipelineParams hinge;
+    hinge.joint = JointModel::kHinge;
+    const PipelineResult offline = RunPipeline(sim.recording, hinge);
+    ASSERT_TRUE(offline.calibration.usable()) << Why(offline);
+    const TrialMetrics mo = ComputeMetrics(sim.truth, offline);
+    const OnlineParams p = OnlineParamsFrom(hinge);
+    ASSERT_EQ(p.joint, JointModel::kHinge);
+    const OnlineRun run =
+        RunOnline(sim.recording, p, offline.calibration.j1_S1, offline.calibration.j2_S2);
+    EXPECT_LT(run.convergence_s, 10.0) << seed;  // (measured 3 s: the first window's)
+    std::vector<double> err;
+    for (size_t k = 0; k < run.estimates.size(); ++k) {
+      const OnlineEstimate& e = run.estimates[k];
+      if (!e.ready) continue;
+      EXPECT_EQ(e.joint_model, JointModel::kHinge);
+      EXPECT_TRUE(std::isnan(e.ps_deg) && std::isnan(e.carrying_deg));
+      err.push_back(e.fe_deg - sim.truth.fe_deg[k]);
+    }
+    ASSERT_GT(err.size(), sim.recording.size() / 2) << seed;
+    EXPECT_LT(Summarize(err).std, 2 * mo.fe_std_deg + 0.1) << seed;
+    // the elbow model online has no answer for it
+    EXPECT_FALSE(
+        RunOnline(
+            sim.recording, OnlineParams{}, offline.calibration.j1_S1, offline.calibration.j2_S2)
+            .estimates.back()
+            .ready)
+        << seed;
+    // without reference angles: right up to the sign
+    Recording bare = sim.recording;
+    bare.has_reference = false;
+    const OnlineRun b = RunOnline(bare, p, offline.calibration.j1_S1, offline.calibration.j2_S2);
+    std::vector<double> plus, minus;
+    for (size_t k = 0; k < b.estimates.size(); ++k) {
+      if (!b.estimates[k].ready) continue;
+      plus.push_back(b.estimates[k].fe_deg - sim.truth.fe_deg[k]);
+      minus.push_back(b.estimates[k].fe_deg + sim.truth.fe_deg[k]);
+    }
+    EXPECT_LT(std::min(Summarize(plus).std, Summarize(minus).std), 2 * mo.fe_std_deg + 0.1) << seed;
+  }
+  OnlineParams automatic;
+  automatic.joint = JointModel::kAuto;
+  EXPECT_THROW(OnlineCalibrator{automatic}, std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace elbowcal

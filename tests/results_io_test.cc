@@ -80,9 +80,12 @@ TEST(ResultsIoTest, TheResultJsonHasNullsForNoNumberAndTheRefusalAsData) {
   EXPECT_FALSE(j["reason"].get<std::string>().empty());
   // every number is finite or null: JSON has no NaN
   std::function<void(const nlohmann::json&)> finite = [&](const nlohmann::json& v) {
-    if (v.is_number_float()) EXPECT_TRUE(std::isfinite(v.get<double>()));
-    if (v.is_structured())
+    if (v.is_number_float()) {
+      EXPECT_TRUE(std::isfinite(v.get<double>()));
+    }
+    if (v.is_structured()) {
       for (const auto& x : v) finite(x);
+    }
   };
   finite(j);
 }

@@ -541,6 +541,7 @@ TEST(ScreeningTest, ClippedRunsRaiseTheStatedUncertaintyAsTheyRaiseTheError) {
     const double err_b = std::max(mb.fe_std_deg, mb.ps_std_deg);
     // (measured: the clean answers' error 0.47 to 0.59 deg at a stated 0.29 to 0.33; clipped,
     // 3.25 to 4.67 deg at a stated 2.27 to 4.30, of which the clipped runs' part 1.76 to 3.88)
+    EXPECT_GT(err_b, 3 * err_a) << seed;  // the clipped runs' error is most of it
     EXPECT_GT(stated_b, 3 * stated_a) << seed;
     EXPECT_GT(err_b / stated_b, 1.0 / 3) << seed;
     EXPECT_LT(err_b / stated_b, 2.5) << seed;

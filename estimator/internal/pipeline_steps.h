@@ -90,6 +90,25 @@ struct Screened {
 // taken to settle as this project's filter does) [deg]. 0 without saturation.
 double SaturationDeg(const Screened& screened, const PipelineParams& params);
 
+// The hinge's verdict on its diagnostics (hinge.h), most specific first; kNone where it passes.
+Verdict HingeVerdict(const HingeResult& h,
+                     const ConstraintData& d,
+                     const CalibrationParams& calibration,
+                     const HingeParams& hinge);
+
+// The hinge's line on a window of data (the online calibrator's): the line's fit, its mirror
+// answer taken where it fits better, and the verdict (the heading unobservable where the mirror
+// fits as well). Offline, RunHinge adds the gyro heading's choice and the smoother.
+struct HingeWindowFit {
+  HingeResult hinge;
+  std::vector<double> delta_rad;  // the line's, per sample
+  Verdict verdict;
+};
+HingeWindowFit FitHingeWindow(const ConstraintData& d,
+                              const CalibrationParams& calibration,
+                              const HingeParams& hinge,
+                              double strong_evidence_bic);
+
 // The hinge model on the screened recording (hinge.h): the line, the gyro heading taken out as
 // for the elbow (auto: unless the orientations as given fit the line better on strong evidence),
 // the smoother's delta(t) under heading models smoother and auto (alternating with the axes'

@@ -339,3 +339,19 @@ def test_the_references_clock_is_stated():
     res = elbowcal.calibrate(late)
     assert abs(res["reference_clock"]["lag_s"] - 0.03) < 0.002
     assert res["reference_clock"]["spread_at_lag_deg"] < res["reference_clock"]["spread_at_zero_deg"]
+
+
+def test_online_hinge():
+    # flexion with the shoulder moving: the elbow has no answer, the hinge follows it online
+    rec, truth = elbowcal.simulate({"motion": {"kind": "fe_shoulder", "duration_s": 20}})
+    cal = elbowcal.OnlineCalibrator(joint="hinge")
+    errors = []
+    for k in range(len(rec["t"])):
+        est = cal.push(rec["t"][k], rec["gyr1"][k], rec["gyr2"][k], rec["quat1"][k],
+                       rec["quat2"][k], fe_deg=rec["fe_deg"][k], carrying_deg=rec["carrying_deg"][k],
+                       ps_deg=rec["ps_deg"][k])
+        if est["ready"]:
+            assert est["joint_model"] == "hinge" and np.isnan(est["ps_deg"])
+            errors.append(est["fe_deg"] - truth["fe_deg"][k])
+    assert len(errors) > len(rec["t"]) / 2
+    assert np.std(errors) < 1.0
