@@ -39,6 +39,10 @@ extern char** environ;
 namespace elbowcal {
 namespace {
 
+// the report line of a hinge answer, offline and online
+constexpr const char* kHingeJointLine =
+    "joint         hinge (1-DoF): the FE column is the hinge angle; no PS, no carrying\n";
+
 struct SimulateOptions {
   std::string scenario;
   std::string seed;  // empty: the scenario's
@@ -189,8 +193,7 @@ int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
              last.j2_S2.y(),
              last.j2_S2.z());
   if (hinge) {
-    fmt::print(
-        "joint         hinge (1-DoF): the FE column is the hinge angle; no PS, no carrying\n");
+    fmt::print(kHingeJointLine);
     fmt::print("axis spread   {:.2f} deg on the last window (time {:.2f}, angle {:.2f})\n",
                last.axis_spread.max_deg(),
                last.axis_spread.time_deg,
@@ -434,8 +437,7 @@ void PrintAxesReport(const PipelineResult& r) {
   const CalibrationResult& c = r.calibration;
   if (r.joint_model == JointModel::kHinge) {
     const HingeResult& h = r.hinge;
-    fmt::print(
-        "joint         hinge (1-DoF): the FE column is the hinge angle; no PS, no carrying\n");
+    fmt::print(kHingeJointLine);
     fmt::print("axis (S1)     [{:+.4f} {:+.4f} {:+.4f}]\n", c.j1_S1.x(), c.j1_S1.y(), c.j1_S1.z());
     fmt::print("axis (S2)     [{:+.4f} {:+.4f} {:+.4f}]\n", c.j2_S2.x(), c.j2_S2.y(), c.j2_S2.z());
     fmt::print(

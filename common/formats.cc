@@ -13,6 +13,7 @@
 #include "common/internal/column_groups.h"
 #include "common/internal/text_fields.h"
 #include "common/names.h"
+#include "common/rotation.h"
 
 namespace elbowcal {
 namespace {
@@ -22,13 +23,6 @@ char DelimiterOf(const std::string& header) {
   if (header.find('\t') != std::string::npos) return '\t';
   if (header.find(';') != std::string::npos) return ';';
   return ',';
-}
-
-Eigen::Vector3d RotationVector(Eigen::Quaterniond q) {
-  if (q.w() < 0) q.coeffs() *= -1;
-  const double s = q.vec().norm();
-  if (s < 1e-12) return 2 * q.vec();
-  return 2 * std::atan2(s, q.w()) / s * q.vec();
 }
 
 // the file's quaternion (a, b, c, d as stored) in the README's convention

@@ -30,15 +30,16 @@ namespace elbowcal {
 
 // Samples missing from a recording (a wireless sensor's lost packets): the step to `sample` is
 // kTimeGapFactor or more times the recording's median step.
-struct TimeGap {
-  size_t sample;      // the first sample after the gap
-  double duration_s;  // t[sample] - t[sample - 1]
-  size_t missing;     // how many samples of the median step are missing: round(duration / step) - 1
-};
 constexpr double kTimeGapFactor = 1.5;
 // a gap longer than this [s] is long: its motion is unknown (fusion restarts after it, and the
 // heading offset may jump across it); a shorter one is bridged
 constexpr double kLongTimeGapS = 0.1;
+struct TimeGap {
+  size_t sample;      // the first sample after the gap
+  double duration_s;  // t[sample] - t[sample - 1]
+  size_t missing;     // how many samples of the median step are missing: round(duration / step) - 1
+  bool is_long() const { return duration_s > kLongTimeGapS; }
+};
 
 struct Recording {
   std::vector<double> t_s;

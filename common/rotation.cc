@@ -49,6 +49,13 @@ double InclinationOf(const Eigen::Quaterniond& q_ES) {
   return 2 * std::atan2(std::hypot(q_ES.x(), q_ES.y()), std::hypot(q_ES.w(), q_ES.z()));
 }
 
+Eigen::Vector3d RotationVector(Eigen::Quaterniond q) {
+  if (q.w() < 0) q.coeffs() = -q.coeffs();
+  const double s = q.vec().norm();
+  return s > 1e-15 ? Eigen::Vector3d(q.vec() / s * 2 * std::atan2(s, q.w()))
+                   : Eigen::Vector3d(2 * q.vec());
+}
+
 double AngleBetween(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return a.angularDistance(b);
 }

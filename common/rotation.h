@@ -44,6 +44,8 @@ double InclinationOf(const Eigen::Quaterniond& q_ES);
 
 // Angle of the rotation between two orientations, in [0, pi].
 double AngleBetween(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b);
+// The rotation vector of a unit quaternion (angle times axis, the shorter way round) [rad].
+Eigen::Vector3d RotationVector(Eigen::Quaterniond q);
 
 // Angle between two directions, in [0, pi]; with up_to_sign, in [0, pi/2] (v and -v are equal).
 double AngleBetweenAxes(const Eigen::Vector3d& a, const Eigen::Vector3d& b, bool up_to_sign);

@@ -47,7 +47,7 @@ void LowPassGyros(double cutoff_hz, Recording* rec) {
   // the stretches between long gaps, each filtered on its own
   std::vector<long> bounds = {0};
   for (const TimeGap& g : rec->TimeGaps())
-    if (g.duration_s > kLongTimeGapS) bounds.push_back(static_cast<long>(g.sample));
+    if (g.is_long()) bounds.push_back(static_cast<long>(g.sample));
   bounds.push_back(static_cast<long>(rec->size()));
   for (size_t s = 0; s + 1 < bounds.size(); ++s) {
     for (std::vector<Eigen::Vector3d>* w : {&rec->w_S1, &rec->w_S2}) {

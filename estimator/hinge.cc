@@ -306,6 +306,14 @@ FixedAxesResidual PrepareHingeFixedAxes(const ConstraintData& d,
   return f;
 }
 
+Eigen::Vector3d PerpendicularTo(const Eigen::Vector3d& axis) {
+  Eigen::Vector3d e = Eigen::Vector3d::Zero();
+  int least;
+  axis.cwiseAbs().minCoeff(&least);
+  e(least) = 1;
+  return axis.cross(e).normalized();
+}
+
 std::vector<double> HingeAngleDeg(const ConstraintData& d,
                                   const Eigen::Vector3d& j1_S1,
                                   const Eigen::Vector3d& j1_S2,
@@ -317,11 +325,7 @@ std::vector<double> HingeAngleDeg(const ConstraintData& d,
   zero_index = std::min(zero_index, n - 1);
   auto relative = [&](size_t k) { return RelativeRotation(d, k, delta_rad[k]); };
   // a direction perpendicular to the axis in S2, and where it points at the zero sample in S1
-  Eigen::Vector3d e = Eigen::Vector3d::Zero();
-  int least;
-  j1_S2.cwiseAbs().minCoeff(&least);
-  e(least) = 1;
-  const Eigen::Vector3d x2 = j1_S2.cross(e).normalized();
+  const Eigen::Vector3d x2 = PerpendicularTo(j1_S2);
   auto perpendicular = [&](const Eigen::Vector3d& w) {
     return Eigen::Vector3d(w - w.dot(j1_S1) * j1_S1);
   };

@@ -97,6 +97,10 @@ FixedAxesResidual PrepareHingeFixedAxes(const ConstraintData& d,
                                         const Eigen::Vector3d& j1_S1,
                                         const Eigen::Vector3d& j1_S2);
 
+// A unit direction perpendicular to the (unit) axis: the axis crossed with the coordinate axis
+// it is least along. The hinge angle's reference direction.
+Eigen::Vector3d PerpendicularTo(const Eigen::Vector3d& axis);
+
 // The hinge angle per sample [deg]: the rotation of sensor 2 relative to sensor 1 about the axis,
 // R_S1S2 = R1^T Rz(delta) R2, measured as the turn of a direction perpendicular to the axis,
 // zero at sample zero_index; the sign is that of a right-handed turn about j1_S1.

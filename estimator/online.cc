@@ -480,59 +480,44 @@ void OnlineCalibrator::RefitHinge() {
   HingeResult h = fit.hinge;
   if (st.have_fit && h.j1_S1.dot(st.j1) < 0) h.j1_S1 = -h.j1_S1, h.j1_S2 = -h.j1_S2;
   // the spread and the uncertainty on the window's angle (zero at its first sample)
-  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> folds;
-  std::vector<double> angle = elbowcal::HingeAngleDeg(window_, h.j1_S1, h.j1_S2, fit.delta_rad, 0);
-  st.axis_spread = HingeAxisSpread(window_, fit.delta_rad, angle, 10, &folds);
-  std::vector<std::vector<double>> fold_angles;
-  for (const auto& [a1, a2] : folds) {
-    const double sign = a1.dot(h.j1_S1) < 0 ? -1.0 : 1.0;
-    fold_angles.push_back(elbowcal::HingeAngleDeg(window_, sign * a1, sign * a2, fit.delta_rad, 0));
-  }
-  st.angle_uncertainty.fe_se_deg = AngleSpreadOf(angle, fold_angles);
-  st.angle_uncertainty.fe_deg =
-      std::hypot(st.angle_uncertainty.fe_se_deg, h.rms_misfit_deg / std::sqrt(2.0));
+  const std::vector<double> angle =
+      elbowcal::HingeAngleDeg(window_, h.j1_S1, h.j1_S2, fit.delta_rad, 0);
+  const internal::HingeSpread spread =
+      internal::HingeSpreadOf(window_, fit.delta_rad, angle, h, 0, 0.0, 0.0);
+  st.axis_spread = spread.axes;
+  st.angle_uncertainty.fe_se_deg = spread.angle_se_deg;
+  st.angle_uncertainty.fe_deg = spread.uncertainty_deg;
   st.identifiable = !fit.verdict.refused() &&
                     st.axis_spread.max_deg() <= params_.calibration.max_axis_spread_deg &&
                     st.angle_uncertainty.fe_deg <= params_.max_angle_uncertainty_deg;
-  // the window's first reference sample and the correlation of the angle with the reference
+  // the window's reference angles: the sign whose angle follows them, the zero point at the first
   const size_t cap = samples_.size();
+  std::vector<double> reference(st.count, std::numeric_limits<double>::quiet_NaN());
   size_t first_reference = st.count;
-  double ma = 0, mr = 0, dot = 0;
-  size_t n_ref = 0;
   for (size_t k = 0; k < st.count; ++k) {
     const OnlineSample& s = samples_[(st.head + k) % cap];
     if (!s.has_reference || !std::isfinite(s.ref_fe_deg)) continue;
-    if (first_reference == st.count) first_reference = k;
-    ma += angle[k], mr += s.ref_fe_deg, ++n_ref;
+    reference[k] = s.ref_fe_deg;
+    first_reference = std::min(first_reference, k);
   }
-  if (n_ref > 0) {
-    ma /= n_ref, mr /= n_ref;
-    for (size_t k = 0; k < st.count; ++k) {
-      const OnlineSample& s = samples_[(st.head + k) % cap];
-      if (s.has_reference && std::isfinite(s.ref_fe_deg))
-        dot += (angle[k] - ma) * (s.ref_fe_deg - mr);
-    }
-    if (dot < 0) h.j1_S1 = -h.j1_S1, h.j1_S2 = -h.j1_S2;
-  }
+  const bool with_reference = first_reference < st.count;
+  if (with_reference && internal::AgainstReference(angle, reference))
+    h.j1_S1 = -h.j1_S1, h.j1_S2 = -h.j1_S2;
   // the angle's frame: perpendicular to the new axes, carried over where there is one
   const Eigen::Vector3d& j1 = h.j1_S1;
   const Eigen::Vector3d& j2 = h.j1_S2;
   auto flat = [](const Eigen::Vector3d& v, const Eigen::Vector3d& axis) {
     return Eigen::Vector3d(v - v.dot(axis) * axis);
   };
-  if (!st.have_hinge_frame || n_ref > 0) {
-    Eigen::Vector3d e = Eigen::Vector3d::Zero();
-    int least;
-    j2.cwiseAbs().minCoeff(&least);
-    e(least) = 1;
-    st.hinge_x2 = j2.cross(e).normalized();
+  if (!st.have_hinge_frame || with_reference) {
+    st.hinge_x2 = PerpendicularTo(j2);
     // zero at the window's first reference sample (its reference angle), else at its last
-    const size_t zero = n_ref > 0 ? first_reference : st.count - 1;
+    const size_t zero = with_reference ? first_reference : st.count - 1;
     const size_t i = (st.head + zero) % cap;
     const Eigen::Matrix3d R_S1S2 =
         R1_[i].transpose() * Rz(fit.delta_rad[zero]).toRotationMatrix() * R2_[i];
     st.hinge_x1 = flat(R_S1S2 * st.hinge_x2, j1).normalized();
-    st.hinge_offset_deg = n_ref > 0 ? samples_[i].ref_fe_deg : 0.0;
+    st.hinge_offset_deg = with_reference ? samples_[i].ref_fe_deg : 0.0;
     st.hinge_last_rad = 0;
     st.have_hinge_frame = true;
   } else {
@@ -540,7 +525,7 @@ void OnlineCalibrator::RefitHinge() {
     st.hinge_x1 = flat(st.hinge_x1, j1).normalized();
   }
   st.hinge_y1 = j1.cross(st.hinge_x1);
-  st.zeroed_from_reference = n_ref > 0;
+  st.zeroed_from_reference = with_reference;
   st.j1 = j1;
   st.j2 = j2;
   st.fit = h.line;

@@ -423,8 +423,6 @@ bool ComputeAngles(const Recording& src,
     RefuseAngles(v.refusal, v.detail, &r);
     return false;
   }
-  if (r.angles.zeroed_from_reference)
-    r.reference_clock = EstimateReferenceClock(src, r.angles, d.uniform_dt_s);
   return true;
 }
 
@@ -698,9 +696,8 @@ double StatedUncertainty(const PipelineResult& r) {
 // Whether the fusion restarts within the recording: a time gap longer than it bridges
 // (fusion/recording_fusion.h), after which each part's orientations start afresh.
 bool FusionRestarts(const Recording& rec) {
-  for (const TimeGap& g : rec.TimeGaps())
-    if (g.duration_s > kLongTimeGapS) return true;
-  return false;
+  const std::vector<TimeGap> gaps = rec.TimeGaps();
+  return std::any_of(gaps.begin(), gaps.end(), [](const TimeGap& g) { return g.is_long(); });
 }
 
 // RunOnce with fused orientations at each accelerometer time constant offered
@@ -734,10 +731,18 @@ PipelineResult RunOnceChoosingFusion(const Recording& input, const PipelineParam
   return given;
 }
 
+// The answer's statement of the reference's clock (PipelineResult::reference_clock), once, on
+// the answer kept (the candidates' answers do not need it).
+PipelineResult WithReferenceClock(const Recording& input, PipelineResult r) {
+  if (r.angles.zeroed_from_reference)
+    r.reference_clock = EstimateReferenceClock(input, r.angles, UniformSpacing(input.t_s));
+  return r;
+}
+
 PipelineResult RunPipeline(const Recording& input, const PipelineParams& params) {
   params.Validate();
   PipelineResult r = RunOnceChoosingFusion(input, params);
-  if (!input.rates_from_orientations) return r;
+  if (!input.rates_from_orientations) return WithReferenceClock(input, std::move(r));
   Recording rec = input;
   for (int round = 0; round < kRateHeadingRounds; ++round) {
     const std::vector<double> rate = HeadingRate(r, rec);
@@ -752,7 +757,7 @@ PipelineResult RunPipeline(const Recording& input, const PipelineParams& params)
     r = std::move(next);
     if (settled) break;
   }
-  return r;
+  return WithReferenceClock(input, std::move(r));
 }
 
 BicChoice SelectByBic(const std::vector<BicCandidate>& c,

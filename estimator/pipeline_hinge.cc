@@ -189,14 +189,10 @@ std::vector<double> SignedHingeAngle(const Recording& rec,
   std::vector<double> angle = HingeAngleDeg(d, h->j1_S1, h->j1_S2, delta, r->zero_index);
   r->signs.how = "the hinge axis's sign is arbitrary without reference angles";
   if (!with_reference) return angle;
-  double ma = 0, mr = 0, dot = 0;
-  size_t n = 0;
+  std::vector<double> reference(rec.size(), std::numeric_limits<double>::quiet_NaN());
   for (size_t k = 0; k < rec.size(); ++k)
-    if (rec.HasReferenceAt(k)) ma += angle[k], mr += rec.ref_fe_deg[k], ++n;
-  if (n) ma /= n, mr /= n;
-  for (size_t k = 0; k < rec.size(); ++k)
-    if (rec.HasReferenceAt(k)) dot += (angle[k] - ma) * (rec.ref_fe_deg[k] - mr);
-  if (dot < 0) {
+    if (rec.HasReferenceAt(k)) reference[k] = rec.ref_fe_deg[k];
+  if (AgainstReference(angle, reference)) {
     h->j1_S1 = -h->j1_S1;
     h->j1_S2 = -h->j1_S2;
     for (double& a : angle) a = -a;
@@ -220,24 +216,50 @@ void HingeUncertainty(const Recording& rec,
                       const HingeResult& h,
                       double saturation_deg,
                       PipelineResult* r) {
+  const double offset = r->angles.zeroed_from_reference ? rec.ref_fe_deg[r->zero_index] : 0.0;
+  const HingeSpread s = HingeSpreadOf(d, delta, angle, h, r->zero_index, offset, saturation_deg);
+  r->calibration.axis_spread = s.axes;
+  r->angle_se.fe_deg = s.angle_se_deg;
+  r->angle_uncertainty.saturation_deg = saturation_deg;
+  r->angle_uncertainty.fe_deg = s.uncertainty_deg;
+}
+
+}  // namespace
+
+HingeSpread HingeSpreadOf(const ConstraintData& d,
+                          const std::vector<double>& delta,
+                          const std::vector<double>& angle,
+                          const HingeResult& h,
+                          size_t zero_index,
+                          double offset_deg,
+                          double saturation_deg) {
+  HingeSpread out;
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> folds;
-  r->calibration.axis_spread = HingeAxisSpread(d, delta, angle, 10, &folds);
+  out.axes = HingeAxisSpread(d, delta, angle, 10, &folds);
   std::vector<std::vector<double>> fold_angles;
   for (const auto& [a1, a2] : folds) {
     // (each fold's sign as the answer's, which the reference may have flipped)
     const double s = a1.dot(h.j1_S1) < 0 ? -1.0 : 1.0;
-    fold_angles.push_back(HingeAngleDeg(d, s * a1, s * a2, delta, r->zero_index));
-    if (r->angles.zeroed_from_reference)
-      for (double& x : fold_angles.back()) x += rec.ref_fe_deg[r->zero_index];
+    fold_angles.push_back(HingeAngleDeg(d, s * a1, s * a2, delta, zero_index));
+    if (offset_deg != 0)
+      for (double& x : fold_angles.back()) x += offset_deg;
   }
-  r->angle_se.fe_deg = AngleSpreadOf(angle, fold_angles);
-  r->angle_uncertainty.saturation_deg = saturation_deg;
-  r->angle_uncertainty.fe_deg =
-      std::sqrt(std::pow(r->angle_se.fe_deg, 2) + std::pow(h.rms_misfit_deg, 2) / 2 +
-                std::pow(saturation_deg, 2));
+  out.angle_se_deg = AngleSpreadOf(angle, fold_angles);
+  out.uncertainty_deg = std::sqrt(std::pow(out.angle_se_deg, 2) +
+                                  std::pow(h.rms_misfit_deg, 2) / 2 + std::pow(saturation_deg, 2));
+  return out;
 }
 
-}  // namespace
+bool AgainstReference(const std::vector<double>& angle, const std::vector<double>& reference) {
+  double ma = 0, mr = 0, dot = 0;
+  size_t n = 0;
+  for (size_t k = 0; k < angle.size() && k < reference.size(); ++k)
+    if (!std::isnan(reference[k])) ma += angle[k], mr += reference[k], ++n;
+  if (n) ma /= n, mr /= n;
+  for (size_t k = 0; k < angle.size() && k < reference.size(); ++k)
+    if (!std::isnan(reference[k])) dot += (angle[k] - ma) * (reference[k] - mr);
+  return dot < 0;
+}
 
 HingeWindowFit FitHingeWindow(const ConstraintData& d,
                               const CalibrationParams& calibration,

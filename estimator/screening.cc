@@ -57,14 +57,6 @@ void ScreeningParams::Validate() const {
   if (!(max_quat_lag_s >= 0)) fail("max_quat_lag_s", "must be >= 0");
 }
 
-// rotation vector of a unit quaternion (the shorter way round)
-Eigen::Vector3d Log(Eigen::Quaterniond q) {
-  if (q.w() < 0) q.coeffs() = -q.coeffs();
-  const double s = q.vec().norm();
-  return s > 1e-15 ? Eigen::Vector3d(q.vec() / s * 2 * std::atan2(s, q.w()))
-                   : Eigen::Vector3d(2 * q.vec());
-}
-
 namespace {
 
 // the gyro's rotation over dt from rate w0 to w1, in S coordinates at the first: the rate linear
@@ -113,10 +105,10 @@ double MismatchWithStride(const std::vector<double>& t,
     // the gyro's rotation over the interval, in S coordinates at k
     Eigen::Quaterniond dq_gyro = Eigen::Quaterniond::Identity();
     for (size_t j = k; j < k + m; ++j) dq_gyro = dq_gyro * GyroStep(t, w, j);
-    const Eigen::Vector3d rg = horizontal(Log(dq_gyro));
+    const Eigen::Vector3d rg = horizontal(RotationVector(dq_gyro));
     if (rg.norm() < (min_rotation_rad > 0 ? min_rotation_rad : p.moving_rate_rad_s * span))
       continue;
-    const Eigen::Vector3d rq = horizontal(Log(q[k].conjugate() * q[k + m]));
+    const Eigen::Vector3d rq = horizontal(RotationVector(q[k].conjugate() * q[k + m]));
     err.push_back((rq - rg).norm());
     mag.push_back(rg.norm());
   }
@@ -214,7 +206,7 @@ int QuaternionLag(const std::vector<double>& t,
   for (size_t j = 0; j + m < n; ++j) {
     Eigen::Quaterniond dq = steps[j];
     for (size_t i = j + 1; i < j + m; ++i) dq = dq * steps[i];
-    gyro[j] = Log(dq);
+    gyro[j] = RotationVector(dq);
   }
   struct Interval {
     size_t k;
@@ -223,7 +215,7 @@ int QuaternionLag(const std::vector<double>& t,
   std::vector<Interval> intervals;
   for (size_t k = max_lag; k + m + max_lag < n; k += m) {
     const Eigen::Vector3d up = (q[k].conjugate() * Eigen::Vector3d::UnitZ()).normalized();
-    const Eigen::Vector3d rq = Log(q[k].conjugate() * q[k + m]);
+    const Eigen::Vector3d rq = RotationVector(q[k].conjugate() * q[k + m]);
     intervals.push_back({k, up, rq - rq.dot(up) * up});
   }
   std::vector<double> err, mag;
@@ -351,18 +343,6 @@ std::vector<GyroSaturation> FindGyroSaturation(const std::vector<Eigen::Vector3d
   return found;
 }
 
-namespace {
-
-// the rotation vector of q (the shorter way round) [rad]
-Eigen::Vector3d RotationVectorOf(Eigen::Quaterniond q) {
-  if (q.w() < 0) q.coeffs() = -q.coeffs();
-  const double s = q.vec().norm();
-  return s > 1e-12 ? Eigen::Vector3d(2 * std::atan2(s, q.w()) / s * q.vec())
-                   : Eigen::Vector3d(2 * q.vec());
-}
-
-}  // namespace
-
 double SaturationErrorRms(const std::vector<GyroSaturation>& saturation,
                           const Recording& rec,
                           double settle_s) {
@@ -385,7 +365,7 @@ double SaturationErrorRms(const std::vector<GyroSaturation>& saturation,
       std::vector<Eigen::Vector3d> made(end - begin + 1, Eigen::Vector3d::Zero());
       for (size_t k = begin; k < end; ++k) {
         const double dt = rec.t_s[k + 1] - rec.t_s[k];
-        const Eigen::Vector3d turned = RotationVectorOf(q[k].conjugate() * q[k + 1]);
+        const Eigen::Vector3d turned = RotationVector(q[k].conjugate() * q[k + 1]);
         made[k - begin + 1] = made[k - begin] + turned - 0.5 * (w[k] + w[k + 1]) * dt;
       }
       const Eigen::Vector3d total = made.back();

@@ -49,7 +49,7 @@ void FuseOrientations(Recording& rec,
   const size_t n = rec.size();
   std::vector<size_t> part_begin = {0}, bridge(n, 0);
   for (const TimeGap& g : rec.TimeGaps()) {
-    if (g.duration_s <= kLongTimeGapS)
+    if (!g.is_long())
       bridge[g.sample] = g.missing;
     else
       part_begin.push_back(g.sample);

@@ -165,7 +165,7 @@ TEST(PipelineTest, TheFusionTimeConstantIsNotChosenWhereTheFusionRestarts) {
     sc.sensors.artifacts.gap_s = 2;
     const Simulation sim = Simulate(sc);
     int long_gaps = 0;
-    for (const TimeGap& g : sim.recording.TimeGaps()) long_gaps += g.duration_s > kLongTimeGapS;
+    for (const TimeGap& g : sim.recording.TimeGaps()) long_gaps += g.is_long();
     ASSERT_GE(long_gaps, 1) << "seed " << seed;
     PipelineParams params;
     params.orientation_source = fusion::Source::k6D;

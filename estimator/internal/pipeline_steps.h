@@ -96,6 +96,26 @@ Verdict HingeVerdict(const HingeResult& h,
                      const CalibrationParams& calibration,
                      const HingeParams& hinge);
 
+// The hinge's axis spread (HingeAxisSpread) and its angle's: the standard error with each fold's
+// axes (signed as h's; their angles zeroed at zero_index plus offset_deg, as `angle` is) and the
+// stated uncertainty sqrt(se^2 + misfit^2 / 2 + saturation^2), offline and online alike.
+struct HingeSpread {
+  AxisSpread axes;
+  double angle_se_deg = 0, uncertainty_deg = 0;
+};
+HingeSpread HingeSpreadOf(const ConstraintData& d,
+                          const std::vector<double>& delta_rad,
+                          const std::vector<double>& angle_deg,
+                          const HingeResult& h,
+                          size_t zero_index,
+                          double offset_deg,
+                          double saturation_deg);
+
+// Whether the hinge angle runs against the reference angle (NaN where there is none): their
+// covariance over the samples with a reference is negative. The reference's sign for the axis.
+bool AgainstReference(const std::vector<double>& angle_deg,
+                      const std::vector<double>& reference_deg);
+
 // The hinge's line on a window of data (the online calibrator's): the line's fit, its mirror
 // answer taken where it fits better, and the verdict (the heading unobservable where the mirror
 // fits as well). Offline, RunHinge adds the gyro heading's choice and the smoother.
