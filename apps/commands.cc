@@ -209,9 +209,13 @@ int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
                last.axis_spread.time_deg,
                last.axis_spread.fe_deg,
                last.axis_spread.ps_deg);
+    if (last.axes_windows > 1)
+      fmt::print("axes          combined over {} windows, standard error {:.2f} deg\n",
+                 last.axes_windows,
+                 last.axes_se_deg);
     fmt::print(
         "angles        uncertainty FE {:.2f} deg, PS {:.2f} deg on the last window (its axes' "
-        "jackknife {:.2f} / {:.2f} deg, with the orientations' error the carrying angle shows)\n",
+        "part {:.2f} / {:.2f} deg, with the orientations' error the carrying angle shows)\n",
         last.angle_uncertainty.fe_deg,
         last.angle_uncertainty.ps_deg,
         last.angle_uncertainty.fe_se_deg,

@@ -101,6 +101,36 @@ struct WindowFit : internal::DenseLeastSquares<2> {
 
 }  // namespace
 
+HeadingWindow FitHeadingWindow(const ConstraintData& d,
+                               const std::vector<double>& t_s,
+                               const FixedAxesResidual& f,
+                               size_t lo,
+                               size_t hi,
+                               double t_center_s,
+                               double a_start_rad_s,
+                               double b_start_rad,
+                               double a_prior_rad_s,
+                               double b_prior_rad,
+                               const HeadingTrackerParams& p) {
+  const RobustLoss loss = RobustLoss::Make(p.loss, p.loss_scale_rad_s);
+  WindowFit fit(d, t_s, f, loss, lo, hi, t_center_s, 0.5 * p.window_s);
+  fit.lambda = std::max(1.0, double(hi - lo)) * p.prior_rad_s * p.prior_rad_s;
+  fit.prior = Eigen::Vector2d(a_prior_rad_s, b_prior_rad);
+  fit.x = Eigen::Vector2d(a_start_rad_s, b_start_rad);
+  fit.cost = fit.Evaluate(fit.x, &fit.H, &fit.g);
+  internal::GaussNewtonControls controls;
+  controls.max_iterations = p.max_iterations;
+  controls.step_tolerance = 1e-7;  // [rad]: far below any heading error that matters
+  HeadingWindow w;
+  w.t_center_s = t_center_s;
+  w.samples = static_cast<int>(hi - lo);
+  w.converged = internal::MinimizeGaussNewton<WindowFit, Eigen::Vector2d>(fit, controls).converged;
+  w.a_rad_s = fit.x[0];
+  w.b_rad = fit.x[1];
+  w.cost = fit.cost;
+  return w;
+}
+
 HeadingTrack TrackHeading(const Recording& rec,
                           const Eigen::Vector3d& j1,
                           const Eigen::Vector3d& j2,
@@ -115,7 +145,6 @@ HeadingTrack TrackHeading(const Recording& rec,
   if (n == 0) return track;
   const ConstraintData d = PrepareConstraintData(rec);  // t_rel relative to d.t_ref_s
   const FixedAxesResidual f = PrepareFixedAxes(d, j1, j2);
-  const RobustLoss loss = RobustLoss::Make(p.loss, p.loss_scale_rad_s);
   const double t0 = rec.t_s.front(), t1 = rec.t_s.back(), half = 0.5 * p.window_s;
 
   double a = a0, b = b0 + a0 * (t0 - t_ref0);  // prediction for the first window centre
@@ -128,23 +157,10 @@ HeadingTrack TrackHeading(const Recording& rec,
     const double a_pred = a, b_pred = b;
     const size_t lo = std::lower_bound(rec.t_s.begin(), rec.t_s.end(), cc - half) - rec.t_s.begin();
     const size_t hi = std::upper_bound(rec.t_s.begin(), rec.t_s.end(), cc + half) - rec.t_s.begin();
-    HeadingWindow w;
-    w.t_center_s = cc;
-    w.samples = static_cast<int>(hi - lo);
-    WindowFit fit(d, rec.t_s, f, loss, lo, hi, cc, half);
-    fit.lambda = std::max(1.0, double(hi - lo)) * p.prior_rad_s * p.prior_rad_s;
-    fit.prior = Eigen::Vector2d(a_pred, b_pred);
-    fit.x = fit.prior;
-    fit.cost = fit.Evaluate(fit.x, &fit.H, &fit.g);
-    internal::GaussNewtonControls controls;
-    controls.max_iterations = p.max_iterations;
-    controls.step_tolerance = 1e-7;  // [rad]: far below any heading error that matters
-    w.converged =
-        internal::MinimizeGaussNewton<WindowFit, Eigen::Vector2d>(fit, controls).converged;
-    a = fit.x[0];
-    b = fit.x[1];
-    w.a_rad_s = a;
-    w.b_rad = b;
+    const HeadingWindow w =
+        FitHeadingWindow(d, rec.t_s, f, lo, hi, cc, a_pred, b_pred, a_pred, b_pred, p);
+    a = w.a_rad_s;
+    b = w.b_rad;
     track.windows.push_back(w);
     if (cc >= t1) break;
   }

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "common/recording.h"
+#include "estimator/joint_constraint.h"
 #include "estimator/options.h"
 
 namespace elbowcal {
@@ -35,12 +36,29 @@ struct HeadingWindow {
   double b_rad = 0;    // delta at the centre (continuous, not wrapped)
   int samples = 0;
   bool converged = false;
+  double cost = 0;  // the window's sum of rho(e^2) with the prior's term [rad^2/s^2]
 };
 
 struct HeadingTrack {
   std::vector<double> delta_rad;  // per sample, continuous (unwrapped)
   std::vector<HeadingWindow> windows;
 };
+
+// One window's line with the axes fixed (f, PrepareFixedAxes of d): delta = a (t - t_center_s) + b
+// on d's samples [lo, hi) (times t_s [s], on d's clock), Gauss-Newton from (a_start, b_start),
+// pulled towards (a_prior, b_prior) with p.prior_rad_s as above, p.window_s the window's length
+// (it scales the slope's prior), p's loss and iterations.
+HeadingWindow FitHeadingWindow(const ConstraintData& d,
+                               const std::vector<double>& t_s,
+                               const FixedAxesResidual& f,
+                               size_t lo,
+                               size_t hi,
+                               double t_center_s,
+                               double a_start_rad_s,
+                               double b_start_rad,
+                               double a_prior_rad_s,
+                               double b_prior_rad,
+                               const HeadingTrackerParams& p);
 
 // Tracks delta(t) over the whole recording with fixed axes j1_S1, j2_S2, starting from the
 // calibration's linear model delta0(t) = a0 (t - t_ref0) + b0.

@@ -142,6 +142,13 @@ int HangingArmVote::CommonSign(const Eigen::Vector3d& j1_S1) const {
   return forearm_S1.dot(y) < 0 ? -1 : 1;
 }
 
+double HangingArmVote::Margin(const Eigen::Vector3d& j1_S1) const {
+  const Eigen::Vector3d jj1 = j1_S1.normalized();
+  const Eigen::Vector3d y = up_S1 - up_S1.dot(jj1) * jj1;
+  if (count == 0 || y.norm() == 0) return 0;
+  return forearm_S1.dot(y.normalized()) / count;
+}
+
 double ExchangedSensorsRms(const Recording& rec,
                            const AxisSigns& signs,
                            const Eigen::Vector3d& j1,

@@ -93,6 +93,9 @@ struct HangingArmVote {
   // +1: keep the signs, -1: flip both, 0: undetermined (the upper arm's up, perpendicular to
   // j1, averages below a fifth of a unit vector: the arm does not hang on average)
   int CommonSign(const Eigen::Vector3d& j1_S1) const;
+  // how decisive the vote is: the forearm's mean along the upper arm's up perpendicular to j1
+  // (in [-1, 1]; its sign CommonSign's where that is not 0)
+  double Margin(const Eigen::Vector3d& j1_S1) const;
 };
 
 AxisSigns ResolveAxisSigns(const Recording& rec,

@@ -1,5 +1,6 @@
 #include "estimator/online.h"
 
+#include <Eigen/Eigenvalues>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -7,7 +8,9 @@
 
 #include "common/internal/text_fields.h"
 #include "common/rotation.h"
+#include "common/stats.h"
 #include "estimator/gyro_lowpass.h"
+#include "estimator/heading_tracker.h"
 #include "estimator/hinge.h"
 #include "estimator/internal/pipeline_steps.h"
 #include "estimator/joint_angles.h"
@@ -30,6 +33,11 @@ void OnlineParams::Validate() const {
     throw std::invalid_argument("online.lowpass_try_above_spread_deg must be >= 0");
   if (!(max_angle_uncertainty_deg > 0))
     throw std::invalid_argument("online.max_angle_uncertainty_deg must be positive");
+  if (!(axes_memory_s >= 0)) throw std::invalid_argument("online.axes_memory_s must be >= 0 [s]");
+  if (!(heading_prior_rad_s >= 0) || !std::isfinite(heading_prior_rad_s))
+    throw std::invalid_argument("online.heading_prior_rad_s must be finite, >= 0 [rad/s]");
+  if (!(memory_reset_factor >= 1))
+    throw std::invalid_argument("online.memory_reset_factor must be at least 1");
   if (joint == JointModel::kAuto)
     throw std::invalid_argument("online.joint must be elbow or hinge (online there is no auto)");
   calibration.Validate();  // (else only at the first refit, mid-stream)
@@ -187,6 +195,8 @@ OnlineEstimate OnlineCalibrator::Push(const OnlineSample& raw) {
   est.gyro_heading_rad = st.eps1 - st.eps2;
   est.delta_rad = line + est.gyro_heading_rad;
   est.zeroed_from_reference = st.zeroed_from_reference;
+  est.axes_windows = st.axes_se_deg > 0 ? st.memory_windows : 0;
+  est.axes_se_deg = st.axes_se_deg;
   if (params_.joint == JointModel::kHinge) {
     est.fe_deg = HingeAngleOf(s, line);
     est.carrying_deg = est.ps_deg = std::numeric_limits<double>::quiet_NaN();
@@ -378,6 +388,7 @@ void OnlineCalibrator::FitLowPassed(LocalSolution* best, CalibrationResult* r) {
       best_spread = spread.max_deg();
       *best = sol;
       *r = c;
+      lowpassed_ = lp;
       st.axis_spread = spread;
       st.angle_uncertainty = uncertainty;
       st.lowpass_hz = hz;
@@ -385,11 +396,98 @@ void OnlineCalibrator::FitLowPassed(LocalSolution* best, CalibrationResult* r) {
   }
 }
 
+// The window's fit r added to the axes' running combination, forgetting older windows (e^(-dt /
+// axes_memory_s)) and counting a window by the share of it that is new; r takes the combined axes,
+// the window's line refitted with them fixed, the carrying angle and the angles' uncertainty they
+// give (the axes' part scaled by the combination's standard error over the window's own spread).
+// Where the combined axes fit the window much worse than its own (the sensor moved on its
+// segment), the combination starts again from this window.
+void OnlineCalibrator::CombineAxes(double own_rms, CalibrationResult* r) {
+  constexpr double kMinSpreadDeg = 0.1;  // no window's weight unbounded
+  State& st = state_;
+  const ConstraintData& data = st.lowpass_hz > 0 ? lowpassed_ : window_;
+  const size_t n = st.count, cap = samples_.size();
+  const double t = window_.t_ref_s;
+  const double sigma = std::max(st.axis_spread.max_deg(), kMinSpreadDeg);
+  const bool first = st.memory_windows == 0;
+  const double since = t - st.memory_t_s;
+  const double keep = first ? 0.0 : std::exp(-since / params_.axes_memory_s);
+  const double w = (first ? 1.0 : std::min(1.0, since / params_.window_s)) / (sigma * sigma);
+  const Eigen::Matrix3d m1 = keep * st.memory_j1 + w * r->j1_S1 * r->j1_S1.transpose();
+  const Eigen::Matrix3d m2 = keep * st.memory_j2 + w * r->j2_S2 * r->j2_S2.transpose();
+  const double weight = keep * st.memory_weight + w;
+  auto principal = [](const Eigen::Matrix3d& m, const Eigen::Vector3d& near) {
+    const Eigen::Vector3d v =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(m).eigenvectors().col(2);
+    return Eigen::Vector3d(v.dot(near) < 0 ? -v : v);
+  };
+  const Eigen::Vector3d j1 = principal(m1, r->j1_S1), j2 = principal(m2, r->j2_S2);
+  // the window's line with the combined axes fixed, from and towards its own
+  window_t_s_.resize(n);
+  for (size_t k = 0; k < n; ++k) window_t_s_[k] = data.t_rel_s[k] + data.t_ref_s;
+  HeadingTrackerParams line_params;
+  line_params.window_s = std::max(2 * data.half_window_s, 1e-3);
+  line_params.loss = params_.calibration.loss;
+  line_params.loss_scale_rad_s = params_.calibration.loss_scale_rad_s;
+  // the prior: the previous answer's line at this window's centre where it was ready (on the
+  // branch of the window's own), else the window's own line
+  double a_prior = r->a_rad_s, b_prior = r->b_rad;
+  if (!first && st.identifiable && params_.heading_prior_rad_s > 0) {
+    a_prior = st.fit.a_rad_s;
+    const double b = st.fit.b_rad + st.fit.a_rad_s * (t - st.fit_t_ref_s);
+    b_prior = r->b_rad + std::remainder(b - r->b_rad, 2 * kPi);
+  }
+  line_params.prior_rad_s = params_.heading_prior_rad_s;
+  const HeadingWindow line = FitHeadingWindow(data,
+                                              window_t_s_,
+                                              PrepareFixedAxes(data, j1, j2),
+                                              0,
+                                              n,
+                                              data.t_ref_s,
+                                              r->a_rad_s,
+                                              r->b_rad,
+                                              a_prior,
+                                              b_prior,
+                                              line_params);
+  if (!first && std::sqrt(line.cost / n) > params_.memory_reset_factor * own_rms) {
+    st.memory_windows = 0;
+    return CombineAxes(own_rms, r);
+  }
+  st.memory_j1 = m1;
+  st.memory_j2 = m2;
+  st.memory_weight = weight;
+  st.memory_t_s = t;
+  ++st.memory_windows;
+  st.axes_se_deg = 1 / std::sqrt(weight);
+  if (first) return;  // the window's own axes and line
+  r->j1_S1 = j1;
+  r->j2_S2 = j2;
+  r->a_rad_s = line.a_rad_s;
+  r->b_rad = line.b_rad;
+  // the carrying angle with the combined axes, and the angles' uncertainty
+  const SegmentAlignment align = SegmentAlignment::FromAxes(j1, j2);
+  std::vector<double> carrying(n);
+  for (size_t k = 0; k < n; ++k) {
+    const OnlineSample& s = samples_[(st.head + k) % cap];
+    const double delta = line.a_rad_s * data.t_rel_s[k] + line.b_rad;
+    carrying[k] = align.Angles(s.q_E1S1, s.q_E2S2, delta).beta_rad * kRadToDeg;
+  }
+  const Summary c = Summarize(carrying);
+  r->carrying_angle_deg = c.mean;
+  AngleUncertainty& u = st.angle_uncertainty;
+  const double scale = std::min(1.0, st.axes_se_deg / sigma);
+  u.fe_se_deg *= scale;
+  u.ps_se_deg *= scale;
+  u.carrying_std_deg = c.std;
+  u.fe_deg = std::hypot(u.fe_se_deg, u.carrying_std_deg);
+  u.ps_deg = std::hypot(u.ps_se_deg, u.carrying_std_deg);
+}
+
 // Signs continuous with the previous fit, the first with a positive carrying angle; the
 // neutral-pose zero point of eqs. (11), (12). The common sign by the offline rule (a hanging
 // upper arm) on every sample so far: the window's samples not counted yet are added at these
-// axes' signs; both axes flip where the votes say so (a short first window may decide wrongly:
-// the angles then jump once).
+// axes' signs; both axes flip where the votes say so decisively (a short first window may decide
+// wrongly: the angles then jump once).
 void OnlineCalibrator::ChooseSigns(const CalibrationResult& r, bool first) {
   State& st = state_;
   Eigen::Vector3d j1 = r.j1_S1, j2 = r.j2_S2;
@@ -406,7 +504,10 @@ void OnlineCalibrator::ChooseSigns(const CalibrationResult& r, bool first) {
                 window_.R_E1S1[k].transpose() * (Rz(delta) * (window_.R_E2S2[k] * j2)));
   }
   st.voted_until_s = samples_[(st.head + st.count - 1) % samples_.size()].t_s;  // the last
-  if (st.vote.CommonSign(j1) < 0) {
+  // after the first decision, only a vote decisively against the signs held flips them: near
+  // zero (the forearm on average perpendicular to the upper arm's up) it would toggle them
+  constexpr double kFlipMargin = 0.02;
+  if (st.vote.CommonSign(j1) < 0 && (first || st.vote.Margin(j1) < -kFlipMargin)) {
     j1 = -j1;
     j2 = -j2;
     st.vote.forearm_S1 = -st.vote.forearm_S1;
@@ -427,8 +528,8 @@ void OnlineCalibrator::Refit() {
   bool warm = false;
   if (st.have_fit && st.lowpass_hz == 0) {
     // warm start: the previous fit, its heading line moved to the new window centre
-    LinearHeadingParams start = st.fit;
-    start.b_rad += st.fit.a_rad_s * (window_.t_ref_s - st.fit_t_ref_s);
+    LinearHeadingParams start = st.own_fit;
+    start.b_rad += st.own_fit.a_rad_s * (window_.t_ref_s - st.fit_t_ref_s);
     CalibrationParams wo = o;
     wo.max_iterations = params_.warm_iterations;
     best = Solve(window_, start, wo, std::numeric_limits<double>::infinity());
@@ -448,10 +549,18 @@ void OnlineCalibrator::Refit() {
       (r.identifiable ? st.axis_spread.max_deg() > params_.lowpass_try_above_spread_deg
                       : LowpassMayHelp(r.refusal));
   if (try_lowpass) FitLowPassed(&best, &r);
+  const double own_rms = std::sqrt(best.cost / st.count);
+  st.axes_se_deg = 0;
+  if (r.identifiable && params_.axes_memory_s > 0) CombineAxes(own_rms, &r);
   st.identifiable = r.identifiable;
-  st.fit = best.params;
+  st.own_fit = best.params;
   st.fit_t_ref_s = window_.t_ref_s;
-  st.fit_rms = std::sqrt(best.cost / st.count);
+  st.fit_rms = own_rms;
+  st.fit = best.params;
+  st.fit.j1 = SphericalAxis::FromVector(r.j1_S1);
+  st.fit.j2 = SphericalAxis::FromVector(r.j2_S2);
+  st.fit.a_rad_s = r.a_rad_s;
+  st.fit.b_rad = r.b_rad;
   const bool first = !st.have_fit;
   st.have_fit = true;
   st.sensors_exchanged = false;

@@ -70,6 +70,20 @@ struct OnlineParams {
   // OnlineEstimate::angle_uncertainty) is above this [deg], as offline
   // (PipelineParams::max_angle_uncertainty_deg)
   double max_angle_uncertainty_deg = 20.0;
+  // the axes do not change from window to window (a rigid or soft mount that stays put): each
+  // ready window's axes enter a running combination, the principal direction of sum w j j^T with
+  // w = (the share of the window not in the previous combined one) / (its axis spread)^2, older
+  // windows forgotten with this time constant; the window's heading line is then refitted with
+  // the combined axes fixed (FitHeadingWindow, the window's own line its start and prior) and the
+  // angles are those of the combined axes. A window whose residual with the combined axes is
+  // more than memory_reset_factor times its own fit's (the sensor has moved on its segment)
+  // starts the combination afresh. 0: each window's own axes [s]
+  double axes_memory_s = 60.0;
+  double memory_reset_factor = 1.5;
+  // the refitted line's pull towards the previous answer's line where that was ready
+  // (HeadingTrackerParams::prior_rad_s: one rad of delta costs a residual of this on every
+  // sample) [rad/s]
+  double heading_prior_rad_s = 0.05;
   // the joint model: kElbow (the seed's 2-DoF model) or kHinge (hinge.h: the window's line fit,
   // its mirror answer and verdict, FitHingeWindow); online there is no kAuto
   JointModel joint = JointModel::kElbow;
@@ -122,6 +136,10 @@ struct OnlineEstimate {
   bool zeroed_from_reference = false;  // signs and zero point from reference angles
   bool updated = false;                // this Push refitted
   double lowpass_hz = 0;  // the last fit's gyros low-passed at this cut-off (0: as recorded)
+  // the axes' combination (OnlineParams::axes_memory_s): the windows it holds since it last
+  // started and its standard error, 1 / sqrt(sum w) [deg]; 0 windows: the window's own axes
+  int axes_windows = 0;
+  double axes_se_deg = 0;
 };
 
 class OnlineCalibrator {
@@ -158,6 +176,9 @@ class OnlineCalibrator {
                                   AngleUncertainty* uncertainty) const;
   void FitLowPassed(LocalSolution* best, CalibrationResult* r);
   void ChooseSigns(const CalibrationResult& r, bool first);
+  // the window's fit r added to the axes' combination (OnlineParams::axes_memory_s); r takes the
+  // combined axes, the line refitted with them fixed and the uncertainty they state
+  void CombineAxes(double own_rms, CalibrationResult* r);
   // signs and zero point from the window's reference angles; false when it has none
   bool ZeroFromReference(const Eigen::Vector3d& j1, const Eigen::Vector3d& j2);
   OnlineParams params_;
@@ -165,7 +186,9 @@ class OnlineCalibrator {
   std::vector<OnlineSample> samples_;
   std::vector<Eigen::Matrix3d> R1_, R2_;
   std::vector<Eigen::Vector3d> w1_, w2_;
-  ConstraintData window_;  // reused between refits (no reallocation after the first)
+  ConstraintData window_;           // reused between refits (no reallocation after the first)
+  ConstraintData lowpassed_;        // the window low-passed, where the fit kept is on it
+  std::vector<double> window_t_s_;  // the window's times [s]
   // one filter per sensor when fusing (their state is reset with the rest)
   std::optional<fusion::OrientationFilter> filter1_, filter2_;
   // what changes while running; Reset() restores a fresh one
@@ -175,8 +198,14 @@ class OnlineCalibrator {
     int updates = 0;
     bool have_fit = false;
     double fit_rms = 0;
-    LinearHeadingParams fit;
+    LinearHeadingParams fit;      // the answer's (with the combined axes)
+    LinearHeadingParams own_fit;  // the window's own, the next window's warm start
     double fit_t_ref_s = 0;
+    // the axes' combination: sum w j j^T per axis, sum w, the last window's centre added
+    Eigen::Matrix3d memory_j1 = Eigen::Matrix3d::Zero(), memory_j2 = Eigen::Matrix3d::Zero();
+    double memory_weight = 0, memory_t_s = 0;
+    int memory_windows = 0;
+    double axes_se_deg = 0;
     double lowpass_hz = 0;  // the fit's (warm starts only from a fit on the gyros as recorded)
     bool identifiable = false;
     AxisSpread axis_spread;

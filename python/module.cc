@@ -202,6 +202,9 @@ py::dict EstimateToDict(const OnlineEstimate& e, const Verdict& reference) {
   d["fe_uncertainty_deg"] = e.angle_uncertainty.fe_deg;
   d["ps_uncertainty_deg"] = e.angle_uncertainty.ps_deg;
   d["updated"] = e.updated;
+  // the axes' combination over windows (OnlineParams::axes_memory_s): how many, its SE [deg]
+  d["axes_windows"] = e.axes_windows;
+  d["axes_se_deg"] = e.axes_se_deg;
   d["j1"] = Rows(std::vector<Eigen::Vector3d>{e.j1_S1}).attr("reshape")(3);
   d["j2"] = Rows(std::vector<Eigen::Vector3d>{e.j2_S2}).attr("reshape")(3);
   d["delta_deg"] = Wrap180(e.delta_rad * kRadToDeg);       // the gyro heading included
@@ -221,9 +224,11 @@ class PyOnline {
            const std::string& fusion_source,
            double sample_time_s,
            double max_rate_hz,
+           double axes_memory_s,
            const PipelineParams& params) {
     OnlineParams p = OnlineParamsFrom(params);  // as offline
     p.window_s = window_s;
+    p.axes_memory_s = axes_memory_s;
     p.update_s = update_s;
     p.max_rate_hz = max_rate_hz;
     p.orientation_source = source_ = fusion::SourceFromName(fusion_source);
@@ -393,12 +398,19 @@ PYBIND11_MODULE(_elbowcal, m) {
   m.def("simulate", &PySimulate, py::arg("path"), py::arg("text"), py::arg("seed"));
 
   py::class_<PyOnline>(m, "OnlineCalibrator")
-      .def(py::init<double, double, const std::string&, double, double, const PipelineParams&>(),
+      .def(py::init<double,
+                    double,
+                    const std::string&,
+                    double,
+                    double,
+                    double,
+                    const PipelineParams&>(),
            py::arg("window_s"),
            py::arg("update_s"),
            py::arg("fusion"),
            py::arg("sample_time_s"),
            py::arg("max_rate_hz"),
+           py::arg("axes_memory_s"),
            py::arg("options"))
       .def("push",
            &PyOnline::Push,

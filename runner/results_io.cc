@@ -259,6 +259,9 @@ std::string OnlineRunToJson(const OnlineRun& run, const OnlineParams& params) {
   j["identifiable"] = last.identifiable;
   j["sensors_exchanged"] = last.sensors_exchanged;
   j["axis_spread_deg"] = AxisSpreadToJson(last.axis_spread);
+  // the axes combined over windows (OnlineParams::axes_memory_s): how many, their standard error
+  j["axes_windows"] = last.axes_windows;
+  j["axes_se_deg"] = JsonNumber(last.axes_se_deg);
   if (hinge)
     j["angle_uncertainty_deg"] = {{"hinge", JsonNumber(last.angle_uncertainty.fe_deg)}};
   else

@@ -433,6 +433,101 @@ TEST(OnlineTest, WobblingSensorsAreAnsweredLowPassed) {
   }
 }
 
+// The axes are the same in every window: combined over the ready windows
+// (OnlineParams::axes_memory_s) they pin a wobbling mount better than one 8 s window does, and
+// the angles with them are more accurate, as their stated uncertainty says. Measured on seeds 2
+// to 4 over the stream's second half (the same ready rows): the larger axis's error to the truth
+// 8.1 / 4.4 / 8.7 deg (median) from each window's own axes, 5.9 / 5.4 / 2.8 combined; FE error std
+// 9.2 / 6.4 / 4.8 -> 6.3 / 5.6 / 3.9 deg, PS 6.6 / 7.2 / 7.1 -> 5.6 / 6.2 / 5.0 (offline on the
+// whole recording: FE 2.9-4.3, PS 3.5-6.2); stated FE 3.2 / 2.9 / 2.6 -> 2.9 / 2.7 / 2.4.
+TEST(OnlineTest, CombinedAxesPinAWobblingMountBetterThanOneWindow) {
+  struct Run {
+    double axes_deg = 0, fe_std = 0, ps_std = 0, stated_fe = 0, se = 0;
+    size_t ready = 0;
+  };
+  auto run = [](const Simulation& sim, double memory_s) {
+    const Truth& t = sim.truth;
+    OnlineParams p;
+    p.axes_memory_s = memory_s;
+    const OnlineRun r = RunOnline(sim.recording, p, t.j1_S1, t.j2_S2);
+    const size_t n = sim.recording.size();
+    std::vector<double> axes, fe, ps, stated, se;
+    for (size_t k = n / 2; k < n; ++k) {
+      const OnlineEstimate& e = r.estimates[k];
+      if (!e.ready) continue;
+      axes.push_back(std::max(AngleBetweenAxes(e.j1_S1, t.j1_S1, true),
+                              AngleBetweenAxes(e.j2_S2, t.j2_S2, true)) *
+                     kRadToDeg);
+      fe.push_back(Wrap180(e.fe_deg - t.fe_deg[k]));
+      ps.push_back(Wrap180(e.ps_deg - t.ps_deg[k]));
+      stated.push_back(e.angle_uncertainty.fe_deg);
+      se.push_back(e.axes_se_deg);
+      if (memory_s == 0) EXPECT_EQ(e.axes_windows, 0);
+    }
+    Run x;
+    x.ready = fe.size();
+    if (x.ready == 0) return x;
+    x.axes_deg = Median(axes);
+    x.fe_std = Summarize(fe).std;
+    x.ps_std = Summarize(ps).std;
+    x.stated_fe = Median(stated);
+    x.se = Median(se);
+    return x;
+  };
+  double axes_own = 0, axes_combined = 0;  // the median axis errors, summed over the seeds
+  for (uint64_t seed = 2; seed <= 4; ++seed) {
+    const Simulation sim = Simulate(WobblingMounts(seed));
+    const Run own = run(sim, 0.0), combined = run(sim, OnlineParams{}.axes_memory_s);
+    ASSERT_GT(own.ready, 0u) << seed;
+    ASSERT_EQ(combined.ready, own.ready) << seed;  // the verdict is the window's own
+    EXPECT_LT(combined.fe_std, own.fe_std) << seed;
+    EXPECT_LT(combined.ps_std, own.ps_std) << seed;
+    EXPECT_LT(combined.stated_fe, own.stated_fe) << seed;
+    axes_own += own.axes_deg;
+    axes_combined += combined.axes_deg;
+  }
+  EXPECT_LT(axes_combined, 0.75 * axes_own);
+}
+
+// A sensor that moves on its segment mid-stream (sensor 2 turned by 25 deg in its own
+// coordinates from half-time on): the combined axes no longer fit the windows after the move,
+// the combination starts afresh, and the axes end at the new mount's (as one window's would)
+// rather than between the old and the new.
+TEST(OnlineTest, AMountThatMovesStartsTheCombinationAfresh) {
+  Scenario sc = DefaultScenario();
+  sc.motion.kind = MotionKind::kRandom;
+  sc.motion.duration_s = 40;
+  const Simulation sim = Simulate(sc);
+  Recording rec = sim.recording;
+  const Eigen::Quaterniond q_S2old_S2new(Eigen::AngleAxisd(25 * kDegToRad,
+                                                           Eigen::Vector3d(1, 2, 0).normalized()));
+  const size_t n = rec.size();
+  for (size_t k = n / 2; k < n; ++k) {
+    rec.w_S2[k] = q_S2old_S2new.conjugate() * rec.w_S2[k];
+    rec.q_E2S2[k] = rec.q_E2S2[k] * q_S2old_S2new;
+  }
+  const Eigen::Vector3d j2_new = q_S2old_S2new.conjugate() * sim.truth.j2_S2;
+  const OnlineRun run = RunOnline(rec, OnlineParams{}, sim.truth.j1_S1, j2_new);
+  // before the move: the old axes, combined over the windows so far
+  const OnlineEstimate& before = run.estimates[n / 2 - 1];
+  ASSERT_TRUE(before.ready);
+  EXPECT_GT(before.axes_windows, 10);
+  EXPECT_LT(AngleBetweenAxes(before.j2_S2, sim.truth.j2_S2, true) * kRadToDeg, 1.0);
+  // at the end: the new mount's, from the windows after the move only
+  const OnlineEstimate& last = run.estimates.back();
+  ASSERT_TRUE(last.ready);
+  EXPECT_LT(AngleBetweenAxes(last.j2_S2, j2_new, true) * kRadToDeg, 1.0);
+  EXPECT_LT(AngleBetweenAxes(last.j1_S1, sim.truth.j1_S1, true) * kRadToDeg, 1.0);
+  const double after_s = rec.t_s.back() - rec.t_s[n / 2];
+  EXPECT_LE(last.axes_windows, after_s / OnlineParams{}.update_s + 1);
+  // never started afresh, the combination would still hold the old mount's windows
+  OnlineParams never;
+  never.memory_reset_factor = 1e9;
+  const OnlineEstimate& kept = RunOnline(rec, never, sim.truth.j1_S1, j2_new).estimates.back();
+  // (measured: 9.0 deg from the new mount's j2 at the end, against 0.05 started afresh)
+  EXPECT_GT(AngleBetweenAxes(kept.j2_S2, j2_new, true) * kRadToDeg, 5.0);
+}
+
 // The online answer states its angles' uncertainty per window as offline does (the jackknife
 // over the window's folds with the carrying angle's std): larger where the sensors wobble, of the
 // size of the true error, and windows stated beyond the limit are refused.
@@ -473,9 +568,9 @@ TEST(OnlineTest, WindowsStateTheirAnglesUncertainty) {
     const Stated w = run(WobblingMounts(seed), OnlineParams{});
     ASSERT_GT(r.ready, 0u) << seed;
     ASSERT_GT(w.ready, 0u) << seed;
-    // measured: the stated uncertainty is 1.4 to 2.9 times below the true error's std over the
+    // measured: the stated uncertainty is 1.6 to 2.3 times below the true error's std over the
     // second half (whose neutral-pose offset also moves from window to window), rigid and
-    // wobbling alike (as offline: README's results); a wobbling mount's is 10 to 18 times
+    // wobbling alike (as offline: README's results); a wobbling mount's is 11 to 17 times
     // a rigid one's
     for (const Stated& x : {r, w}) {
       EXPECT_GT(x.error_fe, x.stated_fe) << seed;

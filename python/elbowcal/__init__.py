@@ -184,20 +184,25 @@ class OnlineCalibrator:
 
     window_s, update_s: the sliding window and the refit interval [s]. fusion: "file" (push
     quat1, quat2) or "6d" / "9d" (push acc1, acc2 and for 9d mag1, mag2; the calibrator runs its
-    own orientation filters), which needs sample_time_s. Options of calibrate() that concern the
-    calibration (solver, loss, loss_scale, carrying_range) apply.
+    own orientation filters), which needs sample_time_s. axes_memory_s: the time constant over
+    which ready windows' axes are combined (0: each window's own axes). Options of calibrate()
+    that concern the calibration (solver, loss, loss_scale, carrying_range) apply.
     """
 
     def __init__(self, window_s=8.0, update_s=0.5, fusion="file", sample_time_s=0.0,
-                 max_rate_hz=1000.0, **options):
+                 max_rate_hz=1000.0, axes_memory_s=60.0, **options):
         window_s, update_s = _number("window_s", window_s), _number("update_s", update_s)
+        axes_memory_s = _number("axes_memory_s", axes_memory_s)
+        if not axes_memory_s >= 0:
+            raise ValueError(f"axes_memory_s: expected a time constant >= 0 s, got {axes_memory_s!r}")
         sample_time_s = _number("sample_time_s", sample_time_s)
         max_rate_hz = _number("max_rate_hz", max_rate_hz)
         # (the window is buffered: at max_rate_hz a window of an hour holds 3.6 million samples)
         if not 0 < window_s <= 3600:
             raise ValueError(f"window_s: expected a window in (0, 3600] s, got {window_s!r}")
         self._impl = _elbowcal.OnlineCalibrator(window_s, update_s, _text("fusion", fusion),
-                                                sample_time_s, max_rate_hz, _options(**options)[0])
+                                                sample_time_s, max_rate_hz, axes_memory_s,
+                                                _options(**options)[0])
 
     def push(self, t, gyr1, gyr2, quat1=None, quat2=None, acc1=None, acc2=None, mag1=None,
              mag2=None, fe_deg=None, carrying_deg=None, ps_deg=None):
@@ -214,8 +219,9 @@ class OnlineCalibrator:
     def estimate(self):
         """ready, identifiable, sensors_exchanged, reference_reason (the window's reference angles
         name a mistake: the exchange, radians, a clock offset; "" if none), axis_spread_deg,
-        updated, j1, j2, delta_deg, fe_deg, carrying_deg, ps_deg, zeroed_from_reference of the
-        last push."""
+        updated, axes_windows and axes_se_deg (the ready windows the axes combine, their standard
+        error), j1, j2, delta_deg, fe_deg, carrying_deg, ps_deg, zeroed_from_reference of the last
+        push."""
         return self._impl.estimate
 
     @property

@@ -180,6 +180,14 @@ def test_online_calibrator_converges_and_resets():
     # the angles' stated uncertainty on the window, as offline's: a fraction of a degree here
     assert 0 < est["fe_uncertainty_deg"] < 2.0 and 0 < est["ps_uncertainty_deg"] < 2.0
     assert est["sensors_exchanged"] is False
+    # the axes combined over the ready windows so far, their standard error below one window's
+    assert est["axes_windows"] > 10 and 0 < est["axes_se_deg"] < est["axis_spread_deg"]
+    own = elbowcal.OnlineCalibrator(axes_memory_s=0)
+    for k in range(len(rec["t"])):
+        e = own.push(rec["t"][k], rec["gyr1"][k], rec["gyr2"][k], rec["quat1"][k], rec["quat2"][k])
+    assert e["ready"] and e["axes_windows"] == 0
+    with pytest.raises(ValueError, match="axes_memory_s"):
+        elbowcal.OnlineCalibrator(axes_memory_s=-1)
     # the default scenario's 80 deg drift is injected into the orientations only: the gyro
     # heading takes it out (to within the gyros' bias drift), and delta_deg is the whole offset
     drift = truth["delta_deg"][-1] - truth["delta_deg"][0]
