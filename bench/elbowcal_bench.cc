@@ -9,6 +9,7 @@
 #include "estimator/calibration.h"
 #include "estimator/heading_smoother.h"
 #include "estimator/heading_tracker.h"
+#include "estimator/internal/kernels.h"
 #include "estimator/online.h"
 #include "estimator/pipeline.h"
 #include "fusion/orientation_filter.h"

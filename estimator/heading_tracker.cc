@@ -44,6 +44,10 @@ struct WindowFit : internal::DenseLeastSquares<2> {
   const double t_center_s, half_s;
   double lambda = 0;
   Eigen::Vector2d prior, x, trial_x;
+  // a prior of any information matrix instead of lambda's (general_prior), and the data's weight
+  bool general_prior = false;
+  Eigen::Matrix2d prior_information = Eigen::Matrix2d::Zero();
+  double data_weight = 1.0;
   double trial_cost = 0;
   Eigen::Matrix2d H_trial;
   Eigen::Vector2d g_trial;
@@ -55,6 +59,13 @@ struct WindowFit : internal::DenseLeastSquares<2> {
     double cost = lambda * (a_scale * dp[0] * dp[0] + dp[1] * dp[1]);
     double h00 = lambda * a_scale, h01 = 0, h11 = lambda;
     double g0 = lambda * a_scale * dp[0], g1 = lambda * dp[1];
+    if (general_prior) {
+      const Eigen::Vector2d g = prior_information * dp;
+      cost = dp.dot(g);
+      h00 = prior_information(0, 0), h01 = prior_information(0, 1), h11 = prior_information(1, 1);
+      g0 = g[0], g1 = g[1];
+    }
+    const double w = data_weight;
     // delta_k = a (t_k - t_c) + b = a t_rel_k + (b - a (t_c - t_ref)); e = alpha + beta cos + gamma
     // sin
     internal::HeadingPhase phase(d, at[0], at[1] - at[0] * (t_center_s - d.t_ref_s), lo);
@@ -65,13 +76,13 @@ struct WindowFit : internal::DenseLeastSquares<2> {
       // the IRLS weight rho'(e^2) of the robust loss (1 without one)
       double rho = e * e, wgt = 1.0;
       if (loss.kind != LossKind::kNone) loss.Evaluate(e * e, &rho, &wgt);
-      cost += rho;
-      const double wde2 = wgt * de * de;
+      cost += w * rho;
+      const double wde2 = w * wgt * de * de;
       h00 += wde2 * tau * tau;
       h01 += wde2 * tau;
       h11 += wde2;
-      g0 += wgt * e * de * tau;
-      g1 += wgt * e * de;
+      g0 += w * wgt * e * de * tau;
+      g1 += w * wgt * e * de;
     }
     *H_out << h00, h01, h01, h11;
     *g_out << g0, g1;
@@ -99,6 +110,22 @@ struct WindowFit : internal::DenseLeastSquares<2> {
   }
 };
 
+// The window's fit minimized from fit.x, as a HeadingWindow
+HeadingWindow Minimize(WindowFit& fit, const HeadingTrackerParams& p) {
+  fit.cost = fit.Evaluate(fit.x, &fit.H, &fit.g);
+  internal::GaussNewtonControls controls;
+  controls.max_iterations = p.max_iterations;
+  controls.step_tolerance = 1e-7;  // [rad]: far below any heading error that matters
+  HeadingWindow w;
+  w.t_center_s = fit.t_center_s;
+  w.samples = static_cast<int>(fit.hi - fit.lo);
+  w.converged = internal::MinimizeGaussNewton<WindowFit, Eigen::Vector2d>(fit, controls).converged;
+  w.a_rad_s = fit.x[0];
+  w.b_rad = fit.x[1];
+  w.cost = fit.cost;
+  return w;
+}
+
 }  // namespace
 
 HeadingWindow FitHeadingWindow(const ConstraintData& d,
@@ -107,27 +134,20 @@ HeadingWindow FitHeadingWindow(const ConstraintData& d,
                                size_t lo,
                                size_t hi,
                                double t_center_s,
-                               double a_start_rad_s,
-                               double b_start_rad,
-                               double a_prior_rad_s,
-                               double b_prior_rad,
-                               const HeadingTrackerParams& p) {
+                               const Eigen::Vector2d& start,
+                               const HeadingLinePrior& prior,
+                               double data_weight,
+                               const HeadingTrackerParams& p,
+                               Eigen::Matrix2d* information) {
   const RobustLoss loss = RobustLoss::Make(p.loss, p.loss_scale_rad_s);
   WindowFit fit(d, t_s, f, loss, lo, hi, t_center_s, 0.5 * p.window_s);
-  fit.lambda = std::max(1.0, double(hi - lo)) * p.prior_rad_s * p.prior_rad_s;
-  fit.prior = Eigen::Vector2d(a_prior_rad_s, b_prior_rad);
-  fit.x = Eigen::Vector2d(a_start_rad_s, b_start_rad);
-  fit.cost = fit.Evaluate(fit.x, &fit.H, &fit.g);
-  internal::GaussNewtonControls controls;
-  controls.max_iterations = p.max_iterations;
-  controls.step_tolerance = 1e-7;  // [rad]: far below any heading error that matters
-  HeadingWindow w;
-  w.t_center_s = t_center_s;
-  w.samples = static_cast<int>(hi - lo);
-  w.converged = internal::MinimizeGaussNewton<WindowFit, Eigen::Vector2d>(fit, controls).converged;
-  w.a_rad_s = fit.x[0];
-  w.b_rad = fit.x[1];
-  w.cost = fit.cost;
+  fit.general_prior = true;
+  fit.prior_information = prior.information;
+  fit.prior = prior.x;
+  fit.data_weight = data_weight;
+  fit.x = start;
+  const HeadingWindow w = Minimize(fit, p);
+  if (information) *information = fit.H;
   return w;
 }
 
@@ -145,6 +165,7 @@ HeadingTrack TrackHeading(const Recording& rec,
   if (n == 0) return track;
   const ConstraintData d = PrepareConstraintData(rec);  // t_rel relative to d.t_ref_s
   const FixedAxesResidual f = PrepareFixedAxes(d, j1, j2);
+  const RobustLoss loss = RobustLoss::Make(p.loss, p.loss_scale_rad_s);
   const double t0 = rec.t_s.front(), t1 = rec.t_s.back(), half = 0.5 * p.window_s;
 
   double a = a0, b = b0 + a0 * (t0 - t_ref0);  // prediction for the first window centre
@@ -157,8 +178,11 @@ HeadingTrack TrackHeading(const Recording& rec,
     const double a_pred = a, b_pred = b;
     const size_t lo = std::lower_bound(rec.t_s.begin(), rec.t_s.end(), cc - half) - rec.t_s.begin();
     const size_t hi = std::upper_bound(rec.t_s.begin(), rec.t_s.end(), cc + half) - rec.t_s.begin();
-    const HeadingWindow w =
-        FitHeadingWindow(d, rec.t_s, f, lo, hi, cc, a_pred, b_pred, a_pred, b_pred, p);
+    WindowFit fit(d, rec.t_s, f, loss, lo, hi, cc, half);
+    fit.lambda = std::max(1.0, double(hi - lo)) * p.prior_rad_s * p.prior_rad_s;
+    fit.prior = Eigen::Vector2d(a_pred, b_pred);
+    fit.x = fit.prior;
+    const HeadingWindow w = Minimize(fit, p);
     a = w.a_rad_s;
     b = w.b_rad;
     track.windows.push_back(w);

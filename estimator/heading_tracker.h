@@ -36,7 +36,7 @@ struct HeadingWindow {
   double b_rad = 0;    // delta at the centre (continuous, not wrapped)
   int samples = 0;
   bool converged = false;
-  double cost = 0;  // the window's sum of rho(e^2) with the prior's term [rad^2/s^2]
+  double cost = 0;  // the fit's cost, the prior's term included
 };
 
 struct HeadingTrack {
@@ -44,21 +44,29 @@ struct HeadingTrack {
   std::vector<HeadingWindow> windows;
 };
 
-// One window's line with the axes fixed (f, PrepareFixedAxes of d): delta = a (t - t_center_s) + b
-// on d's samples [lo, hi) (times t_s [s], on d's clock), Gauss-Newton from (a_start, b_start),
-// pulled towards (a_prior, b_prior) with p.prior_rad_s as above, p.window_s the window's length
-// (it scales the slope's prior), p's loss and iterations.
+// One window's line with the axes fixed (f, PrepareFixedAxes of d), x = [a, b] for delta = a (t -
+// t_center_s) + b on d's samples [lo, hi) (times t_s [s], on d's clock): Gauss-Newton from start
+// on
+//   sum_k data_weight rho(e_k^2) + (x - prior.x)^T prior.information (x - prior.x),
+// rho the loss of p (and p's iterations; p.window_s the window's length). *information
+// (optional): that cost's Gauss-Newton Hessian at the answer, the prior's and the weighted data's
+// information together, for a next window's prior. The tracker below is the special case of a
+// diagonal prior towards the previous window's prediction.
+struct HeadingLinePrior {
+  Eigen::Vector2d x = Eigen::Vector2d::Zero();            // [a rad/s, b rad]
+  Eigen::Matrix2d information = Eigen::Matrix2d::Zero();  // in the cost's units per [a, b]^2
+};
 HeadingWindow FitHeadingWindow(const ConstraintData& d,
                                const std::vector<double>& t_s,
                                const FixedAxesResidual& f,
                                size_t lo,
                                size_t hi,
                                double t_center_s,
-                               double a_start_rad_s,
-                               double b_start_rad,
-                               double a_prior_rad_s,
-                               double b_prior_rad,
-                               const HeadingTrackerParams& p);
+                               const Eigen::Vector2d& start,
+                               const HeadingLinePrior& prior,
+                               double data_weight,
+                               const HeadingTrackerParams& p,
+                               Eigen::Matrix2d* information = nullptr);
 
 // Tracks delta(t) over the whole recording with fixed axes j1_S1, j2_S2, starting from the
 // calibration's linear model delta0(t) = a0 (t - t_ref0) + b0.

@@ -76,78 +76,6 @@ ConstraintData PrepareConstraintData(const Recording& rec,
                                      size_t begin = 0,
                                      size_t end = size_t(-1));
 
-// Residual of one sample and its derivatives w.r.t. the axis vectors and delta.
-struct SampleDerivatives {
-  double e;
-  Eigen::Vector3d de_dj1;  // de/dj1_S1
-  Eigen::Vector3d de_dj2;  // de/dj2_S2
-  double de_ddelta;
-};
-
-// the same with c = cos(delta), s = sin(delta) given
-inline void EvaluateSampleCS(const ConstraintData& d,
-                             size_t k,
-                             const Eigen::Vector3d& j1_S1,
-                             const Eigen::Vector3d& j2_S2,
-                             double c,
-                             double s,
-                             double* e,
-                             SampleDerivatives* deriv) {
-  auto rz = [c, s](const Eigen::Vector3d& x) {
-    return Eigen::Vector3d(c * x.x() - s * x.y(), s * x.x() + c * x.y(), x.z());
-  };
-  const Eigen::Vector3d u = d.R_E1S1[k] * j1_S1;
-  const Eigen::Vector3d v2 = d.R_E2S2[k] * j2_S2;
-  const Eigen::Vector3d v = rz(v2);
-  const Eigen::Vector3d w2 = rz(d.w_S2_E2[k]);
-  const Eigen::Vector3d w_rel = d.w_S1_E1[k] - w2;
-  const Eigen::Vector3d n = u.cross(v);
-  *e = w_rel.dot(n);
-  if (!deriv) return;
-  deriv->e = *e;
-  deriv->de_dj1 = d.R_E1S1[k].transpose() * v.cross(w_rel);
-  const Eigen::Vector3d g = w_rel.cross(u);
-  // Rz^T g, then R2^T
-  const Eigen::Vector3d g2(c * g.x() + s * g.y(), -s * g.x() + c * g.y(), g.z());
-  deriv->de_dj2 = d.R_E2S2[k].transpose() * g2;
-  // ez x x = [-x_y, x_x, 0]
-  const Eigen::Vector3d ez_w2(-w2.y(), w2.x(), 0.0);
-  const Eigen::Vector3d ez_v(-v.y(), v.x(), 0.0);
-  deriv->de_ddelta = -ez_w2.dot(n) + w_rel.dot(u.cross(ez_v));
-}
-
-inline void EvaluateSample(const ConstraintData& d,
-                           size_t k,
-                           const Eigen::Vector3d& j1_S1,
-                           const Eigen::Vector3d& j2_S2,
-                           double delta_rad,
-                           double* e,
-                           SampleDerivatives* deriv) {
-  EvaluateSampleCS(d, k, j1_S1, j2_S2, std::cos(delta_rad), std::sin(delta_rad), e, deriv);
-}
-
-// u . Rz(delta) v2 at sample k (u = R1 j1_S1, v2 = R2 j2_S2; c = cos(delta), s = sin(delta)):
-// the cosine of the axes' angle in the world, sin(carrying angle) of the seed's Fig. 1,
-// constant for a 2-DoF joint; |j_n|^2 = 1 - AxesDot^2
-inline double AxesDotCS(const ConstraintData& d,
-                        size_t k,
-                        const Eigen::Vector3d& j1_S1,
-                        const Eigen::Vector3d& j2_S2,
-                        double c,
-                        double s) {
-  const Eigen::Vector3d u = d.R_E1S1[k] * j1_S1, v2 = d.R_E2S2[k] * j2_S2;
-  return u.z() * v2.z() + c * (u.x() * v2.x() + u.y() * v2.y()) +
-         s * (u.y() * v2.x() - u.x() * v2.y());
-}
-
-inline double AxesDot(const ConstraintData& d,
-                      size_t k,
-                      const Eigen::Vector3d& j1_S1,
-                      const Eigen::Vector3d& j2_S2,
-                      double delta_rad) {
-  return AxesDotCS(d, k, j1_S1, j2_S2, std::cos(delta_rad), std::sin(delta_rad));
-}
-
 // With the axes fixed the residual is a trigonometric polynomial of first order in delta:
 //   e_k(delta) = alpha_k + beta_k cos(delta) + gamma_k sin(delta),
 // from e = (w1 x u) . Rz v2 - u . Rz (v2 x w2) and Rz = ez ez^T + cos (I - ez ez^T) + sin [ez]x
@@ -161,40 +89,6 @@ struct FixedAxesResidual {
 FixedAxesResidual PrepareFixedAxes(const ConstraintData& d,
                                    const Eigen::Vector3d& j1_S1,
                                    const Eigen::Vector3d& j2_S2);
-
-// The same residual written on a generic scalar, for automatic differentiation cross-checks
-// (Ceres AutoDiffCostFunction). p = [theta1 phi1 theta2 phi2 a b] in the given representations.
-template <typename T>
-T SampleResidualGeneric(const ConstraintData& d,
-                        size_t k,
-                        SphericalAxis::Representation rep1,
-                        SphericalAxis::Representation rep2,
-                        const T* p) {
-  using std::cos;
-  using std::sin;
-  auto axis = [](SphericalAxis::Representation rep, const T& th, const T& ph) {
-    Eigen::Matrix<T, 3, 1> j;
-    if (rep == SphericalAxis::kPoleZ)
-      j << sin(th) * cos(ph), sin(th) * sin(ph), cos(th);
-    else
-      j << cos(th), sin(th) * sin(ph), sin(th) * cos(ph);
-    return j;
-  };
-  const Eigen::Matrix<T, 3, 1> j1 = axis(rep1, p[0], p[1]);
-  const Eigen::Matrix<T, 3, 1> j2 = axis(rep2, p[2], p[3]);
-  const T delta = p[4] * d.t_rel_s[k] + p[5];
-  const T c = cos(delta), s = sin(delta);
-  auto rz = [&](const Eigen::Matrix<T, 3, 1>& x) {
-    Eigen::Matrix<T, 3, 1> r;
-    r << c * x(0) - s * x(1), s * x(0) + c * x(1), x(2);
-    return r;
-  };
-  const Eigen::Matrix<T, 3, 1> u = d.R_E1S1[k].template cast<T>() * j1;
-  const Eigen::Matrix<T, 3, 1> v = rz(d.R_E2S2[k].template cast<T>() * j2);
-  const Eigen::Matrix<T, 3, 1> w_rel =
-      d.w_S1_E1[k].template cast<T>() - rz(d.w_S2_E2[k].template cast<T>());
-  return w_rel.dot(u.cross(v));
-}
 
 // The parameters of the seed's calibration, Phi = [theta1 phi1 theta2 phi2 a b].
 struct LinearHeadingParams {

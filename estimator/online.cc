@@ -34,8 +34,8 @@ void OnlineParams::Validate() const {
   if (!(max_angle_uncertainty_deg > 0))
     throw std::invalid_argument("online.max_angle_uncertainty_deg must be positive");
   if (!(axes_memory_s >= 0)) throw std::invalid_argument("online.axes_memory_s must be >= 0 [s]");
-  if (!(heading_prior_rad_s >= 0) || !std::isfinite(heading_prior_rad_s))
-    throw std::invalid_argument("online.heading_prior_rad_s must be finite, >= 0 [rad/s]");
+  if (!(heading_memory_s >= 0))
+    throw std::invalid_argument("online.heading_memory_s must be >= 0 [s]");
   if (!(memory_reset_factor >= 1))
     throw std::invalid_argument("online.memory_reset_factor must be at least 1");
   if (joint == JointModel::kAuto)
@@ -429,30 +429,59 @@ void OnlineCalibrator::CombineAxes(double own_rms, CalibrationResult* r) {
   line_params.window_s = std::max(2 * data.half_window_s, 1e-3);
   line_params.loss = params_.calibration.loss;
   line_params.loss_scale_rad_s = params_.calibration.loss_scale_rad_s;
-  // the prior: the previous answer's line at this window's centre where it was ready (on the
-  // branch of the window's own), else the window's own line
-  double a_prior = r->a_rad_s, b_prior = r->b_rad;
-  if (!first && st.identifiable && params_.heading_prior_rad_s > 0) {
-    a_prior = st.fit.a_rad_s;
-    const double b = st.fit.b_rad + st.fit.a_rad_s * (t - st.fit_t_ref_s);
-    b_prior = r->b_rad + std::remainder(b - r->b_rad, 2 * kPi);
+  // the line's prior: the previous ready windows' lines as one (their information moved to this
+  // window's centre and forgotten with heading_memory_s), on the branch of the window's own
+  const FixedAxesResidual fixed = PrepareFixedAxes(data, j1, j2);
+  HeadingLinePrior prior;
+  double share = 1.0;
+  if (st.heading_windows > 0 && params_.heading_memory_s > 0) {
+    const double dt = t - st.heading_t_s;
+    share = std::min(1.0, dt / params_.window_s);
+    const double b = st.heading_x[1] + st.heading_x[0] * dt;
+    prior.x << st.heading_x[0], r->b_rad + std::remainder(b - r->b_rad, 2 * kPi);
+    Eigen::Matrix2d back;  // [a, b] here to [a, b] at the previous centre
+    back << 1, 0, -dt, 1;
+    prior.information =
+        back.transpose() * st.heading_information * back * std::exp(-dt / params_.heading_memory_s);
   }
-  line_params.prior_rad_s = params_.heading_prior_rad_s;
+  Eigen::Matrix2d information;
   const HeadingWindow line = FitHeadingWindow(data,
                                               window_t_s_,
-                                              PrepareFixedAxes(data, j1, j2),
+                                              fixed,
                                               0,
                                               n,
                                               data.t_ref_s,
-                                              r->a_rad_s,
-                                              r->b_rad,
-                                              a_prior,
-                                              b_prior,
-                                              line_params);
-  if (!first && std::sqrt(line.cost / n) > params_.memory_reset_factor * own_rms) {
+                                              Eigen::Vector2d(r->a_rad_s, r->b_rad),
+                                              prior,
+                                              share,
+                                              line_params,
+                                              &information);
+  // the data's RMS residual on the line
+  double sum = 0;
+  for (size_t k = 0; k < n; ++k) {
+    const double delta = line.a_rad_s * data.t_rel_s[k] + line.b_rad;
+    const double e =
+        fixed.alpha[k] + fixed.beta[k] * std::cos(delta) + fixed.gamma[k] * std::sin(delta);
+    sum += e * e;
+  }
+  // a misfit that lasts a window's length (all of it after the change) starts afresh; until then
+  // the window answers with its own axes and line, and the combination waits
+  if (!first && std::sqrt(sum / n) > params_.memory_reset_factor * own_rms) {
+    if (!(st.misfit_since_s <= t)) st.misfit_since_s = t;
+    if (t - st.misfit_since_s < params_.window_s) {
+      st.axes_se_deg = 0;
+      return;
+    }
     st.memory_windows = 0;
+    st.heading_windows = 0;
+    st.misfit_since_s = std::numeric_limits<double>::quiet_NaN();
     return CombineAxes(own_rms, r);
   }
+  st.misfit_since_s = std::numeric_limits<double>::quiet_NaN();
+  st.heading_information = information;
+  st.heading_x << line.a_rad_s, line.b_rad;
+  st.heading_t_s = t;
+  ++st.heading_windows;
   st.memory_j1 = m1;
   st.memory_j2 = m2;
   st.memory_weight = weight;

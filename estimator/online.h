@@ -74,16 +74,19 @@ struct OnlineParams {
   // ready window's axes enter a running combination, the principal direction of sum w j j^T with
   // w = (the share of the window not in the previous combined one) / (its axis spread)^2, older
   // windows forgotten with this time constant; the window's heading line is then refitted with
-  // the combined axes fixed (FitHeadingWindow, the window's own line its start and prior) and the
-  // angles are those of the combined axes. A window whose residual with the combined axes is
+  // the combined axes fixed (FitHeadingWindow, from the window's own line, heading_memory_s) and
+  // the angles are those of the combined axes. A window whose residual with the combined axes is
   // more than memory_reset_factor times its own fit's (the sensor has moved on its segment)
-  // starts the combination afresh. 0: each window's own axes [s]
+  // answers with its own axes; where that lasts a window's length, the combination starts
+  // afresh. 0: each window's own axes [s]
   double axes_memory_s = 60.0;
   double memory_reset_factor = 1.5;
-  // the refitted line's pull towards the previous answer's line where that was ready
-  // (HeadingTrackerParams::prior_rad_s: one rad of delta costs a residual of this on every
-  // sample) [rad/s]
-  double heading_prior_rad_s = 0.05;
+  // the refitted line's prior: the earlier ready windows' lines as one, each window's data
+  // counted by its new share and their information forgotten with this time constant (a
+  // recursive least-squares estimate of the heading line across windows; over minutes the line
+  // does not hold, so a memory of 100 s does worse than one of 10 to 30 on the real chain). 0:
+  // each window's line from its data alone [s]
+  double heading_memory_s = 30.0;
   // the joint model: kElbow (the seed's 2-DoF model) or kHinge (hinge.h: the window's line fit,
   // its mirror answer and verdict, FitHingeWindow); online there is no kAuto
   JointModel joint = JointModel::kElbow;
@@ -205,6 +208,15 @@ class OnlineCalibrator {
     Eigen::Matrix3d memory_j1 = Eigen::Matrix3d::Zero(), memory_j2 = Eigen::Matrix3d::Zero();
     double memory_weight = 0, memory_t_s = 0;
     int memory_windows = 0;
+    // the heading line's estimate across windows: [a, b] at the last ready window's centre, its
+    // information, the windows it holds
+    Eigen::Matrix2d heading_information = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d heading_x = Eigen::Vector2d::Zero();
+    double heading_t_s = 0;
+    int heading_windows = 0;
+    // since when the windows fit the combined axes memory_reset_factor worse than their own (NaN:
+    // they do not)
+    double misfit_since_s = std::numeric_limits<double>::quiet_NaN();
     double axes_se_deg = 0;
     double lowpass_hz = 0;  // the fit's (warm starts only from a fit on the gyros as recorded)
     bool identifiable = false;

@@ -16,6 +16,7 @@
 #include "estimator/gyro_lowpass.h"
 #include "estimator/heading_smoother.h"
 #include "estimator/internal/axis_refinement.h"
+#include "estimator/internal/kernels.h"
 #include "estimator/internal/pipeline_steps.h"
 #include "estimator/internal/validate.h"
 #include "estimator/joint_constraint.h"

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "common/rotation.h"
+#include "estimator/internal/kernels.h"
 #include "sim/simulator.h"
 
 namespace elbowcal {

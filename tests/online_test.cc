@@ -434,12 +434,13 @@ TEST(OnlineTest, WobblingSensorsAreAnsweredLowPassed) {
 }
 
 // The axes are the same in every window: combined over the ready windows
-// (OnlineParams::axes_memory_s) they pin a wobbling mount better than one 8 s window does, and
-// the angles with them are more accurate, as their stated uncertainty says. Measured on seeds 2
-// to 4 over the stream's second half (the same ready rows): the larger axis's error to the truth
-// 8.1 / 4.4 / 8.7 deg (median) from each window's own axes, 5.9 / 5.4 / 2.8 combined; FE error std
-// 9.2 / 6.4 / 4.8 -> 6.3 / 5.6 / 3.9 deg, PS 6.6 / 7.2 / 7.1 -> 5.6 / 6.2 / 5.0 (offline on the
-// whole recording: FE 2.9-4.3, PS 3.5-6.2); stated FE 3.2 / 2.9 / 2.6 -> 2.9 / 2.7 / 2.4.
+// (OnlineParams::axes_memory_s), with the heading line carried across windows
+// (heading_memory_s), they pin a wobbling mount better than one 8 s window does, and the angles
+// with them are more accurate, as their stated uncertainty says. Measured on seeds 2 to 4 over the
+// stream's second half (the same ready rows): the larger axis's error to the truth 8.1 / 4.4 /
+// 8.7 deg (median) from each window's own axes, 5.9 / 5.4 / 2.8 combined; FE error std 9.2 / 6.4
+// / 4.8 -> 4.8 / 4.3 / 3.2 deg, PS 6.6 / 7.2 / 7.1 -> 5.3 / 5.5 / 4.7 (offline on the whole
+// recording: FE 2.9-4.3, PS 3.5-6.2); stated FE 3.2 / 2.9 / 2.6 -> 2.8 / 2.3 / 2.3.
 TEST(OnlineTest, CombinedAxesPinAWobblingMountBetterThanOneWindow) {
   struct Run {
     double axes_deg = 0, fe_std = 0, ps_std = 0, stated_fe = 0, se = 0;
@@ -499,8 +500,8 @@ TEST(OnlineTest, AMountThatMovesStartsTheCombinationAfresh) {
   sc.motion.duration_s = 40;
   const Simulation sim = Simulate(sc);
   Recording rec = sim.recording;
-  const Eigen::Quaterniond q_S2old_S2new(Eigen::AngleAxisd(25 * kDegToRad,
-                                                           Eigen::Vector3d(1, 2, 0).normalized()));
+  const Eigen::Quaterniond q_S2old_S2new(
+      Eigen::AngleAxisd(25 * kDegToRad, Eigen::Vector3d(1, 2, 0).normalized()));
   const size_t n = rec.size();
   for (size_t k = n / 2; k < n; ++k) {
     rec.w_S2[k] = q_S2old_S2new.conjugate() * rec.w_S2[k];
@@ -568,9 +569,9 @@ TEST(OnlineTest, WindowsStateTheirAnglesUncertainty) {
     const Stated w = run(WobblingMounts(seed), OnlineParams{});
     ASSERT_GT(r.ready, 0u) << seed;
     ASSERT_GT(w.ready, 0u) << seed;
-    // measured: the stated uncertainty is 1.6 to 2.3 times below the true error's std over the
+    // measured: the stated uncertainty is 1.4 to 2.3 times below the true error's std over the
     // second half (whose neutral-pose offset also moves from window to window), rigid and
-    // wobbling alike (as offline: README's results); a wobbling mount's is 11 to 17 times
+    // wobbling alike (as offline: README's results); a wobbling mount's is 11 to 15 times
     // a rigid one's
     for (const Stated& x : {r, w}) {
       EXPECT_GT(x.error_fe, x.stated_fe) << seed;

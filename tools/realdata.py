@@ -27,7 +27,8 @@ within the same bound or refuse.
 samples whose window is ready, the first ready time, the FE / PS error std over the ready rows
 (over the second half's, and with the reference at the lag the offline answer found), beside
 the median uncertainty the ready windows state and the offline answer's error std (the target:
-within 1.5x of it).
+within 1.5x of it); under --check each must be ready within ONLINE_FIRST_READY_S with its error
+std against the aligned reference at most ONLINE_MAX_RATIO times offline's, FE and PS.
 
 --check: exit 1 unless every chain recording is answered from every source with FE and PS error
 std of at most 6 deg and the error std against the aligned reference between a third of and twice
@@ -52,6 +53,9 @@ MAX_ANGLE_STD_DEG = 6.0
 MAX_RIGID_AXIS_DEG = 5.0
 # --check: the error std against the aligned reference over the stated uncertainty, FE and PS
 COVERAGE_RANGE = (1 / 3, 2.0)
+# --check --online: ready this soon, and its aligned error std at most this times offline's
+ONLINE_FIRST_READY_S = 20.0
+ONLINE_MAX_RATIO = 2.0
 # --options: every heading model, loss and switch, each answering within MAX_ANGLE_STD_DEG or refusing
 OPTION_SETS = [["--heading-model", m] for m in ("linear", "pwl", "spline", "smoother")] + \
     [["--loss", "huber"], ["--loss", "cauchy"], ["--loss", "cauchy", "--loss-scale", "1e-6"],
@@ -200,7 +204,7 @@ def plot_fig2(angles, reference, title, path):
     plt.close(fig)
 
 
-def online_table(args, index, rows, work):
+def online_table(args, index, rows, work, problems):
     """the online calibrator's ready rows against the reference and its stated uncertainty"""
     offline = {(r["recording"], r["source"]): r for r in rows if "fe_std_deg" in r and "options" not in r}
     print("| recording | mount | ready | first ready [s] | FE / PS error std, ready rows [deg] "
@@ -221,12 +225,14 @@ def online_table(args, index, rows, work):
         rows.append(row)
         if not os.path.isfile(angles_path):
             print(f"| {name} | {entry['mount']} | exit {done.returncode} | | | | | | | |")
+            problems.append(f"{name} --online: exit {done.returncode}")
             continue
         angles = read_table(angles_path)
         n = len(angles["t"])
         ready = [k for k in range(n) if angles["ready"][k] == 1]
         if not ready:
             print(f"| {name} | {entry['mount']} | never | | | | | | | |")
+            problems.append(f"{name} --online: never ready")
             continue
 
         off = offline.get((name, "file"))
@@ -253,6 +259,16 @@ def online_table(args, index, rows, work):
         print(f"| {name} | {entry['mount']} | {100 * len(ready) / n:.0f} % | {row['first_ready_s']:.1f} "
               f"| {fe:.2f} / {ps:.2f} | {fe2:.2f} / {ps2:.2f} | {fea:.2f} / {psa:.2f} "
               f"| {ufe:.2f} / {ups:.2f} | {off_text} |")
+        if row["first_ready_s"] > ONLINE_FIRST_READY_S:
+            problems.append(f"{name} --online: first ready at {row['first_ready_s']:.1f} s "
+                            f"(at most {ONLINE_FIRST_READY_S} s)")
+        if off:
+            for axis, value in (("FE", fea), ("PS", psa)):
+                limit = ONLINE_MAX_RATIO * off[f"{axis.lower()}_std_aligned_deg"]
+                if not value <= limit:
+                    problems.append(f"{name} --online: {axis} error std {value:.2f} deg against the "
+                                    f"aligned reference, above {ONLINE_MAX_RATIO} times offline's "
+                                    f"({limit:.2f} deg)")
 
 
 def main():
@@ -377,7 +393,7 @@ def main():
                                         f"{MAX_ANGLE_STD_DEG} deg (a confident wrong answer)")
         if args.online:
             print()
-            online_table(args, index, rows, work)
+            online_table(args, index, rows, work, problems)
     with open(os.path.join(args.out, "summary.json"), "w") as f:
         json.dump(rows, f, indent=1)
     if args.check and problems:
