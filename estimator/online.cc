@@ -464,20 +464,20 @@ void OnlineCalibrator::CombineAxes(double own_rms, CalibrationResult* r) {
         fixed.alpha[k] + fixed.beta[k] * std::cos(delta) + fixed.gamma[k] * std::sin(delta);
     sum += e * e;
   }
-  // a misfit that lasts a window's length (all of it after the change) starts afresh; until then
-  // the window answers with its own axes and line, and the combination waits
+  // a misfit: the window answers with its own axes and line, and is added to the combination at
+  // its own weight while the earlier windows' weight and the line's information are halved (a
+  // forgetting that quickens while the windows disagree: after a window's length of misfits the
+  // earlier windows hold 2^-(window_s / update_s) of their weight)
   if (!first && std::sqrt(sum / n) > params_.memory_reset_factor * own_rms) {
-    if (!(st.misfit_since_s <= t)) st.misfit_since_s = t;
-    if (t - st.misfit_since_s < params_.window_s) {
-      st.axes_se_deg = 0;
-      return;
-    }
-    st.memory_windows = 0;
-    st.heading_windows = 0;
-    st.misfit_since_s = std::numeric_limits<double>::quiet_NaN();
-    return CombineAxes(own_rms, r);
+    constexpr double kMisfitKeep = 0.5;
+    st.memory_j1 = kMisfitKeep * keep * st.memory_j1 + w * r->j1_S1 * r->j1_S1.transpose();
+    st.memory_j2 = kMisfitKeep * keep * st.memory_j2 + w * r->j2_S2 * r->j2_S2.transpose();
+    st.memory_weight = kMisfitKeep * keep * st.memory_weight + w;
+    st.memory_t_s = t;
+    st.heading_information *= kMisfitKeep;
+    st.axes_se_deg = 0;
+    return;
   }
-  st.misfit_since_s = std::numeric_limits<double>::quiet_NaN();
   st.heading_information = information;
   st.heading_x << line.a_rad_s, line.b_rad;
   st.heading_t_s = t;

@@ -77,8 +77,8 @@ struct OnlineParams {
   // the combined axes fixed (FitHeadingWindow, from the window's own line, heading_memory_s) and
   // the angles are those of the combined axes. A window whose residual with the combined axes is
   // more than memory_reset_factor times its own fit's (the sensor has moved on its segment)
-  // answers with its own axes; where that lasts a window's length, the combination starts
-  // afresh. 0: each window's own axes [s]
+  // answers with its own axes and halves the earlier windows' weight, so that a lasting misfit
+  // forgets them within a window's length. 0: each window's own axes [s]
   double axes_memory_s = 60.0;
   double memory_reset_factor = 1.5;
   // the refitted line's prior: the earlier ready windows' lines as one, each window's data
@@ -214,9 +214,6 @@ class OnlineCalibrator {
     Eigen::Vector2d heading_x = Eigen::Vector2d::Zero();
     double heading_t_s = 0;
     int heading_windows = 0;
-    // since when the windows fit the combined axes memory_reset_factor worse than their own (NaN:
-    // they do not)
-    double misfit_since_s = std::numeric_limits<double>::quiet_NaN();
     double axes_se_deg = 0;
     double lowpass_hz = 0;  // the fit's (warm starts only from a fit on the gyros as recorded)
     bool identifiable = false;

@@ -492,9 +492,10 @@ TEST(OnlineTest, CombinedAxesPinAWobblingMountBetterThanOneWindow) {
 
 // A sensor that moves on its segment mid-stream (sensor 2 turned by 25 deg in its own
 // coordinates from half-time on): the combined axes no longer fit the windows after the move,
-// the combination starts afresh, and the axes end at the new mount's (as one window's would)
-// rather than between the old and the new.
-TEST(OnlineTest, AMountThatMovesStartsTheCombinationAfresh) {
+// which answer with their own axes and forget the earlier windows as they go, so that the axes
+// follow the new mount's within a window's length and end there rather than between the old and
+// the new.
+TEST(OnlineTest, AMovedMountIsFollowedWithinAWindow) {
   Scenario sc = DefaultScenario();
   sc.motion.kind = MotionKind::kRandom;
   sc.motion.duration_s = 40;
@@ -519,13 +520,19 @@ TEST(OnlineTest, AMountThatMovesStartsTheCombinationAfresh) {
   ASSERT_TRUE(last.ready);
   EXPECT_LT(AngleBetweenAxes(last.j2_S2, j2_new, true) * kRadToDeg, 1.0);
   EXPECT_LT(AngleBetweenAxes(last.j1_S1, sim.truth.j1_S1, true) * kRadToDeg, 1.0);
-  const double after_s = rec.t_s.back() - rec.t_s[n / 2];
-  EXPECT_LE(last.axes_windows, after_s / OnlineParams{}.update_s + 1);
-  // never started afresh, the combination would still hold the old mount's windows
+  // within 1 deg of the new mount's from this long after the move on
+  double settled_s = 0;
+  for (size_t k = n / 2; k < n; ++k)
+    if (!run.estimates[k].ready ||
+        AngleBetweenAxes(run.estimates[k].j2_S2, j2_new, true) * kRadToDeg > 1.0)
+      settled_s = rec.t_s[k] - rec.t_s[n / 2];
+  // (measured: 8.0 s, the windows that straddle the move fitting neither mount)
+  EXPECT_LT(settled_s, 1.5 * OnlineParams{}.window_s);
+  // without the misfit rule, the combination would still hold the old mount's windows
   OnlineParams never;
   never.memory_reset_factor = 1e9;
   const OnlineEstimate& kept = RunOnline(rec, never, sim.truth.j1_S1, j2_new).estimates.back();
-  // (measured: 9.0 deg from the new mount's j2 at the end, against 0.05 started afresh)
+  // (measured: 9.0 deg from the new mount's j2 at the end)
   EXPECT_GT(AngleBetweenAxes(kept.j2_S2, j2_new, true) * kRadToDeg, 5.0);
 }
 
