@@ -396,66 +396,63 @@ void OnlineCalibrator::FitLowPassed(LocalSolution* best, CalibrationResult* r) {
   }
 }
 
-// The window's fit r added to the axes' running combination, forgetting older windows (e^(-dt /
-// axes_memory_s)) and counting a window by the share of it that is new; r takes the combined axes,
-// the window's line refitted with them fixed, the carrying angle and the angles' uncertainty they
-// give (the axes' part scaled by the combination's standard error over the window's own spread).
-// Where the combined axes fit the window much worse than its own (the sensor moved on its
-// segment), the combination starts again from this window.
-void OnlineCalibrator::CombineAxes(double own_rms, CalibrationResult* r) {
-  constexpr double kMinSpreadDeg = 0.1;  // no window's weight unbounded
-  State& st = state_;
-  const ConstraintData& data = st.lowpass_hz > 0 ? lowpassed_ : window_;
-  const size_t n = st.count, cap = samples_.size();
-  const double t = window_.t_ref_s;
-  const double sigma = std::max(st.axis_spread.max_deg(), kMinSpreadDeg);
-  const bool first = st.memory_windows == 0;
-  const double since = t - st.memory_t_s;
-  const double keep = first ? 0.0 : std::exp(-since / params_.axes_memory_s);
-  const double w = (first ? 1.0 : std::min(1.0, since / params_.window_s)) / (sigma * sigma);
-  const Eigen::Matrix3d m1 = keep * st.memory_j1 + w * r->j1_S1 * r->j1_S1.transpose();
-  const Eigen::Matrix3d m2 = keep * st.memory_j2 + w * r->j2_S2 * r->j2_S2.transpose();
-  const double weight = keep * st.memory_weight + w;
+// The combination's axes: the principal directions of m1, m2, signed as near1, near2.
+static std::pair<Eigen::Vector3d, Eigen::Vector3d> PrincipalAxes(const Eigen::Matrix3d& m1,
+                                                                 const Eigen::Matrix3d& m2,
+                                                                 const Eigen::Vector3d& near1,
+                                                                 const Eigen::Vector3d& near2) {
   auto principal = [](const Eigen::Matrix3d& m, const Eigen::Vector3d& near) {
     const Eigen::Vector3d v =
         Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(m).eigenvectors().col(2);
     return Eigen::Vector3d(v.dot(near) < 0 ? -v : v);
   };
-  const Eigen::Vector3d j1 = principal(m1, r->j1_S1), j2 = principal(m2, r->j2_S2);
-  // the window's line with the combined axes fixed, from and towards its own
+  return {principal(m1, near1), principal(m2, near2)};
+}
+
+OnlineCalibrator::CombinedLine OnlineCalibrator::FitCombinedLine(const Eigen::Vector3d& j1,
+                                                                 const Eigen::Vector3d& j2,
+                                                                 double a_rad_s,
+                                                                 double b_rad) {
+  const State& st = state_;
+  const ConstraintData& data = st.lowpass_hz > 0 ? lowpassed_ : window_;
+  const size_t n = st.count;
+  const double t = window_.t_ref_s;
   window_t_s_.resize(n);
   for (size_t k = 0; k < n; ++k) window_t_s_[k] = data.t_rel_s[k] + data.t_ref_s;
   HeadingTrackerParams line_params;
   line_params.window_s = std::max(2 * data.half_window_s, 1e-3);
   line_params.loss = params_.calibration.loss;
   line_params.loss_scale_rad_s = params_.calibration.loss_scale_rad_s;
-  // the line's prior: the previous ready windows' lines as one (their information moved to this
-  // window's centre and forgotten with heading_memory_s), on the branch of the window's own
+  // the prior: the earlier ready windows' lines as one (their information moved to this
+  // window's centre and forgotten with heading_memory_s), on the branch of (a, b)
   const FixedAxesResidual fixed = PrepareFixedAxes(data, j1, j2);
   HeadingLinePrior prior;
+  prior.x << a_rad_s, b_rad;
   double share = 1.0;
   if (st.heading_windows > 0 && params_.heading_memory_s > 0) {
     const double dt = t - st.heading_t_s;
     share = std::min(1.0, dt / params_.window_s);
     const double b = st.heading_x[1] + st.heading_x[0] * dt;
-    prior.x << st.heading_x[0], r->b_rad + std::remainder(b - r->b_rad, 2 * kPi);
+    prior.x << st.heading_x[0], b_rad + std::remainder(b - b_rad, 2 * kPi);
     Eigen::Matrix2d back;  // [a, b] here to [a, b] at the previous centre
     back << 1, 0, -dt, 1;
     prior.information =
         back.transpose() * st.heading_information * back * std::exp(-dt / params_.heading_memory_s);
   }
-  Eigen::Matrix2d information;
+  CombinedLine c;
   const HeadingWindow line = FitHeadingWindow(data,
                                               window_t_s_,
                                               fixed,
                                               0,
                                               n,
                                               data.t_ref_s,
-                                              Eigen::Vector2d(r->a_rad_s, r->b_rad),
+                                              Eigen::Vector2d(a_rad_s, b_rad),
                                               prior,
                                               share,
                                               line_params,
-                                              &information);
+                                              &c.information);
+  c.a_rad_s = line.a_rad_s;
+  c.b_rad = line.b_rad;
   // the data's RMS residual on the line
   double sum = 0;
   for (size_t k = 0; k < n; ++k) {
@@ -464,44 +461,78 @@ void OnlineCalibrator::CombineAxes(double own_rms, CalibrationResult* r) {
         fixed.alpha[k] + fixed.beta[k] * std::cos(delta) + fixed.gamma[k] * std::sin(delta);
     sum += e * e;
   }
+  c.rms_rad_s = std::sqrt(sum / n);
+  return c;
+}
+
+void OnlineCalibrator::KeepLine(const CombinedLine& line) {
+  State& st = state_;
+  st.heading_information = line.information;
+  st.heading_x << line.a_rad_s, line.b_rad;
+  st.heading_t_s = window_.t_ref_s;
+  ++st.heading_windows;
+}
+
+Summary OnlineCalibrator::CarryingWith(const Eigen::Vector3d& j1,
+                                       const Eigen::Vector3d& j2,
+                                       const CombinedLine& line) const {
+  const State& st = state_;
+  const size_t n = st.count, cap = samples_.size();
+  const SegmentAlignment align = SegmentAlignment::FromAxes(j1, j2);
+  std::vector<double> carrying(n);
+  for (size_t k = 0; k < n; ++k) {
+    const OnlineSample& s = samples_[(st.head + k) % cap];
+    const double delta = line.a_rad_s * window_.t_rel_s[k] + line.b_rad;
+    carrying[k] = align.Angles(s.q_E1S1, s.q_E2S2, delta).beta_rad * kRadToDeg;
+  }
+  return Summarize(carrying);
+}
+
+// The window's fit r added to the axes' running combination, forgetting older windows (e^(-dt /
+// axes_memory_s)) and counting a window by the share of it that is new; r takes the combined axes,
+// the window's line refitted with them fixed, the carrying angle and the angles' uncertainty they
+// give (the axes' part scaled by the combination's standard error over the window's own spread).
+// Where the combined axes fit the window much worse than its own (the sensor moved on its
+// segment), the window keeps its own answer and the earlier windows' weight is halved.
+void OnlineCalibrator::CombineAxes(double own_rms, CalibrationResult* r) {
+  constexpr double kMinSpreadDeg = 0.1;  // no window's weight unbounded
+  State& st = state_;
+  const double t = window_.t_ref_s;
+  const double sigma = std::max(st.axis_spread.max_deg(), kMinSpreadDeg);
+  const bool first = st.memory_windows == 0;
+  const double since = t - st.memory_t_s;
+  double keep = first ? 0.0 : std::exp(-since / params_.axes_memory_s);
+  const double w = (first ? 1.0 : std::min(1.0, since / params_.window_s)) / (sigma * sigma);
+  const Eigen::Matrix3d m1 = keep * st.memory_j1 + w * r->j1_S1 * r->j1_S1.transpose();
+  const Eigen::Matrix3d m2 = keep * st.memory_j2 + w * r->j2_S2 * r->j2_S2.transpose();
+  const auto [j1, j2] = PrincipalAxes(m1, m2, r->j1_S1, r->j2_S2);
+  const CombinedLine line = FitCombinedLine(j1, j2, r->a_rad_s, r->b_rad);
   // a misfit: the window answers with its own axes and line, and is added to the combination at
   // its own weight while the earlier windows' weight and the line's information are halved (a
   // forgetting that quickens while the windows disagree: after a window's length of misfits the
   // earlier windows hold 2^-(window_s / update_s) of their weight)
-  if (!first && std::sqrt(sum / n) > params_.memory_reset_factor * own_rms) {
+  const bool misfit = !first && line.rms_rad_s > params_.memory_reset_factor * own_rms;
+  if (misfit) {
     constexpr double kMisfitKeep = 0.5;
-    st.memory_j1 = kMisfitKeep * keep * st.memory_j1 + w * r->j1_S1 * r->j1_S1.transpose();
-    st.memory_j2 = kMisfitKeep * keep * st.memory_j2 + w * r->j2_S2 * r->j2_S2.transpose();
-    st.memory_weight = kMisfitKeep * keep * st.memory_weight + w;
-    st.memory_t_s = t;
+    keep *= kMisfitKeep;
     st.heading_information *= kMisfitKeep;
-    st.axes_se_deg = 0;
-    return;
   }
-  st.heading_information = information;
-  st.heading_x << line.a_rad_s, line.b_rad;
-  st.heading_t_s = t;
-  ++st.heading_windows;
-  st.memory_j1 = m1;
-  st.memory_j2 = m2;
-  st.memory_weight = weight;
+  st.memory_j1 =
+      misfit ? Eigen::Matrix3d(keep * st.memory_j1 + w * r->j1_S1 * r->j1_S1.transpose()) : m1;
+  st.memory_j2 =
+      misfit ? Eigen::Matrix3d(keep * st.memory_j2 + w * r->j2_S2 * r->j2_S2.transpose()) : m2;
+  st.memory_weight = keep * st.memory_weight + w;
   st.memory_t_s = t;
   ++st.memory_windows;
-  st.axes_se_deg = 1 / std::sqrt(weight);
+  if (misfit) return;
+  KeepLine(line);
+  st.axes_se_deg = 1 / std::sqrt(st.memory_weight);
   if (first) return;  // the window's own axes and line
   r->j1_S1 = j1;
   r->j2_S2 = j2;
   r->a_rad_s = line.a_rad_s;
   r->b_rad = line.b_rad;
-  // the carrying angle with the combined axes, and the angles' uncertainty
-  const SegmentAlignment align = SegmentAlignment::FromAxes(j1, j2);
-  std::vector<double> carrying(n);
-  for (size_t k = 0; k < n; ++k) {
-    const OnlineSample& s = samples_[(st.head + k) % cap];
-    const double delta = line.a_rad_s * data.t_rel_s[k] + line.b_rad;
-    carrying[k] = align.Angles(s.q_E1S1, s.q_E2S2, delta).beta_rad * kRadToDeg;
-  }
-  const Summary c = Summarize(carrying);
+  const Summary c = CarryingWith(j1, j2, line);
   r->carrying_angle_deg = c.mean;
   AngleUncertainty& u = st.angle_uncertainty;
   const double scale = std::min(1.0, st.axes_se_deg / sigma);

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "common/recording.h"
+#include "common/stats.h"
 #include "estimator/calibration.h"
 #include "estimator/joint_angles.h"
 #include "estimator/joint_constraint.h"
@@ -182,6 +183,21 @@ class OnlineCalibrator {
   // the window's fit r added to the axes' combination (OnlineParams::axes_memory_s); r takes the
   // combined axes, the line refitted with them fixed and the uncertainty they state
   void CombineAxes(double own_rms, CalibrationResult* r);
+  // the window's line with axes j1, j2 fixed, from (a, b), its prior the heading memory
+  struct CombinedLine {
+    double a_rad_s = 0, b_rad = 0;  // at the window's centre
+    Eigen::Matrix2d information = Eigen::Matrix2d::Zero();
+    double rms_rad_s = 0;  // the data's RMS residual on it
+  };
+  CombinedLine FitCombinedLine(const Eigen::Vector3d& j1,
+                               const Eigen::Vector3d& j2,
+                               double a_rad_s,
+                               double b_rad);
+  void KeepLine(const CombinedLine& line);  // the heading memory becomes the line's
+  // the carrying angle over the window with axes j1, j2 and the line
+  Summary CarryingWith(const Eigen::Vector3d& j1,
+                       const Eigen::Vector3d& j2,
+                       const CombinedLine& line) const;
   // signs and zero point from the window's reference angles; false when it has none
   bool ZeroFromReference(const Eigen::Vector3d& j1, const Eigen::Vector3d& j2);
   OnlineParams params_;
