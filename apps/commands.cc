@@ -192,6 +192,10 @@ int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
              last.j2_S2.x(),
              last.j2_S2.y(),
              last.j2_S2.z());
+  if (last.axes_windows > 1)
+    fmt::print("axes          combined over {} windows, standard error {:.2f} deg\n",
+               last.axes_windows,
+               last.axes_se_deg);
   if (hinge) {
     fmt::print(kHingeJointLine);
     fmt::print("axis spread   {:.2f} deg on the last window (time {:.2f}, angle {:.2f})\n",
@@ -199,7 +203,7 @@ int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
                last.axis_spread.time_deg,
                last.axis_spread.fe_deg);
     fmt::print(
-        "angle         uncertainty {:.2f} deg on the last window (its axis's jackknife {:.2f} deg, "
+        "angle         uncertainty {:.2f} deg on the last window (its axis's part {:.2f} deg, "
         "with the orientations' error the misfit shows)\n",
         last.angle_uncertainty.fe_deg,
         last.angle_uncertainty.fe_se_deg);
@@ -209,10 +213,6 @@ int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
                last.axis_spread.time_deg,
                last.axis_spread.fe_deg,
                last.axis_spread.ps_deg);
-    if (last.axes_windows > 1)
-      fmt::print("axes          combined over {} windows, standard error {:.2f} deg\n",
-                 last.axes_windows,
-                 last.axes_se_deg);
     fmt::print(
         "angles        uncertainty FE {:.2f} deg, PS {:.2f} deg on the last window (its axes' "
         "part {:.2f} / {:.2f} deg, with the orientations' error the carrying angle shows)\n",

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <tuple>
 
 #include "common/internal/text_fields.h"
 #include "common/rotation.h"
@@ -396,6 +397,17 @@ void OnlineCalibrator::FitLowPassed(LocalSolution* best, CalibrationResult* r) {
   }
 }
 
+// The RMS of the residual with the axes fixed (f) on the line delta = a t_rel + b.
+static double RmsOnLine(const ConstraintData& d, const FixedAxesResidual& f, double a, double b) {
+  double sum = 0;
+  for (size_t k = 0; k < d.size(); ++k) {
+    const double delta = a * d.t_rel_s[k] + b;
+    const double e = f.alpha[k] + f.beta[k] * std::cos(delta) + f.gamma[k] * std::sin(delta);
+    sum += e * e;
+  }
+  return d.size() ? std::sqrt(sum / d.size()) : 0.0;
+}
+
 // The combination's axes: the principal directions of m1, m2, signed as near1, near2.
 static std::pair<Eigen::Vector3d, Eigen::Vector3d> PrincipalAxes(const Eigen::Matrix3d& m1,
                                                                  const Eigen::Matrix3d& m2,
@@ -409,8 +421,7 @@ static std::pair<Eigen::Vector3d, Eigen::Vector3d> PrincipalAxes(const Eigen::Ma
   return {principal(m1, near1), principal(m2, near2)};
 }
 
-OnlineCalibrator::CombinedLine OnlineCalibrator::FitCombinedLine(const Eigen::Vector3d& j1,
-                                                                 const Eigen::Vector3d& j2,
+OnlineCalibrator::CombinedLine OnlineCalibrator::FitCombinedLine(const FixedAxesResidual& fixed,
                                                                  double a_rad_s,
                                                                  double b_rad) {
   const State& st = state_;
@@ -425,7 +436,6 @@ OnlineCalibrator::CombinedLine OnlineCalibrator::FitCombinedLine(const Eigen::Ve
   line_params.loss_scale_rad_s = params_.calibration.loss_scale_rad_s;
   // the prior: the earlier ready windows' lines as one (their information moved to this
   // window's centre and forgotten with heading_memory_s), on the branch of (a, b)
-  const FixedAxesResidual fixed = PrepareFixedAxes(data, j1, j2);
   HeadingLinePrior prior;
   prior.x << a_rad_s, b_rad;
   double share = 1.0;
@@ -453,15 +463,7 @@ OnlineCalibrator::CombinedLine OnlineCalibrator::FitCombinedLine(const Eigen::Ve
                                               &c.information);
   c.a_rad_s = line.a_rad_s;
   c.b_rad = line.b_rad;
-  // the data's RMS residual on the line
-  double sum = 0;
-  for (size_t k = 0; k < n; ++k) {
-    const double delta = line.a_rad_s * data.t_rel_s[k] + line.b_rad;
-    const double e =
-        fixed.alpha[k] + fixed.beta[k] * std::cos(delta) + fixed.gamma[k] * std::sin(delta);
-    sum += e * e;
-  }
-  c.rms_rad_s = std::sqrt(sum / n);
+  c.rms_rad_s = RmsOnLine(data, fixed, line.a_rad_s, line.b_rad);
   return c;
 }
 
@@ -488,59 +490,100 @@ Summary OnlineCalibrator::CarryingWith(const Eigen::Vector3d& j1,
   return Summarize(carrying);
 }
 
-// The window's fit r added to the axes' running combination, forgetting older windows (e^(-dt /
-// axes_memory_s)) and counting a window by the share of it that is new; r takes the combined axes,
-// the window's line refitted with them fixed, the carrying angle and the angles' uncertainty they
-// give (the axes' part scaled by the combination's standard error over the window's own spread).
-// Where the combined axes fit the window much worse than its own (the sensor moved on its
-// segment), the window keeps its own answer and the earlier windows' weight is halved.
-void OnlineCalibrator::CombineAxes(double own_rms, CalibrationResult* r) {
+// The window's axes j1, j2 (its own fit's, with the line a, b) added to the axes' running
+// combination, forgetting older windows (e^(-dt / axes_memory_s)) and counting a window by the
+// share of it that is new over its axis spread squared; the combined axes and the window's line
+// refitted with them fixed (prepare: the fixed-axes residual of the joint model), unless this is
+// the combination's first window or the combined axes fit the window much worse than its own (the
+// sensor moved on its segment): then the window keeps its own answer, and the earlier windows'
+// weight and the line's information are halved (a forgetting that quickens while the windows
+// disagree: after a window's length of misfits the earlier windows hold 2^-(window_s /
+// update_s) of their weight).
+template <typename Prepare>
+std::optional<OnlineCalibrator::Combined> OnlineCalibrator::Combine(const Eigen::Vector3d& own1,
+                                                                    const Eigen::Vector3d& own2,
+                                                                    double a_rad_s,
+                                                                    double b_rad,
+                                                                    const Prepare& prepare) {
   constexpr double kMinSpreadDeg = 0.1;  // no window's weight unbounded
+  constexpr double kMisfitKeep = 0.5;
   State& st = state_;
+  const ConstraintData& data = st.lowpass_hz > 0 ? lowpassed_ : window_;
   const double t = window_.t_ref_s;
   const double sigma = std::max(st.axis_spread.max_deg(), kMinSpreadDeg);
   const bool first = st.memory_windows == 0;
   const double since = t - st.memory_t_s;
   double keep = first ? 0.0 : std::exp(-since / params_.axes_memory_s);
   const double w = (first ? 1.0 : std::min(1.0, since / params_.window_s)) / (sigma * sigma);
-  const Eigen::Matrix3d m1 = keep * st.memory_j1 + w * r->j1_S1 * r->j1_S1.transpose();
-  const Eigen::Matrix3d m2 = keep * st.memory_j2 + w * r->j2_S2 * r->j2_S2.transpose();
-  const auto [j1, j2] = PrincipalAxes(m1, m2, r->j1_S1, r->j2_S2);
-  const CombinedLine line = FitCombinedLine(j1, j2, r->a_rad_s, r->b_rad);
-  // a misfit: the window answers with its own axes and line, and is added to the combination at
-  // its own weight while the earlier windows' weight and the line's information are halved (a
-  // forgetting that quickens while the windows disagree: after a window's length of misfits the
-  // earlier windows hold 2^-(window_s / update_s) of their weight)
-  const bool misfit = !first && line.rms_rad_s > params_.memory_reset_factor * own_rms;
+  Combined c;
+  c.window_spread_deg = sigma;
+  bool misfit = false;
+  if (!first) {
+    const Eigen::Matrix3d m1 = keep * st.memory_j1 + w * own1 * own1.transpose();
+    const Eigen::Matrix3d m2 = keep * st.memory_j2 + w * own2 * own2.transpose();
+    std::tie(c.j1, c.j2) = PrincipalAxes(m1, m2, own1, own2);
+    c.line = FitCombinedLine(prepare(data, c.j1, c.j2), a_rad_s, b_rad);
+    const double own_rms = RmsOnLine(data, prepare(data, own1, own2), a_rad_s, b_rad);
+    misfit = c.line.rms_rad_s > params_.memory_reset_factor * own_rms;
+  }
   if (misfit) {
-    constexpr double kMisfitKeep = 0.5;
     keep *= kMisfitKeep;
     st.heading_information *= kMisfitKeep;
   }
-  st.memory_j1 =
-      misfit ? Eigen::Matrix3d(keep * st.memory_j1 + w * r->j1_S1 * r->j1_S1.transpose()) : m1;
-  st.memory_j2 =
-      misfit ? Eigen::Matrix3d(keep * st.memory_j2 + w * r->j2_S2 * r->j2_S2.transpose()) : m2;
+  st.memory_j1 = keep * st.memory_j1 + w * own1 * own1.transpose();
+  st.memory_j2 = keep * st.memory_j2 + w * own2 * own2.transpose();
   st.memory_weight = keep * st.memory_weight + w;
   st.memory_t_s = t;
   ++st.memory_windows;
-  if (misfit) return;
-  KeepLine(line);
+  if (misfit) return std::nullopt;
+  // (the first window's line with its own axes, for the heading memory)
+  if (first) c.line = FitCombinedLine(prepare(data, own1, own2), a_rad_s, b_rad);
+  KeepLine(c.line);
   st.axes_se_deg = 1 / std::sqrt(st.memory_weight);
-  if (first) return;  // the window's own axes and line
-  r->j1_S1 = j1;
-  r->j2_S2 = j2;
-  r->a_rad_s = line.a_rad_s;
-  r->b_rad = line.b_rad;
-  const Summary c = CarryingWith(j1, j2, line);
-  r->carrying_angle_deg = c.mean;
+  if (first) return std::nullopt;  // the window's own axes and line
+  return c;
+}
+
+// The elbow's window in the combination (Combine); r takes the combined axes, the refitted line,
+// the carrying angle and the angles' uncertainty they give (the axes' part scaled by the
+// combination's standard error over the window's own spread, the carrying angle's std with the
+// combined axes).
+void OnlineCalibrator::CombineAxes(CalibrationResult* r) {
+  State& st = state_;
+  const std::optional<Combined> c =
+      Combine(r->j1_S1, r->j2_S2, r->a_rad_s, r->b_rad, PrepareFixedAxes);
+  if (!c) return;
+  r->j1_S1 = c->j1;
+  r->j2_S2 = c->j2;
+  r->a_rad_s = c->line.a_rad_s;
+  r->b_rad = c->line.b_rad;
+  const Summary carrying = CarryingWith(c->j1, c->j2, c->line);
+  r->carrying_angle_deg = carrying.mean;
   AngleUncertainty& u = st.angle_uncertainty;
-  const double scale = std::min(1.0, st.axes_se_deg / sigma);
+  const double scale = std::min(1.0, st.axes_se_deg / c->window_spread_deg);
   u.fe_se_deg *= scale;
   u.ps_se_deg *= scale;
-  u.carrying_std_deg = c.std;
+  u.carrying_std_deg = carrying.std;
   u.fe_deg = std::hypot(u.fe_se_deg, u.carrying_std_deg);
   u.ps_deg = std::hypot(u.ps_se_deg, u.carrying_std_deg);
+}
+
+// The hinge's window in the combination (Combine, the hinge's fixed-axes residual); *h takes the
+// combined axes and line and their misfit, *angle_se_deg the axes' part scaled as the elbow's.
+bool OnlineCalibrator::CombineHingeAxes(HingeResult* h, double* angle_se_deg) {
+  const State& st = state_;
+  const std::optional<Combined> c =
+      Combine(h->j1_S1, h->j1_S2, h->line.a_rad_s, h->line.b_rad, PrepareHingeFixedAxes);
+  if (!c) return false;
+  h->j1_S1 = c->j1;
+  h->j1_S2 = c->j2;
+  h->line.a_rad_s = c->line.a_rad_s;
+  h->line.b_rad = c->line.b_rad;
+  std::vector<double> delta(window_.size());
+  for (size_t k = 0; k < delta.size(); ++k) delta[k] = h->line.Delta(window_.t_rel_s[k]);
+  DiagnoseHinge(window_, delta, h);
+  *angle_se_deg *= std::min(1.0, st.axes_se_deg / c->window_spread_deg);
+  return true;
 }
 
 // Signs continuous with the previous fit, the first with a positive carrying angle; the
@@ -611,7 +654,7 @@ void OnlineCalibrator::Refit() {
   if (try_lowpass) FitLowPassed(&best, &r);
   const double own_rms = std::sqrt(best.cost / st.count);
   st.axes_se_deg = 0;
-  if (r.identifiable && params_.axes_memory_s > 0) CombineAxes(own_rms, &r);
+  if (r.identifiable && params_.axes_memory_s > 0) CombineAxes(&r);
   st.identifiable = r.identifiable;
   st.own_fit = best.params;
   st.fit_t_ref_s = window_.t_ref_s;
@@ -649,16 +692,25 @@ void OnlineCalibrator::RefitHinge() {
   HingeResult h = fit.hinge;
   if (st.have_fit && h.j1_S1.dot(st.j1) < 0) h.j1_S1 = -h.j1_S1, h.j1_S2 = -h.j1_S2;
   // the spread and the uncertainty on the window's angle (zero at its first sample)
-  const std::vector<double> angle =
-      elbowcal::HingeAngleDeg(window_, h.j1_S1, h.j1_S2, fit.delta_rad, 0);
+  std::vector<double> delta = fit.delta_rad;
+  std::vector<double> angle = elbowcal::HingeAngleDeg(window_, h.j1_S1, h.j1_S2, delta, 0);
   const internal::HingeSpread spread =
-      internal::HingeSpreadOf(window_, fit.delta_rad, angle, h, 0, 0.0, 0.0);
+      internal::HingeSpreadOf(window_, delta, angle, h, 0, 0.0, 0.0);
   st.axis_spread = spread.axes;
   st.angle_uncertainty.fe_se_deg = spread.angle_se_deg;
   st.angle_uncertainty.fe_deg = spread.uncertainty_deg;
   st.identifiable = !fit.verdict.refused() &&
                     st.axis_spread.max_deg() <= params_.calibration.max_axis_spread_deg &&
                     st.angle_uncertainty.fe_deg <= params_.max_angle_uncertainty_deg;
+  // the axes combined over the ready windows, as the elbow's
+  st.axes_se_deg = 0;
+  if (st.identifiable && params_.axes_memory_s > 0 &&
+      CombineHingeAxes(&h, &st.angle_uncertainty.fe_se_deg)) {
+    for (size_t k = 0; k < delta.size(); ++k) delta[k] = h.line.Delta(window_.t_rel_s[k]);
+    angle = elbowcal::HingeAngleDeg(window_, h.j1_S1, h.j1_S2, delta, 0);
+    st.angle_uncertainty.fe_deg =
+        internal::HingeAngleUncertainty(st.angle_uncertainty.fe_se_deg, h.rms_misfit_deg, 0.0);
+  }
   // the window's reference angles: the sign whose angle follows them, the zero point at the first
   const size_t cap = samples_.size();
   std::vector<double> reference(st.count, std::numeric_limits<double>::quiet_NaN());
@@ -683,8 +735,7 @@ void OnlineCalibrator::RefitHinge() {
     // zero at the window's first reference sample (its reference angle), else at its last
     const size_t zero = with_reference ? first_reference : st.count - 1;
     const size_t i = (st.head + zero) % cap;
-    const Eigen::Matrix3d R_S1S2 =
-        R1_[i].transpose() * Rz(fit.delta_rad[zero]).toRotationMatrix() * R2_[i];
+    const Eigen::Matrix3d R_S1S2 = R1_[i].transpose() * Rz(delta[zero]).toRotationMatrix() * R2_[i];
     st.hinge_x1 = flat(R_S1S2 * st.hinge_x2, j1).normalized();
     st.hinge_offset_deg = with_reference ? samples_[i].ref_fe_deg : 0.0;
     st.hinge_last_rad = 0;

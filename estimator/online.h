@@ -180,19 +180,32 @@ class OnlineCalibrator {
                                   AngleUncertainty* uncertainty) const;
   void FitLowPassed(LocalSolution* best, CalibrationResult* r);
   void ChooseSigns(const CalibrationResult& r, bool first);
-  // the window's fit r added to the axes' combination (OnlineParams::axes_memory_s); r takes the
-  // combined axes, the line refitted with them fixed and the uncertainty they state
-  void CombineAxes(double own_rms, CalibrationResult* r);
-  // the window's line with axes j1, j2 fixed, from (a, b), its prior the heading memory
+  // the window's line with the axes fixed (fixed: their residual), from (a, b), its prior the
+  // heading memory
   struct CombinedLine {
     double a_rad_s = 0, b_rad = 0;  // at the window's centre
     Eigen::Matrix2d information = Eigen::Matrix2d::Zero();
     double rms_rad_s = 0;  // the data's RMS residual on it
   };
-  CombinedLine FitCombinedLine(const Eigen::Vector3d& j1,
-                               const Eigen::Vector3d& j2,
-                               double a_rad_s,
-                               double b_rad);
+  CombinedLine FitCombinedLine(const FixedAxesResidual& fixed, double a_rad_s, double b_rad);
+  // the window's own axes added to the combination (OnlineParams::axes_memory_s): the combined
+  // axes and line, or none where the window keeps its own answer
+  struct Combined {
+    Eigen::Vector3d j1, j2;
+    CombinedLine line;
+    double window_spread_deg = 0;  // the window's own axis spread (its weight's)
+  };
+  template <typename Prepare>
+  std::optional<Combined> Combine(const Eigen::Vector3d& own1,
+                                  const Eigen::Vector3d& own2,
+                                  double a_rad_s,
+                                  double b_rad,
+                                  const Prepare& prepare);
+  // the elbow's window in the combination; r takes its answer and uncertainty
+  void CombineAxes(CalibrationResult* r);
+  // the hinge's: *h and *angle_se_deg take the combined answer; false where the window keeps its
+  // own
+  bool CombineHingeAxes(HingeResult* h, double* angle_se_deg);
   void KeepLine(const CombinedLine& line);  // the heading memory becomes the line's
   // the carrying angle over the window with axes j1, j2 and the line
   Summary CarryingWith(const Eigen::Vector3d& j1,

@@ -245,9 +245,13 @@ HingeSpread HingeSpreadOf(const ConstraintData& d,
       for (double& x : fold_angles.back()) x += offset_deg;
   }
   out.angle_se_deg = AngleSpreadOf(angle, fold_angles);
-  out.uncertainty_deg = std::sqrt(std::pow(out.angle_se_deg, 2) +
-                                  std::pow(h.rms_misfit_deg, 2) / 2 + std::pow(saturation_deg, 2));
+  out.uncertainty_deg = HingeAngleUncertainty(out.angle_se_deg, h.rms_misfit_deg, saturation_deg);
   return out;
+}
+
+double HingeAngleUncertainty(double angle_se_deg, double rms_misfit_deg, double saturation_deg) {
+  return std::sqrt(std::pow(angle_se_deg, 2) + std::pow(rms_misfit_deg, 2) / 2 +
+                   std::pow(saturation_deg, 2));
 }
 
 bool AgainstReference(const std::vector<double>& angle, const std::vector<double>& reference) {

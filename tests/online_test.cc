@@ -598,8 +598,10 @@ TEST(OnlineTest, WindowsStateTheirAnglesUncertainty) {
 // The hinge online (OnlineParams::joint kHinge): flexion with the shoulder moving, which the
 // elbow model cannot answer, followed window by window as offline's hinge answers it: the axes
 // within 2 deg of offline's soon after the first window, the hinge angle's error std against the
-// truth within twice offline's, and nothing claimed about PS or the carrying angle. Without
-// reference angles the axis's sign is arbitrary: the angle is right up to its sign.
+// truth within twice offline's, and nothing claimed about PS or the carrying angle (measured on
+// seeds 1 and 2: 0.34 / 0.36 deg, offline 0.21 / 0.29; with each window's own axes, not combined
+// as the elbow's, 0.30 / 0.39). Without reference angles the axis's sign is arbitrary: the angle
+// is right up to its sign.
 TEST(OnlineTest, AHingeIsFollowedWindowByWindow) {
   for (uint64_t seed = 1; seed <= 2; ++seed) {
     Scenario sc = DefaultScenario();

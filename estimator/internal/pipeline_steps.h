@@ -111,6 +111,11 @@ HingeSpread HingeSpreadOf(const ConstraintData& d,
                           double offset_deg,
                           double saturation_deg);
 
+// The hinge angle's stated uncertainty from its axes' part, the misfit of the axis seen from the
+// two sensors (half of its square: the part of it about the hinge's perpendiculars that reaches the
+// angle) and a clipped gyro's part [deg].
+double HingeAngleUncertainty(double angle_se_deg, double rms_misfit_deg, double saturation_deg);
+
 // Whether the hinge angle runs against the reference angle (NaN where there is none): their
 // covariance over the samples with a reference is negative. The reference's sign for the axis.
 bool AgainstReference(const std::vector<double>& angle_deg,
