@@ -77,7 +77,8 @@ add_test(NAME realdata_options
 set_tests_properties(realdata_options PROPERTIES LABELS "realdata;slow" SKIP_RETURN_CODE 77
                      TIMEOUT 600)
 
-# the online calibrator on the chain recordings: ready within 20 s, within twice offline's error
+# the online calibrator on the chain recordings: ready within 20 s, within 1.5 times offline's
+# error against the reference as recorded and twice against the aligned one
 add_test(NAME realdata_online
          COMMAND ${ELBOWCAL_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/realdata.py --check --no-plots
                  --online --skip-code 77 --data ${ELBOWCAL_REALDATA_DIR}

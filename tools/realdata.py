@@ -28,7 +28,8 @@ samples whose window is ready, the first ready time, the FE / PS error std over 
 (over the second half's, and with the reference at the lag the offline answer found), beside
 the median uncertainty the ready windows state and the offline answer's error std (the target:
 within 1.5x of it); under --check each must be ready within ONLINE_FIRST_READY_S with its error
-std against the aligned reference at most ONLINE_MAX_RATIO times offline's, FE and PS.
+std at most ONLINE_MAX_RATIO times offline's against the reference as recorded and
+ONLINE_MAX_RATIO_ALIGNED times against the aligned reference, FE and PS.
 
 --check: exit 1 unless every chain recording is answered from every source with FE and PS error
 std of at most 6 deg and the error std against the aligned reference between a third of and twice
@@ -53,9 +54,11 @@ MAX_ANGLE_STD_DEG = 6.0
 MAX_RIGID_AXIS_DEG = 5.0
 # --check: the error std against the aligned reference over the stated uncertainty, FE and PS
 COVERAGE_RANGE = (1 / 3, 2.0)
-# --check --online: ready this soon, and its aligned error std at most this times offline's
+# --check --online: ready this soon, and its error std at most this times offline's (against the
+# reference as recorded; aligned, where the one sample of lag no longer hides the rest)
 ONLINE_FIRST_READY_S = 20.0
-ONLINE_MAX_RATIO = 2.0
+ONLINE_MAX_RATIO = 1.5
+ONLINE_MAX_RATIO_ALIGNED = 2.0
 # --options: every heading model, loss and switch, each answering within MAX_ANGLE_STD_DEG or refusing
 OPTION_SETS = [["--heading-model", m] for m in ("linear", "pwl", "spline", "smoother")] + \
     [["--loss", "huber"], ["--loss", "cauchy"], ["--loss", "cauchy", "--loss-scale", "1e-6"],
@@ -263,12 +266,15 @@ def online_table(args, index, rows, work, problems):
             problems.append(f"{name} --online: first ready at {row['first_ready_s']:.1f} s "
                             f"(at most {ONLINE_FIRST_READY_S} s)")
         if off:
-            for axis, value in (("FE", fea), ("PS", psa)):
-                limit = ONLINE_MAX_RATIO * off[f"{axis.lower()}_std_aligned_deg"]
+            for axis, value, key, ratio, against in (
+                    ("FE", fe, "fe_std_deg", ONLINE_MAX_RATIO, "the reference as recorded"),
+                    ("PS", ps, "ps_std_deg", ONLINE_MAX_RATIO, "the reference as recorded"),
+                    ("FE", fea, "fe_std_aligned_deg", ONLINE_MAX_RATIO_ALIGNED, "the aligned reference"),
+                    ("PS", psa, "ps_std_aligned_deg", ONLINE_MAX_RATIO_ALIGNED, "the aligned reference")):
+                limit = ratio * off[key]
                 if not value <= limit:
-                    problems.append(f"{name} --online: {axis} error std {value:.2f} deg against the "
-                                    f"aligned reference, above {ONLINE_MAX_RATIO} times offline's "
-                                    f"({limit:.2f} deg)")
+                    problems.append(f"{name} --online: {axis} error std {value:.2f} deg against "
+                                    f"{against}, above {ratio} times offline's ({limit:.2f} deg)")
 
 
 def main():
