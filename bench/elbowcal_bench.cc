@@ -166,11 +166,14 @@ void BM_TrackHeading(benchmark::State& state) {
 }
 BENCHMARK(BM_TrackHeading)->Unit(benchmark::kMillisecond);
 
-// the online calibrator: one Push per iteration over a long recording (refits included)
+// the online calibrator: one Push per iteration over a long recording (refits included);
+// range(0) = 1 the default, 0 each window on its own (no axes combined, no heading line carried)
 void BM_OnlinePush(benchmark::State& state) {
   const Simulation& sim = RecordingOf(60000);
   const Recording& r = sim.recording;
-  OnlineCalibrator cal;
+  OnlineParams p;
+  if (state.range(0) == 0) p.axes_memory_s = p.heading_memory_s = 0;
+  OnlineCalibrator cal(p);
   size_t k = 0;
   for (auto _ : state) {
     benchmark::DoNotOptimize(cal.Push({r.t_s[k], r.w_S1[k], r.w_S2[k], r.q_E1S1[k], r.q_E2S2[k]}));
@@ -182,7 +185,7 @@ void BM_OnlinePush(benchmark::State& state) {
   state.counters["samples/s"] =
       benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_OnlinePush)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_OnlinePush)->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
 
 // the whole pipeline (screening, calibration, heading model, angles) on the real recordings'
 // shape: 66 s at 40 Hz of random motion, a slow drift (range(1) = 0) or a wandering heading
