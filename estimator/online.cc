@@ -37,8 +37,8 @@ void OnlineParams::Validate() const {
   if (!(axes_memory_s >= 0)) throw std::invalid_argument("online.axes_memory_s must be >= 0 [s]");
   if (!(heading_memory_s >= 0))
     throw std::invalid_argument("online.heading_memory_s must be >= 0 [s]");
-  if (!(memory_reset_factor >= 1))
-    throw std::invalid_argument("online.memory_reset_factor must be at least 1");
+  if (!(memory_misfit_factor >= 1))
+    throw std::invalid_argument("online.memory_misfit_factor must be at least 1");
   if (joint == JointModel::kAuto)
     throw std::invalid_argument("online.joint must be elbow or hinge (online there is no auto)");
   calibration.Validate();  // (else only at the first refit, mid-stream)
@@ -524,7 +524,7 @@ std::optional<OnlineCalibrator::Combined> OnlineCalibrator::Combine(const Eigen:
     std::tie(c.j1, c.j2) = PrincipalAxes(m1, m2, own1, own2);
     c.line = FitCombinedLine(prepare(data, c.j1, c.j2), a_rad_s, b_rad);
     const double own_rms = RmsOnLine(data, prepare(data, own1, own2), a_rad_s, b_rad);
-    misfit = c.line.rms_rad_s > params_.memory_reset_factor * own_rms;
+    misfit = c.line.rms_rad_s > params_.memory_misfit_factor * own_rms;
   }
   if (misfit) {
     keep *= kMisfitKeep;

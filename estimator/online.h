@@ -77,11 +77,11 @@ struct OnlineParams {
   // windows forgotten with this time constant; the window's heading line is then refitted with
   // the combined axes fixed (FitHeadingWindow, from the window's own line, heading_memory_s) and
   // the angles are those of the combined axes. A window whose residual with the combined axes is
-  // more than memory_reset_factor times its own fit's (the sensor has moved on its segment)
+  // more than memory_misfit_factor times its own fit's (the sensor has moved on its segment)
   // answers with its own axes and halves the earlier windows' weight, so that a lasting misfit
   // forgets them within a window's length. 0: each window's own axes [s]
   double axes_memory_s = 60.0;
-  double memory_reset_factor = 1.5;
+  double memory_misfit_factor = 1.5;
   // the refitted line's prior: the earlier ready windows' lines as one, each window's data
   // counted by its new share and their information forgotten with this time constant (a
   // recursive least-squares estimate of the heading line across windows; over minutes the line
@@ -140,8 +140,8 @@ struct OnlineEstimate {
   bool zeroed_from_reference = false;  // signs and zero point from reference angles
   bool updated = false;                // this Push refitted
   double lowpass_hz = 0;  // the last fit's gyros low-passed at this cut-off (0: as recorded)
-  // the axes' combination (OnlineParams::axes_memory_s): the windows it holds since it last
-  // started and its standard error, 1 / sqrt(sum w) [deg]; 0 windows: the window's own axes
+  // the axes' combination (OnlineParams::axes_memory_s): the ready windows added to it so far and
+  // its standard error, 1 / sqrt(sum w) [deg]; 0 windows: the last answer is its window's own axes
   int axes_windows = 0;
   double axes_se_deg = 0;
 };
