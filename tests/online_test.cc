@@ -463,7 +463,9 @@ TEST(OnlineTest, CombinedAxesPinAWobblingMountBetterThanOneWindow) {
       ps.push_back(Wrap180(e.ps_deg - t.ps_deg[k]));
       stated.push_back(e.angle_uncertainty.fe_deg);
       se.push_back(e.axes_se_deg);
-      if (memory_s == 0) EXPECT_EQ(e.axes_windows, 0);
+      if (memory_s == 0) {
+        EXPECT_EQ(e.axes_windows, 0);
+      }
     }
     Run x;
     x.ready = fe.size();
