@@ -78,12 +78,14 @@ set_tests_properties(realdata_options PROPERTIES LABELS "realdata;slow" SKIP_RET
                      TIMEOUT 600)
 
 # the online calibrator on the chain recordings: ready within 20 s, within 1.5 times offline's
-# error against the reference as recorded and twice against the aligned one
+# error against the reference as recorded and twice against the aligned one; label slow (not
+# under sanitizers, where it takes longer than its timeout)
 add_test(NAME realdata_online
          COMMAND ${ELBOWCAL_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/realdata.py --check --no-plots
                  --online --skip-code 77 --data ${ELBOWCAL_REALDATA_DIR}
                  --elbowcal $<TARGET_FILE:elbowcal>)
-set_tests_properties(realdata_online PROPERTIES LABELS realdata SKIP_RETURN_CODE 77 TIMEOUT 300)
+set_tests_properties(realdata_online PROPERTIES LABELS "realdata;slow" SKIP_RETURN_CODE 77
+                     TIMEOUT 300)
 
 # a real Slurm: the one that answers sinfo, or the script's own single-node cluster (root)
 add_test(NAME slurm_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh)
