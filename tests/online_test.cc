@@ -533,7 +533,8 @@ TEST(OnlineTest, AMovedMountIsFollowedWithinAWindow) {
   // without the misfit rule, the combination would still hold the old mount's windows
   OnlineParams never;
   never.memory_misfit_factor = 1e9;
-  const OnlineEstimate& kept = RunOnline(rec, never, sim.truth.j1_S1, j2_new).estimates.back();
+  const OnlineRun kept_run = RunOnline(rec, never, sim.truth.j1_S1, j2_new);
+  const OnlineEstimate& kept = kept_run.estimates.back();
   // (measured: 9.0 deg from the new mount's j2 at the end)
   EXPECT_GT(AngleBetweenAxes(kept.j2_S2, j2_new, true) * kRadToDeg, 5.0);
 }
