@@ -175,8 +175,10 @@ RefusalDetail AxisSpreadDetail(const AxisSpread& spread, double limit_deg) {
 
 double SaturationDeg(const Screened& screened, const PipelineParams& params) {
   constexpr double kSettleTimeConstants = 3.0;  // e^-3: 5 % of the error left
+  const Recording& rec =
+      screened.forward_fused ? *screened.forward_fused : screened.screening.recording;
   return kRadToDeg * SaturationErrorRms(screened.screening.saturation,
-                                        screened.screening.recording,
+                                        rec,
                                         kSettleTimeConstants * params.fusion.tau_acc_s);
 }
 
@@ -355,8 +357,17 @@ Screened Screen(const Recording& input, const PipelineParams& params) {
     ScreeningParams screening = params.screening;
     screening.check_conventions = false;
     s.screening = ScreenRecording(input, screening);
+    // the gyro's clipped runs: the fusion takes the time after each from a backward pass
+    std::array<std::vector<fusion::SampleRun>, 2> clipped;
+    for (const GyroSaturation& g : s.screening.saturation)
+      for (const auto& run : g.runs) clipped[g.sensor - 1].push_back(run);
+    if (!s.screening.saturation.empty()) {
+      s.forward_fused = s.screening.recording;
+      fusion::FuseOrientations(
+          *s.forward_fused, s.orientation_source, "<recording>", params.fusion);
+    }
     fusion::FuseOrientations(
-        s.screening.recording, s.orientation_source, "<recording>", params.fusion);
+        s.screening.recording, s.orientation_source, "<recording>", params.fusion, clipped);
   }
   if (s.screening.conventions_ok && !input.rates_from_orientations)
     s.gyro_heading_rad = RelativeGyroHeading(s.screening.recording);

@@ -294,12 +294,73 @@ void OrientationFilter::StartFrom(const OrientationFilter& backward) {
   state_ = s;
 }
 
+namespace {
+
+// The orientations after each clipped run from a backward pass (FuseOffline's comment): q holds
+// the forward pass's and is changed in place.
+void SpliceBackwardAfterRuns(const std::vector<Eigen::Vector3d>& gyr,
+                             const std::vector<Eigen::Vector3d>& acc,
+                             const std::vector<Eigen::Vector3d>* mag,
+                             std::vector<SampleRun> runs,
+                             const OrientationFilter& forward,
+                             std::vector<Eigen::Quaterniond>* q_out) {
+  std::vector<Eigen::Quaterniond>& q = *q_out;
+  const size_t n = q.size();
+  // in order, within the samples, overlapping runs (other axes) merged
+  std::sort(runs.begin(), runs.end());
+  std::vector<SampleRun> merged;
+  for (const SampleRun& run : runs) {
+    if (run.first > run.second || run.first >= n) continue;
+    if (!merged.empty() && run.first <= merged.back().second + 1)
+      merged.back().second = std::max(merged.back().second, run.second);
+    else
+      merged.push_back(run);
+  }
+  if (merged.empty()) return;
+  runs = std::move(merged);
+  // from the forward pass's last state back to the first run's first sample: the step from k to
+  // k - 1 takes back the gyro's rotation over it (sample k's) and corrects with sample k - 1
+  OrientationFilter backward(forward.coefficients().dt_s, forward.params());
+  backward.StartFrom(forward);
+  const size_t first = runs.front().first;
+  std::vector<Eigen::Quaterniond> qb(n - first);
+  qb[n - 1 - first] = mag ? backward.quat9d() : backward.quat6d();
+  for (size_t k = n - 1; k > first; --k) {
+    if (mag)
+      backward.Update(-gyr[k], acc[k - 1], (*mag)[k - 1]);
+    else
+      backward.Update(-gyr[k], acc[k - 1]);
+    qb[k - 1 - first] = mag ? backward.quat9d() : backward.quat6d();
+  }
+  for (size_t r = 0; r < runs.size(); ++r) {
+    const size_t begin = runs[r].first, end = std::min(runs[r].second, n - 1);
+    const size_t next = r + 1 < runs.size() ? runs[r + 1].first : n;
+    // the two passes' errors are even in the middle of the time between the runs; after the
+    // last run the backward pass started from the forward one's state, so it is taken to the end
+    const size_t middle = next < n ? end + 1 + (next - end - 1) / 2 : n - 1;
+    const Eigen::Quaterniond d = (q[middle] * qb[middle - first].conjugate()).normalized();
+    const Eigen::Quaterniond turn(Eigen::AngleAxisd(HeadingOf(d), Eigen::Vector3d::UnitZ()));
+    for (size_t k = begin; k < middle; ++k) {
+      const Eigen::Quaterniond b = (turn * qb[k - first]).normalized();
+      if (k > end) {
+        q[k] = b;
+      } else {
+        const double s = static_cast<double>(k - begin + 1) / static_cast<double>(end - begin + 2);
+        q[k] = q[k].slerp(s, b).normalized();
+      }
+    }
+  }
+}
+
+}  // namespace
+
 std::vector<Eigen::Quaterniond> FuseOffline(const std::vector<Eigen::Vector3d>& gyr,
                                             const std::vector<Eigen::Vector3d>& acc,
                                             const std::vector<Eigen::Vector3d>* mag,
                                             double dt,
                                             const FilterParams& params,
-                                            double warm_start_s) {
+                                            double warm_start_s,
+                                            const std::vector<SampleRun>& clipped_runs) {
   const size_t n = gyr.size();
   if (acc.size() != n || (mag && mag->size() != n))
     throw std::invalid_argument(
@@ -332,6 +393,8 @@ std::vector<Eigen::Quaterniond> FuseOffline(const std::vector<Eigen::Vector3d>& 
       q[k] = forward.quat6d();
     }
   }
+  if (!clipped_runs.empty() && n > 1)
+    SpliceBackwardAfterRuns(gyr, acc, mag, clipped_runs, forward, &q);
   return q;
 }
 

@@ -37,6 +37,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace elbowcal::fusion {
@@ -152,7 +153,7 @@ class OrientationFilter {
   // Back to a fresh filter.
   void Reset() { state_ = FilterState{}; }
 
-  // Takes over the state of a filter that ran backwards in time (negated gyro, samples in
+  // Takes over the state of a filter that ran the other way in time (negated gyro, samples in
   // reverse) up to this filter's first sample: orientation (its 9D one when the backward filter
   // corrected the heading), bias, rest and magnetometer state; the accelerometer low-pass starts
   // settled on the vertical. An offline warm start: the first samples are then fused as by a
@@ -169,14 +170,32 @@ class OrientationFilter {
   FilterState state_;
 };
 
+// First and last sample (0-based, both in it) of a run of samples whose gyro is at its range.
+using SampleRun = std::pair<size_t, size_t>;
+
+// FuseOffline's warm start [s]
+inline constexpr double kWarmStartS = 10.0;
+
 // Offline fusion of one sensor: a backward pass over the first warm_start_s seconds, then the
 // forward pass from its state (OrientationFilter::StartFrom). mag may be null (6D). Returns
 // q_E6S (6D) or q_E9S (9D) per sample.
+//
+// clipped_runs (each run's samples at the gyro's range, in any order): the rotation the gyro did
+// not measure in a run is lost to the forward pass, which then carries that error out of the run
+// and takes it back only with the accelerometer's time constant. A filter run backwards in time
+// from the last sample (started from the forward pass's state there) enters the time after the run
+// from the other side, where it has not passed the run yet. So after each run, up to the middle
+// of the time to the next one (to the end after the last run), the backward pass's orientations
+// are taken, turned about earth z onto the forward pass's heading at that middle; within the run
+// the two are blended (slerp, the backward one's weight growing linearly over the run). The
+// rotation lost in a run about the vertical (the 6D heading) is not recovered by either pass;
+// what is, is the inclination, and the angles with it, in the seconds after each run.
 std::vector<Eigen::Quaterniond> FuseOffline(const std::vector<Eigen::Vector3d>& gyr_rad_s,
                                             const std::vector<Eigen::Vector3d>& acc_m_s2,
                                             const std::vector<Eigen::Vector3d>* mag,
                                             double sample_time_s,
                                             const FilterParams& params = {},
-                                            double warm_start_s = 10.0);
+                                            double warm_start_s = kWarmStartS,
+                                            const std::vector<SampleRun>& clipped_runs = {});
 
 }  // namespace elbowcal::fusion

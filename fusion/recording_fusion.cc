@@ -40,7 +40,8 @@ void RequireColumns(const Recording& rec, Source source, const std::string& file
 void FuseOrientations(Recording& rec,
                       Source source,
                       const std::string& file,
-                      const FilterParams& params) {
+                      const FilterParams& params,
+                      const std::array<std::vector<SampleRun>, 2>& clipped_runs) {
   RequireColumns(rec, source, file);
   if (source == Source::kFile) return;
   const double rate = rec.rate_hz();
@@ -77,12 +78,25 @@ void FuseOrientations(Recording& rec,
       const size_t begin = part_begin[p], end = part_begin[p + 1];
       const std::vector<Eigen::Vector3d> m_part =
           source == Source::k9D ? bridged(m, begin, end) : std::vector<Eigen::Vector3d>{};
+      // the part's clipped runs, at their samples' places among the bridged ones
+      std::vector<SampleRun> runs;
+      for (const SampleRun& run : clipped_runs[sensor]) {
+        if (run.first < begin || run.second >= end || run.first > run.second) continue;
+        size_t first = run.first - begin, last = run.second - begin;
+        for (size_t k = begin; k <= run.second; ++k) {
+          if (k <= run.first) first += bridge[k];
+          last += bridge[k];
+        }
+        runs.emplace_back(first, last);
+      }
       const std::vector<Eigen::Quaterniond> q_part =
           FuseOffline(bridged(w, begin, end),
                       bridged(a, begin, end),
                       source == Source::k9D ? &m_part : nullptr,
                       1.0 / rate,
-                      params);
+                      params,
+                      kWarmStartS,
+                      runs);
       for (size_t k = begin, at = 0; k < end; ++k) {
         at += bridge[k];
         q[k] = q_part[at++];

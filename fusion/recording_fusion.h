@@ -1,7 +1,9 @@
 // Orientations of a whole recording from its raw columns (gyro, accelerometer, magnetometer).
 #pragma once
 
+#include <array>
 #include <string>
+#include <vector>
 
 #include "common/recording.h"
 #include "fusion/orientation_filter.h"
@@ -38,10 +40,12 @@ void RequireColumns(const Recording& rec, Source source, const std::string& file
 // every long gap). Carrying 6d's heading through the gap by the gyro interpolated between its
 // ends instead was worse (a smaller step, but PS RMS 1.3 -> 4.1 deg on sweeps/gaps.yaml's 2 s
 // gaps). Throws InputError naming `file` and the missing columns when the recording lacks what
-// the source needs.
+// the source needs. clipped_runs: per sensor, the runs of samples whose gyro is at its range
+// (FuseOffline's, in the recording's samples).
 void FuseOrientations(Recording& rec,
                       Source source,
                       const std::string& file,
-                      const FilterParams& params = {});
+                      const FilterParams& params = {},
+                      const std::array<std::vector<SampleRun>, 2>& clipped_runs = {});
 
 }  // namespace elbowcal::fusion

@@ -12,6 +12,7 @@
 #include "fusion/recording_fusion.h"
 #include "sim/magnetic.h"
 #include "sim/simulator.h"
+#include "test_scenarios.h"
 
 namespace elbowcal {
 namespace {
@@ -193,5 +194,54 @@ TEST(FusionTest, WarmStartFusesTheFirstSecondsAsWell) {
   EXPECT_LT(Rms(o), Rms(c));
 }
 
+TEST(FusionTest, ABackwardPassAfterClippedRunsTakesBackTheLostInclination) {
+  // sensor 2's z clipped at 60 % of its peak in a minute of arbitrary motion: each run loses
+  // rotation, which the forward pass carries out of the run and the backward one, coming from
+  // the other side, does not
+  double shares = 0;
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    Scenario sc = Random(60, 100, seed);
+    sc.sensors.orientation.source = OrientationSource::kFusion6d;
+    const Simulation sim = Simulate(sc);
+    std::vector<Eigen::Vector3d> w = sim.recording.w_S2;
+    double peak = 0;
+    for (const Eigen::Vector3d& v : w) peak = std::max(peak, std::abs(v.z()));
+    std::vector<fusion::SampleRun> runs;
+    for (size_t k = 0; k < w.size(); ++k) {
+      if (std::abs(w[k].z()) < 0.6 * peak) continue;
+      w[k].z() = std::clamp(w[k].z(), -0.6 * peak, 0.6 * peak);
+      if (!runs.empty() && runs.back().second + 1 == k)
+        runs.back().second = k;
+      else
+        runs.emplace_back(k, k);
+    }
+    ASSERT_GE(runs.size(), 3u) << seed;
+    const std::vector<Eigen::Vector3d>& acc = sim.recording.acc_S2;
+    const double dt = 1.0 / sc.motion.rate_hz;
+    auto incl_rms = [&](const std::vector<Eigen::Quaterniond>& q) {
+      std::vector<double> e;
+      for (size_t k = 0; k < q.size(); ++k)
+        e.push_back(ErrorsOf(q[k], sim.truth.q_ES2[k]).incl_deg);
+      return Rms(e);
+    };
+    const double clean = incl_rms(fusion::FuseOffline(sim.recording.w_S2, acc, nullptr, dt));
+    const double forward = incl_rms(fusion::FuseOffline(w, acc, nullptr, dt));
+    const double both =
+        incl_rms(fusion::FuseOffline(w, acc, nullptr, dt, {}, fusion::kWarmStartS, runs));
+    // (the runs given in reverse order and twice over: the same answer)
+    std::vector<fusion::SampleRun> shuffled(runs.rbegin(), runs.rend());
+    shuffled.insert(shuffled.end(), runs.begin(), runs.end());
+    EXPECT_EQ(incl_rms(fusion::FuseOffline(w, acc, nullptr, dt, {}, fusion::kWarmStartS, shuffled)),
+              both)
+        << seed;
+    // the share of the clipped runs' inclination error taken back (measured: 0.24 to 0.46 with
+    // 14 to 19 runs a minute, 3 to 4 s apart: each pass has recovered from the run behind it by
+    // the middle only to e^-1 of the accelerometer's 2 s time constant)
+    const double share = (forward - both) / (forward - clean);
+    EXPECT_GT(share, 0.15) << seed;
+    shares += share;
+  }
+  EXPECT_GT(shares / 3, 0.3);
+}
 }  // namespace
 }  // namespace elbowcal

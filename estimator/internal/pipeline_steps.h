@@ -4,6 +4,7 @@
 #pragma once
 
 #include <chrono>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -83,11 +84,18 @@ struct Screened {
   // RelativeGyroHeading of the screened recording; empty where the conventions check failed or
   // the rates come from the orientations (they turn with them: nothing to take out or compare)
   std::vector<double> gyro_heading_rad;
+  // fused here with a gyro at its range: the forward pass alone, without the backward pass after
+  // the clipped runs (fusion::FuseOffline), whose corrections after each run show the rotation
+  // the gyro lost there (SaturationDeg)
+  std::optional<Recording> forward_fused;
 };
 
 // The orientations' error the gyros' clipped runs leave (SaturationErrorRms on the screened
-// recording over three of the fusion's accelerometer time constants; a file's orientations are
-// taken to settle as this project's filter does) [deg]. 0 without saturation.
+// recording, or on the forward pass alone where this project fused it, over three of the
+// fusion's accelerometer time constants; a file's orientations are taken to settle as this
+// project's filter does) [deg]. 0 without saturation. With the backward pass after each run the
+// fused orientations' error is less than that (the rotation lost within the run remains): an
+// upper bound there.
 double SaturationDeg(const Screened& screened, const PipelineParams& params);
 
 // The hinge's verdict on its diagnostics (hinge.h), most specific first; kNone where it passes.
