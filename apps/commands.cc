@@ -348,7 +348,9 @@ Recording WithSensor2Lag(Recording rec, const CalibrateOptions& o) {
 // the stated uncertainty's part from a gyro's clipped runs, as the angles line quotes it
 std::string SaturationPart(const PipelineResult& r) {
   const double deg = r.angle_uncertainty.saturation_deg;
-  return deg > 0 ? fmt::format(", and {:.2f} deg that a gyro's clipped runs leave", deg)
+  // (fused here, the time after each run comes from the backward pass: less than that)
+  const char* bound = r.orientation_source == fusion::Source::kFile ? "" : " at most";
+  return deg > 0 ? fmt::format(", and {:.2f} deg that a gyro's clipped runs leave{}", deg, bound)
                  : std::string();
 }
 
@@ -567,14 +569,19 @@ void PrintScreeningReport(const PipelineResult& r, const Recording& rec) {
     fmt::print(
         "saturated     gyro {} {} at {:.2f} rad/s ({:.0f} deg/s) in {} runs, {} samples "
         "(first t = {:.3f} s): the rate beyond its range is lost, so the orientations "
-        "and angles after each run are off until the fusion recovers\n",
+        "and angles {}\n",
         g.sensor,
         "xyz"[g.axis],
         g.range_rad_s,
         g.range_rad_s * kRadToDeg,
         g.runs.size(),
         g.samples(),
-        rec.t_s[g.runs.front().first]);
+        rec.t_s[g.runs.front().first],
+        r.orientation_source == fusion::Source::kFile
+            ? "after each run are off until the file's fusion recovers"
+            : "are off within each run and shortly after (the time after each run taken from "
+              "a fusion run backwards: the inclination recovered, the rotation about the "
+              "vertical not)");
   if (!r.screening.spike_samples.empty())
     fmt::print("despiked      {} gyro samples (first: sample {}, t = {:.3f} s)\n",
                r.screening.spike_samples.size(),
