@@ -579,9 +579,9 @@ void PrintScreeningReport(const PipelineResult& r, const Recording& rec) {
         rec.t_s[g.runs.front().first],
         r.orientation_source == fusion::Source::kFile
             ? "after each run are off until the file's fusion recovers"
-            : "are off within each run and shortly after (the time after each run taken from "
-              "a fusion run backwards: the inclination recovered, the rotation about the "
-              "vertical not)");
+            : "are off within each run and shortly after (fused here: the rate beyond the "
+              "range completed from the inclination either side of the run, the time after it "
+              "from a fusion run backwards; the rotation about the vertical is not recovered)");
   if (!r.screening.spike_samples.empty())
     fmt::print("despiked      {} gyro samples (first: sample {}, t = {:.3f} s)\n",
                r.screening.spike_samples.size(),

@@ -358,9 +358,10 @@ Screened Screen(const Recording& input, const PipelineParams& params) {
     screening.check_conventions = false;
     s.screening = ScreenRecording(input, screening);
     // the gyro's clipped runs: the fusion takes the time after each from a backward pass
-    std::array<std::vector<fusion::SampleRun>, 2> clipped;
+    std::array<std::vector<fusion::ClippedRun>, 2> clipped;
     for (const GyroSaturation& g : s.screening.saturation)
-      for (const auto& run : g.runs) clipped[g.sensor - 1].push_back(run);
+      for (const auto& [first, last] : g.runs)
+        clipped[g.sensor - 1].push_back({first, last, g.axis});
     if (!s.screening.saturation.empty()) {
       s.forward_fused = s.screening.recording;
       fusion::FuseOrientations(

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <tuple>
 
 #include "common/rotation.h"
 
@@ -296,33 +297,60 @@ void OrientationFilter::StartFrom(const OrientationFilter& backward) {
 
 namespace {
 
+using SampleSpan = std::pair<size_t, size_t>;  // first and last sample, both in it
+
+// The forward pass (FuseOffline's first paragraph); `forward` ends in its last state.
+std::vector<Eigen::Quaterniond> ForwardPass(const std::vector<Eigen::Vector3d>& gyr,
+                                            const std::vector<Eigen::Vector3d>& acc,
+                                            const std::vector<Eigen::Vector3d>* mag,
+                                            double warm_start_s,
+                                            OrientationFilter* forward) {
+  const size_t n = gyr.size();
+  const double dt = forward->coefficients().dt_s;
+  // backward over the first warm_start_s, ending on the first sample
+  const size_t m =
+      std::min(n - 1, static_cast<size_t>(std::lround(std::max(0.0, warm_start_s / dt))));
+  if (m > 0) {
+    OrientationFilter backward(dt, forward->params());
+    for (size_t i = m + 1; i-- > 0;) {
+      if (mag)
+        backward.Update(-gyr[i], acc[i], (*mag)[i]);
+      else
+        backward.Update(-gyr[i], acc[i]);
+    }
+    forward->StartFrom(backward);
+  }
+  std::vector<Eigen::Quaterniond> q(n);
+  // the warm-started state is the first sample's: the forward pass integrates from there on
+  size_t first = 0;
+  if (m > 0) q[first++] = mag ? forward->quat9d() : forward->quat6d();
+  for (size_t k = first; k < n; ++k) {
+    if (mag) {
+      forward->Update(gyr[k], acc[k], (*mag)[k]);
+      q[k] = forward->quat9d();
+    } else {
+      forward->Update(gyr[k], acc[k]);
+      q[k] = forward->quat6d();
+    }
+  }
+  return q;
+}
+
 // The orientations after each clipped run from a backward pass (FuseOffline's comment): q holds
-// the forward pass's and is changed in place.
+// the forward pass's and is changed in place. spans: in order, not overlapping.
 void SpliceBackwardAfterRuns(const std::vector<Eigen::Vector3d>& gyr,
                              const std::vector<Eigen::Vector3d>& acc,
                              const std::vector<Eigen::Vector3d>* mag,
-                             std::vector<SampleRun> runs,
+                             const std::vector<SampleSpan>& spans,
                              const OrientationFilter& forward,
                              std::vector<Eigen::Quaterniond>* q_out) {
   std::vector<Eigen::Quaterniond>& q = *q_out;
   const size_t n = q.size();
-  // in order, within the samples, overlapping runs (other axes) merged
-  std::sort(runs.begin(), runs.end());
-  std::vector<SampleRun> merged;
-  for (const SampleRun& run : runs) {
-    if (run.first > run.second || run.first >= n) continue;
-    if (!merged.empty() && run.first <= merged.back().second + 1)
-      merged.back().second = std::max(merged.back().second, run.second);
-    else
-      merged.push_back(run);
-  }
-  if (merged.empty()) return;
-  runs = std::move(merged);
   // from the forward pass's last state back to the first run's first sample: the step from k to
   // k - 1 takes back the gyro's rotation over it (sample k's) and corrects with sample k - 1
   OrientationFilter backward(forward.coefficients().dt_s, forward.params());
   backward.StartFrom(forward);
-  const size_t first = runs.front().first;
+  const size_t first = spans.front().first;
   std::vector<Eigen::Quaterniond> qb(n - first);
   qb[n - 1 - first] = mag ? backward.quat9d() : backward.quat6d();
   for (size_t k = n - 1; k > first; --k) {
@@ -332,9 +360,9 @@ void SpliceBackwardAfterRuns(const std::vector<Eigen::Vector3d>& gyr,
       backward.Update(-gyr[k], acc[k - 1]);
     qb[k - 1 - first] = mag ? backward.quat9d() : backward.quat6d();
   }
-  for (size_t r = 0; r < runs.size(); ++r) {
-    const size_t begin = runs[r].first, end = std::min(runs[r].second, n - 1);
-    const size_t next = r + 1 < runs.size() ? runs[r + 1].first : n;
+  for (size_t r = 0; r < spans.size(); ++r) {
+    const size_t begin = spans[r].first, end = spans[r].second;
+    const size_t next = r + 1 < spans.size() ? spans[r + 1].first : n;
     // the two passes' errors are even in the middle of the time between the runs; after the
     // last run the backward pass started from the forward one's state, so it is taken to the end
     const size_t middle = next < n ? end + 1 + (next - end - 1) / 2 : n - 1;
@@ -352,6 +380,90 @@ void SpliceBackwardAfterRuns(const std::vector<Eigen::Vector3d>& gyr,
   }
 }
 
+// The runs in order of axis and first sample, each axis's overlapping ones merged; runs outside
+// the n samples or malformed are left out.
+std::vector<ClippedRun> NormalizedRuns(const std::vector<ClippedRun>& runs, size_t n) {
+  std::vector<ClippedRun> sorted;
+  for (const ClippedRun& run : runs)
+    if (run.first <= run.last && run.last < n && run.axis >= 0 && run.axis < 3)
+      sorted.push_back(run);
+  std::sort(sorted.begin(), sorted.end(), [](const ClippedRun& a, const ClippedRun& b) {
+    return std::tie(a.axis, a.first, a.last) < std::tie(b.axis, b.first, b.last);
+  });
+  std::vector<ClippedRun> merged;
+  for (const ClippedRun& run : sorted) {
+    if (!merged.empty() && merged.back().axis == run.axis && run.first <= merged.back().last + 1)
+      merged.back().last = std::max(merged.back().last, run.last);
+    else
+      merged.push_back(run);
+  }
+  return merged;
+}
+
+// The runs' samples as spans in order, overlapping ones (other axes) merged.
+std::vector<SampleSpan> MergedSpans(const std::vector<ClippedRun>& runs) {
+  std::vector<SampleSpan> spans;
+  for (const ClippedRun& run : runs) spans.emplace_back(run.first, run.last);
+  std::sort(spans.begin(), spans.end());
+  std::vector<SampleSpan> merged;
+  for (const SampleSpan& s : spans) {
+    if (!merged.empty() && s.first <= merged.back().second + 1)
+      merged.back().second = std::max(merged.back().second, s.second);
+    else
+      merged.push_back(s);
+  }
+  return merged;
+}
+
+// The rotation [rad] about the run's axis, beyond what its clipped rates say, that turns the
+// orientation before the run (q[first - 1]) onto the inclination after it (q[last + 1]): a half
+// sine over the run's samples; 0 where it does not halve the inclination's mismatch.
+double LostRotation(const std::vector<Eigen::Vector3d>& w,
+                    const std::vector<Eigen::Quaterniond>& q,
+                    double dt,
+                    const ClippedRun& run,
+                    std::vector<double>* shape) {
+  const size_t len = run.last - run.first + 1;
+  shape->assign(len, 0.0);
+  double sum = 0;
+  for (size_t i = 0; i < len; ++i)
+    sum += (*shape)[i] = std::sin(kPi * (static_cast<double>(i) + 0.5) / static_cast<double>(len));
+  for (double& h : *shape) h /= sum * dt;  // rate per radian of the rotation added
+  // the rates' sign in the run: the rotation beyond the range is the same way
+  double mean = 0;
+  for (size_t k = run.first; k <= run.last; ++k) mean += w[k][run.axis];
+  const double sign = mean >= 0 ? 1.0 : -1.0;
+  const Eigen::Vector3d up_after = q[run.last + 1].conjugate() * Eigen::Vector3d::UnitZ();
+  auto mismatch = [&](double phi) {
+    Eigen::Quaterniond p = q[run.first - 1];
+    for (size_t k = run.first; k <= run.last + 1; ++k) {
+      Eigen::Vector3d v = w[k];
+      if (k <= run.last) v[run.axis] += sign * phi * (*shape)[k - run.first];
+      p = (p * Exp(v * dt)).normalized();
+    }
+    const Eigen::Vector3d up = p.conjugate() * Eigen::Vector3d::UnitZ();
+    return std::atan2(up.cross(up_after).norm(), up.dot(up_after));
+  };
+  // a half degree grid up to half a turn, then a parabola through the best and its neighbours
+  constexpr int kSteps = 360;
+  const double step = kPi / kSteps;
+  std::vector<double> cost(kSteps + 1);
+  int best = 0;
+  for (int i = 0; i <= kSteps; ++i) {
+    cost[i] = mismatch(i * step);
+    if (cost[i] < cost[best]) best = i;
+  }
+  double phi = best * step;
+  if (best > 0 && best < kSteps) {
+    const double a = cost[best - 1], b = cost[best], c = cost[best + 1];
+    const double curvature = a - 2 * b + c;
+    if (curvature > 0) phi += 0.5 * step * (a - c) / curvature;
+  }
+  constexpr double kMinMismatchRad = 0.5 * kDegToRad;  // below it there is nothing to take back
+  if (cost[0] < kMinMismatchRad || !(mismatch(phi) < 0.5 * cost[0])) return 0;
+  return sign * phi;
+}
+
 }  // namespace
 
 std::vector<Eigen::Quaterniond> FuseOffline(const std::vector<Eigen::Vector3d>& gyr,
@@ -360,41 +472,33 @@ std::vector<Eigen::Quaterniond> FuseOffline(const std::vector<Eigen::Vector3d>& 
                                             double dt,
                                             const FilterParams& params,
                                             double warm_start_s,
-                                            const std::vector<SampleRun>& clipped_runs) {
+                                            const std::vector<ClippedRun>& clipped_runs) {
   const size_t n = gyr.size();
   if (acc.size() != n || (mag && mag->size() != n))
     throw std::invalid_argument(
         "FuseOffline: gyro, accelerometer and magnetometer differ in length");
-  OrientationFilter forward(dt, params);
   if (n == 0) return {};
-  // backward over the first warm_start_s, ending on the first sample
-  const size_t m =
-      std::min(n - 1, static_cast<size_t>(std::lround(std::max(0.0, warm_start_s / dt))));
-  if (m > 0) {
-    OrientationFilter backward(dt, params);
-    for (size_t i = m + 1; i-- > 0;) {
-      if (mag)
-        backward.Update(-gyr[i], acc[i], (*mag)[i]);
-      else
-        backward.Update(-gyr[i], acc[i]);
+  OrientationFilter forward(dt, params);
+  std::vector<Eigen::Quaterniond> q = ForwardPass(gyr, acc, mag, warm_start_s, &forward);
+  const std::vector<ClippedRun> runs = NormalizedRuns(clipped_runs, n);
+  const std::vector<SampleSpan> spans = MergedSpans(runs);
+  if (spans.empty() || n < 2) return q;
+  // the backward pass after each run; then the rates completed from those orientations, and
+  // both passes again on them
+  constexpr int kRatePasses = 2;
+  std::vector<Eigen::Vector3d> w = gyr;
+  std::vector<double> shape;
+  for (int pass = 0;; ++pass) {
+    SpliceBackwardAfterRuns(w, acc, mag, spans, forward, &q);
+    if (pass == kRatePasses) break;
+    for (const ClippedRun& run : runs) {
+      if (run.first == 0 || run.last + 1 >= n) continue;
+      const double phi = LostRotation(w, q, dt, run, &shape);
+      for (size_t k = run.first; k <= run.last; ++k) w[k][run.axis] += phi * shape[k - run.first];
     }
-    forward.StartFrom(backward);
+    forward = OrientationFilter(dt, params);
+    q = ForwardPass(w, acc, mag, warm_start_s, &forward);
   }
-  std::vector<Eigen::Quaterniond> q(n);
-  // the warm-started state is the first sample's: the forward pass integrates from there on
-  size_t first = 0;
-  if (m > 0) q[first++] = mag ? forward.quat9d() : forward.quat6d();
-  for (size_t k = first; k < n; ++k) {
-    if (mag) {
-      forward.Update(gyr[k], acc[k], (*mag)[k]);
-      q[k] = forward.quat9d();
-    } else {
-      forward.Update(gyr[k], acc[k]);
-      q[k] = forward.quat6d();
-    }
-  }
-  if (!clipped_runs.empty() && n > 1)
-    SpliceBackwardAfterRuns(gyr, acc, mag, clipped_runs, forward, &q);
   return q;
 }
 

@@ -170,8 +170,12 @@ class OrientationFilter {
   FilterState state_;
 };
 
-// First and last sample (0-based, both in it) of a run of samples whose gyro is at its range.
-using SampleRun = std::pair<size_t, size_t>;
+// A run of samples whose gyro axis is at its range: first and last sample (0-based, both in it)
+// and the axis (0, 1, 2: x, y, z of the sensor).
+struct ClippedRun {
+  size_t first = 0, last = 0;
+  int axis = 0;
+};
 
 // FuseOffline's warm start [s]
 inline constexpr double kWarmStartS = 10.0;
@@ -180,22 +184,28 @@ inline constexpr double kWarmStartS = 10.0;
 // forward pass from its state (OrientationFilter::StartFrom). mag may be null (6D). Returns
 // q_E6S (6D) or q_E9S (9D) per sample.
 //
-// clipped_runs (each run's samples at the gyro's range, in any order): the rotation the gyro did
-// not measure in a run is lost to the forward pass, which then carries that error out of the run
-// and takes it back only with the accelerometer's time constant. A filter run backwards in time
-// from the last sample (started from the forward pass's state there) enters the time after the run
-// from the other side, where it has not passed the run yet. So after each run, up to the middle
-// of the time to the next one (to the end after the last run), the backward pass's orientations
-// are taken, turned about earth z onto the forward pass's heading at that middle; within the run
-// the two are blended (slerp, the backward one's weight growing linearly over the run). The
-// rotation lost in a run about the vertical (the 6D heading) is not recovered by either pass;
-// what is, is the inclination, and the angles with it, in the seconds after each run.
+// clipped_runs (in any order): the rotation the gyro did not measure in a run is lost to the
+// forward pass, which then carries that error out of the run and takes it back only with the
+// accelerometer's time constant. Two steps take it back sooner:
+//   a backward pass: a filter run backwards in time from the last sample (started from the
+//     forward pass's state there) enters the time after a run from the other side, where it has
+//     not passed the run yet. So after each run, up to the middle of the time to the next one (to
+//     the end after the last run), the backward pass's orientations are taken, turned about earth
+//     z onto the forward pass's heading at that middle; within the run the two are blended
+//     (slerp, the backward one's weight growing linearly over the run);
+//   the lost rate: the rotation about the clipped axis that, added to the run's rates (a half
+//     sine over the run, beyond the range), turns the orientation before the run onto the
+//     inclination after it; taken where it halves the inclination's mismatch (where the axis is
+//     near the vertical the inclination cannot tell it, and none is added). The fusion is run
+//     again on the rates so completed, twice (the second time from the first's orientations).
+// The rotation lost about the vertical (the 6D heading) is recovered by neither: what is, is the
+// inclination, and the angles with it.
 std::vector<Eigen::Quaterniond> FuseOffline(const std::vector<Eigen::Vector3d>& gyr_rad_s,
                                             const std::vector<Eigen::Vector3d>& acc_m_s2,
                                             const std::vector<Eigen::Vector3d>* mag,
                                             double sample_time_s,
                                             const FilterParams& params = {},
                                             double warm_start_s = kWarmStartS,
-                                            const std::vector<SampleRun>& clipped_runs = {});
+                                            const std::vector<ClippedRun>& clipped_runs = {});
 
 }  // namespace elbowcal::fusion

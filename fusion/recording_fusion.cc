@@ -41,7 +41,7 @@ void FuseOrientations(Recording& rec,
                       Source source,
                       const std::string& file,
                       const FilterParams& params,
-                      const std::array<std::vector<SampleRun>, 2>& clipped_runs) {
+                      const std::array<std::vector<ClippedRun>, 2>& clipped_runs) {
   RequireColumns(rec, source, file);
   if (source == Source::kFile) return;
   const double rate = rec.rate_hz();
@@ -79,15 +79,15 @@ void FuseOrientations(Recording& rec,
       const std::vector<Eigen::Vector3d> m_part =
           source == Source::k9D ? bridged(m, begin, end) : std::vector<Eigen::Vector3d>{};
       // the part's clipped runs, at their samples' places among the bridged ones
-      std::vector<SampleRun> runs;
-      for (const SampleRun& run : clipped_runs[sensor]) {
-        if (run.first < begin || run.second >= end || run.first > run.second) continue;
-        size_t first = run.first - begin, last = run.second - begin;
-        for (size_t k = begin; k <= run.second; ++k) {
-          if (k <= run.first) first += bridge[k];
-          last += bridge[k];
+      std::vector<ClippedRun> runs;
+      for (const ClippedRun& run : clipped_runs[sensor]) {
+        if (run.first < begin || run.last >= end || run.first > run.last) continue;
+        ClippedRun at = {run.first - begin, run.last - begin, run.axis};
+        for (size_t k = begin; k <= run.last; ++k) {
+          if (k <= run.first) at.first += bridge[k];
+          at.last += bridge[k];
         }
-        runs.emplace_back(first, last);
+        runs.push_back(at);
       }
       const std::vector<Eigen::Quaterniond> q_part =
           FuseOffline(bridged(w, begin, end),

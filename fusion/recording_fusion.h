@@ -46,6 +46,6 @@ void FuseOrientations(Recording& rec,
                       Source source,
                       const std::string& file,
                       const FilterParams& params = {},
-                      const std::array<std::vector<SampleRun>, 2>& clipped_runs = {});
+                      const std::array<std::vector<ClippedRun>, 2>& clipped_runs = {});
 
 }  // namespace elbowcal::fusion

@@ -194,10 +194,10 @@ TEST(FusionTest, WarmStartFusesTheFirstSecondsAsWell) {
   EXPECT_LT(Rms(o), Rms(c));
 }
 
-TEST(FusionTest, ABackwardPassAfterClippedRunsTakesBackTheLostInclination) {
+TEST(FusionTest, TheInclinationLostInClippedRunsIsTakenBack) {
   // sensor 2's z clipped at 60 % of its peak in a minute of arbitrary motion: each run loses
-  // rotation, which the forward pass carries out of the run and the backward one, coming from
-  // the other side, does not
+  // rotation, which the forward pass carries out of the run; the backward pass after it and the
+  // rates completed from the inclination either side take it back
   double shares = 0;
   for (uint64_t seed = 1; seed <= 3; ++seed) {
     Scenario sc = Random(60, 100, seed);
@@ -206,14 +206,14 @@ TEST(FusionTest, ABackwardPassAfterClippedRunsTakesBackTheLostInclination) {
     std::vector<Eigen::Vector3d> w = sim.recording.w_S2;
     double peak = 0;
     for (const Eigen::Vector3d& v : w) peak = std::max(peak, std::abs(v.z()));
-    std::vector<fusion::SampleRun> runs;
+    std::vector<fusion::ClippedRun> runs;
     for (size_t k = 0; k < w.size(); ++k) {
       if (std::abs(w[k].z()) < 0.6 * peak) continue;
       w[k].z() = std::clamp(w[k].z(), -0.6 * peak, 0.6 * peak);
-      if (!runs.empty() && runs.back().second + 1 == k)
-        runs.back().second = k;
+      if (!runs.empty() && runs.back().last + 1 == k)
+        runs.back().last = k;
       else
-        runs.emplace_back(k, k);
+        runs.push_back({k, k, 2});
     }
     ASSERT_GE(runs.size(), 3u) << seed;
     const std::vector<Eigen::Vector3d>& acc = sim.recording.acc_S2;
@@ -229,19 +229,26 @@ TEST(FusionTest, ABackwardPassAfterClippedRunsTakesBackTheLostInclination) {
     const double both =
         incl_rms(fusion::FuseOffline(w, acc, nullptr, dt, {}, fusion::kWarmStartS, runs));
     // (the runs given in reverse order and twice over: the same answer)
-    std::vector<fusion::SampleRun> shuffled(runs.rbegin(), runs.rend());
+    std::vector<fusion::ClippedRun> shuffled(runs.rbegin(), runs.rend());
     shuffled.insert(shuffled.end(), runs.begin(), runs.end());
     EXPECT_EQ(incl_rms(fusion::FuseOffline(w, acc, nullptr, dt, {}, fusion::kWarmStartS, shuffled)),
               both)
         << seed;
-    // the share of the clipped runs' inclination error taken back (measured: 0.24 to 0.46 with
-    // 14 to 19 runs a minute, 3 to 4 s apart: each pass has recovered from the run behind it by
-    // the middle only to e^-1 of the accelerometer's 2 s time constant)
+    // the runs given where the gyro did not clip: next to nothing to take back, and nothing added
+    // (measured: 0.98 to 0.99 times the clean fusion's error)
+    const double unclipped = incl_rms(
+        fusion::FuseOffline(sim.recording.w_S2, acc, nullptr, dt, {}, fusion::kWarmStartS, runs));
+    EXPECT_LT(unclipped, 1.05 * clean) << seed;
+    // the share of the clipped runs' inclination error taken back (measured: 0.68 to 0.89 with
+    // 14 to 19 runs a minute; 0.24 to 0.46 with the backward pass alone, whose passes have
+    // recovered from the run behind them by the middle only to e^-1 of the accelerometer's 2 s
+    // time constant)
     const double share = (forward - both) / (forward - clean);
-    EXPECT_GT(share, 0.15) << seed;
+    EXPECT_GT(share, 0.5) << seed;
     shares += share;
   }
-  EXPECT_GT(shares / 3, 0.3);
+  EXPECT_GT(shares / 3, 0.7);
 }
+
 }  // namespace
 }  // namespace elbowcal

@@ -540,14 +540,15 @@ TEST(ScreeningTest, ClippedRunsRaiseTheStatedUncertaintyAsTheyRaiseTheError) {
     const double err_a = std::max(ma.fe_std_deg, ma.ps_std_deg);
     const double err_b = std::max(mb.fe_std_deg, mb.ps_std_deg);
     // (measured: the clean answers' error 0.47 to 0.59 deg at a stated 0.29 to 0.33; clipped,
-    // 1.89 to 2.44 deg at a stated 2.76 to 3.50, of which the clipped runs' part 2.41 to 3.34:
-    // taken from the forward pass alone, it is an upper bound of what the fusion's backward
-    // pass after each run leaves; with the forward pass alone the error was 3.25 to 4.67)
-    EXPECT_GT(err_b, 2.5 * err_a) << seed;  // the clipped runs' error is most of it
+    // 1.05 to 2.34 deg at a stated 2.11 to 3.45, of which the clipped runs' part 1.76 to 3.34:
+    // taken from the forward pass on the clipped rates, it is an upper bound of what the fusion
+    // leaves with its backward pass and the lost rates completed; with the forward pass alone
+    // the error was 3.25 to 4.67)
+    EXPECT_GT(err_b, 1.5 * err_a) << seed;  // the clipped runs' error is still the larger part
     EXPECT_GT(stated_b, 3 * stated_a) << seed;
     EXPECT_GT(err_b / stated_b, 1.0 / 3) << seed;
     EXPECT_LT(err_b / stated_b, 2.5) << seed;
-    // without that part the clipped answers' error is 1.8 to 2.0 times the rest of the stated
+    // without that part the clipped answers' error is 1.3 to 2.0 times the rest of the stated
     const double without =
         std::sqrt(std::pow(stated_b, 2) - std::pow(b.angle_uncertainty.saturation_deg, 2));
     worst_without = std::max(worst_without, err_b / without);

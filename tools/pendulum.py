@@ -10,9 +10,9 @@ and reference samples more than 10 deg from the median of their 11 neighbours (m
 carry no reference. Prints one table: verdict, joint model, stated axis spread, hinge angle error
 std at the better sign (and 1.4826 times its median absolute deviation, which the reference's
 remaining glitches and the estimate's worst moments leave out), the stated angle uncertainty, the
-gyro runs at their range that
-elbowcal reports (gyro_saturation) and the error std away from them (each run and the 2 s after
-it left out), and the reference's own range.
+gyro runs at their range that elbowcal reports (gyro_saturation) and the error std away from
+them (each run and the 2 s after it left out; --after-saturation S), and the reference's own
+range.
 
 --check: exit 1 unless pair 1-2 is answered as a hinge within 2 deg error std from both sources,
 and a pair whose gyro clips states an angle uncertainty of at least half its error std.
@@ -31,7 +31,7 @@ import numpy as np
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 NAME = "Pendulum_Test02a_Trial1_Segment_%d.csv"
-AFTER_SATURATION_S = 2.0  # the fusion's recovery after a gyro run at its range (tau_acc 2 s)
+AFTER_SATURATION_S = 2.0  # left out after a gyro run at its range (the filter's tau_acc 2 s)
 MAX_ERROR_TO_STATED = 2.0  # --check: a pair with clipped runs, its error std over the stated
 
 
@@ -117,6 +117,9 @@ def main():
     p.add_argument("--data", default=os.path.join(os.path.dirname(REPO), "shared", "realdata"))
     p.add_argument("--elbowcal", default=os.path.join(REPO, "build", "apps", "elbowcal"))
     p.add_argument("--check", action="store_true")
+    p.add_argument("--after-saturation", type=float, default=AFTER_SATURATION_S,
+                   help="seconds left out after each clipped gyro run in the 'std away from it' "
+                        "column (default %(default)s)")
     p.add_argument("--skip-code", type=int, default=0)
     args = p.parse_args()
     folder = os.path.join(args.data, "pendulum")
@@ -148,10 +151,10 @@ def main():
                     spread = max(res["axis_spread_deg"].values())
                     err = error_std(ang, t_ref, ref)
                     robust = error_std(ang, t_ref, ref, robust=True)
-                    # the gyro runs at the range, and the AFTER_SATURATION_S after each
+                    # the gyro runs at the range, and the --after-saturation seconds after each
                     runs = [r for g in res["gyro_saturation"] for r in g["runs_t_s"]]
                     away = error_std(ang, t_ref, ref, leave_out=[
-                        (a, b + AFTER_SATURATION_S) for a, b in runs])
+                        (a, b + args.after_saturation) for a, b in runs])
                     stated = max(res["angle_uncertainty_deg"].get(k, 0.0) for k in ("hinge", "fe", "ps"))
                     print(f"| seg{i}-seg{j} | {source} | answered | {model} | {spread:.2f} | "
                           f"{err:.2f} | {stated:.2f} | {robust:.2f} | {len(runs)} runs | {away:.2f} | "
