@@ -15,7 +15,9 @@ them (each run and the 2 s after it left out; --after-saturation S), and the ref
 range.
 
 --check: exit 1 unless pair 1-2 is answered as a hinge within 2 deg error std from both sources,
-and a pair whose gyro clips states an angle uncertainty of at least half its error std.
+and a pair whose gyro clips states an angle uncertainty of at least half its error std and, as a
+hinge, is within 2 deg error std away from the clipped runs (the fusion's lost rotation taken
+back: 1.28 deg; 2.58 with the forward pass alone).
 Exit 77 (skip) where DIR/pendulum does not exist.
 """
 import argparse
@@ -33,6 +35,7 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 NAME = "Pendulum_Test02a_Trial1_Segment_%d.csv"
 AFTER_SATURATION_S = 2.0  # left out after a gyro run at its range (the filter's tau_acc 2 s)
 MAX_ERROR_TO_STATED = 2.0  # --check: a pair with clipped runs, its error std over the stated
+MAX_AWAY_ERROR_DEG = 2.0  # --check: a hinge with clipped runs, its error std away from them
 
 
 def load(path):
@@ -163,6 +166,9 @@ def main():
                     if runs and not err <= MAX_ERROR_TO_STATED * stated:
                         failures.append(f"seg{i}-seg{j} {source}: error std {err:.2f} deg above "
                                         f"{MAX_ERROR_TO_STATED} times the stated {stated:.2f}")
+                    if runs and model == "hinge" and not away <= MAX_AWAY_ERROR_DEG:
+                        failures.append(f"seg{i}-seg{j} {source}: error std away from the clipped "
+                                        f"runs {away:.2f} deg above {MAX_AWAY_ERROR_DEG}")
                 else:
                     reason = run.stderr.strip().splitlines()[-1] if run.stderr else "?"
                     print(f"| seg{i}-seg{j} | {source} | refused: {reason[:80]} | - | - | - | - | "
