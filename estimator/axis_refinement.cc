@@ -235,47 +235,62 @@ double RefineJointly(const ConstraintData& d,
   if (converged) *converged = false;
   if (n < 2 || delta->size() != n) return std::numeric_limits<double>::quiet_NaN();
   p.Validate();
-  SphericalAxis a1 = SphericalAxis::FromVector(*j1), a2 = SphericalAxis::FromVector(*j2);
-  JointRefinement problem(d, p, q, jump_t_rel_s, sigma_rad_s, *j1, *j2, *delta);
-  std::vector<Vec3>& x = problem.states();
-  double nats = problem.Nats(*j1, *j2);
-  std::vector<Vec3> xs;
-  for (int it = 0; it < iterations; ++it) {
-    const Eigen::Vector4d step = problem.Step(a1, a2, &xs);
-    if (!step.allFinite()) break;
-    // the step, taken where it lowers the cost (halved until it does)
-    const std::vector<Vec3> x_old = x;
-    const SphericalAxis b1 = a1, b2 = a2;
-    double trial = std::numeric_limits<double>::infinity();
-    for (double alpha = 1; alpha > 1e-3; alpha *= 0.5) {
-      a1 = b1;
-      a2 = b2;
-      const Eigen::Vector4d dx = alpha * step;
-      internal::StepAxes(dx.data(), &a1, &a2);
-      for (size_t i = 0; i < x.size(); ++i) x[i] = x_old[i] + alpha * (xs[i] - x_old[i]);
-      trial = problem.Nats(a1.Vector(), a2.Vector());
-      if (trial < nats) break;
+  // the problem of internal::MinimizeGaussNewton: f = Nats, the data's cost; the direction is the
+  // joint Gauss-Newton step, whose objective has the path's prior too, so a step is taken where
+  // it lowers f (sufficient_decrease 0) and only the slope's sign counts
+  struct Problem {
+    using Vector = Eigen::Vector4d;
+    JointRefinement refinement;
+    SphericalAxis a1, a2, trial1, trial2;
+    std::vector<Vec3> x, xs;  // the current states, and those the step moves them to
+    double nats = 0, trial = 0;
+    double Objective() const { return nats; }
+    bool Direction(Vector* dx) {
+      refinement.states() = x;
+      *dx = refinement.Step(a1, a2, &xs);
+      return dx->allFinite();
     }
-    if (!(trial < nats)) {  // no step lowers the cost: at its minimum
-      a1 = b1;
-      a2 = b2;
-      x = x_old;
-      if (converged) *converged = true;
-      break;
+    double Slope(const Vector&) const { return -1; }
+    double Try(double alpha, const Vector& dx) {
+      trial1 = a1;
+      trial2 = a2;
+      const Vector step = alpha * dx;
+      internal::StepAxes(step.data(), &trial1, &trial2);
+      std::vector<Vec3>& states = refinement.states();
+      for (size_t i = 0; i < x.size(); ++i) states[i] = x[i] + alpha * (xs[i] - x[i]);
+      return trial = refinement.Nats(trial1.Vector(), trial2.Vector());
     }
-    a1.SwitchIfNeeded();
-    a2.SwitchIfNeeded();
-    const double decrease = nats - trial;
-    nats = trial;
-    if (decrease < 1e-6 * nats) {
-      if (converged) *converged = true;
-      break;
+    void Accept() {
+      a1 = trial1;
+      a2 = trial2;
+      a1.SwitchIfNeeded();
+      a2.SwitchIfNeeded();
+      x = refinement.states();
+      nats = trial;
     }
-  }
+    double StepSize(double alpha, const Vector& dx) const { return alpha * dx.norm(); }
+    bool Abandon(int) const { return false; }
+  };
+  Problem problem{JointRefinement(d, p, q, jump_t_rel_s, sigma_rad_s, *j1, *j2, *delta),
+                  SphericalAxis::FromVector(*j1),
+                  SphericalAxis::FromVector(*j2)};
+  problem.x = problem.refinement.states();
+  problem.nats = problem.refinement.Nats(*j1, *j2);
+  internal::GaussNewtonControls controls;
+  controls.max_iterations = iterations;
+  controls.max_halvings = 10;  // down to alpha = 2^-9
+  controls.cost_tolerance = 1e-6;
+  controls.step_tolerance = 0;
+  controls.sufficient_decrease = 0;
+  const bool done =
+      internal::MinimizeGaussNewton<Problem, Eigen::Vector4d>(problem, controls).converged;
+  if (converged) *converged = done;
+  problem.refinement.states() = problem.x;
+  const SphericalAxis &a1 = problem.a1, &a2 = problem.a2;
   *j1 = a1.Vector();
   *j2 = a2.Vector();
-  problem.DeltaPerSample(delta);
-  return nats;
+  problem.refinement.DeltaPerSample(delta);
+  return problem.nats;
 }
 
 double RefineAxes(const ConstraintData& d,

@@ -209,6 +209,11 @@ struct GaussNewtonControls {
   int max_halvings = 40;          // backtracking steps of the line search
   double cost_tolerance = 1e-12;  // converged: decrease <= cost_tolerance * objective
   double step_tolerance = 1e-10;  // converged: the step's size (Problem::StepSize) below this
+  // Armijo's constant: a step is taken where f falls by at least this times alpha * slope. 0
+  // takes any step that does not raise f; with it, a line search that finds none ends the
+  // iteration converged (for a problem whose objective is not the one its direction minimizes,
+  // so that its slope is no measure of how close the minimum is)
+  double sufficient_decrease = 1e-4;
 };
 struct GaussNewtonOutcome {
   int iterations = 0;
@@ -237,14 +242,15 @@ GaussNewtonOutcome MinimizeGaussNewton(Problem& p, const GaussNewtonControls& c)
     bool accepted = false;
     for (int ls = 0; ls < c.max_halvings && slope < 0; ++ls, alpha *= 0.5) {
       trial = p.Try(alpha, dx);
-      if (trial <= f0 + 1e-4 * alpha * slope) {
+      if (trial <= f0 + c.sufficient_decrease * alpha * slope) {
         accepted = true;
         break;
       }
     }
     if (!accepted) {
       // no descent left along the Gauss-Newton direction: a minimum up to rounding
-      out.converged = std::abs(slope) <= 1e-9 * std::max(f0, 1e-300) || f0 < 1e-28;
+      out.converged = c.sufficient_decrease == 0 ||
+                      std::abs(slope) <= 1e-9 * std::max(f0, 1e-300) || f0 < 1e-28;
       break;
     }
     const double step = p.StepSize(alpha, dx);
