@@ -8,6 +8,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "common/recording.h"
 #include "common/rotation.h"
@@ -240,6 +241,12 @@ double RefineJointly(const ConstraintData& d,
   // it lowers f (sufficient_decrease 0) and only the slope's sign counts
   struct Problem {
     using Vector = Eigen::Vector4d;
+    Problem(JointRefinement&& r, const Eigen::Vector3d& u1, const Eigen::Vector3d& u2)
+        : refinement(std::move(r)),
+          a1(SphericalAxis::FromVector(u1)),
+          a2(SphericalAxis::FromVector(u2)),
+          x(refinement.states()),
+          nats(refinement.Nats(u1, u2)) {}
     JointRefinement refinement;
     SphericalAxis a1, a2, trial1, trial2;
     std::vector<Vec3> x, xs;  // the current states, and those the step moves them to
@@ -271,11 +278,7 @@ double RefineJointly(const ConstraintData& d,
     double StepSize(double alpha, const Vector& dx) const { return alpha * dx.norm(); }
     bool Abandon(int) const { return false; }
   };
-  Problem problem{JointRefinement(d, p, q, jump_t_rel_s, sigma_rad_s, *j1, *j2, *delta),
-                  SphericalAxis::FromVector(*j1),
-                  SphericalAxis::FromVector(*j2)};
-  problem.x = problem.refinement.states();
-  problem.nats = problem.refinement.Nats(*j1, *j2);
+  Problem problem(JointRefinement(d, p, q, jump_t_rel_s, sigma_rad_s, *j1, *j2, *delta), *j1, *j2);
   internal::GaussNewtonControls controls;
   controls.max_iterations = iterations;
   controls.max_halvings = 10;  // down to alpha = 2^-9
