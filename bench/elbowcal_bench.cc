@@ -1,7 +1,9 @@
-// Solver speed and scaling (issue: benchmarks). Recordings are generated outside the timed loops
+// Solver speed and scaling. Recordings are generated outside the timed loops
 // and cached per size; the machine is noisy: compare ratios from one run (bench/README.md).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cmath>
 #include <map>
 #include <mutex>
 
@@ -295,6 +297,32 @@ void BM_FuseOffline9D(benchmark::State& state) {
       benchmark::Counter(double(state.iterations() * r.size()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_FuseOffline9D)->Unit(benchmark::kMillisecond);
+
+// 6D offline fusion of a gyro clipped about z at 60 % of its peak: /0 the forward pass alone
+// (no runs given), /1 with the runs (backward pass and the lost rate completed, twice)
+void BM_FuseOfflineClipped(benchmark::State& state) {
+  const Recording& r = RawRecording().recording;
+  std::vector<Eigen::Vector3d> w = r.w_S1;
+  double peak = 0;
+  for (const Eigen::Vector3d& v : w) peak = std::max(peak, std::abs(v.z()));
+  std::vector<fusion::ClippedRun> runs;
+  for (size_t k = 0; k < w.size(); ++k) {
+    if (std::abs(w[k].z()) < 0.6 * peak) continue;
+    w[k].z() = std::clamp(w[k].z(), -0.6 * peak, 0.6 * peak);
+    if (!runs.empty() && runs.back().last + 1 == k)
+      runs.back().last = k;
+    else
+      runs.push_back({k, k, 2});
+  }
+  if (state.range(0) == 0) runs.clear();
+  for (auto _ : state)
+    benchmark::DoNotOptimize(
+        fusion::FuseOffline(w, r.acc_S1, nullptr, 0.01, {}, fusion::kWarmStartS, runs));
+  state.counters["runs"] = static_cast<double>(runs.size());
+  state.counters["samples/s"] =
+      benchmark::Counter(double(state.iterations() * r.size()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_FuseOfflineClipped)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 void BM_Simulate(benchmark::State& state) {
   Scenario sc = DefaultScenario();
