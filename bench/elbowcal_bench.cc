@@ -305,15 +305,7 @@ void BM_FuseOfflineClipped(benchmark::State& state) {
   std::vector<Eigen::Vector3d> w = r.w_S1;
   double peak = 0;
   for (const Eigen::Vector3d& v : w) peak = std::max(peak, std::abs(v.z()));
-  std::vector<fusion::ClippedRun> runs;
-  for (size_t k = 0; k < w.size(); ++k) {
-    if (std::abs(w[k].z()) < 0.6 * peak) continue;
-    w[k].z() = std::clamp(w[k].z(), -0.6 * peak, 0.6 * peak);
-    if (!runs.empty() && runs.back().last + 1 == k)
-      runs.back().last = k;
-    else
-      runs.push_back({k, k, 2});
-  }
+  std::vector<fusion::ClippedRun> runs = ClipGyroAxis(&w, 2, 0.6 * peak);
   if (state.range(0) == 0) runs.clear();
   for (auto _ : state)
     benchmark::DoNotOptimize(

@@ -288,10 +288,9 @@ double RefineJointly(const ConstraintData& d,
   const bool done =
       internal::MinimizeGaussNewton<Problem, Eigen::Vector4d>(problem, controls).converged;
   if (converged) *converged = done;
-  problem.refinement.states() = problem.x;
-  const SphericalAxis &a1 = problem.a1, &a2 = problem.a2;
-  *j1 = a1.Vector();
-  *j2 = a2.Vector();
+  problem.refinement.states() = problem.x;  // (a rejected trial's are there)
+  *j1 = problem.a1.Vector();
+  *j2 = problem.a2.Vector();
   problem.refinement.DeltaPerSample(delta);
   return problem.nats;
 }

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
-#include <tuple>
+#include <utility>
 
 #include "common/rotation.h"
 
@@ -380,30 +380,8 @@ void SpliceBackwardAfterRuns(const std::vector<Eigen::Vector3d>& gyr,
   }
 }
 
-// The runs in order of axis and first sample, each axis's overlapping ones merged; runs outside
-// the n samples or malformed are left out.
-std::vector<ClippedRun> NormalizedRuns(const std::vector<ClippedRun>& runs, size_t n) {
-  std::vector<ClippedRun> sorted;
-  for (const ClippedRun& run : runs)
-    if (run.first <= run.last && run.last < n && run.axis >= 0 && run.axis < 3)
-      sorted.push_back(run);
-  std::sort(sorted.begin(), sorted.end(), [](const ClippedRun& a, const ClippedRun& b) {
-    return std::tie(a.axis, a.first, a.last) < std::tie(b.axis, b.first, b.last);
-  });
-  std::vector<ClippedRun> merged;
-  for (const ClippedRun& run : sorted) {
-    if (!merged.empty() && merged.back().axis == run.axis && run.first <= merged.back().last + 1)
-      merged.back().last = std::max(merged.back().last, run.last);
-    else
-      merged.push_back(run);
-  }
-  return merged;
-}
-
-// The runs' samples as spans in order, overlapping ones (other axes) merged.
-std::vector<SampleSpan> MergedSpans(const std::vector<ClippedRun>& runs) {
-  std::vector<SampleSpan> spans;
-  for (const ClippedRun& run : runs) spans.emplace_back(run.first, run.last);
+// The spans in order, overlapping or adjacent ones merged.
+std::vector<SampleSpan> MergedSpans(std::vector<SampleSpan> spans) {
   std::sort(spans.begin(), spans.end());
   std::vector<SampleSpan> merged;
   for (const SampleSpan& s : spans) {
@@ -413,6 +391,21 @@ std::vector<SampleSpan> MergedSpans(const std::vector<ClippedRun>& runs) {
       merged.push_back(s);
   }
   return merged;
+}
+
+// The runs by axis, each axis's merged (MergedSpans); runs outside the n samples or malformed
+// are left out.
+std::vector<ClippedRun> NormalizedRuns(const std::vector<ClippedRun>& runs, size_t n) {
+  std::vector<ClippedRun> out;
+  for (int axis = 0; axis < 3; ++axis) {
+    std::vector<SampleSpan> spans;
+    for (const ClippedRun& run : runs)
+      if (run.axis == axis && run.first <= run.last && run.last < n)
+        spans.emplace_back(run.first, run.last);
+    for (const auto& [first, last] : MergedSpans(std::move(spans)))
+      out.push_back({first, last, axis});
+  }
+  return out;
 }
 
 // The rotation [rad] about the run's axis, beyond what its clipped rates say, that turns the
@@ -481,7 +474,9 @@ std::vector<Eigen::Quaterniond> FuseOffline(const std::vector<Eigen::Vector3d>& 
   OrientationFilter forward(dt, params);
   std::vector<Eigen::Quaterniond> q = ForwardPass(gyr, acc, mag, warm_start_s, &forward);
   const std::vector<ClippedRun> runs = NormalizedRuns(clipped_runs, n);
-  const std::vector<SampleSpan> spans = MergedSpans(runs);
+  std::vector<SampleSpan> samples;  // of every axis's runs
+  for (const ClippedRun& run : runs) samples.emplace_back(run.first, run.last);
+  const std::vector<SampleSpan> spans = MergedSpans(std::move(samples));
   if (spans.empty() || n < 2) return q;
   // the backward pass after each run; then the rates completed from those orientations, and
   // both passes again on them

@@ -2,6 +2,7 @@
 
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -836,6 +837,22 @@ Truth TruthFromJson(const std::string& path) {
   for (const auto* v : {&t.fe_deg, &t.carrying_deg, &t.ps_deg, &t.delta_deg})
     if (v->size() != n) throw InputError(path, 0, "", "per-sample arrays differ in length");
   return t;
+}
+
+std::vector<fusion::ClippedRun> ClipGyroAxis(std::vector<Eigen::Vector3d>* w_S,
+                                             int axis,
+                                             double range_rad_s) {
+  std::vector<fusion::ClippedRun> runs;
+  for (size_t k = 0; k < w_S->size(); ++k) {
+    double& w = (*w_S)[k][axis];
+    if (std::abs(w) < range_rad_s) continue;
+    w = std::clamp(w, -range_rad_s, range_rad_s);
+    if (!runs.empty() && runs.back().last + 1 == k)
+      runs.back().last = k;
+    else
+      runs.push_back({k, k, axis});
+  }
+  return runs;
 }
 
 }  // namespace elbowcal

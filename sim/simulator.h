@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "common/recording.h"
+#include "fusion/orientation_filter.h"
 #include "sim/scenario.h"
 
 namespace elbowcal {
@@ -67,6 +68,13 @@ std::string TruthToJson(const Truth& truth, const Scenario& scenario);
 // Reads what TruthToJson wrote (axes, carrying angle, mountings, per-sample arrays; the error-free
 // sensor signals are not in the file). Throws InputError naming the file and key.
 Truth TruthFromJson(const std::string& path);
+
+// A gyro's range applied to its readings: each value of `axis` (0, 1, 2: x, y, z) at or beyond
+// +-range_rad_s is set to the range, as a gyro at its range reads. Returns the runs of samples so
+// clipped, in order (fusion::FuseOffline's clipped_runs).
+std::vector<fusion::ClippedRun> ClipGyroAxis(std::vector<Eigen::Vector3d>* w_S,
+                                             int axis,
+                                             double range_rad_s);
 
 // The shipped arm model, models/arm.xml (ELBOWCAL_MODEL environment variable overrides it).
 std::string DefaultModelPath();

@@ -206,15 +206,7 @@ TEST(FusionTest, TheInclinationLostInClippedRunsIsTakenBack) {
     std::vector<Eigen::Vector3d> w = sim.recording.w_S2;
     double peak = 0;
     for (const Eigen::Vector3d& v : w) peak = std::max(peak, std::abs(v.z()));
-    std::vector<fusion::ClippedRun> runs;
-    for (size_t k = 0; k < w.size(); ++k) {
-      if (std::abs(w[k].z()) < 0.6 * peak) continue;
-      w[k].z() = std::clamp(w[k].z(), -0.6 * peak, 0.6 * peak);
-      if (!runs.empty() && runs.back().last + 1 == k)
-        runs.back().last = k;
-      else
-        runs.push_back({k, k, 2});
-    }
+    const std::vector<fusion::ClippedRun> runs = ClipGyroAxis(&w, 2, 0.6 * peak);
     ASSERT_GE(runs.size(), 3u) << seed;
     const std::vector<Eigen::Vector3d>& acc = sim.recording.acc_S2;
     const double dt = 1.0 / sc.motion.rate_hz;

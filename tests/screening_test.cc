@@ -524,7 +524,7 @@ TEST(ScreeningTest, ClippedRunsRaiseTheStatedUncertaintyAsTheyRaiseTheError) {
     Recording clipped = sim.recording;
     double peak = 0;
     for (const Eigen::Vector3d& w : clipped.w_S2) peak = std::max(peak, std::abs(w.z()));
-    for (Eigen::Vector3d& w : clipped.w_S2) w.z() = std::clamp(w.z(), -0.6 * peak, 0.6 * peak);
+    ClipGyroAxis(&clipped.w_S2, 2, 0.6 * peak);
     PipelineParams params;
     params.orientation_source = fusion::Source::k6D;
     const PipelineResult a = RunPipeline(sim.recording, params);

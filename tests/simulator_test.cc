@@ -24,6 +24,25 @@ Scenario Noiseless() {
   return s;
 }
 
+TEST(SimulatorTest, AGyrosRangeClipsItsReadingsInRuns) {
+  // y: 0.5, 2, 3, 1, -2.5, -2, 0 rad/s against a range of 2: clipped at 1-2 and 4-5, the rest kept
+  std::vector<Eigen::Vector3d> w;
+  for (double y : {0.5, 2.0, 3.0, 1.0, -2.5, -2.0, 0.0}) w.emplace_back(5.0, y, -5.0);
+  const std::vector<fusion::ClippedRun> runs = ClipGyroAxis(&w, 1, 2.0);
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs[0].first, 1u);
+  EXPECT_EQ(runs[0].last, 2u);
+  EXPECT_EQ(runs[1].first, 4u);
+  EXPECT_EQ(runs[1].last, 5u);
+  EXPECT_EQ(runs[1].axis, 1);
+  const std::vector<double> y = {0.5, 2.0, 2.0, 1.0, -2.0, -2.0, 0.0};
+  for (size_t k = 0; k < w.size(); ++k) {
+    EXPECT_EQ(w[k].y(), y[k]) << k;
+    EXPECT_EQ(w[k].x(), 5.0) << k;  // the other axes as they were
+    EXPECT_EQ(w[k].z(), -5.0) << k;
+  }
+}
+
 TEST(SimulatorTest, MujocoGyroIsBodyRateInSiteFrame) {
   // A hinge about axis n turning at 1 rad/s, seen from a site rotated by q_BS: the body's angular
   // velocity in body coordinates is n * 1 rad/s, so the gyro must read q_BS^-1 n (site
