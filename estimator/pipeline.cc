@@ -362,13 +362,13 @@ Screened Screen(const Recording& input, const PipelineParams& params) {
     for (const GyroSaturation& g : s.screening.saturation)
       for (const auto& [first, last] : g.runs)
         clipped[g.sensor - 1].push_back({first, last, g.axis});
-    if (!s.screening.saturation.empty()) {
-      s.forward_fused = s.screening.recording;
-      fusion::FuseOrientations(
-          *s.forward_fused, s.orientation_source, "<recording>", params.fusion);
-    }
-    fusion::FuseOrientations(
-        s.screening.recording, s.orientation_source, "<recording>", params.fusion, clipped);
+    if (!s.screening.saturation.empty()) s.forward_fused.emplace();
+    fusion::FuseOrientations(s.screening.recording,
+                             s.orientation_source,
+                             "<recording>",
+                             params.fusion,
+                             clipped,
+                             s.forward_fused ? &*s.forward_fused : nullptr);
   }
   if (s.screening.conventions_ok && !input.rates_from_orientations)
     s.gyro_heading_rad = RelativeGyroHeading(s.screening.recording);

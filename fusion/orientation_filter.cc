@@ -465,7 +465,8 @@ std::vector<Eigen::Quaterniond> FuseOffline(const std::vector<Eigen::Vector3d>& 
                                             double dt,
                                             const FilterParams& params,
                                             double warm_start_s,
-                                            const std::vector<ClippedRun>& clipped_runs) {
+                                            const std::vector<ClippedRun>& clipped_runs,
+                                            std::vector<Eigen::Quaterniond>* forward_only) {
   const size_t n = gyr.size();
   if (acc.size() != n || (mag && mag->size() != n))
     throw std::invalid_argument(
@@ -473,6 +474,7 @@ std::vector<Eigen::Quaterniond> FuseOffline(const std::vector<Eigen::Vector3d>& 
   if (n == 0) return {};
   OrientationFilter forward(dt, params);
   std::vector<Eigen::Quaterniond> q = ForwardPass(gyr, acc, mag, warm_start_s, &forward);
+  if (forward_only) *forward_only = q;
   const std::vector<ClippedRun> runs = NormalizedRuns(clipped_runs, n);
   std::vector<SampleSpan> samples;  // of every axis's runs
   for (const ClippedRun& run : runs) samples.emplace_back(run.first, run.last);

@@ -199,13 +199,16 @@ inline constexpr double kWarmStartS = 10.0;
 //     near the vertical the inclination cannot tell it, and none is added). The fusion is run
 //     again on the rates so completed, twice (the second time from the first's orientations).
 // The rotation lost about the vertical (the 6D heading) is recovered by neither: what is, is the
-// inclination, and the angles with it.
-std::vector<Eigen::Quaterniond> FuseOffline(const std::vector<Eigen::Vector3d>& gyr_rad_s,
-                                            const std::vector<Eigen::Vector3d>& acc_m_s2,
-                                            const std::vector<Eigen::Vector3d>* mag,
-                                            double sample_time_s,
-                                            const FilterParams& params = {},
-                                            double warm_start_s = kWarmStartS,
-                                            const std::vector<ClippedRun>& clipped_runs = {});
+// inclination, and the angles with it. forward_only, where given, receives the first forward
+// pass's orientations (on the rates as given, without either step).
+std::vector<Eigen::Quaterniond> FuseOffline(
+    const std::vector<Eigen::Vector3d>& gyr_rad_s,
+    const std::vector<Eigen::Vector3d>& acc_m_s2,
+    const std::vector<Eigen::Vector3d>* mag,
+    double sample_time_s,
+    const FilterParams& params = {},
+    double warm_start_s = kWarmStartS,
+    const std::vector<ClippedRun>& clipped_runs = {},
+    std::vector<Eigen::Quaterniond>* forward_only = nullptr);
 
 }  // namespace elbowcal::fusion

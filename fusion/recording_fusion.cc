@@ -41,8 +41,10 @@ void FuseOrientations(Recording& rec,
                       Source source,
                       const std::string& file,
                       const FilterParams& params,
-                      const std::array<std::vector<ClippedRun>, 2>& clipped_runs) {
+                      const std::array<std::vector<ClippedRun>, 2>& clipped_runs,
+                      Recording* forward_only) {
   RequireColumns(rec, source, file);
+  if (forward_only) *forward_only = rec;
   if (source == Source::kFile) return;
   const double rate = rec.rate_hz();
   if (!(rate > 0)) throw InputError(file, 0, "t", "no sample rate (fewer than two samples)");
@@ -74,6 +76,11 @@ void FuseOrientations(Recording& rec,
     const auto& m = sensor == 0 ? rec.mag_S1 : rec.mag_S2;
     auto& q = sensor == 0 ? rec.q_E1S1 : rec.q_E2S2;
     q.resize(n);
+    std::vector<Eigen::Quaterniond>* q_forward = nullptr;
+    if (forward_only) {
+      q_forward = sensor == 0 ? &forward_only->q_E1S1 : &forward_only->q_E2S2;
+      q_forward->resize(n);
+    }
     for (size_t p = 0; p + 1 < part_begin.size(); ++p) {
       const size_t begin = part_begin[p], end = part_begin[p + 1];
       const std::vector<Eigen::Vector3d> m_part =
@@ -89,6 +96,7 @@ void FuseOrientations(Recording& rec,
         }
         runs.push_back(at);
       }
+      std::vector<Eigen::Quaterniond> forward_part;
       const std::vector<Eigen::Quaterniond> q_part =
           FuseOffline(bridged(w, begin, end),
                       bridged(a, begin, end),
@@ -96,9 +104,11 @@ void FuseOrientations(Recording& rec,
                       1.0 / rate,
                       params,
                       kWarmStartS,
-                      runs);
+                      runs,
+                      q_forward ? &forward_part : nullptr);
       for (size_t k = begin, at = 0; k < end; ++k) {
         at += bridge[k];
+        if (q_forward) (*q_forward)[k] = forward_part[at];
         q[k] = q_part[at++];
       }
     }

@@ -41,11 +41,14 @@ void RequireColumns(const Recording& rec, Source source, const std::string& file
 // ends instead was worse (a smaller step, but PS RMS 1.3 -> 4.1 deg on sweeps/gaps.yaml's 2 s
 // gaps). Throws InputError naming `file` and the missing columns when the recording lacks what
 // the source needs. clipped_runs: per sensor, the runs of samples whose gyro is at its range
-// (FuseOffline's, in the recording's samples).
+// (FuseOffline's, in the recording's samples); forward_only, where given, receives the recording
+// with the orientations of FuseOffline's first forward pass (the same as without clipped_runs;
+// source file: the recording as it is).
 void FuseOrientations(Recording& rec,
                       Source source,
                       const std::string& file,
                       const FilterParams& params = {},
-                      const std::array<std::vector<ClippedRun>, 2>& clipped_runs = {});
+                      const std::array<std::vector<ClippedRun>, 2>& clipped_runs = {},
+                      Recording* forward_only = nullptr);
 
 }  // namespace elbowcal::fusion
