@@ -155,7 +155,7 @@ int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
   if (!last.ready) {
     std::cerr << fmt::format(
         "elbowcal: {}: online calibration not usable at the end of the recording "
-        "(identifiable: {}{}{})\n",
+        "(identifiable: {}{}{}){}\n",
         o.recording,
         last.identifiable,
         last.reference_mistake
@@ -173,6 +173,13 @@ int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
                           "limit {:.1f} deg",
                           last.angle_uncertainty.max_deg(),
                           op.max_angle_uncertainty_deg)
+        : run.window_verdict.refused() && !last.reference_mistake
+            ? "; the last window: " +
+                  RefusalMessage(run.window_verdict.refusal, run.window_verdict.detail, op.joint)
+            : "",
+        // online, auto is the elbow: where its refusal is one a hinge may answer, say so
+        params.joint == JointModel::kAuto && HingeMayAnswer(run.window_verdict.refusal)
+            ? "; where only one hinge moves, the hinge model answers online with --joint hinge"
             : "");
     return 3;
   }
@@ -305,24 +312,7 @@ Recording ReadUserRecording(const CalibrateOptions& given) {
   const FileFormat format = o.format.empty()
                                 ? FormatOfPath(o.recordings.front(), !io.columns.empty())
                                 : FileFormatFromName(o.format);
-  if (format == FileFormat::kElbowcal &&
-      (o.quat_order != "wxyz" || o.quat_kind != "active" || o.frame != "enu"))
-    throw std::invalid_argument(
-        "--quat-order, --quat-kind and --frame convert other programs' files: elbowcal's CSV is "
-        "in the README's convention (use --format generic to read this one as another's)");
-  if (format != FileFormat::kGeneric &&
-      (o.gyro_unit != defaults.gyro_unit || o.acc_unit != defaults.acc_unit ||
-       o.time_scale != defaults.time_scale))
-    throw std::invalid_argument(
-        "--gyro-unit, --acc-unit and --time-scale convert a generic CSV (--columns, --format "
-        "generic); elbowcal's CSV, .sto, Xsens and RepoIMU exports have fixed units");
-  if (!o.sensors.empty() && format != FileFormat::kSto)
-    throw std::invalid_argument("--sensors names the two IMU columns of an OpenSim .sto; " +
-                                FileFormatName(format) + " files have one pair of sensors");
-  if (o.drop_glitches && format != FileFormat::kRepoImu && format != FileFormat::kGeneric)
-    throw std::invalid_argument(
-        "--drop-glitches drops the glitch rows of a RepoIMU export or a generic CSV (repeated "
-        "time stamps, non-unit quaternions); elbowcal's CSV, .sto and Xsens exports refuse them");
+  CheckImportOptions(format, io);
   return ReadRecordingAs(format, o.recordings, io);
 }
 

@@ -693,6 +693,12 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
       if (r.glitch_rows++ == 0) r.first_glitch_line = ln;
       continue;
     }
+    if (!r.t_s.empty() && t == r.t_s.back())
+      throw InputError(path,
+                       ln,
+                       header[col.at("t")],
+                       "repeats the previous time stamp (the logger's repeat): drop such rows "
+                       "with {--drop-glitches}");
     CheckTimeIncreases(
         !r.t_s.empty(), r.t_s.empty() ? 0.0 : r.t_s.back(), t, path, ln, header[col.at("t")]);
     r.t_s.push_back(t);
@@ -735,6 +741,30 @@ Recording ReadGenericCsv(const std::string& path, const ImportOptions& o) {
   }
   CheckRecording(r, path, sample_lines, lines.empty() ? 0 : lines.back().number);
   return r;
+}
+
+void CheckImportOptions(FileFormat format, const ImportOptions& o) {
+  const ImportOptions defaults;
+  if (format == FileFormat::kElbowcal &&
+      (o.quat_order != defaults.quat_order || o.quat_kind != defaults.quat_kind ||
+       o.frame != defaults.frame))
+    throw std::invalid_argument(
+        "{--quat-order}, {--quat-kind} and {--frame} convert other programs' files: elbowcal's "
+        "CSV is in the README's convention (use {--format generic} to read this one as "
+        "another's)");
+  if (format != FileFormat::kGeneric &&
+      (o.gyro_unit != defaults.gyro_unit || o.acc_unit != defaults.acc_unit ||
+       o.time_scale != defaults.time_scale))
+    throw std::invalid_argument(
+        "{--gyro-unit}, {--acc-unit} and {--time-scale} convert a generic CSV ({--columns}, "
+        "{--format generic}); elbowcal's CSV, .sto, Xsens and RepoIMU exports have fixed units");
+  if (!o.sensors.empty() && format != FileFormat::kSto)
+    throw std::invalid_argument("{--sensors} names the two IMU columns of an OpenSim .sto; " +
+                                FileFormatName(format) + " files have one pair of sensors");
+  if (o.drop_glitches && format != FileFormat::kRepoImu && format != FileFormat::kGeneric)
+    throw std::invalid_argument(
+        "{--drop-glitches} drops the glitch rows of a RepoIMU export or a generic CSV (repeated "
+        "time stamps, non-unit quaternions); elbowcal's CSV, .sto and Xsens exports refuse them");
 }
 
 Recording ReadRecordingAs(FileFormat format,

@@ -100,6 +100,12 @@ Recording ReadRepoImuPair(const std::string& path1,
                           const ImportOptions& options = {});
 Recording ReadGenericCsv(const std::string& path, const ImportOptions& options);
 
+// The options that apply to the format: throws std::invalid_argument naming an option given that
+// the format does not take (the units and time scale are a generic CSV's, dropping glitch rows
+// a RepoIMU export's or a generic CSV's, the IMU columns an OpenSim .sto's, the quaternion
+// conventions other programs' files'). Each option is named as a {--flag} token (option_text.h).
+void CheckImportOptions(FileFormat format, const ImportOptions& options);
+
 // One entry point: the format, and the files it needs (two for Xsens and RepoIMU, one otherwise).
 Recording ReadRecordingAs(FileFormat format,
                           const std::vector<std::string>& paths,

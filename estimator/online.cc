@@ -189,6 +189,8 @@ OnlineEstimate OnlineCalibrator::Push(const OnlineSample& raw) {
   est.angle_uncertainty = st.angle_uncertainty;
   est.lowpass_hz = st.lowpass_hz;
   est.joint_model = params_.joint;
+  est.window_refusal = st.window_verdict.refusal;
+  est.axes_held = st.axes_held;
   if (!st.have_fit) return est;
   est.j1_S1 = st.j1;
   est.j2_S2 = st.j2;
@@ -535,9 +537,12 @@ std::optional<OnlineCalibrator::Combined> OnlineCalibrator::Combine(const Eigen:
   st.memory_weight = keep * st.memory_weight + w;
   st.memory_t_s = t;
   ++st.memory_windows;
-  if (misfit) return std::nullopt;
   // (the first window's line with its own axes, for the heading memory)
   if (first) c.line = FitCombinedLine(prepare(data, own1, own2), a_rad_s, b_rad);
+  const double rms =
+      misfit ? RmsOnLine(data, prepare(data, own1, own2), a_rad_s, b_rad) : c.line.rms_rad_s;
+  st.memory_sq_sum = keep * st.memory_sq_sum + w * rms * rms;
+  if (misfit) return std::nullopt;
   KeepLine(c.line);
   st.axes_se_deg = 1 / std::sqrt(st.memory_weight);
   if (first) return std::nullopt;  // the window's own axes and line
@@ -583,6 +588,75 @@ bool OnlineCalibrator::CombineHingeAxes(HingeResult* h, double* angle_se_deg) {
   for (size_t k = 0; k < delta.size(); ++k) delta[k] = h->line.Delta(window_.t_rel_s[k]);
   DiagnoseHinge(window_, delta, h);
   *angle_se_deg *= std::min(1.0, st.axes_se_deg / c->window_spread_deg);
+  return true;
+}
+
+// The refusals of a window that holds too little to tell the axes (LacksInformation): a
+// window of a steady swing about a horizontal axis leaves the heading offset and the axes nearly
+// interchangeable, its mirror as good, or its hinge hardly turning; the data do not contradict
+// the axes that earlier windows told. Not those where they do (not a hinge, a convention or
+// reference mistake).
+static bool LacksInformation(Refusal refusal) {
+  switch (refusal) {
+    case Refusal::kIllConditioned:
+    case Refusal::kNotMoving:
+    case Refusal::kHingeNotTurning:
+    case Refusal::kHeadingUnobservable:
+    case Refusal::kAxisSpread:
+    case Refusal::kAnglesUncertain:
+      return true;
+    default:
+      return false;
+  }
+}
+
+// A hinge window refused for too little information, answered with the combination's axes
+// (not changed by it: the window adds nothing) and the window's line refitted with them fixed,
+// the heading memory its prior; only within axes_memory_s of the combination's last window and
+// where the combined axes fit the window within memory_misfit_factor of its own fit, as
+// Combine's test. The axes' part of the angle's uncertainty is the combination's standard error
+// over the window's own spread, the combination's weight forgotten since its last window.
+bool OnlineCalibrator::HoldHingeAxes(HingeResult* h, double* angle_se_deg) {
+  constexpr double kMinSpreadDeg = 0.1;
+  State& st = state_;
+  if (params_.axes_memory_s <= 0 || st.memory_windows == 0) return false;
+  const double t = window_.t_ref_s;
+  const double since = t - st.memory_t_s;
+  if (since > params_.axes_memory_s) return false;
+  const auto [j1, j2] = PrincipalAxes(st.memory_j1, st.memory_j2, h->j1_S1, h->j1_S2);
+  // from the heading memory's line at this window's centre, else the window's own
+  double a = h->line.a_rad_s, b = h->line.b_rad;
+  if (st.heading_windows > 0) {
+    a = st.heading_x[0];
+    const double memory_b = st.heading_x[1] + a * (t - st.heading_t_s);
+    b += std::remainder(memory_b - b, 2 * kPi);
+  }
+  const CombinedLine line = FitCombinedLine(PrepareHingeFixedAxes(window_, j1, j2), a, b);
+  const double own_rms = RmsOnLine(
+      window_, PrepareHingeFixedAxes(window_, h->j1_S1, h->j1_S2), h->line.a_rad_s, h->line.b_rad);
+  const double memory_rms = std::sqrt(st.memory_sq_sum / st.memory_weight);
+  if (getenv("ELBOWCAL_DEBUG"))
+    fprintf(stderr,
+            "DBG t %.1f since %.1f held rms %.4f own %.4f mem %.4f\n",
+            t,
+            since,
+            line.rms_rad_s,
+            own_rms,
+            memory_rms);
+  if (!(line.rms_rad_s <= params_.memory_misfit_factor * std::max(own_rms, memory_rms)))
+    return false;
+  h->j1_S1 = j1;
+  h->j1_S2 = j2;
+  h->line.a_rad_s = line.a_rad_s;
+  h->line.b_rad = line.b_rad;
+  std::vector<double> delta(window_.size());
+  for (size_t k = 0; k < delta.size(); ++k) delta[k] = h->line.Delta(window_.t_rel_s[k]);
+  DiagnoseHinge(window_, delta, h);
+  KeepLine(line);
+  const double weight = std::exp(-since / params_.axes_memory_s) * st.memory_weight;
+  st.axes_se_deg = 1 / std::sqrt(weight);
+  *angle_se_deg *=
+      std::min(1.0, st.axes_se_deg / std::max(st.axis_spread.max_deg(), kMinSpreadDeg));
   return true;
 }
 
@@ -642,6 +716,8 @@ void OnlineCalibrator::Refit() {
   const bool restart =
       !warm || st.updates % params_.restart_every == 0 || warm_rms > 3 * st.fit_rms;
   if (restart) best = SolveFromGlobalStarts(window_, best);
+  st.axes_held = false;
+  st.window_verdict = {Refusal::kNotConverged, {}};
   if (!std::isfinite(best.cost)) return;
   CalibrationResult r = WindowVerdict(window_, best, &st.axis_spread, &st.angle_uncertainty);
   st.lowpass_hz = 0;
@@ -653,6 +729,7 @@ void OnlineCalibrator::Refit() {
                       : LowpassMayHelp(r.refusal));
   if (try_lowpass) FitLowPassed(&best, &r);
   const double own_rms = std::sqrt(best.cost / st.count);
+  st.window_verdict = {r.refusal, r.refusal_detail};
   st.axes_se_deg = 0;
   if (r.identifiable && params_.axes_memory_s > 0) CombineAxes(&r);
   st.identifiable = r.identifiable;
@@ -688,29 +765,55 @@ void OnlineCalibrator::RefitHinge() {
   const internal::HingeWindowFit fit = internal::FitHingeWindow(
       window_, params_.calibration, params_.hinge, params_.strong_evidence_bic);
   st.identifiable = false;
+  st.window_verdict = fit.hinge.converged ? fit.verdict : Verdict{Refusal::kNotConverged, {}};
+  st.axes_held = false;
   if (!fit.hinge.converged) return;
   HingeResult h = fit.hinge;
-  if (st.have_fit && h.j1_S1.dot(st.j1) < 0) h.j1_S1 = -h.j1_S1, h.j1_S2 = -h.j1_S2;
-  // the spread and the uncertainty on the window's angle (zero at its first sample)
   std::vector<double> delta = fit.delta_rad;
+  if (st.have_fit) {
+    if (h.j1_S1.dot(st.j1) < 0) h.j1_S1 = -h.j1_S1, h.j1_S2 = -h.j1_S2;
+    // the mirror branch (-j2, delta + pi) of the previous answer's: where the window cannot
+    // tell the two apart, the previous answer's branch; where it can, the heading memory's line
+    // moves onto the window's (the combination's axes are signless, its line is not)
+    if (h.j1_S2.dot(st.j2) < 0) {
+      if (fit.mirror_ambiguous) {
+        h.j1_S2 = -h.j1_S2;
+        h.line.b_rad += kPi;
+        for (double& x : delta) x += kPi;
+        DiagnoseHinge(window_, delta, &h);
+      } else {
+        st.heading_x[1] += kPi;
+      }
+    }
+  }
+  // the spread and the uncertainty on the window's angle (zero at its first sample)
   std::vector<double> angle = elbowcal::HingeAngleDeg(window_, h.j1_S1, h.j1_S2, delta, 0);
   const internal::HingeSpread spread =
       internal::HingeSpreadOf(window_, delta, angle, h, 0, 0.0, 0.0);
   st.axis_spread = spread.axes;
   st.angle_uncertainty.fe_se_deg = spread.angle_se_deg;
   st.angle_uncertainty.fe_deg = spread.uncertainty_deg;
-  st.identifiable = !fit.verdict.refused() &&
-                    st.axis_spread.max_deg() <= params_.calibration.max_axis_spread_deg &&
-                    st.angle_uncertainty.fe_deg <= params_.max_angle_uncertainty_deg;
-  // the axes combined over the ready windows, as the elbow's
+  const bool spread_ok = st.axis_spread.max_deg() <= params_.calibration.max_axis_spread_deg;
+  const bool uncertainty_ok = st.angle_uncertainty.fe_deg <= params_.max_angle_uncertainty_deg;
+  if (!fit.verdict.refused() && !spread_ok) st.window_verdict = {Refusal::kAxisSpread, {}};
+  if (!fit.verdict.refused() && spread_ok && !uncertainty_ok)
+    st.window_verdict = {Refusal::kAnglesUncertain, {}};
+  st.identifiable = !st.window_verdict.refused();
+  // the axes combined over the ready windows, as the elbow's; a window that alone cannot tell
+  // the axes holds the combination's (HoldHingeAxes)
   st.axes_se_deg = 0;
-  if (st.identifiable && params_.axes_memory_s > 0 &&
-      CombineHingeAxes(&h, &st.angle_uncertainty.fe_se_deg)) {
+  const bool combined = st.identifiable && params_.axes_memory_s > 0 &&
+                        CombineHingeAxes(&h, &st.angle_uncertainty.fe_se_deg);
+  st.axes_held = !st.identifiable && LacksInformation(st.window_verdict.refusal) &&
+                 HoldHingeAxes(&h, &st.angle_uncertainty.fe_se_deg);
+  if (combined || st.axes_held) {
     for (size_t k = 0; k < delta.size(); ++k) delta[k] = h.line.Delta(window_.t_rel_s[k]);
     angle = elbowcal::HingeAngleDeg(window_, h.j1_S1, h.j1_S2, delta, 0);
     st.angle_uncertainty.fe_deg =
         internal::HingeAngleUncertainty(st.angle_uncertainty.fe_se_deg, h.rms_misfit_deg, 0.0);
   }
+  if (st.axes_held)
+    st.identifiable = st.angle_uncertainty.fe_deg <= params_.max_angle_uncertainty_deg;
   // the window's reference angles: the sign whose angle follows them, the zero point at the first
   const size_t cap = samples_.size();
   std::vector<double> reference(st.count, std::numeric_limits<double>::quiet_NaN());
@@ -804,6 +907,7 @@ OnlineRun RunOnline(const Recording& rec,
   run.mean_push_us = rec.size() ? total_us / rec.size() : 0;
   run.updates = cal.updates();
   run.reference_verdict = cal.reference_verdict();
+  run.window_verdict = cal.window_verdict();
   return run;
 }
 

@@ -144,6 +144,12 @@ struct OnlineEstimate {
   // its standard error, 1 / sqrt(sum w) [deg]; 0 windows: the last answer is its window's own axes
   int axes_windows = 0;
   double axes_se_deg = 0;
+  // the last refit's window on its own: its refusal (kNone where it is answered by itself; the
+  // hinge's: kAxisSpread, kAnglesUncertain where those are above their limits), and whether the
+  // answer holds the combination's axes because that window alone cannot tell them (hinge:
+  // HoldHingeAxes)
+  Refusal window_refusal = Refusal::kNone;
+  bool axes_held = false;
 };
 
 class OnlineCalibrator {
@@ -159,6 +165,8 @@ class OnlineCalibrator {
   int updates() const { return state_.updates; }
   // the last refit's verdict against the window's reference angles (kNone: none)
   const Verdict& reference_verdict() const { return state_.reference_verdict; }
+  // the last refit's window on its own (OnlineEstimate::window_refusal, with its detail)
+  const Verdict& window_verdict() const { return state_.window_verdict; }
 
  private:
   void Refit();
@@ -206,6 +214,10 @@ class OnlineCalibrator {
   // the hinge's: *h and *angle_se_deg take the combined answer; false where the window keeps its
   // own
   bool CombineHingeAxes(HingeResult* h, double* angle_se_deg);
+  // a hinge window refused for too little information: *h and *angle_se_deg take the
+  // combination's axes and the window's line on them; false where there is none to hold or it
+  // does not fit the window
+  bool HoldHingeAxes(HingeResult* h, double* angle_se_deg);
   void KeepLine(const CombinedLine& line);  // the heading memory becomes the line's
   // the carrying angle over the window with axes j1, j2 and the line
   Summary CarryingWith(const Eigen::Vector3d& j1,
@@ -236,6 +248,9 @@ class OnlineCalibrator {
     // the axes' combination: sum w j j^T per axis, sum w, the last window's centre added
     Eigen::Matrix3d memory_j1 = Eigen::Matrix3d::Zero(), memory_j2 = Eigen::Matrix3d::Zero();
     double memory_weight = 0, memory_t_s = 0;
+    // sum w rms^2 of the windows' residual on the axes they were answered with (the
+    // combination's typical misfit: sqrt(memory_sq_sum / memory_weight)) [rad^2/s^2]
+    double memory_sq_sum = 0;
     int memory_windows = 0;
     // the heading line's estimate across windows: [a, b] at the last ready window's centre, its
     // information, the windows it holds
@@ -244,7 +259,11 @@ class OnlineCalibrator {
     double heading_t_s = 0;
     int heading_windows = 0;
     double axes_se_deg = 0;
-    double lowpass_hz = 0;  // the fit's (warm starts only from a fit on the gyros as recorded)
+    // the last refit's window on its own (the hinge's axis spread and angle uncertainty above
+    // their limits without detail: the estimate has their numbers)
+    Verdict window_verdict;
+    bool axes_held = false;  // HoldHingeAxes answered it
+    double lowpass_hz = 0;   // the fit's (warm starts only from a fit on the gyros as recorded)
     bool identifiable = false;
     AxisSpread axis_spread;
     AngleUncertainty angle_uncertainty;
@@ -285,6 +304,7 @@ struct OnlineRun {
   double max_push_us = 0;
   int updates = 0;
   Verdict reference_verdict;  // the last refit's (OnlineCalibrator::reference_verdict)
+  Verdict window_verdict;     // the last refit's window's own (OnlineCalibrator::window_verdict)
 };
 OnlineRun RunOnline(const Recording& rec,
                     const OnlineParams& params,

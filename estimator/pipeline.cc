@@ -589,22 +589,6 @@ PipelineResult RunPipelineAt(const Screened& screened,
   return r;
 }
 
-// Refusals of the elbow model that a hinge may answer: those of a degenerate 2-DoF fit.
-bool HingeMayAnswer(Refusal refusal) {
-  switch (refusal) {
-    case Refusal::kImplausibleCarrying:
-    case Refusal::kFlexionOnly:
-    case Refusal::kPronationOnly:
-    case Refusal::kIllConditioned:
-    case Refusal::kNotConverged:
-    case Refusal::kAxisSpread:
-    case Refusal::kAnglesUncertain:
-      return true;
-    default:
-      return false;
-  }
-}
-
 // the axis spread of a usable answer; infinity for a refused one
 double SpreadOrInfinity(const PipelineResult& r) {
   return r.calibration.usable() ? r.calibration.axis_spread.max_deg()

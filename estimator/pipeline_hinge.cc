@@ -160,6 +160,47 @@ bool TakeBetterMirror(const ConstraintData& d,
   return SelectByBic(mirror_first, 0, strong_evidence_bic).chosen != 1;
 }
 
+// The std of the hinge angle's error against the reference angles (NaN: none), at the better
+// sign; infinity without a sample of both.
+double ErrorStdAgainst(const std::vector<double>& angle, const std::vector<double>& reference) {
+  std::vector<double> plus, minus;
+  for (size_t k = 0; k < angle.size() && k < reference.size(); ++k) {
+    if (std::isnan(reference[k])) continue;
+    plus.push_back(angle[k] - reference[k]);
+    minus.push_back(angle[k] + reference[k]);
+  }
+  if (plus.size() < 2) return std::numeric_limits<double>::infinity();
+  return std::min(Summarize(plus).std, Summarize(minus).std);
+}
+
+// Where the mirror answer fits the constraint as well, the recording's reference angles may
+// tell the two apart: the branch whose hinge angle follows them (its error std at most
+// kMirrorReferenceRatio of the other's) is taken. Returns whether they told them apart.
+bool MirrorFromReference(const Recording& rec,
+                         const ConstraintData& d,
+                         const PipelineParams& params,
+                         HingeResult* h,
+                         std::vector<double>* delta) {
+  constexpr double kMirrorReferenceRatio = 0.5;
+  if (!params.use_reference || !rec.has_reference) return false;
+  std::vector<double> reference(rec.size(), std::numeric_limits<double>::quiet_NaN());
+  for (size_t k = 0; k < rec.size(); ++k)
+    if (rec.HasReferenceAt(k)) reference[k] = rec.ref_fe_deg[k];
+  HingeResult m = *h;
+  m.j1_S2 = -h->j1_S2;
+  std::vector<double> mirror_delta = *delta;
+  for (double& x : mirror_delta) x += kPi;
+  const double own = ErrorStdAgainst(HingeAngleDeg(d, h->j1_S1, h->j1_S2, *delta, 0), reference);
+  const double mirror =
+      ErrorStdAgainst(HingeAngleDeg(d, m.j1_S1, m.j1_S2, mirror_delta, 0), reference);
+  if (own <= kMirrorReferenceRatio * mirror) return true;
+  if (!(mirror <= kMirrorReferenceRatio * own)) return false;
+  DiagnoseHinge(d, mirror_delta, &m);
+  *h = m;
+  *delta = std::move(mirror_delta);
+  return true;
+}
+
 // the verdict where the mirror answer fits as well: the heading not observable, unless the
 // verdict refuses for a reason of its own already
 Verdict MirrorVerdict(const HingeResult& h, const Verdict& verdict) {
@@ -273,10 +314,9 @@ HingeWindowFit FitHingeWindow(const ConstraintData& d,
   out.hinge = FitHingeLine(d, calibration, hinge);
   out.delta_rad = HingeLineDelta(d, out.hinge);
   DiagnoseHinge(d, out.delta_rad, &out.hinge);
-  const bool mirror_ambiguous =
-      TakeBetterMirror(d, strong_evidence_bic, &out.hinge, &out.delta_rad);
+  out.mirror_ambiguous = TakeBetterMirror(d, strong_evidence_bic, &out.hinge, &out.delta_rad);
   out.verdict = HingeVerdict(out.hinge, d, calibration, hinge);
-  if (mirror_ambiguous) out.verdict = MirrorVerdict(out.hinge, out.verdict);
+  if (out.mirror_ambiguous) out.verdict = MirrorVerdict(out.hinge, out.verdict);
   return out;
 }
 
@@ -304,7 +344,8 @@ PipelineResult RunHinge(const Screened& screened,
   std::vector<double> delta = HingeLineDelta(d, h);
   FollowHingeHeading(d, params, &h, &delta, &r);
   DiagnoseHinge(d, delta, &h);
-  const bool mirror_ambiguous = TakeBetterMirror(d, params.strong_evidence_bic, &h, &delta);
+  const bool mirror_ambiguous = TakeBetterMirror(d, params.strong_evidence_bic, &h, &delta) &&
+                                !MirrorFromReference(rec, d, params, &h, &delta);
   r.tracking_ms = c.solve_ms = MsSince(t0);
   c.converged = h.converged;
   c.iterations = h.iterations;

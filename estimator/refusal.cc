@@ -61,6 +61,21 @@ bool LowpassMayHelp(Refusal refusal) {
   }
 }
 
+bool HingeMayAnswer(Refusal refusal) {
+  switch (refusal) {
+    case Refusal::kImplausibleCarrying:
+    case Refusal::kFlexionOnly:
+    case Refusal::kPronationOnly:
+    case Refusal::kIllConditioned:
+    case Refusal::kNotConverged:
+    case Refusal::kAxisSpread:
+    case Refusal::kAnglesUncertain:
+      return true;
+    default:
+      return false;
+  }
+}
+
 const char* FindingName(Finding finding) {
   switch (finding) {
     case Finding::kNone:

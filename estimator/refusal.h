@@ -93,4 +93,8 @@ struct Verdict {
 // inform better); the others are about the data or the motion, not the mount.
 bool LowpassMayHelp(Refusal refusal);
 
+// Refusals of the elbow model that the hinge model may answer (joint auto): those of a
+// degenerate 2-DoF fit, as when only one hinge moves.
+bool HingeMayAnswer(Refusal refusal);
+
 }  // namespace elbowcal

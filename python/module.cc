@@ -120,17 +120,32 @@ py::dict ReadRecording(const std::vector<std::string>& paths,
                        const std::string& quat_order,
                        const std::string& quat_kind,
                        const std::string& frame,
-                       double time_scale) {
+                       double time_scale,
+                       const std::string& gyro_unit,
+                       const std::string& acc_unit,
+                       bool drop_glitches) {
+  // a name's parse error naming the keyword
+  auto named = [](const char* key, auto parse, const std::string& value) {
+    try {
+      return parse(value);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string(key) + ": " + e.what());
+    }
+  };
   ImportOptions o;
-  o.quat_order = QuatOrderFromName(quat_order);
-  o.quat_kind = QuatKindFromName(quat_kind);
-  o.frame = EarthFrameFromName(frame);
+  o.quat_order = named("quat_order", QuatOrderFromName, quat_order);
+  o.quat_kind = named("quat_kind", QuatKindFromName, quat_kind);
+  o.frame = named("frame", EarthFrameFromName, frame);
   o.sensors = sensors;
   o.columns = columns;
   o.time_scale = time_scale;
+  o.gyro_unit = named("gyro_unit", GyroUnitFromName, gyro_unit);
+  o.acc_unit = named("acc_unit", AccUnitFromName, acc_unit);
+  o.drop_glitches = drop_glitches;
   if (paths.empty()) throw std::invalid_argument("read_recording: no file given");
   const FileFormat f =
       format.empty() ? FormatOfPath(paths.front(), !columns.empty()) : FileFormatFromName(format);
+  CheckImportOptions(f, o);
   return RecordingToDict(ReadRecordingAs(f, paths, o));
 }
 
@@ -205,6 +220,10 @@ py::dict EstimateToDict(const OnlineEstimate& e, const Verdict& reference) {
   // the axes' combination over windows (OnlineParams::axes_memory_s): how many, its SE [deg]
   d["axes_windows"] = e.axes_windows;
   d["axes_se_deg"] = e.axes_se_deg;
+  // the last refit's window on its own: its refusal ("none" where it is answered by itself), and
+  // whether the answer holds the combined axes because it alone cannot tell them
+  d["window_refusal"] = RefusalName(e.window_refusal);
+  d["axes_held"] = e.axes_held;
   d["j1"] = Rows(std::vector<Eigen::Vector3d>{e.j1_S1}).attr("reshape")(3);
   d["j2"] = Rows(std::vector<Eigen::Vector3d>{e.j2_S2}).attr("reshape")(3);
   d["delta_deg"] = Wrap180(e.delta_rad * kRadToDeg);       // the gyro heading included
@@ -389,7 +408,10 @@ PYBIND11_MODULE(_elbowcal, m) {
         py::arg("quat_order"),
         py::arg("quat_kind"),
         py::arg("frame"),
-        py::arg("time_scale"));
+        py::arg("time_scale"),
+        py::arg("gyro_unit"),
+        py::arg("acc_unit"),
+        py::arg("drop_glitches"));
   m.def("calibrate",
         &PyCalibrate,
         py::arg("recording"),

@@ -377,6 +377,45 @@ TEST(FormatsTest, GlitchRowsAreRefusedOrDroppedAndCounted) {
   EXPECT_EQ(g.first_glitch_line, 202);
   EXPECT_EQ(g.size(), r.size() - 1);  // the repeat's first row kept, the lost sample gone
   std::filesystem::remove(path);
+  // a repeat alone (no lost markers) is named as the logger's, with the option that drops it
+  {
+    std::ofstream f(path);
+    f << "t,quat1_w,quat1_x,quat1_y,quat1_z,quat2_w,quat2_x,quat2_y,quat2_z\n";
+    for (const char* t : {"0", "0.01", "0.01"}) f << t << ",1,0,0,0,1,0,0,0\n";
+  }
+  const std::string repeat = ErrorOf([&] { ReadGenericCsv(path, ImportOptions{}); });
+  EXPECT_NE(repeat.find(":4: column 't': repeats the previous time stamp"), std::string::npos)
+      << repeat;
+  EXPECT_NE(repeat.find("{--drop-glitches}"), std::string::npos) << repeat;
+  std::filesystem::remove(path);
+}
+
+// the options a format does not take are refused before reading, each named as a flag token
+TEST(FormatsTest, OptionsAFormatDoesNotTakeAreNamed) {
+  ImportOptions drop;
+  drop.drop_glitches = true;
+  EXPECT_NO_THROW(CheckImportOptions(FileFormat::kRepoImu, drop));
+  EXPECT_NO_THROW(CheckImportOptions(FileFormat::kGeneric, drop));
+  EXPECT_NE(ErrorOf([&] {
+              CheckImportOptions(FileFormat::kXsens, drop);
+            }).find("{--drop-glitches} drops"),
+            std::string::npos);
+  ImportOptions units;
+  units.gyro_unit = GyroUnit::kDegPerS;
+  EXPECT_NO_THROW(CheckImportOptions(FileFormat::kGeneric, units));
+  EXPECT_NE(ErrorOf([&] { CheckImportOptions(FileFormat::kRepoImu, units); }).find("{--gyro-unit}"),
+            std::string::npos);
+  ImportOptions order;
+  order.quat_order = QuatOrder::kXyzw;
+  EXPECT_NO_THROW(CheckImportOptions(FileFormat::kGeneric, order));
+  EXPECT_NE(
+      ErrorOf([&] { CheckImportOptions(FileFormat::kElbowcal, order); }).find("{--quat-order}"),
+      std::string::npos);
+  ImportOptions sensors;
+  sensors.sensors = {"a", "b"};
+  EXPECT_NO_THROW(CheckImportOptions(FileFormat::kSto, sensors));
+  EXPECT_NE(ErrorOf([&] { CheckImportOptions(FileFormat::kGeneric, sensors); }).find("{--sensors}"),
+            std::string::npos);
 }
 
 TEST(FormatsTest, MotFileIsOpenSims) {

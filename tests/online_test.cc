@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <random>
 
@@ -13,6 +15,7 @@
 #include "estimator/pipeline.h"
 #include "runner/trial.h"
 #include "test_scenarios.h"
+#include "tests/test_paths.h"
 #include "tests/why.h"
 
 namespace elbowcal {
@@ -654,6 +657,73 @@ TEST(OnlineTest, AHingeIsFollowedWindowByWindow) {
   OnlineParams automatic;
   automatic.joint = JointModel::kAuto;
   EXPECT_THROW(OnlineCalibrator{automatic}, std::invalid_argument);
+}
+
+// A planar swing (the pendulum's: shoulder flexion and FE about parallel horizontal axes) between
+// swings whose axis tilts: its windows alone cannot tell the hinge's mirror answer from its own
+// (heading unobservable), and hold the axes the tilting windows told, with their heading line.
+TEST(OnlineTest, AWindowThatCannotTellTheAxesHoldsTheCombinedOnes) {
+  const std::string path = TempPath("online_test_swing.csv");
+  {
+    std::ofstream f(path);
+    f.precision(10);
+    f << "t,shoulder_flexion_deg,shoulder_abduction_deg,shoulder_rotation_deg,fe_deg,ps_deg\n";
+    for (int i = 0; i <= 6000; ++i) {
+      const double t = 0.01 * i;
+      const double tilting = 1 - std::clamp(std::min(t - 13, 47 - t) / 2, 0.0, 1.0);
+      f << t << "," << 20 * std::sin(2 * kPi * 0.7 * t) << ","
+        << tilting * 25 * std::sin(2 * kPi * 0.31 * t + 1) << ","
+        << tilting * 30 * std::sin(2 * kPi * 0.23 * t + 2) << ","
+        << 60 + 35 * std::sin(2 * kPi * 1.1 * t + 0.8) << ",0\n";
+    }
+  }
+  Scenario sc = DefaultScenario();
+  sc.motion.kind = MotionKind::kReplay;
+  sc.motion.file = path;
+  const Simulation sim = Simulate(sc);
+  std::filesystem::remove(path);
+  const Recording& rec = sim.recording;
+  const std::vector<double>& truth = sim.truth.fe_deg;
+  OnlineParams p;
+  p.joint = JointModel::kHinge;
+  struct Run {
+    double ready = 0, held = 0, held_error_std = 0;
+  };
+  auto run = [&](double memory_s) {
+    p.axes_memory_s = memory_s;
+    OnlineCalibrator cal(p);
+    std::vector<double> plus, minus, held_plus, held_minus;
+    Run r;
+    for (size_t k = 0; k < rec.size(); ++k) {
+      OnlineSample s;
+      s.t_s = rec.t_s[k];
+      s.w_S1 = rec.w_S1[k];
+      s.w_S2 = rec.w_S2[k];
+      s.q_E1S1 = rec.q_E1S1[k];
+      s.q_E2S2 = rec.q_E2S2[k];
+      const OnlineEstimate e = cal.Push(s);
+      if (!e.ready) continue;
+      r.ready += 1.0 / rec.size();
+      if (!e.axes_held) continue;
+      EXPECT_EQ(e.window_refusal, Refusal::kHeadingUnobservable) << s.t_s;
+      r.held += 1.0 / rec.size();
+      held_plus.push_back(e.fe_deg - truth[k]);
+      held_minus.push_back(e.fe_deg + truth[k]);
+    }
+    if (!held_plus.empty())
+      r.held_error_std = std::min(Summarize(held_plus).std, Summarize(held_minus).std);
+    return r;
+  };
+  // each window on its own: the planar half never answered (measured 57 % ready)
+  const Run own = run(0.0);
+  EXPECT_EQ(own.held, 0.0);
+  EXPECT_LT(own.ready, 0.7);
+  // with the combination: the planar windows hold its axes (measured 95 % ready, 38 % held,
+  // their angle 0.23 deg from the truth)
+  const Run combined = run(60.0);
+  EXPECT_GT(combined.ready, 0.9);
+  EXPECT_GT(combined.held, 0.3);
+  EXPECT_LT(combined.held_error_std, 1.0);
 }
 
 }  // namespace

@@ -4,10 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 
 #include "estimator/pipeline.h"
 #include "runner/trial.h"
 #include "sim/scenario.h"
+#include "tests/test_paths.h"
 #include "tests/why.h"
 
 namespace elbowcal {
@@ -30,6 +33,39 @@ TEST(PipelineHingeTest, FlexionWithTheShoulderMovingIsAnsweredAsAHinge) {
     sc.estimator.joint = JointModel::kElbow;
     EXPECT_FALSE(RunTrial(sc).result.calibration.usable());
   }
+}
+
+// A planar swing (shoulder flexion and FE about parallel horizontal axes, the pendulum's): the
+// hinge's mirror answer fits the constraint as well, so without reference angles the heading
+// offset is not observable (refused, saying so); with them, the branch whose angle follows them
+// is taken, as accurate as the hinge is elsewhere.
+TEST(PipelineHingeTest, ReferenceAnglesTellAPlanarSwingFromItsMirror) {
+  const std::string path = TempPath("pipeline_hinge_test_planar.csv");
+  {
+    std::ofstream f(path);
+    f.precision(10);
+    f << "t,shoulder_flexion_deg,shoulder_abduction_deg,shoulder_rotation_deg,fe_deg,ps_deg\n";
+    for (int i = 0; i <= 3000; ++i) {
+      const double t = 0.01 * i;
+      f << t << "," << 20 * std::sin(2 * kPi * 0.7 * t) << ",0,0,"
+        << 60 + 35 * std::sin(2 * kPi * 1.1 * t + 0.8) << ",0\n";
+    }
+  }
+  for (uint64_t seed = 1; seed <= 2; ++seed) {
+    Scenario sc = DefaultScenario();
+    sc.seed = seed;
+    sc.motion.kind = MotionKind::kReplay;
+    sc.motion.file = path;
+    sc.estimator.joint = JointModel::kHinge;
+    const TrialOutput t = RunTrial(sc);
+    ASSERT_TRUE(t.result.calibration.usable()) << seed << ": " << Why(t.result);
+    EXPECT_LT(t.metrics.axis1_err_deg, 0.5) << seed;
+    EXPECT_LT(t.metrics.fe_rms_deg, 0.8) << seed;  // (measured 0.29 to 0.35)
+    sc.reference.enabled = false;
+    const TrialOutput bare = RunTrial(sc);
+    EXPECT_EQ(bare.result.calibration.refusal, Refusal::kHeadingUnobservable) << seed;
+  }
+  std::filesystem::remove(path);
 }
 
 // With the upper arm still, the axis in sensor 1 and the heading offset trade off: refused, and

@@ -136,6 +136,7 @@ struct HingeWindowFit {
   HingeResult hinge;
   std::vector<double> delta_rad;  // the line's, per sample
   Verdict verdict;
+  bool mirror_ambiguous = false;  // the mirror answer fits as well (TakeBetterMirror)
 };
 HingeWindowFit FitHingeWindow(const ConstraintData& d,
                               const CalibrationParams& calibration,

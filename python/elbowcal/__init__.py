@@ -27,19 +27,26 @@ _RECORDING_KEYS = ("t", "gyr1", "gyr2", "quat1", "quat2", "acc1", "acc2", "mag1"
 
 
 def read_recording(path, format=None, sensors=None, columns=None, quat_order="wxyz",
-                   quat_kind="active", frame="enu", time_scale=1.0):
+                   quat_kind="active", frame="enu", time_scale=1.0, gyro_unit="rad/s",
+                   acc_unit="m/s2", drop_glitches=False):
     """A recording file as a dict of numpy arrays.
 
-    path: a file, or a pair [upper_arm, forearm] of Xsens MT Manager exports. format: elbowcal,
-    sto, xsens or generic (default: by extension, generic when columns are given). sensors: the
-    two IMU columns of a .sto. columns: {elbowcal_name: file_column} of a generic CSV.
-    quat_order, quat_kind, frame, time_scale: as the CLI's --quat-order, --quat-kind, --frame,
-    --time-scale. Returns t (N,), gyr1, gyr2 (N, 3) and, when present, quat1, quat2 (N, 4,
-    w x y z), acc1, acc2, mag1, mag2 (N, 3), fe_deg, carrying_deg, ps_deg (N,).
+    path: a file, or a pair [sensor 1, sensor 2] of Xsens MT Manager or RepoIMU exports.
+    format: elbowcal, sto, xsens, repoimu or generic (default: by extension, generic when
+    columns are given). sensors: the two IMU columns of a .sto. columns: {elbowcal_name:
+    file_column} of a generic CSV. quat_order, quat_kind, frame, time_scale, gyro_unit
+    ("rad/s", "deg/s"), acc_unit ("m/s2", "g"), drop_glitches (drop repeated time stamps and
+    non-unit quaternion rows of a RepoIMU export or a generic CSV): as the CLI's --quat-order,
+    --quat-kind, --frame, --time-scale, --gyro-unit, --acc-unit, --drop-glitches. Returns t
+    (N,), gyr1, gyr2 (N, 3) and, when present, quat1, quat2 (N, 4, w x y z), acc1, acc2, mag1,
+    mag2 (N, 3), fe_deg, carrying_deg, ps_deg (N,).
     """
     paths = [str(p) for p in path] if isinstance(path, (list, tuple)) else [str(path)]
     return _elbowcal.read_recording(paths, format or "", list(sensors or []), dict(columns or {}),
-                                    quat_order, quat_kind, frame, float(time_scale))
+                                    _text("quat_order", quat_order), _text("quat_kind", quat_kind),
+                                    _text("frame", frame), _number("time_scale", time_scale),
+                                    _text("gyro_unit", gyro_unit), _text("acc_unit", acc_unit),
+                                    _flag("drop_glitches", drop_glitches))
 
 
 def _number(name, value):

@@ -218,6 +218,28 @@ def test_read_recording_of_other_formats(tmp_path, simulated):
     g = elbowcal.read_recording(str(path), columns=mapping, time_scale=1e-3)
     assert np.allclose(g["t"], r["t"], atol=1e-12)
     assert np.array_equal(g["gyr2"], r["gyr2"])
+    # the same file in deg/s, with the logger's repeat of one row: refused as the CLI refuses
+    # it, and read with the CLI's --gyro-unit and --drop-glitches as keywords
+    deg = data.copy()
+    deg[:, 1:7] = np.degrees(deg[:, 1:7])
+    deg = np.insert(deg, 10, deg[9], axis=0)
+    with open(path, "w") as f:
+        f.write(",".join(names) + "\n")
+        for row in deg:
+            f.write(",".join(repr(float(x)) for x in row) + "\n")
+    with pytest.raises(ValueError, match="drop_glitches=True"):
+        elbowcal.read_recording(str(path), columns=mapping, time_scale=1e-3, gyro_unit="deg/s")
+    g = elbowcal.read_recording(str(path), columns=mapping, time_scale=1e-3, gyro_unit="deg/s",
+                                drop_glitches=True)
+    assert len(g["t"]) == len(r["t"])
+    assert np.allclose(g["gyr2"], r["gyr2"], atol=1e-9)
+    # options the format does not take are named, as the CLI's flags are
+    with pytest.raises(ValueError, match="drop_glitches"):
+        elbowcal.read_recording(rec, drop_glitches=True)
+    with pytest.raises(ValueError, match="gyro_unit"):
+        elbowcal.read_recording(rec, gyro_unit="deg/s")
+    with pytest.raises(ValueError, match="gyro_unit: .*rad/s"):
+        elbowcal.read_recording(str(path), columns=mapping, gyro_unit="rpm")
 
 
 def push_all(cal, rec, first="1", second="2", reference=lambda deg: deg):
