@@ -262,6 +262,10 @@ std::string OnlineRunToJson(const OnlineRun& run, const OnlineParams& params) {
   // the axes combined over windows (OnlineParams::axes_memory_s): how many, their standard error
   j["axes_windows"] = last.axes_windows;
   j["axes_se_deg"] = JsonNumber(last.axes_se_deg);
+  // the last window on its own: its refusal ("none") and whether the answer holds the combined
+  // axes because that window alone cannot tell them
+  j["window_refusal"] = RefusalName(last.window_refusal);
+  j["axes_held"] = last.axes_held;
   if (hinge)
     j["angle_uncertainty_deg"] = {{"hinge", JsonNumber(last.angle_uncertainty.fe_deg)}};
   else
@@ -279,12 +283,12 @@ std::string OnlineRunToJson(const OnlineRun& run, const OnlineParams& params) {
 std::string OnlineEstimatesToCsv(const OnlineRun& run, const Recording& rec) {
   CsvWriter csv(
       "t,fe_deg,carrying_deg,ps_deg,delta_deg,j1_x,j1_y,j1_z,j2_x,j2_y,j2_z,ready,"
-      "fe_uncertainty_deg,ps_uncertainty_deg\n");
+      "fe_uncertainty_deg,ps_uncertainty_deg,axes_held\n");
   for (size_t k = 0; k < rec.size() && k < run.estimates.size(); ++k) {
     const OnlineEstimate& e = run.estimates[k];
     csv.Put(rec.t_s[k], ',');
     if (!e.ready) {  // no estimate yet: empty fields, as a recording's missing values
-      csv.Text(",,,,,,,,,,0,,\n");
+      csv.Text(",,,,,,,,,,0,,,0\n");
       continue;
     }
     csv.Put(e.fe_deg, ',');
@@ -295,7 +299,8 @@ std::string OnlineEstimatesToCsv(const OnlineRun& run, const Recording& rec) {
       for (int i = 0; i < 3; ++i) csv.Put(axis[i], ',');
     csv.Put(e.ready ? 1 : 0, ',');
     csv.Put(e.angle_uncertainty.fe_deg, ',');
-    csv.Put(e.angle_uncertainty.ps_deg, '\n');
+    csv.Put(e.angle_uncertainty.ps_deg, ',');
+    csv.Put(e.axes_held ? 1 : 0, '\n');
   }
   return csv.Take();
 }

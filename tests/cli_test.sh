@@ -569,8 +569,8 @@ check "--gyro-lowpass 0: names the option" grep -q "gyro low-pass" "$dir/lp0.err
 
 # --online --angles: rows before the calibrator is ready are empty, not zeros; compare leaves them out
 "$bin" calibrate "$dir/rec.csv" --online --out "$dir/on.json" --angles "$dir/on.csv" > /dev/null
-check "online angles: the documented header" test "$(head -1 "$dir/on.csv")" = "t,fe_deg,carrying_deg,ps_deg,delta_deg,j1_x,j1_y,j1_z,j2_x,j2_y,j2_z,ready,fe_uncertainty_deg,ps_uncertainty_deg"
-check "online angles: rows before ready are empty" grep -q "^0,,,,,,,,,,,0,,$" "$dir/on.csv"
+check "online angles: the documented header" test "$(head -1 "$dir/on.csv")" = "t,fe_deg,carrying_deg,ps_deg,delta_deg,j1_x,j1_y,j1_z,j2_x,j2_y,j2_z,ready,fe_uncertainty_deg,ps_uncertainty_deg,axes_held"
+check "online angles: rows before ready are empty" grep -q "^0,,,,,,,,,,,0,,,0$" "$dir/on.csv"
 "$bin" compare "$dir/on.json" "$dir/on.csv" "$dir/rec.csv" > "$dir/on_cmp.out"
 check "online angles against the reference: the rows not ready left out" grep -q "rows without an estimate (not ready) left out" "$dir/on_cmp.out"
 check "online angles against the reference: FE std of the ready rows" python3 -c "

@@ -114,6 +114,40 @@ def error_std(angles_csv, t_ref, ref, robust=False, leave_out=()):
     return best
 
 
+def online(args, folder):
+    """--online: one row per pair and source."""
+    print("| pair | source | at the end | ready rows | held rows | hinge angle error std over "
+          "the ready rows [deg] | time [s] |")
+    print("|---|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as work:
+        for i, j in ((1, 2), (2, 3)):
+            pa, pb = os.path.join(folder, NAME % i), os.path.join(folder, NAME % j)
+            t_ref, ref = reference(pa, pb)
+            for source in ("6d", "9d"):
+                out = os.path.join(work, f"{i}{j}{source}.json")
+                ang = os.path.join(work, f"{i}{j}{source}.csv")
+                t0 = time.monotonic()
+                run = subprocess.run([args.elbowcal, "calibrate", pa, pb, "--format", "repoimu",
+                                      "--drop-glitches", "--fusion", source, "--online",
+                                      "--joint", "hinge", "--out", out, "--angles", ang],
+                                     capture_output=True, text=True)
+                seconds = time.monotonic() - t0
+                if run.returncode != 0:
+                    reason = run.stderr.strip().splitlines()[-1] if run.stderr else "?"
+                    reason = reason[reason.find("(") + 1:][:70] if "(" in reason else reason[:70]
+                    print(f"| seg{i}-seg{j} | {source} | not ready: {reason} | - | - | - | "
+                          f"{seconds:.2f} |")
+                    continue
+                with open(ang) as f:
+                    rows = list(csv.DictReader(f))
+                ready = np.mean([r["ready"] == "1" for r in rows])
+                held = np.mean([r.get("axes_held") == "1" for r in rows])
+                err = error_std(ang, t_ref, ref)
+                print(f"| seg{i}-seg{j} | {source} | ready | {100 * ready:.0f} % | "
+                      f"{100 * held:.0f} % | {err:.2f} | {seconds:.2f} |")
+    return 0
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -123,12 +157,17 @@ def main():
     p.add_argument("--after-saturation", type=float, default=AFTER_SATURATION_S,
                    help="seconds left out after each clipped gyro run in the 'std away from it' "
                         "column (default %(default)s)")
+    p.add_argument("--online", action="store_true",
+                   help="the online calibrator instead (calibrate --online --joint hinge): its "
+                        "ready rows' share and their hinge angle's error std")
     p.add_argument("--skip-code", type=int, default=0)
     args = p.parse_args()
     folder = os.path.join(args.data, "pendulum")
     if not os.path.isdir(folder):
         print(f"skipped: no {folder}")
         return args.skip_code
+    if args.online:
+        return online(args, folder)
     failures = []
     print("| pair | source | verdict | joint model | stated axis SE [deg] | hinge angle error std "
           "[deg] | stated angle uncertainty [deg] | robust std [deg] | gyro saturated | std away "
