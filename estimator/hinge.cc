@@ -199,6 +199,9 @@ void HingeParams::Validate() const {
   need(min_angle_spread_deg >= 0, "min_angle_spread_deg", "must be >= 0");
   need(max_misfit_deg > 0, "max_misfit_deg", "must be positive");
   need(min_axis_tilt_deg >= 0 && min_axis_tilt_deg < 90, "min_axis_tilt_deg", "must be in [0, 90)");
+  need(min_mirror_tilt_deg >= 0 && min_mirror_tilt_deg < 90,
+       "min_mirror_tilt_deg",
+       "must be in [0, 90)");
   need(min_relative_singular_value >= 0 && min_relative_singular_value < 1,
        "min_relative_singular_value",
        "must be in [0, 1)");

@@ -45,6 +45,11 @@ struct HingeParams {
   double max_misfit_deg = 5.0;
   // the axis's RMS tilt from the vertical below this: the heading offset is not observable [deg]
   double min_axis_tilt_deg = 15.0;
+  // the axis's RMS tilt from the horizontal below this: its mirror answer is not told apart from
+  // it, whatever the fit says (the two differ in the sign of the axis's vertical part, which the
+  // orientations' own inclination error, half a degree to a degree in motion, moves; on a
+  // simulated planar swing a 0.12 deg tilt chose the wrong one on strong evidence) [deg]
+  double min_mirror_tilt_deg = 0.5;
   // HingeResult::relative_singular_value below this: the axis in S1 and delta(t) are not
   // identifiable apart (about the angle in rad by which sensor 1's segment tilts)
   double min_relative_singular_value = 0.01;

@@ -702,13 +702,16 @@ bool FusionRestarts(const Recording& rec) {
 // uncertainty where it beats the given time constant's by the margin. Not where the fusion
 // restarts: each restart's settling shows in the carrying angle for about one time constant,
 // so the shorter ones look more constant there whatever they do to the rest (on the gaps
-// sweep's 2 s gaps the choice doubled some trials' FE error).
+// sweep's 2 s gaps the choice doubled some trials' FE error). Not for a hinge answer either:
+// the hinge's stated uncertainty is its axis's misfit, blind to the orientations' error about
+// the axis, which is the hinge angle's (on parts of the real pendulum a time constant whose
+// misfit was 8 % lower doubled the angle's error std); a candidate's hinge answer is not taken.
 PipelineResult RunOnceChoosingFusion(const Recording& input, const PipelineParams& params) {
   constexpr double kFusionTauMargin = 0.1;
   PipelineResult given = RunOnce(input, params);
   if (given.orientation_source == fusion::Source::kFile) return given;
   given.fusion_tau_acc_s = params.fusion.tau_acc_s;
-  if (FusionRestarts(input)) return given;
+  if (FusionRestarts(input) || given.joint_model == JointModel::kHinge) return given;
   const double given_u = StatedUncertainty(given);
   PipelineResult best;
   double best_u = std::numeric_limits<double>::infinity();
@@ -717,7 +720,8 @@ PipelineResult RunOnceChoosingFusion(const Recording& input, const PipelineParam
     PipelineParams p = params;
     p.fusion.tau_acc_s = tau;
     PipelineResult r = RunOnce(input, p);
-    const double u = StatedUncertainty(r);
+    const double u = r.joint_model == JointModel::kHinge ? std::numeric_limits<double>::infinity()
+                                                         : StatedUncertainty(r);
     if (u < best_u) {
       best = std::move(r);
       best.fusion_tau_acc_s = tau;

@@ -140,9 +140,11 @@ void FollowHingeHeading(const ConstraintData& d,
 }
 
 // The mirror answer (hinge.h) taken where it fits better. Returns whether neither fits better on
-// strong evidence (a horizontal axis): the data cannot tell the two hinge angles apart.
+// strong evidence, or the axis is within min_tilt_deg of the horizontal: the data cannot tell the
+// two hinge angles apart.
 bool TakeBetterMirror(const ConstraintData& d,
                       double strong_evidence_bic,
+                      double min_tilt_deg,
                       HingeResult* h,
                       std::vector<double>* delta) {
   if (!h->converged) return false;
@@ -157,7 +159,10 @@ bool TakeBetterMirror(const ConstraintData& d,
   }
   const std::vector<double> e = HingeChords(d, *h, *delta), em = HingeChords(d, m, mirror_delta);
   const std::vector<BicCandidate> mirror_first = {{&em, m.cost, 6.0}, {&e, h->cost, 6.0}};
-  return SelectByBic(mirror_first, 0, strong_evidence_bic).chosen != 1;
+  // the two differ by the sign of the axis's vertical part, which the orientations' own
+  // inclination error moves: below min_tilt_deg from the horizontal it is not the axis's
+  return SelectByBic(mirror_first, 0, strong_evidence_bic).chosen != 1 ||
+         90.0 - h->axis_tilt_deg < min_tilt_deg;
 }
 
 // The std of the hinge angle's error against the reference angles (NaN: none), at the better
@@ -198,6 +203,31 @@ bool MirrorFromReference(const Recording& rec,
   DiagnoseHinge(d, mirror_delta, &m);
   *h = m;
   *delta = std::move(mirror_delta);
+  return true;
+}
+
+// Where the mirror answer fits as well and elbowcal fused the orientations with the
+// magnetometer (--fusion 9d), their common heading tells the two apart: both sensors' earth
+// frames point at magnetic north, so the heading offset as given (the model's with the gyro
+// heading taken out added back) is the field's disturbance, tens of degrees, not 180. The branch
+// whose offset averages within 60 deg of zero (mean cosine at least 0.5) is taken; where neither
+// does (a field disturbed that much), none. Returns whether it told them apart.
+bool MirrorFromCommonHeading(const Screened& screened,
+                             const ConstraintData& d,
+                             const PipelineResult& r,
+                             HingeResult* h,
+                             std::vector<double>* delta) {
+  constexpr double kMinMeanCos = 0.5;
+  if (screened.orientation_source != fusion::Source::k9D || delta->empty()) return false;
+  double mean_cos = 0;
+  for (size_t k = 0; k < delta->size(); ++k)
+    mean_cos += std::cos((*delta)[k] + (r.gyro_heading_rad.empty() ? 0.0 : r.gyro_heading_rad[k]));
+  mean_cos /= delta->size();
+  if (mean_cos >= kMinMeanCos) return true;
+  if (!(mean_cos <= -kMinMeanCos)) return false;
+  h->j1_S2 = -h->j1_S2;
+  for (double& x : *delta) x += kPi;
+  DiagnoseHinge(d, *delta, h);
   return true;
 }
 
@@ -314,7 +344,8 @@ HingeWindowFit FitHingeWindow(const ConstraintData& d,
   out.hinge = FitHingeLine(d, calibration, hinge);
   out.delta_rad = HingeLineDelta(d, out.hinge);
   DiagnoseHinge(d, out.delta_rad, &out.hinge);
-  out.mirror_ambiguous = TakeBetterMirror(d, strong_evidence_bic, &out.hinge, &out.delta_rad);
+  out.mirror_ambiguous = TakeBetterMirror(
+      d, strong_evidence_bic, hinge.min_mirror_tilt_deg, &out.hinge, &out.delta_rad);
   out.verdict = HingeVerdict(out.hinge, d, calibration, hinge);
   if (out.mirror_ambiguous) out.verdict = MirrorVerdict(out.hinge, out.verdict);
   return out;
@@ -344,8 +375,10 @@ PipelineResult RunHinge(const Screened& screened,
   std::vector<double> delta = HingeLineDelta(d, h);
   FollowHingeHeading(d, params, &h, &delta, &r);
   DiagnoseHinge(d, delta, &h);
-  const bool mirror_ambiguous = TakeBetterMirror(d, params.strong_evidence_bic, &h, &delta) &&
-                                !MirrorFromReference(rec, d, params, &h, &delta);
+  bool mirror_ambiguous =
+      TakeBetterMirror(d, params.strong_evidence_bic, params.hinge.min_mirror_tilt_deg, &h, &delta);
+  mirror_ambiguous = mirror_ambiguous && !MirrorFromReference(rec, d, params, &h, &delta) &&
+                     !MirrorFromCommonHeading(screened, d, r, &h, &delta);
   r.tracking_ms = c.solve_ms = MsSince(t0);
   c.converged = h.converged;
   c.iterations = h.iterations;

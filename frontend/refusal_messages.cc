@@ -136,8 +136,9 @@ std::string HeadingUnobservableMessage(const RefusalDetail& d) {
     return fmt::format(
         "the hinge axis stays horizontal ({:.1f} deg from the vertical, RMS): its mirror answer, "
         "the axis in sensor 2 reversed and the heading offset turned by 180 deg, fits about as "
-        "well ({:.2f} vs {:.2f} deg RMS), and the two give different hinge angles; orientations "
-        "with a common heading (a magnetometer in a homogeneous field) tell them apart",
+        "well ({:.2f} vs {:.2f} deg RMS), and the two give different hinge angles; reference "
+        "angles tell them apart, and so do orientations with a common heading (fused with the "
+        "magnetometer, {{--fusion 9d}}, in a field disturbed by less than 60 deg)",
         d.Number("hinge_axis_tilt_deg"),
         d.value,
         d.limit);

@@ -57,10 +57,13 @@ TrialMetrics ComputeMetrics(const Truth& truth, const PipelineResult& r) {
     if (m.hinge) m.axis2_err_deg = nan;
     return m;
   }
+  // a hinge's sign is arbitrary without reference angles (its axes' sign, signs_ok): its angle
+  // is judged at the truth's sign there
+  const double sign = m.hinge && !r.angles.zeroed_from_reference && !m.signs_ok ? -1.0 : 1.0;
   std::vector<double> dd(n), fe(n), ps(n);
   for (size_t k = 0; k < n; ++k) {
     dd[k] = Wrap180(r.heading.delta_rad[k] * kRadToDeg - truth.delta_deg[k]);
-    fe[k] = Wrap180(r.angles.fe_deg[k] - (ps_hinge ? truth.ps_deg[k] : truth.fe_deg[k]));
+    fe[k] = Wrap180(sign * r.angles.fe_deg[k] - (ps_hinge ? truth.ps_deg[k] : truth.fe_deg[k]));
     ps[k] = Wrap180(r.angles.ps_deg[k] - truth.ps_deg[k]);
   }
   const Summary sd = Summarize(dd), sf = Summarize(fe), sp = Summarize(ps);

@@ -64,6 +64,19 @@ TEST(PipelineHingeTest, ReferenceAnglesTellAPlanarSwingFromItsMirror) {
     sc.reference.enabled = false;
     const TrialOutput bare = RunTrial(sc);
     EXPECT_EQ(bare.result.calibration.refusal, Refusal::kHeadingUnobservable) << seed;
+    // the orientations of a 9D filter on the simulated signals: the axis 0.1 deg from the
+    // horizontal, which their inclination error (0.4 to 0.9 deg RMS) moves, so its mirror is
+    // not told apart (before, the mirror's worse fit decided, wrongly: the angle 18 to 36 deg off
+    // at a stated 0.03); fused here with the magnetometer, their common heading tells it
+    sc.sensors.orientation.source = OrientationSource::kFusion9d;
+    const TrialOutput from_file = RunTrial(sc);
+    EXPECT_EQ(from_file.result.calibration.refusal, Refusal::kHeadingUnobservable)
+        << seed << ": " << Why(from_file.result);
+    sc.estimator.orientation_source = fusion::Source::k9D;
+    const TrialOutput fused = RunTrial(sc);
+    ASSERT_TRUE(fused.result.calibration.usable()) << seed << ": " << Why(fused.result);
+    EXPECT_EQ(fused.result.joint_model, JointModel::kHinge);
+    EXPECT_LT(fused.metrics.fe_std_deg, 2.0) << seed;
   }
   std::filesystem::remove(path);
 }
