@@ -173,6 +173,10 @@ int RunCalibrateOnline(const Recording& file, const PipelineParams& params) {
                           "limit {:.1f} deg",
                           last.angle_uncertainty.max_deg(),
                           op.max_angle_uncertainty_deg)
+        : last.gyro_clipped
+            ? fmt::format("; a gyro was at its range less than {:.0f} s before the end (its lost "
+                          "rotation is still in the orientations)",
+                          op.clipped_settle_s)
         : run.window_verdict.refused() && !last.reference_mistake
             ? "; the last window: " +
                   RefusalMessage(run.window_verdict.refusal, run.window_verdict.detail, op.joint)

@@ -39,6 +39,8 @@ void OnlineParams::Validate() const {
     throw std::invalid_argument("online.heading_memory_s must be >= 0 [s]");
   if (!(memory_misfit_factor >= 1))
     throw std::invalid_argument("online.memory_misfit_factor must be at least 1");
+  if (!(clipped_settle_s >= 0))
+    throw std::invalid_argument("online.clipped_settle_s must be >= 0 [s]");
   if (joint == JointModel::kAuto)
     throw std::invalid_argument("online.joint must be elbow or hinge (online there is no auto)");
   calibration.Validate();  // (else only at the first refit, mid-stream)
@@ -119,11 +121,64 @@ void OnlineCalibrator::CheckSample(const OnlineSample& s) const {
     fail("reference angles are infinite (NaN, or has_reference false, for a sample without)");
 }
 
+void OnlineCalibrator::SearchClippedRuns(const OnlineSample& s) {
+  // as FindGyroSaturation's: runs within 5 % of the largest |value| so far, the third such run
+  // at that range and those after it taken as the range's (one flat top is a natural peak's as
+  // well: a simulated swing's 90 deg/s peaks had five samples within 1.4 %)
+  constexpr double kBand = 0.95, kFlat = 4.0;
+  constexpr int kMinRuns = 3;
+  constexpr int kMinLength = 5;
+  State& st = state_;
+  for (int sensor = 0; sensor < 2; ++sensor) {
+    const Eigen::Vector3d& w = sensor == 0 ? s.w_S1 : s.w_S2;
+    for (int axis = 0; axis < 3; ++axis) {
+      State::ClipSearch& c = st.clip[sensor][axis];
+      const double v = w[axis], step = std::abs(v - c.previous);
+      if (st.pushed == 1) {  // (no step into the first sample)
+        c.range = std::abs(v);
+        c.previous = v;
+        continue;
+      }
+      // a new largest value starts a run afresh (the range is the largest so far: while the
+      // rate still rises to it, no run is flat)
+      const bool new_largest = std::abs(v) > c.range;
+      if (std::abs(v) > c.range / kBand) c.runs = 0;  // a range beyond the runs': not theirs
+      c.range = std::max(c.range, std::abs(v));
+      if (c.range > 0 && std::abs(v) >= kBand * c.range) {
+        if (c.length == 0 || new_largest) {
+          c.length = 0;
+          c.flagged = false;
+          c.entry = step;
+          c.inner = 0;
+        } else {
+          c.inner += step;
+        }
+        ++c.length;
+        // flat inside, entered by a step: the range, not a natural peak
+        if (!c.flagged && c.length >= kMinLength && c.entry > kFlat * c.inner / (c.length - 1)) {
+          c.flagged = true;
+          ++c.runs;
+        }
+        if (c.flagged && c.runs >= kMinRuns) st.clipped_until_s = s.t_s + params_.clipped_settle_s;
+      } else {
+        // or left by one (its entry gentle: a run that began as the rate neared the range)
+        if (!c.flagged && c.length >= kMinLength && step > kFlat * c.inner / (c.length - 1) &&
+            ++c.runs >= kMinRuns)
+          st.clipped_until_s = s.t_s + params_.clipped_settle_s;
+        c.length = 0;
+        c.flagged = false;
+      }
+      c.previous = v;
+    }
+  }
+}
+
 OnlineEstimate OnlineCalibrator::Push(const OnlineSample& raw) {
   CheckSample(raw);
   State& st = state_;
   ++st.pushed;
   st.last_t_s = raw.t_s;
+  if (params_.clipped_settle_s > 0) SearchClippedRuns(raw);
   // the orientations: the sample's (renormalized, as the readers do), or the filters' on its raw
   // signals
   OnlineSample s = raw;
@@ -181,7 +236,8 @@ OnlineEstimate OnlineCalibrator::Push(const OnlineSample& raw) {
     st.next_update_s = s.t_s + params_.update_s;
     est.updated = true;
   }
-  est.ready = st.have_fit && st.identifiable;
+  est.gyro_clipped = s.t_s <= st.clipped_until_s;
+  est.ready = st.have_fit && st.identifiable && !est.gyro_clipped;
   est.identifiable = st.identifiable;
   est.sensors_exchanged = st.sensors_exchanged;
   est.reference_mistake = st.reference_verdict.refused();
@@ -635,14 +691,6 @@ bool OnlineCalibrator::HoldHingeAxes(HingeResult* h, double* angle_se_deg) {
   const double own_rms = RmsOnLine(
       window_, PrepareHingeFixedAxes(window_, h->j1_S1, h->j1_S2), h->line.a_rad_s, h->line.b_rad);
   const double memory_rms = std::sqrt(st.memory_sq_sum / st.memory_weight);
-  if (getenv("ELBOWCAL_DEBUG"))
-    fprintf(stderr,
-            "DBG t %.1f since %.1f held rms %.4f own %.4f mem %.4f\n",
-            t,
-            since,
-            line.rms_rad_s,
-            own_rms,
-            memory_rms);
   if (!(line.rms_rad_s <= params_.memory_misfit_factor * std::max(own_rms, memory_rms)))
     return false;
   h->j1_S1 = j1;

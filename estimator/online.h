@@ -82,6 +82,16 @@ struct OnlineParams {
   // forgets them within a window's length. 0: each window's own axes [s]
   double axes_memory_s = 60.0;
   double memory_misfit_factor = 1.5;
+  // a gyro axis at its measuring range (the third run and those after it of at least five
+  // samples within 5 % of the largest |value| seen so far, flat inside and entered by a step more
+  // than four times its mean inner step, or left by one, as the offline screening's
+  // GyroSaturation; a larger value starts the count afresh): the rate beyond it is
+  // lost, so the orientations and angles are off from the run until the filter recovers; the
+  // estimates are not ready from the run's fifth sample (its end, where only the step out shows it)
+  // until this long after its end (OnlineEstimate::gyro_clipped; three of the filter's 2 s
+  // accelerometer time constants: on the real pendulum 2 s left 10 to 20 deg) [s]. 0: not
+  // looked for
+  double clipped_settle_s = 6.0;
   // the refitted line's prior: the earlier ready windows' lines as one, each window's data
   // counted by its new share and their information forgotten with this time constant (a
   // recursive least-squares estimate of the heading line across windows; over minutes the line
@@ -150,6 +160,9 @@ struct OnlineEstimate {
   // HoldHingeAxes)
   Refusal window_refusal = Refusal::kNone;
   bool axes_held = false;
+  // a gyro at its range in a run that ended less than clipped_settle_s ago, or still on: not
+  // ready (the angles are off by the rotation the gyro did not measure)
+  bool gyro_clipped = false;
 };
 
 class OnlineCalibrator {
@@ -263,7 +276,17 @@ class OnlineCalibrator {
     // their limits without detail: the estimate has their numbers)
     Verdict window_verdict;
     bool axes_held = false;  // HoldHingeAxes answered it
-    double lowpass_hz = 0;   // the fit's (warm starts only from a fit on the gyros as recorded)
+    // the clipped-run search per sensor and axis (OnlineParams::clipped_settle_s): the largest
+    // |rate| so far, the run within 5 % of it (its length, entry step, sum of inner steps), the
+    // previous rate; estimates not ready up to clipped_until_s
+    struct ClipSearch {
+      double range = 0, entry = 0, inner = 0, previous = 0;
+      int length = 0;
+      bool flagged = false;
+      int runs = 0;  // at this range so far
+    } clip[2][3];
+    double clipped_until_s = -std::numeric_limits<double>::infinity();
+    double lowpass_hz = 0;  // the fit's (warm starts only from a fit on the gyros as recorded)
     bool identifiable = false;
     AxisSpread axis_spread;
     AngleUncertainty angle_uncertainty;
@@ -290,6 +313,8 @@ class OnlineCalibrator {
     double hinge_offset_deg = 0, hinge_last_rad = 0;
     bool have_hinge_frame = false;
   } state_;
+  // the clipped-run search on a sample's rates (OnlineParams::clipped_settle_s)
+  void SearchClippedRuns(const OnlineSample& s);
   // throws std::invalid_argument naming the sample and the field unless s is finite, within the
   // readers' ranges, its quaternions unit (where they are read) and its time after the last
   void CheckSample(const OnlineSample& s) const;

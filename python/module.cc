@@ -224,6 +224,8 @@ py::dict EstimateToDict(const OnlineEstimate& e, const Verdict& reference) {
   // whether the answer holds the combined axes because it alone cannot tell them
   d["window_refusal"] = RefusalName(e.window_refusal);
   d["axes_held"] = e.axes_held;
+  // a gyro at its range in a run that ended less than clipped_settle_s ago: not ready
+  d["gyro_clipped"] = e.gyro_clipped;
   d["j1"] = Rows(std::vector<Eigen::Vector3d>{e.j1_S1}).attr("reshape")(3);
   d["j2"] = Rows(std::vector<Eigen::Vector3d>{e.j2_S2}).attr("reshape")(3);
   d["delta_deg"] = Wrap180(e.delta_rad * kRadToDeg);       // the gyro heading included

@@ -266,6 +266,7 @@ std::string OnlineRunToJson(const OnlineRun& run, const OnlineParams& params) {
   // axes because that window alone cannot tell them
   j["window_refusal"] = RefusalName(last.window_refusal);
   j["axes_held"] = last.axes_held;
+  j["gyro_clipped"] = last.gyro_clipped;  // a gyro at its range within clipped_settle_s
   if (hinge)
     j["angle_uncertainty_deg"] = {{"hinge", JsonNumber(last.angle_uncertainty.fe_deg)}};
   else

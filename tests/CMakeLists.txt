@@ -59,15 +59,23 @@ add_test(NAME accuracy_gates COMMAND elbowcal gate ${PROJECT_SOURCE_DIR}/scenari
 set(ELBOWCAL_REALDATA_DIR "${PROJECT_SOURCE_DIR}/../shared/realdata" CACHE PATH
     "real recordings with index.json (the realdata test)")
 find_program(ELBOWCAL_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+# under the sanitizers the real recordings take about ten times as long (the realdata test 200 to
+# 300 s on two busy cores): their timeout three times the Release build's
+set(ELBOWCAL_REALDATA_TIMEOUT 300)
+if(ELBOWCAL_SANITIZE)
+  set(ELBOWCAL_REALDATA_TIMEOUT 900)
+endif()
 add_test(NAME realdata
          COMMAND ${ELBOWCAL_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/realdata.py --check --no-plots
                  --skip-code 77 --data ${ELBOWCAL_REALDATA_DIR} --elbowcal $<TARGET_FILE:elbowcal>)
-set_tests_properties(realdata PROPERTIES LABELS realdata SKIP_RETURN_CODE 77 TIMEOUT 300)
+set_tests_properties(realdata PROPERTIES LABELS realdata SKIP_RETURN_CODE 77
+                     TIMEOUT ${ELBOWCAL_REALDATA_TIMEOUT})
 # the simulator's soft pad beside the real foam pads (wobble spectrum, verdicts, answers)
 add_test(NAME realdata_soft_pad
          COMMAND ${ELBOWCAL_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/soft_pad.py --check
                  --skip-code 77 --data ${ELBOWCAL_REALDATA_DIR} --elbowcal $<TARGET_FILE:elbowcal>)
-set_tests_properties(realdata_soft_pad PROPERTIES LABELS realdata SKIP_RETURN_CODE 77 TIMEOUT 300)
+set_tests_properties(realdata_soft_pad PROPERTIES LABELS realdata SKIP_RETURN_CODE 77
+                     TIMEOUT ${ELBOWCAL_REALDATA_TIMEOUT})
 # every heading model, loss and switch on the seg2-seg4 recordings: within the bound or refused
 # (about a minute: pwl and spline with the low-pass candidates; label slow, not under sanitizers)
 add_test(NAME realdata_options

@@ -14,6 +14,7 @@
 #include "common/stats.h"
 #include "estimator/pipeline.h"
 #include "runner/trial.h"
+#include "sim/simulator.h"
 #include "test_scenarios.h"
 #include "tests/test_paths.h"
 #include "tests/why.h"
@@ -657,6 +658,42 @@ TEST(OnlineTest, AHingeIsFollowedWindowByWindow) {
   OnlineParams automatic;
   automatic.joint = JointModel::kAuto;
   EXPECT_THROW(OnlineCalibrator{automatic}, std::invalid_argument);
+}
+
+// A gyro at its range: the rate beyond it is lost, so the orientations and angles are off from
+// the run until the filter recovers; those estimates are not ready. Each run from the third at
+// the range on is found (by its fifth sample, or its end where it is entered gently), and the
+// gyros within their range show none. (On the real pendulum's clipped pair the ready rows' hinge angle error std 10.8 -> 6.8
+// deg: tools/pendulum.py --online.)
+TEST(OnlineTest, AClippedGyroRunIsNotAnsweredUntilTheFilterRecovers) {
+  for (uint64_t seed = 1; seed <= 2; ++seed) {
+    Scenario sc = Random(60, 100, seed);
+    sc.sensors.orientation.source = OrientationSource::kFusion6d;
+    const Simulation sim = Simulate(sc);
+    Recording clipped = sim.recording;
+    double peak = 0;
+    for (const Eigen::Vector3d& w : clipped.w_S2) peak = std::max(peak, std::abs(w.z()));
+    const std::vector<fusion::ClippedRun> runs = ClipGyroAxis(&clipped.w_S2, 2, 0.8 * peak);
+    ASSERT_GE(runs.size(), 3u) << seed;
+    OnlineParams p;
+    p.orientation_source = fusion::Source::k6D;
+    p.sample_time_s = 0.01;
+    // the gyros within their range: no run found (a natural peak is no plateau)
+    const OnlineRun clean = RunOnline(sim.recording, p, sim.truth.j1_S1, sim.truth.j2_S2);
+    for (const OnlineEstimate& e : clean.estimates) ASSERT_FALSE(e.gyro_clipped) << seed;
+    const OnlineRun guarded = RunOnline(clipped, p, sim.truth.j1_S1, sim.truth.j2_S2);
+    // (from the third run at the range on, as offline: the settling's first second after each)
+    for (size_t i = 2; i < runs.size(); ++i)
+      for (size_t k = runs[i].last + 1; k <= runs[i].last + 100 && k < guarded.estimates.size();
+           ++k)
+        EXPECT_TRUE(guarded.estimates[k].gyro_clipped) << seed << " sample " << k;
+    for (const OnlineEstimate& e : guarded.estimates)
+      if (e.gyro_clipped) EXPECT_FALSE(e.ready) << seed;
+    // 0: not looked for
+    p.clipped_settle_s = 0;
+    const OnlineRun unguarded = RunOnline(clipped, p, sim.truth.j1_S1, sim.truth.j2_S2);
+    for (const OnlineEstimate& e : unguarded.estimates) ASSERT_FALSE(e.gyro_clipped) << seed;
+  }
 }
 
 // A planar swing (the pendulum's: shoulder flexion and FE about parallel horizontal axes) between
