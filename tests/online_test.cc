@@ -663,8 +663,8 @@ TEST(OnlineTest, AHingeIsFollowedWindowByWindow) {
 // A gyro at its range: the rate beyond it is lost, so the orientations and angles are off from
 // the run until the filter recovers; those estimates are not ready. Each run from the third at
 // the range on is found (by its fifth sample, or its end where it is entered gently), and the
-// gyros within their range show none. (On the real pendulum's clipped pair the ready rows' hinge angle error std 10.8 -> 6.8
-// deg: tools/pendulum.py --online.)
+// gyros within their range show none. (On the real pendulum's clipped pair the ready rows'
+// hinge angle error std 10.8 -> 6.9 deg: tools/pendulum.py --online.)
 TEST(OnlineTest, AClippedGyroRunIsNotAnsweredUntilTheFilterRecovers) {
   for (uint64_t seed = 1; seed <= 2; ++seed) {
     Scenario sc = Random(60, 100, seed);
