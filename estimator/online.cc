@@ -825,10 +825,10 @@ void OnlineCalibrator::RefitHinge() {
     // moves onto the window's (the combination's axes are signless, its line is not)
     if (h.j1_S2.dot(st.j2) < 0) {
       if (fit.mirror_ambiguous) {
-        h.j1_S2 = -h.j1_S2;
-        h.line.b_rad += kPi;
-        for (double& x : delta) x += kPi;
-        DiagnoseHinge(window_, delta, &h);
+        internal::HingeMirror m = internal::MirrorOf(h, delta);
+        DiagnoseHinge(window_, m.delta_rad, &m.hinge);
+        h = std::move(m.hinge);
+        delta = std::move(m.delta_rad);
       } else {
         st.heading_x[1] += kPi;
       }

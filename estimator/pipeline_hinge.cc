@@ -66,6 +66,14 @@ Verdict HingeVerdict(const HingeResult& h,
   return {};
 }
 
+HingeMirror MirrorOf(const HingeResult& h, const std::vector<double>& delta_rad) {
+  HingeMirror m{h, delta_rad};
+  m.hinge.j1_S2 = -h.j1_S2;
+  m.hinge.line.b_rad = std::remainder(h.line.b_rad + kPi, 2 * kPi);
+  for (double& x : m.delta_rad) x += kPi;
+  return m;
+}
+
 namespace {
 
 // the per-sample chord |R1 j1 - Rz R2 j2| of a hinge fit, as residuals for the BIC
@@ -139,6 +147,7 @@ void FollowHingeHeading(const ConstraintData& d,
   r->heading_model = line ? "linear" : "smoother";
 }
 
+
 // The mirror answer (hinge.h) taken where it fits better. Returns whether neither fits better on
 // strong evidence, or the axis is within min_tilt_deg of the horizontal: the data cannot tell the
 // two hinge angles apart.
@@ -148,10 +157,7 @@ bool TakeBetterMirror(const ConstraintData& d,
                       HingeResult* h,
                       std::vector<double>* delta) {
   if (!h->converged) return false;
-  HingeResult m = *h;
-  m.j1_S2 = -h->j1_S2;
-  std::vector<double> mirror_delta = *delta;
-  for (double& x : mirror_delta) x += kPi;
+  auto [m, mirror_delta] = MirrorOf(*h, *delta);
   DiagnoseHinge(d, mirror_delta, &m);
   if (m.cost < h->cost) {
     std::swap(*h, m);
@@ -191,10 +197,7 @@ bool MirrorFromReference(const Recording& rec,
   std::vector<double> reference(rec.size(), std::numeric_limits<double>::quiet_NaN());
   for (size_t k = 0; k < rec.size(); ++k)
     if (rec.HasReferenceAt(k)) reference[k] = rec.ref_fe_deg[k];
-  HingeResult m = *h;
-  m.j1_S2 = -h->j1_S2;
-  std::vector<double> mirror_delta = *delta;
-  for (double& x : mirror_delta) x += kPi;
+  auto [m, mirror_delta] = MirrorOf(*h, *delta);
   const double own = ErrorStdAgainst(HingeAngleDeg(d, h->j1_S1, h->j1_S2, *delta, 0), reference);
   const double mirror =
       ErrorStdAgainst(HingeAngleDeg(d, m.j1_S1, m.j1_S2, mirror_delta, 0), reference);
@@ -225,9 +228,10 @@ bool MirrorFromCommonHeading(const Screened& screened,
   mean_cos /= delta->size();
   if (mean_cos >= kMinMeanCos) return true;
   if (!(mean_cos <= -kMinMeanCos)) return false;
-  h->j1_S2 = -h->j1_S2;
-  for (double& x : *delta) x += kPi;
-  DiagnoseHinge(d, *delta, h);
+  HingeMirror m = MirrorOf(*h, *delta);
+  DiagnoseHinge(d, m.delta_rad, &m.hinge);
+  *h = std::move(m.hinge);
+  *delta = std::move(m.delta_rad);
   return true;
 }
 

@@ -129,6 +129,14 @@ double HingeAngleUncertainty(double angle_se_deg, double rms_misfit_deg, double 
 bool AgainstReference(const std::vector<double>& angle_deg,
                       const std::vector<double>& reference_deg);
 
+// The mirror answer of a hinge answer on delta: the axis in sensor 2 reversed, delta and the
+// line turned by 180 deg (hinge.h), not yet diagnosed (DiagnoseHinge).
+struct HingeMirror {
+  HingeResult hinge;
+  std::vector<double> delta_rad;
+};
+HingeMirror MirrorOf(const HingeResult& h, const std::vector<double>& delta_rad);
+
 // The hinge's line on a window of data (the online calibrator's): the line's fit, its mirror
 // answer taken where it fits better, and the verdict (the heading unobservable where the mirror
 // fits as well). Offline, RunHinge adds the gyro heading's choice and the smoother.
