@@ -147,7 +147,6 @@ void FollowHingeHeading(const ConstraintData& d,
   r->heading_model = line ? "linear" : "smoother";
 }
 
-
 // The mirror answer (hinge.h) taken where it fits better. Returns whether neither fits better on
 // strong evidence, or the axis is within min_tilt_deg of the horizontal: the data cannot tell the
 // two hinge angles apart.
