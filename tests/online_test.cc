@@ -687,8 +687,11 @@ TEST(OnlineTest, AClippedGyroRunIsNotAnsweredUntilTheFilterRecovers) {
       for (size_t k = runs[i].last + 1; k <= runs[i].last + 100 && k < guarded.estimates.size();
            ++k)
         EXPECT_TRUE(guarded.estimates[k].gyro_clipped) << seed << " sample " << k;
-    for (const OnlineEstimate& e : guarded.estimates)
-      if (e.gyro_clipped) EXPECT_FALSE(e.ready) << seed;
+    for (const OnlineEstimate& e : guarded.estimates) {
+      if (e.gyro_clipped) {
+        EXPECT_FALSE(e.ready) << seed;
+      }
+    }
     // 0: not looked for
     p.clipped_settle_s = 0;
     const OnlineRun unguarded = RunOnline(clipped, p, sim.truth.j1_S1, sim.truth.j2_S2);
