@@ -122,12 +122,11 @@ void OnlineCalibrator::CheckSample(const OnlineSample& s) const {
 }
 
 void OnlineCalibrator::SearchClippedRuns(const OnlineSample& s) {
-  // as FindGyroSaturation's: runs within 5 % of the largest |value| so far, the third such run
-  // at that range and those after it taken as the range's (one flat top is a natural peak's as
-  // well: a simulated swing's 90 deg/s peaks had five samples within 1.4 %)
-  constexpr double kBand = 0.95, kFlat = 4.0;
-  constexpr int kMinRuns = 3;
-  constexpr int kMinLength = 5;
+  // FindGyroSaturation's runs, against the largest |value| so far: the third such run at that
+  // range and those after it taken as the range's (one flat top is a natural peak's as well: a
+  // simulated swing's 90 deg/s peaks had five samples within 1.4 %)
+  constexpr double kBand = kSaturationBand, kFlat = kSaturationFlat;
+  constexpr int kMinRuns = kSaturationMinRuns, kMinLength = kSaturationMinLength;
   State& st = state_;
   for (int sensor = 0; sensor < 2; ++sensor) {
     const Eigen::Vector3d& w = sensor == 0 ? s.w_S1 : s.w_S2;

@@ -76,6 +76,14 @@ HingeMirror MirrorOf(const HingeResult& h, const std::vector<double>& delta_rad)
 
 namespace {
 
+// the recording's reference FE angles per sample (NaN where it has none)
+std::vector<double> ReferenceFeDeg(const Recording& rec) {
+  std::vector<double> reference(rec.size(), std::numeric_limits<double>::quiet_NaN());
+  for (size_t k = 0; k < rec.size(); ++k)
+    if (rec.HasReferenceAt(k)) reference[k] = rec.ref_fe_deg[k];
+  return reference;
+}
+
 // the per-sample chord |R1 j1 - Rz R2 j2| of a hinge fit, as residuals for the BIC
 std::vector<double> HingeChords(const ConstraintData& d,
                                 const HingeResult& h,
@@ -193,9 +201,7 @@ bool MirrorFromReference(const Recording& rec,
                          std::vector<double>* delta) {
   constexpr double kMirrorReferenceRatio = 0.5;
   if (!params.use_reference || !rec.has_reference) return false;
-  std::vector<double> reference(rec.size(), std::numeric_limits<double>::quiet_NaN());
-  for (size_t k = 0; k < rec.size(); ++k)
-    if (rec.HasReferenceAt(k)) reference[k] = rec.ref_fe_deg[k];
+  const std::vector<double> reference = ReferenceFeDeg(rec);
   auto [m, mirror_delta] = MirrorOf(*h, *delta);
   const double own = ErrorStdAgainst(HingeAngleDeg(d, h->j1_S1, h->j1_S2, *delta, 0), reference);
   const double mirror =
@@ -263,9 +269,7 @@ std::vector<double> SignedHingeAngle(const Recording& rec,
   std::vector<double> angle = HingeAngleDeg(d, h->j1_S1, h->j1_S2, delta, r->zero_index);
   r->signs.how = "the hinge axis's sign is arbitrary without reference angles";
   if (!with_reference) return angle;
-  std::vector<double> reference(rec.size(), std::numeric_limits<double>::quiet_NaN());
-  for (size_t k = 0; k < rec.size(); ++k)
-    if (rec.HasReferenceAt(k)) reference[k] = rec.ref_fe_deg[k];
+  const std::vector<double> reference = ReferenceFeDeg(rec);
   if (AgainstReference(angle, reference)) {
     h->j1_S1 = -h->j1_S1;
     h->j1_S2 = -h->j1_S2;

@@ -310,10 +310,10 @@ size_t GyroSaturation::samples() const {
 }
 
 std::vector<GyroSaturation> FindGyroSaturation(const std::vector<Eigen::Vector3d>& w, int sensor) {
-  constexpr double kBand = 0.95;    // within 5 % of the largest |value|
-  constexpr double kFlat = 4.0;     // the step into or out of a run over its mean inner step
-  constexpr size_t kMinLength = 5;  // samples of a run
-  constexpr size_t kMinRuns = 3;
+  constexpr double kBand = kSaturationBand;  // within 5 % of the largest |value|
+  constexpr double kFlat = kSaturationFlat;  // the step into or out of a run over its mean inner
+  constexpr size_t kMinLength = kSaturationMinLength;  // samples of a run
+  constexpr size_t kMinRuns = kSaturationMinRuns;
   std::vector<GyroSaturation> found;
   const size_t n = w.size();
   for (int axis = 0; axis < 3; ++axis) {

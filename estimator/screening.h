@@ -67,6 +67,13 @@ struct ScreeningParams {
 // one is flat at the range, entered and left in a step. Found as at least three runs of five or
 // more samples within 5 % of the axis's largest |value|, each entered or left by a step more than
 // four times its mean step inside. (The real pendulum's lowest segment: 10 runs at 10.5 rad/s.)
+// What makes a run the range's (FindGyroSaturation, and the online calibrator's causal search):
+// within kSaturationBand of the largest |value|, at least kSaturationMinLength samples, entered
+// or left by a step more than kSaturationFlat times its mean inner step, kSaturationMinRuns runs.
+inline constexpr double kSaturationBand = 0.95;
+inline constexpr double kSaturationFlat = 4.0;
+inline constexpr int kSaturationMinLength = 5;
+inline constexpr int kSaturationMinRuns = 3;
 struct GyroSaturation {
   int sensor = 0;          // 1 or 2
   int axis = 0;            // 0, 1, 2: x, y, z of the sensor
